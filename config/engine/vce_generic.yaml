@@ -1,0 +1,50 @@
+# Generic double-bypass variable cycle engine, F110/F120 thrust class.
+# Design point: sea level static ISA, double-bypass, fuel flow 1.588 kg/s (the paper's).
+# Figures chosen inside the ranges of MODEL.md section 3; reasons in README "Design point".
+name: vce_generic
+design:
+  altitude_m: 0.0
+  mach: 0.0
+  isa_deviation_k: 0.0
+  fuel_flow_kg_s: 1.588
+  fan_inlet_flow_kg_s: 88.0        # W2
+  second_bypass_fraction: 0.10     # W13 / W2 (MSV open)
+  first_bypass_fraction: 0.26      # W27 / W24 (share of CDFS flow)
+  pressure_ratio: {fan: 3.7, cdfs: 1.35, hpc: 6.0}
+  efficiency: {fan: 0.86, cdfs: 0.87, hpc: 0.855, hpt: 0.89, lpt: 0.905}
+  speed_rpm: {low: 8000.0, high: 13500.0}
+  # mixer-inlet Mach numbers of the outer streams at design; the inner-stream areas follow
+  # from static pressure balance
+  mixer_outer_mach: {front_13: 0.25, rear_163: 0.35}
+losses:                             # total pressure recoveries
+  inlet: 0.99                       # 0 -> 2
+  fan_cdfs_duct: 0.99               # 21 -> 22
+  second_bypass: 0.98               # 21 -> 13 (MSV open)
+  first_bypass: 0.97                # sigma1, 24/27 -> 224
+  cdfs_hpc_duct: 0.99               # 24 -> 25
+  combustor: 0.95                   # sigma2, 3 -> 4
+  hpt_lpt_duct: 0.98                # sigma3, 42 -> 44
+  lpt_mixer_duct: 0.99              # sigma4, 5 -> 6
+  rear_bypass: 0.97                 # 15 -> 163
+  afterburner: 0.96                 # sigma5, 65 -> 7 (dry)
+combustor:
+  efficiency: 0.99
+  fuel_temperature_k: 298.15
+shafts:
+  inertia_low_kg_m2: 10.0
+  inertia_high_kg_m2: 3.0
+  mech_efficiency_low: 0.99
+  mech_efficiency_high: 0.99
+nozzle:
+  discharge_coefficient: 0.98
+  velocity_coefficient: 0.985
+msv:
+  rate_per_s: 0.5                   # opening change per second (full travel in 2 s)
+maps:
+  fan: ../maps/fan.map
+  cdfs: ../maps/cdfs.map
+  hpc: ../maps/hpc.map
+  hpt: ../maps/hpt.map
+  lpt: ../maps/lpt.map
+# reference virtual volumes (m^3) of the 1 ms benchmark model: I,s I,d II III IV V
+volumes_m3: {I_s: 0.5, I_d: 0.5, II: 0.3, III: 0.5, IV: 0.5, V: 1.0}

@@ -1,0 +1,1 @@
+"""Engine model: plain Python + numba, no ROS imports."""

@@ -1,0 +1,269 @@
+"""Engine definition: YAML file -> parameters, maps and map scaling at the design point.
+
+The design point (sea level static ISA, double-bypass, design fuel flow) is computed once
+from the cycle figures of the YAML file (flows, pressure ratios, efficiencies, losses,
+mixer Mach numbers); it fixes the mixer areas, the nozzle area A8, the LPT guide area ALT
+(taken as 1 m^2-equivalent reference, i.e. flow capacity scales with ALT / ALT_design) and
+the scaling of every map (``PR = s_pr (PR_map - 1) + 1`` etc., as NASA T-MATS does).
+"""
+import hashlib
+import math
+import os
+from typing import NamedTuple
+
+import numpy as np
+import yaml
+
+from . import gas
+from .atmosphere import flight_condition
+from .combustor import burner_exit
+from .gasdyn import flow_constant, lam_from_pi, pi_lam, q_lam
+from .maps import compressor_lookup, read_map, turbine_lookup
+from .mixer import mix_forward
+from .nozzle import convergent_nozzle
+from .turbomachine import P_STD, T_STD
+
+CONFIG_DIR = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(
+    os.path.abspath(__file__)))), "config")
+DEFAULT_ENGINE = os.path.join(CONFIG_DIR, "engine", "vce_generic.yaml")
+VOLUME_NAMES = ("I_s", "I_d", "II", "III", "IV", "V")
+
+
+class EngineParams(NamedTuple):
+    """Scalar engine constants (SI); passed as one tuple into the compiled model."""
+
+    sigma_inlet: float
+    sigma_fc: float
+    sigma_sb: float
+    sigma_1: float
+    sigma_cs: float
+    sigma_2: float
+    sigma_3: float
+    sigma_4: float
+    sigma_rb: float
+    sigma_5: float
+    eta_c: float
+    t_fuel: float
+    j_low: float
+    j_high: float
+    eta_m_low: float
+    eta_m_high: float
+    cd8: float
+    cv8: float
+    a13: float
+    a224: float
+    a15: float
+    a6: float
+    a163: float
+    a65: float
+    a8_design: float
+    alt_design: float
+    msv_rate: float
+    n_low_design: float
+    n_high_design: float
+
+
+class Design(NamedTuple):
+    """Design-point operating state used as a starting guess and for normalisation."""
+
+    pr: np.ndarray          # fan, cdfs, hpc, hpt, lpt total pressure ratios
+    n_rpm: np.ndarray       # low, high
+    w2: float               # kg/s
+    w_core: float           # kg/s, HPC flow
+    w_hpt: float            # kg/s
+    w_nozzle: float         # kg/s
+    p_low: float            # W, fan power
+    p_high: float           # W, CDFS + HPC power
+    thrust: float           # N
+    stations: dict          # label -> (pt Pa, tt K, w kg/s)
+
+
+class Engine(NamedTuple):
+    """Everything the solvers need: parameters, maps, map scaling, design state."""
+
+    name: str
+    path: str
+    sha256: str
+    prm: EngineParams
+    maps: tuple            # (fan, cdfs, hpc) CompressorMap, (hpt, lpt) TurbineMap
+    scales: np.ndarray     # (5, 5): per component [s_wc, s_pr, s_eta, nc_design, speed_d]
+    volumes: np.ndarray    # (6,) reference virtual volumes, m^3, order VOLUME_NAMES
+    design: Design
+
+
+def _corrected(w, pt, tt):
+    return w * math.sqrt(tt / T_STD) / (pt / P_STD)
+
+
+def _compressor_exit(tt_in, pr, eta):
+    h_in = gas.h(tt_in, 0.0)
+    h_out = h_in + (gas.h(gas.t_isentropic(tt_in, 0.0, pr), 0.0) - h_in) / eta
+    return gas.t_from_h(h_out, 0.0, tt_in), h_out - h_in
+
+
+def _turbine_for_power(tt_in, far, w, power, eta):
+    """Expansion ratio and exit temperature that deliver ``power`` (W) at efficiency eta."""
+    h_in = gas.h(tt_in, far)
+    dh = power / w
+    tt_out = gas.t_from_h(h_in - dh, far, tt_in)
+    t_is = gas.t_from_h(h_in - dh / eta, far, tt_in)
+    pr = math.exp((gas.phi(tt_in, far) - gas.phi(t_is, far)) / gas.gas_constant(far))
+    return pr, tt_out
+
+
+def _area_for_mach(w, pt, tt, far, mach):
+    k, r = gas.gamma(tt, far), gas.gas_constant(far)
+    lam = math.sqrt((k + 1.0) / 2.0 * mach * mach / (1.0 + (k - 1.0) / 2.0 * mach * mach))
+    return w * math.sqrt(tt) / (flow_constant(k, r) * pt * q_lam(lam, k)), pt * pi_lam(lam, k)
+
+
+def _area_for_static(w, pt, tt, far, ps):
+    k, r = gas.gamma(tt, far), gas.gas_constant(far)
+    if ps >= pt:
+        raise ValueError(f"design infeasible: mixer static pressure {ps:.0f} Pa is above the "
+                         f"other stream's total pressure {pt:.0f} Pa; change the mixer Mach "
+                         "numbers or the pressure ratios")
+    lam = lam_from_pi(ps / pt, k)
+    return w * math.sqrt(tt) / (flow_constant(k, r) * pt * q_lam(lam, k))
+
+
+def _scale_compressor(cmap, w, pt, tt, pr, eta, n_rpm):
+    wc_m, pr_m, eta_m, _ = compressor_lookup(cmap, cmap.design[0], cmap.design[1])
+    nc = n_rpm / math.sqrt(tt / T_STD)
+    return [_corrected(w, pt, tt) / wc_m, (pr - 1.0) / (pr_m - 1.0), eta / eta_m, nc,
+            cmap.design[0]]
+
+
+def _scale_turbine(tmap, w, pt, tt, pr, eta, n_rpm):
+    wc_m, eta_m, _ = turbine_lookup(tmap, tmap.design[0], tmap.design[1])
+    nc = n_rpm / math.sqrt(tt / T_STD)
+    return [_corrected(w, pt, tt) / wc_m, (pr - 1.0) / (tmap.design[1] - 1.0), eta / eta_m,
+            nc, tmap.design[0]]
+
+
+def _cycle(d, loss, cmb, shafts, noz):
+    """Design-point cycle: station states, powers, areas (double-bypass, MSV open)."""
+    p0, t0, pt0, tt0, v0 = flight_condition(d["altitude_m"], d["mach"], d["isa_deviation_k"])
+    eff, prs = d["efficiency"], d["pressure_ratio"]
+    st = {"0": (p0, t0, 0.0)}
+    w2 = d["fan_inlet_flow_kg_s"]
+    pt2, tt2 = pt0 * loss["inlet"], tt0
+    st["2"] = (pt2, tt2, w2)
+    tt21, dh_fan = _compressor_exit(tt2, prs["fan"], eff["fan"])
+    pt21 = pt2 * prs["fan"]
+    w13 = d["second_bypass_fraction"] * w2
+    w24 = w2 - w13
+    st["21"] = (pt21, tt21, w2)
+    pt22 = pt21 * loss["fan_cdfs_duct"]
+    st["22"] = (pt22, tt21, w24)
+    tt24, dh_cdfs = _compressor_exit(tt21, prs["cdfs"], eff["cdfs"])
+    pt24 = pt22 * prs["cdfs"]
+    st["24"] = (pt24, tt24, w24)
+    w27 = d["first_bypass_fraction"] * w24
+    w25 = w24 - w27
+    pt25 = pt24 * loss["cdfs_hpc_duct"]
+    st["25"] = (pt25, tt24, w25)
+    tt3, dh_hpc = _compressor_exit(tt24, prs["hpc"], eff["hpc"])
+    pt3 = pt25 * prs["hpc"]
+    st["3"] = (pt3, tt3, w25)
+    wf = d["fuel_flow_kg_s"]
+    tt4, far4 = burner_exit(w25, tt3, wf, cmb["efficiency"], cmb["fuel_temperature_k"])
+    pt4, w4 = pt3 * loss["combustor"], w25 + wf
+    st["4"] = (pt4, tt4, w4)
+    p_fan, p_cdfs, p_hpc = w2 * dh_fan, w24 * dh_cdfs, w25 * dh_hpc
+    pr_hpt, tt42 = _turbine_for_power(tt4, far4, w4, (p_cdfs + p_hpc)
+                                      / shafts["mech_efficiency_high"], eff["hpt"])
+    pt42 = pt4 / pr_hpt
+    st["42"] = (pt42, tt42, w4)
+    pt44 = pt42 * loss["hpt_lpt_duct"]
+    st["44"] = (pt44, tt42, w4)
+    pr_lpt, tt5 = _turbine_for_power(tt42, far4, w4, p_fan / shafts["mech_efficiency_low"],
+                                     eff["lpt"])
+    pt5 = pt44 / pr_lpt
+    st["5"] = (pt5, tt5, w4)
+    pt6 = pt5 * loss["lpt_mixer_duct"]
+    st["6"] = (pt6, tt5, w4)
+    # front mixer: outer stream 13 at its design Mach, inner 224 at the same static pressure
+    pt13, pt224 = pt21 * loss["second_bypass"], pt24 * loss["first_bypass"]
+    st["13"], st["27"] = (pt13, tt21, w13), (pt24, tt24, w27)
+    st["224"] = (pt224, tt24, w27)
+    a13, ps_front = _area_for_mach(w13, pt13, tt21, 0.0, d["mixer_outer_mach"]["front_13"])
+    a224 = _area_for_static(w27, pt224, tt24, 0.0, ps_front)
+    a15 = a13 + a224
+    pt15, tt15, _ = mix_forward(w13, pt13, tt21, 0.0, a13, w27, pt224, tt24, 0.0, a224, a15)
+    w15 = w13 + w27
+    st["15"] = (pt15, tt15, w15)
+    pt163 = pt15 * loss["rear_bypass"]
+    st["16"], st["163"] = (pt15, tt15, w15), (pt163, tt15, w15)
+    a163, ps_rear = _area_for_mach(w15, pt163, tt15, 0.0, d["mixer_outer_mach"]["rear_163"])
+    a6 = _area_for_static(w4, pt6, tt5, far4, ps_rear)
+    a65 = a6 + a163
+    pt65, tt65, far65 = mix_forward(w15, pt163, tt15, 0.0, a163, w4, pt6, tt5, far4, a6, a65)
+    w7 = w15 + w4
+    st["65"] = (pt65, tt65, w7)
+    pt7 = pt65 * loss["afterburner"]
+    st["7"] = (pt7, tt65, w7)
+    w_unit, _, _, _ = convergent_nozzle(pt7, tt65, far65, 1.0, p0, noz["discharge_coefficient"],
+                                        noz["velocity_coefficient"])
+    a8 = w7 / w_unit
+    _, fg, p8, _ = convergent_nozzle(pt7, tt65, far65, a8, p0, noz["discharge_coefficient"],
+                                     noz["velocity_coefficient"])
+    st["8"] = (pt7, tt65, w7)
+    areas = dict(a13=a13, a224=a224, a15=a15, a6=a6, a163=a163, a65=a65, a8=a8)
+    return dict(st=st, areas=areas, pr=[prs["fan"], prs["cdfs"], prs["hpc"], pr_hpt, pr_lpt],
+                powers=(p_fan, p_cdfs + p_hpc), thrust=fg - w2 * v0, w4=w4, w25=w25)
+
+
+def _file_sha256(path):
+    with open(path, "rb") as fh:
+        return hashlib.sha256(fh.read()).hexdigest()
+
+
+def load_engine(path=None):
+    """Read an engine YAML file, compute its design point and scale its maps."""
+    path = os.path.abspath(path or DEFAULT_ENGINE)
+    with open(path, encoding="utf-8") as fh:
+        doc = yaml.safe_load(fh)
+    base = os.path.dirname(path)
+    names = ("fan", "cdfs", "hpc", "hpt", "lpt")
+    maps = tuple(read_map(os.path.join(base, doc["maps"][n])) for n in names)
+    d, loss, cmb, shafts, noz = (doc["design"], doc["losses"], doc["combustor"],
+                                 doc["shafts"], doc["nozzle"])
+    cyc = _cycle(d, loss, cmb, shafts, noz)
+    st, eff, spd = cyc["st"], d["efficiency"], d["speed_rpm"]
+    n_l, n_h = spd["low"], spd["high"]
+    scales = np.array([
+        _scale_compressor(maps[0], st["2"][2], st["2"][0], st["2"][1], cyc["pr"][0],
+                          eff["fan"], n_l),
+        _scale_compressor(maps[1], st["22"][2], st["22"][0], st["22"][1], cyc["pr"][1],
+                          eff["cdfs"], n_h),
+        _scale_compressor(maps[2], st["25"][2], st["25"][0], st["25"][1], cyc["pr"][2],
+                          eff["hpc"], n_h),
+        _scale_turbine(maps[3], st["4"][2], st["4"][0], st["4"][1], cyc["pr"][3],
+                       eff["hpt"], n_h),
+        _scale_turbine(maps[4], st["44"][2], st["44"][0], st["44"][1], cyc["pr"][4],
+                       eff["lpt"], n_l),
+    ], dtype=np.float64)
+    a = cyc["areas"]
+    prm = EngineParams(
+        sigma_inlet=loss["inlet"], sigma_fc=loss["fan_cdfs_duct"], sigma_sb=loss["second_bypass"],
+        sigma_1=loss["first_bypass"], sigma_cs=loss["cdfs_hpc_duct"], sigma_2=loss["combustor"],
+        sigma_3=loss["hpt_lpt_duct"], sigma_4=loss["lpt_mixer_duct"],
+        sigma_rb=loss["rear_bypass"], sigma_5=loss["afterburner"],
+        eta_c=cmb["efficiency"], t_fuel=cmb["fuel_temperature_k"],
+        j_low=shafts["inertia_low_kg_m2"], j_high=shafts["inertia_high_kg_m2"],
+        eta_m_low=shafts["mech_efficiency_low"], eta_m_high=shafts["mech_efficiency_high"],
+        cd8=noz["discharge_coefficient"], cv8=noz["velocity_coefficient"],
+        a13=a["a13"], a224=a["a224"], a15=a["a15"], a6=a["a6"], a163=a["a163"], a65=a["a65"],
+        a8_design=a["a8"], alt_design=1.0, msv_rate=doc["msv"]["rate_per_s"],
+        n_low_design=n_l, n_high_design=n_h)
+    prm = EngineParams(*[float(v) for v in prm])
+    design = Design(pr=np.array(cyc["pr"], dtype=np.float64),
+                    n_rpm=np.array([n_l, n_h], dtype=np.float64), w2=st["2"][2],
+                    w_core=cyc["w25"], w_hpt=cyc["w4"], w_nozzle=st["7"][2],
+                    p_low=cyc["powers"][0], p_high=cyc["powers"][1], thrust=cyc["thrust"],
+                    stations=st)
+    volumes = np.array([doc["volumes_m3"][n] for n in VOLUME_NAMES], dtype=np.float64)
+    return Engine(name=doc.get("name", os.path.basename(path)), path=path,
+                  sha256=_file_sha256(path), prm=prm, maps=maps, scales=scales,
+                  volumes=volumes, design=design)

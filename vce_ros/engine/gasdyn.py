@@ -1,0 +1,145 @@
+"""Gas dynamic functions of the velocity coefficient lambda (velocity / critical speed).
+
+For a stream of total pressure ``pt`` (Pa), total temperature ``tt`` (K), ratio of specific
+heats ``k`` and gas constant ``r`` (J/(kg K)) flowing through an area ``a`` (m^2):
+
+* ``pi(lam) = (1 - (k-1)/(k+1) lam^2)^(k/(k-1))``, so ``ps = pt * pi(lam)``;
+* ``eps(lam) = (1 - (k-1)/(k+1) lam^2)^(1/(k-1))``;
+* ``q(lam) = ((k+1)/2)^(1/(k-1)) lam eps(lam)``, so ``w = K(k, r) pt a q(lam) / sqrt(tt)``;
+* ``f(lam) = (1 + lam^2) eps(lam)``: the impulse ``pt a f(lam) = ps a + w v``.
+
+The stream is treated as calorically perfect at its own ``k`` (taken at ``tt``), with
+``cp = k r / (k - 1)``, so that the lambda relations and the static-pressure relations
+used by the mixers are exactly equivalent.
+"""
+import math
+
+from numba import njit
+
+
+@njit(cache=True)
+def pi_lam(lam, k):
+    """Static-to-total pressure ratio pi(lambda)."""
+    return (1.0 - (k - 1.0) / (k + 1.0) * lam * lam) ** (k / (k - 1.0))
+
+
+@njit(cache=True)
+def q_lam(lam, k):
+    """Relative mass flow density q(lambda), 1 at lambda = 1."""
+    base = 1.0 - (k - 1.0) / (k + 1.0) * lam * lam
+    return ((k + 1.0) / 2.0) ** (1.0 / (k - 1.0)) * lam * base ** (1.0 / (k - 1.0))
+
+
+@njit(cache=True)
+def f_lam(lam, k):
+    """Impulse function f(lambda) = (1 + lambda^2) eps(lambda)."""
+    base = 1.0 - (k - 1.0) / (k + 1.0) * lam * lam
+    return (1.0 + lam * lam) * base ** (1.0 / (k - 1.0))
+
+
+@njit(cache=True)
+def flow_constant(k, r):
+    """K(k, R) in w = K pt a q(lambda) / sqrt(tt), sqrt(kg K / J)."""
+    return math.sqrt(k / r * (2.0 / (k + 1.0)) ** ((k + 1.0) / (k - 1.0)))
+
+
+@njit(cache=True)
+def lam_from_pi(pi_val, k):
+    """Subsonic lambda for a static-to-total pressure ratio; 1 when choked."""
+    if pi_val <= pi_lam(1.0, k):
+        return 1.0
+    if pi_val >= 1.0:
+        return 0.0
+    return math.sqrt((k + 1.0) / (k - 1.0) * (1.0 - pi_val ** ((k - 1.0) / k)))
+
+
+@njit(cache=True)
+def lam_from_q(qv, k):
+    """Subsonic lambda with q(lambda) = qv (Newton); 1 when qv >= 1 (choked)."""
+    if qv >= 1.0:
+        return 1.0
+    if qv <= 0.0:
+        return 0.0
+    lam = 0.6 * qv
+    for _ in range(50):
+        g = q_lam(lam, k) - qv
+        base = 1.0 - (k - 1.0) / (k + 1.0) * lam * lam
+        dq = q_lam(lam, k) * (1.0 / lam - 2.0 * lam / (k + 1.0) / base)
+        step = g / dq
+        lam_new = lam - step
+        if lam_new <= 0.0:
+            lam_new = 0.5 * lam
+        elif lam_new >= 1.0:
+            lam_new = 0.5 * (lam + 1.0)
+        if abs(lam_new - lam) < 1e-14:
+            return lam_new
+        lam = lam_new
+    return lam
+
+
+@njit(cache=True)
+def static_pressure(w, pt, tt, a, k, r):
+    """Static pressure (Pa) of a stream of flow w (kg/s) in area a; choked gives ps at M=1."""
+    if w <= 0.0 or a <= 0.0:
+        return pt
+    qv = w * math.sqrt(tt) / (flow_constant(k, r) * pt * a)
+    return pt * pi_lam(lam_from_q(qv, k), k)
+
+
+@njit(cache=True)
+def orifice_flow(pt, tt, a, ps, k, r):
+    """Flow (kg/s) from total pressure pt into static pressure ps through area a.
+
+    Choked when ps/pt is below critical; negative (reverse, by symmetry) when ps > pt.
+    """
+    if a <= 0.0:
+        return 0.0
+    if ps <= pt:
+        lam = lam_from_pi(ps / pt, k)
+        return flow_constant(k, r) * pt * a * q_lam(lam, k) / math.sqrt(tt)
+    lam = lam_from_pi(pt / ps, k)
+    return -flow_constant(k, r) * ps * a * q_lam(lam, k) / math.sqrt(tt)
+
+
+@njit(cache=True)
+def velocity_at_static(w, tt, a, ps, k, r):
+    """Velocity (m/s) of flow w at total temperature tt in area a at static pressure ps.
+
+    Solves ``ps a v = w r (tt - v^2 / (2 cp))`` (continuity with ideal gas), root of
+    ``alpha v^2 + v - beta = 0``. Returns (v, dv/dps).
+    """
+    if w <= 0.0 or a <= 0.0:
+        return 0.0, 0.0
+    cp = k * r / (k - 1.0)
+    alpha = w * r / (2.0 * cp * ps * a)
+    beta = w * r * tt / (ps * a)
+    v = 2.0 * beta / (1.0 + math.sqrt(1.0 + 4.0 * alpha * beta))
+    dv = -v / (ps * (2.0 * alpha * v + 1.0))
+    return v, dv
+
+
+@njit(cache=True)
+def total_from_static(ps, v, tt, k, r):
+    """Total pressure (Pa) of a stream at static pressure ps moving at v (m/s)."""
+    cp = k * r / (k - 1.0)
+    ts = tt - v * v / (2.0 * cp)
+    return ps * (tt / ts) ** (k / (k - 1.0))
+
+
+@njit(cache=True)
+def impulse(w, pt, tt, a, k, r):
+    """Stream impulse pt a f(lambda) = ps a + w v (N) of flow w in area a."""
+    if a <= 0.0:
+        return 0.0
+    qv = w * math.sqrt(tt) / (flow_constant(k, r) * pt * a)
+    return pt * a * f_lam(lam_from_q(qv, k), k)
+
+
+@njit(cache=True)
+def total_pressure_from_impulse(imp, w, tt, a, k, r):
+    """Total pressure (Pa) of flow w in area a carrying impulse imp (N); subsonic root."""
+    c = ((k + 1.0) / 2.0) ** (1.0 / (k - 1.0))
+    z = c * imp * flow_constant(k, r) / (w * math.sqrt(tt))
+    disc = z * z - 4.0
+    lam = 1.0 if disc <= 0.0 else 0.5 * (z - math.sqrt(disc))
+    return w * math.sqrt(tt) / (flow_constant(k, r) * a * q_lam(lam, k))
