@@ -75,6 +75,7 @@ class Design(NamedTuple):
     p_low: float            # W, fan power
     p_high: float           # W, CDFS + HPC power
     thrust: float           # N
+    fuel_flow: float        # kg/s
     stations: dict          # label -> (pt Pa, tt K, w kg/s)
 
 
@@ -89,6 +90,11 @@ class Engine(NamedTuple):
     scales: np.ndarray     # (5, 5): per component [s_wc, s_pr, s_eta, nc_design, speed_d]
     volumes: np.ndarray    # (6,) reference virtual volumes, m^3, order VOLUME_NAMES
     design: Design
+
+    @property
+    def design_fuel_flow(self):
+        """Design fuel flow, kg/s."""
+        return self.design.fuel_flow
 
 
 def _corrected(w, pt, tt):
@@ -262,6 +268,7 @@ def load_engine(path=None):
                     n_rpm=np.array([n_l, n_h], dtype=np.float64), w2=st["2"][2],
                     w_core=cyc["w25"], w_hpt=cyc["w4"], w_nozzle=st["7"][2],
                     p_low=cyc["powers"][0], p_high=cyc["powers"][1], thrust=cyc["thrust"],
+                    fuel_flow=d["fuel_flow_kg_s"],
                     stations=st)
     volumes = np.array([doc["volumes_m3"][n] for n in VOLUME_NAMES], dtype=np.float64)
     return Engine(name=doc.get("name", os.path.basename(path)), path=path,

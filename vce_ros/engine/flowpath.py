@@ -9,7 +9,6 @@ differ in where the pressure ratios and the turbine/nozzle inlet states come fro
 import numpy as np
 from numba import njit
 
-from . import gas
 from .combustor import burner_exit
 from .mixer import stream_static
 from .nozzle import convergent_nozzle
@@ -54,9 +53,11 @@ def set_station(st, i, pt, tt, w, far):
 
 
 @njit(cache=True)
-def compression(prm, maps, sc, amb, nl, nh, pr_fan, pr_cdfs, pr_hpc, st, ax):
+def compression(prm, maps, sc, amb, nl, nh, pr_fan, pr_cdfs, pr_hpc, tt22, st, ax):
     """Inlet, fan, fan-CDFS duct, CDFS, first-bypass split and HPC at the given ratios.
 
+    ``tt22`` is the CDFS inlet total temperature (K) when a volume sits in the fan-CDFS
+    duct; 0 means the fan exit temperature.
     Fills stations 0, 2, 21, 22, 24, 25, 27 (first bypass entry), 3; W of 13 is the flow
     the fan delivers beyond the CDFS (second bypass or, with the MSV shut, the imbalance).
     """
@@ -68,8 +69,10 @@ def compression(prm, maps, sc, amb, nl, nh, pr_fan, pr_cdfs, pr_hpc, st, ax):
     set_station(st, S21, pt2 * pr_fan, tt21, w2, 0.0)
     ax[A_PFAN], ax[A_SMFAN], ax[A_OFFFAN], ax[A_BFAN] = p_fan, sm, off, beta
     pt22 = st[S21, PT] * prm.sigma_fc
-    w24, tt24, p_cdfs, sm, off, beta = compressor(maps[1], sc[1], pt22, tt21, 0.0, nh, pr_cdfs)
-    set_station(st, S22, pt22, tt21, w24, 0.0)
+    if tt22 <= 0.0:
+        tt22 = tt21
+    w24, tt24, p_cdfs, sm, off, beta = compressor(maps[1], sc[1], pt22, tt22, 0.0, nh, pr_cdfs)
+    set_station(st, S22, pt22, tt22, w24, 0.0)
     set_station(st, S24, pt22 * pr_cdfs, tt24, w24, 0.0)
     ax[A_PCDFS], ax[A_SMCDFS], ax[A_OFFCDFS], ax[A_BCDFS] = p_cdfs, sm, off, beta
     pt25 = st[S24, PT] * prm.sigma_cs

@@ -19,7 +19,7 @@ import numpy as np
 from numba import njit
 
 from . import gas
-from .flowpath import (A_DNH, A_DNL, A_MSV, FAR, PT, S13, S15, S163, S2, S21, S224, S24,
+from .flowpath import (A_DNH, A_DNL, A_MSV, FAR, PT, S13, S15, S163, S21, S224, S24,
                        S27, S4, S42, S44, S5, S6, S65, S7, TT, U_ALT, U_WF, W, combustion,
                        compression, hp_turbine, lp_turbine, mixer_statics,
                        nozzle_and_performance, set_station, shaft_powers)
@@ -39,7 +39,7 @@ OK, NOT_CONVERGED, SINGULAR, NON_FINITE = 0, 1, 2, 3
 def residuals(prm, maps, sc, amb, u, msv, nrm, x, st, ax, res):
     """One flow-path pass from inlet to nozzle at unknowns x; fills the seven residuals."""
     nl, nh = x[5], x[6]
-    compression(prm, maps, sc, amb, nl, nh, x[0], x[1], x[2], st, ax)
+    compression(prm, maps, sc, amb, nl, nh, x[0], x[1], x[2], 0.0, st, ax)
     combustion(prm, u[U_WF], st)
     far4 = st[S4, FAR]
     w_hpt = hp_turbine(prm, maps, sc, nh, st[S4, PT], st[S4, TT], far4, x[3], st, ax)

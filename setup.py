@@ -1,0 +1,36 @@
+"""ament_python package setup of vce_ros (also installable with pip)."""
+import glob
+import os
+
+from setuptools import find_packages, setup
+
+PACKAGE = "vce_ros"
+
+
+def data_files():
+    """Share files for colcon: package marker, package.xml, config tree."""
+    files = [("share/ament_index/resource_index/packages", ["resource/" + PACKAGE]),
+             ("share/" + PACKAGE, ["package.xml"])]
+    for folder in sorted({os.path.dirname(p) for p in glob.glob("config/**/*", recursive=True)
+                          if os.path.isfile(p)}):
+        files.append((os.path.join("share", PACKAGE, folder),
+                      [p for p in glob.glob(os.path.join(folder, "*")) if os.path.isfile(p)]))
+    return files
+
+
+setup(
+    name=PACKAGE,
+    version="0.1.0",
+    packages=find_packages(exclude=["test"]),
+    data_files=data_files(),
+    install_requires=["setuptools", "numpy", "numba", "mcap", "pyyaml"],
+    zip_safe=False,
+    maintainer="vce_ros developers",
+    maintainer_email="dev@vce-ros.invalid",
+    description="Variable cycle engine plant for ROS 2 (improved volumetric dynamics, NR)",
+    license="Apache-2.0",
+    tests_require=["pytest"],
+    entry_points={"console_scripts": [
+        "vce_sim = vce_ros.cli:main",
+    ]},
+)

@@ -1,0 +1,52 @@
+"""vce_sim as a user runs it: JSON fields of INTERFACE.md, exit codes, bad input."""
+import json
+import subprocess
+import sys
+
+CMD = [sys.executable, "-m", "vce_ros.cli"]
+
+
+def run(*args):
+    proc = subprocess.run(CMD + list(args), capture_output=True, text=True, timeout=600)
+    return proc.returncode, proc.stdout, proc.stderr
+
+
+def test_steady_json_fields():
+    code, out, _ = run("steady", "--solver", "nr", "--fuel-flow", "1.588", "--json")
+    assert code == 0
+    d = json.loads(out)
+    for key in ("solver", "converged", "residual", "nl_rpm", "nh_rpm", "thrust_n",
+                "sfc_kg_per_n_h", "w2_kg_s", "fuel_flow_kg_s", "nozzle_flow_kg_s", "stations"):
+        assert key in d
+    assert d["converged"] is True
+    for label in ("2", "21", "13", "224", "3", "4", "6", "163", "65", "7", "8"):
+        assert {"pt_pa", "tt_k", "w_kg_s"} <= set(d["stations"][label])
+    for label in ("13", "224", "6", "163"):
+        assert d["stations"][label]["ps_pa"] > 0
+    # the mixers are balanced at a steady state
+    s = d["stations"]
+    assert abs(s["13"]["ps_pa"] / s["224"]["ps_pa"] - 1) < 1e-8
+    assert abs(s["163"]["ps_pa"] / s["6"]["ps_pa"] - 1) < 1e-8
+    assert abs(d["nozzle_flow_kg_s"] - d["w2_kg_s"] - d["fuel_flow_kg_s"]) < 1e-8
+
+
+def test_steady_bad_fuel_is_clear_error():
+    code, out, _ = run("steady", "--fuel-flow", "-3", "--json")
+    assert code == 2
+    assert "fuel flow" in json.loads(out)["error"]
+
+
+def test_run_json_fields():
+    code, out, _ = run("run", "config/scenarios/e3_fuel_ramp.yaml", "--solver", "nr", "--json")
+    assert code == 0
+    d = json.loads(out)
+    assert d["steps"] == 240 and d["step_s"] == 0.025
+    assert set(d["mixer_ps_deviation_max_pct"]) == {"front", "rear"}
+    assert d["final"]["fuel_flow_kg_s"] == 1.588
+    assert d["wall_s"] > 0 and d["step_us_median"] > 0
+
+
+def test_bench_json_has_nr():
+    code, out, _ = run("bench", "--repeats", "1", "--json")
+    assert code == 0
+    assert json.loads(out)["nr"]["step_us"] > 0

@@ -1,0 +1,347 @@
+"""Tests of vce_ros.engine.maps (format, interpolation) and the default maps."""
+
+import os
+
+import numpy as np
+import pytest
+
+from vce_ros.engine.map_generator import default_maps, generate
+from vce_ros.engine.maps import (
+    CompressorMap,
+    TurbineMap,
+    compressor_beta_from_pr,
+    compressor_lookup,
+    compressor_surge_margin,
+    format_map,
+    parse_map,
+    read_map,
+    turbine_lookup,
+    write_map,
+)
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+CONFIG_MAPS = os.path.join(HERE, "..", "config", "maps")
+COMPRESSORS = ("fan", "cdfs", "hpc")
+TURBINES = ("hpt", "lpt")
+
+
+@pytest.fixture(scope="module")
+def maps():
+    """Load the five maps as shipped in config/maps."""
+    return {n: read_map(os.path.join(CONFIG_MAPS, f"{n}.map")) for n in COMPRESSORS + TURBINES}
+
+
+# ----------------------------------------------------------------- file format
+
+
+def test_shipped_files_match_generator(maps):
+    """The files in config/maps are exactly what the generator produces."""
+    gen = default_maps()
+    for name, m in maps.items():
+        for a, b in zip(m, gen[name]):
+            np.testing.assert_array_equal(a, b)
+
+
+@pytest.mark.parametrize("name", COMPRESSORS + TURBINES)
+def test_round_trip(tmp_path, maps, name):
+    """write_map then read_map gives identical float64 arrays."""
+    m = maps[name]
+    path = tmp_path / f"{name}.map"
+    write_map(path, m, name, "round trip\nsecond comment line")
+    back = read_map(path)
+    assert type(back) is type(m)
+    for a, b in zip(m, back):
+        assert a.dtype == np.float64 and b.dtype == np.float64
+        np.testing.assert_array_equal(a, b)
+    # perturbed values with many digits also survive exactly
+    rng = np.random.default_rng(1)
+    m2 = m._replace(eta=m.eta * (1.0 + 1e-9 * rng.random(m.eta.shape)))
+    write_map(path, m2, name)
+    np.testing.assert_array_equal(read_map(path).eta, m2.eta)
+
+
+def _text(maps, name):
+    return format_map(maps[name], name, "test")
+
+
+def _replace_block_row(text, block, row, new):
+    lines = text.splitlines()
+    k = lines.index(block)
+    lines[k + 1 + row] = new
+    return "\n".join(lines) + "\n"
+
+
+def test_non_monotone_axis_raises(maps):
+    """A non-monotone speed, beta or turbine pr axis raises ValueError naming the block."""
+    m = maps["fan"]
+    sp = m.speed.copy()
+    sp[3], sp[4] = sp[4], sp[3]
+    text = _replace_block_row(_text(maps, "fan"), "speed", 0, " ".join(repr(float(v)) for v in sp))
+    with pytest.raises(ValueError, match="block 'speed'.*increasing"):
+        parse_map(text, "x.map")
+    b = maps["fan"].beta.copy()
+    b[5] = b[7]
+    text = _replace_block_row(_text(maps, "fan"), "beta", 0, " ".join(repr(float(v)) for v in b))
+    with pytest.raises(ValueError, match="x.map: block 'beta'"):
+        parse_map(text, "x.map")
+    p = maps["hpt"].pr.copy()
+    p[-1] = p[-3]
+    text = _replace_block_row(_text(maps, "hpt"), "pr", 0, " ".join(repr(float(v)) for v in p))
+    with pytest.raises(ValueError, match="block 'pr'"):
+        parse_map(text, "x.map")
+
+
+@pytest.mark.parametrize("name", ("fan", "lpt"))
+def test_eta_out_of_range_raises(maps, name):
+    """An efficiency of 1.0 raises ValueError naming the eta block."""
+    row = maps[name].eta[2].copy()
+    row[4] = 1.0
+    text = _replace_block_row(_text(maps, name), "eta", 2, " ".join(repr(float(v)) for v in row))
+    with pytest.raises(ValueError, match="block 'eta'.*0 < eta < 1"):
+        parse_map(text, "x.map")
+
+
+def test_other_validation_errors(maps):
+    """PR/Wc monotonicity, table size, NaN, design, kind and foreign blocks are rejected."""
+    text = _text(maps, "fan")
+    # PR falling with beta on a speed line
+    row = maps["fan"].pr[5].copy()
+    row[10] = row[12]
+    with pytest.raises(ValueError, match="block 'pr'"):
+        parse_map(_replace_block_row(text, "pr", 5, " ".join(repr(float(v)) for v in row)))
+    # Wc rising with beta
+    row = maps["fan"].wc[5].copy()
+    row[10] = row[8]
+    with pytest.raises(ValueError, match="block 'wc'"):
+        parse_map(_replace_block_row(text, "wc", 5, " ".join(repr(float(v)) for v in row)))
+    # wrong table size
+    row = maps["fan"].wc[5][:-1]
+    with pytest.raises(ValueError, match="block 'wc'.*rows"):
+        parse_map(_replace_block_row(text, "wc", 5, " ".join(repr(float(v)) for v in row)))
+    with pytest.raises(ValueError, match="block 'eta'.*finite"):
+        parse_map(_replace_block_row(text, "eta", 0, " ".join(["nan"] * 21)))
+    with pytest.raises(ValueError, match="block 'design'"):
+        parse_map(text.replace("design 1.0 0.55", "design 1.3 0.55"))
+    with pytest.raises(ValueError, match="block 'kind'"):
+        parse_map(text.replace("kind compressor", "kind pump"))
+    with pytest.raises(ValueError, match="block 'beta'"):
+        parse_map(_text(maps, "hpt").replace("\npr\n", "\nbeta\n"))
+
+
+def test_generate_writes_valid_files(tmp_path):
+    """generate() writes five commented, valid map files."""
+    paths = generate(str(tmp_path))
+    assert sorted(os.path.basename(p) for p in paths) == sorted(
+        f"{n}.map" for n in COMPRESSORS + TURBINES)
+    for p in paths:
+        with open(p) as fh:
+            assert fh.read().startswith("#")
+        assert isinstance(read_map(p), (CompressorMap, TurbineMap))
+
+
+# ----------------------------------------------------------------- interpolation
+
+
+@pytest.mark.parametrize("name", COMPRESSORS)
+def test_compressor_reproduces_nodes(maps, name):
+    """Compressor interpolation returns the grid values at the nodes."""
+    m = maps[name]
+    for i, n in enumerate(m.speed):
+        for j, b in enumerate(m.beta):
+            wc, pr, eta, off = compressor_lookup(m, n, b)
+            assert off == 0.0
+            assert abs(wc - m.wc[i, j]) < 1e-12
+            assert abs(pr - m.pr[i, j]) < 1e-12
+            assert abs(eta - m.eta[i, j]) < 1e-12
+
+
+@pytest.mark.parametrize("name", TURBINES)
+def test_turbine_reproduces_nodes(maps, name):
+    """Turbine interpolation returns the grid values at the nodes."""
+    m = maps[name]
+    for i, n in enumerate(m.speed):
+        for j, p in enumerate(m.pr):
+            wc, eta, off = turbine_lookup(m, n, p)
+            assert off == 0.0
+            assert abs(wc - m.wc[i, j]) < 1e-12
+            assert abs(eta - m.eta[i, j]) < 1e-12
+
+
+def _jumps(f, xs, h):
+    """Slope jumps |f'(x+) - f'(x-)| at the interior nodes: (interpolant, bilinear).
+
+    The interpolant's one-sided slopes come from finite differences with step h;
+    the bilinear (piecewise-linear) scheme's from the secants through the nodes.
+    """
+    ys = np.array([f(x) for x in xs])
+    sec = np.diff(ys) / np.diff(xs)
+    lin = np.abs(np.diff(sec))
+    herm = np.array([abs((f(x + h) - f(x)) / h - (f(x) - f(x - h)) / h) for x in xs[1:-1]])
+    return herm, lin
+
+
+@pytest.mark.parametrize("name", COMPRESSORS)
+def test_compressor_c1(maps, name):
+    """Compressor slopes are continuous across grid lines where bilinear ones jump."""
+    m = maps[name]
+    tol = 1e-4
+    for field in (0, 1, 2):
+        for b0 in (0.12, 0.52, 0.93):
+            herm, lin = _jumps(lambda n, b0=b0, k=field: compressor_lookup(m, n, b0)[k], m.speed, 1e-6)
+            assert herm.max() < tol, (field, b0, herm)
+            assert lin.min() > tol, (field, b0, lin)  # bilinear would fail here
+        for n0 in (0.36, 0.87, 1.07):
+            herm, lin = _jumps(lambda b, n0=n0, k=field: compressor_lookup(m, n0, b)[k], m.beta, 1e-6)
+            assert herm.max() < tol, (field, n0, herm)
+            assert lin.min() > tol, (field, n0, lin)
+
+
+@pytest.mark.parametrize("name", TURBINES)
+def test_turbine_c1(maps, name):
+    """Turbine slopes are continuous across grid lines where bilinear ones jump."""
+    m = maps[name]
+    tol = 2e-5
+    for field in (0, 1):
+        for p0 in (1.3, 2.2, 3.4):
+            herm, lin = _jumps(lambda n, p0=p0, k=field: turbine_lookup(m, n, p0)[k], m.speed, 1e-7)
+            assert herm.max() < tol, (field, p0, herm)
+            assert lin.min() > tol, (field, p0, lin)
+        for n0 in (0.55, 0.93, 1.12):
+            herm, lin = _jumps(lambda p, n0=n0, k=field: turbine_lookup(m, n0, p)[k], m.pr, 1e-7)
+            assert herm.max() < tol, (field, n0, herm)
+            # the PR lines become straight where choked; bilinear fails on most of them
+            assert np.mean(lin > tol) > 0.75, (field, n0, lin)
+
+
+def test_smooth_between_nodes_not_linear(maps):
+    """Midpoint values differ from the linear average where the map is curved."""
+    m = maps["hpc"]
+    _, pr, _, _ = compressor_lookup(m, 1.0, 0.025)
+    assert abs(pr - 0.5 * (m.pr[9, 0] + m.pr[9, 1])) > 1e-5
+
+
+# ----------------------------------------------------------------- shapes
+
+
+@pytest.mark.parametrize("name", COMPRESSORS)
+def test_compressor_shape(maps, name):
+    """Speed lines, surge line, choke, efficiency peak and design point look right."""
+    m = maps[name]
+    assert m.speed[0] <= 0.3 + 1e-12 and m.speed[-1] >= 1.15 - 1e-12
+    assert 12 <= m.speed.size <= 18
+    assert np.all(np.diff(m.pr, axis=1) > 0.0)
+    assert np.all(np.diff(m.wc, axis=1) < 0.0)
+    # the same along finely interpolated speed lines
+    for n in np.linspace(m.speed[0], m.speed[-1], 37):
+        vals = np.array([compressor_lookup(m, n, b)[:2] for b in np.linspace(0, 1, 201)])
+        assert np.all(np.diff(vals[:, 1]) > 0.0), n
+        assert np.all(np.diff(vals[:, 0]) <= 0.0), n
+    assert np.all(np.diff(m.pr[:, -1]) > 0.0)  # surge PR rises with speed
+    assert np.all(np.diff(m.wc[:, -1]) > 0.0)  # surge flow rises with speed
+    assert np.all(np.diff(m.wc[:, 0]) > 0.0)  # choke flow rises with speed
+    assert np.all(m.pr[:, 0] >= 1.005) and np.all(m.wc > 0.0)
+    i, _ = np.unravel_index(np.argmax(m.eta), m.eta.shape)
+    assert 0.8 <= m.speed[i] <= 1.05
+    # design point: near peak efficiency, with some surge margin
+    wc, pr, eta, off = compressor_lookup(m, m.design[0], m.design[1])
+    assert off == 0.0 and m.design[0] == 1.0 and 0.5 <= m.design[1] <= 0.6
+    assert eta > m.eta.max() - 0.02
+    sm = compressor_surge_margin(m, m.design[0], wc, pr)
+    assert 0.15 <= sm <= 0.25
+
+
+@pytest.mark.parametrize("name", TURBINES)
+def test_turbine_shape(maps, name):
+    """Turbine flow rises with PR and is choked at the top; eta peaks at design."""
+    m = maps[name]
+    assert np.all(np.diff(m.wc, axis=1) >= 0.0)
+    k = int(np.searchsorted(m.speed, 1.0))
+    assert m.speed[k] == 1.0
+    top = m.pr >= m.pr[0] + 0.8 * (m.pr[-1] - m.pr[0])
+    w = m.wc[k, top]
+    assert (w.max() - w.min()) / w.max() < 0.01
+    # fine check of the interpolated flow
+    pf = np.linspace(m.pr[0], m.pr[-1], 400)
+    wf = np.array([turbine_lookup(m, 1.0, p)[0] for p in pf])
+    assert np.all(np.diff(wf) >= -1e-12)
+    # efficiency peaks at the design point
+    _, ed, off = turbine_lookup(m, m.design[0], m.design[1])
+    assert off == 0.0 and ed >= m.eta.max() - 1e-3
+
+
+# ----------------------------------------------------------------- clamping
+
+
+def test_compressor_clamping(maps):
+    """Out-of-range nc or beta is clamped to the edge and flagged."""
+    m = maps["fan"]
+    for n in (0.5, 0.93, 1.0):
+        on = compressor_lookup(m, n, 1.0)
+        hi = compressor_lookup(m, n, 1.3)
+        assert on[3] == 0.0 and hi[3] == 1.0
+        assert hi[:3] == on[:3]
+        lo = compressor_lookup(m, n, -0.2)
+        assert lo[3] == 1.0 and lo[:3] == compressor_lookup(m, n, 0.0)[:3]
+    low = compressor_lookup(m, 0.1, 0.4)
+    assert low[3] == 1.0 and low[:3] == compressor_lookup(m, m.speed[0], 0.4)[:3]
+    high = compressor_lookup(m, 1.4, 0.4)
+    assert high[3] == 1.0 and high[:3] == compressor_lookup(m, m.speed[-1], 0.4)[:3]
+    assert compressor_lookup(m, 0.77, 0.31)[3] == 0.0
+    assert compressor_lookup(m, np.nan, 0.31)[3] == 1.0
+
+
+def test_turbine_clamping(maps):
+    """Out-of-range nc or pr is clamped to the edge and flagged."""
+    m = maps["hpt"]
+    hi = turbine_lookup(m, 1.0, 50.0)
+    assert hi[2] == 1.0 and hi[:2] == turbine_lookup(m, 1.0, m.pr[-1])[:2]
+    lo = turbine_lookup(m, 1.0, 1.0)
+    assert lo[2] == 1.0 and lo[:2] == turbine_lookup(m, 1.0, m.pr[0])[:2]
+    low = turbine_lookup(m, 0.1, 2.0)
+    assert low[2] == 1.0 and low[:2] == turbine_lookup(m, m.speed[0], 2.0)[:2]
+    assert turbine_lookup(m, 0.83, 2.7)[2] == 0.0
+
+
+# ----------------------------------------------------------------- inversion, surge margin
+
+
+@pytest.mark.parametrize("name", COMPRESSORS)
+def test_beta_from_pr_inverts_lookup(maps, name):
+    """compressor_beta_from_pr inverts compressor_lookup and clamps beyond the line ends."""
+    m = maps[name]
+    for n in np.linspace(m.speed[0], m.speed[-1], 29):
+        for b in np.linspace(0.0, 1.0, 41):
+            pr = compressor_lookup(m, n, b)[1]
+            bb, off = compressor_beta_from_pr(m, n, pr)
+            assert abs(bb - b) < 1e-10, (n, b, bb)
+            assert off == 0.0
+    n = 0.9
+    pr_s = compressor_lookup(m, n, 1.0)[1]
+    pr_c = compressor_lookup(m, n, 0.0)[1]
+    assert compressor_beta_from_pr(m, n, pr_s * 1.1) == (1.0, 1.0)
+    assert compressor_beta_from_pr(m, n, pr_c * 0.9) == (0.0, 1.0)
+    b, off = compressor_beta_from_pr(m, 0.1, compressor_lookup(m, 0.1, 0.5)[1])
+    assert off == 1.0 and abs(b - 0.5) < 1e-10
+
+
+@pytest.mark.parametrize("name", COMPRESSORS)
+def test_surge_margin(maps, name):
+    """Surge margin is zero on the surge line, positive and growing below it."""
+    m = maps[name]
+    for n in np.linspace(0.25, 1.2, 20):
+        wc, pr, _, _ = compressor_lookup(m, n, 1.0)
+        assert abs(compressor_surge_margin(m, n, wc, pr)) < 1e-12
+        prev = 0.0
+        for b in (0.9, 0.7, 0.5, 0.3, 0.1, 0.0):
+            wc, pr, _, _ = compressor_lookup(m, n, b)
+            sm = compressor_surge_margin(m, n, wc, pr)
+            assert sm > prev, (n, b, sm)
+            prev = sm
+        wc, pr, _, _ = compressor_lookup(m, n, 1.0)
+        assert compressor_surge_margin(m, n, wc, pr * 1.05) < 0.0
+
+
+def test_plain_tuple_accepted(maps):
+    """A plain tuple of the fields works like the NamedTuple."""
+    m = maps["fan"]
+    assert compressor_lookup(tuple(m), 0.9, 0.4) == compressor_lookup(m, 0.9, 0.4)

@@ -1,0 +1,129 @@
+"""``vce_sim``: offline work without a ROS graph (steady, run, bench); ``--json`` for scripts."""
+import argparse
+import json
+import sys
+
+import numpy as np
+
+from .engine import nr
+from .engine.definition import load_engine
+from .engine.scenario import Scenario
+from .engine.simulation import (SOLVERS, TRACE, bench_nr, mixer_deviation_pct, run_scenario)
+from .engine.steady import STATUS_TEXT, Conditions, operating_point_record, solve_nr_steady
+
+SUPPORTED = ("nr",)
+
+
+def _require_supported(solver):
+    if solver not in SOLVERS:
+        raise ValueError(f"solver {solver!r} unknown; allowed: {', '.join(SOLVERS)}")
+    if solver not in SUPPORTED:
+        raise ValueError(f"solver {solver!r} is not available in this build; "
+                         f"available: {', '.join(SUPPORTED)}")
+
+
+def cmd_steady(args):
+    """Steady operating point at the given commands."""
+    _require_supported(args.solver)
+    engine = load_engine(args.engine)
+    cond = Conditions(engine, args.fuel_flow, args.nozzle_area, args.lpt_guide_area, args.mode,
+                      args.altitude, args.mach, args.isa_deviation)
+    status, err, _, st, ax = solve_nr_steady(engine, cond)
+    return operating_point_record(args.solver, status == nr.OK, err, st, ax,
+                                  "" if status == nr.OK else STATUS_TEXT[status])
+
+
+def cmd_run(args):
+    """Run a scenario file with a solver at a step."""
+    _require_supported(args.solver)
+    engine = load_engine(args.engine)
+    scen = Scenario.load(args.scenario)
+    rows, final, wall, failures, step_us = run_scenario(engine, scen, args.solver, args.step)
+    out = {"solver": args.solver, "scenario": scen.name, "step_s": float(rows[1, 0] - rows[0, 0])
+           if len(rows) > 1 else scen.duration, "steps": int(len(rows)), "wall_s": wall,
+           "step_us_median": step_us, "failed_steps": failures,
+           "final": final, "mixer_ps_deviation_max_pct": mixer_deviation_pct(rows)}
+    if args.csv:
+        np.savetxt(args.csv, rows, delimiter=",", header=",".join(TRACE), comments="")
+        out["csv"] = args.csv
+    return out
+
+
+def cmd_bench(args):
+    """Median time of one model step on the E2 transient, per solver."""
+    engine = load_engine(args.engine)
+    scen = Scenario.load(args.scenario)
+    return {"scenario": scen.name, "nr": {"step_us": bench_nr(engine, scen, 0.025,
+                                                                args.repeats), "step_s": 0.025}}
+
+
+def _table(rec):
+    keys = ("nl_rpm", "nh_rpm", "thrust_n", "sfc_kg_per_n_h", "w2_kg_s", "fuel_flow_kg_s")
+    return "\n".join(f"{k:>18}: {rec[k]:.6g}" for k in keys)
+
+
+def _print_human(name, out):
+    if name == "steady":
+        print(("converged" if out["converged"] else "NOT CONVERGED: " + out["reason"])
+              + f" (residual {out['residual']:.2e})")
+        print(_table(out))
+        print(f"{'Tt4_k':>18}: {out['stations']['4']['tt_k']:.6g}")
+    elif name == "run":
+        print(f"{out['scenario']}: {out['steps']} steps of {out['step_s']} s with "
+              f"{out['solver']}, {out['wall_s']:.3f} s wall, {out['failed_steps']} failed")
+        print(_table(out["final"]))
+    else:
+        print(json.dumps(out, indent=2))
+
+
+def build_parser():
+    """Argument parser of vce_sim."""
+    p = argparse.ArgumentParser(prog="vce_sim", description=__doc__)
+    p.add_argument("--engine", default=None, help="engine YAML (default: config/engine)")
+    sub = p.add_subparsers(dest="command", required=True)
+    s = sub.add_parser("steady", help="steady operating point")
+    s.add_argument("--solver", default="nr")
+    s.add_argument("--fuel-flow", type=float, required=True, help="kg/s")
+    s.add_argument("--mode", default="double_bypass")
+    s.add_argument("--nozzle-area", type=float, default=None, help="A8, m^2")
+    s.add_argument("--lpt-guide-area", type=float, default=None, help="ALT, m^2")
+    s.add_argument("--altitude", type=float, default=0.0, help="m")
+    s.add_argument("--mach", type=float, default=0.0)
+    s.add_argument("--isa-deviation", type=float, default=0.0, help="K")
+    r = sub.add_parser("run", help="run a scenario file")
+    r.add_argument("scenario")
+    r.add_argument("--solver", default="nr")
+    r.add_argument("--step", type=float, default=None, help="s")
+    r.add_argument("--csv", default=None, help="write the time histories to this CSV file")
+    b = sub.add_parser("bench", help="time per model step")
+    b.add_argument("--scenario", default=None)
+    b.add_argument("--repeats", type=int, default=5)
+    for q in (s, r, b):
+        q.add_argument("--json", action="store_true", help="print one JSON object")
+    return p
+
+
+def main(argv=None):
+    """Entry point of the vce_sim console script."""
+    args = build_parser().parse_args(argv)
+    if args.command == "bench" and args.scenario is None:
+        from .engine.definition import CONFIG_DIR
+        args.scenario = f"{CONFIG_DIR}/scenarios/e2_fuel_cut.yaml"
+    handlers = {"steady": cmd_steady, "run": cmd_run, "bench": cmd_bench}
+    try:
+        out = handlers[args.command](args)
+    except ValueError as exc:
+        if getattr(args, "json", False):
+            print(json.dumps({"error": str(exc)}))
+        else:
+            print(f"vce_sim: error: {exc}", file=sys.stderr)
+        return 2
+    if args.json:
+        print(json.dumps(out))
+    else:
+        _print_human(args.command, out)
+    return 0 if out.get("converged", True) else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
