@@ -10,17 +10,17 @@ design:
   fan_inlet_flow_kg_s: 88.0        # W2
   second_bypass_fraction: 0.10     # W13 / W2 (MSV open)
   first_bypass_fraction: 0.26      # W27 / W24 (share of CDFS flow)
-  pressure_ratio: {fan: 3.7, cdfs: 1.35, hpc: 6.0}
+  pressure_ratio: {fan: 3.7, cdfs: 1.25, hpc: 6.3}
   efficiency: {fan: 0.86, cdfs: 0.87, hpc: 0.855, hpt: 0.89, lpt: 0.905}
   speed_rpm: {low: 8000.0, high: 13500.0}
   # mixer-inlet Mach numbers of the outer streams at design; the inner-stream areas follow
   # from static pressure balance
-  mixer_outer_mach: {front_13: 0.25, rear_163: 0.35}
+  mixer_outer_mach: {front_13: 0.40, rear_163: 0.35}
 losses:                             # total pressure recoveries
   inlet: 0.99                       # 0 -> 2
   fan_cdfs_duct: 0.99               # 21 -> 22
-  second_bypass: 0.98               # 21 -> 13 (MSV open)
-  first_bypass: 0.97                # sigma1, 24/27 -> 224
+  second_bypass: 0.99               # 21 -> 13 (MSV open)
+  first_bypass: 0.90                # sigma1 (FVABI inner throttling incl.), 24/27 -> 224
   cdfs_hpc_duct: 0.99               # 24 -> 25
   combustor: 0.95                   # sigma2, 3 -> 4
   hpt_lpt_duct: 0.98                # sigma3, 42 -> 44
@@ -46,5 +46,7 @@ maps:
   hpc: ../maps/hpc.map
   hpt: ../maps/hpt.map
   lpt: ../maps/lpt.map
-# reference virtual volumes (m^3) of the 1 ms benchmark model: I,s I,d II III IV V
+# reference virtual volumes (m^3) of the 1 ms benchmark model (see volumetric.py):
+# I,s fan-CDFS duct, I,d first bypass, II rear combustor, III HPT-LPT duct,
+# IV mixer inner inlet, V rear afterburner
 volumes_m3: {I_s: 0.5, I_d: 0.5, II: 0.3, III: 0.5, IV: 0.5, V: 1.0}

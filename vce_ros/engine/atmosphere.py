@@ -28,7 +28,7 @@ def isa(altitude_m, isa_deviation_k=0.0):
     return p, t_std + isa_deviation_k
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def free_stream_total(p0, t0, mach):
     """Free-stream total pressure (Pa), total temperature (K) and velocity (m/s) of dry air."""
     r = gas.gas_constant(0.0)

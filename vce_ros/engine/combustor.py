@@ -4,13 +4,13 @@ from numba import njit
 from . import gas
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def heat_release(wf, eta_c, t_fuel):
     """Heat added per second by fuel flow wf (kg/s): wf (eta_C Hf + h_f), W."""
     return wf * (eta_c * gas.HF_LHV + gas.h_fuel(t_fuel))
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def burner_exit(w_air, tt_in, wf, eta_c, t_fuel):
     """Exit total temperature (K) and fuel-air ratio of air flow w_air burning fuel wf."""
     far = wf / w_air

@@ -43,7 +43,7 @@ def new_tables():
     return np.zeros((len(STATIONS), N_COLS)), np.zeros(N_AUX)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def set_station(st, i, pt, tt, w, far):
     """Write one station's total pressure, total temperature, flow and fuel-air ratio."""
     st[i, PT] = pt
@@ -52,7 +52,7 @@ def set_station(st, i, pt, tt, w, far):
     st[i, FAR] = far
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def compression(prm, maps, sc, amb, nl, nh, pr_fan, pr_cdfs, pr_hpc, tt22, st, ax):
     """Inlet, fan, fan-CDFS duct, CDFS, first-bypass split and HPC at the given ratios.
 
@@ -86,14 +86,14 @@ def compression(prm, maps, sc, amb, nl, nh, pr_fan, pr_cdfs, pr_hpc, tt22, st, a
     ax[A_NL], ax[A_NH] = nl, nh
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def combustion(prm, wf, st):
     """Main combustor (NR and steady form): station 4 from station 3 and fuel flow."""
     tt4, far4 = burner_exit(st[S3, W], st[S3, TT], wf, prm.eta_c, prm.t_fuel)
     set_station(st, S4, st[S3, PT] * prm.sigma_2, tt4, st[S3, W] + wf, far4)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def hp_turbine(prm, maps, sc, nh, pt4, tt4, far4, pr_hpt, st, ax):
     """HPT at expansion ratio pr_hpt from the given inlet state; fills 42 and W at 4."""
     w, tt42, p, off = turbine(maps[3], sc[3], pt4, tt4, far4, nh, pr_hpt, 1.0)
@@ -102,7 +102,7 @@ def hp_turbine(prm, maps, sc, nh, pt4, tt4, far4, pr_hpt, st, ax):
     return w
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def lp_turbine(prm, maps, sc, nl, pt44, tt44, far, pr_lpt, alt, st, ax):
     """LPT at expansion ratio pr_lpt, flow capacity scaled by ALT; fills 5."""
     w, tt5, p, off = turbine(maps[4], sc[4], pt44, tt44, far, nl, pr_lpt, alt / prm.alt_design)
@@ -111,7 +111,7 @@ def lp_turbine(prm, maps, sc, nl, pt44, tt44, far, pr_lpt, alt, st, ax):
     return w
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def nozzle_and_performance(prm, amb, u, pt7, tt7, far7, st, ax):
     """Nozzle flow and thrust at the given station-7 state; net thrust and SFC."""
     w, fg, p8, choked = convergent_nozzle(pt7, tt7, far7, u[U_A8], amb[AMB_P0], prm.cd8,
@@ -126,7 +126,7 @@ def nozzle_and_performance(prm, amb, u, pt7, tt7, far7, st, ax):
     return w
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def mixer_statics(prm, msv, st):
     """Static pressures of the four mixer inlets 13, 224, 6, 163 (Pa) from their states."""
     st[S13, PS] = stream_static(st[S13, W], st[S13, PT], st[S13, TT], 0.0, msv * prm.a13)
@@ -137,7 +137,7 @@ def mixer_statics(prm, msv, st):
         st[S13, PS] = st[S224, PS]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def shaft_powers(prm, ax):
     """Net shaft powers (W): eta_m P_turbine - sum P_compressors, low and high shaft."""
     net_low = prm.eta_m_low * ax[A_PLPT] - ax[A_PFAN]

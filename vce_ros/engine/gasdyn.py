@@ -17,33 +17,33 @@ import math
 from numba import njit
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def pi_lam(lam, k):
     """Static-to-total pressure ratio pi(lambda)."""
     return (1.0 - (k - 1.0) / (k + 1.0) * lam * lam) ** (k / (k - 1.0))
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def q_lam(lam, k):
     """Relative mass flow density q(lambda), 1 at lambda = 1."""
     base = 1.0 - (k - 1.0) / (k + 1.0) * lam * lam
     return ((k + 1.0) / 2.0) ** (1.0 / (k - 1.0)) * lam * base ** (1.0 / (k - 1.0))
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def f_lam(lam, k):
     """Impulse function f(lambda) = (1 + lambda^2) eps(lambda)."""
     base = 1.0 - (k - 1.0) / (k + 1.0) * lam * lam
     return (1.0 + lam * lam) * base ** (1.0 / (k - 1.0))
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def flow_constant(k, r):
     """K(k, R) in w = K pt a q(lambda) / sqrt(tt), sqrt(kg K / J)."""
     return math.sqrt(k / r * (2.0 / (k + 1.0)) ** ((k + 1.0) / (k - 1.0)))
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def lam_from_pi(pi_val, k):
     """Subsonic lambda for a static-to-total pressure ratio; 1 when choked."""
     if pi_val <= pi_lam(1.0, k):
@@ -53,7 +53,7 @@ def lam_from_pi(pi_val, k):
     return math.sqrt((k + 1.0) / (k - 1.0) * (1.0 - pi_val ** ((k - 1.0) / k)))
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def lam_from_q(qv, k):
     """Subsonic lambda with q(lambda) = qv (Newton); 1 when qv >= 1 (choked)."""
     if qv >= 1.0:
@@ -77,7 +77,7 @@ def lam_from_q(qv, k):
     return lam
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def static_pressure(w, pt, tt, a, k, r):
     """Static pressure (Pa) of a stream of flow w (kg/s) in area a; choked gives ps at M=1."""
     if w <= 0.0 or a <= 0.0:
@@ -86,7 +86,7 @@ def static_pressure(w, pt, tt, a, k, r):
     return pt * pi_lam(lam_from_q(qv, k), k)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def orifice_flow(pt, tt, a, ps, k, r):
     """Flow (kg/s) from total pressure pt into static pressure ps through area a.
 
@@ -101,7 +101,7 @@ def orifice_flow(pt, tt, a, ps, k, r):
     return -flow_constant(k, r) * ps * a * q_lam(lam, k) / math.sqrt(tt)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def velocity_at_static(w, tt, a, ps, k, r):
     """Velocity (m/s) of flow w at total temperature tt in area a at static pressure ps.
 
@@ -118,7 +118,7 @@ def velocity_at_static(w, tt, a, ps, k, r):
     return v, dv
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def total_from_static(ps, v, tt, k, r):
     """Total pressure (Pa) of a stream at static pressure ps moving at v (m/s)."""
     cp = k * r / (k - 1.0)
@@ -126,7 +126,7 @@ def total_from_static(ps, v, tt, k, r):
     return ps * (tt / ts) ** (k / (k - 1.0))
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def impulse(w, pt, tt, a, k, r):
     """Stream impulse pt a f(lambda) = ps a + w v (N) of flow w in area a."""
     if a <= 0.0:
@@ -135,7 +135,7 @@ def impulse(w, pt, tt, a, k, r):
     return pt * a * f_lam(lam_from_q(qv, k), k)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def total_pressure_from_impulse(imp, w, tt, a, k, r):
     """Total pressure (Pa) of flow w in area a carrying impulse imp (N); subsonic root."""
     c = ((k + 1.0) / 2.0) ** (1.0 / (k - 1.0))

@@ -3,7 +3,7 @@ import numpy as np
 from numba import njit
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def lu_solve(a, b, n):
     """Solve a[:n,:n] x = b[:n] by Gaussian elimination with partial pivoting.
 

@@ -7,15 +7,16 @@ at the inner stream's static pressure). With a common inlet static pressure ``ps
 inlet side is ``ps a_out + w_a v_a + w_b v_b``. Stream ``a`` is the outer (bypass) stream,
 stream ``b`` the inner one.
 """
+import math
+
 from numba import njit
 
 from . import gas
-from .gasdyn import (flow_constant, f_lam, impulse, lam_from_q, static_pressure,
+from .gasdyn import (f_lam, flow_constant, impulse, lam_from_q, static_pressure,
                      total_from_static, total_pressure_from_impulse, velocity_at_static)
-import math
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def mixed_stagnation(w_a, tt_a, far_a, w_b, tt_b, far_b):
     """Total temperature (K) and fuel-air ratio of the fully mixed stream."""
     far = gas.far_of_mixture(w_a, far_a, w_b, far_b)
@@ -23,13 +24,13 @@ def mixed_stagnation(w_a, tt_a, far_a, w_b, tt_b, far_b):
     return gas.t_from_h(h_mix, far, 0.5 * (tt_a + tt_b)), far
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def stream_static(w, pt, tt, far, a):
     """Static pressure (Pa) of a stream at a mixer inlet."""
     return static_pressure(w, pt, tt, a, gas.gamma(tt, far), gas.gas_constant(far))
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def mix_forward(w_a, pt_a, tt_a, far_a, a_a, w_b, pt_b, tt_b, far_b, a_b, a_out):
     """Exit total pressure (Pa), total temperature (K) and far from the inlet states."""
     tt_out, far_out = mixed_stagnation(w_a, tt_a, far_a, w_b, tt_b, far_b)
@@ -46,7 +47,7 @@ def mix_forward(w_a, pt_a, tt_a, far_a, a_a, w_b, pt_b, tt_b, far_b, a_b, a_out)
     return pt_out, tt_out, far_out
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def exit_impulse(w, pt, tt, far, a):
     """Impulse (N) of the mixed exit stream at total pressure pt."""
     k, r = gas.gamma(tt, far), gas.gas_constant(far)
@@ -54,7 +55,7 @@ def exit_impulse(w, pt, tt, far, a):
     return pt * a * f_lam(lam_from_q(qv, k), k)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def mix_back_solve(w_a, tt_a, far_a, a_a, w_b, tt_b, far_b, a_b, pt_out, a_out, ps_guess):
     """Inlet total pressures from the exit total pressure (pressure ratio collaborative update).
 

@@ -7,7 +7,7 @@ from . import gas
 from .gasdyn import flow_constant, lam_from_pi, pi_lam, q_lam
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def convergent_nozzle(pt, tt, far, a8, p0, cd, cv):
     """Flow (kg/s), gross thrust (N), throat static pressure (Pa), choked flag (1.0/0.0).
 

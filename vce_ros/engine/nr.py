@@ -35,7 +35,7 @@ RES_TOL = 1e-10
 OK, NOT_CONVERGED, SINGULAR, NON_FINITE = 0, 1, 2, 3
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def residuals(prm, maps, sc, amb, u, msv, nrm, x, st, ax, res):
     """One flow-path pass from inlet to nozzle at unknowns x; fills the seven residuals."""
     nl, nh = x[5], x[6]
@@ -84,7 +84,7 @@ def residuals(prm, maps, sc, amb, u, msv, nrm, x, st, ax, res):
     ax[A_DNH] = speed_rate(net_high, prm.j_high, nh)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _norm(r, n):
     m = 0.0
     for i in range(n):
@@ -96,7 +96,7 @@ def _norm(r, n):
     return m
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _jacobian(prm, maps, sc, amb, u, msv, nrm, x, n, r0, st, ax, jac):
     xp = x.copy()
     rp = np.empty(7)
@@ -109,7 +109,7 @@ def _jacobian(prm, maps, sc, amb, u, msv, nrm, x, n, r0, st, ax, jac):
         xp[j] = x[j]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _limit_step(x, dx, n):
     """Largest fraction of dx that keeps PRs above 1 and moves no unknown by over 15 %."""
     lam = 1.0
@@ -124,7 +124,7 @@ def _limit_step(x, dx, n):
     return lam
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def solve(prm, maps, sc, amb, u, msv, nrm, x, n, jac, max_iter, st, ax):
     """Newton-Raphson on the first n unknowns of x (in place); jac is reused and updated.
 
@@ -194,7 +194,7 @@ def solve(prm, maps, sc, amb, u, msv, nrm, x, n, jac, max_iter, st, ax):
     return NOT_CONVERGED, err, it
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def transient_step(prm, maps, sc, amb, u, msv, nrm, x, jac, dt, st, ax):
     """Solve the five matching unknowns at the current speeds, then advance speeds by dt.
 
@@ -209,3 +209,13 @@ def transient_step(prm, maps, sc, amb, u, msv, nrm, x, jac, dt, st, ax):
     x[5] += dt * ax[A_DNL]
     x[6] += dt * ax[A_DNH]
     return status, err, it
+
+
+@njit(cache=True, error_model="numpy")
+def run_steps(prm, maps, sc, amb, u, msv, nrm, x, jac, dt, st, ax, n):
+    """N transient steps at constant inputs; returns (worst status, last residual)."""
+    worst, err = OK, 0.0
+    for _ in range(n):
+        status, err, _ = transient_step(prm, maps, sc, amb, u, msv, nrm, x, jac, dt, st, ax)
+        worst = max(worst, status)
+    return worst, err

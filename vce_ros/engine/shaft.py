@@ -6,7 +6,7 @@ from numba import njit
 RPM_FACTOR = (30.0 / math.pi) ** 2
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def speed_rate(net_power, inertia, n_rpm):
     """Shaft acceleration dn/dt (rpm/s) from net power eta_m P_t - sum P_c (W), J in kg m^2."""
     return RPM_FACTOR * net_power / (inertia * n_rpm)

@@ -8,10 +8,11 @@ import time
 import numpy as np
 from numba import njit
 
-from . import nr
+from . import nr, volumetric
 from .flowpath import A_FN, A_NH, A_NL, A_SFC, PS, PT, S13, S163, S2, S224, S3, S6, S4
 from .flowpath import TT, U_WF, W
-from .steady import Conditions, normalisation, operating_point_record, solve_nr_steady
+from .steady import (STATUS_TEXT, Conditions, normalisation, operating_point_record,
+                     solve_nr_steady)
 
 SOLVERS = ("improved", "conventional", "nr")
 DEFAULT_STEP = {"improved": 0.001, "conventional": 0.001, "nr": 0.025}
@@ -20,9 +21,14 @@ TRACE = ("t_s", "fuel_flow_kg_s", "nl_rpm", "nh_rpm", "w2_kg_s", "pt3_pa", "tt4_
 
 
 class Simulation:
-    """One engine, one solver, fixed step; inputs held between calls of ``advance``."""
+    """One engine, one solver, fixed step; commands held between calls of ``advance``.
 
-    def __init__(self, engine, solver="nr", step=None, cond=None):
+    Every solver starts from the NR steady state at the initial commands (a trimmed
+    engine). ``volumes`` (m^3, order I_s, I_d, II, III, IV, V) apply to the volumetric
+    solvers; None takes the engine's reference volumes.
+    """
+
+    def __init__(self, engine, solver="improved", step=None, cond=None, volumes=None):
         if solver not in SOLVERS:
             raise ValueError(f"solver {solver!r} unknown; allowed: {', '.join(SOLVERS)}")
         self.engine, self.solver = engine, solver
@@ -37,26 +43,52 @@ class Simulation:
         self.x, self.st, self.ax = x, st, ax
         self.nrm = normalisation(engine)
         self.jac = np.zeros((7, 7))
+        self.volumes = np.array(engine.volumes if volumes is None else volumes, dtype=float)
+        if self.volumes.shape != (volumetric.N_VOL,) or not np.all(self.volumes > 0):
+            raise ValueError(f"volumes {volumes!r}: {volumetric.N_VOL} positive sizes in m^3 "
+                             f"({', '.join(volumetric.VOLUME_LABELS)}) are required")
+        self.xv = volumetric.initial_state(st, x, self.cond.u[3]) if solver != "nr" else None
         self.time_s = 0.0
         self.steps = 0
         self.status, self.residual = nr.OK, err
 
+    def set_command(self, name, value):
+        """Set a command (fuel_flow, nozzle_area, lpt_guide_area, mode); ValueError if bad."""
+        self.cond.set(name, value)
+
     def advance(self, n=1):
-        """Integrate n steps at the current inputs; returns the last status code."""
+        """Integrate n steps at the current commands; returns the worst status code."""
         e, c = self.engine, self.cond
-        for _ in range(n):
-            self.status, self.residual, _ = nr.transient_step(
+        if self.solver == "nr":
+            self.status, self.residual = nr.run_steps(
                 e.prm, e.maps, e.scales, c.amb, c.u, c.u[3], self.nrm, self.x, self.jac,
-                self.step_s, self.st, self.ax)
-            self.time_s += self.step_s
-            self.steps += 1
+                self.step_s, self.st, self.ax, n)
+        else:
+            self.status, self.failed_volume = volumetric.run_steps(
+                e.prm, e.maps, e.scales, c.amb, c.u, self.volumes, self.step_s,
+                self.solver == "improved", self.xv, self.st, self.ax, n)
+            self.residual = 0.0
+        self.time_s += n * self.step_s
+        self.steps += n
         return self.status
+
+    @property
+    def ok(self):
+        """True when the last step converged (NR) or stayed stable and physical."""
+        return self.status == nr.OK
+
+    def reason(self):
+        """Text for a failed step, empty when fine."""
+        if self.ok:
+            return ""
+        if self.solver == "nr":
+            return STATUS_TEXT.get(self.status, "failed")
+        return volumetric.describe(self.status, self.failed_volume, self.step_s, self.volumes)
 
     def record(self):
         """JSON-ready operating point at the start of the last step."""
-        ok = self.status == nr.OK
-        return operating_point_record(self.solver, ok, self.residual, self.st, self.ax,
-                                      "" if ok else "Newton iteration did not converge")
+        return operating_point_record(self.solver, self.ok, self.residual, self.st, self.ax,
+                                      self.reason())
 
     def trace_row(self):
         """One row of the TRACE signals (SI)."""
@@ -66,7 +98,7 @@ class Simulation:
                 st[S163, PS], st[S6, PS], self.residual)
 
 
-def run_scenario(engine, scenario, solver="nr", step=None):
+def run_scenario(engine, scenario, solver="nr", step=None, volumes=None):
     """Run a scenario.
 
     Returns (trace array with TRACE columns, final record, wall s, failed steps, median
@@ -75,7 +107,7 @@ def run_scenario(engine, scenario, solver="nr", step=None):
     cond = Conditions(engine, scenario.value("fuel_flow", 0.0), scenario.value("nozzle_area", 0.0),
               scenario.value("lpt_guide_area", 0.0), scenario.mode_at(0.0),
               scenario.altitude_m, scenario.mach, scenario.isa_deviation_k)
-    sim = Simulation(engine, solver, step, cond)
+    sim = Simulation(engine, solver, step, cond, volumes)
     n = int(round(scenario.duration / sim.step_s))
     rows = np.empty((n, len(TRACE)))
     failures = 0
@@ -90,7 +122,7 @@ def run_scenario(engine, scenario, solver="nr", step=None):
             sim.cond.u[1] = a8
         if alt is not None:
             sim.cond.u[2] = alt
-        sim.cond.u[3] = 1.0 if scenario.mode_at(t) == "double_bypass" else 0.0
+        sim.cond.set("mode", scenario.mode_at(t))
         if sim.advance(1) != nr.OK:
             failures += 1
         step_times[i] = time.perf_counter() - ts
@@ -109,7 +141,7 @@ def mixer_deviation_pct(rows):
             "rear": float(100 * np.max(np.abs(rear / rear[0] - 1)))}
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _nr_bench_loop(prm, maps, sc, amb, u, nrm, x, jac, dt, st, ax, wf_t, wf_v, n):
     """NR transient over n steps with a fuel table; returns the worst status."""
     worst = 0

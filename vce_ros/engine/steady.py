@@ -5,10 +5,11 @@ import numpy as np
 
 from . import nr
 from .atmosphere import flight_condition
-from .flowpath import AUX, PS, PT, STATIONS, TT, W, new_tables
+from .flowpath import AUX, PS, PT, STATIONS, TT, U_A8, U_ALT, U_MSV, U_WF, W, new_tables
 
 MODES = {"double_bypass": 1.0, "single_bypass": 0.0}
 MIXER_INLETS = ("13", "224", "6", "163")
+COMMAND_INDEX = {"fuel_flow": U_WF, "nozzle_area": U_A8, "lpt_guide_area": U_ALT}
 STATUS_TEXT = {nr.OK: "converged", nr.NOT_CONVERGED: "Newton iteration did not converge",
                nr.SINGULAR: "singular Jacobian", nr.NON_FINITE: "non-finite residual"}
 
@@ -31,23 +32,45 @@ def check_mode(mode):
     return MODES[mode]
 
 
+def command_limits(engine):
+    """Default allowed ranges of the commands: name -> (low, high, unit)."""
+    prm = engine.prm
+    return {"fuel_flow": (0.05, 4.0, "kg/s"),
+            "nozzle_area": (0.3 * prm.a8_design, 2.0 * prm.a8_design, "m^2"),
+            "lpt_guide_area": (0.7 * prm.alt_design, 1.3 * prm.alt_design, "m^2")}
+
+
+COMMAND_LABELS = {"fuel_flow": "fuel flow", "nozzle_area": "nozzle area A8",
+                  "lpt_guide_area": "LPT guide area ALT"}
+
+
 class Conditions:
     """Ambient state and commanded inputs of one operating point (validated, SI)."""
 
     def __init__(self, engine, fuel_flow, nozzle_area=None, lpt_guide_area=None,
                  mode="double_bypass", altitude_m=0.0, mach=0.0, isa_deviation_k=0.0):
         prm = engine.prm
+        self.limits = command_limits(engine)
         self.amb = np.array(flight_condition(altitude_m, mach, isa_deviation_k))
-        a8 = prm.a8_design if nozzle_area is None else nozzle_area
-        alt = prm.alt_design if lpt_guide_area is None else lpt_guide_area
-        self.u = np.array([
-            check_number("fuel flow", fuel_flow, 0.05, 4.0, "kg/s"),
-            check_number("nozzle area A8", a8, 0.3 * prm.a8_design, 2.0 * prm.a8_design,
-                         "m^2"),
-            check_number("LPT guide area ALT", alt, 0.7 * prm.alt_design,
-                         1.3 * prm.alt_design, "m^2"),
-            check_mode(mode)])
+        self.u = np.array([0.0, prm.a8_design, prm.alt_design, check_mode(mode)])
         self.mode = mode
+        self.set("fuel_flow", fuel_flow)
+        if nozzle_area is not None:
+            self.set("nozzle_area", nozzle_area)
+        if lpt_guide_area is not None:
+            self.set("lpt_guide_area", lpt_guide_area)
+
+    def set(self, name, value):
+        """Set one command after checking it against its allowed range (ValueError if not)."""
+        if name == "mode":
+            self.u[U_MSV] = check_mode(value)
+            self.mode = value
+            return
+        if name not in self.limits:
+            raise ValueError(f"command {name!r} unknown; allowed: "
+                             f"{', '.join(list(self.limits) + ['mode'])}")
+        low, high, unit = self.limits[name]
+        self.u[COMMAND_INDEX[name]] = check_number(COMMAND_LABELS[name], value, low, high, unit)
 
 
 def normalisation(engine):

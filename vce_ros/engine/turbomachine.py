@@ -17,13 +17,13 @@ T_STD = 288.15  # K
 P_STD = 101325.0  # Pa
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def map_speed(sc, n_rpm, tt_in):
     """Relative corrected speed in map coordinates."""
     return sc[4] * n_rpm / math.sqrt(tt_in / T_STD) / sc[3]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def compressor(cmap, sc, pt_in, tt_in, far, n_rpm, pr):
     """Compressor at total pressure ratio ``pr`` and shaft speed ``n_rpm``.
 
@@ -43,7 +43,7 @@ def compressor(cmap, sc, pt_in, tt_in, far, n_rpm, pr):
     return w, tt_out, w * (h_out - h_in), sm, max(off1, off2), beta
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def turbine(tmap, sc, pt_in, tt_in, far, n_rpm, pr, area_factor):
     """Turbine at expansion ratio ``pr`` = pt_in/pt_out > 1; flow capacity x ``area_factor``.
 

@@ -14,7 +14,7 @@ from numba import njit
 from . import gas
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def volume_rates(p, t, far, vol, m_in, h_in, m_f, q_add, m_out):
     """Return (dP/dt Pa/s, dT/dt K/s) of a volume of size vol (m^3) at (p Pa, t K)."""
     r = gas.gas_constant(far)
