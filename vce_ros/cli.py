@@ -8,39 +8,50 @@ import numpy as np
 from .engine import nr
 from .engine.definition import load_engine
 from .engine.scenario import Scenario
-from .engine.simulation import (SOLVERS, TRACE, bench_nr, mixer_deviation_pct, run_scenario)
+from .engine.simulation import (DEFAULT_STEP, SOLVERS, TRACE, Simulation, bench,
+                                mixer_deviation_pct, run_scenario, settle_at)
 from .engine.steady import STATUS_TEXT, Conditions, operating_point_record, solve_nr_steady
 
-SUPPORTED = ("nr",)
-
-
-def _require_supported(solver):
+def _check_solver(solver):
     if solver not in SOLVERS:
         raise ValueError(f"solver {solver!r} unknown; allowed: {', '.join(SOLVERS)}")
-    if solver not in SUPPORTED:
-        raise ValueError(f"solver {solver!r} is not available in this build; "
-                         f"available: {', '.join(SUPPORTED)}")
+
+
+def steady_record(engine, solver, cond, step=None):
+    """Steady operating point: NR solve, or a volumetric run from the design point settled."""
+    _check_solver(solver)
+    if solver == "nr":
+        status, err, _, st, ax = solve_nr_steady(engine, cond)
+        return operating_point_record(solver, status == nr.OK, err, st, ax,
+                                      "" if status == nr.OK else STATUS_TEXT[status])
+    sim = Simulation(engine, solver, step, Conditions(engine, engine.design_fuel_flow,
+                                                      mode=cond.mode))
+    settled, change = settle_at(sim, cond.amb, cond.u)
+    rec = sim.record()
+    rec["converged"], rec["residual"] = settled and sim.ok, change
+    rec["settle_time_s"] = sim.time_s
+    if not settled and sim.ok:
+        rec["reason"] = f"did not settle within {sim.time_s:.0f} s (last change {change:.2e})"
+    return rec
 
 
 def cmd_steady(args):
     """Steady operating point at the given commands."""
-    _require_supported(args.solver)
     engine = load_engine(args.engine)
     cond = Conditions(engine, args.fuel_flow, args.nozzle_area, args.lpt_guide_area, args.mode,
                       args.altitude, args.mach, args.isa_deviation)
-    status, err, _, st, ax = solve_nr_steady(engine, cond)
-    return operating_point_record(args.solver, status == nr.OK, err, st, ax,
-                                  "" if status == nr.OK else STATUS_TEXT[status])
+    return steady_record(engine, args.solver, cond, args.step)
 
 
 def cmd_run(args):
     """Run a scenario file with a solver at a step."""
-    _require_supported(args.solver)
+    _check_solver(args.solver)
     engine = load_engine(args.engine)
     scen = Scenario.load(args.scenario)
     rows, final, wall, failures, step_us = run_scenario(engine, scen, args.solver, args.step)
-    out = {"solver": args.solver, "scenario": scen.name, "step_s": float(rows[1, 0] - rows[0, 0])
-           if len(rows) > 1 else scen.duration, "steps": int(len(rows)), "wall_s": wall,
+    step = DEFAULT_STEP[args.solver] if args.step is None else args.step
+    out = {"solver": args.solver, "scenario": scen.name, "step_s": step,
+           "steps": int(len(rows)), "wall_s": wall,
            "step_us_median": step_us, "failed_steps": failures,
            "final": final, "mixer_ps_deviation_max_pct": mixer_deviation_pct(rows)}
     if args.csv:
@@ -53,8 +64,12 @@ def cmd_bench(args):
     """Median time of one model step on the E2 transient, per solver."""
     engine = load_engine(args.engine)
     scen = Scenario.load(args.scenario)
-    return {"scenario": scen.name, "nr": {"step_us": bench_nr(engine, scen, 0.025,
-                                                                args.repeats), "step_s": 0.025}}
+    out = {"scenario": scen.name}
+    for solver in ("nr", "conventional", "improved"):
+        step = DEFAULT_STEP[solver]
+        out[solver] = {"step_us": bench(engine, scen, solver, step, args.repeats),
+                       "step_s": step}
+    return out
 
 
 def _table(rec):
@@ -82,7 +97,8 @@ def build_parser():
     p.add_argument("--engine", default=None, help="engine YAML (default: config/engine)")
     sub = p.add_subparsers(dest="command", required=True)
     s = sub.add_parser("steady", help="steady operating point")
-    s.add_argument("--solver", default="nr")
+    s.add_argument("--solver", default="improved", help="improved, conventional or nr")
+    s.add_argument("--step", type=float, default=None, help="s (volumetric solvers)")
     s.add_argument("--fuel-flow", type=float, required=True, help="kg/s")
     s.add_argument("--mode", default="double_bypass")
     s.add_argument("--nozzle-area", type=float, default=None, help="A8, m^2")
@@ -92,7 +108,7 @@ def build_parser():
     s.add_argument("--isa-deviation", type=float, default=0.0, help="K")
     r = sub.add_parser("run", help="run a scenario file")
     r.add_argument("scenario")
-    r.add_argument("--solver", default="nr")
+    r.add_argument("--solver", default="improved", help="improved, conventional or nr")
     r.add_argument("--step", type=float, default=None, help="s")
     r.add_argument("--csv", default=None, help="write the time histories to this CSV file")
     b = sub.add_parser("bench", help="time per model step")

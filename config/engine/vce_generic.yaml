@@ -15,7 +15,7 @@ design:
   speed_rpm: {low: 8000.0, high: 13500.0}
   # mixer-inlet Mach numbers of the outer streams at design; the inner-stream areas follow
   # from static pressure balance
-  mixer_outer_mach: {front_13: 0.40, rear_163: 0.35}
+  mixer_outer_mach: {front_13: 0.30, rear_163: 0.25}
 losses:                             # total pressure recoveries
   inlet: 0.99                       # 0 -> 2
   fan_cdfs_duct: 0.99               # 21 -> 22

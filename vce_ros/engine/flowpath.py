@@ -143,3 +143,32 @@ def shaft_powers(prm, ax):
     net_low = prm.eta_m_low * ax[A_PLPT] - ax[A_PFAN]
     net_high = prm.eta_m_high * ax[A_PHPT] - ax[A_PCDFS] - ax[A_PHPC]
     return net_low, net_high
+
+
+TRACE = ("t_s", "fuel_flow_kg_s", "nozzle_area_m2", "lpt_guide_area_m2", "msv_opening",
+         "nl_rpm", "nh_rpm", "w2_kg_s", "pt3_pa", "tt4_k", "pt6_pa", "thrust_n",
+         "sfc_kg_per_n_h", "ps13_pa", "ps224_pa", "ps163_pa", "ps6_pa", "wc_fan_kg_s", "pr_fan",
+         "wc_cdfs_kg_s", "pr_cdfs", "wc_hpc_kg_s", "pr_hpc", "wc_hpt_kg_s", "pr_hpt",
+         "wc_lpt_kg_s", "pr_lpt", "sm_fan", "sm_cdfs", "sm_hpc", "status", "residual")
+N_TRACE = len(TRACE)
+_INLETS = (S2, S22, S25, S4, S44)
+
+
+@njit(cache=True, error_model="numpy")
+def corrected_flow(st, i):
+    """Corrected flow w sqrt(tt/288.15)/(pt/101325) at station i, kg/s."""
+    return st[i, W] * np.sqrt(st[i, TT] / 288.15) / (st[i, PT] / 101325.0)
+
+
+@njit(cache=True, error_model="numpy")
+def trace_into(t, u, st, ax, status, residual, row):
+    """Fill one row of the TRACE signals (SI) from the station table and aux array."""
+    row[0], row[1], row[2], row[3], row[4] = t, u[U_WF], u[U_A8], u[U_ALT], ax[A_MSV]
+    row[5], row[6], row[7], row[8] = ax[A_NL], ax[A_NH], st[S2, W], st[S3, PT]
+    row[9], row[10], row[11], row[12] = st[S4, TT], st[S6, PT], ax[A_FN], ax[A_SFC]
+    row[13], row[14], row[15], row[16] = st[S13, PS], st[S224, PS], st[S163, PS], st[S6, PS]
+    for j in range(5):
+        row[17 + 2 * j] = corrected_flow(st, _INLETS[j])
+        row[18 + 2 * j] = ax[A_PRFAN + j]
+    row[27], row[28], row[29] = ax[A_SMFAN], ax[A_SMCDFS], ax[A_SMHPC]
+    row[30], row[31] = status, residual

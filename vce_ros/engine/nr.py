@@ -22,7 +22,7 @@ from . import gas
 from .flowpath import (A_DNH, A_DNL, A_MSV, FAR, PT, S13, S15, S163, S21, S224, S24,
                        S27, S4, S42, S44, S5, S6, S65, S7, TT, U_ALT, U_WF, W, combustion,
                        compression, hp_turbine, lp_turbine, mixer_statics,
-                       nozzle_and_performance, set_station, shaft_powers)
+                       nozzle_and_performance, set_station, shaft_powers, trace_into)
 from .gasdyn import orifice_flow
 from .linalg import lu_solve
 from .mixer import mix_forward, stream_static
@@ -219,3 +219,18 @@ def run_steps(prm, maps, sc, amb, u, msv, nrm, x, jac, dt, st, ax, n):
         status, err, _ = transient_step(prm, maps, sc, amb, u, msv, nrm, x, jac, dt, st, ax)
         worst = max(worst, status)
     return worst, err
+
+
+@njit(cache=True, error_model="numpy")
+def run_inputs(prm, maps, sc, amb, inputs, nrm, x, jac, dt, t0, st, ax, rows):
+    """Transient over the rows of ``inputs`` (per-step commands); traces into ``rows``.
+
+    Returns the number of steps that did not converge (each is still recorded).
+    """
+    failures = 0
+    for i in range(inputs.shape[0]):
+        u = inputs[i]
+        status, err, _ = transient_step(prm, maps, sc, amb, u, u[3], nrm, x, jac, dt, st, ax)
+        failures += status != OK
+        trace_into(t0 + i * dt, u, st, ax, status, err, rows[i])
+    return failures

@@ -2,7 +2,7 @@
 import numpy as np
 import yaml
 
-from .steady import check_mode, check_number
+from .steady import check_mode, check_number, command_limits
 
 COMMANDS = ("fuel_flow", "nozzle_area", "lpt_guide_area")
 
@@ -48,6 +48,27 @@ class Scenario:
         if tab is None:
             return None
         return float(np.interp(t, tab[:, 0], tab[:, 1]))
+
+    def inputs(self, times, engine):
+        """Per-step command array (n, 4): fuel kg/s, A8 m^2, ALT m^2, MSV target opening.
+
+        Absent commands hold the engine's design areas; every value is checked against the
+        allowed ranges (ValueError naming the command and time otherwise).
+        """
+        limits = command_limits(engine)
+        defaults = (None, engine.prm.a8_design, engine.prm.alt_design)
+        out = np.empty((len(times), 4))
+        for j, name in enumerate(COMMANDS):
+            tab = self.tables.get(name)
+            out[:, j] = defaults[j] if tab is None else np.interp(times, tab[:, 0], tab[:, 1])
+            low, high, unit = limits[name]
+            bad = ~np.isfinite(out[:, j]) | (out[:, j] < low) | (out[:, j] > high)
+            if bad.any():
+                k = int(np.argmax(bad))
+                raise ValueError(f"{self.source}: {name} {out[k, j]!r} {unit} at t = "
+                                 f"{times[k]:.4g} s outside the allowed {low:.4g}..{high:.4g}")
+        out[:, 3] = [check_mode(self.mode_at(t)) for t in times]
+        return out
 
     def mode_at(self, t):
         """Commanded mode at time t (s)."""

@@ -1,30 +1,29 @@
 """Time-stepped simulation of the engine with a chosen solver (plain Python driver).
 
-The NR solver steps through ``nr.transient_step``. Every solver starts from the NR steady
-state at the initial commands (a trimmed engine).
+``Simulation`` holds one engine, one solver and its state; the compiled loops of ``nr`` and
+``volumetric`` do the stepping (``advance`` at constant commands, ``run_inputs`` over a
+per-step command array with a trace of the ``TRACE`` signals). Every solver starts from
+the NR steady state at the initial commands (a trimmed engine).
 """
 import time
 
 import numpy as np
-from numba import njit
 
 from . import nr, volumetric
-from .flowpath import A_FN, A_NH, A_NL, A_SFC, PS, PT, S13, S163, S2, S224, S3, S6, S4
-from .flowpath import TT, U_WF, W
+from .flowpath import N_TRACE, TRACE
 from .steady import (STATUS_TEXT, Conditions, normalisation, operating_point_record,
                      solve_nr_steady)
 
 SOLVERS = ("improved", "conventional", "nr")
 DEFAULT_STEP = {"improved": 0.001, "conventional": 0.001, "nr": 0.025}
-TRACE = ("t_s", "fuel_flow_kg_s", "nl_rpm", "nh_rpm", "w2_kg_s", "pt3_pa", "tt4_k", "pt6_pa",
-         "thrust_n", "sfc_kg_per_n_h", "ps13_pa", "ps224_pa", "ps163_pa", "ps6_pa", "residual")
+__all__ = ["SOLVERS", "DEFAULT_STEP", "TRACE", "Simulation", "run_scenario",
+           "mixer_deviation_pct", "settle", "settle_at", "bench"]
 
 
 class Simulation:
     """One engine, one solver, fixed step; commands held between calls of ``advance``.
 
-    Every solver starts from the NR steady state at the initial commands (a trimmed
-    engine). ``volumes`` (m^3, order I_s, I_d, II, III, IV, V) apply to the volumetric
+    ``volumes`` (m^3, order of ``volumetric.VOLUME_LABELS``) apply to the volumetric
     solvers; None takes the engine's reference volumes.
     """
 
@@ -50,7 +49,7 @@ class Simulation:
         self.xv = volumetric.initial_state(st, x, self.cond.u[3]) if solver != "nr" else None
         self.time_s = 0.0
         self.steps = 0
-        self.status, self.residual = nr.OK, err
+        self.status, self.residual, self.failed_volume = nr.OK, err, -1
 
     def set_command(self, name, value):
         """Set a command (fuel_flow, nozzle_area, lpt_guide_area, mode); ValueError if bad."""
@@ -72,6 +71,29 @@ class Simulation:
         self.steps += n
         return self.status
 
+    def run_inputs(self, inputs, rows):
+        """Step through a per-step command array (n, 4), tracing into rows (n, N_TRACE).
+
+        Returns the number of steps done; the commands end at the last row's values.
+        """
+        e = self.engine
+        if self.solver == "nr":
+            failures = nr.run_inputs(e.prm, e.maps, e.scales, self.cond.amb, inputs, self.nrm,
+                                     self.x, self.jac, self.step_s, self.time_s, self.st,
+                                     self.ax, rows)
+            done = len(inputs)
+            self.status = nr.NOT_CONVERGED if failures else nr.OK
+            self.residual = float(rows[done - 1, -1]) if done else self.residual
+        else:
+            done, self.status, self.failed_volume = volumetric.run_inputs(
+                e.prm, e.maps, e.scales, self.cond.amb, inputs, self.volumes, self.step_s,
+                self.solver == "improved", self.time_s, self.xv, self.st, self.ax, rows)
+        if done:
+            self.cond.u[:] = inputs[done - 1]
+        self.time_s += done * self.step_s
+        self.steps += done
+        return done
+
     @property
     def ok(self):
         """True when the last step converged (NR) or stayed stable and physical."""
@@ -90,46 +112,81 @@ class Simulation:
         return operating_point_record(self.solver, self.ok, self.residual, self.st, self.ax,
                                       self.reason())
 
-    def trace_row(self):
-        """One row of the TRACE signals (SI)."""
-        st, ax = self.st, self.ax
-        return (self.time_s, self.cond.u[U_WF], ax[A_NL], ax[A_NH], st[S2, W], st[S3, PT],
-                st[S4, TT], st[S6, PT], ax[A_FN], ax[A_SFC], st[S13, PS], st[S224, PS],
-                st[S163, PS], st[S6, PS], self.residual)
+    def state_vector(self):
+        """Speeds and pressures that define the operating point (for settling checks)."""
+        return self.x.copy() if self.solver == "nr" else self.xv[:volumetric.X_T5 + 1].copy()
 
 
-def run_scenario(engine, scenario, solver="nr", step=None, volumes=None):
-    """Run a scenario.
+def settle(sim, tol=1e-12, chunk_s=0.5, max_time_s=400.0):
+    """Run a simulation at constant commands until its state stops changing.
 
-    Returns (trace array with TRACE columns, final record, wall s, failed steps, median
-    step time us).
+    Settled when, over ``chunk_s`` of simulated time, no state (speed, volume pressure and
+    temperature) changes by more than ``tol`` relative. Returns (settled, last change).
     """
-    cond = Conditions(engine, scenario.value("fuel_flow", 0.0), scenario.value("nozzle_area", 0.0),
-              scenario.value("lpt_guide_area", 0.0), scenario.mode_at(0.0),
-              scenario.altitude_m, scenario.mach, scenario.isa_deviation_k)
-    sim = Simulation(engine, solver, step, cond, volumes)
+    n = max(1, int(round(chunk_s / sim.step_s)))
+    change = np.inf
+    while sim.time_s < max_time_s:
+        before = sim.state_vector()
+        if sim.advance(n) != nr.OK:
+            return False, change
+        change = float(np.max(np.abs(sim.state_vector() / before - 1.0)))
+        if change <= tol:
+            return True, change
+    return False, change
+
+
+def settle_at(sim, amb, u, fuel_rate=0.5, **settle_args):
+    """Move a simulation to new ambient and commands, ramping fuel at ``fuel_rate`` kg/s^2.
+
+    A volumetric model is a live plant: a large fuel step is a violent transient, so the
+    fuel flow is ramped (as an operator or a control law would) and the model then runs
+    until it settles (``settle``). Returns (settled, last change).
+    """
+    sim.cond.amb[:] = amb
+    wf_target = u[0]
+    sim.cond.u[1:] = u[1:]
+    n = max(1, int(round(0.01 / sim.step_s)))
+    while abs(sim.cond.u[0] - wf_target) > 1e-12:
+        dwf = fuel_rate * n * sim.step_s
+        sim.cond.u[0] = (min(wf_target, sim.cond.u[0] + dwf) if wf_target > sim.cond.u[0]
+                         else max(wf_target, sim.cond.u[0] - dwf))
+        if sim.advance(n) != nr.OK:
+            return False, np.inf
+    return settle(sim, **settle_args)
+
+
+def _conditions(engine, scenario):
+    return Conditions(engine, scenario.value("fuel_flow", 0.0),
+                      scenario.value("nozzle_area", 0.0), scenario.value("lpt_guide_area", 0.0),
+                      scenario.mode_at(0.0), scenario.altitude_m, scenario.mach,
+                      scenario.isa_deviation_k)
+
+
+def run_scenario(engine, scenario, solver="nr", step=None, volumes=None, chunk=200):
+    """Run a scenario file's command tables with one solver.
+
+    Returns (trace rows with TRACE columns, final record, wall s, failed steps, median us
+    per step over chunks of ``chunk`` steps). A volumetric run stops at a failing step.
+    """
+    sim = Simulation(engine, solver, step, _conditions(engine, scenario), volumes)
     n = int(round(scenario.duration / sim.step_s))
-    rows = np.empty((n, len(TRACE)))
-    failures = 0
-    step_times = np.empty(n)
+    inputs = scenario.inputs(np.arange(n) * sim.step_s, engine)
+    rows = np.zeros((n, N_TRACE))
+    per_step = []
     t0 = time.perf_counter()
-    for i in range(n):
-        ts = time.perf_counter()
-        t = i * sim.step_s
-        sim.cond.u[0] = scenario.value("fuel_flow", t)
-        a8, alt = scenario.value("nozzle_area", t), scenario.value("lpt_guide_area", t)
-        if a8 is not None:
-            sim.cond.u[1] = a8
-        if alt is not None:
-            sim.cond.u[2] = alt
-        sim.cond.set("mode", scenario.mode_at(t))
-        if sim.advance(1) != nr.OK:
-            failures += 1
-        step_times[i] = time.perf_counter() - ts
-        rows[i] = sim.trace_row()
-        rows[i, 0] = t
+    done = 0
+    while done < n:
+        k = min(chunk, n - done)
+        tc = time.perf_counter()
+        got = sim.run_inputs(inputs[done:done + k], rows[done:done + k])
+        per_step.append((time.perf_counter() - tc) / max(got, 1))
+        done += got
+        if got < k:
+            break
     wall = time.perf_counter() - t0
-    return rows, sim.record(), wall, failures, float(np.median(step_times) * 1e6)
+    rows = rows[:done]
+    failures = int(np.count_nonzero(rows[:, TRACE.index("status")]))
+    return rows, sim.record(), wall, failures, float(np.median(per_step) * 1e6)
 
 
 def mixer_deviation_pct(rows):
@@ -141,28 +198,11 @@ def mixer_deviation_pct(rows):
             "rear": float(100 * np.max(np.abs(rear / rear[0] - 1)))}
 
 
-@njit(cache=True, error_model="numpy")
-def _nr_bench_loop(prm, maps, sc, amb, u, nrm, x, jac, dt, st, ax, wf_t, wf_v, n):
-    """NR transient over n steps with a fuel table; returns the worst status."""
-    worst = 0
-    for i in range(n):
-        u[0] = np.interp(i * dt, wf_t, wf_v)
-        status, _, _ = nr.transient_step(prm, maps, sc, amb, u, u[3], nrm, x, jac, dt, st, ax)
-        worst = max(worst, status)
-    return worst
-
-
-def bench_nr(engine, scenario, step=0.025, repeats=5):
-    """Median wall time per NR transient step (us) on a scenario, compiled loop."""
-    tab = scenario.tables["fuel_flow"]
-    n = int(round(scenario.duration / step))
+def bench(engine, scenario, solver, step=None, repeats=5):
+    """Median wall time of one model step (us) over a scenario, compiled loop, warm cache."""
     times = []
     for _ in range(repeats + 1):
-        sim = Simulation(engine, "nr", step, Conditions(engine, tab[0, 1]))
-        c = sim.cond
-        t0 = time.perf_counter()
-        _nr_bench_loop(engine.prm, engine.maps, engine.scales, c.amb, c.u, sim.nrm, sim.x,
-                       sim.jac, step, sim.st, sim.ax, tab[:, 0].copy(), tab[:, 1].copy(), n)
-        times.append((time.perf_counter() - t0) / n * 1e6)
+        rows, _, wall, _, _ = run_scenario(engine, scenario, solver, step,
+                                           chunk=1 << 30)
+        times.append(wall / len(rows) * 1e6)
     return float(np.median(times[1:]))
-

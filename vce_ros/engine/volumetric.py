@@ -55,7 +55,8 @@ from .combustor import heat_release
 from .flowpath import (A_DNH, A_DNL, A_MIXOK, A_MSV, AMB_PT0, PS, PT, S13, S15, S163, S2,
                        S21, S22, S224, S24, S25, S27, S3, S4, S42, S44, S5, S6, S65, S7, TT,
                        U_ALT, U_MSV, U_WF, W, compression, hp_turbine, lp_turbine,
-                       mixer_statics, nozzle_and_performance, set_station, shaft_powers)
+                       mixer_statics, nozzle_and_performance, set_station, shaft_powers,
+                       trace_into)
 from .gasdyn import impulse, total_pressure_from_impulse
 from .mixer import exit_impulse, mix_back_solve, mixed_stagnation, stream_static
 from .shaft import speed_rate
@@ -278,3 +279,17 @@ def initial_state(st, x_nr, msv):
     x[X_PS13], x[X_PS224], x[X_PS6] = st[S13, PS], st[S224, PS], st[S163, PS]
     x[X_MSV] = msv
     return x
+
+
+@njit(cache=True, error_model="numpy")
+def run_inputs(prm, maps, sc, amb, inputs, vols, dt, improved, t0, x, st, ax, rows):
+    """Transient over the rows of ``inputs`` (per-step commands); traces into ``rows``.
+
+    Stops at the first failing step. Returns (steps done, status, volume index).
+    """
+    for i in range(inputs.shape[0]):
+        status, which = step(prm, maps, sc, amb, inputs[i], vols, dt, improved, x, st, ax)
+        trace_into(t0 + i * dt, inputs[i], st, ax, status, 0.0, rows[i])
+        if status != OK:
+            return i + 1, status, which
+    return inputs.shape[0], OK, -1
