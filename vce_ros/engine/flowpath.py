@@ -127,10 +127,23 @@ def nozzle_and_performance(prm, amb, u, pt7, tt7, far7, st, ax):
 
 
 @njit(cache=True, error_model="numpy")
+def fvabi_areas(prm, msv):
+    """Front mixer inlet areas (m^2) of the second-bypass and first-bypass streams.
+
+    The MSV opening ``msv`` scales the second-bypass inlet; the forward VABI gives the area
+    it closes to the first-bypass stream, so the mixer inlet area stays ``a15`` and with
+    the MSV shut the first bypass alone fills the duct (no dump, no choking).
+    """
+    a13 = msv * prm.a13
+    return a13, prm.a15 - a13
+
+
+@njit(cache=True, error_model="numpy")
 def mixer_statics(prm, msv, st):
     """Static pressures of the four mixer inlets 13, 224, 6, 163 (Pa) from their states."""
-    st[S13, PS] = stream_static(st[S13, W], st[S13, PT], st[S13, TT], 0.0, msv * prm.a13)
-    st[S224, PS] = stream_static(st[S224, W], st[S224, PT], st[S224, TT], 0.0, prm.a224)
+    a13, a224 = fvabi_areas(prm, msv)
+    st[S13, PS] = stream_static(st[S13, W], st[S13, PT], st[S13, TT], 0.0, a13)
+    st[S224, PS] = stream_static(st[S224, W], st[S224, PT], st[S224, TT], 0.0, a224)
     st[S6, PS] = stream_static(st[S6, W], st[S6, PT], st[S6, TT], st[S6, FAR], prm.a6)
     st[S163, PS] = stream_static(st[S163, W], st[S163, PT], st[S163, TT], 0.0, prm.a163)
     if st[S13, W] <= 0.0 or msv <= 0.0:

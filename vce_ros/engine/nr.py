@@ -21,7 +21,7 @@ from numba import njit
 from . import gas
 from .flowpath import (A_DNH, A_DNL, A_MSV, FAR, PT, S13, S15, S163, S21, S224, S24,
                        S27, S4, S42, S44, S5, S6, S65, S7, TT, U_ALT, U_WF, W, combustion,
-                       compression, hp_turbine, lp_turbine, mixer_statics,
+                       compression, fvabi_areas, hp_turbine, lp_turbine, mixer_statics,
                        nozzle_and_performance, set_station, shaft_powers, trace_into)
 from .gasdyn import orifice_flow
 from .linalg import lu_solve
@@ -53,12 +53,13 @@ def residuals(prm, maps, sc, amb, u, msv, nrm, x, st, ax, res):
     set_station(st, S13, st[S21, PT] * prm.sigma_sb, tt21, w13, 0.0)
     w27 = st[S27, W]
     set_station(st, S224, st[S24, PT] * prm.sigma_1, st[S24, TT], w27, 0.0)
-    ps224 = stream_static(w27, st[S224, PT], st[S224, TT], 0.0, prm.a224)
-    w_msv = orifice_flow(st[S13, PT], tt21, msv * prm.a13, ps224, gas.gamma(tt21, 0.0),
+    a13, a224 = fvabi_areas(prm, msv)
+    ps224 = stream_static(w27, st[S224, PT], st[S224, TT], 0.0, a224)
+    w_msv = orifice_flow(st[S13, PT], tt21, a13, ps224, gas.gamma(tt21, 0.0),
                          gas.gas_constant(0.0))
     res[0] = (split13 - w_msv) / nrm[0]
-    pt15, tt15, _ = mix_forward(w13, st[S13, PT], tt21, 0.0, msv * prm.a13, w27,
-                                st[S224, PT], st[S224, TT], 0.0, prm.a224, prm.a15)
+    pt15, tt15, _ = mix_forward(w13, st[S13, PT], tt21, 0.0, a13, w27, st[S224, PT],
+                                st[S224, TT], 0.0, a224, prm.a15)
     w15 = w13 + w27
     set_station(st, S15, pt15, tt15, w15, 0.0)
     set_station(st, S163, pt15 * prm.sigma_rb, tt15, w15, 0.0)
@@ -212,17 +213,29 @@ def transient_step(prm, maps, sc, amb, u, msv, nrm, x, jac, dt, st, ax):
 
 
 @njit(cache=True, error_model="numpy")
+def move_valve(opening, target, rate, dt):
+    """MSV opening after dt (s) moving towards target at rate (1/s)."""
+    step = rate * dt
+    return min(target, opening + step) if target > opening else max(target, opening - step)
+
+
+@njit(cache=True, error_model="numpy")
 def run_steps(prm, maps, sc, amb, u, msv, nrm, x, jac, dt, st, ax, n):
-    """N transient steps at constant inputs; returns (worst status, last residual)."""
+    """N transient steps at constant inputs; ``msv`` is a one-element array (opening).
+
+    Returns (worst status, last residual).
+    """
     worst, err = OK, 0.0
     for _ in range(n):
-        status, err, _ = transient_step(prm, maps, sc, amb, u, msv, nrm, x, jac, dt, st, ax)
+        status, err, _ = transient_step(prm, maps, sc, amb, u, msv[0], nrm, x, jac, dt, st,
+                                        ax)
+        msv[0] = move_valve(msv[0], u[3], prm.msv_rate, dt)
         worst = max(worst, status)
     return worst, err
 
 
 @njit(cache=True, error_model="numpy")
-def run_inputs(prm, maps, sc, amb, inputs, nrm, x, jac, dt, t0, st, ax, rows):
+def run_inputs(prm, maps, sc, amb, inputs, msv, nrm, x, jac, dt, t0, st, ax, rows):
     """Transient over the rows of ``inputs`` (per-step commands); traces into ``rows``.
 
     Returns the number of steps that did not converge (each is still recorded).
@@ -230,7 +243,9 @@ def run_inputs(prm, maps, sc, amb, inputs, nrm, x, jac, dt, t0, st, ax, rows):
     failures = 0
     for i in range(inputs.shape[0]):
         u = inputs[i]
-        status, err, _ = transient_step(prm, maps, sc, amb, u, u[3], nrm, x, jac, dt, st, ax)
+        status, err, _ = transient_step(prm, maps, sc, amb, u, msv[0], nrm, x, jac, dt, st,
+                                        ax)
+        msv[0] = move_valve(msv[0], u[3], prm.msv_rate, dt)
         failures += status != OK
         trace_into(t0 + i * dt, u, st, ax, status, err, rows[i])
     return failures

@@ -47,6 +47,7 @@ class Simulation:
             raise ValueError(f"volumes {volumes!r}: {volumetric.N_VOL} positive sizes in m^3 "
                              f"({', '.join(volumetric.VOLUME_LABELS)}) are required")
         self.xv = volumetric.initial_state(st, x, self.cond.u[3]) if solver != "nr" else None
+        self.msv = np.array([self.cond.u[3]])  # NR: MSV opening (volumetric: in xv)
         self.time_s = 0.0
         self.steps = 0
         self.status, self.residual, self.failed_volume = nr.OK, err, -1
@@ -60,7 +61,7 @@ class Simulation:
         e, c = self.engine, self.cond
         if self.solver == "nr":
             self.status, self.residual = nr.run_steps(
-                e.prm, e.maps, e.scales, c.amb, c.u, c.u[3], self.nrm, self.x, self.jac,
+                e.prm, e.maps, e.scales, c.amb, c.u, self.msv, self.nrm, self.x, self.jac,
                 self.step_s, self.st, self.ax, n)
         else:
             self.status, self.failed_volume = volumetric.run_steps(
@@ -78,9 +79,9 @@ class Simulation:
         """
         e = self.engine
         if self.solver == "nr":
-            failures = nr.run_inputs(e.prm, e.maps, e.scales, self.cond.amb, inputs, self.nrm,
-                                     self.x, self.jac, self.step_s, self.time_s, self.st,
-                                     self.ax, rows)
+            failures = nr.run_inputs(e.prm, e.maps, e.scales, self.cond.amb, inputs, self.msv,
+                                     self.nrm, self.x, self.jac, self.step_s, self.time_s,
+                                     self.st, self.ax, rows)
             done = len(inputs)
             self.status = nr.NOT_CONVERGED if failures else nr.OK
             self.residual = float(rows[done - 1, -1]) if done else self.residual

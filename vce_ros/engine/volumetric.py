@@ -54,10 +54,11 @@ from . import gas
 from .combustor import heat_release
 from .flowpath import (A_DNH, A_DNL, A_MIXOK, A_MSV, AMB_PT0, PS, PT, S13, S15, S163, S2,
                        S21, S22, S224, S24, S25, S27, S3, S4, S42, S44, S5, S6, S65, S7, TT,
-                       U_ALT, U_MSV, U_WF, W, compression, hp_turbine, lp_turbine,
-                       mixer_statics, nozzle_and_performance, set_station, shaft_powers,
-                       trace_into)
-from .gasdyn import impulse, total_pressure_from_impulse
+                       U_ALT, U_MSV, U_WF, W, compression, fvabi_areas, hp_turbine,
+                       lp_turbine, mixer_statics, nozzle_and_performance, set_station,
+                       shaft_powers, trace_into)
+from .gasdyn import impulse, orifice_flow, total_pressure_from_impulse
+from .nr import move_valve
 from .mixer import exit_impulse, mix_back_solve, mixed_stagnation, stream_static
 from .shaft import speed_rate
 from .volume import volume_rates
@@ -71,6 +72,7 @@ VOLUME_LABELS = ("I_s", "I_d", "II", "III", "IV", "V")
 # status codes of a step
 OK, NON_FINITE, OUT_OF_RANGE, UNSTABLE = 0, 3, 4, 5
 MAX_REL_CHANGE = 0.2  # largest relative change of a volume pressure in one step
+EQ12_EXPONENT = 0.5
 
 
 @njit(cache=True, error_model="numpy")
@@ -85,10 +87,32 @@ def _pressure_ratios(prm, amb, x):
 
 @njit(cache=True, error_model="numpy")
 def _eq12(w_in, pt_own, tt, far, a, ps_ref):
-    """Volume outflow into a mixer, paper Eq. 12: m_out = m_in Ps_own / Ps_ref (kg/s)."""
+    """Volume outflow into a mixer after the paper's Eq. 12 (kg/s).
+
+    ``m_out = m_in (Ps_own / Ps_ref)^EQ12_EXPONENT``, ``Ps_own`` the static pressure of the
+    inflow at the volume's state and ``Ps_ref`` the mixer's. The paper's ratio is linear;
+    the square root halves the gain of the loop that Ps_ref closes through the outflow
+    (above one for a single stream dumping into the front mixer with the MSV shut) and
+    leaves every steady state unchanged (ratio 1).
+    """
     if w_in <= 0.0 or a <= 0.0:
         return 0.0
-    return w_in * stream_static(w_in, pt_own, tt, far, a) / ps_ref
+    return w_in * (stream_static(w_in, pt_own, tt, far, a) / ps_ref) ** EQ12_EXPONENT
+
+
+@njit(cache=True, error_model="numpy")
+def _second_bypass_flow(w_in, pt13, tt21, a13_open, ps_ref):
+    """Flow through the MSV into the front mixer (kg/s).
+
+    Eq. 12 of the fan-exit volume, limited by what the MSV opening passes from Pt13 into
+    the mixer static pressure, so that the second-bypass flow goes to zero as the MSV
+    shuts (the NR residual uses the same valve relation).
+    """
+    if a13_open <= 0.0:
+        return 0.0
+    k, r = gas.gamma(tt21, 0.0), gas.gas_constant(0.0)
+    return min(_eq12(w_in, pt13, tt21, 0.0, a13_open, ps_ref),
+               max(orifice_flow(pt13, tt21, a13_open, ps_ref, k, r), 0.0))
 
 
 @njit(cache=True, error_model="numpy")
@@ -110,15 +134,19 @@ def _conventional_mixers(prm, x, msv, w13, w224, tt15, w6, far6, st):
     ps163 = stream_static(w15, pt163, tt15, 0.0, prm.a163)
     ps6 = stream_static(w6, x[X_P4], tt6, far6, prm.a6)
     pt15 = pt163 / prm.sigma_rb
-    ps224 = stream_static(w224, x[X_PID], tt224, 0.0, prm.a224)
+    a13, a224 = fvabi_areas(prm, msv)
+    ps224 = stream_static(w224, x[X_PID], tt224, 0.0, a224)
     pt13, ps13 = st[S21, PT] * prm.sigma_sb, ps224
     if w13 > 0.0 and msv > 0.0:
         imp13 = (exit_impulse(w15, pt15, tt15, 0.0, prm.a15)
-                 - impulse(w224, x[X_PID], tt224, prm.a224, gas.gamma(tt224, 0.0), r0)
-                 - ps224 * (prm.a15 - msv * prm.a13 - prm.a224))
-        pt13 = total_pressure_from_impulse(imp13, w13, tt21, msv * prm.a13,
-                                           gas.gamma(tt21, 0.0), r0)
-        ps13 = stream_static(w13, pt13, tt21, 0.0, msv * prm.a13)
+                 - impulse(w224, x[X_PID], tt224, a224, gas.gamma(tt224, 0.0), r0))
+        pt13_m = total_pressure_from_impulse(imp13, w13, tt21, a13, gas.gamma(tt21, 0.0), r0)
+        if imp13 > 0.0 and pt13_m > 0.0 and math.isfinite(pt13_m):
+            pt13 = pt13_m
+            ps13 = stream_static(w13, pt13, tt21, 0.0, a13)
+    else:
+        _, _, ps13, _ = mix_back_solve(0.0, tt21, 0.0, 0.0, w224, tt224, 0.0, a224, pt15,
+                                       prm.a15, x[X_PS224])
     x[X_PS13], x[X_PS224], x[X_PS6] = ps13, ps13, ps163
     return pt13, pt163, ps13, ps224, ps163, ps6
 
@@ -134,8 +162,9 @@ def _improved_mixers(prm, x, msv, w13, w224, tt15, w6, far6, st):
     pt163, pt6, ps_r, ok_r = mix_back_solve(w13 + w224, tt15, 0.0, prm.a163, w6, x[X_T4],
                                             far6, prm.a6, x[X_P5] / prm.sigma_5, prm.a65,
                                             x[X_PS6])
-    pt13, pt224, ps_f, ok_f = mix_back_solve(w13, st[S21, TT], 0.0, msv * prm.a13, w224,
-                                             x[X_TID], 0.0, prm.a224, pt163 / prm.sigma_rb,
+    a13, a224 = fvabi_areas(prm, msv)
+    pt13, pt224, ps_f, ok_f = mix_back_solve(w13, st[S21, TT], 0.0, a13, w224,
+                                             x[X_TID], 0.0, a224, pt163 / prm.sigma_rb,
                                              prm.a15, x[X_PS224])
     x[X_PS13], x[X_PS224], x[X_PS6] = ps_f, ps_f, ps_r
     st[S224, PT], st[S6, PT] = pt224, pt6
@@ -149,15 +178,6 @@ def _integrate(x, i_p, rates, dt):
     x[i_p] += rates[0] * dt
     x[i_p + 1] += rates[1] * dt
     return abs(x[i_p] - p_old) / p_old
-
-
-@njit(cache=True, error_model="numpy")
-def _move_msv(prm, u, x, dt):
-    """Move the MSV opening towards its target at the configured rate (1/s)."""
-    step = prm.msv_rate * dt
-    target = u[U_MSV]
-    x[X_MSV] = min(target, x[X_MSV] + step) if target > x[X_MSV] else max(target,
-                                                                          x[X_MSV] - step)
 
 
 @njit(cache=True, error_model="numpy")
@@ -180,8 +200,9 @@ def step(prm, maps, sc, amb, u, vols, dt, improved, x, st, ax):
     w_hpt, w_lpt = st[S4, W], st[S44, W]
     tt21, tt224, tt6 = st[S21, TT], x[X_TID], x[X_T4]
     pt13_own = st[S21, PT] * prm.sigma_sb
-    w13 = _eq12(w2 - w24, pt13_own, tt21, 0.0, msv * prm.a13, x[X_PS13])
-    w224 = _eq12(w27, x[X_PID], tt224, 0.0, prm.a224, x[X_PS224])
+    a13, a224 = fvabi_areas(prm, msv)
+    w13 = _second_bypass_flow(w2 - w24, pt13_own, tt21, a13, x[X_PS13])
+    w224 = _eq12(w27, x[X_PID], tt224, 0.0, a224, x[X_PS224])
     w6 = _eq12(w_lpt, x[X_P4], tt6, far4, prm.a6, x[X_PS6])
     w15 = w13 + w224
     tt15, _ = mixed_stagnation(w13, tt21, 0.0, w224, tt224, 0.0)
@@ -225,7 +246,7 @@ def step(prm, maps, sc, amb, u, vols, dt, improved, x, st, ax):
             worst, worst_i = c, i
     x[X_NL] += dt * ax[A_DNL]
     x[X_NH] += dt * ax[A_DNH]
-    _move_msv(prm, u, x, dt)
+    x[X_MSV] = move_valve(x[X_MSV], u[U_MSV], prm.msv_rate, dt)
     return _check(x, worst, worst_i)
 
 

@@ -1,0 +1,160 @@
+"""CLM_V and CLM_ImV: steady agreement with CLM_NR, E2 smoothness, E3 mixer balance,
+conservation, mode switch while running, stability guard, memory of a long run."""
+import tracemalloc
+
+import numpy as np
+import pytest
+
+from vce_ros.cli import steady_record
+from vce_ros.engine import gas, nr, volumetric
+from vce_ros.engine.combustor import heat_release
+from vce_ros.engine.definition import load_engine
+from vce_ros.engine.flowpath import FAR, S2, S24, S25, S27, S3, S4, S44, S13, S224, S6, S8
+from vce_ros.engine.flowpath import S65, TT, W
+from vce_ros.engine.scenario import Scenario
+from vce_ros.engine.simulation import (TRACE, Simulation, mixer_deviation_pct, run_scenario,
+                                       settle_at)
+from vce_ros.engine.steady import Conditions
+
+VOLUMETRIC = ("conventional", "improved")
+KEYS = ("nl_rpm", "nh_rpm", "w2_kg_s", "thrust_n")
+
+
+@pytest.fixture(scope="module")
+def engine():
+    return load_engine()
+
+
+def _max_rel_diff(a, b):
+    d = max(abs(a[k] / b[k] - 1.0) for k in KEYS)
+    d = max(d, abs(a["stations"]["4"]["tt_k"] / b["stations"]["4"]["tt_k"] - 1.0))
+    return max(d, abs(a["stations"]["6"]["pt_pa"] / b["stations"]["6"]["pt_pa"] - 1.0))
+
+
+@pytest.mark.parametrize("solver", VOLUMETRIC)
+def test_e1_steady_agreement_with_nr(engine, solver):
+    worst = 0.0
+    for frac in np.arange(0.30, 1.0001, 0.05):
+        cond = Conditions(engine, frac * engine.design_fuel_flow)
+        ref = steady_record(engine, "nr", cond)
+        rec = steady_record(engine, solver, cond)
+        assert ref["converged"] and rec["converged"], (frac, rec["reason"])
+        worst = max(worst, _max_rel_diff(rec, ref))
+    assert worst <= 5e-6
+
+
+def _settled(engine, solver, wf, mode="double_bypass"):
+    sim = Simulation(engine, solver, None, Conditions(engine, engine.design_fuel_flow,
+                                                      mode=mode))
+    cond = Conditions(engine, wf, mode=mode)
+    settled, _ = settle_at(sim, cond.amb, cond.u)
+    assert settled
+    sim.advance(1)
+    return sim
+
+
+@pytest.mark.parametrize("solver", VOLUMETRIC)
+def test_steady_state_conserves_mass_and_energy_in_every_volume(engine, solver):
+    sim = _settled(engine, solver, 1.2)
+    st, wf = sim.st, sim.cond.u[0]
+    w13, w224, w6 = st[S13, W], st[S224, W], st[S6, W]
+    pairs = [(st[S2, W], st[S24, W] + w13),          # I,s
+             (st[S27, W], w224),                     # I,d
+             (st[S25, W] + wf, st[S4, W]),           # II
+             (st[S4, W], st[S44, W]),                # III
+             (st[S44, W], w6),                       # IV
+             (st[S65, W], st[S8, W])]                # V
+    for w_in, w_out in pairs:
+        assert abs(w_in - w_out) <= 1e-9 * w_in
+    # combustor volume energy: air enthalpy plus fuel energy leaves at the volume state
+    e_in = st[S25, W] * gas.h(st[S3, TT], 0.0) + heat_release(wf, engine.prm.eta_c,
+                                                              engine.prm.t_fuel)
+    e_out = st[S4, W] * gas.h(st[S4, TT], st[S4, FAR])
+    assert abs(e_in - e_out) <= 1e-9 * e_in
+
+
+def test_e3_mixer_static_pressure_balance(engine):
+    scen = Scenario.load("config/scenarios/e3_fuel_ramp.yaml")
+    dev = {s: mixer_deviation_pct(run_scenario(engine, scen, s)[0])
+           for s in ("nr", "conventional", "improved")}
+    for side in ("front", "rear"):
+        assert dev["improved"][side] <= 0.01
+        assert dev["nr"][side] <= 0.01
+        assert dev["conventional"][side] > 10 * max(dev["improved"][side], 0.003)
+
+
+def _second_difference(rows, stride, signal):
+    y = rows[::stride, TRACE.index(signal)]
+    return float(np.max(np.abs(np.diff(y, 2))) / abs(y[0]))
+
+
+@pytest.mark.parametrize("solver", VOLUMETRIC)
+def test_e2_volumetric_response_is_smoother_than_nr(engine, solver):
+    scen = Scenario.load("config/scenarios/e2_fuel_cut.yaml")
+    ref_rows = run_scenario(engine, scen, "nr", 0.025)[0]
+    rows, final, _, failures, _ = run_scenario(engine, scen, solver, 0.001)
+    assert failures == 0 and final["converged"]
+    for signal in ("pt3_pa", "pt6_pa", "thrust_n"):
+        # on the NR's 25 ms grid: sharp turns show as large second differences
+        assert _second_difference(rows, 25, signal) < 0.6 * _second_difference(ref_rows, 1,
+                                                                               signal)
+    # both settle at the same final state
+    ref_final = run_scenario(engine, scen, "nr", 0.025)[1]
+    assert abs(final["nl_rpm"] / ref_final["nl_rpm"] - 1) < 1e-4
+
+
+@pytest.mark.parametrize("solver", VOLUMETRIC + ("nr",))
+def test_mode_switch_double_single_double(engine, solver):
+    sim = Simulation(engine, solver, None, Conditions(engine, 1.3))
+    ref_single = steady_record(engine, "nr", Conditions(engine, 1.3, mode="single_bypass"))
+    ref_double = steady_record(engine, "nr", Conditions(engine, 1.3))
+    for mode, ref in (("single_bypass", ref_single), ("double_bypass", ref_double)):
+        sim.set_command("mode", mode)
+        n = int(round(0.1 / sim.step_s))
+        for _ in range(60):                       # 6 s: the MSV travels in 2 s
+            assert sim.advance(n) == nr.OK, sim.reason()
+            rec = sim.record()
+            assert np.isfinite(rec["thrust_n"]) and np.isfinite(rec["nl_rpm"])
+        cond = Conditions(engine, 1.3, mode=mode)
+        if solver != "nr":
+            assert settle_at(sim, cond.amb, cond.u)[0]
+        else:
+            sim.advance(400)
+        sim.advance(1)
+        rec = sim.record()
+        assert rec["msv_opening"] == (0.0 if mode == "single_bypass" else 1.0)
+        assert _max_rel_diff(rec, ref) < 1e-6
+    assert ref_single["w2_kg_s"] < ref_double["w2_kg_s"]
+
+
+def test_stability_guard_fires_for_absurd_step_not_for_default(engine):
+    scen = Scenario.load("config/scenarios/e2_fuel_cut.yaml")
+    rows, final, _, failures, _ = run_scenario(engine, scen, "improved", 0.05,
+                                               volumes=engine.volumes / 50)
+    assert not final["converged"]
+    assert "step 0.05 s" in final["reason"] and "volumes" in final["reason"]
+    assert np.all(np.isfinite(rows[:, TRACE.index("thrust_n")][:-1]))
+    assert run_scenario(engine, scen, "improved")[3] == 0
+
+
+def test_volume_list_is_validated(engine):
+    with pytest.raises(ValueError, match="positive sizes"):
+        Simulation(engine, "improved", None, None, [1.0, 2.0])
+
+
+def test_ten_second_run_keeping_every_output_stays_small(engine):
+    scen = Scenario.load("config/scenarios/e4_deceleration.yaml")
+    run_scenario(engine, scen, "improved", 0.001)          # compiled already, warm
+    tracemalloc.start()
+    rows = run_scenario(engine, scen, "improved", 0.001)[0]
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    assert rows.shape == (10000, len(TRACE))
+    assert peak < 50e6
+
+
+def test_states_stay_physical_through_e4(engine):
+    scen = Scenario.load("config/scenarios/e4_deceleration.yaml")
+    rows = run_scenario(engine, scen, "improved", 0.001)[0]
+    assert np.all(rows[:, TRACE.index("status")] == volumetric.OK)
+    assert np.all(np.isfinite(rows))
