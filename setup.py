@@ -32,5 +32,7 @@ setup(
     tests_require=["pytest"],
     entry_points={"console_scripts": [
         "vce_sim = vce_ros.cli:main",
+        "vce_plant = vce_ros.plant_node:main",
+        "vce_scenario = vce_ros.scenario_player:main",
     ]},
 )

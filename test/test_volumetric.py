@@ -1,5 +1,8 @@
-"""CLM_V and CLM_ImV: steady agreement with CLM_NR, E2 smoothness, E3 mixer balance,
-conservation, mode switch while running, stability guard, memory of a long run."""
+"""CLM_V and CLM_ImV against CLM_NR and physics.
+
+Steady agreement, E2 smoothness, E3 mixer balance, conservation, mode switch while
+running, stability guard, memory of a long run.
+"""
 import tracemalloc
 
 import numpy as np
