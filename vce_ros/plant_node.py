@@ -26,6 +26,7 @@ from rclpy.exceptions import (InvalidParameterTypeException, InvalidParameterVal
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import QoSDurabilityPolicy, QoSHistoryPolicy, QoSProfile, QoSReliabilityPolicy
+from rclpy.serialization import serialize_message
 from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import FluidPressure, JointState, Temperature
 from std_msgs.msg import Float64, String
@@ -458,12 +459,14 @@ class PlantNode(Node):
         for pub, msg in out:
             msg.header.stamp.sec = sec
             msg.header.stamp.nanosec = nanosec
-            pub.publish(msg)
-            if log is not None:
-                log.write(pub.topic_name, msg, t_ns)
-        self.pub_mode.publish(self.msg_mode)
-        if log is not None:
-            log.write(self.pub_mode.topic_name, self.msg_mode, t_ns)
+        out.append((self.pub_mode, self.msg_mode))
+        for pub, msg in out:
+            if log is None:
+                pub.publish(msg)
+            else:  # serialize once: the same bytes go out on DDS and into the run file
+                data = serialize_message(msg)
+                pub.publish(data)
+                log.write_serialized(pub.topic_name, data, t_ns)
         if self.pub_clock is not None:
             self.msg_clock.clock.sec = sec
             self.msg_clock.clock.nanosec = nanosec

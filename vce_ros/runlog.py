@@ -292,13 +292,16 @@ class RunLog:
 
     def write(self, topic: str, msg: Any, time_ns: int) -> None:
         """Serialize ``msg`` and append it to ``topic`` with log/publish time ``time_ns``."""
+        self.write_serialized(topic, serialize_message(msg), time_ns)
+
+    def write_serialized(self, topic: str, data: bytes, time_ns: int) -> None:
+        """Append an already CDR-serialized message (e.g. the bytes just published)."""
         if self._closed:
             raise RuntimeError(f"RunLog {self._path} is closed; cannot write to {topic!r}")
         try:
             channel = self._channels[topic]
         except KeyError:
             raise KeyError(f"topic {topic!r} is not registered; call add_topic()") from None
-        data = serialize_message(msg)
         channel.seq = seq = (channel.seq + 1) & 0xFFFFFFFF
         channel.index += (time_ns, self._chunk_size)
         self._parts += (
