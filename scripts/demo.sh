@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Set up (if needed) and run the main job: E1 steady sweep and E2 transient with CLM_NR.
+# Set up (if needed) and run the main job: the live plant demo (vce_plant + E2 via vce_scenario,
+# recorded to bags/). --offline prints the NR E1/E2 tables instead.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 ./scripts/setup.sh

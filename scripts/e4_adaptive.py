@@ -1,0 +1,180 @@
+#!/usr/bin/env python3
+"""E4 reproduction of the adaptive virtual volume (paper Table 3 analog).
+
+Usage: e4_adaptive.py OUTDIR [--particles N] [--iterations K] [--seed S] [--no-table]
+
+For 2, 5 and 10 ms: PSO-tunes the six volumes of CLM_ImV on the E4 deceleration against the
+1 ms benchmark, and writes to OUTDIR the J before/after tuning, the lag of nL and nH against
+the benchmark (time to 50 % of the speed change) before/after, PNG figures (fan co-operating
+lines on the fan map; nL(t)), results.json and results.md. Unless --no-table, the tuned
+table is written to config/volumes_tuned.yaml.
+"""
+import argparse
+import json
+import os
+import sys
+import time
+
+import matplotlib
+import numpy as np
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+from vce_ros.engine import adaptive  # noqa: E402
+from vce_ros.engine.definition import load_engine  # noqa: E402
+from vce_ros.engine.simulation import TRACE, run_scenario  # noqa: E402
+
+STEPS = (0.002, 0.005, 0.01)
+PAPER_J = {0.002: 4.9999, 0.005: 4.9995, 0.01: 4.9977}
+
+
+def _fan_map_axes(ax, engine):
+    m, sc = engine.maps[0], engine.scales[0]
+    wc = sc[0] * np.asarray(m.wc)
+    pr = sc[1] * (np.asarray(m.pr) - 1.0) + 1.0
+    for i, n in enumerate(m.speed):
+        ax.plot(wc[i], pr[i], color="0.75", lw=0.7)
+        ax.annotate(f"{n:g}", (wc[i, -1], pr[i, -1]), fontsize=6, color="0.5")
+    ax.set_xlabel("fan corrected flow (kg/s)")
+    ax.set_ylabel("fan pressure ratio")
+
+
+def _fan_line(rows):
+    return rows[:, TRACE.index("wc_fan_kg_s")], rows[:, TRACE.index("pr_fan")]
+
+
+def figures(outdir, engine, bench, step, untuned, tuned):
+    """Fan co-operating lines on the fan map, and nL(t); returns the file names."""
+    ms = f"{step * 1e3:g}"
+    runs = (("benchmark 1 ms", bench.rows, "k", "-"),
+            (f"{ms} ms untuned", untuned, "tab:red", "--"),
+            (f"{ms} ms tuned", tuned, "tab:blue", ":"))
+    fig, (a, b) = plt.subplots(1, 2, figsize=(12, 5))
+    _fan_map_axes(a, engine)
+    for lab, r, c, ls in runs:
+        if r is not None:
+            a.plot(*_fan_line(r), color=c, ls=ls, lw=1.2, label=lab)
+    a.legend(fontsize=8)
+    a.set_title(f"E4 fan co-operating lines on the fan map, {ms} ms")
+    for lab, r, c, ls in runs:
+        if r is not None:
+            w, p = _fan_line(r)
+            b.plot(w, p, color=c, ls=ls, lw=1.2, label=lab)
+    b.set_xlabel("fan corrected flow (kg/s)")
+    b.set_ylabel("fan pressure ratio")
+    b.set_title("zoom: end of the deceleration")
+    w, p = _fan_line(bench.rows)
+    b.set_xlim(w.min() - 0.3, w.min() + 2.5)
+    b.set_ylim(p.min() - 0.02, p.min() + 0.12)
+    b.legend(fontsize=8)
+    fig.tight_layout()
+    f1 = f"fan_map_{ms}ms.png"
+    fig.savefig(os.path.join(outdir, f1), dpi=110)
+    plt.close(fig)
+
+    fig, (a, b) = plt.subplots(1, 2, figsize=(12, 4.5))
+    t50 = adaptive.half_change_time(bench.rows, "nl_rpm")
+    for lab, r, c, ls in runs:
+        if r is not None:
+            for ax in (a, b):
+                ax.plot(r[:, 0], r[:, TRACE.index("nl_rpm")], color=c, ls=ls, lw=1.2,
+                        label=lab)
+    a.set_xlim(0, 6)
+    a.set_title(f"E4 low-pressure spool speed, {ms} ms")
+    b.set_xlim(t50 - 0.05, t50 + 0.05)
+    nl = bench.rows[:, TRACE.index("nl_rpm")]
+    mid = nl[0] + 0.5 * (nl[-1] - nl[0])
+    b.set_ylim(mid - 60, mid + 60)
+    b.axhline(mid, color="0.6", lw=0.6)
+    b.set_title("zoom at 50 % of the speed change")
+    for ax in (a, b):
+        ax.set_xlabel("t (s)")
+        ax.set_ylabel("nL (rpm)")
+        ax.legend(fontsize=8)
+    fig.tight_layout()
+    f2 = f"nl_{ms}ms.png"
+    fig.savefig(os.path.join(outdir, f2), dpi=110)
+    plt.close(fig)
+    return [f1, f2]
+
+
+def markdown(results, smooth, bench_wall):
+    """The results table as markdown."""
+    lines = ["# E4 adaptive virtual volume (CLM_ImV, paper Table 3 analog)", "",
+             "Benchmark: CLM_ImV at 1 ms with the engine file's reference volumes, 10 s run "
+             f"in {bench_wall * 1e3:.1f} ms wall. J of Eq. 20 against the benchmark "
+             "(cosine of the tangents at 200 points evenly spaced in normalised arc length, "
+             "lines normalised by the design point). Lag: time to 50 % of the speed change "
+             "minus the benchmark's (ms, + = later).", "",
+             "| step | J untuned | J tuned | paper J | nL lag untuned | nL lag tuned | "
+             "nH lag untuned | nH lag tuned | tuning wall s | 10 s run wall ms |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+    for r in results:
+        lines.append(
+            f"| {r['step_s'] * 1e3:g} ms | {r['J_untuned']:.4f} | {r['J_tuned']:.4f} | "
+            f"{PAPER_J[r['step_s']]:.4f} | {r.get('lag_nl_ms_untuned', float('nan')):+.2f} | "
+            f"{r.get('lag_nl_ms_tuned', float('nan')):+.2f} | "
+            f"{r.get('lag_nh_ms_untuned', float('nan')):+.2f} | "
+            f"{r.get('lag_nh_ms_tuned', float('nan')):+.2f} | {r['wall_s']:.1f} | "
+            f"{r['run_wall_s'] * 1e3:.1f} |")
+    lines += ["", "Tuned volumes (m^3):", "", "| step | " + " | ".join(adaptive.VOLUME_LABELS)
+              + " |", "| --- |" + " --- |" * len(adaptive.VOLUME_LABELS)]
+    for r in results:
+        lines.append(f"| {r['step_s'] * 1e3:g} ms | "
+                     + " | ".join(f"{v:.3f}" for v in r["volumes_m3"].values()) + " |")
+    lines += ["", "Per-component cosines (untuned -> tuned):", ""]
+    for r in results:
+        parts = [f"{c} {r['cos_untuned'].get(c, 0):.4f} -> {r['cos_tuned'].get(c, 0):.4f}"
+                 for c in r["cos_tuned"]]
+        lines.append(f"- {r['step_s'] * 1e3:g} ms: " + ", ".join(parts))
+    lines += ["", "Benchmark smoothness (all six volumes scaled together, 1 ms):", "",
+              "| scale | fan max 2nd difference | rate reversals fan/cdfs/hpc/hpt/lpt |",
+              "| --- | --- | --- |"]
+    for s in smooth:
+        lines.append(f"| {s['scale']:g} | {s['fan_max_second_difference']:.3g} | "
+                     + "/".join(str(v) for v in s["rate_reversals"].values()) + " |")
+    lines += ["", "Figures: " + ", ".join(f for r in results for f in r["figures"]), ""]
+    return "\n".join(lines)
+
+
+def main(argv=None):
+    """Run the reproduction."""
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("outdir")
+    p.add_argument("--particles", type=int, default=adaptive.DEFAULT_PARTICLES)
+    p.add_argument("--iterations", type=int, default=adaptive.DEFAULT_ITERATIONS)
+    p.add_argument("--seed", type=int, default=adaptive.DEFAULT_SEED)
+    p.add_argument("--no-table", action="store_true", help="do not write the config table")
+    args = p.parse_args(argv)
+    os.makedirs(args.outdir, exist_ok=True)
+    engine = load_engine()
+    scen = adaptive.load_scenario()
+    bench = adaptive.run_benchmark(engine, scen)
+    bench_wall = float(np.median([run_scenario(engine, scen, "improved", 0.001)[2]
+                                  for _ in range(3)]))
+    results = []
+    for step in STEPS:
+        t0 = time.perf_counter()
+        r = adaptive.tune(step, args.particles, args.iterations, args.seed)
+        print(f"{step * 1e3:g} ms: J {r['J_untuned']:.4f} -> {r['J_tuned']:.4f} in "
+              f"{time.perf_counter() - t0:.1f} s", file=sys.stderr)
+        vols = np.array(list(r["volumes_m3"].values()))
+        untuned = adaptive.evaluate(engine, scen, step, engine.volumes, bench)["rows"]
+        tuned = adaptive.evaluate(engine, scen, step, vols, bench)["rows"]
+        r["figures"] = figures(args.outdir, engine, bench, step, untuned, tuned)
+        results.append(r)
+    smooth = adaptive.benchmark_smoothness(engine, scen)
+    with open(os.path.join(args.outdir, "results.json"), "w", encoding="utf-8") as fh:
+        json.dump({"benchmark_run_wall_s": bench_wall, "results": results,
+                   "smoothness": smooth}, fh, indent=1)
+    with open(os.path.join(args.outdir, "results.md"), "w", encoding="utf-8") as fh:
+        fh.write(markdown(results, smooth, bench_wall))
+    if not args.no_table:
+        adaptive.write_table(results, engine, bench_wall_s=bench_wall)
+    print(markdown(results, smooth, bench_wall))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
