@@ -12,12 +12,9 @@
     mach: 0.0
     isa_deviation_k: 0.0
     initial_fuel_flow: 1.588   # kg/s; then cmd/fuel_flow
-    A8: 0.1704116243201176     # m^2, design nozzle area; then cmd/nozzle_area
-    ALT: 1.0                   # m^2, design LPT guide area; then cmd/lpt_guide_area
+    # A8 (m^2), its accepted range A8_min/A8_max and ALT default to the engine design values
     fuel_flow_min: 0.05        # kg/s, accepted command range
     fuel_flow_max: 4.0
-    A8_min: 0.05112348729603528
-    A8_max: 0.3408232486402352
     ALT_min: 0.7
     ALT_max: 1.3
     published_stations: ["2", "21", "13", "224", "3", "4", "6", "163", "65", "7", "8"]
