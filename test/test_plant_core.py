@@ -149,6 +149,14 @@ def test_defaults_are_valid_and_step_follows_solver():
     assert list(specs["published_stations"].default) == list(core.DEFAULT_STATIONS)
 
 
+def test_adaptive_volumes_refuse_explicit_volumes():
+    specs, values = _values(volumes_mode="adaptive", volumes=[1.0] * 6)
+    assert any("leave the volumes parameter empty" in e
+               for e in core.validate_config(values, specs))
+    specs, values = _values(volumes_mode="adaptive")
+    assert core.validate_config(values, specs) == []
+
+
 @pytest.mark.parametrize("name, value, words", [
     ("solver", "rk4", ["'improved', 'conventional', 'nr'"]),
     ("step", 0.5, ["0.0001..0.1 s"]),
@@ -157,7 +165,6 @@ def test_defaults_are_valid_and_step_follows_solver():
     ("published_stations", ["2", "99"], ["99", "allowed labels"]),
     ("volumes", [1.0, 2.0], ["6 positive"]),
     ("volumes", [1.0, 1.0, 1.0, 1.0, 1.0, -1.0], ["6 positive"]),
-    ("volumes_mode", "adaptive", ["not available yet"]),
     ("fuel_flow_max", 0.01, ["fuel_flow_min", "must be below"]),
     ("initial_fuel_flow", 5.0, ["outside the command range"]),
     ("engine", "/nonexistent/engine.yaml", ["no such file"]),

@@ -7,6 +7,7 @@ recording. Bounded waits everywhere; children are always killed in teardown.
 """
 from __future__ import annotations
 
+import json
 import math
 import os
 import signal
@@ -14,6 +15,7 @@ import subprocess
 import sys
 import time
 
+import numpy as np
 import pytest
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
@@ -439,10 +441,29 @@ def test_sigkilled_recording_reads_back(tmp_path):
 @pytest.mark.parametrize("param, words", [
     ("solver:=rk4", "allowed one of 'improved', 'conventional', 'nr'"),
     ("step:=0.5", "out of range"),
-    ("volumes_mode:=adaptive", "not available yet"),
+    ("volumes_mode:=weird", "allowed one of 'reference', 'adaptive'"),
 ])
 def test_bad_start_parameter_exits_with_reason(tmp_path, param, words):
     proc = subprocess.run(PLANT + ["--ros-args", "-p", param], env=child_env(),
                           capture_output=True, text=True, timeout=60)
     assert proc.returncode != 0
     assert words in proc.stderr and "Traceback" not in proc.stderr
+
+
+def test_adaptive_volumes_take_the_tuned_row_for_the_step(tmp_path):
+    from vce_ros.engine.adaptive import adaptive_lookup
+    record = tmp_path / "adaptive.mcap"
+    proc = start_plant(tmp_path, "adaptive", "step:=0.005", "volumes_mode:=adaptive",
+                       "clock:=sim", "real_time_factor:=5.0", f"record:={record}")
+    try:
+        end = time.monotonic() + 60
+        while time.monotonic() < end and not (record.exists() and record.stat().st_size > 1000):
+            assert proc.poll() is None, proc.log_path.read_text()
+            time.sleep(0.2)
+    finally:
+        stop(proc, signal.SIGTERM)
+    meta = read_run_metadata(record)
+    assert meta["volumes_mode"] == "adaptive"
+    expected, note = adaptive_lookup(0.005)
+    assert note == ""
+    np.testing.assert_allclose(json.loads(meta["volumes_m3"]), expected, rtol=1e-12)

@@ -1,6 +1,7 @@
 """``vce_sim``: offline work without a ROS graph (steady, run, bench); ``--json`` for scripts."""
 import argparse
 import json
+import os
 import sys
 
 import numpy as np
@@ -43,12 +44,36 @@ def cmd_steady(args):
     return steady_record(engine, args.solver, cond, args.step)
 
 
+def resolve_volumes(spec, solver, step):
+    """Volumes (m^3) from a --volumes argument: None, 'reference', 'adaptive' or six numbers."""
+    if not spec or spec == ["reference"] or solver == "nr":
+        return None
+    if spec == ["adaptive"]:
+        from .engine.adaptive import adaptive_lookup
+        return adaptive_lookup(DEFAULT_STEP[solver] if step is None else step)[0]
+    try:
+        return [float(v) for v in spec]
+    except ValueError:
+        raise ValueError(f"volumes {' '.join(spec)!r}: give six sizes in m^3, 'adaptive' or "
+                         "'reference'") from None
+
+
 def cmd_run(args):
     """Run a scenario file with a solver at a step."""
     _check_solver(args.solver)
+    args.volumes = resolve_volumes(args.volumes, args.solver, args.step)
     engine = load_engine(args.engine)
     scen = Scenario.load(args.scenario)
-    rows, final, wall, failures, step_us = run_scenario(engine, scen, args.solver, args.step)
+    info = None
+    if args.out:
+        from .runfile import run_to_file
+        stations = args.stations.split(",") if args.stations else None
+        rows, final, wall, failures, step_us, info = run_to_file(
+            engine, scen, args.out, args.solver, args.step, args.volumes, args.publish_rate,
+            **({"stations": stations} if stations else {}))
+    else:
+        rows, final, wall, failures, step_us = run_scenario(engine, scen, args.solver,
+                                                            args.step, args.volumes)
     step = DEFAULT_STEP[args.solver] if args.step is None else args.step
     out = {"solver": args.solver, "scenario": scen.name, "step_s": step,
            "steps": int(len(rows)), "wall_s": wall,
@@ -57,6 +82,8 @@ def cmd_run(args):
     if args.csv:
         np.savetxt(args.csv, rows, delimiter=",", header=",".join(TRACE), comments="")
         out["csv"] = args.csv
+    if info is not None:
+        out["out"] = info
     return out
 
 
@@ -69,6 +96,24 @@ def cmd_bench(args):
         step = DEFAULT_STEP[solver]
         out[solver] = {"step_us": bench(engine, scen, solver, step, args.repeats),
                        "step_s": step}
+    return out
+
+
+def cmd_tune(args):
+    """PSO tuning of the virtual volumes for one step (vce_ros.engine.adaptive)."""
+    from .tune_cli import run_tune
+    return run_tune(args)
+
+
+def cmd_compare(args):
+    """Compare two run files (vce_ros.compare): per-signal RMSE, mixer ratios, lines, J."""
+    from .compare import compare, plot
+    for path in (args.a, args.b):
+        if not os.path.isfile(path):
+            raise ValueError(f"run file {path!r} not found")
+    out, run_a, run_b = compare(args.a, args.b, args.settled_s, args.state_time)
+    if args.plots:
+        out["plots"] = plot(run_a, run_b, args.plots)
     return out
 
 
@@ -87,6 +132,12 @@ def _print_human(name, out):
         print(f"{out['scenario']}: {out['steps']} steps of {out['step_s']} s with "
               f"{out['solver']}, {out['wall_s']:.3f} s wall, {out['failed_steps']} failed")
         print(_table(out["final"]))
+        if "out" in out:
+            print(f"run file {out['out']['path']}: {out['out']['messages']} messages, "
+                  f"{out['out']['bytes'] / 1e6:.2f} MB")
+    elif name == "compare":
+        from .compare import format_text
+        print(format_text(out))
     else:
         print(json.dumps(out, indent=2))
 
@@ -111,11 +162,30 @@ def build_parser():
     r.add_argument("--solver", default="improved", help="improved, conventional or nr")
     r.add_argument("--step", type=float, default=None, help="s")
     r.add_argument("--csv", default=None, help="write the time histories to this CSV file")
+    r.add_argument("--out", default=None, help="write a run file (MCAP, the plant's layout)")
+    r.add_argument("--publish-rate", type=float, default=100.0,
+                   help="Hz, messages per second per topic in --out (default 100)")
+    r.add_argument("--stations", default=None,
+                   help="comma-separated published stations for --out (default: the plant's)")
+    r.add_argument("--volumes", nargs="+", default=None, metavar="V",
+                   help="virtual volumes: six sizes in m^3 (I_s I_d II III IV V), "
+                   "'adaptive' (tuned for the step, config/volumes_tuned.yaml) or "
+                   "'reference' (the engine's, default)")
     b = sub.add_parser("bench", help="time per model step")
     b.add_argument("--scenario", default=None)
     b.add_argument("--repeats", type=int, default=5)
-    for q in (s, r, b):
+    c = sub.add_parser("compare", help="compare two run files (MCAP)")
+    c.add_argument("a", help="run file A (the reference)")
+    c.add_argument("b", help="run file B (interpolated onto A's times)")
+    c.add_argument("--plots", default=None, metavar="DIR", help="write PNG plots to DIR")
+    c.add_argument("--settled-s", type=float, default=1.0,
+                   help="length of the final settled window, s (default 1)")
+    c.add_argument("--state-time", action="store_true",
+                   help="move each file's outputs back by its model step (state time)")
+    for q in (s, r, b, c):
         q.add_argument("--json", action="store_true", help="print one JSON object")
+    from .tune_cli import add_tune_parser
+    add_tune_parser(sub)
     return p
 
 
@@ -125,7 +195,8 @@ def main(argv=None):
     if args.command == "bench" and args.scenario is None:
         from .engine.definition import CONFIG_DIR
         args.scenario = f"{CONFIG_DIR}/scenarios/e2_fuel_cut.yaml"
-    handlers = {"steady": cmd_steady, "run": cmd_run, "bench": cmd_bench}
+    handlers = {"steady": cmd_steady, "run": cmd_run, "bench": cmd_bench, "tune": cmd_tune,
+                "compare": cmd_compare}
     try:
         out = handlers[args.command](args)
     except ValueError as exc:

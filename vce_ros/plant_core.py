@@ -141,11 +141,15 @@ def param_specs(a8_design: float = 0.1704116243201176, alt_design: float = 1.0,
         ParamSpec("real_time_factor", "double", 1.0, "model seconds per wall second with "
                   "clock sim; 0 = as fast as possible", "", 0.0, 10000.0, runtime="apply"),
         ParamSpec("record", "string", "", "MCAP file to record the run to ('' = no recording)"),
+        ParamSpec("commands_from", "string", "", "run file (MCAP) whose command topics drive "
+                  "the plant at their recorded model times, for a deterministic re-run; the "
+                  "cmd/ topics are then not subscribed ('' = take commands from the topics)"),
         ParamSpec("volumes", "double_array", [], f"virtual volumes {' '.join(volume_names)} "
                   f"(m^3, {len(volume_names)} positive numbers) for the volumetric solvers; "
                   "empty = engine reference", size=len(volume_names)),
         ParamSpec("volumes_mode", "string", "reference", "reference: the volumes parameter or "
-                  "the engine's reference volumes; adaptive: tuned sizes for the step",
+                  "the engine's reference volumes; adaptive: the tuned sizes for the step "
+                  "(config/volumes_tuned.yaml, interpolated in log step)",
                   choices=VOLUMES_MODES),
         ParamSpec("engine", "string", "", "engine definition YAML ('' = the packaged engine)"),
         ParamSpec("tt4_limit_k", "double", 1900.0, "combustor exit temperature limit reported "
@@ -216,13 +220,15 @@ def validate_config(values: dict[str, Any], specs: dict[str, ParamSpec]) -> list
         elif not low <= init <= high:
             errors.append(f"{pinit} {init:g} {unit} is outside the command range "
                           f"{pmin}..{pmax} = {low:g}..{high:g} {unit}")
-    if values.get("volumes_mode") == "adaptive":
-        errors.append("volumes_mode 'adaptive' is not available yet (no tuned volume tables "
-                      "for the step); use volumes_mode 'reference' with the volumes parameter "
-                      "or the engine reference volumes")
+    if values.get("volumes_mode") == "adaptive" and list(values.get("volumes") or []):
+        errors.append("volumes_mode 'adaptive' takes the tuned volumes for the step "
+                      "(config/volumes_tuned.yaml); leave the volumes parameter empty")
     if values.get("engine") and not os.path.isfile(values["engine"]):
         errors.append(f"engine {values['engine']!r}: no such file; give the path of an engine "
                       "YAML or '' for the packaged engine")
+    if values.get("commands_from") and not os.path.isfile(values["commands_from"]):
+        errors.append(f"commands_from {values['commands_from']!r}: no such file; give the path "
+                      "of a recorded run (MCAP) or '' to take commands from the cmd/ topics")
     return errors
 
 

@@ -16,8 +16,7 @@ import time
 
 import numpy as np
 import rclpy
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from geometry_msgs.msg import Vector3Stamped, WrenchStamped
+from diagnostic_msgs.msg import DiagnosticArray
 from rcl_interfaces.msg import (FloatingPointRange, ParameterDescriptor, ParameterType,
                                 SetParametersResult)
 from rclpy.clock import Clock, ClockType
@@ -28,22 +27,16 @@ from rclpy.node import Node
 from rclpy.qos import QoSDurabilityPolicy, QoSHistoryPolicy, QoSProfile, QoSReliabilityPolicy
 from rclpy.serialization import serialize_message
 from rosgraph_msgs.msg import Clock as ClockMsg
-from sensor_msgs.msg import FluidPressure, JointState, Temperature
-from std_msgs.msg import Float64, String
 
 from vce_ros import __version__
 from vce_ros import plant_core as core
-from vce_ros.plant_core import station_token
+from vce_ros.outputs import COMMAND_TYPES, FRAME_ID, OutputMessages, diagnostic_array
 
 NODE_NAME = "vce_plant"
 DEFAULT_NAMESPACE = "/vce"
-FRAME_ID = "vce"
-RPM_TO_RAD_S = 2.0 * math.pi / 60.0
 QOS = QoSProfile(history=QoSHistoryPolicy.KEEP_LAST, depth=10,
                  reliability=QoSReliabilityPolicy.RELIABLE,
                  durability=QoSDurabilityPolicy.VOLATILE)
-COMMAND_TYPES = {"fuel_flow": Float64, "nozzle_area": Float64, "lpt_guide_area": Float64,
-                 "mode": String}
 _KIND_TYPES = {"double": ParameterType.PARAMETER_DOUBLE,
                "string": ParameterType.PARAMETER_STRING,
                "string_array": ParameterType.PARAMETER_STRING_ARRAY,
@@ -92,6 +85,7 @@ class PlantNode(Node):
         self.runlog = None
         self._timer = None
         from vce_ros.engine.definition import load_engine
+        from vce_ros.engine.adaptive import adaptive_lookup
         from vce_ros.engine.simulation import Simulation
         from vce_ros.engine.steady import Conditions, command_limits
 
@@ -130,6 +124,11 @@ class PlantNode(Node):
             cond.limits[cmd] = (low, high, core.COMMAND_UNITS[cmd])
             cond.set(cmd, float(v[pinit]))
         volumes = list(v["volumes"]) or None
+        self.volumes_note = ""
+        if v["volumes_mode"] == "adaptive" and self.solver != "nr":
+            volumes, self.volumes_note = adaptive_lookup(self.step_s)
+            if self.volumes_note:
+                self.get_logger().warning(self.volumes_note)
         try:
             self.sim = Simulation(self.engine, self.solver, self.step_s, cond, volumes)
         except ValueError as exc:
@@ -166,12 +165,14 @@ class PlantNode(Node):
         self._tick_cost_max_s = 0.0
 
         self._make_publishers()
-        self._subs = {}
-        for cmd, msg_type in COMMAND_TYPES.items():
+        self._subs = {}  # with commands_from the commands come from a run file instead
+        for cmd, msg_type in ({} if v["commands_from"] else COMMAND_TYPES).items():
             self._subs[cmd] = self.create_subscription(
                 msg_type, f"cmd/{cmd}", lambda msg, c=cmd: self._on_command(c, msg), QOS)
         if v["record"]:
             self._open_log(v["record"])
+        self.cmd_cursor = self._commands_from(v["commands_from"]) if v["commands_from"] \
+            else None
         self.add_on_set_parameters_callback(self._check_parameters)
         self.add_post_set_parameters_callback(self._apply_parameters)
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
@@ -259,54 +260,26 @@ class PlantNode(Node):
         return pub
 
     def _make_publishers(self):
-        self.stations = {}
+        self.outputs = OutputMessages(self.values["published_stations"], FRAME_ID)
+        self._out_pubs = {}  # relative topic -> publisher (vce_ros.outputs builds the msgs)
         self._make_station_publishers()
-        self.pub_nl = self._pub(JointState, "rotor/low_speed")
-        self.pub_nh = self._pub(JointState, "rotor/high_speed")
-        self.msg_nl = JointState(name=["low_shaft"], velocity=[0.0])
-        self.msg_nh = JointState(name=["high_shaft"], velocity=[0.0])
-        self.pub_thrust = self._pub(WrenchStamped, "thrust")
-        self.msg_thrust = WrenchStamped()
-        self.pub_sfc = self._pub(Vector3Stamped, "sfc")
-        self.pub_wf = self._pub(Vector3Stamped, "fuel_flow")
-        self.pub_w2 = self._pub(Vector3Stamped, "air_flow")
-        self.msg_sfc, self.msg_wf, self.msg_w2 = Vector3Stamped(), Vector3Stamped(), \
-            Vector3Stamped()
-        self.pub_mode = self._pub(String, "mode")
-        self.msg_mode = String()
         self.pub_diag = self.create_publisher(DiagnosticArray, "/diagnostics", QOS)
         self.pub_clock = self.create_publisher(ClockMsg, "/clock", QOS) if self.sim_clock \
             else None
         self.msg_clock = ClockMsg()
-        for m in (self.msg_nl, self.msg_nh, self.msg_thrust, self.msg_sfc, self.msg_wf,
-                  self.msg_w2):
-            m.header.frame_id = FRAME_ID
 
     def _make_station_publishers(self):
-        wanted = list(self.values["published_stations"])
-        for label in list(self.stations):
-            if label not in wanted:
-                for pub, _ in self.stations.pop(label):
-                    self.destroy_publisher(pub)
-        for label in wanted:
-            if label in self.stations:
-                continue
-            base = f"stations/{station_token(label)}/"
-            entries = [(self._pub(FluidPressure, base + "total_pressure"),
-                        FluidPressure()),
-                       (self._pub(Temperature, base + "total_temperature"), Temperature())]
-            if label in core.MIXER_INLETS:
-                entries.append((self._pub(FluidPressure, base + "static_pressure"),
-                                FluidPressure()))
-            for _, m in entries:
-                m.header.frame_id = FRAME_ID
-            self.stations[label] = entries
+        """Match the output publishers to ``published_stations`` (start-up and runtime)."""
+        self.outputs.set_stations(self.values["published_stations"])
+        wanted = self.outputs.topics()
+        for topic in [t for t in self._out_pubs if t not in wanted]:
+            self.destroy_publisher(self._out_pubs.pop(topic))
+        for topic, msg_type in wanted.items():
+            if topic not in self._out_pubs:
+                self._out_pubs[topic] = self._pub(msg_type, topic)
 
     def _all_output_topics(self):
-        pubs = [self.pub_nl, self.pub_nh, self.pub_thrust, self.pub_sfc, self.pub_wf,
-                self.pub_w2, self.pub_mode]
-        pubs += [p for entries in self.stations.values() for p, _ in entries]
-        return pubs
+        return list(self._out_pubs.values())
 
     # ------------------------------------------------------------------ logging
     def _open_log(self, path):
@@ -356,6 +329,37 @@ class PlantNode(Node):
         if self.runlog is not None:
             self.runlog.write(self._cmd_topics[cmd], msg, self._stamp_ns())
 
+    def _commands_from(self, path):
+        """Cursor over a run file's command table (``commands_from``); logs those topics too."""
+        from vce_ros.command_table import CommandTable
+
+        try:
+            table = CommandTable.from_run_file(path)
+        except (OSError, ValueError, KeyError) as exc:
+            raise ConfigError(f"commands_from {path!r} cannot be used: {exc}") from None
+        if self.runlog is not None:
+            ns = self.get_namespace().rstrip("/")
+            self._cmd_topics = {cmd: f"{ns}/cmd/{cmd}" for cmd in COMMAND_TYPES}
+            for cmd, topic in self._cmd_topics.items():
+                self.runlog.add_topic(topic, COMMAND_TYPES[cmd], QOS)
+        self.get_logger().info(
+            f"commands_from {path}: {sum(len(t) for t in table.times.values())} commands "
+            f"({', '.join(table.commands)}) over {table.duration_s:g} s of model time; the "
+            "cmd/ topics are not subscribed")
+        return table.cursor(self.step_s)
+
+    def _table_command(self, cmd, value):
+        """Apply one command of the ``commands_from`` table now (validated like a topic's)."""
+        ok, reason, warn = self.intake.offer(cmd, value, time.monotonic() - self._t0)
+        self.intake.pending.pop(cmd, None)
+        if ok:
+            self.sim.set_command(cmd, value)
+        elif warn:
+            self.get_logger().warning(f"commands_from: rejected {cmd} {value!r}: {reason}")
+        if self.runlog is not None:
+            self.runlog.write(self._cmd_topics[cmd], COMMAND_TYPES[cmd](data=value),
+                              self._stamp_ns(self.sim.steps * self.step_s))
+
     # ------------------------------------------------------------------ loop
     def _stamp_ns(self, model_s=None):
         """Header/log time of a model time: model time itself (sim) or the wall time (wall)."""
@@ -374,7 +378,6 @@ class PlantNode(Node):
 
     def _step_model(self, clock_s, tick_start):
         """Integrate the due steps; returns False on a failed or non-finite step."""
-        sim = self.sim
         if self.fast:
             budget = max(0.3, 0.95 - self._publish_cost_s * self.values["publish_rate"])
             deadline = tick_start + budget * self.sched.period_s
@@ -383,7 +386,7 @@ class PlantNode(Node):
                 if now >= deadline:
                     break
                 n = self.chunker.chunk(deadline - now)
-                if sim.advance(n) != 0:
+                if self._advance(n) != 0:
                     return False
                 self.sched.steps += n
                 self.chunker.observe(n, time.perf_counter() - now)
@@ -391,7 +394,22 @@ class PlantNode(Node):
         n = self.sched.due(clock_s)
         if n == 0:
             return True
-        return sim.advance(n) == 0
+        return self._advance(n) == 0
+
+    def _advance(self, n):
+        """``sim.advance(n)``; with ``commands_from`` it stops to apply each recorded command."""
+        sim, cursor = self.sim, self.cmd_cursor
+        if cursor is None:
+            return sim.advance(n)
+        end = sim.steps + n
+        while True:
+            for cmd, value, _ in cursor.due(sim.steps):
+                self._table_command(cmd, value)
+            nxt = cursor.next_step()
+            k = end if nxt is None else min(end, nxt)
+            status = sim.advance(k - sim.steps)
+            if status != 0 or sim.steps >= end:
+                return status
 
     def _tick(self):
         tick_start = time.perf_counter()
@@ -437,30 +455,9 @@ class PlantNode(Node):
         t_ns = self._stamp_ns()
         sec, nanosec = divmod(t_ns, 1_000_000_000)
         log = self.runlog
-        out = []
-        st = rec["stations"]
-        for label, entries in self.stations.items():
-            s = st[label]
-            entries[0][1].fluid_pressure = s["pt_pa"]
-            entries[1][1].temperature = s["tt_k"] - 273.15
-            if len(entries) > 2:
-                entries[2][1].fluid_pressure = s["ps_pa"]
-            out.extend(entries)
-        self.msg_nl.velocity = [rec["nl_rpm"] * RPM_TO_RAD_S]
-        self.msg_nh.velocity = [rec["nh_rpm"] * RPM_TO_RAD_S]
-        self.msg_thrust.wrench.force.x = rec["thrust_n"]
-        self.msg_sfc.vector.x = rec["sfc_kg_per_n_h"]
-        self.msg_wf.vector.x = rec["fuel_flow_kg_s"]
-        self.msg_w2.vector.x = rec["w2_kg_s"]
-        self.msg_mode.data = self.sim.cond.mode
-        out += [(self.pub_nl, self.msg_nl), (self.pub_nh, self.msg_nh),
-                (self.pub_thrust, self.msg_thrust), (self.pub_sfc, self.msg_sfc),
-                (self.pub_wf, self.msg_wf), (self.pub_w2, self.msg_w2)]
-        for pub, msg in out:
-            msg.header.stamp.sec = sec
-            msg.header.stamp.nanosec = nanosec
-        out.append((self.pub_mode, self.msg_mode))
-        for pub, msg in out:
+        pubs = self._out_pubs
+        for topic, msg in self.outputs.fill(rec, sec, nanosec, self.sim.cond.mode):
+            pub = pubs[topic]
             if log is None:
                 pub.publish(msg)
             else:  # serialize once: the same bytes go out on DDS and into the run file
@@ -531,16 +528,9 @@ class PlantNode(Node):
         c_level = core.WARN if any(g.active for g in intake.gates.values()) else core.OK
         c_msg = f"{total} commands rejected" if total else "all commands accepted"
         ns = self.get_fully_qualified_name()
-        arr = DiagnosticArray()
-        arr.header.stamp.sec, arr.header.stamp.nanosec = sec, nanosec
-        arr.header.frame_id = FRAME_ID
-        for name, level, msg, kv in ((f"{ns}: loop", loop_level, loop_msg, loop_kv),
-                                     (f"{ns}: model", m_level, m_msg, m_kv),
-                                     (f"{ns}: commands", c_level, c_msg, c_kv)):
-            arr.status.append(DiagnosticStatus(
-                level=bytes([level]), name=name, message=msg, hardware_id=FRAME_ID,
-                values=[KeyValue(key=k, value=str(x)) for k, x in kv]))
-        return arr
+        return diagnostic_array(sec, nanosec, ((f"{ns}: loop", loop_level, loop_msg, loop_kv),
+                                               (f"{ns}: model", m_level, m_msg, m_kv),
+                                               (f"{ns}: commands", c_level, c_msg, c_kv)))
 
 
 def main(args=None):
