@@ -34,5 +34,7 @@ setup(
         "vce_sim = vce_ros.cli:main",
         "vce_plant = vce_ros.plant_node:main",
         "vce_scenario = vce_ros.scenario_player:main",
+        "vce_replay = vce_ros.replay:main",
+        "vce_speed_controller = vce_ros.speed_controller:main",
     ]},
 )

@@ -91,6 +91,41 @@ _MAGIC = b"\x89MCAP0\r\n"
 # Message record: opcode, record length, channel_id, sequence, log_time, publish_time
 _MESSAGE_HEAD = struct.Struct("<BQHIQQ")
 _DELIMITER = "=" * 80 + "\n"
+_U32 = struct.Struct("<I")
+
+
+def _joint_state_cdr_end(data: bytes) -> int:
+    """Byte length of a little-endian ``sensor_msgs/msg/JointState`` CDR payload, no padding.
+
+    Fast-CDR (rclpy's ``serialize_message``) sizes the buffer as if every *empty* float64
+    sequence were followed by alignment to 8 bytes, so a JointState with ``position = []`` or
+    ``effort = []`` ends in up to 4 unused bytes per empty sequence; strict readers
+    (``rosbags``) reject a payload longer than its fields plus 3. ``RunLog`` drops those bytes;
+    rclpy and rosbags both read the trimmed payload.
+    """
+    pos = 4 + 8  # encapsulation header, stamp
+
+    def align(p, n):
+        return 4 + (p - 4 + n - 1) // n * n
+
+    pos += 4 + _U32.unpack_from(data, pos)[0]  # frame_id
+    pos = align(pos, 4)
+    names = _U32.unpack_from(data, pos)[0]
+    pos += 4
+    for _ in range(names):
+        pos = align(pos, 4)
+        pos += 4 + _U32.unpack_from(data, pos)[0]
+    for _ in range(3):  # position, velocity, effort: float64[]
+        pos = align(pos, 4)
+        n = _U32.unpack_from(data, pos)[0]
+        pos += 4
+        if n:
+            pos = align(pos, 8) + 8 * n
+    return pos
+
+
+# type name -> function giving the unpadded payload length (little-endian CDR only)
+_CDR_END = {"sensor_msgs/msg/JointState": _joint_state_cdr_end}
 # rosbag2's MSG_FIELD_TYPE_REGEX: the type token at the start of each field line.
 _FIELD_TYPE_RE = re.compile(r"(?:^|\n)\s*([a-zA-Z0-9_/]+)(?:\[[^\]]*\])?\s+")
 _PRIMITIVES = frozenset(
@@ -302,6 +337,14 @@ class RunLog:
             channel = self._channels[topic]
         except KeyError:
             raise KeyError(f"topic {topic!r} is not registered; call add_topic()") from None
+        end = _CDR_END.get(channel.type_name)
+        if end is not None and data[1:2] == b"\x01":
+            try:
+                n = end(data)
+            except struct.error:
+                n = len(data)
+            if n < len(data):
+                data = data[:n]
         channel.seq = seq = (channel.seq + 1) & 0xFFFFFFFF
         channel.index += (time_ns, self._chunk_size)
         self._parts += (

@@ -67,7 +67,6 @@ from .volume import volume_rates
  X_PS13, X_PS224, X_PS6, X_MSV) = range(18)
 N_STATE = 18
 N_VOL = 6
-V_IS, V_ID, V_II, V_III, V_IV, V_V = range(N_VOL)
 VOLUME_LABELS = ("I_s", "I_d", "II", "III", "IV", "V")
 # status codes of a step
 OK, NON_FINITE, OUT_OF_RANGE, UNSTABLE = 0, 3, 4, 5
