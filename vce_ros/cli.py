@@ -117,6 +117,12 @@ def cmd_compare(args):
     return out
 
 
+def cmd_paper(args):
+    """Rerun the paper's experiments E1-E6 (vce_ros.paper) and write the report."""
+    from .paper import run_paper
+    return run_paper(args.outdir, args.quick, args.engine)
+
+
 def _table(rec):
     keys = ("nl_rpm", "nh_rpm", "thrust_n", "sfc_kg_per_n_h", "w2_kg_s", "fuel_flow_kg_s")
     return "\n".join(f"{k:>18}: {rec[k]:.6g}" for k in keys)
@@ -138,6 +144,10 @@ def _print_human(name, out):
     elif name == "compare":
         from .compare import format_text
         print(format_text(out))
+    elif name == "paper":
+        for text, c in out["checks"].items():
+            print(f"{'PASS' if c['ok'] else 'FAIL'}: {text} (got {c['value']:.3g})")
+        print(f"report: {out['report']} ({out['wall_s']:.1f} s)")
     else:
         print(json.dumps(out, indent=2))
 
@@ -182,7 +192,10 @@ def build_parser():
                    help="length of the final settled window, s (default 1)")
     c.add_argument("--state-time", action="store_true",
                    help="move each file's outputs back by its model step (state time)")
-    for q in (s, r, b, c):
+    pp = sub.add_parser("paper", help="rerun the paper's experiments E1-E6, write a report")
+    pp.add_argument("outdir", help="folder for report.md, report.json and the PNGs")
+    pp.add_argument("--quick", action="store_true", help="reduced budget (CI, < 2 min)")
+    for q in (s, r, b, c, pp):
         q.add_argument("--json", action="store_true", help="print one JSON object")
     from .tune_cli import add_tune_parser
     add_tune_parser(sub)
@@ -196,7 +209,7 @@ def main(argv=None):
         from .engine.definition import CONFIG_DIR
         args.scenario = f"{CONFIG_DIR}/scenarios/e2_fuel_cut.yaml"
     handlers = {"steady": cmd_steady, "run": cmd_run, "bench": cmd_bench, "tune": cmd_tune,
-                "compare": cmd_compare}
+                "compare": cmd_compare, "paper": cmd_paper}
     try:
         out = handlers[args.command](args)
     except ValueError as exc:
@@ -209,7 +222,7 @@ def main(argv=None):
         print(json.dumps(out))
     else:
         _print_human(args.command, out)
-    return 0 if out.get("converged", True) else 1
+    return 0 if out.get("converged", True) and out.get("ok", True) else 1
 
 
 if __name__ == "__main__":

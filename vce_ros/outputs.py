@@ -12,7 +12,7 @@ same stamped messages on the same relative topics (``docs/INTERFACE.md``):
 
 ``OutputMessages`` owns pre-allocated message objects, so a publish tick only writes numbers
 into them (``fill``). ``command_messages`` builds the four command messages, and
-``model_diagnostics`` a ``/diagnostics`` array for an offline run.
+``diagnostic_array`` a ``/diagnostics`` array from (name, level, message, key/values).
 """
 
 from __future__ import annotations

@@ -1,0 +1,207 @@
+"""Run files and their comparison: ``vce_sim run --out``, ``vce_sim compare``, ``bags/``.
+
+Real run files everywhere: offline runs written by ``vce_sim run --out`` (and by
+``vce_ros.runfile`` for a time-shifted scenario), the reference bags in ``bags/``, and a short
+live ``vce_plant`` recording (its own ROS_DOMAIN_ID, localhost discovery) for the layout check.
+"""
+from __future__ import annotations
+
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from mcap.reader import make_reader
+from rosbags.highlevel import AnyReader
+
+from vce_ros.compare import SIGNALS, compare
+from vce_ros.engine.definition import CONFIG_DIR, load_engine
+from vce_ros.engine.scenario import Scenario
+from vce_ros.outputs import COMMAND_TOPICS, output_topics
+from vce_ros.runfile import run_to_file
+from vce_ros.runlog import read_run_metadata
+
+ROOT = Path(__file__).resolve().parents[1]
+BAGS = ROOT / "bags"
+E2 = Path(CONFIG_DIR) / "scenarios" / "e2_fuel_cut.yaml"
+CLI = [sys.executable, "-m", "vce_ros.cli"]
+DOMAIN_ID = 44
+NS = "/vce"
+
+
+def vce_sim(*args, timeout=300):
+    proc = subprocess.run(CLI + [str(a) for a in args], capture_output=True, text=True,
+                          timeout=timeout)
+    assert proc.returncode == 0, proc.stderr + proc.stdout
+    return json.loads(proc.stdout)
+
+
+def msgtype(cls):
+    return f"{cls.__module__.split('.')[0]}/msg/{cls.__name__}"
+
+
+def expected_topics():
+    out = {f"{NS}/{t}": msgtype(c) for t, c in output_topics().items()}
+    out.update({f"{NS}/{t}": msgtype(c) for t, c in COMMAND_TOPICS.items()})
+    out["/diagnostics"] = "diagnostic_msgs/msg/DiagnosticArray"
+    return out
+
+
+@pytest.fixture(scope="module")
+def offline(tmp_path_factory):
+    """E2 by improved at 2 ms written with ``vce_sim run --out`` (2 s of model time)."""
+    d = tmp_path_factory.mktemp("offline")
+    scen = d / "e2_short.yaml"
+    scen.write_text("name: E2_short\nduration_s: 2.0\nmode: double_bypass\ncommands:\n"
+                    "  fuel_flow: [[0.0, 1.588], [0.5, 1.588], [0.525, 0.988], [2.0, 0.988]]\n")
+    path = d / "e2_improved.mcap"
+    out = vce_sim("run", scen, "--solver", "improved", "--step", "0.002", "--out", path,
+                  "--json")
+    assert out["out"]["path"] == str(path) and out["failed_steps"] == 0
+    return {"path": path, "scenario": scen, "dir": d, "json": out}
+
+
+def test_compare_identical_is_zero(offline):
+    out = vce_sim("compare", offline["path"], offline["path"], "--json")
+    assert set(out["signals"]) == set(SIGNALS)
+    for name, s in out["signals"].items():
+        assert s["rmse_pct"] == 0.0 and s["max_rel_pct"] == 0.0, name
+        assert s["samples"] == 201, name  # 2 s at 100 Hz, both ends
+    assert out["J"]["fan"] == pytest.approx(1.0, abs=1e-12)
+    # only the fan line can be formed from the published stations: J itself is null, why
+    assert out["J"]["total"] is None and out["J"]["available"] == ["fan"]
+    assert "air_flow" in out["J"]["reason"] and "cdfs" in out["J"]["reason"]
+    a, b = out["mixer_ps_change_pct"]["A"], out["mixer_ps_change_pct"]["B"]
+    assert a == b and a["front"] >= 0 and a["rear"] >= 0
+
+
+def test_time_shift_shows(offline):
+    engine = load_engine()
+    shifted = Scenario({"name": "E2_short_shifted", "duration_s": 2.0,
+                        "commands": {"fuel_flow": [[0.0, 1.588], [0.7, 1.588], [0.725, 0.988],
+                                                   [2.0, 0.988]]}})
+    path = offline["dir"] / "e2_shifted.mcap"
+    run_to_file(engine, shifted, path, "improved", 0.002)
+    res, a, b = compare(offline["path"], path)
+    fn = res["signals"]["thrust_n"]
+    assert fn["rmse_pct"] > 2.0 and fn["max_rel_pct"] > 10.0
+    assert res["signals"]["fuel_flow_kg_s"]["max_rel_pct"] > 30.0
+    # both start at the same steady point: before the first fuel cut they agree exactly ...
+    t, fa = a.series["thrust_n"]
+    early = t < 0.5
+    assert early.sum() == 50 and np.array_equal(fa[early], b.at("thrust_n", t[early]))
+    # ... and when both have settled again (the last 0.2 s) they agree closely
+    assert res["signals"]["thrust_n"]["settled_max_rel_pct"] > 0.0
+    res2, _, _ = compare(offline["path"], path, settled_s=0.1)
+    assert res2["signals"]["thrust_n"]["settled_max_rel_pct"] < fn["max_rel_pct"] / 10
+    assert res["J"]["fan"] < 1.0
+
+
+def test_offline_file_layout(offline):
+    meta = read_run_metadata(offline["path"])
+    for key in ("solver", "step_s", "volumes_m3", "engine_path", "engine_sha256",
+                "package_version", "publish_rate_hz", "scenario_sha256"):
+        assert key in meta, key
+    assert meta["solver"] == "improved" and float(meta["step_s"]) == 0.002
+    assert len(json.loads(meta["volumes_m3"])) >= 5
+    assert len(meta["engine_sha256"]) == 64
+    with AnyReader([offline["path"]]) as reader:
+        topics = {t: i.msgtype for t, i in reader.topics.items()}
+        assert topics == expected_topics()
+        assert reader.topics[f"{NS}/thrust"].msgcount == 201
+        assert reader.topics[f"{NS}/cmd/fuel_flow"].msgcount == 201
+        conn = next(c for c in reader.connections if c.topic == f"{NS}/thrust")
+        stamps = [t for _, t, _ in reader.messages(connections=[conn])]
+        assert stamps[0] == 0 and stamps[-1] == 2_000_000_000
+        assert all(b - a == 10_000_000 for a, b in zip(stamps, stamps[1:]))
+
+
+@pytest.mark.parametrize("name,solver,step", [("e2_nr.mcap", "nr", 0.025),
+                                              ("e2_improved.mcap", "improved", 0.001)])
+def test_reference_bags_read_back(name, solver, step):
+    path = BAGS / name
+    assert path.is_file(), f"{path} missing (see bags/README.md)"
+    assert path.stat().st_size < 5_000_000
+    with AnyReader([path]) as reader:
+        topics = {t: i.msgtype for t, i in reader.topics.items()}
+        assert topics == expected_topics()
+        for topic, info in reader.topics.items():
+            want = 7 if topic == "/diagnostics" else 601  # 6 s at 100 Hz; diagnostics 1 Hz
+            assert info.msgcount == want, topic
+        conn = next(c for c in reader.connections if c.topic == f"{NS}/rotor/low_speed")
+        last = None
+        for _, t_ns, raw in reader.messages(connections=[conn]):
+            msg = reader.deserialize(raw, conn.msgtype)
+            last = (t_ns, msg.velocity[0] * 30 / math.pi)
+        assert last[0] == 6_000_000_000 and 5000 < last[1] < 7000
+    with open(path, "rb") as f:
+        reader = make_reader(f, validate_crcs=True)
+        assert reader.get_header().profile == "ros2"
+        meta = {m.name: m.metadata for m in reader.iter_metadata()}["vce_ros_run"]
+    assert meta["solver"] == solver and float(meta["step_s"]) == step
+    assert meta["scenario"] == "E2_fuel_cut" and float(meta["publish_rate_hz"]) == 100.0
+
+
+def test_reference_improved_against_nr():
+    out = vce_sim("compare", BAGS / "e2_improved.mcap", BAGS / "e2_nr.mcap", "--json")
+    assert out["a"]["solver"] == "improved" and out["b"]["solver"] == "nr"
+    assert out["common_interval_s"] == [0.0, 6.0]
+    for name, s in out["signals"].items():
+        assert math.isfinite(s["rmse_pct"]) and math.isfinite(s["max_rel_pct"]), name
+        assert s["settled_max_rel_pct"] < 0.1, name  # 1e-3 relative over the last second
+    # the transient differs (NR at 25 ms is coarser): not zero, but not wild either
+    assert 0.0 < out["signals"]["thrust_n"]["rmse_pct"] < 5.0
+    assert 0.5 < out["J"]["fan"] <= 1.0
+
+
+def test_plots(tmp_path, offline):
+    out = vce_sim("compare", BAGS / "e2_improved.mcap", BAGS / "e2_nr.mcap", "--plots",
+                  tmp_path / "plots", "--json")
+    names = {os.path.basename(p) for p in out["plots"]}
+    assert names == {"fig10_time_histories.png", "mixer_ratios.png",
+                     "fan_cooperating_line.png"}
+    for p in out["plots"]:
+        with open(p, "rb") as f:
+            assert f.read(8) == b"\x89PNG\r\n\x1a\n"
+        assert os.path.getsize(p) > 20_000
+
+
+def test_live_recording_has_the_same_layout(tmp_path, offline):
+    """vce_plant (clock sim, 10x) records for a few seconds; topics and types as offline."""
+    bag = tmp_path / "live.mcap"
+    env = dict(os.environ, ROS_DOMAIN_ID=str(DOMAIN_ID),
+               ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", PYTHONUNBUFFERED="1")
+    log = open(tmp_path / "plant.log", "w")
+    proc = subprocess.Popen([sys.executable, "-m", "vce_ros.plant_node", "--ros-args",
+                             "-p", "clock:=sim", "-p", "real_time_factor:=10.0",
+                             "-p", "publish_rate:=20.0", "-p", f"record:={bag}"],
+                            stdout=log, stderr=subprocess.STDOUT, env=env)
+    try:
+        end = time.monotonic() + 60
+        while time.monotonic() < end and not (bag.exists() and bag.stat().st_size > 20_000):
+            assert proc.poll() is None, (tmp_path / "plant.log").read_text()
+            time.sleep(0.2)
+        time.sleep(2.0)
+    finally:
+        proc.send_signal(signal.SIGINT)
+        try:
+            proc.wait(timeout=20)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait(timeout=5)
+        log.close()
+    with AnyReader([bag]) as live, AnyReader([offline["path"]]) as off:
+        live_topics = {t: i.msgtype for t, i in live.topics.items()}
+        off_topics = {t: i.msgtype for t, i in off.topics.items()}
+    assert live_topics == off_topics == expected_topics()
+    # compare reads a live file too (no commands: its origin is its first message)
+    res, a, _ = compare(bag, offline["path"])
+    assert a.origin == "first message" and res["a"]["solver"] == "improved"
+    for name, s in res["signals"].items():
+        assert s["rmse_pct"] is not None and math.isfinite(s["rmse_pct"]), name

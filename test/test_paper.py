@@ -1,0 +1,31 @@
+"""``vce_sim paper --quick``: the experiments E1-E6 rerun on a reduced budget, self-checked."""
+import json
+import subprocess
+import sys
+
+CLI = [sys.executable, "-m", "vce_ros.cli"]
+
+
+def test_paper_quick(tmp_path):
+    out_dir = tmp_path / "paper"
+    proc = subprocess.run(CLI + ["paper", str(out_dir), "--quick", "--json"],
+                          capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    rep = json.loads(proc.stdout)
+    assert rep["ok"] and rep["quick"] and rep["wall_s"] < 120
+    assert all(c["ok"] for c in rep["checks"].values()) and len(rep["checks"]) == 3
+    assert rep["E1"]["improved"]["max_rel"] <= 5e-6
+    assert max(rep["E3"]["improved"].values()) <= 0.01
+    # the conventional model leaves the mixers unbalanced during the ramp (paper Fig. 12)
+    assert rep["E3"]["conventional"]["front"] > 10 * max(*rep["E3"]["improved"].values(), 1e-3)
+    for solver in ("nr", "conventional", "improved"):
+        assert rep["E6"][solver]["step_us"] > 0
+    assert rep["E4"]["available"] and rep["E4"]["rows"][0]["step_s"] == 0.001
+    for key in ("A8", "ALT"):
+        assert all(p["sfc_kg_per_n_h"] > 0 for p in rep["E5"][key])
+    names = {p.name for p in out_dir.iterdir()}
+    assert {"report.md", "report.json", "fig10_time_histories.png", "fan_cooperating_line.png",
+            "mixer_ratios.png", "e5_sfc_constant_thrust.png"} <= names
+    text = (out_dir / "report.md").read_text()
+    assert "Table 1" in text and "PASS" in text and "FAIL" not in text
+    assert json.loads((out_dir / "report.json").read_text())["ok"] is True
