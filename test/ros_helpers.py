@@ -1,0 +1,150 @@
+"""Helpers for tests that run vce_ros executables as real processes over DDS.
+
+Every test module picks its own ROS_DOMAIN_ID; discovery stays on localhost. Children are
+started with their output in a log file under the test's tmp dir and always killed in
+teardown (``stop``). ``Listener`` is a test-process node on its own context.
+"""
+from __future__ import annotations
+
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.qos import QoSDurabilityPolicy, QoSProfile, QoSReliabilityPolicy
+from rclpy.serialization import deserialize_message
+
+from vce_ros.demo import message_class
+from vce_ros.runlog import read_messages
+
+QOS = QoSProfile(depth=10, reliability=QoSReliabilityPolicy.RELIABLE,
+                 durability=QoSDurabilityPolicy.VOLATILE)
+LATEST = QoSProfile(depth=1, reliability=QoSReliabilityPolicy.RELIABLE,
+                    durability=QoSDurabilityPolicy.VOLATILE)
+RAD_S_TO_RPM = 60.0 / (2.0 * math.pi)
+MODULES = {"vce_plant": "vce_ros.plant_node", "vce_scenario": "vce_ros.scenario_player",
+           "vce_replay": "vce_ros.replay", "vce_speed_controller": "vce_ros.speed_controller"}
+
+
+def child_env(domain_id):
+    """Environment of a child process on its own domain, localhost discovery."""
+    return dict(os.environ, ROS_DOMAIN_ID=str(domain_id),
+                ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", PYTHONUNBUFFERED="1")
+
+
+def start(tmp_path, name, executable, domain_id, args=(), params=()):
+    """Start an executable (by console-script name) as ``python -m module``; log to a file."""
+    out = open(tmp_path / f"{name}.log", "w")
+    cmd = [sys.executable, "-m", MODULES[executable], *args]
+    if params:
+        cmd += ["--ros-args"] + [x for p in params for x in ("-p", p)]
+    proc = subprocess.Popen(cmd, stdout=out, stderr=subprocess.STDOUT,
+                            env=child_env(domain_id))
+    proc.log_path, proc.log_file, proc.name = tmp_path / f"{name}.log", out, name
+    return proc
+
+
+def stop(proc, sig=signal.SIGINT, timeout=15):
+    """Stop a child (SIGINT by default, so a recording plant closes its file), then reap."""
+    if proc.poll() is None:
+        proc.send_signal(sig)
+        try:
+            proc.wait(timeout=timeout)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait(timeout=5)
+    if not proc.log_file.closed:
+        proc.log_file.close()
+
+
+def wait_exit(proc, timeout):
+    """Wait for a child to finish by itself; its return code (AssertionError on timeout)."""
+    try:
+        return proc.wait(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        raise AssertionError(f"{proc.name} did not finish in {timeout} s:\n"
+                             + proc.log_path.read_text()[-3000:]) from None
+
+
+class Listener:
+    """Latest message per topic (and, optionally, every message) in the test process."""
+
+    def __init__(self, domain_id, topics, publish=None, name="test_listener", keep=()):
+        os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+        self.ctx = rclpy.Context()
+        rclpy.init(context=self.ctx, domain_id=domain_id)
+        self.node = Node(name, context=self.ctx)
+        self.exe = SingleThreadedExecutor(context=self.ctx)
+        self.exe.add_node(self.node)
+        self.last, self.all = {}, {t: [] for t in keep}
+        for topic, msg_type in topics.items():
+            self.node.create_subscription(msg_type, topic, lambda m, t=topic: self._store(t, m),
+                                          QOS if topic in self.all else LATEST)
+        self.pubs = {t: self.node.create_publisher(c, t, QOS)
+                     for t, c in (publish or {}).items()}
+
+    def _store(self, topic, msg):
+        self.last[topic] = msg
+        if topic in self.all:
+            self.all[topic].append(msg)
+
+    def spin_until(self, pred, timeout, what="condition", procs=()):
+        """Spin until ``pred()``; AssertionError after ``timeout`` s or if a child died."""
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            self.exe.spin_once(timeout_sec=0.02)
+            if pred():
+                return
+            for p in procs:
+                if p.poll() is not None:
+                    raise AssertionError(f"{p.name} exited ({p.returncode}) while waiting for "
+                                         f"{what}:\n" + p.log_path.read_text()[-3000:])
+        raise AssertionError(f"timed out after {timeout} s waiting for {what}")
+
+    def clock_s(self):
+        """Latest /clock time (s), -1 before the first."""
+        msg = self.last.get("/clock")
+        return -1.0 if msg is None else msg.clock.sec + msg.clock.nanosec * 1e-9
+
+    def close(self):
+        """Destroy the node and shut its context down."""
+        self.node.destroy_node()
+        self.exe.shutdown()
+        rclpy.try_shutdown(context=self.ctx)
+
+
+def _value(topic, msg):
+    if topic.endswith("rotor/low_speed") or topic.endswith("rotor/high_speed"):
+        return msg.velocity[0] * RAD_S_TO_RPM
+    if topic.endswith("total_temperature"):
+        return msg.temperature + 273.15
+    if hasattr(msg, "fluid_pressure"):
+        return msg.fluid_pressure
+    if hasattr(msg, "wrench"):
+        return msg.wrench.force.x
+    if hasattr(msg, "vector"):
+        return msg.vector.x
+    if hasattr(msg, "data"):
+        return msg.data
+    return None
+
+
+def bag_series(path, suffixes):
+    """Time series ``{suffix: (times_s, values)}`` of topics ending in ``suffixes``.
+
+    Times are log times in s; values: rpm for rotor speeds, K for temperatures, Pa, N, or the
+    vector.x / data of the message.
+    """
+    out = {s: ([], []) for s in suffixes}
+    for schema, channel, message in read_messages(path):
+        for s in suffixes:
+            if channel.topic.endswith(s):
+                msg = deserialize_message(message.data, message_class(schema.name))
+                out[s][0].append(message.log_time * 1e-9)
+                out[s][1].append(_value(channel.topic, msg))
+    return out
