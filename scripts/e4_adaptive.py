@@ -24,20 +24,10 @@ import matplotlib.pyplot as plt  # noqa: E402
 from vce_ros.engine import adaptive  # noqa: E402
 from vce_ros.engine.definition import load_engine  # noqa: E402
 from vce_ros.engine.simulation import TRACE, run_scenario  # noqa: E402
+from vce_ros.plots import draw_fan_map  # noqa: E402
 
 STEPS = (0.002, 0.005, 0.01)
 PAPER_J = {0.002: 4.9999, 0.005: 4.9995, 0.01: 4.9977}
-
-
-def _fan_map_axes(ax, engine):
-    m, sc = engine.maps[0], engine.scales[0]
-    wc = sc[0] * np.asarray(m.wc)
-    pr = sc[1] * (np.asarray(m.pr) - 1.0) + 1.0
-    for i, n in enumerate(m.speed):
-        ax.plot(wc[i], pr[i], color="0.75", lw=0.7)
-        ax.annotate(f"{n:g}", (wc[i, -1], pr[i, -1]), fontsize=6, color="0.5")
-    ax.set_xlabel("fan corrected flow (kg/s)")
-    ax.set_ylabel("fan pressure ratio")
 
 
 def _fan_line(rows):
@@ -51,7 +41,7 @@ def figures(outdir, engine, bench, step, untuned, tuned):
             (f"{ms} ms untuned", untuned, "tab:red", "--"),
             (f"{ms} ms tuned", tuned, "tab:blue", ":"))
     fig, (a, b) = plt.subplots(1, 2, figsize=(12, 5))
-    _fan_map_axes(a, engine)
+    draw_fan_map(a, engine)
     for lab, r, c, ls in runs:
         if r is not None:
             a.plot(*_fan_line(r), color=c, ls=ls, lw=1.2, label=lab)

@@ -41,7 +41,7 @@ from collections import defaultdict
 import numpy as np
 from rclpy.serialization import deserialize_message
 
-from vce_ros.runlog import read_messages, read_run_metadata
+from vce_ros.runlog import message_class, read_messages, read_run_metadata
 
 RPM = 2.0 * math.pi / 60.0
 T_STD, P_STD = 288.15, 101325.0
@@ -77,11 +77,6 @@ LABELS = {"nl_rpm": "nL (rpm)", "nh_rpm": "nH (rpm)", "w2_kg_s": "W2 (kg/s)",
           "pt3_pa": "Pt3 (kPa)", "tt4_k": "Tt4 (K)", "pt6_pa": "Pt6 (kPa)",
           "thrust_n": "Fn (kN)", "sfc_kg_per_n_h": "SFC (kg/(N h))"}
 SCALE = {"pt3_pa": 1e-3, "pt6_pa": 1e-3, "thrust_n": 1e-3}
-
-
-def _message_class(type_name):
-    from vce_ros.demo import message_class
-    return message_class(type_name)
 
 
 class RunFile:
@@ -126,7 +121,7 @@ class RunFile:
                 continue
             cls = classes.get(schema.name)
             if cls is None:
-                cls = classes[schema.name] = _message_class(schema.name)
+                cls = classes[schema.name] = message_class(schema.name)
             raw[name].append((t, wanted[name][1](deserialize_message(message.data, cls))))
         if first_any is None:
             raise ValueError(f"{path}: no messages")
@@ -303,9 +298,7 @@ def _engine_for(run):
 
 def plot(a, b, outdir):
     """Write fig10_time_histories.png, mixer_ratios.png, fan_cooperating_line.png."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from vce_ros.plots import draw_fan_map, plt
 
     os.makedirs(outdir, exist_ok=True)
     la, lb = _label(a, "A"), _label(b, "B")
@@ -348,23 +341,12 @@ def plot(a, b, outdir):
     lines = [(r.fan_line(), lab, style) for r, lab, style in ((a, la, "-"), (b, lb, "--"))]
     if any(line is not None for line, _, _ in lines):
         engine = _engine_for(a)
-        fmap, sc = engine.maps[0], engine.scales[0]
-        wc_map = sc[0] * np.asarray(fmap.wc)
-        pr_map = sc[1] * (np.asarray(fmap.pr) - 1.0) + 1.0
         fig, (ax0, ax1) = plt.subplots(1, 2, figsize=(13, 5.5))
         for ax in (ax0, ax1):
-            for i, spd in enumerate(fmap.speed):
-                ax.plot(wc_map[i], pr_map[i], color="0.75", lw=0.8)
-                if ax is ax0:
-                    ax.annotate(f"{spd:g}", (wc_map[i, -1], pr_map[i, -1]), fontsize=7,
-                                color="0.5")
-            ax.plot(wc_map[:, -1], pr_map[:, -1], color="k", lw=1.2, label="surge line")
+            draw_fan_map(ax, engine, annotate=ax is ax0)
             for line, lab, style in lines:
                 if line is not None:
                     ax.plot(line[1], line[2], style, lw=1.5, label=lab)
-            ax.set_xlabel("fan corrected flow Wc (kg/s)")
-            ax.set_ylabel("fan pressure ratio")
-            ax.grid(alpha=0.3)
         pts = np.concatenate([np.column_stack(line[1:]) for line, _, _ in lines
                               if line is not None])
         (x0, y0), (x1, y1) = pts.min(axis=0), pts.max(axis=0)

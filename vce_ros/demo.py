@@ -7,7 +7,6 @@ reads the run file back and prints where it is, the final state and the real-tim
 """
 import argparse
 import datetime
-import importlib
 import os
 import signal
 import subprocess
@@ -22,7 +21,7 @@ from .engine.flowpath import AUX, S4, TT
 from .engine.scenario import Scenario
 from .engine.simulation import TRACE, run_scenario
 from .engine.steady import Conditions, solve_nr_steady
-from .runlog import read_messages
+from .runlog import message_class, read_messages
 
 A = {k: i for i, k in enumerate(AUX)}
 PACKAGE_DIR = os.path.dirname(CONFIG_DIR)
@@ -61,12 +60,6 @@ def _child_env(domain_id):
     env.setdefault("ROS_DOMAIN_ID", str(domain_id))
     env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     return env
-
-
-def message_class(type_name):
-    """Message class of a ros2 type name such as ``std_msgs/msg/Float64``."""
-    package, kind, name = type_name.split("/")
-    return getattr(importlib.import_module(f"{package}.{kind}"), name)
 
 
 def summarise_bag(path):

@@ -19,6 +19,7 @@ import numpy as np
 
 from .engine.definition import CONFIG_DIR, load_engine
 from .engine.scenario import Scenario
+from .engine.flowpath import AUX, STATIONS, TRACE
 from .engine.simulation import DEFAULT_STEP, bench, mixer_deviation_pct, run_scenario
 from .engine.steady import Conditions, solve_nr_steady
 
@@ -52,8 +53,10 @@ def e1(engine, quick):
     out = {"fuel_fractions": list(map(float, fracs))}
     refs = [steady_record(engine, "nr", Conditions(engine, f * engine.design_fuel_flow))
             for f in fracs]
+    out["values"] = {"nr": {k: [_values(r)[k] for r in refs] for k in E1_KEYS}}
     for solver in ("improved", "conventional"):
         rel = {k: [] for k in E1_KEYS}
+        vals = {k: [] for k in E1_KEYS}
         ok = True
         for f, ref in zip(fracs, refs):
             rec = steady_record(engine, solver, Conditions(engine, f * engine.design_fuel_flow))
@@ -61,6 +64,8 @@ def e1(engine, quick):
             a, b = _values(rec), _values(ref)
             for k in E1_KEYS:
                 rel[k].append(a[k] / b[k] - 1.0)
+                vals[k].append(a[k])
+        out["values"][solver] = vals
         out[solver] = {"converged": ok, "signals": {
             k: {"max_rel_pct": float(100 * np.max(np.abs(v))),
                 "rmse_pct": float(100 * np.sqrt(np.mean(np.square(v))))}
@@ -69,6 +74,38 @@ def e1(engine, quick):
                                      ) / 100.0
         _log(f"E1 {solver}: largest relative difference to NR {out[solver]['max_rel']:.2e}")
     return out
+
+
+E1_FIG = (("nl_rpm", "nL (rpm)", 1.0), ("nh_rpm", "nH (rpm)", 1.0),
+          ("w2_kg_s", "W2 (kg/s)", 1.0), ("tt4_k", "Tt4 (K)", 1.0),
+          ("pt6_pa", "Pt6 (kPa)", 1e-3), ("thrust_n", "Fn (kN)", 1e-3))
+
+
+def e1_figure(e1r, engine, outdir):
+    """Paper Fig. 9: steady states of the three models and the ImV-NR relative error bars."""
+    from .plots import plt
+    wf = np.array(e1r["fuel_fractions"]) * engine.design_fuel_flow
+    fig, axes = plt.subplots(2, 3, figsize=(13, 7))
+    for axis, (key, label, scale) in zip(axes.flat, E1_FIG):
+        v = e1r["values"]
+        axis.plot(wf, np.array(v["nr"][key]) * scale, "k-", label="CLM_NR")
+        axis.plot(wf, np.array(v["conventional"][key]) * scale, "s", mfc="none",
+                  label="CLM_V")
+        axis.plot(wf, np.array(v["improved"][key]) * scale, "x", label="CLM_ImV")
+        axis.set_xlabel("fuel flow (kg/s)")
+        axis.set_ylabel(label)
+        axis.grid(alpha=0.3)
+        err = axis.twinx()
+        rel = 100 * (np.array(v["improved"][key]) / np.array(v["nr"][key]) - 1.0)
+        err.bar(wf, np.abs(rel), width=0.02, color="tab:orange", alpha=0.4)
+        err.set_ylabel("|ImV - NR| / NR (%)", fontsize=8)
+    axes.flat[0].legend(fontsize=8)
+    fig.suptitle("E1 steady states, 30-100 % design fuel (cf. paper Fig. 9)")
+    fig.tight_layout()
+    path = os.path.join(outdir, "fig9_e1_steady.png")
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
 
 
 def e2(engine, outdir):
@@ -124,12 +161,73 @@ def e4(engine, quick):
     return out
 
 
+def _fan_and_nl(engine, scen, solver, step, volumes=None):
+    t0 = time.perf_counter()
+    rows = run_scenario(engine, scen, solver, step, volumes)[0]
+    wall = time.perf_counter() - t0
+    i = {k: j for j, k in enumerate(TRACE)}
+    return rows[:, i["wc_fan_kg_s"]], rows[:, i["pr_fan"]], rows[:, i["t_s"]], \
+        rows[:, i["nl_rpm"]], wall
+
+
+def e4_figures(engine, e4r, outdir):
+    """Paper Fig. 5 (untuned steps vs NR, with run times), Fig. 13 and 14 (tuned volumes)."""
+    from .plots import draw_fan_map, plt
+    scen = Scenario.load(os.path.join(SCEN, "e4_deceleration.yaml"))
+    tuned = {round(r["step_s"], 6): r["volumes_m3"] for r in e4r.get("rows", [])}
+    steps = (0.001, 0.002, 0.005, 0.01)
+    untuned = {h: _fan_and_nl(engine, scen, "improved", h) for h in steps}
+    nr_run = _fan_and_nl(engine, scen, "nr", 0.025)
+    files = []
+    fig, (a, b) = plt.subplots(1, 2, figsize=(13, 5.5))
+    for axis in (a, b):
+        draw_fan_map(axis, engine, annotate=axis is a)
+        axis.plot(nr_run[0], nr_run[1], "k--", lw=1.2,
+                  label=f"CLM_NR 25 ms ({nr_run[4] * 1e3:.0f} ms)")
+        for h, r in untuned.items():
+            axis.plot(r[0], r[1], lw=1.2, label=f"ImV {h * 1e3:g} ms ({r[4] * 1e3:.0f} ms)")
+    b.set_xlim(min(r[0].min() for r in untuned.values()) - 1, nr_run[0].max() + 1)
+    b.set_ylim(min(r[1].min() for r in untuned.values()) - 0.05, nr_run[1].max() + 0.05)
+    a.legend(fontsize=8, loc="lower right")
+    a.set_title("E4 fan co-operating lines, reference volumes (wall time of the 10 s run)")
+    b.set_title("zoom")
+    fig.tight_layout()
+    files.append(os.path.join(outdir, "fig5_e4_steps_untuned.png"))
+    fig.savefig(files[-1], dpi=110)
+    plt.close(fig)
+    if not tuned:
+        return files
+    runs = {h: _fan_and_nl(engine, scen, "improved", h, tuned[h]) for h in steps if h in tuned}
+    fig, axes = plt.subplots(1, 2, figsize=(13, 5.5))
+    draw_fan_map(axes[0], engine)
+    for h, r in runs.items():
+        axes[0].plot(r[0], r[1], lw=1.2, label=f"ImV {h * 1e3:g} ms tuned")
+    axes[0].legend(fontsize=8, loc="lower right")
+    axes[0].set_title("E4 fan co-operating lines, tuned volumes (cf. paper Fig. 13)")
+    for h in steps:
+        axes[1].plot(untuned[h][2], untuned[h][3], lw=1.0, ls="--",
+                     label=f"{h * 1e3:g} ms untuned")
+        if h in runs:
+            axes[1].plot(runs[h][2], runs[h][3], lw=1.2, label=f"{h * 1e3:g} ms tuned")
+    axes[1].set_xlim(0.8, 4.0)
+    axes[1].set_xlabel("t (s)")
+    axes[1].set_ylabel("nL (rpm)")
+    axes[1].grid(alpha=0.3)
+    axes[1].legend(fontsize=7)
+    axes[1].set_title("nL before and after tuning (cf. paper Fig. 14)")
+    fig.tight_layout()
+    files.append(os.path.join(outdir, "fig13_14_e4_tuned.png"))
+    fig.savefig(files[-1], dpi=110)
+    plt.close(fig)
+    return files
+
+
 def _thrust_held_sfc(engine, target, **areas):
     """SFC (and fuel flow) of the steady state that holds ``target`` thrust (secant on wf)."""
     def fn(wf):
         status, _, _, st, ax = solve_nr_steady(engine, Conditions(engine, wf, **areas))
-        from .engine.flowpath import AUX
         a = dict(zip(AUX, ax.tolist()))
+        a["w2"] = float(st[STATIONS.index("2"), 2])
         return (a["thrust_net"] - target if status == 0 else math.nan), a
     w0, w1 = engine.design_fuel_flow, engine.design_fuel_flow * 1.02
     f0, _ = fn(w0)
@@ -140,18 +238,34 @@ def _thrust_held_sfc(engine, target, **areas):
         w0, w1, f0 = w1, w1 - f1 * (w1 - w0) / (f1 - f0), f1
         f1, a = fn(w1)
         if abs(f1) < 1e-6 * target:
-            return a["sfc"], w1
-    return math.nan, math.nan
+            return a["sfc"], w1, a["w2"]
+    return math.nan, math.nan, math.nan
+
+
+def _sfc_against_thrust(engine, quick):
+    """Steady NR fuel sweeps in both modes: thrust and SFC per point."""
+    fracs = (0.5, 0.75, 1.0) if quick else (0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0)
+    out = {}
+    for mode in ("double_bypass", "single_bypass"):
+        pts, guess = [], None
+        for f in fracs[::-1]:
+            status, _, x, st, ax = solve_nr_steady(
+                engine, Conditions(engine, f * engine.design_fuel_flow, mode=mode), guess)
+            guess = x.copy()
+            a = dict(zip(AUX, ax.tolist()))
+            if status == 0:
+                pts.append({"fuel_flow_kg_s": f * engine.design_fuel_flow,
+                            "thrust_n": a["thrust_net"], "sfc_kg_per_n_h": a["sfc"],
+                            "w2_kg_s": float(st[STATIONS.index("2"), 2])})
+        out[mode] = pts[::-1]
+    return out
 
 
 def e5(engine, quick, outdir):
     """SFC against A8 and against ALT at the design-point thrust (steady NR, secant on wf)."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from .plots import plt
     prm = engine.prm
     _, _, _, _, ax = solve_nr_steady(engine, Conditions(engine, engine.design_fuel_flow))
-    from .engine.flowpath import AUX
     target = float(ax[AUX.index("thrust_net")])
     fr = (0.9, 1.0, 1.1) if quick else (0.85, 0.9, 0.95, 1.0, 1.05, 1.1, 1.15)
     out = {"thrust_target_n": target}
@@ -159,17 +273,35 @@ def e5(engine, quick, outdir):
                             ("ALT", prm.alt_design, "lpt_guide_area")):
         pts = []
         for f in fr:
-            sfc, wf = _thrust_held_sfc(engine, target, **{kw: f * design})
-            pts.append({"area_m2": f * design, "sfc_kg_per_n_h": sfc, "fuel_flow_kg_s": wf})
+            sfc, wf, w2 = _thrust_held_sfc(engine, target, **{kw: f * design})
+            pts.append({"area_m2": f * design, "sfc_kg_per_n_h": sfc, "fuel_flow_kg_s": wf,
+                        "w2_rel": w2 / engine.design.w2})
         out[key] = pts
-    fig, axes = plt.subplots(1, 2, figsize=(10, 4))
+    out["thrust_sweep"] = _sfc_against_thrust(engine, quick)
+    fig, axes = plt.subplots(1, 4, figsize=(18, 4))
     for axis, key in zip(axes, ("A8", "ALT")):
         x = [p["area_m2"] for p in out[key]]
         axis.plot(x, [p["sfc_kg_per_n_h"] for p in out[key]], "o-")
         axis.set_xlabel(f"{key} (m^2)")
         axis.set_ylabel("SFC (kg/(N h))")
-        axis.set_title(f"SFC vs {key} at Fn = {target / 1e3:.1f} kN")
+        axis.set_title(f"SFC vs {key} at Fn = {target / 1e3:.1f} kN (Fig. 7)")
         axis.grid(alpha=0.3)
+    for key, mark in (("A8", "o-"), ("ALT", "s-")):
+        axes[2].plot([p["w2_rel"] for p in out[key]], [p["sfc_kg_per_n_h"] for p in out[key]],
+                     mark, label=f"varying {key}")
+    axes[2].set_xlabel("relative inlet flow W2 / W2,design")
+    axes[2].set_ylabel("SFC (kg/(N h))")
+    axes[2].set_title("SFC vs inlet flow at constant thrust (Fig. 8a)")
+    axes[2].legend(fontsize=8)
+    axes[2].grid(alpha=0.3)
+    for mode, pts in out["thrust_sweep"].items():
+        axes[3].plot([p["thrust_n"] / 1e3 for p in pts], [p["sfc_kg_per_n_h"] for p in pts],
+                     "o-", label=mode)
+    axes[3].set_xlabel("net thrust (kN)")
+    axes[3].set_ylabel("SFC (kg/(N h))")
+    axes[3].set_title("SFC vs thrust, both modes (Fig. 8b)")
+    axes[3].legend(fontsize=8)
+    axes[3].grid(alpha=0.3)
     fig.tight_layout()
     out["plot"] = os.path.join(outdir, "e5_sfc_constant_thrust.png")
     fig.savefig(out["plot"], dpi=110)
@@ -217,6 +349,7 @@ def _markdown(rep):
                  f"{c['max_rel_pct']:.2e} | {c['rmse_pct']:.2e} |")
     L += ["", f"Paper: ImV vs NR max {PAPER['E1']['max_rel_pct']} %, RMSE about "
           f"{PAPER['E1']['rmse_pct']} %.", "",
+          f"![E1]({os.path.basename(e1r['plot'])})", "",
           "## E2 fuel cut: ImV 1 ms against NR 25 ms (paper Fig. 10, 11)", "",
           "| signal | RMSE % | max rel % | last 1 s max % |", "| --- | --- | --- | --- |"]
     for k, s in rep["E2"]["signals"].items():
@@ -243,6 +376,8 @@ def _markdown(rep):
             L.append(f"| {r['step_s'] * 1e3:g} | {' '.join(f'{v:.3g}' for v in r['volumes_m3'])}"
                      f" | {_f(r.get('J_untuned'))} | {_f(r.get('J_tuned'))} | "
                      f"{_f(r.get('J_rerun'))} | {pj} |")
+    L += [""] + [f"![{os.path.basename(p)}]({os.path.basename(p)})"
+                 for p in e4r.get("plots", [])]
     e5r = rep["E5"]
     L += ["", f"## E5 SFC at constant thrust ({e5r['thrust_target_n'] / 1e3:.2f} kN)", "",
           "| variable | area m^2 | fuel kg/s | SFC kg/(N h) |", "| --- | --- | --- | --- |"]
@@ -250,6 +385,12 @@ def _markdown(rep):
         for p in e5r[key]:
             L.append(f"| {key} | {p['area_m2']:.4g} | {p['fuel_flow_kg_s']:.4g} | "
                      f"{p['sfc_kg_per_n_h']:.5g} |")
+    L += ["", "SFC against thrust (steady NR fuel sweeps):", "",
+          "| mode | fuel kg/s | Fn kN | SFC kg/(N h) | W2 kg/s |",
+          "| --- | --- | --- | --- | --- |"]
+    for mode, pts in e5r["thrust_sweep"].items():
+        L += [f"| {mode} | {p['fuel_flow_kg_s']:.4g} | {p['thrust_n'] / 1e3:.2f} | "
+              f"{p['sfc_kg_per_n_h']:.5f} | {p['w2_kg_s']:.2f} |" for p in pts]
     L += ["", f"![E5]({os.path.basename(e5r['plot'])})", "",
           "## E6 time per model step (paper Table 2, Intel i5-12400)", "",
           "| solver | step | us per step | paper us |", "| --- | --- | --- | --- |"]
@@ -270,9 +411,11 @@ def run_paper(outdir, quick=False, engine_path=None):
     rep = {"quick": bool(quick), "engine": engine.name, "engine_sha256": engine.sha256,
            "paper": {k: {str(kk): vv for kk, vv in v.items()} for k, v in PAPER.items()}}
     rep["E1"] = e1(engine, quick)
+    rep["E1"]["plot"] = e1_figure(rep["E1"], engine, outdir)
     rep["E2"] = e2(engine, outdir)
     rep["E3"] = e3(engine)
     rep["E4"] = e4(engine, quick)
+    rep["E4"]["plots"] = e4_figures(engine, rep["E4"], outdir)
     rep["E5"] = e5(engine, quick, outdir)
     rep["E6"] = e6(engine, quick)
     rep["checks"] = _checks(rep)

@@ -36,6 +36,7 @@ with ``mcap.stream_reader.StreamReader`` and stop at the first truncated record.
 
 from __future__ import annotations
 
+import importlib
 import json
 import os
 import re
@@ -507,6 +508,12 @@ def _records(path: str | os.PathLike, emit_chunks: bool = False) -> Iterator[Any
             except _READ_ERRORS:
                 return
             yield record
+
+
+def message_class(type_name: str):
+    """Message class of a ros2 type name such as ``std_msgs/msg/Float64``."""
+    package, kind, name = type_name.split("/")
+    return getattr(importlib.import_module(f"{package}.{kind}"), name)
 
 
 def read_messages(path: str | os.PathLike) -> Iterator[tuple[Schema, Channel, Message]]:
