@@ -26,21 +26,15 @@ import struct
 from dataclasses import dataclass, field
 from typing import Any
 
-from mcap.exceptions import McapError
 from mcap.records import Channel, Message, Metadata, Schema
-from mcap.stream_reader import StreamReader
+
+from vce_ros.mcap_records import records
 
 NUMERIC = ("fuel_flow", "nozzle_area", "lpt_guide_area")
 COMMANDS = NUMERIC + ("mode",)
 TYPES = {"fuel_flow": "std_msgs/msg/Float64", "nozzle_area": "std_msgs/msg/Float64",
          "lpt_guide_area": "std_msgs/msg/Float64", "mode": "std_msgs/msg/String"}
 MODEL_TIME_CLOCKS = ("sim", "offline")  # run metadata clocks whose log times are model time
-_READ_ERRORS = (McapError, struct.error, EOFError, ValueError)
-try:  # a dependency of mcap
-    import zstandard
-    _READ_ERRORS += (zstandard.ZstdError,)
-except ImportError:  # pragma: no cover
-    pass
 
 
 def command_of_topic(topic: str, namespace: str | None = None) -> str | None:
@@ -81,24 +75,16 @@ def _messages(path, metadata=None):
     """
     schemas: dict[int, str] = {}
     channels: dict[int, tuple[str, int]] = {}
-    with open(path, "rb") as f:
-        records = StreamReader(f).records
-        while True:
-            try:
-                record = next(records)
-            except StopIteration:
-                return
-            except _READ_ERRORS:
-                return
-            if isinstance(record, Message):
-                topic, schema_id = channels[record.channel_id]
-                yield schemas.get(schema_id, ""), topic, record.log_time, record.data
-            elif isinstance(record, Channel):
-                channels[record.id] = (record.topic, record.schema_id)
-            elif isinstance(record, Schema):
-                schemas[record.id] = record.name
-            elif isinstance(record, Metadata) and metadata is not None:
-                metadata[record.name] = dict(record.metadata)
+    for record in records(path):
+        if isinstance(record, Message):
+            topic, schema_id = channels[record.channel_id]
+            yield schemas.get(schema_id, ""), topic, record.log_time, record.data
+        elif isinstance(record, Channel):
+            channels[record.id] = (record.topic, record.schema_id)
+        elif isinstance(record, Schema):
+            schemas[record.id] = record.name
+        elif isinstance(record, Metadata) and metadata is not None:
+            metadata[record.name] = dict(record.metadata)
 
 
 @dataclass

@@ -15,14 +15,12 @@ import sys
 import time
 
 import numpy as np
-import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
 from rcl_interfaces.msg import (FloatingPointRange, ParameterDescriptor, ParameterType,
                                 SetParametersResult)
 from rclpy.clock import Clock, ClockType
 from rclpy.exceptions import (InvalidParameterTypeException, InvalidParameterValueException,
                               ParameterException)
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import QoSDurabilityPolicy, QoSHistoryPolicy, QoSProfile, QoSReliabilityPolicy
 from rclpy.serialization import serialize_message
@@ -30,6 +28,7 @@ from rosgraph_msgs.msg import Clock as ClockMsg
 
 from vce_ros import __version__
 from vce_ros import plant_core as core
+from vce_ros.node_main import spin_node
 from vce_ros.outputs import COMMAND_TYPES, FRAME_ID, OutputMessages, diagnostic_array
 
 NODE_NAME = "vce_plant"
@@ -535,36 +534,7 @@ class PlantNode(Node):
 
 def main(args=None):
     """Console script ``vce_plant``."""
-    argv = sys.argv if args is None else args
-    try:
-        rclpy.init(args=argv)
-    except Exception as exc:  # rcl's argument / params-file parse errors
-        print(f"[ERROR] [{NODE_NAME}]: bad command line or params file: {exc}",
-              file=sys.stderr, flush=True)
-        return 2
-    try:
-        node = PlantNode()
-    except ConfigError as exc:
-        print(f"[ERROR] [{NODE_NAME}]: {exc}", file=sys.stderr, flush=True)
-        rclpy.try_shutdown()
-        return 2
-    except (KeyboardInterrupt, ExternalShutdownException):
-        rclpy.try_shutdown()
-        return 0
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except Exception:
-        # a signal can shut the context down while the executor builds its wait set; rclpy
-        # then raises RCLError("context is not valid") instead of ExternalShutdownException
-        if node.context.ok():
-            raise
-    finally:
-        node.close_log()
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return spin_node(PlantNode, NODE_NAME, (ConfigError,), PlantNode.close_log, args)
 
 
 if __name__ == "__main__":

@@ -50,7 +50,6 @@ from pathlib import Path
 from typing import Any, Self
 
 from mcap.data_stream import RecordBuilder
-from mcap.exceptions import McapError
 from mcap.opcode import Opcode
 from mcap.records import (
     Channel,
@@ -66,7 +65,6 @@ from mcap.records import (
     Statistics,
     SummaryOffset,
 )
-from mcap.stream_reader import StreamReader
 from rclpy.qos import (
     QoSDurabilityPolicy,
     QoSHistoryPolicy,
@@ -75,6 +73,8 @@ from rclpy.qos import (
     QoSReliabilityPolicy,
 )
 from rclpy.serialization import serialize_message
+
+from vce_ros.mcap_records import records as mcap_records
 
 try:
     from vce_ros import __version__
@@ -134,9 +134,6 @@ _PRIMITIVES = frozenset(
     + ("int32", "uint32", "int64", "uint64", "string", "wstring")
 )
 # Exceptions that mean "the file ends in the middle of a record".
-_READ_ERRORS: tuple[type[Exception], ...] = (McapError, struct.error, EOFError, ValueError)
-if zstandard is not None:
-    _READ_ERRORS += (zstandard.ZstdError,)
 
 
 def type_name(msg_type: Any) -> str:
@@ -492,22 +489,7 @@ class RunLog:
         self._file.write(bytes(summary) + footer_head + struct.pack("<I", crc) + _MAGIC)
 
 
-def _records(path: str | os.PathLike, emit_chunks: bool = False) -> Iterator[Any]:
-    """Yield the records of an MCAP file in file order, stopping silently at a truncated tail.
 
-    This is what makes a file from a killed writer (no summary, no footer, maybe half a chunk at
-    the end) readable.
-    """
-    with open(path, "rb") as f:
-        records = StreamReader(f, emit_chunks=emit_chunks).records
-        while True:
-            try:
-                record = next(records)
-            except StopIteration:
-                return
-            except _READ_ERRORS:
-                return
-            yield record
 
 
 def message_class(type_name: str):
@@ -520,7 +502,7 @@ def read_messages(path: str | os.PathLike) -> Iterator[tuple[Schema, Channel, Me
     """Yield ``(schema, channel, message)`` in file order; tolerates a crashed (truncated) file."""
     schemas: dict[int, Schema] = {}
     channels: dict[int, Channel] = {}
-    for record in _records(path):
+    for record in mcap_records(path):
         if isinstance(record, Message):
             channel = channels[record.channel_id]
             yield schemas.get(channel.schema_id), channel, record
@@ -536,7 +518,7 @@ def read_run_metadata(path: str | os.PathLike) -> dict[str, str]:
     Works on finished and on crashed files (the record sits right after the header).
     Raises ``KeyError`` if the file has no such record.
     """
-    for record in _records(path, emit_chunks=True):
+    for record in mcap_records(path, emit_chunks=True):
         if isinstance(record, Metadata) and record.name == METADATA_NAME:
             return dict(record.metadata)
     raise KeyError(f"no {METADATA_NAME!r} metadata record in {path}")

@@ -23,13 +23,13 @@ import sys
 import rclpy
 from geometry_msgs.msg import Vector3Stamped
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParametersResult
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import QoSDurabilityPolicy, QoSHistoryPolicy, QoSProfile, QoSReliabilityPolicy
 from sensor_msgs.msg import JointState, Temperature
 from std_msgs.msg import Float64, String
 
 from vce_ros.control_law import ControlConfig, SpeedController
+from vce_ros.node_main import spin_node
 
 NODE_NAME = "vce_speed_controller"
 RAD_S_TO_RPM = 60.0 / (2.0 * math.pi)
@@ -160,32 +160,8 @@ class SpeedControllerNode(Node):
 
 def main(args=None):
     """Console script ``vce_speed_controller``."""
-    argv = sys.argv if args is None else args
-    try:
-        rclpy.init(args=argv)
-    except Exception as exc:
-        print(f"[ERROR] [{NODE_NAME}]: bad command line: {exc}", file=sys.stderr, flush=True)
-        return 2
-    try:
-        node = SpeedControllerNode()
-    except (ValueError, rclpy.exceptions.ParameterException) as exc:
-        print(f"[ERROR] [{NODE_NAME}]: {exc}", file=sys.stderr, flush=True)
-        rclpy.try_shutdown()
-        return 2
-    except (KeyboardInterrupt, ExternalShutdownException):
-        rclpy.try_shutdown()
-        return 0
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except Exception:
-        if node.context.ok():
-            raise
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return spin_node(SpeedControllerNode, NODE_NAME,
+                     (ValueError, rclpy.exceptions.ParameterException), argv=args)
 
 
 if __name__ == "__main__":
