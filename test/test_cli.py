@@ -50,3 +50,15 @@ def test_bench_json_has_nr():
     code, out, _ = run("bench", "--repeats", "1", "--json")
     assert code == 0
     assert json.loads(out)["nr"]["step_us"] > 0
+
+
+def test_component_operating_points_match_their_stations():
+    code, out, _ = run("steady", "--solver", "nr", "--fuel-flow", "1.2", "--json")
+    d = json.loads(out)
+    s, c = d["stations"], d["components"]
+    assert abs(c["fan"]["pr"] - s["21"]["pt_pa"] / s["2"]["pt_pa"]) < 1e-9
+    assert abs(c["hpc"]["pr"] - s["3"]["pt_pa"] / s["25"]["pt_pa"]) < 1e-9
+    assert abs(c["hpt"]["pr"] - s["4"]["pt_pa"] / s["42"]["pt_pa"]) < 1e-9
+    wc2 = s["2"]["w_kg_s"] * (s["2"]["tt_k"] / 288.15) ** 0.5 / (s["2"]["pt_pa"] / 101325.0)
+    assert abs(c["fan"]["wc_kg_s"] / wc2 - 1) < 1e-12
+    assert abs(c["lpt"]["nc_rpm"] * (s["44"]["tt_k"] / 288.15) ** 0.5 - d["nl_rpm"]) < 1e-6

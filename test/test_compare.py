@@ -73,10 +73,10 @@ def test_compare_identical_is_zero(offline):
     for name, s in out["signals"].items():
         assert s["rmse_pct"] == 0.0 and s["max_rel_pct"] == 0.0, name
         assert s["samples"] == 201, name  # 2 s at 100 Hz, both ends
-    assert out["J"]["fan"] == pytest.approx(1.0, abs=1e-12)
-    # only the fan line can be formed from the published stations: J itself is null, why
-    assert out["J"]["total"] is None and out["J"]["available"] == ["fan"]
-    assert "air_flow" in out["J"]["reason"] and "cdfs" in out["J"]["reason"]
+    # every co-operating line is published: identical files give cos 1 each, J = 5
+    for c in ("fan", "cdfs", "hpc", "hpt", "lpt"):
+        assert out["J"][c] == pytest.approx(1.0, abs=1e-12), c
+    assert out["J"]["total"] == pytest.approx(5.0, abs=1e-11)
     a, b = out["mixer_ps_change_pct"]["A"], out["mixer_ps_change_pct"]["B"]
     assert a == b and a["front"] >= 0 and a["rear"] >= 0
 
@@ -158,6 +158,7 @@ def test_reference_improved_against_nr():
     # the transient differs (NR at 25 ms is coarser): not zero, but not wild either
     assert 0.0 < out["signals"]["thrust_n"]["rmse_pct"] < 5.0
     assert 0.5 < out["J"]["fan"] <= 1.0
+    assert 2.5 < out["J"]["total"] < 5.0
 
 
 def test_plots(tmp_path, offline):

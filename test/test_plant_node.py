@@ -52,6 +52,8 @@ RPM = 2 * math.pi / 60
 OUTPUTS = {"rotor/low_speed": JointState, "rotor/high_speed": JointState,
            "thrust": WrenchStamped, "sfc": Vector3Stamped, "fuel_flow": Vector3Stamped,
            "air_flow": Vector3Stamped, "mode": String}
+for _c in ("fan", "cdfs", "hpc", "hpt", "lpt"):
+    OUTPUTS[f"components/{_c}/operating_point"] = Vector3Stamped
 for _label in DEFAULT_STATIONS:
     OUTPUTS[f"stations/{station_token(_label)}/total_pressure"] = FluidPressure
     OUTPUTS[f"stations/{station_token(_label)}/total_temperature"] = Temperature
@@ -145,13 +147,15 @@ class Probe:
                 "w2": ("air_flow", lambda m: m.vector.x),
                 "pt3": ("stations/s3/total_pressure", lambda m: m.fluid_pressure),
                 "tt4": ("stations/s4/total_temperature", lambda m: m.temperature + 273.15),
-                "ps13": ("stations/s13/static_pressure", lambda m: m.fluid_pressure)}
+                "ps13": ("stations/s13/static_pressure", lambda m: m.fluid_pressure),
+                "hpc_wc": ("components/hpc/operating_point", lambda m: m.vector.x),
+                "hpc_pr": ("components/hpc/operating_point", lambda m: m.vector.y)}
         topic, get = msgs[key]
         return get(self.last[f"{NS}/{topic}"])
 
     def snapshot(self):
         return {k: self.value(k) for k in ("nl", "nh", "thrust", "sfc", "wf", "w2", "pt3",
-                                           "tt4", "ps13")}
+                                           "tt4", "ps13", "hpc_wc", "hpc_pr")}
 
     def send(self, cmd, value):
         topic = f"{NS}/cmd/{cmd}"
@@ -268,7 +272,9 @@ def assert_matches(snap, ref, tol=1e-3):
     pairs = {"nl": ref["nl_rpm"], "nh": ref["nh_rpm"], "thrust": ref["thrust_n"],
              "w2": ref["w2_kg_s"], "wf": ref["fuel_flow_kg_s"], "sfc": ref["sfc_kg_per_n_h"],
              "pt3": ref["stations"]["3"]["pt_pa"], "tt4": ref["stations"]["4"]["tt_k"],
-             "ps13": ref["stations"]["13"]["ps_pa"]}
+             "ps13": ref["stations"]["13"]["ps_pa"],
+             "hpc_wc": ref["components"]["hpc"]["wc_kg_s"],
+             "hpc_pr": ref["components"]["hpc"]["pr"]}
     bad = {k: (snap[k], v) for k, v in pairs.items() if _rel(snap[k], v) > tol}
     assert not bad, f"published vs steady NR (rel tol {tol}): {bad}"
 

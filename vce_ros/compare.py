@@ -44,7 +44,6 @@ from rclpy.serialization import deserialize_message
 from vce_ros.runlog import message_class, read_messages, read_run_metadata
 
 RPM = 2.0 * math.pi / 60.0
-T_STD, P_STD = 288.15, 101325.0
 # signal -> (relative topic, value getter); the Table 1 / Fig. 10 signals and the mixer statics
 SIGNALS = {
     "nl_rpm": ("rotor/low_speed", lambda m: m.velocity[0] / RPM),
@@ -61,16 +60,11 @@ SIGNALS = {
     "ps6_pa": ("stations/s6/static_pressure", lambda m: m.fluid_pressure),
     "fuel_flow_kg_s": ("fuel_flow", lambda m: m.vector.x),
 }
-# extra series for the fan co-operating line
-LINE_SIGNALS = {
-    "pt2_pa": ("stations/s2/total_pressure", lambda m: m.fluid_pressure),
-    "tt2_k": ("stations/s2/total_temperature", lambda m: m.temperature + 273.15),
-    "pt21_pa": ("stations/s21/total_pressure", lambda m: m.fluid_pressure),
-}
 COMPONENTS = ("fan", "cdfs", "hpc", "hpt", "lpt")
-# component -> (inlet station whose mass flow, Pt and Tt give the corrected flow, exit station)
-COMPONENT_STATIONS = {"fan": ("2", "21"), "cdfs": ("22", "24"), "hpc": ("25", "3"),
-                      "hpt": ("4", "42"), "lpt": ("44", "5")}
+# co-operating lines: (corrected flow kg/s, pressure ratio) of each rotating component,
+# stored as the series wc_<component> and pr_<component>
+LINE_SIGNALS = {f"line_{c}": (f"components/{c}/operating_point",
+                              lambda m: (m.vector.x, m.vector.y)) for c in COMPONENTS}
 FIG10 = ("nl_rpm", "nh_rpm", "w2_kg_s", "pt3_pa", "tt4_k", "pt6_pa", "thrust_n",
          "sfc_kg_per_n_h")
 LABELS = {"nl_rpm": "nL (rpm)", "nh_rpm": "nH (rpm)", "w2_kg_s": "W2 (kg/s)",
@@ -122,7 +116,12 @@ class RunFile:
             cls = classes.get(schema.name)
             if cls is None:
                 cls = classes[schema.name] = message_class(schema.name)
-            raw[name].append((t, wanted[name][1](deserialize_message(message.data, cls))))
+            value = wanted[name][1](deserialize_message(message.data, cls))
+            if name.startswith("line_"):
+                raw["wc_" + name[5:]].append((t, value[0]))
+                raw["pr_" + name[5:]].append((t, value[1]))
+            else:
+                raw[name].append((t, value))
         if first_any is None:
             raise ValueError(f"{path}: no messages")
         self.namespace = (ns or "/").rstrip("/") or "/"
@@ -151,15 +150,17 @@ class RunFile:
         ts = self.series[name][0]
         return max(ts[0], 0.0), ts[-1]
 
+    def line(self, component):
+        """(t, corrected flow kg/s, pressure ratio) of a component, None if not published."""
+        if not self.has("wc_" + component, "pr_" + component):
+            return None
+        t, wc = self.series["wc_" + component]
+        keep = t >= 0.0
+        return t[keep], wc[keep], self.series["pr_" + component][1][keep]
+
     def fan_line(self):
         """(t, corrected flow kg/s, pressure ratio) of the fan, or None if not published."""
-        if not self.has("w2_kg_s", "pt2_pa", "tt2_k", "pt21_pa"):
-            return None
-        t = self.series["w2_kg_s"][0]
-        t = t[t >= 0.0]
-        pt2 = self.at("pt2_pa", t)
-        wc = self.at("w2_kg_s", t) * np.sqrt(self.at("tt2_k", t) / T_STD) / (pt2 / P_STD)
-        return t, wc, self.at("pt21_pa", t) / pt2
+        return self.line("fan")
 
 
 def _rel_stats(a, b):
@@ -198,24 +199,19 @@ def co_operating_j(a, b):
     from vce_ros.engine import cooperating
 
     out = {c: None for c in COMPONENTS}
-    la, lb = a.fan_line(), b.fan_line()
-    if la is not None and lb is not None:
-        w0, p0 = la[1][0], la[2][0]  # both lines divided by A's first point
-        ref = np.column_stack((la[1] / w0, la[2] / p0))
-        cur = np.column_stack((lb[1] / w0, lb[2] / p0))
-        out["fan"] = cooperating.cosine_similarity(ref, cur)
-    available = [c for c in COMPONENTS if out[c] is not None]
-    out["available"] = available
+    for c in COMPONENTS:
+        la, lb = a.line(c), b.line(c)
+        if la is not None and lb is not None:
+            w0, p0 = la[1][0], la[2][0]  # both lines divided by A's first point
+            ref = np.column_stack((la[1] / w0, la[2] / p0))
+            cur = np.column_stack((lb[1] / w0, lb[2] / p0))
+            out[c] = cooperating.cosine_similarity(ref, cur)
+    out["available"] = [c for c in COMPONENTS if out[c] is not None]
     missing = [c for c in COMPONENTS if out[c] is None]
     if missing:
         out["total"] = None
-        need = "; ".join(f"{c}: W, Pt, Tt at {COMPONENT_STATIONS[c][0]} and Pt at "
-                         f"{COMPONENT_STATIONS[c][1]}" for c in missing)
-        out["reason"] = ("J needs all five co-operating lines; run files publish only the "
-                         "engine inlet mass flow (air_flow = W2), so the lines of "
-                         f"{', '.join(missing)} cannot be formed ({need})")
-        if "fan" in missing:
-            out["reason"] += "; the fan line needs stations 2 and 21 published"
+        out["reason"] = ("J needs all five co-operating lines; missing in a file: "
+                         f"components/{{{','.join(missing)}}}/operating_point")
     else:
         out["total"] = float(sum(out[c] for c in COMPONENTS))
     return out

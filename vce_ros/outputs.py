@@ -37,6 +37,10 @@ DIAGNOSTICS_TOPIC = "/diagnostics"
 SCALAR_OUTPUTS = {"rotor/low_speed": JointState, "rotor/high_speed": JointState,
                   "thrust": WrenchStamped, "sfc": Vector3Stamped, "fuel_flow": Vector3Stamped,
                   "air_flow": Vector3Stamped, "mode": String}
+COMPONENTS = ("fan", "cdfs", "hpc", "hpt", "lpt")
+# co-operating lines: vector.x corrected flow kg/s, .y total pressure ratio, .z corrected rpm
+SCALAR_OUTPUTS.update({f"components/{c}/operating_point": Vector3Stamped
+                       for c in COMPONENTS})
 
 
 def station_topics(label: str) -> dict:
@@ -72,9 +76,12 @@ class OutputMessages:
         self.thrust = WrenchStamped()
         self.sfc, self.wf, self.w2 = Vector3Stamped(), Vector3Stamped(), Vector3Stamped()
         self.mode = String()
+        self.components = {c: Vector3Stamped() for c in COMPONENTS}
         self._scalars = [("rotor/low_speed", self.nl), ("rotor/high_speed", self.nh),
                          ("thrust", self.thrust), ("sfc", self.sfc), ("fuel_flow", self.wf),
                          ("air_flow", self.w2)]
+        self._scalars += [(f"components/{c}/operating_point", m)
+                          for c, m in self.components.items()]
         for _, m in self._scalars:
             m.header.frame_id = frame_id
         self.set_stations(stations)
@@ -120,6 +127,10 @@ class OutputMessages:
         self.sfc.vector.x = record["sfc_kg_per_n_h"]
         self.wf.vector.x = record["fuel_flow_kg_s"]
         self.w2.vector.x = record["w2_kg_s"]
+        for name, msg in self.components.items():
+            point = record["components"][name]
+            msg.vector.x, msg.vector.y, msg.vector.z = (point["wc_kg_s"], point["pr"],
+                                                        point["nc_rpm"])
         self.mode.data = mode
         for _, msg in self._stamped:
             stamp = msg.header.stamp

@@ -120,8 +120,7 @@ def e2(engine, outdir):
     res, a, b = compare(files["improved"], files["nr"])
     plots = plot(a, b, outdir)
     _log("E2: run files and plots written")
-    return {"files": files, "plots": plots, "signals": res["signals"],
-            "fan_cos": res["J"]["fan"]}
+    return {"files": files, "plots": plots, "signals": res["signals"], "J": res["J"]}
 
 
 def e3(engine):
@@ -355,8 +354,10 @@ def _markdown(rep):
     for k, s in rep["E2"]["signals"].items():
         L.append(f"| {k} | {s['rmse_pct']:.3g} | {s['max_rel_pct']:.3g} | "
                  f"{s['settled_max_rel_pct']:.2e} |")
-    L += ["", f"Fan co-operating line cosine similarity (NR against ImV): "
-          f"{rep['E2']['fan_cos']:.4f}.", ""]
+    j = rep["E2"]["J"]
+    L += ["", "Co-operating line cosine similarity of NR against ImV (Eq. 19): " + ", ".join(
+        f"{c} {j[c]:.4f}" for c in ("fan", "cdfs", "hpc", "hpt", "lpt") if j[c] is not None)
+        + (f"; J = {j['total']:.4f} (Eq. 20)." if j["total"] is not None else "."), ""]
     L += [f"![{os.path.basename(p)}]({os.path.basename(p)})" for p in rep["E2"]["plots"]]
     L += ["", "## E3 mixer static-pressure ratio changes (paper Fig. 12)", "",
           "| solver | front Ps13/Ps224 % | rear Ps163/Ps6 % | paper front / rear % |",

@@ -135,5 +135,24 @@ def operating_point_record(solver, status_ok, residual, st, ax, reason=""):
         "surge_margins": {"fan": a["sm_fan"], "cdfs": a["sm_cdfs"], "hpc": a["sm_hpc"]},
         "off_map": [n for n in ("fan", "cdfs", "hpc", "hpt", "lpt") if a["off_" + n] > 0.5],
         "nozzle_choked": a["choked"] > 0.5,
+        "components": component_points(st, a),
         "stations": stations,
     }
+
+
+COMPONENT_INLETS = {"fan": ("2", "nl"), "cdfs": ("22", "nh"), "hpc": ("25", "nh"),
+                    "hpt": ("4", "nh"), "lpt": ("44", "nl")}
+
+
+def component_points(st, a):
+    """Operating point of each rotating component.
+
+    Corrected flow (kg/s) at its inlet, total pressure ratio, corrected speed (rpm).
+    """
+    out = {}
+    for name, (label, spool) in COMPONENT_INLETS.items():
+        i = STATIONS.index(label)
+        theta = st[i, TT] / 288.15
+        out[name] = {"wc_kg_s": float(st[i, W] * math.sqrt(theta) / (st[i, PT] / 101325.0)),
+                     "pr": a["pr_" + name], "nc_rpm": a[spool] / math.sqrt(theta)}
+    return out
