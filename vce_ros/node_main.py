@@ -1,9 +1,11 @@
 """The console-script main of a long-running node: init, spin, clean shutdown, exit code.
 
 Ctrl-C and SIGTERM end the spin without a traceback (rclpy's signal handlers shut the
-context down: Jazzy's ``ExternalShutdownException`` pattern); a configuration error is one
+context down: Jazzy's ``ExternalShutdownException`` pattern); further signals are ignored
+while the node cleans up (so a run file is always finished); a configuration error is one
 line on stderr and exit code 2.
 """
+import signal
 import sys
 
 import rclpy
@@ -28,17 +30,22 @@ def spin_node(make_node, name, config_errors=(), on_close=None, argv=None):
         rclpy.try_shutdown()
         return 0
     try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
+        try:
+            rclpy.spin(node)
+        except Exception:
+            # a signal can shut the context down while the executor builds its wait set;
+            # rclpy then raises RCLError("context is not valid") instead of
+            # ExternalShutdownException (an Exception too)
+            if node.context.ok():
+                raise
+    except KeyboardInterrupt:  # also when it lands while the handler above runs
         pass
-    except Exception:
-        # a signal can shut the context down while the executor builds its wait set; rclpy
-        # then raises RCLError("context is not valid") instead of ExternalShutdownException
-        if node.context.ok():
-            raise
     finally:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+        signal.signal(signal.SIGTERM, signal.SIG_IGN)
         if on_close is not None:
             on_close(node)
         node.destroy_node()
         rclpy.try_shutdown()
     return 0
+
