@@ -10,8 +10,8 @@ same stamped messages on the same relative topics (``docs/INTERFACE.md``):
 - ``thrust`` (WrenchStamped, force.x N), ``sfc`` (kg/(N h)), ``fuel_flow`` and ``air_flow``
   (kg/s) as Vector3Stamped ``.vector.x``; ``mode`` (String).
 
-``OutputMessages`` owns pre-allocated message objects, so a publish tick only writes numbers
-into them (``fill``). ``command_messages`` builds the four command messages, and
+``OutputMessages.encode`` serializes them straight to CDR (``vce_ros.cdr``).
+``command_messages`` builds the four command messages, and
 ``diagnostic_array`` a ``/diagnostics`` array from (name, level, message, key/values).
 """
 
@@ -24,6 +24,7 @@ from geometry_msgs.msg import Vector3Stamped, WrenchStamped
 from sensor_msgs.msg import FluidPressure, JointState, Temperature
 from std_msgs.msg import Float64, String
 
+from vce_ros.cdr import StampedEncoder, encode_string, stamp_bytes
 from vce_ros.plant_core import DEFAULT_STATIONS, MIXER_INLETS, station_token
 
 FRAME_ID = "vce"
@@ -62,81 +63,61 @@ def output_topics(stations=DEFAULT_STATIONS) -> dict:
 
 
 class OutputMessages:
-    """Pre-allocated output messages; ``fill`` writes a record into them.
+    """The serialized output messages of one publish tick (``encode``).
 
     ``stations`` is the published-stations list (labels as in ``flowpath.STATIONS``);
     ``set_stations`` changes it at run time (the node adds/removes publishers to match).
+    Messages are CDR-encoded directly (``vce_ros.cdr``), the same bytes for DDS and the
+    run file.
     """
 
     def __init__(self, stations=DEFAULT_STATIONS, frame_id: str = FRAME_ID):
         self.frame_id = frame_id
-        self.stations: dict[str, list] = {}
-        self.nl = JointState(name=["low_shaft"], velocity=[0.0])
-        self.nh = JointState(name=["high_shaft"], velocity=[0.0])
-        self.thrust = WrenchStamped()
-        self.sfc, self.wf, self.w2 = Vector3Stamped(), Vector3Stamped(), Vector3Stamped()
-        self.mode = String()
-        self.components = {c: Vector3Stamped() for c in COMPONENTS}
-        self._scalars = [("rotor/low_speed", self.nl), ("rotor/high_speed", self.nh),
-                         ("thrust", self.thrust), ("sfc", self.sfc), ("fuel_flow", self.wf),
-                         ("air_flow", self.w2)]
-        self._scalars += [(f"components/{c}/operating_point", m)
-                          for c, m in self.components.items()]
-        for _, m in self._scalars:
-            m.header.frame_id = frame_id
+        self._one = {1: StampedEncoder(frame_id, 2), 3: StampedEncoder(frame_id, 3),
+                     6: StampedEncoder(frame_id, 6)}
+        self._low = StampedEncoder(frame_id, 1, ("low_shaft",))
+        self._high = StampedEncoder(frame_id, 1, ("high_shaft",))
         self.set_stations(stations)
 
     def set_stations(self, stations) -> None:
-        """Publish these stations from now on (keeps the message objects of kept ones)."""
-        wanted = list(stations)
-        old = self.stations
-        self.stations = {}
-        for label in wanted:
-            if label in old:
-                self.stations[label] = old[label]
-                continue
-            entries = []
-            for topic, kind in station_topics(label).items():
-                msg = kind()
-                msg.header.frame_id = self.frame_id
-                entries.append((topic, msg))
-            self.stations[label] = entries
-        self._stamped = [e for entries in self.stations.values() for e in entries]
-        self._stamped += self._scalars
-        self._all = self._stamped + [("mode", self.mode)]
+        """Publish these stations from now on."""
+        self.stations = list(stations)
+        self._topics = {}
+        for label in self.stations:
+            self._topics.update(station_topics(label))
+        self._topics.update(SCALAR_OUTPUTS)
 
     def topics(self) -> dict:
         """Relative topic -> message type, in publishing order."""
-        return {topic: type(msg) for topic, msg in self._all}
+        return dict(self._topics)
 
-    def fill(self, record: dict, sec: int, nanosec: int, mode: str) -> list:
-        """Write ``record`` and the stamp into the messages; returns [(relative topic, msg)].
-
-        The returned list and its messages are reused by the next call.
-        """
+    def encode(self, record: dict, sec: int, nanosec: int, mode: str) -> list:
+        """[(relative topic, serialized message)] of ``record`` stamped (sec, nanosec)."""
+        stamp = stamp_bytes(sec, nanosec)
+        scalar, vec, wrench = self._one[1], self._one[3], self._one[6]
         st = record["stations"]
-        for label, entries in self.stations.items():
+        out = []
+        for label in self.stations:
             s = st[label]
-            entries[0][1].fluid_pressure = s["pt_pa"]
-            entries[1][1].temperature = s["tt_k"] - KELVIN_OFFSET
-            if len(entries) > 2:
-                entries[2][1].fluid_pressure = s["ps_pa"]
-        self.nl.velocity = [record["nl_rpm"] * RPM_TO_RAD_S]
-        self.nh.velocity = [record["nh_rpm"] * RPM_TO_RAD_S]
-        self.thrust.wrench.force.x = record["thrust_n"]
-        self.sfc.vector.x = record["sfc_kg_per_n_h"]
-        self.wf.vector.x = record["fuel_flow_kg_s"]
-        self.w2.vector.x = record["w2_kg_s"]
-        for name, msg in self.components.items():
-            point = record["components"][name]
-            msg.vector.x, msg.vector.y, msg.vector.z = (point["wc_kg_s"], point["pr"],
-                                                        point["nc_rpm"])
-        self.mode.data = mode
-        for _, msg in self._stamped:
-            stamp = msg.header.stamp
-            stamp.sec = sec
-            stamp.nanosec = nanosec
-        return self._all
+            base = f"stations/{station_token(label)}/"
+            out.append((base + "total_pressure", scalar.encode(stamp, s["pt_pa"], 0.0)))
+            out.append((base + "total_temperature",
+                        scalar.encode(stamp, s["tt_k"] - KELVIN_OFFSET, 0.0)))
+            if label in MIXER_INLETS:
+                out.append((base + "static_pressure", scalar.encode(stamp, s["ps_pa"], 0.0)))
+        out += [
+            ("rotor/low_speed", self._low.encode(stamp, record["nl_rpm"] * RPM_TO_RAD_S)),
+            ("rotor/high_speed", self._high.encode(stamp, record["nh_rpm"] * RPM_TO_RAD_S)),
+            ("thrust", wrench.encode(stamp, record["thrust_n"], 0.0, 0.0, 0.0, 0.0, 0.0)),
+            ("sfc", vec.encode(stamp, record["sfc_kg_per_n_h"], 0.0, 0.0)),
+            ("fuel_flow", vec.encode(stamp, record["fuel_flow_kg_s"], 0.0, 0.0)),
+            ("air_flow", vec.encode(stamp, record["w2_kg_s"], 0.0, 0.0))]
+        for name in COMPONENTS:
+            p = record["components"][name]
+            out.append((f"components/{name}/operating_point",
+                        vec.encode(stamp, p["wc_kg_s"], p["pr"], p["nc_rpm"])))
+        out.append(("mode", encode_string(mode)))
+        return out
 
 
 def command_messages(commands: dict) -> list:

@@ -23,7 +23,6 @@ from rclpy.exceptions import (InvalidParameterTypeException, InvalidParameterVal
                               ParameterException)
 from rclpy.node import Node
 from rclpy.qos import QoSDurabilityPolicy, QoSHistoryPolicy, QoSProfile, QoSReliabilityPolicy
-from rclpy.serialization import serialize_message
 from rosgraph_msgs.msg import Clock as ClockMsg
 
 from vce_ros import __version__
@@ -455,13 +454,10 @@ class PlantNode(Node):
         sec, nanosec = divmod(t_ns, 1_000_000_000)
         log = self.runlog
         pubs = self._out_pubs
-        for topic, msg in self.outputs.fill(rec, sec, nanosec, self.sim.cond.mode):
-            pub = pubs[topic]
-            if log is None:
-                pub.publish(msg)
-            else:  # serialize once: the same bytes go out on DDS and into the run file
-                data = serialize_message(msg)
-                pub.publish(data)
+        for topic, data in self.outputs.encode(rec, sec, nanosec, self.sim.cond.mode):
+            pub = pubs[topic]  # the same serialized bytes go out on DDS and into the run file
+            pub.publish(data)
+            if log is not None:
                 log.write_serialized(pub.topic_name, data, t_ns)
         if self.pub_clock is not None:
             self.msg_clock.clock.sec = sec

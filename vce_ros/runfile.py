@@ -28,7 +28,6 @@ import time
 
 import numpy as np
 from rclpy.qos import QoSDurabilityPolicy, QoSHistoryPolicy, QoSProfile, QoSReliabilityPolicy
-from rclpy.serialization import serialize_message
 
 from vce_ros import __version__
 from vce_ros import plant_core as core
@@ -129,8 +128,8 @@ def run_to_file(engine, scenario, path, solver="improved", step=None, volumes=No
             t_ns = int(round(done * sim.step_s * 1e9))
             sec, nanosec = divmod(t_ns, 1_000_000_000)
             mode = _MODE_NAMES[float(sim.cond.u[3])]
-            for topic, msg in outputs.fill(sim.record(), sec, nanosec, mode):
-                log.write_serialized(f"{ns}/{topic}", serialize_message(msg), t_ns)
+            for topic, data in outputs.encode(sim.record(), sec, nanosec, mode):
+                log.write_serialized(f"{ns}/{topic}", data, t_ns)
             u = inputs[min(done, n - 1)]
             commands = _commands(u)
             for topic, msg in command_messages(commands):

@@ -1,0 +1,85 @@
+"""The plant's direct CDR encoding against rclpy's serializer, message by message."""
+import pytest
+from geometry_msgs.msg import Vector3Stamped, WrenchStamped
+from rclpy.serialization import deserialize_message, serialize_message
+from sensor_msgs.msg import FluidPressure, JointState, Temperature
+from std_msgs.msg import String
+
+from vce_ros.cdr import StampedEncoder, encode_string, stamp_bytes
+from vce_ros.engine.definition import load_engine
+from vce_ros.engine.simulation import Simulation
+from vce_ros.outputs import OutputMessages
+from vce_ros.runlog import message_class
+
+SEC, NSEC = 1234, 567_890_123
+
+
+def _stamped(kind, frame="vce"):
+    m = kind()
+    m.header.stamp.sec, m.header.stamp.nanosec = SEC, NSEC
+    m.header.frame_id = frame
+    return m
+
+
+def _same_layout(ours, ref_msg):
+    """Same length as rclpy's bytes and decodes (with rclpy) to the same message.
+
+    rclpy leaves its alignment padding uninitialised, so bytes are not compared one to one.
+    """
+    ref = serialize_message(ref_msg)
+    assert len(ours) == len(ref)
+    assert deserialize_message(ours, type(ref_msg)) == ref_msg
+
+
+@pytest.mark.parametrize("frame", ["vce", "", "a_longer_frame", "abcde"])
+def test_scalar_and_vector_layouts_match_rclpy(frame):
+    stamp = stamp_bytes(SEC, NSEC)
+    m = _stamped(FluidPressure, frame)
+    m.fluid_pressure = 101325.5
+    _same_layout(StampedEncoder(frame, 2).encode(stamp, 101325.5, 0.0), m)
+    t = _stamped(Temperature, frame)
+    t.temperature = -12.25
+    _same_layout(StampedEncoder(frame, 2).encode(stamp, -12.25, 0.0), t)
+    v = _stamped(Vector3Stamped, frame)
+    v.vector.x, v.vector.y, v.vector.z = 1.5, -2.0, 3e5
+    _same_layout(StampedEncoder(frame, 3).encode(stamp, 1.5, -2.0, 3e5), v)
+    w = _stamped(WrenchStamped, frame)
+    w.wrench.force.x = 7.0e4
+    _same_layout(StampedEncoder(frame, 6).encode(stamp, 7.0e4, 0, 0, 0, 0, 0), w)
+    assert encode_string("double_bypass") == serialize_message(String(data="double_bypass"))
+
+
+def test_joint_state_decodes_to_the_same_message():
+    data = StampedEncoder("vce", 1, ("low_shaft",)).encode(stamp_bytes(SEC, NSEC), 837.758)
+    msg = deserialize_message(data, JointState)
+    assert msg.header.stamp.sec == SEC and msg.header.stamp.nanosec == NSEC
+    assert msg.header.frame_id == "vce" and list(msg.name) == ["low_shaft"]
+    assert list(msg.velocity) == [837.758] and len(msg.position) == 0 and len(msg.effort) == 0
+    ref = _stamped(JointState)
+    ref.name, ref.velocity = ["low_shaft"], [837.758]
+    assert msg == ref
+    # rclpy appends padding after empty sequences (which strict readers reject); ours ends
+    # with the last field: header 16, name 4+4+10 (+2), position 4, velocity 4 (+4) + 8,
+    # effort 4
+    assert len(data) == 4 + 60
+
+
+def test_every_output_of_a_record_decodes_to_its_value():
+    engine = load_engine()
+    rec = Simulation(engine, "nr").record()
+    out = OutputMessages()
+    types = out.topics()
+    for topic, data in out.encode(rec, SEC, NSEC, "double_bypass"):
+        kind = types[topic]
+        msg = deserialize_message(data, message_class(
+            f"{kind.__module__.split('.')[0]}/msg/{kind.__name__}"))
+        if topic.endswith("total_pressure"):
+            label = topic.split("/")[1][1:]
+            assert msg.fluid_pressure == rec["stations"][label]["pt_pa"]
+        elif topic == "thrust":
+            assert msg.wrench.force.x == rec["thrust_n"]
+        elif topic == "components/hpc/operating_point":
+            assert (msg.vector.x, msg.vector.y) == (rec["components"]["hpc"]["wc_kg_s"],
+                                                    rec["components"]["hpc"]["pr"])
+        elif topic == "mode":
+            assert msg.data == "double_bypass"

@@ -1,0 +1,69 @@
+"""Direct CDR (XCDR1, little-endian) encoding of the plant's stamped output messages.
+
+rclpy's ``serialize_message`` costs about 12 us a message from Python; the plant publishes
+about forty messages a tick, so it encodes them here with ``struct`` (about 1 us each).
+Layouts (alignment counted from the end of the 4-byte encapsulation header): a
+``std_msgs/Header`` (int32 sec, uint32 nanosec, string frame_id) followed by float64 fields
+for FluidPressure, Temperature, Vector3Stamped and WrenchStamped; JointState adds its
+string[] name and the float64[] position (empty), velocity and effort (empty); String is
+one string. ``test/test_cdr.py`` checks every layout against rclpy's own serializer.
+"""
+import struct
+
+ENCAPSULATION = b"\x00\x01\x00\x00"  # CDR_LE
+_STAMP = struct.Struct("<iI")
+
+
+def _string(text: str, offset: int) -> tuple[bytes, int]:
+    """CDR string at an offset (4-aligned already): length incl. NUL, bytes, NUL."""
+    raw = text.encode("utf-8") + b"\0"
+    return struct.pack("<I", len(raw)) + raw, offset + 4 + len(raw)
+
+
+def _pad(offset: int, align: int) -> tuple[bytes, int]:
+    n = (-offset) % align
+    return b"\0" * n, offset + n
+
+
+class StampedEncoder:
+    """Encoder of one stamped message type with a fixed frame_id and float64 payload.
+
+    ``prefix`` is everything between the stamp and the float64 values (frame_id, any fixed
+    fields, alignment); ``encode(stamp, *values)`` returns the whole serialized message.
+    """
+
+    def __init__(self, frame_id: str, n_values: int, names: tuple = ()):
+        body, off = _string(frame_id, 8)
+        if names:  # JointState: string[] name, float64[] position (empty), float64[] velocity
+            pad, off = _pad(off, 4)
+            body += pad + struct.pack("<I", len(names))
+            off += 4
+            for name in names:
+                pad, off = _pad(off, 4)
+                raw, off = _string(name, off)
+                body += pad + raw
+            pad, off = _pad(off, 4)
+            body += pad + struct.pack("<II", 0, n_values)  # position count, velocity count
+            off += 8
+        pad, off = _pad(off, 8)
+        self.prefix = body + pad
+        self.values = struct.Struct(f"<{n_values}d")
+        self.suffix = b""
+        if names:
+            end = off + 8 * n_values
+            pad, _ = _pad(end, 4)
+            self.suffix = pad + struct.pack("<I", 0)  # effort count
+
+    def encode(self, stamp: bytes, *values: float) -> bytes:
+        """Serialized message for a packed stamp (``stamp_bytes``) and the float64 values."""
+        return ENCAPSULATION + stamp + self.prefix + self.values.pack(*values) + self.suffix
+
+
+def stamp_bytes(sec: int, nanosec: int) -> bytes:
+    """The 8 bytes of a builtin_interfaces/Time."""
+    return _STAMP.pack(sec, nanosec)
+
+
+def encode_string(text: str) -> bytes:
+    """Serialized std_msgs/String."""
+    return ENCAPSULATION + _string(text, 0)[0]
