@@ -62,3 +62,14 @@ def test_component_operating_points_match_their_stations():
     wc2 = s["2"]["w_kg_s"] * (s["2"]["tt_k"] / 288.15) ** 0.5 / (s["2"]["pt_pa"] / 101325.0)
     assert abs(c["fan"]["wc_kg_s"] / wc2 - 1) < 1e-12
     assert abs(c["lpt"]["nc_rpm"] * (s["44"]["tt_k"] / 288.15) ** 0.5 - d["nl_rpm"]) < 1e-6
+
+
+def test_missing_or_broken_files_are_clear_errors(tmp_path):
+    code, out, err = run("run", str(tmp_path / "none.yaml"), "--json")
+    assert code == 2 and "No such file" in json.loads(out)["error"] and "Traceback" not in err
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("commands: [1,\n")
+    code, out, _ = run("run", str(bad), "--json")
+    assert code == 2 and "not a valid YAML scenario" in json.loads(out)["error"]
+    code, out, _ = run("tune", "--step", "0", "--json")
+    assert code == 2 and "0.0001..0.1 s" in json.loads(out)["error"]

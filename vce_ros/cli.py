@@ -212,7 +212,7 @@ def main(argv=None):
                 "compare": cmd_compare, "paper": cmd_paper}
     try:
         out = handlers[args.command](args)
-    except ValueError as exc:
+    except (ValueError, OSError) as exc:  # bad values, missing or unreadable files
         if getattr(args, "json", False):
             print(json.dumps({"error": str(exc)}))
         else:

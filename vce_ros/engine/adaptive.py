@@ -169,6 +169,8 @@ def tune(step, particles=DEFAULT_PARTICLES, iterations=DEFAULT_ITERATIONS, seed=
     before and after, evaluations, and the PSO settings. ``progress`` True/False forces the
     tqdm bar on or off (None: only on a terminal).
     """
+    if not (1e-4 <= step <= 0.1):
+        raise ValueError(f"step {step!r} s outside the allowed 0.0001..0.1 s")
     t0 = time.perf_counter()
     engine = load_engine(engine_path)
     scen = load_scenario(scenario)

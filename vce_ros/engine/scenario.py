@@ -40,7 +40,13 @@ class Scenario:
     def load(cls, path):
         """Read a scenario YAML file."""
         with open(path, encoding="utf-8") as fh:
-            return cls(yaml.safe_load(fh), source=str(path))
+            try:
+                doc = yaml.safe_load(fh)
+            except yaml.YAMLError as exc:
+                raise ValueError(f"{path}: not a valid YAML scenario ({exc})") from None
+        if not isinstance(doc, dict):
+            raise ValueError(f"{path}: a scenario is a YAML mapping (name, duration_s, ...)")
+        return cls(doc, source=str(path))
 
     def value(self, name, t):
         """Command ``name`` at time t (s), linear between table points; None if absent."""
