@@ -33,7 +33,7 @@ class ControlConfig:
     """Gains and limits of the control law (defaults tuned on the packaged engine, SLS)."""
 
     kp: float = 1.2e-3           # kg/s per rpm, speed loop proportional gain
-    ki: float = 4.0e-3           # kg/s per rpm s, speed loop integral gain
+    ki: float = 3.0e-3           # kg/s per rpm s, speed loop integral gain
     tt4_limit_k: float = 1900.0  # K, combustor exit temperature limit
     tt4_kp: float = 1.0e-3       # kg/s per K
     tt4_ki: float = 2.0e-2       # kg/s per K s

@@ -23,6 +23,7 @@ from std_msgs.msg import Float64, String
 
 from vce_ros.engine.scenario import COMMANDS, Scenario
 
+MATCH_SETTLE_S = 0.5  # s of wall time between seeing the plant and the first command
 QOS = QoSProfile(history=QoSHistoryPolicy.KEEP_LAST, depth=10,
                  reliability=QoSReliabilityPolicy.RELIABLE,
                  durability=QoSDurabilityPolicy.VOLATILE)
@@ -42,6 +43,7 @@ class ScenarioPlayer(Node):
         self.sim_time = self.get_parameter("use_sim_time").value
         self._created = time.monotonic()
         self._t0 = None
+        self._matched = None
         self._last_mode = None
         self._timer = self.create_timer(1.0 / rate_hz, self._tick,
                                         clock=Clock(clock_type=ClockType.STEADY_TIME))
@@ -57,11 +59,18 @@ class ScenarioPlayer(Node):
             waited = time.monotonic() - self._created
             clock_ok = not self.sim_time or self.get_clock().now().nanoseconds > 0
             if not (subscribed and clock_ok):
+                self._matched = None
                 if waited > self.wait_s:
                     self.get_logger().error(
                         f"no plant subscribed to {self.pubs['fuel_flow'].topic_name}"
                         + ("" if clock_ok else " / no /clock") + f" after {self.wait_s:g} s")
                     self.done = True
+                return
+            # the writer sees the reader before the reader has matched the writer: samples
+            # sent in that gap are lost, so give discovery a moment (as vce_replay does)
+            if self._matched is None:
+                self._matched = time.monotonic()
+            if time.monotonic() - self._matched < MATCH_SETTLE_S:
                 return
             self._t0 = self._now_s()
             self.get_logger().info(f"playing {self.scenario.name} "

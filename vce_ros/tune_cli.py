@@ -12,6 +12,8 @@ def add_tune_parser(sub):
     t.add_argument("--workers", type=int, default=adaptive.DEFAULT_WORKERS,
                    help="processes evaluating the swarm")
     t.add_argument("--scenario", default=None, help="scenario YAML (default: E4)")
+    t.add_argument("--lag-weight", type=float, default=adaptive.DEFAULT_LAG_WEIGHT,
+                   help="J per ms of nL+nH lag subtracted in the objective (0: J alone)")
     t.add_argument("--no-progress", action="store_true", help="no progress bar")
     t.add_argument("--json", action="store_true", help="print one JSON object")
     return t
@@ -23,4 +25,5 @@ def run_tune(args):
         raise ValueError("--particles >= 1, --iterations >= 0 and --workers >= 1 are required")
     return adaptive.tune(args.step, args.particles, args.iterations, args.seed,
                          scenario=args.scenario, engine_path=args.engine,
-                         workers=args.workers, progress=False if args.no_progress else None)
+                         workers=args.workers, progress=False if args.no_progress else None,
+                         lag_weight=args.lag_weight)

@@ -49,4 +49,4 @@ maps:
 # reference virtual volumes (m^3) of the 1 ms benchmark model (see volumetric.py):
 # I,s fan-CDFS duct, I,d first bypass, II rear combustor, III HPT-LPT duct,
 # IV mixer inner inlet, V rear afterburner
-volumes_m3: {I_s: 0.5, I_d: 0.5, II: 0.3, III: 0.5, IV: 0.5, V: 1.0}
+volumes_m3: {I_s: 1.0, I_d: 1.0, II: 0.9, III: 1.5, IV: 1.5, V: 3.0}

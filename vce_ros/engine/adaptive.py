@@ -60,6 +60,7 @@ SCENARIO_PATH = os.path.join(CONFIG_DIR, "scenarios", "e4_deceleration.yaml")
 TABLE_PATH = os.path.join(CONFIG_DIR, "volumes_tuned.yaml")
 LOG_BOUNDS = (math.log10(0.05), math.log10(50.0))
 DEFAULT_PARTICLES = 30
+DEFAULT_LAG_WEIGHT = 5e-5  # J per ms of |lag|; 0 is the paper's objective (J alone)
 DEFAULT_ITERATIONS = 70
 DEFAULT_SEED = 1
 DEFAULT_WORKERS = 2
@@ -140,15 +141,28 @@ def speed_lags_ms(rows, bench):
 _WORKER = {}
 
 
-def _init_worker(engine_path, scenario_doc, step, bench):
+def _init_worker(engine_path, scenario_doc, step, bench, lag_weight=0.0):
     _WORKER.update(engine=load_engine(engine_path), scenario=scenario_doc, step=step,
-                   bench=bench)
+                   bench=bench, lag_weight=lag_weight)
+
+
+def objective(ev, bench, lag_weight):
+    """PSO score of an evaluation: J (Eq. 20), less ``lag_weight`` per ms of speed lag.
+
+    ``lag_weight`` 0 is the paper's objective; a small weight (e.g. 5e-5 per ms) makes the
+    swarm prefer, among nearly equal J, the volumes that keep nL and nH on time.
+    """
+    if not lag_weight or not ev["ok"]:
+        return ev["J"]
+    lags = speed_lags_ms(ev["rows"], bench)
+    return ev["J"] - lag_weight * (abs(lags["lag_nl_ms"]) + abs(lags["lag_nh_ms"]))
 
 
 def _worker_eval(log_volumes):
     w = _WORKER
-    return evaluate(w["engine"], w["scenario"], w["step"], 10.0 ** np.asarray(log_volumes),
-                    w["bench"])["J"]
+    ev = evaluate(w["engine"], w["scenario"], w["step"], 10.0 ** np.asarray(log_volumes),
+                  w["bench"])
+    return objective(ev, w["bench"], w["lag_weight"])
 
 
 def _progress_bar(total, enabled):
@@ -161,7 +175,8 @@ def _progress_bar(total, enabled):
 
 
 def tune(step, particles=DEFAULT_PARTICLES, iterations=DEFAULT_ITERATIONS, seed=DEFAULT_SEED,
-         scenario=None, engine_path=None, workers=DEFAULT_WORKERS, progress=None):
+         scenario=None, engine_path=None, workers=DEFAULT_WORKERS, progress=None,
+         lag_weight=DEFAULT_LAG_WEIGHT):
     """Tune the six volumes for ``step`` (s) by PSO on ``scenario`` (default E4).
 
     Returns a JSON-ready dict: step_s, volumes_m3 (label -> m^3), J_untuned, J_tuned, the
@@ -189,12 +204,12 @@ def tune(step, particles=DEFAULT_PARTICLES, iterations=DEFAULT_ITERATIONS, seed=
     pool = None
     if workers > 1:
         pool = multiprocessing.get_context().Pool(workers, _init_worker,
-                                                  (engine_path, scen, step, bench))
+                                                  (engine_path, scen, step, bench, lag_weight))
 
         def _evaluate(x):
             return pool.map(_worker_eval, list(x), chunksize=1)
     else:
-        _init_worker(engine_path, scen, step, bench)
+        _init_worker(engine_path, scen, step, bench, lag_weight)
 
         def _evaluate(x):
             return [_worker_eval(xi) for xi in x]
@@ -220,6 +235,7 @@ def tune(step, particles=DEFAULT_PARTICLES, iterations=DEFAULT_ITERATIONS, seed=
            "cos_untuned": untuned["cos"], "cos_tuned": tuned["cos"],
            "wall_s": wall, "run_wall_s": float(np.median(run_walls)),
            "evaluations": res.evaluations, "particles": particles, "iterations": iterations,
+           "lag_weight_per_ms": lag_weight,
            "seed": seed, "scenario": scen.name, "history": res.history}
     for tag, r in (("untuned", untuned), ("tuned", tuned)):
         if r["ok"]:
