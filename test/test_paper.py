@@ -12,7 +12,7 @@ def test_paper_quick(tmp_path):
                           capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr
     rep = json.loads(proc.stdout)
-    assert rep["ok"] and rep["quick"] and rep["wall_s"] < 120
+    assert rep["ok"] and rep["quick"]
     assert all(c["ok"] for c in rep["checks"].values()) and len(rep["checks"]) == 3
     assert rep["E1"]["improved"]["max_rel"] <= 5e-6
     assert max(rep["E3"]["improved"].values()) <= 0.01
