@@ -18,7 +18,7 @@
     ALT_min: 0.7
     ALT_max: 1.3
     published_stations: ["2", "21", "13", "224", "3", "4", "6", "163", "65", "7", "8"]
-    volumes_mode: reference    # reference | adaptive (not available yet)
+    volumes_mode: reference    # reference (engine volumes) | adaptive (tuned for the step)
     engine: ""                 # "" = packaged engine config/engine/vce_generic.yaml
     record: ""                 # MCAP path, "" = no recording
     tt4_limit_k: 1900.0
