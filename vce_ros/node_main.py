@@ -49,3 +49,21 @@ def spin_node(make_node, name, config_errors=(), on_close=None, argv=None):
         rclpy.try_shutdown()
     return 0
 
+
+
+def spin_until_done(node, tick):
+    """Spin a short-lived node while ``tick()`` returns a spin timeout (s); None ends it.
+
+    Ctrl-C ends it cleanly too; the node is destroyed and rclpy shut down either way.
+    """
+    try:
+        while rclpy.ok():
+            timeout = tick()
+            if timeout is None:
+                break
+            rclpy.spin_once(node, timeout_sec=timeout)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()

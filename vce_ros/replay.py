@@ -23,13 +23,12 @@ from dataclasses import dataclass
 
 import rclpy
 from rclpy.clock import Clock, ClockType
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import QoSDurabilityPolicy, QoSHistoryPolicy, QoSProfile, QoSReliabilityPolicy
 
 from vce_ros.command_table import command_of_topic
-from vce_ros.demo import message_class
-from vce_ros.runlog import read_messages
+from vce_ros.node_main import spin_until_done
+from vce_ros.runlog import message_class, read_messages
 
 MATCH_DELAY_S = 0.5
 QOS = QoSProfile(history=QoSHistoryPolicy.KEEP_LAST, depth=50,
@@ -191,21 +190,18 @@ def main(args=None):
         print(f"vce_replay: bad --ros-args: {exc}", file=sys.stderr)
         return 2
     node = Replayer(playlist, opts.rate, opts.loop, wait_topic, opts.wait_s)
-    ok = True
-    try:
-        while rclpy.ok() and not node.done:
-            wait = node.step()
-            if node.done:
-                break
-            # with sim time the wait is in model seconds: keep spinning often for /clock
-            rclpy.spin_once(node, timeout_sec=min(max(wait, 0.0), 0.002 if node.sim_time
-                                                  else 0.05))
-        ok = not node.failed
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
+
+    def tick():
+        if node.done:
+            return None
+        wait = node.step()
+        if node.done:
+            return None
+        # with sim time the wait is in model seconds: keep spinning often for /clock
+        return min(max(wait, 0.0), 0.002 if node.sim_time else 0.05)
+
+    spin_until_done(node, tick)
+    ok = not node.failed
     return 0 if ok else 1
 
 

@@ -16,12 +16,12 @@ import time
 
 import rclpy
 from rclpy.clock import Clock, ClockType
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import QoSDurabilityPolicy, QoSHistoryPolicy, QoSProfile, QoSReliabilityPolicy
 from std_msgs.msg import Float64, String
 
 from vce_ros.engine.scenario import COMMANDS, Scenario
+from vce_ros.node_main import spin_until_done
 
 MATCH_SETTLE_S = 0.5  # s of wall time between seeing the plant and the first command
 QOS = QoSProfile(history=QoSHistoryPolicy.KEEP_LAST, depth=10,
@@ -110,16 +110,8 @@ def main(args=None):
         return 2
     rclpy.init(args=argv)
     node = ScenarioPlayer(scenario, opts.rate_hz, opts.namespace, opts.wait_s)
-    ok = True
-    try:
-        while rclpy.ok() and not node.done:
-            rclpy.spin_once(node, timeout_sec=0.1)
-        ok = node._t0 is not None
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
+    spin_until_done(node, lambda: None if node.done else 0.1)
+    ok = node._t0 is not None
     return 0 if ok else 1
 
 

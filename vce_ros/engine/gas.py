@@ -287,17 +287,21 @@ def phi(T, far):
 
 
 @numba.njit(cache=True, error_model="numpy")
-def t_from_h(hval, far, t_guess):
-    """Temperature, K, whose sensible enthalpy at far equals hval (J/kg), by Newton.
+def _invert(target, far, t_guess, entropy):
+    """Newton on T for h(T) = target (entropy False) or phi(T) = target (entropy True).
 
-    t_guess (K) may be anything in 150-3000 K; iterates are clipped to [150, 3500] K.
-    Converges to |dT| < 1e-10 K (or 1e-13 relative) within at most 30 iterations.
+    Derivatives cp and cp/T; iterates clipped to [T_MIN, T_MAX]; stops at |dT| < 1e-10 K
+    (or 1e-13 relative) or after _MAX_ITER iterations.
     """
     y = _y_stoich(far)
     t = _clip(t_guess)
     for _ in range(_MAX_ITER):
-        hv, cpv = _h_cp(t, y)
-        dt = (hval - hv) / cpv
+        if entropy:
+            pv, cpv = _phi_cp(t, y)
+            dt = (target - pv) * t / cpv
+        else:
+            hv, cpv = _h_cp(t, y)
+            dt = (target - hv) / cpv
         t_new = _clip(t + dt)
         step = abs(t_new - t)
         t = t_new
@@ -307,23 +311,23 @@ def t_from_h(hval, far, t_guess):
 
 
 @numba.njit(cache=True, error_model="numpy")
+def t_from_h(hval, far, t_guess):
+    """Temperature, K, whose sensible enthalpy at far equals hval (J/kg), by Newton.
+
+    t_guess (K) may be anything in 150-3000 K; iterates are clipped to [150, 3500] K.
+    Converges to |dT| < 1e-10 K (or 1e-13 relative) within at most 30 iterations.
+    """
+    return _invert(hval, far, t_guess, False)
+
+
+@numba.njit(cache=True, error_model="numpy")
 def t_from_phi(phival, far, t_guess):
     """Temperature, K, whose entropy function at far equals phival (J/(kg K)), by Newton.
 
     Derivative dphi/dT = cp/T.  t_guess (K) may be anything in 150-3000 K; iterates are
     clipped to [150, 3500] K.  Converges to |dT| < 1e-10 K (or 1e-13 relative).
     """
-    y = _y_stoich(far)
-    t = _clip(t_guess)
-    for _ in range(_MAX_ITER):
-        pv, cpv = _phi_cp(t, y)
-        dt = (phival - pv) * t / cpv
-        t_new = _clip(t + dt)
-        step = abs(t_new - t)
-        t = t_new
-        if step < _DT_TOL or step < 1e-13 * t:
-            break
-    return t
+    return _invert(phival, far, t_guess, True)
 
 
 @numba.njit(cache=True, error_model="numpy")
