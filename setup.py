@@ -31,10 +31,10 @@ setup(
     license="Apache-2.0",
     tests_require=["pytest"],
     entry_points={"console_scripts": [
-        "vce_sim = vce_ros.cli:main",
-        "vce_plant = vce_ros.plant_node:main",
-        "vce_scenario = vce_ros.scenario_player:main",
-        "vce_replay = vce_ros.replay:main",
-        "vce_speed_controller = vce_ros.speed_controller:main",
+        "vce_sim = vce_ros.tools.cli:main",
+        "vce_plant = vce_ros.plant.node:main",
+        "vce_scenario = vce_ros.plant.scenario_player:main",
+        "vce_replay = vce_ros.runs.replay:main",
+        "vce_speed_controller = vce_ros.control.node:main",
     ]},
 )

@@ -1,5 +1,5 @@
 # Adaptive virtual volumes (paper Table 3 analog) for CLM_ImV on E4, written by
-# scripts/e4_adaptive.py / vce_ros.engine.adaptive.write_table. Volumes in m^3
+# scripts/e4_adaptive.py / vce_ros.engine.tuning.adaptive.write_table. Volumes in m^3
 # (order I_s, I_d, II, III, IV, V), J of Eq. 20 against the 1 ms benchmark,
 # run_wall_s: wall time of the 10 s run, lags in ms at 50 % of the speed
 # change against the benchmark (+ = later). adaptive_volumes() interpolates

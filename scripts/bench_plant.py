@@ -69,7 +69,7 @@ def run(ctx, label, params, seconds, warmup_s, tmp, solver):
     """Start one plant, measure over a window after warm-up, stop it; return the figures."""
     record = tmp / f"{label}.mcap"
     env = dict(os.environ, ROS_DOMAIN_ID=str(DOMAIN_ID), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
-    args = [sys.executable, "-m", "vce_ros.plant_node", "--ros-args",
+    args = [sys.executable, "-m", "vce_ros.plant.node", "--ros-args",
             "-p", f"solver:={solver}", "-p", f"record:={record}"]
     for p in params:
         args += ["-p", p]

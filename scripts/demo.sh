@@ -4,4 +4,4 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 ./scripts/setup.sh
-.venv/bin/python -m vce_ros.demo "$@"
+.venv/bin/python -m vce_ros.tools.demo "$@"

@@ -21,10 +21,10 @@ import numpy as np
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-from vce_ros.engine import adaptive  # noqa: E402
+from vce_ros.engine.tuning import adaptive  # noqa: E402
 from vce_ros.engine.definition import load_engine  # noqa: E402
-from vce_ros.engine.simulation import TRACE, run_scenario  # noqa: E402
-from vce_ros.plots import draw_fan_map  # noqa: E402
+from vce_ros.engine.solvers.simulation import TRACE, run_scenario  # noqa: E402
+from vce_ros.tools.plots import draw_fan_map  # noqa: E402
 
 STEPS = (0.002, 0.005, 0.01)
 PAPER_J = {0.002: 4.9999, 0.005: 4.9995, 0.01: 4.9977}

@@ -13,4 +13,4 @@ if ! { .venv/bin/python -m pip install -q --upgrade pip &&
   grep -v "is ignored" "$log"; rm -f "$log"; exit 1
 fi
 rm -f "$log"
-.venv/bin/python -c "import rclpy, numba, mcap, rosbags, vce_ros.engine.nr"
+.venv/bin/python -c "import rclpy, numba, mcap, rosbags, vce_ros.engine.solvers.nr"

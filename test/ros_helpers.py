@@ -19,16 +19,16 @@ from rclpy.node import Node
 from rclpy.qos import QoSDurabilityPolicy, QoSProfile, QoSReliabilityPolicy
 from rclpy.serialization import deserialize_message
 
-from vce_ros.demo import message_class
-from vce_ros.runlog import read_messages
+from vce_ros.tools.demo import message_class
+from vce_ros.plant.runlog import read_messages
 
 QOS = QoSProfile(depth=10, reliability=QoSReliabilityPolicy.RELIABLE,
                  durability=QoSDurabilityPolicy.VOLATILE)
 LATEST = QoSProfile(depth=1, reliability=QoSReliabilityPolicy.RELIABLE,
                     durability=QoSDurabilityPolicy.VOLATILE)
 RAD_S_TO_RPM = 60.0 / (2.0 * math.pi)
-MODULES = {"vce_plant": "vce_ros.plant_node", "vce_scenario": "vce_ros.scenario_player",
-           "vce_replay": "vce_ros.replay", "vce_speed_controller": "vce_ros.speed_controller"}
+MODULES = {"vce_plant": "vce_ros.plant.node", "vce_scenario": "vce_ros.plant.scenario_player",
+           "vce_replay": "vce_ros.runs.replay", "vce_speed_controller": "vce_ros.control.node"}
 
 
 def child_env(domain_id):

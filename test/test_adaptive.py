@@ -5,11 +5,11 @@ import warnings
 import numpy as np
 import pytest
 
-from vce_ros.cli import main
-from vce_ros.engine import adaptive, pso
-from vce_ros.engine import cooperating as co
+from vce_ros.tools.cli import main
+from vce_ros.engine.tuning import adaptive, pso
+from vce_ros.engine.tuning import cooperating as co
 from vce_ros.engine.definition import load_engine
-from vce_ros.engine.volumetric import VOLUME_LABELS
+from vce_ros.engine.solvers.volumetric import VOLUME_LABELS
 
 
 def _curve(n=400):
@@ -66,7 +66,7 @@ def test_resampling_ignores_sampling_density_and_stationary_points():
 
 
 def test_lines_from_rows_normalise_by_the_reference():
-    from vce_ros.engine.simulation import TRACE
+    from vce_ros.engine.solvers.simulation import TRACE
     rows = np.zeros((3, len(TRACE)))
     for j, c in enumerate(co.COMPONENTS):
         rows[:, TRACE.index(f"wc_{c}_kg_s")] = [10.0 + j, 9.0, 8.0]

@@ -5,11 +5,11 @@ from rclpy.serialization import deserialize_message, serialize_message
 from sensor_msgs.msg import FluidPressure, JointState, Temperature
 from std_msgs.msg import String
 
-from vce_ros.cdr import StampedEncoder, encode_string, stamp_bytes
+from vce_ros.plant.cdr import StampedEncoder, encode_string, stamp_bytes
 from vce_ros.engine.definition import load_engine
-from vce_ros.engine.simulation import Simulation
-from vce_ros.outputs import OutputMessages
-from vce_ros.runlog import message_class
+from vce_ros.engine.solvers.simulation import Simulation
+from vce_ros.plant.outputs import OutputMessages
+from vce_ros.plant.runlog import message_class
 
 SEC, NSEC = 1234, 567_890_123
 

@@ -3,7 +3,7 @@ import json
 import subprocess
 import sys
 
-CMD = [sys.executable, "-m", "vce_ros.cli"]
+CMD = [sys.executable, "-m", "vce_ros.tools.cli"]
 
 
 def run(*args):

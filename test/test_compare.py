@@ -1,7 +1,7 @@
 """Run files and their comparison: ``vce_sim run --out``, ``vce_sim compare``, ``bags/``.
 
 Real run files everywhere: offline runs written by ``vce_sim run --out`` (and by
-``vce_ros.runfile`` for a time-shifted scenario), the reference bags in ``bags/``, and a short
+``vce_ros.runs.runfile`` for a time-shifted scenario), the reference bags in ``bags/``, and a short
 live ``vce_plant`` recording (its own ROS_DOMAIN_ID, localhost discovery) for the layout check.
 """
 from __future__ import annotations
@@ -20,17 +20,17 @@ import pytest
 from mcap.reader import make_reader
 from rosbags.highlevel import AnyReader
 
-from vce_ros.compare import SIGNALS, compare
+from vce_ros.tools.compare import SIGNALS, compare
 from vce_ros.engine.definition import CONFIG_DIR, load_engine
 from vce_ros.engine.scenario import Scenario
-from vce_ros.outputs import COMMAND_TOPICS, output_topics
-from vce_ros.runfile import run_to_file
-from vce_ros.runlog import read_run_metadata
+from vce_ros.plant.outputs import COMMAND_TOPICS, output_topics
+from vce_ros.runs.runfile import run_to_file
+from vce_ros.plant.runlog import read_run_metadata
 
 ROOT = Path(__file__).resolve().parents[1]
 BAGS = ROOT / "bags"
 E2 = Path(CONFIG_DIR) / "scenarios" / "e2_fuel_cut.yaml"
-CLI = [sys.executable, "-m", "vce_ros.cli"]
+CLI = [sys.executable, "-m", "vce_ros.tools.cli"]
 DOMAIN_ID = 44
 NS = "/vce"
 
@@ -180,7 +180,7 @@ def test_live_recording_has_the_same_layout(tmp_path, offline):
     env = dict(os.environ, ROS_DOMAIN_ID=str(DOMAIN_ID),
                ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", PYTHONUNBUFFERED="1")
     log = open(tmp_path / "plant.log", "w")
-    proc = subprocess.Popen([sys.executable, "-m", "vce_ros.plant_node", "--ros-args",
+    proc = subprocess.Popen([sys.executable, "-m", "vce_ros.plant.node", "--ros-args",
                              "-p", "clock:=sim", "-p", "real_time_factor:=10.0",
                              "-p", "publish_rate:=20.0", "-p", f"record:={bag}"],
                             stdout=log, stderr=subprocess.STDOUT, env=env)

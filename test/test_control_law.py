@@ -5,11 +5,11 @@ import math
 
 import pytest
 
-from vce_ros.control_law import (ACCEL, DECEL, TT4, WF_MAX, WF_MIN, ControlConfig,
-                                 SpeedController, closed_loop, step_metrics)
+from vce_ros.control.law import (ACCEL, DECEL, TT4, WF_MAX, WF_MIN, ControlConfig, SpeedController,
+                                 closed_loop, step_metrics)
 from vce_ros.engine.definition import load_engine
-from vce_ros.engine.simulation import Simulation
-from vce_ros.engine.steady import Conditions
+from vce_ros.engine.solvers.simulation import Simulation
+from vce_ros.engine.solvers.steady import Conditions
 
 DT = 0.01
 

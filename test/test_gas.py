@@ -1,11 +1,11 @@
-"""Tests of vce_ros.engine.gas against published air tables and internal consistency."""
+"""Tests of vce_ros.engine.thermo.gas against published air tables and internal consistency."""
 
 import math
 
 import numpy as np
 import pytest
 
-from vce_ros.engine import gas
+from vce_ros.engine.thermo import gas
 
 # Ideal-gas cp of air, J/(kg K): NBS Circular 564 (1955), "Tables of Thermal Properties of
 # Gases", as reproduced at ent.ohiou.edu/~thermo (Potter, specific_heat/air_Cp_Cv.html).

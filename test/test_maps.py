@@ -1,12 +1,12 @@
-"""Tests of vce_ros.engine.maps (format, interpolation) and the default maps."""
+"""Tests of vce_ros.engine.maps.tables (format, interpolation) and the default maps."""
 
 import os
 
 import numpy as np
 import pytest
 
-from vce_ros.engine.map_generator import default_maps, generate
-from vce_ros.engine.maps import (
+from vce_ros.engine.maps.generator import default_maps, generate
+from vce_ros.engine.maps.tables import (
     CompressorMap,
     TurbineMap,
     compressor_beta_from_pr,

@@ -2,12 +2,12 @@
 import numpy as np
 import pytest
 
-from vce_ros.engine import nr
+from vce_ros.engine.solvers import nr
 from vce_ros.engine.definition import load_engine
-from vce_ros.engine.flowpath import AUX, FAR, S2, S4, S8, STATIONS, TT, W
+from vce_ros.engine.solvers.flowpath import AUX, FAR, S2, S4, S8, STATIONS, TT, W
 from vce_ros.engine.scenario import Scenario
-from vce_ros.engine.simulation import TRACE, run_scenario
-from vce_ros.engine.steady import Conditions, solve_nr_steady
+from vce_ros.engine.solvers.simulation import TRACE, run_scenario
+from vce_ros.engine.solvers.steady import Conditions, solve_nr_steady
 
 A = {k: i for i, k in enumerate(AUX)}
 FRACTIONS = np.arange(0.30, 1.0001, 0.05)

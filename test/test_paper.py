@@ -3,7 +3,7 @@ import json
 import subprocess
 import sys
 
-CLI = [sys.executable, "-m", "vce_ros.cli"]
+CLI = [sys.executable, "-m", "vce_ros.tools.cli"]
 
 
 def test_paper_quick(tmp_path):

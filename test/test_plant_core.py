@@ -1,9 +1,9 @@
-"""Unit tests of vce_ros.plant_core (no ROS graph)."""
+"""Unit tests of vce_ros.plant.core (no ROS graph)."""
 import math
 
 import pytest
 
-from vce_ros import plant_core as core
+from vce_ros.plant import core as core
 
 
 # ---------------------------------------------------------------- scheduler

@@ -33,15 +33,15 @@ from sensor_msgs.msg import FluidPressure, JointState, Temperature
 from std_msgs.msg import Float64, String
 
 from vce_ros.engine.definition import load_engine
-from vce_ros.engine.simulation import Simulation
-from vce_ros.engine.steady import Conditions
-from vce_ros.plant_core import DEFAULT_STATIONS, MIXER_INLETS, station_token
-from vce_ros.runlog import read_messages, read_run_metadata
+from vce_ros.engine.solvers.simulation import Simulation
+from vce_ros.engine.solvers.steady import Conditions
+from vce_ros.plant.core import DEFAULT_STATIONS, MIXER_INLETS, station_token
+from vce_ros.plant.runlog import read_messages, read_run_metadata
 
 DOMAIN_ID = 41
 NS = "/vce"
 RTF = 10.0
-PLANT = [sys.executable, "-m", "vce_ros.plant_node"]
+PLANT = [sys.executable, "-m", "vce_ros.plant.node"]
 QOS = QoSProfile(depth=10, reliability=QoSReliabilityPolicy.RELIABLE,
                  durability=QoSDurabilityPolicy.VOLATILE)
 # the probe keeps only the newest sample per topic so that "last" never lags behind the plant
@@ -457,7 +457,7 @@ def test_bad_start_parameter_exits_with_reason(tmp_path, param, words):
 
 
 def test_adaptive_volumes_take_the_tuned_row_for_the_step(tmp_path):
-    from vce_ros.engine.adaptive import adaptive_lookup
+    from vce_ros.engine.tuning.adaptive import adaptive_lookup
     record = tmp_path / "adaptive.mcap"
     proc = start_plant(tmp_path, "adaptive", "step:=0.005", "volumes_mode:=adaptive",
                        "clock:=sim", "real_time_factor:=5.0", f"record:={record}")

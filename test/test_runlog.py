@@ -1,4 +1,4 @@
-"""Tests for vce_ros.runlog: rosbag2-compatible MCAP run files."""
+"""Tests for vce_ros.plant.runlog: rosbag2-compatible MCAP run files."""
 
 from __future__ import annotations
 
@@ -29,7 +29,7 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import FluidPressure, Temperature
 from std_msgs.msg import Float64, String
 
-from vce_ros.runlog import (
+from vce_ros.plant.runlog import (
     RunLog,
     message_definition,
     read_messages,
@@ -315,7 +315,7 @@ CHILD = """
 import sys, time
 from rclpy.qos import QoSProfile
 from std_msgs.msg import Float64
-from vce_ros.runlog import RunLog
+from vce_ros.plant.runlog import RunLog
 log = RunLog(sys.argv[1], {"child": True})
 log.add_topic("/x", Float64, QoSProfile(depth=10))
 n = 0

@@ -15,7 +15,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64, String
 
 from ros_helpers import Listener, bag_series, start, stop
-from vce_ros.control_law import ControlConfig, step_metrics
+from vce_ros.control.law import ControlConfig, step_metrics
 
 DOMAIN_ID = 72
 NS = "/vce"

@@ -8,16 +8,17 @@ import tracemalloc
 import numpy as np
 import pytest
 
-from vce_ros.cli import steady_record
-from vce_ros.engine import gas, nr, volumetric
-from vce_ros.engine.combustor import heat_release
+from vce_ros.tools.cli import steady_record
+from vce_ros.engine.thermo import gas
+from vce_ros.engine.solvers import nr, volumetric
+from vce_ros.engine.components.combustor import heat_release
 from vce_ros.engine.definition import load_engine
-from vce_ros.engine.flowpath import FAR, S2, S24, S25, S27, S3, S4, S44, S13, S224, S6, S8
-from vce_ros.engine.flowpath import S65, TT, W
+from vce_ros.engine.solvers.flowpath import FAR, S2, S24, S25, S27, S3, S4, S44, S13, S224, S6, S8
+from vce_ros.engine.solvers.flowpath import S65, TT, W
 from vce_ros.engine.scenario import Scenario
-from vce_ros.engine.simulation import (TRACE, Simulation, mixer_deviation_pct, run_scenario,
-                                       settle_at)
-from vce_ros.engine.steady import Conditions
+from vce_ros.engine.solvers.simulation import (TRACE, Simulation, mixer_deviation_pct,
+                                               run_scenario, settle_at)
+from vce_ros.engine.solvers.steady import Conditions
 
 VOLUMETRIC = ("conventional", "improved")
 KEYS = ("nl_rpm", "nh_rpm", "w2_kg_s", "thrust_n")

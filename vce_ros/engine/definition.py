@@ -14,14 +14,14 @@ from typing import NamedTuple
 import numpy as np
 import yaml
 
-from . import gas
-from .atmosphere import flight_condition
-from .combustor import burner_exit
-from .gasdyn import flow_constant, lam_from_pi, pi_lam, q_lam
-from .maps import compressor_lookup, read_map, turbine_lookup
-from .mixer import mix_forward
-from .nozzle import convergent_nozzle
-from .turbomachine import P_STD, T_STD
+from vce_ros.engine.thermo import gas
+from vce_ros.engine.thermo.atmosphere import flight_condition
+from vce_ros.engine.components.combustor import burner_exit
+from vce_ros.engine.thermo.gasdyn import flow_constant, lam_from_pi, pi_lam, q_lam
+from vce_ros.engine.maps.tables import compressor_lookup, read_map, turbine_lookup
+from vce_ros.engine.components.mixer import mix_forward
+from vce_ros.engine.components.nozzle import convergent_nozzle
+from vce_ros.engine.components.turbomachine import P_STD, T_STD
 
 CONFIG_DIR = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(
     os.path.abspath(__file__)))), "config")

@@ -2,7 +2,7 @@
 import numpy as np
 import yaml
 
-from .steady import check_mode, check_number, command_limits
+from vce_ros.engine.solvers.steady import check_mode, check_number, command_limits
 
 COMMANDS = ("fuel_flow", "nozzle_area", "lpt_guide_area")
 

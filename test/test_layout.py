@@ -1,0 +1,183 @@
+"""Package layout: the import graph of vce_ros modules (read with ``ast``, nothing imported).
+
+Folder ranks, lowest first: engine (0) < plant (1) < runs, control (2) < tools (3). A module
+imports only from its own folder or a lower rank (runs and control use plant's messages, run
+log and node main); the package root ``vce_ros`` (``__version__``) is open to all but engine.
+"""
+import ast
+import pathlib
+
+import pytest
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+PACKAGE = ROOT / "vce_ros"
+RANKS = {"engine": 0, "plant": 1, "runs": 2, "control": 2, "tools": 3}
+ROS_ROOTS = {"rclpy", "rosidl_runtime_py", "rosbag2_py", "ament_index_python", "launch",
+             "launch_ros", "rcl_interfaces", "rosgraph_msgs", "builtin_interfaces"}
+MAX_LINES = 400
+
+
+def _module_name(path, root):
+    parts = list(path.relative_to(root).with_suffix("").parts)
+    if parts[-1] == "__init__":
+        parts.pop()
+    return ".".join(parts)
+
+
+def _modules(package=PACKAGE):
+    """Module name -> (path, parsed tree) of every .py file under ``package``."""
+    return {_module_name(p, package.parent): (p, ast.parse(p.read_text(), str(p)))
+            for p in sorted(package.rglob("*.py"))}
+
+
+def _imports(name, path, tree):
+    """Every absolute module name the module imports (``from a import b`` gives a and a.b)."""
+    package = name if path.name == "__init__.py" else name.rpartition(".")[0]
+    out = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            out.update(alias.name for alias in node.names)
+        elif isinstance(node, ast.ImportFrom):
+            base = node.module or ""
+            if node.level:
+                parent = package.split(".")[:len(package.split(".")) - node.level + 1]
+                base = ".".join(parent + ([node.module] if node.module else []))
+            out.add(base)
+            out.update(f"{base}.{alias.name}" for alias in node.names)
+    return out
+
+
+def _graph(modules):
+    """vce_ros module -> the vce_ros modules it imports (names resolved to real modules)."""
+    graph = {}
+    for name, (path, tree) in modules.items():
+        graph[name] = {m for m in _imports(name, path, tree) if m in modules and m != name}
+    return graph
+
+
+def _is_ros(module):
+    root = module.split(".")[0]
+    return root in ROS_ROOTS or root.endswith(("_msgs", "_srvs", "_interfaces"))
+
+
+def _folder(module):
+    """Top folder of a vce_ros module ("engine", ...), None for the package root."""
+    parts = module.split(".")
+    return parts[1] if len(parts) > 1 else None
+
+
+def _cycle(graph):
+    """One import cycle as a list of modules, or None."""
+    state, stack = {}, []
+
+    def visit(node):
+        state[node] = 1
+        stack.append(node)
+        for nxt in sorted(graph.get(node, ())):
+            if state.get(nxt) == 1:
+                return stack[stack.index(nxt):] + [nxt]
+            if nxt not in state:
+                found = visit(nxt)
+                if found:
+                    return found
+        stack.pop()
+        state[node] = 2
+        return None
+
+    for node in sorted(graph):
+        if node not in state:
+            found = visit(node)
+            if found:
+                return found
+    return None
+
+
+def _rank_violations(graph):
+    bad = []
+    for module, targets in graph.items():
+        folder = _folder(module)
+        if folder is None:  # vce_ros/__init__.py
+            continue
+        if folder not in RANKS:
+            bad.append(f"{module}: in no known folder ({', '.join(RANKS)})")
+            continue
+        for target in sorted(targets):
+            tfolder = _folder(target)
+            if tfolder is None:
+                if folder == "engine":
+                    bad.append(f"{module} -> {target}")
+            elif tfolder != folder and RANKS.get(tfolder, 99) >= RANKS[folder]:
+                bad.append(f"{module} -> {target}")
+    return bad
+
+
+MODULES = _modules()
+GRAPH = _graph(MODULES)
+
+
+def test_graph_is_read():
+    assert "vce_ros.engine.solvers.simulation" in GRAPH["vce_ros.tools.cli"]
+
+
+def test_no_import_cycle():
+    assert _cycle(GRAPH) is None, " -> ".join(_cycle(GRAPH))
+
+
+def test_no_folder_cycle():
+    folders = {}
+    for module, targets in GRAPH.items():
+        if _folder(module):
+            folders.setdefault(_folder(module), set()).update(
+                _folder(t) for t in targets if _folder(t) not in (None, _folder(module)))
+    assert _cycle(folders) is None, " -> ".join(_cycle(folders))
+
+
+def test_engine_is_ros_free_and_self_contained():
+    bad = []
+    for name, (path, tree) in MODULES.items():
+        if not name.startswith("vce_ros.engine"):
+            continue
+        for m in sorted(_imports(name, path, tree)):
+            if _is_ros(m) or (m.split(".")[0] == "vce_ros" and not m.startswith("vce_ros.engine")):
+                bad.append(f"{name} -> {m}")
+    assert not bad, "\n".join(bad)
+
+
+def test_folder_ranks():
+    bad = _rank_violations(GRAPH)
+    assert not bad, "imports that point up or sideways:\n" + "\n".join(bad)
+
+
+def test_module_length():
+    long = []
+    for name, (path, tree) in MODULES.items():
+        n = len(path.read_text().splitlines())
+        doc = ast.get_docstring(tree) or ""
+        if n > MAX_LINES and not any(line.startswith("Length:") for line in doc.splitlines()):
+            long.append(f"{path.relative_to(ROOT)}: {n} lines and no 'Length:' line")
+    assert not long, "\n".join(long)
+
+
+def test_rules_catch_the_old_flat_layout(tmp_path):
+    """The checks fail on a flat package like the one before the folders existed."""
+    flat = tmp_path / "vce_ros"
+    (flat / "engine").mkdir(parents=True)
+    (flat / "__init__.py").write_text('"""root."""\n')
+    (flat / "engine" / "__init__.py").write_text('"""engine."""\n')
+    (flat / "engine" / "gas.py").write_text("import rclpy\nfrom vce_ros import cli\n")
+    (flat / "cli.py").write_text("def main():\n    from .paper import run_paper\n")
+    (flat / "paper.py").write_text("from .cli import main\n" + "x = 1\n" * (MAX_LINES + 1))
+    graph = _graph(_modules(flat))
+    assert _cycle(graph)
+    assert "vce_ros.cli: in no known folder (engine, plant, runs, control, tools)" in \
+        _rank_violations(graph)
+    assert "vce_ros.engine.gas -> vce_ros" in _rank_violations(graph)
+    assert _is_ros("rclpy") and _is_ros("std_msgs.msg")
+
+
+@pytest.mark.parametrize("folder", sorted(RANKS) + ["engine/" + d for d in
+                                                    ("thermo", "components", "maps", "solvers",
+                                                     "tuning")])
+def test_folder_docstring_says_what_it_may_import(folder):
+    doc = ast.get_docstring(ast.parse((PACKAGE / folder / "__init__.py").read_text())) or ""
+    assert "May import" in doc, f"vce_ros/{folder}/__init__.py"

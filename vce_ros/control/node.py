@@ -1,0 +1,168 @@
+"""``vce_speed_controller``: closed-loop nL speed control of ``vce_plant`` over DDS (an example).
+
+A thin rclpy shell around ``vce_ros.control.law.SpeedController`` (PI on nL, min-selected
+with a Tt4 limiter, acceleration/deceleration and range limits on fuel flow, back-calculation
+anti-windup). Default namespace ``/vce`` (the plant's; ``--ros-args -r __ns:=/other``).
+
+Subscribes ``rotor/low_speed`` (sensor_msgs/JointState, rad/s), ``stations/s4/total_temperature``
+(sensor_msgs/Temperature, deg C), ``fuel_flow`` (geometry_msgs/Vector3Stamped, the plant's
+applied fuel flow, for a bumpless start) and the demand ``cmd/nl_demand`` (std_msgs/Float64,
+rpm). Publishes ``cmd/fuel_flow`` (std_msgs/Float64, kg/s) every ``1/rate_hz`` s of ROS time
+(so with ``use_sim_time`` it runs on the plant's ``/clock``), and ``controller/active``
+(std_msgs/String: which loop or limit sets the fuel flow: speed, tt4, accel, decel, wf_min,
+wf_max). Parameters: ``nl_demand_rpm`` (initial demand; 0 = hold the speed found at start),
+``rate_hz``, the gains and limits of ``control.law.ControlConfig`` (changeable at runtime).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import sys
+
+import rclpy
+from geometry_msgs.msg import Vector3Stamped
+from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParametersResult
+from rclpy.node import Node
+from rclpy.qos import QoSDurabilityPolicy, QoSHistoryPolicy, QoSProfile, QoSReliabilityPolicy
+from sensor_msgs.msg import JointState, Temperature
+from std_msgs.msg import Float64, String
+
+from vce_ros.control.law import ControlConfig, SpeedController
+from vce_ros.plant.node_main import spin_node
+
+NODE_NAME = "vce_speed_controller"
+RAD_S_TO_RPM = 60.0 / (2.0 * math.pi)
+QOS = QoSProfile(history=QoSHistoryPolicy.KEEP_LAST, depth=10,
+                 reliability=QoSReliabilityPolicy.RELIABLE,
+                 durability=QoSDurabilityPolicy.VOLATILE)
+# parameter -> (description, low, high); the defaults come from ControlConfig
+GAINS = {
+    "kp": ("speed loop proportional gain, kg/s per rpm", 0.0, 1.0),
+    "ki": ("speed loop integral gain, kg/s per rpm s", 0.0, 1.0),
+    "tt4_limit_k": ("Tt4 (combustor exit total temperature) limit, K", 300.0, 3000.0),
+    "tt4_kp": ("Tt4 limiter proportional gain, kg/s per K", 0.0, 1.0),
+    "tt4_ki": ("Tt4 limiter integral gain, kg/s per K s", 0.0, 10.0),
+    "accel_limit": ("largest fuel flow increase rate, kg/s^2", 1e-3, 100.0),
+    "decel_limit": ("largest fuel flow decrease rate, kg/s^2", 1e-3, 100.0),
+    "wf_min": ("lowest fuel flow command, kg/s", 0.0, 10.0),
+    "wf_max": ("highest fuel flow command, kg/s", 0.0, 10.0),
+    "tracking_time_s": ("anti-windup back-calculation time constant, speed loop, s", 1e-4, 100.0),
+    "tt4_tracking_time_s": ("anti-windup back-calculation time constant, Tt4 loop, s", 1e-4,
+                            100.0),
+}
+
+
+def _descriptor(text, low, high):
+    return ParameterDescriptor(description=f"{text} ({low:g}..{high:g})", dynamic_typing=True,
+                               floating_point_range=[FloatingPointRange(
+                                   from_value=float(low), to_value=float(high), step=0.0)])
+
+
+class SpeedControllerNode(Node):
+    """Measurements in, ``cmd/fuel_flow`` out at a fixed rate of ROS time."""
+
+    def __init__(self):
+        super().__init__(NODE_NAME, namespace="/vce")
+        defaults = ControlConfig()
+        values = {}
+        for name, (text, low, high) in GAINS.items():
+            values[name] = float(self.declare_parameter(
+                name, getattr(defaults, name), _descriptor(text, low, high)).value)
+        self.config = ControlConfig(**values)  # ValueError on a bad combination
+        self.demand = float(self.declare_parameter(
+            "nl_demand_rpm", 0.0, _descriptor("initial nL demand, rpm (0 = hold the speed "
+                                              "found at start; then cmd/nl_demand)", 0.0,
+                                              20000.0)).value)
+        self.rate_hz = float(self.declare_parameter(
+            "rate_hz", 100.0, _descriptor("control rate, Hz of ROS time", 1.0, 1000.0)).value)
+        self.law = SpeedController(self.config)
+        self.nl = self.tt4 = self.wf_plant = None
+        self.started = False
+        self.last_t = None
+        self.pub = self.create_publisher(Float64, "cmd/fuel_flow", QOS)
+        self.pub_active = self.create_publisher(String, "controller/active", QOS)
+        self.create_subscription(JointState, "rotor/low_speed", self._on_nl, QOS)
+        self.create_subscription(Temperature, "stations/s4/total_temperature", self._on_tt4, QOS)
+        self.create_subscription(Vector3Stamped, "fuel_flow", self._on_wf, QOS)
+        self.create_subscription(Float64, "cmd/nl_demand", self._on_demand, QOS)
+        self.add_on_set_parameters_callback(self._check_parameters)
+        self.timer = self.create_timer(1.0 / self.rate_hz, self._tick)
+        self._last_active = None
+        self.get_logger().info(
+            f"speed controller at {self.rate_hz:g} Hz (ROS time"
+            + (", sim" if self.get_parameter("use_sim_time").value else "") + "), Tt4 limit "
+            f"{self.config.tt4_limit_k:g} K; waiting for "
+            f"{self.resolve_topic_name('rotor/low_speed')}")
+
+    # ------------------------------------------------------------------ inputs
+    def _on_nl(self, msg):
+        if msg.velocity:
+            self.nl = msg.velocity[0] * RAD_S_TO_RPM
+
+    def _on_tt4(self, msg):
+        self.tt4 = msg.temperature + 273.15
+
+    def _on_wf(self, msg):
+        self.wf_plant = msg.vector.x
+
+    def _on_demand(self, msg):
+        value = msg.data
+        if not (math.isfinite(value) and 0.0 <= value <= 20000.0):
+            self.get_logger().warning(f"cmd/nl_demand {value!r} rejected (0..20000 rpm)")
+            return
+        if value != self.demand:
+            self.get_logger().info(f"nL demand {value:g} rpm")
+        self.demand = value
+
+    def _check_parameters(self, params):
+        values = dataclasses.asdict(self.config)
+        for p in params:
+            if p.name in GAINS:
+                if not isinstance(p.value, (int, float)) or isinstance(p.value, bool):
+                    return SetParametersResult(successful=False, reason=f"{p.name}: a number")
+                values[p.name] = float(p.value)
+            elif p.name == "nl_demand_rpm":
+                self.demand = float(p.value)
+            elif p.name == "rate_hz":
+                return SetParametersResult(successful=False, reason="rate_hz needs a restart")
+        try:
+            config = ControlConfig(**values)
+        except ValueError as exc:
+            return SetParametersResult(successful=False, reason=str(exc))
+        self.config = self.law.config = config
+        return SetParametersResult(successful=True)
+
+    # ------------------------------------------------------------------ loop
+    def _tick(self):
+        now = self.get_clock().now().nanoseconds * 1e-9
+        if self.nl is None or self.wf_plant is None:
+            return
+        if not self.started:  # bumpless: start from the plant's fuel flow and speed
+            self.law.reset(self.wf_plant)
+            if self.demand <= 0.0:
+                self.demand = self.nl
+            self.started = True
+            self.last_t = now
+            self.get_logger().info(f"closing the loop at nL {self.nl:.1f} rpm, fuel "
+                                   f"{self.wf_plant:.4f} kg/s, demand {self.demand:g} rpm")
+            return
+        dt = now - self.last_t
+        if dt <= 0.0:
+            return
+        self.last_t = now
+        wf = self.law.update(dt, self.demand, self.nl, self.tt4)
+        self.pub.publish(Float64(data=wf))
+        if self.law.active != self._last_active:
+            self._last_active = self.law.active
+            self.pub_active.publish(String(data=self.law.active))
+
+
+def main(args=None):
+    """Console script ``vce_speed_controller``."""
+    return spin_node(SpeedControllerNode, NODE_NAME,
+                     (ValueError, rclpy.exceptions.ParameterException), argv=args)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,5 @@
+"""Engine components: combustor, nozzle, turbomachine, shaft, mixer, volume.
+
+May import: numpy, numba, ``engine.thermo``, ``engine.maps`` and the other modules of
+``engine.components``.
+"""

@@ -1,0 +1,18 @@
+"""Main combustor: energy balance m_in h_in + m_f (eta_C Hf + h_f) = m_out h_out(T4, far4)."""
+from numba import njit
+
+from vce_ros.engine.thermo import gas
+
+
+@njit(cache=True, error_model="numpy")
+def heat_release(wf, eta_c, t_fuel):
+    """Heat added per second by fuel flow wf (kg/s): wf (eta_C Hf + h_f), W."""
+    return wf * (eta_c * gas.HF_LHV + gas.h_fuel(t_fuel))
+
+
+@njit(cache=True, error_model="numpy")
+def burner_exit(w_air, tt_in, wf, eta_c, t_fuel):
+    """Exit total temperature (K) and fuel-air ratio of air flow w_air burning fuel wf."""
+    far = wf / w_air
+    h_out = (w_air * gas.h(tt_in, 0.0) + heat_release(wf, eta_c, t_fuel)) / (w_air + wf)
+    return gas.t_from_h(h_out, far, tt_in + 800.0 * far / 0.025), far

@@ -1,0 +1,95 @@
+"""Mixers (FVABI front mixer, RVABI rear mixer): two streams, one exit, constant exit area.
+
+Mass and energy are conserved; momentum reads
+``pt_out f(lam_out) a_out = pt_a f(lam_a) a_a + pt_b f(lam_b) a_b + ps_b (a_out - a_a - a_b)``
+(the part of the exit area not fed by an open inlet, e.g. a partly closed MSV, is a base
+at the inner stream's static pressure). With a common inlet static pressure ``ps`` the
+inlet side is ``ps a_out + w_a v_a + w_b v_b``. Stream ``a`` is the outer (bypass) stream,
+stream ``b`` the inner one.
+"""
+import math
+
+from numba import njit
+
+from vce_ros.engine.thermo import gas
+from vce_ros.engine.thermo.gasdyn import (f_lam, flow_constant, impulse, lam_from_q,
+                                          static_pressure, total_from_static,
+                                          total_pressure_from_impulse, velocity_at_static)
+
+
+@njit(cache=True, error_model="numpy")
+def mixed_stagnation(w_a, tt_a, far_a, w_b, tt_b, far_b):
+    """Total temperature (K) and fuel-air ratio of the fully mixed stream."""
+    far = gas.far_of_mixture(w_a, far_a, w_b, far_b)
+    h_mix = (w_a * gas.h(tt_a, far_a) + w_b * gas.h(tt_b, far_b)) / (w_a + w_b)
+    return gas.t_from_h(h_mix, far, 0.5 * (tt_a + tt_b)), far
+
+
+@njit(cache=True, error_model="numpy")
+def stream_static(w, pt, tt, far, a):
+    """Static pressure (Pa) of a stream at a mixer inlet."""
+    return static_pressure(w, pt, tt, a, gas.gamma(tt, far), gas.gas_constant(far))
+
+
+@njit(cache=True, error_model="numpy")
+def mix_forward(w_a, pt_a, tt_a, far_a, a_a, w_b, pt_b, tt_b, far_b, a_b, a_out):
+    """Exit total pressure (Pa), total temperature (K) and far from the inlet states."""
+    tt_out, far_out = mixed_stagnation(w_a, tt_a, far_a, w_b, tt_b, far_b)
+    k_a, r_a = gas.gamma(tt_a, far_a), gas.gas_constant(far_a)
+    k_b, r_b = gas.gamma(tt_b, far_b), gas.gas_constant(far_b)
+    ps_b = static_pressure(w_b, pt_b, tt_b, a_b, k_b, r_b)
+    imp = impulse(w_b, pt_b, tt_b, a_b, k_b, r_b) + ps_b * (a_out - a_a - a_b)
+    if w_a > 0.0:
+        imp += impulse(w_a, pt_a, tt_a, a_a, k_a, r_a)
+    else:
+        imp += ps_b * a_a
+    k_o, r_o = gas.gamma(tt_out, far_out), gas.gas_constant(far_out)
+    pt_out = total_pressure_from_impulse(imp, w_a + w_b, tt_out, a_out, k_o, r_o)
+    return pt_out, tt_out, far_out
+
+
+@njit(cache=True, error_model="numpy")
+def exit_impulse(w, pt, tt, far, a):
+    """Impulse (N) of the mixed exit stream at total pressure pt."""
+    k, r = gas.gamma(tt, far), gas.gas_constant(far)
+    qv = w * math.sqrt(tt) / (flow_constant(k, r) * pt * a)
+    return pt * a * f_lam(lam_from_q(qv, k), k)
+
+
+@njit(cache=True, error_model="numpy")
+def mix_back_solve(w_a, tt_a, far_a, a_a, w_b, tt_b, far_b, a_b, pt_out, a_out, ps_guess):
+    """Inlet total pressures from the exit total pressure (pressure ratio collaborative update).
+
+    Finds the common inlet static pressure ``ps`` that satisfies momentum conservation for
+    the given flows and exit total pressure (safeguarded Newton, relative tolerance 1e-12),
+    then each stream's total pressure at ``ps``. Returns (pt_a, pt_b, ps, converged flag).
+    """
+    tt_out, far_out = mixed_stagnation(w_a, tt_a, far_a, w_b, tt_b, far_b)
+    target = exit_impulse(w_a + w_b, pt_out, tt_out, far_out, a_out)
+    k_a, r_a = gas.gamma(tt_a, far_a), gas.gas_constant(far_a)
+    k_b, r_b = gas.gamma(tt_b, far_b), gas.gas_constant(far_b)
+    lo, hi = 0.0, target / a_out
+    ps = ps_guess if lo < ps_guess < hi else 0.9 * hi
+    ok = 0.0
+    for _ in range(60):
+        v_a, dv_a = velocity_at_static(w_a, tt_a, a_a, ps, k_a, r_a)
+        v_b, dv_b = velocity_at_static(w_b, tt_b, a_b, ps, k_b, r_b)
+        g = ps * a_out + w_a * v_a + w_b * v_b - target
+        if g > 0.0:
+            hi = ps
+        else:
+            lo = ps
+        dg = a_out + w_a * dv_a + w_b * dv_b
+        ps_new = ps - g / dg if dg > 0.0 else 0.5 * (lo + hi)
+        if not (lo < ps_new < hi):
+            ps_new = 0.5 * (lo + hi)
+        if abs(ps_new - ps) <= 1e-13 * ps:
+            ps = ps_new
+            ok = 1.0
+            break
+        ps = ps_new
+    v_a, _ = velocity_at_static(w_a, tt_a, a_a, ps, k_a, r_a)
+    v_b, _ = velocity_at_static(w_b, tt_b, a_b, ps, k_b, r_b)
+    pt_a = total_from_static(ps, v_a, tt_a, k_a, r_a)
+    pt_b = total_from_static(ps, v_b, tt_b, k_b, r_b)
+    return pt_a, pt_b, ps, ok

@@ -1,0 +1,62 @@
+"""Compressor and turbine stages: map look-up, scaling to the engine, exit state and power.
+
+A component's scaling array ``sc`` holds ``[s_wc, s_pr, s_eta, nc_design, map_speed_design]``:
+``PR = s_pr (PR_map - 1) + 1``, ``Wc = s_wc Wc_map``, ``eta = s_eta eta_map``, and the map
+speed is ``map_speed_design * nc / nc_design`` with ``nc = n / sqrt(tt_in / 288.15)`` (rpm).
+Corrected flow is ``w sqrt(tt/288.15) / (pt/101325)`` (kg/s).
+"""
+import math
+
+from numba import njit
+
+from vce_ros.engine.thermo import gas
+from vce_ros.engine.maps.tables import (compressor_beta_from_pr, compressor_lookup,
+                                        compressor_surge_margin)
+from vce_ros.engine.maps.tables import turbine_lookup
+
+T_STD = 288.15  # K
+P_STD = 101325.0  # Pa
+
+
+@njit(cache=True, error_model="numpy")
+def map_speed(sc, n_rpm, tt_in):
+    """Relative corrected speed in map coordinates."""
+    return sc[4] * n_rpm / math.sqrt(tt_in / T_STD) / sc[3]
+
+
+@njit(cache=True, error_model="numpy")
+def compressor(cmap, sc, pt_in, tt_in, far, n_rpm, pr):
+    """Compressor at total pressure ratio ``pr`` and shaft speed ``n_rpm``.
+
+    Returns (w kg/s, tt_out K, power W absorbed, surge margin, offmap flag, beta).
+    """
+    nc = map_speed(sc, n_rpm, tt_in)
+    pr_map = (pr - 1.0) / sc[1] + 1.0
+    beta, off1 = compressor_beta_from_pr(cmap, nc, pr_map)
+    wc_map, _, eta_map, off2 = compressor_lookup(cmap, nc, beta)
+    sm = compressor_surge_margin(cmap, nc, wc_map, pr_map)
+    w = sc[0] * wc_map * (pt_in / P_STD) / math.sqrt(tt_in / T_STD)
+    eta = sc[2] * eta_map
+    h_in = gas.h(tt_in, far)
+    h_is = gas.h(gas.t_isentropic(tt_in, far, pr), far)
+    h_out = h_in + (h_is - h_in) / eta
+    tt_out = gas.t_from_h(h_out, far, tt_in)
+    return w, tt_out, w * (h_out - h_in), sm, max(off1, off2), beta
+
+
+@njit(cache=True, error_model="numpy")
+def turbine(tmap, sc, pt_in, tt_in, far, n_rpm, pr, area_factor):
+    """Turbine at expansion ratio ``pr`` = pt_in/pt_out > 1; flow capacity x ``area_factor``.
+
+    Returns (w kg/s, tt_out K, power W delivered, offmap flag).
+    """
+    nc = map_speed(sc, n_rpm, tt_in)
+    pr_map = (pr - 1.0) / sc[1] + 1.0
+    wc_map, eta_map, off = turbine_lookup(tmap, nc, pr_map)
+    w = sc[0] * area_factor * wc_map * (pt_in / P_STD) / math.sqrt(tt_in / T_STD)
+    eta = sc[2] * eta_map
+    h_in = gas.h(tt_in, far)
+    h_is = gas.h(gas.t_isentropic(tt_in, far, 1.0 / pr), far)
+    h_out = h_in - eta * (h_in - h_is)
+    tt_out = gas.t_from_h(h_out, far, tt_in)
+    return w, tt_out, w * (h_in - h_out), off

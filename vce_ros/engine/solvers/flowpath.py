@@ -1,0 +1,187 @@
+"""The flow path shared by the three solvers: stations, sections and engine performance.
+
+Station table ``st`` (rows by label, see ``STATIONS``; columns ``PT`` Pa, ``TT`` K, ``W``
+kg/s, ``FAR`` fuel-air ratio, ``PS`` Pa static where computed) and auxiliary array ``ax``
+(powers, surge margins, off-map flags, thrust, ... indexed by the ``A_*`` constants) are
+filled in place by the compiled sections below. The solvers (``nr``, ``volumetric``) only
+differ in where the pressure ratios and the turbine/nozzle inlet states come from.
+"""
+import numpy as np
+from numba import njit
+
+from vce_ros.engine.components.combustor import burner_exit
+from vce_ros.engine.components.mixer import stream_static
+from vce_ros.engine.components.nozzle import convergent_nozzle
+from vce_ros.engine.components.turbomachine import compressor, turbine
+
+STATIONS = ("0", "2", "21", "22", "24", "25", "27", "13", "224", "3", "4", "42", "44", "5",
+            "6", "15", "163", "65", "7", "8")
+(S0, S2, S21, S22, S24, S25, S27, S13, S224, S3, S4, S42, S44, S5, S6, S15, S163, S65, S7,
+ S8) = range(len(STATIONS))
+PT, TT, W, FAR, PS = range(5)
+N_COLS = 5
+
+AUX = ("p_fan", "p_cdfs", "p_hpc", "p_hpt", "p_lpt", "sm_fan", "sm_cdfs", "sm_hpc",
+       "off_fan", "off_cdfs", "off_hpc", "off_hpt", "off_lpt", "thrust_gross", "thrust_net",
+       "choked", "w_nozzle", "beta_fan", "beta_cdfs", "beta_hpc", "pr_fan", "pr_cdfs",
+       "pr_hpc", "pr_hpt", "pr_lpt", "fuel_flow", "sfc", "nl", "nh", "dnl_dt", "dnh_dt",
+       "msv", "mixer_ok", "v0", "p0")
+(A_PFAN, A_PCDFS, A_PHPC, A_PHPT, A_PLPT, A_SMFAN, A_SMCDFS, A_SMHPC, A_OFFFAN, A_OFFCDFS,
+ A_OFFHPC, A_OFFHPT, A_OFFLPT, A_FG, A_FN, A_CHOKED, A_WNOZ, A_BFAN, A_BCDFS, A_BHPC,
+ A_PRFAN, A_PRCDFS, A_PRHPC, A_PRHPT, A_PRLPT, A_WF, A_SFC, A_NL, A_NH, A_DNL, A_DNH, A_MSV,
+ A_MIXOK, A_V0, A_P0) = range(len(AUX))
+N_AUX = len(AUX)
+
+# ambient array: p0 Pa, t0 K, pt0 Pa, tt0 K, v0 m/s
+AMB_P0, AMB_T0, AMB_PT0, AMB_TT0, AMB_V0 = range(5)
+# input array: fuel flow kg/s, A8 m^2, ALT m^2, MSV target opening (1 open, 0 closed)
+U_WF, U_A8, U_ALT, U_MSV = range(4)
+
+
+def new_tables():
+    """Fresh station table and auxiliary array."""
+    return np.zeros((len(STATIONS), N_COLS)), np.zeros(N_AUX)
+
+
+@njit(cache=True, error_model="numpy")
+def set_station(st, i, pt, tt, w, far):
+    """Write one station's total pressure, total temperature, flow and fuel-air ratio."""
+    st[i, PT] = pt
+    st[i, TT] = tt
+    st[i, W] = w
+    st[i, FAR] = far
+
+
+@njit(cache=True, error_model="numpy")
+def compression(prm, maps, sc, amb, nl, nh, pr_fan, pr_cdfs, pr_hpc, tt22, st, ax):
+    """Inlet, fan, fan-CDFS duct, CDFS, first-bypass split and HPC at the given ratios.
+
+    ``tt22`` is the CDFS inlet total temperature (K) when a volume sits in the fan-CDFS
+    duct; 0 means the fan exit temperature.
+    Fills stations 0, 2, 21, 22, 24, 25, 27 (first bypass entry), 3; W of 13 is the flow
+    the fan delivers beyond the CDFS (second bypass or, with the MSV shut, the imbalance).
+    """
+    st[S0, PT] = amb[AMB_P0]
+    st[S0, TT] = amb[AMB_T0]
+    pt2, tt2 = amb[AMB_PT0] * prm.sigma_inlet, amb[AMB_TT0]
+    w2, tt21, p_fan, sm, off, beta = compressor(maps[0], sc[0], pt2, tt2, 0.0, nl, pr_fan)
+    set_station(st, S2, pt2, tt2, w2, 0.0)
+    set_station(st, S21, pt2 * pr_fan, tt21, w2, 0.0)
+    ax[A_PFAN], ax[A_SMFAN], ax[A_OFFFAN], ax[A_BFAN] = p_fan, sm, off, beta
+    pt22 = st[S21, PT] * prm.sigma_fc
+    if tt22 <= 0.0:
+        tt22 = tt21
+    w24, tt24, p_cdfs, sm, off, beta = compressor(maps[1], sc[1], pt22, tt22, 0.0, nh, pr_cdfs)
+    set_station(st, S22, pt22, tt22, w24, 0.0)
+    set_station(st, S24, pt22 * pr_cdfs, tt24, w24, 0.0)
+    ax[A_PCDFS], ax[A_SMCDFS], ax[A_OFFCDFS], ax[A_BCDFS] = p_cdfs, sm, off, beta
+    pt25 = st[S24, PT] * prm.sigma_cs
+    w25, tt3, p_hpc, sm, off, beta = compressor(maps[2], sc[2], pt25, tt24, 0.0, nh, pr_hpc)
+    set_station(st, S25, pt25, tt24, w25, 0.0)
+    set_station(st, S3, pt25 * pr_hpc, tt3, w25, 0.0)
+    set_station(st, S27, st[S24, PT], tt24, w24 - w25, 0.0)
+    st[S13, W] = w2 - w24
+    ax[A_PHPC], ax[A_SMHPC], ax[A_OFFHPC], ax[A_BHPC] = p_hpc, sm, off, beta
+    ax[A_PRFAN], ax[A_PRCDFS], ax[A_PRHPC] = pr_fan, pr_cdfs, pr_hpc
+    ax[A_NL], ax[A_NH] = nl, nh
+
+
+@njit(cache=True, error_model="numpy")
+def combustion(prm, wf, st):
+    """Main combustor (NR and steady form): station 4 from station 3 and fuel flow."""
+    tt4, far4 = burner_exit(st[S3, W], st[S3, TT], wf, prm.eta_c, prm.t_fuel)
+    set_station(st, S4, st[S3, PT] * prm.sigma_2, tt4, st[S3, W] + wf, far4)
+
+
+@njit(cache=True, error_model="numpy")
+def hp_turbine(prm, maps, sc, nh, pt4, tt4, far4, pr_hpt, st, ax):
+    """HPT at expansion ratio pr_hpt from the given inlet state; fills 42 and W at 4."""
+    w, tt42, p, off = turbine(maps[3], sc[3], pt4, tt4, far4, nh, pr_hpt, 1.0)
+    set_station(st, S42, pt4 / pr_hpt, tt42, w, far4)
+    ax[A_PHPT], ax[A_OFFHPT], ax[A_PRHPT] = p, off, pr_hpt
+    return w
+
+
+@njit(cache=True, error_model="numpy")
+def lp_turbine(prm, maps, sc, nl, pt44, tt44, far, pr_lpt, alt, st, ax):
+    """LPT at expansion ratio pr_lpt, flow capacity scaled by ALT; fills 5."""
+    w, tt5, p, off = turbine(maps[4], sc[4], pt44, tt44, far, nl, pr_lpt, alt / prm.alt_design)
+    set_station(st, S5, pt44 / pr_lpt, tt5, w, far)
+    ax[A_PLPT], ax[A_OFFLPT], ax[A_PRLPT] = p, off, pr_lpt
+    return w
+
+
+@njit(cache=True, error_model="numpy")
+def nozzle_and_performance(prm, amb, u, pt7, tt7, far7, st, ax):
+    """Nozzle flow and thrust at the given station-7 state; net thrust and SFC."""
+    w, fg, p8, choked = convergent_nozzle(pt7, tt7, far7, u[U_A8], amb[AMB_P0], prm.cd8,
+                                          prm.cv8)
+    set_station(st, S8, pt7, tt7, w, far7)
+    st[S8, PS] = p8
+    fn = fg - st[S2, W] * amb[AMB_V0]
+    ax[A_FG], ax[A_FN], ax[A_CHOKED], ax[A_WNOZ] = fg, fn, choked, w
+    ax[A_WF] = u[U_WF]
+    ax[A_SFC] = 3600.0 * u[U_WF] / fn if fn > 1.0 else 0.0
+    ax[A_V0], ax[A_P0] = amb[AMB_V0], amb[AMB_P0]
+    return w
+
+
+@njit(cache=True, error_model="numpy")
+def fvabi_areas(prm, msv):
+    """Front mixer inlet areas (m^2) of the second-bypass and first-bypass streams.
+
+    The MSV opening ``msv`` scales the second-bypass inlet; the forward VABI gives the area
+    it closes to the first-bypass stream, so the mixer inlet area stays ``a15`` and with
+    the MSV shut the first bypass alone fills the duct (no dump, no choking).
+    """
+    a13 = msv * prm.a13
+    return a13, prm.a15 - a13
+
+
+@njit(cache=True, error_model="numpy")
+def mixer_statics(prm, msv, st):
+    """Static pressures of the four mixer inlets 13, 224, 6, 163 (Pa) from their states."""
+    a13, a224 = fvabi_areas(prm, msv)
+    st[S13, PS] = stream_static(st[S13, W], st[S13, PT], st[S13, TT], 0.0, a13)
+    st[S224, PS] = stream_static(st[S224, W], st[S224, PT], st[S224, TT], 0.0, a224)
+    st[S6, PS] = stream_static(st[S6, W], st[S6, PT], st[S6, TT], st[S6, FAR], prm.a6)
+    st[S163, PS] = stream_static(st[S163, W], st[S163, PT], st[S163, TT], 0.0, prm.a163)
+    if st[S13, W] <= 0.0 or msv <= 0.0:
+        st[S13, PS] = st[S224, PS]
+
+
+@njit(cache=True, error_model="numpy")
+def shaft_powers(prm, ax):
+    """Net shaft powers (W): eta_m P_turbine - sum P_compressors, low and high shaft."""
+    net_low = prm.eta_m_low * ax[A_PLPT] - ax[A_PFAN]
+    net_high = prm.eta_m_high * ax[A_PHPT] - ax[A_PCDFS] - ax[A_PHPC]
+    return net_low, net_high
+
+
+TRACE = ("t_s", "fuel_flow_kg_s", "nozzle_area_m2", "lpt_guide_area_m2", "msv_opening",
+         "nl_rpm", "nh_rpm", "w2_kg_s", "pt3_pa", "tt4_k", "pt6_pa", "thrust_n",
+         "sfc_kg_per_n_h", "ps13_pa", "ps224_pa", "ps163_pa", "ps6_pa", "wc_fan_kg_s", "pr_fan",
+         "wc_cdfs_kg_s", "pr_cdfs", "wc_hpc_kg_s", "pr_hpc", "wc_hpt_kg_s", "pr_hpt",
+         "wc_lpt_kg_s", "pr_lpt", "sm_fan", "sm_cdfs", "sm_hpc", "status", "residual")
+N_TRACE = len(TRACE)
+_INLETS = (S2, S22, S25, S4, S44)
+
+
+@njit(cache=True, error_model="numpy")
+def corrected_flow(st, i):
+    """Corrected flow w sqrt(tt/288.15)/(pt/101325) at station i, kg/s."""
+    return st[i, W] * np.sqrt(st[i, TT] / 288.15) / (st[i, PT] / 101325.0)
+
+
+@njit(cache=True, error_model="numpy")
+def trace_into(t, u, st, ax, status, residual, row):
+    """Fill one row of the TRACE signals (SI) from the station table and aux array."""
+    row[0], row[1], row[2], row[3], row[4] = t, u[U_WF], u[U_A8], u[U_ALT], ax[A_MSV]
+    row[5], row[6], row[7], row[8] = ax[A_NL], ax[A_NH], st[S2, W], st[S3, PT]
+    row[9], row[10], row[11], row[12] = st[S4, TT], st[S6, PT], ax[A_FN], ax[A_SFC]
+    row[13], row[14], row[15], row[16] = st[S13, PS], st[S224, PS], st[S163, PS], st[S6, PS]
+    for j in range(5):
+        row[17 + 2 * j] = corrected_flow(st, _INLETS[j])
+        row[18 + 2 * j] = ax[A_PRFAN + j]
+    row[27], row[28], row[29] = ax[A_SMFAN], ax[A_SMCDFS], ax[A_SMHPC]
+    row[30], row[31] = status, residual

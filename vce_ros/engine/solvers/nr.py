@@ -1,0 +1,253 @@
+"""CLM_NR: Newton-Raphson matching of the flow path.
+
+Unknowns ``x`` = [PR_fan, PR_cdfs, PR_hpc, PR_hpt, PR_lpt, nL rpm, nH rpm] (the paper's
+seven). Residuals, each normalised by its design value:
+
+0. second-bypass flow: fan flow beyond the CDFS minus what the MSV/front-mixer inlet
+   passes into the inner stream's static pressure (static pressure balance Ps13 = Ps224
+   in flow form; with the MSV shut it is fan-CDFS flow continuity);
+1. HPT flow continuity; 2. LPT flow continuity;
+3. rear mixer static pressure balance Ps163 = Ps6 (flow form);
+4. nozzle flow continuity; 5. low-shaft and 6. high-shaft power balance (steady only).
+
+A steady solve uses all seven; a transient step fixes the speeds (integrated explicitly
+from the power imbalance) and solves the first five. Finite-difference Jacobian, damped
+and limited Newton steps with backtracking, Broyden rank-one updates between Jacobian
+evaluations, the previous solution as the initial guess.
+"""
+import numpy as np
+from numba import njit
+
+from vce_ros.engine.thermo import gas
+from vce_ros.engine.solvers.flowpath import (A_DNH, A_DNL, A_MSV, FAR, PT, S13, S15, S163, S21,
+                                             S224, S24, S27, S4, S42, S44, S5, S6, S65, S7, TT,
+                                             U_ALT, U_WF, W, combustion, compression, fvabi_areas,
+                                             hp_turbine, lp_turbine, mixer_statics,
+                                             nozzle_and_performance, set_station, shaft_powers,
+                                             trace_into)
+from vce_ros.engine.thermo.gasdyn import orifice_flow
+from vce_ros.engine.solvers.linalg import lu_solve
+from vce_ros.engine.components.mixer import mix_forward, stream_static
+from vce_ros.engine.components.shaft import speed_rate
+
+N_STEADY = 7
+N_TRANSIENT = 5
+RES_TOL = 1e-10
+# status codes
+OK, NOT_CONVERGED, SINGULAR, NON_FINITE = 0, 1, 2, 3
+
+
+@njit(cache=True, error_model="numpy")
+def residuals(prm, maps, sc, amb, u, msv, nrm, x, st, ax, res):
+    """One flow-path pass from inlet to nozzle at unknowns x; fills the seven residuals."""
+    nl, nh = x[5], x[6]
+    compression(prm, maps, sc, amb, nl, nh, x[0], x[1], x[2], 0.0, st, ax)
+    combustion(prm, u[U_WF], st)
+    far4 = st[S4, FAR]
+    w_hpt = hp_turbine(prm, maps, sc, nh, st[S4, PT], st[S4, TT], far4, x[3], st, ax)
+    set_station(st, S44, st[S42, PT] * prm.sigma_3, st[S42, TT], w_hpt, far4)
+    w_lpt = lp_turbine(prm, maps, sc, nl, st[S44, PT], st[S44, TT], far4, x[4], u[U_ALT],
+                       st, ax)
+    set_station(st, S6, st[S5, PT] * prm.sigma_4, st[S5, TT], w_lpt, far4)
+    split13 = st[S13, W]
+    w13 = max(split13, 0.0)
+    tt21 = st[S21, TT]
+    set_station(st, S13, st[S21, PT] * prm.sigma_sb, tt21, w13, 0.0)
+    w27 = st[S27, W]
+    set_station(st, S224, st[S24, PT] * prm.sigma_1, st[S24, TT], w27, 0.0)
+    a13, a224 = fvabi_areas(prm, msv)
+    ps224 = stream_static(w27, st[S224, PT], st[S224, TT], 0.0, a224)
+    w_msv = orifice_flow(st[S13, PT], tt21, a13, ps224, gas.gamma(tt21, 0.0),
+                         gas.gas_constant(0.0))
+    res[0] = (split13 - w_msv) / nrm[0]
+    pt15, tt15, _ = mix_forward(w13, st[S13, PT], tt21, 0.0, a13, w27, st[S224, PT],
+                                st[S224, TT], 0.0, a224, prm.a15)
+    w15 = w13 + w27
+    set_station(st, S15, pt15, tt15, w15, 0.0)
+    set_station(st, S163, pt15 * prm.sigma_rb, tt15, w15, 0.0)
+    ps6 = stream_static(w_lpt, st[S6, PT], st[S6, TT], far4, prm.a6)
+    w_rb = orifice_flow(st[S163, PT], tt15, prm.a163, ps6, gas.gamma(tt15, 0.0),
+                        gas.gas_constant(0.0))
+    res[3] = (w15 - w_rb) / nrm[0]
+    pt65, tt65, far65 = mix_forward(w15, st[S163, PT], tt15, 0.0, prm.a163, w_lpt,
+                                    st[S6, PT], st[S6, TT], far4, prm.a6, prm.a65)
+    w65 = w15 + w_lpt
+    set_station(st, S65, pt65, tt65, w65, far65)
+    set_station(st, S7, pt65 * prm.sigma_5, tt65, w65, far65)
+    w_noz = nozzle_and_performance(prm, amb, u, st[S7, PT], tt65, far65, st, ax)
+    res[1] = (w_hpt - st[S4, W]) / nrm[1]
+    res[2] = (w_lpt - w_hpt) / nrm[1]
+    res[4] = (w_noz - w65) / nrm[2]
+    net_low, net_high = shaft_powers(prm, ax)
+    res[5] = net_low / nrm[3]
+    res[6] = net_high / nrm[4]
+    mixer_statics(prm, msv, st)
+    ax[A_MSV] = msv
+    ax[A_DNL] = speed_rate(net_low, prm.j_low, nl)
+    ax[A_DNH] = speed_rate(net_high, prm.j_high, nh)
+
+
+@njit(cache=True, error_model="numpy")
+def _norm(r, n):
+    m = 0.0
+    for i in range(n):
+        a = abs(r[i])
+        if not (a == a):
+            return np.inf
+        if a > m:
+            m = a
+    return m
+
+
+@njit(cache=True, error_model="numpy")
+def _jacobian(prm, maps, sc, amb, u, msv, nrm, x, n, r0, st, ax, jac):
+    xp = x.copy()
+    rp = np.empty(7)
+    for j in range(n):
+        dx = 1e-7 * abs(x[j]) + 1e-9
+        xp[j] = x[j] + dx
+        residuals(prm, maps, sc, amb, u, msv, nrm, xp, st, ax, rp)
+        for i in range(n):
+            jac[i, j] = (rp[i] - r0[i]) / dx
+        xp[j] = x[j]
+
+
+@njit(cache=True, error_model="numpy")
+def _limit_step(x, dx, n):
+    """Largest fraction of dx that keeps PRs above 1 and moves no unknown by over 15 %."""
+    lam = 1.0
+    for j in range(n):
+        cap = 0.15 * abs(x[j])
+        if j < 5:
+            cap = min(cap, 0.15 * (x[j] - 1.0) + 0.02)
+        if abs(dx[j]) * lam > cap:
+            lam = cap / abs(dx[j])
+        if j < 5 and x[j] + lam * dx[j] <= 1.0005:
+            lam = min(lam, 0.5 * (x[j] - 1.0) / abs(dx[j]))
+    return lam
+
+
+@njit(cache=True, error_model="numpy")
+def solve(prm, maps, sc, amb, u, msv, nrm, x, n, jac, max_iter, st, ax):
+    """Newton-Raphson on the first n unknowns of x (in place); jac is reused and updated.
+
+    Returns (status, max |residual|, iterations). ``jac[0, 0] == 0`` forces a fresh
+    finite-difference Jacobian.
+    """
+    r = np.empty(7)
+    r_new = np.empty(7)
+    x_new = x.copy()
+    residuals(prm, maps, sc, amb, u, msv, nrm, x, st, ax, r)
+    err = _norm(r, n)
+    if err <= RES_TOL:
+        return OK, err, 0
+    fresh = jac[0, 0] == 0.0
+    if fresh:
+        _jacobian(prm, maps, sc, amb, u, msv, nrm, x, n, r, st, ax, jac)
+    it = 0
+    while it < max_iter:
+        it += 1
+        if not np.isfinite(jac[:n, :n]).all():
+            return SINGULAR, err, it
+        try_dx = lu_solve(jac, -r, n)
+        if not np.isfinite(try_dx).all():
+            return SINGULAR, err, it
+        lam = _limit_step(x, try_dx, n)
+        improved = False
+        for _ in range(12):
+            for j in range(n):
+                x_new[j] = x[j] + lam * try_dx[j]
+            residuals(prm, maps, sc, amb, u, msv, nrm, x_new, st, ax, r_new)
+            err_new = _norm(r_new, n)
+            if err_new < err:
+                improved = True
+                break
+            lam *= 0.5
+        if not improved:
+            if fresh:
+                residuals(prm, maps, sc, amb, u, msv, nrm, x, st, ax, r)
+                return NOT_CONVERGED, err, it
+            _jacobian(prm, maps, sc, amb, u, msv, nrm, x, n, r, st, ax, jac)
+            fresh = True
+            continue
+        # Broyden rank-one update of the Jacobian with the step actually taken
+        s = lam * try_dx
+        ss = 0.0
+        for j in range(n):
+            ss += s[j] * s[j]
+        for i in range(n):
+            js = 0.0
+            for j in range(n):
+                js += jac[i, j] * s[j]
+            c = (r_new[i] - r[i] - js) / ss
+            for j in range(n):
+                jac[i, j] += c * s[j]
+        for j in range(n):
+            x[j] = x_new[j]
+        for i in range(7):
+            r[i] = r_new[i]
+        slow = err_new > 0.3 * err
+        err = err_new
+        fresh = False
+        if err <= RES_TOL:
+            return OK, err, it
+        if slow:
+            _jacobian(prm, maps, sc, amb, u, msv, nrm, x, n, r, st, ax, jac)
+            fresh = True
+    return NOT_CONVERGED, err, it
+
+
+@njit(cache=True, error_model="numpy")
+def transient_step(prm, maps, sc, amb, u, msv, nrm, x, jac, dt, st, ax):
+    """Solve the five matching unknowns at the current speeds, then advance speeds by dt.
+
+    Stations and aux hold the solved state at the start of the step. Returns
+    (status, residual, iterations).
+    """
+    status, err, it = solve(prm, maps, sc, amb, u, msv, nrm, x, N_TRANSIENT, jac, 30, st, ax)
+    if status != OK:
+        jac[0, 0] = 0.0
+        status, err, it = solve(prm, maps, sc, amb, u, msv, nrm, x, N_TRANSIENT, jac, 40, st,
+                                ax)
+    x[5] += dt * ax[A_DNL]
+    x[6] += dt * ax[A_DNH]
+    return status, err, it
+
+
+@njit(cache=True, error_model="numpy")
+def move_valve(opening, target, rate, dt):
+    """MSV opening after dt (s) moving towards target at rate (1/s)."""
+    step = rate * dt
+    return min(target, opening + step) if target > opening else max(target, opening - step)
+
+
+@njit(cache=True, error_model="numpy")
+def run_steps(prm, maps, sc, amb, u, msv, nrm, x, jac, dt, st, ax, n):
+    """N transient steps at constant inputs; ``msv`` is a one-element array (opening).
+
+    Returns (worst status, last residual).
+    """
+    worst, err = OK, 0.0
+    for _ in range(n):
+        status, err, _ = transient_step(prm, maps, sc, amb, u, msv[0], nrm, x, jac, dt, st,
+                                        ax)
+        msv[0] = move_valve(msv[0], u[3], prm.msv_rate, dt)
+        worst = max(worst, status)
+    return worst, err
+
+
+@njit(cache=True, error_model="numpy")
+def run_inputs(prm, maps, sc, amb, inputs, msv, nrm, x, jac, dt, t0, st, ax, rows):
+    """Transient over the rows of ``inputs`` (per-step commands); traces into ``rows``.
+
+    Returns the number of steps that did not converge (each is still recorded).
+    """
+    failures = 0
+    for i in range(inputs.shape[0]):
+        u = inputs[i]
+        status, err, _ = transient_step(prm, maps, sc, amb, u, msv[0], nrm, x, jac, dt, st,
+                                        ax)
+        msv[0] = move_valve(msv[0], u[3], prm.msv_rate, dt)
+        failures += status != OK
+        trace_into(t0 + i * dt, u, st, ax, status, err, rows[i])
+    return failures

@@ -1,0 +1,233 @@
+"""Time-stepped simulation of the engine with a chosen solver (plain Python driver).
+
+``Simulation`` holds one engine, one solver and its state; the compiled loops of ``nr`` and
+``volumetric`` do the stepping (``advance`` at constant commands, ``run_inputs`` over a
+per-step command array with a trace of the ``TRACE`` signals). Every solver starts from
+the NR steady state at the initial commands (a trimmed engine).
+"""
+import time
+
+import numpy as np
+
+from vce_ros.engine.solvers import nr, volumetric
+from vce_ros.engine.solvers.flowpath import N_TRACE, TRACE
+from vce_ros.engine.solvers.steady import (STATUS_TEXT, Conditions, normalisation,
+                                           operating_point_record, solve_nr_steady)
+
+SOLVERS = ("improved", "conventional", "nr")
+DEFAULT_STEP = {"improved": 0.001, "conventional": 0.001, "nr": 0.025}
+__all__ = ["SOLVERS", "DEFAULT_STEP", "TRACE", "Simulation", "run_scenario",
+           "mixer_deviation_pct", "settle", "settle_at", "bench"]
+
+
+class Simulation:
+    """One engine, one solver, fixed step; commands held between calls of ``advance``.
+
+    ``volumes`` (m^3, order of ``volumetric.VOLUME_LABELS``) apply to the volumetric
+    solvers; None takes the engine's reference volumes.
+    """
+
+    def __init__(self, engine, solver="improved", step=None, cond=None, volumes=None):
+        if solver not in SOLVERS:
+            raise ValueError(f"solver {solver!r} unknown; allowed: {', '.join(SOLVERS)}")
+        self.engine, self.solver = engine, solver
+        self.step_s = DEFAULT_STEP[solver] if step is None else float(step)
+        if not (1e-4 <= self.step_s <= 0.1):
+            raise ValueError(f"step {self.step_s!r} s outside the allowed 0.0001..0.1 s")
+        self.cond = cond or Conditions(engine, engine.design_fuel_flow)
+        status, err, x, st, ax = solve_nr_steady(engine, self.cond)
+        if status != nr.OK:
+            raise ValueError(f"no steady starting point at the initial commands "
+                             f"(residual {err:.3g})")
+        self.x, self.st, self.ax = x, st, ax
+        self.nrm = normalisation(engine)
+        self.jac = np.zeros((7, 7))
+        self.volumes = np.array(engine.volumes if volumes is None else volumes, dtype=float)
+        if self.volumes.shape != (volumetric.N_VOL,) or not np.all(self.volumes > 0):
+            raise ValueError(f"volumes {volumes!r}: {volumetric.N_VOL} positive sizes in m^3 "
+                             f"({', '.join(volumetric.VOLUME_LABELS)}) are required")
+        self.xv = volumetric.initial_state(st, x, self.cond.u[3]) if solver != "nr" else None
+        self.msv = np.array([self.cond.u[3]])  # NR: MSV opening (volumetric: in xv)
+        self.time_s = 0.0
+        self.steps = 0
+        self.status, self.residual, self.failed_volume = nr.OK, err, -1
+
+    def set_command(self, name, value):
+        """Set a command (fuel_flow, nozzle_area, lpt_guide_area, mode); ValueError if bad."""
+        self.cond.set(name, value)
+
+    def advance(self, n=1):
+        """Integrate n steps at the current commands; returns the worst status code."""
+        e, c = self.engine, self.cond
+        if self.solver == "nr":
+            self.status, self.residual = nr.run_steps(
+                e.prm, e.maps, e.scales, c.amb, c.u, self.msv, self.nrm, self.x, self.jac,
+                self.step_s, self.st, self.ax, n)
+        else:
+            self.status, self.failed_volume = volumetric.run_steps(
+                e.prm, e.maps, e.scales, c.amb, c.u, self.volumes, self.step_s,
+                self.solver == "improved", self.xv, self.st, self.ax, n)
+            self.residual = 0.0
+        self.time_s += n * self.step_s
+        self.steps += n
+        return self.status
+
+    def run_inputs(self, inputs, rows):
+        """Step through a per-step command array (n, 4), tracing into rows (n, N_TRACE).
+
+        Returns the number of steps done; the commands end at the last row's values.
+        """
+        e = self.engine
+        if self.solver == "nr":
+            failures = nr.run_inputs(e.prm, e.maps, e.scales, self.cond.amb, inputs, self.msv,
+                                     self.nrm, self.x, self.jac, self.step_s, self.time_s,
+                                     self.st, self.ax, rows)
+            done = len(inputs)
+            self.status = nr.NOT_CONVERGED if failures else nr.OK
+            self.residual = float(rows[done - 1, -1]) if done else self.residual
+        else:
+            done, self.status, self.failed_volume = volumetric.run_inputs(
+                e.prm, e.maps, e.scales, self.cond.amb, inputs, self.volumes, self.step_s,
+                self.solver == "improved", self.time_s, self.xv, self.st, self.ax, rows)
+        if done:
+            self.cond.u[:] = inputs[done - 1]
+        self.time_s += done * self.step_s
+        self.steps += done
+        return done
+
+    @property
+    def ok(self):
+        """True when the last step converged (NR) or stayed stable and physical."""
+        return self.status == nr.OK
+
+    def reason(self):
+        """Text for a failed step, empty when fine."""
+        if self.ok:
+            return ""
+        if self.solver == "nr":
+            return STATUS_TEXT.get(self.status, "failed")
+        return volumetric.describe(self.status, self.failed_volume, self.step_s, self.volumes)
+
+    def record(self):
+        """JSON-ready operating point at the start of the last step."""
+        return operating_point_record(self.solver, self.ok, self.residual, self.st, self.ax,
+                                      self.reason())
+
+    def state_vector(self):
+        """Speeds and pressures that define the operating point (for settling checks)."""
+        return self.x.copy() if self.solver == "nr" else self.xv[:volumetric.X_T5 + 1].copy()
+
+
+def settle(sim, tol=1e-12, chunk_s=0.5, max_time_s=400.0):
+    """Run a simulation at constant commands until its state stops changing.
+
+    Settled when, over ``chunk_s`` of simulated time, no state (speed, volume pressure and
+    temperature) changes by more than ``tol`` relative. Returns (settled, last change).
+    """
+    n = max(1, int(round(chunk_s / sim.step_s)))
+    change = np.inf
+    while sim.time_s < max_time_s:
+        before = sim.state_vector()
+        if sim.advance(n) != nr.OK:
+            return False, change
+        change = float(np.max(np.abs(sim.state_vector() / before - 1.0)))
+        if change <= tol:
+            return True, change
+    return False, change
+
+
+def settle_at(sim, amb, u, fuel_rate=0.5, **settle_args):
+    """Move a simulation to new ambient and commands, ramping fuel at ``fuel_rate`` kg/s^2.
+
+    A volumetric model is a live plant: a large fuel step is a violent transient, so the
+    fuel flow is ramped (as an operator or a control law would) and the model then runs
+    until it settles (``settle``). Returns (settled, last change).
+    """
+    sim.cond.amb[:] = amb
+    wf_target = u[0]
+    sim.cond.u[1:] = u[1:]
+    n = max(1, int(round(0.01 / sim.step_s)))
+    while abs(sim.cond.u[0] - wf_target) > 1e-12:
+        dwf = fuel_rate * n * sim.step_s
+        sim.cond.u[0] = (min(wf_target, sim.cond.u[0] + dwf) if wf_target > sim.cond.u[0]
+                         else max(wf_target, sim.cond.u[0] - dwf))
+        if sim.advance(n) != nr.OK:
+            return False, np.inf
+    return settle(sim, **settle_args)
+
+
+def check_solver(solver):
+    """Raise ValueError unless ``solver`` is one of ``SOLVERS``."""
+    if solver not in SOLVERS:
+        raise ValueError(f"solver {solver!r} unknown; allowed: {', '.join(SOLVERS)}")
+
+
+def steady_record(engine, solver, cond, step=None):
+    """Steady operating point: NR solve, or a volumetric run from the design point settled."""
+    check_solver(solver)
+    if solver == "nr":
+        status, err, _, st, ax = solve_nr_steady(engine, cond)
+        return operating_point_record(solver, status == nr.OK, err, st, ax,
+                                      "" if status == nr.OK else STATUS_TEXT[status])
+    sim = Simulation(engine, solver, step, Conditions(engine, engine.design_fuel_flow,
+                                                      mode=cond.mode))
+    settled, change = settle_at(sim, cond.amb, cond.u)
+    rec = sim.record()
+    rec["converged"], rec["residual"] = settled and sim.ok, change
+    rec["settle_time_s"] = sim.time_s
+    if not settled and sim.ok:
+        rec["reason"] = f"did not settle within {sim.time_s:.0f} s (last change {change:.2e})"
+    return rec
+
+
+def _conditions(engine, scenario):
+    return Conditions(engine, scenario.value("fuel_flow", 0.0),
+                      scenario.value("nozzle_area", 0.0), scenario.value("lpt_guide_area", 0.0),
+                      scenario.mode_at(0.0), scenario.altitude_m, scenario.mach,
+                      scenario.isa_deviation_k)
+
+
+def run_scenario(engine, scenario, solver="nr", step=None, volumes=None, chunk=200):
+    """Run a scenario file's command tables with one solver.
+
+    Returns (trace rows with TRACE columns, final record, wall s, failed steps, median us
+    per step over chunks of ``chunk`` steps). A volumetric run stops at a failing step.
+    """
+    sim = Simulation(engine, solver, step, _conditions(engine, scenario), volumes)
+    n = int(round(scenario.duration / sim.step_s))
+    inputs = scenario.inputs(np.arange(n) * sim.step_s, engine)
+    rows = np.zeros((n, N_TRACE))
+    per_step = []
+    t0 = time.perf_counter()
+    done = 0
+    while done < n:
+        k = min(chunk, n - done)
+        tc = time.perf_counter()
+        got = sim.run_inputs(inputs[done:done + k], rows[done:done + k])
+        per_step.append((time.perf_counter() - tc) / max(got, 1))
+        done += got
+        if got < k:
+            break
+    wall = time.perf_counter() - t0
+    rows = rows[:done]
+    failures = int(np.count_nonzero(rows[:, TRACE.index("status")]))
+    return rows, sim.record(), wall, failures, float(np.median(per_step) * 1e6)
+
+
+def mixer_deviation_pct(rows):
+    """Largest change (%) of Ps13/Ps224 and Ps163/Ps6 from their start values (paper Fig. 12)."""
+    i = {k: j for j, k in enumerate(TRACE)}
+    front = rows[:, i["ps13_pa"]] / rows[:, i["ps224_pa"]]
+    rear = rows[:, i["ps163_pa"]] / rows[:, i["ps6_pa"]]
+    return {"front": float(100 * np.max(np.abs(front / front[0] - 1))),
+            "rear": float(100 * np.max(np.abs(rear / rear[0] - 1)))}
+
+
+def bench(engine, scenario, solver, step=None, repeats=5):
+    """Median wall time of one model step (us) over a scenario, compiled loop, warm cache."""
+    times = []
+    for _ in range(repeats + 1):
+        rows, _, wall, _, _ = run_scenario(engine, scenario, solver, step,
+                                           chunk=1 << 30)
+        times.append(wall / len(rows) * 1e6)
+    return float(np.median(times[1:]))

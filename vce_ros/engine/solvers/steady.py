@@ -1,0 +1,159 @@
+"""Operating points: inputs validation, NR steady solve with continuation, result records."""
+import math
+
+import numpy as np
+
+from vce_ros.engine.solvers import nr
+from vce_ros.engine.thermo.atmosphere import flight_condition
+from vce_ros.engine.solvers.flowpath import (AUX, PS, PT, STATIONS, TT, U_A8, U_ALT, U_MSV, U_WF,
+                                             W, new_tables)
+
+MODES = {"double_bypass": 1.0, "single_bypass": 0.0}
+MIXER_INLETS = ("13", "224", "6", "163")
+COMMAND_INDEX = {"fuel_flow": U_WF, "nozzle_area": U_A8, "lpt_guide_area": U_ALT}
+STATUS_TEXT = {nr.OK: "converged", nr.NOT_CONVERGED: "Newton iteration did not converge",
+               nr.SINGULAR: "singular Jacobian", nr.NON_FINITE: "non-finite residual"}
+
+
+def check_number(name, value, low, high, unit):
+    """Return value as float if finite and within [low, high], else raise ValueError."""
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} {value!r} is not a number; allowed {low}..{high} {unit}")
+    if not math.isfinite(v) or not (low <= v <= high):
+        raise ValueError(f"{name} {value!r} {unit} outside the allowed {low}..{high} {unit}")
+    return v
+
+
+def check_mode(mode):
+    """Return the MSV target opening for a mode name, else raise ValueError."""
+    if mode not in MODES:
+        raise ValueError(f"mode {mode!r} unknown; allowed: {', '.join(MODES)}")
+    return MODES[mode]
+
+
+def command_limits(engine):
+    """Default allowed ranges of the commands: name -> (low, high, unit)."""
+    prm = engine.prm
+    return {"fuel_flow": (0.05, 4.0, "kg/s"),
+            "nozzle_area": (0.3 * prm.a8_design, 2.0 * prm.a8_design, "m^2"),
+            "lpt_guide_area": (0.7 * prm.alt_design, 1.3 * prm.alt_design, "m^2")}
+
+
+COMMAND_LABELS = {"fuel_flow": "fuel flow", "nozzle_area": "nozzle area A8",
+                  "lpt_guide_area": "LPT guide area ALT"}
+
+
+class Conditions:
+    """Ambient state and commanded inputs of one operating point (validated, SI)."""
+
+    def __init__(self, engine, fuel_flow, nozzle_area=None, lpt_guide_area=None,
+                 mode="double_bypass", altitude_m=0.0, mach=0.0, isa_deviation_k=0.0):
+        prm = engine.prm
+        self.limits = command_limits(engine)
+        self.amb = np.array(flight_condition(altitude_m, mach, isa_deviation_k))
+        self.u = np.array([0.0, prm.a8_design, prm.alt_design, check_mode(mode)])
+        self.mode = mode
+        self.set("fuel_flow", fuel_flow)
+        if nozzle_area is not None:
+            self.set("nozzle_area", nozzle_area)
+        if lpt_guide_area is not None:
+            self.set("lpt_guide_area", lpt_guide_area)
+
+    def set(self, name, value):
+        """Set one command after checking it against its allowed range (ValueError if not)."""
+        if name == "mode":
+            self.u[U_MSV] = check_mode(value)
+            self.mode = value
+            return
+        if name not in self.limits:
+            raise ValueError(f"command {name!r} unknown; allowed: "
+                             f"{', '.join(list(self.limits) + ['mode'])}")
+        low, high, unit = self.limits[name]
+        self.u[COMMAND_INDEX[name]] = check_number(COMMAND_LABELS[name], value, low, high, unit)
+
+
+def normalisation(engine):
+    """Design values that scale the NR residuals (flows kg/s, powers W)."""
+    d = engine.design
+    return np.array([d.w2, d.w_hpt, d.w_nozzle, d.p_low, d.p_high])
+
+
+def design_guess(engine):
+    """NR unknowns at the design point: five pressure ratios and two speeds (rpm)."""
+    return np.concatenate([engine.design.pr, engine.design.n_rpm])
+
+
+def solve_nr_steady(engine, cond, guess=None, max_iter=60):
+    """Steady operating point by Newton-Raphson (seven unknowns), with fuel continuation.
+
+    Returns (status, residual, x, stations, aux). A direct solve from the guess is tried
+    first; if it fails, fuel flow is stepped from the design value in up to 16 stages.
+    """
+    st, ax = new_tables()
+    nrm = normalisation(engine)
+    x = design_guess(engine) if guess is None else np.array(guess, dtype=float)
+    jac = np.zeros((7, 7))
+    status, err, _ = nr.solve(engine.prm, engine.maps, engine.scales, cond.amb, cond.u,
+                              cond.u[3], nrm, x, nr.N_STEADY, jac, max_iter, st, ax)
+    if status == nr.OK:
+        return status, err, x, st, ax
+    x = design_guess(engine)
+    u = cond.u.copy()
+    wf_target = cond.u[0]
+    wf_design = engine.design_fuel_flow
+    for frac in np.linspace(0.0, 1.0, 17)[1:]:
+        u[0] = wf_design + frac * (wf_target - wf_design)
+        start = (wf_design, engine.prm.a8_design, engine.prm.alt_design, 1.0)
+        for j in (1, 2, 3):
+            u[j] = start[j] + frac * (cond.u[j] - start[j])
+        jac[0, 0] = 0.0
+        status, err, _ = nr.solve(engine.prm, engine.maps, engine.scales, cond.amb, u, u[3],
+                                  nrm, x, nr.N_STEADY, jac, max_iter, st, ax)
+        if status != nr.OK:
+            break
+    return status, err, x, st, ax
+
+
+def operating_point_record(solver, status_ok, residual, st, ax, reason=""):
+    """The JSON fields of INTERFACE.md for one operating point (SI units in the keys)."""
+    a = dict(zip(AUX, ax.tolist()))
+    stations = {}
+    for i, label in enumerate(STATIONS):
+        rec = {"pt_pa": float(st[i, PT]), "tt_k": float(st[i, TT]), "w_kg_s": float(st[i, W])}
+        if label in MIXER_INLETS or label == "8":
+            rec["ps_pa"] = float(st[i, PS])
+        stations[label] = rec
+    return {
+        "solver": solver, "converged": bool(status_ok), "residual": float(residual),
+        "reason": reason, "nl_rpm": a["nl"], "nh_rpm": a["nh"], "thrust_n": a["thrust_net"],
+        "gross_thrust_n": a["thrust_gross"], "sfc_kg_per_n_h": a["sfc"],
+        "w2_kg_s": float(st[STATIONS.index("2"), W]), "fuel_flow_kg_s": a["fuel_flow"],
+        "nozzle_flow_kg_s": a["w_nozzle"], "msv_opening": a["msv"],
+        "pressure_ratios": {"fan": a["pr_fan"], "cdfs": a["pr_cdfs"], "hpc": a["pr_hpc"],
+                            "hpt": a["pr_hpt"], "lpt": a["pr_lpt"]},
+        "surge_margins": {"fan": a["sm_fan"], "cdfs": a["sm_cdfs"], "hpc": a["sm_hpc"]},
+        "off_map": [n for n in ("fan", "cdfs", "hpc", "hpt", "lpt") if a["off_" + n] > 0.5],
+        "nozzle_choked": a["choked"] > 0.5,
+        "components": component_points(st, a),
+        "stations": stations,
+    }
+
+
+COMPONENT_INLETS = {"fan": ("2", "nl"), "cdfs": ("22", "nh"), "hpc": ("25", "nh"),
+                    "hpt": ("4", "nh"), "lpt": ("44", "nl")}
+
+
+def component_points(st, a):
+    """Operating point of each rotating component.
+
+    Corrected flow (kg/s) at its inlet, total pressure ratio, corrected speed (rpm).
+    """
+    out = {}
+    for name, (label, spool) in COMPONENT_INLETS.items():
+        i = STATIONS.index(label)
+        theta = st[i, TT] / 288.15
+        out[name] = {"wc_kg_s": float(st[i, W] * math.sqrt(theta) / (st[i, PT] / 101325.0)),
+                     "pr": a["pr_" + name], "nc_rpm": a[spool] / math.sqrt(theta)}
+    return out

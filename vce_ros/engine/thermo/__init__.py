@@ -1,0 +1,4 @@
+"""Thermodynamics: gas properties (gas), gas dynamics functions (gasdyn), atmosphere.
+
+May import: numpy, numba and the other modules of ``engine.thermo`` only.
+"""

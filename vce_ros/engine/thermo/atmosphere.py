@@ -1,0 +1,50 @@
+"""ISA standard atmosphere and flight condition (ambient static state, inlet total state)."""
+import math
+
+from numba import njit
+
+from vce_ros.engine.thermo import gas
+
+P_SL = 101325.0  # Pa, ISA sea-level static pressure
+T_SL = 288.15  # K, ISA sea-level static temperature
+LAPSE = 0.0065  # K/m, troposphere lapse rate
+H_TROPOPAUSE = 11000.0  # m
+G0 = 9.80665  # m/s^2
+R_AIR = 287.053  # J/(kg K), ISA gas constant
+
+
+def isa(altitude_m, isa_deviation_k=0.0):
+    """Ambient static pressure (Pa) and temperature (K) at a geopotential altitude (m)."""
+    if not (-500.0 <= altitude_m <= 20000.0):
+        raise ValueError(f"altitude {altitude_m!r} m outside the allowed -500..20000 m")
+    if altitude_m <= H_TROPOPAUSE:
+        t_std = T_SL - LAPSE * altitude_m
+        p = P_SL * (t_std / T_SL) ** (G0 / (LAPSE * R_AIR))
+    else:
+        t_trop = T_SL - LAPSE * H_TROPOPAUSE
+        p_trop = P_SL * (t_trop / T_SL) ** (G0 / (LAPSE * R_AIR))
+        t_std = t_trop
+        p = p_trop * math.exp(-G0 * (altitude_m - H_TROPOPAUSE) / (R_AIR * t_trop))
+    return p, t_std + isa_deviation_k
+
+
+@njit(cache=True, error_model="numpy")
+def free_stream_total(p0, t0, mach):
+    """Free-stream total pressure (Pa), total temperature (K) and velocity (m/s) of dry air."""
+    r = gas.gas_constant(0.0)
+    k = gas.gamma(t0, 0.0)
+    v0 = mach * math.sqrt(k * r * t0)
+    tt = gas.t_from_h(gas.h(t0, 0.0) + 0.5 * v0 * v0, 0.0, t0)
+    pt = p0 * math.exp((gas.phi(tt, 0.0) - gas.phi(t0, 0.0)) / r)
+    return pt, tt, v0
+
+
+def flight_condition(altitude_m, mach, isa_deviation_k=0.0):
+    """Ambient (p0, t0) and free-stream total state (pt0, tt0, v0) for a flight condition."""
+    if not (0.0 <= mach <= 3.0) or not math.isfinite(mach):
+        raise ValueError(f"Mach {mach!r} outside the allowed 0..3")
+    if not (-60.0 <= isa_deviation_k <= 60.0):
+        raise ValueError(f"ISA deviation {isa_deviation_k!r} K outside the allowed -60..60 K")
+    p0, t0 = isa(altitude_m, isa_deviation_k)
+    pt0, tt0, v0 = free_stream_total(p0, t0, mach)
+    return p0, t0, pt0, tt0, v0

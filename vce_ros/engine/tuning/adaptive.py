@@ -1,0 +1,349 @@
+"""Adaptive virtual volume (paper section 2.4, Eqs. 19-20, Table 3): PSO-tuned volumes per step.
+
+**Benchmark.** CLM_ImV (``improved``) at 1 ms with the engine file's reference volumes
+(``engine.volumes``: I_s 0.5, I_d 0.5, II 0.3, III 0.5, IV 0.5, V 1.0 m^3) on the E4
+deceleration. The reference sizes were checked for smooth co-operating lines by scaling
+all six together by 0.1 ... 3 at 1 ms and measuring, on the raw trace normalised by the
+design point, (a) the largest step-to-step second difference along the fan line and (b) the
+number of reversals of the corrected-flow rate of each component (``ringing``):
+
+| scale | fan max 2nd difference (1e-6) | CDFS rate reversals | nL lag at 50 % (ms) |
+| --- | --- | --- | --- |
+| 0.1 | 6.57 | 771 (limit cycle after 4 s) | -30 |
+| 0.3 | 1.38 | 2 | -24 |
+| 1 (reference) | 0.39 | 2 | 0 |
+| 1.5 | 0.28 | 2 | - |
+| 3 | 0.41 | 2 | +74 |
+
+Small volumes ring (the CDFS rings at 0.1) and spike at the corners of the fuel ramp;
+large ones delay the speeds and bend the lines outwards. The reference sizes sit in the
+flat bottom of the fan-line second difference (within 0.1e-6 of its minimum at 1.5) with
+no ringing, at the small-volume end of that bottom, so the volumes add as little lag as
+possible. (``benchmark_smoothness`` recomputes the figures.)
+
+**Objective.** ``J`` of Eq. 20 (``cooperating.j_metric``) between the benchmark's lines and
+those of a run at the step being tuned, all normalised by the benchmark's first point (the
+design point). A run that goes unstable (``volumetric`` stops at the first bad step) is a bad
+particle with ``J = 0``.
+
+**Search.** PSO (``pso.maximize``) over log10 of the six volumes in
+[log10 0.05, log10 50] m^3, the reference volumes seeded as particle 0 (so
+``J_tuned >= J_untuned`` by construction), particles evaluated in a pool of worker
+processes that each load the engine once.
+
+**Table.** ``config/volumes_tuned.yaml``: one row per step (1 ms = the benchmark's reference
+volumes). ``adaptive_volumes(step)`` interpolates linearly in log(step) between rows, on
+log(volume); a tabulated step returns exactly its row; outside the table the nearest row is
+used and a ``ClampedStepWarning`` says so.
+"""
+import math
+import multiprocessing
+import os
+import sys
+import time
+import warnings
+from dataclasses import dataclass
+
+import numpy as np
+import yaml
+
+from vce_ros.engine.tuning import cooperating as co
+from vce_ros.engine.tuning import pso
+from vce_ros.engine.definition import CONFIG_DIR, load_engine
+from vce_ros.engine.scenario import Scenario
+from vce_ros.engine.solvers.simulation import TRACE, run_scenario
+from vce_ros.engine.solvers.volumetric import VOLUME_LABELS
+
+BENCHMARK_SOLVER = "improved"
+BENCHMARK_STEP = 0.001
+SCENARIO_PATH = os.path.join(CONFIG_DIR, "scenarios", "e4_deceleration.yaml")
+TABLE_PATH = os.path.join(CONFIG_DIR, "volumes_tuned.yaml")
+LOG_BOUNDS = (math.log10(0.05), math.log10(50.0))
+DEFAULT_PARTICLES = 30
+DEFAULT_LAG_WEIGHT = 5e-5  # J per ms of |lag|; 0 is the paper's objective (J alone)
+DEFAULT_ITERATIONS = 70
+DEFAULT_SEED = 1
+DEFAULT_WORKERS = 2
+
+
+class ClampedStepWarning(UserWarning):
+    """A step outside the tuned table: the nearest row's volumes are used."""
+
+
+@dataclass
+class Benchmark:
+    """The benchmark run: trace rows, normalising reference point and co-operating lines."""
+
+    rows: np.ndarray
+    reference: dict
+    lines: dict
+
+
+def load_scenario(scenario=None):
+    """A Scenario from a path, a dict, a Scenario, or None (E4)."""
+    if scenario is None:
+        scenario = SCENARIO_PATH
+    if isinstance(scenario, Scenario):
+        return scenario
+    if isinstance(scenario, dict):
+        return Scenario(scenario)
+    return Scenario.load(scenario)
+
+
+def run_benchmark(engine, scenario, volumes=None):
+    """Benchmark CLM_ImV run at 1 ms (reference volumes unless given)."""
+    rows = run_scenario(engine, scenario, BENCHMARK_SOLVER, BENCHMARK_STEP, volumes)[0]
+    if len(rows) < int(round(scenario.duration / BENCHMARK_STEP)):
+        raise ValueError("the benchmark run went unstable; it needs other reference volumes")
+    ref = co.line_reference(rows, TRACE)
+    return Benchmark(rows, ref, co.lines_from_rows(rows, TRACE, ref))
+
+
+def evaluate(engine, scenario, step, volumes, bench):
+    """One run at ``step`` with ``volumes``: dict J, cos, ok, rows, wall_s (J = 0 if unstable)."""
+    try:
+        rows, final, wall, _, _ = run_scenario(engine, scenario, BENCHMARK_SOLVER, step,
+                                               np.asarray(volumes, dtype=float))
+    except ValueError as exc:
+        return {"J": 0.0, "cos": {}, "ok": False, "rows": None, "wall_s": 0.0,
+                "reason": str(exc)}
+    n = int(round(scenario.duration / step))
+    if len(rows) < n or not final.get("converged", True):
+        return {"J": 0.0, "cos": {}, "ok": False, "rows": rows, "wall_s": wall,
+                "reason": final.get("reason", "stopped early")}
+    j, cos = co.j_metric(bench.lines, co.lines_from_rows(rows, TRACE, bench.reference))
+    if not math.isfinite(j):
+        j = 0.0
+    return {"J": j, "cos": cos, "ok": True, "rows": rows, "wall_s": wall, "reason": ""}
+
+
+def half_change_time(rows, name):
+    """Time (s) at which a signal first crosses half-way from its first to its last value."""
+    t = rows[:, 0]
+    y = rows[:, TRACE.index(name)]
+    target = y[0] + 0.5 * (y[-1] - y[0])
+    past = (y - target) * np.sign(y[-1] - y[0]) >= 0.0
+    k = int(np.argmax(past))
+    if k == 0:
+        return float(t[0])
+    return float(t[k - 1] + (target - y[k - 1]) * (t[k] - t[k - 1]) / (y[k] - y[k - 1]))
+
+
+def speed_lags_ms(rows, bench):
+    """Lag (ms) of nL and nH against the benchmark at 50 % of the speed change (+ = later)."""
+    return {f"lag_{s}_ms": 1e3 * (half_change_time(rows, f"{s}_rpm")
+                                  - half_change_time(bench.rows, f"{s}_rpm"))
+            for s in ("nl", "nh")}
+
+
+# ---- worker pool: each process loads the engine once ------------------------------------
+
+_WORKER = {}
+
+
+def _init_worker(engine_path, scenario_doc, step, bench, lag_weight=0.0):
+    _WORKER.update(engine=load_engine(engine_path), scenario=scenario_doc, step=step,
+                   bench=bench, lag_weight=lag_weight)
+
+
+def objective(ev, bench, lag_weight):
+    """PSO score of an evaluation: J (Eq. 20), less ``lag_weight`` per ms of speed lag.
+
+    ``lag_weight`` 0 is the paper's objective; a small weight (e.g. 5e-5 per ms) makes the
+    swarm prefer, among nearly equal J, the volumes that keep nL and nH on time.
+    """
+    if not lag_weight or not ev["ok"]:
+        return ev["J"]
+    lags = speed_lags_ms(ev["rows"], bench)
+    return ev["J"] - lag_weight * (abs(lags["lag_nl_ms"]) + abs(lags["lag_nh_ms"]))
+
+
+def _worker_eval(log_volumes):
+    w = _WORKER
+    ev = evaluate(w["engine"], w["scenario"], w["step"], 10.0 ** np.asarray(log_volumes),
+                  w["bench"])
+    return objective(ev, w["bench"], w["lag_weight"])
+
+
+def _progress_bar(total, enabled):
+    if enabled is None:
+        enabled = sys.stderr.isatty()
+    if not enabled:
+        return None
+    from tqdm import tqdm
+    return tqdm(total=total, desc="PSO", unit="swarm", file=sys.stderr)
+
+
+def tune(step, particles=DEFAULT_PARTICLES, iterations=DEFAULT_ITERATIONS, seed=DEFAULT_SEED,
+         scenario=None, engine_path=None, workers=DEFAULT_WORKERS, progress=None,
+         lag_weight=DEFAULT_LAG_WEIGHT):
+    """Tune the six volumes for ``step`` (s) by PSO on ``scenario`` (default E4).
+
+    Returns a JSON-ready dict: step_s, volumes_m3 (label -> m^3), J_untuned, J_tuned, the
+    per-component cosines, wall_s (tuning time), run_wall_s (the tuned run), speed lags
+    before and after, evaluations, and the PSO settings. ``progress`` True/False forces the
+    tqdm bar on or off (None: only on a terminal).
+    """
+    if not (1e-4 <= step <= 0.1):
+        raise ValueError(f"step {step!r} s outside the allowed 0.0001..0.1 s")
+    t0 = time.perf_counter()
+    engine = load_engine(engine_path)
+    scen = load_scenario(scenario)
+    bench = run_benchmark(engine, scen)
+    ref_vol = np.array(engine.volumes, dtype=float)
+    untuned = evaluate(engine, scen, step, ref_vol, bench)
+    lower = np.full(len(ref_vol), LOG_BOUNDS[0])
+    upper = np.full(len(ref_vol), LOG_BOUNDS[1])
+    bar = _progress_bar(iterations + 1, progress)
+
+    def _tick(best):
+        if bar is not None:
+            bar.update(1)
+            bar.set_postfix(J=f"{best:.6f}")
+
+    pool = None
+    if workers > 1:
+        pool = multiprocessing.get_context().Pool(workers, _init_worker,
+                                                  (engine_path, scen, step, bench, lag_weight))
+
+        def _evaluate(x):
+            return pool.map(_worker_eval, list(x), chunksize=1)
+    else:
+        _init_worker(engine_path, scen, step, bench, lag_weight)
+
+        def _evaluate(x):
+            return [_worker_eval(xi) for xi in x]
+    try:
+        res = pso.maximize(_evaluate, lower, upper, particles, iterations, seed,
+                           initial=np.log10(ref_vol)[None, :], progress=_tick)
+    finally:
+        if pool is not None:
+            pool.close()
+            pool.join()
+        if bar is not None:
+            bar.close()
+    best = 10.0 ** res.x
+    tuned = evaluate(engine, scen, step, best, bench)
+    if not tuned["ok"] or tuned["J"] < untuned["J"]:  # cannot happen: reference is seeded
+        best, tuned = ref_vol, untuned
+    wall = time.perf_counter() - t0
+    run_walls = [tuned["wall_s"]] + [evaluate(engine, scen, step, best, bench)["wall_s"]
+                                     for _ in range(2)]
+    out = {"step_s": float(step),
+           "volumes_m3": {k: float(v) for k, v in zip(VOLUME_LABELS, best)},
+           "J_untuned": untuned["J"], "J_tuned": tuned["J"],
+           "cos_untuned": untuned["cos"], "cos_tuned": tuned["cos"],
+           "wall_s": wall, "run_wall_s": float(np.median(run_walls)),
+           "evaluations": res.evaluations, "particles": particles, "iterations": iterations,
+           "lag_weight_per_ms": lag_weight,
+           "seed": seed, "scenario": scen.name, "history": res.history}
+    for tag, r in (("untuned", untuned), ("tuned", tuned)):
+        if r["ok"]:
+            for k, v in speed_lags_ms(r["rows"], bench).items():
+                out[f"{k}_{tag}"] = v
+    return out
+
+
+# ---- the tuned table ---------------------------------------------------------------------
+
+def load_table(path=None):
+    """Rows of the tuned table, sorted by step: list of dicts step_s, volumes (6,) m^3, ..."""
+    with open(path or TABLE_PATH, encoding="utf-8") as fh:
+        doc = yaml.safe_load(fh)
+    rows = []
+    for r in doc["rows"]:
+        vols = np.array([float(r["volumes_m3"][k]) for k in VOLUME_LABELS])
+        rows.append(dict(r, step_s=float(r["step_s"]), volumes=vols))
+    rows.sort(key=lambda r: r["step_s"])
+    if not rows:
+        raise ValueError(f"{path or TABLE_PATH}: no rows")
+    return rows
+
+
+def adaptive_lookup(step, table=None):
+    """(volumes (6,) m^3, note) for a step (s); note is empty inside the table.
+
+    Linear in log(step) between the neighbouring rows, on log(volume) (geometric
+    interpolation); a tabulated step returns its row exactly; outside the table the nearest
+    row, with a note saying so. ``table`` is a list of rows as from ``load_table`` or None.
+    """
+    rows = load_table() if table is None else table
+    step = float(step)
+    if not (step > 0.0 and math.isfinite(step)):
+        raise ValueError(f"step {step!r} s must be positive")
+    steps = np.array([r["step_s"] for r in rows])
+    for r in rows:
+        if math.isclose(step, r["step_s"], rel_tol=1e-9):
+            return np.array(r["volumes"], dtype=float), ""
+    if step < steps[0] or step > steps[-1]:
+        r = rows[0] if step < steps[0] else rows[-1]
+        note = (f"step {step:g} s outside the tuned table ({steps[0]:g}..{steps[-1]:g} s): "
+                f"using the {r['step_s']:g} s row's volumes unchanged")
+        return np.array(r["volumes"], dtype=float), note
+    k = int(np.searchsorted(steps, step)) - 1
+    a, b = rows[k], rows[k + 1]
+    f = (math.log(step) - math.log(a["step_s"])) / (math.log(b["step_s"]) - math.log(a["step_s"]))
+    logv = (1.0 - f) * np.log(a["volumes"]) + f * np.log(b["volumes"])
+    return np.exp(logv), ""
+
+
+def adaptive_volumes(step, table=None):
+    """Tuned volumes (6,) m^3 for a step (s); warns ``ClampedStepWarning`` outside the table."""
+    vols, note = adaptive_lookup(step, table)
+    if note:
+        warnings.warn(note, ClampedStepWarning, stacklevel=2)
+    return vols
+
+
+def write_table(results, engine, path=None, bench_wall_s=None):
+    """Write the tuned table: the 1 ms benchmark row plus one row per tune() result."""
+    rows = [{"step_s": BENCHMARK_STEP,
+             "volumes_m3": {k: float(v) for k, v in zip(VOLUME_LABELS, engine.volumes)},
+             "J_untuned": 5.0, "J_tuned": 5.0, "run_wall_s": bench_wall_s,
+             "note": "benchmark (reference volumes of the engine file)"}]
+    for r in sorted(results, key=lambda r: r["step_s"]):
+        row = {k: r[k] for k in ("step_s", "volumes_m3", "J_untuned", "J_tuned", "run_wall_s")}
+        row["tuning_wall_s"] = r["wall_s"]
+        for k in ("lag_nl_ms_untuned", "lag_nl_ms_tuned", "lag_nh_ms_untuned",
+                  "lag_nh_ms_tuned"):
+            if k in r:
+                row[k] = r[k]
+        row["pso"] = {k: r[k] for k in ("particles", "iterations", "seed", "evaluations")}
+        rows.append(row)
+    header = ("# Adaptive virtual volumes (paper Table 3 analog) for CLM_ImV on E4, written by\n"
+              "# scripts/e4_adaptive.py / vce_ros.engine.tuning.adaptive.write_table. "
+              "Volumes in m^3\n"
+              "# (order I_s, I_d, II, III, IV, V), J of Eq. 20 against the 1 ms benchmark,\n"
+              "# run_wall_s: wall time of the 10 s run, lags in ms at 50 % of the speed\n"
+              "# change against the benchmark (+ = later). adaptive_volumes() interpolates\n"
+              "# linearly in log(step) on log(volume) between rows.\n")
+    with open(path or TABLE_PATH, "w", encoding="utf-8") as fh:
+        fh.write(header)
+        yaml.safe_dump({"benchmark": {"solver": BENCHMARK_SOLVER, "step_s": BENCHMARK_STEP,
+                                      "scenario": "config/scenarios/e4_deceleration.yaml"},
+                        "labels": list(VOLUME_LABELS), "rows": _plain(rows)}, fh,
+                       sort_keys=False)
+
+
+def _plain(obj):
+    if isinstance(obj, dict):
+        return {k: _plain(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_plain(v) for v in obj]
+    if isinstance(obj, (np.floating, np.integer)):
+        return obj.item()
+    return obj
+
+
+def benchmark_smoothness(engine, scenario, scales=(0.1, 0.3, 1.0, 1.5, 3.0)):
+    """Smoothness figures of the benchmark for volumes scaled together (module docstring)."""
+    out = []
+    for s in scales:
+        rows = run_scenario(engine, scenario, BENCHMARK_SOLVER, BENCHMARK_STEP,
+                            engine.volumes * s)[0]
+        rec = {"scale": s, "steps": len(rows),
+               "fan_max_second_difference": co.raw_second_difference(rows, TRACE, "fan"),
+               "rate_reversals": {c: co.rate_reversals(rows, TRACE, c)
+                                  for c in co.COMPONENTS}}
+        out.append(rec)
+    return out

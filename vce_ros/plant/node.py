@@ -1,0 +1,535 @@
+"""``vce_plant``: the live engine plant as a ROS 2 node (default namespace ``/vce``).
+
+One steady-clock timer at ``publish_rate``; every tick takes the held commands, integrates all
+model steps that are due (``plant.core.StepScheduler``), publishes the outputs and, about once a
+second, ``/diagnostics``. See ``docs/INTERFACE.md`` and the README for topics and parameters;
+the ROS-free logic lives in ``vce_ros.plant.core``.
+
+Length: one rclpy Node class (parameters, publishers, timer, run log, commands_from)
+whose methods share the node's state; its logic is already in plant/core.py.
+"""
+
+from __future__ import annotations
+
+import copy
+import datetime
+import math
+import sys
+import time
+
+import numpy as np
+from diagnostic_msgs.msg import DiagnosticArray
+from rcl_interfaces.msg import (FloatingPointRange, ParameterDescriptor, ParameterType,
+                                SetParametersResult)
+from rclpy.clock import Clock, ClockType
+from rclpy.exceptions import (InvalidParameterTypeException, InvalidParameterValueException,
+                              ParameterException)
+from rclpy.node import Node
+from rclpy.qos import QoSDurabilityPolicy, QoSHistoryPolicy, QoSProfile, QoSReliabilityPolicy
+from rosgraph_msgs.msg import Clock as ClockMsg
+
+from vce_ros import __version__
+from vce_ros.engine.definition import VOLUME_NAMES, load_engine
+from vce_ros.engine.solvers.simulation import Simulation
+from vce_ros.engine.solvers.steady import Conditions, command_limits
+from vce_ros.engine.tuning.adaptive import adaptive_lookup
+from vce_ros.plant import core
+from vce_ros.plant.command_table import CommandTable
+from vce_ros.plant.node_main import spin_node
+from vce_ros.plant.outputs import COMMAND_TYPES, FRAME_ID, OutputMessages, diagnostic_array
+from vce_ros.plant.runlog import RunLog
+
+NODE_NAME = "vce_plant"
+DEFAULT_NAMESPACE = "/vce"
+QOS = QoSProfile(history=QoSHistoryPolicy.KEEP_LAST, depth=10,
+                 reliability=QoSReliabilityPolicy.RELIABLE,
+                 durability=QoSDurabilityPolicy.VOLATILE)
+_KIND_TYPES = {"double": ParameterType.PARAMETER_DOUBLE,
+               "string": ParameterType.PARAMETER_STRING,
+               "string_array": ParameterType.PARAMETER_STRING_ARRAY,
+               "double_array": ParameterType.PARAMETER_DOUBLE_ARRAY}
+_STATE_ATTRS = ("x", "st", "ax", "xv")  # Simulation arrays saved as the last good state
+
+
+def _volume_names(n):
+    if len(VOLUME_NAMES) == n:
+        return tuple(VOLUME_NAMES)
+    return tuple(f"V{i + 1}" for i in range(n))
+
+
+class ConfigError(Exception):
+    """A parameter value (or the engine at those values) that the plant cannot start with."""
+
+
+def _descriptor(spec: core.ParamSpec) -> ParameterDescriptor:
+    text = f"{spec.description}. Allowed: {spec.allowed()}."
+    if spec.runtime == "restart":
+        text += " Needs a restart to change."
+    elif spec.runtime == "initial":
+        text += " Initial value only."
+    d = ParameterDescriptor(description=text, type=_KIND_TYPES[spec.kind])
+    if spec.kind == "double":
+        d.floating_point_range = [FloatingPointRange(from_value=float(spec.low),
+                                                     to_value=float(spec.high), step=0.0)]
+    if spec.choices:
+        d.additional_constraints = "one of: " + ", ".join(spec.choices)
+    # Numbers may be written as integers in YAML (publish_rate: 100); the plant's own
+    # validation (plant.core) checks type and range, so doubles and arrays are dynamically
+    # typed. The range stays in the descriptor for tools (rqt, ros2 param describe).
+    d.dynamic_typing = spec.kind in ("double", "double_array")
+    return d
+
+
+class PlantNode(Node):
+    """The live plant: commands in, stamped outputs and diagnostics out, optional MCAP log."""
+
+    def __init__(self, **kwargs):
+        super().__init__(NODE_NAME, namespace=DEFAULT_NAMESPACE, **kwargs)
+        self.runlog = None
+        self._timer = None
+
+        self.values: dict = {}
+        engine_path = self._declare_one(core.ParamSpec(
+            "engine", "string", "", "engine definition YAML ('' = the packaged engine)"))
+        try:
+            self.engine = load_engine(engine_path or None)
+        except (OSError, ValueError, KeyError) as exc:
+            raise ConfigError(f"engine {engine_path!r} cannot be loaded: {exc}") from None
+        solver = self._declare_one(core.param_specs()["solver"])
+        prm = self.engine.prm
+        self.specs = core.param_specs(prm.a8_design, prm.alt_design,
+                                      self.engine.design_fuel_flow, solver,
+                                      command_limits(self.engine),
+                                      tuple(getattr(self.engine, "volume_names", None)
+                                            or _volume_names(len(self.engine.volumes))))
+        for spec in self.specs.values():
+            if spec.name not in self.values:
+                self._declare_one(spec)
+        errors = core.validate_config(self.values, self.specs)
+        if errors:
+            raise ConfigError("; ".join(errors))
+        v = self.values
+        self.solver = v["solver"]
+        self.step_s = float(v["step"])
+        self.sim_clock = v["clock"] == "sim"
+
+        cond = Conditions(self.engine, self.engine.design_fuel_flow, mode=v["mode"],
+                          altitude_m=float(v["altitude_m"]), mach=float(v["mach"]),
+                          isa_deviation_k=float(v["isa_deviation_k"]))
+        limits = {}
+        for cmd, (pmin, pmax, pinit) in core.COMMAND_PARAMS.items():
+            low, high = float(v[pmin]), float(v[pmax])
+            limits[cmd] = (low, high)
+            cond.limits[cmd] = (low, high, core.COMMAND_UNITS[cmd])
+            cond.set(cmd, float(v[pinit]))
+        volumes = list(v["volumes"]) or None
+        self.volumes_note = ""
+        if v["volumes_mode"] == "adaptive" and self.solver != "nr":
+            volumes, self.volumes_note = adaptive_lookup(self.step_s)
+            if self.volumes_note:
+                self.get_logger().warning(self.volumes_note)
+        try:
+            self.sim = Simulation(self.engine, self.solver, self.step_s, cond, volumes)
+        except ValueError as exc:
+            raise ConfigError(f"the plant cannot start at these parameters: {exc}") from None
+        # compile (or load from numba's cache) the stepping code before the clock starts, on a
+        # throwaway copy, so the first tick does not stall for a JIT compile
+        Simulation(self.engine, self.solver, self.step_s, copy.deepcopy(cond),
+                   volumes).advance(1)
+        held = {c: float(v[core.COMMAND_PARAMS[c][2]]) for c in core.NUMERIC_COMMANDS}
+        held["mode"] = v["mode"]
+        self.intake = core.CommandIntake(limits=limits, held=held)
+        self.volumes_m3 = [float(x) for x in self.sim.volumes]
+
+        self.record = self.sim.record()
+        if not core.finite_record(self.record):
+            raise ConfigError("the starting operating point is not finite")
+        self.failed = False
+        self.fail_reason = ""
+        self.retry = False
+        self._good_state = self._save_state()
+
+        # time bases: clock_s = steady seconds since start; wall epoch of clock_s = 0
+        self._t0 = time.monotonic()
+        self._epoch_ns = time.time_ns()
+        period = 1.0 / float(v["publish_rate"])
+        rtf = float(v["real_time_factor"]) if self.sim_clock else 1.0
+        self.fast = self.sim_clock and rtf == 0.0
+        self.sched = core.StepScheduler(self.step_s, period, rtf if rtf > 0 else 1.0)
+        self.chunker = core.FastChunker()
+        self.meter = core.RateMeter()
+        self.rtf_window = math.nan
+        self._next_diag = None
+        self._publish_cost_s = 0.0
+        self._tick_cost_max_s = 0.0
+
+        self._make_publishers()
+        self._subs = {}  # with commands_from the commands come from a run file instead
+        for cmd, msg_type in ({} if v["commands_from"] else COMMAND_TYPES).items():
+            self._subs[cmd] = self.create_subscription(
+                msg_type, f"cmd/{cmd}", lambda msg, c=cmd: self._on_command(c, msg), QOS)
+        if v["record"]:
+            self._open_log(v["record"])
+        self.cmd_cursor = self._commands_from(v["commands_from"]) if v["commands_from"] \
+            else None
+        self.add_on_set_parameters_callback(self._check_parameters)
+        self.add_post_set_parameters_callback(self._apply_parameters)
+        self._steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self._timer = self.create_timer(period, self._tick, clock=self._steady)
+        self.get_logger().info(
+            f"{self.solver} plant, step {self.step_s:g} s, {v['publish_rate']:g} Hz, clock "
+            f"{v['clock']}" + (f" x{rtf:g}" if self.sim_clock else "")
+            + (f", recording to {v['record']}" if v["record"] else ""))
+
+    # ------------------------------------------------------------------ parameters
+    def _declare_one(self, spec: core.ParamSpec):
+        try:
+            value = self.declare_parameter(spec.name, spec.default, _descriptor(spec)).value
+        except (InvalidParameterValueException, InvalidParameterTypeException,
+                ParameterException) as exc:
+            reason = str(exc).split("Reason: ")[-1]
+            raise ConfigError(f"parameter {spec.name}: {reason}; allowed {spec.allowed()}"
+                              ) from None
+        if spec.kind == "double" and isinstance(value, int) and not isinstance(value, bool):
+            value = float(value)
+        if spec.kind == "double_array" and isinstance(value, (bytes, list, tuple)):
+            value = [float(x) for x in value] if all(
+                core._is_number(x) for x in value) else list(value)
+        reason = core.validate_param(spec, value)
+        if reason:
+            raise ConfigError(reason)
+        self.values[spec.name] = value
+        return value
+
+    def _check_parameters(self, params) -> SetParametersResult:
+        held = self.intake.held
+        pending = dict(self.values)
+        for p in params:
+            value = p.value
+            if p.name in self.specs and self.specs[p.name].kind == "double" and isinstance(
+                    value, int) and not isinstance(value, bool):
+                value = float(value)
+            reason = core.runtime_change_error(p.name, value, pending, self.specs, held)
+            if reason:
+                return SetParametersResult(successful=False, reason=reason)
+            pending[p.name] = value
+        return SetParametersResult(successful=True)
+
+    def _apply_parameters(self, params) -> None:
+        clock_s = time.monotonic() - self._t0
+        for p in params:
+            if p.name not in self.specs:
+                continue
+            value = p.value
+            if self.specs[p.name].kind == "double":
+                value = float(value)
+            self.values[p.name] = value
+            if p.name == "publish_rate":
+                period = 1.0 / value
+                self.sched.set_period(period)
+                if self._timer is not None:
+                    self.destroy_timer(self._timer)
+                self._timer = self.create_timer(period, self._tick, clock=self._steady)
+            elif p.name == "real_time_factor" and self.sim_clock:
+                if value == 0.0:
+                    self.fast = True
+                else:
+                    if self.fast:
+                        self.sched.rtf = value
+                        self.sched.reanchor(clock_s)
+                    else:
+                        self.sched.set_rtf(value, clock_s)
+                    self.fast = False
+            elif p.name == "published_stations":
+                self._make_station_publishers()
+            else:
+                for cmd, (pmin, pmax, _) in core.COMMAND_PARAMS.items():
+                    if p.name in (pmin, pmax):
+                        low, high = float(self.values[pmin]), float(self.values[pmax])
+                        self.intake.limits[cmd] = (low, high)
+                        self.sim.cond.limits[cmd] = (low, high, core.COMMAND_UNITS[cmd])
+        self.get_logger().info("parameters changed: " + ", ".join(
+            f"{p.name}={p.value!r}" for p in params))
+
+    # ------------------------------------------------------------------ publishers
+    def _pub(self, msg_type, topic):
+        pub = self.create_publisher(msg_type, topic, QOS)
+        if self.runlog is not None:
+            self.runlog.add_topic(pub.topic_name, msg_type, QOS)
+        return pub
+
+    def _make_publishers(self):
+        self.outputs = OutputMessages(self.values["published_stations"], FRAME_ID)
+        self._out_pubs = {}  # relative topic -> publisher (vce_ros.plant.outputs builds the msgs)
+        self._make_station_publishers()
+        self.pub_diag = self.create_publisher(DiagnosticArray, "/diagnostics", QOS)
+        self.pub_clock = self.create_publisher(ClockMsg, "/clock", QOS) if self.sim_clock \
+            else None
+        self.msg_clock = ClockMsg()
+
+    def _make_station_publishers(self):
+        """Match the output publishers to ``published_stations`` (start-up and runtime)."""
+        self.outputs.set_stations(self.values["published_stations"])
+        wanted = self.outputs.topics()
+        for topic in [t for t in self._out_pubs if t not in wanted]:
+            self.destroy_publisher(self._out_pubs.pop(topic))
+        for topic, msg_type in wanted.items():
+            if topic not in self._out_pubs:
+                self._out_pubs[topic] = self._pub(msg_type, topic)
+
+    def _all_output_topics(self):
+        return list(self._out_pubs.values())
+
+    # ------------------------------------------------------------------ logging
+    def _open_log(self, path):
+
+        metadata = {
+            "node": self.get_fully_qualified_name(), "package_version": __version__,
+            "solver": self.solver, "step_s": self.step_s, "volumes_m3": self.volumes_m3,
+            "volumes_mode": self.values["volumes_mode"], "engine_path": self.engine.path,
+            "engine_sha256": self.engine.sha256, "engine_name": self.engine.name,
+            "clock": self.values["clock"],
+            "started_utc": datetime.datetime.now(datetime.timezone.utc).isoformat(),
+            "parameters": {k: (list(x) if isinstance(x, (list, tuple)) else x)
+                           for k, x in self.values.items()},
+        }
+        try:
+            self.runlog = RunLog(path, metadata)
+        except OSError as exc:
+            raise ConfigError(f"record {path!r} cannot be written: {exc}") from None
+        for pub in self._all_output_topics():
+            self.runlog.add_topic(pub.topic_name, pub.msg_type, QOS)
+        self.runlog.add_topic(self.pub_diag.topic_name, DiagnosticArray, QOS)
+        for cmd, sub in self._subs.items():
+            self.runlog.add_topic(sub.topic_name, COMMAND_TYPES[cmd], QOS)
+        self._cmd_topics = {cmd: sub.topic_name for cmd, sub in self._subs.items()}
+
+    def close_log(self):
+        """Finish the MCAP file (idempotent); called on shutdown."""
+        if self.runlog is not None and not self.runlog.closed:
+            self.runlog.close()
+            text = f"run recorded to {self.runlog.path} ({self.runlog.message_count} messages)"
+            if self.context.ok():
+                self.get_logger().info(text)
+            else:  # after Ctrl-C/SIGTERM the context is gone: /rosout cannot take it
+                print(f"[INFO] [{NODE_NAME}]: {text}", file=sys.stderr, flush=True)
+
+    # ------------------------------------------------------------------ commands
+    def _on_command(self, cmd, msg):
+        ok, reason, warn = self.intake.offer(cmd, msg.data, time.monotonic() - self._t0)
+        if warn:
+            held = self.intake.held[cmd]
+            self.get_logger().warning(
+                f"rejected cmd/{cmd}: {reason}; keeping {held!r} (further rejections in this "
+                "burst are counted on /diagnostics, not logged)")
+        if ok and self.failed:
+            self.retry = True
+        if self.runlog is not None:
+            self.runlog.write(self._cmd_topics[cmd], msg, self._stamp_ns())
+
+    def _commands_from(self, path):
+        """Cursor over a run file's command table (``commands_from``); logs those topics too."""
+        try:
+            table = CommandTable.from_run_file(path)
+        except (OSError, ValueError, KeyError) as exc:
+            raise ConfigError(f"commands_from {path!r} cannot be used: {exc}") from None
+        if self.runlog is not None:
+            ns = self.get_namespace().rstrip("/")
+            self._cmd_topics = {cmd: f"{ns}/cmd/{cmd}" for cmd in COMMAND_TYPES}
+            for cmd, topic in self._cmd_topics.items():
+                self.runlog.add_topic(topic, COMMAND_TYPES[cmd], QOS)
+        self.get_logger().info(
+            f"commands_from {path}: {sum(len(t) for t in table.times.values())} commands "
+            f"({', '.join(table.commands)}) over {table.duration_s:g} s of model time; the "
+            "cmd/ topics are not subscribed")
+        return table.cursor(self.step_s)
+
+    def _table_command(self, cmd, value):
+        """Apply one command of the ``commands_from`` table now (validated like a topic's)."""
+        ok, reason, warn = self.intake.offer(cmd, value, time.monotonic() - self._t0)
+        self.intake.pending.pop(cmd, None)
+        if ok:
+            self.sim.set_command(cmd, value)
+        elif warn:
+            self.get_logger().warning(f"commands_from: rejected {cmd} {value!r}: {reason}")
+        if self.runlog is not None:
+            self.runlog.write(self._cmd_topics[cmd], COMMAND_TYPES[cmd](data=value),
+                              self._stamp_ns(self.sim.steps * self.step_s))
+
+    # ------------------------------------------------------------------ loop
+    def _stamp_ns(self, model_s=None):
+        """Header/log time of a model time: model time itself (sim) or the wall time (wall)."""
+        model_s = self.sched.model_time_s if model_s is None else model_s
+        if self.sim_clock:
+            return int(round(model_s * 1e9))
+        return self._epoch_ns + int(round(self.sched.clock_of_model(model_s) * 1e9))
+
+    def _save_state(self):
+        return {a: np.copy(getattr(self.sim, a)) for a in _STATE_ATTRS
+                if isinstance(getattr(self.sim, a, None), np.ndarray)}
+
+    def _restore_state(self):
+        for a, arr in self._good_state.items():
+            np.copyto(getattr(self.sim, a), arr)
+
+    def _step_model(self, clock_s, tick_start):
+        """Integrate the due steps; returns False on a failed or non-finite step."""
+        if self.fast:
+            budget = max(0.3, 0.95 - self._publish_cost_s * self.values["publish_rate"])
+            deadline = tick_start + budget * self.sched.period_s
+            while True:
+                now = time.perf_counter()
+                if now >= deadline:
+                    break
+                n = self.chunker.chunk(deadline - now)
+                if self._advance(n) != 0:
+                    return False
+                self.sched.steps += n
+                self.chunker.observe(n, time.perf_counter() - now)
+            return True
+        n = self.sched.due(clock_s)
+        if n == 0:
+            return True
+        return self._advance(n) == 0
+
+    def _advance(self, n):
+        """``sim.advance(n)``; with ``commands_from`` it stops to apply each recorded command."""
+        sim, cursor = self.sim, self.cmd_cursor
+        if cursor is None:
+            return sim.advance(n)
+        end = sim.steps + n
+        while True:
+            for cmd, value, _ in cursor.due(sim.steps):
+                self._table_command(cmd, value)
+            nxt = cursor.next_step()
+            k = end if nxt is None else min(end, nxt)
+            status = sim.advance(k - sim.steps)
+            if status != 0 or sim.steps >= end:
+                return status
+
+    def _tick(self):
+        tick_start = time.perf_counter()
+        clock_s = time.monotonic() - self._t0
+        sim = self.sim
+        for cmd, value in self.intake.take_pending().items():
+            try:
+                sim.set_command(cmd, value)
+            except ValueError as exc:  # limits are kept in sync; defensive only
+                self.get_logger().warning(f"command {cmd} {value!r} not applied: {exc}")
+        if self.failed and self.retry:
+            self.retry = False
+            self._restore_state()
+            self.failed = False
+            self.get_logger().info("retrying the model from the last good state at the new "
+                                   "commands")
+        if self.failed:
+            self.sched.due(clock_s) if not self.fast else None  # time goes on, state held
+        elif self._step_model(clock_s, tick_start):
+            rec = sim.record()
+            if core.finite_record(rec):
+                self.record = rec
+                self._good_state = self._save_state()
+            else:
+                self._fail("non-finite operating point")
+        else:
+            self._fail(sim.reason() or "model step failed")
+        t_pub = time.perf_counter()
+        self._publish(clock_s)
+        t_end = time.perf_counter()
+        self._publish_cost_s = 0.8 * self._publish_cost_s + 0.2 * (t_end - t_pub)
+        self._tick_cost_max_s = max(self._tick_cost_max_s, t_end - tick_start)
+
+    def _fail(self, reason):
+        self.failed = True
+        self.fail_reason = reason
+        self._restore_state()
+        self.get_logger().error(f"model step failed at t = {self.sched.model_time_s:.3f} s: "
+                                f"{reason}; holding the last good outputs until a new command")
+
+    def _publish(self, clock_s):
+        rec = self.record
+        t_ns = self._stamp_ns()
+        sec, nanosec = divmod(t_ns, 1_000_000_000)
+        log = self.runlog
+        pubs = self._out_pubs
+        for topic, data in self.outputs.encode(rec, sec, nanosec, self.sim.cond.mode):
+            pub = pubs[topic]  # the same serialized bytes go out on DDS and into the run file
+            pub.publish(data)
+            if log is not None:
+                log.write_serialized(pub.topic_name, data, t_ns)
+        if self.pub_clock is not None:
+            self.msg_clock.clock.sec = sec
+            self.msg_clock.clock.nanosec = nanosec
+            self.pub_clock.publish(self.msg_clock)
+        if self._next_diag is None:  # first tick: start the real-time-factor window
+            self.meter.sample(clock_s, self.sched.model_time_s)
+            self._next_diag = clock_s + min(0.1, float(self.values["diagnostics_period"]))
+        if clock_s >= self._next_diag:
+            self._next_diag = clock_s + float(self.values["diagnostics_period"])
+            self.rtf_window = self.meter.sample(clock_s, self.sched.model_time_s)
+            diag = self._diagnostics(sec, nanosec)
+            self.pub_diag.publish(diag)
+            if log is not None:
+                log.write(self.pub_diag.topic_name, diag, t_ns)
+            for cmd, n in self.intake.ended_bursts(clock_s).items():
+                self.get_logger().warning(f"cmd/{cmd}: a burst of {n} rejected commands ended")
+
+    def _diagnostics(self, sec, nanosec):
+        v = self.values
+        sched = self.sched
+        rtf_target = 0.0 if self.fast else sched.rtf
+        loop_kv = [
+            ("solver", self.solver), ("step_s", f"{self.step_s:g}"),
+            ("clock", v["clock"]), ("publish_rate_hz", f"{v['publish_rate']:g}"),
+            ("real_time_factor", f"{self.rtf_window:.4f}"),
+            ("real_time_factor_overall", f"{self.meter.overall:.4f}"),
+            ("real_time_factor_target", "max" if self.fast else f"{rtf_target:g}"),
+            ("model_time_s", f"{sched.model_time_s:.3f}"), ("model_steps", str(sched.steps)),
+            ("ticks", str(sched.ticks)), ("overruns", str(sched.overruns)),
+            ("startup_overruns", str(sched.startup_overruns)),
+            ("late_ticks", str(sched.late_ticks)), ("capped_ticks", str(sched.capped_ticks)),
+            ("slipped_steps", str(sched.slipped_steps)),
+            ("max_steps_per_tick", str(sched.max_due)),
+            ("tick_cost_max_ms", f"{1e3 * self._tick_cost_max_s:.3f}"),
+            ("publish_cost_ms", f"{1e3 * self._publish_cost_s:.3f}"),
+            ("volumes_m3", " ".join(f"{x:g}" for x in self.volumes_m3)),
+            ("recording", str(self.runlog.path) if self.runlog else ""),
+        ]
+        self._tick_cost_max_s = 0.0
+        late = sched.overruns - sched.startup_overruns
+        loop_level = core.WARN if late else core.OK
+        loop_msg = (f"{late} overruns after start-up" if late else "on time") + (
+            f" ({sched.startup_overruns} during start-up)" if sched.startup_overruns else "")
+        m_level, m_msg, m_kv = core.model_status(
+            self.record, not self.failed, self.fail_reason, float(v["tt4_limit_k"]),
+            tuple(self.engine.design.n_rpm), float(v["overspeed_limit"]),
+            float(v["surge_margin_min"]))
+        rec = self.record
+        m_kv += [("nl_rpm", f"{rec['nl_rpm']:.2f}"), ("nh_rpm", f"{rec['nh_rpm']:.2f}"),
+                 ("thrust_n", f"{rec['thrust_n']:.2f}"),
+                 ("msv_opening", f"{rec['msv_opening']:.4f}"), ("mode", self.sim.cond.mode)]
+        intake = self.intake
+        c_kv = []
+        for cmd in core.COMMANDS:
+            c_kv.append((f"{cmd}_held", f"{intake.held[cmd]}"))
+            c_kv.append((f"{cmd}_received", str(intake.received[cmd])))
+            c_kv.append((f"{cmd}_rejected", str(intake.rejected[cmd])))
+            if cmd in intake.last_reason:
+                c_kv.append((f"{cmd}_last_rejection", intake.last_reason[cmd]))
+        total = intake.total_rejected()
+        c_kv.append(("rejected_total", str(total)))
+        c_level = core.WARN if any(g.active for g in intake.gates.values()) else core.OK
+        c_msg = f"{total} commands rejected" if total else "all commands accepted"
+        ns = self.get_fully_qualified_name()
+        return diagnostic_array(sec, nanosec, ((f"{ns}: loop", loop_level, loop_msg, loop_kv),
+                                               (f"{ns}: model", m_level, m_msg, m_kv),
+                                               (f"{ns}: commands", c_level, c_msg, c_kv)))
+
+
+def main(args=None):
+    """Console script ``vce_plant``."""
+    return spin_node(PlantNode, NODE_NAME, (ConfigError,), PlantNode.close_log, args)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,142 @@
+"""The plant's output and command messages, built in one place (no node needed).
+
+``vce_plant`` (live) and ``vce_sim run --out`` (offline) both turn an operating-point
+``record`` (``Simulation.record()``, see ``engine.solvers.steady.operating_point_record``) into the
+same stamped messages on the same relative topics (``docs/INTERFACE.md``):
+
+- ``stations/s<label>/total_pressure`` (FluidPressure, Pa), ``.../total_temperature``
+  (Temperature, degrees Celsius), ``.../static_pressure`` at the mixer inlets 13, 224, 6, 163;
+- ``rotor/low_speed`` and ``rotor/high_speed`` (JointState, velocity in rad/s);
+- ``thrust`` (WrenchStamped, force.x N), ``sfc`` (kg/(N h)), ``fuel_flow`` and ``air_flow``
+  (kg/s) as Vector3Stamped ``.vector.x``; ``mode`` (String).
+
+``OutputMessages.encode`` serializes them straight to CDR (``vce_ros.plant.cdr``).
+``command_messages`` builds the four command messages, and
+``diagnostic_array`` a ``/diagnostics`` array from (name, level, message, key/values).
+"""
+
+from __future__ import annotations
+
+import math
+
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from geometry_msgs.msg import Vector3Stamped, WrenchStamped
+from sensor_msgs.msg import FluidPressure, JointState, Temperature
+from std_msgs.msg import Float64, String
+
+from vce_ros.plant.cdr import StampedEncoder, encode_string, stamp_bytes
+from vce_ros.plant.core import DEFAULT_STATIONS, MIXER_INLETS, station_token
+
+FRAME_ID = "vce"
+RPM_TO_RAD_S = 2.0 * math.pi / 60.0
+KELVIN_OFFSET = 273.15
+COMMAND_TYPES = {"fuel_flow": Float64, "nozzle_area": Float64, "lpt_guide_area": Float64,
+                 "mode": String}
+COMMAND_TOPICS = {f"cmd/{c}": t for c, t in COMMAND_TYPES.items()}
+DIAGNOSTICS_TOPIC = "/diagnostics"
+# relative topic -> type of the outputs that do not depend on the published stations
+SCALAR_OUTPUTS = {"rotor/low_speed": JointState, "rotor/high_speed": JointState,
+                  "thrust": WrenchStamped, "sfc": Vector3Stamped, "fuel_flow": Vector3Stamped,
+                  "air_flow": Vector3Stamped, "mode": String}
+COMPONENTS = ("fan", "cdfs", "hpc", "hpt", "lpt")
+# co-operating lines: vector.x corrected flow kg/s, .y total pressure ratio, .z corrected rpm
+SCALAR_OUTPUTS.update({f"components/{c}/operating_point": Vector3Stamped
+                       for c in COMPONENTS})
+
+
+def station_topics(label: str) -> dict:
+    """Relative topic -> message type of one station's outputs."""
+    base = f"stations/{station_token(label)}/"
+    out = {base + "total_pressure": FluidPressure, base + "total_temperature": Temperature}
+    if label in MIXER_INLETS:
+        out[base + "static_pressure"] = FluidPressure
+    return out
+
+
+def output_topics(stations=DEFAULT_STATIONS) -> dict:
+    """Relative topic -> message type of every output for a published-stations list."""
+    out = {}
+    for label in stations:
+        out.update(station_topics(label))
+    out.update(SCALAR_OUTPUTS)
+    return out
+
+
+class OutputMessages:
+    """The serialized output messages of one publish tick (``encode``).
+
+    ``stations`` is the published-stations list (labels as in ``flowpath.STATIONS``);
+    ``set_stations`` changes it at run time (the node adds/removes publishers to match).
+    Messages are CDR-encoded directly (``vce_ros.plant.cdr``), the same bytes for DDS and the
+    run file.
+    """
+
+    def __init__(self, stations=DEFAULT_STATIONS, frame_id: str = FRAME_ID):
+        self.frame_id = frame_id
+        self._one = {1: StampedEncoder(frame_id, 2), 3: StampedEncoder(frame_id, 3),
+                     6: StampedEncoder(frame_id, 6)}
+        self._low = StampedEncoder(frame_id, 1, ("low_shaft",))
+        self._high = StampedEncoder(frame_id, 1, ("high_shaft",))
+        self.set_stations(stations)
+
+    def set_stations(self, stations) -> None:
+        """Publish these stations from now on."""
+        self.stations = list(stations)
+        self._topics = {}
+        for label in self.stations:
+            self._topics.update(station_topics(label))
+        self._topics.update(SCALAR_OUTPUTS)
+
+    def topics(self) -> dict:
+        """Relative topic -> message type, in publishing order."""
+        return dict(self._topics)
+
+    def encode(self, record: dict, sec: int, nanosec: int, mode: str) -> list:
+        """[(relative topic, serialized message)] of ``record`` stamped (sec, nanosec)."""
+        stamp = stamp_bytes(sec, nanosec)
+        scalar, vec, wrench = self._one[1], self._one[3], self._one[6]
+        st = record["stations"]
+        out = []
+        for label in self.stations:
+            s = st[label]
+            base = f"stations/{station_token(label)}/"
+            out.append((base + "total_pressure", scalar.encode(stamp, s["pt_pa"], 0.0)))
+            out.append((base + "total_temperature",
+                        scalar.encode(stamp, s["tt_k"] - KELVIN_OFFSET, 0.0)))
+            if label in MIXER_INLETS:
+                out.append((base + "static_pressure", scalar.encode(stamp, s["ps_pa"], 0.0)))
+        out += [
+            ("rotor/low_speed", self._low.encode(stamp, record["nl_rpm"] * RPM_TO_RAD_S)),
+            ("rotor/high_speed", self._high.encode(stamp, record["nh_rpm"] * RPM_TO_RAD_S)),
+            ("thrust", wrench.encode(stamp, record["thrust_n"], 0.0, 0.0, 0.0, 0.0, 0.0)),
+            ("sfc", vec.encode(stamp, record["sfc_kg_per_n_h"], 0.0, 0.0)),
+            ("fuel_flow", vec.encode(stamp, record["fuel_flow_kg_s"], 0.0, 0.0)),
+            ("air_flow", vec.encode(stamp, record["w2_kg_s"], 0.0, 0.0))]
+        for name in COMPONENTS:
+            p = record["components"][name]
+            out.append((f"components/{name}/operating_point",
+                        vec.encode(stamp, p["wc_kg_s"], p["pr"], p["nc_rpm"])))
+        out.append(("mode", encode_string(mode)))
+        return out
+
+
+def command_messages(commands: dict) -> list:
+    """[(relative topic, msg)] for a dict of commands (fuel_flow, nozzle_area, ..., mode)."""
+    out = []
+    for cmd, kind in COMMAND_TYPES.items():
+        if cmd in commands and commands[cmd] is not None:
+            value = str(commands[cmd]) if kind is String else float(commands[cmd])
+            out.append((f"cmd/{cmd}", kind(data=value)))
+    return out
+
+
+def diagnostic_array(sec: int, nanosec: int, statuses, frame_id: str = FRAME_ID):
+    """DiagnosticArray from [(name, level, message, [(key, value), ...]), ...]."""
+    arr = DiagnosticArray()
+    arr.header.stamp.sec, arr.header.stamp.nanosec = sec, nanosec
+    arr.header.frame_id = frame_id
+    for name, level, msg, kv in statuses:
+        arr.status.append(DiagnosticStatus(
+            level=bytes([level]), name=name, message=msg, hardware_id=frame_id,
+            values=[KeyValue(key=k, value=str(x)) for k, x in kv]))
+    return arr

@@ -1,0 +1,119 @@
+"""``vce_scenario``: publish a scenario file's command time table on the plant's command topics.
+
+``vce_scenario SCENARIO.yaml [--rate-hz 100] [--namespace /vce] [--wait-s 30]``
+[``--ros-args -p use_sim_time:=true``]. Time runs from the start of playback: wall (steady)
+time, or ``/clock`` with ``use_sim_time`` (playback starts at the first clock message). The
+player waits for the plant's ``cmd/fuel_flow`` subscription before it starts, publishes
+``cmd/fuel_flow`` (and ``cmd/nozzle_area``, ``cmd/lpt_guide_area`` when the scenario has them,
+and ``cmd/mode``) every tick, and exits after the scenario's duration.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+
+import rclpy
+from rclpy.clock import Clock, ClockType
+from rclpy.node import Node
+from rclpy.qos import QoSDurabilityPolicy, QoSHistoryPolicy, QoSProfile, QoSReliabilityPolicy
+from std_msgs.msg import Float64, String
+
+from vce_ros.engine.scenario import COMMANDS, Scenario
+from vce_ros.plant.node_main import spin_until_done
+
+MATCH_SETTLE_S = 0.5  # s of wall time between seeing the plant and the first command
+QOS = QoSProfile(history=QoSHistoryPolicy.KEEP_LAST, depth=10,
+                 reliability=QoSReliabilityPolicy.RELIABLE,
+                 durability=QoSDurabilityPolicy.VOLATILE)
+
+
+class ScenarioPlayer(Node):
+    """Publishes one scenario in time, then sets ``done``."""
+
+    def __init__(self, scenario: Scenario, rate_hz: float, namespace: str, wait_s: float):
+        super().__init__("vce_scenario", namespace=namespace)
+        self.scenario = scenario
+        self.done = False
+        self.wait_s = wait_s
+        self.pubs = {name: self.create_publisher(Float64, f"cmd/{name}", QOS)
+                     for name in COMMANDS if name in scenario.tables}
+        self.pub_mode = self.create_publisher(String, "cmd/mode", QOS)
+        self.sim_time = self.get_parameter("use_sim_time").value
+        self._created = time.monotonic()
+        self._t0 = None
+        self._matched = None
+        self._last_mode = None
+        self._timer = self.create_timer(1.0 / rate_hz, self._tick,
+                                        clock=Clock(clock_type=ClockType.STEADY_TIME))
+
+    def _now_s(self):
+        if self.sim_time:
+            return self.get_clock().now().nanoseconds * 1e-9
+        return time.monotonic()
+
+    def _tick(self):
+        if self._t0 is None:
+            subscribed = self.pubs["fuel_flow"].get_subscription_count() > 0
+            waited = time.monotonic() - self._created
+            clock_ok = not self.sim_time or self.get_clock().now().nanoseconds > 0
+            if not (subscribed and clock_ok):
+                self._matched = None
+                if waited > self.wait_s:
+                    self.get_logger().error(
+                        f"no plant subscribed to {self.pubs['fuel_flow'].topic_name}"
+                        + ("" if clock_ok else " / no /clock") + f" after {self.wait_s:g} s")
+                    self.done = True
+                return
+            # the writer sees the reader before the reader has matched the writer: samples
+            # sent in that gap are lost, so give discovery a moment (as vce_replay does)
+            if self._matched is None:
+                self._matched = time.monotonic()
+            if time.monotonic() - self._matched < MATCH_SETTLE_S:
+                return
+            self._t0 = self._now_s()
+            self.get_logger().info(f"playing {self.scenario.name} "
+                                   f"({self.scenario.duration:g} s)")
+        t = self._now_s() - self._t0
+        tq = min(t, self.scenario.duration)
+        for name, pub in self.pubs.items():
+            pub.publish(Float64(data=self.scenario.value(name, tq)))
+        mode = self.scenario.mode_at(tq)
+        self.pub_mode.publish(String(data=mode))
+        if mode != self._last_mode:
+            self.get_logger().info(f"t = {tq:.3f} s: mode {mode}")
+            self._last_mode = mode
+        if t >= self.scenario.duration:
+            self.get_logger().info(f"{self.scenario.name} finished")
+            self.done = True
+
+
+def main(args=None):
+    """Console script ``vce_scenario``."""
+    argv = sys.argv if args is None else args
+    cli = rclpy.utilities.remove_ros_args(argv)[1:]
+    parser = argparse.ArgumentParser(prog="vce_scenario", description=__doc__.split("\n")[0])
+    parser.add_argument("scenario", help="scenario YAML file (config/scenarios/...)")
+    parser.add_argument("--rate-hz", type=float, default=100.0, help="publish rate (Hz)")
+    parser.add_argument("--namespace", default="/vce", help="namespace of the plant")
+    parser.add_argument("--wait-s", type=float, default=30.0,
+                        help="how long to wait for the plant (s)")
+    opts = parser.parse_args(cli)
+    try:
+        scenario = Scenario.load(opts.scenario)
+    except (OSError, ValueError) as exc:
+        print(f"vce_scenario: {exc}", file=sys.stderr)
+        return 2
+    if not 0.1 <= opts.rate_hz <= 1000.0:
+        print(f"vce_scenario: --rate-hz {opts.rate_hz:g} outside 0.1..1000 Hz", file=sys.stderr)
+        return 2
+    rclpy.init(args=argv)
+    node = ScenarioPlayer(scenario, opts.rate_hz, opts.namespace, opts.wait_s)
+    spin_until_done(node, lambda: None if node.done else 0.1)
+    ok = node._t0 is not None
+    return 0 if ok else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

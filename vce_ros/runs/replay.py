@@ -1,0 +1,209 @@
+"""``vce_replay``: republish the commands (or every topic) of a recorded run, in time.
+
+``vce_replay BAG.mcap [--topics commands|all] [--rate FACTOR] [--loop] [--namespace /vce]
+[--wait-s 30]`` [``--ros-args -p use_sim_time:=true``]
+
+Message times are the run file's log times relative to its first replayed message, divided
+by ``--rate`` (2 = twice as fast). Time runs on the steady wall clock, or on ``/clock`` with
+``use_sim_time`` (then a plant with ``clock:=sim`` at any real-time factor gets the commands
+at the model times they were recorded at, to within one of its publish ticks). The recorded
+namespace of the topics (e.g. ``/vce``) is replaced by ``--namespace``. The player waits for a
+subscriber on ``<namespace>/cmd/fuel_flow`` (with ``--topics all``: on any replayed topic),
+plays once or ``--loop``s, and exits 0 when done (1 if nobody subscribed in ``--wait-s``).
+
+The bytes are republished as recorded (CDR), so any message type in the file works.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from dataclasses import dataclass
+
+import rclpy
+from rclpy.clock import Clock, ClockType
+from rclpy.node import Node
+from rclpy.qos import QoSDurabilityPolicy, QoSHistoryPolicy, QoSProfile, QoSReliabilityPolicy
+
+from vce_ros.plant.command_table import command_of_topic
+from vce_ros.plant.node_main import spin_until_done
+from vce_ros.plant.runlog import message_class, read_messages
+
+MATCH_DELAY_S = 0.5
+QOS = QoSProfile(history=QoSHistoryPolicy.KEEP_LAST, depth=50,
+                 reliability=QoSReliabilityPolicy.RELIABLE,
+                 durability=QoSDurabilityPolicy.VOLATILE)
+
+
+@dataclass
+class Playlist:
+    """Messages to replay: ``items`` of (t_s from the first, topic, type name, CDR bytes)."""
+
+    items: list
+    topics: dict  # output topic -> type name
+    source_namespace: str
+
+    @property
+    def duration_s(self) -> float:
+        """Time of the last message (s after the first)."""
+        return self.items[-1][0] if self.items else 0.0
+
+
+def _retarget(topic: str, old_ns: str, new_ns: str) -> str:
+    if old_ns and (topic == old_ns or topic.startswith(old_ns + "/")):
+        return new_ns + topic[len(old_ns):]
+    return topic
+
+
+def load_playlist(path, topics: str = "commands", namespace: str = "/vce") -> Playlist:
+    """Read a run file into a ``Playlist`` (``topics`` is ``commands`` or ``all``).
+
+    The namespace of the recorded command topics becomes ``namespace``. ValueError when the
+    file has nothing to replay.
+    """
+    if topics not in ("commands", "all"):
+        raise ValueError(f"--topics {topics!r}: allowed commands, all")
+    new_ns = "/" + namespace.strip("/") if namespace.strip("/") else ""
+    raw = []
+    old_ns = None
+    for schema, channel, message in read_messages(path):
+        is_cmd = command_of_topic(channel.topic) is not None
+        if is_cmd and old_ns is None:
+            old_ns = channel.topic.rpartition("/cmd/")[0]
+        if topics == "commands" and not is_cmd:
+            continue
+        if schema is None or channel.message_encoding != "cdr":
+            continue
+        raw.append((message.log_time, channel.topic, schema.name, message.data))
+    if not raw:
+        raise ValueError(f"{path}: no {'command ' if topics == 'commands' else ''}messages "
+                         "to replay")
+    raw.sort(key=lambda r: r[0])
+    t0 = raw[0][0]
+    old_ns = old_ns or ""
+    items = [((t - t0) * 1e-9, _retarget(topic, old_ns, new_ns), type_name, data)
+             for t, topic, type_name, data in raw]
+    return Playlist(items, {topic: type_name for _, topic, type_name, _ in items}, old_ns)
+
+
+class Replayer(Node):
+    """Plays a ``Playlist`` in time (wall or ``/clock``); ``done`` when finished."""
+
+    def __init__(self, playlist: Playlist, rate: float, loop: bool, wait_topic: str | None,
+                 wait_s: float):
+        super().__init__("vce_replay")
+        self.playlist, self.rate, self.loop, self.wait_s = playlist, rate, loop, wait_s
+        self.pubs = {topic: self.create_publisher(message_class(type_name), topic, QOS)
+                     for topic, type_name in playlist.topics.items()}
+        self.wait_pubs = [self.pubs[wait_topic]] if wait_topic in self.pubs else list(
+            self.pubs.values())
+        self.sim_time = self.get_parameter("use_sim_time").value
+        self.steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self.created = time.monotonic()
+        self.seen = None  # steady time the subscriber was first seen
+        self.t_start = None
+        self.index = 0
+        self.loops = 0
+        self.published = 0
+        self.done = False
+        self.failed = False
+
+    def now_s(self) -> float:
+        """Playback clock: ROS time (``/clock``) with use_sim_time, else the steady clock."""
+        if self.sim_time:
+            return self.get_clock().now().nanoseconds * 1e-9
+        return time.monotonic()
+
+    def ready(self) -> bool:
+        """True when a subscriber is there (and, with use_sim_time, a clock)."""
+        clock_ok = not self.sim_time or self.get_clock().now().nanoseconds > 0
+        return clock_ok and any(p.get_subscription_count() > 0 for p in self.wait_pubs)
+
+    def step(self) -> float:
+        """Publish what is due; return seconds (playback clock) until the next message."""
+        if self.t_start is None:
+            if self.ready() and self.seen is None:
+                self.seen = time.monotonic()
+            # start MATCH_DELAY_S after the subscriber showed up: the first messages of a new
+            # publisher can be dropped until the subscriber's side has matched it, too
+            if self.seen is None or time.monotonic() - self.seen < MATCH_DELAY_S:
+                if self.seen is None and time.monotonic() - self.created > self.wait_s:
+                    what = self.wait_pubs[0].topic_name if len(self.wait_pubs) == 1 else \
+                        "any replayed topic"
+                    self.get_logger().error(f"no subscriber on {what}" + (
+                        "" if not self.sim_time or self.get_clock().now().nanoseconds
+                        else " / no /clock") + f" after {self.wait_s:g} s")
+                    self.done = self.failed = True
+                return 0.05
+            self.t_start = self.now_s()
+            self.get_logger().info(
+                f"replaying {len(self.playlist.items)} messages on {len(self.pubs)} topics "
+                f"over {self.playlist.duration_s:g} s at rate {self.rate:g}"
+                + (" (sim time)" if self.sim_time else "") + (", looped" if self.loop else ""))
+        items = self.playlist.items
+        t = (self.now_s() - self.t_start) * self.rate
+        while self.index < len(items) and items[self.index][0] <= t:
+            _, topic, _, data = items[self.index]
+            self.pubs[topic].publish(data)
+            self.index += 1
+            self.published += 1
+        if self.index >= len(items):
+            self.loops += 1
+            if not self.loop:
+                self.get_logger().info(f"replay finished ({self.published} messages)")
+                self.done = True
+                return 0.0
+            self.index = 0
+            self.t_start = self.now_s()
+            return 0.0
+        return (items[self.index][0] - t) / self.rate
+
+
+def main(args=None):
+    """Console script ``vce_replay``."""
+    argv = sys.argv if args is None else args
+    cli = rclpy.utilities.remove_ros_args(argv)[1:]
+    parser = argparse.ArgumentParser(prog="vce_replay", description=__doc__.split("\n")[0])
+    parser.add_argument("bag", help="run file (MCAP) recorded by vce_plant or vce_sim run")
+    parser.add_argument("--topics", choices=("commands", "all"), default="commands",
+                        help="replay the command topics (default) or every topic")
+    parser.add_argument("--rate", type=float, default=1.0, help="playback rate factor")
+    parser.add_argument("--loop", action="store_true", help="play again and again")
+    parser.add_argument("--namespace", default="/vce", help="namespace of the target plant")
+    parser.add_argument("--wait-s", type=float, default=30.0,
+                        help="how long to wait for a subscriber (s)")
+    opts = parser.parse_args(cli)
+    if not 0.001 <= opts.rate <= 1000.0:
+        print(f"vce_replay: --rate {opts.rate:g} outside 0.001..1000", file=sys.stderr)
+        return 2
+    try:
+        playlist = load_playlist(opts.bag, opts.topics, opts.namespace)
+    except (OSError, ValueError) as exc:
+        print(f"vce_replay: {exc}", file=sys.stderr)
+        return 2
+    ns = "/" + opts.namespace.strip("/") if opts.namespace.strip("/") else ""
+    wait_topic = f"{ns}/cmd/fuel_flow" if opts.topics == "commands" else None
+    try:
+        rclpy.init(args=argv)
+    except Exception as exc:  # rcl's argument parse errors
+        print(f"vce_replay: bad --ros-args: {exc}", file=sys.stderr)
+        return 2
+    node = Replayer(playlist, opts.rate, opts.loop, wait_topic, opts.wait_s)
+
+    def tick():
+        if node.done:
+            return None
+        wait = node.step()
+        if node.done:
+            return None
+        # with sim time the wait is in model seconds: keep spinning often for /clock
+        return min(max(wait, 0.0), 0.002 if node.sim_time else 0.05)
+
+    spin_until_done(node, tick)
+    ok = not node.failed
+    return 0 if ok else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,148 @@
+"""Offline run files: ``vce_sim run SCENARIO --out FILE.mcap`` (the plant's MCAP layout).
+
+The scenario is run with ``Simulation.run_inputs`` in chunks, one chunk per publish instant,
+exactly as ``vce_plant`` schedules its steps on a publish tick (``plant.core.StepScheduler``:
+at publish instant ``j`` of period ``1/publish_rate`` the steps up to
+``floor(j * period / step)`` are done; with a step longer than the period some instants get
+no new step and republish the held operating point, like the live plant). After each chunk
+``sim.record()`` goes through ``vce_ros.plant.outputs.OutputMessages`` and is written with
+``RunLog`` under the namespace (``/vce``), stamped with model time (like ``clock: sim``).
+
+Commands: at every publish instant the four commands that the *next* steps use (the
+scenario's values at that instant) are written on ``cmd/fuel_flow``, ``cmd/nozzle_area``,
+``cmd/lpt_guide_area`` and ``cmd/mode``, as ``vce_scenario`` publishes them to a live plant.
+The first command is written at t = 0, so model time and scenario time coincide.
+``/diagnostics`` is written at t = 0 and then every second (solver, step, model status).
+
+Metadata record ``vce_ros_run``: source ``vce_sim run``, solver, step_s, volumes_m3, engine
+path, name and sha256, package version, scenario (name, path, sha256), publish_rate_hz,
+published_stations, clock ``offline``, started_utc.
+"""
+
+from __future__ import annotations
+
+import datetime
+import hashlib
+import math
+import time
+
+import numpy as np
+from rclpy.qos import QoSDurabilityPolicy, QoSHistoryPolicy, QoSProfile, QoSReliabilityPolicy
+
+from vce_ros import __version__
+from vce_ros.plant import core
+from vce_ros.engine.solvers.flowpath import N_TRACE, TRACE
+from vce_ros.engine.solvers.simulation import Simulation, _conditions
+from vce_ros.plant.outputs import (COMMAND_TOPICS, DIAGNOSTICS_TOPIC, OutputMessages,
+                                   command_messages, diagnostic_array)
+from vce_ros.plant.runlog import RunLog
+
+NAMESPACE = "/vce"
+QOS = QoSProfile(history=QoSHistoryPolicy.KEEP_LAST, depth=10,
+                 reliability=QoSReliabilityPolicy.RELIABLE,
+                 durability=QoSDurabilityPolicy.VOLATILE)
+_MODE_NAMES = {1.0: "double_bypass", 0.0: "single_bypass"}
+
+
+def _sha256(path):
+    with open(path, "rb") as fh:
+        return hashlib.sha256(fh.read()).hexdigest()
+
+
+def _commands(u):
+    return {"fuel_flow": float(u[0]), "nozzle_area": float(u[1]),
+            "lpt_guide_area": float(u[2]), "mode": _MODE_NAMES[float(u[3])]}
+
+
+def _diagnostics(sim, sec, nanosec, publish_rate, engine, commands):
+    rec = sim.record()
+    m_level, m_msg, m_kv = core.model_status(
+        rec, sim.ok, sim.reason(), 1900.0, tuple(engine.design.n_rpm), 1.05, 0.05)
+    loop_kv = [("solver", sim.solver), ("step_s", f"{sim.step_s:g}"), ("clock", "offline"),
+               ("publish_rate_hz", f"{publish_rate:g}"),
+               ("model_time_s", f"{sim.time_s:.3f}"), ("model_steps", str(sim.steps)),
+               ("volumes_m3", " ".join(f"{x:g}" for x in sim.volumes))]
+    c_kv = [(f"{k}_held", f"{v}") for k, v in commands.items()]
+    name = "vce_sim run"
+    return diagnostic_array(sec, nanosec, (
+        (f"{name}: loop", core.OK, "offline run", loop_kv),
+        (f"{name}: model", m_level, m_msg, m_kv),
+        (f"{name}: commands", core.OK, "scenario commands", c_kv)))
+
+
+def run_to_file(engine, scenario, path, solver="improved", step=None, volumes=None,
+                publish_rate=100.0, stations=core.DEFAULT_STATIONS, namespace=NAMESPACE,
+                extra_metadata=None):
+    """Run ``scenario`` and write the run file ``path``.
+
+    Returns (rows with ``TRACE`` columns, final record, wall s, failed steps, median us a
+    step, info dict with path, messages, publish_rate_hz, bytes). A volumetric run stops at
+    a failing step (the file then ends there).
+    """
+    if not 0.1 <= publish_rate <= 1000.0:
+        raise ValueError(f"publish rate {publish_rate!r} Hz outside 0.1..1000 Hz")
+    bad = [s for s in stations if s not in core.STATION_LABELS]
+    if bad:
+        raise ValueError(f"unknown station label(s) {', '.join(bad)}; allowed: "
+                         + " ".join(core.STATION_LABELS))
+    sim = Simulation(engine, solver, step, _conditions(engine, scenario), volumes)
+    n = int(round(scenario.duration / sim.step_s))
+    inputs = scenario.inputs(np.arange(n) * sim.step_s, engine)
+    rows = np.zeros((n, N_TRACE))
+    period = 1.0 / publish_rate
+    n_pub = int(math.floor(n * sim.step_s / period + 1e-6))
+    metadata = {
+        "source": "vce_sim run", "package_version": __version__, "solver": solver,
+        "step_s": sim.step_s, "volumes_m3": [float(x) for x in sim.volumes],
+        "engine_path": engine.path, "engine_sha256": engine.sha256,
+        "engine_name": engine.name, "scenario": scenario.name,
+        "scenario_path": str(scenario.source),
+        "scenario_sha256": _sha256(scenario.source) if scenario.source != "<dict>" else "",
+        "publish_rate_hz": float(publish_rate), "published_stations": list(stations),
+        "clock": "offline", "time_origin": "model time 0 = scenario time 0 = first command",
+        "started_utc": datetime.datetime.now(datetime.timezone.utc).isoformat(),
+    }
+    metadata.update(extra_metadata or {})
+    outputs = OutputMessages(stations)
+    ns = namespace.rstrip("/")
+    per_step = []
+    done = 0
+    t0 = time.perf_counter()
+    with RunLog(path, metadata) as log:
+        for topic, kind in outputs.topics().items():
+            log.add_topic(f"{ns}/{topic}", kind, QOS)
+        log.add_topic(DIAGNOSTICS_TOPIC, type(diagnostic_array(0, 0, ())), QOS)
+        for topic, kind in COMMAND_TOPICS.items():
+            log.add_topic(f"{ns}/{topic}", kind, QOS)
+        next_diag = 0
+        for j in range(n_pub + 1):
+            target = min(n, int(math.floor(j * period / sim.step_s + 1e-6)))
+            k = target - done
+            if k > 0:
+                tc = time.perf_counter()
+                got = sim.run_inputs(inputs[done:target], rows[done:target])
+                per_step.append((time.perf_counter() - tc) / max(got, 1))
+                done += got
+                if got < k:
+                    break
+            t_ns = int(round(done * sim.step_s * 1e9))
+            sec, nanosec = divmod(t_ns, 1_000_000_000)
+            mode = _MODE_NAMES[float(sim.cond.u[3])]
+            for topic, data in outputs.encode(sim.record(), sec, nanosec, mode):
+                log.write_serialized(f"{ns}/{topic}", data, t_ns)
+            u = inputs[min(done, n - 1)]
+            commands = _commands(u)
+            for topic, msg in command_messages(commands):
+                log.write(f"{ns}/{topic}", msg, t_ns)
+            if j >= next_diag:
+                next_diag = j + int(round(publish_rate))
+                log.write(DIAGNOSTICS_TOPIC,
+                          _diagnostics(sim, sec, nanosec, publish_rate, engine, commands), t_ns)
+        messages = log.message_count
+    wall = time.perf_counter() - t0
+    rows = rows[:done]
+    failures = int(np.count_nonzero(rows[:, TRACE.index("status")]))
+    step_us = float(np.median(per_step) * 1e6) if per_step else math.nan
+    info = {"path": str(path), "messages": messages, "publish_rate_hz": float(publish_rate),
+            "bytes": int(log.path.stat().st_size)}
+    return rows, sim.record(), wall, failures, step_us, info

@@ -1,0 +1,137 @@
+"""Main job: the live plant demo (``./scripts/demo.sh``).
+
+Starts ``vce_plant`` (improved model, 1 ms, recording to ``bags/``), plays the paper's E2
+fuel cut on its command topics with ``vce_scenario``, stops the plant with Ctrl-C, then
+reads the run file back and prints where it is, the final state and the real-time factor.
+``--offline`` instead prints the E1 sweep and the E2 transient of CLM_NR as tables.
+"""
+import argparse
+import datetime
+import os
+import signal
+import subprocess
+import sys
+from collections import Counter
+
+import numpy as np
+from rclpy.serialization import deserialize_message
+
+from vce_ros.engine.definition import CONFIG_DIR, load_engine
+from vce_ros.engine.solvers.flowpath import AUX, S4, TT
+from vce_ros.engine.scenario import Scenario
+from vce_ros.engine.solvers.simulation import TRACE, run_scenario
+from vce_ros.engine.solvers.steady import Conditions, solve_nr_steady
+from vce_ros.plant.runlog import message_class, read_messages
+
+A = {k: i for i, k in enumerate(AUX)}
+PACKAGE_DIR = os.path.dirname(CONFIG_DIR)
+
+
+def e1_table(engine):
+    """Print the E1 sweep: fuel 30..100 % of design in 5 % steps (CLM_NR)."""
+    print("E1 steady sweep (CLM_NR, SLS ISA, double-bypass)")
+    print(f"{'Wf kg/s':>8} {'nL rpm':>8} {'nH rpm':>8} {'Fn kN':>7} {'SFC kg/(N h)':>12} "
+          f"{'Tt4 K':>7} {'residual':>9}")
+    guess = None
+    for frac in np.arange(1.0, 0.2999, -0.05):
+        wf = frac * engine.design_fuel_flow
+        status, err, x, st, ax = solve_nr_steady(engine, Conditions(engine, wf), guess)
+        guess = x.copy()
+        flag = "" if status == 0 else "  NOT CONVERGED"
+        print(f"{wf:8.4f} {ax[A['nl']]:8.1f} {ax[A['nh']]:8.1f} {ax[A['thrust_net']] / 1e3:7.2f} "
+              f"{ax[A['sfc']]:12.5f} {st[S4, TT]:7.1f} {err:9.1e}{flag}")
+
+
+def e2_table(engine):
+    """Print the E2 fuel cut with CLM_NR every 0.25 s."""
+    scen = Scenario.load(f"{CONFIG_DIR}/scenarios/e2_fuel_cut.yaml")
+    rows, _, wall, failures, step_us = run_scenario(engine, scen, "nr", 0.025)
+    print(f"\nE2 fuel cut (CLM_NR, 25 ms): {len(rows)} steps, {failures} failed, "
+          f"median {step_us:.1f} us a step, {wall:.2f} s wall")
+    cols = ("t_s", "fuel_flow_kg_s", "nl_rpm", "nh_rpm", "pt3_pa", "pt6_pa", "thrust_n")
+    print(" ".join(f"{c:>14}" for c in cols))
+    idx = [TRACE.index(c) for c in cols]
+    for row in rows[::10]:
+        print(" ".join(f"{row[i]:14.6g}" for i in idx))
+
+
+def _child_env(domain_id):
+    env = dict(os.environ)
+    env.setdefault("ROS_DOMAIN_ID", str(domain_id))
+    env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    return env
+
+
+def summarise_bag(path):
+    """Counts per topic, final thrust and speeds, last real-time factor of a run file."""
+    counts, last = Counter(), {}
+    for schema, channel, message in read_messages(path):
+        counts[channel.topic] += 1
+        last[channel.topic] = (schema.name, message.data)
+    out = {"messages": sum(counts.values()), "topics": len(counts)}
+    for topic, (type_name, data) in last.items():
+        msg = deserialize_message(data, message_class(type_name))
+        if topic.endswith("/thrust"):
+            out["thrust_n"] = msg.wrench.force.x
+        elif topic.endswith("rotor/low_speed"):
+            out["nl_rpm"] = msg.velocity[0] * 30.0 / np.pi
+        elif topic.endswith("rotor/high_speed"):
+            out["nh_rpm"] = msg.velocity[0] * 30.0 / np.pi
+        elif topic == "/diagnostics":
+            for status in msg.status:
+                for kv in status.values:
+                    if kv.key == "real_time_factor":
+                        out["real_time_factor"] = float(kv.value)
+    return out
+
+
+def live_demo(domain_id, bag_dir):
+    """Plant + E2 scenario over DDS, recorded; prints the summary. Returns an exit code."""
+    os.makedirs(bag_dir, exist_ok=True)
+    stamp = datetime.datetime.now().strftime("%Y%m%d_%H%M%S")
+    bag = os.path.join(bag_dir, f"demo_e2_improved_{stamp}.mcap")
+    env = _child_env(domain_id)
+    exe = os.path.dirname(sys.executable)
+    plant = subprocess.Popen([os.path.join(exe, "vce_plant"), "--ros-args", "--params-file",
+                              os.path.join(CONFIG_DIR, "plant.yaml"), "-p", f"record:={bag}"],
+                             env=env)
+    try:
+        print(f"vce_plant started (pid {plant.pid}); playing E2 with vce_scenario ...")
+        code = subprocess.call([os.path.join(exe, "vce_scenario"),
+                                os.path.join(CONFIG_DIR, "scenarios", "e2_fuel_cut.yaml")],
+                               env=env, timeout=120)
+    finally:
+        plant.send_signal(signal.SIGINT)
+        plant.wait(timeout=30)
+    if code != 0 or not os.path.exists(bag):
+        print(f"demo failed: vce_scenario exit code {code}, bag present: "
+              f"{os.path.exists(bag)}")
+        return 1
+    s = summarise_bag(bag)
+    print(f"\nrun recorded to {bag}: {s['messages']} messages on {s['topics']} topics")
+    print(f"final state: nL {s.get('nl_rpm', float('nan')):.1f} rpm, nH "
+          f"{s.get('nh_rpm', float('nan')):.1f} rpm, net thrust "
+          f"{s.get('thrust_n', float('nan')) / 1e3:.2f} kN")
+    print(f"real-time factor (plant's last diagnostics): {s.get('real_time_factor', 'n/a')}")
+    print(f"compare it offline with: vce_sim run {CONFIG_DIR}/scenarios/e2_fuel_cut.yaml "
+          "--solver improved --json")
+    return 0
+
+
+def main(argv=None):
+    """Run the live demo (default) or the offline NR tables."""
+    p = argparse.ArgumentParser(prog="vce_demo", description=__doc__)
+    p.add_argument("--offline", action="store_true", help="NR E1/E2 tables, no ROS graph")
+    p.add_argument("--domain-id", type=int, default=37, help="ROS_DOMAIN_ID if unset")
+    p.add_argument("--bags", default=os.path.join(os.getcwd(), "bags"), help="output folder")
+    args = p.parse_args(argv)
+    if args.offline:
+        engine = load_engine()
+        e1_table(engine)
+        e2_table(engine)
+        return 0
+    return live_demo(args.domain_id, args.bags)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

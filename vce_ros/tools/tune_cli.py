@@ -1,0 +1,29 @@
+"""``vce_sim tune``: PSO tuning of the virtual volumes for one step (engine.tuning.adaptive)."""
+from vce_ros.engine.tuning import adaptive
+
+
+def add_tune_parser(sub):
+    """Add the ``tune`` subcommand to the vce_sim subparsers."""
+    t = sub.add_parser("tune", help="PSO-tune the virtual volumes for a time step (E4)")
+    t.add_argument("--step", type=float, required=True, help="s")
+    t.add_argument("--particles", type=int, default=adaptive.DEFAULT_PARTICLES)
+    t.add_argument("--iterations", type=int, default=adaptive.DEFAULT_ITERATIONS)
+    t.add_argument("--seed", type=int, default=adaptive.DEFAULT_SEED)
+    t.add_argument("--workers", type=int, default=adaptive.DEFAULT_WORKERS,
+                   help="processes evaluating the swarm")
+    t.add_argument("--scenario", default=None, help="scenario YAML (default: E4)")
+    t.add_argument("--lag-weight", type=float, default=adaptive.DEFAULT_LAG_WEIGHT,
+                   help="J per ms of nL+nH lag subtracted in the objective (0: J alone)")
+    t.add_argument("--no-progress", action="store_true", help="no progress bar")
+    t.add_argument("--json", action="store_true", help="print one JSON object")
+    return t
+
+
+def run_tune(args):
+    """Run the tuning for the parsed arguments; returns the JSON-ready result."""
+    if args.particles < 1 or args.iterations < 0 or args.workers < 1:
+        raise ValueError("--particles >= 1, --iterations >= 0 and --workers >= 1 are required")
+    return adaptive.tune(args.step, args.particles, args.iterations, args.seed,
+                         scenario=args.scenario, engine_path=args.engine,
+                         workers=args.workers, progress=False if args.no_progress else None,
+                         lag_weight=args.lag_weight)
