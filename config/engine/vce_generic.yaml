@@ -38,6 +38,13 @@ shafts:
 nozzle:
   discharge_coefficient: 0.98
   velocity_coefficient: 0.985
+# accepted command ranges: fuel from about idle (nL 42 % of design) to the overspeed region
+# (nL 107 % at 1.8 kg/s); nozzle and LPT guide areas as fractions of their design values,
+# as far as the maps carry the engine at every fuel flow in range
+limits:
+  fuel_flow_kg_s: [0.30, 1.80]
+  nozzle_area_of_design: [0.80, 1.30]
+  lpt_guide_area_of_design: [0.85, 1.15]
 msv:
   rate_per_s: 0.5                   # opening change per second (full travel in 2 s)
 maps:
@@ -46,7 +53,20 @@ maps:
   hpc: ../maps/hpc.map
   hpt: ../maps/hpt.map
   lpt: ../maps/lpt.map
-# reference virtual volumes (m^3) of the 1 ms benchmark model (see volumetric.py):
-# I,s fan-CDFS duct, I,d first bypass, II rear combustor, III HPT-LPT duct,
-# IV mixer inner inlet, V rear afterburner
-volumes_m3: {I_s: 1.0, I_d: 1.0, II: 0.9, III: 1.5, IV: 1.5, V: 3.0}
+# Gas-path geometry of the ducts that hold the volumes of the volumetric models: flow area
+# (m^2) and length (m); each reference volume is area x length. Representative of an
+# F110-class engine (a compact annular combustor about 0.25 m long, a short inter-turbine
+# duct, the rear half of a 0.8 m afterburner), chosen by this project, not measured. Held
+# mass over flow at design: combustor 3.4 ms, HPT-LPT duct 0.7 ms, afterburner rear 2.9 ms.
+geometry:
+  fan_cdfs_duct: {area_m2: 0.25, length_m: 0.15}     # I,s   21 -> 22
+  first_bypass: {area_m2: 0.10, length_m: 0.90}      # I,d   24 -> 224
+  combustor_rear: {area_m2: 0.14, length_m: 0.14}    # II    32 -> 4
+  hpt_lpt_duct: {area_m2: 0.15, length_m: 0.12}      # III   43 -> 44
+  lpt_mixer_duct: {area_m2: 0.28, length_m: 0.30}    # IV    5 -> 6
+  afterburner_rear: {area_m2: 0.50, length_m: 0.50}  # V     67 -> 7
+# Virtual volumes (m^3) of the conventional model CLM_V, in the paper's size class (its
+# Table 3): with Eq. 12 outflows at the mixers that model needs volumes this large to stay
+# stable; they hold 30-150 ms of flow and slow its transients (measured against NR in the
+# paper report). The improved model uses the geometric volumes above.
+conventional_volumes_m3: {I_s: 1.0, I_d: 1.0, II: 0.9, III: 1.5, IV: 1.5, V: 3.0}

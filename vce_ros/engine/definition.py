@@ -27,6 +27,9 @@ CONFIG_DIR = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(
     os.path.abspath(__file__)))), "config")
 DEFAULT_ENGINE = os.path.join(CONFIG_DIR, "engine", "vce_generic.yaml")
 VOLUME_NAMES = ("I_s", "I_d", "II", "III", "IV", "V")
+# the duct of the engine YAML's ``geometry`` that holds each volume
+VOLUME_DUCTS = {"I_s": "fan_cdfs_duct", "I_d": "first_bypass", "II": "combustor_rear",
+                "III": "hpt_lpt_duct", "IV": "lpt_mixer_duct", "V": "afterburner_rear"}
 
 
 class EngineParams(NamedTuple):
@@ -88,7 +91,9 @@ class Engine(NamedTuple):
     prm: EngineParams
     maps: tuple            # (fan, cdfs, hpc) CompressorMap, (hpt, lpt) TurbineMap
     scales: np.ndarray     # (5, 5): per component [s_wc, s_pr, s_eta, nc_design, speed_d]
-    volumes: np.ndarray    # (6,) reference virtual volumes, m^3, order VOLUME_NAMES
+    volumes: np.ndarray    # (6,) reference volumes (duct area x length), m^3, VOLUME_NAMES
+    conventional_volumes: np.ndarray  # (6,) CLM_V's virtual volumes, m^3, VOLUME_NAMES
+    limits: dict           # accepted command ranges (the YAML's ``limits``)
     design: Design
 
     @property
@@ -220,6 +225,20 @@ def _cycle(d, loss, cmb, shafts, noz):
                 powers=(p_fan, p_cdfs + p_hpc), thrust=fg - w2 * v0, w4=w4, w25=w25)
 
 
+def duct_volume(duct):
+    """Gas volume (m^3) of a duct given as ``{area_m2: flow area, length_m: length}``."""
+    return float(duct["area_m2"]) * float(duct["length_m"])
+
+
+def reference_volumes(engine, labels, conventional=False):
+    """The engine's reference volumes (m^3) for the given labels, in that order.
+
+    Geometric (duct area x length) unless ``conventional``: then CLM_V's virtual volumes.
+    """
+    table = engine.conventional_volumes if conventional else engine.volumes
+    return np.array([table[VOLUME_NAMES.index(n)] for n in labels])
+
+
 def _file_sha256(path):
     with open(path, "rb") as fh:
         return hashlib.sha256(fh.read()).hexdigest()
@@ -270,7 +289,11 @@ def load_engine(path=None):
                     p_low=cyc["powers"][0], p_high=cyc["powers"][1], thrust=cyc["thrust"],
                     fuel_flow=d["fuel_flow_kg_s"],
                     stations=st)
-    volumes = np.array([doc["volumes_m3"][n] for n in VOLUME_NAMES], dtype=np.float64)
+    volumes = np.array([duct_volume(doc["geometry"][VOLUME_DUCTS[n]]) for n in VOLUME_NAMES],
+                       dtype=np.float64)
     return Engine(name=doc.get("name", os.path.basename(path)), path=path,
                   sha256=_file_sha256(path), prm=prm, maps=maps, scales=scales,
-                  volumes=volumes, design=design)
+                  volumes=volumes,
+                  conventional_volumes=np.array([float(doc["conventional_volumes_m3"][n])
+                                                 for n in VOLUME_NAMES]),
+                  limits=dict(doc["limits"]), design=design)

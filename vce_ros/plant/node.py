@@ -17,7 +17,6 @@ import math
 import sys
 import time
 
-import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
 from rcl_interfaces.msg import (FloatingPointRange, ParameterDescriptor, ParameterType,
                                 SetParametersResult)
@@ -29,8 +28,8 @@ from rclpy.qos import QoSDurabilityPolicy, QoSHistoryPolicy, QoSProfile, QoSReli
 from rosgraph_msgs.msg import Clock as ClockMsg
 
 from vce_ros import __version__
-from vce_ros.engine.definition import VOLUME_NAMES, load_engine
-from vce_ros.engine.solvers.simulation import Simulation
+from vce_ros.engine.definition import load_engine
+from vce_ros.engine.solvers.simulation import SOLVERS, Simulation, solver_volume_labels
 from vce_ros.engine.solvers.steady import Conditions, command_limits
 from vce_ros.engine.tuning.adaptive import adaptive_lookup
 from vce_ros.plant import core
@@ -48,13 +47,11 @@ _KIND_TYPES = {"double": ParameterType.PARAMETER_DOUBLE,
                "string": ParameterType.PARAMETER_STRING,
                "string_array": ParameterType.PARAMETER_STRING_ARRAY,
                "double_array": ParameterType.PARAMETER_DOUBLE_ARRAY}
-_STATE_ATTRS = ("x", "st", "ax", "xv")  # Simulation arrays saved as the last good state
 
 
-def _volume_names(n):
-    if len(VOLUME_NAMES) == n:
-        return tuple(VOLUME_NAMES)
-    return tuple(f"V{i + 1}" for i in range(n))
+def _volume_labels(solver):
+    """Labels of the volumes of a solver; the conventional model's set for an unknown one."""
+    return solver_volume_labels(solver if solver in SOLVERS else "conventional")
 
 
 class ConfigError(Exception):
@@ -100,8 +97,7 @@ class PlantNode(Node):
         self.specs = core.param_specs(prm.a8_design, prm.alt_design,
                                       self.engine.design_fuel_flow, solver,
                                       command_limits(self.engine),
-                                      tuple(getattr(self.engine, "volume_names", None)
-                                            or _volume_names(len(self.engine.volumes))))
+                                      _volume_labels(solver))
         for spec in self.specs.values():
             if spec.name not in self.values:
                 self._declare_one(spec)
@@ -365,12 +361,10 @@ class PlantNode(Node):
         return self._epoch_ns + int(round(self.sched.clock_of_model(model_s) * 1e9))
 
     def _save_state(self):
-        return {a: np.copy(getattr(self.sim, a)) for a in _STATE_ATTRS
-                if isinstance(getattr(self.sim, a, None), np.ndarray)}
+        return self.sim.snapshot()
 
     def _restore_state(self):
-        for a, arr in self._good_state.items():
-            np.copyto(getattr(self.sim, a), arr)
+        self.sim.restore(self._good_state)
 
     def _step_model(self, clock_s, tick_start):
         """Integrate the due steps; returns False on a failed or non-finite step."""

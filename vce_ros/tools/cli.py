@@ -10,7 +10,7 @@ from vce_ros.engine.definition import CONFIG_DIR, load_engine
 from vce_ros.engine.scenario import Scenario
 from vce_ros.engine.solvers.simulation import (DEFAULT_STEP, TRACE, bench, check_solver,
                                                mixer_deviation_pct, run_scenario,
-                                               steady_record)
+                                               solver_volume_labels, steady_record)
 from vce_ros.engine.solvers.steady import Conditions
 from vce_ros.engine.tuning.adaptive import adaptive_lookup
 from vce_ros.runs.runfile import run_to_file
@@ -36,7 +36,8 @@ def resolve_volumes(spec, solver, step):
     try:
         return [float(v) for v in spec]
     except ValueError:
-        raise ValueError(f"volumes {' '.join(spec)!r}: give six sizes in m^3, 'adaptive' or "
+        raise ValueError(f"volumes {' '.join(spec)!r}: give the sizes in m^3 ("
+                         f"{' '.join(solver_volume_labels(solver))}), 'adaptive' or "
                          "'reference'") from None
 
 
@@ -58,8 +59,9 @@ def cmd_run(args):
     step = DEFAULT_STEP[args.solver] if args.step is None else args.step
     out = {"solver": args.solver, "scenario": scen.name, "step_s": step,
            "steps": int(len(rows)), "wall_s": wall,
-           "step_us_median": step_us, "failed_steps": failures,
-           "final": final, "mixer_ps_deviation_max_pct": mixer_deviation_pct(rows)}
+           "step_us_median": step_us, "failed_steps": failures, "ok": failures == 0,
+           "first_failure": final.get("first_failure", ""), "final": final,
+           "mixer_ps_deviation_max_pct": mixer_deviation_pct(rows)}
     if args.csv:
         np.savetxt(args.csv, rows, delimiter=",", header=",".join(TRACE), comments="")
         out["csv"] = args.csv

@@ -25,3 +25,42 @@ def volume_rates(p, t, far, vol, m_in, h_in, m_f, q_add, m_out):
     dt_dt = r * t / (p * vol * cv) * (m_in * h_in + q_add - m_out * hv - u * dm)
     dp_dt = r * t / vol * dm + p / t * dt_dt
     return dp_dt, dt_dt
+
+
+@njit(cache=True, error_model="numpy")
+def relaxation_rates(p, t, far, vol, m_in, m_out):
+    """Inverse time constants (1/s) of a volume's pressure and temperature modes.
+
+    With a choked-like outflow (``d m_out / d P = m_out / P``) the pressure mode relaxes at
+    ``1 / tau_p = gamma m_out / M`` and, with the inflow enthalpy fixed, the temperature
+    mode at ``1 / tau_t = (m_in + m_out R / cv) / M``; ``M = P V / (R T)``.
+    """
+    r = gas.gas_constant(far)
+    cv = gas.cp(t, far) - r
+    mass = p * vol / (r * t)
+    m_in, m_out = max(m_in, 0.0), max(m_out, 0.0)
+    return (1.0 + r / cv) * m_out / mass, (m_in + m_out * r / cv) / mass
+
+
+@njit(cache=True, error_model="numpy")
+def semi_implicit_step(p, t, far, vol, m_in, m_out, rates, dt):
+    """(P, T) after dt by linearly implicit Euler with the diagonal Jacobian above.
+
+    ``x + dt f / (1 + dt / tau)``: first order like explicit Euler, the same steady state,
+    and stable and free of step-to-step oscillation however fast the volume is.
+    """
+    k_p, k_t = relaxation_rates(p, t, far, vol, m_in, m_out)
+    return p + dt * rates[0] / (1.0 + dt * k_p), t + dt * rates[1] / (1.0 + dt * k_t)
+
+
+@njit(cache=True, error_model="numpy")
+def advance_volume(x, i_p, far, vol, m_in, h_in, m_f, q_add, m_out, dt):
+    """Semi-implicit update of a volume whose (P, T) sit at x[i_p], x[i_p + 1].
+
+    Flows as in ``volume_rates``; returns the relative pressure change of the step.
+    """
+    p_old, t_old = x[i_p], x[i_p + 1]
+    rates = volume_rates(p_old, t_old, far, vol, m_in, h_in, m_f, q_add, m_out)
+    x[i_p], x[i_p + 1] = semi_implicit_step(p_old, t_old, far, vol, m_in + m_f, m_out, rates,
+                                            dt)
+    return abs(x[i_p] - p_old) / p_old

@@ -1,18 +1,21 @@
 """Time-stepped simulation of the engine with a chosen solver (plain Python driver).
 
-``Simulation`` holds one engine, one solver and its state; the compiled loops of ``nr`` and
-``volumetric`` do the stepping (``advance`` at constant commands, ``run_inputs`` over a
-per-step command array with a trace of the ``TRACE`` signals). Every solver starts from
+``Simulation`` holds one engine, one solver and its state; the compiled loops of ``nr``,
+``volumetric`` and ``improved`` (through ``steppers``) do the stepping (``advance`` at
+constant commands, ``run_inputs`` over a per-step command array with a trace of the
+``TRACE`` signals). Every solver starts from
 the NR steady state at the initial commands (a trimmed engine).
 """
 import time
 
 import numpy as np
 
-from vce_ros.engine.solvers import nr, volumetric
+from vce_ros.engine.definition import reference_volumes
+from vce_ros.engine.solvers import improved, nr, volumetric
+from vce_ros.engine.solvers.steppers import NRStepper, VolumetricStepper
 from vce_ros.engine.solvers.flowpath import N_TRACE, TRACE
-from vce_ros.engine.solvers.steady import (STATUS_TEXT, Conditions, normalisation,
-                                           operating_point_record, solve_nr_steady)
+from vce_ros.engine.solvers.steady import (STATUS_TEXT, Conditions, operating_point_record,
+                                           solve_nr_steady)
 
 SOLVERS = ("improved", "conventional", "nr")
 DEFAULT_STEP = {"improved": 0.001, "conventional": 0.001, "nr": 0.025}
@@ -23,13 +26,16 @@ __all__ = ["SOLVERS", "DEFAULT_STEP", "TRACE", "Simulation", "run_scenario",
 class Simulation:
     """One engine, one solver, fixed step; commands held between calls of ``advance``.
 
-    ``volumes`` (m^3, order of ``volumetric.VOLUME_LABELS``) apply to the volumetric
-    solvers; None takes the engine's reference volumes.
+    ``volumes`` (m^3, in the order of ``volume_labels``: I_s I_d II III IV V for the
+    conventional model, II III V for the improved one) apply to the volumetric solvers;
+    None takes the engine's reference volumes (duct geometry for CLM_ImV, the virtual
+    volumes of the engine file for CLM_V). A failed step keeps the
+    last good state and time goes on; ``status`` and ``reason()`` tell, ``failures``
+    counts the failed steps so far.
     """
 
     def __init__(self, engine, solver="improved", step=None, cond=None, volumes=None):
-        if solver not in SOLVERS:
-            raise ValueError(f"solver {solver!r} unknown; allowed: {', '.join(SOLVERS)}")
+        check_solver(solver)
         self.engine, self.solver = engine, solver
         self.step_s = DEFAULT_STEP[solver] if step is None else float(step)
         if not (1e-4 <= self.step_s <= 0.1):
@@ -39,74 +45,67 @@ class Simulation:
         if status != nr.OK:
             raise ValueError(f"no steady starting point at the initial commands "
                              f"(residual {err:.3g})")
-        self.x, self.st, self.ax = x, st, ax
-        self.nrm = normalisation(engine)
-        self.jac = np.zeros((7, 7))
-        self.volumes = np.array(engine.volumes if volumes is None else volumes, dtype=float)
-        if self.volumes.shape != (volumetric.N_VOL,) or not np.all(self.volumes > 0):
-            raise ValueError(f"volumes {volumes!r}: {volumetric.N_VOL} positive sizes in m^3 "
-                             f"({', '.join(volumetric.VOLUME_LABELS)}) are required")
-        self.xv = volumetric.initial_state(st, x, self.cond.u[3]) if solver != "nr" else None
-        self.msv = np.array([self.cond.u[3]])  # NR: MSV opening (volumetric: in xv)
+        self.st, self.ax = st, ax
+        if solver == "nr":
+            self.stepper = NRStepper(engine, x, self.cond.u[3], self.step_s)
+        else:
+            labels = solver_volume_labels(solver)
+            vols = (reference_volumes(engine, labels, solver == "conventional")
+                    if volumes is None else volumes)
+            self.stepper = VolumetricStepper(engine, solver == "improved", vols, st, x,
+                                             self.cond.u[3], self.step_s)
         self.time_s = 0.0
         self.steps = 0
-        self.status, self.residual, self.failed_volume = nr.OK, err, -1
+        self.failures = 0
+        self.status, self.residual, self.failed_where = nr.OK, err, -1
+
+    @property
+    def volumes(self):
+        """Volume sizes in use (m^3), empty for NR."""
+        return getattr(self.stepper, "volumes", np.zeros(0))
+
+    @property
+    def volume_labels(self):
+        """Labels of ``volumes``."""
+        return self.stepper.volume_labels
 
     def set_command(self, name, value):
         """Set a command (fuel_flow, nozzle_area, lpt_guide_area, mode); ValueError if bad."""
         self.cond.set(name, value)
 
-    def advance(self, n=1):
-        """Integrate n steps at the current commands; returns the worst status code."""
-        e, c = self.engine, self.cond
-        if self.solver == "nr":
-            self.status, self.residual = nr.run_steps(
-                e.prm, e.maps, e.scales, c.amb, c.u, self.msv, self.nrm, self.x, self.jac,
-                self.step_s, self.st, self.ax, n)
-        else:
-            self.status, self.failed_volume = volumetric.run_steps(
-                e.prm, e.maps, e.scales, c.amb, c.u, self.volumes, self.step_s,
-                self.solver == "improved", self.xv, self.st, self.ax, n)
-            self.residual = 0.0
+    def _account(self, result, n):
+        self.status, self.residual, failures, where = result
+        self.failed_where = where if failures else -1
+        self.failures += failures
         self.time_s += n * self.step_s
         self.steps += n
         return self.status
 
+    def advance(self, n=1):
+        """Integrate n steps at the current commands; returns the worst status code."""
+        return self._account(self.stepper.advance(self.cond, self.st, self.ax, n), n)
+
     def run_inputs(self, inputs, rows):
         """Step through a per-step command array (n, 4), tracing into rows (n, N_TRACE).
 
-        Returns the number of steps done; the commands end at the last row's values.
+        Returns the number of steps done (all of them); the commands end at the last row's
+        values.
         """
-        e = self.engine
-        if self.solver == "nr":
-            failures = nr.run_inputs(e.prm, e.maps, e.scales, self.cond.amb, inputs, self.msv,
-                                     self.nrm, self.x, self.jac, self.step_s, self.time_s,
-                                     self.st, self.ax, rows)
-            done = len(inputs)
-            self.status = nr.NOT_CONVERGED if failures else nr.OK
-            self.residual = float(rows[done - 1, -1]) if done else self.residual
-        else:
-            done, self.status, self.failed_volume = volumetric.run_inputs(
-                e.prm, e.maps, e.scales, self.cond.amb, inputs, self.volumes, self.step_s,
-                self.solver == "improved", self.time_s, self.xv, self.st, self.ax, rows)
-        if done:
-            self.cond.u[:] = inputs[done - 1]
-        self.time_s += done * self.step_s
-        self.steps += done
-        return done
+        n = len(inputs)
+        if n:
+            self._account(self.stepper.run_inputs(self.cond.amb, inputs, self.time_s, self.st,
+                                                  self.ax, rows), n)
+            self.cond.u[:] = inputs[-1]
+        return n
 
     @property
     def ok(self):
-        """True when the last step converged (NR) or stayed stable and physical."""
+        """True when the last step (or every step of the last call) succeeded."""
         return self.status == nr.OK
 
     def reason(self):
         """Text for a failed step, empty when fine."""
-        if self.ok:
-            return ""
-        if self.solver == "nr":
-            return STATUS_TEXT.get(self.status, "failed")
-        return volumetric.describe(self.status, self.failed_volume, self.step_s, self.volumes)
+        return "" if self.ok else self.stepper.describe(self.status, self.failed_where)
 
     def record(self):
         """JSON-ready operating point at the start of the last step."""
@@ -115,7 +114,17 @@ class Simulation:
 
     def state_vector(self):
         """Speeds and pressures that define the operating point (for settling checks)."""
-        return self.x.copy() if self.solver == "nr" else self.xv[:volumetric.X_T5 + 1].copy()
+        return self.stepper.state_vector()
+
+    def snapshot(self):
+        """The model state to come back to (solver state, stations); time is not part of it."""
+        return self.stepper.snapshot(), self.st.copy(), self.ax.copy()
+
+    def restore(self, saved):
+        """Back to a ``snapshot``'s model state; model time and step count go on."""
+        state, st, ax = saved
+        self.stepper.restore(state)
+        self.st[:], self.ax[:] = st, ax
 
 
 def settle(sim, tol=1e-12, chunk_s=0.5, max_time_s=400.0):
@@ -156,6 +165,13 @@ def settle_at(sim, amb, u, fuel_rate=0.5, **settle_args):
     return settle(sim, **settle_args)
 
 
+def solver_volume_labels(solver):
+    """Labels of the volumes a solver integrates (empty for NR)."""
+    check_solver(solver)
+    return {"improved": improved.VOLUME_LABELS, "conventional": volumetric.VOLUME_LABELS,
+            "nr": ()}[solver]
+
+
 def check_solver(solver):
     """Raise ValueError unless ``solver`` is one of ``SOLVERS``."""
     if solver not in SOLVERS:
@@ -191,27 +207,24 @@ def run_scenario(engine, scenario, solver="nr", step=None, volumes=None, chunk=2
     """Run a scenario file's command tables with one solver.
 
     Returns (trace rows with TRACE columns, final record, wall s, failed steps, median us
-    per step over chunks of ``chunk`` steps). A volumetric run stops at a failing step.
+    per step over chunks of ``chunk`` steps). A failed step keeps the last good state and
+    the run goes on; the record's ``failed_steps`` and ``first_failure`` say so.
     """
     sim = Simulation(engine, solver, step, _conditions(engine, scenario), volumes)
     n = int(round(scenario.duration / sim.step_s))
     inputs = scenario.inputs(np.arange(n) * sim.step_s, engine)
     rows = np.zeros((n, N_TRACE))
-    per_step = []
+    per_step, first_failure = [], ""
     t0 = time.perf_counter()
-    done = 0
-    while done < n:
-        k = min(chunk, n - done)
+    for start in range(0, n, chunk):
         tc = time.perf_counter()
-        got = sim.run_inputs(inputs[done:done + k], rows[done:done + k])
+        got = sim.run_inputs(inputs[start:start + chunk], rows[start:start + chunk])
         per_step.append((time.perf_counter() - tc) / max(got, 1))
-        done += got
-        if got < k:
-            break
+        first_failure = first_failure or sim.reason()
     wall = time.perf_counter() - t0
-    rows = rows[:done]
-    failures = int(np.count_nonzero(rows[:, TRACE.index("status")]))
-    return rows, sim.record(), wall, failures, float(np.median(per_step) * 1e6)
+    rec = sim.record()
+    rec["failed_steps"], rec["first_failure"] = sim.failures, first_failure
+    return rows, rec, wall, sim.failures, float(np.median(per_step) * 1e6)
 
 
 def mixer_deviation_pct(rows):

@@ -34,11 +34,13 @@ def check_mode(mode):
 
 
 def command_limits(engine):
-    """Default allowed ranges of the commands: name -> (low, high, unit)."""
-    prm = engine.prm
-    return {"fuel_flow": (0.05, 4.0, "kg/s"),
-            "nozzle_area": (0.3 * prm.a8_design, 2.0 * prm.a8_design, "m^2"),
-            "lpt_guide_area": (0.7 * prm.alt_design, 1.3 * prm.alt_design, "m^2")}
+    """Allowed ranges of the commands (the engine YAML's ``limits``): name -> (lo, hi, unit)."""
+    lim, prm = engine.limits, engine.prm
+    a8, alt = lim["nozzle_area_of_design"], lim["lpt_guide_area_of_design"]
+    return {"fuel_flow": (float(lim["fuel_flow_kg_s"][0]), float(lim["fuel_flow_kg_s"][1]),
+                          "kg/s"),
+            "nozzle_area": (a8[0] * prm.a8_design, a8[1] * prm.a8_design, "m^2"),
+            "lpt_guide_area": (alt[0] * prm.alt_design, alt[1] * prm.alt_design, "m^2")}
 
 
 COMMAND_LABELS = {"fuel_flow": "fuel flow", "nozzle_area": "nozzle area A8",

@@ -62,10 +62,9 @@ def lam_from_q(qv, k):
         return 0.0
     lam = 0.6 * qv
     for _ in range(50):
-        g = q_lam(lam, k) - qv
+        q = q_lam(lam, k)
         base = 1.0 - (k - 1.0) / (k + 1.0) * lam * lam
-        dq = q_lam(lam, k) * (1.0 / lam - 2.0 * lam / (k + 1.0) / base)
-        step = g / dq
+        step = (q - qv) / (q * (1.0 / lam - 2.0 * lam / (k + 1.0) / base))
         lam_new = lam - step
         if lam_new <= 0.0:
             lam_new = 0.5 * lam

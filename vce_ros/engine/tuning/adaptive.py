@@ -49,10 +49,10 @@ import yaml
 
 from vce_ros.engine.tuning import cooperating as co
 from vce_ros.engine.tuning import pso
-from vce_ros.engine.definition import CONFIG_DIR, load_engine
+from vce_ros.engine.definition import CONFIG_DIR, load_engine, reference_volumes
 from vce_ros.engine.scenario import Scenario
 from vce_ros.engine.solvers.simulation import TRACE, run_scenario
-from vce_ros.engine.solvers.volumetric import VOLUME_LABELS
+from vce_ros.engine.solvers.improved import VOLUME_LABELS
 
 BENCHMARK_SOLVER = "improved"
 BENCHMARK_STEP = 0.001
@@ -92,9 +92,9 @@ def load_scenario(scenario=None):
 
 def run_benchmark(engine, scenario, volumes=None):
     """Benchmark CLM_ImV run at 1 ms (reference volumes unless given)."""
-    rows = run_scenario(engine, scenario, BENCHMARK_SOLVER, BENCHMARK_STEP, volumes)[0]
-    if len(rows) < int(round(scenario.duration / BENCHMARK_STEP)):
-        raise ValueError("the benchmark run went unstable; it needs other reference volumes")
+    rows, final = run_scenario(engine, scenario, BENCHMARK_SOLVER, BENCHMARK_STEP, volumes)[:2]
+    if final["failed_steps"]:
+        raise ValueError(f"the benchmark run failed: {final['first_failure']}")
     ref = co.line_reference(rows, TRACE)
     return Benchmark(rows, ref, co.lines_from_rows(rows, TRACE, ref))
 
@@ -107,10 +107,9 @@ def evaluate(engine, scenario, step, volumes, bench):
     except ValueError as exc:
         return {"J": 0.0, "cos": {}, "ok": False, "rows": None, "wall_s": 0.0,
                 "reason": str(exc)}
-    n = int(round(scenario.duration / step))
-    if len(rows) < n or not final.get("converged", True):
+    if final["failed_steps"]:
         return {"J": 0.0, "cos": {}, "ok": False, "rows": rows, "wall_s": wall,
-                "reason": final.get("reason", "stopped early")}
+                "reason": final["first_failure"]}
     j, cos = co.j_metric(bench.lines, co.lines_from_rows(rows, TRACE, bench.reference))
     if not math.isfinite(j):
         j = 0.0
@@ -190,7 +189,7 @@ def tune(step, particles=DEFAULT_PARTICLES, iterations=DEFAULT_ITERATIONS, seed=
     engine = load_engine(engine_path)
     scen = load_scenario(scenario)
     bench = run_benchmark(engine, scen)
-    ref_vol = np.array(engine.volumes, dtype=float)
+    ref_vol = reference_volumes(engine, VOLUME_LABELS)
     untuned = evaluate(engine, scen, step, ref_vol, bench)
     lower = np.full(len(ref_vol), LOG_BOUNDS[0])
     upper = np.full(len(ref_vol), LOG_BOUNDS[1])
@@ -298,7 +297,8 @@ def adaptive_volumes(step, table=None):
 def write_table(results, engine, path=None, bench_wall_s=None):
     """Write the tuned table: the 1 ms benchmark row plus one row per tune() result."""
     rows = [{"step_s": BENCHMARK_STEP,
-             "volumes_m3": {k: float(v) for k, v in zip(VOLUME_LABELS, engine.volumes)},
+             "volumes_m3": dict(zip(VOLUME_LABELS,
+                                    map(float, reference_volumes(engine, VOLUME_LABELS)))),
              "J_untuned": 5.0, "J_tuned": 5.0, "run_wall_s": bench_wall_s,
              "note": "benchmark (reference volumes of the engine file)"}]
     for r in sorted(results, key=lambda r: r["step_s"]):
@@ -340,7 +340,7 @@ def benchmark_smoothness(engine, scenario, scales=(0.1, 0.3, 1.0, 1.5, 3.0)):
     out = []
     for s in scales:
         rows = run_scenario(engine, scenario, BENCHMARK_SOLVER, BENCHMARK_STEP,
-                            engine.volumes * s)[0]
+                            reference_volumes(engine, VOLUME_LABELS) * s)[0]
         rec = {"scale": s, "steps": len(rows),
                "fan_max_second_difference": co.raw_second_difference(rows, TRACE, "fan"),
                "rate_reversals": {c: co.rate_reversals(rows, TRACE, c)

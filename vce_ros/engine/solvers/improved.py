@@ -1,0 +1,339 @@
+"""CLM_ImV: improved volumetric dynamics with pressure ratio collaborative updating.
+
+The paper's Section 3.1, solved as a well-posed algebraic loop inside each explicit step.
+
+States (indices ``X``): rotor speeds nL, nH (rpm); outlet total pressure (Pa) and total
+temperature (K) of volume II (combustor, 32 -> 4), III (HPT-LPT duct, 43 -> 44) and V
+(afterburner, 67 -> 7); the MSV opening (1 open, 0 shut). Also kept, as warm starts: the
+three loop unknowns Pt21, Pt24, Pt5 of this and the previous step, and the two common
+mixer static pressures.
+
+One step:
+
+1. HPT between volumes II and III (``Pt42 = Pt44 / sigma3``), nozzle from volume V.
+2. Collaborative update. ``Pt65 = Pt7 / sigma5``; the rear mixer is back-solved by
+   momentum (Eq. 13) with static pressure balance (Eqs. 14-15) for ``Pt6`` and ``Pt163``;
+   ``Pt15 = Pt163 / sigma_rb``; the front mixer is back-solved the same way (Eqs. 16-18)
+   for ``Pt13`` and ``Pt224``. ``Pt6`` sets the LPT ratio (``Pt5 = Pt6 / sigma4``),
+   ``Pt224`` the CDFS ratio (``Pt24 = Pt224 / sigma1``) and ``Pt13`` the fan ratio
+   (``Pt21 = Pt13 / sigma_sb``). The mixer inflows depend on those ratios through the maps
+   (``W13 = W2 - W24`` and so on), so the update is a fixed point in (Pt21, Pt24, Pt5).
+   Iterated directly its loop gain is above one on this engine (W13 is a small difference
+   of two large flows), so it is solved by a warm-started Newton iteration on the three
+   unknowns (Broyden updates, a finite-difference Jacobian when convergence slows, linear
+   extrapolation from the last two steps as the first guess), to ``LOOP_TOL``.
+   The fan condition is written in flow form, ``W2 - W24 = W_MSV(Pt21 sigma_sb -> Ps13)``,
+   which for an open MSV is the same equation as ``Pt21 = Pt13 / sigma_sb`` and which, as
+   the MSV shuts, turns continuously into fan-CDFS continuity ``W2 = W24``: single-bypass
+   mode, where volume V updates the CDFS and LPT ratios together (the paper's words).
+3. Volumes II, III and V (``volume``) and the shafts by explicit Euler.
+
+Departures from the paper, on purpose: the pressures of volumes I,d and IV, which the
+collaborative update replaces as the setters of the CDFS and LPT ratios, are not kept as
+second, competing states (the paper leaves both); in single-bypass mode fan-CDFS
+continuity is held by the loop instead of a fan-CDFS duct volume I,s (that duct holds about
+2 ms of flow, too little to matter and too stiff for explicit Euler at 1 ms). Every station
+reported is the one the model uses: each mixer inlet's total pressure is its own stream's,
+from the component upstream, and its static pressure follows from that stream's own state.
+"""
+import math
+from enum import IntEnum
+
+import numpy as np
+from numba import njit
+
+from vce_ros.engine.components.combustor import heat_release
+from vce_ros.engine.components.mixer import mix_back_solve, mixed_stagnation
+from vce_ros.engine.components.shaft import speed_rate
+from vce_ros.engine.components.volume import advance_volume
+from vce_ros.engine.solvers.flowpath import (A_DNH, A_DNL, A_MIXOK, A_MSV, AMB_PT0, FAR, PT,
+                                             S13, S15, S163, S2, S21, S224, S24, S25, S27,
+                                             S3, S4, S42, S44, S5, S6, S65, S7, TT, U_ALT,
+                                             U_MSV, U_WF, W, compression, fvabi_areas,
+                                             hp_turbine, lp_turbine, mixer_statics,
+                                             nozzle_and_performance, set_station,
+                                             shaft_powers, trace_into)
+from vce_ros.engine.solvers.linalg import lu_solve
+from vce_ros.engine.solvers.nr import move_valve
+from vce_ros.engine.solvers.status import (NOT_CONVERGED, OK, check_volumes,
+                                           describe_volume_failure)
+from vce_ros.engine.thermo import gas
+from vce_ros.engine.thermo.gasdyn import orifice_flow
+
+
+class X(IntEnum):
+    """Indices of the CLM_ImV state vector."""
+
+    NL = 0
+    NH = 1
+    P_II = 2
+    T_II = 3
+    P_III = 4
+    T_III = 5
+    P_V = 6
+    T_V = 7
+    PT21 = 8
+    PT24 = 9
+    PT5 = 10
+    PT21_PREV = 11
+    PT24_PREV = 12
+    PT5_PREV = 13
+    PS_FRONT = 14
+    PS_REAR = 15
+    MSV = 16
+
+
+N_STATE = len(X)
+N_DYNAMIC = X.T_V + 1  # speeds and volume states: what settles
+N_LOOP = 3
+VOLUME_LABELS = ("II", "III", "V")
+N_VOL = len(VOLUME_LABELS)
+LOOP_TOL = 1e-8        # largest relative loop residual accepted
+LOOP_TOL_STEADY = 1e-12  # iterated down to this as the loop unknowns stop moving
+LOOP_MAX_ITER = 12
+
+
+@njit(cache=True, error_model="numpy")
+def loop_residuals(prm, maps, sc, amb, u, x, y, st, ax, r):
+    """Flow path from inlet to mixers at loop unknowns y = (Pt21, Pt24, Pt5) Pa; fills r.
+
+    r0: second-bypass flow continuity through the MSV into the back-solved Ps13 (over the
+    design W2); r1: ``Pt24 sigma1 / Pt224 - 1``; r2: ``Pt5 sigma4 / Pt6 - 1`` with Pt224,
+    Pt6 back-solved from Pt65. Returns the loop's mixer convergence flag (1 when both
+    back-solves converged).
+    """
+    pt2 = amb[AMB_PT0] * prm.sigma_inlet
+    pr_hpc = x[X.P_II] / prm.sigma_2 / (y[1] * prm.sigma_cs)
+    compression(prm, maps, sc, amb, x[X.NL], x[X.NH], y[0] / pt2, y[1] / (y[0] * prm.sigma_fc),
+                pr_hpc, 0.0, st, ax)
+    far4 = u[U_WF] / st[S25, W] if st[S25, W] > 0.0 else 0.0
+    w_lpt = lp_turbine(prm, maps, sc, x[X.NL], x[X.P_III], x[X.T_III], far4,
+                       x[X.P_III] / y[2], u[U_ALT], st, ax)
+    set_station(st, S6, y[2] * prm.sigma_4, st[S5, TT], w_lpt, far4)
+    split13, w27 = st[S13, W], st[S27, W]
+    w13 = max(split13, 0.0)
+    tt21, tt24 = st[S21, TT], st[S24, TT]
+    tt15 = mixed_stagnation(w13, tt21, 0.0, w27, tt24, 0.0)[0] if w13 + w27 > 0.0 else tt24
+    pt163, pt6, ps_r, ok_r = mix_back_solve(w13 + w27, tt15, 0.0, prm.a163, w_lpt, st[S5, TT],
+                                            far4, prm.a6, x[X.P_V] / prm.sigma_5, prm.a65,
+                                            x[X.PS_REAR])
+    a13, a224 = fvabi_areas(prm, x[X.MSV])
+    pt15 = pt163 / prm.sigma_rb
+    _, pt224, ps_f, ok_f = mix_back_solve(w13, tt21, 0.0, a13, w27, tt24, 0.0, a224, pt15,
+                                          prm.a15, x[X.PS_FRONT])
+    pt13 = y[0] * prm.sigma_sb
+    w_msv = orifice_flow(pt13, tt21, a13, ps_f, gas.gamma(tt21, 0.0), gas.gas_constant(0.0))
+    r[0] = (split13 - w_msv) / max(st[S2, W], 1.0)
+    r[1] = y[1] * prm.sigma_1 / pt224 - 1.0
+    r[2] = y[2] * prm.sigma_4 / pt6 - 1.0
+    set_station(st, S13, pt13, tt21, w13, 0.0)
+    set_station(st, S224, y[1] * prm.sigma_1, tt24, w27, 0.0)
+    set_station(st, S15, pt15, tt15, w13 + w27, 0.0)
+    set_station(st, S163, pt163, tt15, w13 + w27, 0.0)
+    x[X.PS_FRONT], x[X.PS_REAR] = ps_f, ps_r
+    return min(ok_r, ok_f)
+
+
+@njit(cache=True, error_model="numpy")
+def _max_abs(r):
+    m = 0.0
+    for v in r:
+        if not math.isfinite(v):
+            return np.inf
+        m = max(m, abs(v))
+    return m
+
+
+@njit(cache=True, error_model="numpy")
+def _loop_jacobian(prm, maps, sc, amb, u, x, y, r0, st, ax, jac):
+    """Forward-difference Jacobian of the loop residuals (relative steps 1e-7)."""
+    yp = y.copy()
+    rp = np.empty(N_LOOP)
+    for j in range(N_LOOP):
+        dy = 1e-7 * y[j]
+        yp[j] = y[j] + dy
+        loop_residuals(prm, maps, sc, amb, u, x, yp, st, ax, rp)
+        for i in range(N_LOOP):
+            jac[i, j] = (rp[i] - r0[i]) / dy
+        yp[j] = y[j]
+
+
+@njit(cache=True, error_model="numpy")
+def _damped(y, dy):
+    """Fraction of the Newton step dy that moves no pressure by over 10 %."""
+    lam = 1.0
+    for j in range(N_LOOP):
+        if abs(dy[j]) * lam > 0.1 * y[j]:
+            lam = 0.1 * y[j] / abs(dy[j])
+    return lam
+
+
+@njit(cache=True, error_model="numpy")
+def _broyden(jac, dr, s):
+    """Broyden rank-one update of jac with residual change dr over step s."""
+    ss = 0.0
+    for j in range(N_LOOP):
+        ss += s[j] * s[j]
+    for i in range(N_LOOP):
+        c = dr[i]
+        for j in range(N_LOOP):
+            c -= jac[i, j] * s[j]
+        for j in range(N_LOOP):
+            jac[i, j] += c * s[j] / ss
+
+
+@njit(cache=True, error_model="numpy")
+def solve_loop(prm, maps, sc, amb, u, x, jac, extrapolate, st, ax):
+    """Solve the collaborative update for (Pt21, Pt24, Pt5) in x; stations at the solution.
+
+    Starts from the last solution, or with ``extrapolate`` from the linear extrapolation
+    of the last two; iterates until the largest residual is below 1 % of the last step's
+    relative change of the unknowns (at most ``LOOP_TOL``, at least ``LOOP_TOL_STEADY``, so
+    a steady state is solved exactly); converged when below ``LOOP_TOL``. Returns (converged,
+    largest residual, residual evaluations); ``jac``
+    is kept between steps.
+    """
+    y = np.empty(N_LOOP)
+    moved = 0.0
+    for j in range(N_LOOP):
+        y[j] = x[X.PT21 + j]
+        moved = max(moved, abs(x[X.PT21 + j] - x[X.PT21_PREV + j]) / y[j])
+        if extrapolate:
+            y[j] += x[X.PT21 + j] - x[X.PT21_PREV + j]
+    tol = min(LOOP_TOL, max(LOOP_TOL_STEADY, 1e-2 * moved))
+    r, r_new = np.empty(N_LOOP), np.empty(N_LOOP)
+    mix_ok = loop_residuals(prm, maps, sc, amb, u, x, y, st, ax, r)
+    err, evals, fresh = _max_abs(r), 1, jac[0, 0] == 0.0
+    while err > tol and evals < LOOP_MAX_ITER:
+        if fresh:
+            _loop_jacobian(prm, maps, sc, amb, u, x, y, r, st, ax, jac)
+            evals += N_LOOP
+        dy = lu_solve(jac, -r, N_LOOP)
+        if not np.isfinite(dy).all():
+            break
+        s = _damped(y, dy) * dy
+        mix_ok = loop_residuals(prm, maps, sc, amb, u, x, y + s, st, ax, r_new)
+        evals += 1
+        err_new = _max_abs(r_new)
+        if not err_new < err:
+            if fresh:
+                break
+            fresh = True
+            mix_ok = loop_residuals(prm, maps, sc, amb, u, x, y, st, ax, r)
+            evals += 1
+            continue
+        _broyden(jac, r_new - r, s)
+        y += s
+        r[:] = r_new
+        fresh = err_new > 0.2 * err
+        err = err_new
+    converged = err <= LOOP_TOL and mix_ok > 0.0
+    if not converged:
+        loop_residuals(prm, maps, sc, amb, u, x, y, st, ax, r)
+    for j in range(N_LOOP):
+        x[X.PT21 + j] = y[j]
+    return converged, err, evals
+
+
+@njit(cache=True, error_model="numpy")
+def _mixed_exit(prm, x, st):
+    """Station 65 (Pt65 = Pt7 / sigma5, the mixed stream) and each inlet's own static.
+
+    Returns the specific enthalpy (J/kg) of the mixed stream entering volume V.
+    """
+    w15, w6, far6 = st[S15, W], st[S6, W], st[S6, FAR]
+    h65 = (w15 * gas.h(st[S15, TT], 0.0) + w6 * gas.h(st[S6, TT], far6)) / (w15 + w6)
+    far65 = gas.far_of_mixture(w15, 0.0, w6, far6)
+    tt65 = gas.t_from_h(h65, far65, st[S6, TT])
+    set_station(st, S65, x[X.P_V] / prm.sigma_5, tt65, w15 + w6, far65)
+    mixer_statics(prm, x[X.MSV], st)
+    return h65
+
+
+@njit(cache=True, error_model="numpy")
+def step(prm, maps, sc, amb, u, vols, dt, x, jac, st, ax):
+    """Advance x by one step dt (s). Returns (status, volume index, loop residual).
+
+    Stations and aux hold the flow path at the start of the step. On failure x is
+    left partly updated; the caller keeps its own copy of the last good state.
+    """
+    nl, nh = x[X.NL], x[X.NH]
+    y_prev = x[X.PT21:X.PT5 + 1].copy()
+    converged, err, _ = solve_loop(prm, maps, sc, amb, u, x, jac, True, st, ax)
+    if not converged:
+        jac[0, 0] = 0.0
+        x[X.PT21:X.PT5 + 1] = y_prev
+        converged, err, _ = solve_loop(prm, maps, sc, amb, u, x, jac, False, st, ax)
+    x[X.PT21_PREV:X.PT5_PREV + 1] = y_prev
+    ax[A_MIXOK] = 1.0 if converged else 0.0
+    far4 = st[S6, FAR]
+    set_station(st, S4, x[X.P_II], x[X.T_II], 0.0, far4)
+    w_hpt = hp_turbine(prm, maps, sc, nh, x[X.P_II], x[X.T_II], far4,
+                       x[X.P_II] / (x[X.P_III] / prm.sigma_3), st, ax)
+    st[S4, W] = w_hpt
+    set_station(st, S44, x[X.P_III], x[X.T_III], st[S6, W], far4)
+    h65 = _mixed_exit(prm, x, st)
+    w65, far65 = st[S65, W], st[S65, FAR]
+    set_station(st, S7, x[X.P_V], x[X.T_V], w65, far65)
+    w_noz = nozzle_and_performance(prm, amb, u, x[X.P_V], x[X.T_V], far65, st, ax)
+    ax[A_MSV] = x[X.MSV]
+    net_low, net_high = shaft_powers(prm, ax)
+    ax[A_DNL] = speed_rate(net_low, prm.j_low, nl)
+    ax[A_DNH] = speed_rate(net_high, prm.j_high, nh)
+    wf = u[U_WF]
+    changes = (
+        advance_volume(x, X.P_II, far4, vols[0], st[S3, W], gas.h(st[S3, TT], 0.0), wf,
+                       heat_release(wf, prm.eta_c, prm.t_fuel), w_hpt, dt),
+        advance_volume(x, X.P_III, far4, vols[1], w_hpt, gas.h(st[S42, TT], far4), 0.0, 0.0,
+                       st[S44, W], dt),
+        advance_volume(x, X.P_V, far65, vols[2], w65, h65, 0.0, 0.0, w_noz, dt))
+    x[X.NL] += dt * ax[A_DNL]
+    x[X.NH] += dt * ax[A_DNH]
+    x[X.MSV] = move_valve(x[X.MSV], u[U_MSV], prm.msv_rate, dt)
+    if not converged:
+        return NOT_CONVERGED, -1, err
+    status, which = check_volumes(x, N_DYNAMIC, X.P_II, changes)
+    return status, which, err
+
+
+@njit(cache=True, error_model="numpy")
+def run_inputs(prm, maps, sc, amb, inputs, vols, dt, t0, x, jac, st, ax, rows):
+    """Transient over the rows of ``inputs`` (per-step commands); traces into ``rows``.
+
+    A failed step is traced with its status, then the state before it is restored (the
+    last good state) and the run goes on. Returns (worst status, last loop residual,
+    failed steps, volume index of the first failure).
+    """
+    good = x.copy()
+    worst, err, failures, where = OK, 0.0, 0, -1
+    for i in range(inputs.shape[0]):
+        status, which, err = step(prm, maps, sc, amb, inputs[i], vols, dt, x, jac, st, ax)
+        trace_into(t0 + i * dt, inputs[i], st, ax, status, err, rows[i])
+        if status == OK:
+            good[:] = x
+            continue
+        if failures == 0:
+            where = which
+        failures += 1
+        worst = max(worst, status)
+        x[:] = good
+        jac[0, 0] = 0.0
+    return worst, err, failures, where
+
+
+def describe(status, which, dt, vols):
+    """Error text for a failed step naming the step size and the volumes."""
+    return describe_volume_failure(status, which, dt, VOLUME_LABELS, vols)
+
+
+def initial_state(st, x_nr, msv):
+    """CLM_ImV state at a (steady) NR operating point: volumes and loop at their stations."""
+    x = np.zeros(N_STATE)
+    x[X.NL], x[X.NH] = x_nr[5], x_nr[6]
+    for i_p, label in ((X.P_II, S4), (X.P_III, S44), (X.P_V, S7)):
+        x[i_p], x[i_p + 1] = st[label, PT], st[label, TT]
+    for j, label in enumerate((S21, S24, S5)):
+        x[X.PT21 + j] = x[X.PT21_PREV + j] = st[label, PT]
+    x[X.PS_FRONT], x[X.PS_REAR] = st[S224, 4], st[S6, 4]
+    x[X.MSV] = msv
+    return x

@@ -1,0 +1,50 @@
+"""Step status codes shared by the three solvers, their texts, and the volume guard."""
+import math
+
+from numba import njit
+
+# status codes of a step: 0 fine; NR uses 1-3, the volumetric models 1 and 3-5
+OK, NOT_CONVERGED, SINGULAR, NON_FINITE, OUT_OF_RANGE, UNSTABLE = range(6)
+STATUS_TEXT = {
+    OK: "ok",
+    NOT_CONVERGED: "did not converge",
+    SINGULAR: "singular Jacobian",
+    NON_FINITE: "a non-finite state",
+    OUT_OF_RANGE: "a state outside its physical range",
+    UNSTABLE: "a volume pressure changing by over 20 % in one step",
+}
+MAX_REL_CHANGE = 0.2  # largest relative change of a volume pressure in one step
+
+
+@njit(cache=True, error_model="numpy")
+def check_volumes(x, n_state, first_p, changes):
+    """Stability guard of a volumetric state: (status, volume index).
+
+    ``x[:n_state]`` must be finite, no volume pressure may change by more than
+    ``MAX_REL_CHANGE`` in the step (``changes``), the volume (P, T) pairs stored from
+    ``first_p`` on must be physical, and both speeds (x[0], x[1]) positive.
+    """
+    worst, worst_i = 0.0, -1
+    for i in range(len(changes)):
+        if changes[i] > worst:
+            worst, worst_i = changes[i], i
+    for i in range(n_state):
+        if not math.isfinite(x[i]):
+            return NON_FINITE, worst_i
+    if worst > MAX_REL_CHANGE:
+        return UNSTABLE, worst_i
+    for i in range(len(changes)):
+        p, t = x[first_p + 2 * i], x[first_p + 2 * i + 1]
+        if not (1e3 < p < 1e8) or not (150.0 < t < 3500.0):
+            return OUT_OF_RANGE, i
+    if x[0] <= 0.0 or x[1] <= 0.0:
+        return OUT_OF_RANGE, -1
+    return OK, worst_i
+
+
+def describe_volume_failure(status, which, dt, labels, vols):
+    """Error text for a failed volumetric step naming the step size and the volumes."""
+    where = labels[which] if 0 <= which < len(labels) else "the loop or rotor speeds"
+    sizes = ", ".join(f"{n}={v:g}" for n, v in zip(labels, vols))
+    return (f"step failed: {STATUS_TEXT.get(status, 'failure')} at volume {where}, "
+            f"step {dt:g} s, volumes m^3 [{sizes}]; the last good state is kept")

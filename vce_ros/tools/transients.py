@@ -1,0 +1,165 @@
+"""Transient studies of the solvers: fidelity of CLM_ImV against CLM_NR, and a robustness grid.
+
+* ``fidelity_scenarios(engine)``: E2, E3, E4, A8 steps +-15 %, ALT steps +-10 %, a mode
+  switch each way, fuel steps to 30 % of design and to the minimum fuel flow (a step is a
+  25 ms ramp, as the paper's E2 fuel "cut"; the robustness grid has true steps).
+* ``fidelity_table(engine)``: each of those with CLM_ImV and CLM_NR at 1 ms, measured by
+  ``engine.tuning.fidelity`` (t63, RMSE, settled RMSE, surge margins, W2 kinks).
+* ``robustness_cases(engine)``: steps and ramps of every command to the ends of its range
+  (and to intermediate values) from several trim points, in both modes, at every
+  supported step of each solver; ``run_robustness`` counts failed steps and non-finite
+  outputs, surge episodes, and the nL t63 at larger steps against the 1 ms run.
+"""
+import itertools
+import os
+
+import numpy as np
+
+from vce_ros.engine.definition import CONFIG_DIR
+from vce_ros.engine.scenario import Scenario
+from vce_ros.engine.solvers.flowpath import TRACE
+from vce_ros.engine.solvers.simulation import run_scenario
+from vce_ros.engine.solvers.steady import command_limits
+from vce_ros.engine.tuning.adaptive import adaptive_lookup
+from vce_ros.engine.tuning.fidelity import fidelity, first_change_time, meets_targets, t63
+
+EVENT_TIME_S = 1.0
+DURATION_S = 6.0
+RAMP_S = 0.5
+FAST_RAMP_S = 0.025  # a "step" of the fidelity study: a 25 ms ramp, as the paper's E2
+SOLVER_STEPS = {"improved": (0.001, 0.002, 0.005, 0.01, 0.02, 0.025),
+                "conventional": (0.001, 0.002, 0.005),
+                "nr": (0.001, 0.025)}
+
+
+def _step_table(before, after, t=EVENT_TIME_S, ramp=0.0, end=DURATION_S):
+    return [[0.0, before], [t, before], [t + ramp, after], [end, after]]
+
+
+def event_scenario(name, engine, command, factor=None, value=None, ramp=0.0, fuel=None,
+                   mode="double_bypass", duration=DURATION_S):
+    """A scenario dict: a trim, then one command step or ramp at 1 s.
+
+    The trim is at ``fuel`` (kg/s, default design) and ``mode``; the command steps (or
+    ramps over ``ramp`` s) to ``value`` or to ``factor`` x its design value.
+    """
+    prm = engine.prm
+    fuel = engine.design_fuel_flow if fuel is None else fuel
+    design = {"fuel_flow": fuel, "nozzle_area": prm.a8_design,
+              "lpt_guide_area": prm.alt_design}
+    doc = {"name": name, "duration_s": duration, "mode": mode,
+           "commands": {"fuel_flow": [[0.0, fuel], [duration, fuel]]}}
+    if command == "mode":
+        other = "single_bypass" if mode == "double_bypass" else "double_bypass"
+        doc["commands"]["mode"] = [[EVENT_TIME_S, other]]
+        return doc
+    target = value if value is not None else factor * design[command]
+    doc["commands"][command] = _step_table(design[command], target, ramp=ramp, end=duration)
+    return doc
+
+
+def fidelity_scenarios(engine):
+    """(label, Scenario) pairs of the fidelity study."""
+    files = [("E2", "e2_fuel_cut"), ("E3", "e3_fuel_ramp"), ("E4", "e4_deceleration")]
+    out = [(label, Scenario.load(os.path.join(CONFIG_DIR, "scenarios", f"{stem}.yaml")))
+           for label, stem in files]
+    wf_min = command_limits(engine)["fuel_flow"][0]
+    events = [("A8 +15 %", "nozzle_area", 1.15, None, "double_bypass"),
+              ("A8 -15 %", "nozzle_area", 0.85, None, "double_bypass"),
+              ("ALT +10 %", "lpt_guide_area", 1.10, None, "double_bypass"),
+              ("ALT -10 %", "lpt_guide_area", 0.90, None, "double_bypass"),
+              ("mode to single", "mode", None, None, "double_bypass"),
+              ("mode to double", "mode", None, None, "single_bypass"),
+              ("fuel to 30 %", "fuel_flow", None, 0.3 * engine.design_fuel_flow,
+               "double_bypass"),
+              ("fuel to minimum", "fuel_flow", None, wf_min, "double_bypass")]
+    for label, command, factor, value, mode in events:
+        doc = event_scenario(label, engine, command, factor, value, ramp=FAST_RAMP_S,
+                             mode=mode)
+        out.append((label, Scenario(doc)))
+    return out
+
+
+def fidelity_table(engine, step=0.001, volumes=None):
+    """CLM_ImV against CLM_NR, both at ``step``, over ``fidelity_scenarios``: rows (dicts)."""
+    table = []
+    for label, scen in fidelity_scenarios(engine):
+        ref, ref_rec = run_scenario(engine, scen, "nr", step)[:2]
+        rows, rec = run_scenario(engine, scen, "improved", step, volumes)[:2]
+        fid = fidelity(rows, ref)
+        fid.update(scenario=label, failed_steps=rec["failed_steps"],
+                   failed_steps_ref=ref_rec["failed_steps"], missed=meets_targets(fid))
+        table.append(fid)
+    return table
+
+
+def robustness_cases(engine, trims=None, steps=None, solvers=None):
+    """Case dicts (solver, step_s, label, scenario doc) of the robustness grid."""
+    lim = command_limits(engine)
+    wf_lo, wf_hi = lim["fuel_flow"][:2]
+    wf_d = engine.design_fuel_flow
+    trims = trims or [(wf_lo, "double_bypass"), (0.6 * wf_d, "double_bypass"),
+                      (wf_d, "double_bypass"), (wf_lo, "single_bypass"),
+                      (0.6 * wf_d, "single_bypass"), (wf_d, "single_bypass")]
+    prm = engine.prm
+    targets = [("fuel_flow", v) for v in (wf_lo, 0.3 * wf_d, 0.75 * wf_d, wf_d, wf_hi)]
+    targets += [("nozzle_area", v) for v in lim["nozzle_area"][:2]]
+    targets += [("nozzle_area", prm.a8_design * f) for f in (0.9, 1.15)]
+    targets += [("lpt_guide_area", v) for v in lim["lpt_guide_area"][:2]]
+    targets += [("mode", None)]
+    cases = []
+    for (fuel, mode), (command, value), ramp in itertools.product(trims, targets,
+                                                                  (0.0, RAMP_S)):
+        if command == "mode" and ramp:
+            continue
+        label = (f"{mode[:6]} {fuel:.3f} kg/s: {command} -> "
+                 f"{'switch' if value is None else f'{value:.4g}'}"
+                 f"{' ramp' if ramp else ' step'}")
+        doc = event_scenario(label, engine, command, value=value, ramp=ramp, fuel=fuel,
+                             mode=mode, duration=4.0)
+        for solver in solvers or SOLVER_STEPS:
+            for step in steps or SOLVER_STEPS[solver]:
+                cases.append({"solver": solver, "step_s": step, "label": label, "doc": doc})
+    return cases
+
+
+def run_case(engine, case):
+    """One robustness case: dict with failures, non-finite count, surge steps, nL t63."""
+    vols = None
+    if case["solver"] == "improved" and case["step_s"] != 0.001:
+        vols = adaptive_lookup(case["step_s"])[0]
+    rows, rec = run_scenario(engine, Scenario(case["doc"]), case["solver"], case["step_s"],
+                             vols)[:2]
+    outputs = rows[:, 1:TRACE.index("status")]
+    t_start = first_change_time(rows)
+    margins = rows[:, [TRACE.index(k) for k in ("sm_fan", "sm_cdfs", "sm_hpc")]]
+    return {"solver": case["solver"], "step_s": case["step_s"], "label": case["label"],
+            "failed_steps": rec["failed_steps"], "first_failure": rec["first_failure"],
+            "non_finite": int(np.count_nonzero(~np.isfinite(outputs))),
+            "surge_steps": int(np.count_nonzero(np.any(margins < 0.0, axis=1))),
+            "t63_nl_s": t63(rows, "nl_rpm", t_start)}
+
+
+def summarise_robustness(results):
+    """Totals of a robustness run, and the nL t63 of CLM_ImV at 2, 5, 10 ms against 1 ms."""
+    ref = {r["label"]: r["t63_nl_s"] for r in results
+           if r["solver"] == "improved" and r["step_s"] == 0.001}
+    t63_dev = {}
+    for r in results:
+        base = ref.get(r["label"])
+        if r["solver"] == "improved" and r["step_s"] in (0.002, 0.005, 0.01) and base \
+                and r["t63_nl_s"] is not None:
+            key = f"{r['step_s'] * 1e3:g} ms"
+            t63_dev[key] = max(t63_dev.get(key, 0.0), abs(r["t63_nl_s"] / base - 1.0))
+    return {"cases": len(results),
+            "cases_with_failed_steps": sum(1 for r in results if r["failed_steps"]),
+            "failed_steps": sum(r["failed_steps"] for r in results),
+            "non_finite_outputs": sum(r["non_finite"] for r in results),
+            "cases_with_surge": sum(1 for r in results if r["surge_steps"]),
+            "t63_nl_max_dev_vs_1ms": t63_dev}
+
+
+def run_robustness(engine, cases):
+    """Run every case; returns (per-case results, summary)."""
+    results = [run_case(engine, c) for c in cases]
+    return results, summarise_robustness(results)
