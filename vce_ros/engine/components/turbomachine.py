@@ -15,6 +15,7 @@ from vce_ros.engine.maps.tables import (compressor_beta_from_pr, compressor_look
 from vce_ros.engine.maps.tables import turbine_lookup
 
 T_STD = 288.15  # K
+SURGE_SLOPE_DBETA = 0.02  # beta span over which the surge-end slope of a speed line is taken
 P_STD = 101325.0  # Pa
 
 
@@ -22,6 +23,20 @@ P_STD = 101325.0  # Pa
 def map_speed(sc, n_rpm, tt_in):
     """Relative corrected speed in map coordinates."""
     return sc[4] * n_rpm / math.sqrt(tt_in / T_STD) / sc[3]
+
+
+@njit(cache=True, error_model="numpy")
+def past_surge_flow(cmap, nc, wc_surge, pr_surge, pr_map):
+    """Map corrected flow beyond the surge end of a speed line, at map ratio pr_map.
+
+    The speed line is continued straight with its slope at the surge end (the unstable
+    branch a steady map cannot show): flow keeps falling as the ratio rises, so the
+    matching stays well posed; the point is flagged off-map and its surge margin is
+    negative, so the record reports surge. Floored at half the surge-line flow.
+    """
+    wc_b, pr_b, _, _ = compressor_lookup(cmap, nc, 1.0 - SURGE_SLOPE_DBETA)
+    slope = (wc_surge - wc_b) / (pr_surge - pr_b) if pr_surge > pr_b else 0.0
+    return max(wc_surge + min(slope, 0.0) * (pr_map - pr_surge), 0.5 * wc_surge)
 
 
 @njit(cache=True, error_model="numpy")
@@ -33,7 +48,9 @@ def compressor(cmap, sc, pt_in, tt_in, far, n_rpm, pr):
     nc = map_speed(sc, n_rpm, tt_in)
     pr_map = (pr - 1.0) / sc[1] + 1.0
     beta, off1 = compressor_beta_from_pr(cmap, nc, pr_map)
-    wc_map, _, eta_map, off2 = compressor_lookup(cmap, nc, beta)
+    wc_map, pr_end, eta_map, off2 = compressor_lookup(cmap, nc, beta)
+    if beta >= 1.0 and pr_map > pr_end:
+        wc_map = past_surge_flow(cmap, nc, wc_map, pr_end, pr_map)
     sm = compressor_surge_margin(cmap, nc, wc_map, pr_map)
     w = sc[0] * wc_map * (pt_in / P_STD) / math.sqrt(tt_in / T_STD)
     eta = sc[2] * eta_map

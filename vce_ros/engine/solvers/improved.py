@@ -58,7 +58,7 @@ from vce_ros.engine.solvers.nr import move_valve
 from vce_ros.engine.solvers.status import (NOT_CONVERGED, OK, check_volumes,
                                            describe_volume_failure)
 from vce_ros.engine.thermo import gas
-from vce_ros.engine.thermo.gasdyn import orifice_flow
+from vce_ros.engine.thermo.gasdyn import orifice_flow, static_pressure
 
 
 class X(IntEnum):
@@ -89,16 +89,34 @@ N_LOOP = 3
 VOLUME_LABELS = ("II", "III", "V")
 N_VOL = len(VOLUME_LABELS)
 LOOP_TOL = 1e-8        # largest relative loop residual accepted
+MSV_FLOW_FORM, MSV_PRESSURE_FORM = 0.2, 0.6  # openings where the fan condition changes form
 LOOP_TOL_STEADY = 1e-12  # iterated down to this as the loop unknowns stop moving
-LOOP_MAX_ITER = 12
+LOOP_MAX_ITER = 40
+
+
+@njit(cache=True, error_model="numpy")
+def pressure_form_weight(msv):
+    """Weight of the pressure form of the fan condition at an MSV opening (0..1).
+
+    0 below an opening of ``MSV_FLOW_FORM``, 1 above ``MSV_PRESSURE_FORM``, a smoothstep
+    between. Through a nearly shut MSV the inlet total pressure a given flow needs is extremely
+    steep in that flow, so there the flow form alone is used.
+    """
+    z = min(max((msv - MSV_FLOW_FORM) / (MSV_PRESSURE_FORM - MSV_FLOW_FORM), 0.0), 1.0)
+    return z * z * (3.0 - 2.0 * z)
 
 
 @njit(cache=True, error_model="numpy")
 def loop_residuals(prm, maps, sc, amb, u, x, y, st, ax, r):
     """Flow path from inlet to mixers at loop unknowns y = (Pt21, Pt24, Pt5) Pa; fills r.
 
-    r0: second-bypass flow continuity through the MSV into the back-solved Ps13 (over the
-    design W2); r1: ``Pt24 sigma1 / Pt224 - 1``; r2: ``Pt5 sigma4 / Pt6 - 1`` with Pt224,
+    r0: the fan condition, ``Pt21 sigma_sb / Pt13 - 1`` with Pt13 back-solved (the paper's
+    form) weighted by ``pressure_form_weight`` of the MSV opening, plus second-bypass flow
+    continuity through the MSV
+    into the back-solved Ps13 (over W2) weighted by its closure: the two vanish together
+    while the MSV is open, and the flow form alone holds fan-CDFS continuity when it is
+    shut (the pressure form is smooth through zero second-bypass flow, the flow form is
+    not; both rise with Pt21, so the blend keeps one root); r1: ``Pt24 sigma1 / Pt224 - 1``; r2: ``Pt5 sigma4 / Pt6 - 1`` with Pt224,
     Pt6 back-solved from Pt65. Returns the loop's mixer convergence flag (1 when both
     back-solves converged).
     """
@@ -112,24 +130,30 @@ def loop_residuals(prm, maps, sc, amb, u, x, y, st, ax, r):
     set_station(st, S6, y[2] * prm.sigma_4, st[S5, TT], w_lpt, far4)
     split13, w27 = st[S13, W], st[S27, W]
     w13 = max(split13, 0.0)
+    w15 = max(split13 + w27, 1e-6)  # signed: reverse flow through the MSV leaves the mixer
     tt21, tt24 = st[S21, TT], st[S24, TT]
     tt15 = mixed_stagnation(w13, tt21, 0.0, w27, tt24, 0.0)[0] if w13 + w27 > 0.0 else tt24
-    pt163, pt6, ps_r, ok_r = mix_back_solve(w13 + w27, tt15, 0.0, prm.a163, w_lpt, st[S5, TT],
+    pt163, pt6, ps_r, ok_r = mix_back_solve(w15, tt15, 0.0, prm.a163, w_lpt, st[S5, TT],
                                             far4, prm.a6, x[X.P_V] / prm.sigma_5, prm.a65,
                                             x[X.PS_REAR])
-    a13, a224 = fvabi_areas(prm, x[X.MSV])
+    msv = x[X.MSV]
+    a13, a224 = fvabi_areas(prm, msv)
     pt15 = pt163 / prm.sigma_rb
-    _, pt224, ps_f, ok_f = mix_back_solve(w13, tt21, 0.0, a13, w27, tt24, 0.0, a224, pt15,
-                                          prm.a15, x[X.PS_FRONT])
+    pt13_bs, pt224, ps_f, ok_f = mix_back_solve(w13, tt21, 0.0, a13, w27, tt24, 0.0, a224,
+                                                pt15, prm.a15, x[X.PS_FRONT])
     pt13 = y[0] * prm.sigma_sb
-    w_msv = orifice_flow(pt13, tt21, a13, ps_f, gas.gamma(tt21, 0.0), gas.gas_constant(0.0))
-    r[0] = (split13 - w_msv) / max(st[S2, W], 1.0)
+    k21, r21 = gas.gamma(tt21, 0.0), gas.gas_constant(0.0)
+    if split13 < 0.0:  # reverse flow: the mixer discharges into the second bypass
+        pt13_bs = static_pressure(-split13, ps_f, tt21, a13, k21, r21)
+    w_msv = orifice_flow(pt13, tt21, a13, ps_f, k21, r21)
+    wp = pressure_form_weight(msv)
+    r[0] = wp * (pt13 / pt13_bs - 1.0) + (1.0 - wp) * (w_msv - split13) / max(st[S2, W], 1.0)
     r[1] = y[1] * prm.sigma_1 / pt224 - 1.0
     r[2] = y[2] * prm.sigma_4 / pt6 - 1.0
     set_station(st, S13, pt13, tt21, w13, 0.0)
     set_station(st, S224, y[1] * prm.sigma_1, tt24, w27, 0.0)
-    set_station(st, S15, pt15, tt15, w13 + w27, 0.0)
-    set_station(st, S163, pt163, tt15, w13 + w27, 0.0)
+    set_station(st, S15, pt15, tt15, w15, 0.0)
+    set_station(st, S163, pt163, tt15, w15, 0.0)
     x[X.PS_FRONT], x[X.PS_REAR] = ps_f, ps_r
     return min(ok_r, ok_f)
 

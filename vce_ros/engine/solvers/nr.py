@@ -62,7 +62,7 @@ def residuals(prm, maps, sc, amb, u, msv, nrm, x, st, ax, res):
     res[0] = (split13 - w_msv) / nrm[0]
     pt15, tt15, _ = mix_forward(w13, st[S13, PT], tt21, 0.0, a13, w27, st[S224, PT],
                                 st[S224, TT], 0.0, a224, prm.a15)
-    w15 = w13 + w27
+    w15 = max(split13 + w27, 1e-6)  # signed: reverse flow through the MSV leaves the mixer
     set_station(st, S15, pt15, tt15, w15, 0.0)
     set_station(st, S163, pt15 * prm.sigma_rb, tt15, w15, 0.0)
     ps6 = stream_static(w_lpt, st[S6, PT], st[S6, TT], far4, prm.a6)

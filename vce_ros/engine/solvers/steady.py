@@ -127,9 +127,14 @@ def operating_point_record(solver, status_ok, residual, st, ax, reason=""):
         if label in MIXER_INLETS or label == "8":
             rec["ps_pa"] = float(st[i, PS])
         stations[label] = rec
+    surge = [n for n in ("fan", "cdfs", "hpc") if a["sm_" + n] < 0.0]
+    if surge and status_ok:
+        reason = "past the surge line of " + ", ".join(
+            f"{n} (margin {100 * a['sm_' + n]:.1f} %)" for n in surge) + (
+            ": map extrapolated, not a stable operating point")
     return {
-        "solver": solver, "converged": bool(status_ok), "residual": float(residual),
-        "reason": reason, "nl_rpm": a["nl"], "nh_rpm": a["nh"], "thrust_n": a["thrust_net"],
+        "solver": solver, "converged": bool(status_ok) and not surge,
+        "residual": float(residual), "reason": reason, "surge": surge, "nl_rpm": a["nl"], "nh_rpm": a["nh"], "thrust_n": a["thrust_net"],
         "gross_thrust_n": a["thrust_gross"], "sfc_kg_per_n_h": a["sfc"],
         "w2_kg_s": float(st[STATIONS.index("2"), W]), "fuel_flow_kg_s": a["fuel_flow"],
         "nozzle_flow_kg_s": a["w_nozzle"], "msv_opening": a["msv"],
