@@ -21,20 +21,26 @@ One step:
    Iterated directly its loop gain is above one on this engine (W13 is a small difference
    of two large flows), so it is solved by a warm-started Newton iteration on the three
    unknowns (Broyden updates, a finite-difference Jacobian when convergence slows, linear
-   extrapolation from the last two steps as the first guess), to ``LOOP_TOL``.
-   The fan condition is written in flow form, ``W2 - W24 = W_MSV(Pt21 sigma_sb -> Ps13)``,
-   which for an open MSV is the same equation as ``Pt21 = Pt13 / sigma_sb`` and which, as
-   the MSV shuts, turns continuously into fan-CDFS continuity ``W2 = W24``: single-bypass
-   mode, where volume V updates the CDFS and LPT ratios together (the paper's words).
-3. Volumes II, III and V (``volume``) and the shafts by explicit Euler.
+   extrapolation from the last two steps as the first guess), to a residual of 1 % of the
+   step's change of the unknowns (at most ``LOOP_TOL``; ``LOOP_TOL_STEADY`` at rest).
+   The fan condition is the paper's ``Pt21 = Pt13 / sigma_sb`` while the MSV is open and
+   turns, as it shuts, into its flow form ``W2 - W24 = W_MSV(Pt21 sigma_sb -> Ps13)``,
+   which with the MSV shut is fan-CDFS continuity ``W2 = W24``: single-bypass mode, where
+   volume V updates the CDFS and LPT ratios together (the paper's words). Flow reversed
+   through the second bypass leaves the front mixer (mass kept, its momentum neglected).
+3. Volumes II, III and V by the linearly implicit update of ``volume`` (the paper: explicit
+   Euler), the shafts and the MSV by explicit Euler.
 
 Departures from the paper, on purpose: the pressures of volumes I,d and IV, which the
 collaborative update replaces as the setters of the CDFS and LPT ratios, are not kept as
 second, competing states (the paper leaves both); in single-bypass mode fan-CDFS
 continuity is held by the loop instead of a fan-CDFS duct volume I,s (that duct holds about
-2 ms of flow, too little to matter and too stiff for explicit Euler at 1 ms). Every station
-reported is the one the model uses: each mixer inlet's total pressure is its own stream's,
-from the component upstream, and its static pressure follows from that stream's own state.
+2 ms of flow, too little to matter, too stiff for explicit Euler at 1 ms); the volumes are
+sized from the duct geometry of the engine file (a few ms of flow each), and updated
+semi-implicitly so that a volume faster than the step neither rings nor diverges. Every
+station reported is the one the model uses: each mixer inlet's total pressure is its own
+stream's, from the component upstream, and its static pressure follows from that stream's
+own state, so the static-pressure balance reported is the one the loop achieved.
 """
 import math
 from enum import IntEnum
@@ -116,9 +122,9 @@ def loop_residuals(prm, maps, sc, amb, u, x, y, st, ax, r):
     into the back-solved Ps13 (over W2) weighted by its closure: the two vanish together
     while the MSV is open, and the flow form alone holds fan-CDFS continuity when it is
     shut (the pressure form is smooth through zero second-bypass flow, the flow form is
-    not; both rise with Pt21, so the blend keeps one root); r1: ``Pt24 sigma1 / Pt224 - 1``; r2: ``Pt5 sigma4 / Pt6 - 1`` with Pt224,
-    Pt6 back-solved from Pt65. Returns the loop's mixer convergence flag (1 when both
-    back-solves converged).
+    not; both rise with Pt21, so the blend keeps one root); r1: ``Pt24 sigma1 / Pt224 - 1``;
+    r2: ``Pt5 sigma4 / Pt6 - 1`` with Pt224, Pt6 back-solved from Pt65. Returns the loop's
+    mixer convergence flag (1 when both back-solves converged).
     """
     pt2 = amb[AMB_PT0] * prm.sigma_inlet
     pr_hpc = x[X.P_II] / prm.sigma_2 / (y[1] * prm.sigma_cs)

@@ -134,7 +134,8 @@ def operating_point_record(solver, status_ok, residual, st, ax, reason=""):
             ": map extrapolated, not a stable operating point")
     return {
         "solver": solver, "converged": bool(status_ok) and not surge,
-        "residual": float(residual), "reason": reason, "surge": surge, "nl_rpm": a["nl"], "nh_rpm": a["nh"], "thrust_n": a["thrust_net"],
+        "residual": float(residual), "reason": reason, "surge": surge, "nl_rpm": a["nl"],
+        "nh_rpm": a["nh"], "thrust_n": a["thrust_net"],
         "gross_thrust_n": a["thrust_gross"], "sfc_kg_per_n_h": a["sfc"],
         "w2_kg_s": float(st[STATIONS.index("2"), W]), "fuel_flow_kg_s": a["fuel_flow"],
         "nozzle_flow_kg_s": a["w_nozzle"], "msv_opening": a["msv"],
