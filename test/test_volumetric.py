@@ -10,14 +10,13 @@ import pytest
 
 from vce_ros.tools.cli import steady_record
 from vce_ros.engine.thermo import gas
-from vce_ros.engine.solvers import nr, volumetric
+from vce_ros.engine.solvers import nr, status
 from vce_ros.engine.components.combustor import heat_release
 from vce_ros.engine.definition import load_engine
 from vce_ros.engine.solvers.flowpath import FAR, S2, S24, S25, S27, S3, S4, S44, S13, S224, S6, S8
 from vce_ros.engine.solvers.flowpath import S65, TT, W
 from vce_ros.engine.scenario import Scenario
-from vce_ros.engine.solvers.simulation import (TRACE, Simulation, mixer_deviation_pct,
-                                               run_scenario, settle_at)
+from vce_ros.engine.solvers.simulation import (TRACE, Simulation, run_scenario, settle_at)
 from vce_ros.engine.solvers.steady import Conditions
 
 VOLUMETRIC = ("conventional", "improved")
@@ -77,26 +76,19 @@ def test_steady_state_conserves_mass_and_energy_in_every_volume(engine, solver):
     assert abs(e_in - e_out) <= 1e-9 * e_in
 
 
-def test_e3_mixer_static_pressure_balance(engine):
-    scen = Scenario.load("config/scenarios/e3_fuel_ramp.yaml")
-    dev = {s: mixer_deviation_pct(run_scenario(engine, scen, s)[0])
-           for s in ("nr", "conventional", "improved")}
-    for side in ("front", "rear"):
-        assert dev["improved"][side] <= 0.01
-        assert dev["nr"][side] <= 0.01
-        assert dev["conventional"][side] > 10 * max(dev["improved"][side], 0.003)
-
-
 def _second_difference(rows, stride, signal):
     y = rows[::stride, TRACE.index(signal)]
     return float(np.max(np.abs(np.diff(y, 2))) / abs(y[0]))
 
 
-@pytest.mark.parametrize("solver", VOLUMETRIC)
-def test_e2_volumetric_response_is_smoother_than_nr(engine, solver):
+def test_e2_conventional_response_is_smoother_than_nr(engine):
+    """The paper's Fig. 10 claim, for CLM_V with its large virtual volumes.
+
+    CLM_ImV with geometric volumes tracks NR instead (test_improved).
+    """
     scen = Scenario.load("config/scenarios/e2_fuel_cut.yaml")
     ref_rows = run_scenario(engine, scen, "nr", 0.025)[0]
-    rows, final, _, failures, _ = run_scenario(engine, scen, solver, 0.001)
+    rows, final, _, failures, _ = run_scenario(engine, scen, "conventional", 0.001)
     assert failures == 0 and final["converged"]
     for signal in ("pt3_pa", "pt6_pa", "thrust_n"):
         # on the NR's 25 ms grid: sharp turns show as large second differences
@@ -133,12 +125,12 @@ def test_mode_switch_double_single_double(engine, solver):
 
 def test_stability_guard_fires_for_absurd_step_not_for_default(engine):
     scen = Scenario.load("config/scenarios/e2_fuel_cut.yaml")
-    rows, final, _, failures, _ = run_scenario(engine, scen, "improved", 0.05,
-                                               volumes=engine.volumes / 50)
-    assert not final["converged"]
-    assert "step 0.05 s" in final["reason"] and "volumes" in final["reason"]
-    assert np.all(np.isfinite(rows[:, TRACE.index("thrust_n")][:-1]))
-    assert run_scenario(engine, scen, "improved")[3] == 0
+    vols = engine.conventional_volumes / 50
+    rows, final, _, failures, _ = run_scenario(engine, scen, "conventional", 0.05, vols)
+    assert failures > 0 and final["failed_steps"] == failures
+    assert "step 0.05 s" in final["first_failure"] and "volumes" in final["first_failure"]
+    assert np.all(np.isfinite(rows[:, TRACE.index("thrust_n")]))
+    assert run_scenario(engine, scen, "conventional")[3] == 0
 
 
 def test_volume_list_is_validated(engine):
@@ -160,5 +152,5 @@ def test_ten_second_run_keeping_every_output_stays_small(engine):
 def test_states_stay_physical_through_e4(engine):
     scen = Scenario.load("config/scenarios/e4_deceleration.yaml")
     rows = run_scenario(engine, scen, "improved", 0.001)[0]
-    assert np.all(rows[:, TRACE.index("status")] == volumetric.OK)
+    assert np.all(rows[:, TRACE.index("status")] == status.OK)
     assert np.all(np.isfinite(rows))

@@ -1,0 +1,35 @@
+#!/usr/bin/env python3
+"""Robustness grid of the three solvers (steps and ramps of every command to the ends of
+its range, from several trims, both modes, every supported step): failed steps, non-finite
+outputs, surge episodes, and CLM_ImV's nL t63 at 2/5/10 ms against 1 ms. --json for all.
+"""
+import argparse
+import json
+import time
+
+from vce_ros.engine.definition import load_engine
+from vce_ros.tools.transients import robustness_cases, run_robustness
+
+
+def main():
+    """Run the grid and print the summary (and the failing cases)."""
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--engine", default=None, help="engine YAML (default: the packaged one)")
+    ap.add_argument("--json", action="store_true", help="print every case as JSON")
+    args = ap.parse_args()
+    engine = load_engine(args.engine)
+    t0 = time.perf_counter()
+    results, summary = run_robustness(engine, robustness_cases(engine))
+    summary["wall_s"] = time.perf_counter() - t0
+    if args.json:
+        print(json.dumps({"summary": summary, "cases": results}, indent=1))
+        return
+    print(json.dumps(summary, indent=1))
+    for r in results:
+        if r["failed_steps"] or r["non_finite"]:
+            print(f"FAILED {r['solver']} {r['step_s']:g} s {r['label']}: {r['failed_steps']} "
+                  f"steps, {r['first_failure'][:120]}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,240 @@
+"""CLM_ImV: the collaborative update, honest mixer measures, fidelity, failures, robustness.
+
+The back-solve is checked against a direct solution of the paper's Eqs. 13-15; mixer
+statics on every solver against each stream's own state; ImV against CLM_NR.
+"""
+import json
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+import yaml
+
+from vce_ros.engine.components.mixer import mix_back_solve
+from vce_ros.engine.definition import load_engine
+from vce_ros.engine.scenario import Scenario
+from vce_ros.engine.solvers import improved
+from vce_ros.engine.solvers.flowpath import (FAR, PS, PT, S13, S163, S224, S44, S5, S6, TT, W,
+                                             A_PRLPT, fvabi_areas)
+from vce_ros.engine.solvers.simulation import (Simulation, mixer_deviation_pct, run_scenario)
+from vce_ros.engine.solvers.steady import Conditions
+from vce_ros.engine.thermo import gas
+from vce_ros.engine.tuning.fidelity import fidelity, meets_targets
+from vce_ros.tools.transients import robustness_cases, run_robustness, summarise_robustness
+
+SOLVERS = ("improved", "conventional", "nr")
+
+
+@pytest.fixture(scope="module")
+def engine():
+    return load_engine()
+
+
+# ---- an independent solution of Eqs. 13-15: plain Python, bisection only --------------
+
+def _flow_constant(k, r):
+    return math.sqrt(k / r * (2.0 / (k + 1.0)) ** ((k + 1.0) / (k - 1.0)))
+
+
+def _q(lam, k):
+    return ((k + 1) / 2) ** (1 / (k - 1)) * lam * (1 - (k - 1) / (k + 1) * lam ** 2) ** (1 / (k - 1))
+
+
+def _f(lam, k):
+    return (1 + lam ** 2) * (1 - (k - 1) / (k + 1) * lam ** 2) ** (1 / (k - 1))
+
+
+def _pi(lam, k):
+    return (1 - (k - 1) / (k + 1) * lam ** 2) ** (k / (k - 1))
+
+
+def _bisect(fun, lo, hi, n=200):
+    flo = fun(lo)
+    for _ in range(n):
+        mid = 0.5 * (lo + hi)
+        fm = fun(mid)
+        if (fm > 0) == (flo > 0):
+            lo, flo = mid, fm
+        else:
+            hi = mid
+    return 0.5 * (lo + hi)
+
+
+def _lam_of_flow(w, pt, tt, a, k, r):
+    """Subsonic lambda of flow w at total pressure pt in area a: q(lambda) = w sqrt(T)/(K pt a)."""
+    target = w * math.sqrt(tt) / (_flow_constant(k, r) * pt * a)
+    return _bisect(lambda lam: _q(lam, k) - target, 1e-12, 1.0)
+
+
+def _pt_of_impulse(imp, w, tt, a, k, r):
+    """Total pressure of flow w in area a carrying impulse imp = pt a f(lambda) (subsonic)."""
+    c = w * math.sqrt(tt) / (_flow_constant(k, r) * a)      # pt q(lambda) = c
+    lam = _bisect(lambda lam: c / _q(lam, k) * a * _f(lam, k) - imp, 1e-9, 1.0)
+    return c / _q(lam, k)
+
+
+def _paper_rear_mixer(w_out, pt65, tt65, k65, a6, a163, w6, tt6, k6, w163, tt163, k163, r6,
+                      r163, r65):
+    """The paper's reverse calculation of the rear mixer: (Pt6, Pt163).
+
+    Trial Pt6 -> Pt163 by momentum (Eq. 13) -> Ps6, Ps163 (Eqs. 14-15) -> bisection on
+    Pt6 until the statics are equal.
+    """
+    imp65 = pt65 * (a6 + a163) * _f(_lam_of_flow(w_out, pt65, tt65, a6 + a163, k65, r65), k65)
+
+    def pt163_of(pt6):
+        imp6 = pt6 * a6 * _f(_lam_of_flow(w6, pt6, tt6, a6, k6, r6), k6)
+        return _pt_of_impulse(imp65 - imp6, w163, tt163, a163, k163, r163)
+
+    def ps_gap(pt6):
+        pt163 = pt163_of(pt6)
+        ps6 = pt6 * _pi(_lam_of_flow(w6, pt6, tt6, a6, k6, r6), k6)
+        ps163 = pt163 * _pi(_lam_of_flow(w163, pt163, tt163, a163, k163, r163), k163)
+        return ps6 - ps163
+
+    pt6 = _bisect(ps_gap, 0.85 * pt65, 1.15 * pt65)
+    return pt6, pt163_of(pt6)
+
+
+def test_back_solve_matches_the_papers_reverse_calculation(engine):
+    prm = engine.prm
+    sim = Simulation(engine, "nr", 0.001, Conditions(engine, 1.2))
+    st = sim.st
+    w163, tt163 = st[S163, W], st[S163, TT]
+    w6, tt6, far6 = st[S6, W], st[S6, TT], st[S6, FAR]
+    w_out = w163 + w6
+    h65 = (w163 * gas.h(tt163, 0.0) + w6 * gas.h(tt6, far6)) / w_out
+    far65 = gas.far_of_mixture(w163, 0.0, w6, far6)
+    tt65 = gas.t_from_h(h65, far65, tt6)
+    for scale in (0.97, 1.0, 1.03):        # off the steady state too
+        pt65 = scale * st[S6, PT]
+        pt163, pt6, _, ok = mix_back_solve(w163, tt163, 0.0, prm.a163, w6, tt6, far6, prm.a6,
+                                           pt65, prm.a65, 0.9 * pt65)
+        ref6, ref163 = _paper_rear_mixer(
+            w_out, pt65, tt65, gas.gamma(tt65, far65), prm.a6, prm.a163, w6, tt6,
+            gas.gamma(tt6, far6), w163, tt163, gas.gamma(tt163, 0.0), gas.gas_constant(far6),
+            gas.gas_constant(0.0), gas.gas_constant(far65))
+        assert ok == 1.0
+        assert abs(pt6 / ref6 - 1.0) < 1e-9 and abs(pt163 / ref163 - 1.0) < 1e-9
+
+
+# ---- honest mixer measures ---------------------------------------------------------------
+
+def _own_static(w, pt, tt, far, a):
+    """Static pressure from the stream's own state (independent bisection)."""
+    if w <= 0.0 or a <= 0.0:
+        return pt
+    k, r = gas.gamma(tt, far), gas.gas_constant(far)
+    return pt * _pi(_lam_of_flow(w, pt, tt, a, k, r), k)
+
+
+@pytest.mark.parametrize("solver", SOLVERS)
+def test_reported_mixer_statics_are_each_streams_own(engine, solver):
+    sim = Simulation(engine, solver, 0.001, Conditions(engine, 1.2))
+    sim.set_command("fuel_flow", 1.588)      # mid-transient: the statics need not agree
+    sim.advance(150)
+    st, prm = sim.st, engine.prm
+    a13, a224 = fvabi_areas(prm, sim.record()["msv_opening"])
+    for i, a in ((S13, a13), (S224, a224), (S6, prm.a6), (S163, prm.a163)):
+        own = _own_static(st[i, W], st[i, PT], st[i, TT], st[i, FAR], a)
+        assert abs(st[i, PS] / own - 1.0) < 1e-9, i
+
+
+def test_improved_pt6_is_the_pressure_that_sets_the_lpt_ratio(engine):
+    sim = Simulation(engine, "improved", 0.001, Conditions(engine, 1.2))
+    sim.set_command("fuel_flow", 1.588)
+    sim.advance(150)
+    st, prm = sim.st, engine.prm
+    assert abs(st[S6, PT] / (st[S5, PT] * prm.sigma_4) - 1.0) < 1e-12
+    assert abs(st[S44, PT] / st[S5, PT] / sim.ax[A_PRLPT] - 1.0) < 1e-12
+    # the loop holds the static-pressure balance it was solved for
+    assert abs(st[S13, PS] / st[S224, PS] - 1.0) < 1e-7
+    assert abs(st[S163, PS] / st[S6, PS] - 1.0) < 1e-7
+
+
+def test_e3_mixer_static_pressure_change_honestly_measured(engine):
+    scen = Scenario.load("config/scenarios/e3_fuel_ramp.yaml")
+    dev = {s: mixer_deviation_pct(run_scenario(engine, scen, s, 0.001)[0]) for s in SOLVERS}
+    for side in ("front", "rear"):
+        assert dev["improved"][side] <= 0.10          # the paper: 0.08 / 0.10 %
+        assert dev["nr"][side] <= 0.10
+        assert dev["conventional"][side] > 2.0 * dev["improved"][side]
+    assert dev["conventional"]["front"] > 0.1          # nothing holds its statics equal
+
+
+def test_direct_iteration_of_the_loop_would_diverge(engine):
+    """The direct form's loop gain is above one at design, hence the Newton solve.
+
+    The fixed point is Pt <- Pt_back-solved(Pt).
+    """
+    sim = Simulation(engine, "improved", 0.001)
+    gain = improved.direct_iteration_gain(engine, sim.cond, sim.stepper.x, sim.st, sim.ax)
+    assert gain > 1.0
+
+
+# ---- fidelity to NR ---------------------------------------------------------------------
+
+def test_improved_e2_against_nr(engine):
+    scen = Scenario.load("config/scenarios/e2_fuel_cut.yaml")
+    ref, ref_rec = run_scenario(engine, scen, "nr", 0.001)[:2]
+    rows, rec = run_scenario(engine, scen, "improved", 0.001)[:2]
+    assert rec["failed_steps"] == 0 and ref_rec["failed_steps"] == 0
+    fid = fidelity(rows, ref)
+    assert meets_targets(fid) == []
+    assert fid["rmse_pct"]["nl_rpm"] > 1e-4          # not the same trace: volumes do act
+
+
+# ---- failed steps ------------------------------------------------------------------------
+
+def test_failed_step_keeps_the_last_good_state_and_time_goes_on(engine):
+    sim = Simulation(engine, "improved", 0.1, None, [1e-5, 1e-5, 1e-5])
+    sim.set_command("fuel_flow", 0.3)
+    before = sim.state_vector()
+    assert sim.advance(3) != 0
+    assert sim.failures == 3 and abs(sim.time_s - 0.3) < 1e-12
+    assert np.array_equal(sim.state_vector(), before)
+    assert "volume II" in sim.reason() and "last good state" in sim.reason()
+    assert np.isfinite(sim.record()["thrust_n"])
+
+
+def test_vce_sim_run_exits_nonzero_when_steps_failed(tmp_path):
+    scen = {"name": "cut", "duration_s": 0.5, "mode": "double_bypass",
+            "commands": {"fuel_flow": [[0.0, 1.588], [0.1, 1.588], [0.1, 0.3], [0.5, 0.3]]}}
+    path = tmp_path / "cut.yaml"
+    path.write_text(yaml.safe_dump(scen))
+    cmd = [sys.executable, "-m", "vce_ros.tools.cli", "run", str(path), "--solver", "improved",
+           "--step", "0.1", "--volumes", "1e-5", "1e-5", "1e-5", "--json"]
+    out = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+    assert out.returncode == 1, out.stderr
+    doc = json.loads(out.stdout)
+    assert doc["failed_steps"] > 0 and not doc["ok"] and "volume II" in doc["first_failure"]
+    ok = subprocess.run(cmd[:7] + ["--json"], capture_output=True, text=True, timeout=300)
+    assert ok.returncode == 0 and json.loads(ok.stdout)["failed_steps"] == 0
+
+
+# ---- surge -------------------------------------------------------------------------------
+
+def test_past_the_surge_line_is_reported_not_converged(engine):
+    for solver in SOLVERS:
+        sim = Simulation(engine, solver, 0.001)
+        sim.set_command("nozzle_area", engine.prm.a8_design * 0.8)
+        sim.advance(3000)
+        rec = sim.record()
+        assert "fan" in rec["surge"] and not rec["converged"], solver
+        assert "surge line of fan" in rec["reason"] and np.isfinite(rec["nl_rpm"])
+
+
+# ---- robustness (reduced grid; the full one is scripts/robustness.py) --------------------
+
+def test_reduced_robustness_grid(engine):
+    wf = engine.design_fuel_flow
+    cases = robustness_cases(engine, trims=[(wf, "double_bypass"), (0.3, "single_bypass")],
+                             steps=None)
+    cases = [c for c in cases if c["step_s"] in (0.001, 0.01, 0.025)]
+    results, summary = run_robustness(engine, cases)
+    assert summary["cases"] >= 60
+    assert summary["failed_steps"] == 0, [r for r in results if r["failed_steps"]][:3]
+    assert summary["non_finite_outputs"] == 0
+    assert summarise_robustness(results) == summary
