@@ -1,7 +1,9 @@
 #!/usr/bin/env python3
-"""Robustness grid of the three solvers (steps and ramps of every command to the ends of
-its range, from several trims, both modes, every supported step): failed steps, non-finite
-outputs, surge episodes, and CLM_ImV's nL t63 at 2/5/10 ms against 1 ms. --json for all.
+"""Robustness grid of the three solvers; --json prints every case.
+
+Steps and ramps of every command to the ends of its range, from several trims, in both
+modes, at every supported step: failed steps, non-finite outputs, surge episodes, and
+CLM_ImV's nL t63 at 2/5/10 ms against 1 ms.
 """
 import argparse
 import json
