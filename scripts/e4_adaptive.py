@@ -3,8 +3,9 @@
 
 Usage: e4_adaptive.py OUTDIR [--particles N] [--iterations K] [--seed S] [--no-table]
 
-For 2, 5 and 10 ms: PSO-tunes the six volumes of CLM_ImV on the E4 deceleration against the
-1 ms benchmark, and writes to OUTDIR the J before/after tuning, the lag of nL and nH against
+For 2, 5, 10, 20 and 25 ms: PSO-tunes the three volumes of CLM_ImV (II, III, V) on the E4
+deceleration against the 1 ms benchmark (geometric volumes) with a term for fidelity to
+CLM_NR at 1 ms, and writes to OUTDIR the J before/after tuning, the lag of nL and nH against
 the benchmark (time to 50 % of the speed change) before/after, PNG figures (fan co-operating
 lines on the fan map; nL(t)), results.json and results.md. Unless --no-table, the tuned
 table is written to config/volumes_tuned.yaml.
@@ -22,11 +23,10 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 from vce_ros.engine.tuning import adaptive  # noqa: E402
-from vce_ros.engine.definition import load_engine  # noqa: E402
+from vce_ros.engine.definition import load_engine, reference_volumes  # noqa: E402
 from vce_ros.engine.solvers.simulation import TRACE, run_scenario  # noqa: E402
 from vce_ros.tools.plots import draw_fan_map  # noqa: E402
 
-STEPS = (0.002, 0.005, 0.01)
 PAPER_J = {0.002: 4.9999, 0.005: 4.9995, 0.01: 4.9977}
 
 
@@ -89,24 +89,31 @@ def figures(outdir, engine, bench, step, untuned, tuned):
     return [f1, f2]
 
 
+def _paper_j(step):
+    return f"{PAPER_J[step]:.4f}" if step in PAPER_J else "-"
+
+
 def markdown(results, smooth, bench_wall):
     """The results table as markdown."""
     lines = ["# E4 adaptive virtual volume (CLM_ImV, paper Table 3 analog)", "",
-             "Benchmark: CLM_ImV at 1 ms with the engine file's reference volumes, 10 s run "
+             "Benchmark: CLM_ImV at 1 ms with the engine file's geometric volumes, 10 s run "
              f"in {bench_wall * 1e3:.1f} ms wall. J of Eq. 20 against the benchmark "
              "(cosine of the tangents at 200 points evenly spaced in normalised arc length, "
              "lines normalised by the design point). Lag: time to 50 % of the speed change "
              "minus the benchmark's (ms, + = later).", "",
              "| step | J untuned | J tuned | paper J | nL lag untuned | nL lag tuned | "
-             "nH lag untuned | nH lag tuned | tuning wall s | 10 s run wall ms |",
-             "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+             "nH lag untuned | nH lag tuned | nL+nH RMSE % vs NR untuned | tuned | "
+             "tuning wall s | 10 s run wall ms |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
     for r in results:
         lines.append(
             f"| {r['step_s'] * 1e3:g} ms | {r['J_untuned']:.4f} | {r['J_tuned']:.4f} | "
-            f"{PAPER_J[r['step_s']]:.4f} | {r.get('lag_nl_ms_untuned', float('nan')):+.2f} | "
+            f"{_paper_j(r['step_s'])} | {r.get('lag_nl_ms_untuned', float('nan')):+.2f} | "
             f"{r.get('lag_nl_ms_tuned', float('nan')):+.2f} | "
             f"{r.get('lag_nh_ms_untuned', float('nan')):+.2f} | "
-            f"{r.get('lag_nh_ms_tuned', float('nan')):+.2f} | {r['wall_s']:.1f} | "
+            f"{r.get('lag_nh_ms_tuned', float('nan')):+.2f} | "
+            f"{r.get('nr_rmse_pct_untuned', float('nan')):.3f} | "
+            f"{r.get('nr_rmse_pct_tuned', float('nan')):.3f} | {r['wall_s']:.1f} | "
             f"{r['run_wall_s'] * 1e3:.1f} |")
     lines += ["", "Tuned volumes (m^3):", "", "| step | " + " | ".join(adaptive.VOLUME_LABELS)
               + " |", "| --- |" + " --- |" * len(adaptive.VOLUME_LABELS)]
@@ -118,7 +125,7 @@ def markdown(results, smooth, bench_wall):
         parts = [f"{c} {r['cos_untuned'].get(c, 0):.4f} -> {r['cos_tuned'].get(c, 0):.4f}"
                  for c in r["cos_tuned"]]
         lines.append(f"- {r['step_s'] * 1e3:g} ms: " + ", ".join(parts))
-    lines += ["", "Benchmark smoothness (all six volumes scaled together, 1 ms):", "",
+    lines += ["", "Benchmark smoothness (all volumes scaled together, 1 ms):", "",
               "| scale | fan max 2nd difference | rate reversals fan/cdfs/hpc/hpt/lpt |",
               "| --- | --- | --- |"]
     for s in smooth:
@@ -144,13 +151,14 @@ def main(argv=None):
     bench_wall = float(np.median([run_scenario(engine, scen, "improved", 0.001)[2]
                                   for _ in range(3)]))
     results = []
-    for step in STEPS:
+    for step in adaptive.TUNED_STEPS:
         t0 = time.perf_counter()
         r = adaptive.tune(step, args.particles, args.iterations, args.seed)
         print(f"{step * 1e3:g} ms: J {r['J_untuned']:.4f} -> {r['J_tuned']:.4f} in "
               f"{time.perf_counter() - t0:.1f} s", file=sys.stderr)
         vols = np.array(list(r["volumes_m3"].values()))
-        untuned = adaptive.evaluate(engine, scen, step, engine.volumes, bench)["rows"]
+        ref_vols = reference_volumes(engine, adaptive.VOLUME_LABELS)
+        untuned = adaptive.evaluate(engine, scen, step, ref_vols, bench)["rows"]
         tuned = adaptive.evaluate(engine, scen, step, vols, bench)["rows"]
         r["figures"] = figures(args.outdir, engine, bench, step, untuned, tuned)
         results.append(r)

@@ -533,8 +533,9 @@ def model_status(record: dict | None, ok: bool, reason: str, tt4_limit_k: float,
     """Level, message and key/values of the model for ``/diagnostics``.
 
     ERROR when the model step failed (``ok`` False; outputs then hold the last good state),
-    WARN on a limit exceedance (Tt4, rotor overspeed), a surge margin below the minimum, or a
-    component off its map; OK otherwise.
+    WARN on a limit exceedance (Tt4, rotor overspeed), a surge margin below the minimum, an
+    operating point past a surge line, a fuel-air ratio below the combustor's lean limit, or
+    a component off its map; OK otherwise.
     """
     if record is None:
         return ERROR, "no operating point", []
@@ -559,6 +560,13 @@ def model_status(record: dict | None, ok: bool, reason: str, tt4_limit_k: float,
         kv.append((f"surge_margin_{comp}", f"{sm:.4f}"))
         if sm < surge_margin_min:
             problems.append(f"{comp} surge margin {sm:.3f} below {surge_margin_min:g}")
+    surge = record.get("surge", [])
+    kv.append(("surge", ",".join(surge) if surge else "none"))
+    if surge:
+        problems.append("past the surge line: " + ", ".join(surge))
+    kv.append(("lean_limit", str(bool(record.get("lean_limit")))))
+    if record.get("lean_limit"):
+        problems.append("combustor fuel-air ratio below its lean limit")
     off = record.get("off_map", [])
     kv.append(("off_map", ",".join(off) if off else "none"))
     if off:

@@ -14,6 +14,8 @@ def add_tune_parser(sub):
     t.add_argument("--scenario", default=None, help="scenario YAML (default: E4)")
     t.add_argument("--lag-weight", type=float, default=adaptive.DEFAULT_LAG_WEIGHT,
                    help="J per ms of nL+nH lag subtracted in the objective (0: J alone)")
+    t.add_argument("--nr-weight", type=float, default=adaptive.DEFAULT_NR_WEIGHT,
+                   help="J per %% of nL+nH RMSE against CLM_NR at 1 ms subtracted (0: none)")
     t.add_argument("--no-progress", action="store_true", help="no progress bar")
     t.add_argument("--json", action="store_true", help="print one JSON object")
     return t
@@ -26,4 +28,4 @@ def run_tune(args):
     return adaptive.tune(args.step, args.particles, args.iterations, args.seed,
                          scenario=args.scenario, engine_path=args.engine,
                          workers=args.workers, progress=False if args.no_progress else None,
-                         lag_weight=args.lag_weight)
+                         lag_weight=args.lag_weight, nr_weight=args.nr_weight)

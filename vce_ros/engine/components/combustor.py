@@ -1,7 +1,16 @@
-"""Main combustor: energy balance m_in h_in + m_f (eta_C Hf + h_f) = m_out h_out(T4, far4)."""
+"""Main combustor: energy balance m_in h_in + m_f (eta_C Hf + h_f) = m_out h_out(T4, far4).
+
+``FAR_LEAN`` is the weak-extinction (lean blow-out) limit of the overall fuel-air ratio of a
+modern annular combustor at high inlet pressure (about 0.003-0.005; 0.004 taken here). The
+model burns every fuel flow it is given; a fuel-air ratio below the limit is reported (the
+record's ``lean_limit``, a WARN in the plant's diagnostics), and the accepted fuel range
+keeps a step from design to the minimum fuel flow above it.
+"""
 from numba import njit
 
 from vce_ros.engine.thermo import gas
+
+FAR_LEAN = 0.004  # overall fuel-air ratio below which the flame would blow out
 
 
 @njit(cache=True, error_model="numpy")

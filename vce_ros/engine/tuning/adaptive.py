@@ -1,38 +1,23 @@
 """Adaptive virtual volume (paper section 2.4, Eqs. 19-20, Table 3): PSO-tuned volumes per step.
 
-**Benchmark.** CLM_ImV (``improved``) at 1 ms with the engine file's reference volumes
-(``engine.volumes``: I_s 0.5, I_d 0.5, II 0.3, III 0.5, IV 0.5, V 1.0 m^3) on the E4
-deceleration. The reference sizes were checked for smooth co-operating lines by scaling
-all six together by 0.1 ... 3 at 1 ms and measuring, on the raw trace normalised by the
-design point, (a) the largest step-to-step second difference along the fan line and (b) the
-number of reversals of the corrected-flow rate of each component (``ringing``):
-
-| scale | fan max 2nd difference (1e-6) | CDFS rate reversals | nL lag at 50 % (ms) |
-| --- | --- | --- | --- |
-| 0.1 | 6.57 | 771 (limit cycle after 4 s) | -30 |
-| 0.3 | 1.38 | 2 | -24 |
-| 1 (reference) | 0.39 | 2 | 0 |
-| 1.5 | 0.28 | 2 | - |
-| 3 | 0.41 | 2 | +74 |
-
-Small volumes ring (the CDFS rings at 0.1) and spike at the corners of the fuel ramp;
-large ones delay the speeds and bend the lines outwards. The reference sizes sit in the
-flat bottom of the fan-line second difference (within 0.1e-6 of its minimum at 1.5) with
-no ringing, at the small-volume end of that bottom, so the volumes add as little lag as
-possible. (``benchmark_smoothness`` recomputes the figures.)
+**Benchmark.** CLM_ImV (``improved``) at 1 ms with the engine's geometric volumes (duct
+area x length of the engine file: II combustor rear, III HPT-LPT duct, V afterburner rear;
+a few ms of flow each) on the E4 deceleration. Those volumes are physical, not tuned, and
+the benchmark is checked against CLM_NR at 1 ms (``scripts/fidelity.py``).
 
 **Objective.** ``J`` of Eq. 20 (``cooperating.j_metric``) between the benchmark's lines and
 those of a run at the step being tuned, all normalised by the benchmark's first point (the
-design point). A run that goes unstable (``volumetric`` stops at the first bad step) is a bad
-particle with ``J = 0``.
+design point), less a small weight per ms of speed lag against the benchmark and per % of
+nL/nH RMSE against CLM_NR at 1 ms (fidelity to an independent reference, so the swarm
+cannot buy J with a slow engine). A run with failed steps is a bad particle with ``J = 0``.
 
-**Search.** PSO (``pso.maximize``) over log10 of the six volumes in
-[log10 0.05, log10 50] m^3, the reference volumes seeded as particle 0 (so
-``J_tuned >= J_untuned`` by construction), particles evaluated in a pool of worker
-processes that each load the engine once.
+**Search.** PSO (``pso.maximize``) over log10 of the three volumes in ``LOG_BOUNDS``, the
+geometric volumes seeded as particle 0 (so the tuned objective is never below the
+untuned one), particles evaluated in a pool of worker processes that each load the engine
+once.
 
-**Table.** ``config/volumes_tuned.yaml``: one row per step (1 ms = the benchmark's reference
-volumes). ``adaptive_volumes(step)`` interpolates linearly in log(step) between rows, on
+**Table.** ``config/volumes_tuned.yaml``: one row per step (1 ms = the geometric volumes).
+``adaptive_volumes(step)`` interpolates linearly in log(step) between rows, on
 log(volume); a tabulated step returns exactly its row; outside the table the nearest row is
 used and a ``ClampedStepWarning`` says so.
 """
@@ -58,9 +43,11 @@ BENCHMARK_SOLVER = "improved"
 BENCHMARK_STEP = 0.001
 SCENARIO_PATH = os.path.join(CONFIG_DIR, "scenarios", "e4_deceleration.yaml")
 TABLE_PATH = os.path.join(CONFIG_DIR, "volumes_tuned.yaml")
-LOG_BOUNDS = (math.log10(0.05), math.log10(50.0))
+LOG_BOUNDS = (math.log10(0.002), math.log10(5.0))
+TUNED_STEPS = (0.002, 0.005, 0.01, 0.02, 0.025)
 DEFAULT_PARTICLES = 30
 DEFAULT_LAG_WEIGHT = 5e-5  # J per ms of |lag|; 0 is the paper's objective (J alone)
+DEFAULT_NR_WEIGHT = 2e-3   # J per % of nL + nH RMSE against CLM_NR at 1 ms
 DEFAULT_ITERATIONS = 70
 DEFAULT_SEED = 1
 DEFAULT_WORKERS = 2
@@ -77,6 +64,7 @@ class Benchmark:
     rows: np.ndarray
     reference: dict
     lines: dict
+    nr_rows: np.ndarray   # CLM_NR at 1 ms on the same scenario (the fidelity reference)
 
 
 def load_scenario(scenario=None):
@@ -96,7 +84,8 @@ def run_benchmark(engine, scenario, volumes=None):
     if final["failed_steps"]:
         raise ValueError(f"the benchmark run failed: {final['first_failure']}")
     ref = co.line_reference(rows, TRACE)
-    return Benchmark(rows, ref, co.lines_from_rows(rows, TRACE, ref))
+    nr_rows = run_scenario(engine, scenario, "nr", BENCHMARK_STEP)[0]
+    return Benchmark(rows, ref, co.lines_from_rows(rows, TRACE, ref), nr_rows)
 
 
 def evaluate(engine, scenario, step, volumes, bench):
@@ -140,28 +129,38 @@ def speed_lags_ms(rows, bench):
 _WORKER = {}
 
 
-def _init_worker(engine_path, scenario_doc, step, bench, lag_weight=0.0):
+def _init_worker(engine_path, scenario_doc, step, bench, lag_weight, nr_weight):
     _WORKER.update(engine=load_engine(engine_path), scenario=scenario_doc, step=step,
-                   bench=bench, lag_weight=lag_weight)
+                   bench=bench, lag_weight=lag_weight, nr_weight=nr_weight)
 
 
-def objective(ev, bench, lag_weight):
-    """PSO score of an evaluation: J (Eq. 20), less ``lag_weight`` per ms of speed lag.
+def nr_rmse_pct(rows, bench):
+    """RMSE (%) of nL plus that of nH of a run against CLM_NR at 1 ms at the same times."""
+    idx = np.clip(np.round(rows[:, 0] / BENCHMARK_STEP).astype(int), 0, len(bench.nr_rows) - 1)
+    ref = bench.nr_rows[idx]
+    return sum(100.0 * float(np.sqrt(np.mean((rows[:, TRACE.index(k)]
+                                              / ref[:, TRACE.index(k)] - 1.0) ** 2)))
+               for k in ("nl_rpm", "nh_rpm"))
 
-    ``lag_weight`` 0 is the paper's objective; a small weight (e.g. 5e-5 per ms) makes the
-    swarm prefer, among nearly equal J, the volumes that keep nL and nH on time.
+
+def objective(ev, bench, lag_weight, nr_weight=DEFAULT_NR_WEIGHT):
+    """PSO score of an evaluation: J (Eq. 20), less weights on speed lag and NR error.
+
+    ``lag_weight`` per ms of nL and nH lag against the benchmark, ``nr_weight`` per % of nL
+    and nH RMSE against CLM_NR at 1 ms; both 0 is the paper's objective (J alone).
     """
-    if not lag_weight or not ev["ok"]:
+    if not ev["ok"]:
         return ev["J"]
     lags = speed_lags_ms(ev["rows"], bench)
-    return ev["J"] - lag_weight * (abs(lags["lag_nl_ms"]) + abs(lags["lag_nh_ms"]))
+    return (ev["J"] - lag_weight * (abs(lags["lag_nl_ms"]) + abs(lags["lag_nh_ms"]))
+            - nr_weight * nr_rmse_pct(ev["rows"], bench))
 
 
 def _worker_eval(log_volumes):
     w = _WORKER
     ev = evaluate(w["engine"], w["scenario"], w["step"], 10.0 ** np.asarray(log_volumes),
                   w["bench"])
-    return objective(ev, w["bench"], w["lag_weight"])
+    return objective(ev, w["bench"], w["lag_weight"], w["nr_weight"])
 
 
 def _progress_bar(total, enabled):
@@ -175,7 +174,7 @@ def _progress_bar(total, enabled):
 
 def tune(step, particles=DEFAULT_PARTICLES, iterations=DEFAULT_ITERATIONS, seed=DEFAULT_SEED,
          scenario=None, engine_path=None, workers=DEFAULT_WORKERS, progress=None,
-         lag_weight=DEFAULT_LAG_WEIGHT):
+         lag_weight=DEFAULT_LAG_WEIGHT, nr_weight=DEFAULT_NR_WEIGHT):
     """Tune the six volumes for ``step`` (s) by PSO on ``scenario`` (default E4).
 
     Returns a JSON-ready dict: step_s, volumes_m3 (label -> m^3), J_untuned, J_tuned, the
@@ -203,12 +202,13 @@ def tune(step, particles=DEFAULT_PARTICLES, iterations=DEFAULT_ITERATIONS, seed=
     pool = None
     if workers > 1:
         pool = multiprocessing.get_context().Pool(workers, _init_worker,
-                                                  (engine_path, scen, step, bench, lag_weight))
+                                                  (engine_path, scen, step, bench, lag_weight,
+                                                   nr_weight))
 
         def _evaluate(x):
             return pool.map(_worker_eval, list(x), chunksize=1)
     else:
-        _init_worker(engine_path, scen, step, bench, lag_weight)
+        _init_worker(engine_path, scen, step, bench, lag_weight, nr_weight)
 
         def _evaluate(x):
             return [_worker_eval(xi) for xi in x]
@@ -223,8 +223,9 @@ def tune(step, particles=DEFAULT_PARTICLES, iterations=DEFAULT_ITERATIONS, seed=
             bar.close()
     best = 10.0 ** res.x
     tuned = evaluate(engine, scen, step, best, bench)
-    if not tuned["ok"] or tuned["J"] < untuned["J"]:  # cannot happen: reference is seeded
-        best, tuned = ref_vol, untuned
+    if not tuned["ok"] or (objective(tuned, bench, lag_weight, nr_weight)
+                           < objective(untuned, bench, lag_weight, nr_weight)):
+        best, tuned = ref_vol, untuned  # cannot happen: the reference is seeded
     wall = time.perf_counter() - t0
     run_walls = [tuned["wall_s"]] + [evaluate(engine, scen, step, best, bench)["wall_s"]
                                      for _ in range(2)]
@@ -234,12 +235,13 @@ def tune(step, particles=DEFAULT_PARTICLES, iterations=DEFAULT_ITERATIONS, seed=
            "cos_untuned": untuned["cos"], "cos_tuned": tuned["cos"],
            "wall_s": wall, "run_wall_s": float(np.median(run_walls)),
            "evaluations": res.evaluations, "particles": particles, "iterations": iterations,
-           "lag_weight_per_ms": lag_weight,
+           "lag_weight_per_ms": lag_weight, "nr_weight_per_pct": nr_weight,
            "seed": seed, "scenario": scen.name, "history": res.history}
     for tag, r in (("untuned", untuned), ("tuned", tuned)):
         if r["ok"]:
             for k, v in speed_lags_ms(r["rows"], bench).items():
                 out[f"{k}_{tag}"] = v
+            out[f"nr_rmse_pct_{tag}"] = nr_rmse_pct(r["rows"], bench)
     return out
 
 
@@ -300,12 +302,12 @@ def write_table(results, engine, path=None, bench_wall_s=None):
              "volumes_m3": dict(zip(VOLUME_LABELS,
                                     map(float, reference_volumes(engine, VOLUME_LABELS)))),
              "J_untuned": 5.0, "J_tuned": 5.0, "run_wall_s": bench_wall_s,
-             "note": "benchmark (reference volumes of the engine file)"}]
+             "note": "benchmark (geometric volumes of the engine file)"}]
     for r in sorted(results, key=lambda r: r["step_s"]):
         row = {k: r[k] for k in ("step_s", "volumes_m3", "J_untuned", "J_tuned", "run_wall_s")}
         row["tuning_wall_s"] = r["wall_s"]
         for k in ("lag_nl_ms_untuned", "lag_nl_ms_tuned", "lag_nh_ms_untuned",
-                  "lag_nh_ms_tuned"):
+                  "lag_nh_ms_tuned", "nr_rmse_pct_untuned", "nr_rmse_pct_tuned"):
             if k in r:
                 row[k] = r[k]
         row["pso"] = {k: r[k] for k in ("particles", "iterations", "seed", "evaluations")}
@@ -313,10 +315,10 @@ def write_table(results, engine, path=None, bench_wall_s=None):
     header = ("# Adaptive virtual volumes (paper Table 3 analog) for CLM_ImV on E4, written by\n"
               "# scripts/e4_adaptive.py / vce_ros.engine.tuning.adaptive.write_table. "
               "Volumes in m^3\n"
-              "# (order I_s, I_d, II, III, IV, V), J of Eq. 20 against the 1 ms benchmark,\n"
-              "# run_wall_s: wall time of the 10 s run, lags in ms at 50 % of the speed\n"
-              "# change against the benchmark (+ = later). adaptive_volumes() interpolates\n"
-              "# linearly in log(step) on log(volume) between rows.\n")
+              "# (order II, III, V), J of Eq. 20 against the 1 ms benchmark, run_wall_s:\n"
+              "# wall time of the 10 s run, lags in ms at 50 % of the speed change against\n"
+              "# the benchmark (+ = later), nr_rmse_pct: nL + nH RMSE % against CLM_NR at\n"
+              "# 1 ms. adaptive_volumes() interpolates linearly in log(step) on log(volume).\n")
     with open(path or TABLE_PATH, "w", encoding="utf-8") as fh:
         fh.write(header)
         yaml.safe_dump({"benchmark": {"solver": BENCHMARK_SOLVER, "step_s": BENCHMARK_STEP,
