@@ -12,7 +12,7 @@ import math
 from numba import njit
 
 from vce_ros.engine.thermo import gas
-from vce_ros.engine.thermo.gasdyn import (f_lam, flow_constant, impulse, lam_from_q,
+from vce_ros.engine.thermo.gasdyn import (choked_static, f_lam, flow_constant, impulse, lam_from_q,
                                           static_pressure, total_from_static,
                                           total_pressure_from_impulse, velocity_at_static)
 
@@ -57,20 +57,71 @@ def exit_impulse(w, pt, tt, far, a):
 
 
 @njit(cache=True, error_model="numpy")
+def _momentum_gap(ps, w_a, tt_a, a_a, k_a, r_a, w_b, tt_b, a_b, k_b, r_b, a_out, target):
+    """Inlet-side impulse at a common static pressure ps minus the exit impulse (N)."""
+    v_a, _ = velocity_at_static(w_a, tt_a, a_a, ps, k_a, r_a)
+    v_b, _ = velocity_at_static(w_b, tt_b, a_b, ps, k_b, r_b)
+    return ps * a_out + w_a * v_a + w_b * v_b - target
+
+
+@njit(cache=True, error_model="numpy")
+def choked_total(w, tt, a, k, r):
+    """Total pressure (Pa) of flow w (kg/s) choked in area a (m^2)."""
+    return w * math.sqrt(tt) / (flow_constant(k, r) * a)
+
+
+@njit(cache=True, error_model="numpy")
 def mix_back_solve(w_a, tt_a, far_a, a_a, w_b, tt_b, far_b, a_b, pt_out, a_out, ps_guess):
     """Inlet total pressures from the exit total pressure (pressure ratio collaborative update).
 
     Finds the common inlet static pressure ``ps`` that satisfies momentum conservation for
-    the given flows and exit total pressure (safeguarded Newton, relative tolerance 1e-12),
-    then each stream's total pressure at ``ps``. Returns (pt_a, pt_b, ps, converged flag).
+    the given flows and exit total pressure (safeguarded Newton, relative tolerance 1e-13,
+    between the static pressure at which an inlet would choke and the exit impulse over the
+    exit area), then each stream's total pressure at ``ps``. When an inlet chokes before
+    momentum balances, that inlet runs at Mach 1 with its own (higher) static pressure, its
+    total pressure is the one its flow needs choked, and ``ps`` is the other stream's.
+    Returns (pt_a, pt_b, ps, converged flag).
     """
     tt_out, far_out = mixed_stagnation(w_a, tt_a, far_a, w_b, tt_b, far_b)
     target = exit_impulse(w_a + w_b, pt_out, tt_out, far_out, a_out)
     k_a, r_a = gas.gamma(tt_a, far_a), gas.gas_constant(far_a)
     k_b, r_b = gas.gamma(tt_b, far_b), gas.gas_constant(far_b)
-    lo, hi = 0.0, target / a_out
-    ps = ps_guess if lo < ps_guess < hi else 0.9 * hi
-    ok = 0.0
+    cs_a, cs_b = choked_static(w_a, tt_a, a_a, k_a, r_a), choked_static(w_b, tt_b, a_b, k_b, r_b)
+    hi = target / a_out
+    lo = max(cs_a, cs_b)
+    if _momentum_gap(lo, w_a, tt_a, a_a, k_a, r_a, w_b, tt_b, a_b, k_b, r_b, a_out,
+                     target) < 0.0:
+        ps, ok = _two_stream_static(w_a, tt_a, a_a, k_a, r_a, w_b, tt_b, a_b, k_b, r_b,
+                                    a_out, target, ps_guess, lo, hi)
+        v_a, _ = velocity_at_static(w_a, tt_a, a_a, ps, k_a, r_a)
+        v_b, _ = velocity_at_static(w_b, tt_b, a_b, ps, k_b, r_b)
+        return (total_from_static(ps, v_a, tt_a, k_a, r_a),
+                total_from_static(ps, v_b, tt_b, k_b, r_b), ps, ok)
+    if cs_a >= cs_b:  # stream a chokes; b meets the mixer at ps
+        pt_a = choked_total(w_a, tt_a, a_a, k_a, r_a)
+        ps, ok = _two_stream_static(0.0, tt_a, a_a, k_a, r_a, w_b, tt_b, a_b, k_b, r_b,
+                                    a_out - a_a, target - pt_a * a_a * f_lam(1.0, k_a),
+                                    ps_guess, cs_b, hi)
+        v_b, _ = velocity_at_static(w_b, tt_b, a_b, ps, k_b, r_b)
+        return pt_a, total_from_static(ps, v_b, tt_b, k_b, r_b), ps, ok
+    pt_b = choked_total(w_b, tt_b, a_b, k_b, r_b)
+    ps, ok = _two_stream_static(w_a, tt_a, a_a, k_a, r_a, 0.0, tt_b, a_b, k_b, r_b,
+                                a_out - a_b, target - pt_b * a_b * f_lam(1.0, k_b), ps_guess,
+                                cs_a, hi)
+    v_a, _ = velocity_at_static(w_a, tt_a, a_a, ps, k_a, r_a)
+    return total_from_static(ps, v_a, tt_a, k_a, r_a), pt_b, ps, ok
+
+
+@njit(cache=True, error_model="numpy")
+def _two_stream_static(w_a, tt_a, a_a, k_a, r_a, w_b, tt_b, a_b, k_b, r_b, a_out, target,
+                       ps, lo, hi):
+    """Common static pressure of two subsonic inlets that balances momentum (Newton, 1e-13).
+
+    ``ps a_out + w_a v_a(ps) + w_b v_b(ps) = target`` in (lo, hi); a stream with no flow
+    drops out. Returns (ps, converged flag).
+    """
+    if not lo < ps < hi:
+        ps = 0.5 * (lo + hi)
     for _ in range(60):
         v_a, dv_a = velocity_at_static(w_a, tt_a, a_a, ps, k_a, r_a)
         v_b, dv_b = velocity_at_static(w_b, tt_b, a_b, ps, k_b, r_b)
@@ -84,12 +135,6 @@ def mix_back_solve(w_a, tt_a, far_a, a_a, w_b, tt_b, far_b, a_b, pt_out, a_out, 
         if not (lo < ps_new < hi):
             ps_new = 0.5 * (lo + hi)
         if abs(ps_new - ps) <= 1e-13 * ps:
-            ps = ps_new
-            ok = 1.0
-            break
+            return ps_new, 1.0
         ps = ps_new
-    v_a, _ = velocity_at_static(w_a, tt_a, a_a, ps, k_a, r_a)
-    v_b, _ = velocity_at_static(w_b, tt_b, a_b, ps, k_b, r_b)
-    pt_a = total_from_static(ps, v_a, tt_a, k_a, r_a)
-    pt_b = total_from_static(ps, v_b, tt_b, k_b, r_b)
-    return pt_a, pt_b, ps, ok
+    return ps, 0.0

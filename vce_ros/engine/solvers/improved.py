@@ -135,29 +135,33 @@ def loop_residuals(prm, maps, sc, amb, u, x, y, st, ax, r):
                        x[X.P_III] / y[2], u[U_ALT], st, ax)
     set_station(st, S6, y[2] * prm.sigma_4, st[S5, TT], w_lpt, far4)
     split13, w27 = st[S13, W], st[S27, W]
-    w13 = max(split13, 0.0)
-    w15 = max(split13 + w27, 1e-6)  # signed: reverse flow through the MSV leaves the mixer
+    w13, w224 = max(split13, 0.0), max(w27, 0.0)  # forward flows into the front mixer
+    w15 = max(split13 + w27, 1e-6)  # signed: flow reversed into a bypass leaves the mixer
     tt21, tt24 = st[S21, TT], st[S24, TT]
-    tt15 = mixed_stagnation(w13, tt21, 0.0, w27, tt24, 0.0)[0] if w13 + w27 > 0.0 else tt24
+    tt15 = mixed_stagnation(w13, tt21, 0.0, w224, tt24, 0.0)[0] if w13 + w224 > 0.0 else tt24
     pt163, pt6, ps_r, ok_r = mix_back_solve(w15, tt15, 0.0, prm.a163, w_lpt, st[S5, TT],
                                             far4, prm.a6, x[X.P_V] / prm.sigma_5, prm.a65,
                                             x[X.PS_REAR])
     msv = x[X.MSV]
     a13, a224 = fvabi_areas(prm, msv)
     pt15 = pt163 / prm.sigma_rb
-    pt13_bs, pt224, ps_f, ok_f = mix_back_solve(w13, tt21, 0.0, a13, w27, tt24, 0.0, a224,
-                                                pt15, prm.a15, x[X.PS_FRONT])
+    pt13_bs, pt224, ps_f, ok_f = pt15, pt15, pt15, 1.0
+    if w13 + w224 > 0.0:
+        pt13_bs, pt224, ps_f, ok_f = mix_back_solve(w13, tt21, 0.0, a13, w224, tt24, 0.0,
+                                                    a224, pt15, prm.a15, x[X.PS_FRONT])
     pt13 = y[0] * prm.sigma_sb
     k21, r21 = gas.gamma(tt21, 0.0), gas.gas_constant(0.0)
     if split13 < 0.0:  # reverse flow: the mixer discharges into the second bypass
         pt13_bs = static_pressure(-split13, ps_f, tt21, a13, k21, r21)
+    if w27 < 0.0:      # and into the first bypass
+        pt224 = static_pressure(-w27, ps_f, tt24, a224, gas.gamma(tt24, 0.0), r21)
     w_msv = orifice_flow(pt13, tt21, a13, ps_f, k21, r21)
     wp = pressure_form_weight(msv)
     r[0] = wp * (pt13 / pt13_bs - 1.0) + (1.0 - wp) * (w_msv - split13) / max(st[S2, W], 1.0)
     r[1] = y[1] * prm.sigma_1 / pt224 - 1.0
     r[2] = y[2] * prm.sigma_4 / pt6 - 1.0
     set_station(st, S13, pt13, tt21, w13, 0.0)
-    set_station(st, S224, y[1] * prm.sigma_1, tt24, w27, 0.0)
+    set_station(st, S224, y[1] * prm.sigma_1, tt24, w224, 0.0)
     set_station(st, S15, pt15, tt15, w15, 0.0)
     set_station(st, S163, pt163, tt15, w15, 0.0)
     x[X.PS_FRONT], x[X.PS_REAR] = ps_f, ps_r

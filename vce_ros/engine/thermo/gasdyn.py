@@ -118,6 +118,17 @@ def velocity_at_static(w, tt, a, ps, k, r):
 
 
 @njit(cache=True, error_model="numpy")
+def choked_static(w, tt, a, k, r):
+    """Static pressure (Pa) at which flow w (kg/s) at tt (K) fills area a (m^2) at Mach 1.
+
+    The lowest static pressure a subsonic inlet of that area can have.
+    """
+    if w <= 0.0 or a <= 0.0:
+        return 0.0
+    return w / a * math.sqrt(2.0 * r * tt / (k * (k + 1.0)))
+
+
+@njit(cache=True, error_model="numpy")
 def total_from_static(ps, v, tt, k, r):
     """Total pressure (Pa) of a stream at static pressure ps moving at v (m/s)."""
     cp = k * r / (k - 1.0)
