@@ -5,7 +5,9 @@ import os
 import numpy as np
 import pytest
 
-from vce_ros.engine.maps.generator import default_maps, generate
+from vce_ros.engine.definition import load_engine
+from vce_ros.engine.maps.generator import (B_E, MAIN_BETAS, N_EXT, default_maps, generate,
+                                           main_to_beta)
 from vce_ros.engine.maps.tables import (
     CompressorMap,
     TurbineMap,
@@ -118,10 +120,13 @@ def test_other_validation_errors(maps):
     row = maps["fan"].wc[5][:-1]
     with pytest.raises(ValueError, match="block 'wc'.*rows"):
         parse_map(_replace_block_row(text, "wc", 5, " ".join(repr(float(v)) for v in row)))
+    nb = maps["fan"].beta.size
     with pytest.raises(ValueError, match="block 'eta'.*finite"):
-        parse_map(_replace_block_row(text, "eta", 0, " ".join(["nan"] * 21)))
+        parse_map(_replace_block_row(text, "eta", 0, " ".join(["nan"] * nb)))
+    beta_d = repr(float(maps["fan"].design[1]))
+    assert f"design 1.0 {beta_d}" in text
     with pytest.raises(ValueError, match="block 'design'"):
-        parse_map(text.replace("design 1.0 0.55", "design 1.3 0.55"))
+        parse_map(text.replace(f"design 1.0 {beta_d}", f"design 1.5 {beta_d}"))
     with pytest.raises(ValueError, match="block 'kind'"):
         parse_map(text.replace("kind compressor", "kind pump"))
     with pytest.raises(ValueError, match="block 'beta'"):
@@ -191,8 +196,13 @@ def test_compressor_c1(maps, name):
             assert herm.max() < tol, (field, b0, herm)
             assert lin.min() > tol, (field, b0, lin)  # bilinear would fail here
         for n0 in (0.36, 0.87, 1.07):
-            herm, lin = _jumps(lambda b, n0=n0, k=field: compressor_lookup(m, n0, b)[k], m.beta, 1e-6)
+            # small step: the steep choke extension is curved (the one-sided slopes of a
+            # C1 curve still differ by about h |f''|)
+            herm, lin = _jumps(lambda b, n0=n0, k=field: compressor_lookup(m, n0, b)[k], m.beta, 1e-8)
             assert herm.max() < tol, (field, n0, herm)
+            # the choke extension continues the main part with its first secant, so at the
+            # junction node (beta = B_E) a bilinear Wc has almost no slope jump either
+            lin = np.delete(lin, N_EXT - 1)
             assert lin.min() > tol, (field, n0, lin)
 
 
@@ -207,7 +217,8 @@ def test_turbine_c1(maps, name):
             assert herm.max() < tol, (field, p0, herm)
             assert lin.min() > tol, (field, p0, lin)
         for n0 in (0.55, 0.93, 1.12):
-            herm, lin = _jumps(lambda p, n0=n0, k=field: turbine_lookup(m, n0, p)[k], m.pr, 1e-7)
+            # small step: the flow is steep and curved towards PR = 1
+            herm, lin = _jumps(lambda p, n0=n0, k=field: turbine_lookup(m, n0, p)[k], m.pr, 1e-8)
             assert herm.max() < tol, (field, n0, herm)
             # the PR lines become straight where choked; bilinear fails on most of them
             assert np.mean(lin > tol) > 0.75, (field, n0, lin)
@@ -216,8 +227,10 @@ def test_turbine_c1(maps, name):
 def test_smooth_between_nodes_not_linear(maps):
     """Midpoint values differ from the linear average where the map is curved."""
     m = maps["hpc"]
-    _, pr, _, _ = compressor_lookup(m, 1.0, 0.025)
-    assert abs(pr - 0.5 * (m.pr[9, 0] + m.pr[9, 1])) > 1e-5
+    i = int(np.searchsorted(m.speed, 1.0))
+    for j in (0, N_EXT):  # first cell of the choke extension, first of the main part
+        _, pr, _, _ = compressor_lookup(m, 1.0, 0.5 * (m.beta[j] + m.beta[j + 1]))
+        assert abs(pr - 0.5 * (m.pr[i, j] + m.pr[i, j + 1])) > 1e-5
 
 
 # ----------------------------------------------------------------- shapes
@@ -227,7 +240,7 @@ def test_smooth_between_nodes_not_linear(maps):
 def test_compressor_shape(maps, name):
     """Speed lines, surge line, choke, efficiency peak and design point look right."""
     m = maps[name]
-    assert m.speed[0] <= 0.3 + 1e-12 and m.speed[-1] >= 1.15 - 1e-12
+    assert m.speed[0] <= 0.2 + 1e-12 and m.speed[-1] >= 1.25 - 1e-12
     assert 12 <= m.speed.size <= 18
     assert np.all(np.diff(m.pr, axis=1) > 0.0)
     assert np.all(np.diff(m.wc, axis=1) < 0.0)
@@ -239,12 +252,12 @@ def test_compressor_shape(maps, name):
     assert np.all(np.diff(m.pr[:, -1]) > 0.0)  # surge PR rises with speed
     assert np.all(np.diff(m.wc[:, -1]) > 0.0)  # surge flow rises with speed
     assert np.all(np.diff(m.wc[:, 0]) > 0.0)  # choke flow rises with speed
-    assert np.all(m.pr[:, 0] >= 1.005) and np.all(m.wc > 0.0)
+    assert np.all(m.pr[:, 0] > 1.0) and np.all(m.wc > 0.0)
     i, _ = np.unravel_index(np.argmax(m.eta), m.eta.shape)
     assert 0.8 <= m.speed[i] <= 1.05
     # design point: near peak efficiency, with some surge margin
     wc, pr, eta, off = compressor_lookup(m, m.design[0], m.design[1])
-    assert off == 0.0 and m.design[0] == 1.0 and 0.5 <= m.design[1] <= 0.6
+    assert off == 0.0 and m.design[0] == 1.0 and m.design[1] == main_to_beta(0.55)
     assert eta > m.eta.max() - 0.02
     sm = compressor_surge_margin(m, m.design[0], wc, pr)
     assert 0.15 <= sm <= 0.25
@@ -345,3 +358,123 @@ def test_plain_tuple_accepted(maps):
     """A plain tuple of the fields works like the NamedTuple."""
     m = maps["fan"]
     assert compressor_lookup(tuple(m), 0.9, 0.4) == compressor_lookup(m, 0.9, 0.4)
+
+
+# ----------------------------------------------------------------- coverage of the extended maps
+
+# map lookups at the header's design point before the maps were extended (the engine scales
+# each map with these, so they must not change)
+DESIGN_LOOKUPS = {"fan": (1.0, 3.7, 0.86525), "cdfs": (1.0, 1.4, 0.87525),
+                  "hpc": (1.0, 5.3, 0.8553), "hpt": (1.0000004035019625, 0.8900002293658941),
+                  "lpt": (1.000001229491793, 0.9100005217745512)}
+# sums of the node values (wc, [pr,] eta) of the region the maps had before they were
+# extended: compressors speeds 0.3..1.15 x the main-part betas, turbines 0.4..1.15 x PR >= 1.05
+OLD_REGION_SUMS = {"fan": (218.9412969, 747.347755, 211.70985639999998),
+                   "cdfs": (223.35811859999998, 345.34443, 214.43985700000002),
+                   "hpc": (204.83556199999998, 1007.3477770000001, 204.22370180000001),
+                   "hpt": (323.8566957, 291.8529313), "lpt": (322.1693701, 299.1686601)}
+
+
+def test_design_point_lookups_unchanged(maps):
+    """The design point of every map gives the values the engine's scaling was built on."""
+    for name in COMPRESSORS:
+        m = maps[name]
+        assert compressor_lookup(m, m.design[0], m.design[1])[:3] == DESIGN_LOOKUPS[name]
+    for name in TURBINES:
+        m = maps[name]
+        assert turbine_lookup(m, m.design[0], m.design[1])[:2] == DESIGN_LOOKUPS[name]
+    eng = load_engine()
+    prs = [3.7, 1.25, 6.3] + list(eng.design.pr[3:])
+    for k, name in enumerate(COMPRESSORS + TURBINES):
+        look = DESIGN_LOOKUPS[name]
+        pr_map = look[1] if name in COMPRESSORS else maps[name].design[1]
+        assert eng.scales[k, 1] == pytest.approx((prs[k] - 1.0) / (pr_map - 1.0), rel=1e-12)
+        assert eng.scales[k, 4] == 1.0
+
+
+@pytest.mark.parametrize("name", COMPRESSORS + TURBINES)
+def test_old_region_unchanged(maps, name):
+    """The nodes of the region the maps covered before they were extended are unchanged."""
+    m = maps[name]
+    if name in COMPRESSORS:
+        rows = (m.speed >= 0.3 - 1e-12) & (m.speed <= 1.15 + 1e-12)
+        cols = np.isin(m.beta, main_to_beta(MAIN_BETAS))
+        fields = (m.wc, m.pr, m.eta)
+    else:
+        rows = (m.speed >= 0.4 - 1e-12) & (m.speed <= 1.15 + 1e-12)
+        cols = m.pr >= 1.05
+        fields = (m.wc, m.eta)
+    assert rows.sum() == 13 if name in COMPRESSORS else rows.sum() == 11
+    for tab, ref in zip(fields, OLD_REGION_SUMS[name]):
+        assert tab[np.ix_(rows, cols)].sum() == pytest.approx(ref, rel=1e-13, abs=0.0)
+
+
+@pytest.mark.parametrize("name", COMPRESSORS)
+def test_choke_extension(maps, name):
+    """Every speed line runs on at choked flow down to PR <= 1.1, efficiency falling away."""
+    m = maps[name]
+    assert m.speed[0] <= 0.2 and m.speed[-1] >= 1.25
+    assert np.all(m.pr[:, 0] > 1.0) and np.all(m.pr[:, 0] <= 1.1)
+    j = int(np.searchsorted(m.beta, B_E))  # junction with the main part
+    assert m.beta[j] == B_E and j == N_EXT
+    rise = m.wc[:, 0] / m.wc[:, j] - 1.0
+    assert np.all(rise >= 0.0) and np.all(rise < 0.03)  # nearly vertical: choked
+    fast = m.speed >= 0.6
+    assert np.all(m.eta[fast, 0] < 0.3 * m.eta[fast, j])
+    assert np.all(m.eta > 0.0)
+    # lookups on every speed line between the nodes: PR rising, Wc not rising, eta > 0
+    for n in np.linspace(m.speed[0], m.speed[-1], 61):
+        vals = np.array([compressor_lookup(m, n, b)[:3] for b in np.linspace(0.0, B_E, 121)])
+        assert vals[0, 1] <= 1.1 and np.all(np.diff(vals[:, 1]) > 0.0), n
+        assert np.all(np.diff(vals[:, 0]) <= 0.0) and np.all(vals[:, 2] > 0.0), n
+
+
+@pytest.mark.parametrize("name", TURBINES)
+def test_turbine_low_pr_and_speed_range(maps, name):
+    """Turbine maps reach PR <= 1.05 with the flow falling towards zero, speeds 0.2..1.3."""
+    m = maps[name]
+    assert m.pr[0] <= 1.05 and m.speed[0] <= 0.2 and m.speed[-1] >= 1.3
+    assert np.all(m.wc[:, 0] < 0.4 * m.wc[:, -1])
+    k = int(np.searchsorted(m.pr, 1.05))
+    assert m.pr[k] == 1.05 and np.all(m.eta[:, 0] < 0.7 * m.eta[:, k])
+    for n in np.linspace(m.speed[0], m.speed[-1], 27):
+        vals = np.array([turbine_lookup(m, n, p)[:2] for p in np.geomspace(m.pr[0], 1.2, 80)])
+        assert np.all(np.diff(vals[:, 0]) > 0.0) and np.all(vals[:, 1] > 0.0), n
+
+
+def _fuel_step(to, duration_s):
+    from vce_ros.engine.solvers.flowpath import AUX
+    from vce_ros.engine.solvers.simulation import Simulation
+    eng = load_engine()
+    sim = Simulation(eng, "nr", 0.001)
+    sim.set_command("fuel_flow", to)
+    off = [AUX.index("off_" + c) for c in COMPRESSORS + TURBINES]
+    failed = off_map = 0
+    for _ in range(int(round(duration_s / sim.step_s))):
+        sim.advance(1)
+        failed += not sim.ok
+        off_map += bool(np.any(sim.ax[off] > 0.5))
+    return failed, off_map
+
+
+@pytest.fixture(scope="module")
+def fuel_cut():
+    """NR at 1 ms, fuel 1.588 -> 0.5 kg/s, 1 s: (non-converged steps, off-map steps)."""
+    return _fuel_step(0.5, 1.0)
+
+
+def test_fuel_cut_stays_on_the_maps(fuel_cut):
+    """A fast fuel cut stays on the maps at every step.
+
+    The turbine corrected speeds jump up as Tt4 falls and the HPC moves towards choke; the
+    maps before the extension had the turbines off for 87 of these steps.
+    """
+    assert fuel_cut[1] == 0
+
+
+@pytest.mark.xfail(strict=True, reason="the front mixer (FVABI) chokes 0.15-0.36 s into the "
+                   "cut (first-bypass stream 224 and exit 15 at lambda = 1): a kink in the NR "
+                   "residuals, not a map edge; see scripts/map_coverage.py")
+def test_fuel_cut_every_step_converges(fuel_cut):
+    """NR fuel step 1.588 -> 0.5 kg/s at 1 ms: every step of the first second converges."""
+    assert fuel_cut[0] == 0

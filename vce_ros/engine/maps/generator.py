@@ -11,7 +11,11 @@ Run ``python -m vce_ros.engine.maps.generator OUTDIR [--png PNGDIR]``.
 
 Compressors (fan, CDFS, HPC)
 ----------------------------
-Grid: N = 0.3, 0.4, ..., 0.8, 0.85, ..., 1.15 (13 lines), beta = 0, 0.05, ..., 1.
+Grid: N = 0.2, 0.3, ..., 0.8, 0.85, ..., 1.25 (16 lines); beta 0 .. 1 in two parts:
+the *main* part beta = B_E + (1 - B_E) beta_m (B_E = 0.3, beta_m = 0, 0.05, ..., 1; the
+speed lines of the shapes below) and the *choke extension* beta = B_E s (s = 0, 1/8, ..,
+7/8) that carries every speed line on at choked flow down to a pressure ratio near 1.
+The design point is beta_m = 0.55, i.e. beta = 0.685.
 
 Surge line (beta = 1)::
 
@@ -19,34 +23,54 @@ Surge line (beta = 1)::
                                                  term saturates the flow at high N)
     PR_s(N) - 1 = (PR_s1 - 1) * Wc_s(N)^a       (PR rises with flow, a ~ 1.6-1.9)
 
-Choke end (beta = 0), flow range shrinking with speed and choke PR::
+Choke end of the main part (beta_m = 0), flow range shrinking with speed and choke PR::
 
     Wc_c(N)     = Wc_s(N) * (1 + r1 * N^-q)     (choke flow grows with N, p > q)
-    PR_c(N) - 1 = (c0 + c1 N^2) * (PR_s(N) - 1) (>= 1.005 at the lowest line)
+    PR_c(N) - 1 = (c0 + c1 N^2) * (PR_s(N) - 1)
 
-Along a speed line (beta from choke 0 to surge 1), with e = 0.1::
+Along the main part (beta_m from 0 to surge 1), with e = 0.1::
 
-    G(beta) = (1 - e) beta^k(N) + e beta,  k(N) = k0 + k1 N^2
-    H(beta) = (1 - e) (1 - (1 - beta)^2) + e beta
-    Wc = Wc_c - (Wc_c - Wc_s) G(beta)           (strictly falling with beta)
-    PR = PR_c + (PR_s - PR_c) H(beta)           (strictly rising with beta)
+    G(beta_m) = (1 - e) beta_m^k(N) + e beta_m,  k(N) = k0 + k1 N^2
+    H(beta_m) = (1 - e) (1 - (1 - beta_m)^2) + e beta_m
+    Wc = Wc_c - (Wc_c - Wc_s) G(beta_m)           (strictly falling with beta)
+    PR = PR_c + (PR_s - PR_c) H(beta_m)           (strictly rising with beta)
 
 G'(0) = e is small, so near choke the line is nearly vertical (more so at high
 speed where k is larger); H'(1) = e is small, so the line flattens toward surge.
 PR_s1 is chosen so that PR(1, beta_d) equals the design pressure ratio and the
 flow is divided by Wc(1, beta_d).
 
-Efficiency islands around a ridge beta_r(N) = br0 + br1 (1 - N)::
+Choke extension (s = beta / B_E from 0 to 1, s = 1 is beta_m = 0): the line goes on
+from (Wc_c, PR_c) with the slope dWc/dPR it has there (so nearly vertical: choked; the
+secant of the first main-part cell, so the table stays monotone between nodes) down
+to PR_0 at beta = 0 (just above the 1.0005 floor the NR puts on pressure ratios), while
+the work per unit flow falls by at most c_w::
 
-    eta = eta_pk - kN (N - N_pk)^2 - kb(N) (beta - beta_r)^2
+    PR_0 - 1 = a0 (x / (x + a0))^2,  x = PR_c - 1, a0 = 0.003  (PR_0 1.0007 .. 1.003)
+    PR  = PR_0 + (PR_c - PR_0) phi(s)
+    Wc  = Wc_c + m_w (PR_c - PR),    m_w = -(dWc/dPR of the main part's first cell)
+    eta = eta_c (PR^g - 1) / (PR_c^g - 1) / (1 - c_w y),  y = (PR_c - PR) / (PR_c - 1)
+
+with g = 0.4/1.4, c_w = 0.3 and eta_c the efficiency at beta_m = 0: the isentropic work
+goes to zero with PR - 1 while the actual work falls only by the factor 1 - c_w y, so
+eta falls below 1 % at high speed (the rear stages windmill). phi is the cubic with
+phi(0) = 0, phi(1) = 1, phi'(1) = m1 = min(3, B_E S / (PR_c - PR_0)), where
+S = 1.9 (PR_s - PR_c) / (1 - B_E) is the slope dPR/dbeta of the main part at its choke
+end, and phi'(0) = max(2 - m1, 0.1): monotone (Fritsch-Carlson) and close to
+slope-continuous with the main part.
+
+Efficiency islands of the main part around a ridge beta_r(N) = br0 + br1 (1 - N)::
+
+    eta = eta_pk - kN (N - N_pk)^2 - kb(N) (beta_m - beta_r)^2
     kN  = kN_lo for N < N_pk, kN_hi above        (C1 at N_pk)
     kb  = kb_surge on the surge side, kb_choke (1 + N^2) on the choke side
 
 Turbines (HPT, LPT)
 -------------------
-Grid: N = 0.4, 0.5, ..., 0.9, 0.95, ..., 1.15 (11 lines), PR geometric from 1.05 to
-PR_max (32 points).  Flow (ellipse law / nozzle flow function shape, choked at
-high PR, mild speed dependence)::
+Grid: N = 0.2, 0.3, ..., 0.9, 0.95, ..., 1.4 (18 lines), PR = 1.01, 1.015, 1.0224,
+1.0334 and then geometric from 1.05 to PR_max (32 points).  Flow (ellipse law / nozzle
+flow function shape, choked at high PR, falling to zero as PR -> 1, mild speed
+dependence)::
 
     Wc = C * (1 - s (N - 1)) * sqrt(1 - PR^-b(N)),  b(N) = b0 (1 + kb (1 - N))
 
@@ -58,9 +82,15 @@ the pressure ratio matters)::
     x   = (u/c0) / (u/c0)_d = N * sqrt((1 - PR_d^-g) / (1 - PR^-g))
     D   = ln(x)^2
     eta = eta_pk * (1 - A D / (1 + A D / Dmax) - B ln(PR / PR_d)^2 - kn (N - 1)^2)
+          * (1 - c_l z^2),   z = max(0, ln(1.05 / PR) / ln(1.05))
 
 The saturation keeps eta above eta_pk (1 - Dmax - ...) at very low PR / high
-speed (where a real turbine windmills); eta peaks at the design point.
+speed (where a real turbine windmills); eta peaks at the design point.  Below
+PR = 1.05 the last factor (c_l = 0.8, C1 at 1.05) takes eta further down towards
+the windmilling end.
+
+Length: the docstring is the specification of the map shapes; the plotting helper and
+the command line sit with the generator they draw.
 """
 
 from __future__ import annotations
@@ -76,9 +106,22 @@ from vce_ros.engine.maps.tables import (CompressorMap, TurbineMap, compressor_lo
                                         turbine_lookup, write_map)
 
 COMPRESSOR_SPEEDS = np.array(
-    [0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.85, 0.9, 0.95, 1.0, 1.05, 1.1, 1.15])
-COMPRESSOR_BETAS = np.round(np.linspace(0.0, 1.0, 21), 12)
-TURBINE_SPEEDS = np.array([0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 0.95, 1.0, 1.05, 1.1, 1.15])
+    [0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.85, 0.9, 0.95, 1.0, 1.05, 1.1, 1.15, 1.2, 1.25])
+B_E = 0.3  # beta share of the choke extension
+N_EXT = 8  # intervals of the choke extension
+MAIN_BETAS = np.round(np.linspace(0.0, 1.0, 21), 12)  # beta_m of the main part
+
+
+def main_to_beta(beta_m):
+    """Map beta of the main part (0 choke end .. 1 surge) to the file's beta axis."""
+    return np.round(B_E + (1.0 - B_E) * np.asarray(beta_m, dtype=np.float64), 12)
+
+
+COMPRESSOR_BETAS = np.concatenate([np.round(np.linspace(0.0, B_E, N_EXT + 1)[:-1], 12),
+                                   main_to_beta(MAIN_BETAS)])
+TURBINE_SPEEDS = np.array([0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 0.95, 1.0, 1.05, 1.1,
+                           1.15, 1.2, 1.25, 1.3, 1.35, 1.4])
+TURBINE_LOW_PRS = np.array([1.01, 1.015, 1.0224, 1.0334])  # below the 1.05 .. PR_max axis
 MAP_NAMES = ("fan", "cdfs", "hpc", "hpt", "lpt")
 
 _E = 0.1  # linear share of the beta shape functions
@@ -178,19 +221,61 @@ def _compressor_eta(s, n, beta):
     return s.eta_peak - kn * dn ** 2 - kb * db ** 2
 
 
-def make_compressor_map(s, speed=COMPRESSOR_SPEEDS, beta=COMPRESSOR_BETAS):
-    """Build the CompressorMap of spec ``s`` (values rounded to 7 significant digits)."""
+_G_AIR = 0.4 / 1.4  # (k - 1)/k of cold air, isentropic work on the choke extension
+_C_W = 0.3  # largest fall of the work per unit flow on the choke extension
+_A0 = 0.003  # PR_0 - 1 -> _A0 for a high choke PR
+
+
+def _choke_extension(pc, ps, wc_c, pr_1, wc_1, eta_c, s):
+    """(wc, pr, eta) on the choke extension at s (row) of the lines (col).
+
+    pc, ps: PR at the choke and surge ends of the main part; wc_c, eta_c: Wc and eta at
+    its choke end; pr_1, wc_1: PR and Wc at its first node beta_m = 0.05.
+    """
+    pc, ps, wc_c, pr_1, wc_1, eta_c = (np.asarray(v, dtype=np.float64)[:, None]
+                                       for v in (pc, ps, wc_c, pr_1, wc_1, eta_c))
+    s = np.asarray(s, dtype=np.float64)[None, :]
+    x = pc - 1.0
+    p0 = 1.0 + _A0 * (x / (x + _A0)) ** 2
+    drop = pc - p0
+    h1 = 2.0 * (1.0 - _E) + _E  # H'(0)
+    slope = h1 * (ps - pc) / (1.0 - B_E)  # dPR/dbeta of the main part at its choke end
+    m1 = np.minimum(3.0, B_E * slope / drop)
+    m0 = np.maximum(2.0 - m1, 0.1)
+    phi = m0 * s + (3.0 - 2.0 * m0 - m1) * s ** 2 + (m0 + m1 - 2.0) * s ** 3
+    pr = p0 + drop * phi
+    wc = wc_c + (wc_c - wc_1) / (pr_1 - pc) * (pc - pr)
+    y = (pc - pr) / x
+    eta = eta_c * (pr ** _G_AIR - 1.0) / (pc ** _G_AIR - 1.0) / (1.0 - _C_W * y)
+    return wc, pr, eta
+
+
+def make_compressor_map(s, speed=COMPRESSOR_SPEEDS):
+    """Build the CompressorMap of spec ``s`` (values rounded to 7 significant digits).
+
+    The main part is tabulated at ``MAIN_BETAS``, the choke extension at the first
+    ``N_EXT`` points of ``COMPRESSOR_BETAS``.
+    """
     bd = s.beta_design
     h = (1.0 - _E) * (1.0 - (1.0 - bd) ** 2) + _E * bd
     c = s.c0 + s.c1
     prs1 = 1.0 + (s.pr_design - 1.0) / (c + (1.0 - c) * h)
     wcd, prd = _compressor_raw(s, [1.0], [bd], prs1)
     assert abs(prd[0, 0] - s.pr_design) < 1e-12
-    wc, pr = _compressor_raw(s, speed, beta, prs1)
-    eta = _compressor_eta(s, speed, beta)
+    wc, pr = _compressor_raw(s, speed, MAIN_BETAS, prs1)
+    eta = _compressor_eta(s, speed, MAIN_BETAS)
+    ext = np.linspace(0.0, 1.0, N_EXT + 1)[:-1]
+    wce, pre, etae = _choke_extension(pr[:, 0], pr[:, -1], wc[:, 0], pr[:, 1], wc[:, 1],
+                                      eta[:, 0], ext)
+    wc, pr, eta = (np.hstack([a, b]) for a, b in ((wce, wc), (pre, pr), (etae, eta)))
+    design = np.array([1.0, float(main_to_beta(bd))])
+    assert design[1] in COMPRESSOR_BETAS  # the design point is a node: exact lookups
     return CompressorMap(
-        np.array(speed, dtype=np.float64), np.array(beta, dtype=np.float64),
-        _sig(wc / wcd[0, 0]), _sig(pr), _sig(eta), np.array([1.0, bd]))
+        np.array(speed, dtype=np.float64), COMPRESSOR_BETAS.copy(),
+        _sig(wc / wcd[0, 0]), _sig(pr), _sig(eta), design)
+
+
+_C_L = 0.8  # efficiency fall factor below PR = 1.05
 
 
 def _turbine_raw(s, n, pr):
@@ -203,12 +288,14 @@ def _turbine_raw(s, n, pr):
     d = s.a * np.log(x) ** 2
     eta = s.eta_peak * (1.0 - d / (1.0 + d / s.dmax) - s.bp * np.log(p / s.pr_design) ** 2
                         - s.kn * (n - 1.0) ** 2)
+    z = np.maximum(0.0, np.log(1.05 / p) / np.log(1.05))
+    eta = np.where(z > 0.0, eta * (1.0 - _C_L * z * z), eta)
     return wc, eta
 
 
 def turbine_pr_axis(s):
-    """Geometric expansion-ratio axis 1.05 .. pr_max of spec ``s``."""
-    return _sig(np.geomspace(1.05, s.pr_max, s.n_pr), 6)
+    """Expansion-ratio axis: ``TURBINE_LOW_PRS``, then geometric 1.05 .. pr_max of ``s``."""
+    return np.concatenate([TURBINE_LOW_PRS, _sig(np.geomspace(1.05, s.pr_max, s.n_pr), 6)])
 
 
 def make_turbine_map(s, speed=TURBINE_SPEEDS, pr=None):
@@ -303,25 +390,31 @@ def plot_maps(outdir, map_dir=None):
             ax.plot([wd], [pd], "k*", ms=12, label=f"design (eta {ed:.3f})")
             ax.set_xlabel("corrected flow (map-relative)")
             ax.set_ylabel("total pressure ratio")
-            ax.set_title(f"{name}: speed lines 0.3..1.15, beta lines (grey), "
-                         "efficiency (green)")
+            ax.set_title(f"{name}: speed lines {m.speed[0]:g}..{m.speed[-1]:g}, beta lines "
+                         "(grey), efficiency (green)")
             ax.legend(loc="upper left")
             ax.margins(0.04)
             ax.grid(alpha=0.3)
         else:
             fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(12, 5))
-            pf = np.linspace(m.pr[0], m.pr[-1], 200)
+            pf = np.geomspace(m.pr[0], m.pr[-1], 200)
             for n in m.speed:
                 w = [turbine_lookup(m, n, p)[0] for p in pf]
                 e = [turbine_lookup(m, n, p)[1] for p in pf]
-                ax1.plot(pf, w, lw=1.0, label=f"{n:g}")
-                ax2.plot(pf, e, lw=1.0, label=f"{n:g}")
+                ax1.plot(pf - 1.0, w, lw=1.0, label=f"{n:g}")
+                ax2.plot(pf - 1.0, e, lw=1.0, label=f"{n:g}")
             wd, ed, _ = turbine_lookup(m, m.design[0], m.design[1])
-            ax1.plot([m.design[1]], [wd], "k*", ms=12)
-            ax2.plot([m.design[1]], [ed], "k*", ms=12)
-            ax1.set_xlabel("expansion ratio")
+            ax1.plot([m.design[1] - 1.0], [wd], "k*", ms=12)
+            ax2.plot([m.design[1] - 1.0], [ed], "k*", ms=12)
+            ticks = [t for t in (1.01, 1.05, 1.2, 1.5, 2.0, 3.0, 5.0, 7.0)
+                     if m.pr[0] <= t <= m.pr[-1]]
+            for a in (ax1, ax2):
+                a.set_xscale("log")
+                a.set_xticks([t - 1.0 for t in ticks], [f"{t:g}" for t in ticks])
+                a.minorticks_off()
+            ax1.set_xlabel("expansion ratio (log scale of PR - 1)")
             ax1.set_ylabel("corrected flow (map-relative)")
-            ax2.set_xlabel("expansion ratio")
+            ax2.set_xlabel("expansion ratio (log scale of PR - 1)")
             ax2.set_ylabel("isentropic efficiency")
             ax2.set_ylim(max(0.0, float(m.eta.min()) - 0.02), 1.0)
             ax1.set_title(f"{name}: flow per speed line")
@@ -331,7 +424,7 @@ def plot_maps(outdir, map_dir=None):
             ax2.grid(alpha=0.3)
         fig.tight_layout()
         path = os.path.join(outdir, f"{name}.png")
-        fig.savefig(path, dpi=90)
+        fig.savefig(path, dpi=72)
         plt.close(fig)
         paths.append(path)
     return paths
