@@ -66,7 +66,9 @@ def off_map(ax):
 
 def steady_point(engine, wf, mode, guess):
     """One NR steady state; returns (record, solution or None)."""
-    cond = Conditions(engine, float(wf), mode=mode)
+    cond = Conditions(engine, engine.design_fuel_flow, mode=mode)
+    cond.limits["fuel_flow"] = (0.0, 10.0, "kg/s")  # probe beyond the accepted range
+    cond.set("fuel_flow", float(wf))
     status, err, x, st, ax = solve_nr_steady(engine, cond, guess=guess)
     a = dict(zip(AUX, ax))
     ok = status == nr.OK
