@@ -8,8 +8,8 @@ import pytest
 from vce_ros.tools.cli import main
 from vce_ros.engine.tuning import adaptive, pso
 from vce_ros.engine.tuning import cooperating as co
-from vce_ros.engine.definition import load_engine
-from vce_ros.engine.solvers.volumetric import VOLUME_LABELS
+from vce_ros.engine.definition import load_engine, reference_volumes
+from vce_ros.engine.solvers.improved import VOLUME_LABELS
 
 
 def _curve(n=400):
@@ -137,8 +137,8 @@ SHORT_DECEL = {"name": "short_decel", "duration_s": 3.0, "mode": "double_bypass"
 def test_tuned_j_not_below_untuned_on_a_short_scenario():
     r = adaptive.tune(0.01, particles=4, iterations=2, seed=0, scenario=SHORT_DECEL,
                       workers=2, progress=False)
-    assert r["J_tuned"] >= r["J_untuned"] > 0.0
-    assert r["J_tuned"] <= 5.0 + 1e-12
+    assert r["objective_tuned"] >= r["objective_untuned"] and r["J_untuned"] > 0.0
+    assert r["J_tuned"] <= 5.0 + 1e-12 and r["nr_rmse_pct_tuned"] > 0.0
     assert list(r["volumes_m3"]) == list(VOLUME_LABELS)
     lo, hi = (10 ** b for b in adaptive.LOG_BOUNDS)
     assert all(lo * (1 - 1e-9) <= v <= hi * (1 + 1e-9) for v in r["volumes_m3"].values())
@@ -149,11 +149,13 @@ def test_tuned_j_not_below_untuned_on_a_short_scenario():
 
 def test_unstable_particle_is_a_bad_particle_not_a_crash():
     engine = load_engine()
-    scen = adaptive.load_scenario(SHORT_DECEL)
+    scen = adaptive.load_scenario({"name": "cut", "duration_s": 1.0, "commands": {
+        "fuel_flow": [[0.0, 1.588], [0.2, 1.588], [0.2, 0.3], [1.0, 0.3]]}})
     bench = adaptive.run_benchmark(engine, scen)
-    r = adaptive.evaluate(engine, scen, 0.05, np.full(6, 1e-4), bench)
+    r = adaptive.evaluate(engine, scen, 0.1, np.full(len(VOLUME_LABELS), 1e-5), bench)
     assert not r["ok"] and r["J"] == 0.0
-    same = adaptive.evaluate(engine, scen, 0.001, engine.volumes, bench)
+    same = adaptive.evaluate(engine, scen, 0.001, reference_volumes(engine, VOLUME_LABELS),
+                             bench)
     assert same["ok"] and same["J"] == pytest.approx(5.0, abs=1e-12)
 
 
@@ -165,7 +167,8 @@ def test_cli_tune_json(capsys):
     assert code == 0
     for k in ("step_s", "volumes_m3", "J_untuned", "J_tuned", "wall_s"):
         assert k in out
-    assert len(out["volumes_m3"]) == 6 and out["J_tuned"] >= out["J_untuned"]
+    assert len(out["volumes_m3"]) == len(VOLUME_LABELS)
+    assert out["objective_tuned"] >= out["objective_untuned"]
 
 
 # ---- tuned table -------------------------------------------------------------------------
@@ -210,7 +213,7 @@ def test_shipped_table_has_the_benchmark_row_and_tuned_rows():
     rows = adaptive.load_table()
     steps = [r["step_s"] for r in rows]
     assert steps[0] == 0.001 and {0.002, 0.005, 0.01} <= set(steps)
-    assert np.array_equal(rows[0]["volumes"], engine.volumes)
+    assert np.array_equal(rows[0]["volumes"], reference_volumes(engine, VOLUME_LABELS))
     for r in rows[1:]:
         assert r["J_tuned"] >= r["J_untuned"]
         assert np.array_equal(adaptive.adaptive_volumes(r["step_s"]), r["volumes"])

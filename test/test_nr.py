@@ -123,7 +123,11 @@ def test_bad_input_raises_value_error_naming_value(engine, kwargs, word):
 
 
 def test_unreachable_point_reports_not_converged(engine):
-    cond = Conditions(engine, 4.0)
+    with pytest.raises(ValueError, match="outside the allowed 0.3..1.8 kg/s"):
+        Conditions(engine, 4.0)
+    cond = Conditions(engine, 1.0)
+    cond.limits["fuel_flow"] = (0.0, 10.0, "kg/s")  # past the accepted range on purpose
+    cond.set("fuel_flow", 8.0)
     status, err, *_ = solve_nr_steady(engine, cond, max_iter=20)
     assert status != nr.OK
     assert err > 1e-9

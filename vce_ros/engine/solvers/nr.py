@@ -50,19 +50,21 @@ def residuals(prm, maps, sc, amb, u, msv, nrm, x, st, ax, res):
                        st, ax)
     set_station(st, S6, st[S5, PT] * prm.sigma_4, st[S5, TT], w_lpt, far4)
     split13 = st[S13, W]
-    w13 = max(split13, 0.0)
     tt21 = st[S21, TT]
-    set_station(st, S13, st[S21, PT] * prm.sigma_sb, tt21, w13, 0.0)
+    pt13 = st[S21, PT] * prm.sigma_sb
     w27 = st[S27, W]
     set_station(st, S224, st[S24, PT] * prm.sigma_1, st[S24, TT], w27, 0.0)
     a13, a224 = fvabi_areas(prm, msv)
     ps224 = stream_static(w27, st[S224, PT], st[S224, TT], 0.0, a224)
-    w_msv = orifice_flow(st[S13, PT], tt21, a13, ps224, gas.gamma(tt21, 0.0),
-                         gas.gas_constant(0.0))
+    w_msv = orifice_flow(pt13, tt21, a13, ps224, gas.gamma(tt21, 0.0), gas.gas_constant(0.0))
     res[0] = (split13 - w_msv) / nrm[0]
+    # the mixer takes what the MSV passes (equal to split13 at the solution, and smooth in
+    # the unknowns where split13 is clamped); flow reversed into the bypass leaves the mixer
+    w13 = max(w_msv, 0.0)
+    set_station(st, S13, pt13, tt21, w13, 0.0)
     pt15, tt15, _ = mix_forward(w13, st[S13, PT], tt21, 0.0, a13, w27, st[S224, PT],
                                 st[S224, TT], 0.0, a224, prm.a15)
-    w15 = max(split13 + w27, 1e-6)  # signed: reverse flow through the MSV leaves the mixer
+    w15 = max(w_msv + w27, 1e-6)
     set_station(st, S15, pt15, tt15, w15, 0.0)
     set_station(st, S163, pt15 * prm.sigma_rb, tt15, w15, 0.0)
     ps6 = stream_static(w_lpt, st[S6, PT], st[S6, TT], far4, prm.a6)

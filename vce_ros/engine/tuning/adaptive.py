@@ -242,6 +242,7 @@ def tune(step, particles=DEFAULT_PARTICLES, iterations=DEFAULT_ITERATIONS, seed=
             for k, v in speed_lags_ms(r["rows"], bench).items():
                 out[f"{k}_{tag}"] = v
             out[f"nr_rmse_pct_{tag}"] = nr_rmse_pct(r["rows"], bench)
+        out[f"objective_{tag}"] = objective(r, bench, lag_weight, nr_weight)
     return out
 
 
