@@ -1,93 +1,124 @@
 # Adaptive virtual volumes (paper Table 3 analog) for CLM_ImV on E4, written by
 # scripts/e4_adaptive.py / vce_ros.engine.tuning.adaptive.write_table. Volumes in m^3
-# (order I_s, I_d, II, III, IV, V), J of Eq. 20 against the 1 ms benchmark,
-# run_wall_s: wall time of the 10 s run, lags in ms at 50 % of the speed
-# change against the benchmark (+ = later). adaptive_volumes() interpolates
-# linearly in log(step) on log(volume) between rows.
+# (order II, III, V), J of Eq. 20 against the 1 ms benchmark, run_wall_s:
+# wall time of the 10 s run, lags in ms at 50 % of the speed change against
+# the benchmark (+ = later), nr_rmse_pct: nL + nH RMSE % against CLM_NR at
+# 1 ms. adaptive_volumes() interpolates linearly in log(step) on log(volume).
 benchmark:
   solver: improved
   step_s: 0.001
   scenario: config/scenarios/e4_deceleration.yaml
 labels:
-- I_s
-- I_d
 - II
 - III
-- IV
 - V
 rows:
 - step_s: 0.001
   volumes_m3:
-    I_s: 1.0
-    I_d: 1.0
-    II: 0.9
-    III: 1.5
-    IV: 1.5
-    V: 3.0
+    II: 0.019600000000000003
+    III: 0.018
+    V: 0.25
   J_untuned: 5.0
   J_tuned: 5.0
-  run_wall_s: 0.07447462499931135
-  note: benchmark (reference volumes of the engine file)
+  run_wall_s: 0.10247351399993931
+  note: benchmark (geometric volumes of the engine file)
 - step_s: 0.002
   volumes_m3:
-    I_s: 0.9980365624621289
-    I_d: 0.9995704394451184
-    II: 0.8997765117183392
-    III: 1.4992245692139938
-    IV: 1.484967153174331
-    V: 2.9520342747766213
-  J_untuned: 4.999746093717928
-  J_tuned: 4.999981614970677
-  run_wall_s: 0.03608802999951877
-  tuning_wall_s: 46.161167423000734
-  lag_nl_ms_untuned: -0.2721610863867241
-  lag_nl_ms_tuned: 0.09839911760778364
-  lag_nh_ms_untuned: -0.404282560451108
-  lag_nh_ms_tuned: -0.20565442299402825
+    II: 0.039924658027265046
+    III: 0.0020000000000000005
+    V: 0.17592306943304253
+  J_untuned: 4.9572703192720375
+  J_tuned: 4.993673064833144
+  run_wall_s: 0.05263747399976637
+  tuning_wall_s: 44.43882445600002
+  lag_nl_ms_untuned: 1.616084622141134
+  lag_nl_ms_tuned: 4.136541825207729
+  lag_nh_ms_untuned: -2.6886420659606447
+  lag_nh_ms_tuned: 1.0935111892187432
+  nr_rmse_pct_untuned: 0.04294357747655784
+  nr_rmse_pct_tuned: 0.05188222558017192
   pso:
-    particles: 30
-    iterations: 70
+    particles: 24
+    iterations: 40
     seed: 1
-    evaluations: 2130
+    evaluations: 984
 - step_s: 0.005
   volumes_m3:
-    I_s: 0.9730017009651516
-    I_d: 0.9719759153146219
-    II: 0.9032185976890699
-    III: 1.4955225052907863
-    IV: 1.3897770364494069
-    V: 2.997361950531097
-  J_untuned: 4.995669019398986
-  J_tuned: 4.999795643937041
-  run_wall_s: 0.014111812999544782
-  tuning_wall_s: 19.74986568500026
-  lag_nl_ms_untuned: -1.0894522537538975
-  lag_nl_ms_tuned: 0.4279293453102184
-  lag_nh_ms_untuned: -1.6200088384072941
-  lag_nh_ms_tuned: 0.032996016425368424
+    II: 0.1174253511757395
+    III: 0.0020000000000000005
+    V: 0.0020000000000000005
+  J_untuned: 4.767024875115472
+  J_tuned: 4.926388795720635
+  run_wall_s: 0.02184167299992623
+  tuning_wall_s: 19.411841590000222
+  lag_nl_ms_untuned: 6.463749368601057
+  lag_nl_ms_tuned: 18.7965156215264
+  lag_nh_ms_untuned: -10.631456648638293
+  lag_nh_ms_tuned: 0.9887999153612714
+  nr_rmse_pct_untuned: 0.09087192772834787
+  nr_rmse_pct_tuned: 0.15113608242663823
   pso:
-    particles: 30
-    iterations: 70
+    particles: 24
+    iterations: 40
     seed: 1
-    evaluations: 2130
+    evaluations: 984
 - step_s: 0.01
   volumes_m3:
-    I_s: 0.9267900608787482
-    I_d: 0.9334901874216534
-    II: 0.8993493383716742
-    III: 1.4877330613200341
-    IV: 1.2374074433731386
-    V: 2.892633312757177
-  J_untuned: 4.975448132758979
-  J_tuned: 4.998731955125299
-  run_wall_s: 0.007209488000626152
-  tuning_wall_s: 11.48871632600003
-  lag_nl_ms_untuned: -2.4541101804822496
-  lag_nl_ms_tuned: 0.5608693086509575
-  lag_nh_ms_untuned: -3.657353774283001
-  lag_nh_ms_tuned: -0.1293287827899281
+    II: 0.2477921495269211
+    III: 0.0020002755618810705
+    V: 0.002147937982429849
+  J_untuned: 4.600429163940168
+  J_tuned: 4.790685211477137
+  run_wall_s: 0.012008056000013312
+  tuning_wall_s: 10.193036066999866
+  lag_nl_ms_untuned: 14.54354350293574
+  lag_nl_ms_tuned: 41.7754630685101
+  lag_nh_ms_untuned: -23.44031276410785
+  lag_nh_ms_tuned: -0.0012571901983893241
+  nr_rmse_pct_untuned: 0.17117535467457073
+  nr_rmse_pct_tuned: 0.3115480523478821
   pso:
-    particles: 30
-    iterations: 70
+    particles: 24
+    iterations: 40
     seed: 1
-    evaluations: 2130
+    evaluations: 984
+- step_s: 0.02
+  volumes_m3:
+    II: 0.4924890417869604
+    III: 0.002037895145317355
+    V: 0.0020141325445157897
+  J_untuned: 4.159631592189464
+  J_tuned: 4.51100782728678
+  run_wall_s: 0.006614328000068781
+  tuning_wall_s: 7.600657816999956
+  lag_nl_ms_untuned: 30.72552827128394
+  lag_nl_ms_tuned: 85.50799883071569
+  lag_nh_ms_untuned: -47.26328853625117
+  lag_nh_ms_tuned: -0.006381982630587757
+  nr_rmse_pct_untuned: 0.33322196272315413
+  nr_rmse_pct_tuned: 0.621894654877562
+  pso:
+    particles: 24
+    iterations: 40
+    seed: 1
+    evaluations: 984
+- step_s: 0.025
+  volumes_m3:
+    II: 0.5295129654186336
+    III: 0.0020000000000000005
+    V: 0.0020000000000000005
+  J_untuned: 3.992026832217123
+  J_tuned: 4.382855593005911
+  run_wall_s: 0.00538083799983724
+  tuning_wall_s: 6.562816754000323
+  lag_nl_ms_untuned: 38.841801345101956
+  lag_nl_ms_tuned: 97.7022386540356
+  lag_nh_ms_untuned: -58.13963451796367
+  lag_nh_ms_tuned: -6.390803978397752
+  nr_rmse_pct_untuned: 0.4149120373058566
+  nr_rmse_pct_tuned: 0.7205485635076567
+  pso:
+    particles: 24
+    iterations: 40
+    seed: 1
+    evaluations: 984

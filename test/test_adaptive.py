@@ -140,8 +140,9 @@ def test_tuned_j_not_below_untuned_on_a_short_scenario():
     assert r["objective_tuned"] >= r["objective_untuned"] and r["J_untuned"] > 0.0
     assert r["J_tuned"] <= 5.0 + 1e-12 and r["nr_rmse_pct_tuned"] > 0.0
     assert list(r["volumes_m3"]) == list(VOLUME_LABELS)
-    lo, hi = (10 ** b for b in adaptive.LOG_BOUNDS)
-    assert all(lo * (1 - 1e-9) <= v <= hi * (1 + 1e-9) for v in r["volumes_m3"].values())
+    geo = reference_volumes(load_engine(), VOLUME_LABELS)
+    assert all(g * (1 - 1e-9) <= v <= g * adaptive.VOLUME_GROWTH_MAX * (1 + 1e-9)
+               for g, v in zip(geo, r["volumes_m3"].values()))
     assert r["evaluations"] == 4 * 3
     for k in ("lag_nl_ms_untuned", "lag_nl_ms_tuned", "lag_nh_ms_untuned", "lag_nh_ms_tuned"):
         assert math.isfinite(r[k])

@@ -39,12 +39,13 @@ nozzle:
   discharge_coefficient: 0.98
   velocity_coefficient: 0.985
 # accepted command ranges: fuel from about idle (nL 42 % of design) to the overspeed region
-# (nL 107 % at 1.8 kg/s); nozzle and LPT guide areas as fractions of their design values,
-# as far as the maps carry the engine at every fuel flow in range
+# (nL 107 % at 1.8 kg/s); nozzle and LPT guide areas as fractions of their design values, as
+# far as the maps hold a steady state at every fuel flow and mode in range (at idle a nozzle
+# opened further drives the CDFS to a pressure ratio of 1; at design fuel A8 x 1.15 holds)
 limits:
   fuel_flow_kg_s: [0.30, 1.80]
-  nozzle_area_of_design: [0.80, 1.30]
-  lpt_guide_area_of_design: [0.85, 1.15]
+  nozzle_area_of_design: [0.80, 1.02]
+  lpt_guide_area_of_design: [0.90, 1.10]
 msv:
   rate_per_s: 0.5                   # opening change per second (full travel in 2 s)
 maps:

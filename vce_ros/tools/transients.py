@@ -27,6 +27,7 @@ EVENT_TIME_S = 1.0
 DURATION_S = 6.0
 RAMP_S = 0.5
 FAST_RAMP_S = 0.025  # a "step" of the fidelity study: a 25 ms ramp, as the paper's E2
+FIDELITY_A8_MAX = 1.15  # of the design A8: the study's largest nozzle area
 SOLVER_STEPS = {"improved": (0.001, 0.002, 0.005, 0.01, 0.02, 0.025),
                 "conventional": (0.001, 0.002, 0.005),
                 "nr": (0.001, 0.025)}
@@ -80,9 +81,21 @@ def fidelity_scenarios(engine):
     return out
 
 
+def study_engine(engine):
+    """The engine with the nozzle-area limit widened to the study's A8 x 1.15 step.
+
+    The plant accepts A8 up to the engine file's limit, which holds at idle; at design fuel,
+    where the study steps it, the engine has a steady state up to about A8 x 1.2.
+    """
+    lim = dict(engine.limits)
+    lim["nozzle_area_of_design"] = [lim["nozzle_area_of_design"][0], FIDELITY_A8_MAX]
+    return engine._replace(limits=lim)
+
+
 def fidelity_table(engine, step=0.001, volumes=None):
     """CLM_ImV against CLM_NR, both at ``step``, over ``fidelity_scenarios``: rows (dicts)."""
     table = []
+    engine = study_engine(engine)
     for label, scen in fidelity_scenarios(engine):
         ref, ref_rec = run_scenario(engine, scen, "nr", step)[:2]
         rows, rec = run_scenario(engine, scen, "improved", step, volumes)[:2]
@@ -104,7 +117,7 @@ def robustness_cases(engine, trims=None, steps=None, solvers=None):
     prm = engine.prm
     targets = [("fuel_flow", v) for v in (wf_lo, 0.3 * wf_d, 0.75 * wf_d, wf_d, wf_hi)]
     targets += [("nozzle_area", v) for v in lim["nozzle_area"][:2]]
-    targets += [("nozzle_area", prm.a8_design * f) for f in (0.9, 1.15)]
+    targets += [("nozzle_area", prm.a8_design * f) for f in (0.9, 0.95)]
     targets += [("lpt_guide_area", v) for v in lim["lpt_guide_area"][:2]]
     targets += [("mode", None)]
     cases = []

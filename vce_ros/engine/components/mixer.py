@@ -13,7 +13,7 @@ from numba import njit
 
 from vce_ros.engine.thermo import gas
 from vce_ros.engine.thermo.gasdyn import (choked_static, f_lam, flow_constant, impulse, lam_from_q,
-                                          static_pressure, total_from_static,
+                                          pi_lam, static_pressure, total_from_static,
                                           total_pressure_from_impulse, velocity_at_static)
 
 
@@ -99,17 +99,28 @@ def mix_back_solve(w_a, tt_a, far_a, a_a, w_b, tt_b, far_b, a_b, pt_out, a_out, 
                 total_from_static(ps, v_b, tt_b, k_b, r_b), ps, ok)
     if cs_a >= cs_b:  # stream a chokes; b meets the mixer at ps
         pt_a = choked_total(w_a, tt_a, a_a, k_a, r_a)
-        ps, ok = _two_stream_static(0.0, tt_a, a_a, k_a, r_a, w_b, tt_b, a_b, k_b, r_b,
-                                    a_out - a_a, target - pt_a * a_a * f_lam(1.0, k_a),
-                                    ps_guess, cs_b, hi)
+        ps, ok = _beside_choked(w_b, tt_b, a_b, k_b, r_b, pt_a, a_a, k_a, a_out, target,
+                                ps_guess, cs_b, hi)
         v_b, _ = velocity_at_static(w_b, tt_b, a_b, ps, k_b, r_b)
         return pt_a, total_from_static(ps, v_b, tt_b, k_b, r_b), ps, ok
     pt_b = choked_total(w_b, tt_b, a_b, k_b, r_b)
-    ps, ok = _two_stream_static(w_a, tt_a, a_a, k_a, r_a, 0.0, tt_b, a_b, k_b, r_b,
-                                a_out - a_b, target - pt_b * a_b * f_lam(1.0, k_b), ps_guess,
-                                cs_a, hi)
+    ps, ok = _beside_choked(w_a, tt_a, a_a, k_a, r_a, pt_b, a_b, k_b, a_out, target, ps_guess,
+                            cs_a, hi)
     v_a, _ = velocity_at_static(w_a, tt_a, a_a, ps, k_a, r_a)
     return total_from_static(ps, v_a, tt_a, k_a, r_a), pt_b, ps, ok
+
+
+@njit(cache=True, error_model="numpy")
+def _beside_choked(w, tt, a, k, r, pt_c, a_c, k_c, a_out, target, ps, lo, hi):
+    """Static pressure of the stream beside a choked one (total pt_c in area a_c).
+
+    Momentum with the choked stream's impulse ``pt_c a_c f(1)``; with no flow beside it,
+    the choked stream's own static ``pt_c pi(1)``. Returns (ps, converged flag).
+    """
+    if w <= 0.0:
+        return pt_c * pi_lam(1.0, k_c), 1.0
+    return _two_stream_static(w, tt, a, k, r, 0.0, tt, a_c, k_c, r, a_out - a_c,
+                              target - pt_c * a_c * f_lam(1.0, k_c), ps, lo, hi)
 
 
 @njit(cache=True, error_model="numpy")

@@ -29,14 +29,14 @@ def map_speed(sc, n_rpm, tt_in):
 def past_surge_flow(cmap, nc, wc_surge, pr_surge, pr_map):
     """Map corrected flow beyond the surge end of a speed line, at map ratio pr_map.
 
-    The speed line is continued straight with its slope at the surge end (the unstable
-    branch a steady map cannot show): flow keeps falling as the ratio rises, so the
-    matching stays well posed; the point is flagged off-map and its surge margin is
-    negative, so the record reports surge. Floored at half the surge-line flow.
+    The speed line is continued with its slope at the surge end, bent exponentially so
+    that the flow stays positive (the unstable branch a steady map cannot show): flow keeps
+    falling as the ratio rises, so the matching stays well posed even deep in surge; the
+    point is flagged off-map and its surge margin is negative, so the record reports surge.
     """
     wc_b, pr_b, _, _ = compressor_lookup(cmap, nc, 1.0 - SURGE_SLOPE_DBETA)
     slope = (wc_surge - wc_b) / (pr_surge - pr_b) if pr_surge > pr_b else 0.0
-    return max(wc_surge + min(slope, 0.0) * (pr_map - pr_surge), 0.5 * wc_surge)
+    return wc_surge * math.exp(min(slope, -0.05 * wc_surge) * (pr_map - pr_surge) / wc_surge)
 
 
 @njit(cache=True, error_model="numpy")

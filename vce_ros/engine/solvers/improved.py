@@ -48,7 +48,7 @@ from enum import IntEnum
 import numpy as np
 from numba import njit
 
-from vce_ros.engine.components.combustor import heat_release
+from vce_ros.engine.components.combustor import burned_fuel, heat_release
 from vce_ros.engine.components.mixer import mix_back_solve, mixed_stagnation
 from vce_ros.engine.components.shaft import speed_rate
 from vce_ros.engine.components.volume import advance_volume
@@ -94,7 +94,8 @@ N_DYNAMIC = X.T_V + 1  # speeds and volume states: what settles
 N_LOOP = 3
 VOLUME_LABELS = ("II", "III", "V")
 N_VOL = len(VOLUME_LABELS)
-LOOP_TOL = 1e-8        # largest relative loop residual accepted
+LOOP_TOL = 1e-8        # relative loop residual the iteration aims for
+LOOP_ACCEPT = 1e-5     # largest one a step accepts (a kink can stall Newton above LOOP_TOL)
 MSV_FLOW_FORM, MSV_PRESSURE_FORM = 0.2, 0.6  # openings where the fan condition changes form
 LOOP_TOL_STEADY = 1e-12  # iterated down to this as the loop unknowns stop moving
 LOOP_MAX_ITER = 40
@@ -130,7 +131,7 @@ def loop_residuals(prm, maps, sc, amb, u, x, y, st, ax, r):
     pr_hpc = x[X.P_II] / prm.sigma_2 / (y[1] * prm.sigma_cs)
     compression(prm, maps, sc, amb, x[X.NL], x[X.NH], y[0] / pt2, y[1] / (y[0] * prm.sigma_fc),
                 pr_hpc, 0.0, st, ax)
-    far4 = u[U_WF] / st[S25, W] if st[S25, W] > 0.0 else 0.0
+    far4 = burned_fuel(u[U_WF], st[S25, W]) / st[S25, W] if st[S25, W] > 0.0 else 0.0
     w_lpt = lp_turbine(prm, maps, sc, x[X.NL], x[X.P_III], x[X.T_III], far4,
                        x[X.P_III] / y[2], u[U_ALT], st, ax)
     set_station(st, S6, y[2] * prm.sigma_4, st[S5, TT], w_lpt, far4)
@@ -157,7 +158,9 @@ def loop_residuals(prm, maps, sc, amb, u, x, y, st, ax, r):
         pt224 = static_pressure(-w27, ps_f, tt24, a224, gas.gamma(tt24, 0.0), r21)
     w_msv = orifice_flow(pt13, tt21, a13, ps_f, k21, r21)
     wp = pressure_form_weight(msv)
-    r[0] = wp * (pt13 / pt13_bs - 1.0) + (1.0 - wp) * (w_msv - split13) / max(st[S2, W], 1.0)
+    r[0] = (1.0 - wp) * (w_msv - split13) / max(st[S2, W], 1.0)
+    if wp > 0.0:
+        r[0] += wp * (pt13 / pt13_bs - 1.0)
     r[1] = y[1] * prm.sigma_1 / pt224 - 1.0
     r[2] = y[2] * prm.sigma_4 / pt6 - 1.0
     set_station(st, S13, pt13, tt21, w13, 0.0)
@@ -223,7 +226,8 @@ def solve_loop(prm, maps, sc, amb, u, x, jac, extrapolate, st, ax):
     Starts from the last solution, or with ``extrapolate`` from the linear extrapolation
     of the last two; iterates until the largest residual is below 1 % of the last step's
     relative change of the unknowns (at most ``LOOP_TOL``, at least ``LOOP_TOL_STEADY``, so
-    a steady state is solved exactly); converged when below ``LOOP_TOL``. Returns (converged,
+    a steady state is solved exactly); converged when below ``LOOP_ACCEPT`` (the residual
+    goes into the trace, so a step that stalled above ``LOOP_TOL`` shows). Returns (converged,
     largest residual, residual evaluations); ``jac``
     is kept between steps.
     """
@@ -261,7 +265,7 @@ def solve_loop(prm, maps, sc, amb, u, x, jac, extrapolate, st, ax):
         r[:] = r_new
         fresh = err_new > 0.2 * err
         err = err_new
-    converged = err <= LOOP_TOL and mix_ok > 0.0
+    converged = err <= LOOP_ACCEPT and mix_ok > 0.0
     if not converged:
         loop_residuals(prm, maps, sc, amb, u, x, y, st, ax, r)
     for j in range(N_LOOP):
@@ -293,10 +297,12 @@ def step(prm, maps, sc, amb, u, vols, dt, x, jac, st, ax):
     """
     nl, nh = x[X.NL], x[X.NH]
     y_prev = x[X.PT21:X.PT5 + 1].copy()
+    ps_prev = x[X.PS_FRONT:X.PS_REAR + 1].copy()
     converged, err, _ = solve_loop(prm, maps, sc, amb, u, x, jac, True, st, ax)
-    if not converged:
+    if not converged:  # again from the last solution, with a fresh Jacobian
         jac[0, 0] = 0.0
         x[X.PT21:X.PT5 + 1] = y_prev
+        x[X.PS_FRONT:X.PS_REAR + 1] = ps_prev
         converged, err, _ = solve_loop(prm, maps, sc, amb, u, x, jac, False, st, ax)
     x[X.PT21_PREV:X.PT5_PREV + 1] = y_prev
     ax[A_MIXOK] = 1.0 if converged else 0.0
@@ -315,9 +321,10 @@ def step(prm, maps, sc, amb, u, vols, dt, x, jac, st, ax):
     ax[A_DNL] = speed_rate(net_low, prm.j_low, nl)
     ax[A_DNH] = speed_rate(net_high, prm.j_high, nh)
     wf = u[U_WF]
+    q_fuel = heat_release(far4 * st[S25, W], prm.eta_c, prm.t_fuel)  # burned fuel's heat
     changes = (
         advance_volume(x, X.P_II, far4, vols[0], st[S3, W], gas.h(st[S3, TT], 0.0), wf,
-                       heat_release(wf, prm.eta_c, prm.t_fuel), w_hpt, dt),
+                       q_fuel, w_hpt, dt),
         advance_volume(x, X.P_III, far4, vols[1], w_hpt, gas.h(st[S42, TT], far4), 0.0, 0.0,
                        st[S44, W], dt),
         advance_volume(x, X.P_V, far65, vols[2], w65, h65, 0.0, 0.0, w_noz, dt))

@@ -5,7 +5,7 @@ import numpy as np
 
 from vce_ros.engine.solvers import nr
 from vce_ros.engine.thermo.atmosphere import flight_condition
-from vce_ros.engine.components.combustor import FAR_LEAN
+from vce_ros.engine.components.combustor import FAR_LEAN, FAR_RICH
 from vce_ros.engine.solvers.flowpath import (AUX, FAR, PS, PT, STATIONS, TT, U_A8, U_ALT, U_MSV,
                                              U_WF, W, new_tables)
 
@@ -136,7 +136,9 @@ def operating_point_record(solver, status_ok, residual, st, ax, reason=""):
     return {
         "solver": solver, "converged": bool(status_ok) and not surge,
         "residual": float(residual), "reason": reason, "surge": surge,
-        "lean_limit": bool(st[STATIONS.index("4"), FAR] < FAR_LEAN), "nl_rpm": a["nl"],
+        "lean_limit": bool(st[STATIONS.index("4"), FAR] < FAR_LEAN),
+        "rich_limit": bool(st[STATIONS.index("4"), FAR] >= FAR_RICH * (1.0 - 1e-12)),
+        "nl_rpm": a["nl"],
         "nh_rpm": a["nh"], "thrust_n": a["thrust_net"],
         "gross_thrust_n": a["thrust_gross"], "sfc_kg_per_n_h": a["sfc"],
         "w2_kg_s": float(st[STATIONS.index("2"), W]), "fuel_flow_kg_s": a["fuel_flow"],

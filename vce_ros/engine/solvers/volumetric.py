@@ -35,7 +35,7 @@ import numpy as np
 from numba import njit
 
 from vce_ros.engine.thermo import gas
-from vce_ros.engine.components.combustor import heat_release
+from vce_ros.engine.components.combustor import burned_fuel, heat_release
 from vce_ros.engine.solvers.flowpath import (A_DNH, A_DNL, A_MIXOK, A_MSV, AMB_PT0, PS, PT, S13,
                                              S15, S163, S2, S21, S22, S224, S24, S25, S27, S3, S4,
                                              S42, S44, S5, S6, S65, S7, TT, U_ALT, U_MSV, U_WF, W,
@@ -156,7 +156,7 @@ def step(prm, maps, sc, amb, u, vols, dt, x, st, ax):
     compression(prm, maps, sc, amb, nl, nh, pr_fan, pr_cdfs, pr_hpc, x[X_TIS], st, ax)
     w2, w24, w25, w27 = st[S2, W], st[S24, W], st[S25, W], st[S27, W]
     wf = u[U_WF]
-    far4 = wf / w25
+    far4 = burned_fuel(wf, w25) / w25
     set_station(st, S4, x[X_P2], x[X_T2], 0.0, far4)
     st[S4, W] = hp_turbine(prm, maps, sc, nh, x[X_P2], x[X_T2], far4, pr_hpt, st, ax)
     set_station(st, S44, x[X_P3], x[X_T3], 0.0, far4)
@@ -185,13 +185,14 @@ def step(prm, maps, sc, amb, u, vols, dt, x, st, ax):
     net_low, net_high = shaft_powers(prm, ax)
     ax[A_DNL] = speed_rate(net_low, prm.j_low, nl)
     ax[A_DNH] = speed_rate(net_high, prm.j_high, nh)
+    q_fuel = heat_release(far4 * st[S25, W], prm.eta_c, prm.t_fuel)  # burned fuel's heat
     changes = (
         advance_volume(x, X_PIS, 0.0, vols[0], w2, gas.h(st[S21, TT], 0.0), 0.0, 0.0,
                        w24 + w13, dt),
         advance_volume(x, X_PID, 0.0, vols[1], w27, gas.h(st[S24, TT], 0.0), 0.0, 0.0, w224,
                        dt),
         advance_volume(x, X_P2, far4, vols[2], w25, gas.h(st[S3, TT], 0.0), wf,
-                       heat_release(wf, prm.eta_c, prm.t_fuel), w_hpt, dt),
+                       q_fuel, w_hpt, dt),
         advance_volume(x, X_P3, far4, vols[3], w_hpt, gas.h(st[S42, TT], far4), 0.0, 0.0,
                        w_lpt, dt),
         advance_volume(x, X_P4, far4, vols[4], w_lpt, gas.h(st[S5, TT], far4), 0.0, 0.0, w6,

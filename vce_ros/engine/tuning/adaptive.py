@@ -11,8 +11,9 @@ design point), less a small weight per ms of speed lag against the benchmark and
 nL/nH RMSE against CLM_NR at 1 ms (fidelity to an independent reference, so the swarm
 cannot buy J with a slow engine). A run with failed steps is a bad particle with ``J = 0``.
 
-**Search.** PSO (``pso.maximize``) over log10 of the three volumes in ``LOG_BOUNDS``, the
-geometric volumes seeded as particle 0 (so the tuned objective is never below the
+**Search.** PSO (``pso.maximize``) over log10 of the three volumes, each between its
+geometric size and ``VOLUME_GROWTH_MAX`` times it (a virtual volume adds capacitance for a
+larger step, it never removes the engine's own), the geometric volumes seeded as particle 0 (so the tuned objective is never below the
 untuned one), particles evaluated in a pool of worker processes that each load the engine
 once.
 
@@ -43,11 +44,11 @@ BENCHMARK_SOLVER = "improved"
 BENCHMARK_STEP = 0.001
 SCENARIO_PATH = os.path.join(CONFIG_DIR, "scenarios", "e4_deceleration.yaml")
 TABLE_PATH = os.path.join(CONFIG_DIR, "volumes_tuned.yaml")
-LOG_BOUNDS = (math.log10(0.002), math.log10(5.0))
+VOLUME_GROWTH_MAX = 100.0  # tuned volumes lie between 1x and this x the geometric ones
 TUNED_STEPS = (0.002, 0.005, 0.01, 0.02, 0.025)
 DEFAULT_PARTICLES = 30
-DEFAULT_LAG_WEIGHT = 5e-5  # J per ms of |lag|; 0 is the paper's objective (J alone)
-DEFAULT_NR_WEIGHT = 2e-3   # J per % of nL + nH RMSE against CLM_NR at 1 ms
+DEFAULT_LAG_WEIGHT = 1e-3  # J per ms of |lag|; 0 is the paper's objective (J alone)
+DEFAULT_NR_WEIGHT = 0.1    # J per % of nL + nH RMSE against CLM_NR at 1 ms
 DEFAULT_ITERATIONS = 70
 DEFAULT_SEED = 1
 DEFAULT_WORKERS = 2
@@ -190,8 +191,7 @@ def tune(step, particles=DEFAULT_PARTICLES, iterations=DEFAULT_ITERATIONS, seed=
     bench = run_benchmark(engine, scen)
     ref_vol = reference_volumes(engine, VOLUME_LABELS)
     untuned = evaluate(engine, scen, step, ref_vol, bench)
-    lower = np.full(len(ref_vol), LOG_BOUNDS[0])
-    upper = np.full(len(ref_vol), LOG_BOUNDS[1])
+    lower, upper = np.log10(ref_vol), np.log10(ref_vol * VOLUME_GROWTH_MAX)
     bar = _progress_bar(iterations + 1, progress)
 
     def _tick(best):

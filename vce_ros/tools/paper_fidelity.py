@@ -1,0 +1,102 @@
+"""The paper report's section on CLM_ImV itself: fidelity to NR, loop gain, robustness.
+
+* the fidelity table of ``transients.fidelity_table`` (ImV and NR at 1 ms, with targets);
+* the loop gain of the direct (substitution) form of the collaborative update at design,
+  which is why the update is solved by Newton;
+* the robustness grid of ``transients`` (reduced with ``quick``), counted per solver.
+"""
+from vce_ros.engine.solvers import improved
+from vce_ros.engine.solvers.simulation import Simulation
+from vce_ros.engine.tuning.fidelity import RMSE_SIGNALS
+from vce_ros.tools.transients import (fidelity_table, robustness_cases, run_robustness,
+                                      summarise_robustness)
+
+QUICK_STEPS = (0.001, 0.01, 0.025)
+
+
+def loop_gain(engine):
+    """Spectral radius of the direct form of the collaborative update at design."""
+    sim = Simulation(engine, "improved", 0.001)
+    return improved.direct_iteration_gain(engine, sim.cond, sim.stepper.x, sim.st, sim.ax)
+
+
+def robustness(engine, quick):
+    """Robustness grid summaries: all cases, and per solver."""
+    cases = robustness_cases(engine)
+    if quick:
+        cases = [c for c in cases if c["step_s"] in QUICK_STEPS][::3]
+    results, summary = run_robustness(engine, cases)
+    summary["per_solver"] = {s: summarise_robustness([r for r in results if r["solver"] == s])
+                             for s in ("improved", "conventional", "nr")}
+    summary["failing_cases"] = [r for r in results if r["failed_steps"] or r["non_finite"]]
+    return summary
+
+
+def fidelity_section(engine, quick):
+    """Everything the section reports (JSON-ready)."""
+    return {"table": fidelity_table(engine), "loop_gain": loop_gain(engine),
+            "robustness": robustness(engine, quick)}
+
+
+def _ms(v):
+    return "-" if v is None else f"{1e3 * v:.0f}"
+
+
+def fidelity_markdown(sec):
+    """Markdown lines of the section."""
+    lines = ["", "## CLM_ImV against CLM_NR, 1 ms both (fidelity targets)", "",
+             "A step is a 25 ms ramp, as the paper's E2. Targets: nL and nH t63 within 3 %; "
+             "RMSE of " + ", ".join(RMSE_SIGNALS) + " <= 0.2 % (settled segments 1e-5); the "
+             "smallest surge margins within 1 point of NR's; W2 no more kinked than NR's.", "",
+             "| scenario | t63 nL ImV / NR ms | t63 nH ImV / NR ms | largest RMSE % | "
+             "largest settled | min fan SM ImV / NR | failed steps ImV / NR | missed |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- |"]
+    for r in sec["table"]:
+        worst = max(r["rmse_pct"], key=r["rmse_pct"].get)
+        worst_s = max(r["settled_rmse"], key=r["settled_rmse"].get)
+        lines.append(
+            f"| {r['scenario']} | {_ms(r['t63_s']['nl_rpm'])} / {_ms(r['t63_ref_s']['nl_rpm'])}"
+            f" | {_ms(r['t63_s']['nh_rpm'])} / {_ms(r['t63_ref_s']['nh_rpm'])} | {worst} "
+            f"{r['rmse_pct'][worst]:.3f} | {worst_s} {r['settled_rmse'][worst_s]:.1e} | "
+            f"{r['min_sm']['sm_fan']:.3f} / {r['min_sm_ref']['sm_fan']:.3f} | "
+            f"{r['failed_steps']} / {r['failed_steps_ref']} | "
+            f"{'; '.join(r['missed']) or 'none'} |")
+    met = sum(1 for r in sec["table"] if not r["missed"])
+    lines += ["", f"All targets met in {met} of {len(sec['table'])} scenarios.", "",
+              f"Loop gain of the direct (substitution) form of the collaborative update at "
+              f"design: {sec['loop_gain']:.2f} (above 1: it diverges; the update is solved "
+              "by a warm-started Newton iteration instead).", ""]
+    rob = sec["robustness"]
+    lines += [f"Robustness grid: {rob['cases']} cases (steps and ramps of every command to "
+              "the ends of its range from several trims, both modes, every supported step).",
+              "", "| solver | cases | cases with failed steps | failed steps | non-finite "
+              "outputs | cases with surge |", "| --- | --- | --- | --- | --- | --- |"]
+    for s, v in rob["per_solver"].items():
+        lines.append(f"| {s} | {v['cases']} | {v['cases_with_failed_steps']} | "
+                     f"{v['failed_steps']} | {v['non_finite_outputs']} | "
+                     f"{v['cases_with_surge']} |")
+    dev = rob["t63_nl_max_dev_vs_1ms"]
+    if dev:
+        lines += ["", "CLM_ImV with the tuned volumes, largest nL t63 change against 1 ms: "
+                  + ", ".join(f"{k} {100 * v:.1f} %" for k, v in dev.items()) + "."]
+    worst = sorted(rob["failing_cases"], key=lambda r: -r["failed_steps"])[:8]
+    if worst:
+        lines += ["", "Cases with failed steps (largest first):", ""]
+        lines += [f"- {r['solver']} {r['step_s'] * 1e3:g} ms, {r['label']}: "
+                  f"{r['failed_steps']} steps" for r in worst]
+    return lines
+
+
+def paper_checks(sec):
+    """Pass/fail checks of the section for the report's check list."""
+    per = sec["robustness"]["per_solver"]
+    return {"ImV robustness grid: 0 failed steps, 0 non-finite outputs": {
+                "value": float(per["improved"]["failed_steps"]
+                               + per["improved"]["non_finite_outputs"]),
+                "ok": per["improved"]["failed_steps"] == 0
+                and per["improved"]["non_finite_outputs"] == 0},
+            "ImV E2 meets every fidelity target against NR": {
+                "value": float(len(sec["table"][0]["missed"])),
+                "ok": not sec["table"][0]["missed"]},
+            "direct form of the collaborative update diverges (loop gain > 1)": {
+                "value": sec["loop_gain"], "ok": bool(sec["loop_gain"] > 1.0)}}
