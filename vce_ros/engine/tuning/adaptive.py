@@ -13,9 +13,9 @@ cannot buy J with a slow engine). A run with failed steps is a bad particle with
 
 **Search.** PSO (``pso.maximize``) over log10 of the three volumes, each between its
 geometric size and ``VOLUME_GROWTH_MAX`` times it (a virtual volume adds capacitance for a
-larger step, it never removes the engine's own), the geometric volumes seeded as particle 0 (so the tuned objective is never below the
-untuned one), particles evaluated in a pool of worker processes that each load the engine
-once.
+larger step, it never removes the engine's own), the geometric volumes seeded as particle 0
+(so the tuned objective is never below the untuned one), particles evaluated in a pool of
+worker processes that each load the engine once.
 
 **Table.** ``config/volumes_tuned.yaml``: one row per step (1 ms = the geometric volumes).
 ``adaptive_volumes(step)`` interpolates linearly in log(step) between rows, on
