@@ -20,23 +20,23 @@ rows:
     V: 0.25
   J_untuned: 5.0
   J_tuned: 5.0
-  run_wall_s: 0.10247351399993931
+  run_wall_s: 0.09969424799965054
   note: benchmark (geometric volumes of the engine file)
 - step_s: 0.002
   volumes_m3:
-    II: 0.039924658027265046
-    III: 0.0020000000000000005
-    V: 0.17592306943304253
-  J_untuned: 4.9572703192720375
-  J_tuned: 4.993673064833144
-  run_wall_s: 0.05263747399976637
-  tuning_wall_s: 44.43882445600002
-  lag_nl_ms_untuned: 1.616084622141134
-  lag_nl_ms_tuned: 4.136541825207729
-  lag_nh_ms_untuned: -2.6886420659606447
-  lag_nh_ms_tuned: 1.0935111892187432
-  nr_rmse_pct_untuned: 0.04294357747655784
-  nr_rmse_pct_tuned: 0.05188222558017192
+    II: 0.060209317931952645
+    III: 0.018
+    V: 0.25
+  J_untuned: 4.957270333174246
+  J_tuned: 4.987813006084482
+  run_wall_s: 0.05338338299998213
+  tuning_wall_s: 49.724228061000304
+  lag_nl_ms_untuned: 1.6160846227104564
+  lag_nl_ms_tuned: 6.306447094260204
+  lag_nh_ms_untuned: -2.688642066291491
+  lag_nh_ms_tuned: 0.842344180526089
+  nr_rmse_pct_untuned: 0.04294357746446839
+  nr_rmse_pct_tuned: 0.06702209914900235
   pso:
     particles: 24
     iterations: 40
@@ -44,19 +44,19 @@ rows:
     evaluations: 984
 - step_s: 0.005
   volumes_m3:
-    II: 0.1174253511757395
-    III: 0.0020000000000000005
-    V: 0.0020000000000000005
-  J_untuned: 4.767024875115472
-  J_tuned: 4.926388795720635
-  run_wall_s: 0.02184167299992623
-  tuning_wall_s: 19.411841590000222
-  lag_nl_ms_untuned: 6.463749368601057
-  lag_nl_ms_tuned: 18.7965156215264
-  lag_nh_ms_untuned: -10.631456648638293
-  lag_nh_ms_tuned: 0.9887999153612714
-  nr_rmse_pct_untuned: 0.09087192772834787
-  nr_rmse_pct_tuned: 0.15113608242663823
+    II: 0.14027383257576154
+    III: 0.018
+    V: 0.25
+  J_untuned: 4.767024892909316
+  J_tuned: 4.91105725455366
+  run_wall_s: 0.022539074999713193
+  tuning_wall_s: 20.819922877999943
+  lag_nl_ms_untuned: 6.463749368879945
+  lag_nl_ms_tuned: 20.366514418233894
+  lag_nh_ms_untuned: -10.63145664889853
+  lag_nh_ms_tuned: -8.00600739037094e-05
+  nr_rmse_pct_untuned: 0.09087192687307799
+  nr_rmse_pct_tuned: 0.1639713777181182
   pso:
     particles: 24
     iterations: 40
@@ -64,19 +64,19 @@ rows:
     evaluations: 984
 - step_s: 0.01
   volumes_m3:
-    II: 0.2477921495269211
-    III: 0.0020002755618810705
-    V: 0.002147937982429849
-  J_untuned: 4.600429163940168
-  J_tuned: 4.790685211477137
-  run_wall_s: 0.012008056000013312
-  tuning_wall_s: 10.193036066999866
-  lag_nl_ms_untuned: 14.54354350293574
-  lag_nl_ms_tuned: 41.7754630685101
-  lag_nh_ms_untuned: -23.44031276410785
-  lag_nh_ms_tuned: -0.0012571901983893241
-  nr_rmse_pct_untuned: 0.17117535467457073
-  nr_rmse_pct_tuned: 0.3115480523478821
+    II: 0.27958166686622016
+    III: 0.018
+    V: 0.25
+  J_untuned: 4.600429259256515
+  J_tuned: 4.773946446821357
+  run_wall_s: 0.012620064000202547
+  tuning_wall_s: 11.39517593399978
+  lag_nl_ms_untuned: 14.5435435033483
+  lag_nl_ms_tuned: 44.358686763730674
+  lag_nh_ms_untuned: -23.44031276426928
+  lag_nh_ms_tuned: 0.0004630002692351809
+  nr_rmse_pct_untuned: 0.1711753544833071
+  nr_rmse_pct_tuned: 0.33043788316340184
   pso:
     particles: 24
     iterations: 40
@@ -84,19 +84,19 @@ rows:
     evaluations: 984
 - step_s: 0.02
   volumes_m3:
-    II: 0.4924890417869604
-    III: 0.002037895145317355
-    V: 0.0020141325445157897
-  J_untuned: 4.159631592189464
-  J_tuned: 4.51100782728678
-  run_wall_s: 0.006614328000068781
-  tuning_wall_s: 7.600657816999956
-  lag_nl_ms_untuned: 30.72552827128394
-  lag_nl_ms_tuned: 85.50799883071569
-  lag_nh_ms_untuned: -47.26328853625117
-  lag_nh_ms_tuned: -0.006381982630587757
-  nr_rmse_pct_untuned: 0.33322196272315413
-  nr_rmse_pct_tuned: 0.621894654877562
+    II: 0.5197288350215922
+    III: 0.018
+    V: 0.25
+  J_untuned: 4.159631613518208
+  J_tuned: 4.494476150139701
+  run_wall_s: 0.009182887999941158
+  tuning_wall_s: 6.77606985400007
+  lag_nl_ms_untuned: 30.72552827141628
+  lag_nl_ms_tuned: 87.54765004528942
+  lag_nh_ms_untuned: -47.26328853635997
+  lag_nh_ms_tuned: -0.002237370392954574
+  nr_rmse_pct_untuned: 0.3332219628311728
+  nr_rmse_pct_tuned: 0.637712269239967
   pso:
     particles: 24
     iterations: 40
@@ -104,19 +104,19 @@ rows:
     evaluations: 984
 - step_s: 0.025
   volumes_m3:
-    II: 0.5295129654186336
-    III: 0.0020000000000000005
-    V: 0.0020000000000000005
-  J_untuned: 3.992026832217123
-  J_tuned: 4.382855593005911
-  run_wall_s: 0.00538083799983724
-  tuning_wall_s: 6.562816754000323
-  lag_nl_ms_untuned: 38.841801345101956
-  lag_nl_ms_tuned: 97.7022386540356
-  lag_nh_ms_untuned: -58.13963451796367
-  lag_nh_ms_tuned: -6.390803978397752
-  nr_rmse_pct_untuned: 0.4149120373058566
-  nr_rmse_pct_tuned: 0.7205485635076567
+    II: 0.6218964664987233
+    III: 0.018
+    V: 0.25
+  J_untuned: 3.99202698001625
+  J_tuned: 4.37571673341294
+  run_wall_s: 0.005397731000357453
+  tuning_wall_s: 7.661095869000292
+  lag_nl_ms_untuned: 38.84180134525694
+  lag_nl_ms_tuned: 106.93479069016743
+  lag_nh_ms_untuned: -58.139634518234786
+  lag_nh_ms_tuned: 0.00452129927763778
+  nr_rmse_pct_untuned: 0.41491203726585324
+  nr_rmse_pct_tuned: 0.778975756923834
   pso:
     particles: 24
     iterations: 40

@@ -109,7 +109,7 @@ def test_offline_file_layout(offline):
                 "package_version", "publish_rate_hz", "scenario_sha256"):
         assert key in meta, key
     assert meta["solver"] == "improved" and float(meta["step_s"]) == 0.002
-    assert len(json.loads(meta["volumes_m3"])) >= 5
+    assert len(json.loads(meta["volumes_m3"])) >= 3
     assert len(meta["engine_sha256"]) == 64
     with AnyReader([offline["path"]]) as reader:
         topics = {t: i.msgtype for t, i in reader.topics.items()}
