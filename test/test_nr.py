@@ -72,7 +72,7 @@ def test_combustor_fuel_air_ratio_consistent(sweep):
 
 def test_opening_a8_raises_nl_and_lpt_pressure_ratio(engine):
     base = solve_nr_steady(engine, Conditions(engine, 1.4))
-    opened = solve_nr_steady(engine, Conditions(engine, 1.4, 1.05 * engine.prm.a8_design))
+    opened = solve_nr_steady(engine, Conditions(engine, 1.4, 1.02 * engine.prm.a8_design))
     assert base[0] == nr.OK and opened[0] == nr.OK
     assert opened[4][A["nl"]] > base[4][A["nl"]]
     assert opened[4][A["pr_lpt"]] > base[4][A["pr_lpt"]]

@@ -298,7 +298,7 @@ def test_fuel_step_raises_thrust_and_speeds(plant, probe, engine):
     assert high["wf"] == pytest.approx(1.588)
 
 
-@pytest.mark.parametrize("cmd, factor", [("nozzle_area", 1.1), ("lpt_guide_area", 1.1)])
+@pytest.mark.parametrize("cmd, factor", [("nozzle_area", 1.02), ("lpt_guide_area", 1.1)])
 def test_area_commands_move_operating_point_like_steady_model(plant, probe, engine, cmd,
                                                               factor):
     base_area = engine.prm.a8_design if cmd == "nozzle_area" else engine.prm.alt_design

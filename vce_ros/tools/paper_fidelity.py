@@ -5,6 +5,8 @@
   which is why the update is solved by Newton;
 * the robustness grid of ``transients`` (reduced with ``quick``), counted per solver.
 """
+import numpy as np
+
 from vce_ros.engine.solvers import improved
 from vce_ros.engine.solvers.simulation import Simulation
 from vce_ros.engine.tuning.fidelity import RMSE_SIGNALS
@@ -14,10 +16,36 @@ from vce_ros.tools.transients import (fidelity_table, robustness_cases, run_robu
 QUICK_STEPS = (0.001, 0.01, 0.025)
 
 
+def direct_iteration_gain(engine, cond, x, st, ax, rel_step=1e-6):
+    """Spectral radius of the direct (substitution) form of the collaborative update.
+
+    The direct form sets each unknown to the value its back-solved mixer pressure implies,
+    ``y <- G(y) = y / (1 + r(y))`` (open MSV: Pt21 from Pt13, Pt24 from Pt224, Pt5 from
+    Pt6), with the volume states of ``x`` held. Its Jacobian's largest eigenvalue magnitude
+    at the current solution is the loop gain: above 1 the substitution diverges.
+    """
+    e = engine
+    y0 = x[improved.X.PT21:improved.X.PT5 + 1].copy()
+    r = np.zeros(improved.N_LOOP)
+
+    def g(y):
+        improved.loop_residuals(e.prm, e.maps, e.scales, cond.amb, cond.u, x.copy(), y,
+                                st.copy(), ax.copy(), r)
+        return y / (1.0 + r)
+
+    g0 = g(y0)
+    jac = np.empty((improved.N_LOOP, improved.N_LOOP))
+    for j in range(improved.N_LOOP):
+        yp = y0.copy()
+        yp[j] *= 1.0 + rel_step
+        jac[:, j] = (g(yp) - g0) / (y0[j] * rel_step)
+    return float(np.max(np.abs(np.linalg.eigvals(jac))))
+
+
 def loop_gain(engine):
     """Spectral radius of the direct form of the collaborative update at design."""
     sim = Simulation(engine, "improved", 0.001)
-    return improved.direct_iteration_gain(engine, sim.cond, sim.stepper.x, sim.st, sim.ax)
+    return direct_iteration_gain(engine, sim.cond, sim.stepper.x, sim.st, sim.ax)
 
 
 def robustness(engine, quick):

@@ -379,28 +379,3 @@ def initial_state(st, x_nr, msv):
     x[X.MSV] = msv
     return x
 
-
-def direct_iteration_gain(engine, cond, x, st, ax, rel_step=1e-6):
-    """Spectral radius of the direct (substitution) form of the collaborative update.
-
-    The direct form sets each unknown to the value its back-solved mixer pressure implies,
-    ``y <- G(y) = y / (1 + r(y))`` (open MSV: Pt21 from Pt13, Pt24 from Pt224, Pt5 from
-    Pt6), with the volume states of ``x`` held. Its Jacobian's largest eigenvalue magnitude
-    at the current solution is the loop gain: above 1 the substitution diverges.
-    """
-    e = engine
-    y0 = x[X.PT21:X.PT5 + 1].copy()
-    r = np.zeros(N_LOOP)
-
-    def g(y):
-        loop_residuals(e.prm, e.maps, e.scales, cond.amb, cond.u, x.copy(), y, st.copy(),
-                       ax.copy(), r)
-        return y / (1.0 + r)
-
-    g0 = g(y0)
-    jac = np.empty((N_LOOP, N_LOOP))
-    for j in range(N_LOOP):
-        yp = y0.copy()
-        yp[j] *= 1.0 + rel_step
-        jac[:, j] = (g(yp) - g0) / (y0[j] * rel_step)
-    return float(np.max(np.abs(np.linalg.eigvals(jac))))
