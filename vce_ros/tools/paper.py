@@ -32,6 +32,7 @@ from vce_ros.engine.tuning import adaptive
 from vce_ros.runs.runfile import run_to_file
 from vce_ros.tools.compare import compare, plot
 from vce_ros.tools.paper_fidelity import fidelity_markdown, fidelity_section, paper_checks
+from vce_ros.tools.transients import study_engine
 from vce_ros.tools.plots import draw_fan_map, plt
 
 SCEN = os.path.join(CONFIG_DIR, "scenarios")
@@ -267,6 +268,7 @@ def _sfc_against_thrust(engine, quick):
 
 def e5(engine, quick, outdir):
     """SFC against A8 and against ALT at the design-point thrust (steady NR, secant on wf)."""
+    engine = study_engine(engine)
     prm = engine.prm
     _, _, _, _, ax = solve_nr_steady(engine, Conditions(engine, engine.design_fuel_flow))
     target = float(ax[AUX.index("thrust_net")])

@@ -27,7 +27,7 @@ EVENT_TIME_S = 1.0
 DURATION_S = 6.0
 RAMP_S = 0.5
 FAST_RAMP_S = 0.025  # a "step" of the fidelity study: a 25 ms ramp, as the paper's E2
-FIDELITY_A8_MAX = 1.15  # of the design A8: the study's largest nozzle area
+STUDY_AREA = 0.15  # the studies move A8 and ALT by up to this fraction of design
 SOLVER_STEPS = {"improved": (0.001, 0.002, 0.005, 0.01, 0.02, 0.025),
                 "conventional": (0.001, 0.002, 0.005),
                 "nr": (0.001, 0.025)}
@@ -82,13 +82,17 @@ def fidelity_scenarios(engine):
 
 
 def study_engine(engine):
-    """The engine with the nozzle-area limit widened to the study's A8 x 1.15 step.
+    """The engine with the area limits widened to the studies' (A8 and ALT x 0.85..1.15).
 
-    The plant accepts A8 up to the engine file's limit, which holds at idle; at design fuel,
-    where the study steps it, the engine has a steady state up to about A8 x 1.2.
+    The plant accepts the engine file's limits, which hold a steady state at every fuel
+    flow down to idle; at and near design fuel, where the fidelity study and the paper's
+    E5 move the areas, the engine has steady states over this wider range.
     """
     lim = dict(engine.limits)
-    lim["nozzle_area_of_design"] = [lim["nozzle_area_of_design"][0], FIDELITY_A8_MAX]
+    lim["nozzle_area_of_design"] = [min(lim["nozzle_area_of_design"][0], 1 - STUDY_AREA),
+                                    max(lim["nozzle_area_of_design"][1], 1 + STUDY_AREA)]
+    lim["lpt_guide_area_of_design"] = [min(lim["lpt_guide_area_of_design"][0], 1 - STUDY_AREA),
+                                       max(lim["lpt_guide_area_of_design"][1], 1 + STUDY_AREA)]
     return engine._replace(limits=lim)
 
 
