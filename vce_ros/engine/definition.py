@@ -225,6 +225,19 @@ def _cycle(d, loss, cmb, shafts, noz):
                 powers=(p_fan, p_cdfs + p_hpc), thrust=fg - w2 * v0, w4=w4, w25=w25)
 
 
+def portable_path(path):
+    """A path fit for a run file: no absolute path of the recording machine.
+
+    Relative to the package's root when inside it, else the bare file name (the sha256
+    beside it identifies the file).
+    """
+    root = os.path.dirname(CONFIG_DIR)
+    path = os.path.abspath(path)
+    if os.path.commonpath([root, path]) == root:
+        return os.path.relpath(path, root)
+    return os.path.basename(path)
+
+
 def duct_volume(duct):
     """Gas volume (m^3) of a duct given as ``{area_m2: flow area, length_m: length}``."""
     return float(duct["area_m2"]) * float(duct["length_m"])

@@ -28,7 +28,7 @@ from rclpy.qos import QoSDurabilityPolicy, QoSHistoryPolicy, QoSProfile, QoSReli
 from rosgraph_msgs.msg import Clock as ClockMsg
 
 from vce_ros import __version__
-from vce_ros.engine.definition import load_engine
+from vce_ros.engine.definition import load_engine, portable_path
 from vce_ros.engine.solvers.simulation import SOLVERS, Simulation, solver_volume_labels
 from vce_ros.engine.solvers.steady import Conditions, command_limits
 from vce_ros.engine.tuning.adaptive import adaptive_lookup
@@ -282,7 +282,8 @@ class PlantNode(Node):
         metadata = {
             "node": self.get_fully_qualified_name(), "package_version": __version__,
             "solver": self.solver, "step_s": self.step_s, "volumes_m3": self.volumes_m3,
-            "volumes_mode": self.values["volumes_mode"], "engine_path": self.engine.path,
+            "volumes_mode": self.values["volumes_mode"],
+            "engine_path": portable_path(self.engine.path),
             "engine_sha256": self.engine.sha256, "engine_name": self.engine.name,
             "clock": self.values["clock"],
             "started_utc": datetime.datetime.now(datetime.timezone.utc).isoformat(),

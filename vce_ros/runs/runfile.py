@@ -31,6 +31,7 @@ from rclpy.qos import QoSDurabilityPolicy, QoSHistoryPolicy, QoSProfile, QoSReli
 
 from vce_ros import __version__
 from vce_ros.plant import core
+from vce_ros.engine.definition import portable_path
 from vce_ros.engine.solvers.flowpath import N_TRACE, TRACE
 from vce_ros.engine.solvers.simulation import Simulation, _conditions
 from vce_ros.plant.outputs import (COMMAND_TOPICS, DIAGNOSTICS_TOPIC, OutputMessages,
@@ -94,7 +95,7 @@ def run_to_file(engine, scenario, path, solver="improved", step=None, volumes=No
     metadata = {
         "source": "vce_sim run", "package_version": __version__, "solver": solver,
         "step_s": sim.step_s, "volumes_m3": [float(x) for x in sim.volumes],
-        "engine_path": engine.path, "engine_sha256": engine.sha256,
+        "engine_path": portable_path(engine.path), "engine_sha256": engine.sha256,
         "engine_name": engine.name, "scenario": scenario.name,
         "scenario_path": str(scenario.source),
         "scenario_sha256": _sha256(scenario.source) if scenario.source != "<dict>" else "",
