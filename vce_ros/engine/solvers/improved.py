@@ -21,7 +21,7 @@ One step:
    Iterated directly its loop gain is above one on this engine (W13 is a small difference
    of two large flows), so it is solved by a warm-started Newton iteration on the three
    unknowns (Broyden updates, a finite-difference Jacobian when convergence slows, linear
-   extrapolation from the last two steps as the first guess), to a residual of 1 % of the
+   extrapolation from the last two steps as the first guess), to a residual of 10 % of the
    step's change of the unknowns (at most ``LOOP_TOL``; ``LOOP_TOL_STEADY`` at rest).
    The fan condition is the paper's ``Pt21 = Pt13 / sigma_sb`` while the MSV is open and
    turns, as it shuts, into its flow form ``W2 - W24 = W_MSV(Pt21 sigma_sb -> Ps13)``,
@@ -156,11 +156,11 @@ def loop_residuals(prm, maps, sc, amb, u, x, y, st, ax, r):
         pt13_bs = static_pressure(-split13, ps_f, tt21, a13, k21, r21)
     if w27 < 0.0:      # and into the first bypass
         pt224 = static_pressure(-w27, ps_f, tt24, a224, gas.gamma(tt24, 0.0), r21)
-    w_msv = orifice_flow(pt13, tt21, a13, ps_f, k21, r21)
     wp = pressure_form_weight(msv)
-    r[0] = (1.0 - wp) * (w_msv - split13) / max(st[S2, W], 1.0)
-    if wp > 0.0:
-        r[0] += wp * (pt13 / pt13_bs - 1.0)
+    r[0] = wp * (pt13 / pt13_bs - 1.0) if wp > 0.0 else 0.0
+    if wp < 1.0:
+        w_msv = orifice_flow(pt13, tt21, a13, ps_f, k21, r21)
+        r[0] += (1.0 - wp) * (w_msv - split13) / max(st[S2, W], 1.0)
     r[1] = y[1] * prm.sigma_1 / pt224 - 1.0
     r[2] = y[2] * prm.sigma_4 / pt6 - 1.0
     set_station(st, S13, pt13, tt21, w13, 0.0)
@@ -224,7 +224,7 @@ def solve_loop(prm, maps, sc, amb, u, x, jac, extrapolate, st, ax):
     """Solve the collaborative update for (Pt21, Pt24, Pt5) in x; stations at the solution.
 
     Starts from the last solution, or with ``extrapolate`` from the linear extrapolation
-    of the last two; iterates until the largest residual is below 1 % of the last step's
+    of the last two; iterates until the largest residual is below 10 % of the last step's
     relative change of the unknowns (at most ``LOOP_TOL``, at least ``LOOP_TOL_STEADY``, so
     a steady state is solved exactly); converged when below ``LOOP_ACCEPT`` (the residual
     goes into the trace, so a step that stalled above ``LOOP_TOL`` shows). Returns (converged,
@@ -238,7 +238,7 @@ def solve_loop(prm, maps, sc, amb, u, x, jac, extrapolate, st, ax):
         moved = max(moved, abs(x[X.PT21 + j] - x[X.PT21_PREV + j]) / y[j])
         if extrapolate:
             y[j] += x[X.PT21 + j] - x[X.PT21_PREV + j]
-    tol = min(LOOP_TOL, max(LOOP_TOL_STEADY, 1e-2 * moved))
+    tol = min(LOOP_TOL, max(LOOP_TOL_STEADY, 0.1 * moved))
     r, r_new = np.empty(N_LOOP), np.empty(N_LOOP)
     mix_ok = loop_residuals(prm, maps, sc, amb, u, x, y, st, ax, r)
     err, evals, fresh = _max_abs(r), 1, jac[0, 0] == 0.0
