@@ -114,10 +114,10 @@ def mix_back_solve(w_a, tt_a, far_a, a_a, w_b, tt_b, far_b, a_b, pt_out, a_out, 
 def _beside_choked(w, tt, a, k, r, pt_c, a_c, k_c, a_out, target, ps, lo, hi):
     """Static pressure of the stream beside a choked one (total pt_c in area a_c).
 
-    Momentum with the choked stream's impulse ``pt_c a_c f(1)``; with no flow beside it,
-    the choked stream's own static ``pt_c pi(1)``. Returns (ps, converged flag).
+    Momentum with the choked stream's impulse ``pt_c a_c f(1)``; with no flow or no area
+    beside it, the choked stream's own static ``pt_c pi(1)``. Returns (ps, converged flag).
     """
-    if w <= 0.0:
+    if w <= 0.0 or a <= 0.0 or a_out <= a_c:
         return pt_c * pi_lam(1.0, k_c), 1.0
     return _two_stream_static(w, tt, a, k, r, 0.0, tt, a_c, k_c, r, a_out - a_c,
                               target - pt_c * a_c * f_lam(1.0, k_c), ps, lo, hi)

@@ -136,7 +136,9 @@ def loop_residuals(prm, maps, sc, amb, u, x, y, st, ax, r):
                        x[X.P_III] / y[2], u[U_ALT], st, ax)
     set_station(st, S6, y[2] * prm.sigma_4, st[S5, TT], w_lpt, far4)
     split13, w27 = st[S13, W], st[S27, W]
-    w13, w224 = max(split13, 0.0), max(w27, 0.0)  # forward flows into the front mixer
+    a13, a224 = fvabi_areas(prm, x[X.MSV])
+    w13 = max(split13, 0.0) if a13 > 0.0 else 0.0  # forward flows into the front mixer
+    w224 = max(w27, 0.0)
     w15 = max(split13 + w27, 1e-6)  # signed: flow reversed into a bypass leaves the mixer
     tt21, tt24 = st[S21, TT], st[S24, TT]
     tt15 = mixed_stagnation(w13, tt21, 0.0, w224, tt24, 0.0)[0] if w13 + w224 > 0.0 else tt24
@@ -144,7 +146,6 @@ def loop_residuals(prm, maps, sc, amb, u, x, y, st, ax, r):
                                             far4, prm.a6, x[X.P_V] / prm.sigma_5, prm.a65,
                                             x[X.PS_REAR])
     msv = x[X.MSV]
-    a13, a224 = fvabi_areas(prm, msv)
     pt15 = pt163 / prm.sigma_rb
     pt13_bs, pt224, ps_f, ok_f = pt15, pt15, pt15, 1.0
     if w13 + w224 > 0.0:
