@@ -147,7 +147,8 @@ def run_case(engine, case):
         vols = adaptive_lookup(case["step_s"])[0]
     rows, rec = run_scenario(engine, Scenario(case["doc"]), case["solver"], case["step_s"],
                              vols)[:2]
-    outputs = rows[:, 1:TRACE.index("status")]
+    good = rows[:, TRACE.index("status")] == 0  # a failed step's row is not an output
+    outputs = rows[good, 1:TRACE.index("status")]
     t_start = first_change_time(rows)
     margins = rows[:, [TRACE.index(k) for k in ("sm_fan", "sm_cdfs", "sm_hpc")]]
     return {"solver": case["solver"], "step_s": case["step_s"], "label": case["label"],
@@ -158,14 +159,17 @@ def run_case(engine, case):
 
 
 def summarise_robustness(results):
-    """Totals of a robustness run, and the nL t63 of CLM_ImV at 2, 5, 10 ms against 1 ms."""
+    """Totals of a robustness run, and the nL t63 of CLM_ImV at 2, 5, 10 ms against 1 ms.
+
+    The t63 comparison takes the cases that ran without a failed step at both steps.
+    """
     ref = {r["label"]: r["t63_nl_s"] for r in results
-           if r["solver"] == "improved" and r["step_s"] == 0.001}
+           if r["solver"] == "improved" and r["step_s"] == 0.001 and not r["failed_steps"]}
     t63_dev = {}
     for r in results:
         base = ref.get(r["label"])
         if r["solver"] == "improved" and r["step_s"] in (0.002, 0.005, 0.01) and base \
-                and r["t63_nl_s"] is not None:
+                and r["t63_nl_s"] is not None and not r["failed_steps"]:
             key = f"{r['step_s'] * 1e3:g} ms"
             t63_dev[key] = max(t63_dev.get(key, 0.0), abs(r["t63_nl_s"] / base - 1.0))
     return {"cases": len(results),
