@@ -29,7 +29,7 @@ from sensor_msgs.msg import JointState, Temperature
 from std_msgs.msg import Float64, String
 
 from vce_ros.control.law import ControlConfig, SpeedController
-from vce_ros.plant.node_main import spin_node
+from vce_ros.plant.node_main import NodeCli, ParamRow, spin_node
 
 NODE_NAME = "vce_speed_controller"
 RAD_S_TO_RPM = 60.0 / (2.0 * math.pi)
@@ -51,6 +51,12 @@ GAINS = {
     "tt4_tracking_time_s": ("anti-windup back-calculation time constant, Tt4 loop, s", 1e-4,
                             100.0),
 }
+# parameter -> (description, low, high, default) of the node itself (not the law's gains)
+NODE_PARAMS = {
+    "nl_demand_rpm": ("initial nL demand, rpm (0 = hold the speed found at start; then "
+                      "cmd/nl_demand)", 0.0, 20000.0, 0.0),
+    "rate_hz": ("control rate, Hz of ROS time (needs a restart)", 1.0, 1000.0, 100.0),
+}
 
 
 def _descriptor(text, low, high):
@@ -59,23 +65,40 @@ def _descriptor(text, low, high):
                                    from_value=float(low), to_value=float(high), step=0.0)])
 
 
+def parameter_table():
+    """Every parameter as name -> (description, low, high, default)."""
+    defaults = ControlConfig()
+    table = {name: (text, low, high, getattr(defaults, name))
+             for name, (text, low, high) in GAINS.items()}
+    table.update(NODE_PARAMS)
+    return table
+
+
+def parameter_rows():
+    """``--help`` and docs rows of the controller's parameters."""
+    return [ParamRow(name, f"{default:g}", f"{low:g}..{high:g}", text)
+            for name, (text, low, high, default) in parameter_table().items()]
+
+
+CLI = NodeCli(NODE_NAME, NODE_NAME, "/vce",
+              "Example PI fuel controller on nL for vce_plant: subscribes rotor/low_speed, "
+              "stations/s4/total_temperature, fuel_flow and cmd/nl_demand (rpm), publishes "
+              "cmd/fuel_flow (kg/s) and controller/active.",
+              tuple(parameter_table()), parameter_rows,
+              "vce_speed_controller --ros-args -p use_sim_time:=true -p nl_demand_rpm:=7200.0")
+
+
 class SpeedControllerNode(Node):
     """Measurements in, ``cmd/fuel_flow`` out at a fixed rate of ROS time."""
 
     def __init__(self):
         super().__init__(NODE_NAME, namespace="/vce")
-        defaults = ControlConfig()
-        values = {}
-        for name, (text, low, high) in GAINS.items():
-            values[name] = float(self.declare_parameter(
-                name, getattr(defaults, name), _descriptor(text, low, high)).value)
+        values = {name: float(self.declare_parameter(
+            name, default, _descriptor(text, low, high)).value)
+            for name, (text, low, high, default) in parameter_table().items()}
+        self.demand = values.pop("nl_demand_rpm")
+        self.rate_hz = values.pop("rate_hz")
         self.config = ControlConfig(**values)  # ValueError on a bad combination
-        self.demand = float(self.declare_parameter(
-            "nl_demand_rpm", 0.0, _descriptor("initial nL demand, rpm (0 = hold the speed "
-                                              "found at start; then cmd/nl_demand)", 0.0,
-                                              20000.0)).value)
-        self.rate_hz = float(self.declare_parameter(
-            "rate_hz", 100.0, _descriptor("control rate, Hz of ROS time", 1.0, 1000.0)).value)
         self.law = SpeedController(self.config)
         self.nl = self.tt4 = self.wf_plant = None
         self.started = False
@@ -161,7 +184,7 @@ class SpeedControllerNode(Node):
 def main(args=None):
     """Console script ``vce_speed_controller``."""
     return spin_node(SpeedControllerNode, NODE_NAME,
-                     (ValueError, rclpy.exceptions.ParameterException), argv=args)
+                     (ValueError, rclpy.exceptions.ParameterException), argv=args, cli=CLI)
 
 
 if __name__ == "__main__":

@@ -2,8 +2,8 @@
 
 One steady-clock timer at ``publish_rate``; every tick takes the held commands, integrates all
 model steps that are due (``plant.core.StepScheduler``), publishes the outputs and, about once a
-second, ``/diagnostics``. See ``docs/INTERFACE.md`` and the README for topics and parameters;
-the ROS-free logic lives in ``vce_ros.plant.core``.
+second, ``/diagnostics``. Topics and parameters: ``docs/INTERFACE.md`` (``vce_plant --help``
+lists the parameters); the ROS-free logic lives in ``vce_ros.plant.core``.
 
 Length: one rclpy Node class (parameters, publishers, timer, run log, commands_from)
 whose methods share the node's state; its logic is already in plant/core.py.
@@ -34,7 +34,7 @@ from vce_ros.engine.solvers.steady import Conditions, command_limits
 from vce_ros.engine.tuning.adaptive import adaptive_lookup
 from vce_ros.plant import core
 from vce_ros.plant.command_table import CommandTable
-from vce_ros.plant.node_main import spin_node
+from vce_ros.plant.node_main import NodeCli, ParamRow, spin_node
 from vce_ros.plant.outputs import COMMAND_TYPES, FRAME_ID, OutputMessages, diagnostic_array
 from vce_ros.plant.runlog import RunLog
 
@@ -58,12 +58,47 @@ class ConfigError(Exception):
     """A parameter value (or the engine at those values) that the plant cannot start with."""
 
 
+_RUNTIME_NOTES = {"restart": "Needs a restart to change.", "initial": "Initial value only.",
+                  "apply": "Changeable while running."}
+
+
+def plant_specs(engine, solver: str = "improved") -> dict[str, core.ParamSpec]:
+    """The plant's parameter table for an engine and a solver.
+
+    Engine-dependent: design areas, design fuel flow, command ranges; solver-dependent: the
+    default step and the labels of the virtual volumes.
+    """
+    prm = engine.prm
+    return core.param_specs(prm.a8_design, prm.alt_design, engine.design_fuel_flow, solver,
+                            command_limits(engine), _volume_labels(solver))
+
+
+def _value_text(value) -> str:
+    if isinstance(value, str):
+        return value or "''"
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(_value_text(v) for v in value) + "]"
+    return f"{value:.6g}"
+
+
+def parameter_rows(specs=None) -> list[ParamRow]:
+    """``--help`` and docs rows of the plant's parameters (packaged engine by default)."""
+    specs = plant_specs(load_engine()) if specs is None else specs
+    return [ParamRow(s.name, _value_text(s.default), s.allowed(),
+                     f"{s.description}. {_RUNTIME_NOTES[s.runtime]}") for s in specs.values()]
+
+
+CLI = NodeCli("vce_plant", NODE_NAME, DEFAULT_NAMESPACE,
+              "The live engine plant: takes commands on cmd/*, publishes the engine's outputs "
+              "and /diagnostics, optionally records the run to MCAP (docs/INTERFACE.md).",
+              tuple(core.param_specs()), parameter_rows,
+              "vce_plant --ros-args -p solver:=nr -p step:=0.025 -p record:=run.mcap")
+
+
 def _descriptor(spec: core.ParamSpec) -> ParameterDescriptor:
     text = f"{spec.description}. Allowed: {spec.allowed()}."
-    if spec.runtime == "restart":
-        text += " Needs a restart to change."
-    elif spec.runtime == "initial":
-        text += " Initial value only."
+    if spec.runtime != "apply":
+        text += " " + _RUNTIME_NOTES[spec.runtime]
     d = ParameterDescriptor(description=text, type=_KIND_TYPES[spec.kind])
     if spec.kind == "double":
         d.floating_point_range = [FloatingPointRange(from_value=float(spec.low),
@@ -93,11 +128,7 @@ class PlantNode(Node):
         except (OSError, ValueError, KeyError) as exc:
             raise ConfigError(f"engine {engine_path!r} cannot be loaded: {exc}") from None
         solver = self._declare_one(core.param_specs()["solver"])
-        prm = self.engine.prm
-        self.specs = core.param_specs(prm.a8_design, prm.alt_design,
-                                      self.engine.design_fuel_flow, solver,
-                                      command_limits(self.engine),
-                                      _volume_labels(solver))
+        self.specs = plant_specs(self.engine, solver)
         for spec in self.specs.values():
             if spec.name not in self.values:
                 self._declare_one(spec)
@@ -523,7 +554,7 @@ class PlantNode(Node):
 
 def main(args=None):
     """Console script ``vce_plant``."""
-    return spin_node(PlantNode, NODE_NAME, (ConfigError,), PlantNode.close_log, args)
+    return spin_node(PlantNode, NODE_NAME, (ConfigError,), PlantNode.close_log, args, CLI)
 
 
 if __name__ == "__main__":

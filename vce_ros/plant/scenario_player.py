@@ -10,7 +10,6 @@ and ``cmd/mode``) every tick, and exits after the scenario's duration.
 
 from __future__ import annotations
 
-import argparse
 import sys
 import time
 
@@ -21,12 +20,18 @@ from rclpy.qos import QoSDurabilityPolicy, QoSHistoryPolicy, QoSProfile, QoSReli
 from std_msgs.msg import Float64, String
 
 from vce_ros.engine.scenario import COMMANDS, Scenario
-from vce_ros.plant.node_main import spin_until_done
+from vce_ros.plant.node_main import (NodeCli, check_command_line, node_argument_parser,
+                                     spin_until_done)
 
 MATCH_SETTLE_S = 0.5  # s of wall time between seeing the plant and the first command
 QOS = QoSProfile(history=QoSHistoryPolicy.KEEP_LAST, depth=10,
                  reliability=QoSReliabilityPolicy.RELIABLE,
                  durability=QoSDurabilityPolicy.VOLATILE)
+CLI = NodeCli("vce_scenario", "vce_scenario", "/vce",
+              "Publish a scenario file's command time table on the plant's command topics "
+              "(cmd/fuel_flow, cmd/nozzle_area, cmd/lpt_guide_area, cmd/mode), then exit.",
+              (), tuple, "vce_scenario config/scenarios/e2_fuel_cut.yaml --ros-args "
+              "-p use_sim_time:=true", own_arguments=True)
 
 
 class ScenarioPlayer(Node):
@@ -92,13 +97,17 @@ class ScenarioPlayer(Node):
 def main(args=None):
     """Console script ``vce_scenario``."""
     argv = sys.argv if args is None else args
+    code = check_command_line(CLI, argv)
+    if code is not None:
+        return code
     cli = rclpy.utilities.remove_ros_args(argv)[1:]
-    parser = argparse.ArgumentParser(prog="vce_scenario", description=__doc__.split("\n")[0])
+    parser = node_argument_parser(CLI)
     parser.add_argument("scenario", help="scenario YAML file (config/scenarios/...)")
-    parser.add_argument("--rate-hz", type=float, default=100.0, help="publish rate (Hz)")
+    parser.add_argument("--rate-hz", type=float, default=100.0,
+                        help="publish rate, Hz (0.1..1000)")
     parser.add_argument("--namespace", default="/vce", help="namespace of the plant")
     parser.add_argument("--wait-s", type=float, default=30.0,
-                        help="how long to wait for the plant (s)")
+                        help="how long to wait for the plant, s")
     opts = parser.parse_args(cli)
     try:
         scenario = Scenario.load(opts.scenario)

@@ -16,7 +16,6 @@ The bytes are republished as recorded (CDR), so any message type in the file wor
 
 from __future__ import annotations
 
-import argparse
 import sys
 import time
 from dataclasses import dataclass
@@ -27,13 +26,19 @@ from rclpy.node import Node
 from rclpy.qos import QoSDurabilityPolicy, QoSHistoryPolicy, QoSProfile, QoSReliabilityPolicy
 
 from vce_ros.plant.command_table import command_of_topic
-from vce_ros.plant.node_main import spin_until_done
+from vce_ros.plant.node_main import (NodeCli, check_command_line, node_argument_parser,
+                                     spin_until_done)
 from vce_ros.plant.runlog import message_class, read_messages
 
 MATCH_DELAY_S = 0.5
 QOS = QoSProfile(history=QoSHistoryPolicy.KEEP_LAST, depth=50,
                  reliability=QoSReliabilityPolicy.RELIABLE,
                  durability=QoSDurabilityPolicy.VOLATILE)
+CLI = NodeCli("vce_replay", "vce_replay", "/",
+              "Republish the command topics (or every topic) of a recorded run file in time, "
+              "at a rate factor, once or looped, then exit.", (), tuple,
+              "vce_replay run.mcap --rate 2 --ros-args -p use_sim_time:=true",
+              own_arguments=True)
 
 
 @dataclass
@@ -163,16 +168,20 @@ class Replayer(Node):
 def main(args=None):
     """Console script ``vce_replay``."""
     argv = sys.argv if args is None else args
+    code = check_command_line(CLI, argv)
+    if code is not None:
+        return code
     cli = rclpy.utilities.remove_ros_args(argv)[1:]
-    parser = argparse.ArgumentParser(prog="vce_replay", description=__doc__.split("\n")[0])
+    parser = node_argument_parser(CLI)
     parser.add_argument("bag", help="run file (MCAP) recorded by vce_plant or vce_sim run")
     parser.add_argument("--topics", choices=("commands", "all"), default="commands",
-                        help="replay the command topics (default) or every topic")
-    parser.add_argument("--rate", type=float, default=1.0, help="playback rate factor")
+                        help="replay the command topics or every topic")
+    parser.add_argument("--rate", type=float, default=1.0,
+                        help="playback rate factor (0.001..1000; 2 = twice as fast)")
     parser.add_argument("--loop", action="store_true", help="play again and again")
     parser.add_argument("--namespace", default="/vce", help="namespace of the target plant")
     parser.add_argument("--wait-s", type=float, default=30.0,
-                        help="how long to wait for a subscriber (s)")
+                        help="how long to wait for a subscriber, s")
     opts = parser.parse_args(cli)
     if not 0.001 <= opts.rate <= 1000.0:
         print(f"vce_replay: --rate {opts.rate:g} outside 0.001..1000", file=sys.stderr)

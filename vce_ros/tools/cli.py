@@ -1,4 +1,9 @@
-"""``vce_sim``: offline work without a ROS graph (steady, run, bench); ``--json`` for scripts."""
+"""``vce_sim``: offline work without a ROS graph (steady, run, bench, tune, compare, paper).
+
+Every subcommand prints a human summary, or with ``--json`` one JSON object on stdout (its
+fields: ``docs/INTERFACE.md``). Exit code 0 when done, 1 when done but not converged or a
+self-check failed, 2 on bad input (one line on stderr; with ``--json`` ``{"error": ...}``).
+"""
 import argparse
 import json
 import os
@@ -8,15 +13,45 @@ import numpy as np
 
 from vce_ros.engine.definition import CONFIG_DIR, load_engine
 from vce_ros.engine.scenario import Scenario
-from vce_ros.engine.solvers.simulation import (DEFAULT_STEP, TRACE, bench, check_solver,
-                                               mixer_deviation_pct, run_scenario,
-                                               solver_volume_labels, steady_record)
-from vce_ros.engine.solvers.steady import Conditions
+from vce_ros.engine.solvers.simulation import (DEFAULT_STEP, SOLVERS, TRACE, bench,
+                                               check_solver, mixer_deviation_pct,
+                                               run_scenario, solver_volume_labels,
+                                               steady_record)
+from vce_ros.engine.solvers.steady import COMMAND_INDEX, MODES, Conditions
 from vce_ros.engine.tuning.adaptive import adaptive_lookup
+from vce_ros.plant.node_main import HelpFormatter
 from vce_ros.runs.runfile import run_to_file
 from vce_ros.tools.compare import compare, format_text, plot
 from vce_ros.tools.paper import run_paper
 from vce_ros.tools.tune_cli import add_tune_parser, run_tune
+
+
+DESCRIPTION = ("Offline work with the engine model, no ROS graph: steady operating points, "
+               "scenario runs and run files, benchmarks, volume tuning, run-file comparison "
+               "and the paper report. A human summary, or one JSON object with --json.")
+STEADY_META = ("solver", "converged", "residual", "reason", "settle_time_s", "inputs")
+
+
+def steady_inputs(args, cond):
+    """The inputs a steady solve was asked for (defaults filled in), SI units in the keys."""
+    return {"fuel_flow_kg_s": float(cond.u[COMMAND_INDEX["fuel_flow"]]),
+            "nozzle_area_m2": float(cond.u[COMMAND_INDEX["nozzle_area"]]),
+            "lpt_guide_area_m2": float(cond.u[COMMAND_INDEX["lpt_guide_area"]]),
+            "mode": cond.mode, "altitude_m": args.altitude, "mach": args.mach,
+            "isa_deviation_k": args.isa_deviation}
+
+
+def not_converged(rec):
+    """A steady result that did not converge: the inputs asked for and no operating point.
+
+    Every operating-point field is null except ``fuel_flow_kg_s`` (the fuel flow asked
+    for); the solver's last iterate (e.g. a fuel-continuation stage) is kept apart in
+    ``last_iterate`` for diagnosis.
+    """
+    out = {k: (rec[k] if k in STEADY_META else None) for k in rec}
+    out["fuel_flow_kg_s"] = rec["inputs"]["fuel_flow_kg_s"]
+    out["last_iterate"] = {k: v for k, v in rec.items() if k != "inputs"}
+    return out
 
 
 def cmd_steady(args):
@@ -24,7 +59,9 @@ def cmd_steady(args):
     engine = load_engine(args.engine)
     cond = Conditions(engine, args.fuel_flow, args.nozzle_area, args.lpt_guide_area, args.mode,
                       args.altitude, args.mach, args.isa_deviation)
-    return steady_record(engine, args.solver, cond, args.step)
+    rec = steady_record(engine, args.solver, cond, args.step)
+    rec["inputs"] = steady_inputs(args, cond)
+    return rec if rec["converged"] else not_converged(rec)
 
 
 def resolve_volumes(spec, solver, step):
@@ -73,7 +110,7 @@ def cmd_run(args):
 def cmd_bench(args):
     """Median time of one model step on the E2 transient, per solver."""
     engine = load_engine(args.engine)
-    scen = Scenario.load(args.scenario)
+    scen = Scenario.load(args.scenario or f"{CONFIG_DIR}/scenarios/e2_fuel_cut.yaml")
     out = {"scenario": scen.name}
     for solver in ("nr", "conventional", "improved"):
         step = DEFAULT_STEP[solver]
@@ -108,89 +145,187 @@ def _table(rec):
     return "\n".join(f"{k:>18}: {rec[k]:.6g}" for k in keys)
 
 
-def _print_human(name, out):
-    if name == "steady":
-        print(("converged" if out["converged"] else "NOT CONVERGED: " + out["reason"])
-              + f" (residual {out['residual']:.2e})")
-        print(_table(out))
-        print(f"{'Tt4_k':>18}: {out['stations']['4']['tt_k']:.6g}")
-    elif name == "run":
-        print(f"{out['scenario']}: {out['steps']} steps of {out['step_s']} s with "
-              f"{out['solver']}, {out['wall_s']:.3f} s wall, {out['failed_steps']} failed")
-        print(_table(out["final"]))
-        if "out" in out:
-            print(f"run file {out['out']['path']}: {out['out']['messages']} messages, "
-                  f"{out['out']['bytes'] / 1e6:.2f} MB")
-    elif name == "compare":
-        print(format_text(out))
-    elif name == "paper":
-        for text, c in out["checks"].items():
-            print(f"{'PASS' if c['ok'] else 'FAIL'}: {text} (got {c['value']:.3g})")
-        print(f"report: {out['report']} ({out['wall_s']:.1f} s)")
-    else:
-        print(json.dumps(out, indent=2))
+def _inputs_text(inputs):
+    return (f"fuel flow {inputs['fuel_flow_kg_s']:g} kg/s, A8 {inputs['nozzle_area_m2']:.6g} "
+            f"m^2, ALT {inputs['lpt_guide_area_m2']:.6g} m^2, {inputs['mode']}, altitude "
+            f"{inputs['altitude_m']:g} m, Mach {inputs['mach']:g}, ISA "
+            f"{inputs['isa_deviation_k']:+g} K")
+
+
+def show_steady(out):
+    """Human summary of ``steady``."""
+    if not out["converged"]:
+        last = out["last_iterate"]
+        print(f"NOT CONVERGED: {out['reason'] or 'no steady state'} "
+              f"(residual {out['residual']:.2e})")
+        print(f"asked for: {_inputs_text(out['inputs'])}")
+        print(f"no operating point; the solver stopped at fuel flow "
+              f"{last['fuel_flow_kg_s']:.6g} kg/s (--json: last_iterate)")
+        return
+    print(f"converged (residual {out['residual']:.2e}) at {_inputs_text(out['inputs'])}")
+    print(_table(out))
+    print(f"{'Tt4_k':>18}: {out['stations']['4']['tt_k']:.6g}")
+
+
+def show_run(out):
+    """Human summary of ``run``."""
+    print(f"{out['scenario']}: {out['steps']} steps of {out['step_s']} s with "
+          f"{out['solver']}, {out['wall_s']:.3f} s wall, {out['failed_steps']} failed")
+    if out["first_failure"]:
+        print(f"first failure: {out['first_failure']}")
+    print(_table(out["final"]))
+    m = out["mixer_ps_deviation_max_pct"]
+    print(f"mixer Ps ratio change: front {m['front']:.4g} %, rear {m['rear']:.4g} %")
+    if "out" in out:
+        print(f"run file {out['out']['path']}: {out['out']['messages']} messages, "
+              f"{out['out']['bytes'] / 1e6:.2f} MB")
+
+
+def show_bench(out):
+    """Human summary of ``bench``."""
+    print(f"median time of one model step on {out['scenario']}:")
+    for solver in ("nr", "conventional", "improved"):
+        r = out[solver]
+        print(f"{solver:>14}: {r['step_us']:.1f} us (step {r['step_s'] * 1e3:g} ms)")
+
+
+def show_tune(out):
+    """Human summary of ``tune``."""
+    vols = ", ".join(f"{k} {v:.4g}" for k, v in out["volumes_m3"].items())
+    print(f"step {out['step_s'] * 1e3:g} ms on {out['scenario']}: J {out['J_untuned']:.6f} "
+          f"untuned -> {out['J_tuned']:.6f} tuned ({out['evaluations']} runs, "
+          f"{out['wall_s']:.1f} s)")
+    print(f"tuned volumes (m^3): {vols}")
+    for tag in ("untuned", "tuned"):
+        if f"lag_nl_ms_{tag}" in out:
+            print(f"speed lag against the benchmark, {tag}: nL {out[f'lag_nl_ms_{tag}']:+.2f} "
+                  f"ms, nH {out[f'lag_nh_ms_{tag}']:+.2f} ms")
+        if f"nr_rmse_pct_{tag}" in out:
+            print(f"nL + nH RMSE against NR at 1 ms, {tag}: {out[f'nr_rmse_pct_{tag}']:.4g} %")
+
+
+def show_compare(out):
+    """Human summary of ``compare``."""
+    print(format_text(out))
+
+
+def show_paper(out):
+    """Human summary of ``paper``."""
+    for text, c in out["checks"].items():
+        print(f"{'PASS' if c['ok'] else 'FAIL'}: {text} (got {c['value']:.3g})")
+    print(f"report: {out['report']} ({out['wall_s']:.1f} s)")
+
+
+def _subcommand(sub, name, text, func, show):
+    q = sub.add_parser(name, help=text, description=text)
+    q.set_defaults(func=func, show=show)
+    return q
+
+
+def _steady_parser(sub):
+    s = _subcommand(sub, "steady", "steady operating point at the given commands",
+                    cmd_steady, show_steady)
+    s.add_argument("--solver", default="improved", choices=SOLVERS, help="engine model")
+    s.add_argument("--step", type=float, default=None,
+                   help="model step, s (volumetric solvers; default: the solver's)")
+    s.add_argument("--fuel-flow", type=float, required=True, help="main fuel flow, kg/s")
+    s.add_argument("--mode", default="double_bypass", choices=tuple(MODES), help="bypass mode")
+    s.add_argument("--nozzle-area", type=float, default=None,
+                   help="A8, m^2 (default: the engine's design A8)")
+    s.add_argument("--lpt-guide-area", type=float, default=None,
+                   help="ALT, m^2 (default: the engine's design ALT)")
+    s.add_argument("--altitude", type=float, default=0.0, help="flight altitude, m")
+    s.add_argument("--mach", type=float, default=0.0, help="flight Mach number")
+    s.add_argument("--isa-deviation", type=float, default=0.0,
+                   help="ambient temperature deviation from ISA, K")
+    return s
+
+
+def _run_parser(sub):
+    r = _subcommand(sub, "run", "run a scenario file", cmd_run, show_run)
+    r.add_argument("scenario", help="scenario YAML (config/scenarios/...)")
+    r.add_argument("--solver", default="improved", choices=SOLVERS, help="engine model")
+    r.add_argument("--step", type=float, default=None,
+                   help="model step, s (default: the solver's: 0.001, nr 0.025)")
+    r.add_argument("--csv", default=None,
+                   help="write the time histories to this CSV file (default: none)")
+    r.add_argument("--out", default=None,
+                   help="write a run file (MCAP, the plant's layout) (default: none)")
+    r.add_argument("--publish-rate", type=float, default=100.0,
+                   help="messages per second per topic in --out, Hz")
+    r.add_argument("--stations", default=None,
+                   help="comma-separated published stations for --out (default: the plant's)")
+    r.add_argument("--volumes", nargs="+", default=None, metavar="V",
+                   help="virtual volumes: one size in m^3 per volume of the solver, "
+                   "'adaptive' (tuned for the step, config/volumes_tuned.yaml) or "
+                   "'reference' (default: the engine's reference volumes)")
+    return r
+
+
+def _compare_parser(sub):
+    c = _subcommand(sub, "compare", "compare two run files (MCAP) on common model times",
+                    cmd_compare, show_compare)
+    c.add_argument("a", help="run file A (the reference)")
+    c.add_argument("b", help="run file B")
+    c.add_argument("--plots", default=None, metavar="DIR",
+                   help="write PNG plots to DIR (default: no plots)")
+    c.add_argument("--settled-s", type=float, default=1.0,
+                   help="length of the final settled window, s")
+    c.add_argument("--state-time", action="store_true",
+                   help="move each file's outputs back by its model step (state time)")
+    return c
 
 
 def build_parser():
     """Argument parser of vce_sim."""
-    p = argparse.ArgumentParser(prog="vce_sim", description=__doc__)
-    p.add_argument("--engine", default=None, help="engine YAML (default: config/engine)")
-    sub = p.add_subparsers(dest="command", required=True)
-    s = sub.add_parser("steady", help="steady operating point")
-    s.add_argument("--solver", default="improved", help="improved, conventional or nr")
-    s.add_argument("--step", type=float, default=None, help="s (volumetric solvers)")
-    s.add_argument("--fuel-flow", type=float, required=True, help="kg/s")
-    s.add_argument("--mode", default="double_bypass")
-    s.add_argument("--nozzle-area", type=float, default=None, help="A8, m^2")
-    s.add_argument("--lpt-guide-area", type=float, default=None, help="ALT, m^2")
-    s.add_argument("--altitude", type=float, default=0.0, help="m")
-    s.add_argument("--mach", type=float, default=0.0)
-    s.add_argument("--isa-deviation", type=float, default=0.0, help="K")
-    r = sub.add_parser("run", help="run a scenario file")
-    r.add_argument("scenario")
-    r.add_argument("--solver", default="improved", help="improved, conventional or nr")
-    r.add_argument("--step", type=float, default=None, help="s")
-    r.add_argument("--csv", default=None, help="write the time histories to this CSV file")
-    r.add_argument("--out", default=None, help="write a run file (MCAP, the plant's layout)")
-    r.add_argument("--publish-rate", type=float, default=100.0,
-                   help="Hz, messages per second per topic in --out (default 100)")
-    r.add_argument("--stations", default=None,
-                   help="comma-separated published stations for --out (default: the plant's)")
-    r.add_argument("--volumes", nargs="+", default=None, metavar="V",
-                   help="virtual volumes: six sizes in m^3 (I_s I_d II III IV V), "
-                   "'adaptive' (tuned for the step, config/volumes_tuned.yaml) or "
-                   "'reference' (the engine's, default)")
-    b = sub.add_parser("bench", help="time per model step")
-    b.add_argument("--scenario", default=None)
-    b.add_argument("--repeats", type=int, default=5)
-    c = sub.add_parser("compare", help="compare two run files (MCAP)")
-    c.add_argument("a", help="run file A (the reference)")
-    c.add_argument("b", help="run file B (interpolated onto A's times)")
-    c.add_argument("--plots", default=None, metavar="DIR", help="write PNG plots to DIR")
-    c.add_argument("--settled-s", type=float, default=1.0,
-                   help="length of the final settled window, s (default 1)")
-    c.add_argument("--state-time", action="store_true",
-                   help="move each file's outputs back by its model step (state time)")
-    pp = sub.add_parser("paper", help="rerun the paper's experiments E1-E6, write a report")
+    return _parsers()[0]
+
+
+def subcommands():
+    """Subcommand name -> its argument parser (for help texts and the docs)."""
+    return dict(_parsers()[1].choices)
+
+
+def _parsers():
+    p = argparse.ArgumentParser(prog="vce_sim", description=DESCRIPTION,
+                                formatter_class=HelpFormatter)
+    p.add_argument("--engine", default=None,
+                   help="engine YAML (default: the packaged config/engine/vce_generic.yaml)")
+    sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND",
+                           parser_class=_SubParser)
+    parsers = [_steady_parser(sub), _run_parser(sub)]
+    b = _subcommand(sub, "bench", "median time per model step of each solver", cmd_bench,
+                    show_bench)
+    b.add_argument("--scenario", default=None,
+                   help="scenario YAML (default: config/scenarios/e2_fuel_cut.yaml)")
+    b.add_argument("--repeats", type=int, default=5, help="timed runs per solver")
+    parsers += [b, _compare_parser(sub)]
+    pp = _subcommand(sub, "paper", "rerun the paper's experiments E1-E6, write a report",
+                     cmd_paper, show_paper)
     pp.add_argument("outdir", help="folder for report.md, report.json and the PNGs")
     pp.add_argument("--quick", action="store_true", help="reduced budget (CI, < 2 min)")
-    for q in (s, r, b, c, pp):
+    parsers.append(pp)
+    for q in parsers:
         q.add_argument("--json", action="store_true", help="print one JSON object")
-    add_tune_parser(sub)
-    return p
+    add_tune_parser(sub).set_defaults(func=cmd_tune, show=show_tune)
+    return p, sub
+
+
+class _SubParser(argparse.ArgumentParser):
+    """Subcommand parsers with vce_sim's help format (defaults and choices shown)."""
+
+    def __init__(self, **kwargs):
+        kwargs.setdefault("formatter_class", HelpFormatter)
+        super().__init__(**kwargs)
 
 
 def main(argv=None):
     """Entry point of the vce_sim console script."""
     args = build_parser().parse_args(argv)
-    if args.command == "bench" and args.scenario is None:
-        args.scenario = f"{CONFIG_DIR}/scenarios/e2_fuel_cut.yaml"
-    handlers = {"steady": cmd_steady, "run": cmd_run, "bench": cmd_bench, "tune": cmd_tune,
-                "compare": cmd_compare, "paper": cmd_paper}
     try:
-        out = handlers[args.command](args)
+        out = args.func(args)
     except (ValueError, OSError) as exc:  # bad values, missing or unreadable files
-        if getattr(args, "json", False):
+        if args.json:
             print(json.dumps({"error": str(exc)}))
         else:
             print(f"vce_sim: error: {exc}", file=sys.stderr)
@@ -198,7 +333,7 @@ def main(argv=None):
     if args.json:
         print(json.dumps(out))
     else:
-        _print_human(args.command, out)
+        args.show(out)
     return 0 if out.get("converged", True) and out.get("ok", True) else 1
 
 
