@@ -1,8 +1,10 @@
 """Run files and their comparison: ``vce_sim run --out``, ``vce_sim compare``, ``bags/``.
 
 Real run files everywhere: offline runs written by ``vce_sim run --out`` (and by
-``vce_ros.runs.runfile`` for a time-shifted scenario), the reference bags in ``bags/``, and a short
-live ``vce_plant`` recording (its own ROS_DOMAIN_ID, localhost discovery) for the layout check.
+``vce_ros.runs.runfile`` for a time-shifted scenario), the reference bags in ``bags/``, a short
+live ``vce_plant`` recording (its own ROS_DOMAIN_ID, localhost discovery) for the layout check,
+and a live run with its ``commands_from`` re-run, which must compare as identical (J = 5 to
+1e-6, RMSE 0) on the model times both files sampled.
 """
 from __future__ import annotations
 
@@ -20,9 +22,14 @@ import pytest
 from mcap.reader import make_reader
 from rosbags.highlevel import AnyReader
 
-from vce_ros.tools.compare import SIGNALS, compare
+from ros_helpers import Listener, start, stop, wait_exit
+from rosgraph_msgs.msg import Clock
+from vce_ros.tools import plots
+from vce_ros.tools.compare import (SIGNALS, RunFile, common_times, compare, format_text,
+                                   legend_labels, plot)
 from vce_ros.engine.definition import CONFIG_DIR, load_engine
 from vce_ros.engine.scenario import Scenario
+from vce_ros.engine.solvers.simulation import solver_volume_labels
 from vce_ros.plant.outputs import COMMAND_TOPICS, output_topics
 from vce_ros.runs.runfile import run_to_file
 from vce_ros.plant.runlog import read_run_metadata
@@ -32,6 +39,8 @@ BAGS = ROOT / "bags"
 E2 = Path(CONFIG_DIR) / "scenarios" / "e2_fuel_cut.yaml"
 CLI = [sys.executable, "-m", "vce_ros.tools.cli"]
 DOMAIN_ID = 44
+RERUN_DOMAIN_ID = 45
+START_S = 180.0  # a plant's start, with a cold numba cache a compile of the NR kernels
 NS = "/vce"
 
 
@@ -73,6 +82,7 @@ def test_compare_identical_is_zero(offline):
     for name, s in out["signals"].items():
         assert s["rmse_pct"] == 0.0 and s["max_rel_pct"] == 0.0, name
         assert s["samples"] == 201, name  # 2 s at 100 Hz, both ends
+        assert s["times"] == "shared", name
     # every co-operating line is published: identical files give cos 1 each, J = 5
     for c in ("fan", "cdfs", "hpc", "hpt", "lpt"):
         assert out["J"][c] == pytest.approx(1.0, abs=1e-12), c
@@ -109,7 +119,7 @@ def test_offline_file_layout(offline):
                 "package_version", "publish_rate_hz", "scenario_sha256"):
         assert key in meta, key
     assert meta["solver"] == "improved" and float(meta["step_s"]) == 0.002
-    assert len(json.loads(meta["volumes_m3"])) >= 3
+    assert len(json.loads(meta["volumes_m3"])) == len(solver_volume_labels("improved"))
     assert len(meta["engine_sha256"]) == 64
     with AnyReader([offline["path"]]) as reader:
         topics = {t: i.msgtype for t, i in reader.topics.items()}
@@ -207,3 +217,94 @@ def test_live_recording_has_the_same_layout(tmp_path, offline):
     assert a.origin == "first message" and res["a"]["solver"] == "improved"
     for name, s in res["signals"].items():
         assert s["rmse_pct"] is not None and math.isfinite(s["rmse_pct"]), name
+
+
+# --------------------------------------------------------------------------- common model times
+
+def test_common_times_prefers_shared_samples():
+    a = np.arange(0, 1_000_001, 1000)  # us: every ms
+    b = np.arange(0, 1_000_001, 50_000)[[i for i in range(21) if i != 7]]  # one missing
+    keys, basis = common_times(a, b)
+    assert basis == "shared" and np.array_equal(keys, b)
+    keys, basis = common_times(a, b + 500)  # B's samples fall between A's
+    assert basis == "B" and np.array_equal(keys, b + 500)
+    keys, basis = common_times(b + 500, a)
+    assert basis == "A" and np.array_equal(keys, b + 500)
+
+
+def test_sample_is_exact_at_own_samples_and_interpolates_between(offline):
+    run = RunFile(offline["path"])
+    t, v = run.series["thrust_n"]
+    keys = np.round(t * 1e6).astype(np.int64)
+    assert np.array_equal(run.sample("thrust_n", keys), v)
+    mid = (keys[:-1] + keys[1:]) // 2
+    assert np.allclose(run.sample("thrust_n", mid), 0.5 * (v[:-1] + v[1:]), rtol=1e-12)
+
+
+def test_legend_names_what_differs():
+    a, b = RunFile(BAGS / "e2_improved.mcap"), RunFile(BAGS / "e2_nr.mcap")
+    la, lb = legend_labels(a, b)
+    assert la.startswith("A: ") and "solver improved" in la and "step_s 0.001" in la
+    assert lb.startswith("B: ") and "solver nr" in lb and "step_s 0.025" in lb
+    same = legend_labels(a, a)
+    assert same[0] == "A: e2_improved.mcap (same configuration)"
+
+
+def test_plain_axes_have_no_offset():
+    fig, ax = plots.plt.subplots()
+    ax.plot([0.0, 1.0], [1.0, 1.0 + 1e-10])
+    plots.plain_axes(ax)
+    fig.canvas.draw()
+    assert ax.yaxis.get_major_formatter().get_offset() == ""
+    plots.plt.close(fig)
+
+
+def _rerun_pair(tmp):
+    """A live NR run (one model step per publish tick) and its commands_from re-run."""
+    scenario = tmp / "cut.yaml"
+    scenario.write_text("name: cut\nduration_s: 2.0\nmode: double_bypass\ncommands:\n"
+                        "  fuel_flow: [[0.0, 1.588], [0.5, 1.588], [0.55, 1.2], [2.0, 1.2]]\n")
+    original, rerun = tmp / "original.mcap", tmp / "rerun.mcap"
+    common = ("solver:=nr", "step:=0.025", "clock:=sim")
+    lis = Listener(RERUN_DOMAIN_ID, {"/clock": Clock})
+    procs = []
+    try:
+        procs.append(start(tmp, "original", "vce_plant", RERUN_DOMAIN_ID, params=common + (
+            "real_time_factor:=1.0", "publish_rate:=40.0", f"record:={original}")))
+        lis.spin_until(lambda: lis.clock_s() > 0, START_S, "original plant", procs)
+        procs.append(start(tmp, "scenario", "vce_scenario", RERUN_DOMAIN_ID,
+                           args=(str(scenario),), params=("use_sim_time:=true",)))
+        assert wait_exit(procs[-1], 60.0) == 0, procs[-1].log_path.read_text()
+        fresh = time.monotonic() + 0.5  # the listener did not spin while the player ran
+        lis.spin_until(lambda: time.monotonic() > fresh, 5.0, "fresh clock", procs[:1])
+        end = lis.clock_s() + 0.2
+        lis.spin_until(lambda: lis.clock_s() > end, 30.0, "end of the original", procs[:1])
+        stop(procs[0])
+        lis.last.clear()
+        procs.append(start(tmp, "rerun", "vce_plant", RERUN_DOMAIN_ID, params=common + (
+            "real_time_factor:=2.0", "publish_rate:=20.0", f"commands_from:={original}",
+            f"record:={rerun}")))
+        # the original's last /clock messages may still come in: wait for the re-run's
+        lis.spin_until(lambda: 0.0 <= lis.clock_s() < 1.0, START_S, "re-run's clock",
+                       procs[-1:])
+        lis.spin_until(lambda: lis.clock_s() > end + 0.3, 60.0, "re-run", procs[-1:])
+    finally:
+        for proc in procs:
+            stop(proc)
+        lis.close()
+    assert all(p.returncode == 0 for p in procs), [p.log_path.read_text() for p in procs]
+    return original, rerun
+
+
+def test_run_and_its_commands_from_rerun_compare_as_identical(tmp_path):
+    original, rerun = _rerun_pair(tmp_path)
+    res, a, b = compare(original, rerun)
+    assert res["J"]["total"] == pytest.approx(5.0, abs=1e-6)
+    for name, s in res["signals"].items():
+        assert s["times"] == "shared" and s["samples"] >= 10, (name, s)
+        assert s["rmse_pct"] == 0.0 and s["max_rel_pct"] == 0.0, (name, s)
+    # the files were sampled at different instants: most of A's samples are not in B
+    assert len(a.series["thrust_n"][0]) > 2 * len(b.series["thrust_n"][0])
+    text = format_text(res)
+    assert "model times both files sampled (recorded values, no interpolation)" in text
+    assert len(plot(a, b, tmp_path / "plots")) == 3

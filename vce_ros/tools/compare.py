@@ -8,32 +8,47 @@ the namespace is whatever precedes ``rotor/low_speed``). Times are the messages'
 Time origin: each file's time axis starts at its **first command message** (any
 ``cmd/*`` topic), or at its first message if it holds no command. For ``vce_sim run
 --out`` files that is model time 0 = scenario time 0; for a live plant driven by
-``vce_scenario`` it is the start of playback. B is then interpolated linearly onto A's
-sample times over the interval both files cover (from the later start to the earlier end,
-and not before the origin). Option ``state_time`` (``--state-time``): the outputs published
-after a model step describe the operating point at the *start* of that step (the flow path
-is evaluated, then the states are integrated), so a sample stamped t is the state at t - dt;
-with the option each file's outputs are moved back by its ``step_s`` (from its metadata),
-which removes the 25 ms lag of an NR run at 25 ms against a 1 ms run.
+``vce_scenario`` it is the start of playback; a ``commands_from`` re-run logs the recorded
+commands at the model times of the original, so both files share the origin. Option
+``state_time`` (``--state-time``): the outputs published after a model step describe the
+operating point at the *start* of that step (the flow path is evaluated, then the states are
+integrated), so a sample stamped t is the state at t - dt; with the option each file's outputs
+are moved back by its ``step_s`` (from its metadata), which removes the 25 ms lag of an NR
+run at 25 ms against a 1 ms run.
+
+Common model times (``common_times``): both files are compared at the same instants of the
+interval both cover (from the later start to the earlier end, not before the origin). A
+live plant publishes at whatever model steps its ticks reach, so two files are in general
+sampled at different instants, and interpolating one onto the other's instants turns a
+sampling difference into a difference of the signals (a fuel step between two samples).
+Therefore: when at least half of the sparser file's samples are also samples of the other
+(to 1 us: a deterministic re-run, or two files on one schedule such as two ``vce_sim run
+--out`` files at the same publish rate), the files are compared at exactly those shared
+model times, each with its recorded values; otherwise both are interpolated linearly onto
+the sparser file's sample times (exact for that file). ``times`` in each signal's entry says
+which (``shared``, ``A`` or ``B``).
 
 Per signal (``SIGNALS``): ``rmse_pct`` = 100 sqrt(mean(((B - A) / A)^2)) and ``max_rel_pct``
-= 100 max |B - A| / |A| over the common interval (the paper's Table 1 measures), and
+= 100 max |B - A| / |A| over the common model times (the paper's Table 1 measures), and
 ``settled_max_rel_pct`` the same maximum over the last ``settled_s`` seconds (1 s default).
 
 Mixer (paper Fig. 12): per file the largest change of Ps13/Ps224 (``front``) and Ps163/Ps6
 (``rear``) from the value at the time origin, in percent.
 
-Co-operating lines and J (paper Eqs. 19-20, ``vce_ros.engine.tuning.cooperating``): a line needs
-each component's inlet corrected flow and its pressure ratio, i.e. the mass flow, total
-pressure and temperature at its inlet and the total pressure at its exit (``COMPONENT_STATIONS``).
-Run files carry the total pressures and temperatures of the published stations but only one
-mass flow, the engine inlet air flow W2; so the fan line (W2, Pt2, Tt2, Pt21) is available
-when stations 2 and 21 are published, and the CDFS, HPC, HPT and LPT lines are not: their
-cosines and J are reported as null with the reason.
+Co-operating lines and J (paper Eqs. 19-20, ``vce_ros.engine.tuning.cooperating``): each
+rotating component's line is its ``components/<name>/operating_point`` (corrected flow,
+pressure ratio) over the common model times of both files, divided by A's first point; a
+file without one of the five topics gives null cosines there and no J, with the reason.
+Plots (``plot``, ``vce_ros.tools.plots``): each signal over its own samples with B - A on
+the common model times in a panel below it, plain axes, legends naming what differs.
+
+Length: one comparison, read both files, put them on common model times, the statistics, J,
+the text report and the data of the figures, whose drawing lives in ``plots``.
 """
 
 from __future__ import annotations
 
+import json
 import math
 import os
 from collections import defaultdict
@@ -44,7 +59,7 @@ from rclpy.serialization import deserialize_message
 from vce_ros.engine.definition import load_engine
 from vce_ros.engine.tuning import cooperating
 from vce_ros.plant.runlog import message_class, read_messages, read_run_metadata
-from vce_ros.tools.plots import draw_fan_map, plt
+from vce_ros.tools import plots
 
 RPM = 2.0 * math.pi / 60.0
 # signal -> (relative topic, value getter); the Table 1 / Fig. 10 signals and the mixer statics
@@ -138,6 +153,7 @@ class RunFile:
             t, v = t[order], arr[order, 1]
             keep = np.append(t[1:] != t[:-1], True)  # last value of a repeated stamp
             self.series[name] = (t[keep], v[keep])
+        self.keys = {name: _keys(t) for name, (t, _) in self.series.items()}
 
     def has(self, *names):
         """True when every named series is present and non-empty."""
@@ -147,6 +163,16 @@ class RunFile:
         """Series ``name`` interpolated at times t (s from the origin)."""
         ts, v = self.series[name]
         return np.interp(t, ts, v)
+
+    def sample(self, name, keys):
+        """Series ``name`` at model times ``keys`` (integer us from the origin).
+
+        The recorded value where the file has a sample at that time, else linear
+        interpolation between its samples.
+        """
+        own, (t, v) = self.keys[name], self.series[name]
+        i = np.clip(np.searchsorted(own, keys), 0, len(own) - 1)
+        return np.where(own[i] == keys, v[i], np.interp(keys * 1e-6, t, v))
 
     def span(self, name):
         """(first, last) time of a series, not before the origin."""
@@ -161,9 +187,40 @@ class RunFile:
         keep = t >= 0.0
         return t[keep], wc[keep], self.series["pr_" + component][1][keep]
 
-    def fan_line(self):
-        """(t, corrected flow kg/s, pressure ratio) of the fan, or None if not published."""
-        return self.line("fan")
+
+def _keys(t):
+    """Times (s) as integer microseconds: samples within 1 us are at the same model time."""
+    return np.round(np.asarray(t) * 1e6).astype(np.int64)
+
+
+SHARED_FRACTION = 0.5  # shared samples needed (of the sparser file's) to compare on them
+
+
+def common_times(keys_a, keys_b):
+    """Model times (us) on which two series are compared, and which they are.
+
+    Both arguments hold the sample times inside the common interval. Returns (keys, basis):
+    the shared sample times (``shared``) when they are at least ``SHARED_FRACTION`` of the
+    sparser file's, else the sparser file's own (``A`` or ``B``).
+    """
+    shared = np.intersect1d(keys_a, keys_b)
+    sparse, tag = (keys_a, "A") if len(keys_a) <= len(keys_b) else (keys_b, "B")
+    if len(shared) and len(shared) >= SHARED_FRACTION * len(sparse):
+        return shared, "shared"
+    return sparse, tag
+
+
+def paired(a, b, name):
+    """(t_s, A values, B values, basis) of series ``name`` on common model times, or None."""
+    if not (a.has(name) and b.has(name)):
+        return None
+    (a0, a1), (b0, b1) = a.span(name), b.span(name)
+    lo, hi = _keys([max(a0, b0), min(a1, b1)])
+    inside = [k[(k >= lo) & (k <= hi)] for k in (a.keys[name], b.keys[name])]
+    if not all(len(k) for k in inside):
+        return None
+    keys, basis = common_times(*inside)
+    return keys * 1e-6, a.sample(name, keys), b.sample(name, keys), basis
 
 
 def _rel_stats(a, b):
@@ -201,11 +258,11 @@ def co_operating_j(a, b):
     """
     out = {c: None for c in COMPONENTS}
     for c in COMPONENTS:
-        la, lb = a.line(c), b.line(c)
-        if la is not None and lb is not None:
-            w0, p0 = la[1][0], la[2][0]  # both lines divided by A's first point
-            ref = np.column_stack((la[1] / w0, la[2] / p0))
-            cur = np.column_stack((lb[1] / w0, lb[2] / p0))
+        wc, pr = paired(a, b, "wc_" + c), paired(a, b, "pr_" + c)
+        if wc is not None and pr is not None and np.array_equal(wc[0], pr[0]):
+            w0, p0 = wc[1][0], pr[1][0]  # both lines divided by A's first point
+            ref = np.column_stack((wc[1] / w0, pr[1] / p0))
+            cur = np.column_stack((wc[2] / w0, pr[2] / p0))
             out[c] = cooperating.cosine_similarity(ref, cur)
     out["available"] = [c for c in COMPONENTS if out[c] is not None]
     missing = [c for c in COMPONENTS if out[c] is None]
@@ -216,6 +273,12 @@ def co_operating_j(a, b):
     else:
         out["total"] = float(sum(out[c] for c in COMPONENTS))
     return out
+
+
+COMMON_TIMES_TEXT = ("both files on common model times: the sample times they share when at "
+                     "least half of the sparser file's samples are shared (times 'shared'), "
+                     "else both interpolated linearly onto the sparser file's sample times "
+                     "(times 'A' or 'B')")
 
 
 def compare(path_a, path_b, settled_s=1.0, state_time=False):
@@ -229,28 +292,20 @@ def compare(path_a, path_b, settled_s=1.0, state_time=False):
     signals = {}
     t_common = None
     for name in SIGNALS:
-        if not (a.has(name) and b.has(name)):
+        pair = paired(a, b, name)
+        if pair is None:
+            missing = [x for x, r in (("A", a), ("B", b)) if not r.has(name)]
             signals[name] = {"rmse_pct": None, "max_rel_pct": None,
-                             "settled_max_rel_pct": None, "samples": 0,
-                             "reason": "not in " + " and ".join(
-                                 x for x, r in (("A", a), ("B", b)) if not r.has(name))}
+                             "settled_max_rel_pct": None, "samples": 0, "times": None,
+                             "reason": ("not in " + " and ".join(missing)) if missing
+                             else "no common time interval"}
             continue
-        (a0, a1), (b0, b1) = a.span(name), b.span(name)
-        lo, hi = max(a0, b0), min(a1, b1)
-        ta, va = a.series[name]
-        m = (ta >= lo - 1e-9) & (ta <= hi + 1e-9)
-        t, va = ta[m], va[m]
-        if len(t) == 0:
-            signals[name] = {"rmse_pct": None, "max_rel_pct": None,
-                             "settled_max_rel_pct": None, "samples": 0,
-                             "reason": "no common time interval"}
-            continue
-        vb = b.at(name, t)
+        t, va, vb, basis = pair
         rmse, mx = _rel_stats(va, vb)
         s = t >= t[-1] - settled_s
         signals[name] = {"rmse_pct": rmse, "max_rel_pct": mx,
                          "settled_max_rel_pct": _rel_stats(va[s], vb[s])[1],
-                         "samples": int(len(t))}
+                         "samples": int(len(t)), "times": basis}
         if t_common is None:
             t_common = (float(t[0]), float(t[-1]))
     result = {
@@ -259,6 +314,7 @@ def compare(path_a, path_b, settled_s=1.0, state_time=False):
         "b": {"path": b.path, "solver": b.metadata.get("solver"),
               "step_s": _num(b.metadata.get("step_s")), "origin": b.origin},
         "time_origin": "each file's first command message (else its first message)",
+        "common_times": COMMON_TIMES_TEXT,
         "common_interval_s": list(t_common) if t_common else None,
         "settled_window_s": settled_s,
         "state_time": bool(state_time),
@@ -276,12 +332,38 @@ def _num(text):
         return None
 
 
-def _label(run, default):
-    solver = run.metadata.get("solver")
-    step = _num(run.metadata.get("step_s"))
-    if solver:
-        return f"{default}: {solver}" + (f" {step * 1e3:g} ms" if step else "")
-    return f"{default}: {os.path.basename(run.path)}"
+LABEL_IGNORED = {"started_utc", "engine_path", "scenario_path", "node", "time_origin", "record",
+                 "parameters", "package_version"}
+
+
+def _configuration(run):
+    """A file's configuration: its metadata with the plant's parameters flattened in."""
+    meta = dict(run.metadata)
+    try:
+        meta.update(json.loads(meta.get("parameters") or "{}"))
+    except ValueError:
+        pass
+    return {k: str(v) for k, v in meta.items() if k not in LABEL_IGNORED}
+
+
+def legend_labels(a, b, most=3):
+    """Legend labels of A and B that name what differs between their configurations.
+
+    Up to ``most`` differing metadata keys or plant parameters (solver, step_s, ...); file
+    names when the configurations are the same.
+    """
+    ca, cb = _configuration(a), _configuration(b)
+    keys = sorted(k for k in set(ca) | set(cb) if ca.get(k) != cb.get(k))
+    if not keys:
+        same = " (same configuration)"
+        return (f"A: {os.path.basename(a.path)}{same}", f"B: {os.path.basename(b.path)}{same}")
+    more = f" (+{len(keys) - most} more)" if len(keys) > most else ""
+
+    def text(tag, conf):
+        shown = ", ".join(f"{k} {os.path.basename(conf.get(k, '-'))[:24] or chr(39) * 2}"
+                          for k in keys[:most])
+        return f"{tag}: {shown}{more}"
+    return text("A", ca), text("B", cb)
 
 
 def _engine_for(run):
@@ -292,69 +374,67 @@ def _engine_for(run):
         return load_engine()
 
 
-def plot(a, b, outdir):
-    """Write fig10_time_histories.png, mixer_ratios.png, fan_cooperating_line.png."""
-    os.makedirs(outdir, exist_ok=True)
-    la, lb = _label(a, "A"), _label(b, "B")
-    files = []
-    fig, axes = plt.subplots(4, 2, figsize=(11, 11), sharex=True)
-    for ax, name in zip(axes.flat, FIG10):
+def _rel_pct(pair):
+    """(t, 100 (B - A) / |A|) of a ``paired`` result."""
+    t, va, vb, _ = pair
+    return t, 100.0 * (vb - va) / np.where(va != 0.0, np.abs(va), 1.0)
+
+
+def _curves(runs, labels, name, value):
+    return [(r.series[name][0], value(r, r.series[name][0]), lab, style)
+            for r, lab, style in zip(runs, labels, ("-", "--")) if r.has(name)]
+
+
+def _history_panels(a, b, labels):
+    """Panels of the Fig. 10 signals: both files' samples, B - A (%) on common times."""
+    panels = []
+    for name in FIG10:
         k = SCALE.get(name, 1.0)
-        for run, lab, style in ((a, la, "-"), (b, lb, "--")):
-            if run.has(name):
-                t, v = run.series[name]
-                ax.plot(t, v * k, style, label=lab, lw=1.2)
-        ax.set_ylabel(LABELS[name])
-        ax.grid(alpha=0.3)
-    for ax in axes[-1]:
-        ax.set_xlabel("time from first command (s)")
-    axes[0, 0].legend(fontsize=8)
-    fig.suptitle("Time histories (cf. paper Fig. 10)")
-    fig.tight_layout()
-    files.append(os.path.join(outdir, "fig10_time_histories.png"))
-    fig.savefig(files[-1], dpi=110)
-    plt.close(fig)
+        pair = paired(a, b, name)
+        panels.append(plots.Panel(LABELS[name], _curves(
+            (a, b), labels, name, lambda r, t, n=name: r.series[n][1] * k),
+            None if pair is None else _rel_pct(pair), "B - A (%)"))
+    return panels
 
-    fig, axes = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
-    for ax, (num, den, title) in zip(axes, (("ps13_pa", "ps224_pa", "Ps13 / Ps224 (front)"),
-                                            ("ps163_pa", "ps6_pa", "Ps163 / Ps6 (rear)"))):
-        for run, lab, style in ((a, la, "-"), (b, lb, "--")):
-            if run.has(num, den):
-                t = run.series[num][0]
-                ax.plot(t, run.at(num, t) / run.at(den, t), style, label=lab, lw=1.2)
-        ax.set_ylabel(title)
-        ax.grid(alpha=0.3)
-    axes[0].legend(fontsize=8)
-    axes[-1].set_xlabel("time from first command (s)")
-    fig.suptitle("Mixer static-pressure ratios (cf. paper Fig. 12)")
-    fig.tight_layout()
-    files.append(os.path.join(outdir, "mixer_ratios.png"))
-    fig.savefig(files[-1], dpi=110)
-    plt.close(fig)
 
-    lines = [(r.fan_line(), lab, style) for r, lab, style in ((a, la, "-"), (b, lb, "--"))]
-    if any(line is not None for line, _, _ in lines):
-        engine = _engine_for(a)
-        fig, (ax0, ax1) = plt.subplots(1, 2, figsize=(13, 5.5))
-        for ax in (ax0, ax1):
-            draw_fan_map(ax, engine, annotate=ax is ax0)
-            for line, lab, style in lines:
-                if line is not None:
-                    ax.plot(line[1], line[2], style, lw=1.5, label=lab)
-        pts = np.concatenate([np.column_stack(line[1:]) for line, _, _ in lines
-                              if line is not None])
-        (x0, y0), (x1, y1) = pts.min(axis=0), pts.max(axis=0)
-        dx, dy = max(x1 - x0, 1e-3 * x1), max(y1 - y0, 1e-3 * y1)
-        ax1.set_xlim(x0 - 0.15 * dx, x1 + 0.15 * dx)
-        ax1.set_ylim(y0 - 0.15 * dy, y1 + 0.15 * dy)
-        ax0.set_title("fan map: speed lines (relative corrected speed)")
-        ax1.set_title("co-operating lines (zoom)")
-        ax0.legend(fontsize=8, loc="lower right")
-        fig.suptitle("Fan co-operating lines (cf. paper Fig. 11)")
-        fig.tight_layout()
-        files.append(os.path.join(outdir, "fan_cooperating_line.png"))
-        fig.savefig(files[-1], dpi=110)
-        plt.close(fig)
+def _mixer_panels(a, b, labels):
+    """Panels of Ps13/Ps224 and Ps163/Ps6: both files, B - A on common times."""
+    panels = []
+    for num, den, title in (("ps13_pa", "ps224_pa", "Ps13 / Ps224"),
+                            ("ps163_pa", "ps6_pa", "Ps163 / Ps6")):
+        pn, pd = paired(a, b, num), paired(a, b, den)
+        diff = None
+        if pn is not None and pd is not None and np.array_equal(pn[0], pd[0]):
+            diff = (pn[0], pn[2] / pd[2] - pn[1] / pd[1])
+        curves = [c for c in _curves((a, b), labels, num,
+                                     lambda r, t: r.at(num, t) / r.at(den, t)) if b.has(den)
+                  and a.has(den)]
+        panels.append(plots.Panel(title, curves, diff, "B - A"))
+    return panels
+
+
+def plot(a, b, outdir):
+    """Write fig10_time_histories.png, mixer_ratios.png, fan_cooperating_line.png.
+
+    Returns the paths written (no fan figure when neither file has the fan line).
+    """
+    os.makedirs(outdir, exist_ok=True)
+    labels = legend_labels(a, b)
+    files = [plots.paired_figure(_history_panels(a, b, labels), 2,
+                                 os.path.join(outdir, "fig10_time_histories.png"),
+                                 "Time histories (cf. paper Fig. 10); below each: B - A on "
+                                 "common model times", (11, 13)),
+             plots.paired_figure(_mixer_panels(a, b, labels), 1,
+                                 os.path.join(outdir, "mixer_ratios.png"),
+                                 "Mixer static-pressure ratios (cf. paper Fig. 12)", (8, 7))]
+    lines = [(*line[1:], lab, style) for line, lab, style in
+             zip((a.line("fan"), b.line("fan")), labels, ("-", "--")) if line is not None]
+    if lines:
+        diffs = [(*_rel_pct(pair), text) for pair, text in
+                 ((paired(a, b, "wc_fan"), "corrected flow"),
+                  (paired(a, b, "pr_fan"), "pressure ratio")) if pair is not None]
+        files.append(plots.fan_lines_figure(_engine_for(a), lines, diffs, os.path.join(
+            outdir, "fan_cooperating_line.png")))
     return files
 
 
@@ -364,6 +444,7 @@ def format_text(result):
              f"B: {result['b']['path']} ({result['b']['solver']})",
              f"time origin: {result['time_origin']}; common interval "
              f"{result['common_interval_s']} s",
+             _times_text(result),
              f"{'signal':>16} {'RMSE %':>11} {'max rel %':>11} {'settled max %':>14}"]
     for name, s in result["signals"].items():
         if s["rmse_pct"] is None:
@@ -383,6 +464,18 @@ def format_text(result):
     if result.get("plots"):
         lines.append("plots: " + ", ".join(result["plots"]))
     return "\n".join(lines)
+
+
+def _times_text(result):
+    """How the common model times were chosen, in words (from the first compared signal)."""
+    s = next((s for s in result["signals"].values() if s["times"]), None)
+    if s is None:
+        return "no common model times"
+    if s["times"] == "shared":
+        return (f"compared at the {s['samples']} model times both files sampled (recorded "
+                "values, no interpolation)")
+    return (f"both files interpolated linearly onto {s['times']}'s {s['samples']} sample "
+            "times (the sparser file; the files share too few sample times)")
 
 
 def _fmt(x):
