@@ -1,0 +1,640 @@
+#!/usr/bin/env python3
+"""Rewrite the generated blocks of README.md and docs/*.md from the code.
+
+A generated block is the text between ``<!-- BEGIN generated:NAME -->`` and
+``<!-- END generated:NAME -->``; NAME (``kind`` or ``kind:argument``) picks the function of
+``KINDS`` that writes it. ``scripts/update_docs.py`` rewrites every block in place;
+``--check`` writes nothing and exits 1 naming the stale blocks (``test/test_docs.py`` runs it).
+
+Where the figures come from: the node parameter tables (``vce_ros.plant.node``,
+``vce_ros.control.node``), the outputs module, the engine and its design point, argparse
+and the nodes' ``--help``, runs made here (NR steady states, an offline run file, the speed
+controller offline, one short ``vce_sim`` call per JSON table), and files the code wrote
+(``docs/paper/report.json`` by ``vce_sim paper``, ``config/volumes_tuned.yaml`` by
+``vce_sim tune``/``scripts/e4_adaptive.py``). Nothing here times anything: figures that are
+wall times come from those files. Run it after changing the engine, a solver, a parameter,
+a topic or a command line (a few seconds; longer while numba compiles after a change).
+"""
+from __future__ import annotations
+
+import argparse
+import contextlib
+import functools
+import importlib
+import io
+import json
+import math
+import os
+import re
+import sys
+import tempfile
+from pathlib import Path
+
+import yaml
+
+ROOT = Path(__file__).resolve().parents[1]
+FILES = ("README.md", "docs/INTERFACE.md", "docs/MODEL.md")
+BLOCK = re.compile(r"(<!-- BEGIN generated:(?P<name>[^>]+?) -->\n)(?P<body>.*?)"
+                   r"(<!-- END generated:(?P=name) -->)", re.S)
+os.environ["COLUMNS"] = "100"  # argparse wraps help to the terminal width: fix it
+os.chdir(ROOT)  # the vce_sim examples use paths relative to the repository
+sys.path.insert(0, str(ROOT))
+
+from vce_ros.control import law  # noqa: E402
+from vce_ros.control import node as controller_node  # noqa: E402
+from vce_ros.engine.definition import CONFIG_DIR, VOLUME_DUCTS, load_engine  # noqa: E402
+from vce_ros.engine.maps.tables import CompressorMap  # noqa: E402
+from vce_ros.engine.scenario import Scenario  # noqa: E402
+from vce_ros.engine.solvers.flowpath import STATIONS  # noqa: E402
+from vce_ros.engine.solvers.simulation import Simulation, steady_record  # noqa: E402
+from vce_ros.engine.solvers.steady import Conditions  # noqa: E402
+from vce_ros.plant import core, outputs  # noqa: E402
+from vce_ros.plant import node as plant_node  # noqa: E402
+from vce_ros.plant.runlog import read_run_metadata  # noqa: E402
+from vce_ros.runs.runfile import run_to_file  # noqa: E402
+from vce_ros.tools import cli  # noqa: E402
+
+E2 = f"{CONFIG_DIR}/scenarios/e2_fuel_cut.yaml"
+
+
+# --------------------------------------------------------------------------- helpers
+
+def table(header, rows):
+    """A markdown table."""
+    lines = ["| " + " | ".join(header) + " |", "| " + " | ".join("---" for _ in header) + " |"]
+    lines += ["| " + " | ".join(str(c) for c in row) + " |" for row in rows]
+    return "\n".join(lines)
+
+
+def code(text):
+    """A fenced text block."""
+    return "```text\n" + text.rstrip() + "\n```"
+
+
+def g(x, digits=4):
+    """A number in ``digits`` significant digits."""
+    return f"{x:.{digits}g}"
+
+
+def msg_type(cls):
+    """ROS type name of a message class: std_msgs/Float64."""
+    return f"{cls.__module__.split('.')[0]}/{cls.__name__}"
+
+
+@functools.cache
+def engine():
+    """The packaged engine."""
+    return load_engine()
+
+
+@functools.cache
+def design_record():
+    """NR steady state at the engine's design point (a JSON-ready record)."""
+    e = engine()
+    return steady_record(e, "nr", Conditions(e, e.design_fuel_flow))
+
+
+@functools.cache
+def console_scripts():
+    """Console script name -> (module, function), from setup.py."""
+    text = (ROOT / "setup.py").read_text()
+    return {m[0]: (m[1], m[2]) for m in re.findall(r'"(\w+) = ([\w.]+):(\w+)"', text)}
+
+
+def captured(func, argv):
+    """The stdout of ``func()`` run with ``sys.argv = argv`` (SystemExit caught)."""
+    buf, old = io.StringIO(), sys.argv
+    sys.argv = list(argv)
+    try:
+        with contextlib.redirect_stdout(buf):
+            with contextlib.suppress(SystemExit):
+                func()
+    finally:
+        sys.argv = old
+    return buf.getvalue()
+
+
+def entry_point(prog):
+    """The function behind a console script."""
+    module, func = console_scripts()[prog]
+    return getattr(importlib.import_module(module), func)
+
+
+@functools.cache
+def vce_sim_json(*args):
+    """The ``--json`` object of one vce_sim call (a run in this process)."""
+    return json.loads(captured(cli.main, ["vce_sim", *args, "--json"]))
+
+
+@functools.cache
+def offline_file():
+    """(metadata, bytes, model seconds) of an offline E2 run file (improved, 1 ms, 100 Hz)."""
+    scen = Scenario.load(E2)
+    with tempfile.TemporaryDirectory() as tmp:
+        path = os.path.join(tmp, "e2.mcap")
+        info = run_to_file(engine(), scen, path, "improved", 0.001)[5]
+        return read_run_metadata(path), info["bytes"], scen.duration
+
+
+# --------------------------------------------------------------------------- executables
+
+def executables(_):
+    """Console scripts of setup.py with the summary their --help starts with."""
+    rows = []
+    for prog, (module, _) in console_scripts().items():
+        mod = importlib.import_module(module)
+        summary = mod.CLI.summary if hasattr(mod, "CLI") else mod.DESCRIPTION
+        rows.append((f"`{prog}`", summary))
+    return table(("executable", "what it is (first lines of `--help`)"), rows)
+
+
+def usage(arg):
+    """``PROG [SUBCOMMAND] --help`` as printed."""
+    prog, *sub = arg.split()
+    return code(captured(entry_point(prog), [prog, *sub, "--help"]))
+
+
+def parameters(prog):
+    """Parameter table of a node (the rows its --help prints)."""
+    rows = {"vce_plant": plant_node.parameter_rows,
+            "vce_speed_controller": controller_node.parameter_rows}[prog]()
+    return table(("parameter", "default", "allowed", "meaning"),
+                 [(f"`{r.name}`", f"`{r.default}`", r.allowed, r.description) for r in rows])
+
+
+# --------------------------------------------------------------------------- topics
+
+TOPIC_UNITS = {
+    "total_pressure": "Pa, total pressure of the station",
+    "total_temperature": "degrees Celsius (as the message defines), total temperature",
+    "static_pressure": "Pa, static pressure at a mixer inlet",
+    "rotor/low_speed": "rad/s, `velocity[0]` of joint `low_shaft` (nL)",
+    "rotor/high_speed": "rad/s, `velocity[0]` of joint `high_shaft` (nH)",
+    "thrust": "N, net thrust in `wrench.force.x`",
+    "sfc": "kg/(N h), specific fuel consumption in `vector.x`",
+    "fuel_flow": "kg/s, main fuel flow applied, `vector.x`",
+    "air_flow": "kg/s, engine inlet air flow W2, `vector.x`",
+    "mode": "`single_bypass` or `double_bypass` (current MSV mode)",
+    "operating_point": "`vector.x` corrected flow kg/s, `.y` total pressure ratio, `.z` "
+                       "corrected speed rpm (co-operating line)",
+}
+
+
+def _unit(topic):
+    key = topic if topic in TOPIC_UNITS else topic.rsplit("/", 1)[-1]
+    if key not in TOPIC_UNITS:
+        raise KeyError(f"topic {topic!r} has no unit in scripts/update_docs.py TOPIC_UNITS")
+    return TOPIC_UNITS[key]
+
+
+def _pattern(topic):
+    topic = re.sub(r"^stations/s[^/]+/", "stations/s<label>/", topic)
+    return re.sub(r"^components/[^/]+/", "components/<component>/", topic)
+
+
+def topics(kind):
+    """Command or output topics of vce_plant, relative to its namespace."""
+    if kind == "commands":
+        units = dict(core.COMMAND_UNITS, mode="one of " + ", ".join(f"`{m}`" for m in core.MODES))
+        return table(("topic", "type", "unit"), [(f"`{t}`", msg_type(c), units[t[4:]])
+                                                  for t, c in outputs.COMMAND_TOPICS.items()])
+    rows = {}
+    for topic, cls in outputs.output_topics(core.STATION_LABELS).items():
+        rows.setdefault(_pattern(topic), (msg_type(cls), _unit(topic)))
+    notes = {"stations/s<label>/static_pressure": " (" + ", ".join(core.MIXER_INLETS) + ")",
+             "components/<component>/operating_point": " (" + ", ".join(outputs.COMPONENTS)
+             + ")"}
+    return table(("topic", "type", "unit and field"),
+                 [(f"`{p}`", t, u + notes.get(p, "")) for p, (t, u) in rows.items()])
+
+
+# --------------------------------------------------------------------------- engine
+
+STATION_PLACES = {
+    "0": "ambient", "2": "fan inlet (engine inlet)", "21": "fan exit", "22": "CDFS inlet "
+    "(after the fan-CDFS duct)", "24": "CDFS exit", "25": "HPC inlet", "27": "first-bypass "
+    "inlet", "13": "second-bypass exit = front-mixer (FVABI) outer inlet", "224":
+    "first-bypass exit = front-mixer inner inlet", "3": "HPC exit = combustor inlet", "4":
+    "combustor exit = HPT inlet", "42": "HPT exit", "44": "LPT inlet (after the HPT-LPT duct)",
+    "5": "LPT exit", "6": "rear-mixer (RVABI) inner inlet", "15": "front-mixer exit (rear "
+    "bypass inlet)", "163": "rear-bypass exit = rear-mixer outer inlet", "65": "rear-mixer exit",
+    "7": "nozzle inlet (after the dry afterburner)", "8": "nozzle throat (area A8)",
+}
+
+
+def stations(_):
+    """Station labels, where they are, and their state at the design point."""
+    st = design_record()["stations"]
+    missing = [s for s in STATIONS if s not in STATION_PLACES]
+    if missing:
+        raise KeyError(f"stations {missing} have no place in scripts/update_docs.py")
+    return table(("label", "where", "Pt kPa", "Tt K", "W kg/s", "Ps kPa"), [
+        (f"`{s}`", STATION_PLACES[s], g(st[s]["pt_pa"] / 1e3), f"{st[s]['tt_k']:.1f}",
+         g(st[s]["w_kg_s"]), g(st[s]["ps_pa"] / 1e3) if "ps_pa" in st[s] else "")
+        for s in STATIONS])
+
+
+def _engine_doc():
+    with open(engine().path, encoding="utf-8") as fh:
+        return yaml.safe_load(fh)
+
+
+DESIGN_WHY = {
+    "W2": "about 70 kN at a dry SFC near 0.08 kg/(N h)",
+    "bypass": "total bypass ratio near 0.5 in double-bypass mode",
+    "PR": "fan 3.5-4, CDFS low enough that the FVABI streams mix at moderate Mach",
+    "eta": "current technology",
+    "sigma1": "includes the FVABI inner-stream throttling",
+    "mach": "the inner-stream areas follow from static-pressure balance",
+    "speeds": "F110 class",
+}
+
+
+def design_point(_):
+    """The engine's design point: chosen figures (YAML) and results (design cycle, NR)."""
+    e, rec, doc = engine(), design_record(), _engine_doc()["design"]
+    st, pr, eff = rec["stations"], e.design.pr, doc["efficiency"]
+    mach = doc["mixer_outer_mach"]
+    rows = [
+        ("fan inlet flow W2", f"{g(e.design.w2)} kg/s", DESIGN_WHY["W2"]),
+        ("second / first bypass", f"{g(100 * st['13']['w_kg_s'] / st['2']['w_kg_s'], 3)} % "
+         f"of W2 / {g(100 * st['224']['w_kg_s'] / st['24']['w_kg_s'], 3)} % of CDFS flow",
+         DESIGN_WHY["bypass"]),
+        ("PR fan / CDFS / HPC (OPR)", f"{pr[0]:g} / {pr[1]:g} / {pr[2]:g} "
+         f"({g(pr[0] * pr[1] * pr[2], 3)})", DESIGN_WHY["PR"]),
+        ("efficiency fan / CDFS / HPC / HPT / LPT",
+         " / ".join(f"{eff[k]:g}" for k in ("fan", "cdfs", "hpc", "hpt", "lpt")),
+         DESIGN_WHY["eta"]),
+        ("first-bypass recovery sigma1", f"{e.prm.sigma_1:g}", DESIGN_WHY["sigma1"]),
+        ("mixer outer-stream Mach 13 / 163", f"{mach['front_13']:g} / {mach['rear_163']:g}",
+         DESIGN_WHY["mach"]),
+        ("nL / nH", f"{e.design.n_rpm[0]:g} / {e.design.n_rpm[1]:g} rpm", DESIGN_WHY["speeds"]),
+        ("inertia low / high shaft", f"{e.prm.j_low:g} / {e.prm.j_high:g} kg m^2", ""),
+        ("fuel flow", f"{e.design_fuel_flow:g} kg/s", "the paper's only design figure"),
+        ("Tt3 / Tt4 (result)", f"{st['3']['tt_k']:.0f} K / {st['4']['tt_k']:.0f} K", ""),
+        ("HPT / LPT expansion ratio (result)", f"{pr[3]:.3g} / {pr[4]:.3g}",
+         "the shaft power balances"),
+        ("net thrust / SFC (result)", f"{rec['thrust_n'] / 1e3:.2f} kN / "
+         f"{rec['sfc_kg_per_n_h']:.4f} kg/(N h)", ""),
+        ("A8 (result)", f"{e.prm.a8_design:.4f} m^2" + (", choked" if rec["nozzle_choked"]
+                                                        else ""), "nozzle flow at design"),
+        ("surge margin fan / CDFS / HPC", " / ".join(
+            f"{100 * v:.0f} %" for v in rec["surge_margins"].values()), "map design points"),
+    ]
+    return table(("quantity", "value", "why"), rows)
+
+
+def maps(_):
+    """The packaged component maps: file, kind, grid, design point in map coordinates."""
+    files = _engine_doc()["maps"]
+    rows = []
+    for name, m in zip(("fan", "cdfs", "hpc", "hpt", "lpt"), engine().maps):
+        compressor = isinstance(m, CompressorMap)
+        axis = m.beta if compressor else m.pr
+        rows.append((name, f"`config/maps/{os.path.basename(files[name])}`",
+                     "compressor" if compressor else "turbine",
+                     f"{len(m.speed)} ({m.speed[0]:g}..{m.speed[-1]:g})",
+                     f"{len(axis)} {'beta' if compressor else 'PR'} "
+                     f"({axis[0]:g}..{axis[-1]:.3g})",
+                     f"N {m.design[0]:g}, {'beta' if compressor else 'PR'} {m.design[1]:.4g}"))
+    return table(("map", "file", "kind", "speed lines", "points per line", "design point"),
+                 rows)
+
+
+def volumes(solver):
+    """The volumes a volumetric solver integrates: duct, its geometry, the reference size."""
+    sim = Simulation(engine(), solver)
+    geometry = _engine_doc().get("geometry", {})
+    rows = []
+    for label, size in zip(sim.volume_labels, sim.volumes):
+        duct = VOLUME_DUCTS.get(label, "")
+        shape = geometry.get(duct)
+        rows.append((f"`{label}`", f"`{duct}`", f"{shape['area_m2']:g} m^2 x "
+                     f"{shape['length_m']:g} m" if shape else "", f"{size:g}"))
+    return table(("volume", "duct (engine YAML `geometry`)", "area x length",
+                  f"reference size used by {solver} (m^3)"), rows)
+
+
+def tuned_volumes(_):
+    """The adaptive-volume table (config/volumes_tuned.yaml, written by the tuning)."""
+    with open(f"{CONFIG_DIR}/volumes_tuned.yaml", encoding="utf-8") as fh:
+        doc = yaml.safe_load(fh)
+    labels = doc["labels"]
+    rows = []
+    for r in doc["rows"]:
+        lags = (f"{r['lag_nl_ms_untuned']:+.2f} / {r['lag_nl_ms_tuned']:+.2f}"
+                if "lag_nl_ms_tuned" in r else "benchmark")
+        rows.append((f"{r['step_s'] * 1e3:g} ms", f"{r['J_untuned']:.4f}", f"{r['J_tuned']:.4f}",
+                     lags, " ".join(f"{r['volumes_m3'][k]:.3g}" for k in labels),
+                     f"{r['run_wall_s'] * 1e3:.1f}"))
+    return table(("step", "J untuned", "J tuned", "nL lag untuned / tuned (ms)",
+                  "volumes " + " ".join(labels) + " (m^3)", "10 s run (ms wall, as tuned)"),
+                 rows)
+
+
+def scenarios(_):
+    """The packaged scenario files: name, duration and the first comment line."""
+    rows = []
+    for path in sorted(Path(CONFIG_DIR, "scenarios").glob("*.yaml")):
+        scen = Scenario.load(str(path))
+        first = path.read_text().splitlines()[0].lstrip("# ").strip()
+        rows.append((f"`config/scenarios/{path.name}`", scen.name, f"{scen.duration:g} s",
+                     first))
+    return table(("file", "name", "duration", "what"), rows)
+
+
+# --------------------------------------------------------------------------- figures
+
+def e1(_):
+    """NR steady states of E1 at five fuel levels."""
+    e, rows = engine(), []
+    for frac in (1.0, 0.8, 0.6, 0.4, 0.3):
+        rec = steady_record(e, "nr", Conditions(e, frac * e.design_fuel_flow))
+        rows.append((f"{rec['fuel_flow_kg_s']:.4f}", f"{rec['nl_rpm']:.1f}",
+                     f"{rec['nh_rpm']:.1f}", f"{rec['thrust_n'] / 1e3:.2f}",
+                     f"{rec['sfc_kg_per_n_h']:.5f}", f"{rec['stations']['4']['tt_k']:.1f}"))
+    return table(("Wf kg/s", "nL rpm", "nH rpm", "Fn kN", "SFC kg/(N h)", "Tt4 K"), rows)
+
+
+@functools.cache
+def paper_report():
+    """docs/paper/report.json, written by ``vce_sim paper docs/paper``."""
+    return json.loads((ROOT / "docs" / "paper" / "report.json").read_text())
+
+
+def paper(_):
+    """Measures of the paper report beside the paper's numbers."""
+    r, p = paper_report(), paper_report()["paper"]
+    solvers = ("nr", "conventional", "improved")
+    e1_rel = ["-"] + [f"{r['E1'][s]['max_rel']:.2g}" for s in solvers[1:]]
+    e3 = [f"{r['E3'][s]['front']:.2g} / {r['E3'][s]['rear']:.2g}" for s in solvers]
+    e6 = [f"{r['E6'][s]['step_us']:.1f} us ({r['E6'][s]['step_s'] * 1e3:g} ms)" for s in solvers]
+    rows = [("E1 largest relative difference from NR", *e1_rel,
+             f"ImV {p['E1']['max_rel_pct'] / 100:.2g}"),
+            ("E3 mixer Ps ratio change front / rear, %", *e3,
+             ", ".join(f"{a:g}/{b:g}" for a, b in (p["E3"][s] for s in solvers))),
+            ("E6 time per model step, median", *e6,
+             " / ".join(f"{p['E6'][s]:g} us" for s in solvers))]
+    text = table(("measure", "CLM_NR", "CLM_V", "CLM_ImV", "paper (NR / V / ImV)"), rows)
+    return text + (f"\n\nFrom `docs/paper/report.json` (engine `{r['engine']}`, "
+                   f"{'quick' if r['quick'] else 'full'} run, {r['wall_s']:.1f} s wall on the "
+                   "machine that wrote it).")
+
+
+def controller(_):
+    """The speed controller offline: a step of the nL demand to 8000 rpm (improved, 1 ms)."""
+    e, wf0, target, t_step = engine(), 1.3365, 8000.0, 0.5
+    sim = Simulation(e, "improved", 0.001, Conditions(e, wf0))
+    nl0 = sim.record()["nl_rpm"]
+    cfg = law.ControlConfig()
+    res = law.closed_loop(sim, law.SpeedController(cfg, wf0),
+                          lambda t: nl0 if t < t_step else target, 6.0, 0.01, 0.03)
+    i = next(k for k, t in enumerate(res["t_s"]) if t >= t_step)
+    m = law.step_metrics([t - t_step for t in res["t_s"][i:]], res["nl_rpm"][i:], nl0, target)
+    settle = "never" if math.isinf(m["settling_time_s"]) else f"{m['settling_time_s']:.2f} s"
+    return (f"Offline (`closed_loop`, improved model at 1 ms, control every 10 ms with a 30 ms "
+            f"measurement delay, default gains): nL {nl0:.0f} -> {target:.0f} rpm, overshoot "
+            f"{m['overshoot_pct']:.1f} %, 2 % settling in {settle}, Tt4 at most "
+            f"{max(res['tt4_k']):.0f} K (limit {cfg.tt4_limit_k:.0f} K).")
+
+
+def mcap_size(_):
+    """Size of a run file per minute of model time (offline E2, the plant's layout)."""
+    _, size, duration = offline_file()
+    return (f"A run file of all default topics at 100 Hz (`vce_sim run "
+            f"config/scenarios/e2_fuel_cut.yaml --out FILE`, the live plant's layout) takes "
+            f"{size / duration * 60 / 1e6:.1f} MB per minute of model time.")
+
+
+# --------------------------------------------------------------------------- JSON fields
+
+JSON_CALLS = {
+    "steady": (("steady", "--solver", "nr", "--fuel-flow", "1.588"),),
+    "run": (("run", "config/scenarios/e3_fuel_ramp.yaml", "--solver", "nr"),),
+    "bench": (("bench", "--repeats", "1"),),
+    "tune": (("tune", "--step", "0.005", "--particles", "2", "--iterations", "0", "--workers",
+              "1", "--no-progress"),),
+    "compare": (("compare", "bags/e2_improved.mcap", "bags/e2_nr.mcap"),),
+}
+RUN_FILE_OPTIONS = ("--out", "--csv")  # run: keys that appear with these options
+_OPERATING_POINT = "the steady fields (keys as in `steady`)"
+FIELDS = {  # meaning of every key; an automatic list of sub-keys follows unless it says "keys"
+    "steady": {
+        "solver": "`improved`, `conventional` or `nr`",
+        "converged": "true when the solver reached a steady state (exit code 1 if not)",
+        "residual": "NR: largest normalised residual; volumetric: relative state change over "
+                    "the last 0.5 s",
+        "reason": "why it did not converge ('' when it did)",
+        "surge": "compressors past their surge line (then not converged: not a stable point)",
+        "lean_limit": "true when the combustor fuel-air ratio is below its lean limit",
+        "rich_limit": "true when the combustor fuel-air ratio is above its rich limit",
+        "settle_time_s": "volumetric: model time run until settled, s",
+        "nl_rpm": "low-shaft speed, rpm (null if not converged)",
+        "nh_rpm": "high-shaft speed, rpm",
+        "thrust_n": "net thrust, N",
+        "gross_thrust_n": "gross thrust, N",
+        "sfc_kg_per_n_h": "specific fuel consumption, kg/(N h)",
+        "w2_kg_s": "engine inlet air flow W2, kg/s",
+        "fuel_flow_kg_s": "main fuel flow, kg/s: the one asked for (also when not converged)",
+        "nozzle_flow_kg_s": "nozzle flow W8, kg/s",
+        "msv_opening": "mode selection valve opening, 1 open (double-bypass) .. 0 shut",
+        "pressure_ratios": "total pressure ratio of each turbomachine (turbines: expansion)",
+        "surge_margins": "surge margin of each compressor, fraction",
+        "off_map": "components whose map look-up was clamped at the map edge",
+        "nozzle_choked": "true when the nozzle throat is choked",
+        "components": "operating point of each rotating component: corrected flow kg/s, "
+                      "pressure ratio, corrected speed rpm",
+        "stations": "station states (labels: docs/MODEL.md), `ps_pa` where computed (mixer "
+                    "inlets 13, 224, 6, 163)",
+        "inputs": "the inputs asked for, defaults filled in (A8, ALT: the engine's design)",
+        "last_iterate": "only when not converged: the solver's last state, not an operating "
+                        "point (keys as the top level)",
+    },
+    "run": {
+        "solver": "solver of the run", "scenario": "scenario name", "step_s": "model step, s",
+        "steps": "model steps run", "wall_s": "wall time of the run, s",
+        "step_us_median": "median wall time of one model step, us",
+        "failed_steps": "model steps that failed (the run holds the last good state and goes on)",
+        "ok": "true when no step failed (exit code 1 if not)",
+        "first_failure": "what the first failed step reported ('' if none)",
+        "final": "the operating point at the end: " + _OPERATING_POINT,
+        "mixer_ps_deviation_max_pct": "largest change of Ps13/Ps224 (`front`) and Ps163/Ps6 "
+                                      "(`rear`) from the start, % (paper Fig. 12)",
+        "csv": "with --csv: the CSV file written",
+        "out": "with --out: the run file written, messages and bytes",
+    },
+    "bench": {
+        "scenario": "scenario timed (E2 by default)",
+        "nr": "`step_us`: median wall time of one model step, us, at `step_s`: its step, s",
+        "conventional": "as `nr`", "improved": "as `nr`",
+    },
+    "tune": {
+        "step_s": "model step tuned for, s",
+        "volumes_m3": "tuned virtual volumes, m^3, by label",
+        "J_untuned": "J (Eq. 20) of the reference volumes at this step",
+        "J_tuned": "J of the tuned volumes",
+        "cos_untuned": "cosine of each co-operating line (Eq. 19), reference volumes",
+        "cos_tuned": "cosine of each co-operating line, tuned volumes",
+        "wall_s": "tuning wall time, s", "run_wall_s": "wall time of one 10 s run, s",
+        "evaluations": "model runs of the swarm", "particles": "swarm size",
+        "iterations": "PSO iterations", "lag_weight_per_ms": "objective: J less this per ms "
+        "of nL + nH lag", "seed": "random seed", "scenario": "scenario tuned on (E4)",
+        "history": "best objective after each iteration",
+        "lag_nl_ms_untuned": "nL lag at 50 % of the change against the benchmark, ms",
+        "lag_nh_ms_untuned": "nH lag, ms", "lag_nl_ms_tuned": "nL lag, tuned, ms",
+        "lag_nh_ms_tuned": "nH lag, tuned, ms",
+        "nr_weight_per_pct": "objective: J less this per % of nL + nH RMSE against NR at 1 ms",
+        "nr_rmse_pct_untuned": "nL + nH RMSE against NR at 1 ms, %, reference volumes",
+        "nr_rmse_pct_tuned": "the same, tuned volumes",
+        "objective_untuned": "PSO objective (J less the lag and NR weights), reference volumes",
+        "objective_tuned": "PSO objective, tuned volumes",
+    },
+    "compare": {
+        "a": "file A: `path`, `solver`, `step_s`, `origin` (what its t = 0 is)",
+        "b": "file B: as `a`",
+        "time_origin": "what t = 0 is in each file",
+        "common_times": "how the common model times are chosen",
+        "common_interval_s": "[first, last] common model time, s",
+        "settled_window_s": "length of the final window of `settled_max_rel_pct`, s",
+        "state_time": "true with --state-time",
+        "signals": "per signal: `rmse_pct`, `max_rel_pct`, `settled_max_rel_pct` of B against "
+                   "A, `samples` compared, `times` (`shared`, `A` or `B`: which keys)",
+        "mixer_ps_change_pct": "per file: largest change of the mixer Ps ratios, % (keys "
+                               "`A`, `B`; each `front`, `rear`)",
+        "J": "cosine of each co-operating line by component (Eq. 19), `total`: J (Eq. 20), "
+             "`available`: the components both files have (null cosines and `reason` else)",
+    },
+    "paper": {
+        "quick": "true with --quick", "engine": "engine name",
+        "engine_sha256": "sha256 of the engine file",
+        "paper": "the paper's own numbers (keyed by experiment)",
+        "E1": "steady sweep against NR (paper Table 1)",
+        "E2": "E2 run files, plots, signals and J (Fig. 10/11)",
+        "E3": "mixer Ps ratio change per solver, % (Fig. 12)",
+        "E4": "adaptive-volume table rows (Table 3)",
+        "E5": "SFC against A8 and ALT at constant thrust, and against thrust",
+        "E6": "time per model step per solver (Table 2)",
+        "checks": "the report's self-checks (keyed by text): value, ok",
+        "ok": "true when every check passed (exit code 1 if not)",
+        "wall_s": "wall time of the whole report, s",
+    },
+    "metadata": {
+        "source": "`vce_sim run` (the live plant writes `node` instead)",
+        "package_version": "vce_ros version", "solver": "solver", "step_s": "model step, s",
+        "volumes_m3": "virtual volumes used, m^3 (JSON list)",
+        "engine_path": "engine YAML", "engine_sha256": "its sha256",
+        "engine_name": "its name", "scenario": "scenario name",
+        "scenario_path": "scenario file", "scenario_sha256": "its sha256",
+        "publish_rate_hz": "messages per second per topic",
+        "published_stations": "station labels published (JSON list)",
+        "clock": "`offline` (live plant: `wall` or `sim`)",
+        "time_origin": "what log time 0 is", "started_utc": "when the run started (ISO 8601)",
+    },
+}
+
+
+def _describe(value):
+    if isinstance(value, dict) and value and all(isinstance(v, dict) for v in value.values()):
+        inner = sorted({k for v in value.values() for k in v})
+        return f"keyed by {', '.join(map(str, value))}; each: {', '.join(inner)}"
+    if isinstance(value, dict):
+        return "keys: " + ", ".join(map(str, value))
+    return ""
+
+
+def _meaning(note, value):
+    """A key's note, with its sub-keys listed unless the note names them all or says "as"."""
+    named = isinstance(value, dict) and all(f"`{k}`" in note for k in value)
+    whole = named or "keys" in note or "keyed" in note or note.startswith("as `")
+    auto = "" if whole else _describe(value)
+    return f"{note}; {auto}" if auto else note
+
+
+def _json_objects(command):
+    objects = [vce_sim_json(*args) for args in JSON_CALLS.get(command, ())]
+    if command == "run":
+        with tempfile.TemporaryDirectory() as tmp:
+            extra = (RUN_FILE_OPTIONS[0], f"{tmp}/run.mcap", RUN_FILE_OPTIONS[1], f"{tmp}/r.csv")
+            objects.append(json.loads(captured(cli.main, ["vce_sim", *JSON_CALLS["run"][0],
+                                                          *extra, "--json"])))
+    if command == "steady":  # the shape of a result that did not converge
+        objects.append(cli.not_converged(objects[0]))
+    if command == "paper":
+        objects.append(paper_report())
+    return objects
+
+
+def json_fields(command):
+    """Keys of ``vce_sim COMMAND --json`` (from real calls) with their meaning."""
+    merged = {}
+    for obj in _json_objects(command):
+        for k, v in obj.items():
+            merged.setdefault(k, v)
+    notes = FIELDS[command]
+    missing = [k for k in merged if k not in notes]
+    if missing:
+        raise KeyError(f"vce_sim {command} --json keys {missing} need a meaning in FIELDS "
+                       "of scripts/update_docs.py")
+    return table(("key", "meaning"), [(f"`{k}`", _meaning(notes[k], v))
+                                      for k, v in merged.items()])
+
+
+def metadata(_):
+    """Keys of the metadata record of an offline run file, with their meaning."""
+    meta, notes = offline_file()[0], FIELDS["metadata"]
+    missing = [k for k in meta if k not in notes]
+    if missing:
+        raise KeyError(f"run-file metadata keys {missing} need a meaning in FIELDS of "
+                       "scripts/update_docs.py")
+    return table(("key", "meaning"), [(f"`{k}`", notes[k]) for k in meta])
+
+
+KINDS = {"executables": executables, "usage": usage, "parameters": parameters,
+         "topics": topics, "stations": stations, "design-point": design_point, "maps": maps,
+         "volumes": volumes, "tuned-volumes": tuned_volumes, "scenarios": scenarios, "e1": e1,
+         "paper": paper, "controller": controller, "mcap-size": mcap_size,
+         "json": json_fields, "metadata": metadata}
+
+
+# --------------------------------------------------------------------------- rewriting
+
+def render(name):
+    """Body of block ``name`` (``kind`` or ``kind:argument``)."""
+    kind, _, arg = name.partition(":")
+    if kind not in KINDS:
+        raise KeyError(f"unknown generated block {name!r}; kinds: {', '.join(KINDS)}")
+    return KINDS[kind](arg).rstrip() + "\n"
+
+
+def rewrite(text):
+    """(new text, names of the blocks that changed)."""
+    changed = []
+
+    def one(m):
+        body = render(m["name"])
+        if body != m["body"]:
+            changed.append(m["name"])
+        return m.group(1) + body + m.group(4)
+    return BLOCK.sub(one, text), changed
+
+
+def main(argv=None):
+    """Rewrite (or with --check only compare) the generated blocks; exit code."""
+    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    p.add_argument("--check", action="store_true",
+                   help="write nothing; exit 1 if a block is stale")
+    args = p.parse_args(argv)
+    stale = []
+    for rel in FILES:
+        path = ROOT / rel
+        new, changed = rewrite(path.read_text())
+        stale += [f"{rel}: {name}" for name in changed]
+        if changed and not args.check:
+            path.write_text(new)
+    for line in stale:
+        print(("stale " if args.check else "updated ") + line)
+    return 1 if stale and args.check else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
