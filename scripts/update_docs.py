@@ -381,6 +381,33 @@ def paper(_):
                    "machine that wrote it).")
 
 
+def _ms(v):
+    return "-" if v is None else f"{1e3 * v:.0f}"
+
+
+def imv_fidelity(_):
+    """CLM_ImV against CLM_NR (1 ms both) per scenario, and the robustness counts."""
+    imv = paper_report()["ImV"]
+    rows = []
+    for r in imv["table"]:
+        worst = max(r["rmse_pct"], key=r["rmse_pct"].get)
+        rows.append((r["scenario"], f"{_ms(r['t63_s']['nl_rpm'])} / "
+                     f"{_ms(r['t63_ref_s']['nl_rpm'])}", f"{_ms(r['t63_s']['nh_rpm'])} / "
+                     f"{_ms(r['t63_ref_s']['nh_rpm'])}", f"{worst} {r['rmse_pct'][worst]:.3f}",
+                     f"{r['failed_steps']} / {r['failed_steps_ref']}",
+                     "; ".join(r["missed"][:3]) + (" ..." if len(r["missed"]) > 3 else "")
+                     or "none"))
+    text = table(("scenario", "t63 nL ImV / NR ms", "t63 nH ImV / NR ms", "largest RMSE %",
+                  "failed steps ImV / NR", "targets missed"), rows)
+    rob = imv["robustness"]["per_solver"]
+    counts = table(("solver", "cases", "cases with failed steps", "non-finite outputs"),
+                   [(k, v["cases"], v["cases_with_failed_steps"], v["non_finite_outputs"])
+                    for k, v in rob.items()])
+    return (text + f"\n\nLoop gain of the direct (substitution) form of the update at design: "
+            f"{imv['loop_gain']:.2f}. Robustness grid (every command to the ends of its range, "
+            "steps and ramps, several trims, both modes, every supported step):\n\n" + counts)
+
+
 def controller(_):
     """The speed controller offline: a step of the nL demand to 8000 rpm (improved, 1 ms)."""
     e, wf0, target, t_step = engine(), 1.3365, 8000.0, 0.5
@@ -514,6 +541,8 @@ FIELDS = {  # meaning of every key; an automatic list of sub-keys follows unless
         "E4": "adaptive-volume table rows (Table 3)",
         "E5": "SFC against A8 and ALT at constant thrust, and against thrust",
         "E6": "time per model step per solver (Table 2)",
+        "ImV": "CLM_ImV against NR: `table` (fidelity per scenario), `loop_gain` (direct "
+               "form of the collaborative update), `robustness` (grid counts per solver)",
         "checks": "the report's self-checks (keyed by text): value, ok",
         "ok": "true when every check passed (exit code 1 if not)",
         "wall_s": "wall time of the whole report, s",
@@ -592,7 +621,7 @@ def metadata(_):
 KINDS = {"executables": executables, "usage": usage, "parameters": parameters,
          "topics": topics, "stations": stations, "design-point": design_point, "maps": maps,
          "volumes": volumes, "tuned-volumes": tuned_volumes, "scenarios": scenarios, "e1": e1,
-         "paper": paper, "controller": controller, "mcap-size": mcap_size,
+         "paper": paper, "imv-fidelity": imv_fidelity, "controller": controller, "mcap-size": mcap_size,
          "json": json_fields, "metadata": metadata}
 
 

@@ -56,9 +56,9 @@ maps:
   lpt: ../maps/lpt.map
 # Gas-path geometry of the ducts that hold the volumes of the volumetric models: flow area
 # (m^2) and length (m); each reference volume is area x length. Representative of an
-# F110-class engine (a compact annular combustor about 0.25 m long, a short inter-turbine
-# duct, the rear half of a 0.8 m afterburner), chosen by this project, not measured. Held
-# mass over flow at design: combustor 3.4 ms, HPT-LPT duct 0.7 ms, afterburner rear 2.9 ms.
+# F110-class engine (the rear part of a compact annular combustor, a short inter-turbine
+# duct, the rear section of a 0.8 m afterburner), chosen by this project, not measured; each
+# holds a few ms of flow at design (docs/MODEL.md, section 4.3).
 geometry:
   fan_cdfs_duct: {area_m2: 0.25, length_m: 0.15}     # I,s   21 -> 22
   first_bypass: {area_m2: 0.10, length_m: 0.90}      # I,d   24 -> 224
