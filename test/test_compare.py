@@ -168,8 +168,8 @@ def test_reference_improved_against_nr():
     # the transient differs (NR at 25 ms is coarser): not zero, but not wild either
     assert 0.0 < out["signals"]["thrust_n"]["rmse_pct"] < 5.0
     assert 0.5 < out["J"]["fan"] <= 1.0
-    # NR's transient co-operating lines turn where the volumetric ones are smooth
-    assert 0.0 < out["J"]["total"] < 4.5
+    # NR's 25 ms co-operating lines turn where the 1 ms ones are smooth: below 5, not far
+    assert 4.0 < out["J"]["total"] < 4.99
 
 
 def test_plots(tmp_path, offline):

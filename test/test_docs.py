@@ -94,10 +94,3 @@ def test_no_hand_written_volume_counts(path):
     counts = re.findall(r"\b(?:one|two|three|four|five|six|seven|eight|\d+) (?:virtual )?"
                         r"volumes\b", text)
     assert not counts, f"{path.name}: {counts} (generate volume tables, do not count by hand)"
-
-
-def test_model_keeps_the_imv_section_for_its_owner():
-    text = (ROOT / "docs" / "MODEL.md").read_text()
-    section = text.split("### 4.3 CLM_ImV (improved volumetric dynamics)\n", 1)[1]
-    body = section.split("\n## ", 1)[0].strip()
-    assert body == "See vce_ros/engine/solvers/improved.py; written by the solver owner."

@@ -229,8 +229,9 @@ def test_past_the_surge_line_is_reported_not_converged(engine):
 # ---- robustness (reduced grid; the full one is scripts/robustness.py) --------------------
 
 def test_reduced_robustness_grid(engine):
-    """Every command to the ends of its range, steps and ramps, from the design trim in
-    double-bypass mode, CLM_ImV at 1 and 5 ms: no failed step, nothing non-finite.
+    """The design trim, every command to its range ends: no failed step, no non-finite.
+
+    Steps and ramps from the design trim in double-bypass mode, CLM_ImV at 1 and 5 ms.
 
     The full grid (``scripts/robustness.py``, ``vce_sim paper``) also has idle and
     single-bypass trims and steps up to 25 ms, where violent steps still fail (the note of

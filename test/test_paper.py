@@ -13,7 +13,7 @@ def test_paper_quick(tmp_path):
     assert proc.returncode == 0, proc.stderr
     rep = json.loads(proc.stdout)
     assert rep["ok"] and rep["quick"]
-    assert all(c["ok"] for c in rep["checks"].values()) and len(rep["checks"]) == 3
+    assert all(c["ok"] for c in rep["checks"].values()) and len(rep["checks"]) == 5
     assert rep["E1"]["improved"]["max_rel"] <= 5e-6
     assert max(rep["E3"]["improved"].values()) <= 0.01
     # the conventional model leaves the mixers unbalanced during the ramp (paper Fig. 12)
