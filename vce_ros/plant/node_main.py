@@ -195,6 +195,19 @@ def node_argument_parser(cli):
                                    epilog=ros_section(cli), formatter_class=HelpFormatter)
 
 
+def own_command_line(cli, argv):
+    """(exit code or None, parser, the non-ROS arguments) of a node with arguments of its own.
+
+    The exit code is set when the command line must not start the node (see
+    ``check_command_line``);
+    otherwise the caller adds its arguments to ``parser`` and parses the returned list.
+    """
+    code = check_command_line(cli, argv)
+    if code is not None:
+        return code, None, None
+    return None, node_argument_parser(cli), rclpy.utilities.remove_ros_args(argv)[1:]
+
+
 def usage(cli):
     """The full ``--help`` text of a node without arguments of its own."""
     return (f"usage: {cli.prog} [-h] [--ros-args [-p NAME:=VALUE ...] [--params-file FILE] "

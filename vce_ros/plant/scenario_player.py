@@ -20,7 +20,7 @@ from rclpy.qos import QoSDurabilityPolicy, QoSHistoryPolicy, QoSProfile, QoSReli
 from std_msgs.msg import Float64, String
 
 from vce_ros.engine.scenario import COMMANDS, Scenario
-from vce_ros.plant.node_main import (NodeCli, check_command_line, node_argument_parser,
+from vce_ros.plant.node_main import (NodeCli, own_command_line,
                                      spin_until_done)
 
 MATCH_SETTLE_S = 0.5  # s of wall time between seeing the plant and the first command
@@ -97,11 +97,9 @@ class ScenarioPlayer(Node):
 def main(args=None):
     """Console script ``vce_scenario``."""
     argv = sys.argv if args is None else args
-    code = check_command_line(CLI, argv)
+    code, parser, cli = own_command_line(CLI, argv)
     if code is not None:
         return code
-    cli = rclpy.utilities.remove_ros_args(argv)[1:]
-    parser = node_argument_parser(CLI)
     parser.add_argument("scenario", help="scenario YAML file (config/scenarios/...)")
     parser.add_argument("--rate-hz", type=float, default=100.0,
                         help="publish rate, Hz (0.1..1000)")

@@ -26,7 +26,7 @@ from rclpy.node import Node
 from rclpy.qos import QoSDurabilityPolicy, QoSHistoryPolicy, QoSProfile, QoSReliabilityPolicy
 
 from vce_ros.plant.command_table import command_of_topic
-from vce_ros.plant.node_main import (NodeCli, check_command_line, node_argument_parser,
+from vce_ros.plant.node_main import (NodeCli, own_command_line,
                                      spin_until_done)
 from vce_ros.plant.runlog import message_class, read_messages
 
@@ -168,11 +168,9 @@ class Replayer(Node):
 def main(args=None):
     """Console script ``vce_replay``."""
     argv = sys.argv if args is None else args
-    code = check_command_line(CLI, argv)
+    code, parser, cli = own_command_line(CLI, argv)
     if code is not None:
         return code
-    cli = rclpy.utilities.remove_ros_args(argv)[1:]
-    parser = node_argument_parser(CLI)
     parser.add_argument("bag", help="run file (MCAP) recorded by vce_plant or vce_sim run")
     parser.add_argument("--topics", choices=("commands", "all"), default="commands",
                         help="replay the command topics or every topic")
