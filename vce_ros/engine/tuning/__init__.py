@@ -1,6 +1,6 @@
-"""Tuning of the virtual volumes: adaptive volume table, co-operating lines and J, PSO.
+"""Tuning and measuring the solvers: adaptive volumes, co-operating lines and J, PSO, fidelity.
 
-Modules: adaptive, cooperating, pso.
+Modules: adaptive, cooperating, pso, fidelity (a transient against a reference run).
 
 May import: numpy, yaml, ``engine.definition``, ``engine.scenario``, ``engine.solvers`` and the
 other modules of ``engine.tuning``.
