@@ -164,7 +164,8 @@ def test_plant_refuses_stray_arguments():
 
 # inputs inside the accepted ranges where NR finds no steady state (far outside the flight
 # envelope); the test takes the first the current engine cannot solve
-NOT_CONVERGING = (("--fuel-flow", "1.8", "--mach", "2.5"),
+NOT_CONVERGING = (("--fuel-flow", "1.8", "--nozzle-area", "0.1397"),  # past the fan surge line
+                  ("--fuel-flow", "1.8", "--mach", "2.5"),
                   ("--fuel-flow", "0.3", "--altitude", "15000"),
                   ("--fuel-flow", "1.8", "--altitude", "20000"))
 
