@@ -187,29 +187,32 @@ def test_improved_e2_against_nr(engine):
 # ---- failed steps ------------------------------------------------------------------------
 
 def test_failed_step_keeps_the_last_good_state_and_time_goes_on(engine):
-    sim = Simulation(engine, "improved", 0.1, None, [1e-5, 1e-5, 1e-5])
-    sim.set_command("fuel_flow", 0.3)
-    for n in range(1, 6):               # a violent step: one of the first steps fails
+    # a known failure of the full robustness grid: idle in single-bypass mode, ALT closed
+    # to its minimum, 20 ms steps (the loop finds no solution after about 0.3 s)
+    sim = Simulation(engine, "improved", 0.02, Conditions(engine, 0.3, mode="single_bypass"))
+    sim.set_command("lpt_guide_area", 0.9)
+    for n in range(1, 200):
         before = sim.state_vector()
         if sim.advance(1) != 0:
             break
-    assert sim.failures == 1 and abs(sim.time_s - 0.1 * n) < 1e-12
+    assert sim.failures == 1 and abs(sim.time_s - 0.02 * n) < 1e-12
     assert np.array_equal(sim.state_vector(), before)
-    assert "at volume III" in sim.reason() and "last good state" in sim.reason()
+    assert "did not converge" in sim.reason() and "last good state" in sim.reason()
     assert np.isfinite(sim.record()["thrust_n"])
 
 
 def test_vce_sim_run_exits_nonzero_when_steps_failed(tmp_path):
-    scen = {"name": "cut", "duration_s": 0.5, "mode": "double_bypass",
-            "commands": {"fuel_flow": [[0.0, 1.588], [0.1, 1.588], [0.1, 0.3], [0.5, 0.3]]}}
-    path = tmp_path / "cut.yaml"
+    scen = {"name": "alt", "duration_s": 1.0, "mode": "single_bypass",
+            "commands": {"fuel_flow": [[0.0, 0.3], [1.0, 0.3]],
+                         "lpt_guide_area": [[0.0, 1.0], [0.1, 1.0], [0.1, 0.9], [1.0, 0.9]]}}
+    path = tmp_path / "alt.yaml"
     path.write_text(yaml.safe_dump(scen))
     cmd = [sys.executable, "-m", "vce_ros.tools.cli", "run", str(path), "--solver", "improved",
-           "--step", "0.1", "--volumes", "1e-5", "1e-5", "1e-5", "--json"]
+           "--step", "0.02", "--json"]
     out = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
     assert out.returncode == 1, out.stderr
     doc = json.loads(out.stdout)
-    assert doc["failed_steps"] > 0 and not doc["ok"] and "at volume" in doc["first_failure"]
+    assert doc["failed_steps"] > 0 and not doc["ok"] and "did not converge" in doc["first_failure"]
     ok = subprocess.run(cmd[:7] + ["--json"], capture_output=True, text=True, timeout=300)
     assert ok.returncode == 0 and json.loads(ok.stdout)["failed_steps"] == 0
 

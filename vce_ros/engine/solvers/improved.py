@@ -225,12 +225,12 @@ def solve_loop(prm, maps, sc, amb, u, x, jac, extrapolate, st, ax):
     """Solve the collaborative update for (Pt21, Pt24, Pt5) in x; stations at the solution.
 
     Starts from the last solution, or with ``extrapolate`` from the linear extrapolation
-    of the last two; iterates until the largest residual is below 10 % of the last step's
+    of the last two; a fresh Newton step that does not reduce the residual is halved until
+    it does; iterates until the largest residual is below 10 % of the last step's
     relative change of the unknowns (at most ``LOOP_TOL``, at least ``LOOP_TOL_STEADY``, so
     a steady state is solved exactly); converged when below ``LOOP_ACCEPT`` (the residual
     goes into the trace, so a step that stalled above ``LOOP_TOL`` shows). Returns (converged,
-    largest residual, residual evaluations); ``jac``
-    is kept between steps.
+    largest residual, residual evaluations); ``jac`` is kept between steps.
     """
     y = np.empty(N_LOOP)
     moved = 0.0
@@ -254,6 +254,11 @@ def solve_loop(prm, maps, sc, amb, u, x, jac, extrapolate, st, ax):
         mix_ok = loop_residuals(prm, maps, sc, amb, u, x, y + s, st, ax, r_new)
         evals += 1
         err_new = _max_abs(r_new)
+        while fresh and not err_new < err and evals < LOOP_MAX_ITER:
+            s *= 0.5  # backtrack along a fresh Newton direction
+            mix_ok = loop_residuals(prm, maps, sc, amb, u, x, y + s, st, ax, r_new)
+            evals += 1
+            err_new = _max_abs(r_new)
         if not err_new < err:
             if fresh:
                 break

@@ -11,9 +11,9 @@ STATUS_TEXT = {
     SINGULAR: "singular Jacobian",
     NON_FINITE: "a non-finite state",
     OUT_OF_RANGE: "a state outside its physical range",
-    UNSTABLE: "a volume pressure doubling (or more) in one step",
+    UNSTABLE: "a volume pressure changing fourfold (or more) in one step",
 }
-MAX_REL_CHANGE = 1.0  # largest relative change of a volume pressure in one step
+MAX_REL_CHANGE = 3.0  # largest relative change of a volume pressure in one step
 
 
 @njit(cache=True, error_model="numpy")
