@@ -95,7 +95,9 @@ N_LOOP = 3
 VOLUME_LABELS = ("II", "III", "V")
 N_VOL = len(VOLUME_LABELS)
 LOOP_TOL = 1e-8        # relative loop residual the iteration aims for
-LOOP_ACCEPT = 1e-5     # largest one a step accepts (a kink can stall Newton above LOOP_TOL)
+# largest residual a step accepts: where a mixer inlet starts to choke the residual has a
+# kink that can stall Newton above LOOP_TOL (the residual goes into the trace)
+LOOP_ACCEPT = 1e-4
 MSV_FLOW_FORM, MSV_PRESSURE_FORM = 0.2, 0.6  # openings where the fan condition changes form
 LOOP_TOL_STEADY = 1e-12  # iterated down to this as the loop unknowns stop moving
 LOOP_MAX_ITER = 40
