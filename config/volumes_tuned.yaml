@@ -20,23 +20,23 @@ rows:
     V: 0.25
   J_untuned: 5.0
   J_tuned: 5.0
-  run_wall_s: 0.09969424799965054
+  run_wall_s: 0.09388128699993104
   note: benchmark (geometric volumes of the engine file)
 - step_s: 0.002
   volumes_m3:
-    II: 0.060209317931952645
+    II: 0.03616447004081754
     III: 0.018
     V: 0.25
-  J_untuned: 4.957270333174246
-  J_tuned: 4.987813006084482
-  run_wall_s: 0.05338338299998213
-  tuning_wall_s: 49.724228061000304
-  lag_nl_ms_untuned: 1.6160846227104564
-  lag_nl_ms_tuned: 6.306447094260204
-  lag_nh_ms_untuned: -2.688642066291491
-  lag_nh_ms_tuned: 0.842344180526089
-  nr_rmse_pct_untuned: 0.04294357746446839
-  nr_rmse_pct_tuned: 0.06702209914900235
+  J_untuned: 4.957270466915443
+  J_tuned: 4.978376942094327
+  run_wall_s: 0.047623482999370026
+  tuning_wall_s: 49.222880705000534
+  lag_nl_ms_untuned: 1.6160846221242586
+  lag_nl_ms_tuned: 3.53051633232937
+  lag_nh_ms_untuned: -2.688642066294822
+  lag_nh_ms_tuned: -1.2487159357272848
+  nr_rmse_pct_untuned: 0.04294357746460398
+  nr_rmse_pct_tuned: 0.05234952543756323
   pso:
     particles: 24
     iterations: 40
@@ -44,19 +44,19 @@ rows:
     evaluations: 984
 - step_s: 0.005
   volumes_m3:
-    II: 0.14027383257576154
+    II: 0.09378179264754692
     III: 0.018
     V: 0.25
-  J_untuned: 4.767024892909316
-  J_tuned: 4.91105725455366
-  run_wall_s: 0.022539074999713193
-  tuning_wall_s: 20.819922877999943
-  lag_nl_ms_untuned: 6.463749368879945
-  lag_nl_ms_tuned: 20.366514418233894
-  lag_nh_ms_untuned: -10.63145664889853
-  lag_nh_ms_tuned: -8.00600739037094e-05
-  nr_rmse_pct_untuned: 0.09087192687307799
-  nr_rmse_pct_tuned: 0.1639713777181182
+  J_untuned: 4.767025446310274
+  J_tuned: 4.89396268373298
+  run_wall_s: 0.023424918000273465
+  tuning_wall_s: 19.21168115599994
+  lag_nl_ms_untuned: 6.463749368428751
+  lag_nl_ms_tuned: 15.021547448351491
+  lag_nh_ms_untuned: -10.631456649117021
+  lag_nh_ms_tuned: -4.099208284443101
+  nr_rmse_pct_untuned: 0.0908719268741246
+  nr_rmse_pct_tuned: 0.1342008862027009
   pso:
     particles: 24
     iterations: 40
@@ -64,19 +64,19 @@ rows:
     evaluations: 984
 - step_s: 0.01
   volumes_m3:
-    II: 0.27958166686622016
+    II: 0.20513888413345424
     III: 0.018
     V: 0.25
-  J_untuned: 4.600429259256515
-  J_tuned: 4.773946446821357
-  run_wall_s: 0.012620064000202547
-  tuning_wall_s: 11.39517593399978
-  lag_nl_ms_untuned: 14.5435435033483
-  lag_nl_ms_tuned: 44.358686763730674
-  lag_nh_ms_untuned: -23.44031276426928
-  lag_nh_ms_tuned: 0.0004630002692351809
-  nr_rmse_pct_untuned: 0.1711753544833071
-  nr_rmse_pct_tuned: 0.33043788316340184
+  J_untuned: 4.6004295261062955
+  J_tuned: 4.749587457771367
+  run_wall_s: 0.013239662000160024
+  tuning_wall_s: 10.256125793000137
+  lag_nl_ms_untuned: 14.543543503081402
+  lag_nl_ms_tuned: 35.87129752192686
+  lag_nh_ms_untuned: -23.440312764227087
+  lag_nh_ms_tuned: -6.723806082328476
+  nr_rmse_pct_untuned: 0.17117535448484317
+  nr_rmse_pct_tuned: 0.2814612210364376
   pso:
     particles: 24
     iterations: 40
@@ -84,19 +84,19 @@ rows:
     evaluations: 984
 - step_s: 0.02
   volumes_m3:
-    II: 0.5197288350215922
+    II: 0.27952842400528816
     III: 0.018
     V: 0.25
-  J_untuned: 4.159631613518208
-  J_tuned: 4.494476150139701
-  run_wall_s: 0.009182887999941158
-  tuning_wall_s: 6.77606985400007
-  lag_nl_ms_untuned: 30.72552827141628
-  lag_nl_ms_tuned: 87.54765004528942
-  lag_nh_ms_untuned: -47.26328853635997
-  lag_nh_ms_tuned: -0.002237370392954574
-  nr_rmse_pct_untuned: 0.3332219628311728
-  nr_rmse_pct_tuned: 0.637712269239967
+  J_untuned: 4.159632268140249
+  J_tuned: 4.440157350668054
+  run_wall_s: 0.0064485299999432755
+  tuning_wall_s: 9.01691054999992
+  lag_nl_ms_untuned: 30.725528271539737
+  lag_nl_ms_tuned: 60.52725504935097
+  lag_nh_ms_untuned: -47.263288535978496
+  lag_nh_ms_tuned: -22.668083944130444
+  nr_rmse_pct_untuned: 0.3332219628311843
+  nr_rmse_pct_tuned: 0.4839304376401822
   pso:
     particles: 24
     iterations: 40
@@ -104,19 +104,19 @@ rows:
     evaluations: 984
 - step_s: 0.025
   volumes_m3:
-    II: 0.6218964664987233
+    II: 0.34665390905207183
     III: 0.018
-    V: 0.25
-  J_untuned: 3.99202698001625
-  J_tuned: 4.37571673341294
-  run_wall_s: 0.005397731000357453
-  tuning_wall_s: 7.661095869000292
-  lag_nl_ms_untuned: 38.84180134525694
-  lag_nl_ms_tuned: 106.93479069016743
-  lag_nh_ms_untuned: -58.139634518234786
-  lag_nh_ms_tuned: 0.00452129927763778
-  nr_rmse_pct_untuned: 0.41491203726585324
-  nr_rmse_pct_tuned: 0.778975756923834
+    V: 0.25063975868425975
+  J_untuned: 3.9920274478268416
+  J_tuned: 4.306360694970422
+  run_wall_s: 0.005433770999843546
+  tuning_wall_s: 4.813008613999955
+  lag_nl_ms_untuned: 38.841801345487866
+  lag_nl_ms_tuned: 76.23443102702554
+  lag_nh_ms_untuned: -58.13963451777471
+  lag_nh_ms_tuned: -26.430195828496927
+  nr_rmse_pct_untuned: 0.4149120372658982
+  nr_rmse_pct_tuned: 0.6041425098593025
   pso:
     particles: 24
     iterations: 40
