@@ -403,9 +403,13 @@ def imv_fidelity(_):
     counts = table(("solver", "cases", "cases with failed steps", "non-finite outputs"),
                    [(k, v["cases"], v["cases_with_failed_steps"], v["non_finite_outputs"])
                     for k, v in rob.items()])
+    fuel = imv["robustness"].get("t63_nl_max_dev_vs_1ms_fuel", {})
+    t63 = ", ".join(f"{k} {100 * v:.1f} %" for k, v in fuel.items())
     return (text + f"\n\nLoop gain of the direct (substitution) form of the update at design: "
             f"{imv['loop_gain']:.2f}. Robustness grid (every command to the ends of its range, "
-            "steps and ramps, several trims, both modes, every supported step):\n\n" + counts)
+            "steps and ramps, several trims, both modes, every supported step):\n\n" + counts
+            + (f"\n\nWith the tuned volumes, largest change of the nL t63 against 1 ms over the "
+               f"fuel steps and ramps of the grid: {t63}." if t63 else ""))
 
 
 def controller(_):

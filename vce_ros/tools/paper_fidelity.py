@@ -107,10 +107,12 @@ def fidelity_markdown(sec):
         lines.append(f"| {s} | {v['cases']} | {v['cases_with_failed_steps']} | "
                      f"{v['failed_steps']} | {v['non_finite_outputs']} | "
                      f"{v['cases_with_surge']} |")
-    dev = rob["t63_nl_max_dev_vs_1ms"]
-    if dev:
-        lines += ["", "CLM_ImV with the tuned volumes, largest nL t63 change against 1 ms: "
-                  + ", ".join(f"{k} {100 * v:.1f} %" for k, v in dev.items()) + "."]
+    for key, what in (("t63_nl_max_dev_vs_1ms_fuel", "fuel steps and ramps"),
+                      ("t63_nl_max_dev_vs_1ms", "every case")):
+        if rob[key]:
+            lines += ["", f"CLM_ImV with the tuned volumes, largest nL t63 change against 1 ms "
+                      f"({what}): " + ", ".join(f"{k} {100 * v:.1f} %"
+                                                for k, v in rob[key].items()) + "."]
     worst = sorted(rob["failing_cases"], key=lambda r: -r["failed_steps"])[:8]
     if worst:
         lines += ["", "Cases with failed steps (largest first):", ""]

@@ -161,23 +161,26 @@ def run_case(engine, case):
 def summarise_robustness(results):
     """Totals of a robustness run, and the nL t63 of CLM_ImV at 2, 5, 10 ms against 1 ms.
 
-    The t63 comparison takes the cases that ran without a failed step at both steps.
+    The t63 comparison takes the cases that ran without a failed step at both steps; the
+    ``_fuel`` figure only the fuel steps and ramps (nL moves a lot: t63 well defined).
     """
     ref = {r["label"]: r["t63_nl_s"] for r in results
            if r["solver"] == "improved" and r["step_s"] == 0.001 and not r["failed_steps"]}
-    t63_dev = {}
+    t63_dev, t63_fuel = {}, {}
     for r in results:
         base = ref.get(r["label"])
         if r["solver"] == "improved" and r["step_s"] in (0.002, 0.005, 0.01) and base \
                 and r["t63_nl_s"] is not None and not r["failed_steps"]:
-            key = f"{r['step_s'] * 1e3:g} ms"
-            t63_dev[key] = max(t63_dev.get(key, 0.0), abs(r["t63_nl_s"] / base - 1.0))
+            key, dev = f"{r['step_s'] * 1e3:g} ms", abs(r["t63_nl_s"] / base - 1.0)
+            t63_dev[key] = max(t63_dev.get(key, 0.0), dev)
+            if "fuel_flow" in r["label"]:
+                t63_fuel[key] = max(t63_fuel.get(key, 0.0), dev)
     return {"cases": len(results),
             "cases_with_failed_steps": sum(1 for r in results if r["failed_steps"]),
             "failed_steps": sum(r["failed_steps"] for r in results),
             "non_finite_outputs": sum(r["non_finite"] for r in results),
             "cases_with_surge": sum(1 for r in results if r["surge_steps"]),
-            "t63_nl_max_dev_vs_1ms": t63_dev}
+            "t63_nl_max_dev_vs_1ms": t63_dev, "t63_nl_max_dev_vs_1ms_fuel": t63_fuel}
 
 
 def run_robustness(engine, cases):
