@@ -1,35 +1,161 @@
-"""Crash-tolerant reading of MCAP records (no ROS import; used by the run log and replay).
+"""Checked reading of MCAP records (no ROS import; used by the run log, replay, compare, recover).
 
-A file from a killed writer has no summary, no footer and maybe half a chunk at the end;
-``records`` yields everything before the cut and then stops silently.
+``records(path)`` yields the records of a file in file order with every chunk opened and its
+CRC checked. What it does with damage:
+
+* a chunk whose data does not decompress or whose CRC does not match raises
+  ``DamagedChunkError`` naming the file and the chunk's byte offset;
+* a record cut off or unparsable (a length past the end, an unknown opcode) raises
+  ``RunFileError`` when the file ends with the MCAP magic (its end is known, so the cut is
+  damage); in a file without its end magic (a writer killed in the middle of a write) it is
+  the end of the file, and reading stops there silently.
+
+With ``on_damage`` set (``vce_sim recover``), those errors are handed to it instead of raised:
+a damaged chunk is skipped, a damaged record ends the reading.
 """
 from __future__ import annotations
 
+import importlib
+import io
 import os
 import struct
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from typing import Any
 
-from mcap.exceptions import McapError
-from mcap.stream_reader import StreamReader
+from mcap.data_stream import ReadDataStream
+from mcap.opcode import Opcode
+from mcap.records import Channel, Chunk, Header, Message, Metadata, Schema
+from mcap.stream_reader import breakup_chunk
 
-READ_ERRORS: tuple[type[Exception], ...] = (McapError, struct.error, EOFError, ValueError)
+METADATA_NAME = "vce_ros_run"
+MAGIC = b"\x89MCAP0\r\n"
+_HEAD = struct.Struct("<BQ")
+_PARSED = {Opcode.HEADER: Header, Opcode.SCHEMA: Schema, Opcode.CHANNEL: Channel,
+           Opcode.MESSAGE: Message, Opcode.CHUNK: Chunk, Opcode.METADATA: Metadata}
+_LAST_OPCODE = 0x0F
+# what a damaged chunk raises while being decompressed or split into records
+_CHUNK_ERRORS: tuple[type[Exception], ...] = (ValueError, struct.error, EOFError, KeyError)
 try:  # a dependency of mcap
     import zstandard
-    READ_ERRORS += (zstandard.ZstdError,)
+    _CHUNK_ERRORS += (zstandard.ZstdError,)
 except ImportError:  # pragma: no cover
     pass
 
 
-def records(path: str | os.PathLike, emit_chunks: bool = False) -> Iterator[Any]:
-    """Yield the records of an MCAP file in file order, stopping silently at a truncated tail."""
+class RunFileError(ValueError):
+    """A run file that cannot be read as it is (damaged; ``vce_sim recover`` may rescue it)."""
+
+
+class DamagedChunkError(RunFileError):
+    """A chunk whose data fails its CRC or does not decompress."""
+
+    def __init__(self, path: str | os.PathLike, offset: int, why: str):
+        self.offset = offset
+        super().__init__(f"{path}: damaged chunk at byte {offset} ({why}); "
+                         "'vce_sim recover' rewrites the file without it")
+
+
+def _parse(opcode: int, body: bytes) -> Any:
+    stream = ReadDataStream(io.BytesIO(body))
+    if opcode == Opcode.MESSAGE:
+        return Message.read(stream, len(body))
+    return _PARSED[opcode].read(stream)
+
+
+def _raw(f, path, size: int, strict: bool, on_damage) -> Iterator[tuple[int, int, bytes]]:
+    """``(offset, opcode, body)`` of each top-level record up to DataEnd/Footer."""
+    pos = len(MAGIC)
+    while pos < size:
+        head = f.read(_HEAD.size)
+        bad = len(head) < _HEAD.size
+        opcode, length = (0, 0) if bad else _HEAD.unpack(head)
+        if bad or not 0 < opcode <= _LAST_OPCODE or length > size - pos - _HEAD.size:
+            if strict:
+                _damage(on_damage, RunFileError(
+                    f"{path}: damaged or cut-off record at byte {pos}; 'vce_sim recover' "
+                    "rewrites the file from the complete chunks before it"))
+            return
+        body = f.read(length)
+        yield pos, opcode, body
+        if opcode in (Opcode.DATA_END, Opcode.FOOTER):
+            return
+        pos += _HEAD.size + length
+
+
+def _damage(on_damage: Callable | None, error: RunFileError) -> None:
+    if on_damage is None:
+        raise error
+    on_damage(error)
+
+
+def _chunk_records(chunk: Chunk, path, offset: int, on_damage) -> list[Any]:
+    """The records of a chunk, its CRC checked; [] (after ``on_damage``) if it is damaged."""
+    try:
+        return breakup_chunk(chunk, validate_crc=True)
+    except _CHUNK_ERRORS as exc:
+        why = "CRC mismatch" if "crc" in str(exc).lower() else f"{type(exc).__name__}: {exc}"
+        _damage(on_damage, DamagedChunkError(path, offset, why))
+        return []
+
+
+def records(path: str | os.PathLike, emit_chunks: bool = False,
+            on_damage: Callable[[RunFileError], None] | None = None) -> Iterator[Any]:
+    """Yield the records of an MCAP file in file order (see the module docstring).
+
+    ``emit_chunks`` yields Chunk records unopened (no CRC check; for a quick metadata look-up).
+    Raises ``RunFileError`` if the file is not MCAP at all.
+    """
     with open(path, "rb") as f:
-        stream = StreamReader(f, emit_chunks=emit_chunks).records
-        while True:
+        start = f.read(len(MAGIC))
+        if start != MAGIC:
+            if MAGIC.startswith(start):  # killed before the header was written
+                return
+            raise RunFileError(f"{path}: not an MCAP file (no MCAP magic at the start)")
+        size = os.fstat(f.fileno()).st_size
+        f.seek(size - len(MAGIC))
+        strict = size >= 2 * len(MAGIC) and f.read(len(MAGIC)) == MAGIC
+        f.seek(len(MAGIC))
+        for offset, opcode, body in _raw(f, path, size, strict, on_damage):
+            if opcode not in _PARSED:
+                continue
             try:
-                record = next(stream)
-            except StopIteration:
+                record = _parse(opcode, body)
+            except _CHUNK_ERRORS:
+                _damage(on_damage, RunFileError(f"{path}: damaged record at byte {offset}"))
                 return
-            except READ_ERRORS:
-                return
-            yield record
+            if isinstance(record, Chunk) and not emit_chunks:
+                yield from _chunk_records(record, path, offset, on_damage)
+            else:
+                yield record
+
+
+def message_class(type_name: str):
+    """Message class of a ros2 type name such as ``std_msgs/msg/Float64``."""
+    package, kind, name = type_name.split("/")
+    return getattr(importlib.import_module(f"{package}.{kind}"), name)
+
+
+def read_messages(path: str | os.PathLike) -> Iterator[tuple[Schema, Channel, Message]]:
+    """Yield ``(schema, channel, message)`` in file order; tolerates a crashed (truncated) file."""
+    schemas: dict[int, Schema] = {}
+    channels: dict[int, Channel] = {}
+    for record in records(path):
+        if isinstance(record, Message):
+            channel = channels[record.channel_id]
+            yield schemas.get(channel.schema_id), channel, record
+        elif isinstance(record, Channel):
+            channels[record.id] = record
+        elif isinstance(record, Schema):
+            schemas[record.id] = record
+
+
+def read_run_metadata(path: str | os.PathLike) -> dict[str, str]:
+    """Return the ``vce_ros_run`` metadata record (string values, as stored).
+
+    Works on finished and on crashed files (the record sits right after the header).
+    Raises ``KeyError`` if the file has no such record.
+    """
+    for record in records(path, emit_chunks=True):
+        if isinstance(record, Metadata) and record.name == METADATA_NAME:
+            return dict(record.metadata)
+    raise KeyError(f"no {METADATA_NAME!r} metadata record in {path}")

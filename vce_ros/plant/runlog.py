@@ -27,19 +27,25 @@ Why not ``mcap.writer.Writer``: its per-message path costs ~4-5 us of Python on 
 ``serialize_message`` (3-7 us). Here a message is one ``struct.pack`` of the record header plus
 two list appends; the non-hot records are encoded with ``mcap.records``.
 
-Crash robustness: ``write()`` ends the current chunk and flushes the file to the OS whenever
-``flush_period_s`` has passed since the last flush (checked on each call, no timer thread) or
-the chunk exceeds ``CHUNK_SIZE``; after a SIGKILL only the last ``flush_period_s`` of messages is
-lost. Such a file has no summary/footer: ``read_messages()`` and ``read_run_metadata()`` read it
-with ``mcap.stream_reader.StreamReader`` and stop at the first truncated record.
+Crash safety: the file on disk is a complete MCAP after every write. Each write (the
+header and metadata, a new schema/channel, a finished chunk with its message indexes) goes
+where the previous tail began and ends in a new 50-byte tail: DataEnd, a Footer with
+summary_start 0 (no summary) and the magic, all in one ``pwrite``. ``write()`` ends the chunk
+whenever ``flush_period_s`` has passed (checked on each call, no timer thread) or the chunk
+exceeds ``CHUNK_SIZE``; after a SIGKILL the last ``flush_period_s`` of messages is lost and
+the file opens as it is in ``rosbags`` (linear scan) and ``mcap``'s ``make_reader`` (no
+summary: it falls back to reading the data section). ``close()`` writes the summary.
+A kill inside the one ``pwrite`` can leave a torn tail: ``vce_sim recover`` mends that.
 
-Length: the run-file writer and its reader side by side (one MCAP/rosbag2 layout), with
-the 35-line docstring describing that layout.
+Memory: per finished chunk one fixed-size row (7 integers) is kept for the summary's chunk
+index; the message index offsets are read back from the file on ``close()``.
+
+Length: the run-file writer with its file-layout and crash-safety docstring (one
+MCAP/rosbag2 layout); the reader side is in ``mcap_records``.
 """
 
 from __future__ import annotations
 
-import importlib
 import json
 import os
 import re
@@ -47,6 +53,7 @@ import struct
 import sys
 import time
 import zlib
+from array import array
 from collections.abc import Iterator
 from functools import cache
 from pathlib import Path
@@ -59,9 +66,9 @@ from mcap.records import (
     Chunk,
     ChunkIndex,
     DataEnd,
+    Footer,
     Header,
     McapRecord,
-    Message,
     Metadata,
     MetadataIndex,
     Schema,
@@ -78,20 +85,22 @@ from rclpy.qos import (
 from rclpy.serialization import serialize_message
 
 from vce_ros import __version__
-from vce_ros.plant.mcap_records import records as mcap_records
+from vce_ros.plant.mcap_records import (  # noqa: F401 - the reader side, re-exported
+    METADATA_NAME, RunFileError, message_class, read_messages, read_run_metadata)
 
 try:
     import zstandard
 except ImportError:  # pragma: no cover - a dependency of mcap
     zstandard = None
 
-METADATA_NAME = "vce_ros_run"
-CHUNK_SIZE = 128 * 1024  # uncompressed bytes; a chunk also ends on every periodic flush
+CHUNK_SIZE = 768 * 1024  # uncompressed bytes (rosbag2_storage_mcap's default); a chunk also
+# ends on every periodic flush
 _MAGIC = b"\x89MCAP0\r\n"
 # Message record: opcode, record length, channel_id, sequence, log_time, publish_time
 _MESSAGE_HEAD = struct.Struct("<BQHIQQ")
 _DELIMITER = "=" * 80 + "\n"
 _U32 = struct.Struct("<I")
+_INDEX_HEAD = struct.Struct("<BQH")  # MessageIndex: opcode, record length, channel id
 
 
 def _joint_state_cdr_end(data: bytes) -> int:
@@ -132,7 +141,6 @@ _PRIMITIVES = frozenset(
     ("bool", "byte", "char", "float32", "float64", "int8", "uint8", "int16", "uint16")
     + ("int32", "uint32", "int64", "uint64", "string", "wstring")
 )
-# Exceptions that mean "the file ends in the middle of a record".
 
 
 def type_name(msg_type: Any) -> str:
@@ -237,68 +245,203 @@ def _encode(record: McapRecord) -> bytes:
     return builder.end()
 
 
+# what ends the file between writes: DataEnd, a footer without summary, the magic (50 bytes)
+_TAIL = _encode(DataEnd(data_section_crc=0)) + _encode(
+    Footer(summary_start=0, summary_offset_start=0, summary_crc=0)) + _MAGIC
+
 class _Channel:
     """Per-topic state: id, last sequence, and the current chunk's message index."""
 
-    __slots__ = ("count", "id", "index", "record", "seq", "type_name")
+    __slots__ = ("id", "index", "record", "seq", "type_name")
 
     def __init__(self, record: Channel, type_name: str):
         self.record = record
         self.id = record.id
         self.type_name = type_name
         self.seq = 0
-        self.count = 0  # messages in finished chunks
         self.index: list[int] = []  # flat [log_time, offset_in_chunk, ...] of the open chunk
 
 
+class _McapFile:
+    """One MCAP file on disk, a complete MCAP after every write (module docstring).
+
+    Each write puts the new records plus the 50-byte tail (DataEnd, a footer without summary,
+    the magic) at the old tail's place, in one ``pwrite``. Per chunk only a fixed-size row
+    (``_ROW``) stays in memory; the summary's chunk indexes are rebuilt from those rows and
+    the message indexes read back from the file when it is closed.
+    """
+
+    _ROW = 7  # chunk offset, chunk length, message index length, start, end, sizes (2)
+
+    def __init__(self, path: Path, head: bytes):
+        path.parent.mkdir(parents=True, exist_ok=True)
+        self.path = path
+        self._fd = os.open(path, os.O_RDWR | os.O_CREAT | os.O_TRUNC, 0o666)
+        self._end = 0  # where the tail starts
+        self._rows = array("Q")
+        self.counts: dict[int, int] = {}  # channel id -> messages in this file
+        self.message_count = 0
+        self.t_first = self.t_last = None
+        self.append(head)
+
+    @property
+    def size_bytes(self) -> int:
+        """Bytes on disk now (with the tail)."""
+        return self._end + len(_TAIL)
+
+    @property
+    def span_ns(self) -> int:
+        """Log-time span of this file's messages."""
+        return 0 if self.t_first is None else self.t_last - self.t_first
+
+    def append(self, data: bytes) -> None:
+        """Write ``data`` where the tail was, followed by a new tail."""
+        _pwrite_all(self._fd, data + _TAIL, self._end)
+        self._end += len(data)
+
+    def add_chunk(self, chunk: bytes, indexes: bytes, row: tuple, counts: dict) -> None:
+        """Append a chunk record and its message indexes; ``row`` = (start, end, sizes)."""
+        self._rows.extend((self._end, len(chunk), len(indexes)) + row)
+        self.append(chunk + indexes)
+        for channel_id, n in counts.items():
+            self.counts[channel_id] = self.counts.get(channel_id, 0) + n
+            self.message_count += n
+        self.t_first = row[0] if self.t_first is None else min(self.t_first, row[0])
+        self.t_last = row[1] if self.t_last is None else max(self.t_last, row[1])
+
+    def _chunk_indexes(self, compression: str) -> Iterator[ChunkIndex]:
+        rows = self._rows
+        for i in range(0, len(rows), self._ROW):
+            offset, length, index_length, start, end, compressed, size = rows[i:i + self._ROW]
+            indexes = os.pread(self._fd, index_length, offset + length)
+            yield ChunkIndex(
+                chunk_length=length, chunk_start_offset=offset, compression=compression,
+                compressed_size=compressed, message_end_time=end,
+                message_index_length=index_length,
+                message_index_offsets=_index_offsets(indexes, offset + length),
+                message_start_time=start, uncompressed_size=size)
+
+    def close(self, schemas: list, channels: list, metadata_index, compression: str) -> None:
+        """Write DataEnd, the summary, summary offsets, footer and magic; close the file."""
+        try:
+            statistics = Statistics(
+                attachment_count=0, channel_count=len(channels),
+                channel_message_counts={c.id: self.counts.get(c.id, 0) for c in channels},
+                chunk_count=len(self._rows) // self._ROW, message_count=self.message_count,
+                message_end_time=self.t_last or 0, message_start_time=self.t_first or 0,
+                metadata_count=1, schema_count=len(schemas))
+            groups = [(Opcode.SCHEMA, schemas), (Opcode.CHANNEL, channels),
+                      (Opcode.STATISTICS, [statistics]),
+                      (Opcode.CHUNK_INDEX, list(self._chunk_indexes(compression))),
+                      (Opcode.METADATA_INDEX, [metadata_index])]
+            data_end = _encode(DataEnd(data_section_crc=0))
+            _pwrite_all(self._fd, data_end + _summary(groups, self._end + len(data_end)),
+                        self._end)
+        finally:
+            os.close(self._fd)
+
+
+def _pwrite_all(fd: int, data: bytes, pos: int) -> None:
+    view = memoryview(data)
+    while view:
+        n = os.pwrite(fd, view, pos)
+        view = view[n:]
+        pos += n
+
+
+def _index_offsets(indexes: bytes, base: int) -> dict[int, int]:
+    """Channel id -> file offset of each MessageIndex record in ``indexes`` (at ``base``)."""
+    offsets = {}
+    pos = 0
+    while pos + 11 <= len(indexes):
+        _, length, channel_id = _INDEX_HEAD.unpack_from(indexes, pos)
+        offsets[channel_id] = base + pos
+        pos += 9 + length
+    return offsets
+
+
+def _summary(groups: list, summary_start: int) -> bytes:
+    """Summary section, summary offsets, footer and closing magic, starting at the offset."""
+    summary = bytearray()
+    offsets = bytearray()
+    for opcode, records in groups:
+        if records:
+            group = b"".join(_encode(r) for r in records)
+            offsets += _encode(SummaryOffset(group_opcode=opcode,
+                                             group_start=summary_start + len(summary),
+                                             group_length=len(group)))
+            summary += group
+    offsets_start = summary_start + len(summary)
+    summary += offsets
+    footer_head = struct.pack("<BQQQ", Opcode.FOOTER, 20, summary_start, offsets_start)
+    crc = zlib.crc32(footer_head, zlib.crc32(summary))
+    return bytes(summary) + footer_head + struct.pack("<I", crc) + _MAGIC
+
+
 class RunLog:
-    """Writes one MCAP run file; see the module docstring for the layout.
+    """Writes a run file (and its split parts); see the module docstring for the layout.
+
+    ``max_bytes`` / ``max_duration_s`` (0 = off) split the run like rosbag2's max bag size
+    and duration: when a finished chunk takes the file to that size or log-time span, the file
+    is closed (summary, footer) and ``NAME_1.mcap``, ``NAME_2.mcap``, ... follow, each with the
+    same metadata record, every schema and channel, and its own index.
 
     Not thread-safe: call from one thread (the plant's tick or the simulator loop).
     """
 
-    def __init__(self, path: str | os.PathLike, metadata: dict, flush_period_s: float = 1.0):
+    def __init__(self, path: str | os.PathLike, metadata: dict, flush_period_s: float = 0.5,
+                 max_bytes: int = 0, max_duration_s: float = 0.0):
         """Create ``path`` (and parents); write the header and the ``vce_ros_run`` metadata."""
-        self._path = Path(path)
-        self._path.parent.mkdir(parents=True, exist_ok=True)
-        self._file = open(self._path, "wb")  # noqa: SIM115 - closed in close()
+        self._base = Path(path)
         self._flush_period_s = float(flush_period_s)
+        self._max_bytes = int(max_bytes)
+        self._max_duration_ns = int(round(float(max_duration_s) * 1e9))
         self._compressor = zstandard.ZstdCompressor(level=1) if zstandard else None
+        self._compression = "zstd" if self._compressor else ""
+        self._metadata = _encode(Metadata(name=METADATA_NAME, metadata=_stringify(metadata)))
         self._schemas: dict[str, Schema] = {}  # type name -> schema
         self._channels: dict[str, _Channel] = {}  # topic -> channel state
-        self._chunk_indexes: list[ChunkIndex] = []
         self._closed = False
-        self.message_count = 0
-        self._t_first = self._t_last = None  # over finished chunks
+        self.message_count = 0  # over all files
+        self.paths: list[Path] = []
         self._reset_chunk()
-        self._file.write(
-            _MAGIC + _encode(Header(profile="ros2", library=f"vce_ros {__version__}"))
-        )
-        record = _encode(Metadata(name=METADATA_NAME, metadata=_stringify(metadata)))
-        self._metadata_index = MetadataIndex(
-            offset=self._file.tell(), length=len(record), name=METADATA_NAME
-        )
-        self._file.write(record)
-        self._file.flush()
+        self._open_file()
         self._last_flush = time.monotonic()
 
     @property
     def path(self) -> Path:
-        """Path of the MCAP file."""
-        return self._path
+        """Path of the (first) MCAP file: the name asked for."""
+        return self._base
 
     @property
     def closed(self) -> bool:
         """True once ``close()`` has been called."""
         return self._closed
 
+    def _open_file(self) -> None:
+        """Start the next file: header, metadata, every schema and channel so far."""
+        n = len(self.paths)
+        path = self._base.with_name(f"{self._base.stem}_{n}{self._base.suffix}") if n \
+            else self._base
+        header = _MAGIC + _encode(Header(profile="ros2", library=f"vce_ros {__version__}"))
+        self._metadata_index = MetadataIndex(offset=len(header), length=len(self._metadata),
+                                             name=METADATA_NAME)
+        known = [*self._schemas.values(), *(c.record for c in self._channels.values())]
+        self._out = _McapFile(path, header + self._metadata
+                              + b"".join(_encode(r) for r in known))
+        self.paths.append(path)
+
     def add_topic(self, topic: str, msg_type: Any, qos: QoSProfile) -> None:
         """Register ``topic`` with message class ``msg_type`` and its offered QoS.
 
         Repeating the call for a topic is a no-op; a different type raises ``ValueError``.
         """
+        self.add_channel(topic, type_name(msg_type), lambda: message_definition(msg_type),
+                         {"offered_qos_profiles": qos_yaml(qos)})
+
+    def add_channel(self, topic: str, name: str, definition, metadata: dict[str, str]) -> None:
+        """Register ``topic`` of type ``name`` (``definition()`` gives its ros2msg text)."""
         self._check_open()
-        name = type_name(msg_type)
         if topic in self._channels:
             if self._channels[topic].type_name != name:
                 raise ValueError(
@@ -306,21 +449,17 @@ class RunLog:
                     f"{self._channels[topic].type_name}, not {name}"
                 )
             return
+        new = b""
         schema = self._schemas.get(name)
         if schema is None:
-            data = message_definition(msg_type).encode()
-            schema = Schema(id=len(self._schemas) + 1, data=data, encoding="ros2msg", name=name)
+            schema = Schema(id=len(self._schemas) + 1, data=definition().encode(),
+                            encoding="ros2msg", name=name)
             self._schemas[name] = schema
-            self._file.write(_encode(schema))
-        channel = Channel(
-            id=len(self._channels) + 1,
-            topic=topic,
-            message_encoding="cdr",
-            metadata={"offered_qos_profiles": qos_yaml(qos)},
-            schema_id=schema.id,
-        )
+            new = _encode(schema)
+        channel = Channel(id=len(self._channels) + 1, topic=topic, message_encoding="cdr",
+                          metadata=dict(metadata), schema_id=schema.id)
         self._channels[topic] = _Channel(channel, name)
-        self._file.write(_encode(channel))
+        self._out.append(new + _encode(channel))
 
     def write(self, topic: str, msg: Any, time_ns: int) -> None:
         """Serialize ``msg`` and append it to ``topic`` with log/publish time ``time_ns``."""
@@ -329,7 +468,7 @@ class RunLog:
     def write_serialized(self, topic: str, data: bytes, time_ns: int) -> None:
         """Append an already CDR-serialized message (e.g. the bytes just published)."""
         if self._closed:
-            raise RuntimeError(f"RunLog {self._path} is closed; cannot write to {topic!r}")
+            raise RuntimeError(f"RunLog {self._base} is closed; cannot write to {topic!r}")
         try:
             channel = self._channels[topic]
         except KeyError:
@@ -358,10 +497,9 @@ class RunLog:
             self.flush()
 
     def flush(self) -> None:
-        """End the open chunk and hand everything written so far to the OS (no fsync)."""
+        """End the open chunk: the file on disk then holds every message so far (no fsync)."""
         self._check_open()
         self._end_chunk()
-        self._file.flush()
         self._last_flush = time.monotonic()
 
     def close(self) -> None:
@@ -370,10 +508,9 @@ class RunLog:
             return
         self._closed = True
         try:
-            self._end_chunk()
-            self._write_summary()
+            self._end_chunk(split=False)
         finally:
-            self._file.close()
+            self._close_file()
 
     def __enter__(self) -> Self:
         return self
@@ -383,7 +520,12 @@ class RunLog:
 
     def _check_open(self) -> None:
         if self._closed:
-            raise RuntimeError(f"RunLog {self._path} is closed")
+            raise RuntimeError(f"RunLog {self._base} is closed")
+
+    def _close_file(self) -> None:
+        self._out.close(list(self._schemas.values()),
+                        [c.record for c in self._channels.values()],
+                        self._metadata_index, self._compression)
 
     def _reset_chunk(self) -> None:
         self._parts: list[bytes] = []
@@ -391,133 +533,30 @@ class RunLog:
         self._chunk_start = 1 << 64
         self._chunk_end = -1
 
-    def _end_chunk(self) -> None:
-        """Write the open chunk and its message indexes; record a chunk index."""
+    def _end_chunk(self, split: bool = True) -> None:
+        """Write the open chunk and its message indexes; split the file if it is full."""
         if not self._parts:
             return
         data = b"".join(self._parts)
         compressed = self._compressor.compress(data) if self._compressor else data
-        compression = "zstd" if self._compressor else ""
-        chunk = _encode(
-            Chunk(
-                compression=compression,
-                data=compressed,
-                message_start_time=self._chunk_start,
-                message_end_time=self._chunk_end,
-                uncompressed_crc=zlib.crc32(data),
-                uncompressed_size=len(data),
-            )
-        )
-        chunk_offset = self._file.tell()
-        index_offset = chunk_offset + len(chunk)
+        chunk = _encode(Chunk(compression=self._compression, data=compressed,
+                              message_start_time=self._chunk_start,
+                              message_end_time=self._chunk_end,
+                              uncompressed_crc=zlib.crc32(data), uncompressed_size=len(data)))
         indexes = bytearray()
-        offsets: dict[int, int] = {}
+        counts: dict[int, int] = {}
         for channel in self._channels.values():
             if channel.index:
                 n = len(channel.index)
-                offsets[channel.id] = index_offset + len(indexes)
-                indexes += struct.pack(
-                    f"<BQHI{n}Q",
-                    Opcode.MESSAGE_INDEX,
-                    6 + 8 * n,
-                    channel.id,
-                    8 * n,
-                    *channel.index,
-                )
-                channel.count += n // 2
+                indexes += struct.pack(f"<BQHI{n}Q", Opcode.MESSAGE_INDEX, 6 + 8 * n,
+                                       channel.id, 8 * n, *channel.index)
+                counts[channel.id] = n // 2
                 channel.index = []
-        self._file.write(chunk + indexes)
-        self._chunk_indexes.append(
-            ChunkIndex(
-                chunk_length=len(chunk),
-                chunk_start_offset=chunk_offset,
-                compression=compression,
-                compressed_size=len(compressed),
-                message_end_time=self._chunk_end,
-                message_index_length=len(indexes),
-                message_index_offsets=offsets,
-                message_start_time=self._chunk_start,
-                uncompressed_size=len(data),
-            )
-        )
-        if self._t_first is None or self._chunk_start < self._t_first:
-            self._t_first = self._chunk_start
-        if self._t_last is None or self._chunk_end > self._t_last:
-            self._t_last = self._chunk_end
+        row = (self._chunk_start, self._chunk_end, len(compressed), len(data))
+        self._out.add_chunk(chunk, bytes(indexes), row, counts)
         self._reset_chunk()
-
-    def _write_summary(self) -> None:
-        """Write DataEnd, the summary section, summary offsets, footer and closing magic."""
-        self._file.write(_encode(DataEnd(data_section_crc=0)))
-        summary_start = self._file.tell()
-        statistics = Statistics(
-            attachment_count=0,
-            channel_count=len(self._channels),
-            channel_message_counts={c.id: c.count for c in self._channels.values()},
-            chunk_count=len(self._chunk_indexes),
-            message_count=self.message_count,
-            message_end_time=self._t_last or 0,
-            message_start_time=self._t_first or 0,
-            metadata_count=1,
-            schema_count=len(self._schemas),
-        )
-        groups = [
-            (Opcode.SCHEMA, list(self._schemas.values())),
-            (Opcode.CHANNEL, [c.record for c in self._channels.values()]),
-            (Opcode.STATISTICS, [statistics]),
-            (Opcode.CHUNK_INDEX, self._chunk_indexes),
-            (Opcode.METADATA_INDEX, [self._metadata_index]),
-        ]
-        summary = bytearray()
-        offsets = bytearray()
-        for opcode, records in groups:
-            if records:
-                group = b"".join(_encode(r) for r in records)
-                offsets += _encode(
-                    SummaryOffset(
-                        group_opcode=opcode,
-                        group_start=summary_start + len(summary),
-                        group_length=len(group),
-                    )
-                )
-                summary += group
-        offsets_start = summary_start + len(summary)
-        summary += offsets
-        footer_head = struct.pack("<BQQQ", Opcode.FOOTER, 20, summary_start, offsets_start)
-        crc = zlib.crc32(footer_head, zlib.crc32(summary))
-        self._file.write(bytes(summary) + footer_head + struct.pack("<I", crc) + _MAGIC)
-
-
-
-
-
-def message_class(type_name: str):
-    """Message class of a ros2 type name such as ``std_msgs/msg/Float64``."""
-    package, kind, name = type_name.split("/")
-    return getattr(importlib.import_module(f"{package}.{kind}"), name)
-
-
-def read_messages(path: str | os.PathLike) -> Iterator[tuple[Schema, Channel, Message]]:
-    """Yield ``(schema, channel, message)`` in file order; tolerates a crashed (truncated) file."""
-    schemas: dict[int, Schema] = {}
-    channels: dict[int, Channel] = {}
-    for record in mcap_records(path):
-        if isinstance(record, Message):
-            channel = channels[record.channel_id]
-            yield schemas.get(channel.schema_id), channel, record
-        elif isinstance(record, Channel):
-            channels[record.id] = record
-        elif isinstance(record, Schema):
-            schemas[record.id] = record
-
-
-def read_run_metadata(path: str | os.PathLike) -> dict[str, str]:
-    """Return the ``vce_ros_run`` metadata record (string values, as stored).
-
-    Works on finished and on crashed files (the record sits right after the header).
-    Raises ``KeyError`` if the file has no such record.
-    """
-    for record in mcap_records(path, emit_chunks=True):
-        if isinstance(record, Metadata) and record.name == METADATA_NAME:
-            return dict(record.metadata)
-    raise KeyError(f"no {METADATA_NAME!r} metadata record in {path}")
+        out = self._out
+        if split and ((self._max_bytes and out.size_bytes >= self._max_bytes)
+                      or (self._max_duration_ns and out.span_ns >= self._max_duration_ns)):
+            self._close_file()
+            self._open_file()
