@@ -144,6 +144,11 @@ def param_specs(a8_design: float = 0.1704116243201176, alt_design: float = 1.0,
         ParamSpec("real_time_factor", "double", 1.0, "model seconds per wall second with "
                   "clock sim; 0 = as fast as possible", "", 0.0, 10000.0, runtime="apply"),
         ParamSpec("record", "string", "", "MCAP file to record the run to ('' = no recording)"),
+        ParamSpec("record_max_bytes", "double", 0.0, "split the recording: when a finished "
+                  "chunk takes the file to this size, NAME_1.mcap, NAME_2.mcap ... follow, each "
+                  "a complete MCAP (0 = no split by size)", "bytes", 0.0, 1e12),
+        ParamSpec("record_max_duration_s", "double", 0.0, "split the recording when a file's "
+                  "messages span this much log time (0 = no split by duration)", "s", 0.0, 1e7),
         ParamSpec("commands_from", "string", "", "run file (MCAP) whose command topics drive "
                   "the plant at their recorded model times, for a deterministic re-run; the "
                   "cmd/ topics are then not subscribed ('' = take commands from the topics)"),

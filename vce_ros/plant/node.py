@@ -322,12 +322,16 @@ class PlantNode(Node):
                            for k, x in self.values.items()},
         }
         try:
-            self.runlog = RunLog(path, metadata)
+            self.runlog = RunLog(path, metadata,
+                                 max_bytes=int(self.values["record_max_bytes"]),
+                                 max_duration_s=float(self.values["record_max_duration_s"]))
         except OSError as exc:
             raise ConfigError(f"record {path!r} cannot be written: {exc}") from None
         for pub in self._all_output_topics():
             self.runlog.add_topic(pub.topic_name, pub.msg_type, QOS)
         self.runlog.add_topic(self.pub_diag.topic_name, DiagnosticArray, QOS)
+        if self.pub_clock is not None:
+            self.runlog.add_topic(self.pub_clock.topic_name, ClockMsg, QOS)
         for cmd, sub in self._subs.items():
             self.runlog.add_topic(sub.topic_name, COMMAND_TYPES[cmd], QOS)
         self._cmd_topics = {cmd: sub.topic_name for cmd, sub in self._subs.items()}
@@ -336,7 +340,9 @@ class PlantNode(Node):
         """Finish the MCAP file (idempotent); called on shutdown."""
         if self.runlog is not None and not self.runlog.closed:
             self.runlog.close()
-            text = f"run recorded to {self.runlog.path} ({self.runlog.message_count} messages)"
+            log = self.runlog
+            parts = f" in {len(log.paths)} files" if len(log.paths) > 1 else ""
+            text = f"run recorded to {log.path} ({log.message_count} messages{parts})"
             if self.context.ok():
                 self.get_logger().info(text)
             else:  # after Ctrl-C/SIGTERM the context is gone: /rosout cannot take it
@@ -487,6 +493,8 @@ class PlantNode(Node):
             self.msg_clock.clock.sec = sec
             self.msg_clock.clock.nanosec = nanosec
             self.pub_clock.publish(self.msg_clock)
+            if log is not None:
+                log.write(self.pub_clock.topic_name, self.msg_clock, t_ns)
         if self._next_diag is None:  # first tick: start the real-time-factor window
             self.meter.sample(clock_s, self.sched.model_time_s)
             self._next_diag = clock_s + min(0.1, float(self.values["diagnostics_period"]))
