@@ -17,6 +17,10 @@ The first command is written at t = 0, so model time and scenario time coincide.
 Metadata record ``vce_ros_run``: source ``vce_sim run``, solver, step_s, volumes_m3, engine
 path, name and sha256, package version, scenario (name, path, sha256), publish_rate_hz,
 published_stations, clock ``offline``, started_utc.
+
+``recover(FILE, OUT)`` (``vce_sim recover``) rewrites a run file whole, as ``mcap recover``
+does: the metadata, every schema and channel and the messages of every intact chunk, then a
+summary and footer; damaged chunks are skipped and counted.
 """
 
 from __future__ import annotations
@@ -25,8 +29,10 @@ import datetime
 import hashlib
 import math
 import time
+from pathlib import Path
 
 import numpy as np
+from mcap.records import Channel, Message, Metadata, Schema
 from rclpy.qos import QoSDurabilityPolicy, QoSHistoryPolicy, QoSProfile, QoSReliabilityPolicy
 
 from vce_ros import __version__
@@ -36,6 +42,7 @@ from vce_ros.engine.solvers.flowpath import N_TRACE, TRACE
 from vce_ros.engine.solvers.simulation import Simulation, _conditions
 from vce_ros.plant.outputs import (COMMAND_TOPICS, DIAGNOSTICS_TOPIC, OutputMessages,
                                    command_messages, diagnostic_array)
+from vce_ros.plant.mcap_records import METADATA_NAME, DamagedChunkError, records
 from vce_ros.plant.runlog import RunLog
 
 NAMESPACE = "/vce"
@@ -145,5 +152,71 @@ def run_to_file(engine, scenario, path, solver="improved", step=None, volumes=No
     failures = int(np.count_nonzero(rows[:, TRACE.index("status")]))
     step_us = float(np.median(per_step) * 1e6) if per_step else math.nan
     info = {"path": str(path), "messages": messages, "publish_rate_hz": float(publish_rate),
-            "bytes": int(log.path.stat().st_size)}
+            "bytes": sum(int(p.stat().st_size) for p in log.paths)}
     return rows, sim.record(), wall, failures, step_us, info
+
+
+def recovered_path(path):
+    """Default output of ``vce_sim recover FILE``: FILE with ``.recovered`` before ``.mcap``."""
+    path = Path(path)
+    return path.with_name(f"{path.stem}.recovered{path.suffix or '.mcap'}")
+
+
+class _Recovery:
+    """What ``recover`` found: damage, chunks kept, channels and messages copied."""
+
+    def __init__(self, src):
+        self.src = src
+        self.damage: list[str] = []
+        self.damaged_chunks = 0
+        self.schemas: dict[int, Schema] = {}
+        self.channels: dict[int, Channel] = {}
+        self.metadata: dict[str, str] = {}
+        self.messages = 0
+        self.t_ns = [None, None]
+
+    def on_damage(self, error):
+        self.damage.append(str(error))
+        self.damaged_chunks += isinstance(error, DamagedChunkError)
+
+    def copy(self, log, record):
+        """Copy one message record to ``log`` (its channel registered on first use)."""
+        channel = self.channels[record.channel_id]
+        schema = self.schemas[channel.schema_id]
+        log.add_channel(channel.topic, schema.name, lambda: schema.data.decode(),
+                        channel.metadata)
+        log.write_serialized(channel.topic, record.data, record.log_time)
+        self.messages += 1
+        t0, t1 = self.t_ns
+        self.t_ns = [record.log_time if t0 is None else min(t0, record.log_time),
+                     record.log_time if t1 is None else max(t1, record.log_time)]
+
+
+def recover(src, out=None):
+    """Rewrite run file ``src`` whole into ``out``: every intact chunk, a summary and footer.
+
+    Damaged chunks (CRC, compression) are skipped and counted; reading stops at a torn or
+    damaged record (the rest of the file cannot be framed). Returns an info dict.
+    """
+    out = Path(out) if out else recovered_path(src)
+    if out.resolve() == Path(src).resolve():
+        raise ValueError(f"recover: OUT must differ from FILE ({src})")
+    found = _Recovery(src)
+    for record in records(src, emit_chunks=True, on_damage=lambda error: None):
+        if isinstance(record, Metadata) and record.name == METADATA_NAME:
+            found.metadata = dict(record.metadata)
+            break
+    with RunLog(out, found.metadata) as log:
+        for record in records(src, on_damage=found.on_damage):
+            if isinstance(record, Message) and record.channel_id in found.channels:
+                found.copy(log, record)
+            elif isinstance(record, Channel):
+                found.channels[record.id] = record
+            elif isinstance(record, Schema):
+                found.schemas[record.id] = record
+    t0, t1 = found.t_ns
+    return {"path": str(src), "out": str(out), "messages": found.messages,
+            "channels": len(found.channels), "damaged_chunks": found.damaged_chunks,
+            "damage": found.damage, "start_ns": t0, "end_ns": t1,
+            "duration_s": (t1 - t0) * 1e-9 if found.messages else 0.0,
+            "bytes": int(out.stat().st_size)}

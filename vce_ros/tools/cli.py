@@ -1,4 +1,4 @@
-"""``vce_sim``: offline work without a ROS graph (steady, run, bench, tune, compare, paper).
+"""``vce_sim``: offline work, no ROS graph (steady, run, bench, tune, compare, recover, paper).
 
 Every subcommand prints a human summary, or with ``--json`` one JSON object on stdout (its
 fields: ``docs/INTERFACE.md``). Exit code 0 when done, 1 when done but not converged or a
@@ -20,7 +20,7 @@ from vce_ros.engine.solvers.simulation import (DEFAULT_STEP, SOLVERS, TRACE, ben
 from vce_ros.engine.solvers.steady import COMMAND_INDEX, MODES, Conditions
 from vce_ros.engine.tuning.adaptive import adaptive_lookup
 from vce_ros.plant.node_main import HelpFormatter
-from vce_ros.runs.runfile import run_to_file
+from vce_ros.runs.runfile import recover, run_to_file
 from vce_ros.tools.compare import compare, format_text, plot
 from vce_ros.tools.paper import run_paper
 from vce_ros.tools.tune_cli import add_tune_parser, run_tune
@@ -135,6 +135,13 @@ def cmd_compare(args):
     return out
 
 
+def cmd_recover(args):
+    """Rewrite a (killed or damaged) run file whole (vce_ros.runs.runfile.recover)."""
+    if not os.path.isfile(args.file):
+        raise ValueError(f"run file {args.file!r} not found")
+    return recover(args.file, args.out)
+
+
 def cmd_paper(args):
     """Rerun the paper's experiments E1-E6 (vce_ros.tools.paper) and write the report."""
     return run_paper(args.outdir, args.quick, args.engine)
@@ -207,6 +214,15 @@ def show_tune(out):
 def show_compare(out):
     """Human summary of ``compare``."""
     print(format_text(out))
+
+
+def show_recover(out):
+    """Human summary of ``recover``."""
+    print(f"recovered {out['path']} -> {out['out']}: {out['messages']} messages on "
+          f"{out['channels']} channels, {out['duration_s']:.3f} s of log time, "
+          f"{out['damaged_chunks']} damaged chunks skipped")
+    for text in out["damage"]:
+        print(f"  {text}")
 
 
 def show_paper(out):
@@ -299,7 +315,13 @@ def _parsers():
     b.add_argument("--scenario", default=None,
                    help="scenario YAML (default: config/scenarios/e2_fuel_cut.yaml)")
     b.add_argument("--repeats", type=int, default=5, help="timed runs per solver")
-    parsers += [b, _compare_parser(sub)]
+    rc = _subcommand(sub, "recover", "rewrite a run file whole (a killed run's or a damaged "
+                     "one): intact chunks kept, summary and footer written", cmd_recover,
+                     show_recover)
+    rc.add_argument("file", help="run file (MCAP)")
+    rc.add_argument("out", nargs="?", default=None,
+                    help="output file (default: FILE with .recovered before .mcap)")
+    parsers += [b, _compare_parser(sub), rc]
     pp = _subcommand(sub, "paper", "rerun the paper's experiments E1-E6, write a report",
                      cmd_paper, show_paper)
     pp.add_argument("outdir", help="folder for report.md, report.json and the PNGs")
