@@ -1,0 +1,240 @@
+"""Crash-safe run files: SIGKILL, damaged chunks, ``vce_sim recover``, memory, splitting, /clock.
+
+Two real ``vce_plant`` processes (own ROS_DOMAIN_ID each, localhost discovery): one at wall
+clock SIGKILLed while recording, one at sim clock recording with a size split. The rest is
+in-process with ``RunLog``. Bounded waits everywhere; children are always killed.
+"""
+from __future__ import annotations
+
+import signal
+import time
+import tracemalloc
+from pathlib import Path
+
+import pytest
+from mcap.reader import make_reader
+from rclpy.qos import QoSProfile
+from rclpy.serialization import deserialize_message, serialize_message
+from rosbags.highlevel import AnyReader
+from rosgraph_msgs.msg import Clock
+from std_msgs.msg import Float64
+
+from vce_ros.plant.mcap_records import DamagedChunkError
+from vce_ros.plant.runlog import RunLog, read_messages, read_run_metadata
+from vce_ros.runs import replay
+from vce_ros.runs.runfile import recover
+from vce_ros.tools import cli
+from ros_helpers import start, stop
+
+KILL_DOMAIN_ID = 63
+SPLIT_DOMAIN_ID = 64
+QOS = QoSProfile(depth=10)
+T0 = 1_700_000_000_000_000_000
+DT = 10_000_000
+
+
+def _wait_for(proc, done, timeout_s=60.0):
+    end = time.monotonic() + timeout_s
+    while time.monotonic() < end and not done():
+        assert proc.poll() is None, proc.log_path.read_text()[-3000:]
+        time.sleep(0.1)
+    assert done(), proc.log_path.read_text()[-3000:]
+
+
+def _rosbags_times(path):
+    with AnyReader([Path(path)]) as reader:
+        return [t for _, t, _ in reader.messages()]
+
+
+def _mcap_times(path):
+    with open(path, "rb") as f:
+        return [m.log_time for _, _, m in make_reader(f).iter_messages()]
+
+
+def _log_file(path, n, flush_period_s=0.0, **split):
+    """A RunLog file of ``n`` Float64 messages on /x (one chunk per message by default)."""
+    log = RunLog(path, {"n": n}, flush_period_s=flush_period_s, **split)
+    log.add_topic("/x", Float64, QOS)
+    for i in range(n):
+        log.write("/x", Float64(data=float(i)), T0 + i * DT)
+    log.close()
+    return log
+
+
+def test_sigkilled_plant_file_reads_whole_in_both_readers(tmp_path):
+    record = tmp_path / "killed.mcap"
+    proc = start(tmp_path, "killed", "vce_plant", KILL_DOMAIN_ID,
+                 params=("solver:=nr", "publish_rate:=50.0", f"record:={record}"))
+    try:
+        _wait_for(proc, lambda: record.exists() and record.stat().st_size > 100_000)
+        time.sleep(2.0)
+        kill_ns = time.time_ns()
+    finally:
+        stop(proc, signal.SIGKILL)
+    assert proc.returncode == -signal.SIGKILL
+    as_is = _rosbags_times(record)
+    assert as_is == _mcap_times(record) == [m.log_time for _, _, m in read_messages(record)]
+    loss_s = (kill_ns - max(as_is)) * 1e-9
+    assert 0.0 <= loss_s <= 1.0, loss_s
+    info = recover(record, tmp_path / "recovered.mcap")
+    assert info["damaged_chunks"] == 0 and info["damage"] == []
+    assert info["messages"] == len(as_is)
+    assert sorted(_rosbags_times(info["out"])) == sorted(as_is) == sorted(_mcap_times(
+        info["out"]))
+    with open(info["out"], "rb") as f:
+        assert make_reader(f).get_summary().statistics.message_count == len(as_is)
+    assert read_run_metadata(info["out"])["solver"] == "nr"
+
+
+def _damaged_copy(tmp_path, name="damaged.mcap"):
+    good = tmp_path / "good.mcap"
+    _log_file(good, 50)
+    with open(good, "rb") as f:
+        chunk = make_reader(f).get_summary().chunk_indexes[10]
+    data = bytearray(good.read_bytes())
+    mid = chunk.chunk_start_offset + chunk.chunk_length - 24
+    data[mid:mid + 16] = bytes(b ^ 0xFF for b in data[mid:mid + 16])
+    bad = tmp_path / name
+    bad.write_bytes(bytes(data))
+    return good, bad, chunk.chunk_start_offset
+
+
+def test_damaged_chunk_is_an_error_naming_file_and_offset(tmp_path):
+    _, bad, offset = _damaged_copy(tmp_path)
+    with pytest.raises(DamagedChunkError) as err:
+        list(read_messages(bad))
+    assert str(bad) in str(err.value) and f"damaged chunk at byte {offset}" in str(err.value)
+    assert err.value.offset == offset
+
+
+def test_damaged_chunk_exits_2_in_compare_and_replay(tmp_path, capsys):
+    good, bad, offset = _damaged_copy(tmp_path)
+    assert cli.main(["compare", str(good), str(bad)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and f"damaged chunk at byte {offset}" in err
+    assert "Traceback" not in err
+    assert replay.main(["vce_replay", str(bad), "--topics", "all"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "damaged chunk" in err
+
+
+def test_recover_skips_the_damaged_chunk_and_says_so(tmp_path, capsys):
+    _, bad, offset = _damaged_copy(tmp_path)
+    out = tmp_path / "fixed.mcap"
+    assert cli.main(["recover", str(bad), str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "49 messages" in text and "1 damaged chunks skipped" in text
+    values = [deserialize_message(m.data, Float64).data for _, _, m in read_messages(out)]
+    assert values == [float(i) for i in range(50) if i != 10]
+    assert len(_rosbags_times(out)) == len(_mcap_times(out)) == 49
+
+
+def test_torn_tail_is_an_error_and_recover_mends_it(tmp_path):
+    full = tmp_path / "full.mcap"
+    _log_file(full, 30)
+    data = full.read_bytes()
+    torn = tmp_path / "torn.mcap"
+    torn.write_bytes(data[: len(data) // 2] + data[-8:])  # half the file, then the end magic
+    with pytest.raises(ValueError, match="damaged or cut-off record"):
+        list(read_messages(torn))
+    info = recover(torn)
+    assert info["out"].endswith("torn.recovered.mcap") and len(info["damage"]) == 1
+    assert 5 < info["messages"] < 30
+    assert len(_rosbags_times(info["out"])) == info["messages"]
+
+
+def test_recover_cli_errors_exit_2(tmp_path, capsys):
+    assert cli.main(["recover", str(tmp_path / "missing.mcap")]) == 2
+    (tmp_path / "text.mcap").write_text("not a run file at all")
+    assert cli.main(["recover", str(tmp_path / "text.mcap")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 2 and "not an MCAP file" in err[1]
+
+
+def test_memory_per_written_message_is_flat(tmp_path):
+    data = serialize_message(Float64(data=1.0))
+    log = RunLog(tmp_path / "mem.mcap", {}, flush_period_s=1e9)
+    log.add_topic("/x", Float64, QOS)
+    log.add_topic("/y", Float64, QOS)
+
+    def write(n, start):
+        for i in range(start, start + n):
+            log.write_serialized("/x" if i % 2 else "/y", data, T0 + i * DT)
+        log.flush()
+
+    write(50_000, 0)  # warm-up: caches, first chunks
+    tracemalloc.start()
+    try:
+        before = tracemalloc.get_traced_memory()[0]
+        write(400_000, 50_000)
+        growth_b = tracemalloc.get_traced_memory()[0] - before
+    finally:
+        tracemalloc.stop()
+    log.close()
+    assert growth_b / 400_000 < 0.05, growth_b  # bytes per message (a 56-byte row per chunk)
+
+
+def test_memory_per_chunk_is_one_small_row(tmp_path):
+    data = serialize_message(Float64(data=1.0))
+    log = RunLog(tmp_path / "rows.mcap", {}, flush_period_s=0.0)  # a chunk per message
+    log.add_topic("/x", Float64, QOS)
+    for i in range(2_000):
+        log.write_serialized("/x", data, T0 + i * DT)
+    tracemalloc.start()
+    try:
+        before = tracemalloc.get_traced_memory()[0]
+        for i in range(2_000, 22_000):
+            log.write_serialized("/x", data, T0 + i * DT)
+        growth_b = tracemalloc.get_traced_memory()[0] - before
+    finally:
+        tracemalloc.stop()
+    log.close()
+    assert growth_b / 20_000 < 100, growth_b  # bytes per chunk
+
+
+def test_split_by_size_gives_complete_files(tmp_path):
+    log = _log_file(tmp_path / "big.mcap", 600, max_bytes=20_000)
+    assert len(log.paths) > 3
+    assert [p.name for p in log.paths[:3]] == ["big.mcap", "big_1.mcap", "big_2.mcap"]
+    values = []
+    for path in log.paths:
+        assert read_run_metadata(path) == {"n": "600"}
+        with open(path, "rb") as f:
+            summary = make_reader(f).get_summary()
+        assert summary.statistics.message_count == len(_rosbags_times(path))
+        assert set(c.topic for c in summary.channels.values()) == {"/x"}
+        assert path.stat().st_size < 2 * 20_000  # data to the limit + one chunk, summary
+        values += [deserialize_message(m.data, Float64).data for _, _, m in read_messages(path)]
+    assert values == [float(i) for i in range(600)]
+
+
+def test_split_by_duration(tmp_path):
+    log = _log_file(tmp_path / "long.mcap", 500, max_duration_s=1.0)  # 5 s of log time
+    spans = [(_mcap_times(p)[-1] - _mcap_times(p)[0]) * 1e-9 for p in log.paths]
+    assert len(log.paths) == 5 and max(spans) <= 1.0
+
+
+def test_sim_clock_plant_records_clock_and_splits(tmp_path):
+    record = tmp_path / "sim.mcap"
+    proc = start(tmp_path, "sim", "vce_plant", SPLIT_DOMAIN_ID,
+                 params=("solver:=nr", "clock:=sim", "real_time_factor:=5.0",
+                         "publish_rate:=50.0", "record_max_bytes:=150000.0",
+                         f"record:={record}"))
+    second = tmp_path / "sim_1.mcap"
+    try:
+        _wait_for(proc, second.exists, 90.0)
+        time.sleep(2.0)  # > 10 s of model time into the second file
+    finally:
+        stop(proc, signal.SIGINT)
+    assert proc.returncode == 0, proc.log_path.read_text()[-3000:]
+    for path in (record, second):
+        clocks = [(deserialize_message(m.data, Clock), m.log_time)
+                  for _, c, m in read_messages(path) if c.topic == "/clock"]
+        assert len(clocks) > 10
+        for msg, t_ns in clocks:
+            assert msg.clock.sec * 1_000_000_000 + msg.clock.nanosec == t_ns
+        with open(path, "rb") as f:
+            summary = make_reader(f).get_summary()
+        assert summary is not None and summary.statistics.message_count > 0
+        assert read_run_metadata(path)["clock"] == "sim"
+    assert record.stat().st_size < 150_000 + 800_000
