@@ -211,6 +211,7 @@ def test_live_recording_has_the_same_layout(tmp_path, offline):
     with AnyReader([bag]) as live, AnyReader([offline["path"]]) as off:
         live_topics = {t: i.msgtype for t, i in live.topics.items()}
         off_topics = {t: i.msgtype for t, i in off.topics.items()}
+    assert live_topics.pop("/clock") == "rosgraph_msgs/msg/Clock"  # a sim-clock plant only
     assert live_topics == off_topics == expected_topics()
     # compare reads a live file too (no commands: its origin is its first message)
     res, a, _ = compare(bag, offline["path"])

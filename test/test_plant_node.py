@@ -388,6 +388,7 @@ def test_recorded_mcap_reads_back_after_sigterm(plant, probe):
     expected = {t: c for t, c in OUTPUT_TOPICS.items()}
     expected.update(COMMAND_TOPICS)
     expected["/diagnostics"] = DiagnosticArray
+    expected["/clock"] = Clock  # the plants run on clock sim
     with AnyReader([path]) as reader:
         assert set(reader.topics) == set(expected)
         for topic, info in reader.topics.items():
