@@ -625,9 +625,8 @@ def metadata(_):
 KINDS = {"executables": executables, "usage": usage, "parameters": parameters,
          "topics": topics, "stations": stations, "design-point": design_point, "maps": maps,
          "volumes": volumes, "tuned-volumes": tuned_volumes, "scenarios": scenarios, "e1": e1,
-         "paper": paper, "imv-fidelity": imv_fidelity,
-         "controller": controller, "mcap-size": mcap_size,
-         "json": json_fields, "metadata": metadata}
+         "paper": paper, "imv-fidelity": imv_fidelity, "controller": controller,
+         "mcap-size": mcap_size, "json": json_fields, "metadata": metadata}
 
 
 # --------------------------------------------------------------------------- rewriting

@@ -169,6 +169,8 @@ def test_reference_improved_against_nr():
     assert 0.0 < out["signals"]["thrust_n"]["rmse_pct"] < 5.0
     assert 0.5 < out["J"]["fan"] <= 1.0
     # NR's 25 ms co-operating lines turn where the 1 ms ones are smooth: below 5, not far
+    # (J on the common model times: NR's 25 ms samples)
+    assert out["signals"]["thrust_n"]["times"] == "B"
     assert 4.0 < out["J"]["total"] < 4.99
 
 
@@ -261,7 +263,11 @@ def test_plain_axes_have_no_offset():
 
 
 def _rerun_pair(tmp):
-    """A live NR run (one model step per publish tick) and its commands_from re-run."""
+    """A live NR run and its commands_from re-run.
+
+    The original publishes twice per model step (25 ms at 80 Hz on a 1 x sim clock), so it
+    holds every step and the re-run's samples are all among its samples.
+    """
     scenario = tmp / "cut.yaml"
     scenario.write_text("name: cut\nduration_s: 2.0\nmode: double_bypass\ncommands:\n"
                         "  fuel_flow: [[0.0, 1.588], [0.5, 1.588], [0.55, 1.2], [2.0, 1.2]]\n")
@@ -271,7 +277,7 @@ def _rerun_pair(tmp):
     procs = []
     try:
         procs.append(start(tmp, "original", "vce_plant", RERUN_DOMAIN_ID, params=common + (
-            "real_time_factor:=1.0", "publish_rate:=40.0", f"record:={original}")))
+            "real_time_factor:=1.0", "publish_rate:=80.0", f"record:={original}")))
         lis.spin_until(lambda: lis.clock_s() > 0, START_S, "original plant", procs)
         procs.append(start(tmp, "scenario", "vce_scenario", RERUN_DOMAIN_ID,
                            args=(str(scenario),), params=("use_sim_time:=true",)))

@@ -21,12 +21,13 @@ interval both cover (from the later start to the earlier end, not before the ori
 live plant publishes at whatever model steps its ticks reach, so two files are in general
 sampled at different instants, and interpolating one onto the other's instants turns a
 sampling difference into a difference of the signals (a fuel step between two samples).
-Therefore: when at least half of the sparser file's samples are also samples of the other
-(to 1 us: a deterministic re-run, or two files on one schedule such as two ``vce_sim run
---out`` files at the same publish rate), the files are compared at exactly those shared
-model times, each with its recorded values; otherwise both are interpolated linearly onto
-the sparser file's sample times (exact for that file). ``times`` in each signal's entry says
-which (``shared``, ``A`` or ``B``).
+Therefore: when at least three quarters of the sparser file's samples are also samples of
+the other (to 1 us: a deterministic re-run against a file that holds nearly every model
+step, or two files on one schedule such as two ``vce_sim run --out`` files at the same
+publish rate), the files are compared at exactly those shared model times, each with its
+recorded values; otherwise both are interpolated linearly onto the sparser file's sample
+times (exact for that file; a 10 ms file against a 25 ms one is compared at the 25 ms
+samples). ``times`` in each signal's entry says which (``shared``, ``A`` or ``B``).
 
 Per signal (``SIGNALS``): ``rmse_pct`` = 100 sqrt(mean(((B - A) / A)^2)) and ``max_rel_pct``
 = 100 max |B - A| / |A| over the common model times (the paper's Table 1 measures), and
@@ -37,7 +38,9 @@ Mixer (paper Fig. 12): per file the largest change of Ps13/Ps224 (``front``) and
 
 Co-operating lines and J (paper Eqs. 19-20, ``vce_ros.engine.tuning.cooperating``): each
 rotating component's line is its ``components/<name>/operating_point`` (corrected flow,
-pressure ratio) over the common model times of both files, divided by A's first point; a
+pressure ratio) at the common model times of both files, divided by A's first point (so
+identical runs score 5, and a file's detail between the other's samples does not count: of
+a 1 ms and a 25 ms run J is higher than of each file's own samples); a
 file without one of the five topics gives null cosines there and no J, with the reason.
 Plots (``plot``, ``vce_ros.tools.plots``): each signal over its own samples with B - A on
 the common model times in a panel below it, plain axes, legends naming what differs.
@@ -193,7 +196,7 @@ def _keys(t):
     return np.round(np.asarray(t) * 1e6).astype(np.int64)
 
 
-SHARED_FRACTION = 0.5  # shared samples needed (of the sparser file's) to compare on them
+SHARED_FRACTION = 0.75  # shared samples needed (of the sparser file's) to compare on them
 
 
 def common_times(keys_a, keys_b):
@@ -276,7 +279,7 @@ def co_operating_j(a, b):
 
 
 COMMON_TIMES_TEXT = ("both files on common model times: the sample times they share when at "
-                     "least half of the sparser file's samples are shared (times 'shared'), "
+                     "least 3/4 of the sparser file's samples are shared (times 'shared'), "
                      "else both interpolated linearly onto the sparser file's sample times "
                      "(times 'A' or 'B')")
 
