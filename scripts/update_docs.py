@@ -53,6 +53,7 @@ from vce_ros.plant import node as plant_node  # noqa: E402
 from vce_ros.plant.runlog import read_run_metadata  # noqa: E402
 from vce_ros.runs.runfile import run_to_file  # noqa: E402
 from vce_ros.tools import cli  # noqa: E402
+from vce_ros.tools.paper_fidelity import fidelity_table_lines  # noqa: E402
 
 E2 = f"{CONFIG_DIR}/scenarios/e2_fuel_cut.yaml"
 
@@ -381,24 +382,10 @@ def paper(_):
                    "machine that wrote it).")
 
 
-def _ms(v):
-    return "-" if v is None else f"{1e3 * v:.0f}"
-
-
 def imv_fidelity(_):
     """CLM_ImV against CLM_NR (1 ms both) per scenario, and the robustness counts."""
     imv = paper_report()["ImV"]
-    rows = []
-    for r in imv["table"]:
-        worst = max(r["rmse_pct"], key=r["rmse_pct"].get)
-        rows.append((r["scenario"], f"{_ms(r['t63_s']['nl_rpm'])} / "
-                     f"{_ms(r['t63_ref_s']['nl_rpm'])}", f"{_ms(r['t63_s']['nh_rpm'])} / "
-                     f"{_ms(r['t63_ref_s']['nh_rpm'])}", f"{worst} {r['rmse_pct'][worst]:.3f}",
-                     f"{r['failed_steps']} / {r['failed_steps_ref']}",
-                     "; ".join(r["missed"][:3]) + (" ..." if len(r["missed"]) > 3 else "")
-                     or "none"))
-    text = table(("scenario", "t63 nL ImV / NR ms", "t63 nH ImV / NR ms", "largest RMSE %",
-                  "failed steps ImV / NR", "targets missed"), rows)
+    text = "\n".join(fidelity_table_lines(imv["table"]))
     rob = imv["robustness"]["per_solver"]
     counts = table(("solver", "cases", "cases with failed steps", "non-finite outputs"),
                    [(k, v["cases"], v["cases_with_failed_steps"], v["non_finite_outputs"])

@@ -74,16 +74,12 @@ def _ms(v):
     return "-" if v is None else f"{1e3 * v:.0f}"
 
 
-def fidelity_markdown(sec):
-    """Markdown lines of the section."""
-    lines = ["", "## CLM_ImV against CLM_NR, 1 ms both (fidelity targets)", "",
-             "A step is a 25 ms ramp, as the paper's E2. Targets: nL and nH t63 within 3 %; "
-             "RMSE of " + ", ".join(RMSE_SIGNALS) + " <= 0.2 % (settled segments 1e-5); the "
-             "smallest surge margins within 1 point of NR's; W2 no more kinked than NR's.", "",
-             "| scenario | t63 nL ImV / NR ms | t63 nH ImV / NR ms | largest RMSE % | "
+def fidelity_table_lines(table):
+    """Markdown table (lines) of ``transients.fidelity_table`` rows, one per scenario."""
+    lines = ["| scenario | t63 nL ImV / NR ms | t63 nH ImV / NR ms | largest RMSE % | "
              "largest settled | min fan SM ImV / NR | failed steps ImV / NR | missed |",
              "| --- | --- | --- | --- | --- | --- | --- | --- |"]
-    for r in sec["table"]:
+    for r in table:
         worst = max(r["rmse_pct"], key=r["rmse_pct"].get)
         worst_s = max(r["settled_rmse"], key=r["settled_rmse"].get)
         lines.append(
@@ -93,6 +89,16 @@ def fidelity_markdown(sec):
             f"{r['min_sm']['sm_fan']:.3f} / {r['min_sm_ref']['sm_fan']:.3f} | "
             f"{r['failed_steps']} / {r['failed_steps_ref']} | "
             f"{'; '.join(r['missed']) or 'none'} |")
+    return lines
+
+
+def fidelity_markdown(sec):
+    """Markdown lines of the section."""
+    lines = ["", "## CLM_ImV against CLM_NR, 1 ms both (fidelity targets)", "",
+             "A step is a 25 ms ramp, as the paper's E2. Targets: nL and nH t63 within 3 %; "
+             "RMSE of " + ", ".join(RMSE_SIGNALS) + " <= 0.2 % (settled segments 1e-5); the "
+             "smallest surge margins within 1 point of NR's; W2 no more kinked than NR's.", ""]
+    lines += fidelity_table_lines(sec["table"])
     met = sum(1 for r in sec["table"] if not r["missed"])
     lines += ["", f"All targets met in {met} of {len(sec['table'])} scenarios.", "",
               f"Loop gain of the direct (substitution) form of the collaborative update at "

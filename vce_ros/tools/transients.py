@@ -20,7 +20,7 @@ from vce_ros.engine.scenario import Scenario
 from vce_ros.engine.solvers.flowpath import TRACE
 from vce_ros.engine.solvers.simulation import run_scenario
 from vce_ros.engine.solvers.steady import command_limits
-from vce_ros.engine.tuning.adaptive import adaptive_lookup
+from vce_ros.engine.tuning.adaptive import adaptive_lookup, load_table
 from vce_ros.engine.tuning.fidelity import fidelity, first_change_time, meets_targets, t63
 
 EVENT_TIME_S = 1.0
@@ -89,10 +89,8 @@ def study_engine(engine):
     E5 move the areas, the engine has steady states over this wider range.
     """
     lim = dict(engine.limits)
-    lim["nozzle_area_of_design"] = [min(lim["nozzle_area_of_design"][0], 1 - STUDY_AREA),
-                                    max(lim["nozzle_area_of_design"][1], 1 + STUDY_AREA)]
-    lim["lpt_guide_area_of_design"] = [min(lim["lpt_guide_area_of_design"][0], 1 - STUDY_AREA),
-                                       max(lim["lpt_guide_area_of_design"][1], 1 + STUDY_AREA)]
+    for key in ("nozzle_area_of_design", "lpt_guide_area_of_design"):
+        lim[key] = [min(lim[key][0], 1 - STUDY_AREA), max(lim[key][1], 1 + STUDY_AREA)]
     return engine._replace(limits=lim)
 
 
@@ -140,11 +138,15 @@ def robustness_cases(engine, trims=None, steps=None, solvers=None):
     return cases
 
 
-def run_case(engine, case):
-    """One robustness case: dict with failures, non-finite count, surge steps, nL t63."""
+def run_case(engine, case, table=None):
+    """One robustness case: dict with failures, non-finite count, surge steps, nL t63.
+
+    CLM_ImV above 1 ms takes the tuned volumes of ``table`` (rows of ``load_table``; None
+    reads the packaged table).
+    """
     vols = None
     if case["solver"] == "improved" and case["step_s"] != 0.001:
-        vols = adaptive_lookup(case["step_s"])[0]
+        vols = adaptive_lookup(case["step_s"], table)[0]
     rows, rec = run_scenario(engine, Scenario(case["doc"]), case["solver"], case["step_s"],
                              vols)[:2]
     good = rows[:, TRACE.index("status")] == 0  # a failed step's row is not an output
@@ -185,5 +187,6 @@ def summarise_robustness(results):
 
 def run_robustness(engine, cases):
     """Run every case; returns (per-case results, summary)."""
-    results = [run_case(engine, c) for c in cases]
+    table = load_table()
+    results = [run_case(engine, c, table) for c in cases]
     return results, summarise_robustness(results)

@@ -12,9 +12,10 @@ import math
 from numba import njit
 
 from vce_ros.engine.thermo import gas
-from vce_ros.engine.thermo.gasdyn import (choked_static, f_lam, flow_constant, impulse, lam_from_q,
-                                          pi_lam, static_pressure, total_from_static,
-                                          total_pressure_from_impulse, velocity_at_static)
+from vce_ros.engine.thermo.gasdyn import (choked_static, choked_total, f_lam, flow_constant,
+                                          impulse, lam_from_q, pi_lam, static_pressure,
+                                          total_from_static, total_pressure_from_impulse,
+                                          velocity_at_static)
 
 
 @njit(cache=True, error_model="numpy")
@@ -58,16 +59,14 @@ def exit_impulse(w, pt, tt, far, a):
 
 @njit(cache=True, error_model="numpy")
 def _momentum_gap(ps, w_a, tt_a, a_a, k_a, r_a, w_b, tt_b, a_b, k_b, r_b, a_out, target):
-    """Inlet-side impulse at a common static pressure ps minus the exit impulse (N)."""
-    v_a, _ = velocity_at_static(w_a, tt_a, a_a, ps, k_a, r_a)
-    v_b, _ = velocity_at_static(w_b, tt_b, a_b, ps, k_b, r_b)
-    return ps * a_out + w_a * v_a + w_b * v_b - target
+    """Inlet-side impulse at a common static pressure ps minus the exit impulse (N).
 
-
-@njit(cache=True, error_model="numpy")
-def choked_total(w, tt, a, k, r):
-    """Total pressure (Pa) of flow w (kg/s) choked in area a (m^2)."""
-    return w * math.sqrt(tt) / (flow_constant(k, r) * a)
+    Returns (gap N, d gap / d ps m^2); a stream with no flow drops out.
+    """
+    v_a, dv_a = velocity_at_static(w_a, tt_a, a_a, ps, k_a, r_a)
+    v_b, dv_b = velocity_at_static(w_b, tt_b, a_b, ps, k_b, r_b)
+    return (ps * a_out + w_a * v_a + w_b * v_b - target,
+            a_out + w_a * dv_a + w_b * dv_b)
 
 
 @njit(cache=True, error_model="numpy")
@@ -90,7 +89,7 @@ def mix_back_solve(w_a, tt_a, far_a, a_a, w_b, tt_b, far_b, a_b, pt_out, a_out, 
     hi = target / a_out
     lo = max(cs_a, cs_b)
     if _momentum_gap(lo, w_a, tt_a, a_a, k_a, r_a, w_b, tt_b, a_b, k_b, r_b, a_out,
-                     target) < 0.0:
+                     target)[0] < 0.0:
         ps, ok = _two_stream_static(w_a, tt_a, a_a, k_a, r_a, w_b, tt_b, a_b, k_b, r_b,
                                     a_out, target, ps_guess, lo, hi)
         v_a, _ = velocity_at_static(w_a, tt_a, a_a, ps, k_a, r_a)
@@ -134,14 +133,12 @@ def _two_stream_static(w_a, tt_a, a_a, k_a, r_a, w_b, tt_b, a_b, k_b, r_b, a_out
     if not lo < ps < hi:
         ps = 0.5 * (lo + hi)
     for _ in range(60):
-        v_a, dv_a = velocity_at_static(w_a, tt_a, a_a, ps, k_a, r_a)
-        v_b, dv_b = velocity_at_static(w_b, tt_b, a_b, ps, k_b, r_b)
-        g = ps * a_out + w_a * v_a + w_b * v_b - target
+        g, dg = _momentum_gap(ps, w_a, tt_a, a_a, k_a, r_a, w_b, tt_b, a_b, k_b, r_b, a_out,
+                              target)
         if g > 0.0:
             hi = ps
         else:
             lo = ps
-        dg = a_out + w_a * dv_a + w_b * dv_b
         ps_new = ps - g / dg if dg > 0.0 else 0.5 * (lo + hi)
         if not (lo < ps_new < hi):
             ps_new = 0.5 * (lo + hi)

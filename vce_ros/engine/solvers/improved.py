@@ -42,7 +42,6 @@ station reported is the one the model uses: each mixer inlet's total pressure is
 stream's, from the component upstream, and its static pressure follows from that stream's
 own state, so the static-pressure balance reported is the one the loop achieved.
 """
-import math
 from enum import IntEnum
 
 import numpy as np
@@ -52,14 +51,14 @@ from vce_ros.engine.components.combustor import burned_fuel, heat_release
 from vce_ros.engine.components.mixer import mix_back_solve, mixed_stagnation
 from vce_ros.engine.components.shaft import speed_rate
 from vce_ros.engine.components.volume import advance_volume
-from vce_ros.engine.solvers.flowpath import (A_DNH, A_DNL, A_MIXOK, A_MSV, AMB_PT0, FAR, PT,
+from vce_ros.engine.solvers.flowpath import (A_DNH, A_DNL, A_MIXOK, A_MSV, AMB_PT0, FAR, PS, PT,
                                              S13, S15, S163, S2, S21, S224, S24, S25, S27,
                                              S3, S4, S42, S44, S5, S6, S65, S7, TT, U_ALT,
                                              U_MSV, U_WF, W, compression, fvabi_areas,
                                              hp_turbine, lp_turbine, mixer_statics,
                                              nozzle_and_performance, set_station,
                                              shaft_powers, trace_into)
-from vce_ros.engine.solvers.linalg import lu_solve
+from vce_ros.engine.solvers.linalg import broyden_update, lu_solve, max_abs
 from vce_ros.engine.solvers.nr import move_valve
 from vce_ros.engine.solvers.status import (NOT_CONVERGED, OK, check_volumes,
                                            describe_volume_failure)
@@ -175,16 +174,6 @@ def loop_residuals(prm, maps, sc, amb, u, x, y, st, ax, r):
 
 
 @njit(cache=True, error_model="numpy")
-def _max_abs(r):
-    m = 0.0
-    for v in r:
-        if not math.isfinite(v):
-            return np.inf
-        m = max(m, abs(v))
-    return m
-
-
-@njit(cache=True, error_model="numpy")
 def _loop_jacobian(prm, maps, sc, amb, u, x, y, r0, st, ax, jac):
     """Forward-difference Jacobian of the loop residuals (relative steps 1e-7)."""
     yp = y.copy()
@@ -209,20 +198,6 @@ def _damped(y, dy):
 
 
 @njit(cache=True, error_model="numpy")
-def _broyden(jac, dr, s):
-    """Broyden rank-one update of jac with residual change dr over step s."""
-    ss = 0.0
-    for j in range(N_LOOP):
-        ss += s[j] * s[j]
-    for i in range(N_LOOP):
-        c = dr[i]
-        for j in range(N_LOOP):
-            c -= jac[i, j] * s[j]
-        for j in range(N_LOOP):
-            jac[i, j] += c * s[j] / ss
-
-
-@njit(cache=True, error_model="numpy")
 def solve_loop(prm, maps, sc, amb, u, x, jac, extrapolate, st, ax):
     """Solve the collaborative update for (Pt21, Pt24, Pt5) in x; stations at the solution.
 
@@ -244,7 +219,7 @@ def solve_loop(prm, maps, sc, amb, u, x, jac, extrapolate, st, ax):
     tol = min(LOOP_TOL, max(LOOP_TOL_STEADY, 0.1 * moved))
     r, r_new = np.empty(N_LOOP), np.empty(N_LOOP)
     mix_ok = loop_residuals(prm, maps, sc, amb, u, x, y, st, ax, r)
-    err, evals, fresh = _max_abs(r), 1, jac[0, 0] == 0.0
+    err, evals, fresh = max_abs(r, N_LOOP), 1, jac[0, 0] == 0.0
     while err > tol and evals < LOOP_MAX_ITER:
         if fresh:
             _loop_jacobian(prm, maps, sc, amb, u, x, y, r, st, ax, jac)
@@ -255,12 +230,12 @@ def solve_loop(prm, maps, sc, amb, u, x, jac, extrapolate, st, ax):
         s = _damped(y, dy) * dy
         mix_ok = loop_residuals(prm, maps, sc, amb, u, x, y + s, st, ax, r_new)
         evals += 1
-        err_new = _max_abs(r_new)
+        err_new = max_abs(r_new, N_LOOP)
         while fresh and not err_new < err and evals < LOOP_MAX_ITER:
             s *= 0.5  # backtrack along a fresh Newton direction
             mix_ok = loop_residuals(prm, maps, sc, amb, u, x, y + s, st, ax, r_new)
             evals += 1
-            err_new = _max_abs(r_new)
+            err_new = max_abs(r_new, N_LOOP)
         if not err_new < err:
             if fresh:
                 break
@@ -268,7 +243,7 @@ def solve_loop(prm, maps, sc, amb, u, x, jac, extrapolate, st, ax):
             mix_ok = loop_residuals(prm, maps, sc, amb, u, x, y, st, ax, r)
             evals += 1
             continue
-        _broyden(jac, r_new - r, s)
+        broyden_update(jac, r_new - r, s, N_LOOP)
         y += s
         r[:] = r_new
         fresh = err_new > 0.2 * err
@@ -383,7 +358,7 @@ def initial_state(st, x_nr, msv):
         x[i_p], x[i_p + 1] = st[label, PT], st[label, TT]
     for j, label in enumerate((S21, S24, S5)):
         x[X.PT21 + j] = x[X.PT21_PREV + j] = st[label, PT]
-    x[X.PS_FRONT], x[X.PS_REAR] = st[S224, 4], st[S6, 4]
+    x[X.PS_FRONT], x[X.PS_REAR] = st[S224, PS], st[S6, PS]
     x[X.MSV] = msv
     return x
 

@@ -1,4 +1,10 @@
-"""Small dense linear solve for the Newton steps (no LAPACK dependency inside numba)."""
+"""Small dense linear algebra of the Newton solvers (no LAPACK dependency inside numba).
+
+``lu_solve`` for the steps, ``max_abs`` for the residual norm, ``broyden_update`` for the
+Jacobian between evaluations; shared by CLM_NR and CLM_ImV's loop.
+"""
+import math
+
 import numpy as np
 from numba import njit
 
@@ -37,3 +43,29 @@ def lu_solve(a, b, n):
             s -= m[c, j] * x[j]
         x[c] = s / m[c, c]
     return x
+
+
+@njit(cache=True, error_model="numpy")
+def max_abs(r, n):
+    """Largest |r[i]| of the first n entries; inf if one is not finite."""
+    m = 0.0
+    for i in range(n):
+        if not math.isfinite(r[i]):
+            return np.inf
+        m = max(m, abs(r[i]))
+    return m
+
+
+@njit(cache=True, error_model="numpy")
+def broyden_update(jac, dr, s, n):
+    """Broyden rank-one update of jac[:n, :n] with residual change dr over the step s."""
+    ss = 0.0
+    for j in range(n):
+        ss += s[j] * s[j]
+    for i in range(n):
+        js = 0.0
+        for j in range(n):
+            js += jac[i, j] * s[j]
+        c = (dr[i] - js) / ss
+        for j in range(n):
+            jac[i, j] += c * s[j]

@@ -26,7 +26,7 @@ from vce_ros.engine.solvers.flowpath import (A_DNH, A_DNL, A_MSV, FAR, PT, S13, 
                                              nozzle_and_performance, set_station, shaft_powers,
                                              trace_into)
 from vce_ros.engine.thermo.gasdyn import orifice_flow
-from vce_ros.engine.solvers.linalg import lu_solve
+from vce_ros.engine.solvers.linalg import broyden_update, lu_solve, max_abs
 from vce_ros.engine.components.mixer import mix_forward, stream_static
 from vce_ros.engine.components.shaft import speed_rate
 
@@ -90,18 +90,6 @@ def residuals(prm, maps, sc, amb, u, msv, nrm, x, st, ax, res):
 
 
 @njit(cache=True, error_model="numpy")
-def _norm(r, n):
-    m = 0.0
-    for i in range(n):
-        a = abs(r[i])
-        if not (a == a):
-            return np.inf
-        if a > m:
-            m = a
-    return m
-
-
-@njit(cache=True, error_model="numpy")
 def _jacobian(prm, maps, sc, amb, u, msv, nrm, x, n, r0, st, ax, jac):
     xp = x.copy()
     rp = np.empty(7)
@@ -140,7 +128,7 @@ def solve(prm, maps, sc, amb, u, msv, nrm, x, n, jac, max_iter, st, ax):
     r_new = np.empty(7)
     x_new = x.copy()
     residuals(prm, maps, sc, amb, u, msv, nrm, x, st, ax, r)
-    err = _norm(r, n)
+    err = max_abs(r, n)
     if err <= RES_TOL:
         return OK, err, 0
     fresh = jac[0, 0] == 0.0
@@ -160,7 +148,7 @@ def solve(prm, maps, sc, amb, u, msv, nrm, x, n, jac, max_iter, st, ax):
             for j in range(n):
                 x_new[j] = x[j] + lam * try_dx[j]
             residuals(prm, maps, sc, amb, u, msv, nrm, x_new, st, ax, r_new)
-            err_new = _norm(r_new, n)
+            err_new = max_abs(r_new, n)
             if err_new < err:
                 improved = True
                 break
@@ -172,18 +160,7 @@ def solve(prm, maps, sc, amb, u, msv, nrm, x, n, jac, max_iter, st, ax):
             _jacobian(prm, maps, sc, amb, u, msv, nrm, x, n, r, st, ax, jac)
             fresh = True
             continue
-        # Broyden rank-one update of the Jacobian with the step actually taken
-        s = lam * try_dx
-        ss = 0.0
-        for j in range(n):
-            ss += s[j] * s[j]
-        for i in range(n):
-            js = 0.0
-            for j in range(n):
-                js += jac[i, j] * s[j]
-            c = (r_new[i] - r[i] - js) / ss
-            for j in range(n):
-                jac[i, j] += c * s[j]
+        broyden_update(jac, r_new - r, lam * try_dx, n)  # with the step actually taken
         for j in range(n):
             x[j] = x_new[j]
         for i in range(7):

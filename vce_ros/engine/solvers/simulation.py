@@ -62,7 +62,7 @@ class Simulation:
     @property
     def volumes(self):
         """Volume sizes in use (m^3), empty for NR."""
-        return getattr(self.stepper, "volumes", np.zeros(0))
+        return self.stepper.volumes
 
     @property
     def volume_labels(self):

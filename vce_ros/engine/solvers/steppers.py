@@ -17,6 +17,7 @@ class NRStepper:
     """CLM_NR: Newton-Raphson matching each step, speeds integrated explicitly."""
 
     volume_labels = ()
+    volumes = np.zeros(0)
 
     def __init__(self, engine, x, msv, step_s):
         self.engine, self.step_s = engine, step_s
@@ -75,9 +76,9 @@ class VolumetricStepper:
 
     def advance(self, cond, st, ax, n):
         """N steps at cond's commands; returns (worst status, residual, failures, where)."""
-        if len(self._rows) != n:
+        if len(self._rows) < n:  # grown, never shrunk: the plant's chunk size varies a tick
             self._rows = np.zeros((n, N_TRACE))
-        return self.run_inputs(cond.amb, np.tile(cond.u, (n, 1)), 0.0, st, ax, self._rows)
+        return self.run_inputs(cond.amb, np.tile(cond.u, (n, 1)), 0.0, st, ax, self._rows[:n])
 
     def run_inputs(self, amb, inputs, t0, st, ax, rows):
         """Per-step commands; returns (worst status, last residual, failures, where)."""

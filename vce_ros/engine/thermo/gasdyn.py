@@ -129,6 +129,12 @@ def choked_static(w, tt, a, k, r):
 
 
 @njit(cache=True, error_model="numpy")
+def choked_total(w, tt, a, k, r):
+    """Total pressure (Pa) of flow w (kg/s) at tt (K) choked in area a (m^2)."""
+    return w * math.sqrt(tt) / (flow_constant(k, r) * a)
+
+
+@njit(cache=True, error_model="numpy")
 def total_from_static(ps, v, tt, k, r):
     """Total pressure (Pa) of a stream at static pressure ps moving at v (m/s)."""
     cp = k * r / (k - 1.0)
