@@ -1,6 +1,6 @@
 """Helpers for tests that run vce_ros executables as real processes over DDS.
 
-Every test module picks its own ROS_DOMAIN_ID; discovery stays on localhost. Children are
+Every test module picks its own ROS_DOMAIN_ID (``domain``); discovery stays on localhost. Children are
 started with their output in a log file under the test's tmp dir and always killed in
 teardown (``stop``). ``Listener`` is a test-process node on its own context.
 """
@@ -29,6 +29,14 @@ LATEST = QoSProfile(depth=1, reliability=QoSReliabilityPolicy.RELIABLE,
 RAD_S_TO_RPM = 60.0 / (2.0 * math.pi)
 MODULES = {"vce_plant": "vce_ros.plant.node", "vce_scenario": "vce_ros.plant.scenario_player",
            "vce_replay": "vce_ros.runs.replay", "vce_speed_controller": "vce_ros.control.node"}
+
+
+def domain(base_id):
+    """The ROS_DOMAIN_ID of a test module: its base id plus VCE_TEST_DOMAIN_OFFSET (default 0).
+
+    Two checkouts that run their suites at once with different offsets do not hear each other.
+    """
+    return base_id + int(os.environ.get("VCE_TEST_DOMAIN_OFFSET", "0"))
 
 
 def child_env(domain_id):

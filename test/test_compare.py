@@ -22,7 +22,7 @@ import pytest
 from mcap.reader import make_reader
 from rosbags.highlevel import AnyReader
 
-from ros_helpers import Listener, start, stop, wait_exit
+from ros_helpers import Listener, domain, start, stop, wait_exit
 from rosgraph_msgs.msg import Clock
 from vce_ros.tools import plots
 from vce_ros.tools.compare import (SIGNALS, RunFile, common_times, compare, format_text,
@@ -38,8 +38,8 @@ ROOT = Path(__file__).resolve().parents[1]
 BAGS = ROOT / "bags"
 E2 = Path(CONFIG_DIR) / "scenarios" / "e2_fuel_cut.yaml"
 CLI = [sys.executable, "-m", "vce_ros.tools.cli"]
-DOMAIN_ID = 44
-RERUN_DOMAIN_ID = 45
+DOMAIN_ID = domain(44)
+RERUN_DOMAIN_ID = domain(45)
 START_S = 180.0  # a plant's start, with a cold numba cache a compile of the NR kernels
 NS = "/vce"
 

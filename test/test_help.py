@@ -17,7 +17,7 @@ from pathlib import Path
 
 import pytest
 
-from ros_helpers import Listener, child_env
+from ros_helpers import Listener, child_env, domain
 from vce_ros.control import node as controller_node
 from vce_ros.plant import node as plant_node
 from vce_ros.plant.node_main import ROS_PARAMETERS
@@ -25,7 +25,7 @@ from vce_ros.tools import cli
 from vce_ros.tools.cli import subcommands
 
 ROOT = Path(__file__).resolve().parents[1]
-DOMAIN_ID = 51
+DOMAIN_ID = domain(51)
 HELP_S = 15.0  # "quickly": the plant's help loads the engine for its defaults (< 1 s alone)
 
 

@@ -37,8 +37,9 @@ from vce_ros.engine.solvers.simulation import Simulation
 from vce_ros.engine.solvers.steady import Conditions
 from vce_ros.plant.core import DEFAULT_STATIONS, MIXER_INLETS, station_token
 from vce_ros.plant.runlog import read_messages, read_run_metadata
+from ros_helpers import domain
 
-DOMAIN_ID = 41
+DOMAIN_ID = domain(41)
 NS = "/vce"
 RTF = 10.0
 PLANT = [sys.executable, "-m", "vce_ros.plant.node"]

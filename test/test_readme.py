@@ -20,9 +20,10 @@ import sys
 from pathlib import Path
 
 import pytest
+from ros_helpers import domain
 
 ROOT = Path(__file__).resolve().parents[1]
-FIRST_DOMAIN_ID = 80
+FIRST_DOMAIN_ID = domain(80)
 TIMEOUT_S = 600
 FENCE = re.compile(r"(?:<!-- readme-test: skip \((?P<skip>[^)]+)\) -->\n)?```sh\n(?P<body>.*?)```",
                    re.S)

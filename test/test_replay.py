@@ -18,14 +18,14 @@ import pytest
 import yaml
 from rosgraph_msgs.msg import Clock
 
-from ros_helpers import Listener, bag_series, start, stop, wait_exit
+from ros_helpers import Listener, bag_series, domain, start, stop, wait_exit
 from vce_ros.plant.command_table import CommandTable
 from vce_ros.engine.definition import load_engine
 from vce_ros.engine.solvers.simulation import Simulation
 from vce_ros.engine.solvers.steady import Conditions
 from vce_ros.runs.replay import load_playlist
 
-DOMAIN_ID = 74
+DOMAIN_ID = domain(74)
 NS = "/vce"
 RTF = 5.0
 ROOT = Path(__file__).resolve().parents[1]

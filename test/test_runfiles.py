@@ -24,10 +24,10 @@ from vce_ros.plant.runlog import RunLog, read_messages, read_run_metadata
 from vce_ros.runs import replay
 from vce_ros.runs.runfile import recover
 from vce_ros.tools import cli
-from ros_helpers import start, stop
+from ros_helpers import domain, start, stop
 
-KILL_DOMAIN_ID = 63
-SPLIT_DOMAIN_ID = 64
+KILL_DOMAIN_ID = domain(63)
+SPLIT_DOMAIN_ID = domain(64)
 QOS = QoSProfile(depth=10)
 T0 = 1_700_000_000_000_000_000
 DT = 10_000_000

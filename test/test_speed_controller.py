@@ -14,10 +14,10 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64, String
 
-from ros_helpers import Listener, bag_series, start, stop
+from ros_helpers import Listener, bag_series, domain, start, stop
 from vce_ros.control.law import ControlConfig, step_metrics
 
-DOMAIN_ID = 72
+DOMAIN_ID = domain(72)
 NS = "/vce"
 RTF = 5.0
 START_RPM, TARGET_RPM = 7200.0, 8000.0
