@@ -15,14 +15,15 @@ import yaml
 from vce_ros.engine.components.mixer import mix_back_solve
 from vce_ros.engine.definition import load_engine
 from vce_ros.engine.scenario import Scenario
-from vce_ros.engine.solvers.flowpath import (FAR, PS, PT, S13, S163, S224, S44, S5, S6, TT, W,
-                                             A_PRLPT, fvabi_areas)
+from vce_ros.engine.solvers.flowpath import (FAR, PS, PT, S13, S163, S224, S44, S5, S6, TRACE,
+                                             TT, W, A_PRLPT, fvabi_areas)
 from vce_ros.engine.solvers.simulation import (Simulation, mixer_deviation_pct, run_scenario)
-from vce_ros.engine.solvers.steady import Conditions
+from vce_ros.engine.solvers.steady import Conditions, command_limits
 from vce_ros.engine.thermo import gas
-from vce_ros.engine.tuning.fidelity import fidelity, meets_targets
+from vce_ros.engine.tuning.fidelity import fidelity, meets_targets, ringing_steps
 from vce_ros.tools.paper_fidelity import loop_gain
-from vce_ros.tools.transients import robustness_cases, run_robustness, summarise_robustness
+from vce_ros.tools.transients import (event_scenario, robustness_cases, run_robustness,
+                                      summarise_robustness)
 
 SOLVERS = ("improved", "conventional", "nr")
 
@@ -187,28 +188,28 @@ def test_improved_e2_against_nr(engine):
 # ---- failed steps ------------------------------------------------------------------------
 
 def test_failed_step_keeps_the_last_good_state_and_time_goes_on(engine):
-    # a known failure of the full robustness grid: idle in single-bypass mode, ALT closed
-    # to its minimum, 20 ms steps (the loop finds no solution after about 0.3 s)
-    sim = Simulation(engine, "improved", 0.02, Conditions(engine, 0.3, mode="single_bypass"))
-    sim.set_command("lpt_guide_area", 0.9)
+    # a known failure off the tuned table: a step from idle to the fuel maximum at 10 ms
+    # with the geometric volumes (deep surge; the loop finds no solution after about 80 ms,
+    # in sub-steps neither)
+    sim = Simulation(engine, "improved", 0.01, Conditions(engine, 0.3))
+    sim.set_command("fuel_flow", command_limits(engine)["fuel_flow"][1])
     for n in range(1, 200):
         before = sim.state_vector()
         if sim.advance(1) != 0:
             break
-    assert sim.failures == 1 and abs(sim.time_s - 0.02 * n) < 1e-12
+    assert sim.failures == 1 and abs(sim.time_s - 0.01 * n) < 1e-12
     assert np.array_equal(sim.state_vector(), before)
     assert "did not converge" in sim.reason() and "last good state" in sim.reason()
     assert np.isfinite(sim.record()["thrust_n"])
 
 
 def test_vce_sim_run_exits_nonzero_when_steps_failed(tmp_path):
-    scen = {"name": "alt", "duration_s": 1.0, "mode": "single_bypass",
-            "commands": {"fuel_flow": [[0.0, 0.3], [1.0, 0.3]],
-                         "lpt_guide_area": [[0.0, 1.0], [0.1, 1.0], [0.1, 0.9], [1.0, 0.9]]}}
-    path = tmp_path / "alt.yaml"
+    scen = {"name": "slam", "duration_s": 1.0,
+            "commands": {"fuel_flow": [[0.0, 0.3], [0.1, 0.3], [0.1, 1.8], [1.0, 1.8]]}}
+    path = tmp_path / "slam.yaml"
     path.write_text(yaml.safe_dump(scen))
     cmd = [sys.executable, "-m", "vce_ros.tools.cli", "run", str(path), "--solver", "improved",
-           "--step", "0.02", "--json"]
+           "--step", "0.01", "--json"]
     out = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
     assert out.returncode == 1, out.stderr
     doc = json.loads(out.stdout)
@@ -229,21 +230,73 @@ def test_past_the_surge_line_is_reported_not_converged(engine):
         assert "surge line of fan" in rec["reason"] and np.isfinite(rec["nl_rpm"])
 
 
+# ---- past choke, the coupled volume update ---------------------------------------------
+
+def _event_rows(engine, solver, step, command, value, fuel, mode):
+    doc = event_scenario("event", engine, command, value=value, fuel=fuel, mode=mode,
+                         duration=3.0)
+    rows, rec = run_scenario(engine, Scenario(doc), solver, step)[:2]
+    return rows, rec
+
+
+def test_cdfs_throttles_below_a_ratio_of_one_in_a_single_bypass_fuel_cut(engine):
+    """HP spool slows faster than the fan: the CDFS is driven past choke (ratio < 1).
+
+    All three solvers run it through (the map's choke end continued, NR's CDFS floor below
+    1), and they agree on the path and on the end state.
+    """
+    runs = {s: _event_rows(engine, s, 0.001, "fuel_flow", 0.3 * engine.design_fuel_flow,
+                           engine.design_fuel_flow, "single_bypass") for s in SOLVERS}
+    col = {k: TRACE.index(k) for k in ("pr_cdfs", "nl_rpm", "nh_rpm")}
+    for s, (rows, rec) in runs.items():
+        assert rec["failed_steps"] == 0, (s, rec["first_failure"])
+    assert runs["improved"][0][:, col["pr_cdfs"]].min() < 0.99   # past choke, below 1
+    assert runs["nr"][0][:, col["pr_cdfs"]].min() < 0.99
+    ref = runs["nr"][0]
+    for k in ("nl_rpm", "nh_rpm"):
+        dev = np.abs(runs["improved"][0][:, col[k]] / ref[:, col[k]] - 1.0).max()
+        assert dev < 0.01, (k, dev)
+        assert abs(runs["improved"][0][-1, col[k]] / ref[-1, col[k]] - 1.0) < 1e-3
+
+
+def test_coupled_volume_update_does_not_ring_at_large_steps(engine):
+    """Idle, LPT guide area step to +10 %, 20 ms steps with the geometric volumes.
+
+    Each volume relaxed alone (its own choked-outflow rate) rang here between surge and
+    choke every other step; the linearly implicit update with the loop-coupled Jacobian
+    does not, and follows the 1 ms run (within 1 %: the speeds are integrated explicitly
+    with the power at the start of the step, which the step after the command overshoots).
+    """
+    lim = command_limits(engine)["lpt_guide_area"][1]
+    rows, rec = _event_rows(engine, "improved", 0.02, "lpt_guide_area", lim, 0.3,
+                            "double_bypass")
+    fine = _event_rows(engine, "improved", 0.001, "lpt_guide_area", lim, 0.3,
+                       "double_bypass")[0]
+    assert rec["failed_steps"] == 0 and rec["split_steps"] == 0
+    assert ringing_steps(rows) == 0
+    nl = TRACE.index("nl_rpm")
+    at = np.interp(rows[:, 0], fine[:, 0], fine[:, nl])
+    assert np.abs(rows[:, nl] / at - 1.0).max() < 0.01
+    assert abs(rows[-1, nl] / fine[-1, nl] - 1.0) < 1e-4
+
+
 # ---- robustness (reduced grid; the full one is scripts/robustness.py) --------------------
 
 def test_reduced_robustness_grid(engine):
     """The design trim, every command to its range ends: no failed step, no non-finite.
 
-    Steps and ramps from the design trim in double-bypass mode, CLM_ImV at 1 and 5 ms.
+    Steps and ramps from the design trim in double-bypass mode and from idle in
+    single-bypass mode, CLM_ImV at 1 and 20 ms (tuned volumes at 20 ms).
 
-    The full grid (``scripts/robustness.py``, ``vce_sim paper``) also has idle and
-    single-bypass trims and steps up to 25 ms, where violent steps still fail (the note of
-    issue 9).
+    The full grid (``scripts/robustness.py``, ``vce_sim paper``) has more trims, every step
+    from 1 to 25 ms and the other two solvers.
     """
-    cases = robustness_cases(engine, trims=[(engine.design_fuel_flow, "double_bypass")],
-                             solvers=["improved"], steps=(0.001, 0.005))
+    idle = command_limits(engine)["fuel_flow"][0]
+    cases = robustness_cases(engine, trims=[(engine.design_fuel_flow, "double_bypass"),
+                                            (idle, "single_bypass")],
+                             solvers=["improved"], steps=(0.001, 0.02))
     results, summary = run_robustness(engine, cases)
-    assert summary["cases"] >= 40
+    assert summary["cases"] >= 80
     assert summary["failed_steps"] == 0, [r for r in results if r["failed_steps"]][:3]
     assert summary["non_finite_outputs"] == 0
     assert summary["cases_with_surge"] >= 1      # A8 at its minimum: reported as surge

@@ -21,7 +21,8 @@ from vce_ros.engine.solvers.flowpath import TRACE
 from vce_ros.engine.solvers.simulation import run_scenario
 from vce_ros.engine.solvers.steady import command_limits
 from vce_ros.engine.tuning.adaptive import adaptive_lookup, load_table
-from vce_ros.engine.tuning.fidelity import fidelity, first_change_time, meets_targets, t63
+from vce_ros.engine.tuning.fidelity import (fidelity, first_change_time, meets_targets,
+                                             ringing_steps, t63)
 
 EVENT_TIME_S = 1.0
 DURATION_S = 6.0
@@ -155,34 +156,55 @@ def run_case(engine, case, table=None):
     margins = rows[:, [TRACE.index(k) for k in ("sm_fan", "sm_cdfs", "sm_hpc")]]
     return {"solver": case["solver"], "step_s": case["step_s"], "label": case["label"],
             "failed_steps": rec["failed_steps"], "first_failure": rec["first_failure"],
+            "split_steps": rec["split_steps"], "ringing_steps": ringing_steps(rows[good]),
             "non_finite": int(np.count_nonzero(~np.isfinite(outputs))),
             "surge_steps": int(np.count_nonzero(np.any(margins < 0.0, axis=1))),
             "t63_nl_s": t63(rows, "nl_rpm", t_start)}
+
+
+def _t63_deviations(results, keep):
+    """Largest |t63 / t63(1 ms) - 1| of CLM_ImV's nL at 2, 5, 10 ms, per step.
+
+    Over the cases ``keep(case, its 1 ms case)`` accepts, both free of failed steps.
+    """
+    ref = {r["label"]: r for r in results
+           if r["solver"] == "improved" and r["step_s"] == 0.001 and not r["failed_steps"]}
+    dev = {}
+    for r in results:
+        base = ref.get(r["label"])
+        if r["solver"] == "improved" and r["step_s"] in (0.002, 0.005, 0.01) and base \
+                and base["t63_nl_s"] and r["t63_nl_s"] is not None and not r["failed_steps"] \
+                and keep(r, base):
+            key = f"{r['step_s'] * 1e3:g} ms"
+            dev[key] = max(dev.get(key, 0.0), abs(r["t63_nl_s"] / base["t63_nl_s"] - 1.0))
+    return dev
 
 
 def summarise_robustness(results):
     """Totals of a robustness run, and the nL t63 of CLM_ImV at 2, 5, 10 ms against 1 ms.
 
     The t63 comparison takes the cases that ran without a failed step at both steps; the
-    ``_fuel`` figure only the fuel steps and ramps (nL moves a lot: t63 well defined).
+    ``_fuel`` figure only the fuel steps and ramps (nL moves a lot: t63 well defined), and
+    ``_fuel_no_surge`` those of them that stay out of surge at both steps (a slam from idle
+    to high fuel surges in every solver; its t63 is that of a surge episode).
     """
-    ref = {r["label"]: r["t63_nl_s"] for r in results
-           if r["solver"] == "improved" and r["step_s"] == 0.001 and not r["failed_steps"]}
-    t63_dev, t63_fuel = {}, {}
-    for r in results:
-        base = ref.get(r["label"])
-        if r["solver"] == "improved" and r["step_s"] in (0.002, 0.005, 0.01) and base \
-                and r["t63_nl_s"] is not None and not r["failed_steps"]:
-            key, dev = f"{r['step_s'] * 1e3:g} ms", abs(r["t63_nl_s"] / base - 1.0)
-            t63_dev[key] = max(t63_dev.get(key, 0.0), dev)
-            if "fuel_flow" in r["label"]:
-                t63_fuel[key] = max(t63_fuel.get(key, 0.0), dev)
+    def fuel(r, base):
+        return "fuel_flow" in r["label"]
+
+    def fuel_no_surge(r, base):
+        return fuel(r, base) and not r["surge_steps"] and not base["surge_steps"]
+
     return {"cases": len(results),
             "cases_with_failed_steps": sum(1 for r in results if r["failed_steps"]),
             "failed_steps": sum(r["failed_steps"] for r in results),
+            "cases_with_split_steps": sum(1 for r in results if r["split_steps"]),
+            "split_steps": sum(r["split_steps"] for r in results),
             "non_finite_outputs": sum(r["non_finite"] for r in results),
+            "cases_ringing": sum(1 for r in results if r["ringing_steps"]),
             "cases_with_surge": sum(1 for r in results if r["surge_steps"]),
-            "t63_nl_max_dev_vs_1ms": t63_dev, "t63_nl_max_dev_vs_1ms_fuel": t63_fuel}
+            "t63_nl_max_dev_vs_1ms": _t63_deviations(results, lambda r, base: True),
+            "t63_nl_max_dev_vs_1ms_fuel": _t63_deviations(results, fuel),
+            "t63_nl_max_dev_vs_1ms_fuel_no_surge": _t63_deviations(results, fuel_no_surge)}
 
 
 def run_robustness(engine, cases):

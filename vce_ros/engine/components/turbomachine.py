@@ -40,22 +40,43 @@ def past_surge_flow(cmap, nc, wc_surge, pr_surge, pr_map):
 
 
 @njit(cache=True, error_model="numpy")
+def past_choke_flow(cmap, nc, wc_choke, pr_choke, pr_map):
+    """Map corrected flow below the choke end of a speed line, at map ratio pr_map.
+
+    A stage driven past choke (the CDFS when the HP spool slows faster than the fan in a
+    fuel cut) throttles the flow: its total-pressure ratio falls below the map's lowest,
+    down to and below 1, while the flow hardly rises. The speed line is continued with its
+    slope at the choke end (nearly vertical there), linearly; the point is flagged off-map.
+    """
+    wc_b, pr_b, _, _ = compressor_lookup(cmap, nc, SURGE_SLOPE_DBETA)
+    slope = (wc_b - wc_choke) / (pr_b - pr_choke) if pr_b > pr_choke else 0.0
+    return wc_choke + min(slope, 0.0) * (pr_map - pr_choke)
+
+
+@njit(cache=True, error_model="numpy")
 def compressor(cmap, sc, pt_in, tt_in, far, n_rpm, pr):
     """Compressor at total pressure ratio ``pr`` and shaft speed ``n_rpm``.
 
+    Past the surge end of a speed line the flow follows ``past_surge_flow``; below its choke
+    end, ``past_choke_flow``, with the work per unit flow of the choke end (the rotor still
+    absorbs work while the total pressure falls, as a throttle).
     Returns (w kg/s, tt_out K, power W absorbed, surge margin, offmap flag, beta).
     """
     nc = map_speed(sc, n_rpm, tt_in)
     pr_map = (pr - 1.0) / sc[1] + 1.0
     beta, off1 = compressor_beta_from_pr(cmap, nc, pr_map)
     wc_map, pr_end, eta_map, off2 = compressor_lookup(cmap, nc, beta)
+    pr_work = pr
     if beta >= 1.0 and pr_map > pr_end:
         wc_map = past_surge_flow(cmap, nc, wc_map, pr_end, pr_map)
+    elif beta <= 0.0 and pr_map < pr_end:
+        wc_map = past_choke_flow(cmap, nc, wc_map, pr_end, pr_map)
+        pr_work = sc[1] * (pr_end - 1.0) + 1.0
     sm = compressor_surge_margin(cmap, nc, wc_map, pr_map)
     w = sc[0] * wc_map * (pt_in / P_STD) / math.sqrt(tt_in / T_STD)
     eta = sc[2] * eta_map
     h_in = gas.h(tt_in, far)
-    h_is = gas.h(gas.t_isentropic(tt_in, far, pr), far)
+    h_is = gas.h(gas.t_isentropic(tt_in, far, pr_work), far)
     h_out = h_in + (h_is - h_in) / eta
     tt_out = gas.t_from_h(h_out, far, tt_in)
     return w, tt_out, w * (h_out - h_in), sm, max(off1, off2), beta

@@ -42,218 +42,36 @@ station reported is the one the model uses: each mixer inlet's total pressure is
 stream's, from the component upstream, and its static pressure follows from that stream's
 own state, so the static-pressure balance reported is the one the loop achieved.
 """
-from enum import IntEnum
+import math
 
 import numpy as np
 from numba import njit
 
-from vce_ros.engine.components.combustor import burned_fuel, heat_release
-from vce_ros.engine.components.mixer import mix_back_solve, mixed_stagnation
+from vce_ros.engine.components.combustor import heat_release
 from vce_ros.engine.components.shaft import speed_rate
-from vce_ros.engine.components.volume import advance_volume
-from vce_ros.engine.solvers.flowpath import (A_DNH, A_DNL, A_MIXOK, A_MSV, AMB_PT0, FAR, PS, PT,
-                                             S13, S15, S163, S2, S21, S224, S24, S25, S27,
-                                             S3, S4, S42, S44, S5, S6, S65, S7, TT, U_ALT,
-                                             U_MSV, U_WF, W, compression, fvabi_areas,
-                                             hp_turbine, lp_turbine, mixer_statics,
-                                             nozzle_and_performance, set_station,
-                                             shaft_powers, trace_into)
-from vce_ros.engine.solvers.linalg import broyden_update, lu_solve, max_abs
+from vce_ros.engine.components.volume import relaxation_rates, volume_rates
+from vce_ros.engine.solvers.collaborative import (N_DYNAMIC, N_LOOP, N_STATE, X,
+                                                  loop_residuals, solve_loop)
+from vce_ros.engine.solvers.flowpath import (A_DNH, A_DNL, A_MIXOK, A_MSV, FAR, PS, PT, S15,
+                                             S21, S224, S24, S25, S3, S4, S42, S44, S5, S6,
+                                             S65, S7, TT, U_MSV, U_WF, W, hp_turbine,
+                                             mixer_statics, nozzle_and_performance,
+                                             set_station, shaft_powers, trace_into)
+from vce_ros.engine.solvers.linalg import implicit_euler_3
 from vce_ros.engine.solvers.nr import move_valve
 from vce_ros.engine.solvers.status import (NOT_CONVERGED, OK, check_volumes,
                                            describe_volume_failure)
 from vce_ros.engine.thermo import gas
-from vce_ros.engine.thermo.gasdyn import orifice_flow, static_pressure
 
+__all__ = ["N_DYNAMIC", "N_LIN", "N_LOOP", "N_STATE", "N_VOL", "VOLUME_LABELS", "X",
+           "describe", "initial_state", "loop_residuals", "run_inputs", "step"]
 
-class X(IntEnum):
-    """Indices of the CLM_ImV state vector."""
-
-    NL = 0
-    NH = 1
-    P_II = 2
-    T_II = 3
-    P_III = 4
-    T_III = 5
-    P_V = 6
-    T_V = 7
-    PT21 = 8
-    PT24 = 9
-    PT5 = 10
-    PT21_PREV = 11
-    PT24_PREV = 12
-    PT5_PREV = 13
-    PS_FRONT = 14
-    PS_REAR = 15
-    MSV = 16
-
-
-N_STATE = len(X)
-N_DYNAMIC = X.T_V + 1  # speeds and volume states: what settles
-N_LOOP = 3
 VOLUME_LABELS = ("II", "III", "V")
 N_VOL = len(VOLUME_LABELS)
-LOOP_TOL = 1e-8        # relative loop residual the iteration aims for
-# largest residual a step accepts: where a mixer inlet starts to choke the residual has a
-# kink that can stall Newton above LOOP_TOL (the residual goes into the trace)
-LOOP_ACCEPT = 1e-4
-MSV_FLOW_FORM, MSV_PRESSURE_FORM = 0.2, 0.6  # openings where the fan condition changes form
-LOOP_TOL_STEADY = 1e-12  # iterated down to this as the loop unknowns stop moving
-LOOP_MAX_ITER = 40
-
-
-@njit(cache=True, error_model="numpy")
-def pressure_form_weight(msv):
-    """Weight of the pressure form of the fan condition at an MSV opening (0..1).
-
-    0 below an opening of ``MSV_FLOW_FORM``, 1 above ``MSV_PRESSURE_FORM``, a smoothstep
-    between. Through a nearly shut MSV the inlet total pressure a given flow needs is extremely
-    steep in that flow, so there the flow form alone is used.
-    """
-    z = min(max((msv - MSV_FLOW_FORM) / (MSV_PRESSURE_FORM - MSV_FLOW_FORM), 0.0), 1.0)
-    return z * z * (3.0 - 2.0 * z)
-
-
-@njit(cache=True, error_model="numpy")
-def loop_residuals(prm, maps, sc, amb, u, x, y, st, ax, r):
-    """Flow path from inlet to mixers at loop unknowns y = (Pt21, Pt24, Pt5) Pa; fills r.
-
-    r0: the fan condition, ``Pt21 sigma_sb / Pt13 - 1`` with Pt13 back-solved (the paper's
-    form) weighted by ``pressure_form_weight`` of the MSV opening, plus second-bypass flow
-    continuity through the MSV
-    into the back-solved Ps13 (over W2) weighted by its closure: the two vanish together
-    while the MSV is open, and the flow form alone holds fan-CDFS continuity when it is
-    shut (the pressure form is smooth through zero second-bypass flow, the flow form is
-    not; both rise with Pt21, so the blend keeps one root); r1: ``Pt24 sigma1 / Pt224 - 1``;
-    r2: ``Pt5 sigma4 / Pt6 - 1`` with Pt224, Pt6 back-solved from Pt65. Returns the loop's
-    mixer convergence flag (1 when both back-solves converged).
-    """
-    pt2 = amb[AMB_PT0] * prm.sigma_inlet
-    pr_hpc = x[X.P_II] / prm.sigma_2 / (y[1] * prm.sigma_cs)
-    compression(prm, maps, sc, amb, x[X.NL], x[X.NH], y[0] / pt2, y[1] / (y[0] * prm.sigma_fc),
-                pr_hpc, 0.0, st, ax)
-    far4 = burned_fuel(u[U_WF], st[S25, W]) / st[S25, W] if st[S25, W] > 0.0 else 0.0
-    w_lpt = lp_turbine(prm, maps, sc, x[X.NL], x[X.P_III], x[X.T_III], far4,
-                       x[X.P_III] / y[2], u[U_ALT], st, ax)
-    set_station(st, S6, y[2] * prm.sigma_4, st[S5, TT], w_lpt, far4)
-    split13, w27 = st[S13, W], st[S27, W]
-    a13, a224 = fvabi_areas(prm, x[X.MSV])
-    w13 = max(split13, 0.0) if a13 > 0.0 else 0.0  # forward flows into the front mixer
-    w224 = max(w27, 0.0)
-    w15 = max(split13 + w27, 1e-6)  # signed: flow reversed into a bypass leaves the mixer
-    tt21, tt24 = st[S21, TT], st[S24, TT]
-    tt15 = mixed_stagnation(w13, tt21, 0.0, w224, tt24, 0.0)[0] if w13 + w224 > 0.0 else tt24
-    pt163, pt6, ps_r, ok_r = mix_back_solve(w15, tt15, 0.0, prm.a163, w_lpt, st[S5, TT],
-                                            far4, prm.a6, x[X.P_V] / prm.sigma_5, prm.a65,
-                                            x[X.PS_REAR])
-    msv = x[X.MSV]
-    pt15 = pt163 / prm.sigma_rb
-    pt13_bs, pt224, ps_f, ok_f = pt15, pt15, pt15, 1.0
-    if w13 + w224 > 0.0:
-        pt13_bs, pt224, ps_f, ok_f = mix_back_solve(w13, tt21, 0.0, a13, w224, tt24, 0.0,
-                                                    a224, pt15, prm.a15, x[X.PS_FRONT])
-    pt13 = y[0] * prm.sigma_sb
-    k21, r21 = gas.gamma(tt21, 0.0), gas.gas_constant(0.0)
-    if split13 < 0.0:  # reverse flow: the mixer discharges into the second bypass
-        pt13_bs = static_pressure(-split13, ps_f, tt21, a13, k21, r21)
-    if w27 < 0.0:      # and into the first bypass
-        pt224 = static_pressure(-w27, ps_f, tt24, a224, gas.gamma(tt24, 0.0), r21)
-    wp = pressure_form_weight(msv)
-    r[0] = wp * (pt13 / pt13_bs - 1.0) if wp > 0.0 else 0.0
-    if wp < 1.0:
-        w_msv = orifice_flow(pt13, tt21, a13, ps_f, k21, r21)
-        r[0] += (1.0 - wp) * (w_msv - split13) / max(st[S2, W], 1.0)
-    r[1] = y[1] * prm.sigma_1 / pt224 - 1.0
-    r[2] = y[2] * prm.sigma_4 / pt6 - 1.0
-    set_station(st, S13, pt13, tt21, w13, 0.0)
-    set_station(st, S224, y[1] * prm.sigma_1, tt24, w224, 0.0)
-    set_station(st, S15, pt15, tt15, w15, 0.0)
-    set_station(st, S163, pt163, tt15, w15, 0.0)
-    x[X.PS_FRONT], x[X.PS_REAR] = ps_f, ps_r
-    return min(ok_r, ok_f)
-
-
-@njit(cache=True, error_model="numpy")
-def _loop_jacobian(prm, maps, sc, amb, u, x, y, r0, st, ax, jac):
-    """Forward-difference Jacobian of the loop residuals (relative steps 1e-7)."""
-    yp = y.copy()
-    rp = np.empty(N_LOOP)
-    for j in range(N_LOOP):
-        dy = 1e-7 * y[j]
-        yp[j] = y[j] + dy
-        loop_residuals(prm, maps, sc, amb, u, x, yp, st, ax, rp)
-        for i in range(N_LOOP):
-            jac[i, j] = (rp[i] - r0[i]) / dy
-        yp[j] = y[j]
-
-
-@njit(cache=True, error_model="numpy")
-def _damped(y, dy):
-    """Fraction of the Newton step dy that moves no pressure by over 10 %."""
-    lam = 1.0
-    for j in range(N_LOOP):
-        if abs(dy[j]) * lam > 0.1 * y[j]:
-            lam = 0.1 * y[j] / abs(dy[j])
-    return lam
-
-
-@njit(cache=True, error_model="numpy")
-def solve_loop(prm, maps, sc, amb, u, x, jac, extrapolate, st, ax):
-    """Solve the collaborative update for (Pt21, Pt24, Pt5) in x; stations at the solution.
-
-    Starts from the last solution, or with ``extrapolate`` from the linear extrapolation
-    of the last two; a fresh Newton step that does not reduce the residual is halved until
-    it does; iterates until the largest residual is below 10 % of the last step's
-    relative change of the unknowns (at most ``LOOP_TOL``, at least ``LOOP_TOL_STEADY``, so
-    a steady state is solved exactly); converged when below ``LOOP_ACCEPT`` (the residual
-    goes into the trace, so a step that stalled above ``LOOP_TOL`` shows). Returns (converged,
-    largest residual, residual evaluations); ``jac`` is kept between steps.
-    """
-    y = np.empty(N_LOOP)
-    moved = 0.0
-    for j in range(N_LOOP):
-        y[j] = x[X.PT21 + j]
-        moved = max(moved, abs(x[X.PT21 + j] - x[X.PT21_PREV + j]) / y[j])
-        if extrapolate:
-            y[j] += x[X.PT21 + j] - x[X.PT21_PREV + j]
-    tol = min(LOOP_TOL, max(LOOP_TOL_STEADY, 0.1 * moved))
-    r, r_new = np.empty(N_LOOP), np.empty(N_LOOP)
-    mix_ok = loop_residuals(prm, maps, sc, amb, u, x, y, st, ax, r)
-    err, evals, fresh = max_abs(r, N_LOOP), 1, jac[0, 0] == 0.0
-    while err > tol and evals < LOOP_MAX_ITER:
-        if fresh:
-            _loop_jacobian(prm, maps, sc, amb, u, x, y, r, st, ax, jac)
-            evals += N_LOOP
-        dy = lu_solve(jac, -r, N_LOOP)
-        if not np.isfinite(dy).all():
-            break
-        s = _damped(y, dy) * dy
-        mix_ok = loop_residuals(prm, maps, sc, amb, u, x, y + s, st, ax, r_new)
-        evals += 1
-        err_new = max_abs(r_new, N_LOOP)
-        while fresh and not err_new < err and evals < LOOP_MAX_ITER:
-            s *= 0.5  # backtrack along a fresh Newton direction
-            mix_ok = loop_residuals(prm, maps, sc, amb, u, x, y + s, st, ax, r_new)
-            evals += 1
-            err_new = max_abs(r_new, N_LOOP)
-        if not err_new < err:
-            if fresh:
-                break
-            fresh = True
-            mix_ok = loop_residuals(prm, maps, sc, amb, u, x, y, st, ax, r)
-            evals += 1
-            continue
-        broyden_update(jac, r_new - r, s, N_LOOP)
-        y += s
-        r[:] = r_new
-        fresh = err_new > 0.2 * err
-        err = err_new
-    converged = err <= LOOP_ACCEPT and mix_ok > 0.0
-    if not converged:
-        loop_residuals(prm, maps, sc, amb, u, x, y, st, ax, r)
-    for j in range(N_LOOP):
-        x[X.PT21 + j] = y[j]
-    return converged, err, evals
+N_LIN = 11  # formed flag + the 10 values the volume Jacobian was formed at
+JAC_EPS = 1e-6  # relative pressure step of the volume Jacobian's differences
+JAC_MOVE = 0.02  # the volume Jacobian is formed again when its state or commands moved this
+MAX_HALVINGS = 4  # a failed step is tried again as up to 2**4 = 16 sub-steps
 
 
 @njit(cache=True, error_model="numpy")
@@ -271,8 +89,111 @@ def _mixed_exit(prm, x, st):
     return h65
 
 
+@njit(cache=True, error_model="numpy", inline="always")
+def _one_volume(x, i_p, far, vol, m_in, h_in, m_f, q_add, m_out):
+    """(dP/dt Pa/s, dT/dt K/s, pressure and temperature relaxation rates 1/s) of a volume."""
+    p, t = x[i_p], x[i_p + 1]
+    dp_dt, dt_dt = volume_rates(p, t, far, vol, m_in, h_in, m_f, q_add, m_out)
+    k_p, k_t = relaxation_rates(p, t, far, vol, m_in + m_f, m_out)
+    return dp_dt, dt_dt, k_p, k_t
+
+
 @njit(cache=True, error_model="numpy")
-def step(prm, maps, sc, amb, u, vols, dt, x, jac, st, ax):
+def _volume_rates(prm, maps, sc, amb, u, vols, x, st, ax):
+    """Flows of volumes II, III and V with the loop solved (stations set to x's loop).
+
+    HPT between II and III, the mixed stream into V, the nozzle out of V (performance into
+    ax). Returns, for II, III and V, ``_one_volume``'s rates.
+    """
+    far4 = st[S6, FAR]
+    set_station(st, S4, x[X.P_II], x[X.T_II], 0.0, far4)
+    w_hpt = hp_turbine(prm, maps, sc, x[X.NH], x[X.P_II], x[X.T_II], far4,
+                       x[X.P_II] / (x[X.P_III] / prm.sigma_3), st, ax)
+    st[S4, W] = w_hpt
+    set_station(st, S44, x[X.P_III], x[X.T_III], st[S6, W], far4)
+    h65 = _mixed_exit(prm, x, st)
+    w65, far65 = st[S65, W], st[S65, FAR]
+    set_station(st, S7, x[X.P_V], x[X.T_V], w65, far65)
+    w_noz = nozzle_and_performance(prm, amb, u, x[X.P_V], x[X.T_V], far65, st, ax)
+    q_fuel = heat_release(far4 * st[S25, W], prm.eta_c, prm.t_fuel)  # burned fuel's heat
+    return (_one_volume(x, X.P_II, far4, vols[0], st[S3, W], gas.h(st[S3, TT], 0.0), u[U_WF],
+                        q_fuel, w_hpt),
+            _one_volume(x, X.P_III, far4, vols[1], w_hpt, gas.h(st[S42, TT], far4), 0.0, 0.0,
+                        st[S44, W]),
+            _one_volume(x, X.P_V, far65, vols[2], w65, h65, 0.0, 0.0, w_noz))
+
+
+@njit(cache=True, error_model="numpy")
+def _stale(lin, x, u):
+    """True when the volume Jacobian must be formed again.
+
+    ``lin[0]`` is 1 once formed; ``lin[1:]`` hold the volume pressures, speeds, MSV opening
+    and commands it was formed at; it is stale when any moved by over ``JAC_MOVE``
+    (relative; MSV opening and mode command absolute).
+    """
+    if lin[0] == 0.0:
+        return True
+    now = (x[X.P_II], x[X.P_III], x[X.P_V], x[X.NL], x[X.NH], x[X.MSV], u[0], u[1], u[2],
+           u[3])
+    for k in range(len(now)):
+        ref = lin[1 + k]
+        scale = 1.0 if k == 5 or k == 9 else abs(ref)
+        if abs(now[k] - ref) > JAC_MOVE * scale:
+            return True
+    return False
+
+
+@njit(cache=True, error_model="numpy")
+def _volume_jacobian(prm, maps, sc, amb, u, vols, x, jac, st, ax, vjac, lin):
+    """Jacobian vjac (1/s) of the volume pressure rates in the volume pressures, loop solved.
+
+    Forward differences (relative ``JAC_EPS``) through the whole collaborative update: each
+    perturbed pressure moves the loop unknowns, hence every mixer inflow, the fan and LPT
+    flows, so the volumes' couplings through the loop are in it. Marks ``lin`` formed (or
+    not, when a perturbed loop does not converge); stations end at a perturbed state.
+    """
+    f0 = _volume_rates(prm, maps, sc, amb, u, vols, x, st, ax)
+    xp, jp = x.copy(), jac.copy()
+    lin[0] = 0.0
+    for j in range(N_VOL):
+        xp[:] = x
+        xp[X.PT21_PREV:X.PT5_PREV + 1] = x[X.PT21:X.PT5 + 1]  # at rest: solved to steady tol
+        dp = JAC_EPS * x[X.P_II + 2 * j]
+        xp[X.P_II + 2 * j] += dp
+        if not solve_loop(prm, maps, sc, amb, u, xp, jp, False, st, ax)[0]:
+            return
+        fj = _volume_rates(prm, maps, sc, amb, u, vols, xp, st, ax)
+        for i in range(N_VOL):
+            vjac[i, j] = (fj[i][0] - f0[i][0]) / dp
+    lin[1:] = (x[X.P_II], x[X.P_III], x[X.P_V], x[X.NL], x[X.NH], x[X.MSV], u[0], u[1], u[2],
+               u[3])
+    lin[0] = 1.0
+
+
+@njit(cache=True, error_model="numpy")
+def _advance_volumes(x, rates, vjac, lin, dt):
+    """Volumes II, III, V over dt, linearly implicit; returns their relative pressure changes.
+
+    Pressures: ``(I - dt J) dP = dt dP/dt`` with the loop-coupled Jacobian J when it is
+    formed, else each volume alone, ``dP = dt dP/dt / (1 + dt k_p)`` (``relaxation_rates``);
+    temperatures each alone the same way (their coupling through the loop is weak).
+    """
+    dpv = (np.nan, np.nan, np.nan)
+    if lin[0] > 0.0:
+        dpv = implicit_euler_3(vjac, dt, (rates[0][0], rates[1][0], rates[2][0]))
+    coupled = math.isfinite(dpv[0] + dpv[1] + dpv[2])
+    p_old = (x[X.P_II], x[X.P_III], x[X.P_V])
+    for k in range(N_VOL):
+        i_p = X.P_II + 2 * k
+        dp_dt, dt_dt, k_p, k_t = rates[k]
+        x[i_p] += dpv[k] if coupled else dt * dp_dt / (1.0 + dt * k_p)
+        x[i_p + 1] += dt * dt_dt / (1.0 + dt * k_t)
+    return (abs(x[X.P_II] / p_old[0] - 1.0), abs(x[X.P_III] / p_old[1] - 1.0),
+            abs(x[X.P_V] / p_old[2] - 1.0))
+
+
+@njit(cache=True, error_model="numpy")
+def step(prm, maps, sc, amb, u, vols, dt, x, jac, vjac, lin, st, ax):
     """Advance x by one step dt (s). Returns (status, volume index, loop residual).
 
     Stations and aux hold the flow path at the start of the step. On failure x is
@@ -288,29 +209,17 @@ def step(prm, maps, sc, amb, u, vols, dt, x, jac, st, ax):
         x[X.PS_FRONT:X.PS_REAR + 1] = ps_prev
         converged, err, _ = solve_loop(prm, maps, sc, amb, u, x, jac, False, st, ax)
     x[X.PT21_PREV:X.PT5_PREV + 1] = y_prev
+    if converged and _stale(lin, x, u):
+        _volume_jacobian(prm, maps, sc, amb, u, vols, x, jac, st, ax, vjac, lin)
+        loop_residuals(prm, maps, sc, amb, u, x, x[X.PT21:X.PT5 + 1].copy(), st, ax,
+                       np.empty(N_LOOP))  # stations back at the step's start
     ax[A_MIXOK] = 1.0 if converged else 0.0
-    far4 = st[S6, FAR]
-    set_station(st, S4, x[X.P_II], x[X.T_II], 0.0, far4)
-    w_hpt = hp_turbine(prm, maps, sc, nh, x[X.P_II], x[X.T_II], far4,
-                       x[X.P_II] / (x[X.P_III] / prm.sigma_3), st, ax)
-    st[S4, W] = w_hpt
-    set_station(st, S44, x[X.P_III], x[X.T_III], st[S6, W], far4)
-    h65 = _mixed_exit(prm, x, st)
-    w65, far65 = st[S65, W], st[S65, FAR]
-    set_station(st, S7, x[X.P_V], x[X.T_V], w65, far65)
-    w_noz = nozzle_and_performance(prm, amb, u, x[X.P_V], x[X.T_V], far65, st, ax)
+    rates = _volume_rates(prm, maps, sc, amb, u, vols, x, st, ax)
     ax[A_MSV] = x[X.MSV]
     net_low, net_high = shaft_powers(prm, ax)
     ax[A_DNL] = speed_rate(net_low, prm.j_low, nl)
     ax[A_DNH] = speed_rate(net_high, prm.j_high, nh)
-    wf = u[U_WF]
-    q_fuel = heat_release(far4 * st[S25, W], prm.eta_c, prm.t_fuel)  # burned fuel's heat
-    changes = (
-        advance_volume(x, X.P_II, far4, vols[0], st[S3, W], gas.h(st[S3, TT], 0.0), wf,
-                       q_fuel, w_hpt, dt),
-        advance_volume(x, X.P_III, far4, vols[1], w_hpt, gas.h(st[S42, TT], far4), 0.0, 0.0,
-                       st[S44, W], dt),
-        advance_volume(x, X.P_V, far65, vols[2], w65, h65, 0.0, 0.0, w_noz, dt))
+    changes = _advance_volumes(x, rates, vjac, lin, dt)
     x[X.NL] += dt * ax[A_DNL]
     x[X.NH] += dt * ax[A_DNH]
     x[X.MSV] = move_valve(x[X.MSV], u[U_MSV], prm.msv_rate, dt)
@@ -321,19 +230,46 @@ def step(prm, maps, sc, amb, u, vols, dt, x, jac, st, ax):
 
 
 @njit(cache=True, error_model="numpy")
-def run_inputs(prm, maps, sc, amb, inputs, vols, dt, t0, x, jac, st, ax, rows):
+def traced_step(prm, maps, sc, amb, u, vols, dt, t, x, good, jac, vjac, lin, st, ax, row):
+    """One step dt from the last good state ``good`` (= x), traced into ``row`` at time t.
+
+    A step that fails is tried again from ``good`` as 2, 4, ... ``2**MAX_HALVINGS``
+    sub-steps of the same volumes; the row then holds the start of the first sub-step.
+    Returns (status, volume index, loop residual, sub-steps: 1 if the step went in one).
+    """
+    n = 1
+    while True:
+        for k in range(n):
+            status, which, err = step(prm, maps, sc, amb, u, vols, dt / n, x, jac, vjac, lin,
+                                      st, ax)
+            if k == 0 or status != OK:
+                trace_into(t, u, st, ax, status, err, row)
+            if status != OK:
+                break
+        if status == OK or n >= 2 ** MAX_HALVINGS:
+            return status, which, err, n
+        x[:] = good
+        jac[0, 0] = lin[0] = 0.0
+        n *= 2
+
+
+@njit(cache=True, error_model="numpy")
+def run_inputs(prm, maps, sc, amb, inputs, vols, dt, t0, x, jac, vjac, lin, st, ax, rows):
     """Transient over the rows of ``inputs`` (per-step commands); traces into ``rows``.
 
-    A failed step is traced with its status, then the state before it is restored (the
-    last good state) and the run goes on. Returns (worst status, last loop residual,
-    failed steps, volume index of the first failure).
+    A step that fails even in sub-steps (``traced_step``) is traced with its status, then
+    the state before it is restored (the last good state) and the run goes on. Returns
+    (worst status, last loop residual, failed steps, volume index of the first failure,
+    steps that needed sub-steps).
     """
     good = x.copy()
-    worst, err, failures, where = OK, 0.0, 0, -1
+    worst, err, failures, where, split = OK, 0.0, 0, -1, 0
     for i in range(inputs.shape[0]):
-        status, which, err = step(prm, maps, sc, amb, inputs[i], vols, dt, x, jac, st, ax)
-        trace_into(t0 + i * dt, inputs[i], st, ax, status, err, rows[i])
+        status, which, err, n = traced_step(prm, maps, sc, amb, inputs[i], vols, dt,
+                                            t0 + i * dt, x, good, jac, vjac, lin, st, ax,
+                                            rows[i])
         if status == OK:
+            split += n > 1
             good[:] = x
             continue
         if failures == 0:
@@ -341,8 +277,8 @@ def run_inputs(prm, maps, sc, amb, inputs, vols, dt, t0, x, jac, st, ax, rows):
         failures += 1
         worst = max(worst, status)
         x[:] = good
-        jac[0, 0] = 0.0
-    return worst, err, failures, where
+        jac[0, 0] = lin[0] = 0.0
+    return worst, err, failures, where, split
 
 
 def describe(status, which, dt, vols):

@@ -33,6 +33,8 @@ from vce_ros.engine.components.shaft import speed_rate
 N_STEADY = 7
 N_TRANSIENT = 5
 RES_TOL = 1e-10
+PR_FLOOR = 1.0005  # lowest pressure ratio of the fan, HPC and turbines in a Newton step
+CDFS_PR_FLOOR = 0.5  # lowest CDFS ratio: past choke it throttles (ratio below 1)
 # status codes
 OK, NOT_CONVERGED, SINGULAR, NON_FINITE = 0, 1, 2, 3
 
@@ -104,16 +106,21 @@ def _jacobian(prm, maps, sc, amb, u, msv, nrm, x, n, r0, st, ax, jac):
 
 @njit(cache=True, error_model="numpy")
 def _limit_step(x, dx, n):
-    """Largest fraction of dx that keeps PRs above 1 and moves no unknown by over 15 %."""
+    """Largest fraction of dx that keeps each PR above its floor, no unknown moved over 15 %.
+
+    The floor is ``PR_FLOOR`` but for the CDFS (``CDFS_PR_FLOOR``), which throttles below a
+    ratio of 1 past choke (``turbomachine.past_choke_flow``).
+    """
     lam = 1.0
     for j in range(n):
         cap = 0.15 * abs(x[j])
         if j < 5:
-            cap = min(cap, 0.15 * (x[j] - 1.0) + 0.02)
+            cap = min(cap, 0.15 * abs(x[j] - 1.0) + 0.02)
         if abs(dx[j]) * lam > cap:
             lam = cap / abs(dx[j])
-        if j < 5 and x[j] + lam * dx[j] <= 1.0005:
-            lam = min(lam, 0.5 * (x[j] - 1.0) / abs(dx[j]))
+        floor = CDFS_PR_FLOOR if j == 1 else PR_FLOOR
+        if j < 5 and x[j] + lam * dx[j] <= floor:
+            lam = min(lam, 0.5 * (x[j] - floor) / abs(dx[j]))
     return lam
 
 

@@ -31,7 +31,7 @@ class Simulation:
     None takes the engine's reference volumes (duct geometry for CLM_ImV, the virtual
     volumes of the engine file for CLM_V). A failed step keeps the
     last good state and time goes on; ``status`` and ``reason()`` tell, ``failures``
-    counts the failed steps so far.
+    counts the failed steps so far and ``split_steps`` the steps CLM_ImV took in sub-steps.
     """
 
     def __init__(self, engine, solver="improved", step=None, cond=None, volumes=None):
@@ -57,6 +57,7 @@ class Simulation:
         self.time_s = 0.0
         self.steps = 0
         self.failures = 0
+        self.split_steps = 0  # steps that CLM_ImV took in sub-steps after a failed try
         self.status, self.residual, self.failed_where = nr.OK, err, -1
 
     @property
@@ -74,9 +75,10 @@ class Simulation:
         self.cond.set(name, value)
 
     def _account(self, result, n):
-        self.status, self.residual, failures, where = result
+        self.status, self.residual, failures, where, split = result
         self.failed_where = where if failures else -1
         self.failures += failures
+        self.split_steps += split
         self.time_s += n * self.step_s
         self.steps += n
         return self.status
@@ -208,7 +210,8 @@ def run_scenario(engine, scenario, solver="nr", step=None, volumes=None, chunk=2
 
     Returns (trace rows with TRACE columns, final record, wall s, failed steps, median us
     per step over chunks of ``chunk`` steps). A failed step keeps the last good state and
-    the run goes on; the record's ``failed_steps`` and ``first_failure`` say so.
+    the run goes on; the record's ``failed_steps`` and ``first_failure`` say so, and
+    ``split_steps`` counts the steps CLM_ImV took in sub-steps.
     """
     sim = Simulation(engine, solver, step, _conditions(engine, scenario), volumes)
     n = int(round(scenario.duration / sim.step_s))
@@ -224,6 +227,7 @@ def run_scenario(engine, scenario, solver="nr", step=None, volumes=None, chunk=2
     wall = time.perf_counter() - t0
     rec = sim.record()
     rec["failed_steps"], rec["first_failure"] = sim.failures, first_failure
+    rec["split_steps"] = sim.split_steps
     return rows, rec, wall, sim.failures, float(np.median(per_step) * 1e6)
 
 

@@ -26,18 +26,18 @@ class NRStepper:
         self.jac = np.zeros((7, 7))
 
     def advance(self, cond, st, ax, n):
-        """N steps at cond's commands; returns (worst status, residual, failures, where)."""
+        """N steps at cond's commands; returns (worst status, residual, failures, where, 0)."""
         e = self.engine
         status, err = nr.run_steps(e.prm, e.maps, e.scales, cond.amb, cond.u, self.msv,
                                    self.nrm, self.x, self.jac, self.step_s, st, ax, n)
-        return status, err, int(status != nr.OK), -1
+        return status, err, int(status != nr.OK), -1, 0
 
     def run_inputs(self, amb, inputs, t0, st, ax, rows):
-        """Per-step commands; returns (worst status, last residual, failures, where)."""
+        """Per-step commands; returns (worst status, last residual, failures, where, 0)."""
         e = self.engine
         failures = nr.run_inputs(e.prm, e.maps, e.scales, amb, inputs, self.msv, self.nrm,
                                  self.x, self.jac, self.step_s, t0, st, ax, rows)
-        return (nr.NOT_CONVERGED if failures else nr.OK), float(rows[-1, -1]), failures, -1
+        return (nr.NOT_CONVERGED if failures else nr.OK), float(rows[-1, -1]), failures, -1, 0
 
     def state_vector(self):
         """PRs and speeds."""
@@ -70,21 +70,26 @@ class VolumetricStepper:
             raise ValueError(f"volumes {list(volumes)!r}: {n} positive sizes in m^3 "
                              f"({', '.join(self.volume_labels)}) are required")
         self.x = self.mod.initial_state(st, x_nr, msv)
-        self.state = ((self.x, np.zeros((improved.N_LOOP, improved.N_LOOP)))
+        self.state = ((self.x, np.zeros((improved.N_LOOP, improved.N_LOOP)),
+                       np.zeros((improved.N_VOL, improved.N_VOL)), np.zeros(improved.N_LIN))
                       if improved_method else (self.x,))
         self._rows = np.zeros((0, N_TRACE))
 
     def advance(self, cond, st, ax, n):
-        """N steps at cond's commands; returns (worst status, residual, failures, where)."""
+        """N steps at cond's commands; returns what ``run_inputs`` returns."""
         if len(self._rows) < n:  # grown, never shrunk: the plant's chunk size varies a tick
             self._rows = np.zeros((n, N_TRACE))
         return self.run_inputs(cond.amb, np.tile(cond.u, (n, 1)), 0.0, st, ax, self._rows[:n])
 
     def run_inputs(self, amb, inputs, t0, st, ax, rows):
-        """Per-step commands; returns (worst status, last residual, failures, where)."""
+        """Per-step commands; returns (worst status, residual, failures, where, split).
+
+        ``split``: steps taken in sub-steps (CLM_ImV only).
+        """
         e = self.engine
-        return self.mod.run_inputs(e.prm, e.maps, e.scales, amb, inputs, self.volumes,
-                                   self.step_s, t0, *self.state, st, ax, rows)
+        out = self.mod.run_inputs(e.prm, e.maps, e.scales, amb, inputs, self.volumes,
+                                  self.step_s, t0, *self.state, st, ax, rows)
+        return (*out, 0) if self.mod is volumetric else out  # CLM_V: the paper's, unsplit
 
     def state_vector(self):
         """Speeds and volume pressures and temperatures."""
@@ -102,4 +107,4 @@ class VolumetricStepper:
         """Back to a snapshot."""
         self.x[:] = saved[0]
         for jac in self.state[1:]:
-            jac[0, 0] = 0.0  # a fresh loop Jacobian at the restored state
+            jac.flat[0] = 0.0  # fresh loop and volume Jacobians at the restored state

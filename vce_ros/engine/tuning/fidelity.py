@@ -8,7 +8,8 @@ Both runs are traces with the ``TRACE`` columns on the same time grid. Measures:
   and Fn, in %; ``settled_rmse``: the same over the settled segments only (before the first
   command change, and the last ``SETTLED_TAIL_S`` of the run), relative (not %);
 * ``min_sm``: the smallest surge margin of fan, CDFS and HPC over the run (fraction);
-* ``w2_kink``: the largest step-to-step second difference of W2 (kg/s), a measure of kinks.
+* ``w2_kink``: the largest step-to-step second difference of W2 (kg/s), a measure of kinks;
+* ``ringing_steps(rows)``: steps at which W2 reverses by over ``RINGING_KG_S`` both ways.
 """
 import numpy as np
 
@@ -19,30 +20,51 @@ SPEEDS = ("nl_rpm", "nh_rpm")
 MARGINS = ("sm_fan", "sm_cdfs", "sm_hpc")
 COMMAND_COLUMNS = ("fuel_flow_kg_s", "nozzle_area_m2", "lpt_guide_area_m2", "msv_opening")
 SETTLED_TAIL_S = 0.5
+RINGING_KG_S = 0.5  # W2 reversals larger than this (both ways) count as ringing
 _COL = {k: j for j, k in enumerate(TRACE)}
 
 
 def first_change_time(rows):
-    """Model time (s) of the first change of any command (or of the MSV opening)."""
+    """Model time (s) of the first step that runs on a changed command (or MSV opening).
+
+    A row holds the state at the start of its step and the command held over that step,
+    so this is when the engine first feels the change, whatever the step size.
+    """
     cmds = rows[:, [_COL[c] for c in COMMAND_COLUMNS]]
     moved = np.any(np.abs(cmds - cmds[0]) > 1e-12 * np.maximum(np.abs(cmds[0]), 1.0), axis=1)
-    k = int(np.argmax(moved)) if moved.any() else 0
-    return float(rows[max(k - 1, 0), 0])
+    return float(rows[int(np.argmax(moved)) if moved.any() else 0, 0])
 
 
 def t63(rows, name, t_start):
-    """Time (s) after t_start to reach 63.2 % of the total change of a signal; None if tiny."""
+    """Time (s) after t_start to reach 63.2 % of the total change of a signal; None if tiny.
+
+    The crossing is interpolated linearly between the two rows around it, so runs at
+    different steps are measured alike.
+    """
     t, y = rows[:, 0], rows[:, _COL[name]]
     before = y[t <= t_start]
     y0 = before[-1] if len(before) else y[0]
     change = y[-1] - y0
     if abs(change) < 2e-3 * abs(y0):
         return None
-    past = ((y - (y0 + 0.632 * change)) * np.sign(change) >= 0.0) & (t > t_start)
+    gap = (y - (y0 + 0.632 * change)) * np.sign(change)
+    past = (gap >= 0.0) & (t > t_start)
     if not past.any():
         return None
     k = int(np.argmax(past))
-    return float(t[k] - t_start)
+    frac = gap[k] / (gap[k] - gap[k - 1]) if t[k - 1] >= t_start and gap[k] > gap[k - 1] else 0.0
+    return float(t[k] - frac * (t[k] - t[k - 1]) - t_start)
+
+
+def ringing_steps(rows, threshold_kg_s=RINGING_KG_S):
+    """Steps at which W2 reverses direction, by more than ``threshold_kg_s`` both ways.
+
+    Step-to-step ringing of a numerical mode (a volume faster than the step, relaxed badly)
+    shows here; a physical transient of the engine does not reverse W2 every step.
+    """
+    d = np.diff(rows[:, _COL["w2_kg_s"]])
+    big = np.abs(d) > threshold_kg_s
+    return int(np.count_nonzero(big[1:] & big[:-1] & (np.sign(d[1:]) != np.sign(d[:-1]))))
 
 
 def _relative_rmse(a, b, mask):
@@ -55,7 +77,7 @@ def fidelity(rows, ref):
     rows, ref = rows[:n], ref[:n]
     t = ref[:, 0]
     t_start = first_change_time(ref)
-    settled = (t <= t_start) | (t >= t[-1] - SETTLED_TAIL_S)
+    settled = (t < t_start) | (t >= t[-1] - SETTLED_TAIL_S)
     every = np.ones(n, dtype=bool)
     out = {"t_start_s": t_start, "rmse_pct": {}, "settled_rmse": {}, "t63_s": {},
            "t63_ref_s": {}, "min_sm": {}, "min_sm_ref": {}}

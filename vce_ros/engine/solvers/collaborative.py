@@ -1,0 +1,209 @@
+"""The pressure ratio collaborative update of CLM_ImV: the state layout and the loop.
+
+``X`` indexes the CLM_ImV state vector (speeds, volume states, loop warm starts, MSV).
+``loop_residuals`` runs the flow path from the inlet to the mixers at the loop unknowns
+(Pt21, Pt24, Pt5), with both mixers back-solved from volume V's pressure (the paper's
+Eqs. 13-18); ``solve_loop`` solves the three by a warm-started Newton iteration. The method
+and its departures from the paper are described in ``improved``'s docstring.
+"""
+from enum import IntEnum
+
+import numpy as np
+from numba import njit
+
+from vce_ros.engine.components.combustor import burned_fuel
+from vce_ros.engine.components.mixer import mix_back_solve, mixed_stagnation
+from vce_ros.engine.solvers.flowpath import (AMB_PT0, S13, S15, S163, S2, S21, S224, S24, S25,
+                                             S27, S5, S6, TT, U_ALT, U_WF, W, compression,
+                                             fvabi_areas, lp_turbine, set_station)
+from vce_ros.engine.solvers.linalg import broyden_update, lu_solve, max_abs
+from vce_ros.engine.thermo import gas
+from vce_ros.engine.thermo.gasdyn import orifice_flow, static_pressure
+
+
+class X(IntEnum):
+    """Indices of the CLM_ImV state vector."""
+
+    NL = 0
+    NH = 1
+    P_II = 2
+    T_II = 3
+    P_III = 4
+    T_III = 5
+    P_V = 6
+    T_V = 7
+    PT21 = 8
+    PT24 = 9
+    PT5 = 10
+    PT21_PREV = 11
+    PT24_PREV = 12
+    PT5_PREV = 13
+    PS_FRONT = 14
+    PS_REAR = 15
+    MSV = 16
+
+
+N_STATE = len(X)
+N_DYNAMIC = X.T_V + 1  # speeds and volume states: what settles
+N_LOOP = 3
+LOOP_TOL = 1e-8        # relative loop residual the iteration aims for
+# largest residual a step accepts: where a mixer inlet starts to choke the residual has a
+# kink that can stall Newton above LOOP_TOL (the residual goes into the trace)
+LOOP_ACCEPT = 1e-4
+MSV_FLOW_FORM, MSV_PRESSURE_FORM = 0.2, 0.6  # openings where the fan condition changes form
+LOOP_TOL_STEADY = 1e-12  # iterated down to this as the loop unknowns stop moving
+LOOP_MAX_ITER = 40
+
+
+@njit(cache=True, error_model="numpy")
+def pressure_form_weight(msv):
+    """Weight of the pressure form of the fan condition at an MSV opening (0..1).
+
+    0 below an opening of ``MSV_FLOW_FORM``, 1 above ``MSV_PRESSURE_FORM``, a smoothstep
+    between. Through a nearly shut MSV the inlet total pressure a given flow needs is extremely
+    steep in that flow, so there the flow form alone is used.
+    """
+    z = min(max((msv - MSV_FLOW_FORM) / (MSV_PRESSURE_FORM - MSV_FLOW_FORM), 0.0), 1.0)
+    return z * z * (3.0 - 2.0 * z)
+
+
+@njit(cache=True, error_model="numpy")
+def loop_residuals(prm, maps, sc, amb, u, x, y, st, ax, r):
+    """Flow path from inlet to mixers at loop unknowns y = (Pt21, Pt24, Pt5) Pa; fills r.
+
+    r0: the fan condition, ``Pt21 sigma_sb / Pt13 - 1`` with Pt13 back-solved (the paper's
+    form) weighted by ``pressure_form_weight`` of the MSV opening, plus second-bypass flow
+    continuity through the MSV
+    into the back-solved Ps13 (over W2) weighted by its closure: the two vanish together
+    while the MSV is open, and the flow form alone holds fan-CDFS continuity when it is
+    shut (the pressure form is smooth through zero second-bypass flow, the flow form is
+    not; both rise with Pt21, so the blend keeps one root); r1: ``Pt24 sigma1 / Pt224 - 1``;
+    r2: ``Pt5 sigma4 / Pt6 - 1`` with Pt224, Pt6 back-solved from Pt65. Returns the loop's
+    mixer convergence flag (1 when both back-solves converged).
+    """
+    pt2 = amb[AMB_PT0] * prm.sigma_inlet
+    pr_hpc = x[X.P_II] / prm.sigma_2 / (y[1] * prm.sigma_cs)
+    compression(prm, maps, sc, amb, x[X.NL], x[X.NH], y[0] / pt2, y[1] / (y[0] * prm.sigma_fc),
+                pr_hpc, 0.0, st, ax)
+    far4 = burned_fuel(u[U_WF], st[S25, W]) / st[S25, W] if st[S25, W] > 0.0 else 0.0
+    w_lpt = lp_turbine(prm, maps, sc, x[X.NL], x[X.P_III], x[X.T_III], far4,
+                       x[X.P_III] / y[2], u[U_ALT], st, ax)
+    set_station(st, S6, y[2] * prm.sigma_4, st[S5, TT], w_lpt, far4)
+    split13, w27 = st[S13, W], st[S27, W]
+    a13, a224 = fvabi_areas(prm, x[X.MSV])
+    w13 = max(split13, 0.0) if a13 > 0.0 else 0.0  # forward flows into the front mixer
+    w224 = max(w27, 0.0)
+    w15 = max(split13 + w27, 1e-6)  # signed: flow reversed into a bypass leaves the mixer
+    tt21, tt24 = st[S21, TT], st[S24, TT]
+    tt15 = mixed_stagnation(w13, tt21, 0.0, w224, tt24, 0.0)[0] if w13 + w224 > 0.0 else tt24
+    pt163, pt6, ps_r, ok_r = mix_back_solve(w15, tt15, 0.0, prm.a163, w_lpt, st[S5, TT],
+                                            far4, prm.a6, x[X.P_V] / prm.sigma_5, prm.a65,
+                                            x[X.PS_REAR])
+    msv = x[X.MSV]
+    pt15 = pt163 / prm.sigma_rb
+    pt13_bs, pt224, ps_f, ok_f = pt15, pt15, pt15, 1.0
+    if w13 + w224 > 0.0:
+        pt13_bs, pt224, ps_f, ok_f = mix_back_solve(w13, tt21, 0.0, a13, w224, tt24, 0.0,
+                                                    a224, pt15, prm.a15, x[X.PS_FRONT])
+    pt13 = y[0] * prm.sigma_sb
+    k21, r21 = gas.gamma(tt21, 0.0), gas.gas_constant(0.0)
+    if split13 < 0.0:  # reverse flow: the mixer discharges into the second bypass
+        pt13_bs = static_pressure(-split13, ps_f, tt21, a13, k21, r21)
+    if w27 < 0.0:      # and into the first bypass
+        pt224 = static_pressure(-w27, ps_f, tt24, a224, gas.gamma(tt24, 0.0), r21)
+    wp = pressure_form_weight(msv)
+    r[0] = wp * (pt13 / pt13_bs - 1.0) if wp > 0.0 else 0.0
+    if wp < 1.0:
+        w_msv = orifice_flow(pt13, tt21, a13, ps_f, k21, r21)
+        r[0] += (1.0 - wp) * (w_msv - split13) / max(st[S2, W], 1.0)
+    r[1] = y[1] * prm.sigma_1 / pt224 - 1.0
+    r[2] = y[2] * prm.sigma_4 / pt6 - 1.0
+    set_station(st, S13, pt13, tt21, w13, 0.0)
+    set_station(st, S224, y[1] * prm.sigma_1, tt24, w224, 0.0)
+    set_station(st, S15, pt15, tt15, w15, 0.0)
+    set_station(st, S163, pt163, tt15, w15, 0.0)
+    x[X.PS_FRONT], x[X.PS_REAR] = ps_f, ps_r
+    return min(ok_r, ok_f)
+
+
+@njit(cache=True, error_model="numpy")
+def _loop_jacobian(prm, maps, sc, amb, u, x, y, r0, st, ax, jac):
+    """Forward-difference Jacobian of the loop residuals (relative steps 1e-7)."""
+    yp = y.copy()
+    rp = np.empty(N_LOOP)
+    for j in range(N_LOOP):
+        dy = 1e-7 * y[j]
+        yp[j] = y[j] + dy
+        loop_residuals(prm, maps, sc, amb, u, x, yp, st, ax, rp)
+        for i in range(N_LOOP):
+            jac[i, j] = (rp[i] - r0[i]) / dy
+        yp[j] = y[j]
+
+
+@njit(cache=True, error_model="numpy")
+def _damped(y, dy):
+    """Fraction of the Newton step dy that moves no pressure by over 10 %."""
+    lam = 1.0
+    for j in range(N_LOOP):
+        if abs(dy[j]) * lam > 0.1 * y[j]:
+            lam = 0.1 * y[j] / abs(dy[j])
+    return lam
+
+
+@njit(cache=True, error_model="numpy")
+def solve_loop(prm, maps, sc, amb, u, x, jac, extrapolate, st, ax):
+    """Solve the collaborative update for (Pt21, Pt24, Pt5) in x; stations at the solution.
+
+    Starts from the last solution, or with ``extrapolate`` from the linear extrapolation
+    of the last two; a fresh Newton step that does not reduce the residual is halved until
+    it does; iterates until the largest residual is below 10 % of the last step's
+    relative change of the unknowns (at most ``LOOP_TOL``, at least ``LOOP_TOL_STEADY``, so
+    a steady state is solved exactly); converged when below ``LOOP_ACCEPT`` (the residual
+    goes into the trace, so a step that stalled above ``LOOP_TOL`` shows). Returns (converged,
+    largest residual, residual evaluations); ``jac`` is kept between steps.
+    """
+    y = np.empty(N_LOOP)
+    moved = 0.0
+    for j in range(N_LOOP):
+        y[j] = x[X.PT21 + j]
+        moved = max(moved, abs(x[X.PT21 + j] - x[X.PT21_PREV + j]) / y[j])
+        if extrapolate:
+            y[j] += x[X.PT21 + j] - x[X.PT21_PREV + j]
+    tol = min(LOOP_TOL, max(LOOP_TOL_STEADY, 0.1 * moved))
+    r, r_new = np.empty(N_LOOP), np.empty(N_LOOP)
+    mix_ok = loop_residuals(prm, maps, sc, amb, u, x, y, st, ax, r)
+    err, evals, fresh = max_abs(r, N_LOOP), 1, jac[0, 0] == 0.0
+    while err > tol and evals < LOOP_MAX_ITER:
+        if fresh:
+            _loop_jacobian(prm, maps, sc, amb, u, x, y, r, st, ax, jac)
+            evals += N_LOOP
+        dy = lu_solve(jac, -r, N_LOOP)
+        if not np.isfinite(dy).all():
+            break
+        s = _damped(y, dy) * dy
+        mix_ok = loop_residuals(prm, maps, sc, amb, u, x, y + s, st, ax, r_new)
+        evals += 1
+        err_new = max_abs(r_new, N_LOOP)
+        while fresh and not err_new < err and evals < LOOP_MAX_ITER:
+            s *= 0.5  # backtrack along a fresh Newton direction
+            mix_ok = loop_residuals(prm, maps, sc, amb, u, x, y + s, st, ax, r_new)
+            evals += 1
+            err_new = max_abs(r_new, N_LOOP)
+        if not err_new < err:
+            if fresh:
+                break
+            fresh = True
+            mix_ok = loop_residuals(prm, maps, sc, amb, u, x, y, st, ax, r)
+            evals += 1
+            continue
+        broyden_update(jac, r_new - r, s, N_LOOP)
+        y += s
+        r[:] = r_new
+        fresh = err_new > 0.2 * err
+        err = err_new
+    converged = err <= LOOP_ACCEPT and mix_ok > 0.0
+    if not converged:
+        loop_residuals(prm, maps, sc, amb, u, x, y, st, ax, r)
+    for j in range(N_LOOP):
+        x[X.PT21 + j] = y[j]
+    return converged, err, evals
