@@ -439,7 +439,8 @@ _OPERATING_POINT = "the steady fields (keys as in `steady`)"
 FIELDS = {  # meaning of every key; an automatic list of sub-keys follows unless it says "keys"
     "steady": {
         "solver": "`improved`, `conventional` or `nr`",
-        "converged": "true when the solver reached a steady state (exit code 1 if not)",
+        "converged": "true when the solver reached a steady state inside the maps, not past a "
+                     "surge line, not overspeed (exit code 1 if not)",
         "residual": "NR: largest normalised residual; volumetric: relative state change over "
                     "the last 0.5 s",
         "reason": "why it did not converge ('' when it did)",
@@ -458,7 +459,10 @@ FIELDS = {  # meaning of every key; an automatic list of sub-keys follows unless
         "msv_opening": "mode selection valve opening, 1 open (double-bypass) .. 0 shut",
         "pressure_ratios": "total pressure ratio of each turbomachine (turbines: expansion)",
         "surge_margins": "surge margin of each compressor, fraction",
-        "off_map": "components whose map look-up was clamped at the map edge",
+        "off_map": "components whose map look-up was clamped at the map edge (then not "
+                   "converged)",
+        "overspeed": "rotors above 105 % of design speed, with their % of design (then not "
+                     "converged)",
         "nozzle_choked": "true when the nozzle throat is choked",
         "components": "operating point of each rotating component: corrected flow kg/s, "
                       "pressure ratio, corrected speed rpm",

@@ -6,8 +6,8 @@ from vce_ros.engine.solvers import nr
 from vce_ros.engine.definition import load_engine
 from vce_ros.engine.solvers.flowpath import AUX, FAR, S2, S4, S8, STATIONS, TT, W
 from vce_ros.engine.scenario import Scenario
-from vce_ros.engine.solvers.simulation import TRACE, run_scenario
-from vce_ros.engine.solvers.steady import Conditions, solve_nr_steady
+from vce_ros.engine.solvers.simulation import TRACE, run_scenario, steady_record
+from vce_ros.engine.solvers.steady import Conditions, command_limits, solve_nr_steady
 
 A = {k: i for i, k in enumerate(AUX)}
 FRACTIONS = np.arange(0.30, 1.0001, 0.05)
@@ -131,3 +131,18 @@ def test_unreachable_point_reports_not_converged(engine):
     status, err, *_ = solve_nr_steady(engine, cond, max_iter=20)
     assert status != nr.OK
     assert err > 1e-9
+
+
+def test_overspeed_and_off_map_points_are_not_converged(engine):
+    lim = command_limits(engine)
+    fast = steady_record(engine, "nr", Conditions(engine, lim["fuel_flow"][1],
+                                                  lim["nozzle_area"][1]))
+    assert fast["nl_rpm"] > 1.05 * engine.design.n_rpm[0] and not fast["off_map"]
+    assert not fast["converged"] and fast["overspeed"][0].startswith("nL 10")
+    assert "overspeed: nL" in fast["reason"] and "above 105 %" in fast["reason"]
+    edge = steady_record(engine, "nr", Conditions(engine, lim["fuel_flow"][1],
+                                                  lim["nozzle_area"][0]))
+    assert edge["off_map"] == ["fan"] and not edge["converged"]
+    assert "off the map of fan" in edge["reason"]
+    design = steady_record(engine, "nr", Conditions(engine, engine.design_fuel_flow))
+    assert design["converged"] and design["overspeed"] == [] and design["reason"] == ""

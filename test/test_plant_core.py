@@ -216,15 +216,27 @@ def _record(**over):
 def test_model_status_levels():
     level, msg, kv = core.model_status(_record(), True, "", 1900.0, (8000.0, 13500.0))
     assert level == core.OK and dict(kv)["limit_exceedances"] == "none"
+    assert dict(kv)["converged"] == "True" and dict(kv)["overspeed"] == "none"
     hot = _record(stations={"4": {"tt_k": 1950.0}}, nl_rpm=8600.0)
     level, msg, kv = core.model_status(hot, True, "", 1900.0, (8000.0, 13500.0))
     assert level == core.WARN and "Tt4" in msg and "nL" in msg
+    kv = dict(kv)
+    assert kv["converged"] == "False"  # overspeed: never converged
+    assert kv["overspeed"] == "nL 8600 rpm = 107.5 % of design, above 105 %"
+    assert kv["over_temperature"] == "Tt4 1950 K above the limit 1900 K"
+    level, msg, kv = core.model_status(_record(stations={"4": {"tt_k": 1950.0}}), True, "",
+                                       1900.0, (8000.0, 13500.0))
+    assert level == core.WARN and dict(kv)["converged"] == "True"  # hot but a real point
+    level, msg, kv = core.model_status(_record(off_map=["fan"]), True, "", 1900.0,
+                                       (8000.0, 13500.0))
+    assert level == core.WARN and dict(kv)["converged"] == "False" and "off map: fan" in msg
     level, msg, _ = core.model_status(_record(surge_margins={"fan": 0.01}), True, "", 1900.0,
                                       (8000.0, 13500.0))
     assert level == core.WARN and "fan surge margin" in msg
-    level, msg, _ = core.model_status(_record(), False, "singular Jacobian", 1900.0,
-                                      (8000.0, 13500.0))
+    level, msg, kv = core.model_status(_record(), False, "singular Jacobian", 1900.0,
+                                       (8000.0, 13500.0))
     assert level == core.ERROR and "singular Jacobian" in msg
+    assert dict(kv)["converged"] == "False"
 
 
 def test_finite_record():

@@ -12,7 +12,7 @@ The node (``vce_ros.plant.node``) is a thin rclpy shell around these pieces:
 - ``FastChunker``: chunk sizes for ``real_time_factor: 0`` (as fast as possible in a budget).
 - ``RateMeter``: real-time-factor estimate over a window.
 - ``model_status()``: the model part of ``/diagnostics`` (convergence, surge margins, off-map,
-  limit exceedances) as a level, a message and key/value pairs.
+  limit exceedances from ``plant.limits``) as a level, a message and key/value pairs.
 
 Length: the node's whole ROS-free logic in one place (parameter table and validation,
 command intake, step scheduling, diagnostics), so plant/node.py stays a thin rclpy shell.
@@ -26,6 +26,8 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from vce_ros.engine.solvers.flowpath import STATIONS
+from vce_ros.engine.solvers.steady import OVERSPEED_OF_DESIGN
+from vce_ros.plant import limits
 
 OK, WARN, ERROR = 0, 1, 2  # diagnostic_msgs/DiagnosticStatus levels
 LEVEL_NAMES = {OK: "OK", WARN: "WARN", ERROR: "ERROR"}
@@ -160,10 +162,13 @@ def param_specs(a8_design: float = 0.1704116243201176, alt_design: float = 1.0,
                   "(config/volumes_tuned.yaml, interpolated in log step)",
                   choices=VOLUMES_MODES),
         ParamSpec("engine", "string", "", "engine definition YAML ('' = the packaged engine)"),
-        ParamSpec("tt4_limit_k", "double", 1900.0, "combustor exit temperature limit reported "
-                  "on /diagnostics", "K", 300.0, 3000.0, runtime="apply"),
-        ParamSpec("overspeed_limit", "double", 1.05, "rotor speed limit as a fraction of "
-                  "design speed (reported on /diagnostics)", "", 0.5, 2.0, runtime="apply"),
+        ParamSpec("tt4_limit_k", "double", 1900.0, "combustor exit temperature limit; above "
+                  "it /diagnostics reports an over_temperature exceedance with the value", "K",
+                  300.0, 3000.0, runtime="apply"),
+        ParamSpec("overspeed_limit", "double", OVERSPEED_OF_DESIGN, "rotor speed limit as a "
+                  "fraction of design speed; above it /diagnostics reports an overspeed "
+                  "exceedance with the speeds, and converged False", "", 0.5, 2.0,
+                  runtime="apply"),
         ParamSpec("surge_margin_min", "double", 0.05, "surge margin (fraction) below which "
                   "/diagnostics warns", "", -1.0, 1.0, runtime="apply"),
         ParamSpec("diagnostics_period", "double", 1.0, "period of /diagnostics", "s", 0.05,
@@ -533,54 +538,37 @@ class RateMeter:
 # --------------------------------------------------------------------------- diagnostics
 
 def model_status(record: dict | None, ok: bool, reason: str, tt4_limit_k: float,
-                 design_speeds_rpm: tuple[float, float], overspeed_limit: float = 1.05,
+                 design_speeds_rpm: tuple[float, float],
+                 overspeed_limit: float = OVERSPEED_OF_DESIGN,
                  surge_margin_min: float = 0.05) -> tuple[int, str, list[tuple[str, str]]]:
     """Level, message and key/values of the model for ``/diagnostics``.
 
-    ERROR when the model step failed (``ok`` False; outputs then hold the last good state),
-    WARN on a limit exceedance (Tt4, rotor overspeed), a surge margin below the minimum, an
-    operating point past a surge line, a fuel-air ratio below the combustor's lean limit, or
-    a component off its map; OK otherwise.
+    ERROR when the model is not stepping (``ok`` False: outputs hold the last good state),
+    WARN on any exceedance of ``plant.limits.exceedances`` (each with its value), OK
+    otherwise. ``converged`` is False off the maps, past a surge line or overspeed.
     """
     if record is None:
         return ERROR, "no operating point", []
-    kv: list[tuple[str, str]] = []
-    problems: list[str] = []
-    kv.append(("converged", str(bool(ok))))
-    kv.append(("status", "ok" if ok else reason or "failed"))
-    kv.append(("residual", f"{record.get('residual', math.nan):.3g}"))
-    tt4 = record["stations"]["4"]["tt_k"]
-    kv.append(("tt4_k", f"{tt4:.1f}"))
-    kv.append(("tt4_limit_k", f"{tt4_limit_k:.1f}"))
-    if tt4 > tt4_limit_k:
-        problems.append(f"Tt4 {tt4:.0f} K above the limit {tt4_limit_k:.0f} K")
-    for key, label, design in (("nl_rpm", "nL", design_speeds_rpm[0]),
-                               ("nh_rpm", "nH", design_speeds_rpm[1])):
-        frac = record[key] / design
-        kv.append((f"{label}_pct_design", f"{100 * frac:.2f}"))
-        if frac > overspeed_limit:
-            problems.append(f"{label} {100 * frac:.1f} % of design above "
-                            f"{100 * overspeed_limit:.0f} %")
-    for comp, sm in record["surge_margins"].items():
-        kv.append((f"surge_margin_{comp}", f"{sm:.4f}"))
-        if sm < surge_margin_min:
-            problems.append(f"{comp} surge margin {sm:.3f} below {surge_margin_min:g}")
-    surge = record.get("surge", [])
-    kv.append(("surge", ",".join(surge) if surge else "none"))
-    if surge:
-        problems.append("past the surge line: " + ", ".join(surge))
-    kv.append(("lean_limit", str(bool(record.get("lean_limit")))))
-    if record.get("lean_limit"):
-        problems.append("combustor fuel-air ratio below its lean limit")
-    off = record.get("off_map", [])
-    kv.append(("off_map", ",".join(off) if off else "none"))
-    if off:
-        problems.append("off map: " + ", ".join(off))
-    kv.append(("nozzle_choked", str(bool(record.get("nozzle_choked")))))
-    kv.append(("limit_exceedances", "; ".join(problems) if problems else "none"))
+    found = limits.exceedances(record, design_speeds_rpm, overspeed_limit, tt4_limit_k,
+                               surge_margin_min)
+    problems = [text for texts in found.values() for text in texts]
+    kv = [("converged", str(limits.converged(ok, found))),
+          ("status", "ok" if ok else reason or "failed"),
+          ("residual", f"{record.get('residual', math.nan):.3g}"),
+          ("tt4_k", f"{record['stations']['4']['tt_k']:.1f}"),
+          ("tt4_limit_k", f"{tt4_limit_k:.1f}")]
+    for key, label, i in limits.SPOOLS:
+        kv.append((f"{label}_pct_design", f"{100 * record[key] / design_speeds_rpm[i]:.2f}"))
+    kv += [(f"surge_margin_{comp}", f"{sm:.4f}") for comp, sm in record["surge_margins"].items()]
+    kv += [("surge", ",".join(record.get("surge", [])) or "none"),
+           ("lean_limit", str(bool(record.get("lean_limit")))),
+           ("off_map", ",".join(record.get("off_map", [])) or "none"),
+           ("nozzle_choked", str(bool(record.get("nozzle_choked")))),
+           ("overspeed", "; ".join(found["overspeed"]) or "none"),
+           ("over_temperature", "; ".join(found["over_temperature"]) or "none"),
+           ("limit_exceedances", "; ".join(problems) or "none")]
     if not ok:
-        return ERROR, f"model step failed: {reason or 'failed'}; stepping stopped, outputs " \
-                      "hold the last good state", kv
+        return ERROR, f"model step failed: {reason or 'failed'}", kv
     if problems:
         return WARN, "; ".join(problems), kv
     return OK, "converged, within limits", kv
@@ -592,4 +580,6 @@ def finite_record(record: dict) -> bool:
             record["w2_kg_s"], record["fuel_flow_kg_s"]]
     for st in record["stations"].values():
         nums.extend(v for v in st.values())
+    for point in record.get("components", {}).values():
+        nums.extend(point.values())
     return all(math.isfinite(v) for v in nums)

@@ -110,7 +110,7 @@ class Simulation:
     def record(self):
         """JSON-ready operating point at the start of the last step."""
         return operating_point_record(self.solver, self.ok, self.residual, self.st, self.ax,
-                                      self.reason())
+                                      self.engine.design.n_rpm, self.reason())
 
     def state_vector(self):
         """Speeds and pressures that define the operating point (for settling checks)."""
@@ -183,7 +183,7 @@ def steady_record(engine, solver, cond, step=None):
     check_solver(solver)
     if solver == "nr":
         status, err, _, st, ax = solve_nr_steady(engine, cond)
-        return operating_point_record(solver, status == nr.OK, err, st, ax,
+        return operating_point_record(solver, status == nr.OK, err, st, ax, engine.design.n_rpm,
                                       "" if status == nr.OK else STATUS_TEXT[status])
     sim = Simulation(engine, solver, step, Conditions(engine, engine.design_fuel_flow,
                                                       mode=cond.mode))

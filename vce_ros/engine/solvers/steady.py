@@ -12,6 +12,7 @@ from vce_ros.engine.solvers.flowpath import (AUX, FAR, PS, PT, STATIONS, TT, U_A
 MODES = {"double_bypass": 1.0, "single_bypass": 0.0}
 MIXER_INLETS = ("13", "224", "6", "163")
 COMMAND_INDEX = {"fuel_flow": U_WF, "nozzle_area": U_A8, "lpt_guide_area": U_ALT}
+OVERSPEED_OF_DESIGN = 1.05  # rotor speed limit, fraction of design speed
 STATUS_TEXT = {nr.OK: "converged", nr.NOT_CONVERGED: "Newton iteration did not converge",
                nr.SINGULAR: "singular Jacobian", nr.NON_FINITE: "non-finite residual"}
 
@@ -119,8 +120,12 @@ def solve_nr_steady(engine, cond, guess=None, max_iter=60):
     return status, err, x, st, ax
 
 
-def operating_point_record(solver, status_ok, residual, st, ax, reason=""):
-    """The JSON fields of INTERFACE.md for one operating point (SI units in the keys)."""
+def operating_point_record(solver, status_ok, residual, st, ax, design_rpm, reason=""):
+    """The JSON fields of INTERFACE.md for one operating point (SI units in the keys).
+
+    Not ``converged`` past a surge line, off a map or above ``OVERSPEED_OF_DESIGN`` x the
+    design speeds ``design_rpm`` (nL, nH): then ``reason`` says which.
+    """
     a = dict(zip(AUX, ax.tolist()))
     stations = {}
     for i, label in enumerate(STATIONS):
@@ -129,12 +134,25 @@ def operating_point_record(solver, status_ok, residual, st, ax, reason=""):
             rec["ps_pa"] = float(st[i, PS])
         stations[label] = rec
     surge = [n for n in ("fan", "cdfs", "hpc") if a["sm_" + n] < 0.0]
-    if surge and status_ok:
-        reason = "past the surge line of " + ", ".join(
+    off_map = [n for n in ("fan", "cdfs", "hpc", "hpt", "lpt") if a["off_" + n] > 0.5]
+    over = [f"{label} {100 * a[key] / d:.1f} % of design" for key, label, d in
+            (("nl", "nL", design_rpm[0]), ("nh", "nH", design_rpm[1]))
+            if a[key] > OVERSPEED_OF_DESIGN * d]
+    problems = []
+    if surge:
+        problems.append("past the surge line of " + ", ".join(
             f"{n} (margin {100 * a['sm_' + n]:.1f} %)" for n in surge) + (
-            ": map extrapolated, not a stable operating point")
+            ": map extrapolated, not a stable operating point"))
+    if off_map:
+        problems.append("off the map of " + ", ".join(off_map) + " (look-up clamped at the "
+                        "map edge)")
+    if over:
+        problems.append("overspeed: " + ", ".join(over) + f", above "
+                        f"{100 * OVERSPEED_OF_DESIGN:.0f} %")
+    if problems and status_ok:
+        reason = "; ".join(problems)
     return {
-        "solver": solver, "converged": bool(status_ok) and not surge,
+        "solver": solver, "converged": bool(status_ok) and not problems,
         "residual": float(residual), "reason": reason, "surge": surge,
         "lean_limit": bool(st[STATIONS.index("4"), FAR] < FAR_LEAN),
         "rich_limit": bool(st[STATIONS.index("4"), FAR] >= FAR_RICH * (1.0 - 1e-12)),
@@ -146,7 +164,7 @@ def operating_point_record(solver, status_ok, residual, st, ax, reason=""):
         "pressure_ratios": {"fan": a["pr_fan"], "cdfs": a["pr_cdfs"], "hpc": a["pr_hpc"],
                             "hpt": a["pr_hpt"], "lpt": a["pr_lpt"]},
         "surge_margins": {"fan": a["sm_fan"], "cdfs": a["sm_cdfs"], "hpc": a["sm_hpc"]},
-        "off_map": [n for n in ("fan", "cdfs", "hpc", "hpt", "lpt") if a["off_" + n] > 0.5],
+        "off_map": off_map, "overspeed": over,
         "nozzle_choked": a["choked"] > 0.5,
         "components": component_points(st, a),
         "stations": stations,

@@ -1,0 +1,49 @@
+"""Truthful limits of an operating point for ``/diagnostics`` (ROS-free).
+
+``exceedances()`` lists what is wrong with an operating point, each with its value: rotor
+overspeed, over-temperature (Tt4), surge margins below the minimum, a point past a surge
+line, a fuel-air ratio below the lean limit, a component off its map. ``converged()`` tells
+whether the point may be called converged: the step succeeded and the point is a real,
+stable one inside the maps (no off-map component, no surge, no overspeed).
+"""
+
+from __future__ import annotations
+
+SPOOLS = (("nl_rpm", "nL", 0), ("nh_rpm", "nH", 1))
+
+
+def overspeed(record: dict, design_speeds_rpm, limit: float) -> list[str]:
+    """Spools above ``limit`` x design speed, each with its speed (rpm and % of design)."""
+    out = []
+    for key, label, i in SPOOLS:
+        frac = record[key] / design_speeds_rpm[i]
+        if frac > limit:
+            out.append(f"{label} {record[key]:.0f} rpm = {100 * frac:.1f} % of design, above "
+                       f"{100 * limit:.0f} %")
+    return out
+
+
+def over_temperature(record: dict, tt4_limit_k: float) -> list[str]:
+    """Tt4 above its limit, with its value."""
+    tt4 = record["stations"]["4"]["tt_k"]
+    return [f"Tt4 {tt4:.0f} K above the limit {tt4_limit_k:.0f} K"] if tt4 > tt4_limit_k else []
+
+
+def exceedances(record: dict, design_speeds_rpm, overspeed_limit: float, tt4_limit_k: float,
+                surge_margin_min: float) -> dict[str, list[str]]:
+    """Every limit the point exceeds, by kind (empty lists when within limits)."""
+    margins = [f"{comp} surge margin {sm:.3f} below {surge_margin_min:g}"
+               for comp, sm in record["surge_margins"].items() if sm < surge_margin_min]
+    surge, off = record.get("surge", []), record.get("off_map", [])
+    return {"overspeed": overspeed(record, design_speeds_rpm, overspeed_limit),
+            "over_temperature": over_temperature(record, tt4_limit_k),
+            "surge_margin": margins,
+            "surge": ["past the surge line: " + ", ".join(surge)] if surge else [],
+            "lean_limit": (["combustor fuel-air ratio below its lean limit"]
+                           if record.get("lean_limit") else []),
+            "off_map": ["off map: " + ", ".join(off)] if off else []}
+
+
+def converged(ok: bool, found: dict[str, list[str]]) -> bool:
+    """A step that succeeded at a point inside the maps, not past surge, not overspeed."""
+    return ok and not (found["off_map"] or found["surge"] or found["overspeed"])
