@@ -36,6 +36,7 @@ from vce_ros.plant import core
 from vce_ros.plant.command_table import CommandTable
 from vce_ros.plant.node_main import NodeCli, ParamRow, spin_node
 from vce_ros.plant.outputs import COMMAND_TYPES, FRAME_ID, OutputMessages, diagnostic_array
+from vce_ros.plant.recovery import Recovery
 from vce_ros.plant.runlog import RunLog
 
 NODE_NAME = "vce_plant"
@@ -168,13 +169,11 @@ class PlantNode(Node):
         self.intake = core.CommandIntake(limits=limits, held=held)
         self.volumes_m3 = [float(x) for x in self.sim.volumes]
 
-        self.record = self.sim.record()
-        if not core.finite_record(self.record):
-            raise ConfigError("the starting operating point is not finite")
-        self.failed = False
-        self.fail_reason = ""
-        self.retry = False
-        self._good_state = self._save_state()
+        try:
+            self.recovery = Recovery(self.sim)
+        except ValueError as exc:
+            raise ConfigError(str(exc)) from None
+        self.record = self.recovery.record
 
         # time bases: clock_s = steady seconds since start; wall epoch of clock_s = 0
         self._t0 = time.monotonic()
@@ -356,8 +355,6 @@ class PlantNode(Node):
             self.get_logger().warning(
                 f"rejected cmd/{cmd}: {reason}; keeping {held!r} (further rejections in this "
                 "burst are counted on /diagnostics, not logged)")
-        if ok and self.failed:
-            self.retry = True
         if self.runlog is not None:
             self.runlog.write(self._cmd_topics[cmd], msg, self._stamp_ns())
 
@@ -384,6 +381,7 @@ class PlantNode(Node):
         self.intake.pending.pop(cmd, None)
         if ok:
             self.sim.set_command(cmd, value)
+            self.recovery.commands_changed(time.monotonic() - self._t0)
         elif warn:
             self.get_logger().warning(f"commands_from: rejected {cmd} {value!r}: {reason}")
         if self.runlog is not None:
@@ -398,85 +396,62 @@ class PlantNode(Node):
             return int(round(model_s * 1e9))
         return self._epoch_ns + int(round(self.sched.clock_of_model(model_s) * 1e9))
 
-    def _save_state(self):
-        return self.sim.snapshot()
-
-    def _restore_state(self):
-        self.sim.restore(self._good_state)
-
     def _step_model(self, clock_s, tick_start):
-        """Integrate the due steps; returns False on a failed or non-finite step."""
+        """Integrate the due steps (``Recovery`` handles a failed one; time always goes on)."""
         if self.fast:
             budget = max(0.3, 0.95 - self._publish_cost_s * self.values["publish_rate"])
             deadline = tick_start + budget * self.sched.period_s
-            while True:
+            if self.recovery.holding:  # nothing to integrate: the steps stepping would take
+                n = max(1, int((deadline - tick_start) / self.chunker.cost_s))
+                self._advance(n, clock_s)
+                self.sched.steps += n
+            while not self.recovery.holding and time.perf_counter() < deadline:
                 now = time.perf_counter()
-                if now >= deadline:
-                    break
                 n = self.chunker.chunk(deadline - now)
-                if self._advance(n) != 0:
-                    return False
+                self._advance(n, clock_s)
                 self.sched.steps += n
                 self.chunker.observe(n, time.perf_counter() - now)
-            return True
+            return
         n = self.sched.due(clock_s)
-        if n == 0:
-            return True
-        return self._advance(n) == 0
+        if n:
+            self._advance(n, clock_s)
 
-    def _advance(self, n):
-        """``sim.advance(n)``; with ``commands_from`` it stops to apply each recorded command."""
-        sim, cursor = self.sim, self.cmd_cursor
+    def _advance(self, n, clock_s):
+        """Integrate n steps; with ``commands_from``, stopping to apply each recorded command."""
+        sim, cursor, step = self.sim, self.cmd_cursor, self.recovery.step
         if cursor is None:
-            return sim.advance(n)
+            step(n, clock_s)
+            return
         end = sim.steps + n
-        while True:
+        while sim.steps < end:
             for cmd, value, _ in cursor.due(sim.steps):
                 self._table_command(cmd, value)
             nxt = cursor.next_step()
-            k = end if nxt is None else min(end, nxt)
-            status = sim.advance(k - sim.steps)
-            if status != 0 or sim.steps >= end:
-                return status
+            step((end if nxt is None else min(end, nxt)) - sim.steps, clock_s)
 
     def _tick(self):
         tick_start = time.perf_counter()
         clock_s = time.monotonic() - self._t0
-        sim = self.sim
-        for cmd, value in self.intake.take_pending().items():
+        pending = self.intake.take_pending()
+        for cmd, value in pending.items():
             try:
-                sim.set_command(cmd, value)
+                self.sim.set_command(cmd, value)
             except ValueError as exc:  # limits are kept in sync; defensive only
                 self.get_logger().warning(f"command {cmd} {value!r} not applied: {exc}")
-        if self.failed and self.retry:
-            self.retry = False
-            self._restore_state()
-            self.failed = False
-            self.get_logger().info("retrying the model from the last good state at the new "
-                                   "commands")
-        if self.failed:
-            self.sched.due(clock_s) if not self.fast else None  # time goes on, state held
-        elif self._step_model(clock_s, tick_start):
-            rec = sim.record()
-            if core.finite_record(rec):
-                self.record = rec
-                self._good_state = self._save_state()
+        if pending:
+            self.recovery.commands_changed(clock_s)
+        self._step_model(clock_s, tick_start)
+        self.record = self.recovery.end_tick(clock_s)
+        for level, text in self.recovery.take_messages():
+            if level == "error":
+                self.get_logger().error(text)
             else:
-                self._fail("non-finite operating point")
-        else:
-            self._fail(sim.reason() or "model step failed")
+                self.get_logger().info(text)
         t_pub = time.perf_counter()
         self._publish(clock_s)
         t_end = time.perf_counter()
         self._publish_cost_s = 0.8 * self._publish_cost_s + 0.2 * (t_end - t_pub)
         self._tick_cost_max_s = max(self._tick_cost_max_s, t_end - tick_start)
-
-    def _fail(self, reason):
-        self.failed = True
-        self.fail_reason = reason
-        self._restore_state()
-        self.get_logger().error(f"model step failed at t = {self.sched.model_time_s:.3f} s: "
-                                f"{reason}; holding the last good outputs until a new command")
 
     def _publish(self, clock_s):
         rec = self.record
@@ -535,9 +510,10 @@ class PlantNode(Node):
         loop_msg = (f"{late} overruns after start-up" if late else "on time") + (
             f" ({sched.startup_overruns} during start-up)" if sched.startup_overruns else "")
         m_level, m_msg, m_kv = core.model_status(
-            self.record, not self.failed, self.fail_reason, float(v["tt4_limit_k"]),
+            self.record, *self.recovery.status(), float(v["tt4_limit_k"]),
             tuple(self.engine.design.n_rpm), float(v["overspeed_limit"]),
             float(v["surge_margin_min"]))
+        m_kv += self.recovery.diagnostics()
         rec = self.record
         m_kv += [("nl_rpm", f"{rec['nl_rpm']:.2f}"), ("nh_rpm", f"{rec['nh_rpm']:.2f}"),
                  ("thrust_n", f"{rec['thrust_n']:.2f}"),

@@ -69,6 +69,11 @@ class Simulation:
         """Labels of ``volumes``."""
         return self.stepper.volume_labels
 
+    def hold(self, n=1):
+        """Let n steps of model time pass with the state held (nothing integrated)."""
+        self.time_s += n * self.step_s
+        self.steps += n
+
     def set_command(self, name, value):
         """Set a command (fuel_flow, nozzle_area, lpt_guide_area, mode); ValueError if bad."""
         self.cond.set(name, value)
@@ -125,6 +130,20 @@ class Simulation:
         state, st, ax = saved
         self.stepper.restore(state)
         self.st[:], self.ax[:] = st, ax
+
+    def retrim(self):
+        """Re-seed the solver at the NR steady state of the held commands (a re-trim).
+
+        Model time and step count go on. Returns True when the steady solve converged;
+        otherwise the state is left as it was.
+        """
+        status, err, x, st, ax = solve_nr_steady(self.engine, self.cond)
+        if status != nr.OK:
+            return False
+        self.stepper.retrim(st, x, self.cond.u[3])
+        self.st[:], self.ax[:] = st, ax
+        self.status, self.residual, self.failed_where = nr.OK, err, -1
+        return True
 
 
 def settle(sim, tol=1e-12, chunk_s=0.5, max_time_s=400.0):

@@ -3,8 +3,9 @@
 A stepper owns the solver's state arrays (beside the shared station table ``st`` and aux
 array ``ax``) and offers ``advance`` (n steps at held commands), ``run_inputs`` (per-step
 commands with a trace), ``state_vector`` (for settling), ``describe`` (failure text),
-``snapshot`` / ``restore`` (the last good state) and ``volume_labels``. A failed step never
-leaves a broken state behind: the compiled loops restore the state before it and go on.
+``snapshot`` / ``restore`` (the last good state), ``retrim`` (re-seed at a steady point)
+and ``volume_labels``. A failed step never leaves a broken state behind: the compiled loops
+restore the state before it and go on.
 """
 import numpy as np
 
@@ -56,6 +57,10 @@ class NRStepper:
         self.x[:], self.msv[:] = saved
         self.jac[0, 0] = 0.0
 
+    def retrim(self, st, x_nr, msv):
+        """Re-seed at a steady NR point (unknowns ``x_nr``, MSV opening ``msv``)."""
+        self.restore((x_nr, np.array([msv])))
+
 
 class VolumetricStepper:
     """CLM_V (module ``volumetric``) or CLM_ImV (module ``improved``, its loop Jacobian kept)."""
@@ -103,3 +108,7 @@ class VolumetricStepper:
         self.x[:] = saved[0]
         for jac in self.state[1:]:
             jac[0, 0] = 0.0  # a fresh loop Jacobian at the restored state
+
+    def retrim(self, st, x_nr, msv):
+        """Re-seed at a steady NR point: volumes (and loop) at its stations."""
+        self.restore((self.mod.initial_state(st, x_nr, msv),))

@@ -1,0 +1,169 @@
+"""vce_plant as a real process over DDS: recovery from a failed step, truthful limits, fuzz.
+
+One improved plant on clock sim at 10x real time, recording, started with a nozzle range
+widened far below the engine's (``A8_min``, as an operator could) so that a real command
+makes the model fail where no steady state exists, and with a Tt4 limit (1750 K) that full
+fuel with the nozzle open exceeds. The tests talk to it from this process with rclpy.
+"""
+from __future__ import annotations
+
+import math
+import signal
+
+import pytest
+from diagnostic_msgs.msg import DiagnosticArray
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+from rclpy.serialization import deserialize_message
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64, String
+
+from ros_helpers import Listener, domain, start, stop
+from vce_ros.engine.definition import load_engine
+from vce_ros.engine.solvers.steady import command_limits
+from vce_ros.plant.runlog import read_messages
+
+DOMAIN_ID = domain(57)
+NS = "/vce"
+NL = f"{NS}/rotor/low_speed"
+RPM = 2 * math.pi / 60
+ENGINE = load_engine()
+LIMITS = command_limits(ENGINE)
+A8, ALT, WF = ENGINE.prm.a8_design, ENGINE.prm.alt_design, ENGINE.design_fuel_flow
+DESIGN = {"fuel_flow": WF, "nozzle_area": A8, "lpt_guide_area": ALT, "mode": "double_bypass"}
+CMD_TYPES = {"fuel_flow": Float64, "nozzle_area": Float64, "lpt_guide_area": Float64,
+             "mode": String}
+
+
+@pytest.fixture(scope="module")
+def plant(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("recovery")
+    record = tmp / "recovery.mcap"
+    proc = start(tmp, "plant", "vce_plant", DOMAIN_ID, params=(
+        "solver:=improved", "clock:=sim", "real_time_factor:=10.0", "publish_rate:=20.0",
+        "diagnostics_period:=0.2", f"A8_min:={0.25 * A8}", "tt4_limit_k:=1750.0",
+        'published_stations:=["4"]', f"record:={record}"))
+    lis = Listener(DOMAIN_ID, {"/clock": Clock, "/diagnostics": DiagnosticArray,
+                               NL: JointState},
+                   publish={f"{NS}/cmd/{c}": t for c, t in CMD_TYPES.items()},
+                   name="recovery_probe", keep=("/clock",))
+    proc.record, proc.lis = record, lis
+    try:
+        lis.spin_until(lambda: lis.clock_s() > 0 and "/diagnostics" in lis.last
+                       and all(p.get_subscription_count() for p in lis.pubs.values()), 60.0,
+                       "plant topics", (proc,))
+        yield proc
+    finally:
+        lis.close()
+        stop(proc)
+
+
+def _send(lis, cmd, value):
+    lis.pubs[f"{NS}/cmd/{cmd}"].publish(String(data=value) if cmd == "mode"
+                                        else Float64(data=value))
+
+
+def _model(plant):
+    """{key: value} of the latest model status on /diagnostics."""
+    msg = plant.lis.last["/diagnostics"]
+    status = next(s for s in msg.status if s.name.endswith(": model"))
+    return {kv.key: kv.value for kv in status.values}
+
+
+def _wait_model_time(plant, dt, what):
+    lis = plant.lis
+    target = lis.clock_s() + dt
+    lis.spin_until(lambda: lis.clock_s() >= target, 60.0, what, (plant,))
+
+
+def _nl_rpm(plant):
+    return plant.lis.last[NL].velocity[0] / RPM
+
+
+def _back_to_design(plant):
+    for cmd, value in DESIGN.items():
+        _send(plant.lis, cmd, value)
+    _wait_model_time(plant, 4.0, "4 s at the design command")
+
+
+def test_forced_failure_recovers_and_design_command_brings_design_back(plant):
+    lis = plant.lis
+    _send(lis, "nozzle_area", 0.3 * A8)  # accepted (A8_min widened), no steady state there
+    lis.spin_until(lambda: _model(plant).get("recovery_state") == "holding", 60.0,
+                   "the failure and the hold", (plant,))
+    d = _model(plant)
+    assert d["failure_episodes"] == "1" and d["converged"] == "False"
+    assert "step failed" in d["last_failure_cause"] and d["last_failure_time_s"]
+    t_hold = lis.clock_s()
+    _wait_model_time(plant, 2.0, "model time while holding")
+    assert _model(plant)["recovery_state"] == "holding"
+    _back_to_design(plant)
+    d = _model(plant)
+    assert d["recovery_state"] in ("running", "recovering") and d["converged"] == "True"
+    assert d["last_recovery"].startswith("re-trim at the held commands")
+    assert abs(_nl_rpm(plant) / ENGINE.design.n_rpm[0] - 1) < 1e-3
+    clocks = [m.clock.sec + 1e-9 * m.clock.nanosec for m in lis.all["/clock"]]
+    assert clocks[0] < t_hold < clocks[-1]
+    assert all(b > a for a, b in zip(clocks, clocks[1:])), "sim time stood still"
+    log = plant.log_path.read_text()
+    assert log.count("model step failed") == 1 and "Traceback" not in log
+
+
+def test_overspeed_is_not_converged_and_exceedances_carry_values(plant):
+    lis = plant.lis
+    _send(lis, "fuel_flow", LIMITS["fuel_flow"][1])
+    _send(lis, "nozzle_area", LIMITS["nozzle_area"][1])
+    lis.spin_until(lambda: _model(plant)["overspeed"] != "none", 60.0, "overspeed", (plant,))
+    _wait_model_time(plant, 3.0, "3 s at full fuel")
+    d = _model(plant)
+    assert d["converged"] == "False" and d["off_map"] == "none" and d["surge"] == "none"
+    assert "nL" in d["overspeed"] and "% of design, above 105 %" in d["overspeed"]
+    assert _nl_rpm(plant) > 1.05 * ENGINE.design.n_rpm[0]
+    assert d["over_temperature"].startswith("Tt4 ") and "above the limit 1750 K" in \
+        d["over_temperature"]
+    assert float(d["tt4_k"]) > 1750.0
+    _back_to_design(plant)
+    d = _model(plant)
+    assert d["converged"] == "True" and d["overspeed"] == "none"
+    assert d["over_temperature"] == "none"
+
+
+COMMAND = st.one_of(
+    st.tuples(st.sampled_from(("fuel_flow", "nozzle_area", "lpt_guide_area")),
+              st.one_of(st.floats(allow_nan=True, allow_infinity=True),
+                        st.sampled_from([v for k in ("fuel_flow", "nozzle_area",
+                                                     "lpt_guide_area")
+                                         for v in LIMITS[k][:2]]))),
+    st.tuples(st.just("mode"), st.one_of(st.sampled_from(("single_bypass", "double_bypass")),
+                                         st.text(max_size=40))))
+
+
+@settings(max_examples=8, deadline=None, derandomize=True,
+          suppress_health_check=[HealthCheck.too_slow])
+@given(st.lists(COMMAND, min_size=1, max_size=60))
+def test_random_command_bursts_never_stop_time_or_publish_non_finite(plant, burst):
+    lis = plant.lis
+    for cmd, value in burst:
+        _send(lis, cmd, value)
+    t0 = lis.clock_s()
+    _wait_model_time(plant, 1.0, "model time after a burst")
+    assert lis.clock_s() > t0 and plant.poll() is None
+    assert math.isfinite(_nl_rpm(plant)) and math.isfinite(float(_model(plant)["tt4_k"]))
+
+
+def test_design_state_after_the_fuzz_and_run_file_holds_the_exceedances(plant):
+    _back_to_design(plant)
+    assert abs(_nl_rpm(plant) / ENGINE.design.n_rpm[0] - 1) < 1e-3
+    stop(plant, signal.SIGINT)
+    assert plant.returncode == 0 and "Traceback" not in plant.log_path.read_text()
+    clocks, overspeed = [], []
+    for schema, channel, message in read_messages(plant.record):
+        if channel.topic == "/clock":
+            clocks.append(message.log_time)
+        elif channel.topic == "/diagnostics":
+            msg = deserialize_message(message.data, DiagnosticArray)
+            overspeed += [kv.value for s in msg.status for kv in s.values
+                          if kv.key == "overspeed" and kv.value != "none"]
+    assert len(clocks) > 100 and all(b > a for a, b in zip(clocks, clocks[1:]))
+    assert overspeed and all("% of design" in v for v in overspeed)

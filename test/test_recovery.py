@@ -1,0 +1,96 @@
+"""The plant's recovery policy (vce_ros.plant.recovery) on the real engine, no ROS graph.
+
+Failures are forced with real commands: a nozzle area far below the accepted range (limits
+widened as the plant's A8_min parameter can) on the improved model, where no steady state
+exists either, and an in-range jump to idle fuel with the nozzle wide open on the NR model,
+whose first Newton step fails there.
+"""
+import pytest
+
+from vce_ros.engine.definition import load_engine
+from vce_ros.engine.solvers.simulation import Simulation
+from vce_ros.engine.solvers.steady import command_limits
+from vce_ros.plant import recovery
+
+TICK_STEPS = 10
+
+
+@pytest.fixture(scope="module")
+def engine():
+    return load_engine()
+
+
+def _tick(rec, clock_s):
+    """One plant tick: the steps of a 10 ms tick at 1 ms (or 10 NR steps), then its check."""
+    before = rec.sim.steps
+    rec.step(TICK_STEPS, clock_s)
+    out = rec.end_tick(clock_s)
+    assert rec.sim.steps == before + TICK_STEPS  # model time goes on whatever happens
+    return out
+
+
+def _run(rec, model_s, clock_s=0.0):
+    """Ticks for ``model_s`` of model time; the records published."""
+    n = int(round(model_s / (TICK_STEPS * rec.sim.step_s)))
+    return [_tick(rec, clock_s + 0.01 * k) for k in range(n)]
+
+
+def test_no_steady_state_holds_then_the_design_command_brings_design_back(engine):
+    sim = Simulation(engine, "improved")
+    design = sim.record()
+    rec = recovery.Recovery(sim, retry_s=1.0, clean_s=1.0)
+    sim.cond.limits["nozzle_area"] = (0.01, 1.0, "m^2")
+    sim.set_command("nozzle_area", 0.3 * engine.prm.a8_design)
+    t0 = sim.time_s
+    _run(rec, 2.0)
+    assert sim.time_s == pytest.approx(t0 + 2.0)
+    assert rec.holding and rec.episodes == 1 and rec.retrims == 0
+    ok, reason = rec.status()
+    assert not ok and "no steady state at the held commands" in reason
+    held = dict(rec.diagnostics())
+    assert held["recovery_state"] == "holding" and "step failed" in held["last_failure_cause"]
+    assert [m[0] for m in rec.take_messages()] == ["error"]
+
+    sim.set_command("nozzle_area", engine.prm.a8_design)
+    rec.commands_changed(5.0)
+    assert rec.state == recovery.RECOVERING and rec.retrims == 1
+    out = _run(rec, 2.0, 5.0)
+    assert abs(out[-1]["nl_rpm"] / design["nl_rpm"] - 1) < 1e-6
+    assert abs(out[-1]["thrust_n"] / design["thrust_n"] - 1) < 1e-6
+    assert rec.state == recovery.RUNNING and rec.status() == (True, "")
+    kv = dict(rec.diagnostics())
+    assert kv["failure_episodes"] == "1" and kv["last_recovery"].startswith(recovery.RETRIM)
+    assert [m[0] for m in rec.take_messages()] == ["info"]
+
+
+def test_in_range_failure_is_retrimmed_at_once_and_steps_on(engine):
+    sim = Simulation(engine, "nr")
+    rec = recovery.Recovery(sim)
+    lim = command_limits(engine)
+    sim.set_command("fuel_flow", lim["fuel_flow"][0])
+    sim.set_command("nozzle_area", lim["nozzle_area"][1])
+    sim.set_command("lpt_guide_area", lim["lpt_guide_area"][0])
+    first = _tick(rec, 0.0)
+    assert rec.failures == 1 and rec.retrims == 1 and not rec.holding
+    assert first["nl_rpm"] < 0.5 * engine.design.n_rpm[0]  # the re-trimmed idle point
+    out = _run(rec, 2.0, 1.0)
+    assert rec.failures == 1 and rec.state == recovery.RUNNING
+    assert all(r["converged"] for r in out)
+    assert out[-1]["nl_rpm"] == pytest.approx(first["nl_rpm"], rel=1e-6)
+
+
+def test_one_error_line_per_episode_and_rate_limited(engine):
+    sim = Simulation(engine, "nr")
+    rec = recovery.Recovery(sim, clean_s=0.5, log_gap_s=10.0)
+    lim = command_limits(engine)
+    for k in range(3):  # three episodes within 10 s of clock time
+        sim.set_command("fuel_flow", engine.design_fuel_flow)
+        sim.set_command("nozzle_area", engine.prm.a8_design)
+        sim.retrim()
+        sim.set_command("fuel_flow", lim["fuel_flow"][0])
+        sim.set_command("nozzle_area", lim["nozzle_area"][1])
+        sim.set_command("lpt_guide_area", lim["lpt_guide_area"][0])
+        _run(rec, 1.0, clock_s=float(k))
+    assert rec.episodes == 3 and rec.unlogged == 2
+    levels = [m[0] for m in rec.take_messages()]
+    assert levels == ["error", "info"]
