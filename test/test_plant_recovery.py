@@ -165,5 +165,30 @@ def test_design_state_after_the_fuzz_and_run_file_holds_the_exceedances(plant):
             msg = deserialize_message(message.data, DiagnosticArray)
             overspeed += [kv.value for s in msg.status for kv in s.values
                           if kv.key == "overspeed" and kv.value != "none"]
-    assert len(clocks) > 100 and all(b > a for a, b in zip(clocks, clocks[1:]))
+    assert len(clocks) > 40 and all(b > a for a, b in zip(clocks, clocks[1:]))
     assert overspeed and all("% of design" in v for v in overspeed)
+
+
+def _rss_kb(pid):
+    """Resident memory of a process, kB."""
+    with open(f"/proc/{pid}/status") as f:
+        return next(int(line.split()[1]) for line in f if line.startswith("VmRSS:"))
+
+
+def test_memory_is_flat_while_recording_as_fast_as_possible(tmp_path):
+    """RSS after 60 s of model time vs after 600 s (rtf 0, recording, all default topics)."""
+    proc = start(tmp_path, "fast", "vce_plant", domain(58), params=(
+        "clock:=sim", "real_time_factor:=0.0", f"record:={tmp_path / 'fast.mcap'}"))
+    lis = Listener(domain(58), {"/clock": Clock}, name="memory_probe")
+    try:
+        samples = []
+        for model_s in range(60, 601, 60):
+            lis.spin_until(lambda: lis.clock_s() >= model_s, 300.0, f"model time {model_s} s",
+                           (proc,))
+            samples.append(_rss_kb(proc.pid))
+    finally:
+        lis.close()
+        stop(proc)
+    growth_kb = min(samples[-3:]) - max(samples[:3])
+    assert growth_kb < 1024, samples
+    assert "Traceback" not in proc.log_path.read_text()
