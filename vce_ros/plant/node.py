@@ -1,8 +1,9 @@
 """``vce_plant``: the live engine plant as a ROS 2 node (default namespace ``/vce``).
 
 One steady-clock timer at ``publish_rate``; every tick takes the held commands, integrates all
-model steps that are due (``plant.core.StepScheduler``), publishes the outputs and, about once a
-second, ``/diagnostics``. Topics and parameters: ``docs/INTERFACE.md`` (``vce_plant --help``
+model steps that are due (``plant.core.StepScheduler``; ``plant.recovery.Recovery`` steps the
+model and recovers from a failed step), publishes the outputs and, about once a second,
+``/diagnostics``. Topics and parameters: ``docs/INTERFACE.md`` (``vce_plant --help``
 lists the parameters); the ROS-free logic lives in ``vce_ros.plant.core``.
 
 Length: one rclpy Node class (parameters, publishers, timer, run log, commands_from)
