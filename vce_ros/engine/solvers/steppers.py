@@ -3,8 +3,9 @@
 A stepper owns the solver's state arrays (beside the shared station table ``st`` and aux
 array ``ax``) and offers ``advance`` (n steps at held commands), ``run_inputs`` (per-step
 commands with a trace), ``state_vector`` (for settling), ``describe`` (failure text),
-``snapshot`` / ``restore`` (the last good state) and ``volume_labels``. A failed step never
-leaves a broken state behind: the compiled loops restore the state before it and go on.
+``snapshot`` / ``restore`` (the last good state), ``retrim`` (re-seed at a steady point)
+and ``volume_labels``. A failed step never leaves a broken state behind: the compiled loops
+restore the state before it and go on.
 """
 import numpy as np
 
@@ -55,6 +56,10 @@ class NRStepper:
         """Back to a snapshot."""
         self.x[:], self.msv[:] = saved
         self.jac[0, 0] = 0.0
+
+    def retrim(self, st, x_nr, msv):
+        """Re-seed at a steady NR point (unknowns ``x_nr``, MSV opening ``msv``)."""
+        self.restore((x_nr, np.array([msv])))
 
 
 class VolumetricStepper:
@@ -108,3 +113,7 @@ class VolumetricStepper:
         self.x[:] = saved[0]
         for jac in self.state[1:]:
             jac.flat[0] = 0.0  # fresh loop and volume Jacobians at the restored state
+
+    def retrim(self, st, x_nr, msv):
+        """Re-seed at a steady NR point: volumes (and loop) at its stations."""
+        self.restore((self.mod.initial_state(st, x_nr, msv),))
