@@ -20,105 +20,105 @@ rows:
     V: 0.25
   J_untuned: 5.0
   J_tuned: 5.0
-  run_wall_s: 0.09388128699993104
+  run_wall_s: 0.19532592600012322
   note: benchmark (geometric volumes of the engine file)
 - step_s: 0.002
   volumes_m3:
-    II: 0.03616447004081754
+    II: 0.025242895384479977
     III: 0.018
-    V: 0.25
-  J_untuned: 4.957270466915443
-  J_tuned: 4.978376942094327
-  run_wall_s: 0.047623482999370026
-  tuning_wall_s: 49.222880705000534
-  lag_nl_ms_untuned: 1.6160846221242586
-  lag_nl_ms_tuned: 3.53051633232937
-  lag_nh_ms_untuned: -2.688642066294822
-  lag_nh_ms_tuned: -1.2487159357272848
-  nr_rmse_pct_untuned: 0.04294357746460398
-  nr_rmse_pct_tuned: 0.05234952543756323
+    V: 0.5854353109854008
+  J_untuned: 4.963526550981891
+  J_tuned: 4.963794107417003
+  run_wall_s: 0.08925071999988177
+  tuning_wall_s: 184.15560288200004
+  lag_nl_ms_untuned: 1.2420391030580902
+  lag_nl_ms_tuned: 0.17466899397433622
+  lag_nh_ms_untuned: 1.5619100625101634
+  lag_nh_ms_tuned: -0.0013700627741197735
+  nr_rmse_pct_untuned: 0.027540836553640608
+  nr_rmse_pct_tuned: 0.02330154228038192
   pso:
-    particles: 24
-    iterations: 40
+    particles: 30
+    iterations: 70
     seed: 1
-    evaluations: 984
+    evaluations: 2130
 - step_s: 0.005
   volumes_m3:
-    II: 0.09378179264754692
+    II: 0.026282682591000642
     III: 0.018
-    V: 0.25
-  J_untuned: 4.767025446310274
-  J_tuned: 4.89396268373298
-  run_wall_s: 0.023424918000273465
-  tuning_wall_s: 19.21168115599994
-  lag_nl_ms_untuned: 6.463749368428751
-  lag_nl_ms_tuned: 15.021547448351491
-  lag_nh_ms_untuned: -10.631456649117021
-  lag_nh_ms_tuned: -4.099208284443101
-  nr_rmse_pct_untuned: 0.0908719268741246
-  nr_rmse_pct_tuned: 0.1342008862027009
+    V: 1.3751506274862202
+  J_untuned: 4.836370576038069
+  J_tuned: 4.805519424807169
+  run_wall_s: 0.042444199000101435
+  tuning_wall_s: 115.95424545899982
+  lag_nl_ms_untuned: 4.962545460641898
+  lag_nl_ms_tuned: 0.0009603786463863173
+  lag_nh_ms_untuned: 6.256947218943987
+  lag_nh_ms_tuned: 0.021757284395018672
+  nr_rmse_pct_untuned: 0.058065049763614596
+  nr_rmse_pct_tuned: 0.038878193177464354
   pso:
-    particles: 24
-    iterations: 40
+    particles: 30
+    iterations: 70
     seed: 1
-    evaluations: 984
+    evaluations: 2130
 - step_s: 0.01
   volumes_m3:
-    II: 0.20513888413345424
-    III: 0.018
-    V: 0.25
-  J_untuned: 4.6004295261062955
-  J_tuned: 4.749587457771367
-  run_wall_s: 0.013239662000160024
-  tuning_wall_s: 10.256125793000137
-  lag_nl_ms_untuned: 14.543543503081402
-  lag_nl_ms_tuned: 35.87129752192686
-  lag_nh_ms_untuned: -23.440312764227087
-  lag_nh_ms_tuned: -6.723806082328476
-  nr_rmse_pct_untuned: 0.17117535448484317
-  nr_rmse_pct_tuned: 0.2814612210364376
+    II: 0.019600000000000003
+    III: 0.02122559531139127
+    V: 2.241553830373553
+  J_untuned: 4.754424526284038
+  J_tuned: 4.661483956116845
+  run_wall_s: 0.03734833299995444
+  tuning_wall_s: 57.301174212000205
+  lag_nl_ms_untuned: 11.151129428458972
+  lag_nl_ms_tuned: 1.1614028952018352
+  lag_nh_ms_untuned: 14.13876539984571
+  lag_nh_ms_tuned: 1.9324196073513544
+  nr_rmse_pct_untuned: 0.11013823270265069
+  nr_rmse_pct_tuned: 0.06758814010061674
   pso:
-    particles: 24
-    iterations: 40
+    particles: 30
+    iterations: 70
     seed: 1
-    evaluations: 984
+    evaluations: 2130
 - step_s: 0.02
   volumes_m3:
-    II: 0.27952842400528816
-    III: 0.018
-    V: 0.25
-  J_untuned: 4.159632268140249
-  J_tuned: 4.440157350668054
-  run_wall_s: 0.0064485299999432755
-  tuning_wall_s: 9.01691054999992
-  lag_nl_ms_untuned: 30.725528271539737
-  lag_nl_ms_tuned: 60.52725504935097
-  lag_nh_ms_untuned: -47.263288535978496
-  lag_nh_ms_tuned: -22.668083944130444
-  nr_rmse_pct_untuned: 0.3332219628311843
-  nr_rmse_pct_tuned: 0.4839304376401822
+    II: 0.019600000000000003
+    III: 0.27164730270337734
+    V: 0.5650124815768925
+  J_untuned: 4.614266598538875
+  J_tuned: 4.568907014594018
+  run_wall_s: 0.027053845000182264
+  tuning_wall_s: 47.70793410500005
+  lag_nl_ms_untuned: 23.631137730629526
+  lag_nl_ms_tuned: 25.46337353549255
+  lag_nh_ms_untuned: 30.07511159048626
+  lag_nh_ms_tuned: 4.096180314376863
+  nr_rmse_pct_untuned: 0.21469152453068546
+  nr_rmse_pct_tuned: 0.21530981696335444
   pso:
-    particles: 24
-    iterations: 40
+    particles: 30
+    iterations: 70
     seed: 1
-    evaluations: 984
+    evaluations: 2130
 - step_s: 0.025
   volumes_m3:
-    II: 0.34665390905207183
-    III: 0.018
-    V: 0.25063975868425975
-  J_untuned: 3.9920274478268416
-  J_tuned: 4.306360694970422
-  run_wall_s: 0.005433770999843546
-  tuning_wall_s: 4.813008613999955
-  lag_nl_ms_untuned: 38.841801345487866
-  lag_nl_ms_tuned: 76.23443102702554
-  lag_nh_ms_untuned: -58.13963451777471
-  lag_nh_ms_tuned: -26.430195828496927
-  nr_rmse_pct_untuned: 0.4149120372658982
-  nr_rmse_pct_tuned: 0.6041425098593025
+    II: 0.019600000000000003
+    III: 0.32310111342327963
+    V: 0.724176620029141
+  J_untuned: 4.5426642028577735
+  J_tuned: 4.4823574827162656
+  run_wall_s: 0.016684950999888315
+  tuning_wall_s: 73.09371575199998
+  lag_nl_ms_untuned: 29.873550210819833
+  lag_nl_ms_tuned: 31.670591486038013
+  lag_nh_ms_untuned: 38.14890623113687
+  lag_nh_ms_tuned: 6.6782033772192495
+  nr_rmse_pct_untuned: 0.266943772308448
+  nr_rmse_pct_tuned: 0.26329489889460717
   pso:
-    particles: 24
-    iterations: 40
+    particles: 30
+    iterations: 70
     seed: 1
-    evaluations: 984
+    evaluations: 2130

@@ -9,7 +9,7 @@ Both runs are traces with the ``TRACE`` columns on the same time grid. Measures:
   command change, and the last ``SETTLED_TAIL_S`` of the run), relative (not %);
 * ``min_sm``: the smallest surge margin of fan, CDFS and HPC over the run (fraction);
 * ``w2_kink``: the largest step-to-step second difference of W2 (kg/s), a measure of kinks;
-* ``ringing_steps(rows)``: steps at which W2 reverses by over ``RINGING_KG_S`` both ways.
+* ``ringing_steps(rows)``: steps at which W2 reverses twice running (by ``RINGING_KG_S``).
 """
 import numpy as np
 
@@ -57,14 +57,15 @@ def t63(rows, name, t_start):
 
 
 def ringing_steps(rows, threshold_kg_s=RINGING_KG_S):
-    """Steps at which W2 reverses direction, by more than ``threshold_kg_s`` both ways.
+    """Steps at which W2 reverses direction twice running, by over ``threshold_kg_s`` each.
 
     Step-to-step ringing of a numerical mode (a volume faster than the step, relaxed badly)
-    shows here; a physical transient of the engine does not reverse W2 every step.
+    shows here; the jump and rebound of W2 at a command step (one reversal) does not count.
     """
     d = np.diff(rows[:, _COL["w2_kg_s"]])
-    big = np.abs(d) > threshold_kg_s
-    return int(np.count_nonzero(big[1:] & big[:-1] & (np.sign(d[1:]) != np.sign(d[:-1]))))
+    flip = (np.abs(d[1:]) > threshold_kg_s) & (np.abs(d[:-1]) > threshold_kg_s) \
+        & (np.sign(d[1:]) != np.sign(d[:-1]))
+    return int(np.count_nonzero(flip[1:] & flip[:-1]))
 
 
 def _relative_rmse(a, b, mask):
