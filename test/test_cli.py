@@ -70,6 +70,6 @@ def test_missing_or_broken_files_are_clear_errors(tmp_path):
     bad = tmp_path / "bad.yaml"
     bad.write_text("commands: [1,\n")
     code, out, _ = run("run", str(bad), "--json")
-    assert code == 2 and "not a valid YAML scenario" in json.loads(out)["error"]
+    assert code == 2 and "not a valid scenario: YAML" in json.loads(out)["error"]
     code, out, _ = run("tune", "--step", "0", "--json")
     assert code == 2 and "0.0001..0.1 s" in json.loads(out)["error"]

@@ -12,13 +12,15 @@ import os
 from typing import NamedTuple
 
 import numpy as np
-import yaml
 
+from vce_ros.engine.inputs import (InputError, Num, Range, Text, check_tree, clip, read_yaml,
+                                    shown)
 from vce_ros.engine.thermo import gas
 from vce_ros.engine.thermo.atmosphere import flight_condition
 from vce_ros.engine.components.combustor import burner_exit
 from vce_ros.engine.thermo.gasdyn import flow_constant, lam_from_pi, pi_lam, q_lam
-from vce_ros.engine.maps.tables import compressor_lookup, read_map, turbine_lookup
+from vce_ros.engine.maps.tables import (CompressorMap, TurbineMap, compressor_lookup, read_map,
+                                        turbine_lookup)
 from vce_ros.engine.components.mixer import mix_forward
 from vce_ros.engine.components.nozzle import convergent_nozzle
 from vce_ros.engine.components.turbomachine import P_STD, T_STD
@@ -30,6 +32,37 @@ VOLUME_NAMES = ("I_s", "I_d", "II", "III", "IV", "V")
 # the duct of the engine YAML's ``geometry`` that holds each volume
 VOLUME_DUCTS = {"I_s": "fan_cdfs_duct", "I_d": "first_bypass", "II": "combustor_rear",
                 "III": "hpt_lpt_duct", "IV": "lpt_mixer_duct", "V": "afterburner_rear"}
+COMPONENTS = ("fan", "cdfs", "hpc", "hpt", "lpt")
+_RECOVERY = Num(0.5, 1.0)
+_EFFICIENCY = Num(0.3, 1.0)
+# what an engine YAML must hold (SI), checked by ``load_engine`` before any use
+ENGINE_SCHEMA = {
+    "design": {
+        "altitude_m": Num(-500.0, 20000.0, "m"), "mach": Num(0.0, 3.0),
+        "isa_deviation_k": Num(-60.0, 60.0, "K"), "fuel_flow_kg_s": Num(0.01, 20.0, "kg/s"),
+        "fan_inlet_flow_kg_s": Num(1.0, 1000.0, "kg/s"),
+        "second_bypass_fraction": Num(0.01, 0.9), "first_bypass_fraction": Num(0.01, 0.9),
+        "pressure_ratio": {c: Num(1.01, 40.0) for c in ("fan", "cdfs", "hpc")},
+        "efficiency": {c: _EFFICIENCY for c in COMPONENTS},
+        "speed_rpm": {s: Num(100.0, 100000.0, "rpm") for s in ("low", "high")},
+        "mixer_outer_mach": {m: Num(0.05, 0.95) for m in ("front_13", "rear_163")}},
+    "losses": {k: _RECOVERY for k in (
+        "inlet", "fan_cdfs_duct", "second_bypass", "first_bypass", "cdfs_hpc_duct",
+        "combustor", "hpt_lpt_duct", "lpt_mixer_duct", "rear_bypass", "afterburner")},
+    "combustor": {"efficiency": _EFFICIENCY, "fuel_temperature_k": Num(200.0, 600.0, "K")},
+    "shafts": {"inertia_low_kg_m2": Num(0.001, 10000.0, "kg m^2"),
+               "inertia_high_kg_m2": Num(0.001, 10000.0, "kg m^2"),
+               "mech_efficiency_low": _RECOVERY, "mech_efficiency_high": _RECOVERY},
+    "nozzle": {"discharge_coefficient": _RECOVERY, "velocity_coefficient": _RECOVERY},
+    "limits": {"fuel_flow_kg_s": Range(0.0, 20.0, "kg/s"),
+               "nozzle_area_of_design": Range(0.1, 10.0),
+               "lpt_guide_area_of_design": Range(0.1, 10.0)},
+    "msv": {"rate_per_s": Num(0.001, 100.0, "1/s")},
+    "maps": {c: Text() for c in COMPONENTS},
+    "geometry": {d: {"area_m2": Num(1e-4, 100.0, "m^2"), "length_m": Num(1e-3, 100.0, "m")}
+                 for d in VOLUME_DUCTS.values()},
+    "conventional_volumes_m3": {n: Num(1e-6, 1000.0, "m^3") for n in VOLUME_NAMES},
+}
 
 
 class EngineParams(NamedTuple):
@@ -131,7 +164,7 @@ def _area_for_mach(w, pt, tt, far, mach):
 def _area_for_static(w, pt, tt, far, ps):
     k, r = gas.gamma(tt, far), gas.gas_constant(far)
     if ps >= pt:
-        raise ValueError(f"design infeasible: mixer static pressure {ps:.0f} Pa is above the "
+        raise InputError(f"design infeasible: mixer static pressure {ps:.0f} Pa is above the "
                          f"other stream's total pressure {pt:.0f} Pa; change the mixer Mach "
                          "numbers or the pressure ratios")
     lam = lam_from_pi(ps / pt, k)
@@ -257,31 +290,77 @@ def _file_sha256(path):
         return hashlib.sha256(fh.read()).hexdigest()
 
 
+def _read_map(path, name, map_path):
+    """``read_map`` of component ``name``'s map; its InputError names the engine file too."""
+    try:
+        return read_map(map_path)
+    except InputError as exc:
+        raise InputError(f"{path}: maps.{name}: {exc}") from None
+
+
+def _design_cycle(path, doc):
+    """``_cycle`` of a checked document; InputError if its figures have no design point."""
+    try:
+        cyc = _cycle(doc["design"], doc["losses"], doc["combustor"], doc["shafts"],
+                     doc["nozzle"])
+    except (ArithmeticError, ValueError) as exc:  # a figure outside what the cycle can take
+        raise InputError(f"{path}: no design point at these figures ({exc})") from None
+    numbers = [v for st in cyc["st"].values() for v in st] + list(cyc["areas"].values()) \
+        + list(cyc["pr"]) + list(cyc["powers"]) + [cyc["thrust"]]
+    if not all(math.isfinite(v) for v in numbers) or min(cyc["areas"].values()) <= 0.0:
+        raise InputError(f"{path}: no design point at these figures (a station state or "
+                         "area is not finite and positive)")
+    return cyc
+
+
+def _map_scales(path, maps, cyc, d):
+    """(5, 5) map scaling at the design point; InputError if a map cannot be scaled there."""
+    st, eff = cyc["st"], d["efficiency"]
+    n_l, n_h = d["speed_rpm"]["low"], d["speed_rpm"]["high"]
+    try:
+        scales = np.array([
+            _scale_compressor(maps[0], st["2"][2], st["2"][0], st["2"][1], cyc["pr"][0],
+                              eff["fan"], n_l),
+            _scale_compressor(maps[1], st["22"][2], st["22"][0], st["22"][1], cyc["pr"][1],
+                              eff["cdfs"], n_h),
+            _scale_compressor(maps[2], st["25"][2], st["25"][0], st["25"][1], cyc["pr"][2],
+                              eff["hpc"], n_h),
+            _scale_turbine(maps[3], st["4"][2], st["4"][0], st["4"][1], cyc["pr"][3],
+                           eff["hpt"], n_h),
+            _scale_turbine(maps[4], st["44"][2], st["44"][0], st["44"][1], cyc["pr"][4],
+                           eff["lpt"], n_l),
+        ], dtype=np.float64)
+    except ArithmeticError as exc:
+        raise InputError(f"{path}: the maps cannot be scaled to the design point ({exc})") \
+            from None
+    if not np.all(np.isfinite(scales)) or not np.all(scales > 0.0):
+        raise InputError(f"{path}: the maps cannot be scaled to the design point (a scale "
+                         "is not finite and positive)")
+    return scales
+
+
 def load_engine(path=None):
-    """Read an engine YAML file, compute its design point and scale its maps."""
+    """Read an engine YAML file, compute its design point and scale its maps.
+
+    The shared loader of engine files: InputError (one line) for anything it cannot use.
+    """
     path = os.path.abspath(path or DEFAULT_ENGINE)
-    with open(path, encoding="utf-8") as fh:
-        doc = yaml.safe_load(fh)
+    doc = check_tree(read_yaml(path, "engine YAML"), ENGINE_SCHEMA, clip(path))
+    if not isinstance(doc.get("name", ""), str):
+        raise InputError(f"{clip(path)}: name {shown(doc['name'])} is not a text")
     base = os.path.dirname(path)
-    names = ("fan", "cdfs", "hpc", "hpt", "lpt")
-    maps = tuple(read_map(os.path.join(base, doc["maps"][n])) for n in names)
+    maps = tuple(_read_map(clip(path), n, os.path.join(base, doc["maps"][n]))
+                 for n in COMPONENTS)
+    for n, m, kind in zip(COMPONENTS, maps, (CompressorMap,) * 3 + (TurbineMap,) * 2):
+        if not isinstance(m, kind):
+            raise InputError(f"{clip(path)}: maps.{n} {shown(doc['maps'][n])} is not a "
+                             f"{'compressor' if kind is CompressorMap else 'turbine'} map")
     d, loss, cmb, shafts, noz = (doc["design"], doc["losses"], doc["combustor"],
                                  doc["shafts"], doc["nozzle"])
-    cyc = _cycle(d, loss, cmb, shafts, noz)
-    st, eff, spd = cyc["st"], d["efficiency"], d["speed_rpm"]
-    n_l, n_h = spd["low"], spd["high"]
-    scales = np.array([
-        _scale_compressor(maps[0], st["2"][2], st["2"][0], st["2"][1], cyc["pr"][0],
-                          eff["fan"], n_l),
-        _scale_compressor(maps[1], st["22"][2], st["22"][0], st["22"][1], cyc["pr"][1],
-                          eff["cdfs"], n_h),
-        _scale_compressor(maps[2], st["25"][2], st["25"][0], st["25"][1], cyc["pr"][2],
-                          eff["hpc"], n_h),
-        _scale_turbine(maps[3], st["4"][2], st["4"][0], st["4"][1], cyc["pr"][3],
-                       eff["hpt"], n_h),
-        _scale_turbine(maps[4], st["44"][2], st["44"][0], st["44"][1], cyc["pr"][4],
-                       eff["lpt"], n_l),
-    ], dtype=np.float64)
+    cyc = _design_cycle(clip(path), doc)
+    st = cyc["st"]
+    n_l, n_h = d["speed_rpm"]["low"], d["speed_rpm"]["high"]
+    scales = _map_scales(clip(path), maps, cyc, d)
     a = cyc["areas"]
     prm = EngineParams(
         sigma_inlet=loss["inlet"], sigma_fc=loss["fan_cdfs_duct"], sigma_sb=loss["second_bypass"],

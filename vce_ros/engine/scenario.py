@@ -1,52 +1,84 @@
-"""Scenario files: name, duration, ambient, initial mode and piecewise-linear command tables."""
-import numpy as np
-import yaml
+"""Scenario files: name, duration, ambient, initial mode and piecewise-linear command tables.
 
-from vce_ros.engine.solvers.steady import check_mode, check_number, command_limits
+``Scenario.load(path, engine)`` is the shared loader of scenario files (``vce_sim run``,
+``bench``, ``tune``, ``vce_scenario``): a safe YAML read, then every field checked, and with
+an engine every table value against the engine's command ranges, so that all of them refuse
+the same files with the same ``InputError``.
+"""
+import numpy as np
+
+from vce_ros.engine.inputs import (InputError, check_choice, check_number, clip, kind_of,
+                                   mapping, read_yaml)
+from vce_ros.engine.solvers.steady import MODES, check_mode, command_limits
 
 COMMANDS = ("fuel_flow", "nozzle_area", "lpt_guide_area")
+MAX_DURATION_S = 3600.0
+# ambient key -> (lowest, highest, unit): the range of the flight condition
+AMBIENT = {"altitude_m": (-500.0, 20000.0, "m"), "mach": (0.0, 3.0, ""),
+           "isa_deviation_k": (-60.0, 60.0, "K")}
+
+
+def _points(value, where, least=1):
+    """A table as (times, values) of a list of [t_s, value] pairs; InputError unless it is one."""
+    if not isinstance(value, list) or len(value) < least or not all(
+            isinstance(p, list) and len(p) == 2 for p in value):
+        raise InputError(f"{where} is {kind_of(value)}; allowed: [[t_s, value], ...], at least "
+                         f"{least} pair")
+    times = [check_number(f"{where}[{i}] time:", p[0], 0.0, MAX_DURATION_S, "s")
+             for i, p in enumerate(value)]
+    if any(b < a for a, b in zip(times, times[1:])):
+        raise InputError(f"{where}: times must not decrease")
+    return times, [p[1] for p in value]
+
+
+def _checked(source, name, times, values, limits=None):
+    """Table of command ``name`` as a float array, every value checked against ``limits``.
+
+    ``limits``: name -> (lowest, highest, unit), the engine's command ranges; without them a
+    value must be a finite number >= 0. The tables are linear between their points, so the
+    points decide.
+    """
+    low, high, unit = (0.0, np.inf, "") if limits is None else limits[name]
+    return np.array([(t, check_number(f"{clip(source)}: commands.{name} at t = {t:.4g} s:", v, low,
+                                      high, unit)) for t, v in zip(times, values)], dtype=float)
 
 
 class Scenario:
     """A command time table; ``at(t)`` gives (fuel kg/s, A8 m^2 or None, ALT or None, mode)."""
 
-    def __init__(self, doc, source="<dict>"):
+    def __init__(self, doc, source="<dict>", engine=None):
         self.source = source
-        self.name = str(doc.get("name", source))
-        self.duration = check_number("duration", doc.get("duration_s", 10.0), 0.001, 3600.0,
-                                     "s")
-        amb = doc.get("ambient", {}) or {}
-        self.altitude_m = float(amb.get("altitude_m", 0.0))
-        self.mach = float(amb.get("mach", 0.0))
-        self.isa_deviation_k = float(amb.get("isa_deviation_k", 0.0))
-        self.mode = doc.get("mode", "double_bypass")
-        check_mode(self.mode)
-        cmds = doc.get("commands", {}) or {}
+        doc = mapping(doc, f"{clip(source)}: scenario")
+        name = doc.get("name", source)
+        if not isinstance(name, (str, int, float)) or isinstance(name, bool):
+            raise InputError(f"{clip(source)}: name is {kind_of(name)}; allowed: a text")
+        self.name = clip(name)
+        self.duration = check_number(f"{clip(source)}: duration_s", doc.get("duration_s", 10.0),
+                                     0.001, MAX_DURATION_S, "s")
+        amb = mapping(doc.get("ambient") or {}, f"{clip(source)}: ambient")
+        for key, (low, high, unit) in AMBIENT.items():
+            setattr(self, key, check_number(f"{clip(source)}: ambient.{key}",
+                                            amb.get(key, 0.0), low, high, unit))
+        self.mode = check_choice(f"{clip(source)}: mode", doc.get("mode", "double_bypass"),
+                                 tuple(MODES))
+        cmds = mapping(doc.get("commands") or {}, f"{clip(source)}: commands")
+        limits = None if engine is None else command_limits(engine)
         self.tables = {}
         for name in COMMANDS:
             if name in cmds:
-                tab = np.array(cmds[name], dtype=float)
-                if tab.ndim != 2 or tab.shape[1] != 2 or np.any(np.diff(tab[:, 0]) < 0):
-                    raise ValueError(f"{source}: commands.{name} must be [[t_s, value], ...] "
-                                     "with non-decreasing times")
-                self.tables[name] = tab
+                times, values = _points(cmds[name], f"{clip(source)}: commands.{name}")
+                self.tables[name] = _checked(source, name, times, values, limits)
         if "fuel_flow" not in self.tables:
-            raise ValueError(f"{source}: commands.fuel_flow is required")
-        self.mode_table = [(float(t), str(m)) for t, m in cmds.get("mode", [])]
-        for _, m in self.mode_table:
-            check_mode(m)
+            raise InputError(f"{clip(source)}: commands.fuel_flow is required")
+        where = f"{clip(source)}: commands.mode"
+        times, modes = _points(cmds.get("mode", []), where, least=0)
+        self.mode_table = [(t, check_choice(f"{where} at t = {t:g} s", m, tuple(MODES)))
+                           for t, m in zip(times, modes)]
 
     @classmethod
-    def load(cls, path):
-        """Read a scenario YAML file."""
-        with open(path, encoding="utf-8") as fh:
-            try:
-                doc = yaml.safe_load(fh)
-            except yaml.YAMLError as exc:
-                raise ValueError(f"{path}: not a valid YAML scenario ({exc})") from None
-        if not isinstance(doc, dict):
-            raise ValueError(f"{path}: a scenario is a YAML mapping (name, duration_s, ...)")
-        return cls(doc, source=str(path))
+    def load(cls, path, engine=None):
+        """Read and check a scenario YAML file (with ``engine``: also its command ranges)."""
+        return cls(read_yaml(path, "scenario"), source=str(path), engine=engine)
 
     def value(self, name, t):
         """Command ``name`` at time t (s), linear between table points; None if absent."""
@@ -58,21 +90,16 @@ class Scenario:
     def inputs(self, times, engine):
         """Per-step command array (n, 4): fuel kg/s, A8 m^2, ALT m^2, MSV target opening.
 
-        Absent commands hold the engine's design areas; every value is checked against the
-        allowed ranges (ValueError naming the command and time otherwise).
+        Absent commands hold the engine's design areas; the tables are checked against the
+        engine's command ranges first.
         """
-        limits = command_limits(engine)
+        for name, tab in self.tables.items():
+            _checked(self.source, name, tab[:, 0], tab[:, 1], command_limits(engine))
         defaults = (None, engine.prm.a8_design, engine.prm.alt_design)
         out = np.empty((len(times), 4))
         for j, name in enumerate(COMMANDS):
             tab = self.tables.get(name)
             out[:, j] = defaults[j] if tab is None else np.interp(times, tab[:, 0], tab[:, 1])
-            low, high, unit = limits[name]
-            bad = ~np.isfinite(out[:, j]) | (out[:, j] < low) | (out[:, j] > high)
-            if bad.any():
-                k = int(np.argmax(bad))
-                raise ValueError(f"{self.source}: {name} {out[k, j]!r} {unit} at t = "
-                                 f"{times[k]:.4g} s outside the allowed {low:.4g}..{high:.4g}")
         out[:, 3] = [check_mode(self.mode_at(t)) for t in times]
         return out
 

@@ -26,9 +26,8 @@ import struct
 from dataclasses import dataclass, field
 from typing import Any
 
-from mcap.records import Channel, Message, Metadata, Schema
-
-from vce_ros.plant.mcap_records import records
+from vce_ros.engine.inputs import InputError
+from vce_ros.plant.mcap_records import RunFileError, read_messages
 
 NUMERIC = ("fuel_flow", "nozzle_area", "lpt_guide_area")
 COMMANDS = NUMERIC + ("mode",)
@@ -52,39 +51,24 @@ def command_of_topic(topic: str, namespace: str | None = None) -> str | None:
 
 
 def decode_cdr(type_name: str, data: bytes) -> Any:
-    """Value of a CDR-serialized std_msgs/Float64 (float) or std_msgs/String (str)."""
-    if len(data) < 4:
-        raise ValueError("CDR payload shorter than its encapsulation header")
-    little = data[1] in (1, 3)  # CDR_LE / PL_CDR_LE
-    end = "<" if little else ">"
-    if type_name.endswith("Float64"):
-        if len(data) < 12:
-            raise ValueError("Float64 payload too short")
-        return struct.unpack_from(end + "d", data, 4)[0]
-    if type_name.endswith("String"):
+    """Value of a CDR-serialized std_msgs/Float64 (float) or std_msgs/String (str).
+
+    InputError if ``data`` is not such a payload.
+    """
+    if not type_name.endswith(("Float64", "String")):
+        raise InputError(f"cannot decode {type_name}; allowed: std_msgs/msg/Float64, String")
+    end = "<" if data[1:2] in (b"\x01", b"\x03") else ">"  # CDR_LE / PL_CDR_LE
+    try:
+        if type_name.endswith("Float64"):
+            return struct.unpack_from(end + "d", data, 4)[0]
         (n,) = struct.unpack_from(end + "I", data, 4)
         raw = data[8:8 + n]
+        if len(raw) < n:
+            raise struct.error("string past the end")
         return raw[:-1].decode("utf-8") if raw.endswith(b"\0") else raw.decode("utf-8")
-    raise ValueError(f"cannot decode {type_name}")
-
-
-def _messages(path, metadata=None):
-    """(schema name, topic, log_time_ns, data) of every message; stops at a truncated tail.
-
-    Metadata records found on the way are put into ``metadata`` (name -> dict).
-    """
-    schemas: dict[int, str] = {}
-    channels: dict[int, tuple[str, int]] = {}
-    for record in records(path):
-        if isinstance(record, Message):
-            topic, schema_id = channels[record.channel_id]
-            yield schemas.get(schema_id, ""), topic, record.log_time, record.data
-        elif isinstance(record, Channel):
-            channels[record.id] = (record.topic, record.schema_id)
-        elif isinstance(record, Schema):
-            schemas[record.id] = record.name
-        elif isinstance(record, Metadata) and metadata is not None:
-            metadata[record.name] = dict(record.metadata)
+    except (struct.error, UnicodeDecodeError):
+        raise InputError(f"a payload of {len(data)} bytes is not a valid {type_name} "
+                         "message") from None
 
 
 @dataclass
@@ -102,14 +86,16 @@ class CommandTable:
                       ) -> CommandTable:
         """Read the command topics of a run file (optionally only those in ``namespace``).
 
-        Raises ``OSError`` if the file cannot be read and ``ValueError`` if it holds no
-        command messages.
+        The shared run-file reader underneath: RunFileError (an InputError) if the file
+        cannot be read, holds a bad command message or none at all.
         """
         events: list[tuple[int, str, Any]] = []
         first_output = None
         found_ns = ""
         meta: dict = {}
-        for schema, topic, t_ns, data in _messages(path, meta):
+        for schema_record, channel, message in read_messages(path, meta):
+            schema, topic, t_ns = (schema_record.name if schema_record else "", channel.topic,
+                                   message.log_time)
             name = command_of_topic(topic, namespace)
             if name is None:
                 if first_output is None and topic != "/diagnostics" and (
@@ -117,11 +103,15 @@ class CommandTable:
                     first_output = t_ns
                 continue
             if schema and schema != TYPES[name]:
-                raise ValueError(f"{path}: {topic} has type {schema}, expected {TYPES[name]}")
-            events.append((t_ns, name, decode_cdr(TYPES[name], data)))
+                raise RunFileError(f"{path}: {topic} has type {schema}, expected {TYPES[name]}")
+            try:
+                events.append((t_ns, name, decode_cdr(TYPES[name], message.data)))
+            except InputError as exc:
+                raise RunFileError(f"{path}: {topic} at log time {t_ns} ns: {exc}") from None
             found_ns = topic.rpartition("/cmd/")[0]
         if not events:
-            raise ValueError(f"{path}: no command messages (.../cmd/fuel_flow, ...) in this file")
+            raise RunFileError(f"{path}: no command messages (.../cmd/fuel_flow, ...) in this "
+                               "file")
         events.sort(key=lambda e: e[0])  # stable: equal times keep file order
         if meta.get("vce_ros_run", {}).get("clock") in MODEL_TIME_CLOCKS:
             origin = 0  # log times are model times

@@ -25,6 +25,7 @@ import os
 from dataclasses import dataclass, field
 from typing import Any
 
+from vce_ros.engine.inputs import shown
 from vce_ros.engine.solvers.flowpath import STATIONS
 
 OK, WARN, ERROR = 0, 1, 2  # diagnostic_msgs/DiagnosticStatus levels
@@ -159,6 +160,8 @@ def param_specs(a8_design: float = 0.1704116243201176, alt_design: float = 1.0,
                   "the engine's reference volumes; adaptive: the tuned sizes for the step "
                   "(config/volumes_tuned.yaml, interpolated in log step)",
                   choices=VOLUMES_MODES),
+        ParamSpec("volumes_table", "string", "", "tuned volumes table YAML that volumes_mode "
+                  "adaptive reads ('' = the packaged config/volumes_tuned.yaml)"),
         ParamSpec("engine", "string", "", "engine definition YAML ('' = the packaged engine)"),
         ParamSpec("tt4_limit_k", "double", 1900.0, "combustor exit temperature limit reported "
                   "on /diagnostics", "K", 300.0, 3000.0, runtime="apply"),
@@ -181,34 +184,34 @@ def validate_param(spec: ParamSpec, value: Any) -> str | None:
     name = spec.name
     if spec.kind == "double":
         if not _is_number(value):
-            return f"{name} {value!r} is not a number; allowed {spec.allowed()}"
+            return f"{name} {shown(value)} is not a number; allowed {spec.allowed()}"
         if not math.isfinite(value) or not spec.low <= value <= spec.high:
-            return f"{name} {value!r} {spec.unit} is outside the allowed {spec.allowed()}".replace(
-                "  ", " ")
+            return (f"{name} {shown(value)} {spec.unit} is outside the allowed "
+                    f"{spec.allowed()}").replace("  ", " ")
         return None
     if spec.kind == "string":
         if not isinstance(value, str):
-            return f"{name} {value!r} is not a string; allowed {spec.allowed()}"
+            return f"{name} {shown(value)} is not a string; allowed {spec.allowed()}"
         if spec.choices and value not in spec.choices:
-            return f"{name} {value!r} is unknown; allowed {spec.allowed()}"
+            return f"{name} {shown(value)} is unknown; allowed {spec.allowed()}"
         return None
     if spec.kind == "string_array":
         if not isinstance(value, (list, tuple)) or not all(isinstance(v, str) for v in value):
-            return f"{name} {value!r} is not a list of strings"
+            return f"{name} {shown(value)} is not a list of strings"
         if name == "published_stations":
             bad = [v for v in value if v not in STATION_LABELS]
             if bad:
                 return (f"published_stations: unknown station label(s) {', '.join(bad)}; "
                         f"allowed labels: {' '.join(STATION_LABELS)}")
             if len(set(value)) != len(value):
-                return f"published_stations {list(value)!r} lists a station twice"
+                return f"published_stations {shown(list(value))} lists a station twice"
         return None
     if spec.kind == "double_array":
         if not isinstance(value, (list, tuple)) or not all(_is_number(v) for v in value):
-            return f"{name} {value!r} is not a list of numbers"
+            return f"{name} {shown(value)} is not a list of numbers"
         if spec.size and len(value) and (
                 len(value) != spec.size or not all(math.isfinite(v) and v > 0 for v in value)):
-            return (f"{name} {list(value)!r}: {spec.size} positive finite sizes in m^3 are "
+            return (f"{name} {shown(list(value))}: {spec.size} positive finite sizes in m^3 are "
                     "required, or an empty list for the engine reference volumes")
         return None
     return f"{name}: unsupported parameter kind {spec.kind}"  # pragma: no cover
@@ -232,11 +235,11 @@ def validate_config(values: dict[str, Any], specs: dict[str, ParamSpec]) -> list
         errors.append("volumes_mode 'adaptive' takes the tuned volumes for the step "
                       "(config/volumes_tuned.yaml); leave the volumes parameter empty")
     if values.get("engine") and not os.path.isfile(values["engine"]):
-        errors.append(f"engine {values['engine']!r}: no such file; give the path of an engine "
-                      "YAML or '' for the packaged engine")
+        errors.append(f"engine {shown(values['engine'])}: no such file; give the path of an "
+                      "engine YAML or '' for the packaged engine")
     if values.get("commands_from") and not os.path.isfile(values["commands_from"]):
-        errors.append(f"commands_from {values['commands_from']!r}: no such file; give the path "
-                      "of a recorded run (MCAP) or '' to take commands from the cmd/ topics")
+        errors.append(f"commands_from {shown(values['commands_from'])}: no such file; give the "
+                      "path of a recorded run (MCAP) or '' to take commands from the cmd/ topics")
     return errors
 
 
@@ -281,12 +284,12 @@ def check_command(name: str, value: Any, low: float = -math.inf, high: float = m
     if name == "mode":
         if value in MODES:
             return ""
-        return f"mode {value!r} unknown; allowed: {', '.join(MODES)}"
+        return f"mode {shown(value)} unknown; allowed: {', '.join(MODES)}"
     unit = COMMAND_UNITS.get(name, "")
     if not _is_number(value):
-        return f"{name} {value!r} is not a number; allowed {low:g}..{high:g} {unit}"
+        return f"{name} {shown(value)} is not a number; allowed {low:g}..{high:g} {unit}"
     if not math.isfinite(value):
-        return f"{name} {value!r} is not finite; allowed {low:g}..{high:g} {unit}"
+        return f"{name} {shown(value)} is not finite; allowed {low:g}..{high:g} {unit}"
     if value < 0:
         return f"{name} {value:g} {unit} is negative; allowed {low:g}..{high:g} {unit}"
     if not low <= value <= high:

@@ -18,14 +18,18 @@ from __future__ import annotations
 import importlib
 import io
 import os
+import re
 import struct
 from collections.abc import Callable, Iterator
 from typing import Any
 
 from mcap.data_stream import ReadDataStream
+from mcap.exceptions import McapError
 from mcap.opcode import Opcode
 from mcap.records import Channel, Chunk, Header, Message, Metadata, Schema
 from mcap.stream_reader import breakup_chunk
+
+from vce_ros.engine.inputs import InputError, clip, shown
 
 METADATA_NAME = "vce_ros_run"
 MAGIC = b"\x89MCAP0\r\n"
@@ -34,7 +38,8 @@ _PARSED = {Opcode.HEADER: Header, Opcode.SCHEMA: Schema, Opcode.CHANNEL: Channel
            Opcode.MESSAGE: Message, Opcode.CHUNK: Chunk, Opcode.METADATA: Metadata}
 _LAST_OPCODE = 0x0F
 # what a damaged chunk raises while being decompressed or split into records
-_CHUNK_ERRORS: tuple[type[Exception], ...] = (ValueError, struct.error, EOFError, KeyError)
+_CHUNK_ERRORS: tuple[type[Exception], ...] = (ValueError, struct.error, EOFError, KeyError,
+                                               McapError)
 try:  # a dependency of mcap
     import zstandard
     _CHUNK_ERRORS += (zstandard.ZstdError,)
@@ -42,8 +47,8 @@ except ImportError:  # pragma: no cover
     pass
 
 
-class RunFileError(ValueError):
-    """A run file that cannot be read as it is (damaged; ``vce_sim recover`` may rescue it)."""
+class RunFileError(InputError):
+    """A run file that cannot be read or used as it is (``vce_sim recover`` may rescue some)."""
 
 
 class DamagedChunkError(RunFileError):
@@ -93,7 +98,7 @@ def _chunk_records(chunk: Chunk, path, offset: int, on_damage) -> list[Any]:
     try:
         return breakup_chunk(chunk, validate_crc=True)
     except _CHUNK_ERRORS as exc:
-        why = "CRC mismatch" if "crc" in str(exc).lower() else f"{type(exc).__name__}: {exc}"
+        why = "CRC mismatch" if "crc" in str(exc).lower() else clip(f"{type(exc).__name__}: {exc}")
         _damage(on_damage, DamagedChunkError(path, offset, why))
         return []
 
@@ -103,9 +108,14 @@ def records(path: str | os.PathLike, emit_chunks: bool = False,
     """Yield the records of an MCAP file in file order (see the module docstring).
 
     ``emit_chunks`` yields Chunk records unopened (no CRC check; for a quick metadata look-up).
-    Raises ``RunFileError`` if the file is not MCAP at all.
+    Raises ``RunFileError`` if the file is not MCAP at all or cannot be read.
     """
-    with open(path, "rb") as f:
+    try:
+        f = open(path, "rb")
+    except OSError as exc:
+        raise RunFileError(f"run file {shown(str(path))} cannot be read: "
+                           f"{exc.strerror or exc}") from None
+    with f:
         start = f.read(len(MAGIC))
         if start != MAGIC:
             if MAGIC.startswith(start):  # killed before the header was written
@@ -129,24 +139,46 @@ def records(path: str | os.PathLike, emit_chunks: bool = False,
                 yield record
 
 
-def message_class(type_name: str):
-    """Message class of a ros2 type name such as ``std_msgs/msg/Float64``."""
-    package, kind, name = type_name.split("/")
-    return getattr(importlib.import_module(f"{package}.{kind}"), name)
+def message_class(type_name: str, where: str = "run file"):
+    """Message class of a ros2 type name such as ``std_msgs/msg/Float64``.
+
+    RunFileError (naming ``where``) unless it names a message type installed here.
+    """
+    cls = None
+    if re.fullmatch(r"[a-z][a-z0-9_]*/msg/[A-Z][A-Za-z0-9]*", type_name or ""):
+        package, kind, name = type_name.split("/")
+        try:
+            cls = getattr(importlib.import_module(f"{package}.{kind}"), name, None)
+        except ImportError:
+            pass
+    if not hasattr(type(cls), "__import_type_support__"):  # not a generated message class
+        raise RunFileError(f"{clip(where)}: message type {shown(type_name)} is unknown here; "
+                           "allowed: a ROS 2 message type installed here (pkg/msg/Name)")
+    return cls
 
 
-def read_messages(path: str | os.PathLike) -> Iterator[tuple[Schema, Channel, Message]]:
-    """Yield ``(schema, channel, message)`` in file order; tolerates a crashed (truncated) file."""
+def read_messages(path: str | os.PathLike, metadata: dict | None = None
+                  ) -> Iterator[tuple[Schema | None, Channel, Message]]:
+    """Yield ``(schema, channel, message)`` in file order; tolerates a crashed (truncated) file.
+
+    The shared reader of run files. Metadata records found on the way are put into
+    ``metadata`` (name -> dict). RunFileError for a message on a channel never defined.
+    """
     schemas: dict[int, Schema] = {}
     channels: dict[int, Channel] = {}
     for record in records(path):
         if isinstance(record, Message):
-            channel = channels[record.channel_id]
+            channel = channels.get(record.channel_id)
+            if channel is None:
+                raise RunFileError(f"{clip(path)}: a message on channel {record.channel_id}, "
+                                   "which the file does not define before it")
             yield schemas.get(channel.schema_id), channel, record
         elif isinstance(record, Channel):
             channels[record.id] = record
         elif isinstance(record, Schema):
             schemas[record.id] = record
+        elif isinstance(record, Metadata) and metadata is not None:
+            metadata[record.name] = dict(record.metadata)
 
 
 def read_run_metadata(path: str | os.PathLike) -> dict[str, str]:

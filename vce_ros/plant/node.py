@@ -29,9 +29,10 @@ from rosgraph_msgs.msg import Clock as ClockMsg
 
 from vce_ros import __version__
 from vce_ros.engine.definition import load_engine, portable_path
+from vce_ros.engine.inputs import InputError, shown
 from vce_ros.engine.solvers.simulation import SOLVERS, Simulation, solver_volume_labels
 from vce_ros.engine.solvers.steady import Conditions, command_limits
-from vce_ros.engine.tuning.adaptive import adaptive_lookup
+from vce_ros.engine.tuning.adaptive import adaptive_lookup, load_table
 from vce_ros.plant import core
 from vce_ros.plant.command_table import CommandTable
 from vce_ros.plant.node_main import NodeCli, ParamRow, spin_node
@@ -54,7 +55,7 @@ def _volume_labels(solver):
     return solver_volume_labels(solver if solver in SOLVERS else "conventional")
 
 
-class ConfigError(Exception):
+class ConfigError(InputError):
     """A parameter value (or the engine at those values) that the plant cannot start with."""
 
 
@@ -125,8 +126,8 @@ class PlantNode(Node):
             "engine", "string", "", "engine definition YAML ('' = the packaged engine)"))
         try:
             self.engine = load_engine(engine_path or None)
-        except (OSError, ValueError, KeyError) as exc:
-            raise ConfigError(f"engine {engine_path!r} cannot be loaded: {exc}") from None
+        except InputError as exc:
+            raise ConfigError(f"engine {shown(engine_path)} cannot be loaded: {exc}") from None
         solver = self._declare_one(core.param_specs()["solver"])
         self.specs = plant_specs(self.engine, solver)
         for spec in self.specs.values():
@@ -152,7 +153,8 @@ class PlantNode(Node):
         volumes = list(v["volumes"]) or None
         self.volumes_note = ""
         if v["volumes_mode"] == "adaptive" and self.solver != "nr":
-            volumes, self.volumes_note = adaptive_lookup(self.step_s)
+            volumes, self.volumes_note = adaptive_lookup(
+                self.step_s, load_table(v["volumes_table"] or None))
             if self.volumes_note:
                 self.get_logger().warning(self.volumes_note)
         try:
@@ -365,8 +367,8 @@ class PlantNode(Node):
         """Cursor over a run file's command table (``commands_from``); logs those topics too."""
         try:
             table = CommandTable.from_run_file(path)
-        except (OSError, ValueError, KeyError) as exc:
-            raise ConfigError(f"commands_from {path!r} cannot be used: {exc}") from None
+        except InputError as exc:
+            raise ConfigError(f"commands_from {shown(path)} cannot be used: {exc}") from None
         if self.runlog is not None:
             ns = self.get_namespace().rstrip("/")
             self._cmd_topics = {cmd: f"{ns}/cmd/{cmd}" for cmd in COMMAND_TYPES}
@@ -385,7 +387,7 @@ class PlantNode(Node):
         if ok:
             self.sim.set_command(cmd, value)
         elif warn:
-            self.get_logger().warning(f"commands_from: rejected {cmd} {value!r}: {reason}")
+            self.get_logger().warning(f"commands_from: rejected {cmd} {shown(value)}: {reason}")
         if self.runlog is not None:
             self.runlog.write(self._cmd_topics[cmd], COMMAND_TYPES[cmd](data=value),
                               self._stamp_ns(self.sim.steps * self.step_s))

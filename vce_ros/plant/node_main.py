@@ -8,6 +8,10 @@ would leave them to the program, which ignores them); a parameter name that the 
 not declare, given with ``-p`` or in a params file aimed at the node, is refused with the
 nearest valid name (rcl would drop it silently). Such errors are one line on stderr, exit 2.
 
+Bad input (``InputError``: a file or value refused by its loader) while the node is made, or
+in the options of ``vce_scenario``/``vce_replay`` (``input_error``), is one line on stderr
+and exit code 2, never a traceback.
+
 Ctrl-C and SIGTERM end the spin without a traceback (rclpy's signal handlers shut the
 context down: Jazzy's ``ExternalShutdownException`` pattern); further signals are ignored
 while the node cleans up (so a run file is always finished); a configuration error is one
@@ -24,8 +28,9 @@ from dataclasses import dataclass
 from typing import Callable, NamedTuple
 
 import rclpy
-import yaml
 from rclpy.executors import ExternalShutdownException
+
+from vce_ros.engine.inputs import MAX_MESSAGE, InputError, clip, read_yaml, shown
 
 
 class ParamRow(NamedTuple):
@@ -136,14 +141,13 @@ def _flatten(params, prefix=""):
 
 
 def _file_parameters(path, fqn):
-    """Parameter names that a params file sets for node ``fqn`` ([] if it cannot be read)."""
-    try:
-        with open(path, encoding="utf-8") as fh:
-            doc = yaml.safe_load(fh)
-    except (OSError, yaml.YAMLError):
-        return []  # rcl reports the file itself
+    """Parameter names that a params file sets for node ``fqn``.
+
+    InputError if the file is not a YAML mapping that the safe loader reads (rcl would
+    ignore tags and start the node with none of the file's parameters).
+    """
     names = []
-    for key, body in (doc or {}).items() if isinstance(doc, dict) else ():
+    for key, body in read_yaml(path, "params file").items():
         if isinstance(body, dict) and _key_matches(str(key), fqn):
             names += _flatten(body.get("ros__parameters") or {})
     return names
@@ -214,8 +218,9 @@ def usage(cli):
             f"[-r __ns:=/NAMESPACE]]\n\n{textwrap.fill(cli.summary, 92)}\n\n{ros_section(cli)}")
 
 
-def _error(cli, text):
-    print(f"{cli.prog}: error: {text}", file=sys.stderr, flush=True)
+def input_error(cli, error):
+    """Print a bad-input error (text or InputError) as one line on stderr; returns 2."""
+    print(f"{cli.prog}: error: {clip(error, MAX_MESSAGE)}", file=sys.stderr, flush=True)
     return 2
 
 
@@ -229,16 +234,21 @@ def check_command_line(cli, argv):
         if arg in ROS_FLAGS:
             rule = " ".join(plain[i:i + 2])
             fixed = " ".join([cli.prog, *plain[:i], *plain[i + 2:], "--ros-args", *ros, rule])
-            return _error(cli, f"'{rule}' is a ROS argument: put --ros-args before it "
-                          f"({fixed})")
+            return input_error(cli, f"'{rule}' is a ROS argument: put --ros-args before it "
+                               f"({fixed})")
     if plain and not cli.own_arguments:
-        return _error(cli, f"unexpected argument {plain[0]!r}; {cli.prog} takes --help or "
-                      "--ros-args ... (see --help)")
+        return input_error(cli, f"unexpected argument {shown(plain[0])}; {cli.prog} takes "
+                           "--help or --ros-args ... (see --help)")
     valid = list(cli.names) + [r.name for r in ROS_PARAMETERS]
-    for name in given_parameters(ros, node_fqn(ros, cli.node, cli.namespace)):
+    try:
+        given = given_parameters(ros, node_fqn(ros, cli.node, cli.namespace))
+    except InputError as exc:
+        return input_error(cli, exc)
+    for name in given:
         if name not in valid:
-            return _error(cli, f"unknown parameter {name!r}; did you mean "
-                          f"{nearest_name(name, valid)!r}? (all parameters: {cli.prog} --help)")
+            return input_error(cli, f"unknown parameter {shown(name)}; did you mean "
+                               f"{nearest_name(name, valid)!r}? (all parameters: {cli.prog} "
+                               "--help)")
     return None
 
 
@@ -255,12 +265,12 @@ def spin_node(make_node, name, config_errors=(), on_close=None, argv=None, cli=N
     try:
         rclpy.init(args=argv)
     except Exception as exc:  # rcl's argument / params-file parse errors
-        print(f"[ERROR] [{name}]: bad command line or params file: {exc}", file=sys.stderr,
-              flush=True)
+        print(f"[ERROR] [{name}]: bad command line or params file: "
+              f"{clip(exc, MAX_MESSAGE)}", file=sys.stderr, flush=True)
         return 2
     try:
         node = make_node()
-    except config_errors as exc:
+    except (InputError, *config_errors) as exc:
         print(f"[ERROR] [{name}]: {exc}", file=sys.stderr, flush=True)
         rclpy.try_shutdown()
         return 2

@@ -82,7 +82,7 @@ from rclpy.qos import (
     QoSProfile,
     QoSReliabilityPolicy,
 )
-from rclpy.serialization import serialize_message
+from rclpy.serialization import deserialize_message, serialize_message
 
 from vce_ros import __version__
 from vce_ros.plant.mcap_records import (  # noqa: F401 - the reader side, re-exported
@@ -147,6 +147,15 @@ def type_name(msg_type: Any) -> str:
     """Return the ROS 2 type name of a message class, e.g. ``'std_msgs/msg/Float64'``."""
     package = msg_type.__module__.split(".", 1)[0]
     return f"{package}/msg/{msg_type.__name__}"
+
+
+def decode_message(data: bytes, cls: Any, where: str) -> Any:
+    """A CDR payload of a run file as a ``cls`` message; RunFileError (naming ``where``) if not."""
+    try:
+        return deserialize_message(data, cls)
+    except RuntimeError:  # rclpy's RMWError: the bytes are not a CDR message of that type
+        raise RunFileError(f"{where}: a payload of {len(data)} bytes is not a valid "
+                           f"{type_name(cls)} message") from None
 
 
 def _share_dirs(package: str) -> Iterator[Path]:

@@ -1,7 +1,9 @@
 """``vce_scenario``: publish a scenario file's command time table on the plant's command topics.
 
-``vce_scenario SCENARIO.yaml [--rate-hz 100] [--namespace /vce] [--wait-s 30]``
-[``--ros-args -p use_sim_time:=true``]. Time runs from the start of playback: wall (steady)
+``vce_scenario SCENARIO.yaml [--rate-hz 100] [--namespace /vce] [--wait-s 30] [--engine
+ENGINE.yaml]`` [``--ros-args -p use_sim_time:=true``]. The scenario is read by the shared
+loader (``Scenario.load``) with the engine's command ranges, so it refuses what ``vce_sim run``
+refuses (exit code 2, one line on stderr). Time runs from the start of playback: wall (steady)
 time, or ``/clock`` with ``use_sim_time`` (playback starts at the first clock message). The
 player waits for the plant's ``cmd/fuel_flow`` subscription before it starts, publishes
 ``cmd/fuel_flow`` (and ``cmd/nozzle_area``, ``cmd/lpt_guide_area`` when the scenario has them,
@@ -19,9 +21,10 @@ from rclpy.node import Node
 from rclpy.qos import QoSDurabilityPolicy, QoSHistoryPolicy, QoSProfile, QoSReliabilityPolicy
 from std_msgs.msg import Float64, String
 
+from vce_ros.engine.definition import load_engine
+from vce_ros.engine.inputs import InputError, check_number
 from vce_ros.engine.scenario import COMMANDS, Scenario
-from vce_ros.plant.node_main import (NodeCli, own_command_line,
-                                     spin_until_done)
+from vce_ros.plant.node_main import NodeCli, input_error, own_command_line, spin_until_done
 
 MATCH_SETTLE_S = 0.5  # s of wall time between seeing the plant and the first command
 QOS = QoSProfile(history=QoSHistoryPolicy.KEEP_LAST, depth=10,
@@ -106,15 +109,15 @@ def main(args=None):
     parser.add_argument("--namespace", default="/vce", help="namespace of the plant")
     parser.add_argument("--wait-s", type=float, default=30.0,
                         help="how long to wait for the plant, s")
+    parser.add_argument("--engine", default=None,
+                        help="engine YAML whose command ranges the scenario must keep "
+                        "(default: the packaged config/engine/vce_generic.yaml)")
     opts = parser.parse_args(cli)
     try:
-        scenario = Scenario.load(opts.scenario)
-    except (OSError, ValueError) as exc:
-        print(f"vce_scenario: {exc}", file=sys.stderr)
-        return 2
-    if not 0.1 <= opts.rate_hz <= 1000.0:
-        print(f"vce_scenario: --rate-hz {opts.rate_hz:g} outside 0.1..1000 Hz", file=sys.stderr)
-        return 2
+        check_number("--rate-hz", opts.rate_hz, 0.1, 1000.0, "Hz")
+        scenario = Scenario.load(opts.scenario, load_engine(opts.engine))
+    except InputError as exc:
+        return input_error(CLI, exc)
     rclpy.init(args=argv)
     node = ScenarioPlayer(scenario, opts.rate_hz, opts.namespace, opts.wait_s)
     spin_until_done(node, lambda: None if node.done else 0.1)

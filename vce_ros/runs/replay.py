@@ -25,10 +25,10 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import QoSDurabilityPolicy, QoSHistoryPolicy, QoSProfile, QoSReliabilityPolicy
 
+from vce_ros.engine.inputs import InputError, check_choice, check_number
 from vce_ros.plant.command_table import command_of_topic
-from vce_ros.plant.node_main import (NodeCli, own_command_line,
-                                     spin_until_done)
-from vce_ros.plant.runlog import message_class, read_messages
+from vce_ros.plant.node_main import NodeCli, input_error, own_command_line, spin_until_done
+from vce_ros.plant.runlog import RunFileError, decode_message, message_class, read_messages
 
 MATCH_DELAY_S = 0.5
 QOS = QoSProfile(history=QoSHistoryPolicy.KEEP_LAST, depth=50,
@@ -64,14 +64,15 @@ def _retarget(topic: str, old_ns: str, new_ns: str) -> str:
 def load_playlist(path, topics: str = "commands", namespace: str = "/vce") -> Playlist:
     """Read a run file into a ``Playlist`` (``topics`` is ``commands`` or ``all``).
 
-    The namespace of the recorded command topics becomes ``namespace``. ValueError when the
-    file has nothing to replay.
+    The namespace of the recorded command topics becomes ``namespace``. Every message to
+    replay must decode as its type (a subscriber would fail on it otherwise): RunFileError
+    (an InputError) if one does not, or when the file has nothing to replay.
     """
-    if topics not in ("commands", "all"):
-        raise ValueError(f"--topics {topics!r}: allowed commands, all")
+    check_choice("--topics", topics, ("commands", "all"))
     new_ns = "/" + namespace.strip("/") if namespace.strip("/") else ""
     raw = []
     old_ns = None
+    classes = {}
     for schema, channel, message in read_messages(path):
         is_cmd = command_of_topic(channel.topic) is not None
         if is_cmd and old_ns is None:
@@ -80,9 +81,13 @@ def load_playlist(path, topics: str = "commands", namespace: str = "/vce") -> Pl
             continue
         if schema is None or channel.message_encoding != "cdr":
             continue
+        where = f"{path}: {channel.topic} at log time {message.log_time} ns"
+        if schema.name not in classes:
+            classes[schema.name] = message_class(schema.name, where)
+        decode_message(message.data, classes[schema.name], where)
         raw.append((message.log_time, channel.topic, schema.name, message.data))
     if not raw:
-        raise ValueError(f"{path}: no {'command ' if topics == 'commands' else ''}messages "
+        raise RunFileError(f"{path}: no {'command ' if topics == 'commands' else ''}messages "
                          "to replay")
     raw.sort(key=lambda r: r[0])
     t0 = raw[0][0]
@@ -181,14 +186,11 @@ def main(args=None):
     parser.add_argument("--wait-s", type=float, default=30.0,
                         help="how long to wait for a subscriber, s")
     opts = parser.parse_args(cli)
-    if not 0.001 <= opts.rate <= 1000.0:
-        print(f"vce_replay: --rate {opts.rate:g} outside 0.001..1000", file=sys.stderr)
-        return 2
     try:
+        check_number("--rate", opts.rate, 0.001, 1000.0, "")
         playlist = load_playlist(opts.bag, opts.topics, opts.namespace)
-    except (OSError, ValueError) as exc:
-        print(f"vce_replay: {exc}", file=sys.stderr)
-        return 2
+    except InputError as exc:
+        return input_error(CLI, exc)
     ns = "/" + opts.namespace.strip("/") if opts.namespace.strip("/") else ""
     wait_topic = f"{ns}/cmd/fuel_flow" if opts.topics == "commands" else None
     try:

@@ -38,6 +38,7 @@ from rclpy.qos import QoSDurabilityPolicy, QoSHistoryPolicy, QoSProfile, QoSReli
 from vce_ros import __version__
 from vce_ros.plant import core
 from vce_ros.engine.definition import portable_path
+from vce_ros.engine.inputs import InputError, shown
 from vce_ros.engine.solvers.flowpath import N_TRACE, TRACE
 from vce_ros.engine.solvers.simulation import Simulation, _conditions
 from vce_ros.plant.outputs import (COMMAND_TOPICS, DIAGNOSTICS_TOPIC, OutputMessages,
@@ -88,10 +89,10 @@ def run_to_file(engine, scenario, path, solver="improved", step=None, volumes=No
     a failing step (the file then ends there).
     """
     if not 0.1 <= publish_rate <= 1000.0:
-        raise ValueError(f"publish rate {publish_rate!r} Hz outside 0.1..1000 Hz")
+        raise InputError(f"publish rate {publish_rate!r} Hz outside 0.1..1000 Hz")
     bad = [s for s in stations if s not in core.STATION_LABELS]
     if bad:
-        raise ValueError(f"unknown station label(s) {', '.join(bad)}; allowed: "
+        raise InputError(f"unknown station label(s) {shown(', '.join(bad))}; allowed: "
                          + " ".join(core.STATION_LABELS))
     sim = Simulation(engine, solver, step, _conditions(engine, scenario), volumes)
     n = int(round(scenario.duration / sim.step_s))
@@ -200,7 +201,7 @@ def recover(src, out=None):
     """
     out = Path(out) if out else recovered_path(src)
     if out.resolve() == Path(src).resolve():
-        raise ValueError(f"recover: OUT must differ from FILE ({src})")
+        raise InputError(f"recover: OUT must differ from FILE ({src})")
     found = _Recovery(src)
     for record in records(src, emit_chunks=True, on_damage=lambda error: None):
         if isinstance(record, Metadata) and record.name == METADATA_NAME:

@@ -6,19 +6,19 @@ self-check failed, 2 on bad input (one line on stderr; with ``--json`` ``{"error
 """
 import argparse
 import json
-import os
 import sys
 
 import numpy as np
 
 from vce_ros.engine.definition import CONFIG_DIR, load_engine
+from vce_ros.engine.inputs import InputError, shown
 from vce_ros.engine.scenario import Scenario
 from vce_ros.engine.solvers.simulation import (DEFAULT_STEP, SOLVERS, TRACE, bench,
                                                check_solver, mixer_deviation_pct,
                                                run_scenario, solver_volume_labels,
                                                steady_record)
 from vce_ros.engine.solvers.steady import COMMAND_INDEX, MODES, Conditions
-from vce_ros.engine.tuning.adaptive import adaptive_lookup
+from vce_ros.engine.tuning.adaptive import adaptive_lookup, load_table
 from vce_ros.plant.node_main import HelpFormatter
 from vce_ros.runs.runfile import recover, run_to_file
 from vce_ros.tools.compare import compare, format_text, plot
@@ -64,16 +64,20 @@ def cmd_steady(args):
     return rec if rec["converged"] else not_converged(rec)
 
 
-def resolve_volumes(spec, solver, step):
-    """Volumes (m^3) from a --volumes argument: None, 'reference', 'adaptive' or six numbers."""
+def resolve_volumes(spec, solver, step, table=None):
+    """Volumes (m^3) from a --volumes argument: None, 'reference', 'adaptive' or six numbers.
+
+    'adaptive' reads the tuned volumes table ``table`` (None: the packaged one).
+    """
     if not spec or spec == ["reference"] or solver == "nr":
         return None
     if spec == ["adaptive"]:
-        return adaptive_lookup(DEFAULT_STEP[solver] if step is None else step)[0]
+        return adaptive_lookup(DEFAULT_STEP[solver] if step is None else step,
+                               load_table(table))[0]
     try:
         return [float(v) for v in spec]
     except ValueError:
-        raise ValueError(f"volumes {' '.join(spec)!r}: give the sizes in m^3 ("
+        raise InputError(f"volumes {shown(' '.join(spec))}: give the sizes in m^3 ("
                          f"{' '.join(solver_volume_labels(solver))}), 'adaptive' or "
                          "'reference'") from None
 
@@ -81,9 +85,9 @@ def resolve_volumes(spec, solver, step):
 def cmd_run(args):
     """Run a scenario file with a solver at a step."""
     check_solver(args.solver)
-    args.volumes = resolve_volumes(args.volumes, args.solver, args.step)
+    args.volumes = resolve_volumes(args.volumes, args.solver, args.step, args.volumes_table)
     engine = load_engine(args.engine)
-    scen = Scenario.load(args.scenario)
+    scen = Scenario.load(args.scenario, engine)
     info = None
     if args.out:
         stations = args.stations.split(",") if args.stations else None
@@ -110,7 +114,7 @@ def cmd_run(args):
 def cmd_bench(args):
     """Median time of one model step on the E2 transient, per solver."""
     engine = load_engine(args.engine)
-    scen = Scenario.load(args.scenario or f"{CONFIG_DIR}/scenarios/e2_fuel_cut.yaml")
+    scen = Scenario.load(args.scenario or f"{CONFIG_DIR}/scenarios/e2_fuel_cut.yaml", engine)
     out = {"scenario": scen.name}
     for solver in ("nr", "conventional", "improved"):
         step = DEFAULT_STEP[solver]
@@ -126,9 +130,6 @@ def cmd_tune(args):
 
 def cmd_compare(args):
     """Compare two run files (vce_ros.tools.compare): per-signal RMSE, mixer ratios, lines, J."""
-    for path in (args.a, args.b):
-        if not os.path.isfile(path):
-            raise ValueError(f"run file {path!r} not found")
     out, run_a, run_b = compare(args.a, args.b, args.settled_s, args.state_time)
     if args.plots:
         out["plots"] = plot(run_a, run_b, args.plots)
@@ -137,8 +138,6 @@ def cmd_compare(args):
 
 def cmd_recover(args):
     """Rewrite a (killed or damaged) run file whole (vce_ros.runs.runfile.recover)."""
-    if not os.path.isfile(args.file):
-        raise ValueError(f"run file {args.file!r} not found")
     return recover(args.file, args.out)
 
 
@@ -275,6 +274,9 @@ def _run_parser(sub):
                    help="virtual volumes: one size in m^3 per volume of the solver, "
                    "'adaptive' (tuned for the step, config/volumes_tuned.yaml) or "
                    "'reference' (default: the engine's reference volumes)")
+    r.add_argument("--volumes-table", default=None, metavar="FILE",
+                   help="tuned volumes table YAML for --volumes adaptive (default: the packaged "
+                   "config/volumes_tuned.yaml)")
     return r
 
 
@@ -346,7 +348,7 @@ def main(argv=None):
     args = build_parser().parse_args(argv)
     try:
         out = args.func(args)
-    except (ValueError, OSError) as exc:  # bad values, missing or unreadable files
+    except (InputError, OSError) as exc:  # bad input; an output file that cannot be written
         if args.json:
             print(json.dumps({"error": str(exc)}))
         else:

@@ -57,11 +57,11 @@ import os
 from collections import defaultdict
 
 import numpy as np
-from rclpy.serialization import deserialize_message
-
 from vce_ros.engine.definition import load_engine
+from vce_ros.engine.inputs import InputError
 from vce_ros.engine.tuning import cooperating
-from vce_ros.plant.runlog import message_class, read_messages, read_run_metadata
+from vce_ros.plant.runlog import (RunFileError, decode_message, message_class, read_messages,
+                                  read_run_metadata)
 from vce_ros.tools import plots
 
 RPM = 2.0 * math.pi / 60.0
@@ -134,17 +134,14 @@ class RunFile:
             name = names[topic]
             if name is None:
                 continue
-            cls = classes.get(schema.name)
-            if cls is None:
-                cls = classes[schema.name] = message_class(schema.name)
-            value = wanted[name][1](deserialize_message(message.data, cls))
+            value = _value(path, topic, t, schema, classes, wanted[name][1], message.data)
             if name.startswith("line_"):
                 raw["wc_" + name[5:]].append((t, value[0]))
                 raw["pr_" + name[5:]].append((t, value[1]))
             else:
                 raw[name].append((t, value))
         if first_any is None:
-            raise ValueError(f"{path}: no messages")
+            raise RunFileError(f"{path}: no messages")
         self.namespace = (ns or "/").rstrip("/") or "/"
         self.origin_ns = first_cmd if first_cmd is not None else first_any
         self.origin = "first command" if first_cmd is not None else "first message"
@@ -189,6 +186,18 @@ class RunFile:
         t, wc = self.series["wc_" + component]
         keep = t >= 0.0
         return t[keep], wc[keep], self.series["pr_" + component][1][keep]
+
+
+def _value(path, topic, t_ns, schema, classes, getter, data):
+    """A signal's value in one message; RunFileError if the message does not hold it."""
+    where = f"{path}: {topic} at log time {t_ns} ns"
+    name = schema.name if schema else ""
+    if name not in classes:
+        classes[name] = message_class(name, where)
+    try:
+        return getter(decode_message(data, classes[name], where))
+    except (AttributeError, IndexError) as exc:
+        raise RunFileError(f"{where}: a {name} without the field read ({exc})") from None
 
 
 def _keys(t):
@@ -343,9 +352,10 @@ def _configuration(run):
     """A file's configuration: its metadata with the plant's parameters flattened in."""
     meta = dict(run.metadata)
     try:
-        meta.update(json.loads(meta.get("parameters") or "{}"))
+        params = json.loads(meta.get("parameters") or "{}")
     except ValueError:
-        pass
+        params = {}
+    meta.update(params if isinstance(params, dict) else {})
     return {k: str(v) for k, v in meta.items() if k not in LABEL_IGNORED}
 
 
@@ -373,7 +383,7 @@ def _engine_for(run):
     path = run.metadata.get("engine_path")
     try:
         return load_engine(path if path and os.path.isfile(path) else None)
-    except (OSError, ValueError, KeyError):
+    except InputError:
         return load_engine()
 
 

@@ -1,4 +1,5 @@
 """``vce_sim tune``: PSO tuning of the virtual volumes for one step (engine.tuning.adaptive)."""
+from vce_ros.engine.inputs import InputError
 from vce_ros.engine.tuning import adaptive
 
 
@@ -24,7 +25,7 @@ def add_tune_parser(sub):
 def run_tune(args):
     """Run the tuning for the parsed arguments; returns the JSON-ready result."""
     if args.particles < 1 or args.iterations < 0 or args.workers < 1:
-        raise ValueError("--particles >= 1, --iterations >= 0 and --workers >= 1 are required")
+        raise InputError("--particles >= 1, --iterations >= 0 and --workers >= 1 are required")
     return adaptive.tune(args.step, args.particles, args.iterations, args.seed,
                          scenario=args.scenario, engine_path=args.engine,
                          workers=args.workers, progress=False if args.no_progress else None,

@@ -49,7 +49,7 @@ speed line; any line wrapping is accepted as long as the total count is Ns*Nb.
 ``read_map`` validates the data (shapes, strictly ascending axes, finite values,
 positive wc and pr, 0 < eta < 1, compressor PR strictly increasing and Wc
 non-increasing with beta on every speed line, design point inside the map) and
-raises ``ValueError`` naming the file, the block and what is allowed.
+raises ``InputError`` naming the file, the block and what is allowed.
 
 Interpolation
 -------------
@@ -73,6 +73,8 @@ from typing import NamedTuple
 
 import numpy as np
 from numba import njit
+
+from vce_ros.engine.inputs import InputError, clip, read_text, shown
 
 
 class CompressorMap(NamedTuple):
@@ -118,7 +120,7 @@ File format (vce_ros component map, plain text):
 
 
 def _err(path, block, msg, allowed):
-    return ValueError(f"{path}: block '{block}': {msg}; allowed: {allowed}")
+    return InputError(f"{clip(path)}: block {shown(block)}: {msg}; allowed: {allowed}")
 
 
 def _parse(path, text):
@@ -161,7 +163,7 @@ def _parse(path, text):
             try:
                 row.append(float(tok))
             except ValueError:
-                raise _err(path, current, f"line {lineno}: '{tok}' is not a number",
+                raise _err(path, current, f"line {lineno}: {shown(tok)} is not a number",
                            "whitespace-separated numbers, or a block keyword "
                            + "/".join(_COMP_BLOCKS)) from None
         blocks[current].append(row)
@@ -221,7 +223,7 @@ def _design(path, header, axis0, axis1, xname):
     except ValueError:
         vals = []
     if len(vals) != 2 or not all(math.isfinite(v) for v in vals):
-        raise _err(path, "design", f"line {lineno}: {' '.join(toks)!r}",
+        raise _err(path, "design", f"line {lineno}: {shown(' '.join(toks))}",
                    f"two numbers: SPEED {xname.upper()}")
     for v, ax, nm in ((vals[0], axis0, "speed"), (vals[1], axis1, xname)):
         if not (ax[0] <= v <= ax[-1]):
@@ -237,7 +239,7 @@ def parse_map(text, path="<string>"):
         raise _err(path, "kind", "missing or malformed", "'kind compressor' or 'kind turbine'")
     kind = header["kind"][1][0].lower()
     if kind not in ("compressor", "turbine"):
-        raise _err(path, "kind", f"'{kind}'", "'compressor' or 'turbine'")
+        raise _err(path, "kind", shown(kind), "'compressor' or 'turbine'")
     allowed = _COMP_BLOCKS if kind == "compressor" else _TURB_BLOCKS
     extra = sorted(set(blocks) - set(allowed))
     if extra:
@@ -286,11 +288,10 @@ def parse_map(text, path="<string>"):
 def read_map(path):
     """Read and validate a ``.map`` file; returns a CompressorMap or TurbineMap.
 
-    Raises ValueError naming the file, the offending block and what is allowed.
+    The shared loader of map files: InputError naming the file, the offending block and what
+    is allowed.
     """
-    with open(path, encoding="utf-8") as fh:
-        text = fh.read()
-    return parse_map(text, str(path))
+    return parse_map(read_text(path, "map"), str(path))
 
 
 def read_map_name(path):

@@ -11,6 +11,7 @@ import time
 import numpy as np
 
 from vce_ros.engine.definition import reference_volumes
+from vce_ros.engine.inputs import InputError, shown
 from vce_ros.engine.solvers import improved, nr, volumetric
 from vce_ros.engine.solvers.steppers import NRStepper, VolumetricStepper
 from vce_ros.engine.solvers.flowpath import N_TRACE, TRACE
@@ -39,11 +40,11 @@ class Simulation:
         self.engine, self.solver = engine, solver
         self.step_s = DEFAULT_STEP[solver] if step is None else float(step)
         if not (1e-4 <= self.step_s <= 0.1):
-            raise ValueError(f"step {self.step_s!r} s outside the allowed 0.0001..0.1 s")
+            raise InputError(f"step {self.step_s!r} s outside the allowed 0.0001..0.1 s")
         self.cond = cond or Conditions(engine, engine.design_fuel_flow)
         status, err, x, st, ax = solve_nr_steady(engine, self.cond)
         if status != nr.OK:
-            raise ValueError(f"no steady starting point at the initial commands "
+            raise InputError(f"no steady starting point at the initial commands "
                              f"(residual {err:.3g})")
         self.st, self.ax = st, ax
         if solver == "nr":
@@ -70,7 +71,7 @@ class Simulation:
         return self.stepper.volume_labels
 
     def set_command(self, name, value):
-        """Set a command (fuel_flow, nozzle_area, lpt_guide_area, mode); ValueError if bad."""
+        """Set a command (fuel_flow, nozzle_area, lpt_guide_area, mode); InputError if bad."""
         self.cond.set(name, value)
 
     def _account(self, result, n):
@@ -173,9 +174,9 @@ def solver_volume_labels(solver):
 
 
 def check_solver(solver):
-    """Raise ValueError unless ``solver`` is one of ``SOLVERS``."""
+    """Raise InputError unless ``solver`` is one of ``SOLVERS``."""
     if solver not in SOLVERS:
-        raise ValueError(f"solver {solver!r} unknown; allowed: {', '.join(SOLVERS)}")
+        raise InputError(f"solver {shown(solver)} unknown; allowed: {', '.join(SOLVERS)}")
 
 
 def steady_record(engine, solver, cond, step=None):

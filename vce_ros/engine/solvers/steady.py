@@ -3,6 +3,7 @@ import math
 
 import numpy as np
 
+from vce_ros.engine.inputs import InputError, check_choice, check_number
 from vce_ros.engine.solvers import nr
 from vce_ros.engine.thermo.atmosphere import flight_condition
 from vce_ros.engine.components.combustor import FAR_LEAN, FAR_RICH
@@ -16,22 +17,9 @@ STATUS_TEXT = {nr.OK: "converged", nr.NOT_CONVERGED: "Newton iteration did not c
                nr.SINGULAR: "singular Jacobian", nr.NON_FINITE: "non-finite residual"}
 
 
-def check_number(name, value, low, high, unit):
-    """Return value as float if finite and within [low, high], else raise ValueError."""
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} {value!r} is not a number; allowed {low}..{high} {unit}")
-    if not math.isfinite(v) or not (low <= v <= high):
-        raise ValueError(f"{name} {value!r} {unit} outside the allowed {low}..{high} {unit}")
-    return v
-
-
 def check_mode(mode):
-    """Return the MSV target opening for a mode name, else raise ValueError."""
-    if mode not in MODES:
-        raise ValueError(f"mode {mode!r} unknown; allowed: {', '.join(MODES)}")
-    return MODES[mode]
+    """Return the MSV target opening for a mode name, else raise InputError."""
+    return MODES[check_choice("mode", mode, tuple(MODES))]
 
 
 def command_limits(engine):
@@ -65,13 +53,13 @@ class Conditions:
             self.set("lpt_guide_area", lpt_guide_area)
 
     def set(self, name, value):
-        """Set one command after checking it against its allowed range (ValueError if not)."""
+        """Set one command after checking it against its allowed range (InputError if not)."""
         if name == "mode":
             self.u[U_MSV] = check_mode(value)
             self.mode = value
             return
         if name not in self.limits:
-            raise ValueError(f"command {name!r} unknown; allowed: "
+            raise InputError(f"command {name!r} unknown; allowed: "
                              f"{', '.join(list(self.limits) + ['mode'])}")
         low, high, unit = self.limits[name]
         self.u[COMMAND_INDEX[name]] = check_number(COMMAND_LABELS[name], value, low, high, unit)

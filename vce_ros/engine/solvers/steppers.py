@@ -8,6 +8,7 @@ leaves a broken state behind: the compiled loops restore the state before it and
 """
 import numpy as np
 
+from vce_ros.engine.inputs import InputError, shown
 from vce_ros.engine.solvers import improved, nr, volumetric
 from vce_ros.engine.solvers.flowpath import N_TRACE
 from vce_ros.engine.solvers.steady import STATUS_TEXT, normalisation
@@ -66,8 +67,9 @@ class VolumetricStepper:
         self.volume_labels = self.mod.VOLUME_LABELS
         self.volumes = np.array(volumes, dtype=float)
         n = len(self.volume_labels)
-        if self.volumes.shape != (n,) or not np.all(self.volumes > 0):
-            raise ValueError(f"volumes {list(volumes)!r}: {n} positive sizes in m^3 "
+        if self.volumes.shape != (n,) or not np.all(self.volumes > 0) \
+                or not np.all(np.isfinite(self.volumes)):
+            raise InputError(f"volumes {shown(list(volumes))}: {n} positive sizes in m^3 "
                              f"({', '.join(self.volume_labels)}) are required")
         self.x = self.mod.initial_state(st, x_nr, msv)
         self.state = ((self.x, np.zeros((improved.N_LOOP, improved.N_LOOP)))

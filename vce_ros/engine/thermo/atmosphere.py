@@ -3,6 +3,7 @@ import math
 
 from numba import njit
 
+from vce_ros.engine.inputs import InputError
 from vce_ros.engine.thermo import gas
 
 P_SL = 101325.0  # Pa, ISA sea-level static pressure
@@ -16,7 +17,7 @@ R_AIR = 287.053  # J/(kg K), ISA gas constant
 def isa(altitude_m, isa_deviation_k=0.0):
     """Ambient static pressure (Pa) and temperature (K) at a geopotential altitude (m)."""
     if not (-500.0 <= altitude_m <= 20000.0):
-        raise ValueError(f"altitude {altitude_m!r} m outside the allowed -500..20000 m")
+        raise InputError(f"altitude {altitude_m!r} m outside the allowed -500..20000 m")
     if altitude_m <= H_TROPOPAUSE:
         t_std = T_SL - LAPSE * altitude_m
         p = P_SL * (t_std / T_SL) ** (G0 / (LAPSE * R_AIR))
@@ -42,9 +43,9 @@ def free_stream_total(p0, t0, mach):
 def flight_condition(altitude_m, mach, isa_deviation_k=0.0):
     """Ambient (p0, t0) and free-stream total state (pt0, tt0, v0) for a flight condition."""
     if not (0.0 <= mach <= 3.0) or not math.isfinite(mach):
-        raise ValueError(f"Mach {mach!r} outside the allowed 0..3")
+        raise InputError(f"Mach {mach!r} outside the allowed 0..3")
     if not (-60.0 <= isa_deviation_k <= 60.0):
-        raise ValueError(f"ISA deviation {isa_deviation_k!r} K outside the allowed -60..60 K")
+        raise InputError(f"ISA deviation {isa_deviation_k!r} K outside the allowed -60..60 K")
     p0, t0 = isa(altitude_m, isa_deviation_k)
     pt0, tt0, v0 = free_stream_total(p0, t0, mach)
     return p0, t0, pt0, tt0, v0

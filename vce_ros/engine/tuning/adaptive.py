@@ -33,6 +33,8 @@ from dataclasses import dataclass
 import numpy as np
 import yaml
 
+from vce_ros.engine.inputs import InputError, Num, check_tree, clip, read_yaml
+
 from vce_ros.engine.tuning import cooperating as co
 from vce_ros.engine.tuning import pso
 from vce_ros.engine.definition import CONFIG_DIR, load_engine, reference_volumes
@@ -68,22 +70,22 @@ class Benchmark:
     nr_rows: np.ndarray   # CLM_NR at 1 ms on the same scenario (the fidelity reference)
 
 
-def load_scenario(scenario=None):
-    """A Scenario from a path, a dict, a Scenario, or None (E4)."""
+def load_scenario(scenario=None, engine=None):
+    """A Scenario from a path, a dict, a Scenario, or None (E4); checked against ``engine``."""
     if scenario is None:
         scenario = SCENARIO_PATH
     if isinstance(scenario, Scenario):
         return scenario
     if isinstance(scenario, dict):
-        return Scenario(scenario)
-    return Scenario.load(scenario)
+        return Scenario(scenario, engine=engine)
+    return Scenario.load(scenario, engine)
 
 
 def run_benchmark(engine, scenario, volumes=None):
     """Benchmark CLM_ImV run at 1 ms (reference volumes unless given)."""
     rows, final = run_scenario(engine, scenario, BENCHMARK_SOLVER, BENCHMARK_STEP, volumes)[:2]
     if final["failed_steps"]:
-        raise ValueError(f"the benchmark run failed: {final['first_failure']}")
+        raise InputError(f"the benchmark run failed: {final['first_failure']}")
     ref = co.line_reference(rows, TRACE)
     nr_rows = run_scenario(engine, scenario, "nr", BENCHMARK_STEP)[0]
     return Benchmark(rows, ref, co.lines_from_rows(rows, TRACE, ref), nr_rows)
@@ -184,10 +186,10 @@ def tune(step, particles=DEFAULT_PARTICLES, iterations=DEFAULT_ITERATIONS, seed=
     tqdm bar on or off (None: only on a terminal).
     """
     if not (1e-4 <= step <= 0.1):
-        raise ValueError(f"step {step!r} s outside the allowed 0.0001..0.1 s")
+        raise InputError(f"step {step!r} s outside the allowed 0.0001..0.1 s")
     t0 = time.perf_counter()
     engine = load_engine(engine_path)
-    scen = load_scenario(scenario)
+    scen = load_scenario(scenario, engine)
     bench = run_benchmark(engine, scen)
     ref_vol = reference_volumes(engine, VOLUME_LABELS)
     untuned = evaluate(engine, scen, step, ref_vol, bench)
@@ -248,18 +250,31 @@ def tune(step, particles=DEFAULT_PARTICLES, iterations=DEFAULT_ITERATIONS, seed=
 
 # ---- the tuned table ---------------------------------------------------------------------
 
+# a row of the tuned table: its step and one volume per label (other keys are kept)
+ROW_SCHEMA = {"step_s": Num(1e-4, 0.1, "s"),
+              "volumes_m3": {k: Num(1e-6, 1000.0, "m^3") for k in VOLUME_LABELS}}
+
+
 def load_table(path=None):
-    """Rows of the tuned table, sorted by step: list of dicts step_s, volumes (6,) m^3, ..."""
-    with open(path or TABLE_PATH, encoding="utf-8") as fh:
-        doc = yaml.safe_load(fh)
-    rows = []
-    for r in doc["rows"]:
-        vols = np.array([float(r["volumes_m3"][k]) for k in VOLUME_LABELS])
-        rows.append(dict(r, step_s=float(r["step_s"]), volumes=vols))
-    rows.sort(key=lambda r: r["step_s"])
-    if not rows:
-        raise ValueError(f"{path or TABLE_PATH}: no rows")
-    return rows
+    """Rows of the tuned table, sorted by step: list of dicts step_s, volumes (6,) m^3, ...
+
+    The shared loader of volumes tables: InputError (one line) for a table it cannot use.
+    """
+    path = path or TABLE_PATH
+    rows = read_yaml(path, "volumes table").get("rows")
+    if not isinstance(rows, list) or not rows:
+        raise InputError(f"{clip(path)}: rows is {'empty' if rows == [] else 'not a list'}; "
+                         "allowed: a list of rows with step_s and volumes_m3 ("
+                         + ", ".join(VOLUME_LABELS) + ")")
+    out = []
+    for i, row in enumerate(rows):
+        r = check_tree(row, ROW_SCHEMA, f"{clip(path)}: rows[{i}]")
+        out.append(dict(r, volumes=np.array([r["volumes_m3"][k] for k in VOLUME_LABELS])))
+    out.sort(key=lambda r: r["step_s"])
+    steps = [r["step_s"] for r in out]
+    if len(set(steps)) != len(steps):
+        raise InputError(f"{clip(path)}: two rows for one step_s; allowed: one row per step")
+    return out
 
 
 def adaptive_lookup(step, table=None):
@@ -272,7 +287,7 @@ def adaptive_lookup(step, table=None):
     rows = load_table() if table is None else table
     step = float(step)
     if not (step > 0.0 and math.isfinite(step)):
-        raise ValueError(f"step {step!r} s must be positive")
+        raise InputError(f"step {step!r} s must be positive")
     steps = np.array([r["step_s"] for r in rows])
     for r in rows:
         if math.isclose(step, r["step_s"], rel_tol=1e-9):

@@ -1,0 +1,203 @@
+"""Bad input: the one exception type, a safe YAML reader and checks of a parsed document.
+
+Every loader of an input file (engine YAML ``definition.load_engine``, map
+``maps.tables.read_map``, scenario ``scenario.Scenario.load``, tuned volumes table
+``tuning.adaptive.load_table``, run file ``vce_ros.plant.mcap_records.records``) raises
+``InputError`` and nothing else on a bad file; so do the checks of numbers and names given
+on a command line. Its message is one line of at most ``MAX_MESSAGE`` characters that names
+the value and what is allowed; a quoted value is cut to ``MAX_SHOWN`` characters
+(``shown``), so a huge rejected text never reaches a log line whole. The entry points
+(``vce_sim``'s main, the nodes' mains) catch it once and exit with code 2.
+"""
+import math
+import re
+from typing import NamedTuple
+
+import yaml
+
+MAX_SHOWN = 80      # characters of a quoted value in a message
+MAX_MESSAGE = 400   # characters of a whole message
+MAX_TEXT = 16 * 2**20  # characters of a text input file (an engine YAML has 4 k)
+
+
+class _SafeLoader(yaml.SafeLoader):
+    """PyYAML's safe loader (plain data only) without aliases (``*name``: no alias bombs)."""
+
+    def compose_node(self, parent, index):
+        """A node of the document; an alias is a ComposerError."""
+        if self.check_event(yaml.AliasEvent):
+            raise yaml.composer.ComposerError(None, None, "aliases (*name) are not allowed",
+                                              self.peek_event().start_mark)
+        return super().compose_node(parent, index)
+
+
+def clip(text, limit=MAX_SHOWN):
+    """``text`` on one line, cut to ``limit`` characters with an ellipsis."""
+    flat = " ".join(str(text).split())
+    return flat if len(flat) <= limit else flat[:limit - 3] + "..."
+
+
+def shown(value, limit=MAX_SHOWN):
+    """``repr(value)`` cut to ``limit`` characters (for messages that quote a value)."""
+    if isinstance(value, (str, bytes)) and len(value) > 4 * limit:
+        value = value[:4 * limit]  # repr of a huge text would cost its whole size first
+    return clip(repr(value), limit)
+
+
+class InputError(ValueError):
+    """Bad input: a file or a value that is refused; the message is one bounded line."""
+
+    def __init__(self, message):
+        super().__init__(clip(message, MAX_MESSAGE))
+
+
+def read_text(path, what):
+    """The text of file ``path`` (UTF-8, at most ``MAX_TEXT`` characters); InputError if not."""
+    try:
+        with open(path, encoding="utf-8") as fh:
+            text = fh.read(MAX_TEXT + 1)
+    except OSError as exc:
+        raise InputError(f"{what} {shown(str(path))} cannot be read: "
+                         f"{exc.strerror or exc}") from None
+    except UnicodeDecodeError:
+        raise InputError(f"{what} {shown(str(path))} is not a UTF-8 text file") from None
+    if len(text) > MAX_TEXT:
+        raise InputError(f"{what} {shown(str(path))} is longer than {MAX_TEXT} characters")
+    return text
+
+
+def read_yaml(path, what):
+    """The YAML mapping in file ``path`` by the safe loader (no Python tags); InputError if not.
+
+    ``what`` names the kind of file in messages ("engine YAML", "scenario", ...).
+    """
+    text = read_text(path, what)
+    try:
+        doc = yaml.load(text, Loader=_SafeLoader)
+    except yaml.YAMLError as exc:
+        raise InputError(f"{clip(path)}: not a valid {what}: {_yaml_problem(exc)}") from None
+    except RecursionError:
+        raise InputError(f"{clip(path)}: not a valid {what}: nested too deep") from None
+    return mapping(doc, f"{clip(path)}: {what}")
+
+
+def _yaml_problem(exc):
+    """One line on what is wrong with a YAML text (a tag refused, a syntax error) and where."""
+    mark = getattr(exc, "problem_mark", None)
+    where = f" at line {mark.line + 1}" if mark is not None else ""
+    problem = getattr(exc, "problem", None) or type(exc).__name__
+    tag = re.search(r"the tag '([^']*)'", problem)
+    if isinstance(exc, yaml.constructor.ConstructorError) and tag:
+        return f"the tag {shown(tag.group(1))}{where} is not allowed (plain YAML data only)"
+    return f"YAML {clip(problem)}{where}"
+
+
+def mapping(value, where):
+    """``value`` if it is a mapping with text keys, else InputError naming ``where``."""
+    if not isinstance(value, dict) or not all(isinstance(k, str) for k in value):
+        raise InputError(f"{where} is {kind_of(value)}; allowed: a mapping of names to values")
+    return value
+
+
+def kind_of(value):
+    """A short description of a parsed YAML value for messages ("a list", "the number 3")."""
+    if value is None:
+        return "empty"
+    if isinstance(value, (bool, int, float)):
+        return f"the {type(value).__name__} {shown(value)}"
+    if isinstance(value, str):
+        return f"the text {shown(value)}"
+    return f"a {type(value).__name__}"
+
+
+def check_number(name, value, low, high, unit):
+    """``value`` as a float if it is a finite number within [low, high], else InputError.
+
+    Anything ``float()`` takes but a bool counts (numpy scalars; a text that reads as a
+    number, such as a command-line argument).
+    """
+    allowed = f"allowed {low:g}..{high:g} {unit}".rstrip()
+    try:
+        v = None if isinstance(value, bool) else float(value)
+    except (TypeError, ValueError, OverflowError):
+        v = None
+    if v is None:
+        raise InputError(f"{name} {shown(value)} is not a number; {allowed}")
+    if not math.isfinite(v) or not low <= v <= high:
+        raise InputError(f"{name} {shown(value)} {unit} is outside the {allowed}".replace(
+            "  ", " "))
+    return v
+
+
+def check_choice(name, value, choices):
+    """``value`` if it is one of ``choices`` (texts), else InputError listing them."""
+    if not isinstance(value, str) or value not in choices:
+        raise InputError(f"{name} {shown(value)} unknown; allowed: {', '.join(choices)}")
+    return value
+
+
+class Num(NamedTuple):
+    """Schema leaf: a number in [low, high] (unit for messages)."""
+
+    low: float
+    high: float
+    unit: str = ""
+
+
+class Range(NamedTuple):
+    """Schema leaf: a pair [lowest, highest], both in [low, high], lowest < highest."""
+
+    low: float
+    high: float
+    unit: str = ""
+
+
+class Text(NamedTuple):
+    """Schema leaf: a text of at most ``longest`` characters."""
+
+    longest: int = 4096
+
+
+def check_tree(doc, schema, where, key=""):
+    """Check a parsed mapping against a nested schema (dict of Num/Range/Text/dict).
+
+    Returns a copy with every schema key checked (numbers as floats); keys the schema does not
+    name are kept as they are. InputError names ``where`` (the file), the dotted key and what
+    is allowed.
+    """
+    out = dict(mapping(doc, f"{where}: {key}" if key else where))
+    for name, rule in schema.items():
+        dotted = f"{key}.{name}" if key else name
+        if name not in out:
+            raise InputError(f"{where}: {dotted} is missing; allowed: {describe(rule)}")
+        out[name] = _check_leaf(out[name], rule, where, dotted)
+    return out
+
+
+def _check_leaf(value, rule, where, key):
+    name = f"{where}: {key}"
+    if isinstance(rule, dict):
+        return check_tree(value, rule, where, key)
+    if isinstance(rule, Num):
+        return check_number(name, value, *rule)
+    if isinstance(rule, Range):
+        if not isinstance(value, list) or len(value) != 2:
+            raise InputError(f"{name} is {kind_of(value)}; allowed: {describe(rule)}")
+        pair = [check_number(f"{name}[{i}]", v, *rule) for i, v in enumerate(value)]
+        if not pair[0] < pair[1]:
+            raise InputError(f"{name} {shown(value)}: the first must be below the second")
+        return pair
+    if not isinstance(value, str) or not 0 < len(value) <= rule.longest:
+        raise InputError(f"{name} is {kind_of(value)}; allowed: {describe(rule)}")
+    return value
+
+
+def describe(rule):
+    """What a schema rule allows, in words."""
+    if isinstance(rule, dict):
+        return "a mapping with " + ", ".join(rule)
+    if isinstance(rule, Num):
+        return f"a number {rule.low:g}..{rule.high:g} {rule.unit}".rstrip()
+    if isinstance(rule, Range):
+        return f"[lowest, highest] within {rule.low:g}..{rule.high:g} {rule.unit}".rstrip()
+    return f"a text of 1..{rule.longest} characters"
