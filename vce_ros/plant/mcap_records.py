@@ -39,7 +39,7 @@ _PARSED = {Opcode.HEADER: Header, Opcode.SCHEMA: Schema, Opcode.CHANNEL: Channel
 _LAST_OPCODE = 0x0F
 # what a damaged chunk raises while being decompressed or split into records
 _CHUNK_ERRORS: tuple[type[Exception], ...] = (ValueError, struct.error, EOFError, KeyError,
-                                               McapError)
+                                               McapError, OverflowError)
 try:  # a dependency of mcap
     import zstandard
     _CHUNK_ERRORS += (zstandard.ZstdError,)
