@@ -23,6 +23,7 @@ import time
 import numpy as np
 
 from vce_ros.engine.definition import CONFIG_DIR, load_engine
+from vce_ros.engine.inputs import InputError
 from vce_ros.engine.scenario import Scenario
 from vce_ros.engine.solvers.flowpath import AUX, STATIONS, TRACE
 from vce_ros.engine.solvers.simulation import (DEFAULT_STEP, bench, mixer_deviation_pct,
@@ -147,7 +148,7 @@ def e4(engine, quick):
     """Tuned virtual volumes (Table 3) from config/volumes_tuned.yaml; rechecked unless quick."""
     try:
         rows = adaptive.load_table()
-    except OSError as exc:
+    except InputError as exc:
         return {"available": False, "note": f"not available ({exc})"}
     out = {"available": True, "rows": []}
     bench_run = None
