@@ -59,7 +59,6 @@ class Recovery:
         self.failures = 0
         self.retrims = 0
         self.unlogged = 0  # episodes whose error line the rate limit held back
-        self._failed_this_tick = False
         self._clean_since_s = 0.0
         self._next_retry_s = math.inf
         self._last_log_clock = -math.inf
@@ -88,7 +87,6 @@ class Recovery:
 
     def end_tick(self, clock_s: float) -> dict:
         """Close a tick: check the operating point, keep it as the good state; return it."""
-        failed, self._failed_this_tick = self._failed_this_tick, False
         if self.holding:
             return self.record
         rec = self.sim.record()
@@ -97,15 +95,13 @@ class Recovery:
             return self.record
         self.record = rec
         self._good = self.sim.snapshot()
-        if not failed and self.state == RECOVERING \
-                and self.sim.time_s - self._clean_since_s >= self.clean_s:
+        if self.state == RECOVERING and self.sim.time_s - self._clean_since_s >= self.clean_s:
             self._end_episode()
         return rec
 
     def _fail(self, reason: str, clock_s: float) -> None:
         """A failed chunk: count it, open or extend the episode, restore and re-trim."""
         self.failures += 1
-        self._failed_this_tick = True
         t = self.sim.time_s
         if self.episode is None:
             self.episodes += 1
