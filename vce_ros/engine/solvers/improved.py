@@ -225,7 +225,7 @@ def step(prm, maps, sc, amb, u, vols, dt, x, jac, vjac, lin, st, ax):
     x[X.MSV] = move_valve(x[X.MSV], u[U_MSV], prm.msv_rate, dt)
     if not converged:
         return NOT_CONVERGED, -1, err
-    status, which = check_volumes(x, N_DYNAMIC, X.P_II, changes)
+    status, which = check_volumes(x, N_DYNAMIC, X.P_II, changes, prm)
     return status, which, err
 
 

@@ -14,15 +14,19 @@ STATUS_TEXT = {
     UNSTABLE: "a volume pressure changing fourfold (or more) in one step",
 }
 MAX_REL_CHANGE = 3.0  # largest relative change of a volume pressure in one step
+# rotor speeds beyond this fraction of design leave the model's domain (the maps end at a
+# corrected speed of 1.25; a rotor spun up in a flow breakdown, deep in surge, ends there)
+MAX_SPEED_OF_DESIGN = 1.3
 
 
 @njit(cache=True, error_model="numpy")
-def check_volumes(x, n_state, first_p, changes):
+def check_volumes(x, n_state, first_p, changes, prm):
     """Stability guard of a volumetric state: (status, volume index).
 
     ``x[:n_state]`` must be finite, no volume pressure may change by more than
     ``MAX_REL_CHANGE`` in the step (``changes``), the volume (P, T) pairs stored from
-    ``first_p`` on must be physical, and both speeds (x[0], x[1]) positive.
+    ``first_p`` on must be physical, and both speeds (x[0], x[1]) positive and at most
+    ``MAX_SPEED_OF_DESIGN`` x their design speeds (``prm``).
     """
     worst, worst_i = 0.0, -1
     for i in range(len(changes)):
@@ -37,7 +41,8 @@ def check_volumes(x, n_state, first_p, changes):
         p, t = x[first_p + 2 * i], x[first_p + 2 * i + 1]
         if not (1e3 < p < 1e8) or not (150.0 < t < 3500.0):
             return OUT_OF_RANGE, i
-    if x[0] <= 0.0 or x[1] <= 0.0:
+    if x[0] <= 0.0 or x[1] <= 0.0 or x[0] > MAX_SPEED_OF_DESIGN * prm.n_low_design \
+            or x[1] > MAX_SPEED_OF_DESIGN * prm.n_high_design:
         return OUT_OF_RANGE, -1
     return OK, worst_i
 

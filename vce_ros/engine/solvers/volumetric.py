@@ -201,7 +201,7 @@ def step(prm, maps, sc, amb, u, vols, dt, x, st, ax):
     x[X_NL] += dt * ax[A_DNL]
     x[X_NH] += dt * ax[A_DNH]
     x[X_MSV] = move_valve(x[X_MSV], u[U_MSV], prm.msv_rate, dt)
-    return check_volumes(x, N_DYNAMIC, X_PIS, changes)
+    return check_volumes(x, N_DYNAMIC, X_PIS, changes, prm)
 
 
 def describe(status, which, dt, vols):
