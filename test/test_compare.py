@@ -287,12 +287,14 @@ def _rerun_pair(tmp):
         end = lis.clock_s() + 0.2
         lis.spin_until(lambda: lis.clock_s() > end, 30.0, "end of the original", procs[:1])
         stop(procs[0])
-        lis.last.clear()
+        drained = time.monotonic() + 0.5  # the original's last /clock messages come in
+        lis.spin_until(lambda: time.monotonic() > drained, 5.0, "the original's last clock")
+        last_original = lis.clock_s()
         procs.append(start(tmp, "rerun", "vce_plant", RERUN_DOMAIN_ID, params=common + (
             "real_time_factor:=2.0", "publish_rate:=20.0", f"commands_from:={original}",
             f"record:={rerun}")))
-        # the original's last /clock messages may still come in: wait for the re-run's
-        lis.spin_until(lambda: 0.0 <= lis.clock_s() < 1.0, START_S, "re-run's clock",
+        # any other clock is the re-run's (discovery may take longer than its first second)
+        lis.spin_until(lambda: lis.clock_s() != last_original, START_S, "re-run's clock",
                        procs[-1:])
         lis.spin_until(lambda: lis.clock_s() > end + 0.3, 60.0, "re-run", procs[-1:])
     finally:
