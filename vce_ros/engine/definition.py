@@ -386,6 +386,6 @@ def load_engine(path=None):
     return Engine(name=doc.get("name", os.path.basename(path)), path=path,
                   sha256=_file_sha256(path), prm=prm, maps=maps, scales=scales,
                   volumes=volumes,
-                  conventional_volumes=np.array([float(doc["conventional_volumes_m3"][n])
+                  conventional_volumes=np.array([doc["conventional_volumes_m3"][n]
                                                  for n in VOLUME_NAMES]),
                   limits=dict(doc["limits"]), design=design)

@@ -9,7 +9,7 @@ import numpy as np
 
 from vce_ros.engine.inputs import (InputError, check_choice, check_number, clip, kind_of,
                                    mapping, read_yaml)
-from vce_ros.engine.solvers.steady import MODES, check_mode, command_limits
+from vce_ros.engine.solvers.steady import MODES, command_limits
 
 COMMANDS = ("fuel_flow", "nozzle_area", "lpt_guide_area")
 MAX_DURATION_S = 3600.0
@@ -100,7 +100,7 @@ class Scenario:
         for j, name in enumerate(COMMANDS):
             tab = self.tables.get(name)
             out[:, j] = defaults[j] if tab is None else np.interp(times, tab[:, 0], tab[:, 1])
-        out[:, 3] = [check_mode(self.mode_at(t)) for t in times]
+        out[:, 3] = [MODES[self.mode_at(t)] for t in times]  # names checked at load
         return out
 
     def mode_at(self, t):

@@ -541,7 +541,7 @@ class PlantNode(Node):
 
 def main(args=None):
     """Console script ``vce_plant``."""
-    return spin_node(PlantNode, NODE_NAME, (ConfigError,), PlantNode.close_log, args, CLI)
+    return spin_node(PlantNode, NODE_NAME, (), PlantNode.close_log, args, CLI)
 
 
 if __name__ == "__main__":

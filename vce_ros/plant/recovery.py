@@ -122,13 +122,14 @@ class Recovery:
     def _retrim(self, clock_s: float) -> None:
         """Re-trim at the held commands; hold the last good outputs if that fails."""
         sim = self.sim
-        if sim.retrim() and finite_record(sim.record()):
+        record = sim.record() if sim.retrim() else None
+        if record is not None and finite_record(record):
             self.retrims += 1
             self.state = RECOVERING
             self._clean_since_s = sim.time_s
             self._next_retry_s = math.inf
             self.episode.recovered_by = f"{RETRIM} at t = {sim.time_s:.3f} s"
-            self.record = sim.record()
+            self.record = record
             self._good = sim.snapshot()
             return
         sim.restore(self._good)

@@ -15,7 +15,7 @@ from vce_ros.engine.maps.tables import (compressor_beta_from_pr, compressor_look
 from vce_ros.engine.maps.tables import turbine_lookup
 
 T_STD = 288.15  # K
-SURGE_SLOPE_DBETA = 0.02  # beta span over which the surge-end slope of a speed line is taken
+END_SLOPE_DBETA = 0.02  # beta span over which the end slopes of a speed line are taken
 P_STD = 101325.0  # Pa
 
 
@@ -34,7 +34,7 @@ def past_surge_flow(cmap, nc, wc_surge, pr_surge, pr_map):
     falling as the ratio rises, so the matching stays well posed even deep in surge; the
     point is flagged off-map and its surge margin is negative, so the record reports surge.
     """
-    wc_b, pr_b, _, _ = compressor_lookup(cmap, nc, 1.0 - SURGE_SLOPE_DBETA)
+    wc_b, pr_b, _, _ = compressor_lookup(cmap, nc, 1.0 - END_SLOPE_DBETA)
     slope = (wc_surge - wc_b) / (pr_surge - pr_b) if pr_surge > pr_b else 0.0
     return wc_surge * math.exp(min(slope, -0.05 * wc_surge) * (pr_map - pr_surge) / wc_surge)
 
@@ -48,7 +48,7 @@ def past_choke_flow(cmap, nc, wc_choke, pr_choke, pr_map):
     down to and below 1, while the flow hardly rises. The speed line is continued with its
     slope at the choke end (nearly vertical there), linearly; the point is flagged off-map.
     """
-    wc_b, pr_b, _, _ = compressor_lookup(cmap, nc, SURGE_SLOPE_DBETA)
+    wc_b, pr_b, _, _ = compressor_lookup(cmap, nc, END_SLOPE_DBETA)
     slope = (wc_b - wc_choke) / (pr_b - pr_choke) if pr_b > pr_choke else 0.0
     return wc_choke + min(slope, 0.0) * (pr_map - pr_choke)
 

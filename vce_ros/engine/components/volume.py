@@ -42,6 +42,12 @@ def relaxation_rates(p, t, far, vol, m_in, m_out):
     return (1.0 + r / cv) * m_out / mass, (m_in + m_out * r / cv) / mass
 
 
+@njit(cache=True, error_model="numpy", inline="always")
+def relaxed(value, rate, k, dt):
+    """Linearly implicit Euler of one state with the diagonal Jacobian -k (1/s)."""
+    return value + dt * rate / (1.0 + dt * k)
+
+
 @njit(cache=True, error_model="numpy")
 def semi_implicit_step(p, t, far, vol, m_in, m_out, rates, dt):
     """(P, T) after dt by linearly implicit Euler with the diagonal Jacobian above.
@@ -50,7 +56,7 @@ def semi_implicit_step(p, t, far, vol, m_in, m_out, rates, dt):
     and stable and free of step-to-step oscillation however fast the volume is.
     """
     k_p, k_t = relaxation_rates(p, t, far, vol, m_in, m_out)
-    return p + dt * rates[0] / (1.0 + dt * k_p), t + dt * rates[1] / (1.0 + dt * k_t)
+    return relaxed(p, rates[0], k_p, dt), relaxed(t, rates[1], k_t, dt)
 
 
 @njit(cache=True, error_model="numpy")

@@ -49,7 +49,7 @@ from numba import njit
 
 from vce_ros.engine.components.combustor import heat_release
 from vce_ros.engine.components.shaft import speed_rate
-from vce_ros.engine.components.volume import relaxation_rates, volume_rates
+from vce_ros.engine.components.volume import relaxation_rates, relaxed, volume_rates
 from vce_ros.engine.solvers.collaborative import (N_DYNAMIC, N_LOOP, N_STATE, X,
                                                   loop_residuals, solve_loop)
 from vce_ros.engine.solvers.flowpath import (A_DNH, A_DNL, A_MIXOK, A_MSV, FAR, PS, PT, S15,
@@ -123,6 +123,13 @@ def _volume_rates(prm, maps, sc, amb, u, vols, x, st, ax):
             _one_volume(x, X.P_V, far65, vols[2], w65, h65, 0.0, 0.0, w_noz))
 
 
+@njit(cache=True, error_model="numpy", inline="always")
+def _linearisation_point(x, u):
+    """What the volume Jacobian depends on: volume pressures, speeds, MSV opening, commands."""
+    return (x[X.P_II], x[X.P_III], x[X.P_V], x[X.NL], x[X.NH], x[X.MSV], u[0], u[1], u[2],
+            u[3])
+
+
 @njit(cache=True, error_model="numpy")
 def _stale(lin, x, u):
     """True when the volume Jacobian must be formed again.
@@ -133,8 +140,7 @@ def _stale(lin, x, u):
     """
     if lin[0] == 0.0:
         return True
-    now = (x[X.P_II], x[X.P_III], x[X.P_V], x[X.NL], x[X.NH], x[X.MSV], u[0], u[1], u[2],
-           u[3])
+    now = _linearisation_point(x, u)
     for k in range(len(now)):
         ref = lin[1 + k]
         scale = 1.0 if k == 5 or k == 9 else abs(ref)
@@ -144,15 +150,16 @@ def _stale(lin, x, u):
 
 
 @njit(cache=True, error_model="numpy")
-def _volume_jacobian(prm, maps, sc, amb, u, vols, x, jac, st, ax, vjac, lin):
+def _volume_jacobian(prm, maps, sc, amb, u, vols, x, f0, jac, st, ax, vjac, lin):
     """Jacobian vjac (1/s) of the volume pressure rates in the volume pressures, loop solved.
 
-    Forward differences (relative ``JAC_EPS``) through the whole collaborative update: each
-    perturbed pressure moves the loop unknowns, hence every mixer inflow, the fan and LPT
-    flows, so the volumes' couplings through the loop are in it. Marks ``lin`` formed (or
-    not, when a perturbed loop does not converge); stations end at a perturbed state.
+    Forward differences (relative ``JAC_EPS``) from the rates ``f0`` at x through the whole
+    collaborative update: each perturbed pressure moves the loop unknowns, hence every mixer
+    inflow, the fan and LPT flows, so the volumes' couplings through the loop are in it.
+    Marks ``lin`` formed (or not, when a perturbed loop does not converge); stations and
+    aux are left as they were.
     """
-    f0 = _volume_rates(prm, maps, sc, amb, u, vols, x, st, ax)
+    st0, ax0 = st.copy(), ax.copy()
     xp, jp = x.copy(), jac.copy()
     lin[0] = 0.0
     for j in range(N_VOL):
@@ -161,13 +168,14 @@ def _volume_jacobian(prm, maps, sc, amb, u, vols, x, jac, st, ax, vjac, lin):
         dp = JAC_EPS * x[X.P_II + 2 * j]
         xp[X.P_II + 2 * j] += dp
         if not solve_loop(prm, maps, sc, amb, u, xp, jp, False, st, ax)[0]:
-            return
+            break
         fj = _volume_rates(prm, maps, sc, amb, u, vols, xp, st, ax)
         for i in range(N_VOL):
             vjac[i, j] = (fj[i][0] - f0[i][0]) / dp
-    lin[1:] = (x[X.P_II], x[X.P_III], x[X.P_V], x[X.NL], x[X.NH], x[X.MSV], u[0], u[1], u[2],
-               u[3])
-    lin[0] = 1.0
+    else:
+        lin[1:] = _linearisation_point(x, u)
+        lin[0] = 1.0
+    st[:], ax[:] = st0, ax0
 
 
 @njit(cache=True, error_model="numpy")
@@ -186,8 +194,8 @@ def _advance_volumes(x, rates, vjac, lin, dt):
     for k in range(N_VOL):
         i_p = X.P_II + 2 * k
         dp_dt, dt_dt, k_p, k_t = rates[k]
-        x[i_p] += dpv[k] if coupled else dt * dp_dt / (1.0 + dt * k_p)
-        x[i_p + 1] += dt * dt_dt / (1.0 + dt * k_t)
+        x[i_p] = x[i_p] + dpv[k] if coupled else relaxed(x[i_p], dp_dt, k_p, dt)
+        x[i_p + 1] = relaxed(x[i_p + 1], dt_dt, k_t, dt)
     return (abs(x[X.P_II] / p_old[0] - 1.0), abs(x[X.P_III] / p_old[1] - 1.0),
             abs(x[X.P_V] / p_old[2] - 1.0))
 
@@ -209,12 +217,10 @@ def step(prm, maps, sc, amb, u, vols, dt, x, jac, vjac, lin, st, ax):
         x[X.PS_FRONT:X.PS_REAR + 1] = ps_prev
         converged, err, _ = solve_loop(prm, maps, sc, amb, u, x, jac, False, st, ax)
     x[X.PT21_PREV:X.PT5_PREV + 1] = y_prev
-    if converged and _stale(lin, x, u):
-        _volume_jacobian(prm, maps, sc, amb, u, vols, x, jac, st, ax, vjac, lin)
-        loop_residuals(prm, maps, sc, amb, u, x, x[X.PT21:X.PT5 + 1].copy(), st, ax,
-                       np.empty(N_LOOP))  # stations back at the step's start
     ax[A_MIXOK] = 1.0 if converged else 0.0
     rates = _volume_rates(prm, maps, sc, amb, u, vols, x, st, ax)
+    if converged and _stale(lin, x, u):
+        _volume_jacobian(prm, maps, sc, amb, u, vols, x, rates, jac, st, ax, vjac, lin)
     ax[A_MSV] = x[X.MSV]
     net_low, net_high = shaft_powers(prm, ax)
     ax[A_DNL] = speed_rate(net_low, prm.j_low, nl)

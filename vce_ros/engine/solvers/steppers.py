@@ -94,9 +94,8 @@ class VolumetricStepper:
         ``split``: steps taken in sub-steps (CLM_ImV only).
         """
         e = self.engine
-        out = self.mod.run_inputs(e.prm, e.maps, e.scales, amb, inputs, self.volumes,
-                                  self.step_s, t0, *self.state, st, ax, rows)
-        return (*out, 0) if self.mod is volumetric else out  # CLM_V: the paper's, unsplit
+        return self.mod.run_inputs(e.prm, e.maps, e.scales, amb, inputs, self.volumes,
+                                   self.step_s, t0, *self.state, st, ax, rows)
 
     def state_vector(self):
         """Speeds and volume pressures and temperatures."""

@@ -225,7 +225,8 @@ def run_inputs(prm, maps, sc, amb, inputs, vols, dt, t0, x, st, ax, rows):
     """Transient over the rows of ``inputs`` (per-step commands); traces into ``rows``.
 
     A failed step is traced with its status, then the last good state is restored and
-    the run goes on. Returns (worst status, 0.0, failed steps, volume of the first failure).
+    the run goes on. Returns (worst status, 0.0, failed steps, volume of the first failure,
+    0: CLM_V, the paper's baseline, never splits a step).
     """
     good = x.copy()
     worst, failures, where = OK, 0, -1
@@ -238,4 +239,4 @@ def run_inputs(prm, maps, sc, amb, inputs, vols, dt, t0, x, st, ax, rows):
             worst = max(worst, status)
             x[:] = good
         good[:] = x
-    return worst, 0.0, failures, where
+    return worst, 0.0, failures, where, 0
