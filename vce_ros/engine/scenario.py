@@ -63,6 +63,7 @@ class Scenario:
                                  tuple(MODES))
         cmds = mapping(doc.get("commands") or {}, f"{clip(source)}: commands")
         limits = None if engine is None else command_limits(engine)
+        self._checked_limits = limits
         self.tables = {}
         for name in COMMANDS:
             if name in cmds:
@@ -93,8 +94,10 @@ class Scenario:
         Absent commands hold the engine's design areas; the tables are checked against the
         engine's command ranges first.
         """
-        for name, tab in self.tables.items():
-            _checked(self.source, name, tab[:, 0], tab[:, 1], command_limits(engine))
+        limits = command_limits(engine)
+        if limits != self._checked_limits:  # not yet checked against these ranges
+            for name, tab in self.tables.items():
+                _checked(self.source, name, tab[:, 0], tab[:, 1], limits)
         defaults = (None, engine.prm.a8_design, engine.prm.alt_design)
         out = np.empty((len(times), 4))
         for j, name in enumerate(COMMANDS):

@@ -176,7 +176,6 @@ class PlantNode(Node):
             self.recovery = Recovery(self.sim)
         except ValueError as exc:
             raise ConfigError(str(exc)) from None
-        self.record = self.recovery.record
 
         # time bases: clock_s = steady seconds since start; wall epoch of clock_s = 0
         self._t0 = time.monotonic()
@@ -211,6 +210,11 @@ class PlantNode(Node):
             + (f", recording to {v['record']}" if v["record"] else ""))
 
     # ------------------------------------------------------------------ parameters
+    @property
+    def record(self):
+        """The operating point published: the recovery's last good (or held) record."""
+        return self.recovery.record
+
     def _declare_one(self, spec: core.ParamSpec):
         try:
             value = self.declare_parameter(spec.name, spec.default, _descriptor(spec)).value
@@ -444,7 +448,7 @@ class PlantNode(Node):
         if pending:
             self.recovery.commands_changed(clock_s)
         self._step_model(clock_s, tick_start)
-        self.record = self.recovery.end_tick(clock_s)
+        self.recovery.end_tick(clock_s)
         for level, text in self.recovery.take_messages():
             if level == "error":
                 self.get_logger().error(text)
