@@ -150,12 +150,12 @@ def test_tuned_j_not_below_untuned_on_a_short_scenario():
 
 def test_unstable_particle_is_a_bad_particle_not_a_crash():
     engine = load_engine()
-    # a slam from idle to the fuel maximum: at 10 ms with the geometric volumes the loop
-    # finds no solution about 80 ms after it (at 1 ms it runs through)
+    # a slam from idle to the fuel maximum: at 10 ms, volumes of 1e-4 m^3 (a hundred times
+    # below the combustor's) fail within a few steps; at 1 ms the geometric ones run through
     scen = adaptive.load_scenario({"name": "slam", "duration_s": 1.0, "commands": {
         "fuel_flow": [[0.0, 0.3], [0.2, 0.3], [0.2, 1.8], [1.0, 1.8]]}})
     bench = adaptive.run_benchmark(engine, scen)
-    r = adaptive.evaluate(engine, scen, 0.01, reference_volumes(engine, VOLUME_LABELS), bench)
+    r = adaptive.evaluate(engine, scen, 0.01, [1e-4] * len(VOLUME_LABELS), bench)
     assert not r["ok"] and r["J"] == 0.0
     same = adaptive.evaluate(engine, scen, 0.001, reference_volumes(engine, VOLUME_LABELS),
                              bench)

@@ -187,11 +187,13 @@ def test_improved_e2_against_nr(engine):
 
 # ---- failed steps ------------------------------------------------------------------------
 
+# volumes of 1e-4 m^3, a hundred times below the combustor's, fail a slam from idle at
+# 10 ms within a few steps (and in sub-steps): the known failure of these tests
+TINY_VOLUMES = [1e-4, 1e-4, 1e-4]
+
+
 def test_failed_step_keeps_the_last_good_state_and_time_goes_on(engine):
-    # a known failure off the tuned table: a step from idle to the fuel maximum at 10 ms
-    # with the geometric volumes (deep surge; the loop finds no solution after about 80 ms,
-    # in sub-steps neither)
-    sim = Simulation(engine, "improved", 0.01, Conditions(engine, 0.3))
+    sim = Simulation(engine, "improved", 0.01, Conditions(engine, 0.3), TINY_VOLUMES)
     sim.set_command("fuel_flow", command_limits(engine)["fuel_flow"][1])
     for n in range(1, 200):
         before = sim.state_vector()
@@ -199,7 +201,7 @@ def test_failed_step_keeps_the_last_good_state_and_time_goes_on(engine):
             break
     assert sim.failures == 1 and abs(sim.time_s - 0.01 * n) < 1e-12
     assert np.array_equal(sim.state_vector(), before)
-    assert "did not converge" in sim.reason() and "last good state" in sim.reason()
+    assert "outside its physical range" in sim.reason() and "last good state" in sim.reason()
     assert np.isfinite(sim.record()["thrust_n"])
 
 
@@ -210,11 +212,12 @@ def test_vce_sim_run_exits_nonzero_when_steps_failed(tmp_path):
     path.write_text(yaml.safe_dump(scen))
     cmd = [sys.executable, "-m", "vce_ros.tools.cli", "run", str(path), "--solver", "improved",
            "--step", "0.01", "--json"]
-    out = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+    tiny = ["--volumes"] + [str(v) for v in TINY_VOLUMES]
+    out = subprocess.run(cmd + tiny, capture_output=True, text=True, timeout=300)
     assert out.returncode == 1, out.stderr
     doc = json.loads(out.stdout)
-    assert doc["failed_steps"] > 0 and not doc["ok"] and "did not converge" in doc["first_failure"]
-    ok = subprocess.run(cmd[:7] + ["--json"], capture_output=True, text=True, timeout=300)
+    assert doc["failed_steps"] > 0 and not doc["ok"] and "step failed" in doc["first_failure"]
+    ok = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
     assert ok.returncode == 0 and json.loads(ok.stdout)["failed_steps"] == 0
 
 
@@ -277,7 +280,7 @@ def test_coupled_volume_update_does_not_ring_at_large_steps(engine):
     nl = TRACE.index("nl_rpm")
     at = np.interp(rows[:, 0], fine[:, 0], fine[:, nl])
     assert np.abs(rows[:, nl] / at - 1.0).max() < 0.01
-    assert abs(rows[-1, nl] / fine[-1, nl] - 1.0) < 1e-4
+    assert abs(rows[-1, nl] / at[-1] - 1.0) < 1e-4     # at the same time, near the end
 
 
 # ---- robustness (reduced grid; the full one is scripts/robustness.py) --------------------

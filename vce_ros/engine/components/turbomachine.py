@@ -76,9 +76,10 @@ def compressor(cmap, sc, pt_in, tt_in, far, n_rpm, pr):
     w = sc[0] * wc_map * (pt_in / P_STD) / math.sqrt(tt_in / T_STD)
     eta = sc[2] * eta_map
     h_in = gas.h(tt_in, far)
-    h_is = gas.h(gas.t_isentropic(tt_in, far, pr_work), far)
+    t_is = gas.t_isentropic(tt_in, far, pr_work)
+    h_is = gas.h(t_is, far)
     h_out = h_in + (h_is - h_in) / eta
-    tt_out = gas.t_from_h(h_out, far, tt_in)
+    tt_out = gas.t_from_h(h_out, far, t_is + (t_is - tt_in) * (1.0 / eta - 1.0))
     return w, tt_out, w * (h_out - h_in), sm, max(off1, off2), beta
 
 
@@ -94,7 +95,7 @@ def turbine(tmap, sc, pt_in, tt_in, far, n_rpm, pr, area_factor):
     w = sc[0] * area_factor * wc_map * (pt_in / P_STD) / math.sqrt(tt_in / T_STD)
     eta = sc[2] * eta_map
     h_in = gas.h(tt_in, far)
-    h_is = gas.h(gas.t_isentropic(tt_in, far, 1.0 / pr), far)
-    h_out = h_in - eta * (h_in - h_is)
-    tt_out = gas.t_from_h(h_out, far, tt_in)
+    t_is = gas.t_isentropic(tt_in, far, 1.0 / pr)
+    h_out = h_in - eta * (h_in - gas.h(t_is, far))
+    tt_out = gas.t_from_h(h_out, far, tt_in - eta * (tt_in - t_is))
     return w, tt_out, w * (h_in - h_out), off

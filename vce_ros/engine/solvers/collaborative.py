@@ -41,6 +41,9 @@ class X(IntEnum):
     PS_FRONT = 14
     PS_REAR = 15
     MSV = 16
+    PT21_PREV2 = 17
+    PT24_PREV2 = 18
+    PT5_PREV2 = 19
 
 
 N_STATE = len(X)
@@ -154,10 +157,10 @@ def _damped(y, dy):
 def solve_loop(prm, maps, sc, amb, u, x, jac, extrapolate, st, ax):
     """Solve the collaborative update for (Pt21, Pt24, Pt5) in x; stations at the solution.
 
-    Starts from the last solution, or with ``extrapolate`` from the linear extrapolation
-    of the last two; a fresh Newton step that does not reduce the residual is halved until
-    it does; iterates until the largest residual is below 10 % of the last step's
-    relative change of the unknowns (at most ``LOOP_TOL``, at least ``LOOP_TOL_STEADY``, so
+    Starts from the last solution, or with ``extrapolate`` from the quadratic extrapolation
+    of the last three; a fresh Newton step that does not reduce the residual is halved until
+    it does; iterates until the largest residual is below 10 % of the larger of the last two
+    steps' relative changes of the unknowns (at most ``LOOP_TOL``, at least ``LOOP_TOL_STEADY``, so
     a steady state is solved exactly); converged when below ``LOOP_ACCEPT`` (the residual
     goes into the trace, so a step that stalled above ``LOOP_TOL`` shows). Returns (converged,
     largest residual, residual evaluations); ``jac`` is kept between steps.
@@ -165,10 +168,9 @@ def solve_loop(prm, maps, sc, amb, u, x, jac, extrapolate, st, ax):
     y = np.empty(N_LOOP)
     moved = 0.0
     for j in range(N_LOOP):
-        y[j] = x[X.PT21 + j]
-        moved = max(moved, abs(x[X.PT21 + j] - x[X.PT21_PREV + j]) / y[j])
-        if extrapolate:
-            y[j] += x[X.PT21 + j] - x[X.PT21_PREV + j]
+        y0, y1, y2 = x[X.PT21 + j], x[X.PT21_PREV + j], x[X.PT21_PREV2 + j]
+        moved = max(moved, abs(y0 - y1) / y0, abs(y1 - y2) / y0)
+        y[j] = 3.0 * (y0 - y1) + y2 if extrapolate else y0
     tol = min(LOOP_TOL, max(LOOP_TOL_STEADY, 0.1 * moved))
     r, r_new = np.empty(N_LOOP), np.empty(N_LOOP)
     mix_ok = loop_residuals(prm, maps, sc, amb, u, x, y, st, ax, r)
@@ -204,6 +206,21 @@ def solve_loop(prm, maps, sc, amb, u, x, jac, extrapolate, st, ax):
     converged = err <= LOOP_ACCEPT and mix_ok > 0.0
     if not converged:
         loop_residuals(prm, maps, sc, amb, u, x, y, st, ax, r)
+    elif err > 0.0:
+        _warm_start_past(jac, r, y)
     for j in range(N_LOOP):
         x[X.PT21 + j] = y[j]
     return converged, err, evals
+
+
+@njit(cache=True, error_model="numpy")
+def _warm_start_past(jac, r, y):
+    """Move the accepted unknowns y by the Newton step of their residual r (no evaluation).
+
+    The stations stay at the accepted point; only the warm start of the next step (and its
+    extrapolation) starts closer to the root, so the residual accepted in one step is not
+    carried, doubled by the extrapolation, into the next.
+    """
+    dy = lu_solve(jac, -r, N_LOOP)
+    if np.isfinite(dy).all() and _damped(y, dy) == 1.0:
+        y += dy

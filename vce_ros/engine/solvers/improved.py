@@ -5,7 +5,7 @@ The paper's Section 3.1, solved as a well-posed algebraic loop inside each expli
 States (indices ``X``): rotor speeds nL, nH (rpm); outlet total pressure (Pa) and total
 temperature (K) of volume II (combustor, 32 -> 4), III (HPT-LPT duct, 43 -> 44) and V
 (afterburner, 67 -> 7); the MSV opening (1 open, 0 shut). Also kept, as warm starts: the
-three loop unknowns Pt21, Pt24, Pt5 of this and the previous step, and the two common
+three loop unknowns Pt21, Pt24, Pt5 of this and the two previous steps, and the two common
 mixer static pressures.
 
 One step:
@@ -20,16 +20,18 @@ One step:
    (``W13 = W2 - W24`` and so on), so the update is a fixed point in (Pt21, Pt24, Pt5).
    Iterated directly its loop gain is above one on this engine (W13 is a small difference
    of two large flows), so it is solved by a warm-started Newton iteration on the three
-   unknowns (Broyden updates, a finite-difference Jacobian when convergence slows, linear
-   extrapolation from the last two steps as the first guess), to a residual of 10 % of the
-   step's change of the unknowns (at most ``LOOP_TOL``; ``LOOP_TOL_STEADY`` at rest).
+   unknowns (Broyden updates, a finite-difference Jacobian when convergence slows, quadratic
+   extrapolation from the last three steps as the first guess, the accepted unknowns moved
+   by their last Newton step as the next warm start), to a residual of 10 % of the last
+   steps' change of the unknowns (at most ``LOOP_TOL``; ``LOOP_TOL_STEADY`` at rest).
    The fan condition is the paper's ``Pt21 = Pt13 / sigma_sb`` while the MSV is open and
    turns, as it shuts, into its flow form ``W2 - W24 = W_MSV(Pt21 sigma_sb -> Ps13)``,
    which with the MSV shut is fan-CDFS continuity ``W2 = W24``: single-bypass mode, where
    volume V updates the CDFS and LPT ratios together (the paper's words). Flow reversed
    through the second bypass leaves the front mixer (mass kept, its momentum neglected).
-3. Volumes II, III and V by the linearly implicit update of ``volume`` (the paper: explicit
-   Euler), the shafts and the MSV by explicit Euler.
+3. The six states of volumes II, III and V together by a linearly implicit Euler step
+   with their Jacobian taken through the loop (the paper: explicit Euler), the shafts and
+   the MSV by explicit Euler.
 
 Departures from the paper, on purpose: the pressures of volumes I,d and IV, which the
 collaborative update replaces as the setters of the CDFS and LPT ratios, are not kept as
@@ -42,8 +44,6 @@ station reported is the one the model uses: each mixer inlet's total pressure is
 stream's, from the component upstream, and its static pressure follows from that stream's
 own state, so the static-pressure balance reported is the one the loop achieved.
 """
-import math
-
 import numpy as np
 from numba import njit
 
@@ -57,18 +57,20 @@ from vce_ros.engine.solvers.flowpath import (A_DNH, A_DNL, A_MIXOK, A_MSV, FAR, 
                                              S65, S7, TT, U_MSV, U_WF, W, hp_turbine,
                                              mixer_statics, nozzle_and_performance,
                                              set_station, shaft_powers, trace_into)
-from vce_ros.engine.solvers.linalg import implicit_euler_3
+from vce_ros.engine.solvers.linalg import lu_solve
 from vce_ros.engine.solvers.nr import move_valve
 from vce_ros.engine.solvers.status import (NOT_CONVERGED, OK, check_volumes,
                                            describe_volume_failure)
 from vce_ros.engine.thermo import gas
 
-__all__ = ["N_DYNAMIC", "N_LIN", "N_LOOP", "N_STATE", "N_VOL", "VOLUME_LABELS", "X",
-           "describe", "initial_state", "loop_residuals", "run_inputs", "step"]
+__all__ = ["N_DYNAMIC", "N_LIN", "N_LOOP", "N_STATE", "N_VOL", "N_VOLUME_STATES",
+           "VOLUME_LABELS", "X", "describe", "initial_state", "loop_residuals", "run_inputs",
+           "step"]
 
 VOLUME_LABELS = ("II", "III", "V")
 N_VOL = len(VOLUME_LABELS)
-N_LIN = 11  # formed flag + the 10 values the volume Jacobian was formed at
+N_VOLUME_STATES = 2 * N_VOL  # (P, T) of each volume
+N_LIN = 14  # formed flag + the 13 values the volume Jacobian was formed at
 JAC_EPS = 1e-6  # relative pressure step of the volume Jacobian's differences
 JAC_MOVE = 0.02  # the volume Jacobian is formed again when its state or commands moved this
 MAX_HALVINGS = 4  # a failed step is tried again as up to 2**4 = 16 sub-steps
@@ -125,16 +127,16 @@ def _volume_rates(prm, maps, sc, amb, u, vols, x, st, ax):
 
 @njit(cache=True, error_model="numpy", inline="always")
 def _linearisation_point(x, u):
-    """What the volume Jacobian depends on: volume pressures, speeds, MSV opening, commands."""
-    return (x[X.P_II], x[X.P_III], x[X.P_V], x[X.NL], x[X.NH], x[X.MSV], u[0], u[1], u[2],
-            u[3])
+    """What the volume Jacobian depends on: volume states, speeds, MSV opening, commands."""
+    return (x[X.P_II], x[X.T_II], x[X.P_III], x[X.T_III], x[X.P_V], x[X.T_V], x[X.NL],
+            x[X.NH], x[X.MSV], u[0], u[1], u[2], u[3])
 
 
 @njit(cache=True, error_model="numpy")
 def _stale(lin, x, u):
     """True when the volume Jacobian must be formed again.
 
-    ``lin[0]`` is 1 once formed; ``lin[1:]`` hold the volume pressures, speeds, MSV opening
+    ``lin[0]`` is 1 once formed; ``lin[1:]`` hold the volume states, speeds, MSV opening
     and commands it was formed at; it is stale when any moved by over ``JAC_MOVE``
     (relative; MSV opening and mode command absolute).
     """
@@ -143,7 +145,7 @@ def _stale(lin, x, u):
     now = _linearisation_point(x, u)
     for k in range(len(now)):
         ref = lin[1 + k]
-        scale = 1.0 if k == 5 or k == 9 else abs(ref)
+        scale = 1.0 if k == 8 or k == 12 else abs(ref)
         if abs(now[k] - ref) > JAC_MOVE * scale:
             return True
     return False
@@ -151,27 +153,31 @@ def _stale(lin, x, u):
 
 @njit(cache=True, error_model="numpy")
 def _volume_jacobian(prm, maps, sc, amb, u, vols, x, f0, jac, st, ax, vjac, lin):
-    """Jacobian vjac (1/s) of the volume pressure rates in the volume pressures, loop solved.
+    """Jacobian vjac (1/s, K/(Pa s), ...) of the volume state rates in the volume states.
 
-    Forward differences (relative ``JAC_EPS``) from the rates ``f0`` at x through the whole
-    collaborative update: each perturbed pressure moves the loop unknowns, hence every mixer
-    inflow, the fan and LPT flows, so the volumes' couplings through the loop are in it.
-    Marks ``lin`` formed (or not, when a perturbed loop does not converge); stations and
-    aux are left as they were.
+    States and rates ordered (P, T) of II, III, V. Forward differences (relative
+    ``JAC_EPS``) from the rates ``f0`` at x through the whole collaborative update: each
+    perturbed state moves the loop unknowns, hence every mixer inflow, the fan and LPT
+    flows, so the volumes' couplings through the loop, and each volume's pressure-temperature
+    coupling (a fuel step heats the combustor and raises its pressure), are in it. Marks
+    ``lin`` formed (or not, when a perturbed loop does not converge); stations and aux are
+    left as they were.
     """
     st0, ax0 = st.copy(), ax.copy()
     xp, jp = x.copy(), jac.copy()
     lin[0] = 0.0
-    for j in range(N_VOL):
+    for j in range(N_VOLUME_STATES):
         xp[:] = x
         xp[X.PT21_PREV:X.PT5_PREV + 1] = x[X.PT21:X.PT5 + 1]  # at rest: solved to steady tol
-        dp = JAC_EPS * x[X.P_II + 2 * j]
-        xp[X.P_II + 2 * j] += dp
+        xp[X.PT21_PREV2:X.PT5_PREV2 + 1] = x[X.PT21:X.PT5 + 1]
+        d = JAC_EPS * x[X.P_II + j]
+        xp[X.P_II + j] += d
         if not solve_loop(prm, maps, sc, amb, u, xp, jp, False, st, ax)[0]:
             break
         fj = _volume_rates(prm, maps, sc, amb, u, vols, xp, st, ax)
         for i in range(N_VOL):
-            vjac[i, j] = (fj[i][0] - f0[i][0]) / dp
+            vjac[2 * i, j] = (fj[i][0] - f0[i][0]) / d
+            vjac[2 * i + 1, j] = (fj[i][1] - f0[i][1]) / d
     else:
         lin[1:] = _linearisation_point(x, u)
         lin[0] = 1.0
@@ -182,20 +188,27 @@ def _volume_jacobian(prm, maps, sc, amb, u, vols, x, f0, jac, st, ax, vjac, lin)
 def _advance_volumes(x, rates, vjac, lin, dt):
     """Volumes II, III, V over dt, linearly implicit; returns their relative pressure changes.
 
-    Pressures: ``(I - dt J) dP = dt dP/dt`` with the loop-coupled Jacobian J when it is
-    formed, else each volume alone, ``dP = dt dP/dt / (1 + dt k_p)`` (``relaxation_rates``);
-    temperatures each alone the same way (their coupling through the loop is weak).
+    ``(I - dt J) dX = dt dX/dt`` over the six volume states with the loop-coupled Jacobian
+    J when it is formed, else each state alone, ``dX = dt dX/dt / (1 + dt k)``
+    (``relaxation_rates``).
     """
-    dpv = (np.nan, np.nan, np.nan)
-    if lin[0] > 0.0:
-        dpv = implicit_euler_3(vjac, dt, (rates[0][0], rates[1][0], rates[2][0]))
-    coupled = math.isfinite(dpv[0] + dpv[1] + dpv[2])
     p_old = (x[X.P_II], x[X.P_III], x[X.P_V])
+    dx = np.full(N_VOLUME_STATES, np.nan)
+    if lin[0] > 0.0:
+        a = -dt * vjac
+        b = np.empty(N_VOLUME_STATES)
+        for k in range(N_VOL):
+            a[2 * k, 2 * k] += 1.0
+            a[2 * k + 1, 2 * k + 1] += 1.0
+            b[2 * k], b[2 * k + 1] = dt * rates[k][0], dt * rates[k][1]
+        dx = lu_solve(a, b, N_VOLUME_STATES)
+    coupled = np.isfinite(dx).all()
     for k in range(N_VOL):
         i_p = X.P_II + 2 * k
         dp_dt, dt_dt, k_p, k_t = rates[k]
-        x[i_p] = x[i_p] + dpv[k] if coupled else relaxed(x[i_p], dp_dt, k_p, dt)
-        x[i_p + 1] = relaxed(x[i_p + 1], dt_dt, k_t, dt)
+        x[i_p] = x[i_p] + dx[2 * k] if coupled else relaxed(x[i_p], dp_dt, k_p, dt)
+        x[i_p + 1] = x[i_p + 1] + dx[2 * k + 1] if coupled else relaxed(x[i_p + 1], dt_dt,
+                                                                        k_t, dt)
     return (abs(x[X.P_II] / p_old[0] - 1.0), abs(x[X.P_III] / p_old[1] - 1.0),
             abs(x[X.P_V] / p_old[2] - 1.0))
 
@@ -216,6 +229,7 @@ def step(prm, maps, sc, amb, u, vols, dt, x, jac, vjac, lin, st, ax):
         x[X.PT21:X.PT5 + 1] = y_prev
         x[X.PS_FRONT:X.PS_REAR + 1] = ps_prev
         converged, err, _ = solve_loop(prm, maps, sc, amb, u, x, jac, False, st, ax)
+    x[X.PT21_PREV2:X.PT5_PREV2 + 1] = x[X.PT21_PREV:X.PT5_PREV + 1]
     x[X.PT21_PREV:X.PT5_PREV + 1] = y_prev
     ax[A_MIXOK] = 1.0 if converged else 0.0
     rates = _volume_rates(prm, maps, sc, amb, u, vols, x, st, ax)
@@ -299,7 +313,7 @@ def initial_state(st, x_nr, msv):
     for i_p, label in ((X.P_II, S4), (X.P_III, S44), (X.P_V, S7)):
         x[i_p], x[i_p + 1] = st[label, PT], st[label, TT]
     for j, label in enumerate((S21, S24, S5)):
-        x[X.PT21 + j] = x[X.PT21_PREV + j] = st[label, PT]
+        x[X.PT21 + j] = x[X.PT21_PREV + j] = x[X.PT21_PREV2 + j] = st[label, PT]
     x[X.PS_FRONT], x[X.PS_REAR] = st[S224, PS], st[S6, PS]
     x[X.MSV] = msv
     return x

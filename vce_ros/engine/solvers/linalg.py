@@ -69,24 +69,3 @@ def broyden_update(jac, dr, s, n):
         c = (dr[i] - js) / ss
         for j in range(n):
             jac[i, j] += c * s[j]
-
-
-@njit(cache=True, error_model="numpy")
-def implicit_euler_3(jac, dt, b):
-    """Solve (I - dt jac) d = dt b for a 3x3 jac by Cramer's rule (no allocation).
-
-    Returns the tuple (d0, d1, d2); NaNs when the matrix is singular to working precision.
-    """
-    a00, a01, a02 = 1.0 - dt * jac[0, 0], -dt * jac[0, 1], -dt * jac[0, 2]
-    a10, a11, a12 = -dt * jac[1, 0], 1.0 - dt * jac[1, 1], -dt * jac[1, 2]
-    a20, a21, a22 = -dt * jac[2, 0], -dt * jac[2, 1], 1.0 - dt * jac[2, 2]
-    c0, c1, c2 = a11 * a22 - a12 * a21, a12 * a20 - a10 * a22, a10 * a21 - a11 * a20
-    det = a00 * c0 + a01 * c1 + a02 * c2
-    scale = max(abs(a00), abs(a11), abs(a22), 1.0)
-    if not abs(det) > 1e-14 * scale ** 3:
-        return np.nan, np.nan, np.nan
-    r0, r1, r2 = dt * b[0], dt * b[1], dt * b[2]
-    d0 = (r0 * c0 + a01 * (a12 * r2 - r1 * a22) + a02 * (r1 * a21 - a11 * r2)) / det
-    d1 = (a00 * (r1 * a22 - a12 * r2) + r0 * c1 + a02 * (a10 * r2 - r1 * a20)) / det
-    d2 = (a00 * (a11 * r2 - r1 * a21) + a01 * (r1 * a20 - a10 * r2) + r0 * c2) / det
-    return d0, d1, d2

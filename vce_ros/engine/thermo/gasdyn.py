@@ -55,15 +55,22 @@ def lam_from_pi(pi_val, k):
 
 @njit(cache=True, error_model="numpy")
 def lam_from_q(qv, k):
-    """Subsonic lambda with q(lambda) = qv (Newton); 1 when qv >= 1 (choked)."""
+    """Subsonic lambda with q(lambda) = qv (Newton); 1 when qv >= 1 (choked).
+
+    Starts from ``1 - sqrt(1 - qv) (1 - c(k) qv)``, a fit of the inverse within 0.01 for
+    k = 1.28-1.40, so that two or three iterations reach 1e-14.
+    """
     if qv >= 1.0:
         return 1.0
     if qv <= 0.0:
         return 0.0
-    lam = 0.6 * qv
+    e = 1.0 / (k - 1.0)
+    c = ((k + 1.0) / 2.0) ** e
+    b = (k - 1.0) / (k + 1.0)
+    lam = 1.0 - math.sqrt(1.0 - qv) * (1.0 - (0.11 + 0.2 * (k - 1.28)) * qv)
     for _ in range(50):
-        q = q_lam(lam, k)
-        base = 1.0 - (k - 1.0) / (k + 1.0) * lam * lam
+        base = 1.0 - b * lam * lam
+        q = c * lam * base ** e
         step = (q - qv) / (q * (1.0 / lam - 2.0 * lam / (k + 1.0) / base))
         lam_new = lam - step
         if lam_new <= 0.0:
