@@ -20,23 +20,23 @@ rows:
     V: 0.25
   J_untuned: 5.0
   J_tuned: 5.0
-  run_wall_s: 0.19532592600012322
+  run_wall_s: 0.26971266900000046
   note: benchmark (geometric volumes of the engine file)
 - step_s: 0.002
   volumes_m3:
-    II: 0.025242895384479977
+    II: 0.019600000000000003
     III: 0.018
-    V: 0.5854353109854008
-  J_untuned: 4.963526550981891
-  J_tuned: 4.963794107417003
-  run_wall_s: 0.08925071999988177
-  tuning_wall_s: 184.15560288200004
-  lag_nl_ms_untuned: 1.2420391030580902
-  lag_nl_ms_tuned: 0.17466899397433622
-  lag_nh_ms_untuned: 1.5619100625101634
-  lag_nh_ms_tuned: -0.0013700627741197735
-  nr_rmse_pct_untuned: 0.027540836553640608
-  nr_rmse_pct_tuned: 0.02330154228038192
+    V: 0.3611221075277073
+  J_untuned: 4.999869004084003
+  J_tuned: 4.999290039291707
+  run_wall_s: 0.13234968899996602
+  tuning_wall_s: 245.5325483029992
+  lag_nl_ms_untuned: 1.2641209620283256
+  lag_nl_ms_tuned: 0.6945695705939947
+  lag_nh_ms_untuned: 0.6794432567758246
+  lag_nh_ms_tuned: -6.511484684779134e-07
+  nr_rmse_pct_untuned: 0.026946684927187964
+  nr_rmse_pct_tuned: 0.02467585251498904
   pso:
     particles: 30
     iterations: 70
@@ -44,19 +44,19 @@ rows:
     evaluations: 2130
 - step_s: 0.005
   volumes_m3:
-    II: 0.026282682591000642
+    II: 0.019600000000000003
     III: 0.018
-    V: 1.3751506274862202
-  J_untuned: 4.836370576038069
-  J_tuned: 4.805519424807169
-  run_wall_s: 0.042444199000101435
-  tuning_wall_s: 115.95424545899982
-  lag_nl_ms_untuned: 4.962545460641898
-  lag_nl_ms_tuned: 0.0009603786463863173
-  lag_nh_ms_untuned: 6.256947218943987
-  lag_nh_ms_tuned: 0.021757284395018672
-  nr_rmse_pct_untuned: 0.058065049763614596
-  nr_rmse_pct_tuned: 0.038878193177464354
+    V: 0.6969302426311741
+  J_untuned: 4.99783531544814
+  J_tuned: 4.988537233410191
+  run_wall_s: 0.06955605199982529
+  tuning_wall_s: 123.3751925710003
+  lag_nl_ms_untuned: 5.0831761164333855
+  lag_nl_ms_tuned: 2.799283818418985
+  lag_nh_ms_untuned: 2.7282955333820524
+  lag_nh_ms_tuned: 1.2961710371683921e-05
+  nr_rmse_pct_untuned: 0.053501382170161906
+  nr_rmse_pct_tuned: 0.04386142308489356
   pso:
     particles: 30
     iterations: 70
@@ -65,18 +65,18 @@ rows:
 - step_s: 0.01
   volumes_m3:
     II: 0.019600000000000003
-    III: 0.02122559531139127
-    V: 2.241553830373553
-  J_untuned: 4.754424526284038
-  J_tuned: 4.661483956116845
-  run_wall_s: 0.03734833299995444
-  tuning_wall_s: 57.301174212000205
-  lag_nl_ms_untuned: 11.151129428458972
-  lag_nl_ms_tuned: 1.1614028952018352
-  lag_nh_ms_untuned: 14.13876539984571
-  lag_nh_ms_tuned: 1.9324196073513544
-  nr_rmse_pct_untuned: 0.11013823270265069
-  nr_rmse_pct_tuned: 0.06758814010061674
+    III: 0.018
+    V: 1.264990807448657
+  J_untuned: 4.988691704760191
+  J_tuned: 4.9462279523215535
+  run_wall_s: 0.03380185700007132
+  tuning_wall_s: 78.45577914899877
+  lag_nl_ms_untuned: 11.447922130115806
+  lag_nl_ms_tuned: 6.298250443327547
+  lag_nh_ms_untuned: 6.146106069675028
+  lag_nh_ms_tuned: 3.0598699130024443e-06
+  nr_rmse_pct_untuned: 0.09946642082543064
+  nr_rmse_pct_tuned: 0.07741025509619637
   pso:
     particles: 30
     iterations: 70
@@ -85,18 +85,18 @@ rows:
 - step_s: 0.02
   volumes_m3:
     II: 0.019600000000000003
-    III: 0.27164730270337734
-    V: 0.5650124815768925
-  J_untuned: 4.614266598538875
-  J_tuned: 4.568907014594018
-  run_wall_s: 0.027053845000182264
-  tuning_wall_s: 47.70793410500005
-  lag_nl_ms_untuned: 23.631137730629526
-  lag_nl_ms_tuned: 25.46337353549255
-  lag_nh_ms_untuned: 30.07511159048626
-  lag_nh_ms_tuned: 4.096180314376863
-  nr_rmse_pct_untuned: 0.21469152453068546
-  nr_rmse_pct_tuned: 0.21530981696335444
+    III: 0.018
+    V: 0.9174317402298153
+  J_untuned: 4.953352887621033
+  J_tuned: 4.916987273222678
+  run_wall_s: 0.02455763800026034
+  tuning_wall_s: 55.996453835001375
+  lag_nl_ms_untuned: 24.220419248905056
+  lag_nl_ms_tuned: 20.843867286649775
+  lag_nh_ms_untuned: 13.06404140174755
+  lag_nh_ms_tuned: 9.010225669632943
+  nr_rmse_pct_untuned: 0.19258369175994738
+  nr_rmse_pct_tuned: 0.17402242872145582
   pso:
     particles: 30
     iterations: 70
@@ -105,18 +105,18 @@ rows:
 - step_s: 0.025
   volumes_m3:
     II: 0.019600000000000003
-    III: 0.32310111342327963
-    V: 0.724176620029141
-  J_untuned: 4.5426642028577735
-  J_tuned: 4.4823574827162656
-  run_wall_s: 0.016684950999888315
-  tuning_wall_s: 73.09371575199998
-  lag_nl_ms_untuned: 29.873550210819833
-  lag_nl_ms_tuned: 31.670591486038013
-  lag_nh_ms_untuned: 38.14890623113687
-  lag_nh_ms_tuned: 6.6782033772192495
-  nr_rmse_pct_untuned: 0.266943772308448
-  nr_rmse_pct_tuned: 0.26329489889460717
+    III: 0.018
+    V: 0.7359721592669596
+  J_untuned: 4.929509916844821
+  J_tuned: 4.897617535912456
+  run_wall_s: 0.009901523999360506
+  tuning_wall_s: 43.37622516400006
+  lag_nl_ms_untuned: 30.634569431772896
+  lag_nl_ms_tuned: 28.147294786351473
+  lag_nh_ms_untuned: 16.468106861055265
+  lag_nh_ms_tuned: 13.527690886054655
+  nr_rmse_pct_untuned: 0.23996671217376586
+  nr_rmse_pct_tuned: 0.22571808531367243
   pso:
     particles: 30
     iterations: 70

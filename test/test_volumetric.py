@@ -17,7 +17,8 @@ from vce_ros.engine.solvers.flowpath import FAR, S2, S24, S25, S27, S3, S4, S44,
 from vce_ros.engine.solvers.flowpath import S65, TT, W
 from vce_ros.engine.scenario import Scenario
 from vce_ros.engine.solvers.simulation import (TRACE, Simulation, run_scenario, settle_at)
-from vce_ros.engine.solvers.steady import Conditions
+from vce_ros.engine.solvers.steady import Conditions, command_limits
+from vce_ros.tools.transients import event_scenario
 
 VOLUMETRIC = ("conventional", "improved")
 KEYS = ("nl_rpm", "nh_rpm", "w2_kg_s", "thrust_n")
@@ -154,3 +155,39 @@ def test_states_stay_physical_through_e4(engine):
     rows = run_scenario(engine, scen, "improved", 0.001)[0]
     assert np.all(rows[:, TRACE.index("status")] == status.OK)
     assert np.all(np.isfinite(rows))
+
+
+def _event(engine, solver, step, command, value, fuel):
+    doc = event_scenario("event", engine, command, value=value, fuel=fuel,
+                         mode="double_bypass", duration=2.0)
+    return run_scenario(engine, Scenario(doc), solver, step)[:2]
+
+
+def test_no_row_marked_good_carries_a_nan(engine):
+    """CLM_V at 5 ms, nozzle to its minimum from design: deep surge, the model breaks.
+
+    The step before the first failure went through with the state finite but the rear
+    bypass static pressure NaN; that step is now failed too (NON_FINITE), so every row
+    marked good is finite.
+    """
+    lo = command_limits(engine)["nozzle_area"][0]
+    rows, rec = _event(engine, "conventional", 0.005, "nozzle_area", lo, engine.design_fuel_flow)
+    good = rows[:, TRACE.index("status")] == status.OK
+    assert rec["failed_steps"] > 0 and good.sum() > 100
+    assert np.isfinite(rows[good, 1:TRACE.index("status")]).all()
+
+
+def test_nr_failed_step_keeps_the_last_good_state(engine):
+    """NR fuel cut to 0.3 kg/s from design at 1 ms: its front mixer chokes and Newton fails.
+
+    From the first failure on, the speeds stay those the last good step left (they are
+    not integrated with the power of a failed iterate; a row holds the speeds a step
+    starts from) and the run goes on to its end.
+    """
+    rows, rec = _event(engine, "nr", 0.001, "fuel_flow", 0.3, engine.design_fuel_flow)
+    st = rows[:, TRACE.index("status")]
+    first = int(np.argmax(st != status.OK))
+    assert rec["failed_steps"] > 0 and len(rows) == 2000
+    after = rows[first:][st[first:] != status.OK]
+    for k in ("nl_rpm", "nh_rpm"):
+        assert np.all(after[:, TRACE.index(k)] == rows[first, TRACE.index(k)])

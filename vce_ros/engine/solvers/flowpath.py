@@ -13,6 +13,7 @@ from vce_ros.engine.components.combustor import burner_exit
 from vce_ros.engine.components.mixer import stream_static
 from vce_ros.engine.components.nozzle import convergent_nozzle
 from vce_ros.engine.components.turbomachine import compressor, turbine
+from vce_ros.engine.solvers.status import NON_FINITE, OK
 
 STATIONS = ("0", "2", "21", "22", "24", "25", "27", "13", "224", "3", "4", "42", "44", "5",
             "6", "15", "163", "65", "7", "8")
@@ -175,7 +176,12 @@ def corrected_flow(st, i):
 
 @njit(cache=True, error_model="numpy")
 def trace_into(t, u, st, ax, status, residual, row):
-    """Fill one row of the TRACE signals (SI) from the station table and aux array."""
+    """Fill one row of the TRACE signals (SI) from the station table and aux array.
+
+    Returns the step's status as traced: a step that went through but left an output
+    non-finite (a station the state does not hold) is ``NON_FINITE``, so no row marked
+    good carries a NaN.
+    """
     row[0], row[1], row[2], row[3], row[4] = t, u[U_WF], u[U_A8], u[U_ALT], ax[A_MSV]
     row[5], row[6], row[7], row[8] = ax[A_NL], ax[A_NH], st[S2, W], st[S3, PT]
     row[9], row[10], row[11], row[12] = st[S4, TT], st[S6, PT], ax[A_FN], ax[A_SFC]
@@ -184,4 +190,7 @@ def trace_into(t, u, st, ax, status, residual, row):
         row[17 + 2 * j] = corrected_flow(st, _INLETS[j])
         row[18 + 2 * j] = ax[A_PRFAN + j]
     row[27], row[28], row[29] = ax[A_SMFAN], ax[A_SMCDFS], ax[A_SMHPC]
+    if status == OK and not np.isfinite(row[1:30]).all():
+        status = NON_FINITE
     row[30], row[31] = status, residual
+    return status

@@ -263,7 +263,7 @@ def traced_step(prm, maps, sc, amb, u, vols, dt, t, x, good, jac, vjac, lin, st,
             status, which, err = step(prm, maps, sc, amb, u, vols, dt / n, x, jac, vjac, lin,
                                       st, ax)
             if k == 0 or status != OK:
-                trace_into(t, u, st, ax, status, err, row)
+                status = trace_into(t, u, st, ax, status, err, row)
             if status != OK:
                 break
         if status == OK or n >= 2 ** MAX_HALVINGS:

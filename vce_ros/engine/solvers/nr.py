@@ -226,14 +226,21 @@ def run_steps(prm, maps, sc, amb, u, msv, nrm, x, jac, dt, st, ax, n):
 def run_inputs(prm, maps, sc, amb, inputs, msv, nrm, x, jac, dt, t0, st, ax, rows):
     """Transient over the rows of ``inputs`` (per-step commands); traces into ``rows``.
 
-    Returns the number of steps that did not converge (each is still recorded).
+    A step that does not converge is traced with its status, then the unknowns and speeds
+    before it (the last good state) are restored and the run goes on. Returns the number
+    of failed steps.
     """
     failures = 0
+    good = x.copy()
     for i in range(inputs.shape[0]):
         u = inputs[i]
         status, err, _ = transient_step(prm, maps, sc, amb, u, msv[0], nrm, x, jac, dt, st,
                                         ax)
         msv[0] = move_valve(msv[0], u[3], prm.msv_rate, dt)
-        failures += status != OK
-        trace_into(t0 + i * dt, u, st, ax, status, err, rows[i])
+        if trace_into(t0 + i * dt, u, st, ax, status, err, rows[i]) == OK:
+            good[:] = x
+            continue
+        failures += 1
+        x[:] = good
+        jac[0, 0] = 0.0
     return failures

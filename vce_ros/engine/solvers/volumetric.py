@@ -232,7 +232,7 @@ def run_inputs(prm, maps, sc, amb, inputs, vols, dt, t0, x, st, ax, rows):
     worst, failures, where = OK, 0, -1
     for i in range(inputs.shape[0]):
         status, which = step(prm, maps, sc, amb, inputs[i], vols, dt, x, st, ax)
-        trace_into(t0 + i * dt, inputs[i], st, ax, status, 0.0, rows[i])
+        status = trace_into(t0 + i * dt, inputs[i], st, ax, status, 0.0, rows[i])
         if status != OK:
             where = which if failures == 0 else where
             failures += 1
