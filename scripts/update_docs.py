@@ -387,9 +387,10 @@ def imv_fidelity(_):
     imv = paper_report()["ImV"]
     text = "\n".join(fidelity_table_lines(imv["table"]))
     rob = imv["robustness"]["per_solver"]
-    counts = table(("solver", "cases", "cases with failed steps", "non-finite outputs"),
-                   [(k, v["cases"], v["cases_with_failed_steps"], v["non_finite_outputs"])
-                    for k, v in rob.items()])
+    counts = table(("solver", "cases", "cases with failed steps", "non-finite outputs",
+                    "cases ringing"),
+                   [(k, v["cases"], v["cases_with_failed_steps"], v["non_finite_outputs"],
+                     v["cases_ringing"]) for k, v in rob.items()])
     fuel = imv["robustness"].get("t63_nl_max_dev_vs_1ms_fuel", {})
     t63 = ", ".join(f"{k} {100 * v:.1f} %" for k, v in fuel.items())
     return (text + f"\n\nLoop gain of the direct (substitution) form of the update at design: "

@@ -176,18 +176,3 @@ def test_no_row_marked_good_carries_a_nan(engine):
     assert rec["failed_steps"] > 0 and good.sum() > 100
     assert np.isfinite(rows[good, 1:TRACE.index("status")]).all()
 
-
-def test_nr_failed_step_keeps_the_last_good_state(engine):
-    """NR fuel cut to 0.3 kg/s from design at 1 ms: its front mixer chokes and Newton fails.
-
-    From the first failure on, the speeds stay those the last good step left (they are
-    not integrated with the power of a failed iterate; a row holds the speeds a step
-    starts from) and the run goes on to its end.
-    """
-    rows, rec = _event(engine, "nr", 0.001, "fuel_flow", 0.3, engine.design_fuel_flow)
-    st = rows[:, TRACE.index("status")]
-    first = int(np.argmax(st != status.OK))
-    assert rec["failed_steps"] > 0 and len(rows) == 2000
-    after = rows[first:][st[first:] != status.OK]
-    for k in ("nl_rpm", "nh_rpm"):
-        assert np.all(after[:, TRACE.index(k)] == rows[first, TRACE.index(k)])

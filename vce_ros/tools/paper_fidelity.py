@@ -108,11 +108,14 @@ def fidelity_markdown(sec):
     lines += [f"Robustness grid: {rob['cases']} cases (steps and ramps of every command to "
               "the ends of its range from several trims, both modes, every supported step).",
               "", "| solver | cases | cases with failed steps | failed steps | non-finite "
-              "outputs | cases with surge |", "| --- | --- | --- | --- | --- | --- |"]
+              "outputs | cases with surge | cases ringing |",
+              "| --- | --- | --- | --- | --- | --- | --- |"]
     for s, v in rob["per_solver"].items():
         lines.append(f"| {s} | {v['cases']} | {v['cases_with_failed_steps']} | "
                      f"{v['failed_steps']} | {v['non_finite_outputs']} | "
-                     f"{v['cases_with_surge']} |")
+                     f"{v['cases_with_surge']} | {v['cases_ringing']} |")
+    lines += ["", "Ringing: W2 reversing twice running by over 0.5 kg/s a step "
+              "(`fidelity.ringing_steps`)."]
     for key, what in (("t63_nl_max_dev_vs_1ms_fuel", "fuel steps and ramps"),
                       ("t63_nl_max_dev_vs_1ms", "every case")):
         if rob[key]:

@@ -226,21 +226,16 @@ def run_steps(prm, maps, sc, amb, u, msv, nrm, x, jac, dt, st, ax, n):
 def run_inputs(prm, maps, sc, amb, inputs, msv, nrm, x, jac, dt, t0, st, ax, rows):
     """Transient over the rows of ``inputs`` (per-step commands); traces into ``rows``.
 
-    A step that does not converge is traced with its status, then the unknowns and speeds
-    before it (the last good state) are restored and the run goes on. Returns the number
-    of failed steps.
+    A step that does not converge is recorded with its status and the run goes on from
+    its last iterate (its speeds integrated with that iterate's power: frozen at the last
+    good state, the matching would meet the same singular point at every later step).
+    Returns the number of failed steps.
     """
     failures = 0
-    good = x.copy()
     for i in range(inputs.shape[0]):
         u = inputs[i]
         status, err, _ = transient_step(prm, maps, sc, amb, u, msv[0], nrm, x, jac, dt, st,
                                         ax)
         msv[0] = move_valve(msv[0], u[3], prm.msv_rate, dt)
-        if trace_into(t0 + i * dt, u, st, ax, status, err, rows[i]) == OK:
-            good[:] = x
-            continue
-        failures += 1
-        x[:] = good
-        jac[0, 0] = 0.0
+        failures += trace_into(t0 + i * dt, u, st, ax, status, err, rows[i]) != OK
     return failures
