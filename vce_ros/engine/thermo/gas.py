@@ -39,7 +39,9 @@ Method
   continuous.  cp may show a tiny step (~1e-4 relative) at 1000 K; this is accepted.
 * Inverses ``t_from_h`` and ``t_from_phi`` use Newton's method with cp (resp. cp/T) as
   derivative, iterates clipped to [``T_MIN``, ``T_MAX``] = [150, 3500] K, at most
-  ``_MAX_ITER`` = 30 iterations, stopping when |dT| < 1e-10 K (or 1e-13 relative).  A target
+  ``_MAX_ITER`` = 30 iterations, stopping after a step below ``_LAST_STEP_K`` = 1e-5 K (by
+  quadratic convergence the error after it is below 1e-11 K) or one below 1e-13 relative (a
+  clipped iterate).  A target
   outside the tabulated range returns the nearest clip bound.
 """
 
@@ -190,7 +192,7 @@ _RA = R_AIR
 _RD = float(_R_SETS[1] - _R_SETS[0])
 _ONE_PLUS_L0 = 1.0 + L0
 _MAX_ITER = 30
-_DT_TOL = 1e-10
+_LAST_STEP_K = 1e-5  # a Newton step this small is the last: |f''/2f'| < 2e-3 /K for h, phi
 
 
 # ---------------------------------------------------------------------------------------
@@ -290,8 +292,9 @@ def phi(T, far):
 def _invert(target, far, t_guess, entropy):
     """Newton on T for h(T) = target (entropy False) or phi(T) = target (entropy True).
 
-    Derivatives cp and cp/T; iterates clipped to [T_MIN, T_MAX]; stops at |dT| < 1e-10 K
-    (or 1e-13 relative) or after _MAX_ITER iterations.
+    Derivatives cp and cp/T; iterates clipped to [T_MIN, T_MAX]; stops after a step below
+    ``_LAST_STEP_K`` (the error after it is then below 1e-11 K) or 1e-13 relative, or after
+    _MAX_ITER iterations.
     """
     y = _y_stoich(far)
     t = _clip(t_guess)
@@ -305,7 +308,7 @@ def _invert(target, far, t_guess, entropy):
         t_new = _clip(t + dt)
         step = abs(t_new - t)
         t = t_new
-        if step < _DT_TOL or step < 1e-13 * t:
+        if step < _LAST_STEP_K or step < 1e-13 * t:
             break
     return t
 
@@ -315,7 +318,7 @@ def t_from_h(hval, far, t_guess):
     """Temperature, K, whose sensible enthalpy at far equals hval (J/kg), by Newton.
 
     t_guess (K) may be anything in 150-3000 K; iterates are clipped to [150, 3500] K.
-    Converges to |dT| < 1e-10 K (or 1e-13 relative) within at most 30 iterations.
+    Converges to within 1e-11 K in at most 30 iterations (``_invert``).
     """
     return _invert(hval, far, t_guess, False)
 
@@ -325,7 +328,7 @@ def t_from_phi(phival, far, t_guess):
     """Temperature, K, whose entropy function at far equals phival (J/(kg K)), by Newton.
 
     Derivative dphi/dT = cp/T.  t_guess (K) may be anything in 150-3000 K; iterates are
-    clipped to [150, 3500] K.  Converges to |dT| < 1e-10 K (or 1e-13 relative).
+    clipped to [150, 3500] K.  Converges to within 1e-11 K (``_invert``).
     """
     return _invert(phival, far, t_guess, True)
 

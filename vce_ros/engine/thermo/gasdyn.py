@@ -58,7 +58,7 @@ def lam_from_q(qv, k):
     """Subsonic lambda with q(lambda) = qv (Newton); 1 when qv >= 1 (choked).
 
     Starts from ``1 - sqrt(1 - qv) (1 - c(k) qv)``, a fit of the inverse within 0.01 for
-    k = 1.28-1.40, so that two or three iterations reach 1e-14.
+    k = 1.28-1.40; a step below 1e-8 is the last (the error after it is below 1e-11).
     """
     if qv >= 1.0:
         return 1.0
@@ -77,7 +77,7 @@ def lam_from_q(qv, k):
             lam_new = 0.5 * lam
         elif lam_new >= 1.0:
             lam_new = 0.5 * (lam + 1.0)
-        if abs(lam_new - lam) < 1e-14:
+        if abs(lam_new - lam) < 1e-8:
             return lam_new
         lam = lam_new
     return lam
