@@ -242,3 +242,7 @@ def test_model_status_levels():
 def test_finite_record():
     assert core.finite_record(_record())
     assert not core.finite_record(_record(thrust_n=float("nan")))
+    assert not core.finite_record(_record(stations={"4": {"tt_k": -math.inf}}))
+    # finite numbers whose sum overflows are still finite; +inf and -inf do not cancel
+    assert core.finite_record(_record(thrust_n=1e308, nl_rpm=1e308))
+    assert not core.finite_record(_record(thrust_n=math.inf, nl_rpm=-math.inf))

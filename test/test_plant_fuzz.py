@@ -1,86 +1,21 @@
-"""Random command sequences against the ROS-free plant core (no ROS graph).
+"""Random command sequences against the ROS-free plant core (no ROS graph, hypothesis).
 
-The core is what a ``vce_plant`` tick runs: ``CommandIntake`` validates and holds the
-commands, the engine's ``Simulation`` takes them, ``Recovery`` steps it. Sequences mix NaN,
-inf, huge, negative and in-range values, the range extremes, garbage mode strings, bursts,
-mode flapping and commands held for many ticks. Properties: nothing raises, model time goes
-on by every tick's steps, what is published is finite, the held commands stay in range,
-every received command is accepted or rejected, and the design command brings the design
-state back. ``VCE_FUZZ_EXAMPLES`` sets the number of sequences (default 30, bounded for CI).
+Strategies and property are in ``command_cases`` (nothing raises, model time goes on, finite
+outputs, held commands in range, every command accepted or rejected, the design command
+brings the design state back); ``scripts/fuzz_commands.py`` runs the same cases at >= 10,000.
+``VCE_FUZZ_EXAMPLES`` sets the number of sequences here (default 30, bounded for CI).
 """
-import math
 import os
 
-from hypothesis import HealthCheck, given, settings
-from hypothesis import strategies as st
+from hypothesis import given
 
-from vce_ros.engine.definition import load_engine
-from vce_ros.engine.solvers.simulation import Simulation
-from vce_ros.engine.solvers.steady import command_limits
-from vce_ros.plant import core
-from vce_ros.plant.recovery import Recovery
+import command_cases
+import fuzz_cases
 
-ENGINE = load_engine()
-LIMITS = command_limits(ENGINE)
-DESIGN = {"fuel_flow": ENGINE.design_fuel_flow, "nozzle_area": ENGINE.prm.a8_design,
-          "lpt_guide_area": ENGINE.prm.alt_design, "mode": "double_bypass"}
-TICK_STEPS = 10  # a 100 Hz tick at the 1 ms step
 EXAMPLES = int(os.environ.get("VCE_FUZZ_EXAMPLES", "30"))
 
-NUMBER = st.one_of(st.floats(allow_nan=True, allow_infinity=True), st.integers(-10**30, 10**30),
-                   st.sampled_from([v for lo, hi, _ in LIMITS.values() for v in (lo, hi)]),
-                   st.floats(0.0, 2.0))
-COMMAND = st.one_of(
-    st.tuples(st.sampled_from(core.NUMERIC_COMMANDS), NUMBER),
-    st.tuples(st.just("mode"), st.one_of(st.sampled_from(core.MODES), st.text(max_size=20),
-                                         st.none(), st.floats())))
-# one element: a burst of commands in one tick, then that many ticks with the commands held
-TICKS = st.tuples(st.lists(COMMAND, max_size=30), st.integers(1, 80))
 
-
-def _core():
-    sim = Simulation(ENGINE, "improved")
-    intake = core.CommandIntake(limits={k: v[:2] for k, v in LIMITS.items()},
-                                held=dict(DESIGN))
-    return sim, intake, Recovery(sim)
-
-
-def _tick(sim, intake, rec, clock_s):
-    """What the node's timer does: take the pending commands, step, check the tick."""
-    pending = intake.take_pending()
-    for cmd, value in pending.items():
-        sim.set_command(cmd, value)
-    if pending:
-        rec.commands_changed(clock_s)
-    before = sim.steps
-    rec.step(TICK_STEPS, clock_s)
-    record = rec.end_tick(clock_s)
-    assert sim.steps == before + TICK_STEPS
-    assert core.finite_record(record)
-    return record
-
-
-@settings(max_examples=EXAMPLES, deadline=None, derandomize=True,
-          suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
-@given(st.lists(TICKS, min_size=1, max_size=12))
+@fuzz_cases.fuzz_settings(EXAMPLES)
+@given(command_cases.SEQUENCES)
 def test_random_command_sequences(sequence):
-    sim, intake, rec = _core()
-    clock_s = 0.0
-    for burst, hold in sequence:
-        for cmd, value in burst:
-            intake.offer(cmd, value, clock_s)
-        for _ in range(hold):
-            clock_s += 0.01
-            _tick(sim, intake, rec, clock_s)
-    for cmd, (lo, hi, _) in LIMITS.items():
-        assert lo <= intake.held[cmd] <= hi and math.isfinite(intake.held[cmd])
-    assert intake.held["mode"] in core.MODES
-    assert sum(intake.received.values()) == sum(len(b) for b, _ in sequence)
-    for cmd, value in DESIGN.items():
-        assert intake.offer(cmd, value, clock_s)[0]
-    for _ in range(500):  # 5 s of model time at the design command
-        clock_s += 0.01
-        record = _tick(sim, intake, rec, clock_s)
-    assert abs(record["nl_rpm"] / ENGINE.design.n_rpm[0] - 1) < 1e-3, (record["nl_rpm"],
-                                                                        rec.diagnostics())
-    assert not rec.holding
+    command_cases.check_sequence(sequence)
