@@ -6,7 +6,8 @@ Two runs:
   sim:  clock sim, real_time_factor 0 (as fast as possible), for --sim-seconds.
 Reported (JSON on stdout with --json): real-time factor measured from outside (model time
 advance of the published stamps / wall time of reception over the window after start-up),
-the plant's own overrun counters from /diagnostics, CPU % of one core of the plant process
+the plant's own overrun counters from /diagnostics (null at real_time_factor 0, which has
+no schedule), CPU % of one core of the plant process
 (utime+stime from /proc/<pid>/stat over the window), and the MCAP size.
 
     .venv/bin/python scripts/bench_plant.py --seconds 60 --json
@@ -105,10 +106,11 @@ def run(ctx, label, params, seconds, warmup_s, tmp, solver):
         "run": label, "solver": solver, "params": params, "window_s": round(t1 - t0, 3),
         "real_time_factor": (m1 - m0) / (r1 - r0),
         "real_time_factor_plant": float(d1["real_time_factor_overall"]),
-        "overruns_in_window": int(d1["overruns"]) - int(d0["overruns"]),
-        "overruns_total": int(d1["overruns"]),
-        "startup_overruns": int(d1["startup_overruns"]),
-        "slipped_steps": int(d1["slipped_steps"]),
+        "overruns_in_window": (None if _count(d1, "overruns") is None
+                               else _count(d1, "overruns") - _count(d0, "overruns")),
+        "overruns_total": _count(d1, "overruns"),
+        "startup_overruns": _count(d1, "startup_overruns"),
+        "slipped_steps": _count(d1, "slipped_steps"),
         "cpu_pct_one_core": 100.0 * (c1 - c0) / (t1 - t0),
         "publish_cost_ms": float(d1["publish_cost_ms"]),
         "mcap_bytes": record.stat().st_size if record.exists() else None,
@@ -116,6 +118,11 @@ def run(ctx, label, params, seconds, warmup_s, tmp, solver):
         if record.exists() else None,
         "plant_exit_code": proc.returncode,
     }
+
+
+def _count(diag, key):
+    """A scheduler count of /diagnostics; None at real_time_factor 0 (no schedule: n/a)."""
+    return None if diag[key].startswith("n/a") else int(diag[key])
 
 
 def main():
@@ -150,9 +157,11 @@ def main():
         print(json.dumps({"results": results, "dir": str(tmp)}, indent=1))
     else:
         for r in results:
+            overruns = ("n/a (no schedule)" if r["overruns_total"] is None else
+                        f"{r['overruns_in_window']} in window / {r['overruns_total']} total "
+                        f"({r['startup_overruns']} start-up)")
             print(f"{r['run']:8s} {r['solver']} rtf {r['real_time_factor']:.4f} "
-                  f"(plant {r['real_time_factor_plant']:.4f}) overruns {r['overruns_in_window']}"
-                  f" in window / {r['overruns_total']} total ({r['startup_overruns']} start-up)"
+                  f"(plant {r['real_time_factor_plant']:.4f}) overruns {overruns}"
                   f"  cpu {r['cpu_pct_one_core']:.1f} %  mcap {r['mcap_bytes']} B "
                   f"(~{r['mcap_mb_per_60s']:.1f} MB/60 s)")
     return 0

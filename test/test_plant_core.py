@@ -27,6 +27,13 @@ def test_scheduler_late_tick_catches_up_and_counts_overrun():
     assert s.steps == 50
 
 
+def test_scheduler_counts_ticks_at_real_time_factor_0():
+    s = core.StepScheduler(step_s=0.001, period_s=0.01)
+    s.fast_tick(700)
+    s.fast_tick(300)
+    assert (s.ticks, s.steps, s.max_due, s.overruns) == (2, 1000, 700, 0)
+
+
 def test_scheduler_cap_drops_backlog_instead_of_spiralling():
     s = core.StepScheduler(step_s=0.001, period_s=0.01, max_catchup_periods=5)
     assert s.cap == 50

@@ -366,6 +366,22 @@ def test_runtime_parameter_changes(plant, probe):
     assert probe.set_param("publish_rate", 25.0).successful
 
 
+def test_real_time_factor_0_counts_ticks_and_has_no_overruns(plant, probe):
+    assert probe.set_param("real_time_factor", 0.0).successful
+    probe.wait_diag(lambda d: d["loop"][2]["real_time_factor_target"] == "max", 10.0, "rtf 0")
+    ticks = int(probe.diag()["loop"][2]["ticks"])
+    probe.wait_diag(lambda d: int(d["loop"][2]["ticks"]) > ticks + 2, 10.0, "ticks at rtf 0")
+    level, msg, kv = probe.diag()["loop"]
+    assert "as fast as possible" in msg
+    for key in ("overruns", "startup_overruns", "late_ticks", "capped_ticks", "slipped_steps"):
+        assert kv[key].startswith("n/a: real_time_factor 0"), (key, kv[key])
+    assert int(kv["max_steps_per_tick"]) > 0
+    assert probe.set_param("real_time_factor", RTF).successful
+    probe.wait_diag(lambda d: d["loop"][2]["real_time_factor_target"] == f"{RTF:g}", 10.0,
+                    f"rtf {RTF:g}")
+    assert probe.diag()["loop"][2]["overruns"].isdigit()
+
+
 def test_mode_switch_completes(plant, probe):
     probe.send("mode", "single_bypass")
     probe.spin_until(lambda: probe.last[f"{NS}/mode"].data == "single_bypass", 10.0, "mode")

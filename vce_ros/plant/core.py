@@ -399,6 +399,7 @@ class StepScheduler:
     (``max_catchup_periods`` publish periods worth); beyond that the backlog is dropped (model
     time slips, ``slipped_steps``) instead of spiralling. A tick is an overrun when its due
     steps exceeded the cap or it came later than ``late_factor`` periods after the previous one.
+    At ``real_time_factor: 0`` there is no schedule: ``fast_tick`` counts the ticks and steps.
     """
 
     def __init__(self, step_s: float, period_s: float, rtf: float = 1.0,
@@ -466,6 +467,12 @@ class StepScheduler:
             self.startup_overruns += 1
         self.steps += n
         return n
+
+    def fast_tick(self, steps: int) -> None:
+        """Count a tick at ``real_time_factor: 0`` that integrated ``steps`` (no schedule)."""
+        self.ticks += 1
+        self.steps += steps
+        self.max_due = max(self.max_due, steps)
 
     def reanchor(self, clock_s: float, steps: int | None = None) -> None:
         """Tie model step count ``steps`` (default: those done) to clock time ``clock_s``."""

@@ -61,6 +61,10 @@ class ConfigError(InputError):
     """A parameter value (or the engine at those values) that the plant cannot start with."""
 
 
+# scheduler counts of /diagnostics that only a schedule (real_time_factor > 0) gives
+SCHEDULE_COUNTS = ("overruns", "startup_overruns", "late_ticks", "capped_ticks",
+                   "slipped_steps")
+UNSCHEDULED = "n/a: real_time_factor 0 runs as fast as possible, no schedule to overrun"
 _RUNTIME_NOTES = {"restart": "Needs a restart to change.", "initial": "Initial value only.",
                   "apply": "Changeable while running."}
 
@@ -408,16 +412,17 @@ class PlantNode(Node):
         if self.fast:
             budget = max(0.3, 0.95 - self._publish_cost_s * self.values["publish_rate"])
             deadline = tick_start + budget * self.sched.period_s
+            done = 0
             if self.recovery.holding:  # nothing to integrate: the steps stepping would take
-                n = max(1, int((deadline - tick_start) / self.chunker.cost_s))
-                self._advance(n, clock_s)
-                self.sched.steps += n
+                done = max(1, int((deadline - tick_start) / self.chunker.cost_s))
+                self._advance(done, clock_s)
             while not self.recovery.holding and time.perf_counter() < deadline:
                 now = time.perf_counter()
                 n = self.chunker.chunk(deadline - now)
                 self._advance(n, clock_s)
-                self.sched.steps += n
+                done += n
                 self.chunker.observe(n, time.perf_counter() - now)
+            self.sched.fast_tick(done)
             return
         n = self.sched.due(clock_s)
         if n:
@@ -501,10 +506,9 @@ class PlantNode(Node):
             ("real_time_factor_overall", f"{self.meter.overall:.4f}"),
             ("real_time_factor_target", "max" if self.fast else f"{rtf_target:g}"),
             ("model_time_s", f"{sched.model_time_s:.3f}"), ("model_steps", str(sched.steps)),
-            ("ticks", str(sched.ticks)), ("overruns", str(sched.overruns)),
-            ("startup_overruns", str(sched.startup_overruns)),
-            ("late_ticks", str(sched.late_ticks)), ("capped_ticks", str(sched.capped_ticks)),
-            ("slipped_steps", str(sched.slipped_steps)),
+            ("ticks", str(sched.ticks)),
+            *((key, UNSCHEDULED if self.fast else str(getattr(sched, key)))
+              for key in SCHEDULE_COUNTS),
             ("max_steps_per_tick", str(sched.max_due)),
             ("tick_cost_max_ms", f"{1e3 * self._tick_cost_max_s:.3f}"),
             ("publish_cost_ms", f"{1e3 * self._publish_cost_s:.3f}"),
@@ -513,9 +517,12 @@ class PlantNode(Node):
         ]
         self._tick_cost_max_s = 0.0
         late = sched.overruns - sched.startup_overruns
-        loop_level = core.WARN if late else core.OK
-        loop_msg = (f"{late} overruns after start-up" if late else "on time") + (
-            f" ({sched.startup_overruns} during start-up)" if sched.startup_overruns else "")
+        if self.fast:
+            loop_level, loop_msg = core.OK, "as fast as possible (real_time_factor 0)"
+        else:
+            loop_level = core.WARN if late else core.OK
+            loop_msg = (f"{late} overruns after start-up" if late else "on time") + (
+                f" ({sched.startup_overruns} during start-up)" if sched.startup_overruns else "")
         m_level, m_msg, m_kv = core.model_status(
             self.record, *self.recovery.status(), float(v["tt4_limit_k"]),
             tuple(self.engine.design.n_rpm), float(v["overspeed_limit"]),
