@@ -30,6 +30,7 @@ from vce_ros.tools.compare import (SIGNALS, RunFile, common_times, compare, form
 from vce_ros.engine.definition import CONFIG_DIR, load_engine
 from vce_ros.engine.scenario import Scenario
 from vce_ros.engine.solvers.simulation import solver_volume_labels
+from vce_ros.plant.core import param_specs
 from vce_ros.plant.outputs import COMMAND_TOPICS, output_topics
 from vce_ros.runs.runfile import run_to_file
 from vce_ros.plant.runlog import read_run_metadata
@@ -130,6 +131,13 @@ def test_offline_file_layout(offline):
         stamps = [t for _, t, _ in reader.messages(connections=[conn])]
         assert stamps[0] == 0 and stamps[-1] == 2_000_000_000
         assert all(b - a == 10_000_000 for a, b in zip(stamps, stamps[1:]))
+        diag = next(c for c in reader.connections if c.topic == "/diagnostics")
+        _, _, raw = next(reader.messages(connections=[diag]))
+        model = next(s for s in reader.deserialize(raw, diag.msgtype).status
+                     if s.name.endswith(": model"))
+    # the offline run's diagnostics apply the live plant's default Tt4 limit
+    tt4_limit = {kv.key: kv.value for kv in model.values}["tt4_limit_k"]
+    assert float(tt4_limit) == param_specs()["tt4_limit_k"].default
 
 
 @pytest.mark.parametrize("name,solver,step", [("e2_nr.mcap", "nr", 0.025),

@@ -27,8 +27,8 @@ from typing import Any
 
 from vce_ros.engine.inputs import shown
 from vce_ros.engine.solvers.flowpath import STATIONS
-from vce_ros.engine.solvers.steady import OVERSPEED_OF_DESIGN
 from vce_ros.plant import limits
+from vce_ros.plant.limits import OVERSPEED_LIMIT, SURGE_MARGIN_MIN, TT4_LIMIT_K
 
 OK, WARN, ERROR = 0, 1, 2  # diagnostic_msgs/DiagnosticStatus levels
 LEVEL_NAMES = {OK: "OK", WARN: "WARN", ERROR: "ERROR"}
@@ -165,15 +165,15 @@ def param_specs(a8_design: float = 0.1704116243201176, alt_design: float = 1.0,
         ParamSpec("volumes_table", "string", "", "tuned volumes table YAML that volumes_mode "
                   "adaptive reads ('' = the packaged config/volumes_tuned.yaml)"),
         ParamSpec("engine", "string", "", "engine definition YAML ('' = the packaged engine)"),
-        ParamSpec("tt4_limit_k", "double", 1900.0, "combustor exit temperature limit; above "
-                  "it /diagnostics reports an over_temperature exceedance with the value", "K",
-                  300.0, 3000.0, runtime="apply"),
-        ParamSpec("overspeed_limit", "double", OVERSPEED_OF_DESIGN, "rotor speed limit as a "
+        ParamSpec("tt4_limit_k", "double", TT4_LIMIT_K, "combustor exit temperature limit; "
+                  "above it /diagnostics reports an over_temperature exceedance with the value",
+                  "K", 300.0, 3000.0, runtime="apply"),
+        ParamSpec("overspeed_limit", "double", OVERSPEED_LIMIT, "rotor speed limit as a "
                   "fraction of design speed; above it /diagnostics reports an overspeed "
                   "exceedance with the speeds, and converged False", "", 0.5, 2.0,
                   runtime="apply"),
-        ParamSpec("surge_margin_min", "double", 0.05, "surge margin (fraction) below which "
-                  "/diagnostics warns", "", -1.0, 1.0, runtime="apply"),
+        ParamSpec("surge_margin_min", "double", SURGE_MARGIN_MIN, "surge margin (fraction) "
+                  "below which /diagnostics warns", "", -1.0, 1.0, runtime="apply"),
         ParamSpec("diagnostics_period", "double", 1.0, "period of /diagnostics", "s", 0.05,
                   60.0, runtime="apply"),
     ]
@@ -549,8 +549,9 @@ class RateMeter:
 
 def model_status(record: dict | None, ok: bool, reason: str, tt4_limit_k: float,
                  design_speeds_rpm: tuple[float, float],
-                 overspeed_limit: float = OVERSPEED_OF_DESIGN,
-                 surge_margin_min: float = 0.05) -> tuple[int, str, list[tuple[str, str]]]:
+                 overspeed_limit: float = OVERSPEED_LIMIT,
+                 surge_margin_min: float = SURGE_MARGIN_MIN
+                 ) -> tuple[int, str, list[tuple[str, str]]]:
     """Level, message and key/values of the model for ``/diagnostics``.
 
     ERROR when the model is not stepping (``ok`` False: outputs hold the last good state),

@@ -9,7 +9,13 @@ stable one inside the maps (no off-map component, no surge, no overspeed).
 
 from __future__ import annotations
 
+from vce_ros.engine.solvers.steady import OVERSPEED_OF_DESIGN
+
 SPOOLS = (("nl_rpm", "nL", 0), ("nh_rpm", "nH", 1))
+# the defaults of the plant's limit parameters (tt4_limit_k, overspeed_limit, surge_margin_min)
+TT4_LIMIT_K = 1900.0  # K, combustor exit total temperature
+OVERSPEED_LIMIT = OVERSPEED_OF_DESIGN  # rotor speed, fraction of design speed
+SURGE_MARGIN_MIN = 0.05  # fraction, below which /diagnostics warns
 
 
 def overspeed(record: dict, design_speeds_rpm, limit: float) -> list[str]:

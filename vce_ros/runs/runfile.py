@@ -36,7 +36,7 @@ from mcap.records import Channel, Message, Metadata, Schema
 from rclpy.qos import QoSDurabilityPolicy, QoSHistoryPolicy, QoSProfile, QoSReliabilityPolicy
 
 from vce_ros import __version__
-from vce_ros.plant import core
+from vce_ros.plant import core, limits
 from vce_ros.engine.definition import portable_path
 from vce_ros.engine.inputs import InputError, shown
 from vce_ros.engine.solvers.flowpath import N_TRACE, TRACE
@@ -66,7 +66,7 @@ def _commands(u):
 def _diagnostics(sim, sec, nanosec, publish_rate, engine, commands):
     rec = sim.record()
     m_level, m_msg, m_kv = core.model_status(
-        rec, sim.ok, sim.reason(), 1900.0, tuple(engine.design.n_rpm), 1.05, 0.05)
+        rec, sim.ok, sim.reason(), limits.TT4_LIMIT_K, tuple(engine.design.n_rpm))
     loop_kv = [("solver", sim.solver), ("step_s", f"{sim.step_s:g}"), ("clock", "offline"),
                ("publish_rate_hz", f"{publish_rate:g}"),
                ("model_time_s", f"{sim.time_s:.3f}"), ("model_steps", str(sim.steps)),
