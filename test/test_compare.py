@@ -30,6 +30,7 @@ from vce_ros.tools.compare import (SIGNALS, RunFile, common_times, compare, form
 from vce_ros.engine.definition import CONFIG_DIR, load_engine
 from vce_ros.engine.scenario import Scenario
 from vce_ros.engine.solvers.simulation import solver_volume_labels
+from vce_ros.plant import mcap_records
 from vce_ros.plant.core import param_specs
 from vce_ros.plant.outputs import COMMAND_TOPICS, output_topics
 from vce_ros.runs.runfile import run_to_file
@@ -138,6 +139,16 @@ def test_offline_file_layout(offline):
     # the offline run's diagnostics apply the live plant's default Tt4 limit
     tt4_limit = {kv.key: kv.value for kv in model.values}["tt4_limit_k"]
     assert float(tt4_limit) == param_specs()["tt4_limit_k"].default
+
+
+def test_run_file_is_read_once(offline, monkeypatch):
+    opened = []
+    real = mcap_records.records
+    monkeypatch.setattr(mcap_records, "records",
+                        lambda path, *a, **k: opened.append(path) or real(path, *a, **k))
+    run = RunFile(offline["path"], state_time=True)
+    assert opened == [offline["path"]]
+    assert run.metadata["solver"] == "improved" and run.lag_s == 0.002
 
 
 @pytest.mark.parametrize("name,solver,step", [("e2_nr.mcap", "nr", 0.025),

@@ -29,8 +29,11 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import FluidPressure, Temperature
 from std_msgs.msg import Float64, String
 
+from vce_ros.plant import mcap_records
 from vce_ros.plant.runlog import (
+    RunFileError,
     RunLog,
+    message_class,
     message_definition,
     read_messages,
     read_run_metadata,
@@ -370,3 +373,13 @@ def test_sigkill_loses_at_most_the_last_second(tmp_path):
     assert len(values) <= lines[-1][0] + 1  # at most the message being printed at the kill
     assert values == [float(i) for i in range(len(values))]
     assert read_run_metadata(path) == {"child": "true"}
+
+
+def test_message_class_is_looked_up_once_and_refuses_unknown_types():
+    message_class("std_msgs/msg/Float64")
+    hits = mcap_records._installed_class.cache_info().hits
+    assert message_class("std_msgs/msg/Float64") is Float64
+    assert mcap_records._installed_class.cache_info().hits == hits + 1
+    for name in ("no_such/msg/Type", "os/path/join", "", None, "std_msgs/msg/NoSuch"):
+        with pytest.raises(RunFileError, match="unknown here"):
+            message_class(name, "x.mcap")

@@ -15,6 +15,7 @@ a damaged chunk is skipped, a damaged record ends the reading.
 """
 from __future__ import annotations
 
+import functools
 import importlib
 import io
 import os
@@ -139,19 +140,26 @@ def records(path: str | os.PathLike, emit_chunks: bool = False,
                 yield record
 
 
+@functools.lru_cache(maxsize=256)
+def _installed_class(type_name: str | None):
+    """The generated message class of a ros2 type name, None if there is none here."""
+    if not re.fullmatch(r"[a-z][a-z0-9_]*/msg/[A-Z][A-Za-z0-9]*", type_name or ""):
+        return None
+    package, kind, name = type_name.split("/")
+    try:
+        cls = getattr(importlib.import_module(f"{package}.{kind}"), name, None)
+    except ImportError:
+        return None
+    return cls if hasattr(type(cls), "__import_type_support__") else None
+
+
 def message_class(type_name: str, where: str = "run file"):
-    """Message class of a ros2 type name such as ``std_msgs/msg/Float64``.
+    """Message class of a ros2 type name such as ``std_msgs/msg/Float64`` (looked up once).
 
     RunFileError (naming ``where``) unless it names a message type installed here.
     """
-    cls = None
-    if re.fullmatch(r"[a-z][a-z0-9_]*/msg/[A-Z][A-Za-z0-9]*", type_name or ""):
-        package, kind, name = type_name.split("/")
-        try:
-            cls = getattr(importlib.import_module(f"{package}.{kind}"), name, None)
-        except ImportError:
-            pass
-    if not hasattr(type(cls), "__import_type_support__"):  # not a generated message class
+    cls = _installed_class(type_name)
+    if cls is None:
         raise RunFileError(f"{clip(where)}: message type {shown(type_name)} is unknown here; "
                            "allowed: a ROS 2 message type installed here (pkg/msg/Name)")
     return cls

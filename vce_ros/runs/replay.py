@@ -72,7 +72,6 @@ def load_playlist(path, topics: str = "commands", namespace: str = "/vce") -> Pl
     new_ns = "/" + namespace.strip("/") if namespace.strip("/") else ""
     raw = []
     old_ns = None
-    classes = {}
     for schema, channel, message in read_messages(path):
         is_cmd = command_of_topic(channel.topic) is not None
         if is_cmd and old_ns is None:
@@ -82,9 +81,7 @@ def load_playlist(path, topics: str = "commands", namespace: str = "/vce") -> Pl
         if schema is None or channel.message_encoding != "cdr":
             continue
         where = f"{path}: {channel.topic} at log time {message.log_time} ns"
-        if schema.name not in classes:
-            classes[schema.name] = message_class(schema.name, where)
-        decode_message(message.data, classes[schema.name], where)
+        decode_message(message.data, message_class(schema.name, where), where)
         raw.append((message.log_time, channel.topic, schema.name, message.data))
     if not raw:
         raise RunFileError(f"{path}: no {'command ' if topics == 'commands' else ''}messages "

@@ -60,8 +60,8 @@ import numpy as np
 from vce_ros.engine.definition import load_engine
 from vce_ros.engine.inputs import InputError
 from vce_ros.engine.tuning import cooperating
-from vce_ros.plant.runlog import (RunFileError, decode_message, message_class, read_messages,
-                                  read_run_metadata)
+from vce_ros.plant.runlog import (METADATA_NAME, RunFileError, decode_message, message_class,
+                                  read_messages)
 from vce_ros.tools import plots
 
 RPM = 2.0 * math.pi / 60.0
@@ -99,21 +99,15 @@ class RunFile:
 
     def __init__(self, path, state_time=False):
         self.path = str(path)
-        try:
-            self.metadata = read_run_metadata(path)
-        except KeyError:
-            self.metadata = {}
-        # outputs after a model step describe the operating point at the start of that step
-        self.lag_s = (_num(self.metadata.get("step_s")) or 0.0) if state_time else 0.0
+        metadata = {}
         wanted = dict(SIGNALS, **LINE_SIGNALS)
         raw = defaultdict(list)
-        classes = {}
         self.topics = {}
         first_any = first_cmd = None
         ns = None
         by_suffix = {topic: name for name, (topic, _) in wanted.items()}
         names = {}  # topic -> signal name (or None), matched once per topic
-        for schema, channel, message in read_messages(path):
+        for schema, channel, message in read_messages(path, metadata):
             t = message.log_time
             first_any = t if first_any is None else min(first_any, t)
             topic = channel.topic
@@ -134,7 +128,7 @@ class RunFile:
             name = names[topic]
             if name is None:
                 continue
-            value = _value(path, topic, t, schema, classes, wanted[name][1], message.data)
+            value = _value(path, topic, t, schema, wanted[name][1], message.data)
             if name.startswith("line_"):
                 raw["wc_" + name[5:]].append((t, value[0]))
                 raw["pr_" + name[5:]].append((t, value[1]))
@@ -142,6 +136,9 @@ class RunFile:
                 raw[name].append((t, value))
         if first_any is None:
             raise RunFileError(f"{path}: no messages")
+        self.metadata = metadata.get(METADATA_NAME, {})
+        # outputs after a model step describe the operating point at the start of that step
+        self.lag_s = (_num(self.metadata.get("step_s")) or 0.0) if state_time else 0.0
         self.namespace = (ns or "/").rstrip("/") or "/"
         self.origin_ns = first_cmd if first_cmd is not None else first_any
         self.origin = "first command" if first_cmd is not None else "first message"
@@ -188,14 +185,12 @@ class RunFile:
         return t[keep], wc[keep], self.series["pr_" + component][1][keep]
 
 
-def _value(path, topic, t_ns, schema, classes, getter, data):
+def _value(path, topic, t_ns, schema, getter, data):
     """A signal's value in one message; RunFileError if the message does not hold it."""
     where = f"{path}: {topic} at log time {t_ns} ns"
     name = schema.name if schema else ""
-    if name not in classes:
-        classes[name] = message_class(name, where)
     try:
-        return getter(decode_message(data, classes[name], where))
+        return getter(decode_message(data, message_class(name, where), where))
     except (AttributeError, IndexError) as exc:
         raise RunFileError(f"{where}: a {name} without the field read ({exc})") from None
 
