@@ -37,26 +37,27 @@ import time
 
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
-from geometry_msgs.msg import Vector3Stamped, WrenchStamped
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, QoSReliabilityPolicy
 from rosgraph_msgs.msg import Clock
-from sensor_msgs.msg import JointState, Temperature
-from std_msgs.msg import Float64, String
 
 from vce_ros.engine.definition import load_engine
 from vce_ros.engine.solvers.steady import command_limits
+from vce_ros.plant.core import MODES
+from vce_ros.plant.node import DEFAULT_NAMESPACE as NS
+from vce_ros.plant.outputs import (COMMAND_TYPES, DIAGNOSTICS_TOPIC, command_messages,
+                                   output_topics)
 
-NS = "/vce"
 QOS = QoSProfile(depth=10, reliability=QoSReliabilityPolicy.RELIABLE)
-OUTPUTS = {"rotor/low_speed": (JointState, lambda m: m.velocity[0]),
-           "rotor/high_speed": (JointState, lambda m: m.velocity[0]),
-           "thrust": (WrenchStamped, lambda m: m.wrench.force.x),
-           "sfc": (Vector3Stamped, lambda m: m.vector.x),
-           "fuel_flow": (Vector3Stamped, lambda m: m.vector.x),
-           "air_flow": (Vector3Stamped, lambda m: m.vector.x),
-           "stations/s4/total_temperature": (Temperature, lambda m: m.temperature)}
+# output topic -> the value checked for finiteness (the plant's message types)
+OUTPUTS = {"rotor/low_speed": lambda m: m.velocity[0],
+           "rotor/high_speed": lambda m: m.velocity[0],
+           "thrust": lambda m: m.wrench.force.x,
+           "sfc": lambda m: m.vector.x,
+           "fuel_flow": lambda m: m.vector.x,
+           "air_flow": lambda m: m.vector.x,
+           "stations/s4/total_temperature": lambda m: m.temperature}
 DIAG_KEYS = ("model_time_s", "model_steps", "ticks", "overruns", "late_ticks", "capped_ticks",
              "slipped_steps", "failure_episodes", "failed_chunks", "retrims", "recovery_state",
              "last_failure_cause", "last_recovery")
@@ -92,17 +93,17 @@ class Driver:
         self.exe = SingleThreadedExecutor(context=self.ctx)
         self.exe.add_node(self.node)
         self.limits, self.rng = limits, random.Random(seed)
-        self.pubs = {c: self.node.create_publisher(Float64, f"{NS}/cmd/{c}", QOS)
-                     for c in limits}
-        self.pubs["mode"] = self.node.create_publisher(String, f"{NS}/cmd/mode", QOS)
+        self.pubs = {f"cmd/{c}": self.node.create_publisher(t, f"{NS}/cmd/{c}", QOS)
+                     for c, t in COMMAND_TYPES.items()}
         self.clock_s, self.stamp_s, self.diag = -1.0, -1.0, {}
         self.non_finite: dict[str, int] = {}
         self.received = 0
         self.sent = {"commands": 0, "low": 0, "high": 0, "inside": 0}
         self.node.create_subscription(Clock, "/clock", self._on_clock, QOS)
-        self.node.create_subscription(DiagnosticArray, "/diagnostics", self._on_diag, QOS)
-        for topic, (msg_type, get) in OUTPUTS.items():
-            self.node.create_subscription(msg_type, f"{NS}/{topic}",
+        self.node.create_subscription(DiagnosticArray, DIAGNOSTICS_TOPIC, self._on_diag, QOS)
+        types = output_topics()
+        for topic, get in OUTPUTS.items():
+            self.node.create_subscription(types[topic], f"{NS}/{topic}",
                                           lambda m, t=topic, g=get: self._on_output(t, m, g),
                                           QOS)
 
@@ -122,13 +123,14 @@ class Driver:
 
     def send_random(self):
         """One random command set: each value low end, high end or inside; a random mode."""
+        commands = {}
         for cmd, (lo, hi, _) in self.limits.items():
             kind = self.rng.choice(("low", "high", "inside"))
-            value = {"low": lo, "high": hi, "inside": self.rng.uniform(lo, hi)}[kind]
-            self.pubs[cmd].publish(Float64(data=value))
+            commands[cmd] = {"low": lo, "high": hi, "inside": self.rng.uniform(lo, hi)}[kind]
             self.sent[kind] += 1
-        self.pubs["mode"].publish(String(data=self.rng.choice(("single_bypass",
-                                                               "double_bypass"))))
+        commands["mode"] = self.rng.choice(MODES)
+        for topic, msg in command_messages(commands):
+            self.pubs[topic].publish(msg)
         self.sent["commands"] += 1
 
     def close(self):
