@@ -136,6 +136,9 @@ def test_offline_file_layout(offline):
         _, _, raw = next(reader.messages(connections=[diag]))
         model = next(s for s in reader.deserialize(raw, diag.msgtype).status
                      if s.name.endswith(": model"))
+    with open(offline["path"], "rb") as f:  # a chunk every 0.5 s of model time, not of wall
+        starts = [c.message_start_time for c in make_reader(f).get_summary().chunk_indexes]
+    assert starts == [0, 500_000_000, 1_000_000_000, 1_500_000_000, 2_000_000_000]
     # the offline run's diagnostics apply the live plant's default Tt4 limit
     tt4_limit = {kv.key: kv.value for kv in model.values}["tt4_limit_k"]
     assert float(tt4_limit) == param_specs()["tt4_limit_k"].default

@@ -93,6 +93,7 @@ try:
 except ImportError:  # pragma: no cover - a dependency of mcap
     zstandard = None
 
+FLUSH_PERIOD_S = 0.5  # s between chunk ends by default (the loss of a SIGKILL at most)
 CHUNK_SIZE = 768 * 1024  # uncompressed bytes (rosbag2_storage_mcap's default); a chunk also
 # ends on every periodic flush
 _MAGIC = b"\x89MCAP0\r\n"
@@ -398,7 +399,8 @@ class RunLog:
     Not thread-safe: call from one thread (the plant's tick or the simulator loop).
     """
 
-    def __init__(self, path: str | os.PathLike, metadata: dict, flush_period_s: float = 0.5,
+    def __init__(self, path: str | os.PathLike, metadata: dict,
+                 flush_period_s: float = FLUSH_PERIOD_S,
                  max_bytes: int = 0, max_duration_s: float = 0.0):
         """Create ``path`` (and parents); write the header and the ``vce_ros_run`` metadata."""
         self._base = Path(path)

@@ -7,6 +7,8 @@ at publish instant ``j`` of period ``1/publish_rate`` the steps up to
 no new step and republish the held operating point, like the live plant). After each chunk
 ``sim.record()`` goes through ``vce_ros.plant.outputs.OutputMessages`` and is written with
 ``RunLog`` under the namespace (``/vce``), stamped with model time (like ``clock: sim``).
+A chunk ends every ``FLUSH_PERIOD_S`` of model time (a live plant's chunks at real time), not
+of wall time, so the same run gives the same file.
 
 Commands: at every publish instant the four commands that the *next* steps use (the
 scenario's values at that instant) are written on ``cmd/fuel_flow``, ``cmd/nozzle_area``,
@@ -44,7 +46,7 @@ from vce_ros.engine.solvers.simulation import Simulation, _conditions
 from vce_ros.plant.outputs import (COMMAND_TOPICS, DIAGNOSTICS_TOPIC, OutputMessages,
                                    command_messages, diagnostic_array)
 from vce_ros.plant.mcap_records import METADATA_NAME, DamagedChunkError, records
-from vce_ros.plant.runlog import RunLog
+from vce_ros.plant.runlog import FLUSH_PERIOD_S, RunLog
 
 NAMESPACE = "/vce"
 QOS = QoSProfile(history=QoSHistoryPolicy.KEEP_LAST, depth=10,
@@ -117,7 +119,8 @@ def run_to_file(engine, scenario, path, solver="improved", step=None, volumes=No
     per_step = []
     done = 0
     t0 = time.perf_counter()
-    with RunLog(path, metadata) as log:
+    flush_every = max(1, int(round(FLUSH_PERIOD_S * publish_rate)))  # instants a chunk
+    with RunLog(path, metadata, flush_period_s=math.inf) as log:
         for topic, kind in outputs.topics().items():
             log.add_topic(f"{ns}/{topic}", kind, QOS)
         log.add_topic(DIAGNOSTICS_TOPIC, type(diagnostic_array(0, 0, ())), QOS)
@@ -147,6 +150,8 @@ def run_to_file(engine, scenario, path, solver="improved", step=None, volumes=No
                 next_diag = j + int(round(publish_rate))
                 log.write(DIAGNOSTICS_TOPIC,
                           _diagnostics(sim, sec, nanosec, publish_rate, engine, commands), t_ns)
+            if j % flush_every == flush_every - 1:
+                log.flush()
         messages = log.message_count
     wall = time.perf_counter() - t0
     rows = rows[:done]
