@@ -434,6 +434,7 @@ JSON_CALLS = {
               "1", "--no-progress"),),
     "compare": (("compare", "bags/e2_improved.mcap", "bags/e2_nr.mcap"),),
 }
+RECOVER_SOURCE = "bags/e2_nr.mcap"  # recover: into a scratch folder
 RUN_FILE_OPTIONS = ("--out", "--csv")  # run: keys that appear with these options
 _OPERATING_POINT = "the steady fields (keys as in `steady`)"
 FIELDS = {  # meaning of every key; an automatic list of sub-keys follows unless it says "keys"
@@ -526,6 +527,21 @@ FIELDS = {  # meaning of every key; an automatic list of sub-keys follows unless
         "J": "cosine of each co-operating line by component (Eq. 19), `total`: J (Eq. 20), "
              "`available`: the components both files have (null cosines and `reason` else)",
     },
+    "recover": {
+        "path": "the file read", "out": "the file written",
+        "messages": "messages copied (each as it was)", "channels": "channels copied",
+        "damaged_chunks": "damaged chunks skipped",
+        "damage": "what was skipped, one text each (damaged chunks, a torn record, messages "
+                  "on channels never defined)",
+        "unknown_type_messages": "messages copied of a type not installed here (or without "
+                                 "a ROS 2 schema)",
+        "unknown_types": "those messages by type name",
+        "undecodable_messages": "messages copied whose payload does not decode as its type",
+        "undecodable_topics": "those messages by topic",
+        "ok": "true when every message copied decodes as its type (exit code 1 if not)",
+        "start_ns": "first log time copied, ns", "end_ns": "last log time copied, ns",
+        "duration_s": "log time spanned, s", "bytes": "size of the file written",
+    },
     "paper": {
         "quick": "true with --quick", "engine": "engine name",
         "engine_sha256": "sha256 of the engine file",
@@ -585,6 +601,10 @@ def _json_objects(command):
         objects.append(cli.not_converged(objects[0]))
     if command == "paper":
         objects.append(paper_report())
+    if command == "recover":
+        with tempfile.TemporaryDirectory() as tmp:
+            objects.append(json.loads(captured(cli.main, ["vce_sim", "recover", RECOVER_SOURCE,
+                                                          f"{tmp}/r.mcap", "--json"])))
     return objects
 
 

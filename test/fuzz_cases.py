@@ -31,6 +31,7 @@ from vce_ros.engine.tuning.adaptive import TABLE_PATH, load_table
 from vce_ros.plant.command_table import CommandTable
 from vce_ros.plant.runlog import RunLog
 from vce_ros.runs.replay import load_playlist
+from vce_ros.runs.runfile import recover
 from vce_ros.tools.compare import RunFile
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
@@ -45,9 +46,10 @@ def engine():
 
 
 def _read_run(path):
-    """Every run-file reader (commands_from, vce_replay, vce_sim compare) on one file."""
+    """Every run-file reader (commands_from, vce_replay, vce_sim compare, recover) on a file."""
     errors = []
-    for read in (CommandTable.from_run_file, lambda p: load_playlist(p, "all"), RunFile):
+    for read in (CommandTable.from_run_file, lambda p: load_playlist(p, "all"), RunFile,
+                 recover):
         try:
             read(path)
         except InputError as exc:

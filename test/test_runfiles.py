@@ -6,6 +6,7 @@ in-process with ``RunLog``. Bounded waits everywhere; children are always killed
 """
 from __future__ import annotations
 
+import json
 import signal
 import time
 import tracemalloc
@@ -13,6 +14,7 @@ from pathlib import Path
 
 import pytest
 from mcap.reader import make_reader
+from mcap.writer import Writer
 from rclpy.qos import QoSProfile
 from rclpy.serialization import deserialize_message, serialize_message
 from rosbags.highlevel import AnyReader
@@ -149,6 +151,74 @@ def test_recover_cli_errors_exit_2(tmp_path, capsys):
     assert cli.main(["recover", str(tmp_path / "text.mcap")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 2 and "not an MCAP file" in err[1]
+
+
+def _mixed_file(path):
+    """A run file with good, unknown-type and short (undecodable) messages: (topic, bytes)."""
+    good, short = serialize_message(Float64(data=2.5)), b"\x00\x01\x00\x00\x07"
+    sent = [("/good", good)] * 3 + [("/custom", good)] * 2 + [("/bad", short)] * 4
+    with RunLog(path, {"n": len(sent)}) as log:
+        log.add_topic("/good", Float64, QOS)
+        log.add_topic("/bad", Float64, QOS)
+        log.add_channel("/custom", "no_such/msg/Type", lambda: "float64 data", {})
+        for i, (topic, data) in enumerate(sent):
+            log.write_serialized(topic, data, T0 + i * DT)
+    return sent
+
+
+def test_recover_keeps_and_counts_unknown_types_and_undecodable_payloads(tmp_path, capsys):
+    src, out = tmp_path / "mixed.mcap", tmp_path / "mixed_fixed.mcap"
+    sent = _mixed_file(src)
+    assert cli.main(["recover", str(src), str(out)]) == 1  # done, but not a clean file
+    text = capsys.readouterr().out
+    assert "9 messages" in text
+    assert "kept 2 messages of types not installed here: no_such/msg/Type (2)" in text
+    assert "kept 4 messages whose payload does not decode as its type: /bad (4)" in text
+    assert cli.main(["recover", str(src), str(out), "--json"]) == 1
+    info = json.loads(capsys.readouterr().out)
+    assert (info["messages"], info["ok"], info["damage"]) == (9, False, [])
+    assert info["unknown_type_messages"] == 2 and info["unknown_types"] == {
+        "no_such/msg/Type": 2}
+    assert info["undecodable_messages"] == 4 and info["undecodable_topics"] == {"/bad": 4}
+    with open(out, "rb") as f:  # every message kept, byte for byte, in both readers
+        reader = make_reader(f)
+        assert [(c.topic, m.data) for _, c, m in reader.iter_messages()] == sent
+        assert reader.get_summary().statistics.message_count == 9
+    with AnyReader([out]) as reader:
+        assert [(c.topic, raw) for c, _, raw in reader.messages()] == sent
+    assert read_run_metadata(out) == {"n": "9"}
+
+
+def test_recover_of_a_clean_file_is_ok(tmp_path):
+    _log_file(tmp_path / "clean.mcap", 5)
+    info = recover(tmp_path / "clean.mcap")
+    assert info["ok"] and info["messages"] == 5
+    assert info["unknown_type_messages"] == info["undecodable_messages"] == 0
+
+
+def test_recover_copies_any_mcap_layout(tmp_path):
+    """A foreign file: no schema, one topic on channels of two types, non-UTF-8 schema text."""
+    src = tmp_path / "foreign.mcap"
+    data = serialize_message(Float64(data=1.0))
+    with open(src, "wb") as f:
+        w = Writer(f)
+        w.start("ros2", "test")
+        bare = w.register_channel("/x", "cdr", 0)
+        text = w.register_schema("std_msgs/msg/String", "ros2msg", b"string data")
+        as_text = w.register_channel("/y", "cdr", text)
+        number = w.register_schema("std_msgs/msg/Float64", "ros2msg", b"float64 data \xff")
+        as_number = w.register_channel("/y", "cdr", number)
+        for i, channel in enumerate((bare, as_text, as_number)):
+            w.add_message(channel, T0 + i, data, T0 + i)
+        w.finish()
+    info = recover(src)
+    assert info["messages"] == 3 and info["channels"] == 3
+    assert info["unknown_types"] == {"(no schema)": 1}
+    with open(info["out"], "rb") as f:
+        got = [(c.topic, s.name if s else None, m.data)
+               for s, c, m in make_reader(f).iter_messages()]
+    assert got == [("/x", None, data), ("/y", "std_msgs/msg/String", data),
+                   ("/y", "std_msgs/msg/Float64", data)]
 
 
 def test_memory_per_written_message_is_flat(tmp_path):

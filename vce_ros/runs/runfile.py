@@ -21,20 +21,25 @@ path, name and sha256, package version, scenario (name, path, sha256), publish_r
 published_stations, clock ``offline``, started_utc.
 
 ``recover(FILE, OUT)`` (``vce_sim recover``) rewrites a run file whole, as ``mcap recover``
-does: the metadata, every schema and channel and the messages of every intact chunk, then a
-summary and footer; damaged chunks are skipped and counted.
+does: the metadata, every schema and channel and the messages of every intact chunk, as they
+are, then a summary and footer; damaged chunks are skipped and counted, and every message is
+checked against its type with the readers' decoder (unknown types and undecodable payloads
+are kept and counted).
 """
 
 from __future__ import annotations
 
+import contextlib
 import datetime
 import hashlib
 import math
 import time
+from collections import Counter
 from pathlib import Path
 
 import numpy as np
-from mcap.records import Channel, Message, Metadata, Schema
+from mcap.records import Channel, Header, Message, Metadata, Schema
+from mcap.writer import Writer
 from rclpy.qos import QoSDurabilityPolicy, QoSHistoryPolicy, QoSProfile, QoSReliabilityPolicy
 
 from vce_ros import __version__
@@ -45,8 +50,9 @@ from vce_ros.engine.solvers.flowpath import N_TRACE, TRACE
 from vce_ros.engine.solvers.simulation import Simulation, _conditions
 from vce_ros.plant.outputs import (COMMAND_TOPICS, DIAGNOSTICS_TOPIC, OutputMessages,
                                    command_messages, diagnostic_array)
-from vce_ros.plant.mcap_records import METADATA_NAME, DamagedChunkError, records
-from vce_ros.plant.runlog import FLUSH_PERIOD_S, RunLog
+from vce_ros.plant.mcap_records import (DamagedChunkError, RunFileError, message_class,
+                                        records)
+from vce_ros.plant.runlog import FLUSH_PERIOD_S, RunLog, decode_message
 
 NAMESPACE = "/vce"
 QOS = QoSProfile(history=QoSHistoryPolicy.KEEP_LAST, depth=10,
@@ -169,30 +175,61 @@ def recovered_path(path):
 
 
 class _Recovery:
-    """What ``recover`` found: damage, chunks kept, channels and messages copied."""
+    """What ``recover`` found and copied: damage, schemas, channels, messages and their checks."""
 
-    def __init__(self, src):
-        self.src = src
+    def __init__(self, writer):
+        self.writer = writer
         self.damage: list[str] = []
         self.damaged_chunks = 0
-        self.schemas: dict[int, Schema] = {}
-        self.channels: dict[int, Channel] = {}
-        self.metadata: dict[str, str] = {}
-        self.messages = 0
+        self.schemas: dict[int, tuple[int, Schema]] = {}  # source id -> (new id, record)
+        self.channels: dict[int, tuple] = {}  # source id -> (new id, class or None, type, topic)
+        self.messages = self.orphans = 0
+        self.unknown_types: Counter = Counter()  # type name -> messages
+        self.undecodable: Counter = Counter()  # topic -> messages
         self.t_ns = [None, None]
 
     def on_damage(self, error):
         self.damage.append(str(error))
         self.damaged_chunks += isinstance(error, DamagedChunkError)
 
-    def copy(self, log, record):
-        """Copy one message record to ``log`` (its channel registered on first use)."""
-        channel = self.channels[record.channel_id]
-        schema = self.schemas[channel.schema_id]
-        log.add_channel(channel.topic, schema.name, lambda: schema.data.decode(),
-                        channel.metadata)
-        log.write_serialized(channel.topic, record.data, record.log_time)
+    def add(self, record):
+        """Copy one record: metadata, a schema or channel (once per id), a message."""
+        if isinstance(record, Message):
+            self.copy(record)
+        elif isinstance(record, Channel) and record.id not in self.channels:
+            new_schema, schema = self.schemas.get(record.schema_id, (0, None))
+            name = schema.name if schema else "(no schema)"
+            cls = None
+            if schema and schema.encoding == "ros2msg" and record.message_encoding == "cdr":
+                with contextlib.suppress(RunFileError):
+                    cls = message_class(schema.name)
+            elif schema:
+                name = f"{schema.name} ({schema.encoding}, {record.message_encoding})"
+            new = self.writer.register_channel(record.topic, record.message_encoding, new_schema,
+                                               dict(record.metadata))
+            self.channels[record.id] = (new, cls, name, record.topic)
+        elif isinstance(record, Schema) and record.id not in self.schemas:
+            self.schemas[record.id] = (self.writer.register_schema(
+                record.name, record.encoding, record.data), record)
+        elif isinstance(record, Metadata):
+            self.writer.add_metadata(record.name, dict(record.metadata))
+
+    def copy(self, record):
+        """Copy one message as it is; check it against its type with the readers' decoder."""
+        if record.channel_id not in self.channels:
+            self.orphans += 1  # no topic to write it on
+            return
+        new, cls, name, topic = self.channels[record.channel_id]
+        self.writer.add_message(new, record.log_time, record.data, record.publish_time,
+                                record.sequence)
         self.messages += 1
+        if cls is None:
+            self.unknown_types[name] += 1
+        else:
+            try:
+                decode_message(record.data, cls, topic)
+            except RunFileError:
+                self.undecodable[topic] += 1
         t0, t1 = self.t_ns
         self.t_ns = [record.log_time if t0 is None else min(t0, record.log_time),
                      record.log_time if t1 is None else max(t1, record.log_time)]
@@ -202,27 +239,33 @@ def recover(src, out=None):
     """Rewrite run file ``src`` whole into ``out``: every intact chunk, a summary and footer.
 
     Damaged chunks (CRC, compression) are skipped and counted; reading stops at a torn or
-    damaged record (the rest of the file cannot be framed). Returns an info dict.
+    damaged record (the rest of the file cannot be framed). Every message read is kept as it
+    is and checked against its type: messages of types not installed here and payloads that
+    do not decode are counted (``ok`` False then). Returns an info dict.
     """
     out = Path(out) if out else recovered_path(src)
     if out.resolve() == Path(src).resolve():
         raise InputError(f"recover: OUT must differ from FILE ({src})")
-    found = _Recovery(src)
-    for record in records(src, emit_chunks=True, on_damage=lambda error: None):
-        if isinstance(record, Metadata) and record.name == METADATA_NAME:
-            found.metadata = dict(record.metadata)
-            break
-    with RunLog(out, found.metadata) as log:
+    first = next(records(src, emit_chunks=True, on_damage=lambda error: None), None)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    with open(out, "wb") as f:
+        writer = Writer(f)
+        writer.start(first.profile if isinstance(first, Header) else "ros2",
+                     f"vce_ros {__version__} recover")
+        found = _Recovery(writer)
         for record in records(src, on_damage=found.on_damage):
-            if isinstance(record, Message) and record.channel_id in found.channels:
-                found.copy(log, record)
-            elif isinstance(record, Channel):
-                found.channels[record.id] = record
-            elif isinstance(record, Schema):
-                found.schemas[record.id] = record
+            found.add(record)
+        writer.finish()
     t0, t1 = found.t_ns
+    if found.orphans:
+        found.damage.append(f"{found.orphans} messages on channels the file does not define "
+                            "before them: not copied")
+    unknown, undecodable = sum(found.unknown_types.values()), sum(found.undecodable.values())
     return {"path": str(src), "out": str(out), "messages": found.messages,
             "channels": len(found.channels), "damaged_chunks": found.damaged_chunks,
-            "damage": found.damage, "start_ns": t0, "end_ns": t1,
+            "damage": found.damage, "unknown_type_messages": unknown,
+            "unknown_types": dict(found.unknown_types), "undecodable_messages": undecodable,
+            "undecodable_topics": dict(found.undecodable), "ok": not (unknown or undecodable),
+            "start_ns": t0, "end_ns": t1,
             "duration_s": (t1 - t0) * 1e-9 if found.messages else 0.0,
             "bytes": int(out.stat().st_size)}

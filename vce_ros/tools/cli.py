@@ -222,6 +222,13 @@ def show_recover(out):
           f"{out['damaged_chunks']} damaged chunks skipped")
     for text in out["damage"]:
         print(f"  {text}")
+    for count, what, names in (
+            (out["unknown_type_messages"], "of types not installed here", out["unknown_types"]),
+            (out["undecodable_messages"], "whose payload does not decode as its type",
+             out["undecodable_topics"])):
+        if count:
+            print(f"kept {count} messages {what}: "
+                  + ", ".join(f"{k} ({n})" for k, n in names.items()))
 
 
 def show_paper(out):
