@@ -9,7 +9,7 @@ range, every command accepted or rejected, the design state back within 5 s). Th
 are split over ``--workers`` processes, each drawing from its own seed (``seed * workers +
 worker``), so no two workers run the same sequences. Prints per worker and in total how many
 were generated, passed and failed (shown for the first few, with the sequence); exit code 1
-if one failed.
+if one failed. Each worker says on stderr how far it is every 500 sequences.
 """
 import argparse
 import concurrent.futures
@@ -29,6 +29,7 @@ import fuzz_cases  # noqa: E402
 
 COLUMNS = ("generated", "passed", "failed")
 SHOWN_FAILURES = 3
+PROGRESS_EVERY = 500  # sequences between a worker's progress lines (stderr)
 
 
 def fuzz_worker(count, seed_value):
@@ -40,6 +41,9 @@ def fuzz_worker(count, seed_value):
     @given(command_cases.SEQUENCES)
     def one(sequence):
         counts["generated"] += 1
+        if counts["generated"] % PROGRESS_EVERY == 0:
+            print(f"seed {seed_value}: {counts['generated']} of {count} sequences, "
+                  f"{counts['failed']} failed", file=sys.stderr, flush=True)
         try:
             command_cases.check_sequence(sequence)
             counts["passed"] += 1
