@@ -3,13 +3,15 @@
 
     .venv/bin/python scripts/fuzz_commands.py [--count 10000] [--seed 0] [--workers 2]
 
-``--count`` sequences in all, drawn by ``test/command_cases.py`` and run on a fresh core each
-(``check_sequence``: nothing raises, model time goes on, finite outputs, held commands in
-range, every command accepted or rejected, the design state back within 5 s). The sequences
-are split over ``--workers`` processes, each drawing from its own seed (``seed * workers +
-worker``), so no two workers run the same sequences. Prints per worker and in total how many
-were generated, passed and failed (shown for the first few, with the sequence); exit code 1
-if one failed. Each worker says on stderr how far it is every 500 sequences.
+``--count`` sequences in all, drawn by ``test/command_cases.py`` (with command ranges the
+engine's or widened) and run on a fresh core each (``check_sequence``: nothing raises, model
+time goes on, finite outputs, held commands in range, every command accepted or rejected, the
+design state back within 5 s). The sequences are split over ``--workers`` processes, each
+drawing from its own seed (``seed * workers + worker``), so no two workers run the same
+sequences. Prints per worker and in total how many
+were generated, passed and failed (shown for the first few, with the sequence), and how many
+of the passed ones went through a failed model step and recovered; exit code 1 if one
+failed. Each worker says on stderr how far it is every 500 sequences.
 """
 import argparse
 import concurrent.futures
@@ -27,7 +29,7 @@ sys.path.insert(0, str(ROOT / "test"))
 import command_cases  # noqa: E402 (test/ is put on the path first)
 import fuzz_cases  # noqa: E402
 
-COLUMNS = ("generated", "passed", "failed")
+COLUMNS = ("generated", "passed", "failed", "recovered")
 SHOWN_FAILURES = 3
 PROGRESS_EVERY = 500  # sequences between a worker's progress lines (stderr)
 
@@ -38,19 +40,20 @@ def fuzz_worker(count, seed_value):
 
     @seed(seed_value)
     @fuzz_cases.fuzz_settings(count, seed_fixed=False)
-    @given(command_cases.SEQUENCES)
-    def one(sequence):
+    @given(command_cases.CASES)
+    def one(case):
         counts["generated"] += 1
         if counts["generated"] % PROGRESS_EVERY == 0:
             print(f"seed {seed_value}: {counts['generated']} of {count} sequences, "
                   f"{counts['failed']} failed", file=sys.stderr, flush=True)
         try:
-            command_cases.check_sequence(sequence)
+            episodes = command_cases.check_sequence(*case)
             counts["passed"] += 1
+            counts["recovered"] += episodes > 0
         except Exception:  # the property broken: count it, keep the first few, go on
             counts["failed"] += 1
             if len(failures) < SHOWN_FAILURES:
-                failures.append(f"seed {seed_value} sequence {sequence!r}:\n"
+                failures.append(f"seed {seed_value} ranges and sequence {case!r}:\n"
                                 f"{traceback.format_exc()}")
 
     one()

@@ -2,12 +2,14 @@
 
 Used by ``test_plant_fuzz.py`` (bounded, in CI) and ``scripts/fuzz_commands.py`` (>= 10,000).
 The core is what a ``vce_plant`` tick runs: ``CommandIntake`` validates and holds the
-commands, the engine's ``Simulation`` takes them, ``Recovery`` steps it. ``SEQUENCES``
-(hypothesis) draws one sequence: bursts of commands (NaN, inf, huge, negative and in-range
-values, the range ends, garbage mode strings, mode flapping), each followed by ticks with the
-commands held. ``check_sequence`` runs one and asserts the property: nothing raises, model
-time goes on by every tick's steps, what is published is finite, the held commands stay in
-range, every received command is accepted or rejected, and the design command brings the
+commands, the engine's ``Simulation`` takes them, ``Recovery`` steps it. ``CASES``
+(hypothesis) draws one case: the command ranges (the engine's, or widened below and above
+them as an operator may with ``fuel_flow_min``, ``A8_min``, ... so that the model fails where
+no steady state exists) and a sequence of bursts of commands (NaN, inf, huge, negative and
+in-range values, the range ends, garbage mode strings, mode flapping), each followed by ticks
+with the commands held. ``check_sequence`` runs one and asserts the property: nothing raises,
+model time goes on by every tick's steps, what is published is finite, the held commands stay
+in range, every received command is accepted or rejected, and the design command brings the
 design state back within 5 s of model time (an ``AssertionError`` if not).
 """
 import math
@@ -28,23 +30,39 @@ TICK_S = 0.01  # a 100 Hz tick ...
 TICK_STEPS = 10  # ... at the 1 ms step
 DESIGN_TICKS = 500  # 5 s of model time at the design command
 
-NUMBER = st.one_of(st.floats(allow_nan=True, allow_infinity=True), st.integers(-10**30, 10**30),
-                   st.sampled_from([v for lo, hi, _ in LIMITS.values() for v in (lo, hi)]),
-                   st.floats(0.0, 2.0))
-COMMAND = st.one_of(
-    st.tuples(st.sampled_from(core.NUMERIC_COMMANDS), NUMBER),
-    st.tuples(st.just("mode"), st.one_of(st.sampled_from(core.MODES), st.text(max_size=20),
-                                         st.none(), st.floats())))
-# one element: a burst of commands in one tick, then that many ticks with the commands held
-TICKS = st.tuples(st.lists(COMMAND, max_size=30), st.integers(1, 80))
-SEQUENCES = st.lists(TICKS, min_size=1, max_size=12)
+# factors on the engine's range ends (low, high) of each numeric command
+WIDEN = {"fuel_flow": ((1.0, 0.5, 0.25), (1.0, 1.25, 1.5)),
+         "nozzle_area": ((1.0, 0.6, 0.3), (1.0, 1.5, 2.0)),
+         "lpt_guide_area": ((1.0, 0.8), (1.0, 1.2))}
+RANGES = st.fixed_dictionaries({
+    cmd: st.tuples(st.sampled_from(low), st.sampled_from(high)).map(
+        lambda f, cmd=cmd: (LIMITS[cmd][0] * f[0], LIMITS[cmd][1] * f[1]))
+    for cmd, (low, high) in WIDEN.items()})
 
 
-def plant_core():
-    """A fresh core at the design point: (Simulation, CommandIntake, Recovery)."""
+def sequences(ranges):
+    """Bursts of commands, each then held for 1..80 ticks, with ``ranges``' ends among them."""
+    number = st.one_of(st.floats(allow_nan=True, allow_infinity=True),
+                       st.integers(-10**30, 10**30),
+                       st.sampled_from([v for lo, hi in ranges.values() for v in (lo, hi)]),
+                       st.floats(0.0, 2.0))
+    command = st.one_of(
+        st.tuples(st.sampled_from(core.NUMERIC_COMMANDS), number),
+        st.tuples(st.just("mode"), st.one_of(st.sampled_from(core.MODES),
+                                             st.text(max_size=20), st.none(), st.floats())))
+    return st.lists(st.tuples(st.lists(command, max_size=30), st.integers(1, 80)),
+                    min_size=1, max_size=12)
+
+
+CASES = RANGES.flatmap(lambda ranges: st.tuples(st.just(ranges), sequences(ranges)))
+
+
+def plant_core(ranges):
+    """A fresh core at the design point taking commands in ``ranges``, as the node sets it up."""
     sim = Simulation(ENGINE, "improved")
-    intake = core.CommandIntake(limits={k: v[:2] for k, v in LIMITS.items()},
-                                held=dict(DESIGN))
+    for cmd, (low, high) in ranges.items():
+        sim.cond.limits[cmd] = (low, high, LIMITS[cmd][2])
+    intake = core.CommandIntake(limits=dict(ranges), held=dict(DESIGN))
     return sim, intake, Recovery(sim)
 
 
@@ -63,9 +81,12 @@ def tick(sim, intake, rec, clock_s):
     return record
 
 
-def check_sequence(sequence):
-    """Run one sequence of (burst, ticks held) on a fresh core; assert the property."""
-    sim, intake, rec = plant_core()
+def check_sequence(ranges, sequence):
+    """Run a sequence of (burst, ticks held) on a fresh core; assert the property.
+
+    Returns the number of failure episodes the core went through (and recovered from).
+    """
+    sim, intake, rec = plant_core(ranges)
     clock_s = 0.0
     for burst, hold in sequence:
         for cmd, value in burst:
@@ -73,7 +94,7 @@ def check_sequence(sequence):
         for _ in range(hold):
             clock_s += TICK_S
             tick(sim, intake, rec, clock_s)
-    for cmd, (lo, hi, _) in LIMITS.items():
+    for cmd, (lo, hi) in ranges.items():
         assert lo <= intake.held[cmd] <= hi and math.isfinite(intake.held[cmd])
     assert intake.held["mode"] in core.MODES
     assert sum(intake.received.values()) == sum(len(b) for b, _ in sequence)
@@ -85,3 +106,4 @@ def check_sequence(sequence):
     assert abs(record["nl_rpm"] / ENGINE.design.n_rpm[0] - 1) < 1e-3, (record["nl_rpm"],
                                                                         rec.diagnostics())
     assert not rec.holding
+    return rec.episodes
