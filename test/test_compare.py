@@ -30,6 +30,8 @@ from vce_ros.tools.compare import (SIGNALS, RunFile, common_times, compare, form
 from vce_ros.engine.definition import CONFIG_DIR, load_engine
 from vce_ros.engine.scenario import Scenario
 from vce_ros.engine.solvers.simulation import solver_volume_labels
+from vce_ros.plant import mcap_records
+from vce_ros.plant.core import param_specs
 from vce_ros.plant.outputs import COMMAND_TOPICS, output_topics
 from vce_ros.runs.runfile import run_to_file
 from vce_ros.plant.runlog import read_run_metadata
@@ -130,6 +132,26 @@ def test_offline_file_layout(offline):
         stamps = [t for _, t, _ in reader.messages(connections=[conn])]
         assert stamps[0] == 0 and stamps[-1] == 2_000_000_000
         assert all(b - a == 10_000_000 for a, b in zip(stamps, stamps[1:]))
+        diag = next(c for c in reader.connections if c.topic == "/diagnostics")
+        _, _, raw = next(reader.messages(connections=[diag]))
+        model = next(s for s in reader.deserialize(raw, diag.msgtype).status
+                     if s.name.endswith(": model"))
+    with open(offline["path"], "rb") as f:  # a chunk every 0.5 s of model time, not of wall
+        starts = [c.message_start_time for c in make_reader(f).get_summary().chunk_indexes]
+    assert starts == [0, 500_000_000, 1_000_000_000, 1_500_000_000, 2_000_000_000]
+    # the offline run's diagnostics apply the live plant's default Tt4 limit
+    tt4_limit = {kv.key: kv.value for kv in model.values}["tt4_limit_k"]
+    assert float(tt4_limit) == param_specs()["tt4_limit_k"].default
+
+
+def test_run_file_is_read_once(offline, monkeypatch):
+    opened = []
+    real = mcap_records.records
+    monkeypatch.setattr(mcap_records, "records",
+                        lambda path, *a, **k: opened.append(path) or real(path, *a, **k))
+    run = RunFile(offline["path"], state_time=True)
+    assert opened == [offline["path"]]
+    assert run.metadata["solver"] == "improved" and run.lag_s == 0.002
 
 
 @pytest.mark.parametrize("name,solver,step", [("e2_nr.mcap", "nr", 0.025),

@@ -27,6 +27,13 @@ def test_scheduler_late_tick_catches_up_and_counts_overrun():
     assert s.steps == 50
 
 
+def test_scheduler_counts_ticks_at_real_time_factor_0():
+    s = core.StepScheduler(step_s=0.001, period_s=0.01)
+    s.fast_tick(700)
+    s.fast_tick(300)
+    assert (s.ticks, s.steps, s.max_due, s.overruns) == (2, 1000, 700, 0)
+
+
 def test_scheduler_cap_drops_backlog_instead_of_spiralling():
     s = core.StepScheduler(step_s=0.001, period_s=0.01, max_catchup_periods=5)
     assert s.cap == 50
@@ -242,3 +249,7 @@ def test_model_status_levels():
 def test_finite_record():
     assert core.finite_record(_record())
     assert not core.finite_record(_record(thrust_n=float("nan")))
+    assert not core.finite_record(_record(stations={"4": {"tt_k": -math.inf}}))
+    # finite numbers whose sum overflows are still finite; +inf and -inf do not cancel
+    assert core.finite_record(_record(thrust_n=1e308, nl_rpm=1e308))
+    assert not core.finite_record(_record(thrust_n=math.inf, nl_rpm=-math.inf))

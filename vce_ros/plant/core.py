@@ -27,8 +27,8 @@ from typing import Any
 
 from vce_ros.engine.inputs import shown
 from vce_ros.engine.solvers.flowpath import STATIONS
-from vce_ros.engine.solvers.steady import OVERSPEED_OF_DESIGN
 from vce_ros.plant import limits
+from vce_ros.plant.limits import OVERSPEED_LIMIT, SURGE_MARGIN_MIN, TT4_LIMIT_K
 
 OK, WARN, ERROR = 0, 1, 2  # diagnostic_msgs/DiagnosticStatus levels
 LEVEL_NAMES = {OK: "OK", WARN: "WARN", ERROR: "ERROR"}
@@ -165,15 +165,15 @@ def param_specs(a8_design: float = 0.1704116243201176, alt_design: float = 1.0,
         ParamSpec("volumes_table", "string", "", "tuned volumes table YAML that volumes_mode "
                   "adaptive reads ('' = the packaged config/volumes_tuned.yaml)"),
         ParamSpec("engine", "string", "", "engine definition YAML ('' = the packaged engine)"),
-        ParamSpec("tt4_limit_k", "double", 1900.0, "combustor exit temperature limit; above "
-                  "it /diagnostics reports an over_temperature exceedance with the value", "K",
-                  300.0, 3000.0, runtime="apply"),
-        ParamSpec("overspeed_limit", "double", OVERSPEED_OF_DESIGN, "rotor speed limit as a "
+        ParamSpec("tt4_limit_k", "double", TT4_LIMIT_K, "combustor exit temperature limit; "
+                  "above it /diagnostics reports an over_temperature exceedance with the value",
+                  "K", 300.0, 3000.0, runtime="apply"),
+        ParamSpec("overspeed_limit", "double", OVERSPEED_LIMIT, "rotor speed limit as a "
                   "fraction of design speed; above it /diagnostics reports an overspeed "
                   "exceedance with the speeds, and converged False", "", 0.5, 2.0,
                   runtime="apply"),
-        ParamSpec("surge_margin_min", "double", 0.05, "surge margin (fraction) below which "
-                  "/diagnostics warns", "", -1.0, 1.0, runtime="apply"),
+        ParamSpec("surge_margin_min", "double", SURGE_MARGIN_MIN, "surge margin (fraction) "
+                  "below which /diagnostics warns", "", -1.0, 1.0, runtime="apply"),
         ParamSpec("diagnostics_period", "double", 1.0, "period of /diagnostics", "s", 0.05,
                   60.0, runtime="apply"),
     ]
@@ -399,6 +399,7 @@ class StepScheduler:
     (``max_catchup_periods`` publish periods worth); beyond that the backlog is dropped (model
     time slips, ``slipped_steps``) instead of spiralling. A tick is an overrun when its due
     steps exceeded the cap or it came later than ``late_factor`` periods after the previous one.
+    At ``real_time_factor: 0`` there is no schedule: ``fast_tick`` counts the ticks and steps.
     """
 
     def __init__(self, step_s: float, period_s: float, rtf: float = 1.0,
@@ -466,6 +467,12 @@ class StepScheduler:
             self.startup_overruns += 1
         self.steps += n
         return n
+
+    def fast_tick(self, steps: int) -> None:
+        """Count a tick at ``real_time_factor: 0`` that integrated ``steps`` (no schedule)."""
+        self.ticks += 1
+        self.steps += steps
+        self.max_due = max(self.max_due, steps)
 
     def reanchor(self, clock_s: float, steps: int | None = None) -> None:
         """Tie model step count ``steps`` (default: those done) to clock time ``clock_s``."""
@@ -542,8 +549,9 @@ class RateMeter:
 
 def model_status(record: dict | None, ok: bool, reason: str, tt4_limit_k: float,
                  design_speeds_rpm: tuple[float, float],
-                 overspeed_limit: float = OVERSPEED_OF_DESIGN,
-                 surge_margin_min: float = 0.05) -> tuple[int, str, list[tuple[str, str]]]:
+                 overspeed_limit: float = OVERSPEED_LIMIT,
+                 surge_margin_min: float = SURGE_MARGIN_MIN
+                 ) -> tuple[int, str, list[tuple[str, str]]]:
     """Level, message and key/values of the model for ``/diagnostics``.
 
     ERROR when the model is not stepping (``ok`` False: outputs hold the last good state),
@@ -577,12 +585,22 @@ def model_status(record: dict | None, ok: bool, reason: str, tt4_limit_k: float,
     return OK, "converged, within limits", kv
 
 
-def finite_record(record: dict) -> bool:
-    """True when every number published from a record is finite."""
-    nums = [record["nl_rpm"], record["nh_rpm"], record["thrust_n"], record["sfc_kg_per_n_h"],
-            record["w2_kg_s"], record["fuel_flow_kg_s"]]
+def _record_numbers(record: dict):
+    """Every number published from a record, one by one."""
+    yield from (record["nl_rpm"], record["nh_rpm"], record["thrust_n"],
+                record["sfc_kg_per_n_h"], record["w2_kg_s"], record["fuel_flow_kg_s"])
     for st in record["stations"].values():
-        nums.extend(v for v in st.values())
+        yield from st.values()
     for point in record.get("components", {}).values():
-        nums.extend(point.values())
-    return all(math.isfinite(v) for v in nums)
+        yield from point.values()
+
+
+def finite_record(record: dict) -> bool:
+    """True when every number published from a record is finite.
+
+    Their sum is finite only if all of them are (a NaN or an infinity stays in a sum), so one
+    sum decides at once; a non-finite sum (or an overflow of finite numbers) is checked number
+    by number.
+    """
+    return (math.isfinite(sum(_record_numbers(record)))
+            or all(map(math.isfinite, _record_numbers(record))))
