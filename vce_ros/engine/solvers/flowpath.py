@@ -6,6 +6,8 @@ kg/s, ``FAR`` fuel-air ratio, ``PS`` Pa static where computed) and auxiliary arr
 filled in place by the compiled sections below. The solvers (``nr``, ``volumetric``) only
 differ in where the pressure ratios and the turbine/nozzle inlet states come from.
 """
+import math
+
 import numpy as np
 from numba import njit
 
@@ -174,6 +176,15 @@ def corrected_flow(st, i):
     return st[i, W] * np.sqrt(st[i, TT] / 288.15) / (st[i, PT] / 101325.0)
 
 
+@njit(cache=True, error_model="numpy", inline="always")
+def _finite(row, n):
+    """True when row[:n] is all finite (no allocation)."""
+    for j in range(n):
+        if not math.isfinite(row[j]):
+            return False
+    return True
+
+
 @njit(cache=True, error_model="numpy")
 def trace_into(t, u, st, ax, status, residual, row):
     """Fill one row of the TRACE signals (SI) from the station table and aux array.
@@ -190,7 +201,7 @@ def trace_into(t, u, st, ax, status, residual, row):
         row[17 + 2 * j] = corrected_flow(st, _INLETS[j])
         row[18 + 2 * j] = ax[A_PRFAN + j]
     row[27], row[28], row[29] = ax[A_SMFAN], ax[A_SMCDFS], ax[A_SMHPC]
-    if status == OK and not np.isfinite(row[1:30]).all():
+    if status == OK and not _finite(row, 30):
         status = NON_FINITE
     row[30], row[31] = status, residual
     return status

@@ -57,19 +57,21 @@ from vce_ros.engine.solvers.flowpath import (A_DNH, A_DNL, A_MIXOK, A_MSV, FAR, 
                                              S65, S7, TT, U_MSV, U_WF, W, hp_turbine,
                                              mixer_statics, nozzle_and_performance,
                                              set_station, shaft_powers, trace_into)
-from vce_ros.engine.solvers.linalg import lu_solve
+from vce_ros.engine.solvers.linalg import solve_in_place
 from vce_ros.engine.solvers.nr import move_valve
 from vce_ros.engine.solvers.status import (NOT_CONVERGED, OK, check_volumes,
                                            describe_volume_failure)
 from vce_ros.engine.thermo import gas
 
 __all__ = ["N_DYNAMIC", "N_LIN", "N_LOOP", "N_STATE", "N_VOL", "N_VOLUME_STATES",
-           "VOLUME_LABELS", "X", "describe", "initial_state", "loop_residuals", "run_inputs",
-           "step"]
+           "VJAC_SHAPE", "VOLUME_LABELS", "X", "describe", "initial_state", "loop_residuals",
+           "run_inputs", "step"]
 
 VOLUME_LABELS = ("II", "III", "V")
 N_VOL = len(VOLUME_LABELS)
 N_VOLUME_STATES = 2 * N_VOL  # (P, T) of each volume
+# the volume Jacobian array: the Jacobian, then the update's matrix and right-hand side
+VJAC_SHAPE = (N_VOLUME_STATES, 2 * N_VOLUME_STATES + 1)
 N_LIN = 14  # formed flag + the 13 values the volume Jacobian was formed at
 JAC_EPS = 1e-6  # relative pressure step of the volume Jacobian's differences
 JAC_MOVE = 0.02  # the volume Jacobian is formed again when its state or commands moved this
@@ -189,20 +191,19 @@ def _advance_volumes(x, rates, vjac, lin, dt):
     """Volumes II, III, V over dt, linearly implicit; returns their relative pressure changes.
 
     ``(I - dt J) dX = dt dX/dt`` over the six volume states with the loop-coupled Jacobian
-    J when it is formed, else each state alone, ``dX = dt dX/dt / (1 + dt k)``
-    (``relaxation_rates``).
+    J (``vjac[:, :6]``; solved in its workspace columns, no allocation) when it is formed,
+    else each state alone, ``dX = dt dX/dt / (1 + dt k)`` (``relaxation_rates``).
     """
+    n = N_VOLUME_STATES
     p_old = (x[X.P_II], x[X.P_III], x[X.P_V])
-    dx = np.full(N_VOLUME_STATES, np.nan)
+    a, dx = vjac[:, n:2 * n], vjac[:, 2 * n]
+    coupled = False
     if lin[0] > 0.0:
-        a = -dt * vjac
-        b = np.empty(N_VOLUME_STATES)
-        for k in range(N_VOL):
-            a[2 * k, 2 * k] += 1.0
-            a[2 * k + 1, 2 * k + 1] += 1.0
-            b[2 * k], b[2 * k + 1] = dt * rates[k][0], dt * rates[k][1]
-        dx = lu_solve(a, b, N_VOLUME_STATES)
-    coupled = np.isfinite(dx).all()
+        for i in range(n):
+            for j in range(n):
+                a[i, j] = (1.0 if i == j else 0.0) - dt * vjac[i, j]
+            dx[i] = dt * rates[i // 2][i % 2]
+        coupled = solve_in_place(a, dx, n)
     for k in range(N_VOL):
         i_p = X.P_II + 2 * k
         dp_dt, dt_dt, k_p, k_t = rates[k]

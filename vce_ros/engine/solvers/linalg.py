@@ -17,6 +17,18 @@ def lu_solve(a, b, n):
     """
     m = a[:n, :n].copy()
     x = b[:n].copy()
+    if not solve_in_place(m, x, n):
+        x[:] = np.nan
+    return x
+
+
+@njit(cache=True, error_model="numpy")
+def solve_in_place(m, x, n):
+    """Solve m[:n,:n] y = x[:n] in place (no allocation): y into x, m overwritten.
+
+    Gaussian elimination with partial pivoting; False (x undefined) when m is singular to
+    working precision.
+    """
     scale = 0.0
     for i in range(n):
         for j in range(n):
@@ -27,7 +39,7 @@ def lu_solve(a, b, n):
             if abs(m[i, c]) > abs(m[p, c]):
                 p = i
         if not abs(m[p, c]) > 1e-14 * scale:
-            return np.full(n, np.nan)
+            return False
         if p != c:
             for j in range(n):
                 m[c, j], m[p, j] = m[p, j], m[c, j]
@@ -42,7 +54,7 @@ def lu_solve(a, b, n):
         for j in range(c + 1, n):
             s -= m[c, j] * x[j]
         x[c] = s / m[c, c]
-    return x
+    return True
 
 
 @njit(cache=True, error_model="numpy")

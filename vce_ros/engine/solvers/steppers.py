@@ -77,9 +77,8 @@ class VolumetricStepper:
             raise InputError(f"volumes {shown(list(volumes))}: {n} positive sizes in m^3 "
                              f"({', '.join(self.volume_labels)}) are required")
         self.x = self.mod.initial_state(st, x_nr, msv)
-        n_vs = improved.N_VOLUME_STATES
         self.state = ((self.x, np.zeros((improved.N_LOOP, improved.N_LOOP)),
-                       np.zeros((n_vs, n_vs)), np.zeros(improved.N_LIN))
+                       np.zeros(improved.VJAC_SHAPE), np.zeros(improved.N_LIN))
                       if improved_method else (self.x,))
         self._rows = np.zeros((0, N_TRACE))
 
