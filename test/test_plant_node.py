@@ -440,6 +440,29 @@ def test_recorded_mcap_reads_back_after_sigterm(plant, probe):
     assert read_run_metadata(path)["engine_sha256"] == load_engine().sha256
 
 
+def test_a_tick_without_a_model_step_publishes_nothing_new(tmp_path):
+    """Clock sim at real_time_factor 0.05: a model step every 2 ticks of 100 Hz.
+
+    The ticks between steps used to publish the outputs again with the same stamp (as a
+    tick at real_time_factor 0 does that a heavy load leaves no time for a step); every
+    output message now carries a stamp of its own, one per model step at most.
+    """
+    record = tmp_path / "slow.mcap"
+    proc = start_plant(tmp_path, "slow", "clock:=sim", "real_time_factor:=0.05",
+                       f"record:={record}")
+    try:
+        time.sleep(8.0)
+        assert proc.poll() is None, proc.log_path.read_text()
+    finally:
+        stop(proc, signal.SIGTERM)
+    with AnyReader([record]) as reader:
+        conn = next(c for c in reader.connections if c.topic == f"{NS}/thrust")
+        stamps = [t for _, t, _ in reader.messages(connections=[conn])]
+    assert len(stamps) > 50
+    assert np.all(np.diff(stamps) > 0)
+    assert np.all(np.diff(stamps) >= 1_000_000)  # at least one 1 ms model step apart
+
+
 def test_sigkilled_recording_reads_back(tmp_path):
     record = tmp_path / "killed.mcap"
     proc = start_plant(tmp_path, "killed", "solver:=nr", "clock:=sim",

@@ -111,7 +111,8 @@ def param_specs(a8_design: float = 0.1704116243201176, alt_design: float = 1.0,
         ParamSpec("step", "double", step, "model integration step (default 0.001 s; 0.025 s "
                   "for nr)", "s", 1e-4, 0.1),
         ParamSpec("publish_rate", "double", 100.0, "publish ticks per second of the clock; "
-                  "every tick integrates all model steps due", "Hz", 1.0, 1000.0,
+                  "every tick integrates all model steps due and publishes the outputs if "
+                  "model time moved", "Hz", 1.0, 1000.0,
                   runtime="apply"),
         ParamSpec("mode", "string", "double_bypass", "initial mode (then cmd/mode)",
                   choices=MODES, runtime="initial"),

@@ -193,6 +193,7 @@ class PlantNode(Node):
         self.rtf_window = math.nan
         self._next_diag = None
         self._publish_cost_s = 0.0
+        self._last_stamp_ns = None  # of the outputs last published
         self._tick_cost_max_s = 0.0
 
         self._make_publishers()
@@ -466,9 +467,22 @@ class PlantNode(Node):
         self._tick_cost_max_s = max(self._tick_cost_max_s, t_end - tick_start)
 
     def _publish(self, clock_s):
-        rec = self.record
+        """Outputs and /clock when model time moved since the last tick; diagnostics when due.
+
+        A tick that integrated no step (the first one, or one whose whole budget went before
+        a step, as under a heavy load at ``real_time_factor: 0``) publishes nothing new:
+        no two output messages carry the same stamp.
+        """
         t_ns = self._stamp_ns()
         sec, nanosec = divmod(t_ns, 1_000_000_000)
+        if t_ns != self._last_stamp_ns:
+            self._last_stamp_ns = t_ns
+            self._publish_outputs(t_ns, sec, nanosec)
+        self._publish_diagnostics(clock_s, t_ns, sec, nanosec)
+
+    def _publish_outputs(self, t_ns, sec, nanosec):
+        """The output topics (and /clock on clock sim) at stamp t_ns, into the run file too."""
+        rec = self.record
         log = self.runlog
         pubs = self._out_pubs
         for topic, data in self.outputs.encode(rec, sec, nanosec, self.sim.cond.mode):
@@ -482,6 +496,10 @@ class PlantNode(Node):
             self.pub_clock.publish(self.msg_clock)
             if log is not None:
                 log.write(self.pub_clock.topic_name, self.msg_clock, t_ns)
+
+    def _publish_diagnostics(self, clock_s, t_ns, sec, nanosec):
+        """/diagnostics every ``diagnostics_period`` of clock time (the first after 0.1 s)."""
+        log = self.runlog
         if self._next_diag is None:  # first tick: start the real-time-factor window
             self.meter.sample(clock_s, self.sched.model_time_s)
             self._next_diag = clock_s + min(0.1, float(self.values["diagnostics_period"]))
