@@ -167,6 +167,7 @@ TRACE = ("t_s", "fuel_flow_kg_s", "nozzle_area_m2", "lpt_guide_area_m2", "msv_op
          "wc_cdfs_kg_s", "pr_cdfs", "wc_hpc_kg_s", "pr_hpc", "wc_hpt_kg_s", "pr_hpt",
          "wc_lpt_kg_s", "pr_lpt", "sm_fan", "sm_cdfs", "sm_hpc", "status", "residual")
 N_TRACE = len(TRACE)
+I_STATUS = TRACE.index("status")  # the outputs are the columns before it
 _INLETS = (S2, S22, S25, S4, S44)
 
 
@@ -201,7 +202,7 @@ def trace_into(t, u, st, ax, status, residual, row):
         row[17 + 2 * j] = corrected_flow(st, _INLETS[j])
         row[18 + 2 * j] = ax[A_PRFAN + j]
     row[27], row[28], row[29] = ax[A_SMFAN], ax[A_SMCDFS], ax[A_SMHPC]
-    if status == OK and not _finite(row, 30):
+    if status == OK and not _finite(row, I_STATUS):
         status = NON_FINITE
-    row[30], row[31] = status, residual
+    row[I_STATUS], row[I_STATUS + 1] = status, residual
     return status

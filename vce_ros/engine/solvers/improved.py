@@ -74,6 +74,7 @@ N_VOLUME_STATES = 2 * N_VOL  # (P, T) of each volume
 VJAC_SHAPE = (N_VOLUME_STATES, 2 * N_VOLUME_STATES + 1)
 N_LIN = 14  # formed flag + the 13 values the volume Jacobian was formed at
 JAC_EPS = 1e-6  # relative pressure step of the volume Jacobian's differences
+LIN_MSV, LIN_MODE = 8, 12  # linearisation-point entries compared absolutely
 JAC_MOVE = 0.02  # the volume Jacobian is formed again when its state or commands moved this
 MAX_HALVINGS = 4  # a failed step is tried again as up to 2**4 = 16 sub-steps
 
@@ -147,7 +148,7 @@ def _stale(lin, x, u):
     now = _linearisation_point(x, u)
     for k in range(len(now)):
         ref = lin[1 + k]
-        scale = 1.0 if k == 8 or k == 12 else abs(ref)
+        scale = 1.0 if k == LIN_MSV or k == LIN_MODE else abs(ref)
         if abs(now[k] - ref) > JAC_MOVE * scale:
             return True
     return False
