@@ -114,6 +114,23 @@ class Listener:
                                          f"{what}:\n" + p.log_path.read_text()[-3000:])
         raise AssertionError(f"timed out after {timeout} s waiting for {what}")
 
+    def forget(self, quiet_s=0.3):
+        """Drop every queued sample (of stopped publishers too): the next wait sees new ones.
+
+        Clears ``last`` and ``all``; returns once no sample came for ``quiet_s`` (at most 5 s). Without it, the last
+        /clock of a stopped plant, still queued in the reader, would satisfy a wait meant for
+        the next plant at once.
+        """
+        end, quiet = time.monotonic() + 5.0, time.monotonic() + quiet_s
+        while time.monotonic() < min(end, quiet):
+            self.last.clear()
+            self.exe.spin_once(timeout_sec=0.02)
+            if self.last:
+                quiet = time.monotonic() + quiet_s
+        self.last.clear()
+        for kept in self.all.values():
+            kept.clear()
+
     def clock_s(self):
         """Latest /clock time (s), -1 before the first."""
         msg = self.last.get("/clock")

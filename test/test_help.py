@@ -210,3 +210,20 @@ def test_vce_sim_prints_json_only_with_json(args, expect):
         json.loads(human.stdout)
     machine = run_script("vce_sim", *args, "--json")
     assert machine.returncode == 0 and isinstance(json.loads(machine.stdout), dict)
+
+
+def test_a_signal_while_the_node_is_made_ends_it_cleanly():
+    """Ctrl-C while the node is made ends it with exit 0, not a traceback.
+
+    rclpy's handler shuts the context down, so the constructor's next rcl call raises.
+    """
+    code = ("import sys, rclpy; from rclpy.node import Node\n"
+            "from vce_ros.plant.node_main import spin_node\n"
+            "def make():\n"
+            "    node = Node('being_made')\n"
+            "    rclpy.try_shutdown()  # what the signal does\n"
+            "    node.declare_parameter('solver', 'improved')  # publishes a parameter event\n"
+            "sys.exit(spin_node(make, 'being_made', argv=['being_made']))")
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         timeout=60, env=child_env(DOMAIN_ID))
+    assert run.returncode == 0 and "Traceback" not in run.stderr, run.stderr[-2000:]

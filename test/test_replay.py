@@ -74,7 +74,7 @@ def original(tmp_path_factory, listener):
             stop(player)
         stop(plant)
     assert plant.returncode == 0 and "Traceback" not in plant.log_path.read_text()
-    listener.last.clear()
+    listener.forget()
     return record
 
 
@@ -146,7 +146,7 @@ def test_replay_into_nr_plant_agrees_on_settled_segments(original, listener, tmp
         stop(plant)
     assert plant.returncode == 0 and "Traceback" not in plant.log_path.read_text()
     assert "replay finished" in replay.log_path.read_text()
-    listener.last.clear()
+    listener.forget()
 
     seg_a, seg_b = segments(original), segments(record)
     assert [round(w, 6) for w, _, _ in seg_a] == [1.588, 1.3, 1.5]
@@ -207,7 +207,7 @@ def test_commands_from_reruns_the_recording_deterministically(original, listener
     log = plant.log_path.read_text()
     assert plant.returncode == 0 and "Traceback" not in log, log[-3000:]
     assert "commands_from" in log and "not subscribed" in log
-    listener.last.clear()
+    listener.forget()
     rerun = CommandTable.from_run_file(record)  # the re-run logs the commands it applied
     assert rerun.value_at("fuel_flow", 6.0) == table.value_at("fuel_flow", 6.0)
     until = table.duration_s

@@ -13,7 +13,8 @@ in the options of ``vce_scenario``/``vce_replay`` (``input_error``), is one line
 and exit code 2, never a traceback.
 
 Ctrl-C and SIGTERM end the spin without a traceback (rclpy's signal handlers shut the
-context down: Jazzy's ``ExternalShutdownException`` pattern); further signals are ignored
+context down: Jazzy's ``ExternalShutdownException`` pattern), also while the node is being
+made (the constructor's next rcl call then fails; that is exit 0); further signals are ignored
 while the node cleans up (so a run file is always finished); a configuration error is one
 line on stderr and exit code 2.
 """
@@ -276,6 +277,12 @@ def spin_node(make_node, name, config_errors=(), on_close=None, argv=None, cli=N
         return 2
     except (KeyboardInterrupt, ExternalShutdownException):
         rclpy.try_shutdown()
+        return 0
+    except Exception:
+        # Ctrl-C/SIGTERM while the node is made: rclpy's handler shuts the context down
+        # and the next rcl call (a parameter event, a timer) raises RCLError
+        if rclpy.ok():
+            raise
         return 0
     try:
         try:
