@@ -7,15 +7,12 @@ at the inner stream's static pressure). With a common inlet static pressure ``ps
 inlet side is ``ps a_out + w_a v_a + w_b v_b``. Stream ``a`` is the outer (bypass) stream,
 stream ``b`` the inner one.
 """
-import math
-
 from numba import njit
 
 from vce_ros.engine.thermo import gas
-from vce_ros.engine.thermo.gasdyn import (choked_static, choked_total, f_lam, flow_constant,
-                                          impulse, lam_from_q, pi_lam, static_pressure,
-                                          total_from_static, total_pressure_from_impulse,
-                                          velocity_at_static)
+from vce_ros.engine.thermo.gasdyn import (choked_static, choked_total, f_lam, impulse, pi_lam,
+                                          static_pressure, total_from_static,
+                                          total_pressure_from_impulse, velocity_at_static)
 
 
 @njit(cache=True, error_model="numpy")
@@ -52,9 +49,7 @@ def mix_forward(w_a, pt_a, tt_a, far_a, a_a, w_b, pt_b, tt_b, far_b, a_b, a_out)
 @njit(cache=True, error_model="numpy")
 def exit_impulse(w, pt, tt, far, a):
     """Impulse (N) of the mixed exit stream at total pressure pt."""
-    k, r = gas.gamma(tt, far), gas.gas_constant(far)
-    qv = w * math.sqrt(tt) / (flow_constant(k, r) * pt * a)
-    return pt * a * f_lam(lam_from_q(qv, k), k)
+    return impulse(w, pt, tt, a, gas.gamma(tt, far), gas.gas_constant(far))
 
 
 @njit(cache=True, error_model="numpy")
@@ -82,6 +77,14 @@ def mix_back_solve(w_a, tt_a, far_a, a_a, w_b, tt_b, far_b, a_b, pt_out, a_out, 
     Returns (pt_a, pt_b, ps, converged flag).
     """
     tt_out, far_out = mixed_stagnation(w_a, tt_a, far_a, w_b, tt_b, far_b)
+    return mix_back_solve_mixed(w_a, tt_a, far_a, a_a, w_b, tt_b, far_b, a_b, pt_out, a_out,
+                                ps_guess, tt_out, far_out)
+
+
+@njit(cache=True, error_model="numpy")
+def mix_back_solve_mixed(w_a, tt_a, far_a, a_a, w_b, tt_b, far_b, a_b, pt_out, a_out,
+                         ps_guess, tt_out, far_out):
+    """``mix_back_solve`` with the mixed stream's total temperature (K) and far given."""
     target = exit_impulse(w_a + w_b, pt_out, tt_out, far_out, a_out)
     k_a, r_a = gas.gamma(tt_a, far_a), gas.gas_constant(far_a)
     k_b, r_b = gas.gamma(tt_b, far_b), gas.gas_constant(far_b)

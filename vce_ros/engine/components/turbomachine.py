@@ -54,13 +54,15 @@ def past_choke_flow(cmap, nc, wc_choke, pr_choke, pr_map):
 
 
 @njit(cache=True, error_model="numpy")
-def compressor(cmap, sc, pt_in, tt_in, far, n_rpm, pr):
+def compressor(cmap, sc, pt_in, tt_in, far, n_rpm, pr, t_is_guess):
     """Compressor at total pressure ratio ``pr`` and shaft speed ``n_rpm``.
 
     Past the surge end of a speed line the flow follows ``past_surge_flow``; below its choke
     end, ``past_choke_flow``, with the work per unit flow of the choke end (the rotor still
     absorbs work while the total pressure falls, as a throttle).
-    Returns (w kg/s, tt_out K, power W absorbed, surge margin, offmap flag, beta).
+    ``t_is_guess``: where the isentropic exit temperature's iteration starts (K; the last
+    result, or 0). Returns (w kg/s, tt_out K, power W absorbed, surge margin, offmap flag,
+    beta, isentropic exit temperature K).
     """
     nc = map_speed(sc, n_rpm, tt_in)
     pr_map = (pr - 1.0) / sc[1] + 1.0
@@ -76,18 +78,19 @@ def compressor(cmap, sc, pt_in, tt_in, far, n_rpm, pr):
     w = sc[0] * wc_map * (pt_in / P_STD) / math.sqrt(tt_in / T_STD)
     eta = sc[2] * eta_map
     h_in = gas.h(tt_in, far)
-    t_is = gas.t_isentropic(tt_in, far, pr_work)
+    t_is = gas.t_isentropic_near(tt_in, far, pr_work, t_is_guess)
     h_is = gas.h(t_is, far)
     h_out = h_in + (h_is - h_in) / eta
     tt_out = gas.t_from_h(h_out, far, t_is + (t_is - tt_in) * (1.0 / eta - 1.0))
-    return w, tt_out, w * (h_out - h_in), sm, max(off1, off2), beta
+    return w, tt_out, w * (h_out - h_in), sm, max(off1, off2), beta, t_is
 
 
 @njit(cache=True, error_model="numpy")
-def turbine(tmap, sc, pt_in, tt_in, far, n_rpm, pr, area_factor):
+def turbine(tmap, sc, pt_in, tt_in, far, n_rpm, pr, area_factor, t_is_guess):
     """Turbine at expansion ratio ``pr`` = pt_in/pt_out > 1; flow capacity x ``area_factor``.
 
-    Returns (w kg/s, tt_out K, power W delivered, offmap flag).
+    ``t_is_guess`` as for ``compressor``. Returns (w kg/s, tt_out K, power W delivered,
+    offmap flag, isentropic exit temperature K).
     """
     nc = map_speed(sc, n_rpm, tt_in)
     pr_map = (pr - 1.0) / sc[1] + 1.0
@@ -95,7 +98,7 @@ def turbine(tmap, sc, pt_in, tt_in, far, n_rpm, pr, area_factor):
     w = sc[0] * area_factor * wc_map * (pt_in / P_STD) / math.sqrt(tt_in / T_STD)
     eta = sc[2] * eta_map
     h_in = gas.h(tt_in, far)
-    t_is = gas.t_isentropic(tt_in, far, 1.0 / pr)
+    t_is = gas.t_isentropic_near(tt_in, far, 1.0 / pr, t_is_guess)
     h_out = h_in - eta * (h_in - gas.h(t_is, far))
     tt_out = gas.t_from_h(h_out, far, tt_in - eta * (tt_in - t_is))
-    return w, tt_out, w * (h_in - h_out), off
+    return w, tt_out, w * (h_in - h_out), off, t_is

@@ -12,11 +12,12 @@ import numpy as np
 from numba import njit
 
 from vce_ros.engine.components.combustor import burned_fuel
-from vce_ros.engine.components.mixer import mix_back_solve, mixed_stagnation
+from vce_ros.engine.components.mixer import (mix_back_solve, mix_back_solve_mixed,
+                                             mixed_stagnation)
 from vce_ros.engine.solvers.flowpath import (AMB_PT0, S13, S15, S163, S2, S21, S224, S24, S25,
                                              S27, S5, S6, TT, U_ALT, U_WF, W, compression,
                                              fvabi_areas, lp_turbine, set_station)
-from vce_ros.engine.solvers.linalg import broyden_update, lu_solve, max_abs
+from vce_ros.engine.solvers.linalg import broyden_update, max_abs, solve_in_place
 from vce_ros.engine.thermo import gas
 from vce_ros.engine.thermo.gasdyn import orifice_flow, static_pressure
 
@@ -49,6 +50,25 @@ class X(IntEnum):
 N_STATE = len(X)
 N_DYNAMIC = X.T_V + 1  # speeds and volume states: what settles
 N_LOOP = 3
+
+
+class WORK(IntEnum):
+    """Rows of the loop's Jacobian array after the Jacobian's own rows 0-2.
+
+    A step works in these rows (shape ``LOOP_JAC_SHAPE``), so it allocates nothing.
+    """
+
+    LU = 3        # rows 3-5: the Jacobian factorised for a Newton step
+    Y = 6         # the loop unknowns being iterated
+    R = 7         # their residuals
+    R_NEW = 8     # the residuals at the trial point
+    STEP = 9      # the Newton step
+    TRIAL = 10    # unknowns plus step
+    Y_START = 11  # the unknowns at the start of the model step
+    PS_START = 12  # the front and rear mixer statics at the start of the model step
+
+
+LOOP_JAC_SHAPE = (WORK.PS_START + 1, N_LOOP)
 LOOP_TOL = 1e-8        # relative loop residual the iteration aims for
 # largest residual a step accepts: where a mixer inlet starts to choke the residual has a
 # kink that can stall Newton above LOOP_TOL (the residual goes into the trace)
@@ -106,8 +126,9 @@ def loop_residuals(prm, maps, sc, amb, u, x, y, st, ax, r):
     pt15 = pt163 / prm.sigma_rb
     pt13_bs, pt224, ps_f, ok_f = pt15, pt15, pt15, 1.0
     if w13 + w224 > 0.0:
-        pt13_bs, pt224, ps_f, ok_f = mix_back_solve(w13, tt21, 0.0, a13, w224, tt24, 0.0,
-                                                    a224, pt15, prm.a15, x[X.PS_FRONT])
+        pt13_bs, pt224, ps_f, ok_f = mix_back_solve_mixed(w13, tt21, 0.0, a13, w224, tt24,
+                                                          0.0, a224, pt15, prm.a15,
+                                                          x[X.PS_FRONT], tt15, 0.0)
     pt13 = y[0] * prm.sigma_sb
     k21, r21 = gas.gamma(tt21, 0.0), gas.gas_constant(0.0)
     if split13 < 0.0:  # reverse flow: the mixer discharges into the second bypass
@@ -131,9 +152,13 @@ def loop_residuals(prm, maps, sc, amb, u, x, y, st, ax, r):
 
 @njit(cache=True, error_model="numpy")
 def _loop_jacobian(prm, maps, sc, amb, u, x, y, r0, st, ax, jac):
-    """Forward-difference Jacobian of the loop residuals (relative steps 1e-7)."""
-    yp = y.copy()
-    rp = np.empty(N_LOOP)
+    """Forward-difference Jacobian of the loop residuals (relative steps 1e-7).
+
+    Works in rows ``WORK.TRIAL`` and ``WORK.R_NEW`` of jac.
+    """
+    yp, rp = jac[WORK.TRIAL], jac[WORK.R_NEW]
+    for j in range(N_LOOP):
+        yp[j] = y[j]
     for j in range(N_LOOP):
         dy = 1e-7 * y[j]
         yp[j] = y[j] + dy
@@ -154,6 +179,28 @@ def _damped(y, dy):
 
 
 @njit(cache=True, error_model="numpy")
+def _newton_step(jac, r):
+    """The Newton step -J^-1 r into row ``WORK.STEP`` (J factorised in rows ``WORK.LU``).
+
+    False when J is singular or the step is not finite.
+    """
+    lu, dy = jac[WORK.LU:WORK.LU + N_LOOP], jac[WORK.STEP]
+    for i in range(N_LOOP):
+        dy[i] = -r[i]
+        for j in range(N_LOOP):
+            lu[i, j] = jac[i, j]
+    return solve_in_place(lu, dy, N_LOOP) and max_abs(dy, N_LOOP) < np.inf
+
+
+@njit(cache=True, error_model="numpy")
+def _trial(y, s, trial, scale):
+    """Scale the step s in place and set trial = y + s."""
+    for j in range(N_LOOP):
+        s[j] *= scale
+        trial[j] = y[j] + s[j]
+
+
+@njit(cache=True, error_model="numpy")
 def solve_loop(prm, maps, sc, amb, u, x, jac, extrapolate, st, ax):
     """Solve the collaborative update for (Pt21, Pt24, Pt5) in x; stations at the solution.
 
@@ -163,32 +210,32 @@ def solve_loop(prm, maps, sc, amb, u, x, jac, extrapolate, st, ax):
     steps' relative changes of the unknowns (at most ``LOOP_TOL``, at least ``LOOP_TOL_STEADY``, so
     a steady state is solved exactly); converged when below ``LOOP_ACCEPT`` (the residual
     goes into the trace, so a step that stalled above ``LOOP_TOL`` shows). Returns (converged,
-    largest residual, residual evaluations); ``jac`` is kept between steps.
+    largest residual, residual evaluations); ``jac`` (shape ``LOOP_JAC_SHAPE``) is kept
+    between steps and holds the iteration's work rows ``WORK``.
     """
-    y = np.empty(N_LOOP)
+    y, r, r_new = jac[WORK.Y], jac[WORK.R], jac[WORK.R_NEW]
+    s, trial = jac[WORK.STEP], jac[WORK.TRIAL]
     moved = 0.0
     for j in range(N_LOOP):
         y0, y1, y2 = x[X.PT21 + j], x[X.PT21_PREV + j], x[X.PT21_PREV2 + j]
         moved = max(moved, abs(y0 - y1) / y0, abs(y1 - y2) / y0)
         y[j] = 3.0 * (y0 - y1) + y2 if extrapolate else y0
     tol = min(LOOP_TOL, max(LOOP_TOL_STEADY, 0.1 * moved))
-    r, r_new = np.empty(N_LOOP), np.empty(N_LOOP)
     mix_ok = loop_residuals(prm, maps, sc, amb, u, x, y, st, ax, r)
     err, evals, fresh = max_abs(r, N_LOOP), 1, jac[0, 0] == 0.0
     while err > tol and evals < LOOP_MAX_ITER:
         if fresh:
             _loop_jacobian(prm, maps, sc, amb, u, x, y, r, st, ax, jac)
             evals += N_LOOP
-        dy = lu_solve(jac, -r, N_LOOP)
-        if not np.isfinite(dy).all():
+        if not _newton_step(jac, r):
             break
-        s = _damped(y, dy) * dy
-        mix_ok = loop_residuals(prm, maps, sc, amb, u, x, y + s, st, ax, r_new)
+        _trial(y, s, trial, _damped(y, s))
+        mix_ok = loop_residuals(prm, maps, sc, amb, u, x, trial, st, ax, r_new)
         evals += 1
         err_new = max_abs(r_new, N_LOOP)
         while fresh and not err_new < err and evals < LOOP_MAX_ITER:
-            s *= 0.5  # backtrack along a fresh Newton direction
-            mix_ok = loop_residuals(prm, maps, sc, amb, u, x, y + s, st, ax, r_new)
+            _trial(y, s, trial, 0.5)  # backtrack along a fresh Newton direction
+            mix_ok = loop_residuals(prm, maps, sc, amb, u, x, trial, st, ax, r_new)
             evals += 1
             err_new = max_abs(r_new, N_LOOP)
         if not err_new < err:
@@ -198,9 +245,11 @@ def solve_loop(prm, maps, sc, amb, u, x, jac, extrapolate, st, ax):
             mix_ok = loop_residuals(prm, maps, sc, amb, u, x, y, st, ax, r)
             evals += 1
             continue
-        broyden_update(jac, r_new - r, s, N_LOOP)
-        y += s
-        r[:] = r_new
+        for j in range(N_LOOP):
+            trial[j] = r_new[j] - r[j]  # the residual change, for the secant update
+            y[j] += s[j]
+            r[j] = r_new[j]
+        broyden_update(jac, trial, s, N_LOOP)
         fresh = err_new > 0.2 * err
         err = err_new
     converged = err <= LOOP_ACCEPT and mix_ok > 0.0
@@ -221,6 +270,6 @@ def _warm_start_past(jac, r, y):
     extrapolation) starts closer to the root, so the residual accepted in one step is not
     carried, doubled by the extrapolation, into the next.
     """
-    dy = lu_solve(jac, -r, N_LOOP)
-    if np.isfinite(dy).all() and _damped(y, dy) == 1.0:
-        y += dy
+    if _newton_step(jac, r) and _damped(y, jac[WORK.STEP]) == 1.0:
+        for j in range(N_LOOP):
+            y[j] += jac[WORK.STEP, j]

@@ -28,11 +28,12 @@ AUX = ("p_fan", "p_cdfs", "p_hpc", "p_hpt", "p_lpt", "sm_fan", "sm_cdfs", "sm_hp
        "off_fan", "off_cdfs", "off_hpc", "off_hpt", "off_lpt", "thrust_gross", "thrust_net",
        "choked", "w_nozzle", "beta_fan", "beta_cdfs", "beta_hpc", "pr_fan", "pr_cdfs",
        "pr_hpc", "pr_hpt", "pr_lpt", "fuel_flow", "sfc", "nl", "nh", "dnl_dt", "dnh_dt",
-       "msv", "mixer_ok", "v0", "p0")
+       "msv", "mixer_ok", "v0", "p0", "t_is_fan", "t_is_cdfs", "t_is_hpc", "t_is_hpt",
+       "t_is_lpt")
 (A_PFAN, A_PCDFS, A_PHPC, A_PHPT, A_PLPT, A_SMFAN, A_SMCDFS, A_SMHPC, A_OFFFAN, A_OFFCDFS,
  A_OFFHPC, A_OFFHPT, A_OFFLPT, A_FG, A_FN, A_CHOKED, A_WNOZ, A_BFAN, A_BCDFS, A_BHPC,
  A_PRFAN, A_PRCDFS, A_PRHPC, A_PRHPT, A_PRLPT, A_WF, A_SFC, A_NL, A_NH, A_DNL, A_DNH, A_MSV,
- A_MIXOK, A_V0, A_P0) = range(len(AUX))
+ A_MIXOK, A_V0, A_P0, A_TISFAN, A_TISCDFS, A_TISHPC, A_TISHPT, A_TISLPT) = range(len(AUX))
 N_AUX = len(AUX)
 
 # ambient array: p0 Pa, t0 K, pt0 Pa, tt0 K, v0 m/s
@@ -67,19 +68,22 @@ def compression(prm, maps, sc, amb, nl, nh, pr_fan, pr_cdfs, pr_hpc, tt22, st, a
     st[S0, PT] = amb[AMB_P0]
     st[S0, TT] = amb[AMB_T0]
     pt2, tt2 = amb[AMB_PT0] * prm.sigma_inlet, amb[AMB_TT0]
-    w2, tt21, p_fan, sm, off, beta = compressor(maps[0], sc[0], pt2, tt2, 0.0, nl, pr_fan)
+    w2, tt21, p_fan, sm, off, beta, ax[A_TISFAN] = compressor(maps[0], sc[0], pt2, tt2, 0.0,
+                                                              nl, pr_fan, ax[A_TISFAN])
     set_station(st, S2, pt2, tt2, w2, 0.0)
     set_station(st, S21, pt2 * pr_fan, tt21, w2, 0.0)
     ax[A_PFAN], ax[A_SMFAN], ax[A_OFFFAN], ax[A_BFAN] = p_fan, sm, off, beta
     pt22 = st[S21, PT] * prm.sigma_fc
     if tt22 <= 0.0:
         tt22 = tt21
-    w24, tt24, p_cdfs, sm, off, beta = compressor(maps[1], sc[1], pt22, tt22, 0.0, nh, pr_cdfs)
+    w24, tt24, p_cdfs, sm, off, beta, ax[A_TISCDFS] = compressor(
+        maps[1], sc[1], pt22, tt22, 0.0, nh, pr_cdfs, ax[A_TISCDFS])
     set_station(st, S22, pt22, tt22, w24, 0.0)
     set_station(st, S24, pt22 * pr_cdfs, tt24, w24, 0.0)
     ax[A_PCDFS], ax[A_SMCDFS], ax[A_OFFCDFS], ax[A_BCDFS] = p_cdfs, sm, off, beta
     pt25 = st[S24, PT] * prm.sigma_cs
-    w25, tt3, p_hpc, sm, off, beta = compressor(maps[2], sc[2], pt25, tt24, 0.0, nh, pr_hpc)
+    w25, tt3, p_hpc, sm, off, beta, ax[A_TISHPC] = compressor(maps[2], sc[2], pt25, tt24, 0.0,
+                                                               nh, pr_hpc, ax[A_TISHPC])
     set_station(st, S25, pt25, tt24, w25, 0.0)
     set_station(st, S3, pt25 * pr_hpc, tt3, w25, 0.0)
     set_station(st, S27, st[S24, PT], tt24, w24 - w25, 0.0)
@@ -99,7 +103,8 @@ def combustion(prm, wf, st):
 @njit(cache=True, error_model="numpy")
 def hp_turbine(prm, maps, sc, nh, pt4, tt4, far4, pr_hpt, st, ax):
     """HPT at expansion ratio pr_hpt from the given inlet state; fills 42 and W at 4."""
-    w, tt42, p, off = turbine(maps[3], sc[3], pt4, tt4, far4, nh, pr_hpt, 1.0)
+    w, tt42, p, off, ax[A_TISHPT] = turbine(maps[3], sc[3], pt4, tt4, far4, nh, pr_hpt, 1.0,
+                                            ax[A_TISHPT])
     set_station(st, S42, pt4 / pr_hpt, tt42, w, far4)
     ax[A_PHPT], ax[A_OFFHPT], ax[A_PRHPT] = p, off, pr_hpt
     return w
@@ -108,7 +113,8 @@ def hp_turbine(prm, maps, sc, nh, pt4, tt4, far4, pr_hpt, st, ax):
 @njit(cache=True, error_model="numpy")
 def lp_turbine(prm, maps, sc, nl, pt44, tt44, far, pr_lpt, alt, st, ax):
     """LPT at expansion ratio pr_lpt, flow capacity scaled by ALT; fills 5."""
-    w, tt5, p, off = turbine(maps[4], sc[4], pt44, tt44, far, nl, pr_lpt, alt / prm.alt_design)
+    w, tt5, p, off, ax[A_TISLPT] = turbine(maps[4], sc[4], pt44, tt44, far, nl, pr_lpt,
+                                           alt / prm.alt_design, ax[A_TISLPT])
     set_station(st, S5, pt44 / pr_lpt, tt5, w, far)
     ax[A_PLPT], ax[A_OFFLPT], ax[A_PRLPT] = p, off, pr_lpt
     return w

@@ -50,8 +50,8 @@ from numba import njit
 from vce_ros.engine.components.combustor import heat_release
 from vce_ros.engine.components.shaft import speed_rate
 from vce_ros.engine.components.volume import relaxation_rates, relaxed, volume_rates
-from vce_ros.engine.solvers.collaborative import (N_DYNAMIC, N_LOOP, N_STATE, X,
-                                                  loop_residuals, solve_loop)
+from vce_ros.engine.solvers.collaborative import (LOOP_JAC_SHAPE, N_DYNAMIC, N_LOOP, N_STATE,
+                                                  WORK, X, loop_residuals, solve_loop)
 from vce_ros.engine.solvers.flowpath import (A_DNH, A_DNL, A_MIXOK, A_MSV, FAR, PS, PT, S15,
                                              S21, S224, S24, S25, S3, S4, S42, S44, S5, S6,
                                              S65, S7, TT, U_MSV, U_WF, W, hp_turbine,
@@ -63,9 +63,9 @@ from vce_ros.engine.solvers.status import (NOT_CONVERGED, OK, check_volumes,
                                            describe_volume_failure)
 from vce_ros.engine.thermo import gas
 
-__all__ = ["N_DYNAMIC", "N_LIN", "N_LOOP", "N_STATE", "N_VOL", "N_VOLUME_STATES",
-           "VJAC_SHAPE", "VOLUME_LABELS", "X", "describe", "initial_state", "loop_residuals",
-           "run_inputs", "step"]
+__all__ = ["LOOP_JAC_SHAPE", "N_DYNAMIC", "N_LIN", "N_LOOP", "N_STATE", "N_VOL",
+           "N_VOLUME_STATES", "VJAC_SHAPE", "VOLUME_LABELS", "X", "describe", "initial_state",
+           "loop_residuals", "run_inputs", "step"]
 
 VOLUME_LABELS = ("II", "III", "V")
 N_VOL = len(VOLUME_LABELS)
@@ -223,16 +223,17 @@ def step(prm, maps, sc, amb, u, vols, dt, x, jac, vjac, lin, st, ax):
     left partly updated; the caller keeps its own copy of the last good state.
     """
     nl, nh = x[X.NL], x[X.NH]
-    y_prev = x[X.PT21:X.PT5 + 1].copy()
-    ps_prev = x[X.PS_FRONT:X.PS_REAR + 1].copy()
+    y_start, ps_start = jac[WORK.Y_START], jac[WORK.PS_START]
+    y_start[:] = x[X.PT21:X.PT5 + 1]
+    ps_start[:2] = x[X.PS_FRONT:X.PS_REAR + 1]
     converged, err, _ = solve_loop(prm, maps, sc, amb, u, x, jac, True, st, ax)
     if not converged:  # again from the last solution, with a fresh Jacobian
         jac[0, 0] = 0.0
-        x[X.PT21:X.PT5 + 1] = y_prev
-        x[X.PS_FRONT:X.PS_REAR + 1] = ps_prev
+        x[X.PT21:X.PT5 + 1] = y_start
+        x[X.PS_FRONT:X.PS_REAR + 1] = ps_start[:2]
         converged, err, _ = solve_loop(prm, maps, sc, amb, u, x, jac, False, st, ax)
     x[X.PT21_PREV2:X.PT5_PREV2 + 1] = x[X.PT21_PREV:X.PT5_PREV + 1]
-    x[X.PT21_PREV:X.PT5_PREV + 1] = y_prev
+    x[X.PT21_PREV:X.PT5_PREV + 1] = y_start
     ax[A_MIXOK] = 1.0 if converged else 0.0
     rates = _volume_rates(prm, maps, sc, amb, u, vols, x, st, ax)
     if converged and _stale(lin, x, u):

@@ -77,7 +77,7 @@ class VolumetricStepper:
             raise InputError(f"volumes {shown(list(volumes))}: {n} positive sizes in m^3 "
                              f"({', '.join(self.volume_labels)}) are required")
         self.x = self.mod.initial_state(st, x_nr, msv)
-        self.state = ((self.x, np.zeros((improved.N_LOOP, improved.N_LOOP)),
+        self.state = ((self.x, np.zeros(improved.LOOP_JAC_SHAPE),
                        np.zeros(improved.VJAC_SHAPE), np.zeros(improved.N_LIN))
                       if improved_method else (self.x,))
         self._rows = np.zeros((0, N_TRACE))

@@ -334,18 +334,26 @@ def t_from_phi(phival, far, t_guess):
 
 
 @numba.njit(cache=True, error_model="numpy")
-def t_isentropic(t_in, far, pr):
+def t_isentropic_near(t_in, far, pr, t_guess):
     """Exit temperature, K, of an isentropic process from t_in (K) with pressure ratio pr.
 
-    pr = p_exit/p_inlet (> 1 compression, < 1 expansion); solves
-    phi(T2) = phi(T1) + R ln(pr) with a constant-gamma starting guess.
+    pr = p_exit/p_inlet (> 1 compression, < 1 expansion); solves phi(T2) = phi(T1) + R ln(pr)
+    from t_guess (K: e.g. the component's last result, which saves Newton iterations), or
+    with t_guess not a temperature (0, NaN) from the constant-gamma estimate.
     """
     y = _y_stoich(far)
     p1, cp1 = _phi_cp(t_in, y)
     rg = _RA + y * _RD
     lnpr = math.log(pr)
-    guess = t_in * math.exp(lnpr * rg / cp1)
-    return t_from_phi(p1 + rg * lnpr, far, guess)
+    if not t_guess > 0.0:
+        t_guess = t_in * math.exp(lnpr * rg / cp1)
+    return t_from_phi(p1 + rg * lnpr, far, t_guess)
+
+
+@numba.njit(cache=True, error_model="numpy")
+def t_isentropic(t_in, far, pr):
+    """``t_isentropic_near`` from the constant-gamma estimate."""
+    return t_isentropic_near(t_in, far, pr, 0.0)
 
 
 @numba.njit(cache=True, error_model="numpy")

@@ -53,43 +53,75 @@ def lam_from_pi(pi_val, k):
     return math.sqrt((k + 1.0) / (k - 1.0) * (1.0 - pi_val ** ((k - 1.0) / k)))
 
 
-@njit(cache=True, error_model="numpy")
-def lam_from_q(qv, k):
-    """Subsonic lambda with q(lambda) = qv (Newton); 1 when qv >= 1 (choked).
+@njit(cache=True, error_model="numpy", inline="always")
+def _q_factor(k):
+    """((k+1)/2)^(1/(k-1)) = 1 / eps(1): q(lambda) = this * lambda * eps(lambda)."""
+    return ((k + 1.0) / 2.0) ** (1.0 / (k - 1.0))
 
-    Starts from ``1 - sqrt(1 - qv) (1 - c(k) qv)``, a fit of the inverse within 0.01 for
-    k = 1.28-1.40; a step below 1e-8 is the last (the error after it is below 1e-11).
+
+@njit(cache=True, error_model="numpy")
+def _lam_eps(qv, k, c):
+    """(lambda, eps(lambda)) of the subsonic stream with q(lambda) = qv; c = ``_q_factor(k)``.
+
+    (1, eps(1)) when qv >= 1 (choked), (0, 1) when qv <= 0. Halley's method from
+    ``1 - sqrt(1 - qv) (1 - c(k) qv)``, a fit of the inverse within 0.01 for k = 1.28-1.40;
+    a step below 1e-6 is the last (the error after it is below 1e-13), eps carried to the
+    new lambda to first order.
     """
     if qv >= 1.0:
-        return 1.0
+        return 1.0, 1.0 / c
     if qv <= 0.0:
-        return 0.0
+        return 0.0, 1.0
     e = 1.0 / (k - 1.0)
-    c = ((k + 1.0) / 2.0) ** e
     b = (k - 1.0) / (k + 1.0)
+    d = 2.0 / (k + 1.0)  # d ln(eps) / d lambda = -d lambda / base
     lam = 1.0 - math.sqrt(1.0 - qv) * (1.0 - (0.11 + 0.2 * (k - 1.28)) * qv)
     for _ in range(50):
         base = 1.0 - b * lam * lam
-        q = c * lam * base ** e
-        step = (q - qv) / (q * (1.0 / lam - 2.0 * lam / (k + 1.0) / base))
-        lam_new = lam - step
+        eps = base ** e
+        q = c * lam * eps
+        g1 = 1.0 / lam - d * lam / base  # q' / q
+        g2 = g1 * g1 - 1.0 / (lam * lam) - d * (base + 2.0 * b * lam * lam) / (base * base)
+        newton = (q - qv) / (q * g1)
+        lam_new = lam - newton / (1.0 - 0.5 * newton * g2 / g1)  # g2 = q'' / q
         if lam_new <= 0.0:
             lam_new = 0.5 * lam
         elif lam_new >= 1.0:
             lam_new = 0.5 * (lam + 1.0)
-        if abs(lam_new - lam) < 1e-8:
-            return lam_new
+        if abs(lam_new - lam) < 1e-6:
+            return lam_new, eps * (1.0 + d * lam / base * (lam - lam_new))
         lam = lam_new
-    return lam
+    return lam, (1.0 - b * lam * lam) ** e
+
+
+@njit(cache=True, error_model="numpy")
+def lam_from_q(qv, k):
+    """Subsonic lambda with q(lambda) = qv; 1 when qv >= 1 (choked)."""
+    return _lam_eps(qv, k, _q_factor(k))[0]
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _lam_eps_of_flow(w, pt, tt, a, k, r):
+    """(lambda, eps(lambda)) of flow w (kg/s) at pt (Pa), tt (K) in area a (m^2).
+
+    ``flow_constant(k, r) = sqrt(2 k / (r (k + 1))) / _q_factor(k)``, written so that the
+    factor is computed once.
+    """
+    c = _q_factor(k)
+    qv = w * math.sqrt(tt) * c / (math.sqrt(2.0 * k / (r * (k + 1.0))) * pt * a)
+    return _lam_eps(qv, k, c)
 
 
 @njit(cache=True, error_model="numpy")
 def static_pressure(w, pt, tt, a, k, r):
-    """Static pressure (Pa) of a stream of flow w (kg/s) in area a; choked gives ps at M=1."""
+    """Static pressure (Pa) of a stream of flow w (kg/s) in area a; choked gives ps at M=1.
+
+    ``pi(lambda) = eps(lambda) (1 - (k-1)/(k+1) lambda^2)``.
+    """
     if w <= 0.0 or a <= 0.0:
         return pt
-    qv = w * math.sqrt(tt) / (flow_constant(k, r) * pt * a)
-    return pt * pi_lam(lam_from_q(qv, k), k)
+    lam, eps = _lam_eps_of_flow(w, pt, tt, a, k, r)
+    return pt * eps * (1.0 - (k - 1.0) / (k + 1.0) * lam * lam)
 
 
 @njit(cache=True, error_model="numpy")
@@ -154,8 +186,8 @@ def impulse(w, pt, tt, a, k, r):
     """Stream impulse pt a f(lambda) = ps a + w v (N) of flow w in area a."""
     if a <= 0.0:
         return 0.0
-    qv = w * math.sqrt(tt) / (flow_constant(k, r) * pt * a)
-    return pt * a * f_lam(lam_from_q(qv, k), k)
+    lam, eps = _lam_eps_of_flow(w, pt, tt, a, k, r)
+    return pt * a * (1.0 + lam * lam) * eps
 
 
 @njit(cache=True, error_model="numpy")
