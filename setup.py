@@ -7,6 +7,20 @@ from setuptools import find_packages, setup
 PACKAGE = "vce_ros"
 
 
+def config_packages():
+    """The config tree as package data: ``vce_ros.config`` (and each subfolder) is ``config/``.
+
+    So that an installed package (pip, a wheel) holds its config, engine, maps, scenarios
+    and tuned volumes beside its modules (``vce_ros/engine/resources.py`` finds them).
+    """
+    folders = sorted({os.path.dirname(p) for p in glob.glob("config/**/*", recursive=True)
+                      if os.path.isfile(p)})
+    return {PACKAGE + "." + folder.replace(os.sep, "."): folder for folder in folders}
+
+
+CONFIG_PACKAGES = config_packages()
+
+
 def data_files():
     """Share files for colcon: package marker, package.xml, config tree."""
     files = [("share/ament_index/resource_index/packages", ["resource/" + PACKAGE]),
@@ -21,7 +35,9 @@ def data_files():
 setup(
     name=PACKAGE,
     version="0.1.0",
-    packages=find_packages(exclude=["test"]),
+    packages=find_packages(exclude=["test"]) + list(CONFIG_PACKAGES),
+    package_dir={PACKAGE + ".config": "config"},
+    package_data={name: ["*.yaml", "*.map"] for name in CONFIG_PACKAGES},
     data_files=data_files(),
     install_requires=["setuptools", "numpy", "numba", "mcap", "pyyaml"],
     zip_safe=False,

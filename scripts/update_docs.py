@@ -42,7 +42,8 @@ sys.path.insert(0, str(ROOT))
 
 from vce_ros.control import law  # noqa: E402
 from vce_ros.control import node as controller_node  # noqa: E402
-from vce_ros.engine.definition import CONFIG_DIR, VOLUME_DUCTS, load_engine  # noqa: E402
+from vce_ros.engine.definition import VOLUME_DUCTS, load_engine  # noqa: E402
+from vce_ros.engine.resources import CONFIG_DIR  # noqa: E402
 from vce_ros.engine.maps.tables import CompressorMap  # noqa: E402
 from vce_ros.engine.scenario import Scenario  # noqa: E402
 from vce_ros.engine.solvers.flowpath import STATIONS  # noqa: E402

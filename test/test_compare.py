@@ -27,7 +27,8 @@ from rosgraph_msgs.msg import Clock
 from vce_ros.tools import plots
 from vce_ros.tools.compare import (SIGNALS, RunFile, common_times, compare, format_text,
                                    legend_labels, plot)
-from vce_ros.engine.definition import CONFIG_DIR, load_engine
+from vce_ros.engine.definition import load_engine
+from vce_ros.engine.resources import CONFIG_DIR
 from vce_ros.engine.scenario import Scenario
 from vce_ros.engine.solvers.simulation import solver_volume_labels
 from vce_ros.plant import mcap_records

@@ -24,10 +24,9 @@ from vce_ros.engine.maps.tables import (CompressorMap, TurbineMap, compressor_lo
 from vce_ros.engine.components.mixer import mix_forward
 from vce_ros.engine.components.nozzle import convergent_nozzle
 from vce_ros.engine.components.turbomachine import P_STD, T_STD
+from vce_ros.engine.resources import PACKAGE_ROOT, config_path
 
-CONFIG_DIR = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(
-    os.path.abspath(__file__)))), "config")
-DEFAULT_ENGINE = os.path.join(CONFIG_DIR, "engine", "vce_generic.yaml")
+DEFAULT_ENGINE = config_path("engine", "vce_generic.yaml")
 VOLUME_NAMES = ("I_s", "I_d", "II", "III", "IV", "V")
 # the duct of the engine YAML's ``geometry`` that holds each volume
 VOLUME_DUCTS = {"I_s": "fan_cdfs_duct", "I_d": "first_bypass", "II": "combustor_rear",
@@ -264,10 +263,9 @@ def portable_path(path):
     Relative to the package's root when inside it, else the bare file name (the sha256
     beside it identifies the file).
     """
-    root = os.path.dirname(CONFIG_DIR)
     path = os.path.abspath(path)
-    if os.path.commonpath([root, path]) == root:
-        return os.path.relpath(path, root)
+    if os.path.commonpath([PACKAGE_ROOT, path]) == PACKAGE_ROOT:
+        return os.path.relpath(path, PACKAGE_ROOT)
     return os.path.basename(path)
 
 

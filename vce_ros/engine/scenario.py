@@ -9,6 +9,7 @@ import numpy as np
 
 from vce_ros.engine.inputs import (InputError, check_choice, check_number, clip, kind_of,
                                    mapping, read_yaml)
+from vce_ros.engine.resources import scenario_file
 from vce_ros.engine.solvers.steady import MODES, command_limits
 
 COMMANDS = ("fuel_flow", "nozzle_area", "lpt_guide_area")
@@ -78,7 +79,11 @@ class Scenario:
 
     @classmethod
     def load(cls, path, engine=None):
-        """Read and check a scenario YAML file (with ``engine``: also its command ranges)."""
+        """Read and check a scenario YAML file (with ``engine``: also its command ranges).
+
+        ``path``: a file, or the name of a packaged scenario (``e2_fuel_cut``).
+        """
+        path = scenario_file(path)
         return cls(read_yaml(path, "scenario"), source=str(path), engine=engine)
 
     def value(self, name, t):

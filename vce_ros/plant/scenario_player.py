@@ -23,6 +23,7 @@ from std_msgs.msg import Float64, String
 
 from vce_ros.engine.definition import load_engine
 from vce_ros.engine.inputs import InputError, check_number
+from vce_ros.engine.resources import packaged_scenarios
 from vce_ros.engine.scenario import COMMANDS, Scenario
 from vce_ros.plant.node_main import NodeCli, input_error, own_command_line, spin_until_done
 
@@ -103,7 +104,8 @@ def main(args=None):
     code, parser, cli = own_command_line(CLI, argv)
     if code is not None:
         return code
-    parser.add_argument("scenario", help="scenario YAML file (config/scenarios/...)")
+    parser.add_argument("scenario", help="scenario YAML file, or the name of a packaged one "
+                        f"({', '.join(packaged_scenarios())})")
     parser.add_argument("--rate-hz", type=float, default=100.0,
                         help="publish rate, Hz (0.1..1000)")
     parser.add_argument("--namespace", default="/vce", help="namespace of the plant")

@@ -10,8 +10,9 @@ import sys
 
 import numpy as np
 
-from vce_ros.engine.definition import CONFIG_DIR, load_engine
+from vce_ros.engine.definition import load_engine
 from vce_ros.engine.inputs import InputError, shown
+from vce_ros.engine.resources import config_path, packaged_scenarios
 from vce_ros.engine.scenario import Scenario
 from vce_ros.engine.solvers.simulation import (DEFAULT_STEP, SOLVERS, TRACE, bench,
                                                check_solver, mixer_deviation_pct,
@@ -114,7 +115,7 @@ def cmd_run(args):
 def cmd_bench(args):
     """Median time of one model step on the E2 transient, per solver."""
     engine = load_engine(args.engine)
-    scen = Scenario.load(args.scenario or f"{CONFIG_DIR}/scenarios/e2_fuel_cut.yaml", engine)
+    scen = Scenario.load(args.scenario or config_path("scenarios", "e2_fuel_cut.yaml"), engine)
     out = {"scenario": scen.name}
     for solver in ("nr", "conventional", "improved"):
         step = DEFAULT_STEP[solver]
@@ -265,7 +266,8 @@ def _steady_parser(sub):
 
 def _run_parser(sub):
     r = _subcommand(sub, "run", "run a scenario file", cmd_run, show_run)
-    r.add_argument("scenario", help="scenario YAML (config/scenarios/...)")
+    r.add_argument("scenario", help="scenario YAML, or the name of a packaged one "
+                   f"({', '.join(packaged_scenarios())})")
     r.add_argument("--solver", default="improved", choices=SOLVERS, help="engine model")
     r.add_argument("--step", type=float, default=None,
                    help="model step, s (default: the solver's: 0.001, nr 0.025)")

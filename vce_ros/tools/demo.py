@@ -16,7 +16,8 @@ from collections import Counter
 import numpy as np
 from rclpy.serialization import deserialize_message
 
-from vce_ros.engine.definition import CONFIG_DIR, load_engine
+from vce_ros.engine.definition import load_engine
+from vce_ros.engine.resources import config_path
 from vce_ros.engine.solvers.flowpath import AUX, S4, TT
 from vce_ros.engine.scenario import Scenario
 from vce_ros.engine.solvers.simulation import TRACE, run_scenario
@@ -24,7 +25,6 @@ from vce_ros.engine.solvers.steady import Conditions, solve_nr_steady
 from vce_ros.plant.runlog import message_class, read_messages
 
 A = {k: i for i, k in enumerate(AUX)}
-PACKAGE_DIR = os.path.dirname(CONFIG_DIR)
 
 
 def e1_table(engine):
@@ -44,7 +44,7 @@ def e1_table(engine):
 
 def e2_table(engine):
     """Print the E2 fuel cut with CLM_NR every 0.25 s."""
-    scen = Scenario.load(f"{CONFIG_DIR}/scenarios/e2_fuel_cut.yaml")
+    scen = Scenario.load(config_path("scenarios", "e2_fuel_cut.yaml"))
     rows, _, wall, failures, step_us = run_scenario(engine, scen, "nr", 0.025)
     print(f"\nE2 fuel cut (CLM_NR, 25 ms): {len(rows)} steps, {failures} failed, "
           f"median {step_us:.1f} us a step, {wall:.2f} s wall")
@@ -93,12 +93,12 @@ def live_demo(domain_id, bag_dir):
     env = _child_env(domain_id)
     exe = os.path.dirname(sys.executable)
     plant = subprocess.Popen([os.path.join(exe, "vce_plant"), "--ros-args", "--params-file",
-                              os.path.join(CONFIG_DIR, "plant.yaml"), "-p", f"record:={bag}"],
+                              config_path("plant.yaml"), "-p", f"record:={bag}"],
                              env=env)
     try:
         print(f"vce_plant started (pid {plant.pid}); playing E2 with vce_scenario ...")
         code = subprocess.call([os.path.join(exe, "vce_scenario"),
-                                os.path.join(CONFIG_DIR, "scenarios", "e2_fuel_cut.yaml")],
+                                config_path("scenarios", "e2_fuel_cut.yaml")],
                                env=env, timeout=120)
     finally:
         plant.send_signal(signal.SIGINT)
@@ -113,7 +113,7 @@ def live_demo(domain_id, bag_dir):
           f"{s.get('nh_rpm', float('nan')):.1f} rpm, net thrust "
           f"{s.get('thrust_n', float('nan')) / 1e3:.2f} kN")
     print(f"real-time factor (plant's last diagnostics): {s.get('real_time_factor', 'n/a')}")
-    print(f"compare it offline with: vce_sim run {CONFIG_DIR}/scenarios/e2_fuel_cut.yaml "
+    print("compare it offline with: vce_sim run e2_fuel_cut "
           "--solver improved --json")
     return 0
 

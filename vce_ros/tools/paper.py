@@ -22,7 +22,8 @@ import time
 
 import numpy as np
 
-from vce_ros.engine.definition import CONFIG_DIR, load_engine
+from vce_ros.engine.definition import load_engine
+from vce_ros.engine.resources import SCENARIO_DIR
 from vce_ros.engine.inputs import InputError
 from vce_ros.engine.scenario import Scenario
 from vce_ros.engine.solvers.flowpath import AUX, STATIONS, TRACE
@@ -36,7 +37,7 @@ from vce_ros.tools.paper_fidelity import fidelity_markdown, fidelity_section, pa
 from vce_ros.tools.transients import study_engine
 from vce_ros.tools.plots import draw_fan_map, plt
 
-SCEN = os.path.join(CONFIG_DIR, "scenarios")
+SCEN = SCENARIO_DIR
 E1_KEYS = ("nl_rpm", "nh_rpm", "w2_kg_s", "tt4_k", "pt6_pa", "thrust_n", "sfc_kg_per_n_h")
 PAPER = {
     "E1": {"max_rel_pct": 0.0052, "rmse_pct": 0.003},

@@ -15,7 +15,7 @@ import os
 
 import numpy as np
 
-from vce_ros.engine.definition import CONFIG_DIR
+from vce_ros.engine.resources import SCENARIO_DIR
 from vce_ros.engine.scenario import Scenario
 from vce_ros.engine.solvers.flowpath import TRACE
 from vce_ros.engine.solvers.simulation import run_scenario
@@ -63,7 +63,7 @@ def event_scenario(name, engine, command, factor=None, value=None, ramp=0.0, fue
 def fidelity_scenarios(engine):
     """(label, Scenario) pairs of the fidelity study."""
     files = [("E2", "e2_fuel_cut"), ("E3", "e3_fuel_ramp"), ("E4", "e4_deceleration")]
-    out = [(label, Scenario.load(os.path.join(CONFIG_DIR, "scenarios", f"{stem}.yaml")))
+    out = [(label, Scenario.load(os.path.join(SCENARIO_DIR, f"{stem}.yaml")))
            for label, stem in files]
     wf_min = command_limits(engine)["fuel_flow"][0]
     events = [("A8 +15 %", "nozzle_area", 1.15, None, "double_bypass"),

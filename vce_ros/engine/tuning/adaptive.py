@@ -24,7 +24,6 @@ used and a ``ClampedStepWarning`` says so.
 """
 import math
 import multiprocessing
-import os
 import sys
 import time
 import warnings
@@ -37,15 +36,16 @@ from vce_ros.engine.inputs import InputError, Num, check_tree, clip, read_yaml
 
 from vce_ros.engine.tuning import cooperating as co
 from vce_ros.engine.tuning import pso
-from vce_ros.engine.definition import CONFIG_DIR, load_engine, reference_volumes
+from vce_ros.engine.definition import load_engine, reference_volumes
+from vce_ros.engine.resources import config_path
 from vce_ros.engine.scenario import Scenario
 from vce_ros.engine.solvers.simulation import TRACE, run_scenario
 from vce_ros.engine.solvers.improved import VOLUME_LABELS
 
 BENCHMARK_SOLVER = "improved"
 BENCHMARK_STEP = 0.001
-SCENARIO_PATH = os.path.join(CONFIG_DIR, "scenarios", "e4_deceleration.yaml")
-TABLE_PATH = os.path.join(CONFIG_DIR, "volumes_tuned.yaml")
+SCENARIO_PATH = config_path("scenarios", "e4_deceleration.yaml")
+TABLE_PATH = config_path("volumes_tuned.yaml")
 VOLUME_GROWTH_MAX = 100.0  # tuned volumes lie between 1x and this x the geometric ones
 TUNED_STEPS = (0.002, 0.005, 0.01, 0.02, 0.025)
 DEFAULT_PARTICLES = 30
