@@ -157,7 +157,8 @@ def test_defaults_are_valid_and_step_follows_solver():
 
 
 def test_adaptive_volumes_refuse_explicit_volumes():
-    specs, values = _values(volumes_mode="adaptive", volumes=[1.0] * 6)
+    size = core.param_specs()["volumes"].size  # the solver's volume count
+    specs, values = _values(volumes_mode="adaptive", volumes=[1.0] * size)
     assert any("leave the volumes parameter empty" in e
                for e in core.validate_config(values, specs))
     specs, values = _values(volumes_mode="adaptive")
@@ -170,8 +171,8 @@ def test_adaptive_volumes_refuse_explicit_volumes():
     ("publish_rate", 0.0, ["1..1000 Hz"]),
     ("clock", "gps", ["'wall', 'sim'"]),
     ("published_stations", ["2", "99"], ["99", "allowed labels"]),
-    ("volumes", [1.0, 2.0], ["6 positive"]),
-    ("volumes", [1.0, 1.0, 1.0, 1.0, 1.0, -1.0], ["6 positive"]),
+    ("volumes", [1.0, 2.0], ["3 positive"]),  # the improved solver's II, III, V
+    ("volumes", [1.0, 1.0, -1.0], ["3 positive"]),
     ("fuel_flow_max", 0.01, ["fuel_flow_min", "must be below"]),
     ("initial_fuel_flow", 5.0, ["outside the command range"]),
     ("engine", "/nonexistent/engine.yaml", ["no such file"]),

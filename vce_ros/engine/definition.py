@@ -16,7 +16,7 @@ import numpy as np
 from vce_ros.engine.inputs import (InputError, Num, Range, Text, check_tree, clip, read_yaml,
                                     shown)
 from vce_ros.engine.thermo import gas
-from vce_ros.engine.thermo.atmosphere import flight_condition
+from vce_ros.engine.thermo.atmosphere import ALTITUDE_M, ISA_DEVIATION_K, MACH, flight_condition
 from vce_ros.engine.components.combustor import burner_exit
 from vce_ros.engine.thermo.gasdyn import flow_constant, lam_from_pi, pi_lam, q_lam
 from vce_ros.engine.maps.tables import (CompressorMap, TurbineMap, compressor_lookup, read_map,
@@ -32,13 +32,15 @@ VOLUME_NAMES = ("I_s", "I_d", "II", "III", "IV", "V")
 VOLUME_DUCTS = {"I_s": "fan_cdfs_duct", "I_d": "first_bypass", "II": "combustor_rear",
                 "III": "hpt_lpt_duct", "IV": "lpt_mixer_duct", "V": "afterburner_rear"}
 COMPONENTS = ("fan", "cdfs", "hpc", "hpt", "lpt")
+# fuel flow an engine file may name (design point, command limits) and a plant may command
+FUEL_FLOW_KG_S = Num(0.0, 20.0, "kg/s")
 _RECOVERY = Num(0.5, 1.0)
 _EFFICIENCY = Num(0.3, 1.0)
 # what an engine YAML must hold (SI), checked by ``load_engine`` before any use
 ENGINE_SCHEMA = {
     "design": {
-        "altitude_m": Num(-500.0, 20000.0, "m"), "mach": Num(0.0, 3.0),
-        "isa_deviation_k": Num(-60.0, 60.0, "K"), "fuel_flow_kg_s": Num(0.01, 20.0, "kg/s"),
+        "altitude_m": ALTITUDE_M, "mach": MACH, "isa_deviation_k": ISA_DEVIATION_K,
+        "fuel_flow_kg_s": Num(0.01, FUEL_FLOW_KG_S.high, "kg/s"),
         "fan_inlet_flow_kg_s": Num(1.0, 1000.0, "kg/s"),
         "second_bypass_fraction": Num(0.01, 0.9), "first_bypass_fraction": Num(0.01, 0.9),
         "pressure_ratio": {c: Num(1.01, 40.0) for c in ("fan", "cdfs", "hpc")},
@@ -53,7 +55,7 @@ ENGINE_SCHEMA = {
                "inertia_high_kg_m2": Num(0.001, 10000.0, "kg m^2"),
                "mech_efficiency_low": _RECOVERY, "mech_efficiency_high": _RECOVERY},
     "nozzle": {"discharge_coefficient": _RECOVERY, "velocity_coefficient": _RECOVERY},
-    "limits": {"fuel_flow_kg_s": Range(0.0, 20.0, "kg/s"),
+    "limits": {"fuel_flow_kg_s": Range(*FUEL_FLOW_KG_S),
                "nozzle_area_of_design": Range(0.1, 10.0),
                "lpt_guide_area_of_design": Range(0.1, 10.0)},
     "msv": {"rate_per_s": Num(0.001, 100.0, "1/s")},

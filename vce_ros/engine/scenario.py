@@ -11,12 +11,10 @@ from vce_ros.engine.inputs import (InputError, check_choice, check_number, clip,
                                    mapping, read_yaml)
 from vce_ros.engine.resources import scenario_file
 from vce_ros.engine.solvers.steady import MODES, command_limits
+from vce_ros.engine.thermo.atmosphere import AMBIENT
 
 COMMANDS = ("fuel_flow", "nozzle_area", "lpt_guide_area")
 MAX_DURATION_S = 3600.0
-# ambient key -> (lowest, highest, unit): the range of the flight condition
-AMBIENT = {"altitude_m": (-500.0, 20000.0, "m"), "mach": (0.0, 3.0, ""),
-           "isa_deviation_k": (-60.0, 60.0, "K")}
 
 
 def _points(value, where, least=1):

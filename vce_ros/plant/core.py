@@ -25,8 +25,12 @@ import os
 from dataclasses import dataclass, field
 from typing import Any
 
+from vce_ros.engine.definition import FUEL_FLOW_KG_S, load_engine
 from vce_ros.engine.inputs import shown
 from vce_ros.engine.solvers.flowpath import STATIONS
+from vce_ros.engine.solvers.simulation import solver_volume_labels
+from vce_ros.engine.solvers.steady import command_limits
+from vce_ros.engine.thermo.atmosphere import ALTITUDE_M, ISA_DEVIATION_K, MACH
 from vce_ros.plant import limits
 from vce_ros.plant.limits import OVERSPEED_LIMIT, SURGE_MARGIN_MIN, TT4_LIMIT_K
 
@@ -87,23 +91,28 @@ class ParamSpec:
                 "double_array": "a list of numbers"}.get(self.kind, self.kind)
 
 
-def param_specs(a8_design: float = 0.1704116243201176, alt_design: float = 1.0,
-                design_fuel_flow: float = 1.588, solver: str = "improved",
-                limits: dict | None = None, volume_names: tuple = ("I_s", "I_d", "II", "III",
-                                                                   "IV", "V")
-                ) -> dict[str, ParamSpec]:
-    """The parameter table of ``vce_plant``; engine-dependent defaults are arguments.
+def _ranged(limit) -> dict:
+    """A ParamSpec's unit, low and high from an ``engine.inputs.Num`` range."""
+    return {"unit": limit.unit, "low": limit.low, "high": limit.high}
 
-    ``limits`` is the engine's default command ranges (name -> (low, high, unit)), as
-    ``vce_ros.engine.solvers.steady.command_limits`` gives them.
+
+def param_specs(engine=None, solver: str = "improved") -> dict[str, ParamSpec]:
+    """The parameter table of ``vce_plant`` for an engine (None: the packaged one).
+
+    Engine-dependent: design areas, design fuel flow, command ranges; solver-dependent: the
+    default step and the labels of the virtual volumes. The flight condition's ranges are
+    the atmosphere's (``engine.thermo.atmosphere``), the fuel parameters' the engine
+    file's (``engine.definition.FUEL_FLOW_KG_S``).
     """
-    limits = limits or {"fuel_flow": (0.05, 4.0, "kg/s"),
-                        "nozzle_area": (0.3 * a8_design, 2.0 * a8_design, "m^2"),
-                        "lpt_guide_area": (0.7 * alt_design, 1.3 * alt_design, "m^2")}
+    engine = engine or load_engine()
+    a8_design, alt_design = engine.prm.a8_design, engine.prm.alt_design
+    limits = command_limits(engine)
+    volume_names = solver_volume_labels(solver if solver in SOLVERS else "conventional")
     step = DEFAULT_STEP.get(solver, 0.001)
     fl, fh, _ = limits["fuel_flow"]
     al, ah, _ = limits["nozzle_area"]
     gl, gh, _ = limits["lpt_guide_area"]
+    fuel = (FUEL_FLOW_KG_S.low, FUEL_FLOW_KG_S.high)
     specs = [
         ParamSpec("solver", "string", "improved", "engine model: improved volumetric dynamics "
                   "(default), conventional volumetric, or nr (Newton-Raphson, the NR node)",
@@ -116,20 +125,20 @@ def param_specs(a8_design: float = 0.1704116243201176, alt_design: float = 1.0,
                   runtime="apply"),
         ParamSpec("mode", "string", "double_bypass", "initial mode (then cmd/mode)",
                   choices=MODES, runtime="initial"),
-        ParamSpec("altitude_m", "double", 0.0, "flight altitude", "m", -500.0, 25000.0),
-        ParamSpec("mach", "double", 0.0, "flight Mach number", "", 0.0, 2.5),
+        ParamSpec("altitude_m", "double", 0.0, "flight altitude", **_ranged(ALTITUDE_M)),
+        ParamSpec("mach", "double", 0.0, "flight Mach number", **_ranged(MACH)),
         ParamSpec("isa_deviation_k", "double", 0.0, "ambient temperature deviation from ISA",
-                  "K", -60.0, 60.0),
-        ParamSpec("initial_fuel_flow", "double", design_fuel_flow, "initial main fuel flow "
-                  "(then cmd/fuel_flow)", "kg/s", 0.0, 10.0, runtime="initial"),
+                  **_ranged(ISA_DEVIATION_K)),
+        ParamSpec("initial_fuel_flow", "double", engine.design_fuel_flow, "initial main fuel "
+                  "flow (then cmd/fuel_flow)", "kg/s", *fuel, runtime="initial"),
         ParamSpec("A8", "double", a8_design, "initial nozzle throat area (then "
                   "cmd/nozzle_area)", "m^2", 0.001, 10.0, runtime="initial"),
         ParamSpec("ALT", "double", alt_design, "initial LPT guide vane area (then "
                   "cmd/lpt_guide_area)", "m^2", 0.001, 10.0, runtime="initial"),
         ParamSpec("fuel_flow_min", "double", fl, "lowest accepted cmd/fuel_flow", "kg/s",
-                  0.0, 10.0, runtime="apply"),
+                  *fuel, runtime="apply"),
         ParamSpec("fuel_flow_max", "double", fh, "highest accepted cmd/fuel_flow", "kg/s",
-                  0.0, 10.0, runtime="apply"),
+                  *fuel, runtime="apply"),
         ParamSpec("A8_min", "double", al, "smallest accepted cmd/nozzle_area", "m^2",
                   0.001, 10.0, runtime="apply"),
         ParamSpec("A8_max", "double", ah, "largest accepted cmd/nozzle_area", "m^2",

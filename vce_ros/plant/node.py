@@ -12,7 +12,6 @@ whose methods share the node's state; its logic is already in plant/core.py.
 
 from __future__ import annotations
 
-import copy
 import datetime
 import math
 import sys
@@ -31,15 +30,12 @@ from rosgraph_msgs.msg import Clock as ClockMsg
 from vce_ros import __version__
 from vce_ros.engine.definition import load_engine, portable_path
 from vce_ros.engine.inputs import InputError, shown
-from vce_ros.engine.solvers.simulation import SOLVERS, Simulation, solver_volume_labels
-from vce_ros.engine.solvers.steady import Conditions, command_limits
-from vce_ros.engine.tuning.adaptive import adaptive_lookup, load_table
 from vce_ros.plant import core
 from vce_ros.plant.command_table import CommandTable
 from vce_ros.plant.node_main import NodeCli, ParamRow, spin_node
 from vce_ros.plant.outputs import COMMAND_TYPES, FRAME_ID, OutputMessages, diagnostic_array
-from vce_ros.plant.recovery import Recovery
 from vce_ros.plant.runlog import RunLog
+from vce_ros.plant.start import ConfigError, start_model
 
 NODE_NAME = "vce_plant"
 DEFAULT_NAMESPACE = "/vce"
@@ -50,15 +46,6 @@ _KIND_TYPES = {"double": ParameterType.PARAMETER_DOUBLE,
                "string": ParameterType.PARAMETER_STRING,
                "string_array": ParameterType.PARAMETER_STRING_ARRAY,
                "double_array": ParameterType.PARAMETER_DOUBLE_ARRAY}
-
-
-def _volume_labels(solver):
-    """Labels of the volumes of a solver; the conventional model's set for an unknown one."""
-    return solver_volume_labels(solver if solver in SOLVERS else "conventional")
-
-
-class ConfigError(InputError):
-    """A parameter value (or the engine at those values) that the plant cannot start with."""
 
 
 # scheduler counts of /diagnostics that only a schedule (real_time_factor > 0) gives
@@ -75,9 +62,7 @@ def plant_specs(engine, solver: str = "improved") -> dict[str, core.ParamSpec]:
     Engine-dependent: design areas, design fuel flow, command ranges; solver-dependent: the
     default step and the labels of the virtual volumes.
     """
-    prm = engine.prm
-    return core.param_specs(prm.a8_design, prm.alt_design, engine.design_fuel_flow, solver,
-                            command_limits(engine), _volume_labels(solver))
+    return core.param_specs(engine, solver)
 
 
 def _value_text(value) -> str:
@@ -139,47 +124,16 @@ class PlantNode(Node):
         for spec in self.specs.values():
             if spec.name not in self.values:
                 self._declare_one(spec)
-        errors = core.validate_config(self.values, self.specs)
-        if errors:
-            raise ConfigError("; ".join(errors))
         v = self.values
+        started = start_model(self.engine, v, self.specs)
         self.solver = v["solver"]
         self.step_s = float(v["step"])
         self.sim_clock = v["clock"] == "sim"
-
-        cond = Conditions(self.engine, self.engine.design_fuel_flow, mode=v["mode"],
-                          altitude_m=float(v["altitude_m"]), mach=float(v["mach"]),
-                          isa_deviation_k=float(v["isa_deviation_k"]))
-        limits = {}
-        for cmd, (pmin, pmax, pinit) in core.COMMAND_PARAMS.items():
-            low, high = float(v[pmin]), float(v[pmax])
-            limits[cmd] = (low, high)
-            cond.limits[cmd] = (low, high, core.COMMAND_UNITS[cmd])
-            cond.set(cmd, float(v[pinit]))
-        volumes = list(v["volumes"]) or None
-        self.volumes_note = ""
-        if v["volumes_mode"] == "adaptive" and self.solver != "nr":
-            volumes, self.volumes_note = adaptive_lookup(
-                self.step_s, load_table(v["volumes_table"] or None))
-            if self.volumes_note:
-                self.get_logger().warning(self.volumes_note)
-        try:
-            self.sim = Simulation(self.engine, self.solver, self.step_s, cond, volumes)
-        except ValueError as exc:
-            raise ConfigError(f"the plant cannot start at these parameters: {exc}") from None
-        # compile (or load from numba's cache) the stepping code before the clock starts, on a
-        # throwaway copy, so the first tick does not stall for a JIT compile
-        Simulation(self.engine, self.solver, self.step_s, copy.deepcopy(cond),
-                   volumes).advance(1)
-        held = {c: float(v[core.COMMAND_PARAMS[c][2]]) for c in core.NUMERIC_COMMANDS}
-        held["mode"] = v["mode"]
-        self.intake = core.CommandIntake(limits=limits, held=held)
+        self.sim, self.recovery, self.intake = started.sim, started.recovery, started.intake
+        self.volumes_note = started.volumes_note
+        if self.volumes_note:
+            self.get_logger().warning(self.volumes_note)
         self.volumes_m3 = [float(x) for x in self.sim.volumes]
-
-        try:
-            self.recovery = Recovery(self.sim)
-        except ValueError as exc:
-            raise ConfigError(str(exc)) from None
 
         # time bases: clock_s = steady seconds since start; wall epoch of clock_s = 0
         self._t0 = time.monotonic()

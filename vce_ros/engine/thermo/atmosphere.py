@@ -3,7 +3,7 @@ import math
 
 from numba import njit
 
-from vce_ros.engine.inputs import InputError
+from vce_ros.engine.inputs import Num, check_number
 from vce_ros.engine.thermo import gas
 
 P_SL = 101325.0  # Pa, ISA sea-level static pressure
@@ -12,12 +12,17 @@ LAPSE = 0.0065  # K/m, troposphere lapse rate
 H_TROPOPAUSE = 11000.0  # m
 G0 = 9.80665  # m/s^2
 R_AIR = 287.053  # J/(kg K), ISA gas constant
+# the flight envelope this atmosphere and free-stream model covers: the one statement of
+# these ranges (engine YAML design point, scenario ambient, the plant's parameters)
+ALTITUDE_M = Num(-500.0, 20000.0, "m")  # troposphere and the lower stratosphere
+MACH = Num(0.0, 3.0)
+ISA_DEVIATION_K = Num(-60.0, 60.0, "K")
+AMBIENT = {"altitude_m": ALTITUDE_M, "mach": MACH, "isa_deviation_k": ISA_DEVIATION_K}
 
 
 def isa(altitude_m, isa_deviation_k=0.0):
     """Ambient static pressure (Pa) and temperature (K) at a geopotential altitude (m)."""
-    if not (-500.0 <= altitude_m <= 20000.0):
-        raise InputError(f"altitude {altitude_m!r} m outside the allowed -500..20000 m")
+    check_number("altitude", altitude_m, *ALTITUDE_M)
     if altitude_m <= H_TROPOPAUSE:
         t_std = T_SL - LAPSE * altitude_m
         p = P_SL * (t_std / T_SL) ** (G0 / (LAPSE * R_AIR))
@@ -42,10 +47,8 @@ def free_stream_total(p0, t0, mach):
 
 def flight_condition(altitude_m, mach, isa_deviation_k=0.0):
     """Ambient (p0, t0) and free-stream total state (pt0, tt0, v0) for a flight condition."""
-    if not (0.0 <= mach <= 3.0) or not math.isfinite(mach):
-        raise InputError(f"Mach {mach!r} outside the allowed 0..3")
-    if not (-60.0 <= isa_deviation_k <= 60.0):
-        raise InputError(f"ISA deviation {isa_deviation_k!r} K outside the allowed -60..60 K")
+    check_number("Mach", mach, *MACH)
+    check_number("ISA deviation", isa_deviation_k, *ISA_DEVIATION_K)
     p0, t0 = isa(altitude_m, isa_deviation_k)
     pt0, tt0, v0 = free_stream_total(p0, t0, mach)
     return p0, t0, pt0, tt0, v0
