@@ -1,26 +1,8 @@
 # vce_plant as the NR node (Newton-Raphson component-level model): 25 ms step, 100 Hz.
-# vce_plant --ros-args --params-file config/nr_plant.yaml   (or ros2 run vce_ros vce_plant ...)
+# Only what differs from plant.yaml; give it after plant.yaml, whose values it overrides
+# (rcl reads params files in order, the later file wins):
+# vce_plant --ros-args --params-file config/plant.yaml --params-file config/nr_plant.yaml
 /**:
   ros__parameters:
     solver: nr
     step: 0.025                # s
-    publish_rate: 100.0        # Hz
-    clock: wall                # wall | sim (sim publishes /clock)
-    real_time_factor: 1.0      # clock sim only; 0 = as fast as possible
-    mode: double_bypass        # initial mode; then cmd/mode
-    altitude_m: 0.0
-    mach: 0.0
-    isa_deviation_k: 0.0
-    initial_fuel_flow: 1.588   # kg/s; then cmd/fuel_flow
-    # A8 (m^2), its accepted range A8_min/A8_max and ALT default to the engine design values
-    fuel_flow_min: 0.05        # kg/s, accepted command range
-    fuel_flow_max: 4.0
-    ALT_min: 0.7
-    ALT_max: 1.3
-    published_stations: ["2", "21", "13", "224", "3", "4", "6", "163", "65", "7", "8"]
-    volumes_mode: reference    # reference (engine volumes) | adaptive (tuned for the step)
-    engine: ""                 # "" = packaged engine config/engine/vce_generic.yaml
-    record: ""                 # MCAP path, "" = no recording
-    tt4_limit_k: 1900.0
-    overspeed_limit: 1.05      # fraction of design speed
-    surge_margin_min: 0.05

@@ -1,7 +1,9 @@
 """Unit tests of vce_ros.plant.core (no ROS graph)."""
 import math
+import pathlib
 
 import pytest
+import yaml
 
 from vce_ros.plant import core as core
 
@@ -154,6 +156,19 @@ def test_defaults_are_valid_and_step_follows_solver():
     assert core.param_specs(solver="nr")["step"].default == 0.025
     assert specs["step"].default == 0.001
     assert list(specs["published_stations"].default) == list(core.DEFAULT_STATIONS)
+
+
+def test_nr_plant_yaml_holds_what_differs_and_layers_over_plant_yaml():
+    """config/nr_plant.yaml after config/plant.yaml: the NR node, all else plant.yaml's."""
+    config = pathlib.Path(__file__).resolve().parents[1] / "config"
+    base, nr = (yaml.safe_load((config / f).read_text())["/**"]["ros__parameters"]
+                for f in ("plant.yaml", "nr_plant.yaml"))
+    assert nr == {"solver": "nr", "step": core.DEFAULT_STEP["nr"]}
+    assert base["solver"] == "improved" and set(nr) < set(base)
+    specs = core.param_specs(solver="nr")
+    values = dict({n: s.default for n, s in specs.items()}, **base)
+    values.update(nr)
+    assert core.validate_config(values, specs) == []
 
 
 def test_adaptive_volumes_refuse_explicit_volumes():

@@ -4,7 +4,7 @@ A short improved-plant run is recorded once, driven by vce_scenario over DDS on 
 simulated /clock (three settled fuel-flow segments). Then
 
 - vce_replay republishes its commands, on /clock, into a second plant with ``solver:=nr``
-  (config/nr_plant.yaml); at the settled end of every segment both runs agree to 1e-4;
+  (config/plant.yaml with config/nr_plant.yaml over it); at the settled end of every segment both runs agree to 1e-4;
 - a third plant takes the commands straight from the run file (``commands_from``) and runs as
   fast as it can; it and the original both match, at every published stamp, an offline
   re-run that applies the file's command table at the same model steps.
@@ -131,7 +131,8 @@ def test_playlist_selects_and_retargets_commands(original):
 def test_replay_into_nr_plant_agrees_on_settled_segments(original, listener, tmp_path):
     record = tmp_path / "nr_replayed.mcap"
     plant = start(tmp_path, "plant_nr", "vce_plant", DOMAIN_ID,
-                  args=("--ros-args", "--params-file", str(ROOT / "config" / "nr_plant.yaml")),
+                  args=("--ros-args", "--params-file", str(ROOT / "config" / "plant.yaml"),
+                        "--params-file", str(ROOT / "config" / "nr_plant.yaml")),
                   params=("clock:=sim", f"real_time_factor:={RTF}", f"record:={record}"))
     replay = None
     try:
