@@ -10,7 +10,7 @@ import numpy as np
 from vce_ros.engine.inputs import (InputError, check_choice, check_number, clip, kind_of,
                                    mapping, read_yaml)
 from vce_ros.engine.resources import scenario_file
-from vce_ros.engine.solvers.steady import MODES, command_limits
+from vce_ros.engine.solvers.steady import MODES, Conditions, command_limits
 from vce_ros.engine.thermo.atmosphere import AMBIENT
 
 COMMANDS = ("fuel_flow", "nozzle_area", "lpt_guide_area")
@@ -108,6 +108,12 @@ class Scenario:
             out[:, j] = defaults[j] if tab is None else np.interp(times, tab[:, 0], tab[:, 1])
         out[:, 3] = [MODES[self.mode_at(t)] for t in times]  # names checked at load
         return out
+
+    def start_conditions(self, engine):
+        """The operating point at t = 0: ambient, the tables' first commands and mode."""
+        return Conditions(engine, self.value("fuel_flow", 0.0), self.value("nozzle_area", 0.0),
+                          self.value("lpt_guide_area", 0.0), self.mode_at(0.0),
+                          self.altitude_m, self.mach, self.isa_deviation_k)
 
     def mode_at(self, t):
         """Commanded mode at time t (s)."""

@@ -190,7 +190,8 @@ def param_specs(engine=None, solver: str = "improved") -> dict[str, ParamSpec]:
     return {s.name: s for s in specs}
 
 
-def _is_number(value: Any) -> bool:
+def is_number(value: Any) -> bool:
+    """True for an int or float that is not a bool (what a double parameter takes)."""
     return isinstance(value, (int, float)) and not isinstance(value, bool)
 
 
@@ -198,7 +199,7 @@ def validate_param(spec: ParamSpec, value: Any) -> str | None:
     """Check one value against its spec; return the reason it is refused, or None."""
     name = spec.name
     if spec.kind == "double":
-        if not _is_number(value):
+        if not is_number(value):
             return f"{name} {shown(value)} is not a number; allowed {spec.allowed()}"
         if not math.isfinite(value) or not spec.low <= value <= spec.high:
             return (f"{name} {shown(value)} {spec.unit} is outside the allowed "
@@ -222,7 +223,7 @@ def validate_param(spec: ParamSpec, value: Any) -> str | None:
                 return f"published_stations {shown(list(value))} lists a station twice"
         return None
     if spec.kind == "double_array":
-        if not isinstance(value, (list, tuple)) or not all(_is_number(v) for v in value):
+        if not isinstance(value, (list, tuple)) or not all(is_number(v) for v in value):
             return f"{name} {shown(value)} is not a list of numbers"
         if spec.size and len(value) and (
                 len(value) != spec.size or not all(math.isfinite(v) and v > 0 for v in value)):
@@ -301,7 +302,7 @@ def check_command(name: str, value: Any, low: float = -math.inf, high: float = m
             return ""
         return f"mode {shown(value)} unknown; allowed: {', '.join(MODES)}"
     unit = COMMAND_UNITS.get(name, "")
-    if not _is_number(value):
+    if not is_number(value):
         return f"{name} {shown(value)} is not a number; allowed {low:g}..{high:g} {unit}"
     if not math.isfinite(value):
         return f"{name} {shown(value)} is not finite; allowed {low:g}..{high:g} {unit}"

@@ -186,7 +186,7 @@ class PlantNode(Node):
             value = float(value)
         if spec.kind == "double_array" and isinstance(value, (bytes, list, tuple)):
             value = [float(x) for x in value] if all(
-                core._is_number(x) for x in value) else list(value)
+                core.is_number(x) for x in value) else list(value)
         reason = core.validate_param(spec, value)
         if reason:
             raise ConfigError(reason)

@@ -47,7 +47,7 @@ from vce_ros.plant import core, limits
 from vce_ros.engine.definition import portable_path
 from vce_ros.engine.inputs import InputError, shown
 from vce_ros.engine.solvers.flowpath import N_TRACE, TRACE
-from vce_ros.engine.solvers.simulation import Simulation, _conditions
+from vce_ros.engine.solvers.simulation import Simulation
 from vce_ros.plant.outputs import (COMMAND_TOPICS, DIAGNOSTICS_TOPIC, OutputMessages,
                                    command_messages, diagnostic_array)
 from vce_ros.plant.mcap_records import (DamagedChunkError, RunFileError, message_class,
@@ -102,7 +102,7 @@ def run_to_file(engine, scenario, path, solver="improved", step=None, volumes=No
     if bad:
         raise InputError(f"unknown station label(s) {shown(', '.join(bad))}; allowed: "
                          + " ".join(core.STATION_LABELS))
-    sim = Simulation(engine, solver, step, _conditions(engine, scenario), volumes)
+    sim = Simulation(engine, solver, step, scenario.start_conditions(engine), volumes)
     n = int(round(scenario.duration / sim.step_s))
     inputs = scenario.inputs(np.arange(n) * sim.step_s, engine)
     rows = np.zeros((n, N_TRACE))
