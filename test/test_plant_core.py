@@ -1,7 +1,9 @@
 """Unit tests of vce_ros.plant.core (no ROS graph)."""
 import math
+import pathlib
 
 import pytest
+import yaml
 
 from vce_ros.plant import core as core
 
@@ -156,8 +158,22 @@ def test_defaults_are_valid_and_step_follows_solver():
     assert list(specs["published_stations"].default) == list(core.DEFAULT_STATIONS)
 
 
+def test_nr_plant_yaml_holds_what_differs_and_layers_over_plant_yaml():
+    """config/nr_plant.yaml after config/plant.yaml: the NR node, all else plant.yaml's."""
+    config = pathlib.Path(__file__).resolve().parents[1] / "config"
+    base, nr = (yaml.safe_load((config / f).read_text())["/**"]["ros__parameters"]
+                for f in ("plant.yaml", "nr_plant.yaml"))
+    assert nr == {"solver": "nr", "step": core.DEFAULT_STEP["nr"]}
+    assert base["solver"] == "improved" and set(nr) < set(base)
+    specs = core.param_specs(solver="nr")
+    values = dict({n: s.default for n, s in specs.items()}, **base)
+    values.update(nr)
+    assert core.validate_config(values, specs) == []
+
+
 def test_adaptive_volumes_refuse_explicit_volumes():
-    specs, values = _values(volumes_mode="adaptive", volumes=[1.0] * 6)
+    size = core.param_specs()["volumes"].size  # the solver's volume count
+    specs, values = _values(volumes_mode="adaptive", volumes=[1.0] * size)
     assert any("leave the volumes parameter empty" in e
                for e in core.validate_config(values, specs))
     specs, values = _values(volumes_mode="adaptive")
@@ -170,8 +186,8 @@ def test_adaptive_volumes_refuse_explicit_volumes():
     ("publish_rate", 0.0, ["1..1000 Hz"]),
     ("clock", "gps", ["'wall', 'sim'"]),
     ("published_stations", ["2", "99"], ["99", "allowed labels"]),
-    ("volumes", [1.0, 2.0], ["6 positive"]),
-    ("volumes", [1.0, 1.0, 1.0, 1.0, 1.0, -1.0], ["6 positive"]),
+    ("volumes", [1.0, 2.0], ["3 positive"]),  # the improved solver's II, III, V
+    ("volumes", [1.0, 1.0, -1.0], ["3 positive"]),
     ("fuel_flow_max", 0.01, ["fuel_flow_min", "must be below"]),
     ("initial_fuel_flow", 5.0, ["outside the command range"]),
     ("engine", "/nonexistent/engine.yaml", ["no such file"]),

@@ -9,13 +9,12 @@ import numpy as np
 
 from vce_ros.engine.inputs import (InputError, check_choice, check_number, clip, kind_of,
                                    mapping, read_yaml)
-from vce_ros.engine.solvers.steady import MODES, command_limits
+from vce_ros.engine.resources import scenario_file
+from vce_ros.engine.solvers.steady import MODES, Conditions, command_limits
+from vce_ros.engine.thermo.atmosphere import AMBIENT
 
 COMMANDS = ("fuel_flow", "nozzle_area", "lpt_guide_area")
 MAX_DURATION_S = 3600.0
-# ambient key -> (lowest, highest, unit): the range of the flight condition
-AMBIENT = {"altitude_m": (-500.0, 20000.0, "m"), "mach": (0.0, 3.0, ""),
-           "isa_deviation_k": (-60.0, 60.0, "K")}
 
 
 def _points(value, where, least=1):
@@ -78,7 +77,11 @@ class Scenario:
 
     @classmethod
     def load(cls, path, engine=None):
-        """Read and check a scenario YAML file (with ``engine``: also its command ranges)."""
+        """Read and check a scenario YAML file (with ``engine``: also its command ranges).
+
+        ``path``: a file, or the name of a packaged scenario (``e2_fuel_cut``).
+        """
+        path = scenario_file(path)
         return cls(read_yaml(path, "scenario"), source=str(path), engine=engine)
 
     def value(self, name, t):
@@ -105,6 +108,12 @@ class Scenario:
             out[:, j] = defaults[j] if tab is None else np.interp(times, tab[:, 0], tab[:, 1])
         out[:, 3] = [MODES[self.mode_at(t)] for t in times]  # names checked at load
         return out
+
+    def start_conditions(self, engine):
+        """The operating point at t = 0: ambient, the tables' first commands and mode."""
+        return Conditions(engine, self.value("fuel_flow", 0.0), self.value("nozzle_area", 0.0),
+                          self.value("lpt_guide_area", 0.0), self.mode_at(0.0),
+                          self.altitude_m, self.mach, self.isa_deviation_k)
 
     def mode_at(self, t):
         """Commanded mode at time t (s)."""
