@@ -3,8 +3,8 @@ import math
 
 import numpy as np
 import pytest
-from vce_ros.engine.thermo.gasdyn import (flow_constant, impulse, lam_from_q, pi_lam, q_lam,
-                                          static_pressure)
+from vce_ros.engine.thermo.gasdyn import (ORIFICE_SMOOTH, flow_constant, impulse, lam_from_q,
+                                          orifice_flow, pi_lam, q_lam, static_pressure)
 
 GAMMAS = (1.28, 1.31, 1.35, 1.40)
 R_AIR = 287.05
@@ -43,3 +43,26 @@ def test_static_pressure_and_impulse_match_the_flow_they_carry(k):
                                                                                  rel=1e-14)
     assert static_pressure(0.0, pt, tt, a, k, R_AIR) == pt
     assert impulse(0.0, pt, tt, a, k, R_AIR) == pytest.approx(pt * a, rel=1e-15)
+
+
+def test_orifice_flow_is_smooth_and_odd_through_zero_pressure_difference():
+    """The law beyond ORIFICE_SMOOTH; a monotone odd cubic inside, meeting it at the edge."""
+    pt, tt, a, k = 1.5e5, 400.0, 0.05, 1.4
+    edge = ORIFICE_SMOOTH * pt
+    dps = np.linspace(-3.0 * edge, 3.0 * edge, 601)
+    w = np.array([orifice_flow(pt, tt, a, pt - d, k, R_AIR) for d in dps])
+    assert np.all(np.diff(w) > 0.0)  # more flow for more pressure difference, through zero
+    assert orifice_flow(pt, tt, a, pt, k, R_AIR) == 0.0
+    slope_at_zero = (w[301] - w[299]) / (dps[301] - dps[299])
+    assert np.isfinite(slope_at_zero) and slope_at_zero > 0.0
+    for d in (0.5 * edge, 2.0 * edge):  # reverse flow by symmetry (same upstream pressure)
+        assert orifice_flow(pt - d, tt, a, pt, k, R_AIR) == pytest.approx(
+            -orifice_flow(pt, tt, a, pt - d, k, R_AIR), rel=1e-12)
+    # beyond the edge the isentropic law itself: q(lambda) of pi = ps / pt
+    ps = pt * (1.0 - 10.0 * ORIFICE_SMOOTH)
+    lam = math.sqrt((k + 1.0) / (k - 1.0) * (1.0 - (ps / pt) ** ((k - 1.0) / k)))
+    law = flow_constant(k, R_AIR) * pt * a * q_lam(lam, k) / math.sqrt(tt)
+    assert orifice_flow(pt, tt, a, ps, k, R_AIR) == pytest.approx(law, rel=1e-12)
+    inside, at_edge = orifice_flow(pt, tt, a, pt - 0.999999 * edge, k, R_AIR), \
+        orifice_flow(pt, tt, a, pt - 1.000001 * edge, k, R_AIR)
+    assert inside == pytest.approx(at_edge, rel=1e-5)  # continuous at the edge

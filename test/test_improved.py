@@ -304,3 +304,23 @@ def test_reduced_robustness_grid(engine):
     assert summary["non_finite_outputs"] == 0
     assert summary["cases_with_surge"] >= 1      # A8 at its minimum: reported as surge
     assert summarise_robustness(results) == summary
+
+
+@pytest.mark.parametrize("solver", ["improved", "nr"])
+def test_idle_mode_switch_runs_through_the_second_bypass_flow_reversal(engine, solver):
+    """Idle, nozzle at its minimum, LPT guide area at its maximum, single -> double bypass.
+
+    As the MSV opens, the fan's excess over the CDFS flow passes through zero (at an
+    opening of about 0.41); the orifice law's infinite slope at zero pressure difference
+    stalled CLM_ImV's loop there for good and NR for two steps (found by
+    scripts/held_commands.py). Both run through now.
+    """
+    lim = command_limits(engine)
+    doc = {"name": "idle mode switch", "duration_s": 3.0, "mode": "single_bypass",
+           "commands": {"fuel_flow": [[0.0, lim["fuel_flow"][0]]],
+                        "nozzle_area": [[0.0, lim["nozzle_area"][0]]],
+                        "lpt_guide_area": [[0.0, lim["lpt_guide_area"][1]]],
+                        "mode": [[1.0, "double_bypass"]]}}
+    rows, rec = run_scenario(engine, Scenario(doc), solver, 0.001)[:2]
+    assert rec["failed_steps"] == 0, rec["first_failure"]
+    assert rows[-1, TRACE.index("msv_opening")] > 0.9

@@ -16,6 +16,8 @@ import math
 
 from numba import njit
 
+ORIFICE_SMOOTH = 1e-4  # relative pressure difference below which the orifice law is smoothed
+
 
 @njit(cache=True, error_model="numpy")
 def pi_lam(lam, k):
@@ -125,18 +127,34 @@ def static_pressure(w, pt, tt, a, k, r):
 
 
 @njit(cache=True, error_model="numpy")
-def orifice_flow(pt, tt, a, ps, k, r):
-    """Flow (kg/s) from total pressure pt into static pressure ps through area a.
-
-    Choked when ps/pt is below critical; negative (reverse, by symmetry) when ps > pt.
-    """
-    if a <= 0.0:
-        return 0.0
+def _orifice_law(pt, tt, a, ps, k, r):
+    """Isentropic flow (kg/s) from pt into ps through a; reverse (negative) when ps > pt."""
     if ps <= pt:
         lam = lam_from_pi(ps / pt, k)
         return flow_constant(k, r) * pt * a * q_lam(lam, k) / math.sqrt(tt)
     lam = lam_from_pi(pt / ps, k)
     return -flow_constant(k, r) * ps * a * q_lam(lam, k) / math.sqrt(tt)
+
+
+@njit(cache=True, error_model="numpy")
+def orifice_flow(pt, tt, a, ps, k, r):
+    """Flow (kg/s) from total pressure pt into static pressure ps through area a.
+
+    Choked when ps/pt is below critical; negative (reverse, by symmetry) when ps > pt.
+    Within a pressure difference of ``ORIFICE_SMOOTH`` of the higher pressure either way,
+    the flow is the odd cubic in that difference that meets the law and its slope there:
+    the law's square root has an infinite slope at zero difference, which stalls a Newton
+    solve where a flow reverses (a bypass flow passing through zero).
+    """
+    if a <= 0.0:
+        return 0.0
+    p_up = max(pt, ps)
+    x = (pt - ps) / p_up
+    if abs(x) >= ORIFICE_SMOOTH:
+        return _orifice_law(pt, tt, a, ps, k, r)
+    e = ORIFICE_SMOOTH
+    w_e = _orifice_law(p_up, tt, a, p_up * (1.0 - e), k, r)  # slope there ~ w_e / (2 e)
+    return w_e * x / e * (1.25 - 0.25 * (x / e) ** 2)
 
 
 @njit(cache=True, error_model="numpy")
