@@ -60,7 +60,7 @@ OUTPUTS = {"rotor/low_speed": lambda m: m.velocity[0],
            "stations/s4/total_temperature": lambda m: m.temperature}
 DIAG_KEYS = ("model_time_s", "model_steps", "ticks", "overruns", "late_ticks", "capped_ticks",
              "slipped_steps", "failure_episodes", "failed_chunks", "retrims", "recovery_state",
-             "last_failure_cause", "last_recovery")
+             "last_failure_cause", "last_failure_commands", "last_recovery")
 WARMUP_S = 120.0
 
 

@@ -92,5 +92,9 @@ def test_one_error_line_per_episode_and_rate_limited(engine):
         sim.set_command("lpt_guide_area", lim["lpt_guide_area"][0])
         _run(rec, 1.0, clock_s=float(k))
     assert rec.episodes == 3 and rec.unlogged == 2
-    levels = [m[0] for m in rec.take_messages()]
-    assert levels == ["error", "info"]
+    messages = rec.take_messages()
+    assert [m[0] for m in messages] == ["error", "info"]
+    held = (f"fuel_flow {lim['fuel_flow'][0]:.6g} kg/s, nozzle_area {lim['nozzle_area'][1]:.6g}"
+            f" m^2, lpt_guide_area {lim['lpt_guide_area'][0]:.6g} m^2, mode double_bypass")
+    assert f"held commands: {held};" in messages[0][1]  # enough to replay it offline
+    assert dict(rec.diagnostics())["last_failure_commands"] == held

@@ -14,7 +14,9 @@ for the node. The policy:
 4. An episode starts at the first failure after a clean run and ends after ``clean_s`` of
    model time without a failure. Each episode gives one error line (at most one per
    ``log_gap_s`` of clock time; the others are counted) and one info line when it ends;
-   ``diagnostics()`` tells the episode count, cause, time and how the plant recovered.
+   the error line and ``diagnostics()`` give the commands held at the failure (so it can be
+   replayed offline), ``diagnostics()`` also the episode count, cause, time and how the
+   plant recovered.
 """
 
 from __future__ import annotations
@@ -35,6 +37,7 @@ class Episode:
     number: int
     cause: str
     start_s: float
+    commands: str  # the commands held when it started (``Conditions.held_text``)
     failures: int = 1
     recovered_by: str = ""
     logged: bool = False  # its error line went out (else the rate limit held it back)
@@ -105,13 +108,14 @@ class Recovery:
         t = self.sim.time_s
         if self.episode is None:
             self.episodes += 1
-            self.episode = Episode(self.episodes, reason, t)
+            self.episode = Episode(self.episodes, reason, t, self.sim.cond.held_text())
             if clock_s - self._last_log_clock >= self.log_gap_s:
                 self._last_log_clock = clock_s
                 self.episode.logged = True
                 self.messages.append(("error", f"model step failed at t = {t:.3f} s: {reason}; "
-                                      f"restoring the last good state and re-trimming "
-                                      f"(episode {self.episodes})"))
+                                      f"held commands: {self.episode.commands}; restoring "
+                                      f"the last good state and re-trimming (episode "
+                                      f"{self.episodes})"))
             else:
                 self.unlogged += 1
         else:
@@ -169,6 +173,7 @@ class Recovery:
         if ep is not None:
             kv += [("last_failure_cause", ep.cause),
                    ("last_failure_time_s", f"{ep.start_s:.3f}"),
+                   ("last_failure_commands", ep.commands),
                    ("last_recovery", ep.recovered_by),
                    ("last_episode_failures", str(ep.failures))]
         return kv

@@ -53,6 +53,12 @@ class Conditions:
         if lpt_guide_area is not None:
             self.set("lpt_guide_area", lpt_guide_area)
 
+    def held_text(self):
+        """The commands held, as text: each name with its value and unit, then the mode."""
+        values = [f"{name} {self.u[i]:.6g} {self.limits[name][2]}"
+                  for name, i in COMMAND_INDEX.items()]
+        return ", ".join(values + [f"mode {self.mode}"])
+
     def set(self, name, value):
         """Set one command after checking it against its allowed range (InputError if not)."""
         if name == "mode":
