@@ -218,13 +218,6 @@ def steady_record(engine, solver, cond, step=None):
     return rec
 
 
-def _conditions(engine, scenario):
-    return Conditions(engine, scenario.value("fuel_flow", 0.0),
-                      scenario.value("nozzle_area", 0.0), scenario.value("lpt_guide_area", 0.0),
-                      scenario.mode_at(0.0), scenario.altitude_m, scenario.mach,
-                      scenario.isa_deviation_k)
-
-
 def run_scenario(engine, scenario, solver="nr", step=None, volumes=None, chunk=200):
     """Run a scenario file's command tables with one solver.
 
@@ -233,7 +226,7 @@ def run_scenario(engine, scenario, solver="nr", step=None, volumes=None, chunk=2
     the run goes on; the record's ``failed_steps`` and ``first_failure`` say so, and
     ``split_steps`` counts the steps CLM_ImV took in sub-steps.
     """
-    sim = Simulation(engine, solver, step, _conditions(engine, scenario), volumes)
+    sim = Simulation(engine, solver, step, scenario.start_conditions(engine), volumes)
     n = int(round(scenario.duration / sim.step_s))
     inputs = scenario.inputs(np.arange(n) * sim.step_s, engine)
     rows = np.zeros((n, N_TRACE))
