@@ -12,6 +12,8 @@ import numpy as np
 import pytest
 import yaml
 
+import gasdyn_reference as ref
+
 from vce_ros.engine.components.mixer import mix_back_solve
 from vce_ros.engine.definition import load_engine
 from vce_ros.engine.scenario import Scenario
@@ -33,47 +35,13 @@ def engine():
     return load_engine()
 
 
-# ---- an independent solution of Eqs. 13-15: plain Python, bisection only --------------
-
-def _flow_constant(k, r):
-    return math.sqrt(k / r * (2.0 / (k + 1.0)) ** ((k + 1.0) / (k - 1.0)))
-
-
-def _q(lam, k):
-    return ((k + 1) / 2) ** (1 / (k - 1)) * lam * (1 - (k - 1) / (k + 1) * lam ** 2) ** (1 / (k - 1))
-
-
-def _f(lam, k):
-    return (1 + lam ** 2) * (1 - (k - 1) / (k + 1) * lam ** 2) ** (1 / (k - 1))
-
-
-def _pi(lam, k):
-    return (1 - (k - 1) / (k + 1) * lam ** 2) ** (k / (k - 1))
-
-
-def _bisect(fun, lo, hi, n=200):
-    flo = fun(lo)
-    for _ in range(n):
-        mid = 0.5 * (lo + hi)
-        fm = fun(mid)
-        if (fm > 0) == (flo > 0):
-            lo, flo = mid, fm
-        else:
-            hi = mid
-    return 0.5 * (lo + hi)
-
-
-def _lam_of_flow(w, pt, tt, a, k, r):
-    """Subsonic lambda of flow w at total pressure pt in area a: q(lambda) = w sqrt(T)/(K pt a)."""
-    target = w * math.sqrt(tt) / (_flow_constant(k, r) * pt * a)
-    return _bisect(lambda lam: _q(lam, k) - target, 1e-12, 1.0)
-
+# ---- an independent solution of Eqs. 13-15 (gasdyn_reference: plain Python) ----------
 
 def _pt_of_impulse(imp, w, tt, a, k, r):
     """Total pressure of flow w in area a carrying impulse imp = pt a f(lambda) (subsonic)."""
-    c = w * math.sqrt(tt) / (_flow_constant(k, r) * a)      # pt q(lambda) = c
-    lam = _bisect(lambda lam: c / _q(lam, k) * a * _f(lam, k) - imp, 1e-9, 1.0)
-    return c / _q(lam, k)
+    c = w * math.sqrt(tt) / (ref.flow_constant(k, r) * a)      # pt q(lambda) = c
+    lam = ref.bisect(lambda lam: c / ref.q(lam, k) * a * ref.f(lam, k) - imp, 1e-9, 1.0)
+    return c / ref.q(lam, k)
 
 
 def _paper_rear_mixer(w_out, pt65, tt65, k65, a6, a163, w6, tt6, k6, w163, tt163, k163, r6,
@@ -83,19 +51,20 @@ def _paper_rear_mixer(w_out, pt65, tt65, k65, a6, a163, w6, tt6, k6, w163, tt163
     Trial Pt6 -> Pt163 by momentum (Eq. 13) -> Ps6, Ps163 (Eqs. 14-15) -> bisection on
     Pt6 until the statics are equal.
     """
-    imp65 = pt65 * (a6 + a163) * _f(_lam_of_flow(w_out, pt65, tt65, a6 + a163, k65, r65), k65)
+    lam65 = ref.lam_of_flow(w_out, pt65, tt65, a6 + a163, k65, r65)
+    imp65 = pt65 * (a6 + a163) * ref.f(lam65, k65)
 
     def pt163_of(pt6):
-        imp6 = pt6 * a6 * _f(_lam_of_flow(w6, pt6, tt6, a6, k6, r6), k6)
+        imp6 = pt6 * a6 * ref.f(ref.lam_of_flow(w6, pt6, tt6, a6, k6, r6), k6)
         return _pt_of_impulse(imp65 - imp6, w163, tt163, a163, k163, r163)
 
     def ps_gap(pt6):
         pt163 = pt163_of(pt6)
-        ps6 = pt6 * _pi(_lam_of_flow(w6, pt6, tt6, a6, k6, r6), k6)
-        ps163 = pt163 * _pi(_lam_of_flow(w163, pt163, tt163, a163, k163, r163), k163)
+        ps6 = pt6 * ref.pi(ref.lam_of_flow(w6, pt6, tt6, a6, k6, r6), k6)
+        ps163 = pt163 * ref.pi(ref.lam_of_flow(w163, pt163, tt163, a163, k163, r163), k163)
         return ps6 - ps163
 
-    pt6 = _bisect(ps_gap, 0.85 * pt65, 1.15 * pt65)
+    pt6 = ref.bisect(ps_gap, 0.85 * pt65, 1.15 * pt65)
     return pt6, pt163_of(pt6)
 
 
@@ -128,7 +97,7 @@ def _own_static(w, pt, tt, far, a):
     if w <= 0.0 or a <= 0.0:
         return pt
     k, r = gas.gamma(tt, far), gas.gas_constant(far)
-    return pt * _pi(_lam_of_flow(w, pt, tt, a, k, r), k)
+    return pt * ref.pi(ref.lam_of_flow(w, pt, tt, a, k, r), k)
 
 
 @pytest.mark.parametrize("solver", SOLVERS)
