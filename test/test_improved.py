@@ -20,6 +20,7 @@ from vce_ros.engine.scenario import Scenario
 from vce_ros.engine.solvers.flowpath import (FAR, PS, PT, S13, S163, S224, S44, S5, S6, TRACE,
                                              TT, W, A_PRLPT, fvabi_areas)
 from vce_ros.engine.solvers.simulation import (Simulation, mixer_deviation_pct, run_scenario)
+from vce_ros.engine.solvers.status import OK, STATUS_TEXT
 from vce_ros.engine.solvers.steady import Conditions, command_limits
 from vce_ros.engine.thermo import gas
 from vce_ros.engine.tuning.fidelity import fidelity, meets_targets, ringing_steps
@@ -170,7 +171,8 @@ def test_failed_step_keeps_the_last_good_state_and_time_goes_on(engine):
             break
     assert sim.failures == 1 and abs(sim.time_s - 0.01 * n) < 1e-12
     assert np.array_equal(sim.state_vector(), before)
-    assert "outside its physical range" in sim.reason() and "last good state" in sim.reason()
+    causes = [text for status, text in STATUS_TEXT.items() if status != OK]
+    assert any(c in sim.reason() for c in causes) and "last good state" in sim.reason()
     assert np.isfinite(sim.record()["thrust_n"])
 
 
@@ -293,3 +295,48 @@ def test_idle_mode_switch_runs_through_the_second_bypass_flow_reversal(engine, s
     rows, rec = run_scenario(engine, Scenario(doc), solver, 0.001)[:2]
     assert rec["failed_steps"] == 0, rec["first_failure"]
     assert rows[-1, TRACE.index("msv_opening")] > 0.9
+
+
+def test_front_mixer_choked_inlet_holds_its_flow_at_capacity(engine):
+    """A first-bypass flow at its inlet's capacity: the CDFS condition is that capacity.
+
+    Lowering the exit total pressure Pt15 no longer changes it (the pressure downstream of
+    a choked inlet does not reach back up it), while the fan condition still moves.
+    """
+    from vce_ros.engine.solvers.front_mixer import front_conditions
+    from vce_ros.engine.thermo.gasdyn import choked_static, choked_total
+    prm = engine.prm
+    a13, a224 = fvabi_areas(prm, 1.0)
+    tt21, tt24, tt15 = 400.0, 450.0, 430.0
+    w13, w27, pt15 = 8.0, 22.0, 2.8e5
+    pt_c = choked_total(w27, tt24, a224, gas.gamma(tt24, 0.0), gas.gas_constant(0.0))
+    pt13, pt224 = 3.0e5, 3.3e5
+    low = front_conditions(1.0, a13, a224, prm.a15, w13, w27, 88.0, tt21, tt24, tt15, pt13,
+                           pt224, pt15, 0.0)
+    lower = front_conditions(1.0, a13, a224, prm.a15, w13, w27, 88.0, tt21, tt24, tt15, pt13,
+                             pt224, 0.97 * pt15, 0.0)
+    assert low[3] == 1.0 and lower[3] == 1.0
+    k224 = gas.gamma(tt24, 0.0)
+    assert low[2] < choked_static(w27, tt24, a224, k224, gas.gas_constant(0.0))  # choked
+    assert low[1] == pytest.approx(pt224 / pt_c - 1.0, rel=1e-9)
+    assert lower[1] == pytest.approx(low[1], rel=1e-12)
+    assert abs(lower[0] - low[0]) > 1e-3
+
+
+def test_a_large_step_at_20_ms_is_split_not_left_ringing(engine):
+    """Idle -> maximum fuel flow as a step at 20 ms (tuned volumes): no failed step.
+
+    Its first steps would move the combustor pressure by more than ``SPLIT_CHANGE``; taken
+    whole, the model rang (W2 42 -> 19 -> 42 kg/s, surge margins -80 %) and then failed for
+    good. Such steps go in sub-steps.
+    """
+    from vce_ros.engine.solvers.improved import SPLIT_CHANGE
+    from vce_ros.engine.tuning.adaptive import adaptive_lookup
+    lim = command_limits(engine)["fuel_flow"]
+    doc = event_scenario("slam", engine, "fuel_flow", value=lim[1], fuel=lim[0])
+    rows, rec = run_scenario(engine, Scenario(doc), "improved", 0.02,
+                             adaptive_lookup(0.02, None)[0])[:2]
+    assert rec["failed_steps"] == 0, rec["first_failure"]
+    assert rec["split_steps"] >= 1
+    w2 = rows[:, TRACE.index("w2_kg_s")]
+    assert np.all(np.abs(np.diff(w2)) < SPLIT_CHANGE * np.max(w2))

@@ -33,7 +33,9 @@ def test_design_point_is_reproduced(engine):
     status, err, x, st, ax = solve_nr_steady(engine, Conditions(engine, 1.588))
     assert status == nr.OK
     np.testing.assert_allclose(x[:5], engine.design.pr, rtol=1e-8)
-    np.testing.assert_allclose(x[5:], engine.design.n_rpm, rtol=1e-8)
+    np.testing.assert_allclose(x[5:7], engine.design.n_rpm, rtol=1e-8)
+    np.testing.assert_allclose(x[nr.X_PT15] * nr.PT_SCALE, engine.design.stations["15"][0],
+                               rtol=1e-8)
     assert 60e3 < ax[A["thrust_net"]] < 80e3
     assert 0.07 < ax[A["sfc"]] < 0.09
     assert 1700.0 < st[S4, TT] < 1850.0
@@ -146,3 +148,21 @@ def test_overspeed_and_off_map_points_are_not_converged(engine):
     assert "off the map of fan" in edge["reason"]
     design = steady_record(engine, "nr", Conditions(engine, engine.design_fuel_flow))
     assert design["converged"] and design["overspeed"] == [] and design["reason"] == ""
+
+
+def test_deep_fuel_cut_runs_through_a_choked_first_bypass_inlet(engine):
+    """Design -> minimum fuel flow in 25 ms, double bypass: NR converges every step.
+
+    The first-bypass stream reaches its front-mixer inlet's choking capacity on the way
+    down (its own static pressure then stands above the second-bypass one). With each
+    stream's static computed from its flow, NR had 798 failed steps here; with the exit
+    total pressure Pt15 an unknown and the mixer back-solved, none.
+    """
+    from vce_ros.tools.transients import FAST_RAMP_S, event_scenario
+    wf_min = command_limits(engine)["fuel_flow"][0]
+    doc = event_scenario("deep cut", engine, "fuel_flow", value=wf_min, ramp=FAST_RAMP_S)
+    rows, rec = run_scenario(engine, Scenario(doc), "nr", 0.001)[:2]
+    assert rec["failed_steps"] == 0, rec["first_failure"]
+    ps13, ps224 = rows[:, TRACE.index("ps13_pa")], rows[:, TRACE.index("ps224_pa")]
+    assert np.max(ps224 / ps13) > 1.01            # the choked stretch was crossed
+    assert abs(ps224[-1] / ps13[-1] - 1.0) < 1e-6  # and the balance holds again at idle

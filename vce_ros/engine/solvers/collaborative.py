@@ -12,14 +12,12 @@ import numpy as np
 from numba import njit
 
 from vce_ros.engine.components.combustor import burned_fuel
-from vce_ros.engine.components.mixer import (mix_back_solve, mix_back_solve_mixed,
-                                             mixed_stagnation)
+from vce_ros.engine.components.mixer import mix_back_solve, mixed_stagnation
 from vce_ros.engine.solvers.flowpath import (AMB_PT0, S13, S15, S163, S2, S21, S224, S24, S25,
                                              S27, S5, S6, TT, U_ALT, U_WF, W, compression,
                                              fvabi_areas, lp_turbine, set_station)
+from vce_ros.engine.solvers.front_mixer import front_conditions
 from vce_ros.engine.solvers.linalg import broyden_update, max_abs, solve_in_place
-from vce_ros.engine.thermo import gas
-from vce_ros.engine.thermo.gasdyn import orifice_flow, static_pressure
 
 
 class X(IntEnum):
@@ -73,35 +71,16 @@ LOOP_TOL = 1e-8        # relative loop residual the iteration aims for
 # largest residual a step accepts: where a mixer inlet starts to choke the residual has a
 # kink that can stall Newton above LOOP_TOL (the residual goes into the trace)
 LOOP_ACCEPT = 1e-4
-MSV_FLOW_FORM, MSV_PRESSURE_FORM = 0.2, 0.6  # openings where the fan condition changes form
 LOOP_TOL_STEADY = 1e-12  # iterated down to this as the loop unknowns stop moving
 LOOP_MAX_ITER = 40
-
-
-@njit(cache=True, error_model="numpy")
-def pressure_form_weight(msv):
-    """Weight of the pressure form of the fan condition at an MSV opening (0..1).
-
-    0 below an opening of ``MSV_FLOW_FORM``, 1 above ``MSV_PRESSURE_FORM``, a smoothstep
-    between. Through a nearly shut MSV the inlet total pressure a given flow needs is extremely
-    steep in that flow, so there the flow form alone is used.
-    """
-    z = min(max((msv - MSV_FLOW_FORM) / (MSV_PRESSURE_FORM - MSV_FLOW_FORM), 0.0), 1.0)
-    return z * z * (3.0 - 2.0 * z)
 
 
 @njit(cache=True, error_model="numpy")
 def loop_residuals(prm, maps, sc, amb, u, x, y, st, ax, r):
     """Flow path from inlet to mixers at loop unknowns y = (Pt21, Pt24, Pt5) Pa; fills r.
 
-    r0: the fan condition, ``Pt21 sigma_sb / Pt13 - 1`` with Pt13 back-solved (the paper's
-    form) weighted by ``pressure_form_weight`` of the MSV opening, plus second-bypass flow
-    continuity through the MSV
-    into the back-solved Ps13 (over W2) weighted by its closure: the two vanish together
-    while the MSV is open, and the flow form alone holds fan-CDFS continuity when it is
-    shut (the pressure form is smooth through zero second-bypass flow, the flow form is
-    not; both rise with Pt21, so the blend keeps one root); r1: ``Pt24 sigma1 / Pt224 - 1``;
-    r2: ``Pt5 sigma4 / Pt6 - 1`` with Pt224, Pt6 back-solved from Pt65. Returns the loop's
+    r0, r1: the fan and CDFS conditions of ``front_mixer`` at Pt15 = Pt163 / sigma_rb;
+    r2: ``Pt5 sigma4 / Pt6 - 1`` with Pt163, Pt6 back-solved from Pt65. Returns the loop's
     mixer convergence flag (1 when both back-solves converged).
     """
     pt2 = amb[AMB_PT0] * prm.sigma_inlet
@@ -122,27 +101,12 @@ def loop_residuals(prm, maps, sc, amb, u, x, y, st, ax, r):
     pt163, pt6, ps_r, ok_r = mix_back_solve(w15, tt15, 0.0, prm.a163, w_lpt, st[S5, TT],
                                             far4, prm.a6, x[X.P_V] / prm.sigma_5, prm.a65,
                                             x[X.PS_REAR])
-    msv = x[X.MSV]
     pt15 = pt163 / prm.sigma_rb
-    pt13_bs, pt224, ps_f, ok_f = pt15, pt15, pt15, 1.0
-    if w13 + w224 > 0.0:
-        pt13_bs, pt224, ps_f, ok_f = mix_back_solve_mixed(w13, tt21, 0.0, a13, w224, tt24,
-                                                          0.0, a224, pt15, prm.a15,
-                                                          x[X.PS_FRONT], tt15, 0.0)
-    pt13 = y[0] * prm.sigma_sb
-    k21, r21 = gas.gamma(tt21, 0.0), gas.gas_constant(0.0)
-    if split13 < 0.0:  # reverse flow: the mixer discharges into the second bypass
-        pt13_bs = static_pressure(-split13, ps_f, tt21, a13, k21, r21)
-    if w27 < 0.0:      # and into the first bypass
-        pt224 = static_pressure(-w27, ps_f, tt24, a224, gas.gamma(tt24, 0.0), r21)
-    wp = pressure_form_weight(msv)
-    r[0] = wp * (pt13 / pt13_bs - 1.0) if wp > 0.0 else 0.0
-    if wp < 1.0:
-        w_msv = orifice_flow(pt13, tt21, a13, ps_f, k21, r21)
-        r[0] += (1.0 - wp) * (w_msv - split13) / max(st[S2, W], 1.0)
-    r[1] = y[1] * prm.sigma_1 / pt224 - 1.0
+    r[0], r[1], ps_f, ok_f = front_conditions(x[X.MSV], a13, a224, prm.a15, split13, w27,
+                                              st[S2, W], tt21, tt24, tt15, y[0] * prm.sigma_sb,
+                                              y[1] * prm.sigma_1, pt15, x[X.PS_FRONT])
     r[2] = y[2] * prm.sigma_4 / pt6 - 1.0
-    set_station(st, S13, pt13, tt21, w13, 0.0)
+    set_station(st, S13, y[0] * prm.sigma_sb, tt21, w13, 0.0)
     set_station(st, S224, y[1] * prm.sigma_1, tt24, w224, 0.0)
     set_station(st, S15, pt15, tt15, w15, 0.0)
     set_station(st, S163, pt163, tt15, w15, 0.0)

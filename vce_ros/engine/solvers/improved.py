@@ -77,6 +77,7 @@ JAC_EPS = 1e-6  # relative pressure step of the volume Jacobian's differences
 LIN_MSV, LIN_MODE = 8, 12  # linearisation-point entries compared absolutely
 JAC_MOVE = 0.02  # the volume Jacobian is formed again when its state or commands moved this
 MAX_HALVINGS = 4  # a failed step is tried again as up to 2**4 = 16 sub-steps
+SPLIT_CHANGE = 1.0  # a step moving a volume pressure by more than this (relative) is split
 
 
 @njit(cache=True, error_model="numpy")
@@ -217,7 +218,9 @@ def _advance_volumes(x, rates, vjac, lin, dt):
 
 @njit(cache=True, error_model="numpy")
 def step(prm, maps, sc, amb, u, vols, dt, x, jac, vjac, lin, st, ax):
-    """Advance x by one step dt (s). Returns (status, volume index, loop residual).
+    """Advance x by one step dt (s).
+
+    Returns (status, volume index, loop residual, largest relative volume pressure change).
 
     Stations and aux hold the flow path at the start of the step. On failure x is
     left partly updated; the caller keeps its own copy of the last good state.
@@ -247,29 +250,34 @@ def step(prm, maps, sc, amb, u, vols, dt, x, jac, vjac, lin, st, ax):
     x[X.NH] += dt * ax[A_DNH]
     x[X.MSV] = move_valve(x[X.MSV], u[U_MSV], prm.msv_rate, dt)
     if not converged:
-        return NOT_CONVERGED, -1, err
+        return NOT_CONVERGED, -1, err, 0.0
     status, which = check_volumes(x, N_DYNAMIC, X.P_II, changes, prm)
-    return status, which, err
+    return status, which, err, max(changes)
 
 
 @njit(cache=True, error_model="numpy")
 def traced_step(prm, maps, sc, amb, u, vols, dt, t, x, good, jac, vjac, lin, st, ax, row):
     """One step dt from the last good state ``good`` (= x), traced into ``row`` at time t.
 
-    A step that fails is tried again from ``good`` as 2, 4, ... ``2**MAX_HALVINGS``
-    sub-steps of the same volumes; the row then holds the start of the first sub-step.
-    Returns (status, volume index, loop residual, sub-steps: 1 if the step went in one).
+    A step that fails, or moves a volume pressure by more than ``SPLIT_CHANGE`` of itself
+    (an accuracy limit: such a step is far outside the linearisation of the implicit update,
+    and after a large command step at 20 ms it rings), is tried again from ``good`` as 2, 4,
+    ... ``2**MAX_HALVINGS`` sub-steps of the same volumes; the row then holds the start of
+    the first sub-step. Returns (status, volume index, loop residual, sub-steps: 1 if the
+    step went in one).
     """
     n = 1
     while True:
+        largest = 0.0
         for k in range(n):
-            status, which, err = step(prm, maps, sc, amb, u, vols, dt / n, x, jac, vjac, lin,
-                                      st, ax)
+            status, which, err, change = step(prm, maps, sc, amb, u, vols, dt / n, x, jac,
+                                              vjac, lin, st, ax)
+            largest = max(largest, change)
             if k == 0 or status != OK:
                 status = trace_into(t, u, st, ax, status, err, row)
             if status != OK:
                 break
-        if status == OK or n >= 2 ** MAX_HALVINGS:
+        if (status == OK and largest <= SPLIT_CHANGE) or n >= 2 ** MAX_HALVINGS:
             return status, which, err, n
         x[:] = good
         jac[0, 0] = lin[0] = 0.0

@@ -1,17 +1,24 @@
 """CLM_NR: Newton-Raphson matching of the flow path.
 
-Unknowns ``x`` = [PR_fan, PR_cdfs, PR_hpc, PR_hpt, PR_lpt, nL rpm, nH rpm] (the paper's
-seven). Residuals, each normalised by its design value:
+Unknowns ``x`` = [PR_fan, PR_cdfs, PR_hpc, PR_hpt, PR_lpt, nL rpm, nH rpm, Pt15]: the paper's
+seven and the front mixer's exit total pressure (``PT_SCALE`` Pa a unit). Residuals, each
+normalised:
 
-0. second-bypass flow: fan flow beyond the CDFS minus what the MSV/front-mixer inlet
-   passes into the inner stream's static pressure (static pressure balance Ps13 = Ps224
-   in flow form; with the MSV shut it is fan-CDFS flow continuity);
+0. the fan condition and 5. the CDFS condition of ``front_mixer`` at Pt15 (the front
+   mixer back-solved from its exit, as CLM_ImV does: with the MSV shut the fan condition
+   is fan-CDFS flow continuity);
 1. HPT flow continuity; 2. LPT flow continuity;
-3. rear mixer static pressure balance Ps163 = Ps6 (flow form);
-4. nozzle flow continuity; 5. low-shaft and 6. high-shaft power balance (steady only).
+3. rear mixer static pressure balance Ps163 = Ps6 (flow form), Pt163 = Pt15 sigma_rb;
+4. nozzle flow continuity; 6. low-shaft and 7. high-shaft power balance (steady only).
 
-A steady solve uses all seven; a transient step fixes the speeds (integrated explicitly
-from the power imbalance) and solves the first five. Finite-difference Jacobian, damped
+Why Pt15 is an unknown: in deep fuel cuts the bypass streams reach the front mixer inlets'
+choking capacity. A choked inlet's flow is set by the pressure upstream of it, and the
+pressure downstream no longer reaches back up; the back-solve keeps that (the condition holds
+the flow at capacity), where the forward form, each stream's static computed from its flow,
+had an infinite slope and no root there.
+
+A steady solve uses all eight; a transient step fixes the speeds (integrated explicitly
+from the power imbalance) and solves the other six. Finite-difference Jacobian, damped
 and limited Newton steps with backtracking, Broyden rank-one updates between Jacobian
 evaluations, the previous solution as the initial guess.
 """
@@ -19,19 +26,26 @@ import numpy as np
 from numba import njit
 
 from vce_ros.engine.thermo import gas
-from vce_ros.engine.solvers.flowpath import (A_DNH, A_DNL, A_MSV, FAR, PT, S13, S15, S163, S21,
-                                             S224, S24, S27, S4, S42, S44, S5, S6, S65, S7, TT,
+from vce_ros.engine.solvers.flowpath import (A_DNH, A_DNL, A_MSV, FAR, PS, PT, S13, S15, S163,
+                                             S2, S21, S224, S24, S27, S4, S42, S44, S5, S6, S65,
+                                             S7, TT,
                                              U_ALT, U_WF, W, combustion, compression, fvabi_areas,
                                              hp_turbine, lp_turbine, mixer_statics,
                                              nozzle_and_performance, set_station, shaft_powers,
                                              trace_into)
 from vce_ros.engine.thermo.gasdyn import orifice_flow
 from vce_ros.engine.solvers.linalg import broyden_update, lu_solve, max_abs
-from vce_ros.engine.components.mixer import mix_forward, stream_static
+from vce_ros.engine.components.mixer import mix_forward, mixed_stagnation, stream_static
+from vce_ros.engine.solvers.front_mixer import front_conditions
 from vce_ros.engine.components.shaft import speed_rate
 
-N_STEADY = 7
-N_TRANSIENT = 5
+N_UNKNOWNS = 8
+N_STEADY = 8
+N_TRANSIENT = 6
+# solver order of the unknowns: a transient step solves the first N_TRANSIENT (speeds last)
+ORDER = np.array([0, 1, 2, 3, 4, 7, 5, 6])
+X_PT15 = 7
+PT_SCALE = 1e5  # Pa per unit of the front mixer exit total pressure unknown
 RES_TOL = 1e-10
 PR_FLOOR = 1.0005  # lowest pressure ratio of the fan, HPC and turbines in a Newton step
 CDFS_PR_FLOOR = 0.5  # lowest CDFS ratio: past choke it throttles (ratio below 1)
@@ -41,7 +55,7 @@ OK, NOT_CONVERGED, SINGULAR, NON_FINITE = 0, 1, 2, 3
 
 @njit(cache=True, error_model="numpy")
 def residuals(prm, maps, sc, amb, u, msv, nrm, x, st, ax, res):
-    """One flow-path pass from inlet to nozzle at unknowns x; fills the seven residuals."""
+    """One flow-path pass from inlet to nozzle at unknowns x; fills the eight residuals."""
     nl, nh = x[5], x[6]
     compression(prm, maps, sc, amb, nl, nh, x[0], x[1], x[2], 0.0, st, ax)
     combustion(prm, u[U_WF], st)
@@ -51,23 +65,22 @@ def residuals(prm, maps, sc, amb, u, msv, nrm, x, st, ax, res):
     w_lpt = lp_turbine(prm, maps, sc, nl, st[S44, PT], st[S44, TT], far4, x[4], u[U_ALT],
                        st, ax)
     set_station(st, S6, st[S5, PT] * prm.sigma_4, st[S5, TT], w_lpt, far4)
-    split13 = st[S13, W]
-    tt21 = st[S21, TT]
-    pt13 = st[S21, PT] * prm.sigma_sb
-    w27 = st[S27, W]
-    set_station(st, S224, st[S24, PT] * prm.sigma_1, st[S24, TT], w27, 0.0)
+    split13, w27 = st[S13, W], st[S27, W]
+    tt21, tt24 = st[S21, TT], st[S24, TT]
+    pt13, pt224 = st[S21, PT] * prm.sigma_sb, st[S24, PT] * prm.sigma_1
     a13, a224 = fvabi_areas(prm, msv)
-    ps224 = stream_static(w27, st[S224, PT], st[S224, TT], 0.0, a224)
-    w_msv = orifice_flow(pt13, tt21, a13, ps224, gas.gamma(tt21, 0.0), gas.gas_constant(0.0))
-    res[0] = (split13 - w_msv) / nrm[0]
-    # the mixer takes what the MSV passes (equal to split13 at the solution, and smooth in
-    # the unknowns where split13 is clamped); flow reversed into the bypass leaves the mixer
-    w13 = max(w_msv, 0.0)
+    w13 = max(split13, 0.0) if a13 > 0.0 else 0.0
+    w224 = max(w27, 0.0)
+    tt15 = mixed_stagnation(w13, tt21, 0.0, w224, tt24, 0.0)[0] if w13 + w224 > 0.0 else tt24
+    pt15 = x[X_PT15] * PT_SCALE
+    res[0], res[5], ps_f, _ = front_conditions(msv, a13, a224, prm.a15, split13, w27,
+                                               st[S2, W], tt21, tt24, tt15, pt13, pt224, pt15,
+                                               st[S15, PS])
     set_station(st, S13, pt13, tt21, w13, 0.0)
-    pt15, tt15, _ = mix_forward(w13, st[S13, PT], tt21, 0.0, a13, w27, st[S224, PT],
-                                st[S224, TT], 0.0, a224, prm.a15)
-    w15 = max(w_msv + w27, 1e-6)
+    set_station(st, S224, pt224, tt24, w224, 0.0)
+    w15 = max(split13 + w27, 1e-6)  # signed: flow reversed into a bypass leaves the mixer
     set_station(st, S15, pt15, tt15, w15, 0.0)
+    st[S15, PS] = ps_f  # the front mixer's common static: the next back-solve's first guess
     set_station(st, S163, pt15 * prm.sigma_rb, tt15, w15, 0.0)
     ps6 = stream_static(w_lpt, st[S6, PT], st[S6, TT], far4, prm.a6)
     w_rb = orifice_flow(st[S163, PT], tt15, prm.a163, ps6, gas.gamma(tt15, 0.0),
@@ -83,8 +96,8 @@ def residuals(prm, maps, sc, amb, u, msv, nrm, x, st, ax, res):
     res[2] = (w_lpt - w_hpt) / nrm[1]
     res[4] = (w_noz - w65) / nrm[2]
     net_low, net_high = shaft_powers(prm, ax)
-    res[5] = net_low / nrm[3]
-    res[6] = net_high / nrm[4]
+    res[6] = net_low / nrm[3]
+    res[7] = net_high / nrm[4]
     mixer_statics(prm, msv, st)
     ax[A_MSV] = msv
     ax[A_DNL] = speed_rate(net_low, prm.j_low, nl)
@@ -93,46 +106,50 @@ def residuals(prm, maps, sc, amb, u, msv, nrm, x, st, ax, res):
 
 @njit(cache=True, error_model="numpy")
 def _jacobian(prm, maps, sc, amb, u, msv, nrm, x, n, r0, st, ax, jac):
+    """Forward-difference Jacobian of the first n residuals in the first n of ``ORDER``."""
     xp = x.copy()
-    rp = np.empty(7)
+    rp = np.empty(N_UNKNOWNS)
     for j in range(n):
-        dx = 1e-7 * abs(x[j]) + 1e-9
-        xp[j] = x[j] + dx
+        k = ORDER[j]
+        dx = 1e-7 * abs(x[k]) + 1e-9
+        xp[k] = x[k] + dx
         residuals(prm, maps, sc, amb, u, msv, nrm, xp, st, ax, rp)
         for i in range(n):
             jac[i, j] = (rp[i] - r0[i]) / dx
-        xp[j] = x[j]
+        xp[k] = x[k]
 
 
 @njit(cache=True, error_model="numpy")
 def _limit_step(x, dx, n):
-    """Largest fraction of dx that keeps each PR above its floor, no unknown moved over 15 %.
+    """Largest step fraction keeping each PR above its floor, no unknown moved over 15 %.
 
+    dx is in solver order (``ORDER``).
     The floor is ``PR_FLOOR`` but for the CDFS (``CDFS_PR_FLOOR``), which throttles below a
     ratio of 1 past choke (``turbomachine.past_choke_flow``).
     """
     lam = 1.0
     for j in range(n):
-        cap = 0.15 * abs(x[j])
-        if j < 5:
-            cap = min(cap, 0.15 * abs(x[j] - 1.0) + 0.02)
+        k = ORDER[j]
+        cap = 0.15 * abs(x[k])
+        if k < 5:
+            cap = min(cap, 0.15 * abs(x[k] - 1.0) + 0.02)
         if abs(dx[j]) * lam > cap:
             lam = cap / abs(dx[j])
-        floor = CDFS_PR_FLOOR if j == 1 else PR_FLOOR
-        if j < 5 and x[j] + lam * dx[j] <= floor:
-            lam = min(lam, 0.5 * (x[j] - floor) / abs(dx[j]))
+        floor = CDFS_PR_FLOOR if k == 1 else PR_FLOOR
+        if k < 5 and x[k] + lam * dx[j] <= floor:
+            lam = min(lam, 0.5 * (x[k] - floor) / abs(dx[j]))
     return lam
 
 
 @njit(cache=True, error_model="numpy")
 def solve(prm, maps, sc, amb, u, msv, nrm, x, n, jac, max_iter, st, ax):
-    """Newton-Raphson on the first n unknowns of x (in place); jac is reused and updated.
+    """Newton-Raphson on the first n unknowns of ``ORDER`` (x in place), jac reused.
 
     Returns (status, max |residual|, iterations). ``jac[0, 0] == 0`` forces a fresh
     finite-difference Jacobian.
     """
-    r = np.empty(7)
-    r_new = np.empty(7)
+    r = np.empty(N_UNKNOWNS)
+    r_new = np.empty(N_UNKNOWNS)
     x_new = x.copy()
     residuals(prm, maps, sc, amb, u, msv, nrm, x, st, ax, r)
     err = max_abs(r, n)
@@ -153,7 +170,7 @@ def solve(prm, maps, sc, amb, u, msv, nrm, x, n, jac, max_iter, st, ax):
         improved = False
         for _ in range(12):
             for j in range(n):
-                x_new[j] = x[j] + lam * try_dx[j]
+                x_new[ORDER[j]] = x[ORDER[j]] + lam * try_dx[j]
             residuals(prm, maps, sc, amb, u, msv, nrm, x_new, st, ax, r_new)
             err_new = max_abs(r_new, n)
             if err_new < err:
@@ -169,8 +186,8 @@ def solve(prm, maps, sc, amb, u, msv, nrm, x, n, jac, max_iter, st, ax):
             continue
         broyden_update(jac, r_new - r, lam * try_dx, n)  # with the step actually taken
         for j in range(n):
-            x[j] = x_new[j]
-        for i in range(7):
+            x[ORDER[j]] = x_new[ORDER[j]]
+        for i in range(N_UNKNOWNS):
             r[i] = r_new[i]
         slow = err_new > 0.3 * err
         err = err_new
@@ -185,7 +202,7 @@ def solve(prm, maps, sc, amb, u, msv, nrm, x, n, jac, max_iter, st, ax):
 
 @njit(cache=True, error_model="numpy")
 def transient_step(prm, maps, sc, amb, u, msv, nrm, x, jac, dt, st, ax):
-    """Solve the five matching unknowns at the current speeds, then advance speeds by dt.
+    """Solve the six matching unknowns at the current speeds, then advance speeds by dt.
 
     Stations and aux hold the solved state at the start of the step. Returns
     (status, residual, iterations).

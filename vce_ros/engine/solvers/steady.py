@@ -79,12 +79,13 @@ def normalisation(engine):
 
 
 def design_guess(engine):
-    """NR unknowns at the design point: five pressure ratios and two speeds (rpm)."""
-    return np.concatenate([engine.design.pr, engine.design.n_rpm])
+    """NR unknowns at the design point: five PRs, two speeds (rpm), Pt15 (``nr.PT_SCALE``)."""
+    d = engine.design
+    return np.concatenate([d.pr, d.n_rpm, [d.stations["15"][0] / nr.PT_SCALE]])
 
 
 def solve_nr_steady(engine, cond, guess=None, max_iter=60):
-    """Steady operating point by Newton-Raphson (seven unknowns), with fuel continuation.
+    """Steady operating point by Newton-Raphson (eight unknowns), with fuel continuation.
 
     Returns (status, residual, x, stations, aux). A direct solve from the guess is tried
     first; if it fails, fuel flow is stepped from the design value in up to 16 stages.
@@ -92,7 +93,7 @@ def solve_nr_steady(engine, cond, guess=None, max_iter=60):
     st, ax = new_tables()
     nrm = normalisation(engine)
     x = design_guess(engine) if guess is None else np.array(guess, dtype=float)
-    jac = np.zeros((7, 7))
+    jac = np.zeros((nr.N_UNKNOWNS, nr.N_UNKNOWNS))
     status, err, _ = nr.solve(engine.prm, engine.maps, engine.scales, cond.amb, cond.u,
                               cond.u[3], nrm, x, nr.N_STEADY, jac, max_iter, st, ax)
     if status == nr.OK:

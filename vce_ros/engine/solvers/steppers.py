@@ -25,7 +25,7 @@ class NRStepper:
         self.engine, self.step_s = engine, step_s
         self.x, self.msv = x, np.array([msv])
         self.nrm = normalisation(engine)
-        self.jac = np.zeros((7, 7))
+        self.jac = np.zeros((nr.N_UNKNOWNS, nr.N_UNKNOWNS))
 
     def advance(self, cond, st, ax, n):
         """N steps at cond's commands; returns (worst status, residual, failures, where, 0)."""
