@@ -124,12 +124,12 @@ def test_mode_switch_double_single_double(engine, solver):
     assert ref_single["w2_kg_s"] < ref_double["w2_kg_s"]
 
 
-def test_stability_guard_fires_for_absurd_step_not_for_default(engine):
+def test_stability_guard_fires_for_absurd_volumes_not_for_default(engine):
     scen = Scenario.load("config/scenarios/e2_fuel_cut.yaml")
     vols = engine.conventional_volumes / 50
-    rows, final, _, failures, _ = run_scenario(engine, scen, "conventional", 0.05, vols)
+    rows, final, _, failures, _ = run_scenario(engine, scen, "conventional", 0.002, vols)
     assert failures > 0 and final["failed_steps"] == failures
-    assert "step 0.05 s" in final["first_failure"] and "volumes" in final["first_failure"]
+    assert "step 0.002 s" in final["first_failure"] and "volumes" in final["first_failure"]
     assert np.all(np.isfinite(rows[:, TRACE.index("thrust_n")]))
     assert run_scenario(engine, scen, "conventional")[3] == 0
 
@@ -157,22 +157,32 @@ def test_states_stay_physical_through_e4(engine):
     assert np.all(np.isfinite(rows))
 
 
-def _event(engine, solver, step, command, value, fuel):
+def _event(engine, solver, step, command, value, fuel, volumes=None):
     doc = event_scenario("event", engine, command, value=value, fuel=fuel,
                          mode="double_bypass", duration=2.0)
-    return run_scenario(engine, Scenario(doc), solver, step)[:2]
+    return run_scenario(engine, Scenario(doc), solver, step, volumes)[:2]
 
 
 def test_no_row_marked_good_carries_a_nan(engine):
-    """CLM_V at 5 ms, nozzle to its minimum from design: deep surge, the model breaks.
+    """CLM_V at 2 ms with half its volumes, nozzle to its minimum: deep surge, it breaks.
+
+    (As at 5 ms with its own volumes, a step it no longer takes.)
 
     The step before the first failure went through with the state finite but the rear
     bypass static pressure NaN; that step is now failed too (NON_FINITE), so every row
     marked good is finite.
     """
     lo = command_limits(engine)["nozzle_area"][0]
-    rows, rec = _event(engine, "conventional", 0.005, "nozzle_area", lo, engine.design_fuel_flow)
+    rows, rec = _event(engine, "conventional", 0.002, "nozzle_area", lo, engine.design_fuel_flow,
+                       engine.conventional_volumes / 2)
     good = rows[:, TRACE.index("status")] == status.OK
     assert rec["failed_steps"] > 0 and good.sum() > 100
     assert np.isfinite(rows[good, 1:TRACE.index("status")]).all()
 
+
+
+def test_conventional_model_refuses_steps_above_its_stable_range(engine):
+    with pytest.raises(ValueError, match=r"step 0\.005 s outside the allowed 0\.0001\.\.0\.002 s "
+                                         r"of the conventional solver"):
+        Simulation(engine, "conventional", 0.005)
+    assert Simulation(engine, "improved", 0.005).step_s == 0.005

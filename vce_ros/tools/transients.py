@@ -30,7 +30,7 @@ RAMP_S = 0.5
 FAST_RAMP_S = 0.025  # a "step" of the fidelity study: a 25 ms ramp, as the paper's E2
 STUDY_AREA = 0.15  # the studies move A8 and ALT by up to this fraction of design
 SOLVER_STEPS = {"improved": (0.001, 0.002, 0.005, 0.01, 0.02, 0.025),
-                "conventional": (0.001, 0.002, 0.005),
+                "conventional": (0.001, 0.002),
                 "nr": (0.001, 0.025)}
 
 

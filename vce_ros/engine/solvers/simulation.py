@@ -20,8 +20,13 @@ from vce_ros.engine.solvers.steady import (STATUS_TEXT, Conditions, operating_po
 
 SOLVERS = ("improved", "conventional", "nr")
 DEFAULT_STEP = {"improved": 0.001, "conventional": 0.001, "nr": 0.025}
-__all__ = ["SOLVERS", "DEFAULT_STEP", "TRACE", "Simulation", "run_scenario",
-           "mixer_deviation_pct", "settle", "settle_at", "bench"]
+STEP_RANGE_S = (1e-4, 0.1)
+# CLM_V integrates the paper's virtual volumes by explicit Euler: at 5 ms, with the nozzle at
+# its minimum, it rings and fails in deep surge (the robustness grid's four failures), at
+# 2 ms it runs through every grid case; so it takes steps up to 2 ms
+MAX_STEP_S = {"improved": STEP_RANGE_S[1], "conventional": 0.002, "nr": STEP_RANGE_S[1]}
+__all__ = ["SOLVERS", "DEFAULT_STEP", "MAX_STEP_S", "STEP_RANGE_S", "TRACE", "Simulation",
+           "run_scenario", "mixer_deviation_pct", "settle", "settle_at", "bench"]
 
 
 class Simulation:
@@ -39,8 +44,10 @@ class Simulation:
         check_solver(solver)
         self.engine, self.solver = engine, solver
         self.step_s = DEFAULT_STEP[solver] if step is None else float(step)
-        if not (1e-4 <= self.step_s <= 0.1):
-            raise InputError(f"step {self.step_s!r} s outside the allowed 0.0001..0.1 s")
+        low, high = STEP_RANGE_S[0], MAX_STEP_S[solver]
+        if not (low <= self.step_s <= high):
+            raise InputError(f"step {self.step_s!r} s outside the allowed {low:g}..{high:g} s"
+                             + ("" if high == STEP_RANGE_S[1] else f" of the {solver} solver"))
         self.cond = cond or Conditions(engine, engine.design_fuel_flow)
         status, err, x, st, ax = solve_nr_steady(engine, self.cond)
         if status != nr.OK:
