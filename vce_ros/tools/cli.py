@@ -1,4 +1,4 @@
-"""``vce_sim``: offline work, no ROS graph (steady, run, bench, tune, compare, recover, paper).
+"""``vce_sim``: offline work, no ROS graph (steady, run, bench, tune, compare, paper, ...).
 
 Every subcommand prints a human summary, or with ``--json`` one JSON object on stdout (its
 fields: ``docs/INTERFACE.md``). Exit code 0 when done, 1 when done but not converged or a
@@ -18,18 +18,21 @@ from vce_ros.engine.solvers.simulation import (DEFAULT_STEP, SOLVERS, TRACE, ben
                                                check_solver, mixer_deviation_pct,
                                                run_scenario, solver_volume_labels,
                                                steady_record)
-from vce_ros.engine.solvers.steady import COMMAND_INDEX, MODES, Conditions
+from vce_ros.engine.solvers.steady import COMMAND_INDEX
 from vce_ros.engine.tuning.adaptive import adaptive_lookup, load_table
 from vce_ros.plant.node_main import HelpFormatter
 from vce_ros.runs.runfile import recover, run_to_file
 from vce_ros.tools.compare import compare, format_text, plot
+from vce_ros.tools.condition_args import add_condition_arguments, conditions_from
+from vce_ros.tools.linear_cli import add_linearize_parser, run_linearize, show_linearize
 from vce_ros.tools.paper import run_paper
 from vce_ros.tools.tune_cli import add_tune_parser, run_tune
 
 
 DESCRIPTION = ("Offline work with the engine model, no ROS graph: steady operating points, "
-               "scenario runs and run files, benchmarks, volume tuning, run-file comparison "
-               "and the paper report. A human summary, or one JSON object with --json.")
+               "scenario runs and run files, benchmarks, volume tuning, run-file comparison, "
+               "the paper report and linear models. A human summary, or one JSON object with "
+               "--json.")
 STEADY_META = ("solver", "converged", "residual", "reason", "settle_time_s", "inputs")
 
 
@@ -58,8 +61,7 @@ def not_converged(rec):
 def cmd_steady(args):
     """Steady operating point at the given commands."""
     engine = load_engine(args.engine)
-    cond = Conditions(engine, args.fuel_flow, args.nozzle_area, args.lpt_guide_area, args.mode,
-                      args.altitude, args.mach, args.isa_deviation)
+    cond = conditions_from(engine, args, args.fuel_flow)
     rec = steady_record(engine, args.solver, cond, args.step)
     rec["inputs"] = steady_inputs(args, cond)
     return rec if rec["converged"] else not_converged(rec)
@@ -252,15 +254,7 @@ def _steady_parser(sub):
     s.add_argument("--step", type=float, default=None,
                    help="model step, s (volumetric solvers; default: the solver's)")
     s.add_argument("--fuel-flow", type=float, required=True, help="main fuel flow, kg/s")
-    s.add_argument("--mode", default="double_bypass", choices=tuple(MODES), help="bypass mode")
-    s.add_argument("--nozzle-area", type=float, default=None,
-                   help="A8, m^2 (default: the engine's design A8)")
-    s.add_argument("--lpt-guide-area", type=float, default=None,
-                   help="ALT, m^2 (default: the engine's design ALT)")
-    s.add_argument("--altitude", type=float, default=0.0, help="flight altitude, m")
-    s.add_argument("--mach", type=float, default=0.0, help="flight Mach number")
-    s.add_argument("--isa-deviation", type=float, default=0.0,
-                   help="ambient temperature deviation from ISA, K")
+    add_condition_arguments(s)
     return s
 
 
@@ -341,6 +335,7 @@ def _parsers():
     for q in parsers:
         q.add_argument("--json", action="store_true", help="print one JSON object")
     add_tune_parser(sub).set_defaults(func=cmd_tune, show=show_tune)
+    add_linearize_parser(sub).set_defaults(func=run_linearize, show=show_linearize)
     return p, sub
 
 
