@@ -9,11 +9,12 @@ A generated block is the text between ``<!-- BEGIN generated:NAME -->`` and
 Where the figures come from: the node parameter tables (``vce_ros.plant.node``,
 ``vce_ros.control.node``), the outputs module, the engine and its design point, argparse
 and the nodes' ``--help``, runs made here (NR steady states, an offline run file, the speed
-controller offline, one short ``vce_sim`` call per JSON table), and files the code wrote
-(``docs/paper/report.json`` by ``vce_sim paper``, ``config/volumes_tuned.yaml`` by
-``vce_sim tune``/``scripts/e4_adaptive.py``). Nothing here times anything: figures that are
-wall times come from those files. Run it after changing the engine, a solver, a parameter,
-a topic or a command line (a few seconds; longer while numba compiles after a change).
+controller offline, linear models against 1 % steps, one short ``vce_sim`` call per JSON
+table), and files the code wrote (``docs/paper/report.json`` by ``vce_sim paper``,
+``config/volumes_tuned.yaml`` by ``vce_sim tune``/``scripts/e4_adaptive.py``). Nothing here
+times anything: figures that are wall times come from those files. Run it after changing the
+engine, a solver, a parameter, a topic or a command line (a few seconds; longer while numba
+compiles after a change).
 """
 from __future__ import annotations
 
@@ -49,6 +50,7 @@ from vce_ros.engine.scenario import Scenario  # noqa: E402
 from vce_ros.engine.solvers.flowpath import STATIONS  # noqa: E402
 from vce_ros.engine.solvers.simulation import Simulation, steady_record  # noqa: E402
 from vce_ros.engine.solvers.steady import Conditions  # noqa: E402
+from vce_ros.engine.tuning import linear  # noqa: E402
 from vce_ros.plant import core, outputs  # noqa: E402
 from vce_ros.plant import node as plant_node  # noqa: E402
 from vce_ros.plant.runlog import read_run_metadata  # noqa: E402
@@ -418,6 +420,30 @@ def controller(_):
             f"{max(res['tt4_k']):.0f} K (limit {cfg.tt4_limit_k:.0f} K).")
 
 
+LINEAR_STEPS = (("fuel_flow_kg_s", "fuel flow"), ("nozzle_area_m2", "A8"),
+                ("lpt_guide_area_m2", "ALT"))
+
+
+def linear_models(_):
+    """Linear models against the nonlinear model: 1 % input steps at two trims (NR, 1 ms)."""
+    e, rows = engine(), []
+    for share in (1.0, 0.5):
+        cond = Conditions(e, share * e.design_fuel_flow)
+        model = linear.linearize(e, cond)
+        eig = ", ".join(f"{z.real:.2f}{z.imag:+.2f}j" for z in model.eigenvalues())
+        for name, label in LINEAR_STEPS:
+            c = linear.step_check(e, cond, model, name, 0.01, 2.0, 0.001, "nr")
+            rows.append((f"{100 * share:.0f} % ({cond.u[0]:.3f} kg/s)", eig,
+                         f"+1 % {label}" + (" (target)" if name == "fuel_flow_kg_s" else ""),
+                         f"{c['nl_rpm']['change']:+.1f}", f"{c['nl_rpm']['error_pct']:.2f}",
+                         f"{c['thrust_n']['change']:+.0f}", f"{c['thrust_n']['error_pct']:.2f}"))
+    return ("The linear model against the nonlinear one (CLM_NR at 1 ms) over the first 2 s "
+            "after a 1 % input step at t = 0; error: the largest |linear - nonlinear| change "
+            "in % of the largest nonlinear change (target for the fuel step: under 2 %):\n\n"
+            + table(("trim (fuel flow)", "eigenvalues of A, 1/s", "step", "nL change at 2 s, "
+                     "rpm", "nL error %", "Fn change at 2 s, N", "Fn error %"), rows))
+
+
 def mcap_size(_):
     """Size of a run file per minute of model time (offline E2, the plant's layout)."""
     _, size, duration = offline_file()
@@ -435,6 +461,7 @@ JSON_CALLS = {
     "tune": (("tune", "--step", "0.005", "--particles", "2", "--iterations", "0", "--workers",
               "1", "--no-progress"),),
     "compare": (("compare", "bags/e2_improved.mcap", "bags/e2_nr.mcap"),),
+    "linearize": (("linearize", "--thrust", "50000"),),
 }
 RECOVER_SOURCE = "bags/e2_nr.mcap"  # recover: into a scratch folder
 RUN_FILE_OPTIONS = ("--out", "--csv")  # run: keys that appear with these options
@@ -560,6 +587,27 @@ FIELDS = {  # meaning of every key; an automatic list of sub-keys follows unless
         "ok": "true when every check passed (exit code 1 if not)",
         "wall_s": "wall time of the whole report, s",
     },
+    "linearize": {
+        "solver": "model linearised (`nr`: the rotor model, states nL and nH)",
+        "thrust_target_n": "net thrust asked for with --thrust, N (null otherwise)",
+        "trim": "the trim point: `mode`, `ambient` (p0_pa, t0_k, pt0_pa, tt0_k, v0_m_s), "
+                "`x0` states, `u0` inputs, `y0` outputs (keyed by name), "
+                "`trim_rates_rpm_s` (rotor accelerations there, about 0), `rel_step` (the "
+                "central-difference step, relative)",
+        "states": "`name` and `unit` of each state (rows of A and B, columns of A and C)",
+        "inputs": "`name` and `unit` of each input (columns of B and D)",
+        "outputs": "`name` and `unit` of each output (rows of C and D; surge margins as "
+                   "fractions)",
+        "a": "A, d(dx/dt)/dx, 1/s (list of rows)", "b": "B, d(dx/dt)/du",
+        "c": "C, dy/dx", "d": "D, dy/du",
+        "eigenvalues": "eigenvalues of A, [real, imaginary] 1/s",
+        "stable": "true when every eigenvalue has a negative real part",
+        "dc_gain": "steady gain -C A^-1 B + D (rows outputs, columns inputs)",
+        "models": "with --sweep (instead of the keys above but `solver`): one object per fuel "
+                  "flow with `trim`, `states` ... `dc_gain`",
+        "npz": "the .npz written with --npz: arrays a, b, c, d, x0, u0, y0 (stacked on a "
+               "first axis for a sweep), names and units",
+    },
     "metadata": {
         "source": "`vce_sim run` (the live plant writes `node` instead)",
         "package_version": "vce_ros version", "solver": "solver", "step_s": "model step, s",
@@ -601,6 +649,11 @@ def _json_objects(command):
                                                           *extra, "--json"])))
     if command == "steady":  # the shape of a result that did not converge
         objects.append(cli.not_converged(objects[0]))
+    if command == "linearize":  # a sweep with its .npz: the keys only it gives
+        with tempfile.TemporaryDirectory() as tmp:
+            objects.append(json.loads(captured(cli.main, [
+                "vce_sim", "linearize", "--sweep", "0.8,1.588", "--npz", f"{tmp}/m.npz",
+                "--json"])))
     if command == "paper":
         objects.append(paper_report())
     if command == "recover":
@@ -639,7 +692,8 @@ KINDS = {"executables": executables, "usage": usage, "parameters": parameters,
          "topics": topics, "stations": stations, "design-point": design_point, "maps": maps,
          "volumes": volumes, "tuned-volumes": tuned_volumes, "scenarios": scenarios, "e1": e1,
          "paper": paper, "imv-fidelity": imv_fidelity, "controller": controller,
-         "mcap-size": mcap_size, "json": json_fields, "metadata": metadata}
+         "mcap-size": mcap_size, "json": json_fields, "metadata": metadata,
+         "linear": linear_models}
 
 
 # --------------------------------------------------------------------------- rewriting
