@@ -422,26 +422,35 @@ def controller(_):
 
 LINEAR_STEPS = (("fuel_flow_kg_s", "fuel flow"), ("nozzle_area_m2", "A8"),
                 ("lpt_guide_area_m2", "ALT"))
+LINEAR_CHECKS = (("nr", 0.001, LINEAR_STEPS), ("improved", 0.0001, LINEAR_STEPS),
+                 ("improved", 0.001, LINEAR_STEPS[:1]))  # (model, nonlinear step s, inputs)
 
 
 def linear_models(_):
-    """Linear models against the nonlinear model: 1 % input steps at two trims (NR, 1 ms)."""
+    """Linear models against the nonlinear model: 1 % input steps at two trims."""
     e, rows = engine(), []
     for share in (1.0, 0.5):
         cond = Conditions(e, share * e.design_fuel_flow)
-        model = linear.linearize(e, cond)
-        eig = ", ".join(f"{z.real:.2f}{z.imag:+.2f}j" for z in model.eigenvalues())
-        for name, label in LINEAR_STEPS:
-            c = linear.step_check(e, cond, model, name, 0.01, 2.0, 0.001, "nr")
-            rows.append((f"{100 * share:.0f} % ({cond.u[0]:.3f} kg/s)", eig,
-                         f"+1 % {label}" + (" (target)" if name == "fuel_flow_kg_s" else ""),
-                         f"{c['nl_rpm']['change']:+.1f}", f"{c['nl_rpm']['error_pct']:.2f}",
-                         f"{c['thrust_n']['change']:+.0f}", f"{c['thrust_n']['error_pct']:.2f}"))
-    return ("The linear model against the nonlinear one (CLM_NR at 1 ms) over the first 2 s "
-            "after a 1 % input step at t = 0; error: the largest |linear - nonlinear| change "
-            "in % of the largest nonlinear change (target for the fuel step: under 2 %):\n\n"
-            + table(("trim (fuel flow)", "eigenvalues of A, 1/s", "step", "nL change at 2 s, "
-                     "rpm", "nL error %", "Fn change at 2 s, N", "Fn error %"), rows))
+        for solver, step, inputs in LINEAR_CHECKS:
+            model = linear.linearize(e, cond, solver)
+            slow = min(model.eigenvalues(), key=lambda z: abs(z.real))
+            for name, label in inputs:
+                c = linear.step_check(e, cond, model, name, 0.01, 2.0, step)
+                rows.append((f"{100 * share:.0f} %", f"{solver}, {len(model.states)} states, "
+                             f"{step * 1e3:g} ms", f"{slow.real:.2f} +/- {abs(slow.imag):.2f}j",
+                             f"{min(model.eigenvalues().real):.0f}", f"+1 % {label}",
+                             f"{c['nl_rpm']['change']:+.1f}", f"{c['nl_rpm']['error_pct']:.2f}",
+                             f"{c['thrust_n']['change']:+.0f}",
+                             f"{c['thrust_n']['error_pct']:.2f}"))
+    return ("The linear models against their nonlinear models over the first 2 s after a 1 % "
+            "input step at t = 0, at the design fuel flow and at 50 % of it; error: the "
+            "largest |linear - nonlinear| change in % of the largest nonlinear change (the "
+            "target: under 2 % for the fuel step). The volume modes are faster than a 1 ms "
+            "step, which CLM_ImV then integrates with a lag of its own (its Fn in the first "
+            "ms):\n\n"
+            + table(("trim fuel", "model, nonlinear step", "slow eigenvalues, 1/s",
+                     "fastest, 1/s", "step", "nL change at 2 s, rpm", "nL error %",
+                     "Fn change at 2 s, N", "Fn error %"), rows))
 
 
 def mcap_size(_):
@@ -588,12 +597,13 @@ FIELDS = {  # meaning of every key; an automatic list of sub-keys follows unless
         "wall_s": "wall time of the whole report, s",
     },
     "linearize": {
-        "solver": "model linearised (`nr`: the rotor model, states nL and nH)",
+        "solver": "model linearised: `nr` (states nL, nH) or `improved` (also Pt and Tt of "
+                  "the volumes II, III, V)",
         "thrust_target_n": "net thrust asked for with --thrust, N (null otherwise)",
         "trim": "the trim point: `mode`, `ambient` (p0_pa, t0_k, pt0_pa, tt0_k, v0_m_s), "
-                "`x0` states, `u0` inputs, `y0` outputs (keyed by name), "
-                "`trim_rates_rpm_s` (rotor accelerations there, about 0), `rel_step` (the "
-                "central-difference step, relative)",
+                "`solver`, `x0` states, `u0` inputs, `y0` outputs (keyed by name), "
+                "`trim_rates` (state rates there, about 0, in the states' units per s), "
+                "`rel_step` (the central-difference step, relative)",
         "states": "`name` and `unit` of each state (rows of A and B, columns of A and C)",
         "inputs": "`name` and `unit` of each input (columns of B and D)",
         "outputs": "`name` and `unit` of each output (rows of C and D; surge margins as "

@@ -4,8 +4,11 @@
   (CLM_NR at 1 ms) changes over the first 2 s, at the design fuel flow and at 50 % of it;
 - the steady gain -C A^-1 B + D matches the change between two NR steady states;
 - shape, names and units, a stable A, python-control's StateSpace with the same names;
+- the CLM_ImV model (rotor and volume states): its 1 % fuel step against CLM_ImV at 0.1 ms,
+  its slow modes and steady gains the NR model's;
 - the thrust trim gives the thrust asked for;
-- ``vce_sim linearize --json --npz`` round trip; bad input exits 2 with one line.
+- ``vce_sim linearize --json --npz`` round trip (a process, and a sweep through ``main``);
+  bad input exits 2 with one line.
 """
 import json
 import subprocess
@@ -18,6 +21,7 @@ from vce_ros.engine.definition import load_engine
 from vce_ros.engine.inputs import InputError
 from vce_ros.engine.solvers.steady import Conditions
 from vce_ros.engine.tuning import linear
+from vce_ros.tools import cli
 
 CMD = [sys.executable, "-m", "vce_ros.tools.cli", "linearize"]
 ENGINE = load_engine()
@@ -34,6 +38,21 @@ def test_linear_fuel_step_follows_the_nonlinear_model(trimmed):
     cond, model = trimmed
     check = linear.step_check(ENGINE, cond, model, "fuel_flow_kg_s", 0.01, 2.0, 0.001, "nr")
     assert check["nl_rpm"]["change"] > 10.0 and check["thrust_n"]["change"] > 200.0
+    for name in ("nl_rpm", "thrust_n"):
+        assert check[name]["error_pct"] < 2.0, (name, check[name])
+
+
+def test_volume_model_follows_clm_imv_and_keeps_the_rotor_modes():
+    cond = Conditions(ENGINE, DESIGN_FUEL)
+    model = linear.linearize(ENGINE, cond, "improved")
+    rotor = linear.linearize(ENGINE, cond, "nr")
+    assert model.a.shape == (8, 8) and model.stable()
+    assert [n for n, _ in model.states][2:4] == ["pt_ii_pa", "tt_ii_k"]
+    slow = sorted(model.eigenvalues(), key=lambda z: abs(z.real))[:2]
+    np.testing.assert_allclose(slow, rotor.eigenvalues(), rtol=0.02)
+    assert min(model.eigenvalues().real) < -100.0  # the volume modes: a few ms
+    np.testing.assert_allclose(model.dc_gain()[:3], rotor.dc_gain()[:3], rtol=1e-3)
+    check = linear.step_check(ENGINE, cond, model, "fuel_flow_kg_s", 0.01, 2.0, 1e-4)
     for name in ("nl_rpm", "thrust_n"):
         assert check[name]["error_pct"] < 2.0, (name, check[name])
 
@@ -78,7 +97,7 @@ def test_thrust_trim_gives_the_thrust():
         linear.fuel_for_thrust(ENGINE, cond, 200000.0)
 
 
-def test_cli_json_and_npz_round_trip(tmp_path):
+def test_cli_json_and_npz_round_trip(tmp_path, capsys):
     one, sweep = tmp_path / "one.npz", tmp_path / "sweep.npz"
     proc = subprocess.run(CMD + ["--fuel-flow", "1.2", "--json", "--npz", str(one)],
                           capture_output=True, text=True, timeout=300)
@@ -89,10 +108,9 @@ def test_cli_json_and_npz_round_trip(tmp_path):
     np.testing.assert_array_equal(data["d"], np.array(out["d"]))
     assert list(data["outputs"]) == [o["name"] for o in out["outputs"]]
     assert out["trim"]["u0"]["fuel_flow_kg_s"] == 1.2 and out["stable"] is True
-    proc = subprocess.run(CMD + ["--sweep", "0.8,1.2,1.588", "--npz", str(sweep), "--json"],
-                          capture_output=True, text=True, timeout=300)
-    assert proc.returncode == 0, proc.stderr
-    models = json.loads(proc.stdout)["models"]
+    assert cli.main(["linearize", "--sweep", "0.8,1.2,1.588", "--npz", str(sweep),
+                     "--json"]) == 0
+    models = json.loads(capsys.readouterr().out)["models"]
     data = np.load(sweep)
     assert data["a"].shape == (3, 2, 2) and data["c"].shape == (3, 8, 2)
     np.testing.assert_array_equal(data["b"][1], np.array(models[1]["b"]))
@@ -104,8 +122,8 @@ def test_cli_json_and_npz_round_trip(tmp_path):
     (["--thrust", "2e5"], "thrust 200000 N is not reached"),
     (["--sweep", "0.6,x"], "sweep '0.6,x'"),
     (["--fuel-flow", "1.2", "--mach", "9"], "Mach")])
-def test_bad_input_exits_2_with_one_line(args, words):
-    proc = subprocess.run(CMD + args, capture_output=True, text=True, timeout=300)
-    assert proc.returncode == 2 and proc.stdout == ""
-    lines = proc.stderr.strip().splitlines()
-    assert len(lines) == 1 and words in lines[0], proc.stderr
+def test_bad_input_exits_2_with_one_line(args, words, capsys):
+    assert cli.main(["linearize", *args]) == 2
+    out, err = capsys.readouterr()
+    lines = err.strip().splitlines()
+    assert out == "" and len(lines) == 1 and words in lines[0], err

@@ -6,14 +6,13 @@ from vce_ros.engine.inputs import InputError, shown
 from vce_ros.engine.tuning import linear
 from vce_ros.tools.condition_args import add_condition_arguments, conditions_from
 
-LINEAR_SOLVERS = ("nr",)  # the models whose derivatives are linearised
 ONE_OF = "one of --fuel-flow, --thrust, --sweep is required"
 
 
 def add_linearize_parser(sub):
     """Add the ``linearize`` subcommand to the vce_sim subparsers."""
-    text = ("linear model (A, B, C, D) of the rotor speeds at a trim point or over a fuel "
-            "sweep, from the model's own derivatives (central differences)")
+    text = ("linear model (A, B, C, D) at a trim point or over a fuel sweep, from the "
+            "model's own derivatives (central differences)")
     q = sub.add_parser("linearize", help=text, description=text)
     trim = q.add_mutually_exclusive_group(required=True)
     trim.add_argument("--fuel-flow", type=float, default=None,
@@ -22,8 +21,9 @@ def add_linearize_parser(sub):
                       help=f"trim at the fuel flow giving this net thrust, N ({ONE_OF})")
     trim.add_argument("--sweep", default=None, metavar="F1,F2,...",
                       help=f"one model per fuel flow, comma-separated kg/s ({ONE_OF})")
-    q.add_argument("--solver", default="nr", choices=LINEAR_SOLVERS,
-                   help="model linearised (nr: rotor states nL, nH)")
+    q.add_argument("--solver", default="nr", choices=linear.LINEAR_SOLVERS,
+                   help="model linearised: nr, states nL and nH; improved, also Pt and Tt of "
+                   "CLM_ImV's volumes II, III and V")
     add_condition_arguments(q)
     q.add_argument("--npz", default=None, metavar="FILE",
                    help="write the matrices to this .npz file (a sweep: stacked on a first "
@@ -52,14 +52,14 @@ def run_linearize(args):
         models = []
         for fuel in sweep_fuel_flows(args.sweep):
             cond.set("fuel_flow", fuel)
-            models.append(linear.linearize(engine, cond))
+            models.append(linear.linearize(engine, cond, args.solver))
         out = {"solver": args.solver, "models": [m.to_json() for m in models]}
     else:
         if args.thrust is not None:
             linear.fuel_for_thrust(engine, cond, args.thrust)
         else:
             cond.set("fuel_flow", args.fuel_flow)
-        models = [linear.linearize(engine, cond)]
+        models = [linear.linearize(engine, cond, args.solver)]
         out = {"solver": args.solver, "thrust_target_n": args.thrust, **models[0].to_json()}
     if args.npz:
         linear.save_models_npz(args.npz, models)

@@ -65,7 +65,7 @@ from vce_ros.engine.thermo import gas
 
 __all__ = ["LOOP_JAC_SHAPE", "N_DYNAMIC", "N_LIN", "N_LOOP", "N_STATE", "N_VOL",
            "N_VOLUME_STATES", "VJAC_SHAPE", "VOLUME_LABELS", "X", "describe", "initial_state",
-           "loop_residuals", "run_inputs", "step"]
+           "loop_residuals", "run_inputs", "state_rates", "step"]
 
 VOLUME_LABELS = ("II", "III", "V")
 N_VOL = len(VOLUME_LABELS)
@@ -250,6 +250,28 @@ def step(prm, maps, sc, amb, u, vols, dt, x, jac, vjac, lin, st, ax):
         return NOT_CONVERGED, -1, err
     status, which = check_volumes(x, N_DYNAMIC, X.P_II, changes, prm)
     return status, which, err
+
+
+@njit(cache=True, error_model="numpy")
+def state_rates(prm, maps, sc, amb, u, vols, x, jac, st, ax, out):
+    """Time derivatives of the dynamic states at x, the model's own (for linear models).
+
+    ``out`` gets dnL/dt, dnH/dt (rpm/s), then dP/dt (Pa/s) and dT/dt (K/s) of volumes II,
+    III and V: the order of ``X``. The loop is solved from x's unknowns as at rest (to
+    ``LOOP_TOL_STEADY``, a fresh Jacobian); stations and aux are left at its solution.
+    Returns (converged, largest loop residual).
+    """
+    x[X.PT21_PREV:X.PT5_PREV + 1] = x[X.PT21:X.PT5 + 1]
+    x[X.PT21_PREV2:X.PT5_PREV2 + 1] = x[X.PT21:X.PT5 + 1]
+    jac[0, 0] = 0.0
+    converged, err, _ = solve_loop(prm, maps, sc, amb, u, x, jac, False, st, ax)
+    rates = _volume_rates(prm, maps, sc, amb, u, vols, x, st, ax)
+    net_low, net_high = shaft_powers(prm, ax)
+    ax[A_DNL] = out[X.NL] = speed_rate(net_low, prm.j_low, x[X.NL])
+    ax[A_DNH] = out[X.NH] = speed_rate(net_high, prm.j_high, x[X.NH])
+    for k in range(N_VOL):
+        out[X.P_II + 2 * k], out[X.T_II + 2 * k] = rates[k][0], rates[k][1]
+    return converged, err
 
 
 @njit(cache=True, error_model="numpy")

@@ -1,10 +1,16 @@
-"""Linear models of the engine at a trim point: A, B, C, D of the rotor model (CLM_NR).
+"""Linear models of the engine at a trim point: A, B, C, D from the model's own derivatives.
 
-The states are the rotor speeds nL, nH (rpm), the inputs fuel flow, A8 and ALT, the outputs
-nL, nH, net thrust Fn, Tt4, Pt3 and the three surge margins. The model is the NR model's own:
-at a state and inputs the five matching unknowns (pressure ratios) are solved at the given
-speeds and the flow path gives the rotor accelerations dn/dt = (30/pi)^2 P_net / (J n)
-(``shaft.speed_rate``) and the outputs. Each column of [A B; C D] is a central difference
+The inputs are fuel flow, A8 and ALT, the outputs nL, nH, net thrust Fn, Tt4, Pt3 and the
+three surge margins. Two models (``linearize``'s ``solver``):
+
+* ``nr`` (``RotorModel``), states nL, nH (rpm): at a state and inputs CLM_NR's five matching
+  unknowns (pressure ratios) are solved at the given speeds and the flow path gives the
+  rotor accelerations dn/dt = (30/pi)^2 P_net / (J n) (``shaft.speed_rate``) and the outputs;
+* ``improved`` (``VolumeModel``), states nL, nH and the outlet Pt, Tt of CLM_ImV's volumes
+  II, III and V: its collaborative update solved at the state (``improved.state_rates``)
+  gives the rotor accelerations and the volume rates (paper Eqs. 1-6).
+
+Each column of [A B; C D] is a central difference
 about the trim, its step ``REL_STEP`` x the value of the state or input perturbed:
 
     dx/dt = A (x - x0) + B (u - u0),    y - y0 = C (x - x0) + D (u - u0).
@@ -21,8 +27,9 @@ import dataclasses
 import control
 import numpy as np
 
-from vce_ros.engine.inputs import InputError, check_number
-from vce_ros.engine.solvers import nr
+from vce_ros.engine.definition import reference_volumes
+from vce_ros.engine.inputs import InputError, check_choice, check_number
+from vce_ros.engine.solvers import improved, nr
 from vce_ros.engine.solvers.flowpath import (A_DNH, A_DNL, A_FN, A_NH, A_NL, A_SMCDFS, A_SMFAN,
                                              A_SMHPC, PT, S3, S4, TRACE, TT, U_A8, U_ALT, U_WF,
                                              new_tables)
@@ -31,12 +38,15 @@ from vce_ros.engine.solvers.steady import STATUS_TEXT, normalisation, solve_nr_s
 
 REL_STEP = 1e-4  # central-difference step, relative to the value perturbed
 STATES = (("nl_rpm", "rpm"), ("nh_rpm", "rpm"))
+VOLUME_STATES = (("pt_ii_pa", "Pa"), ("tt_ii_k", "K"), ("pt_iii_pa", "Pa"), ("tt_iii_k", "K"),
+                 ("pt_v_pa", "Pa"), ("tt_v_k", "K"))  # CLM_ImV's volumes II, III, V
 INPUTS = (("fuel_flow_kg_s", "kg/s"), ("nozzle_area_m2", "m^2"), ("lpt_guide_area_m2", "m^2"))
 OUTPUTS = (("nl_rpm", "rpm"), ("nh_rpm", "rpm"), ("thrust_n", "N"), ("tt4_k", "K"),
            ("pt3_pa", "Pa"), ("sm_fan", "1"), ("sm_cdfs", "1"), ("sm_hpc", "1"))
 INPUT_INDEX = (U_WF, U_A8, U_ALT)  # columns of B and D in the input array of the flow path
 MAX_THRUST_N = 1e6
 THRUST_TOL = 1e-9  # relative thrust error of the thrust trim
+LOOP_RESIDUAL = 1e-9  # largest CLM_ImV loop residual of a derivative evaluation
 
 
 class LinearisationError(InputError):
@@ -119,12 +129,24 @@ def save_models_npz(path, models):
              output_units=[u for _, u in first.outputs])
 
 
-class RotorModel:
-    """The NR rotor model at fixed ambient and MSV: (speeds, inputs) -> (dn/dt, outputs)."""
+def _outputs(st, ax):
+    """The OUTPUTS at a solved flow path (stations ``st``, aux ``ax``)."""
+    return np.array([ax[A_NL], ax[A_NH], ax[A_FN], st[S4, TT], st[S3, PT], ax[A_SMFAN],
+                     ax[A_SMCDFS], ax[A_SMHPC]])
 
-    def __init__(self, engine, cond, x_trim):
+
+class RotorModel:
+    """CLM_NR at fixed ambient and MSV: (speeds, inputs) -> (dn/dt, outputs).
+
+    ``x0``: the trim's states (nL, nH rpm) from the NR steady unknowns ``x_nr``.
+    """
+
+    states = STATES
+
+    def __init__(self, engine, cond, x_nr):
         self.engine, self.cond = engine, cond
-        self.x_trim = np.array(x_trim, dtype=float)
+        self.x_nr = np.array(x_nr, dtype=float)
+        self.x0 = self.x_nr[5:7].copy()
         self.nrm = normalisation(engine)
 
     def evaluate(self, speeds_rpm, commands):
@@ -133,10 +155,9 @@ class RotorModel:
         ``commands`` are the three inputs (fuel flow, A8, ALT); the matching is solved from
         the trim's pressure ratios with a fresh Jacobian. LinearisationError if it fails.
         """
-        e, x = self.engine, self.x_trim.copy()
+        e, x = self.engine, self.x_nr.copy()
         x[5:7] = speeds_rpm
-        u = self.cond.u.copy()
-        u[list(INPUT_INDEX)] = commands
+        u = _commands(self.cond, commands)
         st, ax = new_tables()
         jac, res = np.zeros((7, 7)), np.empty(7)
         status, err, _ = nr.solve(e.prm, e.maps, e.scales, self.cond.amb, u, u[3], self.nrm, x,
@@ -146,25 +167,62 @@ class RotorModel:
                                      f"{x[6]:.6g} rpm ({STATUS_TEXT[status]}, residual "
                                      f"{err:.3g}) near {self.cond.held_text()}")
         nr.residuals(e.prm, e.maps, e.scales, self.cond.amb, u, u[3], self.nrm, x, st, ax, res)
-        rates = np.array([ax[A_DNL], ax[A_DNH]])
-        outputs = np.array([ax[A_NL], ax[A_NH], ax[A_FN], st[S4, TT], st[S3, PT], ax[A_SMFAN],
-                            ax[A_SMCDFS], ax[A_SMHPC]])
-        return rates, outputs
+        return np.array([ax[A_DNL], ax[A_DNH]]), _outputs(st, ax)
 
 
-def trim_point(engine, cond):
-    """NR steady state at ``cond``: its unknowns x (five PRs, nL, nH); else LinearisationError."""
-    status, err, x, _, _ = solve_nr_steady(engine, cond)
+class VolumeModel:
+    """CLM_ImV at fixed ambient and MSV: rotor and volume states -> (their rates, outputs).
+
+    The states: nL, nH and (Pt, Tt) of volumes II, III and V (``VOLUME_STATES``), the
+    engine's reference volumes; ``x0`` from the NR steady state (``improved.initial_state``).
+    """
+
+    states = STATES + VOLUME_STATES
+
+    def __init__(self, engine, cond, x_nr, stations):
+        self.engine, self.cond = engine, cond
+        self.x_imv = improved.initial_state(stations, x_nr, cond.u[3])
+        self.x0 = self.x_imv[:improved.N_DYNAMIC].copy()
+        self.vols = reference_volumes(engine, improved.VOLUME_LABELS)
+
+    def evaluate(self, states, commands):
+        """State rates (rpm/s, Pa/s, K/s) and the outputs at the states and commands."""
+        e, x = self.engine, self.x_imv.copy()
+        x[:improved.N_DYNAMIC] = states
+        st, ax = new_tables()
+        rates = np.empty(improved.N_DYNAMIC)
+        ok, err = improved.state_rates(e.prm, e.maps, e.scales, self.cond.amb,
+                                       _commands(self.cond, commands), self.vols, x,
+                                       np.zeros(improved.LOOP_JAC_SHAPE), st, ax, rates)
+        if not ok or err > LOOP_RESIDUAL:
+            raise LinearisationError(f"the collaborative update does not converge (residual "
+                                     f"{err:.3g}) near {self.cond.held_text()}")
+        return rates, _outputs(st, ax)
+
+
+def _commands(cond, commands):
+    """The flow path's input array: ``cond``'s with the three INPUTS set to ``commands``."""
+    u = cond.u.copy()
+    u[list(INPUT_INDEX)] = commands
+    return u
+
+
+LINEAR_SOLVERS = ("nr", "improved")  # the models linearised: RotorModel, VolumeModel
+
+
+def linearize(engine, cond, solver="nr", rel_step=REL_STEP):
+    """LinearModel of a solver's model about the NR steady state at ``cond`` (Conditions).
+
+    ``solver`` "nr": ``RotorModel``; "improved": ``VolumeModel`` (LINEAR_SOLVERS).
+    """
+    check_choice("solver", solver, LINEAR_SOLVERS)
+    status, err, x_nr, st, _ = solve_nr_steady(engine, cond)
     if status != nr.OK:
         raise LinearisationError(f"no steady state at {cond.held_text()} "
                                  f"({STATUS_TEXT[status]}, residual {err:.3g})")
-    return x
-
-
-def linearize(engine, cond, rel_step=REL_STEP):
-    """LinearModel of the NR rotor model about its steady state at ``cond`` (Conditions)."""
-    model = RotorModel(engine, cond, trim_point(engine, cond))
-    x0 = model.x_trim[5:7].copy()
+    model = RotorModel(engine, cond, x_nr) if solver == "nr" else VolumeModel(engine, cond,
+                                                                                x_nr, st)
+    x0 = model.x0
     u0 = cond.u[list(INPUT_INDEX)].copy()
     z0 = np.concatenate([x0, u0])
     n = len(x0)
@@ -182,11 +240,11 @@ def linearize(engine, cond, rel_step=REL_STEP):
     k = len(rates0)
     trim = {"mode": cond.mode, "ambient": dict(zip(("p0_pa", "t0_k", "pt0_pa", "tt0_k",
                                                       "v0_m_s"), cond.amb.tolist())),
-            "x0": dict(zip(_names(STATES), x0.tolist())),
+            "solver": solver, "x0": dict(zip(_names(model.states), x0.tolist())),
             "u0": dict(zip(_names(INPUTS), u0.tolist())),
             "y0": dict(zip(_names(OUTPUTS), y0.tolist())),
-            "trim_rates_rpm_s": rates0.tolist(), "rel_step": rel_step}
-    return LinearModel(jac[:k, :n], jac[:k, n:], jac[k:, :n], jac[k:, n:], trim)
+            "trim_rates": rates0.tolist(), "rel_step": rel_step}
+    return LinearModel(jac[:k, :n], jac[:k, n:], jac[k:, :n], jac[k:, n:], trim, model.states)
 
 
 def steady_thrust(engine, cond, fuel_flow):
@@ -255,15 +313,16 @@ def linear_step(model, input_name, rel_size, t_s):
 
 
 def step_check(engine, cond, model, input_name="fuel_flow_kg_s", rel_size=0.01,
-               duration_s=2.0, step_s=0.001, solver="nr"):
+               duration_s=2.0, step_s=0.001, solver=None):
     """The linear model's step response against the nonlinear model's, per output.
 
+    The nonlinear model is ``solver``'s (default: the one linearised) at ``step_s``.
     For each output: ``change`` (nonlinear, at the end, output unit), ``largest_change``
     (largest |change| over the run) and ``error_pct``: the largest |linear - nonlinear|
     over the run in % of ``largest_change``.
     """
     t, nonlinear = nonlinear_step(engine, cond, input_name, rel_size, duration_s, step_s,
-                                  solver)
+                                  solver or model.trim["solver"])
     linear = linear_step(model, input_name, rel_size, t)
     out = {}
     for name, change in nonlinear.items():
