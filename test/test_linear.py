@@ -121,7 +121,8 @@ def test_cli_json_and_npz_round_trip(tmp_path, capsys):
     (["--fuel-flow", "-1"], "fuel flow -1.0 kg/s is outside"),
     (["--thrust", "2e5"], "thrust 200000 N is not reached"),
     (["--sweep", "0.6,x"], "sweep '0.6,x'"),
-    (["--fuel-flow", "1.2", "--mach", "9"], "Mach")])
+    (["--fuel-flow", "1.2", "--mach", "9"], "Mach"),
+    (["--fuel-flow", "1.2", "--npz", "no_such_folder/m.npz"], "no_such_folder/m.npz")])
 def test_bad_input_exits_2_with_one_line(args, words, capsys):
     assert cli.main(["linearize", *args]) == 2
     out, err = capsys.readouterr()

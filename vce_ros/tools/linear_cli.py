@@ -62,7 +62,7 @@ def run_linearize(args):
         models = [linear.linearize(engine, cond, args.solver)]
         out = {"solver": args.solver, "thrust_target_n": args.thrust, **models[0].to_json()}
     if args.npz:
-        linear.save_models_npz(args.npz, models)
+        linear.save_models_npz(args.npz, models, stacked=args.sweep is not None)
         out["npz"] = args.npz
     return out
 

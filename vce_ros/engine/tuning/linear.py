@@ -57,8 +57,10 @@ class LinearisationError(InputError):
 class LinearModel:
     """A, B, C, D about a trim (x0 states, u0 inputs, y0 outputs), names and units beside.
 
-    ``trim`` holds the operating point and its ambient (JSON-ready: mode, altitude_m, mach,
-    isa_deviation_k, x0, u0, y0 keyed by name).
+    ``trim`` (JSON-ready) holds the model linearised (``solver``), the ``mode``, the
+    ``ambient`` (p0_pa, t0_k, pt0_pa, tt0_k, v0_m_s), ``x0``, ``u0`` and ``y0`` keyed by
+    name, the state rates there (``trim_rates``, about 0) and the difference step
+    (``rel_step``).
     """
 
     a: np.ndarray
@@ -99,8 +101,8 @@ class LinearModel:
                 "stable": self.stable(), "dc_gain": self.dc_gain().tolist()}
 
     def save_npz(self, path):
-        """Write a, b, c, d, x0, u0, y0 and the names and units to an ``.npz`` file."""
-        save_models_npz(path, [self])
+        """Write a, b, c, d, x0, u0, y0 and the names and units to the ``.npz`` file path."""
+        save_models_npz(path, [self], stacked=False)
 
 
 def _names(pairs):
@@ -111,22 +113,26 @@ def _named(pairs):
     return [{"name": name, "unit": unit} for name, unit in pairs]
 
 
-def save_models_npz(path, models):
-    """Write one model (arrays as they are) or a sweep (arrays stacked on a first axis)."""
-    one = len(models) == 1
+def save_models_npz(path, models, stacked=True):
+    """Write models to the ``.npz`` file ``path`` (the name as given, no suffix added).
 
+    ``stacked``: every array with a first axis over the models (a sweep); else the one
+    model's arrays as they are.
+    """
     def stack(get):
         values = [np.asarray(get(m), dtype=float) for m in models]
-        return values[0] if one else np.stack(values)
+        return np.stack(values) if stacked else values[0]
     first = models[0]
-    np.savez(path, a=stack(lambda m: m.a), b=stack(lambda m: m.b), c=stack(lambda m: m.c),
-             d=stack(lambda m: m.d), x0=stack(lambda m: list(m.trim["x0"].values())),
-             u0=stack(lambda m: list(m.trim["u0"].values())),
-             y0=stack(lambda m: list(m.trim["y0"].values())),
-             states=_names(first.states), inputs=_names(first.inputs),
-             outputs=_names(first.outputs), state_units=[u for _, u in first.states],
-             input_units=[u for _, u in first.inputs],
-             output_units=[u for _, u in first.outputs])
+    with open(path, "wb") as fh:
+        np.savez(fh, a=stack(lambda m: m.a), b=stack(lambda m: m.b), c=stack(lambda m: m.c),
+                 d=stack(lambda m: m.d),
+                 x0=stack(lambda m: list(m.trim["x0"].values())),
+                 u0=stack(lambda m: list(m.trim["u0"].values())),
+                 y0=stack(lambda m: list(m.trim["y0"].values())),
+                 states=_names(first.states), inputs=_names(first.inputs),
+                 outputs=_names(first.outputs), state_units=[u for _, u in first.states],
+                 input_units=[u for _, u in first.inputs],
+                 output_units=[u for _, u in first.outputs])
 
 
 def _outputs(st, ax):
