@@ -165,7 +165,8 @@ class RotorModel:
         x[5:7] = speeds_rpm
         u = _commands(self.cond, commands)
         st, ax = new_tables()
-        jac, res = np.zeros((7, 7)), np.empty(7)
+        jac = np.zeros((nr.N_UNKNOWNS, nr.N_UNKNOWNS))
+        res = np.empty(nr.N_UNKNOWNS)
         status, err, _ = nr.solve(e.prm, e.maps, e.scales, self.cond.amb, u, u[3], self.nrm, x,
                                   nr.N_TRANSIENT, jac, 60, st, ax)
         if status != nr.OK:
