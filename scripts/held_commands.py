@@ -15,8 +15,9 @@ import json
 import random
 
 from vce_ros.engine.definition import load_engine
-from vce_ros.engine.solvers.simulation import SOLVERS, Simulation
-from vce_ros.engine.solvers.steady import MODES, command_limits
+from vce_ros.engine.solvers.simulation import Simulation
+from vce_ros.engine.solvers.steady import command_limits
+from vce_ros.engine.vocabulary import MODES, SOLVERS
 
 
 def draw(rng, limits):

@@ -34,8 +34,8 @@ from vce_ros.engine.solvers import nr
 from vce_ros.engine.solvers.flowpath import AUX, STATIONS, TT
 from vce_ros.engine.solvers.simulation import Simulation
 from vce_ros.engine.solvers.steady import Conditions, solve_nr_steady
+from vce_ros.engine.vocabulary import COMPONENTS
 
-COMPONENTS = ("fan", "cdfs", "hpc", "hpt", "lpt")
 OFF = [AUX.index("off_" + c) for c in COMPONENTS]
 S4 = STATIONS.index("4")
 FUELS = np.round(np.arange(0.2, 2.5 + 1e-9, 0.05), 2)

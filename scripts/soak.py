@@ -44,7 +44,7 @@ from rosgraph_msgs.msg import Clock
 
 from vce_ros.engine.definition import load_engine
 from vce_ros.engine.solvers.steady import command_limits
-from vce_ros.plant.core import MODES
+from vce_ros.engine.vocabulary import MODES
 from vce_ros.plant.node import DEFAULT_NAMESPACE as NS
 from vce_ros.plant.outputs import (COMMAND_TYPES, DIAGNOSTICS_TOPIC, command_messages,
                                    output_topics)
@@ -128,7 +128,7 @@ class Driver:
             kind = self.rng.choice(("low", "high", "inside"))
             commands[cmd] = {"low": lo, "high": hi, "inside": self.rng.uniform(lo, hi)}[kind]
             self.sent[kind] += 1
-        commands["mode"] = self.rng.choice(MODES)
+        commands["mode"] = self.rng.choice(tuple(MODES))
         for topic, msg in command_messages(commands):
             self.pubs[topic].publish(msg)
         self.sent["commands"] += 1

@@ -51,6 +51,7 @@ from vce_ros.engine.solvers.flowpath import STATIONS  # noqa: E402
 from vce_ros.engine.solvers.simulation import Simulation, steady_record  # noqa: E402
 from vce_ros.engine.solvers.steady import Conditions  # noqa: E402
 from vce_ros.engine.tuning import linear  # noqa: E402
+from vce_ros.engine.vocabulary import COMPONENTS  # noqa: E402
 from vce_ros.plant import core, outputs  # noqa: E402
 from vce_ros.plant import node as plant_node  # noqa: E402
 from vce_ros.plant.runlog import read_run_metadata  # noqa: E402
@@ -267,7 +268,7 @@ def design_point(_):
         ("PR fan / CDFS / HPC (OPR)", f"{pr[0]:g} / {pr[1]:g} / {pr[2]:g} "
          f"({g(pr[0] * pr[1] * pr[2], 3)})", DESIGN_WHY["PR"]),
         ("efficiency fan / CDFS / HPC / HPT / LPT",
-         " / ".join(f"{eff[k]:g}" for k in ("fan", "cdfs", "hpc", "hpt", "lpt")),
+         " / ".join(f"{eff[k]:g}" for k in COMPONENTS),
          DESIGN_WHY["eta"]),
         ("first-bypass recovery sigma1", f"{e.prm.sigma_1:g}", DESIGN_WHY["sigma1"]),
         ("mixer outer-stream Mach 13 / 163", f"{mach['front_13']:g} / {mach['rear_163']:g}",
@@ -292,7 +293,7 @@ def maps(_):
     """The packaged component maps: file, kind, grid, design point in map coordinates."""
     files = _engine_doc()["maps"]
     rows = []
-    for name, m in zip(("fan", "cdfs", "hpc", "hpt", "lpt"), engine().maps):
+    for name, m in zip(COMPONENTS, engine().maps):
         compressor = isinstance(m, CompressorMap)
         axis = m.beta if compressor else m.pr
         rows.append((name, f"`config/maps/{os.path.basename(files[name])}`",

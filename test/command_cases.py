@@ -19,6 +19,7 @@ from hypothesis import strategies as st
 from vce_ros.engine.definition import load_engine
 from vce_ros.engine.solvers.simulation import Simulation
 from vce_ros.engine.solvers.steady import command_limits
+from vce_ros.engine.vocabulary import NUMERIC_COMMANDS
 from vce_ros.plant import core
 from vce_ros.plant.recovery import Recovery
 
@@ -47,8 +48,8 @@ def sequences(ranges):
                        st.sampled_from([v for lo, hi in ranges.values() for v in (lo, hi)]),
                        st.floats(0.0, 2.0))
     command = st.one_of(
-        st.tuples(st.sampled_from(core.NUMERIC_COMMANDS), number),
-        st.tuples(st.just("mode"), st.one_of(st.sampled_from(core.MODES),
+        st.tuples(st.sampled_from(NUMERIC_COMMANDS), number),
+        st.tuples(st.just("mode"), st.one_of(st.sampled_from(tuple(core.MODES)),
                                              st.text(max_size=20), st.none(), st.floats())))
     return st.lists(st.tuples(st.lists(command, max_size=30), st.integers(1, 80)),
                     min_size=1, max_size=12)

@@ -24,11 +24,11 @@ from vce_ros.engine.solvers.status import OK, STATUS_TEXT
 from vce_ros.engine.solvers.steady import Conditions, command_limits
 from vce_ros.engine.thermo import gas
 from vce_ros.engine.tuning.fidelity import fidelity, meets_targets, ringing_steps
+from vce_ros.engine.vocabulary import SOLVERS
 from vce_ros.tools.paper_fidelity import loop_gain
 from vce_ros.tools.transients import (event_scenario, robustness_cases, run_robustness,
                                       summarise_robustness)
 
-SOLVERS = ("improved", "conventional", "nr")
 
 
 @pytest.fixture(scope="module")

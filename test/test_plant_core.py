@@ -110,7 +110,7 @@ def test_check_command_rejections_say_what_is_allowed(value, word):
 def test_check_command_accepts_good_values_and_modes():
     assert core.check_command("fuel_flow", 1.0, 0.05, 4.0) == ""
     assert core.check_command("mode", "single_bypass") == ""
-    assert "allowed: single_bypass, double_bypass" in core.check_command("mode", "triple")
+    assert "allowed: double_bypass, single_bypass" in core.check_command("mode", "triple")
 
 
 def test_intake_sample_and_hold_and_counts():

@@ -116,7 +116,7 @@ def test_every_command_in_range_is_accepted_at_run_time(data):
     intake = started.intake
     name = data.draw(st.sampled_from(core.COMMANDS))
     if name == "mode":
-        value = data.draw(st.sampled_from(core.MODES))
+        value = data.draw(st.sampled_from(tuple(core.MODES)))
     else:
         low, high = intake.limits[name]
         value = data.draw(st.floats(low, high), label=name)

@@ -23,15 +23,13 @@ from vce_ros.engine.maps.tables import (CompressorMap, TurbineMap, compressor_lo
                                         turbine_lookup)
 from vce_ros.engine.components.mixer import mix_forward
 from vce_ros.engine.components.nozzle import convergent_nozzle
-from vce_ros.engine.components.turbomachine import P_STD, T_STD
+from vce_ros.engine.vocabulary import COMPONENTS, P_STD_PA, T_STD_K, VOLUME_NAMES
 from vce_ros.engine.resources import PACKAGE_ROOT, config_path
 
 DEFAULT_ENGINE = config_path("engine", "vce_generic.yaml")
-VOLUME_NAMES = ("I_s", "I_d", "II", "III", "IV", "V")
 # the duct of the engine YAML's ``geometry`` that holds each volume
 VOLUME_DUCTS = {"I_s": "fan_cdfs_duct", "I_d": "first_bypass", "II": "combustor_rear",
                 "III": "hpt_lpt_duct", "IV": "lpt_mixer_duct", "V": "afterburner_rear"}
-COMPONENTS = ("fan", "cdfs", "hpc", "hpt", "lpt")
 # fuel flow an engine file may name (design point, command limits) and a plant may command
 FUEL_FLOW_KG_S = Num(0.0, 20.0, "kg/s")
 _RECOVERY = Num(0.5, 1.0)
@@ -137,7 +135,7 @@ class Engine(NamedTuple):
 
 
 def _corrected(w, pt, tt):
-    return w * math.sqrt(tt / T_STD) / (pt / P_STD)
+    return w * math.sqrt(tt / T_STD_K) / (pt / P_STD_PA)
 
 
 def _compressor_exit(tt_in, pr, eta):
@@ -174,14 +172,14 @@ def _area_for_static(w, pt, tt, far, ps):
 
 def _scale_compressor(cmap, w, pt, tt, pr, eta, n_rpm):
     wc_m, pr_m, eta_m, _ = compressor_lookup(cmap, cmap.design[0], cmap.design[1])
-    nc = n_rpm / math.sqrt(tt / T_STD)
+    nc = n_rpm / math.sqrt(tt / T_STD_K)
     return [_corrected(w, pt, tt) / wc_m, (pr - 1.0) / (pr_m - 1.0), eta / eta_m, nc,
             cmap.design[0]]
 
 
 def _scale_turbine(tmap, w, pt, tt, pr, eta, n_rpm):
     wc_m, eta_m, _ = turbine_lookup(tmap, tmap.design[0], tmap.design[1])
-    nc = n_rpm / math.sqrt(tt / T_STD)
+    nc = n_rpm / math.sqrt(tt / T_STD_K)
     return [_corrected(w, pt, tt) / wc_m, (pr - 1.0) / (tmap.design[1] - 1.0), eta / eta_m,
             nc, tmap.design[0]]
 

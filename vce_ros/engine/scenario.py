@@ -10,10 +10,10 @@ import numpy as np
 from vce_ros.engine.inputs import (InputError, check_choice, check_number, clip, kind_of,
                                    mapping, read_yaml)
 from vce_ros.engine.resources import scenario_file
-from vce_ros.engine.solvers.steady import MODES, Conditions, command_limits
+from vce_ros.engine.solvers.steady import Conditions, command_limits
+from vce_ros.engine.vocabulary import MODES, NUMERIC_COMMANDS
 from vce_ros.engine.thermo.atmosphere import AMBIENT
 
-COMMANDS = ("fuel_flow", "nozzle_area", "lpt_guide_area")
 MAX_DURATION_S = 3600.0
 
 
@@ -64,7 +64,7 @@ class Scenario:
         limits = None if engine is None else command_limits(engine)
         self._checked_limits = limits
         self.tables = {}
-        for name in COMMANDS:
+        for name in NUMERIC_COMMANDS:
             if name in cmds:
                 times, values = _points(cmds[name], f"{clip(source)}: commands.{name}")
                 self.tables[name] = _checked(source, name, times, values, limits)
@@ -103,7 +103,7 @@ class Scenario:
                 _checked(self.source, name, tab[:, 0], tab[:, 1], limits)
         defaults = (None, engine.prm.a8_design, engine.prm.alt_design)
         out = np.empty((len(times), 4))
-        for j, name in enumerate(COMMANDS):
+        for j, name in enumerate(NUMERIC_COMMANDS):
             tab = self.tables.get(name)
             out[:, j] = defaults[j] if tab is None else np.interp(times, tab[:, 0], tab[:, 1])
         out[:, 3] = [MODES[self.mode_at(t)] for t in times]  # names checked at load

@@ -27,10 +27,9 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from vce_ros.engine.inputs import InputError
+from vce_ros.engine.vocabulary import COMMANDS
 from vce_ros.plant.mcap_records import RunFileError, read_messages
 
-NUMERIC = ("fuel_flow", "nozzle_area", "lpt_guide_area")
-COMMANDS = NUMERIC + ("mode",)
 TYPES = {"fuel_flow": "std_msgs/msg/Float64", "nozzle_area": "std_msgs/msg/Float64",
          "lpt_guide_area": "std_msgs/msg/Float64", "mode": "std_msgs/msg/String"}
 MODEL_TIME_CLOCKS = ("sim", "offline")  # run metadata clocks whose log times are model time

@@ -31,14 +31,12 @@ from vce_ros.engine.solvers.flowpath import STATIONS
 from vce_ros.engine.solvers.simulation import solver_volume_labels
 from vce_ros.engine.solvers.steady import command_limits
 from vce_ros.engine.thermo.atmosphere import ALTITUDE_M, ISA_DEVIATION_K, MACH
+from vce_ros.engine.vocabulary import COMMANDS, DEFAULT_STEP, MODES, SOLVERS
 from vce_ros.plant import limits
 from vce_ros.plant.limits import OVERSPEED_LIMIT, SURGE_MARGIN_MIN, TT4_LIMIT_K
 
 OK, WARN, ERROR = 0, 1, 2  # diagnostic_msgs/DiagnosticStatus levels
 LEVEL_NAMES = {OK: "OK", WARN: "WARN", ERROR: "ERROR"}
-MODES = ("single_bypass", "double_bypass")
-NUMERIC_COMMANDS = ("fuel_flow", "nozzle_area", "lpt_guide_area")
-COMMANDS = NUMERIC_COMMANDS + ("mode",)
 COMMAND_UNITS = {"fuel_flow": "kg/s", "nozzle_area": "m^2", "lpt_guide_area": "m^2"}
 # command name -> (min parameter, max parameter, initial-value parameter)
 COMMAND_PARAMS = {"fuel_flow": ("fuel_flow_min", "fuel_flow_max", "initial_fuel_flow"),
@@ -47,8 +45,6 @@ COMMAND_PARAMS = {"fuel_flow": ("fuel_flow_min", "fuel_flow_max", "initial_fuel_
 MIXER_INLETS = ("13", "224", "6", "163")
 STATION_LABELS = tuple(STATIONS)
 DEFAULT_STATIONS = ("2", "21", "13", "224", "3", "4", "6", "163", "65", "7", "8")
-SOLVERS = ("improved", "conventional", "nr")
-DEFAULT_STEP = {"improved": 0.001, "conventional": 0.001, "nr": 0.025}
 CLOCKS = ("wall", "sim")
 VOLUMES_MODES = ("reference", "adaptive")
 BURST_GAP_S = 1.0  # a burst of rejections ends after this long without one
@@ -124,7 +120,7 @@ def param_specs(engine=None, solver: str = "improved") -> dict[str, ParamSpec]:
                   "model time moved", "Hz", 1.0, 1000.0,
                   runtime="apply"),
         ParamSpec("mode", "string", "double_bypass", "initial mode (then cmd/mode)",
-                  choices=MODES, runtime="initial"),
+                  choices=tuple(MODES), runtime="initial"),
         ParamSpec("altitude_m", "double", 0.0, "flight altitude", **_ranged(ALTITUDE_M)),
         ParamSpec("mach", "double", 0.0, "flight Mach number", **_ranged(MACH)),
         ParamSpec("isa_deviation_k", "double", 0.0, "ambient temperature deviation from ISA",

@@ -24,6 +24,7 @@ from geometry_msgs.msg import Vector3Stamped, WrenchStamped
 from sensor_msgs.msg import FluidPressure, JointState, Temperature
 from std_msgs.msg import Float64, String
 
+from vce_ros.engine.vocabulary import COMPONENTS
 from vce_ros.plant.cdr import StampedEncoder, encode_string, stamp_bytes
 from vce_ros.plant.core import DEFAULT_STATIONS, MIXER_INLETS, station_token
 
@@ -38,7 +39,6 @@ DIAGNOSTICS_TOPIC = "/diagnostics"
 SCALAR_OUTPUTS = {"rotor/low_speed": JointState, "rotor/high_speed": JointState,
                   "thrust": WrenchStamped, "sfc": Vector3Stamped, "fuel_flow": Vector3Stamped,
                   "air_flow": Vector3Stamped, "mode": String}
-COMPONENTS = ("fan", "cdfs", "hpc", "hpt", "lpt")
 # co-operating lines: vector.x corrected flow kg/s, .y total pressure ratio, .z corrected rpm
 SCALAR_OUTPUTS.update({f"components/{c}/operating_point": Vector3Stamped
                        for c in COMPONENTS})

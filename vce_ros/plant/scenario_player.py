@@ -24,7 +24,8 @@ from std_msgs.msg import Float64, String
 from vce_ros.engine.definition import load_engine
 from vce_ros.engine.inputs import InputError, check_number
 from vce_ros.engine.resources import packaged_scenarios
-from vce_ros.engine.scenario import COMMANDS, Scenario
+from vce_ros.engine.scenario import Scenario
+from vce_ros.engine.vocabulary import NUMERIC_COMMANDS
 from vce_ros.plant.node_main import NodeCli, input_error, own_command_line, spin_until_done
 
 MATCH_SETTLE_S = 0.5  # s of wall time between seeing the plant and the first command
@@ -47,7 +48,7 @@ class ScenarioPlayer(Node):
         self.done = False
         self.wait_s = wait_s
         self.pubs = {name: self.create_publisher(Float64, f"cmd/{name}", QOS)
-                     for name in COMMANDS if name in scenario.tables}
+                     for name in NUMERIC_COMMANDS if name in scenario.tables}
         self.pub_mode = self.create_publisher(String, "cmd/mode", QOS)
         self.sim_time = self.get_parameter("use_sim_time").value
         self._created = time.monotonic()

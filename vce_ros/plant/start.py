@@ -15,6 +15,7 @@ from vce_ros.engine.inputs import InputError
 from vce_ros.engine.solvers.simulation import Simulation
 from vce_ros.engine.solvers.steady import Conditions
 from vce_ros.engine.tuning.adaptive import adaptive_lookup, load_table
+from vce_ros.engine.vocabulary import NUMERIC_COMMANDS
 from vce_ros.plant import core
 from vce_ros.plant.recovery import Recovery
 
@@ -62,6 +63,6 @@ def start_model(engine, values: dict, specs: dict[str, core.ParamSpec]) -> Model
         raise
     except (InputError, ValueError) as exc:
         raise ConfigError(f"the plant cannot start at these parameters: {exc}") from None
-    held = {c: float(v[core.COMMAND_PARAMS[c][2]]) for c in core.NUMERIC_COMMANDS}
+    held = {c: float(v[core.COMMAND_PARAMS[c][2]]) for c in NUMERIC_COMMANDS}
     held["mode"] = v["mode"]
     return ModelStart(sim, recovery, core.CommandIntake(limits=limits, held=held), note)

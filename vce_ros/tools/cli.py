@@ -14,12 +14,12 @@ from vce_ros.engine.definition import load_engine
 from vce_ros.engine.inputs import InputError, shown
 from vce_ros.engine.resources import config_path, packaged_scenarios
 from vce_ros.engine.scenario import Scenario
-from vce_ros.engine.solvers.simulation import (DEFAULT_STEP, SOLVERS, TRACE, bench,
-                                               check_solver, mixer_deviation_pct,
-                                               run_scenario, solver_volume_labels,
-                                               steady_record)
+from vce_ros.engine.solvers.simulation import (TRACE, bench, check_solver,
+                                               mixer_deviation_pct, run_scenario,
+                                               solver_volume_labels, steady_record)
 from vce_ros.engine.solvers.steady import COMMAND_INDEX
 from vce_ros.engine.tuning.adaptive import adaptive_lookup, load_table
+from vce_ros.engine.vocabulary import DEFAULT_STEP, SOLVERS
 from vce_ros.plant.node_main import HelpFormatter
 from vce_ros.runs.runfile import recover, run_to_file
 from vce_ros.tools.compare import compare, format_text, plot

@@ -60,6 +60,7 @@ import numpy as np
 from vce_ros.engine.definition import load_engine
 from vce_ros.engine.inputs import InputError
 from vce_ros.engine.tuning import cooperating
+from vce_ros.engine.vocabulary import COMPONENTS
 from vce_ros.plant.runlog import (METADATA_NAME, RunFileError, decode_message, message_class,
                                   read_messages)
 from vce_ros.tools import plots
@@ -81,7 +82,6 @@ SIGNALS = {
     "ps6_pa": ("stations/s6/static_pressure", lambda m: m.fluid_pressure),
     "fuel_flow_kg_s": ("fuel_flow", lambda m: m.vector.x),
 }
-COMPONENTS = ("fan", "cdfs", "hpc", "hpt", "lpt")
 # co-operating lines: (corrected flow kg/s, pressure ratio) of each rotating component,
 # stored as the series wc_<component> and pr_<component>
 LINE_SIGNALS = {f"line_{c}": (f"components/{c}/operating_point",

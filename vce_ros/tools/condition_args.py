@@ -3,7 +3,8 @@
 Mode, A8, ALT and the ambient (altitude, Mach, ISA deviation): the options and the
 ``Conditions`` they give, shared so that every subcommand names and checks them alike.
 """
-from vce_ros.engine.solvers.steady import MODES, Conditions
+from vce_ros.engine.solvers.steady import Conditions
+from vce_ros.engine.vocabulary import MODES
 
 
 def add_condition_arguments(parser):

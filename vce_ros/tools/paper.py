@@ -27,10 +27,11 @@ from vce_ros.engine.resources import SCENARIO_DIR
 from vce_ros.engine.inputs import InputError
 from vce_ros.engine.scenario import Scenario
 from vce_ros.engine.solvers.flowpath import AUX, STATIONS, TRACE
-from vce_ros.engine.solvers.simulation import (DEFAULT_STEP, bench, mixer_deviation_pct,
-                                               run_scenario, steady_record)
+from vce_ros.engine.solvers.simulation import (bench, mixer_deviation_pct, run_scenario,
+                                               steady_record)
 from vce_ros.engine.solvers.steady import Conditions, solve_nr_steady
 from vce_ros.engine.tuning import adaptive
+from vce_ros.engine.vocabulary import COMPONENTS, DEFAULT_STEP
 from vce_ros.runs.runfile import run_to_file
 from vce_ros.tools.compare import compare, plot
 from vce_ros.tools.paper_fidelity import fidelity_markdown, fidelity_section, paper_checks
@@ -366,7 +367,7 @@ def _markdown(rep):
                  f"{s['settled_max_rel_pct']:.2e} |")
     j = rep["E2"]["J"]
     L += ["", "Co-operating line cosine similarity of NR against ImV (Eq. 19): " + ", ".join(
-        f"{c} {j[c]:.4f}" for c in ("fan", "cdfs", "hpc", "hpt", "lpt") if j[c] is not None)
+        f"{c} {j[c]:.4f}" for c in COMPONENTS if j[c] is not None)
         + (f"; J = {j['total']:.4f} (Eq. 20)." if j["total"] is not None else "."), ""]
     L += [f"![{os.path.basename(p)}]({os.path.basename(p)})" for p in rep["E2"]["plots"]]
     L += ["", "## E3 mixer static-pressure ratio changes (paper Fig. 12)", "",

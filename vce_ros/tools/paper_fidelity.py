@@ -10,6 +10,7 @@ import numpy as np
 from vce_ros.engine.solvers import improved
 from vce_ros.engine.solvers.simulation import Simulation
 from vce_ros.engine.tuning.fidelity import RMSE_SIGNALS
+from vce_ros.engine.vocabulary import SOLVERS
 from vce_ros.tools.transients import (fidelity_table, robustness_cases, run_robustness,
                                       summarise_robustness)
 
@@ -59,7 +60,7 @@ def robustness(engine, quick):
         cases = [c for c in cases if c["step_s"] in QUICK_STEPS]
     results, summary = run_robustness(engine, cases)
     summary["per_solver"] = {s: summarise_robustness([r for r in results if r["solver"] == s])
-                             for s in ("improved", "conventional", "nr")}
+                             for s in SOLVERS}
     summary["failing_cases"] = [r for r in results if r["failed_steps"] or r["non_finite"]]
     return summary
 

@@ -2,8 +2,8 @@
 
 A component's scaling array ``sc`` holds ``[s_wc, s_pr, s_eta, nc_design, map_speed_design]``:
 ``PR = s_pr (PR_map - 1) + 1``, ``Wc = s_wc Wc_map``, ``eta = s_eta eta_map``, and the map
-speed is ``map_speed_design * nc / nc_design`` with ``nc = n / sqrt(tt_in / 288.15)`` (rpm).
-Corrected flow is ``w sqrt(tt/288.15) / (pt/101325)`` (kg/s).
+speed is ``map_speed_design * nc / nc_design`` with ``nc = n / sqrt(tt_in / T_STD_K)`` (rpm).
+Corrected flow is ``w sqrt(tt/T_STD_K) / (pt/P_STD_PA)`` (kg/s).
 """
 import math
 
@@ -13,16 +13,15 @@ from vce_ros.engine.thermo import gas
 from vce_ros.engine.maps.tables import (compressor_beta_from_pr, compressor_lookup,
                                         compressor_surge_margin)
 from vce_ros.engine.maps.tables import turbine_lookup
+from vce_ros.engine.vocabulary import P_STD_PA, T_STD_K
 
-T_STD = 288.15  # K
 END_SLOPE_DBETA = 0.02  # beta span over which the end slopes of a speed line are taken
-P_STD = 101325.0  # Pa
 
 
 @njit(cache=True, error_model="numpy")
 def map_speed(sc, n_rpm, tt_in):
     """Relative corrected speed in map coordinates."""
-    return sc[4] * n_rpm / math.sqrt(tt_in / T_STD) / sc[3]
+    return sc[4] * n_rpm / math.sqrt(tt_in / T_STD_K) / sc[3]
 
 
 @njit(cache=True, error_model="numpy")
@@ -75,7 +74,7 @@ def compressor(cmap, sc, pt_in, tt_in, far, n_rpm, pr, t_is_guess):
         wc_map = past_choke_flow(cmap, nc, wc_map, pr_end, pr_map)
         pr_work = sc[1] * (pr_end - 1.0) + 1.0
     sm = compressor_surge_margin(cmap, nc, wc_map, pr_map)
-    w = sc[0] * wc_map * (pt_in / P_STD) / math.sqrt(tt_in / T_STD)
+    w = sc[0] * wc_map * (pt_in / P_STD_PA) / math.sqrt(tt_in / T_STD_K)
     eta = sc[2] * eta_map
     h_in = gas.h(tt_in, far)
     t_is = gas.t_isentropic_near(tt_in, far, pr_work, t_is_guess)
@@ -95,7 +94,7 @@ def turbine(tmap, sc, pt_in, tt_in, far, n_rpm, pr, area_factor, t_is_guess):
     nc = map_speed(sc, n_rpm, tt_in)
     pr_map = (pr - 1.0) / sc[1] + 1.0
     wc_map, eta_map, off = turbine_lookup(tmap, nc, pr_map)
-    w = sc[0] * area_factor * wc_map * (pt_in / P_STD) / math.sqrt(tt_in / T_STD)
+    w = sc[0] * area_factor * wc_map * (pt_in / P_STD_PA) / math.sqrt(tt_in / T_STD_K)
     eta = sc[2] * eta_map
     h_in = gas.h(tt_in, far)
     t_is = gas.t_isentropic_near(tt_in, far, 1.0 / pr, t_is_guess)

@@ -122,7 +122,6 @@ COMPRESSOR_BETAS = np.concatenate([np.round(np.linspace(0.0, B_E, N_EXT + 1)[:-1
 TURBINE_SPEEDS = np.array([0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 0.95, 1.0, 1.05, 1.1,
                            1.15, 1.2, 1.25, 1.3, 1.35, 1.4])
 TURBINE_LOW_PRS = np.array([1.01, 1.015, 1.0224, 1.0334])  # below the 1.05 .. PR_max axis
-MAP_NAMES = ("fan", "cdfs", "hpc", "hpt", "lpt")
 
 _E = 0.1  # linear share of the beta shape functions
 

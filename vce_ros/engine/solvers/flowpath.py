@@ -16,6 +16,7 @@ from vce_ros.engine.components.mixer import stream_static
 from vce_ros.engine.components.nozzle import convergent_nozzle
 from vce_ros.engine.components.turbomachine import compressor, turbine
 from vce_ros.engine.solvers.status import NON_FINITE, OK
+from vce_ros.engine.vocabulary import P_STD_PA, T_STD_K
 
 STATIONS = ("0", "2", "21", "22", "24", "25", "27", "13", "224", "3", "4", "42", "44", "5",
             "6", "15", "163", "65", "7", "8")
@@ -179,8 +180,8 @@ _INLETS = (S2, S22, S25, S4, S44)
 
 @njit(cache=True, error_model="numpy")
 def corrected_flow(st, i):
-    """Corrected flow w sqrt(tt/288.15)/(pt/101325) at station i, kg/s."""
-    return st[i, W] * np.sqrt(st[i, TT] / 288.15) / (st[i, PT] / 101325.0)
+    """Corrected flow w sqrt(tt/T_STD_K)/(pt/P_STD_PA) at station i, kg/s."""
+    return st[i, W] * np.sqrt(st[i, TT] / T_STD_K) / (st[i, PT] / P_STD_PA)
 
 
 @njit(cache=True, error_model="numpy", inline="always")

@@ -1,8 +1,8 @@
 """CLM_NR: Newton-Raphson matching of the flow path.
 
-Unknowns ``x`` = [PR_fan, PR_cdfs, PR_hpc, PR_hpt, PR_lpt, nL rpm, nH rpm, Pt15]: the paper's
-seven and the front mixer's exit total pressure (``PT_SCALE`` Pa a unit). Residuals, each
-normalised:
+Unknowns ``x`` = [PR_fan, PR_cdfs, PR_hpc, PR_hpt, PR_lpt, nL rpm, nH rpm, Pt15 / Pt2]: the
+paper's seven and the front mixer's exit total pressure over the fan inlet's (scale-free like
+the pressure ratios, so a guess holds at any flight condition). Residuals, each normalised:
 
 0. the fan condition and 5. the CDFS condition of ``front_mixer`` at Pt15 (the front
    mixer back-solved from its exit, as CLM_ImV does: with the MSV shut the fan condition
@@ -26,13 +26,12 @@ import numpy as np
 from numba import njit
 
 from vce_ros.engine.thermo import gas
-from vce_ros.engine.solvers.flowpath import (A_DNH, A_DNL, A_MSV, FAR, PS, PT, S13, S15, S163,
-                                             S2, S21, S224, S24, S27, S4, S42, S44, S5, S6, S65,
-                                             S7, TT,
-                                             U_ALT, U_WF, W, combustion, compression, fvabi_areas,
-                                             hp_turbine, lp_turbine, mixer_statics,
-                                             nozzle_and_performance, set_station, shaft_powers,
-                                             trace_into)
+from vce_ros.engine.solvers.flowpath import (A_DNH, A_DNL, A_MSV, AMB_PT0, FAR, PS, PT, S13,
+                                             S15, S163, S2, S21, S224, S24, S27, S4, S42, S44, S5,
+                                             S6, S65, S7, TT, U_ALT, U_WF, W, combustion,
+                                             compression, fvabi_areas, hp_turbine, lp_turbine,
+                                             mixer_statics, nozzle_and_performance, set_station,
+                                             shaft_powers, trace_into)
 from vce_ros.engine.thermo.gasdyn import orifice_flow
 from vce_ros.engine.solvers.linalg import broyden_update, lu_solve, max_abs
 from vce_ros.engine.components.mixer import mix_forward, mixed_stagnation, stream_static
@@ -44,8 +43,7 @@ N_STEADY = 8
 N_TRANSIENT = 6
 # solver order of the unknowns: a transient step solves the first N_TRANSIENT (speeds last)
 ORDER = np.array([0, 1, 2, 3, 4, 7, 5, 6])
-X_PT15 = 7
-PT_SCALE = 1e5  # Pa per unit of the front mixer exit total pressure unknown
+X_PT15 = 7  # the front mixer exit total pressure over the fan inlet total pressure
 RES_TOL = 1e-10
 PR_FLOOR = 1.0005  # lowest pressure ratio of the fan, HPC and turbines in a Newton step
 CDFS_PR_FLOOR = 0.5  # lowest CDFS ratio: past choke it throttles (ratio below 1)
@@ -72,7 +70,7 @@ def residuals(prm, maps, sc, amb, u, msv, nrm, x, st, ax, res):
     w13 = max(split13, 0.0) if a13 > 0.0 else 0.0
     w224 = max(w27, 0.0)
     tt15 = mixed_stagnation(w13, tt21, 0.0, w224, tt24, 0.0)[0] if w13 + w224 > 0.0 else tt24
-    pt15 = x[X_PT15] * PT_SCALE
+    pt15 = x[X_PT15] * amb[AMB_PT0] * prm.sigma_inlet
     res[0], res[5], ps_f, _ = front_conditions(msv, a13, a224, prm.a15, split13, w27,
                                                st[S2, W], tt21, tt24, tt15, pt13, pt224, pt15,
                                                st[S15, PS])

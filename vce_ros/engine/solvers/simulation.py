@@ -15,18 +15,12 @@ from vce_ros.engine.inputs import InputError, shown
 from vce_ros.engine.solvers import improved, nr, volumetric
 from vce_ros.engine.solvers.steppers import NRStepper, VolumetricStepper
 from vce_ros.engine.solvers.flowpath import N_TRACE, TRACE
+from vce_ros.engine.vocabulary import DEFAULT_STEP, MAX_STEP_S, SOLVERS, STEP_RANGE_S
 from vce_ros.engine.solvers.steady import (STATUS_TEXT, Conditions, operating_point_record,
                                            solve_nr_steady)
 
-SOLVERS = ("improved", "conventional", "nr")
-DEFAULT_STEP = {"improved": 0.001, "conventional": 0.001, "nr": 0.025}
-STEP_RANGE_S = (1e-4, 0.1)
-# CLM_V integrates the paper's virtual volumes by explicit Euler: at 5 ms, with the nozzle at
-# its minimum, it rings and fails in deep surge (the robustness grid's four failures), at
-# 2 ms it runs through every grid case; so it takes steps up to 2 ms
-MAX_STEP_S = {"improved": STEP_RANGE_S[1], "conventional": 0.002, "nr": STEP_RANGE_S[1]}
-__all__ = ["SOLVERS", "DEFAULT_STEP", "MAX_STEP_S", "STEP_RANGE_S", "TRACE", "Simulation",
-           "run_scenario", "mixer_deviation_pct", "settle", "settle_at", "bench"]
+__all__ = ["TRACE", "Simulation", "run_scenario", "mixer_deviation_pct", "settle", "settle_at",
+           "bench"]
 
 
 class Simulation:

@@ -7,10 +7,10 @@ from vce_ros.engine.inputs import InputError, check_choice, check_number
 from vce_ros.engine.solvers import nr
 from vce_ros.engine.thermo.atmosphere import flight_condition
 from vce_ros.engine.components.combustor import FAR_LEAN, FAR_RICH
+from vce_ros.engine.vocabulary import COMPONENTS, MODES, P_STD_PA, T_STD_K
 from vce_ros.engine.solvers.flowpath import (AUX, FAR, PS, PT, STATIONS, TT, U_A8, U_ALT, U_MSV,
                                              U_WF, W, new_tables)
 
-MODES = {"double_bypass": 1.0, "single_bypass": 0.0}
 MIXER_INLETS = ("13", "224", "6", "163")
 COMMAND_INDEX = {"fuel_flow": U_WF, "nozzle_area": U_A8, "lpt_guide_area": U_ALT}
 OVERSPEED_OF_DESIGN = 1.05  # rotor speed limit, fraction of design speed
@@ -79,9 +79,9 @@ def normalisation(engine):
 
 
 def design_guess(engine):
-    """NR unknowns at the design point: five PRs, two speeds (rpm), Pt15 (``nr.PT_SCALE``)."""
+    """NR unknowns at the design point: five PRs, two speeds (rpm), Pt15 / Pt2."""
     d = engine.design
-    return np.concatenate([d.pr, d.n_rpm, [d.stations["15"][0] / nr.PT_SCALE]])
+    return np.concatenate([d.pr, d.n_rpm, [d.stations["15"][0] / d.stations["2"][0]]])
 
 
 def solve_nr_steady(engine, cond, guess=None, max_iter=60):
@@ -129,7 +129,7 @@ def operating_point_record(solver, status_ok, residual, st, ax, design_rpm, reas
             rec["ps_pa"] = float(st[i, PS])
         stations[label] = rec
     surge = [n for n in ("fan", "cdfs", "hpc") if a["sm_" + n] < 0.0]
-    off_map = [n for n in ("fan", "cdfs", "hpc", "hpt", "lpt") if a["off_" + n] > 0.5]
+    off_map = [n for n in COMPONENTS if a["off_" + n] > 0.5]
     over = [f"{label} {100 * a[key] / d:.1f} % of design" for key, label, d in
             (("nl", "nL", design_rpm[0]), ("nh", "nH", design_rpm[1]))
             if a[key] > OVERSPEED_OF_DESIGN * d]
@@ -178,7 +178,7 @@ def component_points(st, a):
     out = {}
     for name, (label, spool) in COMPONENT_INLETS.items():
         i = STATIONS.index(label)
-        theta = st[i, TT] / 288.15
-        out[name] = {"wc_kg_s": float(st[i, W] * math.sqrt(theta) / (st[i, PT] / 101325.0)),
+        theta = st[i, TT] / T_STD_K
+        out[name] = {"wc_kg_s": float(st[i, W] * math.sqrt(theta) / (st[i, PT] / P_STD_PA)),
                      "pr": a["pr_" + name], "nc_rpm": a[spool] / math.sqrt(theta)}
     return out

@@ -35,6 +35,7 @@ import numpy as np
 from numba import njit
 
 from vce_ros.engine.thermo import gas
+from vce_ros.engine.vocabulary import VOLUME_NAMES
 from vce_ros.engine.components.combustor import burned_fuel, heat_release
 from vce_ros.engine.solvers.flowpath import (A_DNH, A_DNL, A_MIXOK, A_MSV, AMB_PT0, PS, PT, S13,
                                              S15, S163, S2, S21, S22, S224, S24, S25, S27, S3, S4,
@@ -55,7 +56,7 @@ from vce_ros.engine.solvers.status import OK, check_volumes, describe_volume_fai
 N_STATE = 18
 N_DYNAMIC = X_T5 + 1  # speeds and volume states: what settles
 N_VOL = 6
-VOLUME_LABELS = ("I_s", "I_d", "II", "III", "IV", "V")
+VOLUME_LABELS = VOLUME_NAMES
 EQ12_EXPONENT = 0.5
 
 

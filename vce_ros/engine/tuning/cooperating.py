@@ -33,7 +33,8 @@ bent line scores less.
 """
 import numpy as np
 
-COMPONENTS = ("fan", "cdfs", "hpc", "hpt", "lpt")
+from vce_ros.engine.vocabulary import COMPONENTS
+
 DEFAULT_POINTS = 200
 
 

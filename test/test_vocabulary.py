@@ -1,0 +1,39 @@
+"""One place for each shared name: the literals that used to be copied appear only there."""
+import pathlib
+
+import pytest
+
+from vce_ros.engine import vocabulary
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+# literal -> the files (relative to the repository) allowed to hold it
+ONCE = {
+    '"improved", "conventional", "nr"': {"vce_ros/engine/vocabulary.py"},
+    '"fan", "cdfs", "hpc", "hpt", "lpt"': {"vce_ros/engine/vocabulary.py"},
+    '"I_s", "I_d", "II", "III", "IV", "V"': {"vce_ros/engine/vocabulary.py"},
+    '"fuel_flow", "nozzle_area", "lpt_guide_area"': {"vce_ros/engine/vocabulary.py"},
+    '"improved": 0.001': {"vce_ros/engine/vocabulary.py"},
+    '"single_bypass", "double_bypass"': set(),
+    "288.15": {"vce_ros/engine/vocabulary.py", "vce_ros/engine/thermo/atmosphere.py"},
+    "101325": {"vce_ros/engine/vocabulary.py", "vce_ros/engine/thermo/atmosphere.py"},
+}
+
+
+def _sources():
+    for folder in ("vce_ros", "scripts"):
+        for path in sorted((ROOT / folder).rglob("*.py")):
+            yield path.relative_to(ROOT).as_posix(), path.read_text()
+
+
+@pytest.mark.parametrize("literal", sorted(ONCE))
+def test_shared_literal_is_written_in_one_place(literal):
+    holders = {name for name, text in _sources() if literal in text}
+    assert holders <= ONCE[literal], sorted(holders - ONCE[literal])
+
+
+def test_vocabulary_is_consistent():
+    assert set(vocabulary.DEFAULT_STEP) == set(vocabulary.SOLVERS) == set(vocabulary.MAX_STEP_S)
+    assert all(vocabulary.STEP_RANGE_S[0] <= s <= vocabulary.MAX_STEP_S[k]
+               for k, s in vocabulary.DEFAULT_STEP.items())
+    assert vocabulary.COMMANDS[:-1] == vocabulary.NUMERIC_COMMANDS
+    assert sorted(vocabulary.MODES.values()) == [0.0, 1.0]

@@ -1,0 +1,26 @@
+"""The names every layer shares, each stated once: solvers, steps, modes, components, commands.
+
+The engine, the plant node, the CLI and the tools import these; nothing else defines them.
+Ranges that the physics limits stay beside the model that limits them (the flight envelope in
+``thermo.atmosphere``, fuel flow in ``definition``); limits of the plant's diagnostics are in
+``plant.limits``.
+"""
+
+SOLVERS = ("improved", "conventional", "nr")
+DEFAULT_STEP = {"improved": 0.001, "conventional": 0.001, "nr": 0.025}  # s
+STEP_RANGE_S = (1e-4, 0.1)
+# CLM_V integrates the paper's virtual volumes by explicit Euler: at 5 ms, with the nozzle at
+# its minimum, it rings and fails in deep surge (the robustness grid's four failures), at
+# 2 ms it runs through every grid case; so it takes steps up to 2 ms
+MAX_STEP_S = {"improved": STEP_RANGE_S[1], "conventional": 0.002, "nr": STEP_RANGE_S[1]}
+
+MODES = {"double_bypass": 1.0, "single_bypass": 0.0}  # mode -> MSV target opening
+
+COMPONENTS = ("fan", "cdfs", "hpc", "hpt", "lpt")  # the rotating components, front to back
+VOLUME_NAMES = ("I_s", "I_d", "II", "III", "IV", "V")  # the paper's volumes (MODEL.md)
+
+NUMERIC_COMMANDS = ("fuel_flow", "nozzle_area", "lpt_guide_area")
+COMMANDS = NUMERIC_COMMANDS + ("mode",)
+
+T_STD_K = 288.15      # reference temperature of corrected flow and speed
+P_STD_PA = 101325.0   # reference pressure of corrected flow
