@@ -24,3 +24,10 @@
     tt4_limit_k: 1900.0
     overspeed_limit: 1.05      # fraction of design speed
     surge_margin_min: 0.05
+    command_policy: reject     # reject | saturate (clamp to the command range and count)
+    actuators: modelled        # modelled (config/devices.yaml) | ideal: commands act at once
+    sensors: modelled          # modelled | ideal: the sensed/ topics carry the true values
+    devices_file: ""           # actuators and sensors YAML over config/devices.yaml
+    command_timeout_s: 0.0     # fuel command watchdog, s of model time (0 = off)
+    watchdog_action: hold      # hold | safe_fuel (command safe_fuel_flow)
+    safe_fuel_flow: 0.3        # kg/s

@@ -49,7 +49,7 @@ from vce_ros.engine.scenario import Scenario  # noqa: E402
 from vce_ros.engine.solvers.flowpath import STATIONS  # noqa: E402
 from vce_ros.engine.solvers.simulation import Simulation, steady_record  # noqa: E402
 from vce_ros.engine.solvers.steady import Conditions  # noqa: E402
-from vce_ros.plant import core, outputs  # noqa: E402
+from vce_ros.plant import core, outputs, sensors  # noqa: E402
 from vce_ros.plant import node as plant_node  # noqa: E402
 from vce_ros.plant.runlog import read_run_metadata  # noqa: E402
 from vce_ros.runs.runfile import run_to_file  # noqa: E402
@@ -200,6 +200,8 @@ def topics(kind):
         units = dict(core.COMMAND_UNITS, mode="one of " + ", ".join(f"`{m}`" for m in core.MODES))
         return table(("topic", "type", "unit"), [(f"`{t}`", msg_type(c), units[t[4:]])
                                                   for t, c in outputs.COMMAND_TOPICS.items()])
+    if kind == "devices":
+        return _device_topics()
     rows = {}
     for topic, cls in outputs.output_topics(core.STATION_LABELS).items():
         rows.setdefault(_pattern(topic), (msg_type(cls), _unit(topic)))
@@ -208,6 +210,22 @@ def topics(kind):
              + ")"}
     return table(("topic", "type", "unit and field"),
                  [(f"`{p}`", t, u + notes.get(p, "")) for p, (t, u) in rows.items()])
+
+
+def _device_topics():
+    """The actuator and sensed topics of vce_plant, with the sensor kind of each."""
+    kinds = {outputs.SENSED + t: k for t, k, _ in sensors.channels(core.STATION_LABELS)}
+    rows = {}
+    for topic, cls in outputs.device_topics(core.STATION_LABELS).items():
+        if topic in kinds:
+            true = _pattern(topic[len(outputs.SENSED):])
+            name, what = outputs.SENSED + true, f"as `{true}`, through a `{kinds[topic]}` sensor"
+        else:
+            name, what = topic, ("`vector.x` actuator position, `.y` its demand (the accepted "
+                                 f"command), {core.COMMAND_UNITS[topic.rsplit('/', 1)[-1]]}")
+        rows.setdefault(name, (msg_type(cls), what))
+    return table(("topic", "type", "unit and field"),
+                 [(f"`{n}`", t, w) for n, (t, w) in rows.items()])
 
 
 # --------------------------------------------------------------------------- engine

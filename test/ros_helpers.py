@@ -14,12 +14,16 @@ import sys
 import time
 
 import rclpy
+from rcl_interfaces.msg import Parameter as ParameterMsg
+from rcl_interfaces.msg import ParameterType, ParameterValue
+from rcl_interfaces.srv import SetParameters
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import QoSDurabilityPolicy, QoSProfile, QoSReliabilityPolicy
 from rclpy.serialization import deserialize_message
 
 from vce_ros.tools.demo import message_class
+from vce_ros.plant.outputs import is_device_topic
 from vce_ros.plant.runlog import read_messages
 
 QOS = QoSProfile(depth=10, reliability=QoSReliabilityPolicy.RELIABLE,
@@ -131,6 +135,35 @@ class Listener:
         for kept in self.all.values():
             kept.clear()
 
+    def wait_for_plant(self, procs, timeout=60.0):
+        """Spin until a sim-clock plant runs: /clock moves, /diagnostics came, commands match."""
+        self.spin_until(lambda: self.clock_s() > 0 and "/diagnostics" in self.last
+                        and all(p.get_subscription_count() for p in self.pubs.values()),
+                        timeout, "plant topics", procs)
+
+    def wait_model_s(self, dt, procs, what="model time"):
+        """Spin until /clock has moved on by ``dt`` s."""
+        target = self.clock_s() + dt
+        self.spin_until(lambda: self.clock_s() >= target, 60.0, what, procs)
+
+    def set_parameter(self, node, name, value, timeout=10.0):
+        """Set one parameter of node ``node`` (fully qualified); the SetParametersResult.
+
+        ``value``: a float (double) or a str (string).
+        """
+        client = self.node.create_client(SetParameters, f"{node}/set_parameters")
+        try:
+            kind = (("double_value", ParameterType.PARAMETER_DOUBLE) if isinstance(value, float)
+                    else ("string_value", ParameterType.PARAMETER_STRING))
+            pv = ParameterValue(type=kind[1], **{kind[0]: value})
+            assert client.wait_for_service(timeout_sec=timeout), f"{node} parameter service"
+            fut = client.call_async(SetParameters.Request(
+                parameters=[ParameterMsg(name=name, value=pv)]))
+            self.spin_until(fut.done, timeout, f"set {name}")
+            return fut.result().results[0]
+        finally:
+            self.node.destroy_client(client)
+
     def clock_s(self):
         """Latest /clock time (s), -1 before the first."""
         msg = self.last.get("/clock")
@@ -168,7 +201,8 @@ def bag_series(path, suffixes):
     out = {s: ([], []) for s in suffixes}
     for schema, channel, message in read_messages(path):
         for s in suffixes:
-            if channel.topic.endswith(s):
+            if channel.topic.endswith(s) and (is_device_topic(s) or not is_device_topic(
+                    channel.topic)):
                 msg = deserialize_message(message.data, message_class(schema.name))
                 out[s][0].append(message.log_time * 1e-9)
                 out[s][1].append(_value(channel.topic, msg))

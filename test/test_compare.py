@@ -33,7 +33,7 @@ from vce_ros.engine.scenario import Scenario
 from vce_ros.engine.solvers.simulation import solver_volume_labels
 from vce_ros.plant import mcap_records
 from vce_ros.plant.core import param_specs
-from vce_ros.plant.outputs import COMMAND_TOPICS, output_topics
+from vce_ros.plant.outputs import COMMAND_TOPICS, device_topics, output_topics
 from vce_ros.runs.runfile import run_to_file
 from vce_ros.plant.runlog import read_run_metadata
 
@@ -237,6 +237,8 @@ def test_live_recording_has_the_same_layout(tmp_path, offline):
         live_topics = {t: i.msgtype for t, i in live.topics.items()}
         off_topics = {t: i.msgtype for t, i in off.topics.items()}
     assert live_topics.pop("/clock") == "rosgraph_msgs/msg/Clock"  # a sim-clock plant only
+    for topic, cls in device_topics().items():  # the live plant's actuators and sensors
+        assert live_topics.pop(f"{NS}/{topic}") == msgtype(cls)
     assert live_topics == off_topics == expected_topics()
     # compare reads a live file too (no commands: its origin is its first message)
     res, a, _ = compare(bag, offline["path"])

@@ -36,6 +36,7 @@ from vce_ros.engine.definition import load_engine
 from vce_ros.engine.solvers.simulation import Simulation
 from vce_ros.engine.solvers.steady import Conditions
 from vce_ros.plant.core import DEFAULT_STATIONS, MIXER_INLETS, station_token
+from vce_ros.plant.outputs import device_topics
 from vce_ros.plant.runlog import read_messages, read_run_metadata
 from ros_helpers import domain
 
@@ -403,6 +404,7 @@ def test_recorded_mcap_reads_back_after_sigterm(plant, probe):
     assert "Traceback" not in log and "run recorded to" in log
     path = plant.record
     expected = {t: c for t, c in OUTPUT_TOPICS.items()}
+    expected.update({f"{NS}/{t}": c for t, c in device_topics().items()})
     expected.update(COMMAND_TOPICS)
     expected["/diagnostics"] = DiagnosticArray
     expected["/clock"] = Clock  # the plants run on clock sim

@@ -32,8 +32,9 @@ NUMBERS = sorted(n for n, s in SPECS.items() if s.kind == "double")
 CHOICES = sorted(n for n, s in SPECS.items() if s.choices)
 # parameters whose value moves the steady starting point (the trim may find none there)
 TRIMMED = {"altitude_m", "mach", "isa_deviation_k", "initial_fuel_flow", "A8", "ALT"}
-# parameters in a cross rule with others (min < max, min <= initial <= max)
-CROSSED = {p for trio in core.COMMAND_PARAMS.values() for p in trio}
+# parameters in a cross rule with others (min < max, min <= initial <= max, and
+# fuel_flow_min <= safe_fuel_flow <= fuel_flow_max)
+CROSSED = {p for trio in core.COMMAND_PARAMS.values() for p in trio} | {"safe_fuel_flow"}
 NO_TRIM = "no steady starting point"
 FAST = settings(max_examples=60, deadline=None,
                 suppress_health_check=[HealthCheck.too_slow])

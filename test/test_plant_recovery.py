@@ -50,9 +50,7 @@ def plant(tmp_path_factory):
                    name="recovery_probe", keep=("/clock",))
     proc.record, proc.lis = record, lis
     try:
-        lis.spin_until(lambda: lis.clock_s() > 0 and "/diagnostics" in lis.last
-                       and all(p.get_subscription_count() for p in lis.pubs.values()), 60.0,
-                       "plant topics", (proc,))
+        lis.wait_for_plant((proc,))
         yield proc
     finally:
         lis.close()
@@ -72,9 +70,7 @@ def _model(plant):
 
 
 def _wait_model_time(plant, dt, what):
-    lis = plant.lis
-    target = lis.clock_s() + dt
-    lis.spin_until(lambda: lis.clock_s() >= target, 60.0, what, (plant,))
+    plant.lis.wait_model_s(dt, (plant,), what)
 
 
 def _nl_rpm(plant):

@@ -7,7 +7,8 @@ simulated /clock (three settled fuel-flow segments). Then
   (config/plant.yaml with config/nr_plant.yaml over it); at the settled end of every segment both runs agree to 1e-4;
 - a third plant takes the commands straight from the run file (``commands_from``) and runs as
   fast as it can; it and the original both match, at every published stamp, an offline
-  re-run that applies the file's command table at the same model steps.
+  re-run that applies the file's command table at the same model steps (the original and
+  this plant run with ``actuators:=ideal``: the commands act at once, as offline).
 """
 from __future__ import annotations
 
@@ -61,7 +62,7 @@ def original(tmp_path_factory, listener):
     record = tmp / "improved.mcap"
     plant = start(tmp, "plant_improved", "vce_plant", DOMAIN_ID, params=(
         "solver:=improved", "clock:=sim", f"real_time_factor:={RTF}", "publish_rate:=100.0",
-        f"record:={record}"))
+        "actuators:=ideal", f"record:={record}"))
     player = None
     try:
         listener.spin_until(lambda: listener.clock_s() > 0, 60.0, "improved plant", (plant,))
@@ -200,7 +201,7 @@ def test_commands_from_reruns_the_recording_deterministically(original, listener
     record = tmp_path / "rerun.mcap"
     plant = start(tmp_path, "plant_rerun", "vce_plant", DOMAIN_ID, params=(
         "solver:=improved", "clock:=sim", "real_time_factor:=0.0", f"commands_from:={original}",
-        f"record:={record}"))
+        "actuators:=ideal", f"record:={record}"))
     try:
         _wait_clock(listener, table.duration_s + 0.5, (plant,), "re-run past the table")
     finally:

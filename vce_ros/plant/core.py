@@ -52,6 +52,9 @@ DEFAULT_STEP = {"improved": 0.001, "conventional": 0.001, "nr": 0.025}
 CLOCKS = ("wall", "sim")
 VOLUMES_MODES = ("reference", "adaptive")
 BURST_GAP_S = 1.0  # a burst of rejections ends after this long without one
+POLICIES = ("reject", "saturate")
+DEVICE_MODES = ("modelled", "ideal")
+WATCHDOG_ACTIONS = ("hold", "safe_fuel")
 
 
 def station_token(label: str) -> str:
@@ -186,6 +189,29 @@ def param_specs(engine=None, solver: str = "improved") -> dict[str, ParamSpec]:
                   "below which /diagnostics warns", "", -1.0, 1.0, runtime="apply"),
         ParamSpec("diagnostics_period", "double", 1.0, "period of /diagnostics", "s", 0.05,
                   60.0, runtime="apply"),
+        ParamSpec("command_policy", "string", "reject", "reject: a command outside its range "
+                  "is rejected (the last good value holds); saturate: it is clamped to the "
+                  "range, applied and counted (cmd_saturated on /diagnostics); a command that "
+                  "is not a finite number is rejected either way", choices=POLICIES,
+                  runtime="apply"),
+        ParamSpec("actuators", "string", "modelled", "modelled: the accepted commands are the "
+                  "demands of the fuel metering valve and the A8 and ALT actuators "
+                  "(devices_file), the engine gets their positions; ideal: commands act at "
+                  "once", choices=DEVICE_MODES),
+        ParamSpec("sensors", "string", "modelled", "modelled: the sensed/ topics are the true "
+                  "values through their sensors (devices_file: lags, noise, quantisation); "
+                  "ideal: the sensed/ topics carry the true values", choices=DEVICE_MODES),
+        ParamSpec("devices_file", "string", "", "actuators and sensors YAML over the packaged "
+                  "config/devices.yaml (only the values it changes; '' = the packaged one)"),
+        ParamSpec("command_timeout_s", "double", 0.0, "fuel command watchdog: trips when no "
+                  "cmd/fuel_flow is accepted for this long of model time, armed by the first "
+                  "(0 = off)", "s", 0.0, 3600.0, runtime="apply"),
+        ParamSpec("watchdog_action", "string", "hold", "what a watchdog trip does: hold the "
+                  "last fuel command, or safe_fuel: command safe_fuel_flow",
+                  choices=WATCHDOG_ACTIONS, runtime="apply"),
+        ParamSpec("safe_fuel_flow", "double", fl, "fuel flow that watchdog_action safe_fuel "
+                  "commands (within fuel_flow_min..fuel_flow_max)", "kg/s", *fuel,
+                  runtime="apply"),
     ]
     return {s.name: s for s in specs}
 
@@ -247,6 +273,10 @@ def validate_config(values: dict[str, Any], specs: dict[str, ParamSpec]) -> list
         elif not low <= init <= high:
             errors.append(f"{pinit} {init:g} {unit} is outside the command range "
                           f"{pmin}..{pmax} = {low:g}..{high:g} {unit}")
+    errors += [r for r in [safe_fuel_error(values)] if r]
+    if values.get("devices_file") and not os.path.isfile(values["devices_file"]):
+        errors.append(f"devices_file {shown(values['devices_file'])}: no such file; give the "
+                      "path of a devices YAML or '' for the packaged config/devices.yaml")
     if values.get("volumes_mode") == "adaptive" and list(values.get("volumes") or []):
         errors.append("volumes_mode 'adaptive' takes the tuned volumes for the step "
                       "(config/volumes_tuned.yaml); leave the volumes parameter empty")
@@ -257,6 +287,18 @@ def validate_config(values: dict[str, Any], specs: dict[str, ParamSpec]) -> list
         errors.append(f"commands_from {shown(values['commands_from'])}: no such file; give the "
                       "path of a recorded run (MCAP) or '' to take commands from the cmd/ topics")
     return errors
+
+
+def safe_fuel_error(values: dict[str, Any]) -> str | None:
+    """Reason ``safe_fuel_flow`` is outside the accepted fuel range, or None."""
+    if "safe_fuel_flow" not in values:
+        return None
+    safe, low, high = (float(values[k]) for k in ("safe_fuel_flow", "fuel_flow_min",
+                                                   "fuel_flow_max"))
+    if low <= safe <= high:
+        return None
+    return (f"safe_fuel_flow {safe:g} kg/s is outside the command range fuel_flow_min.."
+            f"fuel_flow_max = {low:g}..{high:g} kg/s")
 
 
 def runtime_change_error(name: str, value: Any, values: dict[str, Any],
@@ -279,6 +321,10 @@ def runtime_change_error(name: str, value: Any, values: dict[str, Any],
     reason = validate_param(spec, value)
     if reason:
         return reason
+    if name in ("safe_fuel_flow", "fuel_flow_min", "fuel_flow_max"):
+        reason = safe_fuel_error(dict(values, **{name: value}))
+        if reason:
+            return reason
     for cmd, (pmin, pmax, _) in COMMAND_PARAMS.items():
         if name in (pmin, pmax):
             low = float(value if name == pmin else values[pmin])
@@ -354,23 +400,37 @@ class CommandIntake:
     limits: dict[str, tuple[float, float]]
     held: dict[str, Any]
     gap_s: float = BURST_GAP_S
+    policy: str = "reject"  # or saturate: an out-of-range number is clamped and counted
     pending: dict[str, Any] = field(default_factory=dict)
     rejected: dict[str, int] = field(default_factory=dict)
+    saturated: dict[str, int] = field(default_factory=dict)
     received: dict[str, int] = field(default_factory=dict)
     last_reason: dict[str, str] = field(default_factory=dict)
+    last_saturation: dict[str, str] = field(default_factory=dict)
     gates: dict[str, BurstGate] = field(default_factory=dict)
 
     def __post_init__(self):
         for name in COMMANDS:
             self.rejected.setdefault(name, 0)
+            self.saturated.setdefault(name, 0)
             self.received.setdefault(name, 0)
             self.gates.setdefault(name, BurstGate(self.gap_s))
 
     def offer(self, name: str, value: Any, now_s: float) -> tuple[bool, str, bool]:
-        """Take one received command; return (accepted, reason, warn_now)."""
+        """Take one received command; return (accepted, reason, warn_now).
+
+        Accepted with a reason: saturated (policy ``saturate``), the clamped value applied.
+        """
         self.received[name] += 1
         low, high = self.limits.get(name, (-math.inf, math.inf))
         reason = check_command(name, value, low, high)
+        if reason and self.policy == "saturate" and name in NUMERIC_COMMANDS and is_number(
+                value) and math.isfinite(value):
+            self.saturated[name] += 1
+            value = min(max(float(value), low), high)
+            self.last_saturation[name] = f"{reason}: clamped to {value:g} {COMMAND_UNITS[name]}"
+            self.pending[name] = self.held[name] = value
+            return True, self.last_saturation[name], self.gates[name].event(now_s)
         if not reason:
             self.pending[name] = value
             self.held[name] = value

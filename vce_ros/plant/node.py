@@ -23,6 +23,7 @@ from rcl_interfaces.msg import (FloatingPointRange, ParameterDescriptor, Paramet
 from rclpy.clock import Clock, ClockType
 from rclpy.exceptions import (InvalidParameterTypeException, InvalidParameterValueException,
                               ParameterException)
+from rclpy.event_handler import PublisherEventCallbacks
 from rclpy.node import Node
 from rclpy.qos import QoSDurabilityPolicy, QoSHistoryPolicy, QoSProfile, QoSReliabilityPolicy
 from rosgraph_msgs.msg import Clock as ClockMsg
@@ -33,12 +34,14 @@ from vce_ros.engine.inputs import InputError, shown
 from vce_ros.plant import core
 from vce_ros.plant.command_table import CommandTable
 from vce_ros.plant.node_main import NodeCli, ParamRow, spin_node
-from vce_ros.plant.outputs import COMMAND_TYPES, FRAME_ID, OutputMessages, diagnostic_array
+from vce_ros.plant.outputs import (COMMAND_TYPES, FRAME_ID, OutputMessages, device_topics,
+                                   diagnostic_array)
 from vce_ros.plant.runlog import RunLog
 from vce_ros.plant.start import ConfigError, start_model
 
 NODE_NAME = "vce_plant"
 DEFAULT_NAMESPACE = "/vce"
+NO_EVENTS = PublisherEventCallbacks(use_default_callbacks=False)
 QOS = QoSProfile(history=QoSHistoryPolicy.KEEP_LAST, depth=10,
                  reliability=QoSReliabilityPolicy.RELIABLE,
                  durability=QoSDurabilityPolicy.VOLATILE)
@@ -52,6 +55,9 @@ _KIND_TYPES = {"double": ParameterType.PARAMETER_DOUBLE,
 SCHEDULE_COUNTS = ("overruns", "startup_overruns", "late_ticks", "capped_ticks",
                    "slipped_steps")
 UNSCHEDULED = "n/a: real_time_factor 0 runs as fast as possible, no schedule to overrun"
+# watchdog parameter -> CommandWatchdog attribute (changed while running)
+WATCHDOG_PARAMS = {"command_timeout_s": "timeout_s", "watchdog_action": "action",
+                   "safe_fuel_flow": "safe_fuel_flow"}
 _RUNTIME_NOTES = {"restart": "Needs a restart to change.", "initial": "Initial value only.",
                   "apply": "Changeable while running."}
 
@@ -130,6 +136,7 @@ class PlantNode(Node):
         self.step_s = float(v["step"])
         self.sim_clock = v["clock"] == "sim"
         self.sim, self.recovery, self.intake = started.sim, started.recovery, started.intake
+        self.devices = started.devices
         self.volumes_note = started.volumes_note
         if self.volumes_note:
             self.get_logger().warning(self.volumes_note)
@@ -234,18 +241,26 @@ class PlantNode(Node):
                     self.fast = False
             elif p.name == "published_stations":
                 self._make_station_publishers()
+                self.devices.set_stations(value)
+            elif p.name in WATCHDOG_PARAMS:
+                setattr(self.devices.watchdog, WATCHDOG_PARAMS[p.name], value)
+            elif p.name == "command_policy":
+                self.intake.policy = value
             else:
                 for cmd, (pmin, pmax, _) in core.COMMAND_PARAMS.items():
                     if p.name in (pmin, pmax):
                         low, high = float(self.values[pmin]), float(self.values[pmax])
                         self.intake.limits[cmd] = (low, high)
                         self.sim.cond.limits[cmd] = (low, high, core.COMMAND_UNITS[cmd])
+                        self.devices.set_range(cmd, (low, high))
         self.get_logger().info("parameters changed: " + ", ".join(
             f"{p.name}={p.value!r}" for p in params))
 
     # ------------------------------------------------------------------ publishers
     def _pub(self, msg_type, topic):
-        pub = self.create_publisher(msg_type, topic, QOS)
+        # no QoS event handlers: the executor adds each to its wait set on every wake-up,
+        # which cost more than the publishing itself with ~80 output topics
+        pub = self.create_publisher(msg_type, topic, QOS, event_callbacks=NO_EVENTS)
         if self.runlog is not None:
             self.runlog.add_topic(pub.topic_name, msg_type, QOS)
         return pub
@@ -262,7 +277,7 @@ class PlantNode(Node):
     def _make_station_publishers(self):
         """Match the output publishers to ``published_stations`` (start-up and runtime)."""
         self.outputs.set_stations(self.values["published_stations"])
-        wanted = self.outputs.topics()
+        wanted = dict(self.outputs.topics(), **device_topics(self.values["published_stations"]))
         for topic in [t for t in self._out_pubs if t not in wanted]:
             self.destroy_publisher(self._out_pubs.pop(topic))
         for topic, msg_type in wanted.items():
@@ -318,9 +333,10 @@ class PlantNode(Node):
         ok, reason, warn = self.intake.offer(cmd, msg.data, time.monotonic() - self._t0)
         if warn:
             held = self.intake.held[cmd]
+            what = "saturated" if ok else "rejected"
             self.get_logger().warning(
-                f"rejected cmd/{cmd}: {reason}; keeping {held!r} (further rejections in this "
-                "burst are counted on /diagnostics, not logged)")
+                f"{what} cmd/{cmd}: {reason}; keeping {held!r} (further {what} commands in "
+                "this burst are counted on /diagnostics, not logged)")
         if self.runlog is not None:
             self.runlog.write(self._cmd_topics[cmd], msg, self._stamp_ns())
 
@@ -346,7 +362,7 @@ class PlantNode(Node):
         ok, reason, warn = self.intake.offer(cmd, value, time.monotonic() - self._t0)
         self.intake.pending.pop(cmd, None)
         if ok:
-            self.sim.set_command(cmd, value)
+            self.devices.command(cmd, self.intake.held[cmd])
             self.recovery.commands_changed(time.monotonic() - self._t0)
         elif warn:
             self.get_logger().warning(f"commands_from: rejected {cmd} {shown(value)}: {reason}")
@@ -385,7 +401,7 @@ class PlantNode(Node):
 
     def _advance(self, n, clock_s):
         """Integrate n steps; with ``commands_from``, stopping to apply each recorded command."""
-        sim, cursor, step = self.sim, self.cmd_cursor, self.recovery.step
+        sim, cursor, step = self.sim, self.cmd_cursor, self.devices.advance
         if cursor is None:
             step(n, clock_s)
             return
@@ -402,16 +418,18 @@ class PlantNode(Node):
         pending = self.intake.take_pending()
         for cmd, value in pending.items():
             try:
-                self.sim.set_command(cmd, value)
+                self.devices.command(cmd, value)
             except ValueError as exc:  # limits are kept in sync; defensive only
                 self.get_logger().warning(f"command {cmd} {value!r} not applied: {exc}")
         if pending:
             self.recovery.commands_changed(clock_s)
         self._step_model(clock_s, tick_start)
         self.recovery.end_tick(clock_s)
-        for level, text in self.recovery.take_messages():
+        for level, text in self.recovery.take_messages() + self.devices.take_messages():
             if level == "error":
                 self.get_logger().error(text)
+            elif level == "warning":
+                self.get_logger().warning(text)
             else:
                 self.get_logger().info(text)
         t_pub = time.perf_counter()
@@ -439,7 +457,9 @@ class PlantNode(Node):
         rec = self.record
         log = self.runlog
         pubs = self._out_pubs
-        for topic, data in self.outputs.encode(rec, sec, nanosec, self.sim.cond.mode):
+        devices = self.outputs.encode_devices(self.devices.actuator_states(),
+                                              self.devices.sensed(), sec, nanosec)
+        for topic, data in self.outputs.encode(rec, sec, nanosec, self.sim.cond.mode) + devices:
             pub = pubs[topic]  # the same serialized bytes go out on DDS and into the run file
             pub.publish(data)
             if log is not None:
@@ -512,10 +532,18 @@ class PlantNode(Node):
             c_kv.append((f"{cmd}_rejected", str(intake.rejected[cmd])))
             if cmd in intake.last_reason:
                 c_kv.append((f"{cmd}_last_rejection", intake.last_reason[cmd]))
+            c_kv.append((f"{cmd}_saturated", str(intake.saturated[cmd])))
+            if cmd in intake.last_saturation:
+                c_kv.append((f"{cmd}_last_saturation", intake.last_saturation[cmd]))
         total = intake.total_rejected()
         c_kv.append(("rejected_total", str(total)))
-        c_level = core.WARN if any(g.active for g in intake.gates.values()) else core.OK
-        c_msg = f"{total} commands rejected" if total else "all commands accepted"
+        c_kv += [("saturated_total", str(sum(intake.saturated.values()))),
+                 ("command_policy", intake.policy), *self.devices.diagnostics()]
+        tripped = self.devices.watchdog.tripped
+        c_level = core.WARN if tripped or any(g.active for g in intake.gates.values()) \
+            else core.OK
+        c_msg = ("command watchdog tripped; " if tripped else "") + (
+            f"{total} commands rejected" if total else "all commands accepted")
         ns = self.get_fully_qualified_name()
         return diagnostic_array(sec, nanosec, ((f"{ns}: loop", loop_level, loop_msg, loop_kv),
                                                (f"{ns}: model", m_level, m_msg, m_kv),

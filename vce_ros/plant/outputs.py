@@ -10,6 +10,11 @@ same stamped messages on the same relative topics (``docs/INTERFACE.md``):
 - ``thrust`` (WrenchStamped, force.x N), ``sfc`` (kg/(N h)), ``fuel_flow`` and ``air_flow``
   (kg/s) as Vector3Stamped ``.vector.x``; ``mode`` (String).
 
+The live plant also publishes its devices (``device_topics``, ``OutputMessages.encode_devices``):
+``actuators/<command>`` (Vector3Stamped: ``.x`` the actuator position the engine gets, ``.y``
+its demand, the accepted command) and ``sensed/<topic>``, what a controller reads: the true
+topic of the same name seen through its sensor (``vce_ros.plant.sensors``), same type and unit.
+
 ``OutputMessages.encode`` serializes them straight to CDR (``vce_ros.plant.cdr``).
 ``command_messages`` builds the four command messages, and
 ``diagnostic_array`` a ``/diagnostics`` array from (name, level, message, key/values).
@@ -25,7 +30,8 @@ from sensor_msgs.msg import FluidPressure, JointState, Temperature
 from std_msgs.msg import Float64, String
 
 from vce_ros.plant.cdr import StampedEncoder, encode_string, stamp_bytes
-from vce_ros.plant.core import DEFAULT_STATIONS, MIXER_INLETS, station_token
+from vce_ros.plant.core import DEFAULT_STATIONS, MIXER_INLETS, NUMERIC_COMMANDS, station_token
+from vce_ros.plant.sensors import channels
 
 FRAME_ID = "vce"
 RPM_TO_RAD_S = 2.0 * math.pi / 60.0
@@ -42,6 +48,8 @@ COMPONENTS = ("fan", "cdfs", "hpc", "hpt", "lpt")
 # co-operating lines: vector.x corrected flow kg/s, .y total pressure ratio, .z corrected rpm
 SCALAR_OUTPUTS.update({f"components/{c}/operating_point": Vector3Stamped
                        for c in COMPONENTS})
+ACTUATOR_OUTPUTS = {f"actuators/{c}": Vector3Stamped for c in NUMERIC_COMMANDS}
+SENSED = "sensed/"  # prefix of the sensed copy of a true topic
 
 
 def station_topics(label: str) -> dict:
@@ -59,6 +67,23 @@ def output_topics(stations=DEFAULT_STATIONS) -> dict:
     for label in stations:
         out.update(station_topics(label))
     out.update(SCALAR_OUTPUTS)
+    return out
+
+
+def is_device_topic(topic: str) -> bool:
+    """True for an actuator or sensed topic (``actuators/...``, ``sensed/...``), any namespace.
+
+    Readers that find a true output by the end of its name (``rotor/low_speed``) skip these.
+    """
+    padded = "/" + topic
+    return "/" + SENSED in padded or "/actuators/" in padded
+
+
+def device_topics(stations=DEFAULT_STATIONS) -> dict:
+    """Relative topic -> message type of the actuator and sensed topics."""
+    true = dict(output_topics(stations), **ACTUATOR_OUTPUTS)
+    out = dict(ACTUATOR_OUTPUTS)
+    out.update({SENSED + topic: true[topic] for topic, _, _ in channels(stations)})
     return out
 
 
@@ -90,6 +115,29 @@ class OutputMessages:
     def topics(self) -> dict:
         """Relative topic -> message type, in publishing order."""
         return dict(self._topics)
+
+    def encode_devices(self, actuators: dict, sensed: dict, sec: int, nanosec: int) -> list:
+        """[(relative topic, serialized message)] of the devices (``device_topics``).
+
+        ``actuators``: command -> (position, demand); ``sensed``: true topic -> sensed value in
+        the record's unit (K, Pa, rpm, kg/s, m^2).
+        """
+        stamp = stamp_bytes(sec, nanosec)
+        vec, scalar = self._one[3], self._one[1]
+        out = [(f"actuators/{name}", vec.encode(stamp, pos, demand, 0.0))
+               for name, (pos, demand) in actuators.items()]
+        for topic, value in sensed.items():
+            if topic.endswith("temperature"):
+                data = scalar.encode(stamp, value - KELVIN_OFFSET, 0.0)
+            elif topic.endswith("pressure"):
+                data = scalar.encode(stamp, value, 0.0)
+            elif topic.startswith("rotor/"):
+                shaft = self._low if topic == "rotor/low_speed" else self._high
+                data = shaft.encode(stamp, value * RPM_TO_RAD_S)
+            else:
+                data = vec.encode(stamp, value, 0.0, 0.0)
+            out.append((SENSED + topic, data))
+        return out
 
     def encode(self, record: dict, sec: int, nanosec: int, mode: str) -> list:
         """[(relative topic, serialized message)] of ``record`` stamped (sec, nanosec)."""

@@ -72,15 +72,22 @@ class Recovery:
         """True while the outputs hold the last good state (no steady state to re-trim to)."""
         return self.state == HOLDING
 
-    def step(self, n: int, clock_s: float) -> None:
-        """Integrate ``n`` steps at the held commands (or let time pass while holding)."""
+    def step(self, n: int, clock_s: float, inputs=None) -> None:
+        """Integrate ``n`` steps at the held commands (or let time pass while holding).
+
+        ``inputs``: per-step commands (n rows as ``Conditions.u``, the actuator positions),
+        None for the held ``cond.u``; either way ``cond.u`` ends at the last row.
+        """
         sim = self.sim
         if self.holding:
             sim.hold(n)
+            if inputs is not None:
+                sim.cond.u[:] = inputs[-1]
             if sim.time_s >= self._next_retry_s:
                 self._retrim(clock_s)
             return
-        if sim.advance(n) != 0:
+        status = sim.advance(n) if inputs is None else sim.advance_inputs(inputs)
+        if status != 0:
             self._fail(sim.reason() or "model step failed", clock_s)
 
     def commands_changed(self, clock_s: float) -> None:

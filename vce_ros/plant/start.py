@@ -2,7 +2,8 @@
 
 ``start_model`` is what ``vce_plant`` does with its parameter values before it makes any
 publisher: the cross-parameter checks, the flight condition and initial commands, the
-virtual volumes, the steady starting point (the trim) and the step recovery. Anything it
+virtual volumes, the steady starting point (the trim), the step recovery and the devices
+around the model (actuators, sensors, watchdog: ``plant.devices``). Anything it
 cannot start with is a ``ConfigError`` (an ``InputError``: one line, exit code 2) that says
 why; the property test (``test/test_plant_params.py``) drives it over every parameter.
 """
@@ -15,8 +16,9 @@ from vce_ros.engine.inputs import InputError
 from vce_ros.engine.solvers.simulation import Simulation
 from vce_ros.engine.solvers.steady import Conditions
 from vce_ros.engine.tuning.adaptive import adaptive_lookup, load_table
-from vce_ros.plant import core
+from vce_ros.plant import core, devices
 from vce_ros.plant.recovery import Recovery
+from vce_ros.plant.watchdog import CommandWatchdog
 
 
 class ConfigError(InputError):
@@ -25,11 +27,12 @@ class ConfigError(InputError):
 
 @dataclass
 class ModelStart:
-    """The started model: simulation, its step recovery and the command intake."""
+    """The started model: simulation, its step recovery, the command intake, the devices."""
 
     sim: Simulation
     recovery: Recovery
     intake: core.CommandIntake
+    devices: devices.Devices
     volumes_note: str  # why the tuned table's volumes are not exactly the step's ('' = they are)
 
 
@@ -64,4 +67,22 @@ def start_model(engine, values: dict, specs: dict[str, core.ParamSpec]) -> Model
         raise ConfigError(f"the plant cannot start at these parameters: {exc}") from None
     held = {c: float(v[core.COMMAND_PARAMS[c][2]]) for c in core.NUMERIC_COMMANDS}
     held["mode"] = v["mode"]
-    return ModelStart(sim, recovery, core.CommandIntake(limits=limits, held=held), note)
+    intake = core.CommandIntake(limits=limits, held=held, policy=v["command_policy"])
+    return ModelStart(sim, recovery, intake, start_devices(v, recovery, held, limits), note)
+
+
+def start_devices(values: dict, recovery: Recovery, held: dict, limits: dict):
+    """The actuators, sensors and watchdog at the parameter ``values``; ConfigError if not."""
+    v = values
+    try:
+        config = devices.load_config(v["devices_file"])
+    except InputError as exc:
+        raise ConfigError(f"devices_file: {exc}") from None
+    config = devices.ideal(config, v["actuators"] == "ideal", v["sensors"] == "ideal")
+    for name, act in config.actuators.items():
+        if act.enabled and act.travel and not act.travel[0] <= held[name] <= act.travel[1]:
+            raise ConfigError(f"the initial {name} {held[name]:g} is outside its actuator's "
+                              f"travel {act.travel[0]:g}..{act.travel[1]:g} (devices_file)")
+    watchdog = CommandWatchdog(float(v["command_timeout_s"]), v["watchdog_action"],
+                               float(v["safe_fuel_flow"]))
+    return devices.Devices(config, recovery, held, limits, v["published_stations"], watchdog)

@@ -60,6 +60,7 @@ import numpy as np
 from vce_ros.engine.definition import load_engine
 from vce_ros.engine.inputs import InputError
 from vce_ros.engine.tuning import cooperating
+from vce_ros.plant.outputs import is_device_topic
 from vce_ros.plant.runlog import (METADATA_NAME, RunFileError, decode_message, message_class,
                                   read_messages)
 from vce_ros.tools import plots
@@ -115,7 +116,7 @@ class RunFile:
                 self.topics[topic] = schema.name if schema else ""
                 names[topic] = None
                 for suffix, name in by_suffix.items():
-                    if "cmd/" in topic:
+                    if "cmd/" in topic or is_device_topic(topic):
                         break
                     if (topic == ns + suffix) if ns is not None else (
                             topic == suffix or topic.endswith("/" + suffix)):

@@ -22,6 +22,7 @@ from vce_ros.engine.solvers.flowpath import AUX, S4, TT
 from vce_ros.engine.scenario import Scenario
 from vce_ros.engine.solvers.simulation import TRACE, run_scenario
 from vce_ros.engine.solvers.steady import Conditions, solve_nr_steady
+from vce_ros.plant.outputs import is_device_topic
 from vce_ros.plant.runlog import message_class, read_messages
 
 A = {k: i for i, k in enumerate(AUX)}
@@ -70,6 +71,8 @@ def summarise_bag(path):
         last[channel.topic] = (schema.name, message.data)
     out = {"messages": sum(counts.values()), "topics": len(counts)}
     for topic, (type_name, data) in last.items():
+        if is_device_topic(topic):
+            continue
         msg = deserialize_message(data, message_class(type_name))
         if topic.endswith("/thrust"):
             out["thrust_n"] = msg.wrench.force.x

@@ -60,6 +60,7 @@ class Simulation:
         self.failures = 0
         self.split_steps = 0  # steps that CLM_ImV took in sub-steps after a failed try
         self.status, self.residual, self.failed_where = nr.OK, err, -1
+        self._trace = np.zeros((0, N_TRACE))  # rows of advance_inputs (not kept)
 
     @property
     def volumes(self):
@@ -92,6 +93,17 @@ class Simulation:
     def advance(self, n=1):
         """Integrate n steps at the current commands; returns the worst status code."""
         return self._account(self.stepper.advance(self.cond, self.st, self.ax, n), n)
+
+    def advance_inputs(self, inputs):
+        """Integrate one step per row of a command array (n, 4); returns the worst status.
+
+        The commands end at the last row's values (the live plant's actuator positions).
+        """
+        n = len(inputs)
+        if len(self._trace) < n:  # grown, never shrunk
+            self._trace = np.zeros((n, N_TRACE))
+        self.run_inputs(inputs, self._trace[:n])
+        return self.status
 
     def run_inputs(self, inputs, rows):
         """Step through a per-step command array (n, 4), tracing into rows (n, N_TRACE).

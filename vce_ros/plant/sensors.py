@@ -1,0 +1,161 @@
+"""Sensors of the live plant (ROS-free, unit-tested): what a controller reads.
+
+Every sensed channel is a true value seen through its sensor kind, sampled every
+``sample_period_s`` of model time (at whole model steps: every ``max(1, round(T / step))``
+steps, so the samples and so the sensed values do not depend on how the publish ticks fall)::
+
+    y_k = a y_(k-1) + (1 - a) x_k,   a = exp(-T_s / tau)     (first-order lag, exact for a
+                                                               held input; tau 0 = none)
+    sensed_k = q round((y_k + sigma n_k) / q)                 (Gaussian noise, quantisation)
+
+``n_k`` are standard normal draws of one ``numpy`` generator (PCG64) seeded by ``seed``, one
+per channel and sample, so a run is reproducible (a ``commands_from`` re-run gives the same
+sensed values). A publish tick publishes the latest sample (sample-and-hold, as a
+controller's converter holds it). A sensor kind switched off (or the plant parameter
+``sensors: ideal``) passes the true value at the publish tick unchanged.
+
+Kinds, units and defaults (``config/devices.yaml``; typical of a fighter-engine control):
+
+- ``temperature`` (K): thermocouples on every published station's Tt (Tt4/Tt6 as the hot
+  section's thermocouple harness; the cold stations' probes alike): tau 1.0 s (sheathed
+  thermocouples, 0.5-2 s class), sigma 1 K, q 0.5 K (12-bit over 2000 K);
+- ``pressure`` (Pa): transducers on the published total and static pressures: tau 0.015 s
+  (10-20 ms with their pneumatic lines), sigma 200 Pa, q 50 Pa (16-bit over 3.4 MPa);
+- ``speed`` (rpm): magnetic speed pick-ups on nL and nH, frequency counted: tau 0.005 s,
+  sigma 1 rpm, q 0.5 rpm;
+- ``fuel_flow`` (kg/s): a turbine flow meter: tau 0.05 s, sigma 0.002 kg/s, q 0.001 kg/s;
+- ``position`` (m^2): LVDTs on the A8 and ALT actuators: tau 0.005 s, sigma 1e-4 m^2,
+  q 1e-4 m^2.
+- ``sample_period_s`` 0.01 s: a FADEC's 100 Hz control loop.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from vce_ros.engine.solvers.flowpath import U_A8, U_ALT
+from vce_ros.plant.core import MIXER_INLETS, station_token
+
+KINDS = ("temperature", "pressure", "speed", "fuel_flow", "position")
+KIND_UNITS = {"temperature": "K", "pressure": "Pa", "speed": "rpm", "fuel_flow": "kg/s",
+              "position": "m^2"}
+
+
+@dataclass(frozen=True)
+class SensorConfig:
+    """One sensor kind: on/off, lag time constant (s), noise sigma and quantum (kind's unit)."""
+
+    enabled: bool = True
+    time_constant_s: float = 0.0
+    noise_std: float = 0.0
+    quantum: float = 0.0
+
+
+def _station(label, key):
+    return lambda rec, u: rec["stations"][label][key]
+
+
+def _field(key):
+    return lambda rec, u: rec[key]
+
+
+def _input(index):
+    return lambda rec, u: float(u[index])
+
+
+def channels(stations) -> list[tuple[str, str, object]]:
+    """(true topic, kind, getter(record, u)) of every sensed channel for a stations list."""
+    out = []
+    for label in stations:
+        base = f"stations/{station_token(label)}/"
+        out += [(base + "total_pressure", "pressure", _station(label, "pt_pa")),
+                (base + "total_temperature", "temperature", _station(label, "tt_k"))]
+        if label in MIXER_INLETS:
+            out.append((base + "static_pressure", "pressure", _station(label, "ps_pa")))
+    return out + [("rotor/low_speed", "speed", _field("nl_rpm")),
+                  ("rotor/high_speed", "speed", _field("nh_rpm")),
+                  ("fuel_flow", "fuel_flow", _field("fuel_flow_kg_s")),
+                  ("actuators/nozzle_area", "position", _input(U_A8)),
+                  ("actuators/lpt_guide_area", "position", _input(U_ALT))]
+
+
+class Sensors:
+    """Sampled, lagged, noisy, quantised copies of the true values (module docstring)."""
+
+    def __init__(self, kinds: dict, sample_period_s: float, seed: int, step_s: float):
+        self.kinds = kinds
+        self.every = max(1, int(round(sample_period_s / step_s)))
+        self.period_s = self.every * step_s
+        self.rng = np.random.default_rng(seed)
+        self.samples = 0
+        self.skipped = 0  # samples not taken: a non-finite true value (a failed step)
+        self.channels: list = []
+        self.topics: list[str] = []
+        self.state = np.zeros(0)  # lag states of the channels (kind units)
+
+    @property
+    def any_enabled(self) -> bool:
+        """True when some kind is on."""
+        return any(k.enabled for k in self.kinds.values())
+
+    def set_channels(self, stations, record: dict, u) -> None:
+        """Sense these stations (start-up, runtime change); new channels start settled."""
+        old = dict(zip(self.topics, self.state))
+        self.channels = channels(stations)
+        self.topics = [c[0] for c in self.channels]
+        conf = [self.kinds[kind] for _, kind, _ in self.channels]
+        self.enabled = np.array([c.enabled for c in conf])
+        self.lag = np.array([math.exp(-self.period_s / c.time_constant_s)
+                             if c.enabled and c.time_constant_s > 0 else 0.0 for c in conf])
+        self.sigma = np.array([c.noise_std if c.enabled else 0.0 for c in conf])
+        self.quantum = np.array([c.quantum if c.enabled else 0.0 for c in conf])
+        truth = self.truth(record, u)
+        self.state = np.array([old.get(t, x) for t, x in zip(self.topics, truth)])
+        self.out = self._measure()
+
+    def truth(self, record: dict, u) -> np.ndarray:
+        """The true values of the channels (kind units)."""
+        return np.array([get(record, u) for _, _, get in self.channels])
+
+    def next_sample_step(self, steps: int) -> int:
+        """The model step count of the next sample after ``steps``."""
+        return (steps // self.every + 1) * self.every
+
+    def due(self, steps: int) -> bool:
+        """True when the step count ``steps`` is a sampling instant."""
+        return steps % self.every == 0
+
+    def sample(self, record: dict, u) -> None:
+        """Take one sample of the true values (skipped if any is not finite)."""
+        x = self.truth(record, u)
+        if not np.all(np.isfinite(x)):
+            self.skipped += 1
+            return
+        self.state = np.where(self.enabled, self.lag * self.state + (1.0 - self.lag) * x, x)
+        self.out = self._measure()
+        self.samples += 1
+
+    def _measure(self) -> np.ndarray:
+        """Noise and quantisation on the lag states."""
+        noisy = self.state + self.sigma * self.rng.standard_normal(len(self.state))
+        q = self.quantum
+        return np.where(q > 0, np.round(noisy / np.where(q > 0, q, 1.0)) * q, noisy)
+
+    def sensed(self, record: dict, u) -> dict[str, float]:
+        """True topic -> sensed value (kind units) to publish now."""
+        if self.enabled.all():
+            values = self.out
+        else:
+            values = np.where(self.enabled, self.out, self.truth(record, u))
+        return dict(zip(self.topics, values.tolist()))
+
+    def diagnostics(self) -> list[tuple[str, str]]:
+        """Key/values for ``/diagnostics``."""
+        on = [k for k, c in self.kinds.items() if c.enabled]
+        return [("sensors", ", ".join(on) or "ideal"),
+                ("sensor_sample_period_s", f"{self.period_s:g}"),
+                ("sensor_samples", str(self.samples)),
+                ("sensor_samples_skipped", str(self.skipped))]
