@@ -8,9 +8,13 @@ Reported (JSON on stdout with --json): real-time factor measured from outside (m
 advance of the published stamps / wall time of reception over the window after start-up),
 the plant's own overrun counters from /diagnostics (null at real_time_factor 0, which has
 no schedule), CPU % of one core of the plant process
-(utime+stime from /proc/<pid>/stat over the window), and the MCAP size.
+(utime+stime from /proc/<pid>/stat over the window), and the MCAP size. The plant runs with
+its defaults (actuators and sensors modelled: all actuator and sensed topics) plus ``-p``
+parameters; ``--repeats N`` runs each N times and adds the medians.
 
     .venv/bin/python scripts/bench_plant.py --seconds 60 --json
+    .venv/bin/python scripts/bench_plant.py --seconds 30 --sim-seconds 0 --repeats 3 \
+        -p 'published_stations:=[...every label...]'
 """
 from __future__ import annotations
 
@@ -18,6 +22,7 @@ import argparse
 import json
 import os
 import signal
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -66,10 +71,10 @@ class Watch:
             self.exe.spin_once(timeout_sec=0.05)
 
 
-def run(ctx, label, params, seconds, warmup_s, tmp, solver):
+def run(ctx, label, params, seconds, warmup_s, tmp, solver, domain=DOMAIN_ID):
     """Start one plant, measure over a window after warm-up, stop it; return the figures."""
     record = tmp / f"{label}.mcap"
-    env = dict(os.environ, ROS_DOMAIN_ID=str(DOMAIN_ID), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
+    env = dict(os.environ, ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
     args = [sys.executable, "-m", "vce_ros.plant.node", "--ros-args",
             "-p", f"solver:={solver}", "-p", f"record:={record}"]
     for p in params:
@@ -125,6 +130,14 @@ def _count(diag, key):
     return None if diag[key].startswith("n/a") else int(diag[key])
 
 
+def _medians(runs):
+    """Median real-time factor (outside and plant), CPU % and overruns of several runs."""
+    keys = ("real_time_factor", "real_time_factor_plant", "cpu_pct_one_core",
+            "overruns_in_window")
+    return {k: statistics.median(r[k] for r in runs) if runs[0][k] is not None else None
+            for k in keys} | {"runs": len(runs)}
+
+
 def main():
     """Command line entry point."""
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
@@ -134,27 +147,36 @@ def main():
     parser.add_argument("--step", type=float, default=None)
     parser.add_argument("--json", action="store_true")
     parser.add_argument("--keep", action="store_true", help="keep the MCAP files")
+    parser.add_argument("--domain", type=int, default=DOMAIN_ID, help="ROS_DOMAIN_ID")
+    parser.add_argument("--repeats", type=int, default=1, help="runs of each kind")
+    parser.add_argument("-p", dest="params", action="append", default=[],
+                        metavar="NAME:=VALUE", help="a plant parameter (repeat for more)")
     opts = parser.parse_args()
     os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
     ctx = rclpy.Context()
-    rclpy.init(context=ctx, domain_id=DOMAIN_ID)
+    rclpy.init(context=ctx, domain_id=opts.domain)
     step = opts.step or (0.025 if opts.solver == "nr" else 0.001)
     tmp = Path(tempfile.mkdtemp(prefix="bench_plant_"))
+    kinds = [("wall", ["clock:=wall"], opts.seconds, 2.0)]
+    if opts.sim_seconds > 0:
+        kinds.append(("sim_max", ["clock:=sim", "real_time_factor:=0.0"], opts.sim_seconds, 1.0))
     results = []
     try:
-        results.append(run(ctx, "wall", [f"step:={step}", "publish_rate:=100.0", "clock:=wall"],
-                           opts.seconds, 2.0, tmp, opts.solver))
-        if opts.sim_seconds > 0:
-            results.append(run(ctx, "sim_max", [f"step:={step}", "publish_rate:=100.0",
-                                                "clock:=sim", "real_time_factor:=0.0"],
-                               opts.sim_seconds, 1.0, tmp, opts.solver))
+        for label, params, seconds, warmup_s in kinds:
+            for i in range(opts.repeats):
+                results.append(run(ctx, f"{label}_{i}" if opts.repeats > 1 else label,
+                                   [f"step:={step}", "publish_rate:=100.0", *params,
+                                    *opts.params], seconds, warmup_s, tmp, opts.solver,
+                                   opts.domain))
     finally:
         rclpy.try_shutdown(context=ctx)
         if not opts.keep:
             for f in tmp.glob("*.mcap"):
                 f.unlink()
+    medians = {label: _medians([r for r in results if r["run"].startswith(label)])
+               for label, *_ in kinds} if opts.repeats > 1 else {}
     if opts.json:
-        print(json.dumps({"results": results, "dir": str(tmp)}, indent=1))
+        print(json.dumps({"results": results, "medians": medians, "dir": str(tmp)}, indent=1))
     else:
         for r in results:
             overruns = ("n/a (no schedule)" if r["overruns_total"] is None else
@@ -164,6 +186,9 @@ def main():
                   f"(plant {r['real_time_factor_plant']:.4f}) overruns {overruns}"
                   f"  cpu {r['cpu_pct_one_core']:.1f} %  mcap {r['mcap_bytes']} B "
                   f"(~{r['mcap_mb_per_60s']:.1f} MB/60 s)")
+        for label, m in medians.items():
+            print(f"median of {m['runs']} {label}: rtf {m['real_time_factor']:.4f} (plant "
+                  f"{m['real_time_factor_plant']:.4f})  cpu {m['cpu_pct_one_core']:.1f} %")
     return 0
 
 

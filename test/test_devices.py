@@ -6,7 +6,6 @@ gives the very records that stepping the simulation directly gives.
 """
 from __future__ import annotations
 
-import copy
 import math
 
 import numpy as np
@@ -17,7 +16,7 @@ from vce_ros.engine.inputs import InputError
 from vce_ros.plant import core
 from vce_ros.plant.actuators import ActuatorConfig, Actuators
 from vce_ros.plant.devices import ideal, load_config
-from vce_ros.plant.sensors import SensorConfig, Sensors
+from vce_ros.plant.sensors import SensorConfig, Sensors, channels, state_values
 from vce_ros.plant.start import start_model
 from vce_ros.plant.watchdog import CommandWatchdog
 
@@ -78,15 +77,18 @@ def test_an_ideal_actuator_is_not_there_and_the_travel_clamps():
     assert acts.items["lpt_guide_area"].high == 1.05
 
 
-def _record():
-    return copy.deepcopy(start_model(ENGINE, DEFAULTS, SPECS).recovery.record)
+def _values():
+    sim = start_model(ENGINE, DEFAULTS, SPECS).sim
+    return state_values(sim.st, sim.ax, U), sim.record()
 
 
 def _sensors(kinds, stations=("4",), period=0.01, seed=1):
+    """Sensors of ``stations``, the model values they read, topic -> index, the record."""
     sensors = Sensors(kinds, period, seed, DT)
-    rec = _record()
-    sensors.set_channels(stations, rec, U)
-    return sensors, rec
+    values, rec = _values()
+    sensors.set_channels(stations, values)
+    index = {topic: i for topic, _, i in channels(stations)}
+    return sensors, values, index, rec
 
 
 def _kinds(**on):
@@ -94,32 +96,41 @@ def _kinds(**on):
             for k in ("temperature", "pressure", "speed", "fuel_flow", "position")}
 
 
+def test_channels_read_the_true_topics_values():
+    sensors, values, index, rec = _sensors(_kinds())
+    assert values[index["stations/s4/total_temperature"]] == rec["stations"]["4"]["tt_k"]
+    assert values[index["stations/s4/total_pressure"]] == rec["stations"]["4"]["pt_pa"]
+    assert values[index["rotor/high_speed"]] == rec["nh_rpm"]
+    assert values[index["fuel_flow"]] == rec["fuel_flow_kg_s"]
+    assert values[index["actuators/nozzle_area"]] == U[1]
+    assert sensors.sensed(values) == {t: values[i] for t, i in index.items()}  # all ideal
+
+
 def test_thermocouple_lag_is_the_sampled_exponential():
-    sensors, rec = _sensors(_kinds(temperature=SensorConfig(True, 1.0, 0.0, 0.0)))
+    sensors, values, index, rec = _sensors(_kinds(temperature=SensorConfig(True, 1.0, 0.0, 0.0)))
     tt0 = rec["stations"]["4"]["tt_k"]
-    rec["stations"]["4"]["tt_k"] = tt0 + 100.0
+    values[index["stations/s4/total_temperature"]] = tt0 + 100.0
     seen = []
     for _ in range(100):  # 1 s of 10 ms samples
-        sensors.sample(rec, U)
-        seen.append(sensors.sensed(rec, U)["stations/s4/total_temperature"])
+        sensors.sample(values)
+        seen.append(sensors.sensed(values)["stations/s4/total_temperature"])
     k = np.arange(1, 101)
     assert np.allclose(seen, tt0 + 100.0 * (1 - np.exp(-k * 0.01 / 1.0)), rtol=0, atol=1e-9)
     assert seen[-1] - tt0 == pytest.approx(100 * (1 - math.exp(-1)), abs=1e-9)
     # an ideal kind passes the true value at once
-    assert sensors.sensed(rec, U)["rotor/low_speed"] == rec["nl_rpm"]
+    assert sensors.sensed(values)["rotor/low_speed"] == rec["nl_rpm"]
 
 
 def test_noise_is_seeded_gaussian_and_quantised():
     conf = _kinds(pressure=SensorConfig(True, 0.0, 200.0, 50.0))
-    a, rec = _sensors(conf, seed=7)
-    b, _ = _sensors(conf, seed=7)
-    c, _ = _sensors(conf, seed=8)
+    a, values, _, rec = _sensors(conf, seed=7)
+    b, c = _sensors(conf, seed=7)[0], _sensors(conf, seed=8)[0]
     topic = "stations/s4/total_pressure"
     runs = {id(s): [] for s in (a, b, c)}
     for _ in range(4000):
         for s in (a, b, c):
-            s.sample(rec, U)
-            runs[id(s)].append(s.sensed(rec, U)[topic])
+            s.sample(values)
+            runs[id(s)].append(s.sensed(values)[topic])
     ra, rb, rc = (np.array(runs[id(s)]) for s in (a, b, c))
     assert np.array_equal(ra, rb) and not np.array_equal(ra, rc)
     assert np.allclose(ra / 50.0, np.round(ra / 50.0), atol=1e-9)
@@ -129,11 +140,12 @@ def test_noise_is_seeded_gaussian_and_quantised():
 
 
 def test_samples_fall_on_whole_model_steps_and_skip_non_finite():
-    sensors, rec = _sensors(_kinds(speed=SensorConfig(True, 0.005, 0.0, 0.0)), period=0.0104)
+    sensors, values, index, _ = _sensors(_kinds(speed=SensorConfig(True, 0.005, 0.0, 0.0)),
+                                         period=0.0104)
     assert sensors.every == 10 and sensors.next_sample_step(25) == 30 and sensors.due(30)
-    rec["nl_rpm"] = math.nan
-    sensors.sample(rec, U)
-    assert sensors.skipped == 1 and math.isfinite(sensors.sensed(rec, U)["rotor/low_speed"])
+    values[index["rotor/low_speed"]] = math.nan
+    sensors.sample(values)
+    assert sensors.skipped == 1 and math.isfinite(sensors.sensed(values)["rotor/low_speed"])
 
 
 def test_watchdog_trips_once_holds_or_goes_safe_and_clears():

@@ -23,7 +23,7 @@ from vce_ros.engine.inputs import InputError, check_number, read_yaml, shown
 from vce_ros.engine.resources import config_path
 from vce_ros.engine.solvers.steady import COMMAND_INDEX
 from vce_ros.plant.actuators import ACTUATED, ActuatorConfig, Actuators
-from vce_ros.plant.sensors import KIND_UNITS, KINDS, SensorConfig, Sensors
+from vce_ros.plant.sensors import KIND_UNITS, KINDS, SensorConfig, Sensors, state_values
 from vce_ros.plant.watchdog import CommandWatchdog
 
 PACKAGED = config_path("devices.yaml")
@@ -128,9 +128,14 @@ class Devices:
         self.actuators = Actuators(config.actuators, held, command_ranges)
         self.sensors = Sensors(config.sensors, config.sample_period_s, config.seed,
                                self.step_s)
-        self.sensors.set_channels(stations, recovery.record, self.sim.cond.u)
+        self.sensors.set_channels(stations, self._values())
         self.watchdog = watchdog
         self.messages: list[tuple[str, str]] = []  # (level, text) for the node to log
+
+    def _values(self):
+        """The model's state as the sensors index it (the last good state while holding)."""
+        sim = self.sim
+        return state_values(sim.st, sim.ax, sim.cond.u)
 
     @property
     def model_s(self) -> float:
@@ -155,7 +160,7 @@ class Devices:
 
     def set_stations(self, stations) -> None:
         """Sense these stations from now on."""
-        self.sensors.set_channels(stations, self.recovery.record, self.sim.cond.u)
+        self.sensors.set_channels(stations, self._values())
 
     def _next_stop(self, end: int) -> int:
         """The step count of the next sensor sample or watchdog deadline, at most ``end``."""
@@ -177,8 +182,7 @@ class Devices:
             self.recovery.step(k, clock_s,
                                self.actuators.inputs(sim.cond.u, k, self.step_s))
             if self.sensors.any_enabled and self.sensors.due(sim.steps):
-                rec = self.recovery.record if self.recovery.holding else sim.record()
-                self.sensors.sample(rec, sim.cond.u)
+                self.sensors.sample(self._values())
             text = self.watchdog.check(self.model_s)
             if text:
                 self.messages.append(("warning", text))
@@ -197,7 +201,7 @@ class Devices:
 
     def sensed(self) -> dict:
         """True topic -> sensed value to publish now."""
-        return self.sensors.sensed(self.recovery.record, self.sim.cond.u)
+        return self.sensors.sensed(self._values())
 
     def take_messages(self) -> list[tuple[str, str]]:
         """Log lines due (level, text), then cleared."""

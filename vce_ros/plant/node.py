@@ -283,6 +283,8 @@ class PlantNode(Node):
         for topic, msg_type in wanted.items():
             if topic not in self._out_pubs:
                 self._out_pubs[topic] = self._pub(msg_type, topic)
+        # full names for the run file (Publisher.topic_name asks rcl on every call)
+        self._out_names = {t: p.topic_name for t, p in self._out_pubs.items()}
 
     def _all_output_topics(self):
         return list(self._out_pubs.values())
@@ -456,14 +458,13 @@ class PlantNode(Node):
         """The output topics (and /clock on clock sim) at stamp t_ns, into the run file too."""
         rec = self.record
         log = self.runlog
-        pubs = self._out_pubs
+        pubs, names = self._out_pubs, self._out_names
         devices = self.outputs.encode_devices(self.devices.actuator_states(),
                                               self.devices.sensed(), sec, nanosec)
         for topic, data in self.outputs.encode(rec, sec, nanosec, self.sim.cond.mode) + devices:
-            pub = pubs[topic]  # the same serialized bytes go out on DDS and into the run file
-            pub.publish(data)
+            pubs[topic].publish(data)  # the same serialized bytes on DDS and in the run file
             if log is not None:
-                log.write_serialized(pub.topic_name, data, t_ns)
+                log.write_serialized(names[topic], data, t_ns)
         if self.pub_clock is not None:
             self.msg_clock.clock.sec = sec
             self.msg_clock.clock.nanosec = nanosec

@@ -36,7 +36,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from vce_ros.engine.solvers.flowpath import U_A8, U_ALT
+from vce_ros.engine.solvers.flowpath import (A_NH, A_NL, A_WF, N_AUX, N_COLS, PS, PT, STATIONS,
+                                             TT, U_A8, U_ALT)
 from vce_ros.plant.core import MIXER_INLETS, station_token
 
 KINDS = ("temperature", "pressure", "speed", "fuel_flow", "position")
@@ -54,32 +55,36 @@ class SensorConfig:
     quantum: float = 0.0
 
 
-def _station(label, key):
-    return lambda rec, u: rec["stations"][label][key]
+def _station(label, column):
+    return STATIONS.index(label) * N_COLS + column
 
 
-def _field(key):
-    return lambda rec, u: rec[key]
+N_ST = len(STATIONS) * N_COLS  # the flat index of ax[0] in state_values; u follows ax
 
 
-def _input(index):
-    return lambda rec, u: float(u[index])
+def state_values(st, ax, u) -> np.ndarray:
+    """The model's station table, aux array and commands in one flat array (channel indices)."""
+    return np.concatenate((st.ravel(), ax, u))
 
 
-def channels(stations) -> list[tuple[str, str, object]]:
-    """(true topic, kind, getter(record, u)) of every sensed channel for a stations list."""
+def channels(stations) -> list[tuple[str, str, int]]:
+    """(true topic, kind, index in ``state_values``) of every sensed channel for the stations.
+
+    The values are those of the true topics (``operating_point_record``: Pt, Tt, Ps of the
+    station table, nL, nH and the fuel flow of the aux array, the A8 and ALT positions).
+    """
     out = []
     for label in stations:
         base = f"stations/{station_token(label)}/"
-        out += [(base + "total_pressure", "pressure", _station(label, "pt_pa")),
-                (base + "total_temperature", "temperature", _station(label, "tt_k"))]
+        out += [(base + "total_pressure", "pressure", _station(label, PT)),
+                (base + "total_temperature", "temperature", _station(label, TT))]
         if label in MIXER_INLETS:
-            out.append((base + "static_pressure", "pressure", _station(label, "ps_pa")))
-    return out + [("rotor/low_speed", "speed", _field("nl_rpm")),
-                  ("rotor/high_speed", "speed", _field("nh_rpm")),
-                  ("fuel_flow", "fuel_flow", _field("fuel_flow_kg_s")),
-                  ("actuators/nozzle_area", "position", _input(U_A8)),
-                  ("actuators/lpt_guide_area", "position", _input(U_ALT))]
+            out.append((base + "static_pressure", "pressure", _station(label, PS)))
+    return out + [("rotor/low_speed", "speed", N_ST + A_NL),
+                  ("rotor/high_speed", "speed", N_ST + A_NH),
+                  ("fuel_flow", "fuel_flow", N_ST + A_WF),
+                  ("actuators/nozzle_area", "position", N_ST + N_AUX + U_A8),
+                  ("actuators/lpt_guide_area", "position", N_ST + N_AUX + U_ALT)]
 
 
 class Sensors:
@@ -101,24 +106,24 @@ class Sensors:
         """True when some kind is on."""
         return any(k.enabled for k in self.kinds.values())
 
-    def set_channels(self, stations, record: dict, u) -> None:
-        """Sense these stations (start-up, runtime change); new channels start settled."""
+    def set_channels(self, stations, values: np.ndarray) -> None:
+        """Sense these stations (start-up, runtime change); new channels start settled.
+
+        ``values``: the model's ``state_values`` now.
+        """
         old = dict(zip(self.topics, self.state))
         self.channels = channels(stations)
         self.topics = [c[0] for c in self.channels]
+        self.index = np.array([c[2] for c in self.channels])
         conf = [self.kinds[kind] for _, kind, _ in self.channels]
         self.enabled = np.array([c.enabled for c in conf])
         self.lag = np.array([math.exp(-self.period_s / c.time_constant_s)
                              if c.enabled and c.time_constant_s > 0 else 0.0 for c in conf])
         self.sigma = np.array([c.noise_std if c.enabled else 0.0 for c in conf])
         self.quantum = np.array([c.quantum if c.enabled else 0.0 for c in conf])
-        truth = self.truth(record, u)
+        truth = values[self.index]
         self.state = np.array([old.get(t, x) for t, x in zip(self.topics, truth)])
         self.out = self._measure()
-
-    def truth(self, record: dict, u) -> np.ndarray:
-        """The true values of the channels (kind units)."""
-        return np.array([get(record, u) for _, _, get in self.channels])
 
     def next_sample_step(self, steps: int) -> int:
         """The model step count of the next sample after ``steps``."""
@@ -128,9 +133,12 @@ class Sensors:
         """True when the step count ``steps`` is a sampling instant."""
         return steps % self.every == 0
 
-    def sample(self, record: dict, u) -> None:
-        """Take one sample of the true values (skipped if any is not finite)."""
-        x = self.truth(record, u)
+    def sample(self, values: np.ndarray) -> None:
+        """Take one sample of the true values (skipped if any is not finite).
+
+        ``values``: the model's ``state_values`` now.
+        """
+        x = values[self.index]
         if not np.all(np.isfinite(x)):
             self.skipped += 1
             return
@@ -144,13 +152,11 @@ class Sensors:
         q = self.quantum
         return np.where(q > 0, np.round(noisy / np.where(q > 0, q, 1.0)) * q, noisy)
 
-    def sensed(self, record: dict, u) -> dict[str, float]:
-        """True topic -> sensed value (kind units) to publish now."""
-        if self.enabled.all():
-            values = self.out
-        else:
-            values = np.where(self.enabled, self.out, self.truth(record, u))
-        return dict(zip(self.topics, values.tolist()))
+    def sensed(self, values: np.ndarray) -> dict[str, float]:
+        """True topic -> sensed value (kind units) to publish now (``values``: state_values)."""
+        out = self.out if self.enabled.all() else np.where(self.enabled, self.out,
+                                                            values[self.index])
+        return dict(zip(self.topics, out.tolist()))
 
     def diagnostics(self) -> list[tuple[str, str]]:
         """Key/values for ``/diagnostics``."""
