@@ -87,8 +87,9 @@ def parameter_rows(specs=None) -> list[ParamRow]:
 
 
 CLI = NodeCli("vce_plant", NODE_NAME, DEFAULT_NAMESPACE,
-              "The live engine plant: takes commands on cmd/*, publishes the engine's outputs "
-              "and /diagnostics, optionally records the run to MCAP (docs/INTERFACE.md).",
+              "The live engine plant: takes commands on cmd/* through its actuators, publishes "
+              "the engine's outputs, what its sensors read (sensed/*) and /diagnostics, "
+              "optionally records the run to MCAP (docs/INTERFACE.md).",
               tuple(core.param_specs()), parameter_rows,
               "vce_plant --ros-args -p solver:=nr -p step:=0.025 -p record:=run.mcap")
 
