@@ -6,6 +6,7 @@ teardown (``stop``). ``Listener`` is a test-process node on its own context.
 """
 from __future__ import annotations
 
+import contextlib
 import math
 import os
 import signal
@@ -81,6 +82,17 @@ def wait_exit(proc, timeout):
     except subprocess.TimeoutExpired:
         raise AssertionError(f"{proc.name} did not finish in {timeout} s:\n"
                              + proc.log_path.read_text()[-3000:]) from None
+
+
+@contextlib.contextmanager
+def running_plant(proc, lis):
+    """Yield ``proc`` once the plant runs (``Listener.wait_for_plant``); close both after."""
+    try:
+        lis.wait_for_plant((proc,))
+        yield proc
+    finally:
+        lis.close()
+        stop(proc)
 
 
 class Listener:

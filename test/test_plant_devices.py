@@ -17,7 +17,7 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Temperature
 from std_msgs.msg import Float64
 
-from ros_helpers import Listener, bag_series, domain, start, stop
+from ros_helpers import Listener, bag_series, domain, running_plant, start, stop
 from vce_ros.engine.definition import load_engine
 from vce_ros.engine.solvers.steady import command_limits
 
@@ -55,12 +55,8 @@ def plant(tmp_path_factory):
                    publish={f"{NS}/cmd/fuel_flow": Float64, f"{NS}/cmd/nozzle_area": Float64},
                    name="devices_probe", keep=KEEP)
     proc.record, proc.devices, proc.lis, proc.tmp = record, devices, lis, tmp
-    try:
-        lis.wait_for_plant((proc,))
+    with running_plant(proc, lis):
         yield proc
-    finally:
-        lis.close()
-        stop(proc)
 
 
 def _send(plant, cmd, value):

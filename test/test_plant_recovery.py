@@ -19,7 +19,7 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64, String
 
-from ros_helpers import Listener, domain, start, stop
+from ros_helpers import Listener, domain, running_plant, start, stop
 from vce_ros.engine.definition import load_engine
 from vce_ros.engine.solvers.steady import command_limits
 from vce_ros.plant.runlog import read_messages
@@ -49,12 +49,8 @@ def plant(tmp_path_factory):
                    publish={f"{NS}/cmd/{c}": t for c, t in CMD_TYPES.items()},
                    name="recovery_probe", keep=("/clock",))
     proc.record, proc.lis = record, lis
-    try:
-        lis.wait_for_plant((proc,))
+    with running_plant(proc, lis):
         yield proc
-    finally:
-        lis.close()
-        stop(proc)
 
 
 def _send(lis, cmd, value):
