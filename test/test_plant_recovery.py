@@ -19,7 +19,7 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64, String
 
-from ros_helpers import Listener, domain, start, stop
+from ros_helpers import Listener, domain, running_plant, start, stop
 from vce_ros.engine.definition import load_engine
 from vce_ros.engine.solvers.steady import command_limits
 from vce_ros.plant.runlog import read_messages
@@ -49,14 +49,8 @@ def plant(tmp_path_factory):
                    publish={f"{NS}/cmd/{c}": t for c, t in CMD_TYPES.items()},
                    name="recovery_probe", keep=("/clock",))
     proc.record, proc.lis = record, lis
-    try:
-        lis.spin_until(lambda: lis.clock_s() > 0 and "/diagnostics" in lis.last
-                       and all(p.get_subscription_count() for p in lis.pubs.values()), 60.0,
-                       "plant topics", (proc,))
+    with running_plant(proc, lis):
         yield proc
-    finally:
-        lis.close()
-        stop(proc)
 
 
 def _send(lis, cmd, value):
@@ -72,9 +66,7 @@ def _model(plant):
 
 
 def _wait_model_time(plant, dt, what):
-    lis = plant.lis
-    target = lis.clock_s() + dt
-    lis.spin_until(lambda: lis.clock_s() >= target, 60.0, what, (plant,))
+    plant.lis.wait_model_s(dt, (plant,), what)
 
 
 def _nl_rpm(plant):
