@@ -31,7 +31,8 @@ from vce_ros.engine.solvers.flowpath import STATIONS
 from vce_ros.engine.solvers.simulation import solver_volume_labels
 from vce_ros.engine.solvers.steady import command_limits
 from vce_ros.engine.thermo.atmosphere import ALTITUDE_M, ISA_DEVIATION_K, MACH
-from vce_ros.engine.vocabulary import COMMANDS, DEFAULT_STEP, MODES, NUMERIC_COMMANDS, SOLVERS
+from vce_ros.engine.vocabulary import (COMMANDS, DEFAULT_STEP, MAX_STEP_S, MODES,
+                                       NUMERIC_COMMANDS, SOLVERS, STEP_RANGE_S)
 from vce_ros.plant import limits
 from vce_ros.plant.limits import OVERSPEED_LIMIT, SURGE_MARGIN_MIN, TT4_LIMIT_K
 
@@ -116,8 +117,9 @@ def param_specs(engine=None, solver: str = "improved") -> dict[str, ParamSpec]:
         ParamSpec("solver", "string", "improved", "engine model: improved volumetric dynamics "
                   "(default), conventional volumetric, or nr (Newton-Raphson, the NR node)",
                   choices=SOLVERS),
-        ParamSpec("step", "double", step, "model integration step (default 0.001 s; 0.025 s "
-                  "for nr)", "s", 1e-4, 0.1),
+        ParamSpec("step", "double", step, "model integration step (default "
+                  f"{DEFAULT_STEP['improved']:g} s; {DEFAULT_STEP['nr']:g} s for nr; at most "
+                  f"{MAX_STEP_S['conventional']:g} s for conventional)", "s", *STEP_RANGE_S),
         ParamSpec("publish_rate", "double", 100.0, "publish ticks per second of the clock; "
                   "every tick integrates all model steps due and publishes the outputs if "
                   "model time moved", "Hz", 1.0, 1000.0,
