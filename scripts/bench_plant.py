@@ -66,6 +66,17 @@ class Watch:
             self.exe.spin_once(timeout_sec=0.05)
 
 
+def stop_child(proc):
+    """SIGINT a child (a recording plant finishes its file), SIGKILL it after 20 s."""
+    if proc.poll() is None:
+        proc.send_signal(signal.SIGINT)
+        try:
+            proc.wait(timeout=20)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
+
+
 def run(ctx, label, params, seconds, warmup_s, tmp, solver):
     """Start one plant, measure over a window after warm-up, stop it; return the figures."""
     record = tmp / f"{label}.mcap"
@@ -92,12 +103,7 @@ def run(ctx, label, params, seconds, warmup_s, tmp, solver):
         watch.spin(1.2)  # one more diagnostics message covering the window
         d1 = dict(watch.diag)
     finally:
-        if proc.poll() is None:
-            proc.send_signal(signal.SIGINT)
-            try:
-                proc.wait(timeout=20)
-            except subprocess.TimeoutExpired:
-                proc.kill()
+        stop_child(proc)
         log.close()
         watch.node.destroy_node()
     window = [s for s in watch.samples[n0:] if s[0] <= t1]

@@ -14,6 +14,9 @@ import sys
 import time
 
 import rclpy
+from rcl_interfaces.msg import Parameter as ParameterMsg
+from rcl_interfaces.msg import ParameterType, ParameterValue
+from rcl_interfaces.srv import SetParameters
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import QoSDurabilityPolicy, QoSProfile, QoSReliabilityPolicy
@@ -27,6 +30,7 @@ QOS = QoSProfile(depth=10, reliability=QoSReliabilityPolicy.RELIABLE,
 LATEST = QoSProfile(depth=1, reliability=QoSReliabilityPolicy.RELIABLE,
                     durability=QoSDurabilityPolicy.VOLATILE)
 RAD_S_TO_RPM = 60.0 / (2.0 * math.pi)
+MAX_DOMAIN_ID = 232  # Fast DDS: the highest domain id whose ports fit in 16 bits
 MODULES = {"vce_plant": "vce_ros.plant.node", "vce_scenario": "vce_ros.plant.scenario_player",
            "vce_replay": "vce_ros.runs.replay", "vce_speed_controller": "vce_ros.control.node"}
 
@@ -36,7 +40,11 @@ def domain(base_id):
 
     Two checkouts that run their suites at once with different offsets do not hear each other.
     """
-    return base_id + int(os.environ.get("VCE_TEST_DOMAIN_OFFSET", "0"))
+    offset = int(os.environ.get("VCE_TEST_DOMAIN_OFFSET", "0"))
+    if not 0 <= base_id + offset <= MAX_DOMAIN_ID:
+        raise ValueError(f"VCE_TEST_DOMAIN_OFFSET {offset} gives ROS_DOMAIN_ID "
+                         f"{base_id + offset}; DDS allows 0..{MAX_DOMAIN_ID} (its UDP ports)")
+    return base_id + offset
 
 
 def child_env(domain_id):
@@ -135,6 +143,29 @@ class Listener:
         """Latest /clock time (s), -1 before the first."""
         msg = self.last.get("/clock")
         return -1.0 if msg is None else msg.clock.sec + msg.clock.nanosec * 1e-9
+
+    def call(self, srv_type, name, request, timeout=20.0, procs=()):
+        """Call the service ``name`` and spin until its response (AssertionError on timeout)."""
+        client = self.node.create_client(srv_type, name)
+        try:
+            self.spin_until(client.service_is_ready, timeout, f"service {name}", procs)
+            future = client.call_async(request)
+            self.spin_until(future.done, timeout, f"response of {name}", procs)
+            return future.result()
+        finally:
+            self.node.destroy_client(client)
+
+    def set_parameters(self, node_name, values, timeout=20.0, procs=()):
+        """Set parameters of a node (name -> float or str); the SetParameters results."""
+        kinds = {float: (ParameterType.PARAMETER_DOUBLE, "double_value"),
+                 str: (ParameterType.PARAMETER_STRING, "string_value")}
+        params = []
+        for name, value in values.items():
+            kind, field = kinds[type(value)]
+            params.append(ParameterMsg(name=name, value=ParameterValue(type=kind,
+                                                                       **{field: value})))
+        return self.call(SetParameters, f"{node_name}/set_parameters",
+                         SetParameters.Request(parameters=params), timeout, procs).results
 
     def close(self):
         """Destroy the node and shut its context down."""

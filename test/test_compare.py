@@ -217,7 +217,7 @@ def test_live_recording_has_the_same_layout(tmp_path, offline):
     log = open(tmp_path / "plant.log", "w")
     proc = subprocess.Popen([sys.executable, "-m", "vce_ros.plant.node", "--ros-args",
                              "-p", "clock:=sim", "-p", "real_time_factor:=10.0",
-                             "-p", "publish_rate:=20.0", "-p", f"record:={bag}"],
+                             "-p", "publish_rate:=2.0", "-p", f"record:={bag}"],
                             stdout=log, stderr=subprocess.STDOUT, env=env)
     try:
         end = time.monotonic() + 60
@@ -314,7 +314,7 @@ def _rerun_pair(tmp):
         lis.spin_until(lambda: time.monotonic() > drained, 5.0, "the original's last clock")
         last_original = lis.clock_s()
         procs.append(start(tmp, "rerun", "vce_plant", RERUN_DOMAIN_ID, params=common + (
-            "real_time_factor:=2.0", "publish_rate:=20.0", f"commands_from:={original}",
+            "real_time_factor:=2.0", "publish_rate:=10.0", f"commands_from:={original}",
             f"record:={rerun}")))
         # any other clock is the re-run's (discovery may take longer than its first second)
         lis.spin_until(lambda: lis.clock_s() != last_original, START_S, "re-run's clock",

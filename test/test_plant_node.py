@@ -216,8 +216,8 @@ def plant(request, tmp_path_factory, probe):
     tmp = tmp_path_factory.mktemp(solver)
     record = tmp / f"{solver}.mcap"
     proc = start_plant(tmp, solver, f"solver:={solver}", "clock:=sim",
-                       f"real_time_factor:={RTF}", "publish_rate:=20.0",
-                       "diagnostics_period:=0.2", f"record:={record}")
+                       f"real_time_factor:={RTF}", "publish_rate:=2.0",
+                       "diagnostics_period:=2.0", f"record:={record}")
     proc.solver, proc.record = solver, record
     probe.last.clear()
     probe.count.clear()
@@ -363,7 +363,7 @@ def test_runtime_parameter_changes(plant, probe):
     probe.wait_diag(lambda d: abs(float(d["loop"][2]["real_time_factor"]) - 20) < 3, 10.0,
                     "rtf near 20")
     assert probe.set_param("real_time_factor", RTF).successful
-    assert probe.set_param("publish_rate", 25.0).successful
+    assert probe.set_param("publish_rate", 2.0).successful
 
 
 def test_real_time_factor_0_counts_ticks_and_has_no_overruns(plant, probe):
@@ -441,7 +441,7 @@ def test_recorded_mcap_reads_back_after_sigterm(plant, probe):
 
 
 def test_a_tick_without_a_model_step_publishes_nothing_new(tmp_path):
-    """Clock sim at real_time_factor 0.05: a model step every 2 ticks of 100 Hz.
+    """Clock sim at real_time_factor 0.05 and a sample every model step (1000 Hz).
 
     The ticks between steps used to publish the outputs again with the same stamp (as a
     tick at real_time_factor 0 does that a heavy load leaves no time for a step); every
@@ -449,7 +449,7 @@ def test_a_tick_without_a_model_step_publishes_nothing_new(tmp_path):
     """
     record = tmp_path / "slow.mcap"
     proc = start_plant(tmp_path, "slow", "clock:=sim", "real_time_factor:=0.05",
-                       f"record:={record}")
+                       "publish_rate:=1000.0", f"record:={record}")
     try:
         time.sleep(8.0)
         assert proc.poll() is None, proc.log_path.read_text()

@@ -95,6 +95,8 @@ def test_every_choice_starts_and_any_other_text_is_refused(data):
     changes = {name: choice}
     if name == "solver":
         changes["step"] = core.DEFAULT_STEP[choice]
+    if name == "sync":
+        changes["clock"] = "sim"  # lockstep runs on model time
     assert _start(**changes) is None, (name, choice)
     other = data.draw(st.text(max_size=12).filter(lambda t: t not in spec.choices))
     reason = _start(**{name: other})

@@ -41,8 +41,8 @@ def plant(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("recovery")
     record = tmp / "recovery.mcap"
     proc = start(tmp, "plant", "vce_plant", DOMAIN_ID, params=(
-        "solver:=improved", "clock:=sim", "real_time_factor:=10.0", "publish_rate:=20.0",
-        "diagnostics_period:=0.2", f"A8_min:={0.25 * A8}", "tt4_limit_k:=1750.0",
+        "solver:=improved", "clock:=sim", "real_time_factor:=10.0", "publish_rate:=2.0",
+        "diagnostics_period:=2.0", f"A8_min:={0.25 * A8}", "tt4_limit_k:=1750.0",
         'published_stations:=["4"]', f"record:={record}"))
     lis = Listener(DOMAIN_ID, {"/clock": Clock, "/diagnostics": DiagnosticArray,
                                NL: JointState},
@@ -178,7 +178,8 @@ def _rss_kb(pid):
 def test_memory_is_flat_while_recording_as_fast_as_possible(tmp_path):
     """RSS after 60 s of model time vs after 600 s (rtf 0, recording, all default topics)."""
     proc = start(tmp_path, "fast", "vce_plant", domain(58), params=(
-        "clock:=sim", "real_time_factor:=0.0", f"record:={tmp_path / 'fast.mcap'}"))
+        "clock:=sim", "real_time_factor:=0.0", "publish_rate:=10.0",
+        f"record:={tmp_path / 'fast.mcap'}"))
     lis = Listener(domain(58), {"/clock": Clock}, name="memory_probe")
     try:
         samples = []

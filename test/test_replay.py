@@ -60,7 +60,7 @@ def original(tmp_path_factory, listener):
     scenario.write_text(yaml.safe_dump(SCENARIO))
     record = tmp / "improved.mcap"
     plant = start(tmp, "plant_improved", "vce_plant", DOMAIN_ID, params=(
-        "solver:=improved", "clock:=sim", f"real_time_factor:={RTF}", "publish_rate:=100.0",
+        "solver:=improved", "clock:=sim", f"real_time_factor:={RTF}", "publish_rate:=20.0",
         f"record:={record}"))
     player = None
     try:

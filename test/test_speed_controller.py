@@ -27,7 +27,7 @@ START_RPM, TARGET_RPM = 7200.0, 8000.0
 def loop(tmp_path):
     record = tmp_path / "closed_loop.mcap"
     plant = start(tmp_path, "plant", "vce_plant", DOMAIN_ID, params=(
-        "solver:=improved", "clock:=sim", f"real_time_factor:={RTF}", "publish_rate:=200.0",
+        "solver:=improved", "clock:=sim", f"real_time_factor:={RTF}", "publish_rate:=40.0",
         "initial_fuel_flow:=1.3365", 'published_stations:=["4"]', f"record:={record}"))
     ctl = start(tmp_path, "controller", "vce_speed_controller", DOMAIN_ID, params=(
         "use_sim_time:=true", f"nl_demand_rpm:={START_RPM}", "rate_hz:=100.0"))

@@ -11,7 +11,14 @@ rpm). Publishes ``cmd/fuel_flow`` (std_msgs/Float64, kg/s) every ``1/rate_hz`` s
 (so with ``use_sim_time`` it runs on the plant's ``/clock``), and ``controller/active``
 (std_msgs/String: which loop or limit sets the fuel flow: speed, tt4, accel, decel, wf_min,
 wf_max). Parameters: ``nl_demand_rpm`` (initial demand; 0 = hold the speed found at start),
-``rate_hz``, the gains and limits of ``control.law.ControlConfig`` (changeable at runtime).
+``rate_hz``, the gains and limits of ``control.law.ControlConfig`` (changeable at runtime),
+``sync``.
+
+With ``sync: lockstep`` (a plant with ``sync: lockstep``, docs/INTERFACE.md "Lockstep") there
+is no timer: the law runs once per plant sample, when nL, Tt4 and the fuel flow with the same
+header stamp are in (``plant.lockstep.SampleJoin``), with dt the stamp difference; it
+publishes ``cmd/fuel_flow`` and then the ack ``[stamp ns, 1]`` (``[stamp ns, 0]`` on the
+first sample, which only starts the loop) on ``lockstep/ack``.
 """
 
 from __future__ import annotations
@@ -26,9 +33,10 @@ from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParam
 from rclpy.node import Node
 from rclpy.qos import QoSDurabilityPolicy, QoSHistoryPolicy, QoSProfile, QoSReliabilityPolicy
 from sensor_msgs.msg import JointState, Temperature
-from std_msgs.msg import Float64, String
+from std_msgs.msg import Float64, String, UInt64MultiArray
 
 from vce_ros.control.law import ControlConfig, SpeedController
+from vce_ros.plant.lockstep import ACK_TOPIC, SampleJoin
 from vce_ros.plant.node_main import NodeCli, ParamRow, spin_node
 
 NODE_NAME = "vce_speed_controller"
@@ -55,8 +63,13 @@ GAINS = {
 NODE_PARAMS = {
     "nl_demand_rpm": ("initial nL demand, rpm (0 = hold the speed found at start; then "
                       "cmd/nl_demand)", 0.0, 20000.0, 0.0),
-    "rate_hz": ("control rate, Hz of ROS time (needs a restart)", 1.0, 1000.0, 100.0),
+    "rate_hz": ("control rate, Hz of ROS time (needs a restart; with sync lockstep the "
+                "plant's publish_rate)", 1.0, 1000.0, 100.0),
 }
+SYNCS = ("free", "lockstep")
+SYNC_ROW = ParamRow("sync", "free", "one of 'free', 'lockstep'",
+                    "free: run on a timer of ROS time; lockstep: once per plant sample, then "
+                    "ack it on lockstep/ack (needs a restart)")
 
 
 def _descriptor(text, low, high):
@@ -77,14 +90,14 @@ def parameter_table():
 def parameter_rows():
     """``--help`` and docs rows of the controller's parameters."""
     return [ParamRow(name, f"{default:g}", f"{low:g}..{high:g}", text)
-            for name, (text, low, high, default) in parameter_table().items()]
+            for name, (text, low, high, default) in parameter_table().items()] + [SYNC_ROW]
 
 
 CLI = NodeCli(NODE_NAME, NODE_NAME, "/vce",
               "Example PI fuel controller on nL for vce_plant: subscribes rotor/low_speed, "
               "stations/s4/total_temperature, fuel_flow and cmd/nl_demand (rpm), publishes "
               "cmd/fuel_flow (kg/s) and controller/active.",
-              tuple(parameter_table()), parameter_rows,
+              (*parameter_table(), SYNC_ROW.name), parameter_rows,
               "vce_speed_controller --ros-args -p use_sim_time:=true -p nl_demand_rpm:=7200.0")
 
 
@@ -96,6 +109,10 @@ class SpeedControllerNode(Node):
         values = {name: float(self.declare_parameter(
             name, default, _descriptor(text, low, high)).value)
             for name, (text, low, high, default) in parameter_table().items()}
+        self.sync = self.declare_parameter("sync", "free", ParameterDescriptor(
+            description=SYNC_ROW.description, read_only=True)).value
+        if self.sync not in SYNCS:
+            raise ValueError(f"sync {self.sync!r} unknown; allowed: {', '.join(SYNCS)}")
         self.demand = values.pop("nl_demand_rpm")
         self.rate_hz = values.pop("rate_hz")
         self.config = ControlConfig(**values)  # ValueError on a bad combination
@@ -110,7 +127,11 @@ class SpeedControllerNode(Node):
         self.create_subscription(Vector3Stamped, "fuel_flow", self._on_wf, QOS)
         self.create_subscription(Float64, "cmd/nl_demand", self._on_demand, QOS)
         self.add_on_set_parameters_callback(self._check_parameters)
-        self.timer = self.create_timer(1.0 / self.rate_hz, self._tick)
+        self.join = SampleJoin(("nl", "tt4", "wf"))
+        if self.sync == "lockstep":
+            self.pub_ack = self.create_publisher(UInt64MultiArray, ACK_TOPIC, QOS)
+        else:
+            self.timer = self.create_timer(1.0 / self.rate_hz, self._tick)
         self._last_active = None
         self.get_logger().info(
             f"speed controller at {self.rate_hz:g} Hz (ROS time"
@@ -122,12 +143,26 @@ class SpeedControllerNode(Node):
     def _on_nl(self, msg):
         if msg.velocity:
             self.nl = msg.velocity[0] * RAD_S_TO_RPM
+            self._joined("nl", msg)
 
     def _on_tt4(self, msg):
         self.tt4 = msg.temperature + 273.15
+        self._joined("tt4", msg)
 
     def _on_wf(self, msg):
         self.wf_plant = msg.vector.x
+        self._joined("wf", msg)
+
+    def _joined(self, name, msg):
+        """Lockstep: note the input's stamp; run the law once all three share a new one."""
+        if self.sync != "lockstep":
+            return
+        stamp = msg.header.stamp
+        self.join.put(name, stamp.sec * 1_000_000_000 + stamp.nanosec)
+        t_ns = self.join.ready()
+        if t_ns is not None:
+            sent = self._control(t_ns * 1e-9)
+            self.pub_ack.publish(UInt64MultiArray(data=[t_ns, int(sent)]))
 
     def _on_demand(self, msg):
         value = msg.data
@@ -158,9 +193,12 @@ class SpeedControllerNode(Node):
 
     # ------------------------------------------------------------------ loop
     def _tick(self):
-        now = self.get_clock().now().nanoseconds * 1e-9
+        self._control(self.get_clock().now().nanoseconds * 1e-9)
+
+    def _control(self, now):
+        """One control period at ``now`` s; True when a fuel command went out."""
         if self.nl is None or self.wf_plant is None:
-            return
+            return False
         if not self.started:  # bumpless: start from the plant's fuel flow and speed
             self.law.reset(self.wf_plant)
             if self.demand <= 0.0:
@@ -169,16 +207,17 @@ class SpeedControllerNode(Node):
             self.last_t = now
             self.get_logger().info(f"closing the loop at nL {self.nl:.1f} rpm, fuel "
                                    f"{self.wf_plant:.4f} kg/s, demand {self.demand:g} rpm")
-            return
+            return False
         dt = now - self.last_t
         if dt <= 0.0:
-            return
+            return False
         self.last_t = now
         wf = self.law.update(dt, self.demand, self.nl, self.tt4)
         self.pub.publish(Float64(data=wf))
         if self.law.active != self._last_active:
             self._last_active = self.law.active
             self.pub_active.publish(String(data=self.law.active))
+        return True
 
 
 def main(args=None):

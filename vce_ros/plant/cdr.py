@@ -67,3 +67,32 @@ def stamp_bytes(sec: int, nanosec: int) -> bytes:
 def encode_string(text: str) -> bytes:
     """Serialized std_msgs/String."""
     return ENCAPSULATION + _string(text, 0)[0]
+
+
+def encode_diagnostic_array(msg) -> bytes:
+    """Serialized diagnostic_msgs/DiagnosticArray with zero padding.
+
+    rclpy's serializer leaves the alignment bytes after each status's ``level`` (and before
+    the next string) as they were in memory, so the same message gives different bytes from
+    run to run; a lockstep run file must not.
+    """
+    parts = [_STAMP.pack(msg.header.stamp.sec, msg.header.stamp.nanosec)]
+    raw, off = _string(msg.header.frame_id, 8)
+    parts.append(raw)
+
+    def put(data: bytes, align: int = 4) -> None:
+        nonlocal off
+        pad, off = _pad(off, align)
+        parts.append(pad + data)
+        off += len(data)
+
+    put(struct.pack("<I", len(msg.status)))
+    for status in msg.status:
+        put(bytes(status.level), 1)
+        for text in (status.name, status.message, status.hardware_id):
+            put(_string(text, 0)[0])
+        put(struct.pack("<I", len(status.values)))
+        for kv in status.values:
+            put(_string(kv.key, 0)[0])
+            put(_string(kv.value, 0)[0])
+    return ENCAPSULATION + b"".join(parts)

@@ -33,6 +33,7 @@ from vce_ros.engine.solvers.steady import command_limits
 from vce_ros.engine.thermo.atmosphere import ALTITUDE_M, ISA_DEVIATION_K, MACH
 from vce_ros.plant import limits
 from vce_ros.plant.limits import OVERSPEED_LIMIT, SURGE_MARGIN_MIN, TT4_LIMIT_K
+from vce_ros.plant.trim import TRIM_TARGETS
 
 OK, WARN, ERROR = 0, 1, 2  # diagnostic_msgs/DiagnosticStatus levels
 LEVEL_NAMES = {OK: "OK", WARN: "WARN", ERROR: "ERROR"}
@@ -50,6 +51,8 @@ DEFAULT_STATIONS = ("2", "21", "13", "224", "3", "4", "6", "163", "65", "7", "8"
 SOLVERS = ("improved", "conventional", "nr")
 DEFAULT_STEP = {"improved": 0.001, "conventional": 0.001, "nr": 0.025}
 CLOCKS = ("wall", "sim")
+CLOCK_PUBLISH = ("sample", "step", "none")
+SYNCS = ("free", "lockstep")
 VOLUMES_MODES = ("reference", "adaptive")
 BURST_GAP_S = 1.0  # a burst of rejections ends after this long without one
 
@@ -119,9 +122,11 @@ def param_specs(engine=None, solver: str = "improved") -> dict[str, ParamSpec]:
                   choices=SOLVERS),
         ParamSpec("step", "double", step, "model integration step (default 0.001 s; 0.025 s "
                   "for nr)", "s", 1e-4, 0.1),
-        ParamSpec("publish_rate", "double", 100.0, "publish ticks per second of the clock; "
-                  "every tick integrates all model steps due and publishes the outputs if "
-                  "model time moved", "Hz", 1.0, 1000.0,
+        ParamSpec("publish_rate", "double", 100.0, "output samples per second: with clock "
+                  "wall per second of the wall clock (a timer tick integrates the steps due and "
+                  "publishes if model time moved), with clock sim per second of model time (a "
+                  "sample every 1/publish_rate of model time, stamped at its step); with sync "
+                  "lockstep one exchange per sample", "Hz", 1.0, 1000.0,
                   runtime="apply"),
         ParamSpec("mode", "string", "double_bypass", "initial mode (then cmd/mode)",
                   choices=MODES, runtime="initial"),
@@ -152,8 +157,29 @@ def param_specs(engine=None, solver: str = "improved") -> dict[str, ParamSpec]:
                   "pressure too for the mixer inlets 13, 224, 6, 163); allowed labels: "
                   + " ".join(STATION_LABELS), runtime="apply"),
         ParamSpec("clock", "string", "wall", "wall: model time follows the wall clock; sim: "
-                  "model time runs at real_time_factor x wall and is published on /clock",
-                  choices=CLOCKS),
+                  "model time runs at real_time_factor x wall (or in lockstep) and is "
+                  "published on /clock (clock_publish); publish_rate and diagnostics_period "
+                  "are then in model time", choices=CLOCKS),
+        ParamSpec("clock_publish", "string", "sample", "with clock sim, when this plant "
+                  "publishes /clock: sample (after every output sample), step (after every "
+                  "model step too) or none (another node owns /clock; a second publisher is "
+                  "warned about)", choices=CLOCK_PUBLISH),
+        ParamSpec("sync", "string", "free", "free: model time runs on its own (clock, "
+                  "real_time_factor); lockstep: the plant integrates each sample period only "
+                  "after the controller's ack on lockstep/ack (or a ~/step request), for a "
+                  "deterministic closed loop (needs clock sim; docs/INTERFACE.md, Lockstep)",
+                  choices=SYNCS),
+        ParamSpec("lockstep_timeout_s", "double", 10.0, "with sync lockstep, wall time "
+                  "without the ack after which the plant reports the stall (log line, "
+                  "/diagnostics WARN) and goes on waiting", "s", 0.1, 3600.0, runtime="apply"),
+        ParamSpec("trim_target", "string", "fuel_flow", "what ~/trim holds steady: fuel_flow "
+                  "(trim_value in kg/s), thrust (net thrust, N) or nl (low-shaft speed, rpm), "
+                  "solved for the fuel flow by NR at the held areas and mode",
+                  choices=tuple(TRIM_TARGETS), runtime="apply"),
+        ParamSpec("trim_value", "double", engine.design_fuel_flow, "the value of trim_target "
+                  "for ~/trim, in its unit (kg/s, N or rpm)", "", 0.0, 1e6, runtime="apply"),
+        ParamSpec("hardware_id", "string", "", "hardware_id of the /diagnostics statuses ('' = "
+                  "the node's full name without the leading slash, e.g. vce/vce_plant)"),
         ParamSpec("real_time_factor", "double", 1.0, "model seconds per wall second with "
                   "clock sim; 0 = as fast as possible", "", 0.0, 10000.0, runtime="apply"),
         ParamSpec("record", "string", "", "MCAP file to record the run to ('' = no recording)"),
@@ -184,7 +210,8 @@ def param_specs(engine=None, solver: str = "improved") -> dict[str, ParamSpec]:
                   runtime="apply"),
         ParamSpec("surge_margin_min", "double", SURGE_MARGIN_MIN, "surge margin (fraction) "
                   "below which /diagnostics warns", "", -1.0, 1.0, runtime="apply"),
-        ParamSpec("diagnostics_period", "double", 1.0, "period of /diagnostics", "s", 0.05,
+        ParamSpec("diagnostics_period", "double", 1.0, "period of /diagnostics (with clock "
+                  "sim in model time)", "s", 0.05,
                   60.0, runtime="apply"),
     ]
     return {s.name: s for s in specs}
@@ -253,6 +280,9 @@ def validate_config(values: dict[str, Any], specs: dict[str, ParamSpec]) -> list
     if values.get("engine") and not os.path.isfile(values["engine"]):
         errors.append(f"engine {shown(values['engine'])}: no such file; give the path of an "
                       "engine YAML or '' for the packaged engine")
+    if values.get("sync") == "lockstep" and values.get("clock") != "sim":
+        errors.append("sync 'lockstep' runs on model time: it needs clock 'sim' (give -p "
+                      "clock:=sim)")
     if values.get("commands_from") and not os.path.isfile(values["commands_from"]):
         errors.append(f"commands_from {shown(values['commands_from'])}: no such file; give the "
                       "path of a recorded run (MCAP) or '' to take commands from the cmd/ topics")

@@ -21,6 +21,7 @@ from diagnostic_msgs.msg import DiagnosticArray
 from rcl_interfaces.msg import (FloatingPointRange, ParameterDescriptor, ParameterType,
                                 SetParametersResult)
 from rclpy.clock import Clock, ClockType
+from rclpy.event_handler import PublisherEventCallbacks
 from rclpy.exceptions import (InvalidParameterTypeException, InvalidParameterValueException,
                               ParameterException)
 from rclpy.node import Node
@@ -31,10 +32,13 @@ from vce_ros import __version__
 from vce_ros.engine.definition import load_engine, portable_path
 from vce_ros.engine.inputs import InputError, shown
 from vce_ros.plant import core
+from vce_ros.plant.cdr import encode_diagnostic_array
 from vce_ros.plant.command_table import CommandTable
+from vce_ros.plant.lockstep import PublishGrid, RecentWarn
 from vce_ros.plant.node_main import NodeCli, ParamRow, spin_node
 from vce_ros.plant.outputs import COMMAND_TYPES, FRAME_ID, OutputMessages, diagnostic_array
-from vce_ros.plant.runlog import RunLog
+from vce_ros.plant.runlog import FLUSH_PERIOD_S, RunLog
+from vce_ros.plant.services import PlantControls
 from vce_ros.plant.start import ConfigError, start_model
 
 NODE_NAME = "vce_plant"
@@ -42,6 +46,7 @@ DEFAULT_NAMESPACE = "/vce"
 QOS = QoSProfile(history=QoSHistoryPolicy.KEEP_LAST, depth=10,
                  reliability=QoSReliabilityPolicy.RELIABLE,
                  durability=QoSDurabilityPolicy.VOLATILE)
+NO_EVENTS = PublisherEventCallbacks(use_default_callbacks=False)
 _KIND_TYPES = {"double": ParameterType.PARAMETER_DOUBLE,
                "string": ParameterType.PARAMETER_STRING,
                "string_array": ParameterType.PARAMETER_STRING_ARRAY,
@@ -52,6 +57,10 @@ _KIND_TYPES = {"double": ParameterType.PARAMETER_DOUBLE,
 SCHEDULE_COUNTS = ("overruns", "startup_overruns", "late_ticks", "capped_ticks",
                    "slipped_steps")
 UNSCHEDULED = "n/a: real_time_factor 0 runs as fast as possible, no schedule to overrun"
+LOCKSTEP_NA = "n/a: lockstep (no wall-clock value in a deterministic run)"
+WALL_KEYS = ("real_time_factor", "real_time_factor_overall", "tick_cost_max_ms",
+             "publish_cost_ms")
+OVERRUN_CLEAR_S = 10.0  # s of model time without an overrun that clears the loop WARN
 _RUNTIME_NOTES = {"restart": "Needs a restart to change.", "initial": "Initial value only.",
                   "apply": "Changeable while running."}
 
@@ -129,6 +138,8 @@ class PlantNode(Node):
         self.solver = v["solver"]
         self.step_s = float(v["step"])
         self.sim_clock = v["clock"] == "sim"
+        self.lockstep = v["sync"] == "lockstep"
+        self.paused = False
         self.sim, self.recovery, self.intake = started.sim, started.recovery, started.intake
         self.volumes_note = started.volumes_note
         if self.volumes_note:
@@ -141,7 +152,13 @@ class PlantNode(Node):
         period = 1.0 / float(v["publish_rate"])
         rtf = float(v["real_time_factor"]) if self.sim_clock else 1.0
         self.fast = self.sim_clock and rtf == 0.0
-        self.sched = core.StepScheduler(self.step_s, period, rtf if rtf > 0 else 1.0)
+        self.sched = core.StepScheduler(self.step_s, self._timer_period_s(),
+                                        rtf if rtf > 0 else 1.0)
+        self.grid = PublishGrid(self.step_s, period)  # samples on model time (clock sim)
+        self.diag_grid = PublishGrid(self.step_s, float(v["diagnostics_period"]))
+        self.flush_grid = PublishGrid(self.step_s, FLUSH_PERIOD_S)
+        self._next_diag_step = self._next_flush_step = 0
+        self.overrun_warn = RecentWarn(OVERRUN_CLEAR_S)
         self.chunker = core.FastChunker()
         self.meter = core.RateMeter()
         self.rtf_window = math.nan
@@ -162,11 +179,17 @@ class PlantNode(Node):
         self.add_on_set_parameters_callback(self._check_parameters)
         self.add_post_set_parameters_callback(self._apply_parameters)
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
-        self._timer = self.create_timer(period, self._tick, clock=self._steady)
+        self.controls = PlantControls(self)
+        if not self.lockstep:
+            self._timer = self.create_timer(self._timer_period_s(), self._tick,
+                                            clock=self._steady)
         self.get_logger().info(
             f"{self.solver} plant, step {self.step_s:g} s, {v['publish_rate']:g} Hz, clock "
             f"{v['clock']}" + (f" x{rtf:g}" if self.sim_clock else "")
-            + (f", recording to {v['record']}" if v["record"] else ""))
+            + (f", recording to {v['record']}" if v["record"] else "")
+            + (", lockstep on lockstep/ack" if self.lockstep else ""))
+        if self.lockstep:
+            self._sample(0.0)  # the outputs of t = 0: the first exchange starts
 
     # ------------------------------------------------------------------ parameters
     @property
@@ -217,11 +240,11 @@ class PlantNode(Node):
                 value = float(value)
             self.values[p.name] = value
             if p.name == "publish_rate":
-                period = 1.0 / value
-                self.sched.set_period(period)
-                if self._timer is not None:
-                    self.destroy_timer(self._timer)
-                self._timer = self.create_timer(period, self._tick, clock=self._steady)
+                self.grid = PublishGrid(self.step_s, 1.0 / value)
+                self._restart_timer()
+            elif p.name == "diagnostics_period":
+                self.diag_grid = PublishGrid(self.step_s, value)
+                self._next_diag_step = self.diag_grid.next_after(self.sim.steps)
             elif p.name == "real_time_factor" and self.sim_clock:
                 if value == 0.0:
                     self.fast = True
@@ -232,6 +255,7 @@ class PlantNode(Node):
                     else:
                         self.sched.set_rtf(value, clock_s)
                     self.fast = False
+                self._restart_timer()
             elif p.name == "published_stations":
                 self._make_station_publishers()
             else:
@@ -243,9 +267,33 @@ class PlantNode(Node):
         self.get_logger().info("parameters changed: " + ", ".join(
             f"{p.name}={p.value!r}" for p in params))
 
+    def _timer_period_s(self) -> float:
+        """Wall period of the stepping timer, s.
+
+        A publish period of the wall clock, or with clock sim the wall time of one
+        model-time sample (1 ms .. 0.1 s).
+        """
+        period = 1.0 / float(self.values["publish_rate"])
+        rtf = float(self.values["real_time_factor"])
+        if not self.sim_clock or rtf == 0.0:
+            return period
+        return min(0.1, max(1e-3, period / rtf))
+
+    def _restart_timer(self) -> None:
+        self.sched.set_period(self._timer_period_s())
+        if self._timer is not None:
+            self.destroy_timer(self._timer)
+            self._timer = self.create_timer(self._timer_period_s(), self._tick,
+                                            clock=self._steady)
+
     # ------------------------------------------------------------------ publishers
-    def _pub(self, msg_type, topic):
-        pub = self.create_publisher(msg_type, topic, QOS)
+    def recorded_publisher(self, msg_type, topic):
+        """A publisher on ``topic`` whose messages the run file records too.
+
+        Without rclpy's default QoS event handlers (two waitables a publisher, which the
+        executor walks on every wait: a third of a lockstep exchange with 40 outputs).
+        """
+        pub = self.create_publisher(msg_type, topic, QOS, event_callbacks=NO_EVENTS)
         if self.runlog is not None:
             self.runlog.add_topic(pub.topic_name, msg_type, QOS)
         return pub
@@ -255,8 +303,8 @@ class PlantNode(Node):
         self._out_pubs = {}  # relative topic -> publisher (vce_ros.plant.outputs builds the msgs)
         self._make_station_publishers()
         self.pub_diag = self.create_publisher(DiagnosticArray, "/diagnostics", QOS)
-        self.pub_clock = self.create_publisher(ClockMsg, "/clock", QOS) if self.sim_clock \
-            else None
+        self.pub_clock = self.create_publisher(ClockMsg, "/clock", QOS) if (
+            self.sim_clock and self.values["clock_publish"] != "none") else None
         self.msg_clock = ClockMsg()
 
     def _make_station_publishers(self):
@@ -267,7 +315,7 @@ class PlantNode(Node):
             self.destroy_publisher(self._out_pubs.pop(topic))
         for topic, msg_type in wanted.items():
             if topic not in self._out_pubs:
-                self._out_pubs[topic] = self._pub(msg_type, topic)
+                self._out_pubs[topic] = self.recorded_publisher(msg_type, topic)
 
     def _all_output_topics(self):
         return list(self._out_pubs.values())
@@ -286,8 +334,11 @@ class PlantNode(Node):
             "parameters": {k: (list(x) if isinstance(x, (list, tuple)) else x)
                            for k, x in self.values.items()},
         }
+        if self.lockstep:  # no wall-clock value in the file: two runs give the same bytes
+            del metadata["started_utc"]
         try:
             self.runlog = RunLog(path, metadata,
+                                 flush_period_s=math.inf if self.lockstep else FLUSH_PERIOD_S,
                                  max_bytes=int(self.values["record_max_bytes"]),
                                  max_duration_s=float(self.values["record_max_duration_s"]))
         except OSError as exc:
@@ -315,7 +366,8 @@ class PlantNode(Node):
 
     # ------------------------------------------------------------------ commands
     def _on_command(self, cmd, msg):
-        ok, reason, warn = self.intake.offer(cmd, msg.data, time.monotonic() - self._t0)
+        now_s = self.sim.time_s if self.lockstep else time.monotonic() - self._t0
+        ok, reason, warn = self.intake.offer(cmd, msg.data, now_s)
         if warn:
             held = self.intake.held[cmd]
             self.get_logger().warning(
@@ -323,6 +375,9 @@ class PlantNode(Node):
                 "burst are counted on /diagnostics, not logged)")
         if self.runlog is not None:
             self.runlog.write(self._cmd_topics[cmd], msg, self._stamp_ns())
+        if self.lockstep:
+            self.controls.gate.command()
+            self.run_lockstep()
 
     def _commands_from(self, path):
         """Cursor over a run file's command table (``commands_from``); logs those topics too."""
@@ -384,6 +439,22 @@ class PlantNode(Node):
             self._advance(n, clock_s)
 
     def _advance(self, n, clock_s):
+        """Integrate n steps; with clock sim a sample at every boundary of the publish grid."""
+        if not self.sim_clock:
+            self._integrate(n, clock_s)
+            return
+        every_step = self.values["clock_publish"] == "step"
+        while n > 0:
+            to_next = self.grid.steps_to_next(self.sim.steps)
+            k = 1 if every_step else min(n, to_next)
+            self._integrate(k, clock_s)
+            n -= k
+            if k == to_next:
+                self._sample(clock_s)
+            elif every_step:  # clock_publish step: /clock between samples too
+                self._publish_clock(*self._stamp_parts(self.sim.steps * self.step_s))
+
+    def _integrate(self, n, clock_s):
         """Integrate n steps; with ``commands_from``, stopping to apply each recorded command."""
         sim, cursor, step = self.sim, self.cmd_cursor, self.recovery.step
         if cursor is None:
@@ -396,9 +467,8 @@ class PlantNode(Node):
             nxt = cursor.next_step()
             step((end if nxt is None else min(end, nxt)) - sim.steps, clock_s)
 
-    def _tick(self):
-        tick_start = time.perf_counter()
-        clock_s = time.monotonic() - self._t0
+    def _apply_pending(self, clock_s):
+        """Hand the commands accepted since the last period to the model."""
         pending = self.intake.take_pending()
         for cmd, value in pending.items():
             try:
@@ -407,15 +477,68 @@ class PlantNode(Node):
                 self.get_logger().warning(f"command {cmd} {value!r} not applied: {exc}")
         if pending:
             self.recovery.commands_changed(clock_s)
-        self._step_model(clock_s, tick_start)
+
+    def _end_tick(self, clock_s):
         self.recovery.end_tick(clock_s)
         for level, text in self.recovery.take_messages():
             if level == "error":
                 self.get_logger().error(text)
             else:
                 self.get_logger().info(text)
+
+    def advance_period(self):
+        """Integrate one sample period now (lockstep exchange, ``~/step``) and publish it."""
+        clock_s = time.monotonic() - self._t0
+        self._apply_pending(clock_s)
+        n = self.grid.steps_to_next(self.sim.steps)
+        self.sched.fast_tick(n)
+        self._advance(n, clock_s)
+
+    def run_lockstep(self):
+        """Integrate the periods the lockstep gate lets go (none while paused)."""
+        while not self.paused and self.controls.gate.take():
+            self.advance_period()
+
+    def set_paused(self, paused):
+        """Pause or resume model time (clock sim); a resumed schedule starts from now."""
+        if self.paused and not paused and not self.fast:
+            self.sched.reanchor(time.monotonic() - self._t0)
+        self.paused = bool(paused)
+        if self.lockstep:
+            self.run_lockstep()
+
+    def publish_recorded(self, pub, msg):
+        """Publish ``msg`` and record it at the current model time's stamp.
+
+        Its channel is added to the run file with its first message.
+        """
+        pub.publish(msg)
+        if self.runlog is not None:
+            self.runlog.add_topic(pub.topic_name, type(msg), pub.qos_profile)
+            self.runlog.write(pub.topic_name, msg, self._stamp_ns())
+
+    def republish_sample(self):
+        """The last sample's outputs and /clock again, on DDS only (lockstep start-up)."""
+        t_ns = self._last_stamp_ns or 0
+        sec, nanosec = divmod(t_ns, 1_000_000_000)
+        for topic, data in self.outputs.encode(self.record, sec, nanosec, self.sim.cond.mode):
+            self._out_pubs[topic].publish(data)
+        if self.pub_clock is not None:
+            self.pub_clock.publish(self.msg_clock)
+
+    def _tick(self):
+        if self.paused:
+            return
+        tick_start = time.perf_counter()
+        clock_s = time.monotonic() - self._t0
+        if self.sim_clock and self._last_stamp_ns is None:
+            self._sample(clock_s)  # the sample at t = 0
+        self._apply_pending(clock_s)
+        self._step_model(clock_s, tick_start)
+        self._end_tick(clock_s)
         t_pub = time.perf_counter()
-        self._publish(clock_s)
+        if not self.sim_clock:  # with clock sim the samples went out at their steps
+            self._publish(clock_s)
         t_end = time.perf_counter()
         self._publish_cost_s = 0.8 * self._publish_cost_s + 0.2 * (t_end - t_pub)
         self._tick_cost_max_s = max(self._tick_cost_max_s, t_end - tick_start)
@@ -434,6 +557,24 @@ class PlantNode(Node):
             self._publish_outputs(t_ns, sec, nanosec)
         self._publish_diagnostics(clock_s, t_ns, sec, nanosec)
 
+    def _stamp_parts(self, model_s):
+        t_ns = self._stamp_ns(model_s)
+        return (t_ns, *divmod(t_ns, 1_000_000_000))
+
+    def _sample(self, clock_s):
+        """Clock sim: the sample at the current step (outputs, /clock, diagnostics when due)."""
+        self._end_tick(clock_s)
+        t_ns, sec, nanosec = self._stamp_parts(self.sim.steps * self.step_s)
+        self._last_stamp_ns = t_ns
+        self._publish_outputs(t_ns, sec, nanosec)
+        if self.lockstep:
+            self.controls.gate.published(t_ns)
+        self._publish_diagnostics(clock_s, t_ns, sec, nanosec)
+        if self.lockstep:
+            if self.runlog is not None and self.sim.steps >= self._next_flush_step:
+                self.runlog.flush()  # chunks on model time: the same file every run
+                self._next_flush_step = self.flush_grid.next_after(self.sim.steps)
+
     def _publish_outputs(self, t_ns, sec, nanosec):
         """The output topics (and /clock on clock sim) at stamp t_ns, into the run file too."""
         rec = self.record
@@ -444,57 +585,108 @@ class PlantNode(Node):
             pub.publish(data)
             if log is not None:
                 log.write_serialized(pub.topic_name, data, t_ns)
+        self._publish_clock(t_ns, sec, nanosec)
+
+    def _publish_clock(self, t_ns, sec, nanosec):
+        """/clock at t_ns (clock sim, unless clock_publish is none), into the run file too."""
         if self.pub_clock is not None:
             self.msg_clock.clock.sec = sec
             self.msg_clock.clock.nanosec = nanosec
             self.pub_clock.publish(self.msg_clock)
-            if log is not None:
-                log.write(self.pub_clock.topic_name, self.msg_clock, t_ns)
+            if self.runlog is not None:
+                self.runlog.write(self.pub_clock.topic_name, self.msg_clock, t_ns)
 
-    def _publish_diagnostics(self, clock_s, t_ns, sec, nanosec):
-        """/diagnostics every ``diagnostics_period`` of clock time (the first after 0.1 s)."""
-        log = self.runlog
+    def _diagnostics_due(self, clock_s):
+        """True when /diagnostics is due.
+
+        Every ``diagnostics_period`` of clock time (the first after 0.1 s), or with clock
+        sim of model time (the first with the first sample).
+        """
         if self._next_diag is None:  # first tick: start the real-time-factor window
             self.meter.sample(clock_s, self.sched.model_time_s)
             self._next_diag = clock_s + min(0.1, float(self.values["diagnostics_period"]))
-        if clock_s >= self._next_diag:
+        if self.sim_clock:
+            due = self.sim.steps >= self._next_diag_step
+            if due:
+                self._next_diag_step = self.diag_grid.next_after(self.sim.steps)
+            return due
+        due = clock_s >= self._next_diag
+        if due:
             self._next_diag = clock_s + float(self.values["diagnostics_period"])
+        return due
+
+    def _publish_diagnostics(self, clock_s, t_ns, sec, nanosec):
+        """/diagnostics when due (``_diagnostics_due``), into the run file too."""
+        if self._diagnostics_due(clock_s):
             self.rtf_window = self.meter.sample(clock_s, self.sched.model_time_s)
-            diag = self._diagnostics(sec, nanosec)
-            self.pub_diag.publish(diag)
-            if log is not None:
-                log.write(self.pub_diag.topic_name, diag, t_ns)
-            for cmd, n in self.intake.ended_bursts(clock_s).items():
+            self.publish_diagnostics_now(t_ns, sec, nanosec)
+            now_s = self.sim.time_s if self.lockstep else clock_s
+            for cmd, n in self.intake.ended_bursts(now_s).items():
                 self.get_logger().warning(f"cmd/{cmd}: a burst of {n} rejected commands ended")
 
-    def _diagnostics(self, sec, nanosec):
-        v = self.values
-        sched = self.sched
-        rtf_target = 0.0 if self.fast else sched.rtf
-        loop_kv = [
+    def publish_diagnostics_now(self, t_ns=None, sec=None, nanosec=None):
+        """Publish (and record) /diagnostics stamped t_ns (default: the last sample's)."""
+        if t_ns is None:
+            t_ns = self._last_stamp_ns or 0
+            sec, nanosec = divmod(t_ns, 1_000_000_000)
+        data = encode_diagnostic_array(self._diagnostics(sec, nanosec))
+        self.pub_diag.publish(data)
+        if self.runlog is not None:
+            self.runlog.write_serialized(self.pub_diag.topic_name, data, t_ns)
+
+    def _loop_status(self):
+        """Level, message and key/values of the stepping loop for /diagnostics.
+
+        With sync lockstep the wall-clock figures are left out (the run file stays the same
+        from run to run); an overrun WARN clears after OVERRUN_CLEAR_S of model time
+        without one.
+        """
+        v, sched = self.values, self.sched
+        unscheduled = self.fast or self.lockstep
+        kv = [
             ("solver", self.solver), ("step_s", f"{self.step_s:g}"),
-            ("clock", v["clock"]), ("publish_rate_hz", f"{v['publish_rate']:g}"),
+            ("clock", v["clock"]), ("sync", v["sync"]),
+            ("publish_rate_hz", f"{v['publish_rate']:g}"),
             ("real_time_factor", f"{self.rtf_window:.4f}"),
             ("real_time_factor_overall", f"{self.meter.overall:.4f}"),
-            ("real_time_factor_target", "max" if self.fast else f"{rtf_target:g}"),
+            ("real_time_factor_target", "max" if unscheduled else f"{sched.rtf:g}"),
             ("model_time_s", f"{sched.model_time_s:.3f}"), ("model_steps", str(sched.steps)),
             ("ticks", str(sched.ticks)),
-            *((key, UNSCHEDULED if self.fast else str(getattr(sched, key)))
-              for key in SCHEDULE_COUNTS),
+            *((key, (LOCKSTEP_NA if self.lockstep else UNSCHEDULED) if unscheduled
+               else str(getattr(sched, key))) for key in SCHEDULE_COUNTS),
             ("max_steps_per_tick", str(sched.max_due)),
             ("tick_cost_max_ms", f"{1e3 * self._tick_cost_max_s:.3f}"),
             ("publish_cost_ms", f"{1e3 * self._publish_cost_s:.3f}"),
             ("volumes_m3", " ".join(f"{x:g}" for x in self.volumes_m3)),
             ("recording", str(self.runlog.path) if self.runlog else ""),
+            ("paused", str(self.paused)),
         ]
         self._tick_cost_max_s = 0.0
-        late = sched.overruns - sched.startup_overruns
-        if self.fast:
-            loop_level, loop_msg = core.OK, "as fast as possible (real_time_factor 0)"
+        if self.lockstep:
+            kv = [(k, LOCKSTEP_NA if k in WALL_KEYS else x) for k, x in kv]
+            level, msg, extra = self.controls.lockstep_status()
+            kv += extra
+        elif self.fast:
+            level, msg = core.OK, "as fast as possible (real_time_factor 0)"
         else:
-            loop_level = core.WARN if late else core.OK
-            loop_msg = (f"{late} overruns after start-up" if late else "on time") + (
-                f" ({sched.startup_overruns} during start-up)" if sched.startup_overruns else "")
+            late = sched.overruns - sched.startup_overruns
+            recent = self.overrun_warn.update(late, self.sim.time_s)
+            level = core.WARN if recent else core.OK
+            msg = (f"{late} overruns after start-up" + (
+                f", the last within {OVERRUN_CLEAR_S:g} s of model time" if recent else
+                f", none in the last {OVERRUN_CLEAR_S:g} s of model time") if late
+                else "on time") + (f" ({sched.startup_overruns} during start-up)"
+                                   if sched.startup_overruns else "")
+        other = self.controls.other_clock_publishers()
+        if other:
+            level = max(level, core.WARN)
+            msg += f"; /clock has another publisher: {', '.join(other)}"
+            kv.append(("other_clock_publishers", " ".join(other)))
+        return level, msg, kv
+
+    def _diagnostics(self, sec, nanosec):
+        v = self.values
+        loop_level, loop_msg, loop_kv = self._loop_status()
         m_level, m_msg, m_kv = core.model_status(
             self.record, *self.recovery.status(), float(v["tt4_limit_k"]),
             tuple(self.engine.design.n_rpm), float(v["overspeed_limit"]),
@@ -516,10 +708,12 @@ class PlantNode(Node):
         c_kv.append(("rejected_total", str(total)))
         c_level = core.WARN if any(g.active for g in intake.gates.values()) else core.OK
         c_msg = f"{total} commands rejected" if total else "all commands accepted"
-        ns = self.get_fully_qualified_name()
-        return diagnostic_array(sec, nanosec, ((f"{ns}: loop", loop_level, loop_msg, loop_kv),
-                                               (f"{ns}: model", m_level, m_msg, m_kv),
-                                               (f"{ns}: commands", c_level, c_msg, c_kv)))
+        name = self.get_name()  # diagnostic_updater style: "vce_plant: loop"
+        hardware_id = v["hardware_id"] or self.get_fully_qualified_name().lstrip("/")
+        return diagnostic_array(sec, nanosec, ((f"{name}: loop", loop_level, loop_msg, loop_kv),
+                                               (f"{name}: model", m_level, m_msg, m_kv),
+                                               (f"{name}: commands", c_level, c_msg, c_kv)),
+                                hardware_id=hardware_id)
 
 
 def main(args=None):

@@ -130,13 +130,14 @@ def command_messages(commands: dict) -> list:
     return out
 
 
-def diagnostic_array(sec: int, nanosec: int, statuses, frame_id: str = FRAME_ID):
+def diagnostic_array(sec: int, nanosec: int, statuses, frame_id: str = FRAME_ID,
+                     hardware_id: str = FRAME_ID):
     """DiagnosticArray from [(name, level, message, [(key, value), ...]), ...]."""
     arr = DiagnosticArray()
     arr.header.stamp.sec, arr.header.stamp.nanosec = sec, nanosec
     arr.header.frame_id = frame_id
     for name, level, msg, kv in statuses:
         arr.status.append(DiagnosticStatus(
-            level=bytes([level]), name=name, message=msg, hardware_id=frame_id,
+            level=bytes([level]), name=name, message=msg, hardware_id=hardware_id,
             values=[KeyValue(key=k, value=str(x)) for k, x in kv]))
     return arr

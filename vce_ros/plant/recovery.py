@@ -88,6 +88,23 @@ class Recovery:
         if self.holding:
             self._retrim(clock_s)
 
+    def retrim_now(self) -> bool:
+        """Start from the steady state of the held commands now; True if there is one.
+
+        For the plant's reset and trim services; without a steady state the model state
+        stays as it was.
+        """
+        sim = self.sim
+        if not sim.retrim():
+            return False
+        record = sim.record()
+        if not finite_record(record):
+            sim.restore(self._good)
+            return False
+        self.record, self._good = record, sim.snapshot()
+        self.state, self.episode, self._next_retry_s = RUNNING, None, math.inf
+        return True
+
     def end_tick(self, clock_s: float) -> dict:
         """Close a tick: check the operating point, keep it as the good state; return it."""
         if self.holding:

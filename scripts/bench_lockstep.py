@@ -1,0 +1,134 @@
+#!/usr/bin/env python3
+"""Benchmark the lockstep closed loop: ``vce_plant`` and ``vce_speed_controller`` in lockstep.
+
+Two processes over DDS (``sync: lockstep`` on both, clock sim, improved model at --step, one
+exchange per sample at --rate Hz of model time, recording). A third process listens to
+``/clock`` only and measures the real-time factor: model time advanced / wall time over a
+window after start-up. Repeated --runs times; the medians are reported (JSON with --json).
+No controller-side timing enters the loop: how fast it goes is what the two processes give.
+
+    .venv/bin/python scripts/bench_lockstep.py --runs 3 --seconds 10 --json
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rosgraph_msgs.msg import Clock
+
+from bench_plant import stop_child  # scripts/ is on the path of a script run from it
+from vce_ros.plant.core import DEFAULT_STATIONS
+
+DOMAIN_ID = 66
+START_TIMEOUT_S = 120.0
+
+
+class ClockWatch:
+    """The latest /clock (s) and when it came (monotonic s)."""
+
+    def __init__(self, ctx):
+        self.node = Node("bench_lockstep", context=ctx)
+        self.exe = SingleThreadedExecutor(context=ctx)
+        self.exe.add_node(self.node)
+        self.latest = (-1.0, time.monotonic())
+        self.node.create_subscription(Clock, "/clock", self._on_clock, 10)
+
+    def _on_clock(self, msg):
+        self.latest = (msg.clock.sec + msg.clock.nanosec * 1e-9, time.monotonic())
+
+    def spin_until(self, pred, timeout_s):
+        """Spin until ``pred()`` or the timeout; returns pred()."""
+        end = time.monotonic() + timeout_s
+        while time.monotonic() < end and not pred():
+            self.exe.spin_once(timeout_sec=0.05)
+        return pred()
+
+    def close(self):
+        """Destroy the node."""
+        self.node.destroy_node()
+
+
+def one_run(ctx, opts, tmp, label):
+    """Start plant and controller, measure over the window, stop both; return the figures."""
+    env = dict(os.environ, ROS_DOMAIN_ID=str(DOMAIN_ID),
+               ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
+    record = tmp / f"{label}.mcap"
+    plant_args = [sys.executable, "-m", "vce_ros.plant.node", "--ros-args",
+                  "-p", "clock:=sim", "-p", "sync:=lockstep", "-p", f"step:={opts.step}",
+                  "-p", f"publish_rate:={opts.rate}", "-p", "initial_fuel_flow:=1.3365",
+                  *(["-p", f"record:={record}"] if opts.record else []),
+                  "-p", f"published_stations:={json.dumps(opts.stations.split(','))}"]
+    ctl_args = [sys.executable, "-m", "vce_ros.control.node", "--ros-args",
+                "-p", "sync:=lockstep", "-p", "nl_demand_rpm:=8000.0"]
+    logs = [open(tmp / f"{label}_{n}.log", "w") for n in ("plant", "controller")]
+    procs = [subprocess.Popen(a, stdout=log, stderr=subprocess.STDOUT, env=env)
+             for a, log in zip((plant_args, ctl_args), logs)]
+    watch = ClockWatch(ctx)
+    try:
+        if not watch.spin_until(lambda: watch.latest[0] > 0.5, START_TIMEOUT_S):
+            raise RuntimeError(f"{label}: the loop did not start; see {tmp}")
+        m0, t0 = watch.latest
+        watch.spin_until(lambda: False, opts.seconds)
+        m1, t1 = watch.latest
+    finally:
+        watch.close()
+        for p in reversed(procs):
+            stop_child(p)
+        for log in logs:
+            log.close()
+    return {"run": label, "real_time_factor": (m1 - m0) / (t1 - t0), "model_s": m1 - m0,
+            "wall_s": t1 - t0, "exchanges_per_s": (m1 - m0) * opts.rate / (t1 - t0),
+            "mcap_bytes": record.stat().st_size if record.exists() else None}
+
+
+def main():
+    """Command line entry point."""
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--runs", type=int, default=3, help="repeated runs (median)")
+    parser.add_argument("--seconds", type=float, default=10.0, help="wall window per run")
+    parser.add_argument("--step", type=float, default=0.001, help="model step, s")
+    parser.add_argument("--rate", type=float, default=100.0, help="exchanges per model s")
+    parser.add_argument("--no-record", dest="record", action="store_false",
+                        help="the plant records no run file")
+    parser.add_argument("--stations", default=",".join(DEFAULT_STATIONS),
+                        help="published stations of the plant (comma-separated labels)")
+    parser.add_argument("--json", action="store_true")
+    opts = parser.parse_args()
+    os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx, domain_id=DOMAIN_ID)
+    tmp = Path(tempfile.mkdtemp(prefix="bench_lockstep_"))
+    try:
+        runs = [one_run(ctx, opts, tmp, f"run{i}") for i in range(opts.runs)]
+    finally:
+        rclpy.try_shutdown(context=ctx)
+        for f in tmp.glob("*.mcap"):
+            f.unlink()
+    out = {"step_s": opts.step, "rate_hz": opts.rate, "record": opts.record,
+           "stations": opts.stations,
+           "real_time_factor_median": statistics.median(r["real_time_factor"] for r in runs),
+           "exchanges_per_s_median": statistics.median(r["exchanges_per_s"] for r in runs),
+           "runs": runs}
+    if opts.json:
+        print(json.dumps(out, indent=1))
+    else:
+        each = ", ".join(f"{r['real_time_factor']:.1f}" for r in runs)
+        print(f"lockstep plant + vce_speed_controller, step {opts.step:g} s, {opts.rate:g} Hz: "
+              f"real-time factor median {out['real_time_factor_median']:.1f} "
+              f"({each}), "
+              f"{out['exchanges_per_s_median']:.0f} exchanges/s")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
