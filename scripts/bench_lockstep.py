@@ -6,8 +6,10 @@ exchange per sample at --rate Hz of model time, recording). A third process list
 ``/clock`` only and measures the real-time factor: model time advanced / wall time over a
 window after start-up. Repeated --runs times; the medians are reported (JSON with --json).
 No controller-side timing enters the loop: how fast it goes is what the two processes give.
+For scale, ``--floor`` also times a bare rclpy ping-pong (std_msgs/UInt64 there and back)
+between two processes: no lockstep exchange can be quicker than that round trip.
 
-    .venv/bin/python scripts/bench_lockstep.py --runs 3 --seconds 10 --json
+    .venv/bin/python scripts/bench_lockstep.py --runs 3 --seconds 10 --floor --json
 """
 from __future__ import annotations
 
@@ -22,9 +24,10 @@ import time
 from pathlib import Path
 
 import rclpy
-from rclpy.executors import SingleThreadedExecutor
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
+from std_msgs.msg import UInt64
 
 from bench_plant import stop_child  # scripts/ is on the path of a script run from it
 from vce_ros.plant.core import DEFAULT_STATIONS
@@ -56,6 +59,58 @@ class ClockWatch:
     def close(self):
         """Destroy the node."""
         self.node.destroy_node()
+
+
+PING_COUNT = 3000  # timed round trips (after 200 untimed ones)
+
+
+def echo(ctx):
+    """The far end of the ping-pong: publish every ``ping`` back on ``pong``, plus one."""
+    node = Node("bench_echo", context=ctx)
+    pub = node.create_publisher(UInt64, "pong", 10)
+    node.create_subscription(UInt64, "ping", lambda m: pub.publish(UInt64(data=m.data + 1)),
+                             10)
+    exe = SingleThreadedExecutor(context=ctx)
+    exe.add_node(node)
+    exe.spin()
+
+
+def ping_pong_us(ctx, tmp):
+    """Median over three series of the round trip of a bare rclpy ping-pong, us."""
+    env = dict(os.environ, ROS_DOMAIN_ID=str(DOMAIN_ID),
+               ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
+    log = open(tmp / "echo.log", "w")
+    proc = subprocess.Popen([sys.executable, __file__, "--echo"], stdout=log,
+                            stderr=subprocess.STDOUT, env=env)
+    node = Node("bench_ping", context=ctx)
+    exe = SingleThreadedExecutor(context=ctx)
+    exe.add_node(node)
+    got = []
+    pub = node.create_publisher(UInt64, "ping", 10)
+    node.create_subscription(UInt64, "pong", lambda m: got.append(m.data), 10)
+    try:
+        end = time.monotonic() + START_TIMEOUT_S
+        while not (pub.get_subscription_count() and node.count_publishers("pong")):
+            exe.spin_once(timeout_sec=0.1)
+            if time.monotonic() > end:
+                raise RuntimeError(f"the echo process did not start; see {tmp}")
+        exe.spin_once(timeout_sec=1.0)
+        series = []
+        for _ in range(3):
+            t0 = None
+            for k in range(200 + PING_COUNT):
+                if k == 200:
+                    t0 = time.perf_counter()
+                n = len(got)
+                pub.publish(UInt64(data=k))
+                while len(got) == n:
+                    exe.spin_once(timeout_sec=1.0)
+            series.append((time.perf_counter() - t0) / PING_COUNT * 1e6)
+    finally:
+        node.destroy_node()
+        stop_child(proc)
+        log.close()
+    return statistics.median(series)
 
 
 def one_run(ctx, opts, tmp, label):
@@ -102,14 +157,24 @@ def main():
                         help="the plant records no run file")
     parser.add_argument("--stations", default=",".join(DEFAULT_STATIONS),
                         help="published stations of the plant (comma-separated labels)")
+    parser.add_argument("--floor", action="store_true",
+                        help="also time a bare rclpy ping-pong between two processes")
+    parser.add_argument("--echo", action="store_true", help=argparse.SUPPRESS)
     parser.add_argument("--json", action="store_true")
     opts = parser.parse_args()
     os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
     ctx = rclpy.Context()
     rclpy.init(context=ctx, domain_id=DOMAIN_ID)
+    if opts.echo:
+        try:
+            echo(ctx)
+        except (KeyboardInterrupt, ExternalShutdownException):
+            pass
+        return 0
     tmp = Path(tempfile.mkdtemp(prefix="bench_lockstep_"))
     try:
         runs = [one_run(ctx, opts, tmp, f"run{i}") for i in range(opts.runs)]
+        floor_us = ping_pong_us(ctx, tmp) if opts.floor else None
     finally:
         rclpy.try_shutdown(context=ctx)
         for f in tmp.glob("*.mcap"):
@@ -118,15 +183,17 @@ def main():
            "stations": opts.stations,
            "real_time_factor_median": statistics.median(r["real_time_factor"] for r in runs),
            "exchanges_per_s_median": statistics.median(r["exchanges_per_s"] for r in runs),
-           "runs": runs}
+           "ping_pong_round_trip_us": floor_us, "runs": runs}
     if opts.json:
         print(json.dumps(out, indent=1))
     else:
         each = ", ".join(f"{r['real_time_factor']:.1f}" for r in runs)
         print(f"lockstep plant + vce_speed_controller, step {opts.step:g} s, {opts.rate:g} Hz: "
               f"real-time factor median {out['real_time_factor_median']:.1f} "
-              f"({each}), "
-              f"{out['exchanges_per_s_median']:.0f} exchanges/s")
+              f"({each}), {out['exchanges_per_s_median']:.0f} exchanges/s")
+        if floor_us is not None:
+            print(f"bare rclpy ping-pong round trip: {floor_us:.0f} us (at most "
+                  f"{1e6 / floor_us / opts.rate:.1f} x real time at {opts.rate:g} Hz)")
     return 0
 
 

@@ -178,7 +178,7 @@ def _rss_kb(pid):
 def test_memory_is_flat_while_recording_as_fast_as_possible(tmp_path):
     """RSS after 60 s of model time vs after 600 s (rtf 0, recording, all default topics)."""
     proc = start(tmp_path, "fast", "vce_plant", domain(58), params=(
-        "clock:=sim", "real_time_factor:=0.0", "publish_rate:=10.0",
+        "clock:=sim", "real_time_factor:=0.0", "publish_rate:=2.0",
         f"record:={tmp_path / 'fast.mcap'}"))
     lis = Listener(domain(58), {"/clock": Clock}, name="memory_probe")
     try:

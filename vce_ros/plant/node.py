@@ -1,10 +1,14 @@
 """``vce_plant``: the live engine plant as a ROS 2 node (default namespace ``/vce``).
 
-One steady-clock timer at ``publish_rate``; every tick takes the held commands, integrates all
-model steps that are due (``plant.core.StepScheduler``; ``plant.recovery.Recovery`` steps the
-model and recovers from a failed step), publishes the outputs and, about once a second,
-``/diagnostics``. Topics and parameters: ``docs/INTERFACE.md`` (``vce_plant --help``
-lists the parameters); the ROS-free logic lives in ``vce_ros.plant.core``.
+One steady-clock timer; every tick takes the held commands, integrates all model steps that
+are due (``plant.core.StepScheduler``; ``plant.recovery.Recovery`` steps the model and
+recovers from a failed step) and publishes the outputs: with ``clock: wall`` once a tick (at
+``publish_rate``), with ``clock: sim`` a sample at every ``1/publish_rate`` of model time
+(``plant.lockstep.PublishGrid``), ``/diagnostics`` likewise. With ``sync: lockstep`` there is
+no stepping timer: each period goes when the controller's ack lets it
+(``plant.services.PlantControls``, which also has the services). Topics and parameters:
+``docs/INTERFACE.md`` (``vce_plant --help`` lists the parameters); the ROS-free logic lives
+in ``vce_ros.plant.core`` and ``vce_ros.plant.lockstep``.
 
 Length: one rclpy Node class (parameters, publishers, timer, run log, commands_from)
 whose methods share the node's state; its logic is already in plant/core.py.
