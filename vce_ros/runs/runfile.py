@@ -48,6 +48,7 @@ from vce_ros.engine.definition import portable_path
 from vce_ros.engine.inputs import InputError, shown
 from vce_ros.engine.solvers.flowpath import N_TRACE, TRACE
 from vce_ros.engine.solvers.simulation import Simulation
+from vce_ros.plant.cdr import encode_diagnostic_array
 from vce_ros.plant.outputs import (COMMAND_TOPICS, DIAGNOSTICS_TOPIC, OutputMessages,
                                    command_messages, diagnostic_array)
 from vce_ros.plant.mcap_records import (DamagedChunkError, RunFileError, message_class,
@@ -154,8 +155,8 @@ def run_to_file(engine, scenario, path, solver="improved", step=None, volumes=No
                 log.write(f"{ns}/{topic}", msg, t_ns)
             if j >= next_diag:
                 next_diag = j + int(round(publish_rate))
-                log.write(DIAGNOSTICS_TOPIC,
-                          _diagnostics(sim, sec, nanosec, publish_rate, engine, commands), t_ns)
+                log.write_serialized(DIAGNOSTICS_TOPIC, encode_diagnostic_array(_diagnostics(
+                    sim, sec, nanosec, publish_rate, engine, commands)), t_ns)
             if j % flush_every == flush_every - 1:
                 log.flush()
         messages = log.message_count
