@@ -49,6 +49,16 @@ def test_rate_limit_ramps_at_the_travel_per_full_travel_time():
     assert acts.inputs(U, 10, DT) is None  # settled: the model steps at constant commands
 
 
+def test_place_settles_an_actuator_at_once_mid_travel():
+    """A reset or trim places the actuator: no travel left from the old demand."""
+    acts = _one("nozzle_area", ActuatorConfig(True, 0.0, 2.0), 0.14, (0.14, 0.18))
+    acts.command("nozzle_area", 0.18)
+    assert acts.inputs(U, 10, DT)[-1, 1] < 0.18  # moving
+    acts.place("nozzle_area", 0.15)
+    assert acts.inputs(U, 10, DT) is None and acts.items["nozzle_area"].position == 0.15
+    acts.place("mode", 0.0)  # no actuator: nothing happens
+
+
 def test_first_order_lag_follows_its_exponential():
     tau = 0.03
     acts = _one("fuel_flow", ActuatorConfig(True, tau, 0.0), 1.0, (0.3, 1.8))

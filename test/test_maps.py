@@ -472,9 +472,12 @@ def test_fuel_cut_stays_on_the_maps(fuel_cut):
     assert fuel_cut[1] == 0
 
 
-@pytest.mark.xfail(strict=True, reason="the front mixer (FVABI) chokes 0.15-0.36 s into the "
-                   "cut (first-bypass stream 224 and exit 15 at lambda = 1): a kink in the NR "
-                   "residuals, not a map edge; see scripts/map_coverage.py")
 def test_fuel_cut_every_step_converges(fuel_cut):
-    """NR fuel step 1.588 -> 0.5 kg/s at 1 ms: every step of the first second converges."""
+    """NR fuel step 1.588 -> 0.5 kg/s at 1 ms: every step of the first second converges.
+
+    The front mixer chokes 0.15-0.36 s into the cut (first-bypass stream 224 at its inlet's
+    capacity); with the mixer exit total pressure an NR unknown and the mixer back-solved,
+    NR runs through it (it failed there, a strict xfail, while each stream's static came
+    from its flow).
+    """
     assert fuel_cut[0] == 0

@@ -2,17 +2,24 @@
 
 Failures are forced with real commands: a nozzle area far below the accepted range (limits
 widened as the plant's A8_min parameter can) on the improved model, where no steady state
-exists either, and an in-range jump to idle fuel with the nozzle wide open on the NR model,
-whose first Newton step fails there.
+exists either, and an in-range slam (``SLAM``, found by ``scripts/held_commands.py``): from
+a trim at 0.68 kg/s with the nozzle at its minimum, fuel to its maximum, the nozzle open, the
+LPT guide area to its maximum and single bypass, all at once; the HPC is 27 % past its surge
+line after one step of 1 ms and the next fails.
 """
 import pytest
 
 from vce_ros.engine.definition import load_engine
+from vce_ros.engine.solvers.flowpath import AUX
 from vce_ros.engine.solvers.simulation import Simulation
-from vce_ros.engine.solvers.steady import command_limits
+from vce_ros.engine.solvers.steady import Conditions, command_limits, solve_nr_steady
 from vce_ros.plant import recovery
 
 TICK_STEPS = 10
+SLAM_FROM = {"fuel_flow": 0.68, "nozzle_area": "low", "lpt_guide_area": 1.087,
+             "mode": "double_bypass"}
+SLAM = {"fuel_flow": "high", "nozzle_area": 0.178, "lpt_guide_area": "high",
+        "mode": "single_bypass"}
 
 
 @pytest.fixture(scope="module")
@@ -63,38 +70,56 @@ def test_no_steady_state_holds_then_the_design_command_brings_design_back(engine
     assert [m[0] for m in rec.take_messages()] == ["info"]
 
 
-def test_in_range_failure_is_retrimmed_at_once_and_steps_on(engine):
-    sim = Simulation(engine, "nr")
-    rec = recovery.Recovery(sim)
+def _commands(engine, table):
+    """Command values of a table whose "low"/"high" stand for the ends of the range."""
     lim = command_limits(engine)
-    sim.set_command("fuel_flow", lim["fuel_flow"][0])
-    sim.set_command("nozzle_area", lim["nozzle_area"][1])
-    sim.set_command("lpt_guide_area", lim["lpt_guide_area"][0])
+    ends = {"low": 0, "high": 1}
+    return {k: lim[k][ends[v]] if v in ends else v for k, v in table.items()}
+
+
+def _set(sim, commands):
+    for name, value in commands.items():
+        sim.set_command(name, value)
+
+
+def _slam_sim(engine):
+    start = _commands(engine, SLAM_FROM)
+    cond = Conditions(engine, start["fuel_flow"], start["nozzle_area"],
+                      start["lpt_guide_area"], mode=start["mode"])
+    return Simulation(engine, "improved", 0.001, cond)
+
+
+def test_in_range_failure_is_retrimmed_at_once_and_steps_on(engine):
+    sim = _slam_sim(engine)
+    rec = recovery.Recovery(sim)
+    slam = _commands(engine, SLAM)
+    _set(sim, slam)
     first = _tick(rec, 0.0)
     assert rec.failures == 1 and rec.retrims == 1 and not rec.holding
-    assert first["nl_rpm"] < 0.5 * engine.design.n_rpm[0]  # the re-trimmed idle point
+    # the re-trimmed point is the NR steady state at the held commands
+    trim = solve_nr_steady(engine, Conditions(engine, slam["fuel_flow"], slam["nozzle_area"],
+                                              slam["lpt_guide_area"], mode=slam["mode"]))
+    assert first["nl_rpm"] == pytest.approx(trim[4][AUX.index("nl")], rel=1e-6)
     out = _run(rec, 2.0, 1.0)
     assert rec.failures == 1 and rec.state == recovery.RUNNING
-    assert all(r["converged"] for r in out)
+    # no step failed again; nH holds 111 % of design there: reported, as an overspeed
+    assert all(r["reason"].startswith("overspeed: nH") for r in out)
     assert out[-1]["nl_rpm"] == pytest.approx(first["nl_rpm"], rel=1e-6)
 
 
 def test_one_error_line_per_episode_and_rate_limited(engine):
-    sim = Simulation(engine, "nr")
+    sim = _slam_sim(engine)
     rec = recovery.Recovery(sim, clean_s=0.5, log_gap_s=10.0)
-    lim = command_limits(engine)
+    slam = _commands(engine, SLAM)
     for k in range(3):  # three episodes within 10 s of clock time
-        sim.set_command("fuel_flow", engine.design_fuel_flow)
-        sim.set_command("nozzle_area", engine.prm.a8_design)
+        _set(sim, _commands(engine, SLAM_FROM))
         sim.retrim()
-        sim.set_command("fuel_flow", lim["fuel_flow"][0])
-        sim.set_command("nozzle_area", lim["nozzle_area"][1])
-        sim.set_command("lpt_guide_area", lim["lpt_guide_area"][0])
+        _set(sim, slam)
         _run(rec, 1.0, clock_s=float(k))
     assert rec.episodes == 3 and rec.unlogged == 2
     messages = rec.take_messages()
     assert [m[0] for m in messages] == ["error", "info"]
-    held = (f"fuel_flow {lim['fuel_flow'][0]:.6g} kg/s, nozzle_area {lim['nozzle_area'][1]:.6g}"
-            f" m^2, lpt_guide_area {lim['lpt_guide_area'][0]:.6g} m^2, mode double_bypass")
+    held = (f"fuel_flow {slam['fuel_flow']:.6g} kg/s, nozzle_area {slam['nozzle_area']:.6g}"
+            f" m^2, lpt_guide_area {slam['lpt_guide_area']:.6g} m^2, mode single_bypass")
     assert f"held commands: {held};" in messages[0][1]  # enough to replay it offline
     assert dict(rec.diagnostics())["last_failure_commands"] == held

@@ -87,6 +87,11 @@ class Actuator:
         """A new demand (clamped to the travel)."""
         self.demand = min(max(float(value), self.low), self.high)
 
+    def place(self, value: float) -> None:
+        """Position and demand at ``value`` at once (a reset or trim starts settled there)."""
+        self.command(value)
+        self.position = self.demand
+
     def positions(self, n: int, dt: float) -> np.ndarray:
         """The positions at the ends of the next ``n`` steps of ``dt`` s (and advance)."""
         tau = self.config.time_constant_s
@@ -120,6 +125,11 @@ class Actuators:
             return False
         act.command(value)
         return True
+
+    def place(self, name: str, value: float) -> None:
+        """Settle an actuator at ``value`` at once (no-op for a command without one)."""
+        if name in self.items:
+            self.items[name].place(value)
 
     def set_range(self, name: str, command_range: tuple) -> None:
         """The accepted range of a command changed."""

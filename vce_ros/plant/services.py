@@ -127,6 +127,7 @@ class PlantControls:
         node = self.node
         for cmd, value in commands.items():
             node.sim.set_command(cmd, value)
+            node.devices.actuators.place(cmd, value)
             node.intake.held[cmd] = value
             node.intake.pending.pop(cmd, None)
         t = node.sim.time_s
