@@ -1,4 +1,7 @@
-"""One place for each shared name: the literals that used to be copied appear only there."""
+"""One place for each shared name: the literals that used to be copied appear only there.
+
+Names and ranges in ``engine/vocabulary.py``, the topics' QoS profile in ``plant/qos.py``.
+"""
 import pathlib
 
 import pytest
@@ -16,6 +19,8 @@ ONCE = {
     '"single_bypass", "double_bypass"': set(),
     "288.15": {"vce_ros/engine/vocabulary.py", "vce_ros/engine/thermo/atmosphere.py"},
     "101325": {"vce_ros/engine/vocabulary.py", "vce_ros/engine/thermo/atmosphere.py"},
+    "QoSHistoryPolicy.KEEP_LAST, depth=10": {"vce_ros/plant/qos.py"},
+    '"double_bypass", 0.0': set(),
 }
 
 

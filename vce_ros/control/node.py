@@ -31,19 +31,16 @@ import rclpy
 from geometry_msgs.msg import Vector3Stamped
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParametersResult
 from rclpy.node import Node
-from rclpy.qos import QoSDurabilityPolicy, QoSHistoryPolicy, QoSProfile, QoSReliabilityPolicy
 from sensor_msgs.msg import JointState, Temperature
 from std_msgs.msg import Float64, String, UInt64MultiArray
 
 from vce_ros.control.law import ControlConfig, SpeedController
 from vce_ros.plant.lockstep import ACK_TOPIC, SampleJoin
 from vce_ros.plant.node_main import NodeCli, ParamRow, spin_node
+from vce_ros.plant.qos import QOS
 
 NODE_NAME = "vce_speed_controller"
 RAD_S_TO_RPM = 60.0 / (2.0 * math.pi)
-QOS = QoSProfile(history=QoSHistoryPolicy.KEEP_LAST, depth=10,
-                 reliability=QoSReliabilityPolicy.RELIABLE,
-                 durability=QoSDurabilityPolicy.VOLATILE)
 # parameter -> (description, low, high); the defaults come from ControlConfig
 GAINS = {
     "kp": ("speed loop proportional gain, kg/s per rpm", 0.0, 1.0),

@@ -29,7 +29,6 @@ from rclpy.event_handler import PublisherEventCallbacks
 from rclpy.exceptions import (InvalidParameterTypeException, InvalidParameterValueException,
                               ParameterException)
 from rclpy.node import Node
-from rclpy.qos import QoSDurabilityPolicy, QoSHistoryPolicy, QoSProfile, QoSReliabilityPolicy
 from rosgraph_msgs.msg import Clock as ClockMsg
 
 from vce_ros import __version__
@@ -45,13 +44,11 @@ from vce_ros.plant.outputs import (COMMAND_TYPES, FRAME_ID, OutputMessages, devi
 from vce_ros.plant.runlog import FLUSH_PERIOD_S, RunLog
 from vce_ros.plant.services import PlantControls
 from vce_ros.plant.start import ConfigError, start_model
+from vce_ros.plant.qos import QOS
 
 NODE_NAME = "vce_plant"
 DEFAULT_NAMESPACE = "/vce"
 NO_EVENTS = PublisherEventCallbacks(use_default_callbacks=False)
-QOS = QoSProfile(history=QoSHistoryPolicy.KEEP_LAST, depth=10,
-                 reliability=QoSReliabilityPolicy.RELIABLE,
-                 durability=QoSDurabilityPolicy.VOLATILE)
 _KIND_TYPES = {"double": ParameterType.PARAMETER_DOUBLE,
                "string": ParameterType.PARAMETER_STRING,
                "string_array": ParameterType.PARAMETER_STRING_ARRAY,

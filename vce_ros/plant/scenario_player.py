@@ -18,7 +18,6 @@ import time
 import rclpy
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
-from rclpy.qos import QoSDurabilityPolicy, QoSHistoryPolicy, QoSProfile, QoSReliabilityPolicy
 from std_msgs.msg import Float64, String
 
 from vce_ros.engine.definition import load_engine
@@ -27,11 +26,9 @@ from vce_ros.engine.resources import packaged_scenarios
 from vce_ros.engine.scenario import Scenario
 from vce_ros.engine.vocabulary import NUMERIC_COMMANDS
 from vce_ros.plant.node_main import NodeCli, input_error, own_command_line, spin_until_done
+from vce_ros.plant.qos import QOS
 
 MATCH_SETTLE_S = 0.5  # s of wall time between seeing the plant and the first command
-QOS = QoSProfile(history=QoSHistoryPolicy.KEEP_LAST, depth=10,
-                 reliability=QoSReliabilityPolicy.RELIABLE,
-                 durability=QoSDurabilityPolicy.VOLATILE)
 CLI = NodeCli("vce_scenario", "vce_scenario", "/vce",
               "Publish a scenario file's command time table on the plant's command topics "
               "(cmd/fuel_flow, cmd/nozzle_area, cmd/lpt_guide_area, cmd/mode), then exit.",

@@ -22,20 +22,14 @@ from __future__ import annotations
 import time
 
 from rclpy.clock import Clock, ClockType
-from rclpy.qos import QoSDurabilityPolicy, QoSHistoryPolicy, QoSProfile, QoSReliabilityPolicy
 from std_msgs.msg import String, UInt64MultiArray
 from std_srvs.srv import SetBool, Trigger
 
 from vce_ros.plant import core
 from vce_ros.plant.lockstep import ACK_TOPIC, LockstepGate
+from vce_ros.plant.qos import ACK_QOS, QOS
 from vce_ros.plant.trim import TRIM_TARGETS, trim_fuel_flow
 
-ACK_QOS = QoSProfile(history=QoSHistoryPolicy.KEEP_LAST, depth=100,
-                     reliability=QoSReliabilityPolicy.RELIABLE,
-                     durability=QoSDurabilityPolicy.VOLATILE)
-EVENTS_QOS = QoSProfile(history=QoSHistoryPolicy.KEEP_LAST, depth=10,
-                        reliability=QoSReliabilityPolicy.RELIABLE,
-                        durability=QoSDurabilityPolicy.VOLATILE)
 WATCH_PERIOD_S = 0.25  # wall s between lockstep watch checks
 
 
@@ -54,7 +48,7 @@ class PlantControls:
         self.stalled = False
         self._progress = (-1, time.monotonic())  # (exchanges, wall time they were seen)
         self._clock_warned = False
-        self.pub_events = node.create_publisher(String, "~/events", EVENTS_QOS)
+        self.pub_events = node.create_publisher(String, "~/events", QOS)
         node.create_service(Trigger, "~/reset", self._on_reset)
         node.create_service(Trigger, "~/trim", self._on_trim)
         node.create_service(SetBool, "~/pause", self._on_pause)

@@ -40,7 +40,6 @@ from pathlib import Path
 import numpy as np
 from mcap.records import Channel, Header, Message, Metadata, Schema
 from mcap.writer import Writer
-from rclpy.qos import QoSDurabilityPolicy, QoSHistoryPolicy, QoSProfile, QoSReliabilityPolicy
 
 from vce_ros import __version__
 from vce_ros.plant import core, limits
@@ -48,18 +47,17 @@ from vce_ros.engine.definition import portable_path
 from vce_ros.engine.inputs import InputError, shown
 from vce_ros.engine.solvers.flowpath import N_TRACE, TRACE
 from vce_ros.engine.solvers.simulation import Simulation
+from vce_ros.engine.vocabulary import MODES
 from vce_ros.plant.cdr import encode_diagnostic_array
 from vce_ros.plant.outputs import (COMMAND_TOPICS, DIAGNOSTICS_TOPIC, OutputMessages,
                                    command_messages, diagnostic_array)
 from vce_ros.plant.mcap_records import (DamagedChunkError, RunFileError, message_class,
                                         records)
 from vce_ros.plant.runlog import FLUSH_PERIOD_S, RunLog, decode_message
+from vce_ros.plant.qos import QOS
 
 NAMESPACE = "/vce"
-QOS = QoSProfile(history=QoSHistoryPolicy.KEEP_LAST, depth=10,
-                 reliability=QoSReliabilityPolicy.RELIABLE,
-                 durability=QoSDurabilityPolicy.VOLATILE)
-_MODE_NAMES = {1.0: "double_bypass", 0.0: "single_bypass"}
+_MODE_NAMES = {opening: mode for mode, opening in MODES.items()}  # MSV target -> mode
 
 
 def _sha256(path):

@@ -1,0 +1,14 @@
+"""The QoS profiles of vce_ros's topics: one place, every node uses them.
+
+``QOS`` (commands, outputs, /clock, events): reliable, volatile, keep last 10: a late
+subscriber gets no history, a slow one the last tenth of a second at 100 Hz. ``ACK_QOS``
+(lockstep acks): the same with depth 100, so no ack of a burst is dropped.
+"""
+from rclpy.qos import QoSDurabilityPolicy, QoSHistoryPolicy, QoSProfile, QoSReliabilityPolicy
+
+QOS = QoSProfile(history=QoSHistoryPolicy.KEEP_LAST, depth=10,
+                 reliability=QoSReliabilityPolicy.RELIABLE,
+                 durability=QoSDurabilityPolicy.VOLATILE)
+ACK_QOS = QoSProfile(history=QoSHistoryPolicy.KEEP_LAST, depth=100,
+                     reliability=QoSReliabilityPolicy.RELIABLE,
+                     durability=QoSDurabilityPolicy.VOLATILE)
