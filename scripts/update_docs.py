@@ -181,6 +181,9 @@ TOPIC_UNITS = {
     "mode": "`single_bypass` or `double_bypass` (current MSV mode)",
     "operating_point": "`vector.x` corrected flow kg/s, `.y` total pressure ratio, `.z` "
                        "corrected speed rpm (co-operating line)",
+    "health": "health deltas in use (relative, 0 = new engine), `data` 5 x 2 row-major: "
+              "fan, cdfs, hpc, hpt, lpt x efficiency, flow (the `layout` labels name them); "
+              "set by the `health.*` parameters",
 }
 
 
@@ -507,6 +510,8 @@ FIELDS = {  # meaning of every key; an automatic list of sub-keys follows unless
                       "pressure ratio, corrected speed rpm",
         "stations": "station states (labels: docs/MODEL.md), `ps_pa` where computed (mixer "
                     "inlets 13, 224, 6, 163)",
+        "health": "health deltas in use, relative to the new engine (0 = new): "
+                  "`<component>.efficiency` and `<component>.flow` of fan, cdfs, hpc, hpt, lpt",
         "inputs": "the inputs asked for, defaults filled in (A8, ALT: the engine's design)",
         "last_iterate": "only when not converged: the solver's last state, not an operating "
                         "point (keys as the top level)",

@@ -71,3 +71,11 @@ geometry:
 # stable; they hold 30-150 ms of flow and slow its transients (measured against NR in the
 # paper report). The improved model uses the geometric volumes above.
 conventional_volumes_m3: {I_s: 1.0, I_d: 1.0, II: 0.9, III: 1.5, IV: 1.5, V: 3.0}
+# health deltas (relative to the new engine, 0 = new; C-MAPSS convention), -0.2..+0.05 each;
+# optional: an absent component or quantity is 0
+health:
+  fan: {efficiency: 0.0, flow: 0.0}
+  cdfs: {efficiency: 0.0, flow: 0.0}
+  hpc: {efficiency: 0.0, flow: 0.0}
+  hpt: {efficiency: 0.0, flow: 0.0}
+  lpt: {efficiency: 0.0, flow: 0.0}

@@ -18,6 +18,7 @@ from vce_ros.engine.inputs import (InputError, Num, Range, Text, check_tree, cli
 from vce_ros.engine.thermo import gas
 from vce_ros.engine.thermo.atmosphere import ALTITUDE_M, ISA_DEVIATION_K, MACH, flight_condition
 from vce_ros.engine.components.combustor import burner_exit
+from vce_ros.engine.health import COMPONENTS, health_from_doc, health_scales
 from vce_ros.engine.thermo.gasdyn import flow_constant, lam_from_pi, pi_lam, q_lam
 from vce_ros.engine.maps.tables import (CompressorMap, TurbineMap, compressor_lookup, read_map,
                                         turbine_lookup)
@@ -31,7 +32,6 @@ VOLUME_NAMES = ("I_s", "I_d", "II", "III", "IV", "V")
 # the duct of the engine YAML's ``geometry`` that holds each volume
 VOLUME_DUCTS = {"I_s": "fan_cdfs_duct", "I_d": "first_bypass", "II": "combustor_rear",
                 "III": "hpt_lpt_duct", "IV": "lpt_mixer_duct", "V": "afterburner_rear"}
-COMPONENTS = ("fan", "cdfs", "hpc", "hpt", "lpt")
 # fuel flow an engine file may name (design point, command limits) and a plant may command
 FUEL_FLOW_KG_S = Num(0.0, 20.0, "kg/s")
 _RECOVERY = Num(0.5, 1.0)
@@ -129,6 +129,8 @@ class Engine(NamedTuple):
     conventional_volumes: np.ndarray  # (6,) CLM_V's virtual volumes, m^3, VOLUME_NAMES
     limits: dict           # accepted command ranges (the YAML's ``limits``)
     design: Design
+    new_scales: np.ndarray  # (5, 5) ``scales`` of the new engine (health 0)
+    health: np.ndarray      # (5, 2) health deltas in ``scales`` (``health.HEALTH_KEYS``)
 
     @property
     def design_fuel_flow(self):
@@ -361,6 +363,7 @@ def load_engine(path=None):
     st = cyc["st"]
     n_l, n_h = d["speed_rpm"]["low"], d["speed_rpm"]["high"]
     scales = _map_scales(clip(path), maps, cyc, d)
+    health = health_from_doc(doc.get("health"), f"{clip(path)}: health")
     a = cyc["areas"]
     prm = EngineParams(
         sigma_inlet=loss["inlet"], sigma_fc=loss["fan_cdfs_duct"], sigma_sb=loss["second_bypass"],
@@ -384,8 +387,9 @@ def load_engine(path=None):
     volumes = np.array([duct_volume(doc["geometry"][VOLUME_DUCTS[n]]) for n in VOLUME_NAMES],
                        dtype=np.float64)
     return Engine(name=doc.get("name", os.path.basename(path)), path=path,
-                  sha256=_file_sha256(path), prm=prm, maps=maps, scales=scales,
+                  sha256=_file_sha256(path), prm=prm, maps=maps,
+                  scales=health_scales(scales, health),
                   volumes=volumes,
                   conventional_volumes=np.array([doc["conventional_volumes_m3"][n]
                                                  for n in VOLUME_NAMES]),
-                  limits=dict(doc["limits"]), design=design)
+                  limits=dict(doc["limits"]), design=design, new_scales=scales, health=health)

@@ -1,4 +1,8 @@
-"""Scenario files: name, duration, ambient, initial mode and piecewise-linear command tables.
+"""Scenario files: name, duration, ambient, initial mode, piecewise-linear command tables.
+
+Also health tables (``health: {fan: {efficiency: [[t_s, delta], ...]}}``, a degradation
+profile; deltas as in ``engine.health``): a component quantity without a table keeps the
+engine file's delta.
 
 ``Scenario.load(path, engine)`` is the shared loader of scenario files (``vce_sim run``,
 ``bench``, ``tune``, ``vce_scenario``): a safe YAML read, then every field checked, and with
@@ -9,6 +13,7 @@ import numpy as np
 
 from vce_ros.engine.inputs import (InputError, check_choice, check_number, clip, kind_of,
                                    mapping, read_yaml)
+from vce_ros.engine.health import COMPONENTS, DELTA, QUANTITIES
 from vce_ros.engine.resources import scenario_file
 from vce_ros.engine.solvers.steady import MODES, Conditions, command_limits
 from vce_ros.engine.thermo.atmosphere import AMBIENT
@@ -74,6 +79,7 @@ class Scenario:
         times, modes = _points(cmds.get("mode", []), where, least=0)
         self.mode_table = [(t, check_choice(f"{where} at t = {t:g} s", m, tuple(MODES)))
                            for t, m in zip(times, modes)]
+        self.health_tables = _health_tables(doc.get("health"), clip(source))
 
     @classmethod
     def load(cls, path, engine=None):
@@ -115,6 +121,13 @@ class Scenario:
                           self.value("lpt_guide_area", 0.0), self.mode_at(0.0),
                           self.altitude_m, self.mach, self.isa_deviation_k)
 
+    def health_at(self, t, engine):
+        """Health deltas (5, 2) at time t (s): the tables, linear, over ``engine.health``."""
+        out = engine.health.copy()
+        for (i, j), tab in self.health_tables.items():
+            out[i, j] = np.interp(t, tab[:, 0], tab[:, 1])
+        return out
+
     def mode_at(self, t):
         """Commanded mode at time t (s)."""
         mode = self.mode
@@ -122,3 +135,18 @@ class Scenario:
             if t >= t_switch:
                 mode = m
         return mode
+
+
+def _health_tables(doc, source):
+    """{(component row, quantity column): (n, 2) table} of a scenario's ``health`` mapping."""
+    tables = {}
+    for comp, quantities in mapping(doc or {}, f"{source}: health").items():
+        check_choice(f"{source}: health component", comp, COMPONENTS)
+        for qty, value in mapping(quantities or {}, f"{source}: health.{comp}").items():
+            check_choice(f"{source}: health.{comp} quantity", qty, QUANTITIES)
+            where = f"{source}: health.{comp}.{qty}"
+            times, values = _points(value, where)
+            tables[COMPONENTS.index(comp), QUANTITIES.index(qty)] = np.array(
+                [(t, check_number(f"{where} at t = {t:.4g} s:", v, *DELTA))
+                 for t, v in zip(times, values)], dtype=float)
+    return tables

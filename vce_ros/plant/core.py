@@ -26,6 +26,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from vce_ros.engine.definition import FUEL_FLOW_KG_S, load_engine
+from vce_ros.engine.health import DELTA, HEALTH_KEYS, QUANTITIES
 from vce_ros.engine.inputs import shown
 from vce_ros.engine.solvers.flowpath import STATIONS
 from vce_ros.engine.solvers.simulation import solver_volume_labels
@@ -186,8 +187,18 @@ def param_specs(engine=None, solver: str = "improved") -> dict[str, ParamSpec]:
                   "below which /diagnostics warns", "", -1.0, 1.0, runtime="apply"),
         ParamSpec("diagnostics_period", "double", 1.0, "period of /diagnostics", "s", 0.05,
                   60.0, runtime="apply"),
-    ]
+    ] + [ParamSpec(f"health.{key}", "double", float(delta), f"{key.replace('.', ' ')} delta: "
+                   "relative change from the new engine (0 = new), published on health",
+                   **_ranged(DELTA), runtime="apply")
+         for key, delta in zip(HEALTH_KEYS, engine.health.flat)]
     return {s.name: s for s in specs}
+
+
+def health_from_values(values: dict) -> list:
+    """The (5, 2) health table of the ``health.*`` parameter values."""
+    deltas = [float(values[f"health.{key}"]) for key in HEALTH_KEYS]
+    n = len(QUANTITIES)
+    return [deltas[i:i + n] for i in range(0, len(deltas), n)]
 
 
 def is_number(value: Any) -> bool:

@@ -234,6 +234,8 @@ class PlantNode(Node):
                     self.fast = False
             elif p.name == "published_stations":
                 self._make_station_publishers()
+            elif p.name.startswith("health."):
+                self.sim.set_health(core.health_from_values(self.values))
             else:
                 for cmd, (pmin, pmax, _) in core.COMMAND_PARAMS.items():
                     if p.name in (pmin, pmax):

@@ -8,7 +8,8 @@ same stamped messages on the same relative topics (``docs/INTERFACE.md``):
   (Temperature, degrees Celsius), ``.../static_pressure`` at the mixer inlets 13, 224, 6, 163;
 - ``rotor/low_speed`` and ``rotor/high_speed`` (JointState, velocity in rad/s);
 - ``thrust`` (WrenchStamped, force.x N), ``sfc`` (kg/(N h)), ``fuel_flow`` and ``air_flow``
-  (kg/s) as Vector3Stamped ``.vector.x``; ``mode`` (String).
+  (kg/s) as Vector3Stamped ``.vector.x``; ``mode`` (String);
+- ``health`` (Float64MultiArray, ``health_message``): the health deltas in use.
 
 ``OutputMessages.encode`` serializes them straight to CDR (``vce_ros.plant.cdr``).
 ``command_messages`` builds the four command messages, and
@@ -22,8 +23,10 @@ import math
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Vector3Stamped, WrenchStamped
 from sensor_msgs.msg import FluidPressure, JointState, Temperature
-from std_msgs.msg import Float64, String
+from rclpy.serialization import serialize_message
+from std_msgs.msg import Float64, Float64MultiArray, MultiArrayDimension, String
 
+from vce_ros.engine.health import COMPONENTS, HEALTH_KEYS, QUANTITIES
 from vce_ros.plant.cdr import StampedEncoder, encode_string, stamp_bytes
 from vce_ros.plant.core import DEFAULT_STATIONS, MIXER_INLETS, station_token
 
@@ -38,7 +41,7 @@ DIAGNOSTICS_TOPIC = "/diagnostics"
 SCALAR_OUTPUTS = {"rotor/low_speed": JointState, "rotor/high_speed": JointState,
                   "thrust": WrenchStamped, "sfc": Vector3Stamped, "fuel_flow": Vector3Stamped,
                   "air_flow": Vector3Stamped, "mode": String}
-COMPONENTS = ("fan", "cdfs", "hpc", "hpt", "lpt")
+SCALAR_OUTPUTS["health"] = Float64MultiArray
 # co-operating lines: vector.x corrected flow kg/s, .y total pressure ratio, .z corrected rpm
 SCALAR_OUTPUTS.update({f"components/{c}/operating_point": Vector3Stamped
                        for c in COMPONENTS})
@@ -77,6 +80,7 @@ class OutputMessages:
                      6: StampedEncoder(frame_id, 6)}
         self._low = StampedEncoder(frame_id, 1, ("low_shaft",))
         self._high = StampedEncoder(frame_id, 1, ("high_shaft",))
+        self._health = (None, b"")  # (values, serialized message) last encoded
         self.set_stations(stations)
 
     def set_stations(self, stations) -> None:
@@ -117,7 +121,30 @@ class OutputMessages:
             out.append((f"components/{name}/operating_point",
                         vec.encode(stamp, p["wc_kg_s"], p["pr"], p["nc_rpm"])))
         out.append(("mode", encode_string(mode)))
+        out.append(("health", self._health_bytes(record["health"])))
         return out
+
+    def _health_bytes(self, health: dict) -> bytes:
+        """The serialized ``health_message``, encoded again only when the deltas change."""
+        values = tuple(health[k] for k in HEALTH_KEYS)
+        if values != self._health[0]:
+            self._health = (values, serialize_message(health_message(values)))
+        return self._health[1]
+
+
+def health_message(values) -> Float64MultiArray:
+    """Health deltas (``engine.health.HEALTH_KEYS`` order) as a 5 x 2 Float64MultiArray.
+
+    Rows: the components fan, cdfs, hpc, hpt, lpt; columns: efficiency, flow (relative
+    changes from the new engine, 0 = new); the dimension labels name them.
+    """
+    dims = [MultiArrayDimension(label="component:" + ",".join(COMPONENTS),
+                                size=len(COMPONENTS), stride=len(HEALTH_KEYS)),
+            MultiArrayDimension(label="delta:" + ",".join(QUANTITIES), size=len(QUANTITIES),
+                                stride=len(QUANTITIES))]
+    msg = Float64MultiArray(data=[float(v) for v in values])
+    msg.layout.dim = dims
+    return msg
 
 
 def command_messages(commands: dict) -> list:

@@ -53,7 +53,7 @@ def start_model(engine, values: dict, specs: dict[str, core.ParamSpec]) -> Model
         volumes, note = list(v["volumes"]) or None, ""
         if v["volumes_mode"] == "adaptive" and solver != "nr":
             volumes, note = adaptive_lookup(step, load_table(v["volumes_table"] or None))
-        sim = Simulation(engine, solver, step, cond, volumes)
+        sim = Simulation(engine, solver, step, cond, volumes, core.health_from_values(v))
         # compile (or load from numba's cache) the stepping code before the clock starts, on
         # a throwaway copy, so the first tick does not stall for a JIT compile
         Simulation(engine, solver, step, copy.deepcopy(cond), volumes).advance(1)

@@ -15,6 +15,7 @@ scenario's values at that instant) are written on ``cmd/fuel_flow``, ``cmd/nozzl
 ``cmd/lpt_guide_area`` and ``cmd/mode``, as ``vce_scenario`` publishes them to a live plant.
 The first command is written at t = 0, so model time and scenario time coincide.
 ``/diagnostics`` is written at t = 0 and then every second (solver, step, model status).
+The scenario's health tables apply at each publish instant and hold until the next one.
 
 Metadata record ``vce_ros_run``: source ``vce_sim run``, solver, step_s, volumes_m3, engine
 path, name and sha256, package version, scenario (name, path, sha256), publish_rate_hz,
@@ -102,7 +103,8 @@ def run_to_file(engine, scenario, path, solver="improved", step=None, volumes=No
     if bad:
         raise InputError(f"unknown station label(s) {shown(', '.join(bad))}; allowed: "
                          + " ".join(core.STATION_LABELS))
-    sim = Simulation(engine, solver, step, scenario.start_conditions(engine), volumes)
+    sim = Simulation(engine, solver, step, scenario.start_conditions(engine), volumes,
+                     scenario.health_at(0.0, engine))
     n = int(round(scenario.duration / sim.step_s))
     inputs = scenario.inputs(np.arange(n) * sim.step_s, engine)
     rows = np.zeros((n, N_TRACE))
@@ -137,6 +139,8 @@ def run_to_file(engine, scenario, path, solver="improved", step=None, volumes=No
             target = min(n, int(math.floor(j * period / sim.step_s + 1e-6)))
             k = target - done
             if k > 0:
+                if scenario.health_tables:  # held between publish instants
+                    sim.set_health(scenario.health_at(done * sim.step_s, engine))
                 tc = time.perf_counter()
                 got = sim.run_inputs(inputs[done:target], rows[done:target])
                 per_step.append((time.perf_counter() - tc) / max(got, 1))

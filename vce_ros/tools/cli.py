@@ -11,19 +11,20 @@ import sys
 import numpy as np
 
 from vce_ros.engine.definition import load_engine
-from vce_ros.engine.inputs import InputError, shown
+from vce_ros.engine.inputs import InputError
 from vce_ros.engine.resources import config_path, packaged_scenarios
 from vce_ros.engine.scenario import Scenario
 from vce_ros.engine.solvers.simulation import (DEFAULT_STEP, SOLVERS, TRACE, bench,
                                                check_solver, mixer_deviation_pct,
-                                               run_scenario, solver_volume_labels,
+                                               run_scenario,
                                                steady_record)
 from vce_ros.engine.solvers.steady import COMMAND_INDEX
-from vce_ros.engine.tuning.adaptive import adaptive_lookup, load_table
 from vce_ros.plant.node_main import HelpFormatter
 from vce_ros.runs.runfile import recover, run_to_file
+from vce_ros.tools.batch import add_batch_parser, run_batch_args, show_batch
 from vce_ros.tools.compare import compare, format_text, plot
 from vce_ros.tools.condition_args import add_condition_arguments, conditions_from
+from vce_ros.tools.volume_args import resolve_volumes
 from vce_ros.tools.linear_cli import add_linearize_parser, run_linearize, show_linearize
 from vce_ros.tools.paper import run_paper
 from vce_ros.tools.tune_cli import add_tune_parser, run_tune
@@ -65,24 +66,6 @@ def cmd_steady(args):
     rec = steady_record(engine, args.solver, cond, args.step)
     rec["inputs"] = steady_inputs(args, cond)
     return rec if rec["converged"] else not_converged(rec)
-
-
-def resolve_volumes(spec, solver, step, table=None):
-    """Volumes (m^3) from a --volumes argument: None, 'reference', 'adaptive' or six numbers.
-
-    'adaptive' reads the tuned volumes table ``table`` (None: the packaged one).
-    """
-    if not spec or spec == ["reference"] or solver == "nr":
-        return None
-    if spec == ["adaptive"]:
-        return adaptive_lookup(DEFAULT_STEP[solver] if step is None else step,
-                               load_table(table))[0]
-    try:
-        return [float(v) for v in spec]
-    except ValueError:
-        raise InputError(f"volumes {shown(' '.join(spec))}: give the sizes in m^3 ("
-                         f"{' '.join(solver_volume_labels(solver))}), 'adaptive' or "
-                         "'reference'") from None
 
 
 def cmd_run(args):
@@ -335,6 +318,7 @@ def _parsers():
     for q in parsers:
         q.add_argument("--json", action="store_true", help="print one JSON object")
     add_tune_parser(sub).set_defaults(func=cmd_tune, show=show_tune)
+    add_batch_parser(sub).set_defaults(func=run_batch_args, show=show_batch)
     add_linearize_parser(sub).set_defaults(func=run_linearize, show=show_linearize)
     return p, sub
 

@@ -11,7 +11,9 @@ def add_tune_parser(sub):
     t.add_argument("--iterations", type=int, default=adaptive.DEFAULT_ITERATIONS)
     t.add_argument("--seed", type=int, default=adaptive.DEFAULT_SEED)
     t.add_argument("--workers", type=int, default=adaptive.DEFAULT_WORKERS,
-                   help="processes evaluating the swarm")
+                   help="processes evaluating the swarm (1: in this process)")
+    t.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="evaluate the swarm on this Dask scheduler (tcp://host:port) instead")
     t.add_argument("--scenario", default=None, help="scenario YAML (default: E4)")
     t.add_argument("--lag-weight", type=float, default=adaptive.DEFAULT_LAG_WEIGHT,
                    help="J per ms of nL+nH lag subtracted in the objective (0: J alone)")
@@ -29,4 +31,5 @@ def run_tune(args):
     return adaptive.tune(args.step, args.particles, args.iterations, args.seed,
                          scenario=args.scenario, engine_path=args.engine,
                          workers=args.workers, progress=False if args.no_progress else None,
-                         lag_weight=args.lag_weight, nr_weight=args.nr_weight)
+                         lag_weight=args.lag_weight, nr_weight=args.nr_weight,
+                         scheduler=args.scheduler)

@@ -11,6 +11,7 @@ import time
 import numpy as np
 
 from vce_ros.engine.definition import reference_volumes
+from vce_ros.engine.health import health_dict, health_scales, health_table
 from vce_ros.engine.inputs import InputError, shown
 from vce_ros.engine.solvers import improved, nr, volumetric
 from vce_ros.engine.solvers.steppers import NRStepper, VolumetricStepper
@@ -21,6 +22,7 @@ from vce_ros.engine.solvers.steady import (STATUS_TEXT, Conditions, operating_po
 SOLVERS = ("improved", "conventional", "nr")
 DEFAULT_STEP = {"improved": 0.001, "conventional": 0.001, "nr": 0.025}
 STEP_RANGE_S = (1e-4, 0.1)
+HEALTH_HOLD_S = 0.05  # a scenario's health tables are held this long in a run (s)
 # CLM_V integrates the paper's virtual volumes by explicit Euler: at 5 ms, with the nozzle at
 # its minimum, it rings and fails in deep surge (the robustness grid's four failures), at
 # 2 ms it runs through every grid case; so it takes steps up to 2 ms
@@ -38,11 +40,20 @@ class Simulation:
     volumes of the engine file for CLM_V). A failed step keeps the
     last good state and time goes on; ``status`` and ``reason()`` tell, ``failures``
     counts the failed steps so far and ``split_steps`` the steps CLM_ImV took in sub-steps.
+    ``health`` (a (5, 2) table of deltas, ``engine.health``) holds from the trim on and
+    changes with ``set_health``.
     """
 
-    def __init__(self, engine, solver="improved", step=None, cond=None, volumes=None):
+    def __init__(self, engine, solver="improved", step=None, cond=None, volumes=None,
+                 health=None):
         check_solver(solver)
-        self.engine, self.solver = engine, solver
+        # a private copy of the map scaling: set_health rescales it in place, the steppers
+        # (which read engine.scales every call) see the change, the caller's engine does not
+        engine = self.engine = engine._replace(scales=engine.scales.copy())
+        self.solver = solver
+        self.health = engine.health.copy()
+        if health is not None:
+            self.set_health(health)
         self.step_s = DEFAULT_STEP[solver] if step is None else float(step)
         low, high = STEP_RANGE_S[0], MAX_STEP_S[solver]
         if not (low <= self.step_s <= high):
@@ -82,6 +93,15 @@ class Simulation:
         """Let n steps of model time pass with the state held (nothing integrated)."""
         self.time_s += n * self.step_s
         self.steps += n
+
+    def set_health(self, health):
+        """Change the health deltas ((5, 2), ``health.HEALTH_KEYS``); InputError if bad.
+
+        The maps are rescaled from the next step on; the state stays (a sudden change, the
+        engine responds as to a command step).
+        """
+        self.health = health_table(health)
+        self.engine.scales[:] = health_scales(self.engine.new_scales, self.health)
 
     def set_command(self, name, value):
         """Set a command (fuel_flow, nozzle_area, lpt_guide_area, mode); InputError if bad."""
@@ -123,9 +143,11 @@ class Simulation:
         return "" if self.ok else self.stepper.describe(self.status, self.failed_where)
 
     def record(self):
-        """JSON-ready operating point at the start of the last step."""
-        return operating_point_record(self.solver, self.ok, self.residual, self.st, self.ax,
-                                      self.engine.design.n_rpm, self.reason())
+        """JSON-ready operating point at the start of the last step, with its health."""
+        rec = operating_point_record(self.solver, self.ok, self.residual, self.st, self.ax,
+                                     self.engine.design.n_rpm, self.reason())
+        rec["health"] = health_dict(self.health)
+        return rec
 
     def state_vector(self):
         """Speeds and pressures that define the operating point (for settling checks)."""
@@ -212,8 +234,10 @@ def steady_record(engine, solver, cond, step=None):
     check_solver(solver)
     if solver == "nr":
         status, err, _, st, ax = solve_nr_steady(engine, cond)
-        return operating_point_record(solver, status == nr.OK, err, st, ax, engine.design.n_rpm,
-                                      "" if status == nr.OK else STATUS_TEXT[status])
+        rec = operating_point_record(solver, status == nr.OK, err, st, ax, engine.design.n_rpm,
+                                     "" if status == nr.OK else STATUS_TEXT[status])
+        rec["health"] = health_dict(engine.health)
+        return rec
     sim = Simulation(engine, solver, step, Conditions(engine, engine.design_fuel_flow,
                                                       mode=cond.mode))
     settled, change = settle_at(sim, cond.amb, cond.u)
@@ -231,15 +255,22 @@ def run_scenario(engine, scenario, solver="nr", step=None, volumes=None, chunk=2
     Returns (trace rows with TRACE columns, final record, wall s, failed steps, median us
     per step over chunks of ``chunk`` steps). A failed step keeps the last good state and
     the run goes on; the record's ``failed_steps`` and ``first_failure`` say so, and
-    ``split_steps`` counts the steps CLM_ImV took in sub-steps.
+    ``split_steps`` counts the steps CLM_ImV took in sub-steps. The scenario's health tables
+    (if any) are applied at the start of each chunk and held over it (chunks then span at
+    most ``HEALTH_HOLD_S``).
     """
-    sim = Simulation(engine, solver, step, scenario.start_conditions(engine), volumes)
+    sim = Simulation(engine, solver, step, scenario.start_conditions(engine), volumes,
+                     scenario.health_at(0.0, engine))
     n = int(round(scenario.duration / sim.step_s))
     inputs = scenario.inputs(np.arange(n) * sim.step_s, engine)
     rows = np.zeros((n, N_TRACE))
     per_step, first_failure = [], ""
+    if scenario.health_tables:
+        chunk = max(1, min(chunk, int(round(HEALTH_HOLD_S / sim.step_s))))
     t0 = time.perf_counter()
     for start in range(0, n, chunk):
+        if scenario.health_tables:  # held over a chunk (degradation is slow)
+            sim.set_health(scenario.health_at(start * sim.step_s, engine))
         tc = time.perf_counter()
         got = sim.run_inputs(inputs[start:start + chunk], rows[start:start + chunk])
         per_step.append((time.perf_counter() - tc) / max(got, 1))

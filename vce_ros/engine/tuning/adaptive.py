@@ -14,16 +14,18 @@ cannot buy J with a slow engine). A run with failed steps is a bad particle with
 **Search.** PSO (``pso.maximize``) over log10 of the three volumes, each between its
 geometric size and ``VOLUME_GROWTH_MAX`` times it (a virtual volume adds capacitance for a
 larger step, it never removes the engine's own), the geometric volumes seeded as particle 0
-(so the tuned objective is never below the untuned one), particles evaluated in a pool of
-worker processes that each load the engine once.
+(so the tuned objective is never below the untuned one), particles evaluated through an
+``engine.executor.Executor`` (a local pool or a Dask cluster), each worker loading the
+engine and computing the benchmark once.
 
 **Table.** ``config/volumes_tuned.yaml``: one row per step (1 ms = the geometric volumes).
 ``adaptive_volumes(step)`` interpolates linearly in log(step) between rows, on
 log(volume); a tabulated step returns exactly its row; outside the table the nearest row is
 used and a ``ClampedStepWarning`` says so.
 """
+import hashlib
 import math
-import multiprocessing
+import pickle
 import sys
 import time
 import warnings
@@ -36,6 +38,7 @@ from vce_ros.engine.inputs import InputError, Num, check_tree, clip, read_yaml
 
 from vce_ros.engine.tuning import cooperating as co
 from vce_ros.engine.tuning import pso
+from vce_ros.engine.executor import Executor
 from vce_ros.engine.definition import load_engine, reference_volumes
 from vce_ros.engine.resources import config_path
 from vce_ros.engine.scenario import Scenario
@@ -127,14 +130,29 @@ def speed_lags_ms(rows, bench):
             for s in ("nl", "nh")}
 
 
-# ---- worker pool: each process loads the engine once ------------------------------------
+# ---- swarm evaluation: tasks on an Executor, each a pure function of its inputs ----------
 
-_WORKER = {}
+_STATE = {}  # per process: the last tuning context's digest -> (engine, scenario, bench)
 
 
-def _init_worker(engine_path, scenario_doc, step, bench, lag_weight, nr_weight):
-    _WORKER.update(engine=load_engine(engine_path), scenario=scenario_doc, step=step,
-                   bench=bench, lag_weight=lag_weight, nr_weight=nr_weight)
+def _context_key(context):
+    return hashlib.sha256(pickle.dumps(context)).hexdigest()
+
+
+def _context_state(context):
+    """(engine, scenario, benchmark) of a tuning context, loaded once per process.
+
+    ``context``: (engine path, scenario, step, lag weight, NR weight); the benchmark is a
+    deterministic run, so a worker that computes it gets the driver's numbers.
+    """
+    key = _context_key(context)
+    if key not in _STATE:
+        engine_path, scenario = context[:2]
+        engine = load_engine(engine_path)
+        scen = load_scenario(scenario, engine)
+        _STATE.clear()
+        _STATE[key] = (engine, scen, run_benchmark(engine, scen))
+    return _STATE[key]
 
 
 def nr_rmse_pct(rows, bench):
@@ -159,11 +177,13 @@ def objective(ev, bench, lag_weight, nr_weight=DEFAULT_NR_WEIGHT):
             - nr_weight * nr_rmse_pct(ev["rows"], bench))
 
 
-def _worker_eval(log_volumes):
-    w = _WORKER
-    ev = evaluate(w["engine"], w["scenario"], w["step"], 10.0 ** np.asarray(log_volumes),
-                  w["bench"])
-    return objective(ev, w["bench"], w["lag_weight"], w["nr_weight"])
+def particle_objective(task):
+    """PSO objective of one particle: ``task`` = (tuning context, log10 of the volumes)."""
+    context, log_volumes = task
+    engine, scen, bench = _context_state(context)
+    step, lag_weight, nr_weight = context[2:]
+    ev = evaluate(engine, scen, step, 10.0 ** np.asarray(log_volumes), bench)
+    return objective(ev, bench, lag_weight, nr_weight)
 
 
 def _progress_bar(total, enabled):
@@ -177,13 +197,15 @@ def _progress_bar(total, enabled):
 
 def tune(step, particles=DEFAULT_PARTICLES, iterations=DEFAULT_ITERATIONS, seed=DEFAULT_SEED,
          scenario=None, engine_path=None, workers=DEFAULT_WORKERS, progress=None,
-         lag_weight=DEFAULT_LAG_WEIGHT, nr_weight=DEFAULT_NR_WEIGHT):
+         lag_weight=DEFAULT_LAG_WEIGHT, nr_weight=DEFAULT_NR_WEIGHT, scheduler=None):
     """Tune the six volumes for ``step`` (s) by PSO on ``scenario`` (default E4).
 
     Returns a JSON-ready dict: step_s, volumes_m3 (label -> m^3), J_untuned, J_tuned, the
     per-component cosines, wall_s (tuning time), run_wall_s (the tuned run), speed lags
     before and after, evaluations, and the PSO settings. ``progress`` True/False forces the
-    tqdm bar on or off (None: only on a terminal).
+    tqdm bar on or off (None: only on a terminal). The swarm is evaluated in this process
+    (``workers`` 1), on a local pool of ``workers`` processes or on the Dask cluster at
+    ``scheduler`` (``engine.executor``): the same particles and objectives either way.
     """
     if not (1e-4 <= step <= 0.1):
         raise InputError(f"step {step!r} s outside the allowed 0.0001..0.1 s")
@@ -201,26 +223,21 @@ def tune(step, particles=DEFAULT_PARTICLES, iterations=DEFAULT_ITERATIONS, seed=
             bar.update(1)
             bar.set_postfix(J=f"{best:.6f}")
 
-    pool = None
-    if workers > 1:
-        pool = multiprocessing.get_context().Pool(workers, _init_worker,
-                                                  (engine_path, scen, step, bench, lag_weight,
-                                                   nr_weight))
+    context = (engine_path, scen, step, lag_weight, nr_weight)
+    _STATE.clear()
+    _STATE[_context_key(context)] = (engine, scen, bench)  # this process has them already
+    pool = Executor(workers, scheduler) if workers > 1 or scheduler else None
 
-        def _evaluate(x):
-            return pool.map(_worker_eval, list(x), chunksize=1)
-    else:
-        _init_worker(engine_path, scen, step, bench, lag_weight, nr_weight)
-
-        def _evaluate(x):
-            return [_worker_eval(xi) for xi in x]
+    def _evaluate(x):
+        tasks = [(context, xi) for xi in x]
+        return (pool.map(particle_objective, tasks) if pool is not None
+                else [particle_objective(t) for t in tasks])
     try:
         res = pso.maximize(_evaluate, lower, upper, particles, iterations, seed,
                            initial=np.log10(ref_vol)[None, :], progress=_tick)
     finally:
         if pool is not None:
             pool.close()
-            pool.join()
         if bar is not None:
             bar.close()
     best = 10.0 ** res.x

@@ -1,0 +1,232 @@
+"""``vce_sim batch STUDY.yaml``: run a study's cases on an executor into one tidy table.
+
+Each case (``tools.study``) is one ``run_case`` task, a pure function of the case dict: it
+loads the engine and the scenario (cached per worker process), applies the case's health,
+ambient, solver, step and volumes, runs the scenario and returns one row of ``COLUMNS``
+(the case's factors, then what the run gave; no wall times, so the same study gives the
+same table on any executor). The rows are written in case order as they come in (those
+that finish early wait for their predecessors), so the driver holds a bounded window of
+rows whatever the number of cases. ``--scheduler ADDRESS`` sends the tasks to a Dask
+cluster instead of the local process pool (``engine.executor``): the same table.
+"""
+import copy
+import csv
+import functools
+import math
+import os
+import time
+
+from vce_ros.engine.definition import load_engine
+from vce_ros.engine.executor import Executor
+from vce_ros.engine.health import HEALTH_KEYS, with_health
+from vce_ros.engine.inputs import InputError
+from vce_ros.engine.scenario import Scenario
+from vce_ros.engine.solvers.flowpath import TRACE
+from vce_ros.engine.solvers.simulation import DEFAULT_STEP, run_scenario
+from vce_ros.engine.thermo.atmosphere import AMBIENT
+from vce_ros.runs.runfile import run_to_file
+from vce_ros.tools.volume_args import resolve_volumes
+from vce_ros.tools.study import Study
+
+DEFAULT_SOLVER = "nr"
+# column -> type; the factors, then the outcome of the run
+FACTOR_COLUMNS = {"case": int, "scenario": str, "solver": str, "step_s": float, "volumes": str,
+                  **{k: float for k in AMBIENT}, **{f"health.{k}": float for k in HEALTH_KEYS}}
+FINAL = ("nl_rpm", "nh_rpm", "w2_kg_s", "thrust_n", "sfc_kg_per_n_h", "tt4_k")
+EXTREMES = {"tt4_max_k": ("tt4_k", max), "nl_max_rpm": ("nl_rpm", max),
+            "nh_max_rpm": ("nh_rpm", max), "sm_fan_min": ("sm_fan", min),
+            "sm_cdfs_min": ("sm_cdfs", min), "sm_hpc_min": ("sm_hpc", min)}
+OUTCOME_COLUMNS = {"ok": bool, "failed_steps": int, "reason": str,
+                   **{f"final_{k}": float for k in FINAL}, **{k: float for k in EXTREMES},
+                   "run_file": str}
+COLUMNS = {**FACTOR_COLUMNS, **OUTCOME_COLUMNS}
+
+
+@functools.lru_cache(maxsize=4)
+def _engine(path):
+    return load_engine(path)
+
+
+@functools.lru_cache(maxsize=16)
+def _scenario(path, engine_path):
+    return Scenario.load(path, _engine(engine_path))
+
+
+def _case_inputs(case):
+    """(engine with the case's health, scenario with its ambient, factor columns)."""
+    engine = _engine(case["engine"])
+    scen = copy.copy(_scenario(case["scenario"], case["engine"]))
+    for k in AMBIENT:
+        setattr(scen, k, case.get(f"ambient.{k}", getattr(scen, k)))
+    health = engine.health.copy()
+    for j, key in enumerate(HEALTH_KEYS):
+        health.flat[j] = case.get(f"health.{key}", health.flat[j])
+    solver = case.get("solver", DEFAULT_SOLVER)
+    vols = case.get("volumes", "reference")
+    row = {"case": case["case"], "scenario": case["scenario"], "solver": solver,
+           "step_s": case.get("step", DEFAULT_STEP[solver]),
+           "volumes": vols if isinstance(vols, str) else " ".join(f"{v!r}" for v in vols),
+           **{k: getattr(scen, k) for k in AMBIENT},
+           **{f"health.{k}": float(v) for k, v in zip(HEALTH_KEYS, health.flat)}}
+    return with_health(engine, health), scen, row
+
+
+def run_case(case):
+    """One case of a study: a ``COLUMNS`` row (a failed or refused case has ok False)."""
+    row = {k: "" if t is str else math.nan for k, t in COLUMNS.items()}
+    row.update(case=case["case"], failed_steps=0, scenario=case["scenario"])
+    try:
+        engine, scen, factors = _case_inputs(case)
+        row.update(factors)
+        solver, step = factors["solver"], case.get("step")
+        vols = case.get("volumes", "reference")
+        vols = resolve_volumes([vols] if isinstance(vols, str) else vols, solver, step)
+        rows, final, _, failures, _ = run_scenario(engine, scen, solver, step, vols)
+        if case["keep"] == "all" or (case["keep"] == "failed" and failures):
+            name = f"case_{case['case']:05d}.mcap"
+            run_to_file(engine, scen, os.path.join(case["keep_dir"], name), solver, step, vols)
+            row["run_file"] = os.path.join(os.path.basename(case["keep_dir"]), name)
+    except (InputError, ValueError, ArithmeticError) as exc:  # no trim there, ...
+        row.update(ok=False, reason=str(exc))
+        return row
+    row.update(ok=failures == 0, failed_steps=failures, reason=final["first_failure"])
+    row.update({f"final_{k}": float(final["stations"]["4"]["tt_k"] if k == "tt4_k" else final[k])
+                for k in FINAL})
+    for col, (signal, pick) in EXTREMES.items():
+        row[col] = float(pick(rows[:, TRACE.index(signal)]))
+    return row
+
+
+class TableWriter:
+    """Rows of ``COLUMNS`` to a CSV (floats as their shortest exact text) or Parquet file.
+
+    Parquet rows go out in row groups of ``ROW_GROUP``; both kinds hold at most that many
+    rows in memory.
+    """
+
+    ROW_GROUP = 256
+
+    def __init__(self, path):
+        self.path, self.rows = str(path), 0
+        os.makedirs(os.path.dirname(os.path.abspath(self.path)), exist_ok=True)
+        if self.path.endswith(".parquet"):
+            import pyarrow as pa
+            import pyarrow.parquet as pq
+            kinds = {int: pa.int64(), float: pa.float64(), str: pa.string(), bool: pa.bool_()}
+            self._schema = pa.schema([(k, kinds[t]) for k, t in COLUMNS.items()])
+            self._pa, self._buffer = pa, []
+            self._parquet = pq.ParquetWriter(self.path, self._schema)
+            self._csv = None
+        else:
+            self._fh = open(self.path, "w", newline="", encoding="utf-8")
+            self._csv = csv.writer(self._fh, lineterminator="\n")
+            self._csv.writerow(COLUMNS)
+
+    def write(self, row):
+        """Append one row (a dict with every column)."""
+        self.rows += 1
+        if self._csv is not None:
+            self._csv.writerow(repr(row[k]) if isinstance(row[k], float) else row[k]
+                               for k in COLUMNS)
+            return
+        self._buffer.append(row)
+        if len(self._buffer) >= self.ROW_GROUP:
+            self._flush()
+
+    def _flush(self):
+        if self._buffer:
+            self._parquet.write_table(self._pa.Table.from_pylist(self._buffer, self._schema))
+            self._buffer = []
+
+    def close(self):
+        """Write what is buffered and close the file."""
+        if self._csv is not None:
+            self._fh.close()
+        else:
+            self._flush()
+            self._parquet.close()
+
+
+def _beside(study, path):
+    """A file the study names: beside the study file if there, else as given."""
+    here = os.path.join(study.base_dir, path)
+    return here if study.base_dir and os.path.isfile(here) else path
+
+
+def _tasks(study, engine, keep_dir):
+    """The study's cases as ``run_case`` inputs (lazily: one at a time)."""
+    for case in study.cases():
+        case["scenario"] = _beside(study, case["scenario"])
+        keep = ("all" if case["case"] in study.keep else "none") \
+            if isinstance(study.keep, frozenset) else study.keep
+        yield dict(case, engine=engine, keep=keep if keep_dir else "none", keep_dir=keep_dir)
+
+
+def run_batch(study, table, workers=1, scheduler=None):
+    """Run every case of ``study`` into ``table``; returns the JSON-ready summary.
+
+    Run files asked for by the study's ``keep`` go to ``<table without suffix>_runs/``
+    (the table's ``run_file`` column names them relative to the table's folder).
+    """
+    engine = study.engine and os.path.join(study.base_dir, study.engine)
+    for scen in {c["scenario"] for c in study.cases()}:  # a bad file: refused before the run
+        _scenario(_beside(study, scen), engine)
+    keep_dir = "" if study.keep == "none" else os.path.splitext(table)[0] + "_runs"
+    if keep_dir:
+        os.makedirs(keep_dir, exist_ok=True)
+    t0 = time.perf_counter()
+    waiting, next_case, failed, kept = {}, 0, 0, 0
+    writer = TableWriter(table)
+    try:
+        with Executor(workers, scheduler) as ex:
+            for i, row in ex.imap(run_case, _tasks(study, engine, keep_dir)):
+                waiting[i] = row
+                while next_case in waiting:  # in case order: the table is the same each time
+                    done = waiting.pop(next_case)
+                    failed += not done["ok"]
+                    kept += bool(done["run_file"])
+                    writer.write(done)
+                    next_case += 1
+            workers = ex.workers
+    finally:
+        writer.close()
+    return {"study": study.name, "cases": writer.rows, "failed": failed, "ok": failed == 0,
+            "table": table, "run_files": kept,
+            "runs_dir": keep_dir, "workers": workers, "scheduler": scheduler or "",
+            "wall_s": time.perf_counter() - t0}
+
+
+def add_batch_parser(sub):
+    """Add the ``batch`` subcommand to the vce_sim subparsers."""
+    b = sub.add_parser("batch", help="run a study (a grid or random sample of cases) into a "
+                       "table")
+    b.add_argument("study", help="study YAML (vce_ros.tools.study)")
+    b.add_argument("--out", default=None, help="table to write (.csv or .parquet; default: "
+                   "the study's table)")
+    b.add_argument("--workers", type=int, default=os.cpu_count() or 1,
+                   help="local worker processes")
+    b.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="run on the Dask cluster of this scheduler (tcp://host:port) instead")
+    b.add_argument("--json", action="store_true", help="print one JSON object")
+    return b
+
+
+def show_batch(out):
+    """Human summary of ``vce_sim batch``."""
+    print(f"{out['study']}: {out['cases']} cases, {out['failed']} failed, "
+          f"{out['wall_s']:.1f} s on {out['workers']} workers"
+          + (f" at {out['scheduler']}" if out["scheduler"] else "") + f" -> {out['table']}"
+          + (f" ({out['run_files']} run files in {out['runs_dir']})" if out["run_files"]
+             else ""))
+
+
+def run_batch_args(args):
+    """``vce_sim batch`` for the parsed arguments: the summary."""
+    study = Study.load(args.study)
+    table = args.out or (study.table and os.path.join(study.base_dir, study.table))
+    if not table:
+        raise InputError("no table to write: give --out FILE (.csv or .parquet) or the "
+                         "study's table")
+    if not table.endswith((".csv", ".parquet")):
+        raise InputError(f"--out {table!r}: a file ending in .csv or .parquet is required")
+    return run_batch(study, table, args.workers, args.scheduler)
