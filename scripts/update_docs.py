@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import fnmatch
 import functools
 import importlib
 import io
@@ -44,6 +45,7 @@ sys.path.insert(0, str(ROOT))
 from vce_ros.control import law  # noqa: E402
 from vce_ros.control import node as controller_node  # noqa: E402
 from vce_ros.engine.definition import VOLUME_DUCTS, load_engine  # noqa: E402
+from vce_ros.engine.health import HEALTH_KEYS, new_engine_health, with_health  # noqa: E402
 from vce_ros.engine.resources import CONFIG_DIR  # noqa: E402
 from vce_ros.engine.maps.tables import CompressorMap  # noqa: E402
 from vce_ros.engine.scenario import Scenario  # noqa: E402
@@ -55,7 +57,8 @@ from vce_ros.plant import core, outputs  # noqa: E402
 from vce_ros.plant import node as plant_node  # noqa: E402
 from vce_ros.plant.runlog import read_run_metadata  # noqa: E402
 from vce_ros.runs.runfile import run_to_file  # noqa: E402
-from vce_ros.tools import cli  # noqa: E402
+from vce_ros.tools import batch, cli  # noqa: E402
+from vce_ros.tools.study import Study  # noqa: E402
 from vce_ros.tools.paper_fidelity import fidelity_table_lines  # noqa: E402
 
 E2 = f"{CONFIG_DIR}/scenarios/e2_fuel_cut.yaml"
@@ -350,7 +353,62 @@ def scenarios(_):
     return table(("file", "name", "duration", "what"), rows)
 
 
+def studies(_):
+    """The packaged study files: name, cases and the second comment line."""
+    rows = []
+    for path in sorted(Path(CONFIG_DIR, "studies").glob("*.yaml")):
+        study = Study.load(str(path))
+        what = path.read_text().splitlines()[1].lstrip("# ").strip()
+        rows.append((f"`config/studies/{path.name}`", study.name, str(len(study)), what))
+    return table(("file", "name", "cases", "what"), rows)
+
+
+BATCH_COLUMNS = {  # column, or a glob of columns -> meaning
+    "case": "case number (the study's order: sample point, then grid)",
+    "scenario": "scenario file or packaged name", "solver": "solver",
+    "step_s": "model step, s", "volumes": "`reference`, `adaptive` or the sizes, m^3",
+    "altitude_m": "flight altitude, m", "mach": "flight Mach number",
+    "isa_deviation_k": "ambient deviation from ISA, K",
+    "health.*": "health deltas in use (relative, 0 = new engine)",
+    "ok": "true when every step succeeded", "failed_steps": "failed model steps",
+    "reason": "first failure, or why the case could not start ('' if none)",
+    "final_*": "at the end of the run: nL, nH rpm, W2 kg/s, net thrust N, SFC kg/(N h), "
+               "Tt4 K",
+    "*_max*": "largest over the run: Tt4 K, nL, nH rpm",
+    "sm_*_min": "smallest surge margin over the run (fraction): fan, CDFS, HPC",
+    "run_file": "the case's run file, relative to the table's folder ('' if not kept)",
+}
+
+
+def batch_columns(_):
+    """The columns of a ``vce_sim batch`` table, checked against ``batch.COLUMNS``."""
+    loose = [c for c in batch.COLUMNS if not any(fnmatch.fnmatch(c, k) for k in BATCH_COLUMNS)]
+    if loose:
+        raise KeyError(f"batch columns {loose} need a meaning in BATCH_COLUMNS of "
+                       "scripts/update_docs.py")
+    rows = [(", ".join(f"`{c}`" for c in batch.COLUMNS if fnmatch.fnmatch(c, k)), v)
+            for k, v in BATCH_COLUMNS.items()]
+    return table(("column", "meaning"), rows)
+
+
 # --------------------------------------------------------------------------- figures
+
+def health(_):
+    """NR at design fuel: change of Tt4, nL, nH, W2, thrust and SFC per 2 % health delta."""
+    e = engine()
+    cond = Conditions(e, e.design_fuel_flow)
+    new = design_record()
+    rows = []
+    for i, key in enumerate(HEALTH_KEYS):
+        h = new_engine_health()
+        h.flat[i] = -0.02
+        rec = steady_record(with_health(e, h), "nr", cond)
+        rows.append([f"`{key}` -2 %"] + [
+            f"{100 * (get(rec) / get(new) - 1):+.2f}" for get in (
+                lambda r: r["stations"]["4"]["tt_k"], lambda r: r["nl_rpm"],
+                lambda r: r["nh_rpm"], lambda r: r["w2_kg_s"], lambda r: r["thrust_n"],
+                lambda r: r["sfc_kg_per_n_h"])])
+    return table(("delta", "Tt4 %", "nL %", "nH %", "W2 %", "Fn %", "SFC %"), rows)
 
 def e1(_):
     """NR steady states of E1 at five fuel levels."""
@@ -555,6 +613,16 @@ FIELDS = {  # meaning of every key; an automatic list of sub-keys follows unless
         "objective_untuned": "PSO objective (J less the lag and NR weights), reference volumes",
         "objective_tuned": "PSO objective, tuned volumes",
     },
+    "batch": {
+        "study": "study name", "cases": "cases run (rows of the table)",
+        "failed": "cases with a failed step or that could not start",
+        "ok": "true when no case failed (exit code 1 if not)",
+        "table": "the table written", "run_files": "run files kept",
+        "runs_dir": "their folder ('' if none kept)",
+        "workers": "worker processes (of the Dask cluster with --scheduler)",
+        "scheduler": "the Dask scheduler address ('' for the local pool)",
+        "wall_s": "wall time of the whole batch, s",
+    },
     "compare": {
         "a": "file A: `path`, `solver`, `step_s`, `origin` (what its t = 0 is)",
         "b": "file B: as `a`",
@@ -671,6 +739,11 @@ def _json_objects(command):
                 "--json"])))
     if command == "paper":
         objects.append(paper_report())
+    if command == "batch":  # the table into a scratch folder
+        with tempfile.TemporaryDirectory() as tmp:
+            objects.append(json.loads(captured(cli.main, [
+                "vce_sim", "batch", "config/studies/fan_wear.yaml", "--out", f"{tmp}/t.csv",
+                "--workers", "2", "--json"])))
     if command == "recover":
         with tempfile.TemporaryDirectory() as tmp:
             objects.append(json.loads(captured(cli.main, ["vce_sim", "recover", RECOVER_SOURCE,
@@ -708,7 +781,8 @@ KINDS = {"executables": executables, "usage": usage, "parameters": parameters,
          "volumes": volumes, "tuned-volumes": tuned_volumes, "scenarios": scenarios, "e1": e1,
          "paper": paper, "imv-fidelity": imv_fidelity, "controller": controller,
          "mcap-size": mcap_size, "json": json_fields, "metadata": metadata,
-         "linear": linear_models}
+         "linear": linear_models, "health": health, "studies": studies,
+         "batch-columns": batch_columns}
 
 
 # --------------------------------------------------------------------------- rewriting

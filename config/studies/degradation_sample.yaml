@@ -1,6 +1,6 @@
 # vce_sim batch config/studies/degradation_sample.yaml --out degradation.parquet
-# Random wear of every component (a C-MAPSS-like spread of engines) at random flight
-# conditions, on the E2 fuel cut with CLM_NR: 100 cases from seed 14.
+# 100 engines of random wear (a C-MAPSS-like spread) at random flight conditions, E2, NR.
+# Every component's efficiency and flow deltas drawn uniformly; seed 14.
 name: degradation_sample
 scenario: e2_fuel_cut
 fixed: {solver: nr}

@@ -1,6 +1,6 @@
 # vce_sim batch config/studies/envelope.yaml --out envelope.csv
-# The E3 fuel ramp across the flight envelope (altitude x Mach x ISA deviation), CLM_NR:
-# where the engine trims and runs through, and its surge margins there.
+# The E3 fuel ramp over the flight envelope (altitude x Mach x ISA deviation), CLM_NR.
+# Where the engine trims and runs through, and its surge margins there.
 name: envelope
 scenario: e3_fuel_ramp
 fixed: {solver: nr}
