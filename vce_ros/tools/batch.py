@@ -206,7 +206,8 @@ def add_batch_parser(sub):
     b.add_argument("--workers", type=int, default=os.cpu_count() or 1,
                    help="local worker processes")
     b.add_argument("--scheduler", default=None, metavar="ADDRESS",
-                   help="run on the Dask cluster of this scheduler (tcp://host:port) instead")
+                   help="run on the Dask cluster of this scheduler (tcp://host:port) instead "
+                   "(default: the local pool)")
     b.add_argument("--json", action="store_true", help="print one JSON object")
     return b
 

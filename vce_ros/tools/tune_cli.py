@@ -13,7 +13,8 @@ def add_tune_parser(sub):
     t.add_argument("--workers", type=int, default=adaptive.DEFAULT_WORKERS,
                    help="processes evaluating the swarm (1: in this process)")
     t.add_argument("--scheduler", default=None, metavar="ADDRESS",
-                   help="evaluate the swarm on this Dask scheduler (tcp://host:port) instead")
+                   help="evaluate the swarm on this Dask scheduler (tcp://host:port) instead "
+                   "(default: --workers local processes)")
     t.add_argument("--scenario", default=None, help="scenario YAML (default: E4)")
     t.add_argument("--lag-weight", type=float, default=adaptive.DEFAULT_LAG_WEIGHT,
                    help="J per ms of nL+nH lag subtracted in the objective (0: J alone)")
