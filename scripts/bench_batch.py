@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Batch speed-up on 1 and 2 local workers (medians), driver memory, Dask identity.
 
-A study of ``--cases`` random-health cases (CLM_ImV at 1 ms on a 2 s fuel cut) runs
+A study of ``--cases`` random-health cases (CLM_ImV at 1 ms on the E2 fuel cut, 6 s) runs
 ``--repeats`` times on a local pool of 1 and of 2 worker processes; the median wall times
 give the speed-up. The machine's load average before and after says how busy it was. The
 driver's peak traced memory (tracemalloc) is measured at a quarter of the cases and at all
@@ -16,20 +16,12 @@ import tempfile
 import time
 import tracemalloc
 
-import yaml
-
 from vce_ros.tools.batch import run_batch
 from vce_ros.tools.study import Study
 
-SCENARIO = {"name": "short_cut", "duration_s": 2.0,
-            "commands": {"fuel_flow": [[0.0, 1.588], [0.5, 1.588], [0.525, 1.1], [2.0, 1.1]]}}
-
-
 def study(folder, cases):
-    """The benchmark study of ``cases`` cases, its scenario written into ``folder``."""
-    with open(os.path.join(folder, "short_cut.yaml"), "w") as fh:
-        yaml.safe_dump(SCENARIO, fh)
-    return Study({"name": "bench", "scenario": "short_cut.yaml",
+    """The benchmark study of ``cases`` cases (its file would be in ``folder``)."""
+    return Study({"name": "bench", "scenario": "e2_fuel_cut",
                   "fixed": {"solver": "improved"},
                   "sample": {"n": cases, "seed": 1, "ranges": {
                       "health.fan.efficiency": [-0.03, 0.0],
