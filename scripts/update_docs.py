@@ -393,6 +393,17 @@ def batch_columns(_):
 
 # --------------------------------------------------------------------------- figures
 
+def dataset(_):
+    """The degradation data set's figures, from docs/degradation/summary.json (its script's)."""
+    d = json.loads((ROOT / "docs/degradation/summary.json").read_text())
+    lo, mid, hi = d["life_cycles_min_median_max"]
+    return (f"{d['engines']} engines (seed {d['seed']}), {d['rows']} cycles in all, lives "
+            f"{lo} / {mid} / {hi} cycles (shortest / median / longest), "
+            f"{len(d['conditions'])} flight conditions, {len(d['sensors'])} sensor channels "
+            f"({', '.join(d['sensors'])}) with {100 * d['noise_relative']:g} % noise; failure "
+            f"at an HPC efficiency delta of {100 * d['failure_hpc_efficiency_delta']:g} %.\n")
+
+
 def health(_):
     """NR at design fuel: change of Tt4, nL, nH, W2, thrust and SFC per 2 % health delta."""
     e = engine()
@@ -781,7 +792,7 @@ KINDS = {"executables": executables, "usage": usage, "parameters": parameters,
          "volumes": volumes, "tuned-volumes": tuned_volumes, "scenarios": scenarios, "e1": e1,
          "paper": paper, "imv-fidelity": imv_fidelity, "controller": controller,
          "mcap-size": mcap_size, "json": json_fields, "metadata": metadata,
-         "linear": linear_models, "health": health, "studies": studies,
+         "linear": linear_models, "health": health, "dataset": dataset, "studies": studies,
          "batch-columns": batch_columns}
 
 

@@ -6,7 +6,9 @@ the fan needs more work for its pressure ratio, so the LP turbine, at nearly the
 expansion, drives the LP spool slower (nL down); less air passes (W2 down) and the same fuel
 heats less air (Tt4 up); the nozzle gets less momentum, so thrust falls and SFC rises.
 """
+import importlib.util
 import os
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -163,3 +165,21 @@ def test_node_health_parameter_changes_the_health_topic_and_thrust(tmp_path):
         stop(plant)
     recorded = bag_series(record, ("/health",))["/health"][1]
     assert recorded[0][0] == 0.0 and recorded[-1][0] == -0.04
+
+
+def _script(name):
+    path = Path(__file__).resolve().parents[1] / "scripts" / f"{name}.py"
+    spec = importlib.util.spec_from_file_location(name, path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_degradation_unit_runs_to_failure_the_same_from_its_seed():
+    dataset = _script("degradation_dataset")
+    rows = dataset.unit_history((3, 5))
+    assert rows == dataset.unit_history((3, 5))
+    assert [r["cycle"] for r in rows] == list(range(1, len(rows) + 1))
+    assert rows[-1]["RUL"] == 0 and rows[0]["RUL"] == len(rows) - 1 > 50
+    assert rows[-1]["hpc_efficiency_delta"] > dataset.FAILURE_DELTA
+    assert rows[-1]["T5_residual"] > rows[0]["T5_residual"] + 0.01  # a hotter, worn engine
