@@ -18,10 +18,13 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--engine", default=None, help="engine YAML (default: the packaged one)")
     ap.add_argument("--json", action="store_true", help="print every case as JSON")
+    ap.add_argument("--workers", type=int, default=1, help="local worker processes")
+    ap.add_argument("--scheduler", default=None, help="Dask scheduler address (instead)")
     args = ap.parse_args()
     engine = load_engine(args.engine)
     t0 = time.perf_counter()
-    results, summary = run_robustness(engine, robustness_cases(engine))
+    results, summary = run_robustness(engine, robustness_cases(engine), args.workers,
+                                      args.scheduler)
     summary["wall_s"] = time.perf_counter() - t0
     if args.json:
         print(json.dumps({"summary": summary, "cases": results}, indent=1))

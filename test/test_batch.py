@@ -1,22 +1,25 @@
 """Batch studies: validation, reproducible cases, the same table on a local pool and on Dask.
 
 The Dask cases run on a ``dask.distributed.LocalCluster`` of two worker processes started
-by the test (no cluster outside it); PSO tuning through the executor gives the volumes of
-the one-process run for the same seed.
+by the test (no cluster outside it); PSO tuning and the robustness grid through the
+executor give the one-process results (same seed, same volumes).
 """
 import csv
+import json
 
 import pyarrow.parquet as pq
 import pytest
 import yaml
 from dask.distributed import LocalCluster
 
+from vce_ros.engine.definition import load_engine
 from vce_ros.engine.executor import Executor
 from vce_ros.engine.inputs import InputError
 from vce_ros.engine.tuning import adaptive
 from vce_ros.tools.batch import COLUMNS, run_batch
 from vce_ros.tools.cli import main
 from vce_ros.tools.study import Study
+from vce_ros.tools.transients import robustness_cases, run_robustness
 
 SHORT = {"name": "short", "duration_s": 1.0,
          "commands": {"fuel_flow": [[0.0, 1.588], [0.2, 1.588], [0.6, 1.3], [1.0, 1.3]]}}
@@ -134,3 +137,13 @@ def test_pso_through_the_executor_gives_the_one_process_volumes(cluster):
     dask = adaptive.tune(0.01, scheduler=cluster.scheduler_address, **args)
     assert alone["volumes_m3"] == pooled["volumes_m3"] == dask["volumes_m3"]
     assert alone["history"] == pooled["history"] == dask["history"]
+
+
+def test_robustness_grid_on_the_executor_gives_the_in_process_results(cluster):
+    engine = load_engine()
+    cases = robustness_cases(engine, trims=[(engine.design_fuel_flow, "double_bypass")],
+                             solvers=["nr"])[:4]
+    alone = run_robustness(engine, cases)
+    assert json.dumps(alone) == json.dumps(run_robustness(engine, cases, workers=2)) \
+        == json.dumps(run_robustness(engine, cases, scheduler=cluster.scheduler_address))
+    assert alone[1]["cases"] == 4

@@ -16,6 +16,7 @@ import os
 import numpy as np
 
 from vce_ros.engine.resources import SCENARIO_DIR
+from vce_ros.engine.executor import Executor
 from vce_ros.engine.scenario import Scenario
 from vce_ros.engine.solvers.flowpath import TRACE
 from vce_ros.engine.solvers.simulation import run_scenario
@@ -207,8 +208,21 @@ def summarise_robustness(results):
             "t63_nl_max_dev_vs_1ms_fuel_no_surge": _t63_deviations(results, fuel_no_surge)}
 
 
-def run_robustness(engine, cases):
-    """Run every case; returns (per-case results, summary)."""
+def _robustness_task(task):
+    """``run_case`` of task = (engine, case, tuned table): an executor's task."""
+    return run_case(*task)
+
+
+def run_robustness(engine, cases, workers=1, scheduler=None):
+    """Run every case; returns (per-case results, summary).
+
+    In this process (``workers`` 1), or on a local pool of ``workers`` processes or the
+    Dask cluster at ``scheduler`` (``engine.executor``): the same results.
+    """
     table = load_table()
-    results = [run_case(engine, c, table) for c in cases]
+    if workers == 1 and scheduler is None:
+        results = [run_case(engine, c, table) for c in cases]
+    else:
+        with Executor(workers, scheduler) as ex:
+            results = ex.map(_robustness_task, [(engine, c, table) for c in cases])
     return results, summarise_robustness(results)
