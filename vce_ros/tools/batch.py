@@ -26,9 +26,8 @@ from vce_ros.engine.solvers.simulation import DEFAULT_STEP, run_scenario
 from vce_ros.engine.thermo.atmosphere import AMBIENT
 from vce_ros.runs.runfile import run_to_file
 from vce_ros.tools.volume_args import resolve_volumes
-from vce_ros.tools.study import Study
+from vce_ros.tools.study import DEFAULT_SOLVER, Study
 
-DEFAULT_SOLVER = "nr"
 # column -> type; the factors, then the outcome of the run
 FACTOR_COLUMNS = {"case": int, "scenario": str, "solver": str, "step_s": float, "volumes": str,
                   **{k: float for k in AMBIENT}, **{f"health.{k}": float for k in HEALTH_KEYS}}

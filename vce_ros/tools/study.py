@@ -34,6 +34,7 @@ from vce_ros.engine.inputs import (InputError, check_choice, check_number, clip,
 from vce_ros.engine.solvers.simulation import MAX_STEP_S, SOLVERS, STEP_RANGE_S
 from vce_ros.engine.thermo.atmosphere import AMBIENT
 
+DEFAULT_SOLVER = "nr"  # of a case whose study names none
 KEEP = ("none", "failed", "all")
 TABLE_KINDS = (".csv", ".parquet")
 MAX_CASES = 100000
@@ -165,7 +166,7 @@ class Study:
 
 
 def _check_step(where, case):
-    solver = case.get("solver", "nr")
+    solver = case.get("solver", DEFAULT_SOLVER)
     step = case.get("step")
     if step is not None and step > MAX_STEP_S[solver]:
         raise InputError(f"{where}: case {case['case']}: step {step:g} s outside the allowed "
