@@ -28,6 +28,7 @@ from vce_ros.engine.scenario import Scenario
 from vce_ros.engine.solvers.simulation import (SOLVERS, Simulation, run_scenario, settle,
                                                steady_record)
 from vce_ros.engine.solvers.steady import Conditions
+from vce_ros.runs.runfile import run_to_file
 
 DOMAIN_ID = domain(88)
 NS = "/vce"
@@ -183,3 +184,15 @@ def test_degradation_unit_runs_to_failure_the_same_from_its_seed():
     assert rows[-1]["RUL"] == 0 and rows[0]["RUL"] == len(rows) - 1 > 50
     assert rows[-1]["hpc_efficiency_delta"] > dataset.FAILURE_DELTA
     assert rows[-1]["T5_residual"] > rows[0]["T5_residual"] + 0.01  # a hotter, worn engine
+
+
+def test_run_file_records_the_scenario_health_profile(engine, tmp_path):
+    scen = Scenario({"duration_s": 1.0, "commands": {"fuel_flow": [[0.0, 1.588]]},
+                     "health": {"hpt": {"flow": [[0.0, 0.0], [1.0, -0.02]]}}}, engine=engine)
+    path = tmp_path / "worn.mcap"
+    run_to_file(engine, scen, str(path), "nr", publish_rate=10.0)
+    recorded = bag_series(path, ("/health",))["/health"][1]
+    hpt_flow = [row[HEALTH_KEYS.index("hpt.flow")] for row in recorded]
+    # held from each publish instant to the next: the last interval (0.9..1 s) ran at 0.9 s's
+    assert hpt_flow[0] == 0.0 and hpt_flow[-1] == pytest.approx(-0.018, abs=1e-12)
+    assert all(b <= a for a, b in zip(hpt_flow, hpt_flow[1:]))
