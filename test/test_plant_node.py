@@ -30,7 +30,7 @@ from rclpy.qos import QoSDurabilityPolicy, QoSProfile, QoSReliabilityPolicy
 from rosbags.highlevel import AnyReader
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import FluidPressure, JointState, Temperature
-from std_msgs.msg import Float64, String
+from std_msgs.msg import Float64, Float64MultiArray, String
 
 from vce_ros.engine.definition import load_engine
 from vce_ros.engine.solvers.simulation import Simulation
@@ -52,7 +52,7 @@ RPM = 2 * math.pi / 60
 
 OUTPUTS = {"rotor/low_speed": JointState, "rotor/high_speed": JointState,
            "thrust": WrenchStamped, "sfc": Vector3Stamped, "fuel_flow": Vector3Stamped,
-           "air_flow": Vector3Stamped, "mode": String}
+           "air_flow": Vector3Stamped, "mode": String, "health": Float64MultiArray}
 for _c in ("fan", "cdfs", "hpc", "hpt", "lpt"):
     OUTPUTS[f"components/{_c}/operating_point"] = Vector3Stamped
 for _label in DEFAULT_STATIONS:
@@ -244,7 +244,7 @@ def test_every_topic_arrives_typed_with_advancing_stamps(plant, probe):
         assert msg_type.__name__ in types[topic][0]
     assert types["/diagnostics"] == ["diagnostic_msgs/msg/DiagnosticArray"]
     assert types["/clock"] == ["rosgraph_msgs/msg/Clock"]
-    stamped = [t for t in OUTPUT_TOPICS if not t.endswith("/mode")]
+    stamped = [t for t in OUTPUT_TOPICS if not t.endswith(("/mode", "/health"))]  # no header
     probe.spin_until(lambda: all(len(probe.stamps.get(t, [])) >= 3 for t in stamped), 20.0,
                      "three messages on every topic")
     for topic in stamped:
