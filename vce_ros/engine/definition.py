@@ -18,6 +18,7 @@ from vce_ros.engine.inputs import (InputError, Num, Range, Text, check_tree, cli
 from vce_ros.engine.thermo import gas
 from vce_ros.engine.thermo.atmosphere import ALTITUDE_M, ISA_DEVIATION_K, MACH, flight_condition
 from vce_ros.engine.components.combustor import burner_exit
+from vce_ros.engine.health import health_from_doc, health_scales
 from vce_ros.engine.thermo.gasdyn import flow_constant, lam_from_pi, pi_lam, q_lam
 from vce_ros.engine.maps.tables import (CompressorMap, TurbineMap, compressor_lookup, read_map,
                                         turbine_lookup)
@@ -127,6 +128,8 @@ class Engine(NamedTuple):
     conventional_volumes: np.ndarray  # (6,) CLM_V's virtual volumes, m^3, VOLUME_NAMES
     limits: dict           # accepted command ranges (the YAML's ``limits``)
     design: Design
+    new_scales: np.ndarray  # (5, 5) ``scales`` of the new engine (health 0)
+    health: np.ndarray      # (5, 2) health deltas in ``scales`` (``health.HEALTH_KEYS``)
 
     @property
     def design_fuel_flow(self):
@@ -359,6 +362,7 @@ def load_engine(path=None):
     st = cyc["st"]
     n_l, n_h = d["speed_rpm"]["low"], d["speed_rpm"]["high"]
     scales = _map_scales(clip(path), maps, cyc, d)
+    health = health_from_doc(doc.get("health"), f"{clip(path)}: health")
     a = cyc["areas"]
     prm = EngineParams(
         sigma_inlet=loss["inlet"], sigma_fc=loss["fan_cdfs_duct"], sigma_sb=loss["second_bypass"],
@@ -382,8 +386,9 @@ def load_engine(path=None):
     volumes = np.array([duct_volume(doc["geometry"][VOLUME_DUCTS[n]]) for n in VOLUME_NAMES],
                        dtype=np.float64)
     return Engine(name=doc.get("name", os.path.basename(path)), path=path,
-                  sha256=_file_sha256(path), prm=prm, maps=maps, scales=scales,
+                  sha256=_file_sha256(path), prm=prm, maps=maps,
+                  scales=health_scales(scales, health),
                   volumes=volumes,
                   conventional_volumes=np.array([doc["conventional_volumes_m3"][n]
                                                  for n in VOLUME_NAMES]),
-                  limits=dict(doc["limits"]), design=design)
+                  limits=dict(doc["limits"]), design=design, new_scales=scales, health=health)

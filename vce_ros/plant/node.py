@@ -270,6 +270,8 @@ class PlantNode(Node):
                 setattr(self.devices.watchdog, WATCHDOG_PARAMS[p.name], value)
             elif p.name == "command_policy":
                 self.intake.policy = value
+            elif p.name.startswith("health."):
+                self.sim.set_health(core.health_from_values(self.values))
             else:
                 for cmd, (pmin, pmax, _) in core.COMMAND_PARAMS.items():
                     if p.name in (pmin, pmax):
