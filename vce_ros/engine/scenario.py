@@ -14,10 +14,9 @@ import numpy as np
 from vce_ros.engine.inputs import (InputError, check_choice, check_number, clip, kind_of,
                                    mapping, read_yaml)
 from vce_ros.engine.health import DELTA, QUANTITIES
-from vce_ros.engine.vocabulary import COMPONENTS
 from vce_ros.engine.resources import scenario_file
 from vce_ros.engine.solvers.steady import Conditions, command_limits
-from vce_ros.engine.vocabulary import MODES, NUMERIC_COMMANDS
+from vce_ros.engine.vocabulary import COMPONENTS, MODES, NUMERIC_COMMANDS
 from vce_ros.engine.thermo.atmosphere import AMBIENT
 
 MAX_DURATION_S = 3600.0
