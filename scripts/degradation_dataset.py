@@ -28,7 +28,7 @@ import numpy as np
 from vce_ros.engine.definition import load_engine
 from vce_ros.engine.executor import Executor
 from vce_ros.engine.health import HEALTH_KEYS, with_health
-from vce_ros.engine.vocabulary import COMPONENTS
+from vce_ros.engine.vocabulary import COMPONENTS, P_STD_PA, T_STD_K
 from vce_ros.engine.solvers.simulation import steady_record
 from vce_ros.engine.solvers.steady import Conditions
 from vce_ros.engine.thermo.atmosphere import flight_condition
@@ -54,7 +54,7 @@ def conditions(engine, index):
     """Conditions of flight condition ``index``: fuel scaled by delta sqrt(theta) at the inlet."""
     alt, mach, throttle = CONDITIONS[index]
     _, _, pt0, tt0, _ = flight_condition(alt, mach, 0.0)
-    wf = throttle * engine.design_fuel_flow * (pt0 / 101325.0) * math.sqrt(tt0 / 288.15)
+    wf = throttle * engine.design_fuel_flow * (pt0 / P_STD_PA) * math.sqrt(tt0 / T_STD_K)
     return Conditions(engine, wf, altitude_m=alt, mach=mach)
 
 

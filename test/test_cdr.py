@@ -83,3 +83,16 @@ def test_every_output_of_a_record_decodes_to_its_value():
                                                     rec["components"]["hpc"]["pr"])
         elif topic == "mode":
             assert msg.data == "double_bypass"
+
+
+def test_health_array_decodes_to_the_same_message_with_zero_padding():
+    from std_msgs.msg import Float64MultiArray
+    from vce_ros.plant.cdr import encode_float64_multiarray
+    from vce_ros.plant.outputs import health_message
+    msg = health_message([-0.01 * i for i in range(10)])
+    data = encode_float64_multiarray(msg)
+    back = deserialize_message(data, Float64MultiArray)
+    assert list(back.data) == list(msg.data) and back.layout == msg.layout
+    assert len(data) == len(serialize_message(msg))
+    # the 4 alignment bytes before the float64 data are zero
+    assert data[-8 * len(msg.data) - 4:-8 * len(msg.data)] == b"\0" * 4

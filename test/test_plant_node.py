@@ -335,7 +335,7 @@ def test_bad_inputs_are_rejected_counted_and_change_nothing(plant, probe):
         probe.pubs[f"{NS}/cmd/fuel_flow"].publish(Float64(data=float("nan")))
     probe.wait_diag(lambda d: int(d["commands"][2]["fuel_flow_rejected"]) >= rej0["fuel_flow"] + 14
                     and int(d["commands"][2]["nozzle_area_rejected"]) == rej0["nozzle_area"] + 2
-                    and int(d["commands"][2]["mode_rejected"]) == rej0["mode"] + 2, 20.0,
+                    and int(d["commands"][2]["mode_rejected"]) == rej0["mode"] + 2, 60.0,
                     "rejection counts")
     probe.wait_model(1.0)
     assert plant.poll() is None

@@ -3,7 +3,10 @@
 One improved plant on clock sim at 10x real time, recording, started with a nozzle range
 widened far below the engine's (``A8_min``, as an operator could) so that a real command
 makes the model fail where no steady state exists, and with a Tt4 limit (1750 K) that full
-fuel with the nozzle open exceeds. The tests talk to it from this process with rclpy.
+fuel with the nozzle open exceeds. Its actuators are ideal (commands act at once): the
+recovery's holds and re-trims are about the commands the model holds; the actuators' own
+dynamics are tested in ``test_plant_devices``. The tests talk to it from this process with
+rclpy.
 """
 from __future__ import annotations
 
@@ -43,7 +46,7 @@ def plant(tmp_path_factory):
     proc = start(tmp, "plant", "vce_plant", DOMAIN_ID, params=(
         "solver:=improved", "clock:=sim", "real_time_factor:=10.0", "publish_rate:=2.0",
         "diagnostics_period:=2.0", f"A8_min:={0.25 * A8}", "tt4_limit_k:=1750.0",
-        'published_stations:=["4"]', f"record:={record}"))
+        'published_stations:=["4"]', "actuators:=ideal", f"record:={record}"))
     lis = Listener(DOMAIN_ID, {"/clock": Clock, "/diagnostics": DiagnosticArray,
                                NL: JointState},
                    publish={f"{NS}/cmd/{c}": t for c, t in CMD_TYPES.items()},

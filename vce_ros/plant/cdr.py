@@ -96,3 +96,25 @@ def encode_diagnostic_array(msg) -> bytes:
             put(_string(kv.key, 0)[0])
             put(_string(kv.value, 0)[0])
     return ENCAPSULATION + b"".join(parts)
+
+
+def encode_float64_multiarray(msg) -> bytes:
+    """Serialized std_msgs/Float64MultiArray with zero padding (as ``encode_diagnostic_array``).
+
+    rclpy leaves the alignment bytes before the float64 data as they were in memory.
+    """
+    parts, off = [], 0
+
+    def put(data: bytes, align: int = 4) -> None:
+        nonlocal off
+        pad, off = _pad(off, align)
+        parts.append(pad + data)
+        off += len(data)
+
+    put(struct.pack("<I", len(msg.layout.dim)))
+    for dim in msg.layout.dim:
+        put(_string(dim.label, 0)[0])
+        put(struct.pack("<II", dim.size, dim.stride))
+    put(struct.pack("<II", msg.layout.data_offset, len(msg.data)))
+    put(struct.pack(f"<{len(msg.data)}d", *msg.data), 8)
+    return ENCAPSULATION + b"".join(parts)

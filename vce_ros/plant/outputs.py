@@ -28,12 +28,11 @@ import math
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Vector3Stamped, WrenchStamped
 from sensor_msgs.msg import FluidPressure, JointState, Temperature
-from rclpy.serialization import serialize_message
 from std_msgs.msg import Float64, Float64MultiArray, MultiArrayDimension, String
 
 from vce_ros.engine.vocabulary import COMPONENTS
 from vce_ros.engine.health import HEALTH_KEYS, QUANTITIES
-from vce_ros.plant.cdr import StampedEncoder, encode_string, stamp_bytes
+from vce_ros.plant.cdr import StampedEncoder, encode_float64_multiarray, encode_string, stamp_bytes
 from vce_ros.plant.core import DEFAULT_STATIONS, MIXER_INLETS, NUMERIC_COMMANDS, station_token
 from vce_ros.plant.sensors import channels
 
@@ -177,7 +176,7 @@ class OutputMessages:
         """The serialized ``health_message``, encoded again only when the deltas change."""
         values = tuple(health[k] for k in HEALTH_KEYS)
         if values != self._health[0]:
-            self._health = (values, serialize_message(health_message(values)))
+            self._health = (values, encode_float64_multiarray(health_message(values)))
         return self._health[1]
 
 
