@@ -199,7 +199,10 @@ def test_model_time_rates_names_and_clock_ownership(tmp_path):
     procs = (plant, quiet)
     try:
         lis.spin_until(lambda: len(lis.all["/clock"]) >= 40
-                       and "/right/rotor/low_speed" in lis.last, 120.0, "samples", procs)
+                       and "/right/rotor/low_speed" in lis.last
+                       and {"left/vce_plant", "right_engine"} <= {
+                           s.hardware_id for m in lis.all["/diagnostics"] for s in m.status},
+                       120.0, "samples and both plants' diagnostics", procs)
         clocks = [m.clock.sec * 10**9 + m.clock.nanosec for m in lis.all["/clock"]]
         assert all(t % 50_000_000 == 0 for t in clocks), clocks[:20]  # 20 Hz of model time
         assert {b - a for a, b in zip(clocks, clocks[1:])} == {50_000_000}
