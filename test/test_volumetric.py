@@ -13,8 +13,8 @@ from vce_ros.engine.thermo import gas
 from vce_ros.engine.solvers import nr, status
 from vce_ros.engine.components.combustor import heat_release
 from vce_ros.engine.definition import load_engine
-from vce_ros.engine.solvers.flowpath import FAR, S2, S24, S25, S27, S3, S4, S44, S13, S224, S6, S8
-from vce_ros.engine.solvers.flowpath import S65, TT, W
+from vce_ros.engine.solvers.flowpath import FAR, S2, S24, S25, S27, S3, S41, S43, S44, S13, S224
+from vce_ros.engine.solvers.flowpath import S5, S6, S65, S8, TT, W
 from vce_ros.engine.scenario import Scenario
 from vce_ros.engine.solvers.simulation import (TRACE, Simulation, run_scenario, settle_at)
 from vce_ros.engine.solvers.steady import Conditions, command_limits
@@ -62,18 +62,20 @@ def test_steady_state_conserves_mass_and_energy_in_every_volume(engine, solver):
     sim = _settled(engine, solver, 1.2)
     st, wf = sim.st, sim.cond.u[0]
     w13, w224, w6 = st[S13, W], st[S224, W], st[S6, W]
+    prm = engine.prm
+    # combustor and NGV cooling air into II: W3 less the bleed, rotor and LPT cooling
+    air_ii = st[S25, W] * (1.0 - prm.f_bleed - prm.f_rotor - prm.f_lpt_cool)
     pairs = [(st[S2, W], st[S24, W] + w13),          # I,s
              (st[S27, W], w224),                     # I,d
-             (st[S25, W] + wf, st[S4, W]),           # II
-             (st[S4, W], st[S44, W]),                # III
-             (st[S44, W], w6),                       # IV
+             (air_ii + wf, st[S41, W]),              # II
+             (st[S43, W], st[S44, W]),               # III
+             (st[S5, W], w6),                        # IV
              (st[S65, W], st[S8, W])]                # V
     for w_in, w_out in pairs:
         assert abs(w_in - w_out) <= 1e-9 * w_in
     # combustor volume energy: air enthalpy plus fuel energy leaves at the volume state
-    e_in = st[S25, W] * gas.h(st[S3, TT], 0.0) + heat_release(wf, engine.prm.eta_c,
-                                                              engine.prm.t_fuel)
-    e_out = st[S4, W] * gas.h(st[S4, TT], st[S4, FAR])
+    e_in = air_ii * gas.h(st[S3, TT], 0.0) + heat_release(wf, prm.eta_c, prm.t_fuel)
+    e_out = st[S41, W] * gas.h(st[S41, TT], st[S41, FAR])
     assert abs(e_in - e_out) <= 1e-9 * e_in
 
 

@@ -36,6 +36,14 @@ shafts:
   mech_efficiency_low: 0.99
   mech_efficiency_high: 0.99
   power_offtake_w: 0.0              # accessories/generator offtake from the high shaft, W
+# Air taken from the HPC exit W3 (MODEL.md 3.6, engine/components/bleed.py): a fighter's
+# customer bleed (cabin, avionics cooling; Walsh & Fletcher 5.2.4) and the turbine cooling
+# (Walsh & Fletcher 7.1, 5.2.5: NGV ~6 %, HPT rotor ~4 %, LPT ~2 % of W3 at about 1600-1700 K)
+bleeds:
+  customer_bleed_of_w3: 0.01        # overboard, leaves the engine
+  hpt_ngv_cooling_of_w3: 0.06       # re-enters ahead of the HPT rotor (does work there)
+  hpt_rotor_cooling_of_w3: 0.04     # re-enters behind the HPT rotor (no work)
+  lpt_cooling_of_w3: 0.02           # re-enters behind the LPT (no work)
 nozzle:
   discharge_coefficient: 0.98
   velocity_coefficient: 0.985

@@ -17,6 +17,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from vce_ros.engine.components.bleed import BLEED_SCHEMA, bleed_params, cooled
 from vce_ros.engine.components.geometry import GEOMETRY_LIMITS, GEOMETRY_SCHEMA, geometry_params
 from vce_ros.engine.inputs import (InputError, Num, Range, Text, check_tree, clip, read_yaml,
                                     shown)
@@ -60,6 +61,7 @@ ENGINE_SCHEMA = {
                "inertia_high_kg_m2": Num(0.001, 10000.0, "kg m^2"),
                "mech_efficiency_low": _RECOVERY, "mech_efficiency_high": _RECOVERY,
                "power_offtake_w": Num(0.0, 1e7, "W")},
+    "bleeds": BLEED_SCHEMA,
     "nozzle": {"discharge_coefficient": _RECOVERY, "velocity_coefficient": _RECOVERY},
     "limits": {"fuel_flow_kg_s": Range(*FUEL_FLOW_KG_S),
                "nozzle_area_of_design": Range(0.1, 10.0),
@@ -118,6 +120,11 @@ class EngineParams(NamedTuple):
     a224_single: float
     a163_single: float
     fvabi_per_speed: float
+    # bleed and cooling flows (``components.bleed``): shares of the HPC exit flow W3
+    f_bleed: float
+    f_ngv: float
+    f_rotor: float
+    f_lpt_cool: float
 
 
 class Design(NamedTuple):
@@ -208,8 +215,12 @@ def _scale_turbine(tmap, w, pt, tt, pr, eta, n_rpm):
             nc, tmap.design[0]]
 
 
-def _cycle(d, loss, cmb, shafts, noz):
-    """Design-point cycle: station states, powers, areas (double-bypass, MSV open)."""
+def _cycle(d, loss, cmb, shafts, noz, blds):
+    """Design-point cycle: station states, powers, areas (double-bypass, MSV open).
+
+    The bleed and cooling flows (``blds``, the ``bleeds`` group) leave station 3 and the
+    cooling air re-enters at 41, 43 and 5 (``components.bleed``).
+    """
     p0, t0, pt0, tt0, v0 = flight_condition(d["altitude_m"], d["mach"], d["isa_deviation_k"])
     eff, prs = d["efficiency"], d["pressure_ratio"]
     st = {"0": (p0, t0, 0.0)}
@@ -234,22 +245,31 @@ def _cycle(d, loss, cmb, shafts, noz):
     pt3 = pt25 * prs["hpc"]
     st["3"] = (pt3, tt3, w25)
     wf = d["fuel_flow_kg_s"]
-    tt4, far4 = burner_exit(w25, tt3, wf, cmb["efficiency"], cmb["fuel_temperature_k"])
-    pt4, w4 = pt3 * loss["combustor"], w25 + wf
-    st["4"] = (pt4, tt4, w4)
+    bleed = bleed_params({"bleeds": blds})
+    w_air = w25 * (1.0 - sum(bleed.values()))
+    tt4, far4 = burner_exit(w_air, tt3, wf, cmb["efficiency"], cmb["fuel_temperature_k"])
+    pt4 = pt3 * loss["combustor"]
+    st["4"] = (pt4, tt4, w_air + wf)
+    w41, tt41, far41 = cooled(w_air + wf, tt4, far4, bleed["f_ngv"] * w25, tt3)
+    st["41"] = (pt4, tt41, w41)
     p_fan, p_cdfs, p_hpc = w2 * dh_fan, w24 * dh_cdfs, w25 * dh_hpc
-    pr_hpt, tt42 = _turbine_for_power(tt4, far4, w4, (p_cdfs + p_hpc + shafts["power_offtake_w"])
+    pr_hpt, tt42 = _turbine_for_power(tt41, far41, w41, (p_cdfs + p_hpc
+                                                         + shafts["power_offtake_w"])
                                       / shafts["mech_efficiency_high"], eff["hpt"])
     pt42 = pt4 / pr_hpt
-    st["42"] = (pt42, tt42, w4)
+    st["42"] = (pt42, tt42, w41)
+    w43, tt43, far43 = cooled(w41, tt42, far41, bleed["f_rotor"] * w25, tt3)
+    st["43"] = (pt42, tt43, w43)
     pt44 = pt42 * loss["hpt_lpt_duct"]
-    st["44"] = (pt44, tt42, w4)
-    pr_lpt, tt5 = _turbine_for_power(tt42, far4, w4, p_fan / shafts["mech_efficiency_low"],
-                                     eff["lpt"])
+    st["44"] = (pt44, tt43, w43)
+    pr_lpt, tt49 = _turbine_for_power(tt43, far43, w43, p_fan / shafts["mech_efficiency_low"],
+                                      eff["lpt"])
     pt5 = pt44 / pr_lpt
-    st["5"] = (pt5, tt5, w4)
+    st["49"] = (pt5, tt49, w43)
+    w5, tt5, far5 = cooled(w43, tt49, far43, bleed["f_lpt_cool"] * w25, tt3)
+    st["5"] = (pt5, tt5, w5)
     pt6 = pt5 * loss["lpt_mixer_duct"]
-    st["6"] = (pt6, tt5, w4)
+    st["6"] = (pt6, tt5, w5)
     # front mixer: outer stream 13 at its design Mach, inner 224 at the same static pressure
     pt13, pt224 = pt21 * loss["second_bypass"], pt24 * loss["first_bypass"]
     st["13"], st["27"] = (pt13, tt21, w13), (pt24, tt24, w27)
@@ -263,10 +283,10 @@ def _cycle(d, loss, cmb, shafts, noz):
     pt163 = pt15 * loss["rear_bypass"]
     st["16"], st["163"] = (pt15, tt15, w15), (pt163, tt15, w15)
     a163, ps_rear = _area_for_mach(w15, pt163, tt15, 0.0, d["mixer_outer_mach"]["rear_163"])
-    a6 = _area_for_static(w4, pt6, tt5, far4, ps_rear)
+    a6 = _area_for_static(w5, pt6, tt5, far5, ps_rear)
     a65 = a6 + a163
-    pt65, tt65, far65 = mix_forward(w15, pt163, tt15, 0.0, a163, w4, pt6, tt5, far4, a6, a65)
-    w7 = w15 + w4
+    pt65, tt65, far65 = mix_forward(w15, pt163, tt15, 0.0, a163, w5, pt6, tt5, far5, a6, a65)
+    w7 = w15 + w5
     st["65"] = (pt65, tt65, w7)
     pt7 = pt65 * loss["afterburner"]
     st["7"] = (pt7, tt65, w7)
@@ -278,7 +298,7 @@ def _cycle(d, loss, cmb, shafts, noz):
     st["8"] = (pt7, tt65, w7)
     areas = dict(a13=a13, a224=a224, a15=a15, a6=a6, a163=a163, a65=a65, a8=a8)
     return dict(st=st, areas=areas, pr=[prs["fan"], prs["cdfs"], prs["hpc"], pr_hpt, pr_lpt],
-                powers=(p_fan, p_cdfs + p_hpc), thrust=fg - w2 * v0, w4=w4, w25=w25)
+                powers=(p_fan, p_cdfs + p_hpc), thrust=fg - w2 * v0, w41=w41, w25=w25)
 
 
 def portable_path(path):
@@ -324,7 +344,7 @@ def _design_cycle(path, doc):
     """``_cycle`` of a checked document; InputError if its figures have no design point."""
     try:
         cyc = _cycle(doc["design"], doc["losses"], doc["combustor"], doc["shafts"],
-                     doc["nozzle"])
+                     doc["nozzle"], doc["bleeds"])
     except (ArithmeticError, ValueError) as exc:  # a figure outside what the cycle can take
         raise InputError(f"{path}: no design point at these figures ({exc})") from None
     numbers = [v for st in cyc["st"].values() for v in st] + list(cyc["areas"].values()) \
@@ -347,7 +367,7 @@ def _map_scales(path, maps, cyc, d):
                               eff["cdfs"], n_h),
             _scale_compressor(maps[2], st["25"][2], st["25"][0], st["25"][1], cyc["pr"][2],
                               eff["hpc"], n_h),
-            _scale_turbine(maps[3], st["4"][2], st["4"][0], st["4"][1], cyc["pr"][3],
+            _scale_turbine(maps[3], st["41"][2], st["41"][0], st["41"][1], cyc["pr"][3],
                            eff["hpt"], n_h),
             _scale_turbine(maps[4], st["44"][2], st["44"][0], st["44"][1], cyc["pr"][4],
                            eff["lpt"], n_l),
@@ -397,11 +417,11 @@ def load_engine(path=None):
         cd8=noz["discharge_coefficient"], cv8=noz["velocity_coefficient"],
         a13=a["a13"], a224=a["a224"], a15=a["a15"], a6=a["a6"], a163=a["a163"], a65=a["a65"],
         a8_design=a["a8"], alt_design=1.0, msv_rate=doc["msv"]["rate_per_s"],
-        n_low_design=n_l, n_high_design=n_h, **geometry_params(doc, a))
+        n_low_design=n_l, n_high_design=n_h, **geometry_params(doc, a), **bleed_params(doc))
     prm = EngineParams(*[float(v) for v in prm])
     design = Design(pr=np.array(cyc["pr"], dtype=np.float64),
                     n_rpm=np.array([n_l, n_h], dtype=np.float64), w2=st["2"][2],
-                    w_core=cyc["w25"], w_hpt=cyc["w4"], w_nozzle=st["7"][2],
+                    w_core=cyc["w25"], w_hpt=cyc["w41"], w_nozzle=st["7"][2],
                     p_low=cyc["powers"][0], p_high=cyc["powers"][1], thrust=cyc["thrust"],
                     fuel_flow=d["fuel_flow_kg_s"],
                     stations=st)

@@ -36,7 +36,7 @@ RNI_CRITICAL = 0.5   # Reynolds-number index below which the maps lose efficienc
 RNI_EXPONENT = 0.2   # (1 - eta) ~ RNI^-0.2 below it
 RNI_FLOW_SHARE = 0.5  # compressor flow capacity change per relative efficiency change
 SUTHERLAND_K = 110.4  # Sutherland constant of air, K
-COMPONENT_INLETS = ("2", "22", "25", "4", "44")  # fan, cdfs, hpc, hpt, lpt (COMPONENTS)
+COMPONENT_INLETS = ("2", "22", "25", "41", "44")  # fan, cdfs, hpc, hpt, lpt (COMPONENTS)
 
 
 def ambient_array(altitude_m, mach, isa_deviation_k=0.0):

@@ -11,10 +11,10 @@ from enum import IntEnum
 import numpy as np
 from numba import njit
 
-from vce_ros.engine.components.combustor import burned_fuel
+from vce_ros.engine.components.bleed import core_fars
 from vce_ros.engine.components.mixer import mix_back_solve
-from vce_ros.engine.solvers.flowpath import (AMB_PT0, S13, S15, S163, S2, S21, S224, S24, S25,
-                                             S27, S5, S6, TT, U_ALT, U_WF, W, compression,
+from vce_ros.engine.solvers.flowpath import (AMB_PT0, FAR, S13, S15, S163, S2, S21, S224, S24,
+                                             S25, S27, S5, S6, TT, U_ALT, U_WF, W, compression,
                                              fvabi_areas, lp_turbine, rear_mixer_areas,
                                              reheat_pt65, set_station)
 from vce_ros.engine.solvers.front_mixer import front_conditions, front_inflows
@@ -89,19 +89,20 @@ def loop_residuals(prm, maps, sc, amb, u, x, y, st, ax, r):
     pr_hpc = x[X.P_II] / prm.sigma_2 / (y[1] * prm.sigma_cs)
     compression(prm, maps, sc, amb, u, x[X.MSV], x[X.NL], x[X.NH], y[0] / pt2,
                 y[1] / (y[0] * prm.sigma_fc), pr_hpc, 0.0, st, ax)
-    far4 = burned_fuel(u[U_WF], st[S25, W]) / st[S25, W] if st[S25, W] > 0.0 else 0.0
-    w_lpt = lp_turbine(prm, maps, sc, x[X.NL], x[X.P_III], x[X.T_III], far4,
-                       x[X.P_III] / y[2], u[U_ALT], st, ax)
-    set_station(st, S6, y[2] * prm.sigma_4, st[S5, TT], w_lpt, far4)
+    far43 = core_fars(prm, u[U_WF], st[S25, W])[2] if st[S25, W] > 0.0 else 0.0
+    lp_turbine(prm, maps, sc, x[X.NL], x[X.P_III], x[X.T_III], far43, x[X.P_III] / y[2],
+               u[U_ALT], st, ax)
+    w6, tt6, far6 = st[S5, W], st[S5, TT], st[S5, FAR]
+    set_station(st, S6, y[2] * prm.sigma_4, tt6, w6, far6)
     split13, w27 = st[S13, W], st[S27, W]
     a13, a224 = fvabi_areas(prm, x[X.MSV], ax)
     w15 = max(split13 + w27, 1e-6)  # signed: flow reversed into a bypass leaves the mixer
     tt21, tt24 = st[S21, TT], st[S24, TT]
     w13, w224, tt15 = front_inflows(a13, split13, w27, tt21, tt24)
-    pt65 = reheat_pt65(prm, u, x[X.P_V], x[X.T_V], w15, tt15, w_lpt, st[S5, TT], far4)
+    pt65 = reheat_pt65(prm, u, x[X.P_V], x[X.T_V], w15, tt15, w6, tt6, far6)
     a163, a6 = rear_mixer_areas(prm, ax)
-    pt163, pt6, ps_r, ok_r = mix_back_solve(w15, tt15, 0.0, a163, w_lpt, st[S5, TT],
-                                            far4, a6, pt65, prm.a65, x[X.PS_REAR])
+    pt163, pt6, ps_r, ok_r = mix_back_solve(w15, tt15, 0.0, a163, w6, tt6, far6, a6, pt65,
+                                            prm.a65, x[X.PS_REAR])
     pt15 = pt163 / prm.sigma_rb
     r[0], r[1], ps_f, ok_f = front_conditions(x[X.MSV], a13, a224, prm.a15, split13, w27, w13,
                                               w224, st[S2, W], tt21, tt24, tt15,

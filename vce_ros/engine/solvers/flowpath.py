@@ -13,6 +13,7 @@ from numba import njit
 
 from vce_ros.engine.components.afterburner import (afterburner_exit, hot_recovery,
                                                    reheat_heat, throat_schedule)
+from vce_ros.engine.components.bleed import burner_air, cooled, offtake_flows
 from vce_ros.engine.components.combustor import burner_exit
 from vce_ros.engine.components.geometry import (NO_IGV, fvabi_area, igv_angle, igv_factors,
                                                  rvabi_area)
@@ -25,10 +26,13 @@ from vce_ros.engine.vocabulary import P_STD_PA, T_STD_K, Component
 # rows of maps and scales, as plain ints: a tuple of maps (mixed types) takes literal indices
 FAN, CDFS, HPC, HPT, LPT = (int(c) for c in Component)
 
+# the last three: where the turbine cooling air re-enters (``components.bleed``): 41 HPT rotor
+# inlet (combustor gas and NGV cooling), 43 behind the HPT rotor with its cooling, 49 the LPT
+# rotor exit (5: with the LPT cooling)
 STATIONS = ("0", "2", "21", "22", "24", "25", "27", "13", "224", "3", "4", "42", "44", "5",
-            "6", "15", "163", "65", "7", "8")
+            "6", "15", "163", "65", "7", "8", "41", "43", "49")
 (S0, S2, S21, S22, S24, S25, S27, S13, S224, S3, S4, S42, S44, S5, S6, S15, S163, S65, S7,
- S8) = range(len(STATIONS))
+ S8, S41, S43, S49) = range(len(STATIONS))
 PT, TT, W, FAR, PS = range(5)
 N_COLS = 5
 
@@ -37,12 +41,13 @@ AUX = ("p_fan", "p_cdfs", "p_hpc", "p_hpt", "p_lpt", "sm_fan", "sm_cdfs", "sm_hp
        "choked", "w_nozzle", "beta_fan", "beta_cdfs", "beta_hpc", "pr_fan", "pr_cdfs",
        "pr_hpc", "pr_hpt", "pr_lpt", "fuel_flow", "sfc", "nl", "nh", "dnl_dt", "dnh_dt",
        "msv", "mixer_ok", "v0", "p0", "t_is_fan", "t_is_cdfs", "t_is_hpc", "t_is_hpt",
-       "t_is_lpt", "fuel_flow_ab", "nozzle_throat", "flame", "igv_cdfs", "a_fvabi", "a_rvabi")
+       "t_is_lpt", "fuel_flow_ab", "nozzle_throat", "flame", "igv_cdfs", "a_fvabi", "a_rvabi",
+       "w_bleed", "w_ngv_cooling", "w_rotor_cooling", "w_lpt_cooling")
 (A_PFAN, A_PCDFS, A_PHPC, A_PHPT, A_PLPT, A_SMFAN, A_SMCDFS, A_SMHPC, A_OFFFAN, A_OFFCDFS,
  A_OFFHPC, A_OFFHPT, A_OFFLPT, A_FG, A_FN, A_CHOKED, A_WNOZ, A_BFAN, A_BCDFS, A_BHPC,
  A_PRFAN, A_PRCDFS, A_PRHPC, A_PRHPT, A_PRLPT, A_WF, A_SFC, A_NL, A_NH, A_DNL, A_DNH, A_MSV,
  A_MIXOK, A_V0, A_P0, A_TISFAN, A_TISCDFS, A_TISHPC, A_TISHPT, A_TISLPT, A_WFAB, A_A8,
- A_FLAME, A_IGV, A_FVABI, A_RVABI) = range(len(AUX))
+ A_FLAME, A_IGV, A_FVABI, A_RVABI, A_WBLEED, A_WNGV, A_WROTOR, A_WLPTC) = range(len(AUX))
 N_AUX = len(AUX)
 
 # ambient array (engine.flight.ambient_array): p0 Pa, t0 K, pt0 Pa (free-stream total after
@@ -95,7 +100,8 @@ def compression(prm, maps, sc, amb, u, msv, nl, nh, pr_fan, pr_cdfs, pr_hpc, tt2
     duct; 0 means the fan exit temperature. The variable geometry (``variable_geometry``)
     goes into ``ax`` first.
     Fills stations 0, 2, 21, 22, 24, 25, 27 (first bypass entry), 3; W of 13 is the flow
-    the fan delivers beyond the CDFS (second bypass or, with the MSV shut, the imbalance).
+    the fan delivers beyond the CDFS (second bypass or, with the MSV shut, the imbalance);
+    the bleed and cooling flows taken from W3 go into ``ax``.
     """
     st[S0, PT] = amb[AMB_P0]
     st[S0, TT] = amb[AMB_T0]
@@ -121,6 +127,7 @@ def compression(prm, maps, sc, amb, u, msv, nl, nh, pr_fan, pr_cdfs, pr_hpc, tt2
     set_station(st, S3, pt25 * pr_hpc, tt3, w25, 0.0)
     set_station(st, S27, st[S24, PT], tt24, w24 - w25, 0.0)
     st[S13, W] = w2 - w24
+    ax[A_WBLEED], ax[A_WNGV], ax[A_WROTOR], ax[A_WLPTC] = offtake_flows(prm, w25)
     ax[A_PHPC], ax[A_SMHPC], ax[A_OFFHPC], ax[A_BHPC] = p_hpc, sm, off, beta
     ax[A_PRFAN], ax[A_PRCDFS], ax[A_PRHPC] = pr_fan, pr_cdfs, pr_hpc
     ax[A_NL], ax[A_NH] = nl, nh
@@ -128,27 +135,58 @@ def compression(prm, maps, sc, amb, u, msv, nl, nh, pr_fan, pr_cdfs, pr_hpc, tt2
 
 @njit(cache=True, error_model="numpy")
 def combustion(prm, wf, st):
-    """Main combustor (NR and steady form): station 4 from station 3 and fuel flow."""
-    tt4, far4 = burner_exit(st[S3, W], st[S3, TT], wf, prm.eta_c, prm.t_fuel)
-    set_station(st, S4, st[S3, PT] * prm.sigma_2, tt4, st[S3, W] + wf, far4)
+    """Main combustor and NGV cooling: stations 4 and 41 from station 3 and fuel flow.
+
+    The combustor burns wf in W3's burner air (``bleed.burner_air``) at ``Pt3 sigma2``; the
+    NGV cooling mixes in at that pressure (41). The NR's combustor; the volumetric models
+    take 4 as the quasi-steady burner exit at their volume's pressure, 41 as the volume's.
+    """
+    w_air = burner_air(prm, st[S3, W])
+    tt4, far4 = burner_exit(w_air, st[S3, TT], wf, prm.eta_c, prm.t_fuel)
+    set_station(st, S4, st[S3, PT] * prm.sigma_2, tt4, w_air + wf, far4)
+    w41, tt41, far41 = cooled(w_air + wf, tt4, far4, prm.f_ngv * st[S3, W], st[S3, TT])
+    set_station(st, S41, st[S4, PT], tt41, w41, far41)
 
 
 @njit(cache=True, error_model="numpy")
-def hp_turbine(prm, maps, sc, nh, pt4, tt4, far4, pr_hpt, st, ax):
-    """HPT at expansion ratio pr_hpt from the given inlet state; fills 42 and W at 4."""
-    w, tt42, p, off, ax[A_TISHPT] = turbine(maps[HPT], sc[HPT], pt4, tt4, far4, nh, pr_hpt, 1.0,
-                                            ax[A_TISHPT])
-    set_station(st, S42, pt4 / pr_hpt, tt42, w, far4)
+def hp_turbine(prm, maps, sc, nh, pt41, tt41, far41, pr_hpt, st, ax):
+    """HPT at expansion ratio pr_hpt from the given rotor inlet state (41).
+
+    Fills 42 (rotor exit) and 43 (with the rotor cooling from station 3); returns the flow.
+    """
+    w, tt42, p, off, ax[A_TISHPT] = turbine(maps[HPT], sc[HPT], pt41, tt41, far41, nh, pr_hpt,
+                                            1.0, ax[A_TISHPT])
+    set_station(st, S42, pt41 / pr_hpt, tt42, w, far41)
+    w43, tt43, far43 = cooled(w, tt42, far41, ax[A_WROTOR], st[S3, TT])
+    set_station(st, S43, st[S42, PT], tt43, w43, far43)
     ax[A_PHPT], ax[A_OFFHPT], ax[A_PRHPT] = p, off, pr_hpt
     return w
 
 
 @njit(cache=True, error_model="numpy")
+def hpt_from_volume(prm, maps, sc, wf, nh, p41, tt41, far41, pr_hpt, st, ax):
+    """Volumetric form: HPT from volume II's state (41, combustor gas and NGV cooling).
+
+    Station 4 is the quasi-steady burner exit at that pressure (``combustion``); 41 gets
+    the volume's state and the HPT's flow, which the function returns (kg/s).
+    """
+    combustion(prm, wf, st)
+    w = hp_turbine(prm, maps, sc, nh, p41, tt41, far41, pr_hpt, st, ax)
+    set_station(st, S41, p41, tt41, w, far41)
+    return w
+
+
+@njit(cache=True, error_model="numpy")
 def lp_turbine(prm, maps, sc, nl, pt44, tt44, far, pr_lpt, alt, st, ax):
-    """LPT at expansion ratio pr_lpt, flow capacity scaled by ALT; fills 5."""
-    w, tt5, p, off, ax[A_TISLPT] = turbine(maps[LPT], sc[LPT], pt44, tt44, far, nl, pr_lpt,
-                                           alt / prm.alt_design, ax[A_TISLPT])
-    set_station(st, S5, pt44 / pr_lpt, tt5, w, far)
+    """LPT at expansion ratio pr_lpt, flow capacity scaled by ALT; returns the flow.
+
+    Fills 49 (rotor exit) and 5 (with the LPT cooling from station 3).
+    """
+    w, tt49, p, off, ax[A_TISLPT] = turbine(maps[LPT], sc[LPT], pt44, tt44, far, nl, pr_lpt,
+                                            alt / prm.alt_design, ax[A_TISLPT])
+    set_station(st, S49, pt44 / pr_lpt, tt49, w, far)
+    w5, tt5, far5 = cooled(w, tt49, far, ax[A_WLPTC], st[S3, TT])
+    set_station(st, S5, st[S49, PT], tt5, w5, far5)
     ax[A_PLPT], ax[A_OFFLPT], ax[A_PRLPT] = p, off, pr_lpt
     return w
 
@@ -266,7 +304,7 @@ TRACE = ("t_s", "fuel_flow_kg_s", "nozzle_area_m2", "lpt_guide_area_m2", "msv_op
 N_TRACE = len(TRACE)
 I_STATUS = TRACE.index("status")  # the outputs are the columns before it (and the reheat
 # columns after the residual, appended)
-_INLETS = (S2, S22, S25, S4, S44)
+_INLETS = (S2, S22, S25, S41, S44)
 
 
 @njit(cache=True, error_model="numpy")

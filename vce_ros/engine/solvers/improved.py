@@ -47,17 +47,19 @@ own state, so the static-pressure balance reported is the one the loop achieved.
 import numpy as np
 from numba import njit
 
+from vce_ros.engine.components.bleed import burner_air, core_fars
 from vce_ros.engine.components.combustor import heat_release
 from vce_ros.engine.components.shaft import speed_rate
 from vce_ros.engine.components.volume import relaxation_rates, relaxed, volume_rates
 from vce_ros.engine.solvers.collaborative import (LOOP_JAC_SHAPE, N_DYNAMIC, N_LOOP, N_STATE,
                                                   WORK, X, loop_residuals, solve_loop)
 from vce_ros.engine.solvers.flowpath import (A_DNH, A_DNL, A_MIXOK, A_MSV, A_SMCDFS, A_SMFAN,
-                                             A_SMHPC, FAR, PS, PT, S15, S21, S224, S24, S25, S3,
-                                             S4, S42, S44, S5, S6, S65, S7, TT, U_MSV, U_WF,
-                                             U_WFAB, W, hp_turbine, mixer_statics,
-                                             nozzle_and_performance, reheat_pt65, reheat_volume,
-                                             set_station, shaft_powers, trace_into)
+                                             A_SMHPC, A_WNGV, FAR, PS, PT, S15, S21, S224, S24,
+                                             S25, S3, S41, S43, S44, S49, S5, S6, S65, S7, TT,
+                                             U_MSV, U_WF, U_WFAB, W, hpt_from_volume,
+                                             mixer_statics, nozzle_and_performance, reheat_pt65,
+                                             reheat_volume, set_station, shaft_powers,
+                                             trace_into)
 from vce_ros.engine.solvers.linalg import solve_in_place
 from vce_ros.engine.solvers.nr import XN, move_valve
 from vce_ros.engine.solvers.status import (NOT_CONVERGED, OK, check_volumes,
@@ -116,20 +118,18 @@ def _volume_rates(prm, maps, sc, amb, u, vols, x, st, ax):
     HPT between II and III, the mixed stream into V, the nozzle out of V (performance into
     ax). Returns, for II, III and V, ``_one_volume``'s rates.
     """
-    far4 = st[S6, FAR]
-    set_station(st, S4, x[X.P_II], x[X.T_II], 0.0, far4)
-    w_hpt = hp_turbine(prm, maps, sc, x[X.NH], x[X.P_II], x[X.T_II], far4,
-                       x[X.P_II] / (x[X.P_III] / prm.sigma_3), st, ax)
-    st[S4, W] = w_hpt
-    set_station(st, S44, x[X.P_III], x[X.T_III], st[S6, W], far4)
+    burned, far41, far43, _ = core_fars(prm, u[U_WF], st[S25, W])
+    w_hpt = hpt_from_volume(prm, maps, sc, u[U_WF], x[X.NH], x[X.P_II], x[X.T_II], far41,
+                            x[X.P_II] / (x[X.P_III] / prm.sigma_3), st, ax)
+    set_station(st, S44, x[X.P_III], x[X.T_III], st[S49, W], far43)
     h65 = _mixed_exit(prm, u, x, st, ax)
     q_ab, far7 = reheat_volume(prm, u, x[X.P_V], x[X.T_V], st, ax)
     w_noz = nozzle_and_performance(prm, amb, u, x[X.P_V], x[X.T_V], far7, st, ax)
-    q_fuel = heat_release(far4 * st[S25, W], prm.eta_c, prm.t_fuel)  # burned fuel's heat
-    return (_one_volume(x, X.P_II, far4, vols[0], st[S3, W], gas.h(st[S3, TT], 0.0), u[U_WF],
-                        q_fuel, w_hpt),
-            _one_volume(x, X.P_III, far4, vols[1], w_hpt, gas.h(st[S42, TT], far4), 0.0, 0.0,
-                        st[S44, W]),
+    q_fuel = heat_release(burned, prm.eta_c, prm.t_fuel)  # burned fuel's heat
+    return (_one_volume(x, X.P_II, far41, vols[0], burner_air(prm, st[S25, W]) + ax[A_WNGV],
+                        gas.h(st[S3, TT], 0.0), u[U_WF], q_fuel, w_hpt),
+            _one_volume(x, X.P_III, far43, vols[1], st[S43, W], gas.h(st[S43, TT], st[S43, FAR]),
+                        0.0, 0.0, st[S44, W]),
             _one_volume(x, X.P_V, far7, vols[2], st[S65, W], h65, u[U_WFAB], q_ab, w_noz))
 
 
@@ -390,7 +390,7 @@ def initial_state(st, x_nr, msv):
     """CLM_ImV state at a (steady) NR operating point: volumes and loop at their stations."""
     x = np.zeros(N_STATE)
     x[X.NL], x[X.NH] = x_nr[XN.NL], x_nr[XN.NH]
-    for i_p, label in ((X.P_II, S4), (X.P_III, S44), (X.P_V, S7)):
+    for i_p, label in ((X.P_II, S41), (X.P_III, S44), (X.P_V, S7)):
         x[i_p], x[i_p + 1] = st[label, PT], st[label, TT]
     for j, label in enumerate((S21, S24, S5)):
         x[X.PT21 + j] = x[X.PT21_PREV + j] = x[X.PT21_PREV2 + j] = st[label, PT]

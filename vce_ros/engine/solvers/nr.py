@@ -7,7 +7,8 @@ the pressure ratios, so a guess holds at any flight condition). Residuals, each 
 0. the fan condition and 5. the CDFS condition of ``front_mixer`` at Pt15 (the front
    mixer back-solved from its exit, as CLM_ImV does: with the MSV shut the fan condition
    is fan-CDFS flow continuity);
-1. HPT flow continuity; 2. LPT flow continuity;
+1. HPT flow continuity (at 41, the NGV cooling in); 2. LPT flow continuity (at 44, the
+   HPT rotor cooling in);
 3. rear mixer static pressure balance Ps163 = Ps6 (flow form), Pt163 = Pt15 sigma_rb;
 4. nozzle flow continuity (the afterburner between, ``flowpath.afterburner``); 6. low-shaft
    and 7. high-shaft power balance (steady only).
@@ -30,7 +31,7 @@ from numba import njit
 
 from vce_ros.engine.thermo import gas
 from vce_ros.engine.solvers.flowpath import (A_DNH, A_DNL, A_MSV, AMB_PT0, FAR, PS, PT, S13,
-                                             S15, S163, S2, S21, S224, S24, S27, S4, S42, S44, S5,
+                                             S15, S163, S2, S21, S224, S24, S27, S41, S43, S44, S5,
                                              S6, S65, S7, TT, U_ALT, U_WF, W, afterburner,
                                              combustion, compression, fvabi_areas, hp_turbine,
                                              lp_turbine, mixer_statics, nozzle_and_performance,
@@ -77,13 +78,13 @@ def residuals(prm, maps, sc, amb, u, msv, nrm, x, st, ax, res):
     compression(prm, maps, sc, amb, u, msv, nl, nh, x[XN.PR_FAN], x[XN.PR_CDFS], x[XN.PR_HPC],
                 0.0, st, ax)
     combustion(prm, u[U_WF], st)
-    far4 = st[S4, FAR]
-    w_hpt = hp_turbine(prm, maps, sc, nh, st[S4, PT], st[S4, TT], far4, x[XN.PR_HPT], st,
-                       ax)
-    set_station(st, S44, st[S42, PT] * prm.sigma_3, st[S42, TT], w_hpt, far4)
-    w_lpt = lp_turbine(prm, maps, sc, nl, st[S44, PT], st[S44, TT], far4, x[XN.PR_LPT], u[U_ALT],
-                       st, ax)
-    set_station(st, S6, st[S5, PT] * prm.sigma_4, st[S5, TT], w_lpt, far4)
+    w_hpt = hp_turbine(prm, maps, sc, nh, st[S41, PT], st[S41, TT], st[S41, FAR],
+                       x[XN.PR_HPT], st, ax)
+    set_station(st, S44, st[S43, PT] * prm.sigma_3, st[S43, TT], st[S43, W], st[S43, FAR])
+    w_lpt = lp_turbine(prm, maps, sc, nl, st[S44, PT], st[S44, TT], st[S44, FAR],
+                       x[XN.PR_LPT], u[U_ALT], st, ax)
+    w6, far6 = st[S5, W], st[S5, FAR]
+    set_station(st, S6, st[S5, PT] * prm.sigma_4, st[S5, TT], w6, far6)
     split13, w27 = st[S13, W], st[S27, W]
     tt21, tt24 = st[S21, TT], st[S24, TT]
     pt13, pt224 = st[S21, PT] * prm.sigma_sb, st[S24, PT] * prm.sigma_1
@@ -100,18 +101,18 @@ def residuals(prm, maps, sc, amb, u, msv, nrm, x, st, ax, res):
     set_station(st, S15, pt15, tt15, w15, 0.0)
     st[S15, PS] = ps_f  # the front mixer's common static: the next back-solve's first guess
     set_station(st, S163, pt15 * prm.sigma_rb, tt15, w15, 0.0)
-    ps6 = stream_static(w_lpt, st[S6, PT], st[S6, TT], far4, a6)
+    ps6 = stream_static(w6, st[S6, PT], st[S6, TT], far6, a6)
     w_rb = orifice_flow(st[S163, PT], tt15, a163, ps6, gas.gamma(tt15, 0.0),
                         gas.gas_constant(0.0))
     res[3] = (w15 - w_rb) / nrm[0]
-    pt65, tt65, far65 = mix_forward(w15, st[S163, PT], tt15, 0.0, a163, w_lpt,
-                                    st[S6, PT], st[S6, TT], far4, a6, prm.a65)
-    w65 = w15 + w_lpt
+    pt65, tt65, far65 = mix_forward(w15, st[S163, PT], tt15, 0.0, a163, w6,
+                                    st[S6, PT], st[S6, TT], far6, a6, prm.a65)
+    w65 = w15 + w6
     set_station(st, S65, pt65, tt65, w65, far65)
     afterburner(prm, u, st, ax)
     w_noz = nozzle_and_performance(prm, amb, u, st[S7, PT], st[S7, TT], st[S7, FAR], st, ax)
-    res[1] = (w_hpt - st[S4, W]) / nrm[1]
-    res[2] = (w_lpt - w_hpt) / nrm[1]
+    res[1] = (w_hpt - st[S41, W]) / nrm[1]
+    res[2] = (w_lpt - st[S44, W]) / nrm[1]
     res[4] = (w_noz - st[S7, W]) / nrm[2]
     net_low, net_high = shaft_powers(prm, ax)
     res[6] = net_low / nrm[3]

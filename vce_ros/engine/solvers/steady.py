@@ -252,6 +252,9 @@ def operating_point_record(solver, status_ok, residual, st, ax, design_rpm, reas
         "flame_factor": a["flame"], "tt7_k": float(st[STATIONS.index("7"), TT]),
         "tt7_limit": bool(st[STATIONS.index("7"), TT] > TT7_LIMIT_K),
         "nozzle_throat_m2": a["nozzle_throat"],
+        "bleeds_kg_s": {"customer": a["w_bleed"], "hpt_ngv_cooling": a["w_ngv_cooling"],
+                        "hpt_rotor_cooling": a["w_rotor_cooling"],
+                        "lpt_cooling": a["w_lpt_cooling"]},
         "gross_thrust_coefficient": gross_thrust_coefficient(st, a),
         "geometry": {"cdfs_igv_angle_rad": a["igv_cdfs"], "fvabi_area_m2": a["a_fvabi"],
                      "rvabi_area_m2": a["a_rvabi"]},
@@ -268,7 +271,7 @@ def gross_thrust_coefficient(st, a):
 
 
 COMPONENT_INLETS = {"fan": ("2", "nl"), "cdfs": ("22", "nh"), "hpc": ("25", "nh"),
-                    "hpt": ("4", "nh"), "lpt": ("44", "nl")}
+                    "hpt": ("41", "nh"), "lpt": ("44", "nl")}
 
 
 def component_points(st, a):

@@ -8,7 +8,7 @@ mixers in the last step (Eq. 12 references) and the MSV opening (1 open, 0 shut)
 | --- | --- | --- |
 | I,s | fan-CDFS duct 21 -> 22 | fan exit, ``Pt21 = P_Is / sigma_fc`` |
 | I,d | first bypass, 224 | CDFS exit, ``Pt24 = Pt224 / sigma1`` |
-| II | rear combustor, 32 -> 4 | HPC exit, ``Pt3 = Pt4 / sigma2`` |
+| II | rear combustor and NGV, 32 -> 41 | HPC exit, ``Pt3 = Pt4 / sigma2`` |
 | III | HPT-LPT duct, 43 -> 44 | HPT exit, ``Pt42 = Pt44 / sigma3`` |
 | IV | mixer inner inlet, 6 | LPT exit, ``Pt5 = Pt6 / sigma4`` |
 | V | rear afterburner, 67 -> 7 | mixer exit, ``Pt65 = Pt7 / sigma5`` (dry; ``reheat_pt65``) |
@@ -36,12 +36,14 @@ from numba import njit
 
 from vce_ros.engine.thermo import gas
 from vce_ros.engine.vocabulary import VOLUME_NAMES
-from vce_ros.engine.components.combustor import burned_fuel, heat_release
-from vce_ros.engine.solvers.flowpath import (A_DNH, A_DNL, A_MIXOK, A_MSV, AMB_PT0, PS, PT, S13,
-                                             S15, S163, S2, S21, S22, S224, S24, S25, S27, S3, S4,
-                                             S42, S44, S5, S6, S65, S7, TT, U_ALT, U_MSV, U_WF,
-                                             U_WFAB, W, compression, fvabi_areas, hp_turbine,
-                                             lp_turbine, mixer_statics, nozzle_and_performance,
+from vce_ros.engine.components.bleed import burner_air, core_fars
+from vce_ros.engine.components.combustor import heat_release
+from vce_ros.engine.solvers.flowpath import (A_DNH, A_DNL, A_MIXOK, A_MSV, A_WNGV, AMB_PT0, FAR,
+                                             PS, PT, S13, S15, S163, S2, S21, S22, S224, S24, S25,
+                                             S27, S3, S41, S43, S44, S5, S6, S65, S7, TT, U_ALT,
+                                             U_MSV, U_WF, U_WFAB, W, compression, fvabi_areas,
+                                             hpt_from_volume, lp_turbine, mixer_statics,
+                                             nozzle_and_performance,
                                              rear_mixer_areas, reheat_pt65, reheat_volume,
                                              set_station, shaft_powers, trace_into)
 from vce_ros.engine.thermo.gasdyn import impulse, orifice_flow, total_pressure_from_impulse
@@ -159,27 +161,26 @@ def step(prm, maps, sc, amb, u, vols, dt, x, st, ax):
     compression(prm, maps, sc, amb, u, msv, nl, nh, pr_fan, pr_cdfs, pr_hpc, x[X_TIS], st, ax)
     w2, w24, w25, w27 = st[S2, W], st[S24, W], st[S25, W], st[S27, W]
     wf = u[U_WF]
-    far4 = burned_fuel(wf, w25) / w25
-    set_station(st, S4, x[X_P2], x[X_T2], 0.0, far4)
-    st[S4, W] = hp_turbine(prm, maps, sc, nh, x[X_P2], x[X_T2], far4, pr_hpt, st, ax)
-    set_station(st, S44, x[X_P3], x[X_T3], 0.0, far4)
-    st[S44, W] = lp_turbine(prm, maps, sc, nl, x[X_P3], x[X_T3], far4, pr_lpt, u[U_ALT], st,
+    burned, far41, far43, far6 = core_fars(prm, wf, w25)
+    w_hpt = hpt_from_volume(prm, maps, sc, wf, nh, x[X_P2], x[X_T2], far41, pr_hpt, st, ax)
+    set_station(st, S44, x[X_P3], x[X_T3], 0.0, far43)
+    st[S44, W] = lp_turbine(prm, maps, sc, nl, x[X_P3], x[X_T3], far43, pr_lpt, u[U_ALT], st,
                             ax)
-    w_hpt, w_lpt = st[S4, W], st[S44, W]
+    w_lpt = st[S44, W]
     tt21, tt224, tt6 = st[S21, TT], x[X_TID], x[X_T4]
     pt13_own = st[S21, PT] * prm.sigma_sb
     a13, a224 = fvabi_areas(prm, msv, ax)
     w13 = _second_bypass_flow(w2 - w24, pt13_own, tt21, a13, x[X_PS13])
     w224 = _eq12(w27, x[X_PID], tt224, 0.0, a224, x[X_PS224])
-    w6 = _eq12(w_lpt, x[X_P4], tt6, far4, rear_mixer_areas(prm, ax)[1], x[X_PS6])
+    w6 = _eq12(st[S5, W], x[X_P4], tt6, far6, rear_mixer_areas(prm, ax)[1], x[X_PS6])
     w15 = w13 + w224
     tt15, _ = mixed_stagnation(w13, tt21, 0.0, w224, tt224, 0.0)
     set_station(st, S224, x[X_PID], tt224, w224, 0.0)
-    set_station(st, S6, x[X_P4], tt6, w6, far4)
-    pt65 = reheat_pt65(prm, u, x[X_P5], x[X_T5], w15, tt15, w6, tt6, far4)
-    _conventional_mixers(prm, ax, x, msv, w13, w224, tt15, w6, far4, pt65, st)
+    set_station(st, S6, x[X_P4], tt6, w6, far6)
+    pt65 = reheat_pt65(prm, u, x[X_P5], x[X_T5], w15, tt15, w6, tt6, far6)
+    _conventional_mixers(prm, ax, x, msv, w13, w224, tt15, w6, far6, pt65, st)
     ax[A_MIXOK] = 1.0
-    tt65, far65 = mixed_stagnation(w15, tt15, 0.0, w6, tt6, far4)
+    tt65, far65 = mixed_stagnation(w15, tt15, 0.0, w6, tt6, far6)
     w65 = w15 + w6
     set_station(st, S13, pt13_own, tt21, w13, 0.0)
     _own_mixer_stations(prm, ax, msv, pt65, tt65, far65, st)
@@ -189,18 +190,19 @@ def step(prm, maps, sc, amb, u, vols, dt, x, st, ax):
     net_low, net_high = shaft_powers(prm, ax)
     ax[A_DNL] = speed_rate(net_low, prm.j_low, nl)
     ax[A_DNH] = speed_rate(net_high, prm.j_high, nh)
-    q_fuel = heat_release(far4 * st[S25, W], prm.eta_c, prm.t_fuel)  # burned fuel's heat
+    q_fuel = heat_release(burned, prm.eta_c, prm.t_fuel)  # burned fuel's heat
+    w_air41 = burner_air(prm, w25) + ax[A_WNGV]  # combustor and NGV cooling air into II
     changes = (
         advance_volume(x, X_PIS, 0.0, vols[0], w2, gas.h(st[S21, TT], 0.0), 0.0, 0.0,
                        w24 + w13, dt),
         advance_volume(x, X_PID, 0.0, vols[1], w27, gas.h(st[S24, TT], 0.0), 0.0, 0.0, w224,
                        dt),
-        advance_volume(x, X_P2, far4, vols[2], w25, gas.h(st[S3, TT], 0.0), wf,
+        advance_volume(x, X_P2, far41, vols[2], w_air41, gas.h(st[S3, TT], 0.0), wf,
                        q_fuel, w_hpt, dt),
-        advance_volume(x, X_P3, far4, vols[3], w_hpt, gas.h(st[S42, TT], far4), 0.0, 0.0,
-                       w_lpt, dt),
-        advance_volume(x, X_P4, far4, vols[4], w_lpt, gas.h(st[S5, TT], far4), 0.0, 0.0, w6,
-                       dt),
+        advance_volume(x, X_P3, far43, vols[3], st[S43, W], gas.h(st[S43, TT], st[S43, FAR]),
+                       0.0, 0.0, w_lpt, dt),
+        advance_volume(x, X_P4, far6, vols[4], st[S5, W], gas.h(st[S5, TT], st[S5, FAR]), 0.0,
+                       0.0, w6, dt),
         advance_volume(x, X_P5, far7, vols[5], w65, gas.h(tt65, far65), u[U_WFAB], q_ab, w_noz,
                        dt))
     x[X_NL] += dt * ax[A_DNL]
@@ -218,7 +220,7 @@ def initial_state(st, x_nr, msv):
     """Volumetric state at a (steady) NR operating point: volumes at their stations."""
     x = np.zeros(N_STATE)
     x[X_NL], x[X_NH] = x_nr[XN.NL], x_nr[XN.NH]
-    for i, label in enumerate((S22, S224, S4, S44, S6, S7)):
+    for i, label in enumerate((S22, S224, S41, S44, S6, S7)):
         x[X_PIS + 2 * i], x[X_PIS + 2 * i + 1] = st[label, PT], st[label, TT]
     x[X_PS13], x[X_PS224], x[X_PS6] = st[S13, PS], st[S224, PS], st[S163, PS]
     x[X_MSV] = msv
