@@ -249,9 +249,10 @@ STATION_PLACES = {
     "0": "ambient", "2": "fan inlet (engine inlet)", "21": "fan exit", "22": "CDFS inlet "
     "(after the fan-CDFS duct)", "24": "CDFS exit", "25": "HPC inlet", "27": "first-bypass "
     "inlet", "13": "second-bypass exit = front-mixer (FVABI) outer inlet", "224":
-    "first-bypass exit = front-mixer inner inlet", "3": "HPC exit = combustor inlet", "4":
-    "combustor exit = HPT inlet", "42": "HPT exit", "44": "LPT inlet (after the HPT-LPT duct)",
-    "5": "LPT exit", "6": "rear-mixer (RVABI) inner inlet", "15": "front-mixer exit (rear "
+    "first-bypass exit = front-mixer inner inlet", "3": "HPC exit = combustor inlet (bleed and cooling air leave)", "4":
+    "combustor exit", "41": "HPT rotor inlet (NGV cooling in)", "42": "HPT rotor exit", "43":
+    "HPT exit with the rotor cooling", "44": "LPT inlet (after the HPT-LPT duct)", "49":
+    "LPT rotor exit", "5": "LPT exit with the LPT cooling", "6": "rear-mixer (RVABI) inner inlet", "15": "front-mixer exit (rear "
     "bypass inlet)", "163": "rear-bypass exit = rear-mixer outer inlet", "65": "rear-mixer exit",
     "7": "nozzle inlet (after the afterburner)", "8": "nozzle throat (area A8)",
 }
@@ -266,7 +267,7 @@ def stations(_):
     return table(("label", "where", "Pt kPa", "Tt K", "W kg/s", "Ps kPa"), [
         (f"`{s}`", STATION_PLACES[s], g(st[s]["pt_pa"] / 1e3), f"{st[s]['tt_k']:.1f}",
          g(st[s]["w_kg_s"]), g(st[s]["ps_pa"] / 1e3) if "ps_pa" in st[s] else "")
-        for s in STATIONS])
+        for s in STATION_PLACES])  # in flow order
 
 
 def _engine_doc():
@@ -282,6 +283,7 @@ DESIGN_WHY = {
     "sigma1": "includes the FVABI inner-stream throttling",
     "mach": "the inner-stream areas follow from static-pressure balance",
     "speeds": "F110 class",
+    "bleeds": "a fighter's cabin bleed; cooling of a 1800 K class HPT (Walsh & Fletcher ch. 5, 7)",
 }
 
 
@@ -306,7 +308,11 @@ def design_point(_):
         ("nL / nH", f"{e.design.n_rpm[0]:g} / {e.design.n_rpm[1]:g} rpm", DESIGN_WHY["speeds"]),
         ("inertia low / high shaft", f"{e.prm.j_low:g} / {e.prm.j_high:g} kg m^2", ""),
         ("fuel flow", f"{e.design_fuel_flow:g} kg/s", "the paper's only design figure"),
-        ("Tt3 / Tt4 (result)", f"{st['3']['tt_k']:.0f} K / {st['4']['tt_k']:.0f} K", ""),
+        ("customer bleed / NGV / HPT rotor / LPT cooling", " / ".join(
+            f"{100 * f:g} %" for f in (e.prm.f_bleed, e.prm.f_ngv, e.prm.f_rotor,
+                                       e.prm.f_lpt_cool)) + " of W3", DESIGN_WHY["bleeds"]),
+        ("Tt3 / Tt4 / Tt41 (result)", f"{st['3']['tt_k']:.0f} K / {st['4']['tt_k']:.0f} K / "
+         f"{st['41']['tt_k']:.0f} K", "Tt41: the HPT rotor inlet, NGV cooling mixed in"),
         ("HPT / LPT expansion ratio (result)", f"{pr[3]:.3g} / {pr[4]:.3g}",
          "the shaft power balances"),
         ("net thrust / SFC (result)", f"{rec['thrust_n'] / 1e3:.2f} kN / "
@@ -731,6 +737,8 @@ FIELDS = {  # meaning of every key; an automatic list of sub-keys follows unless
         "nozzle_throat_m2": "m^2, nozzle throat in use (the A8 command, opened with reheat)",
         "gross_thrust_coefficient": "Cfg, gross thrust over nozzle flow x the velocity of full "
                                     "expansion to p0",
+        "bleeds_kg_s": "kg/s, the flows taken from the HPC exit (MODEL.md section 3.6): the "
+                       "overboard customer bleed and the HPT NGV, HPT rotor and LPT cooling",
         "geometry": "the variable geometry in use (commanded or on its default schedule): "
                     "`cdfs_igv_angle_rad` CDFS guide vane angle (rad, positive closing), "
                     "`fvabi_area_m2` first-bypass inlet of the front mixer, `rvabi_area_m2` "

@@ -37,8 +37,8 @@ shafts:
   mech_efficiency_high: 0.99
   power_offtake_w: 0.0              # accessories/generator offtake from the high shaft, W
 # Air taken from the HPC exit W3 (MODEL.md 3.6, engine/components/bleed.py): a fighter's
-# customer bleed (cabin, avionics cooling; Walsh & Fletcher 5.2.4) and the turbine cooling
-# (Walsh & Fletcher 7.1, 5.2.5: NGV ~6 %, HPT rotor ~4 %, LPT ~2 % of W3 at about 1600-1700 K)
+# customer bleed (cabin, avionics cooling) and the turbine cooling (Walsh & Fletcher ch. 5, 7)
+# (typical shares of a fighter near 1800 K combustor exit: NGV 6 %, HPT rotor 4 %, LPT 2 %)
 bleeds:
   customer_bleed_of_w3: 0.01        # overboard, leaves the engine
   hpt_ngv_cooling_of_w3: 0.06       # re-enters ahead of the HPT rotor (does work there)
@@ -75,7 +75,7 @@ variable_geometry:
   igv_efficiency_per_rad2: 0.3
   fvabi_single_bypass_of_design: 0.64  # first-bypass inlet area in single-bypass mode
   fvabi_opening_per_speed_of_design: 1.5  # its opening per unit fall of fan corrected speed
-  rvabi_single_bypass_of_design: 1.3   # rear-mixer bypass inlet area in single-bypass mode
+  rvabi_single_bypass_of_design: 1.5   # rear-mixer bypass inlet area in single-bypass mode
 maps:
   fan: ../maps/fan.map
   cdfs: ../maps/cdfs.map

@@ -1,8 +1,8 @@
 """Customer bleed and turbine cooling flows: fixed shares of the HPC exit flow W3.
 
 All four leave the HPC exit (station 3) ahead of the combustor, as fractions of W3 set by
-the engine file's ``bleeds`` (Walsh & Fletcher, *Gas Turbine Performance*, 2nd ed., 5.2.4
-and 7.1; pyCycle's and NPSS's "chargeable / non-chargeable" turbine cooling):
+the engine file's ``bleeds`` (Walsh & Fletcher, *Gas Turbine Performance*, 2nd ed., chapters 5
+and 7; pyCycle's and NPSS's "chargeable / non-chargeable" turbine cooling; MODEL.md 3.6):
 
 * the customer (overboard) bleed leaves the engine (cabin and avionics air);
 * the HPT nozzle guide vane cooling re-enters ahead of the HPT rotor (station 41): it does
