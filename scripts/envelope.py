@@ -25,6 +25,7 @@ from vce_ros.engine import envelope, reheat
 from vce_ros.engine.definition import load_engine
 from vce_ros.engine.executor import Executor
 from vce_ros.engine.inputs import InputError
+from vce_ros.engine.solvers.flowpath import U_A9R, U_WF, U_WFAB
 from vce_ros.engine.solvers.simulation import steady_record
 
 ALTITUDES_M = tuple(np.arange(0.0, 18001.0, 3000.0))
@@ -44,7 +45,7 @@ def envelope_point(task):
     altitude_m, mach, solvers = task
     engine = load_engine()
     cond, ref = envelope.trim_tt4(engine, altitude_m, mach)
-    out = {"altitude_m": altitude_m, "mach": mach, "fuel_flow_kg_s": float(cond.u[0]),
+    out = {"altitude_m": altitude_m, "mach": mach, "fuel_flow_kg_s": float(cond.u[U_WF]),
            "tt4_k": ref["stations"]["4"]["tt_k"], "thrust_n": ref["thrust_n"],
            "sfc_kg_per_n_h": ref["sfc_kg_per_n_h"], "nl_pct": 100 * ref["nl_rpm"]
            / engine.design.n_rpm[0], "nh_pct": 100 * ref["nh_rpm"] / engine.design.n_rpm[1],
@@ -64,7 +65,8 @@ def reheat_point(engine, cond, dry, solvers):
         cond, ref = reheat.max_reheat(engine, cond)
     except InputError as exc:
         return {"error": str(exc)}
-    out = {"afterburner_fuel_flow_kg_s": float(cond.u[4]), "nozzle_exit_ratio": float(cond.u[5]),
+    out = {"afterburner_fuel_flow_kg_s": float(cond.u[U_WFAB]),
+           "nozzle_exit_ratio": float(cond.u[U_A9R]),
            "tt7_k": ref["tt7_k"], "thrust_n": ref["thrust_n"],
            "sfc_kg_per_n_h": ref["sfc_kg_per_n_h"], "thrust_ratio": ref["thrust_n"]
            / dry["thrust_n"], "converged": {"nr": ref["converged"]}, "difference": {}}

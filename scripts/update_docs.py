@@ -53,7 +53,7 @@ from vce_ros.engine.scenario import Scenario  # noqa: E402
 from vce_ros.engine.modes import mode_switch  # noqa: E402
 from vce_ros.engine.solvers.flowpath import STATIONS  # noqa: E402
 from vce_ros.engine import reheat  # noqa: E402
-from vce_ros.engine.solvers.flowpath import TRACE  # noqa: E402
+from vce_ros.engine.solvers.flowpath import TRACE, U_A9R, U_WFAB  # noqa: E402
 from vce_ros.engine.solvers.simulation import (Simulation, run_scenario,  # noqa: E402
                                                steady_record)
 from vce_ros.engine.solvers.steady import Conditions  # noqa: E402
@@ -511,7 +511,7 @@ def reheat_figures(_):
     for label, best in (("max reheat, convergent", False), ("max reheat, C-D", True)):
         cond = Conditions(e, e.design_fuel_flow)
         cond, rec = (reheat.max_reheat(e, cond) if best else reheat.trim_tt7(e, cond))
-        points.append((label, rec, cond.u[4], cond.u[5]))
+        points.append((label, rec, cond.u[U_WFAB], cond.u[U_A9R]))
     rows = [(label, g(r["afterburner_fuel_flow_kg_s"]), f"{ratio:.3f}",
              f"{r['tt7_k']:.0f}", g(r["nozzle_throat_m2"]), f"{r['thrust_n'] / 1e3:.2f}",
              f"{r['thrust_n'] / dry['thrust_n']:.3f}", g(r["sfc_kg_per_n_h"]),

@@ -90,3 +90,26 @@ def test_steady_health_option_wears_the_engine_and_bad_ones_exit_2():
         code, out, err = run("steady", "--fuel-flow", "1.588", "--health", item)
         assert code == 2 and out == "" and len(err.strip().splitlines()) == 1, err
         assert all(w in err for w in words), err
+
+
+def test_steady_takes_the_variable_geometry():
+    """--cdfs-igv-angle and --rvabi-area hold the geometry there instead of its schedule.
+
+    Single-bypass at 1.4 kg/s: the guide vanes closed by 0.1 rad from their schedule cut the
+    CDFS flow; a bad angle is exit 2 with one line naming it and the range.
+    """
+    args = ("steady", "--solver", "nr", "--fuel-flow", "1.4", "--mode", "single_bypass",
+            "--json")
+    scheduled = json.loads(run(*args)[1])
+    angle = scheduled["geometry"]["cdfs_igv_angle_rad"] + 0.1
+    code, out, _ = run(*args, "--cdfs-igv-angle", str(angle))
+    closed = json.loads(out)
+    assert code == 0 and closed["converged"]
+    assert closed["geometry"]["cdfs_igv_angle_rad"] == angle
+    assert closed["stations"]["22"]["w_kg_s"] < scheduled["stations"]["22"]["w_kg_s"] - 0.1
+    rvabi = 0.9 * scheduled["geometry"]["rvabi_area_m2"]
+    code, out, _ = run(*args, "--rvabi-area", str(rvabi))
+    assert code == 0 and json.loads(out)["geometry"]["rvabi_area_m2"] == rvabi
+    code, out, err = run("steady", "--fuel-flow", "1.4", "--cdfs-igv-angle", "5")
+    assert code == 2 and err.strip().count("\n") == 0
+    assert "5.0 rad" in err and "allowed" in err

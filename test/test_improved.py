@@ -343,7 +343,7 @@ def test_an_idle_slam_at_5_ms_goes_through_surge_in_1_ms_sub_steps(engine):
     ``SURGE_STEP_S``, so the surge episode, and the nL t63 through it, is the 1 ms run's
     (within 1 %; taken whole, the 5 ms steps were several per cent late).
     """
-    from vce_ros.engine.solvers.improved import SURGE_STEP_S
+    from vce_ros.engine.solvers.improved_run import SURGE_STEP_S
     from vce_ros.engine.tuning.adaptive import adaptive_lookup
     from vce_ros.engine.tuning.fidelity import t63
     lim = command_limits(engine)["fuel_flow"]
@@ -367,7 +367,7 @@ def test_a_large_step_at_20_ms_is_split_not_left_ringing(engine):
     whole, the model rang (W2 42 -> 19 -> 42 kg/s, surge margins -80 %) and then failed for
     good. Such steps go in sub-steps.
     """
-    from vce_ros.engine.solvers.improved import SPLIT_CHANGE
+    from vce_ros.engine.solvers.improved_run import SPLIT_CHANGE
     from vce_ros.engine.tuning.adaptive import adaptive_lookup
     lim = command_limits(engine)["fuel_flow"]
     doc = event_scenario("slam", engine, "fuel_flow", value=lim[1], fuel=lim[0])

@@ -181,3 +181,31 @@ def test_rules_catch_the_old_flat_layout(tmp_path):
 def test_folder_docstring_says_what_it_may_import(folder):
     doc = ast.get_docstring(ast.parse((PACKAGE / folder / "__init__.py").read_text())) or ""
     assert "May import" in doc, f"vce_ros/{folder}/__init__.py"
+
+
+ENTRY_POINTS = ("run_inputs", "run_steps", "step", "solve", "solve_loop", "state_rates",
+                "traced_step", "residuals", "loop_residuals")
+MAX_ENTRY_ARGS = 10
+
+
+def test_solver_kernels_take_the_grouped_model_and_work():
+    """The engine's fixed inputs go in as one ``model`` and a run's arrays as one ``work``.
+
+    No function of ``engine/solvers`` takes ``prm``, ``maps`` and ``sc`` apart any more (they
+    are ``flowpath.Model``), and no solver entry point takes more than ``MAX_ENTRY_ARGS``
+    arguments (``nr.run_inputs`` took 14, ``improved.run_inputs`` 16).
+    """
+    apart, long = [], []
+    for name, (path, tree) in _modules(PACKAGE / "engine").items():
+        if ".solvers." not in name:
+            continue
+        for node in ast.walk(tree):
+            if not isinstance(node, ast.FunctionDef):
+                continue
+            args = [a.arg for a in node.args.args]
+            if {"prm", "maps", "sc"} <= set(args):
+                apart.append(f"{name}.{node.name}")
+            if node.name in ENTRY_POINTS and len(args) > MAX_ENTRY_ARGS:
+                long.append(f"{name}.{node.name} ({len(args)})")
+    assert not apart, f"take prm, maps, sc apart: {apart}"
+    assert not long, f"solver entry points with more than {MAX_ENTRY_ARGS} arguments: {long}"

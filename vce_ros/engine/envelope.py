@@ -19,7 +19,7 @@ import math
 from vce_ros.engine.flight import fuel_range_factor
 from vce_ros.engine.inputs import InputError
 from vce_ros.engine.solvers import nr
-from vce_ros.engine.solvers.flowpath import S4, TT
+from vce_ros.engine.solvers.flowpath import S4, TT, U_WF
 from vce_ros.engine.solvers.steady import (Conditions, command_limits, design_guess,
                                            fuel_range, operating_point_record, solve_nr_steady)
 from vce_ros.engine.thermo.atmosphere import flight_condition, isa
@@ -112,9 +112,9 @@ def trim_tt4(engine, altitude_m, mach, isa_deviation_k=0.0, mode="double_bypass"
         if abs(tt4 / target - 1.0) <= TT4_TOL:
             return cond, operating_point_record("nr", True, err, st, ax, engine.design.n_rpm)
         if last is not None and abs(math.log(tt4 / last[1])) > 1e-14:
-            slope = math.log(tt4 / last[1]) / math.log(cond.u[0] / last[0])
-        last = (cond.u[0], tt4)
-        cond.set("fuel_flow", _clip(cond.u[0] * (target / tt4) ** (1.0 / slope),
+            slope = math.log(tt4 / last[1]) / math.log(cond.u[U_WF] / last[0])
+        last = (cond.u[U_WF], tt4)
+        cond.set("fuel_flow", _clip(cond.u[U_WF] * (target / tt4) ** (1.0 / slope),
                                     cond.limits["fuel_flow"]))
     raise InputError(f"no dry steady state at Tt4 {target:.1f} K at altitude {altitude_m:g} m, "
                      f"Mach {mach:g}, ISA {isa_deviation_k:+g} K")

@@ -32,7 +32,7 @@ import time
 import numpy as np
 
 from vce_ros.engine.inputs import InputError, check_choice
-from vce_ros.engine.solvers.flowpath import N_TRACE
+from vce_ros.engine.solvers.flowpath import N_TRACE, U_MSV
 from vce_ros.engine.solvers.steady import GEOMETRY_INDEX, REHEAT_INDEX
 from vce_ros.engine.vocabulary import MODES, NUMERIC_COMMANDS
 from vce_ros.plant import devices as plant_devices
@@ -102,7 +102,7 @@ class OfflineDevices:
         """The scenario's commands of one instant (a row of ``Scenario.inputs``)."""
         for i, name in enumerate(NUMERIC_COMMANDS):
             self.devices.command(name, float(u[i]))
-        self.devices.command("mode", MODE_NAMES[float(u[3])])
+        self.devices.command("mode", MODE_NAMES[float(u[U_MSV])])
         for name, i in REHEAT_INDEX.items():  # no actuator models the reheat commands
             self.sim.set_command(name, float(u[i]))
         for name, i in GEOMETRY_INDEX.items():  # nor the variable geometry (NaN: schedule)
@@ -177,7 +177,7 @@ class ScenarioDriver:
         """The commands the next steps use (the scenario's at the steps done), by name."""
         u = self.inputs[min(self.done, self.n - 1)]
         out = {name: float(u[i]) for i, name in enumerate(NUMERIC_COMMANDS)}
-        out["mode"] = MODE_NAMES[float(u[3])]
+        out["mode"] = MODE_NAMES[float(u[U_MSV])]
         if self.scenario.has_reheat:
             out.update({name: float(u[i]) for name, i in REHEAT_INDEX.items()})
         out.update({g: float(u[i]) for g, i in GEOMETRY_INDEX.items()

@@ -12,7 +12,7 @@ import copy
 import math
 
 from vce_ros.engine.solvers import nr
-from vce_ros.engine.solvers.flowpath import AUX
+from vce_ros.engine.solvers.flowpath import AUX, U_WF
 from vce_ros.engine.solvers.steady import solve_nr_steady
 
 TRIM_TARGETS = {"fuel_flow": "kg/s", "thrust": "N", "nl": "rpm"}
@@ -43,7 +43,7 @@ def trim_fuel_flow(engine, cond, target: str, value: float, max_iter: int = 30
         if low <= value <= high:
             return float(value), ""
         return None, f"fuel flow {value:g} kg/s is outside the command range {low:g}..{high:g}"
-    w0 = min(max(float(cond.u[0]), low), high)
+    w0 = min(max(float(cond.u[U_WF]), low), high)
     w1 = min(high, w0 * 1.02) if w0 * 1.02 <= high else max(low, w0 * 0.98)
     f0 = steady_value(engine, cond, target, w0) - value
     f1 = steady_value(engine, cond, target, w1) - value

@@ -57,7 +57,7 @@ from vce_ros import __version__
 from vce_ros.plant import core, limits
 from vce_ros.engine.definition import portable_path
 from vce_ros.engine.inputs import InputError, shown
-from vce_ros.engine.solvers.flowpath import TRACE
+from vce_ros.engine.solvers.flowpath import TRACE, U_MSV
 from vce_ros.engine.solvers.simulation import RunResult, Simulation
 from vce_ros.engine.vocabulary import AMBIENT_COMMANDS, GEOMETRY_COMMANDS, REHEAT_COMMANDS
 from vce_ros.plant.cdr import encode_diagnostic_array, encode_string
@@ -179,7 +179,7 @@ def run_to_file(engine, scenario, path, solver="improved", step=None, volumes=No
         for j in drive.instants():
             t_ns = int(round(drive.done * sim.step_s * 1e9))
             sec, nanosec = divmod(t_ns, 1_000_000_000)
-            mode = MODE_NAMES[float(sim.cond.u[3])]
+            mode = MODE_NAMES[float(sim.cond.u[U_MSV])]
             encoded = outputs.encode(sim.record(), sec, nanosec, mode)
             if dev is not None:
                 encoded += outputs.encode_devices(dev.devices.actuator_states(),

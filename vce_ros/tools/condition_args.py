@@ -1,18 +1,24 @@
 """Command-line arguments of an operating point beside the fuel flow (steady, linearize).
 
-Mode, A8, ALT, reheat (afterburner fuel, A9/A8) and the ambient (altitude, Mach, ISA
-deviation): the options and the
-``Conditions`` they give, shared so that every subcommand names and checks them alike;
-``--health KEY=DELTA`` (``health_engine``) the engine's health deltas.
+Mode, A8, ALT, reheat (afterburner fuel, A9/A8), the variable geometry (CDFS guide vane,
+FVABI and RVABI areas; on their schedules unless given) and the ambient (altitude, Mach, ISA
+deviation): the options and the ``Conditions`` they give, shared so that every subcommand
+names and checks them alike; ``--health KEY=DELTA`` (``health_engine``) the engine's health
+deltas.
 """
 from vce_ros.engine.health import DELTA, HEALTH_KEYS, with_health
 from vce_ros.engine.inputs import InputError, check_number, shown
 from vce_ros.engine.solvers.steady import Conditions
-from vce_ros.engine.vocabulary import MODES
+from vce_ros.engine.vocabulary import GEOMETRY_COMMANDS, MODES
+
+
+GEOMETRY_HELP = {"cdfs_igv_angle": "CDFS inlet guide vane angle, rad",
+                 "fvabi_area": "front VABI (first-bypass mixer inlet) area, m^2",
+                 "rvabi_area": "rear VABI (rear-mixer bypass inlet) area, m^2"}
 
 
 def add_condition_arguments(parser):
-    """Add --mode, --nozzle-area, --lpt-guide-area, reheat and the flight condition."""
+    """Add --mode, --nozzle-area, --lpt-guide-area, reheat, geometry and the flight condition."""
     parser.add_argument("--mode", default="double_bypass", choices=tuple(MODES),
                         help="bypass mode")
     parser.add_argument("--nozzle-area", type=float, default=None,
@@ -23,6 +29,10 @@ def add_condition_arguments(parser):
                         help="afterburner fuel flow, kg/s (default 0: dry)")
     parser.add_argument("--nozzle-exit-ratio", type=float, default=1.0,
                         help="nozzle exit-to-throat area ratio A9/A8 (default 1: convergent)")
+    for name in GEOMETRY_COMMANDS:
+        parser.add_argument("--" + name.replace("_", "-"), type=float, default=None,
+                            help=GEOMETRY_HELP[name] + " (default: its schedule of mode and "
+                            "corrected speed)")
     parser.add_argument("--altitude", type=float, default=0.0, help="flight altitude, m")
     parser.add_argument("--mach", type=float, default=0.0, help="flight Mach number")
     parser.add_argument("--isa-deviation", type=float, default=0.0,
@@ -31,9 +41,11 @@ def add_condition_arguments(parser):
 
 def conditions_from(engine, args, fuel_flow):
     """``Conditions`` of the parsed arguments at ``fuel_flow`` (kg/s); InputError if bad."""
+    geometry = {name: getattr(args, name) for name in GEOMETRY_COMMANDS
+                if getattr(args, name) is not None}
     return Conditions(engine, fuel_flow, args.nozzle_area, args.lpt_guide_area, args.mode,
                       args.altitude, args.mach, args.isa_deviation, args.afterburner_fuel_flow,
-                      args.nozzle_exit_ratio)
+                      args.nozzle_exit_ratio, **geometry)
 
 
 def add_health_argument(parser):

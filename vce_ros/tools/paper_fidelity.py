@@ -11,7 +11,7 @@ import numpy as np
 from vce_ros.engine.definition import reference_volumes
 from vce_ros.engine.solvers import improved
 from vce_ros.engine.solvers.simulation import Simulation
-from vce_ros.engine.solvers.steady import flight_scales
+from vce_ros.engine.solvers.steady import kernel_model
 from vce_ros.engine.tuning.fidelity import RMSE_SIGNALS
 from vce_ros.engine.vocabulary import SOLVERS
 from vce_ros.tools.transients import (RESOLVED_STEPS, fidelity_table, robustness_cases,
@@ -33,13 +33,12 @@ def direct_iteration_gain(engine, cond, x, st, ax, rel_step=1e-6):
     Pt6), with the volume states of ``x`` held. Its Jacobian's largest eigenvalue magnitude
     at the current solution is the loop gain: above 1 the substitution diverges.
     """
-    e = engine
-    sc = flight_scales(e, cond)
+    model = kernel_model(engine, cond)
     y0 = x[improved.X.PT21:improved.X.PT5 + 1].copy()
     r = np.zeros(improved.N_LOOP)
 
     def g(y):
-        improved.loop_residuals(e.prm, e.maps, sc, cond.amb, cond.u, x.copy(), y,
+        improved.loop_residuals(model, cond.amb, cond.u, x.copy(), y,
                                 st.copy(), ax.copy(), r)
         return y / (1.0 + r)
 

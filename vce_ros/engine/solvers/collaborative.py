@@ -77,7 +77,7 @@ LOOP_MAX_ITER = 40
 
 
 @njit(cache=True, error_model="numpy")
-def loop_residuals(prm, maps, sc, amb, u, x, y, st, ax, r):
+def loop_residuals(model, amb, u, x, y, st, ax, r):
     """Flow path from inlet to mixers at loop unknowns y = (Pt21, Pt24, Pt5) Pa; fills r.
 
     r0, r1: the fan and CDFS conditions of ``front_mixer`` at Pt15 = Pt163 / sigma_rb;
@@ -85,12 +85,13 @@ def loop_residuals(prm, maps, sc, amb, u, x, y, st, ax, r):
     dry, ``flowpath.reheat_pt65``). Returns the loop's
     mixer convergence flag (1 when both back-solves converged).
     """
+    prm = model.prm
     pt2 = amb[AMB_PT0] * prm.sigma_inlet
     pr_hpc = x[X.P_II] / prm.sigma_2 / (y[1] * prm.sigma_cs)
-    compression(prm, maps, sc, amb, u, x[X.MSV], x[X.NL], x[X.NH], y[0] / pt2,
+    compression(model, amb, u, x[X.MSV], x[X.NL], x[X.NH], y[0] / pt2,
                 y[1] / (y[0] * prm.sigma_fc), pr_hpc, 0.0, st, ax)
     far4 = burned_fuel(u[U_WF], st[S25, W]) / st[S25, W] if st[S25, W] > 0.0 else 0.0
-    w_lpt = lp_turbine(prm, maps, sc, x[X.NL], x[X.P_III], x[X.T_III], far4,
+    w_lpt = lp_turbine(model, x[X.NL], x[X.P_III], x[X.T_III], far4,
                        x[X.P_III] / y[2], u[U_ALT], st, ax)
     set_station(st, S6, y[2] * prm.sigma_4, st[S5, TT], w_lpt, far4)
     split13, w27 = st[S13, W], st[S27, W]
@@ -117,7 +118,7 @@ def loop_residuals(prm, maps, sc, amb, u, x, y, st, ax, r):
 
 
 @njit(cache=True, error_model="numpy")
-def _loop_jacobian(prm, maps, sc, amb, u, x, y, r0, st, ax, jac):
+def _loop_jacobian(model, amb, u, x, y, r0, st, ax, jac):
     """Forward-difference Jacobian of the loop residuals (relative steps 1e-7).
 
     Works in rows ``WORK.TRIAL`` and ``WORK.R_NEW`` of jac.
@@ -128,7 +129,7 @@ def _loop_jacobian(prm, maps, sc, amb, u, x, y, r0, st, ax, jac):
     for j in range(N_LOOP):
         dy = 1e-7 * y[j]
         yp[j] = y[j] + dy
-        loop_residuals(prm, maps, sc, amb, u, x, yp, st, ax, rp)
+        loop_residuals(model, amb, u, x, yp, st, ax, rp)
         for i in range(N_LOOP):
             jac[i, j] = (rp[i] - r0[i]) / dy
         yp[j] = y[j]
@@ -167,7 +168,7 @@ def _trial(y, s, trial, scale):
 
 
 @njit(cache=True, error_model="numpy")
-def solve_loop(prm, maps, sc, amb, u, x, jac, extrapolate, st, ax):
+def solve_loop(model, amb, u, x, jac, extrapolate, st, ax):
     """Solve the collaborative update for (Pt21, Pt24, Pt5) in x; stations at the solution.
 
     Starts from the last solution, or with ``extrapolate`` from the quadratic extrapolation
@@ -187,28 +188,28 @@ def solve_loop(prm, maps, sc, amb, u, x, jac, extrapolate, st, ax):
         moved = max(moved, abs(y0 - y1) / y0, abs(y1 - y2) / y0)
         y[j] = 3.0 * (y0 - y1) + y2 if extrapolate else y0
     tol = min(LOOP_TOL, max(LOOP_TOL_STEADY, 0.1 * moved))
-    mix_ok = loop_residuals(prm, maps, sc, amb, u, x, y, st, ax, r)
+    mix_ok = loop_residuals(model, amb, u, x, y, st, ax, r)
     err, evals, fresh = max_abs(r, N_LOOP), 1, jac[0, 0] == 0.0
     while err > tol and evals < LOOP_MAX_ITER:
         if fresh:
-            _loop_jacobian(prm, maps, sc, amb, u, x, y, r, st, ax, jac)
+            _loop_jacobian(model, amb, u, x, y, r, st, ax, jac)
             evals += N_LOOP
         if not _newton_step(jac, r):
             break
         _trial(y, s, trial, _damped(y, s))
-        mix_ok = loop_residuals(prm, maps, sc, amb, u, x, trial, st, ax, r_new)
+        mix_ok = loop_residuals(model, amb, u, x, trial, st, ax, r_new)
         evals += 1
         err_new = max_abs(r_new, N_LOOP)
         while fresh and not err_new < err and evals < LOOP_MAX_ITER:
             _trial(y, s, trial, 0.5)  # backtrack along a fresh Newton direction
-            mix_ok = loop_residuals(prm, maps, sc, amb, u, x, trial, st, ax, r_new)
+            mix_ok = loop_residuals(model, amb, u, x, trial, st, ax, r_new)
             evals += 1
             err_new = max_abs(r_new, N_LOOP)
         if not err_new < err:
             if fresh:
                 break
             fresh = True
-            mix_ok = loop_residuals(prm, maps, sc, amb, u, x, y, st, ax, r)
+            mix_ok = loop_residuals(model, amb, u, x, y, st, ax, r)
             evals += 1
             continue
         for j in range(N_LOOP):
@@ -220,7 +221,7 @@ def solve_loop(prm, maps, sc, amb, u, x, jac, extrapolate, st, ax):
         err = err_new
     converged = err <= LOOP_ACCEPT and mix_ok > 0.0
     if not converged:
-        loop_residuals(prm, maps, sc, amb, u, x, y, st, ax, r)
+        loop_residuals(model, amb, u, x, y, st, ax, r)
     elif err > 0.0:
         _warm_start_past(jac, r, y)
     for j in range(N_LOOP):

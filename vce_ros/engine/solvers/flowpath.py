@@ -7,6 +7,7 @@ filled in place by the compiled sections below. The solvers (``nr``, ``volumetri
 differ in where the pressure ratios and the turbine/nozzle inlet states come from.
 """
 import math
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -58,6 +59,16 @@ U_IGV, U_FVABI, U_RVABI = range(U_A9R + 1, U_A9R + 4)
 N_U = U_RVABI + 1
 
 
+
+class Model(NamedTuple):
+    """The fixed inputs of the compiled kernels: the engine at its flight condition."""
+
+    prm: tuple         # scalar parameters (``definition.Engine.prm``; SI)
+    maps: tuple        # the component maps, rows ``Component``
+    sc: np.ndarray     # the maps' scaling onto the engine, rows ``Component``, ``Scale``
+    nrm: np.ndarray    # design flows (kg/s) and shaft powers (W) that scale NR residuals
+
+
 def new_tables():
     """Fresh station table and auxiliary array."""
     return np.zeros((len(STATIONS), N_COLS)), np.zeros(N_AUX)
@@ -88,7 +99,7 @@ def variable_geometry(prm, sc, u, msv, nl, tt2, nh, tt22, ax):
 
 
 @njit(cache=True, error_model="numpy")
-def compression(prm, maps, sc, amb, u, msv, nl, nh, pr_fan, pr_cdfs, pr_hpc, tt22, st, ax):
+def compression(model, amb, u, msv, nl, nh, pr_fan, pr_cdfs, pr_hpc, tt22, st, ax):
     """Inlet, fan, fan-CDFS duct, CDFS, first-bypass split and HPC at the given ratios.
 
     ``tt22`` is the CDFS inlet total temperature (K) when a volume sits in the fan-CDFS
@@ -97,6 +108,7 @@ def compression(prm, maps, sc, amb, u, msv, nl, nh, pr_fan, pr_cdfs, pr_hpc, tt2
     Fills stations 0, 2, 21, 22, 24, 25, 27 (first bypass entry), 3; W of 13 is the flow
     the fan delivers beyond the CDFS (second bypass or, with the MSV shut, the imbalance).
     """
+    prm, maps, sc = model.prm, model.maps, model.sc
     st[S0, PT] = amb[AMB_P0]
     st[S0, TT] = amb[AMB_T0]
     pt2, tt2 = amb[AMB_PT0] * prm.sigma_inlet, amb[AMB_TT0]
@@ -134,20 +146,20 @@ def combustion(prm, wf, st):
 
 
 @njit(cache=True, error_model="numpy")
-def hp_turbine(prm, maps, sc, nh, pt4, tt4, far4, pr_hpt, st, ax):
+def hp_turbine(model, nh, pt4, tt4, far4, pr_hpt, st, ax):
     """HPT at expansion ratio pr_hpt from the given inlet state; fills 42 and W at 4."""
-    w, tt42, p, off, ax[A_TISHPT] = turbine(maps[HPT], sc[HPT], pt4, tt4, far4, nh, pr_hpt, 1.0,
-                                            ax[A_TISHPT])
+    w, tt42, p, off, ax[A_TISHPT] = turbine(model.maps[HPT], model.sc[HPT], pt4, tt4, far4, nh,
+                                            pr_hpt, 1.0, ax[A_TISHPT])
     set_station(st, S42, pt4 / pr_hpt, tt42, w, far4)
     ax[A_PHPT], ax[A_OFFHPT], ax[A_PRHPT] = p, off, pr_hpt
     return w
 
 
 @njit(cache=True, error_model="numpy")
-def lp_turbine(prm, maps, sc, nl, pt44, tt44, far, pr_lpt, alt, st, ax):
+def lp_turbine(model, nl, pt44, tt44, far, pr_lpt, alt, st, ax):
     """LPT at expansion ratio pr_lpt, flow capacity scaled by ALT; fills 5."""
-    w, tt5, p, off, ax[A_TISLPT] = turbine(maps[LPT], sc[LPT], pt44, tt44, far, nl, pr_lpt,
-                                           alt / prm.alt_design, ax[A_TISLPT])
+    w, tt5, p, off, ax[A_TISLPT] = turbine(model.maps[LPT], model.sc[LPT], pt44, tt44, far, nl,
+                                           pr_lpt, alt / model.prm.alt_design, ax[A_TISLPT])
     set_station(st, S5, pt44 / pr_lpt, tt5, w, far)
     ax[A_PLPT], ax[A_OFFLPT], ax[A_PRLPT] = p, off, pr_lpt
     return w

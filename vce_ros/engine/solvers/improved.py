@@ -44,6 +44,8 @@ station reported is the one the model uses: each mixer inlet's total pressure is
 stream's, from the component upstream, and its static pressure follows from that stream's
 own state, so the static-pressure balance reported is the one the loop achieved.
 """
+from typing import NamedTuple
+
 import numpy as np
 from numba import njit
 
@@ -52,36 +54,49 @@ from vce_ros.engine.components.shaft import speed_rate
 from vce_ros.engine.components.volume import relaxation_rates, relaxed, volume_rates
 from vce_ros.engine.solvers.collaborative import (LOOP_JAC_SHAPE, N_DYNAMIC, N_LOOP, N_STATE,
                                                   WORK, X, loop_residuals, solve_loop)
-from vce_ros.engine.solvers.flowpath import (A_DNH, A_DNL, A_MIXOK, A_MSV, A_SMCDFS, A_SMFAN,
-                                             A_SMHPC, FAR, PS, PT, S15, S21, S224, S24, S25, S3,
-                                             S4, S42, S44, S5, S6, S65, S7, TT, U_MSV, U_WF,
-                                             U_WFAB, W, hp_turbine, mixer_statics,
-                                             nozzle_and_performance, reheat_pt65, reheat_volume,
-                                             set_station, shaft_powers, trace_into)
+from vce_ros.engine.solvers.flowpath import (A_DNH, A_DNL, A_FVABI, A_IGV, A_MIXOK, A_MSV,
+                                             A_RVABI, FAR, N_U, PS, PT, S15, S21, S224, S24, S25,
+                                             S3, S4, S42, S44, S5, S6, S65, S7, TT, U_A8, U_A9R,
+                                             U_ALT, U_MSV, U_WF, U_WFAB, W, hp_turbine,
+                                             mixer_statics, nozzle_and_performance, reheat_pt65,
+                                             reheat_volume, set_station, shaft_powers)
 from vce_ros.engine.solvers.linalg import solve_in_place
 from vce_ros.engine.solvers.nr import XN, move_valve
-from vce_ros.engine.solvers.status import (NOT_CONVERGED, OK, check_volumes,
+from vce_ros.engine.solvers.status import (NOT_CONVERGED, check_volumes,
                                            describe_volume_failure)
 from vce_ros.engine.thermo import gas
 
 __all__ = ["LOOP_JAC_SHAPE", "N_DYNAMIC", "N_LIN", "N_LOOP", "N_STATE", "N_VOL",
-           "N_VOLUME_STATES", "VJAC_SHAPE", "VOLUME_LABELS", "X", "describe", "initial_state",
-           "loop_residuals", "run_inputs", "state_rates", "step"]
+           "N_VOLUME_STATES", "VJAC_SHAPE", "VOLUME_LABELS", "Work", "X", "describe",
+           "initial_state", "loop_residuals", "new_work", "state_rates", "step"]
 
 VOLUME_LABELS = ("II", "III", "V")
 N_VOL = len(VOLUME_LABELS)
 N_VOLUME_STATES = 2 * N_VOL  # (P, T) of each volume
 # the volume Jacobian array: the Jacobian, then the update's matrix and right-hand side
 VJAC_SHAPE = (N_VOLUME_STATES, 2 * N_VOLUME_STATES + 1)
-N_LIN = 16  # formed flag + the 15 values the volume Jacobian was formed at
+N_LIN = 19  # formed flag + the 18 values the volume Jacobian was formed at
 JAC_EPS = 1e-6  # relative pressure step of the volume Jacobian's differences
-LIN_MSV, LIN_MODE = 8, 12  # linearisation-point entries compared absolutely
+LIN_MSV, LIN_MODE, LIN_IGV = 8, 12, 15  # linearisation-point entries compared absolutely
 JAC_MOVE = 0.02  # the volume Jacobian is formed again when its state or commands moved this
-MAX_HALVINGS = 4  # a failed step is tried again as up to 2**4 = 16 sub-steps
-# surge is a fast excursion along the past-surge characteristic that the volumes tuned for a
-# coarse step (outside surge) do not follow: a step in surge goes in sub-steps of at most this
-SURGE_STEP_S = 1e-3
-SPLIT_CHANGE = 1.0  # a step moving a volume pressure by more than this (relative) is split
+
+
+class Work(NamedTuple):
+    """What a CLM_ImV run works on, besides the model and the station tables."""
+
+    vols: np.ndarray    # volumes II, III, V, m^3
+    x: np.ndarray       # the state (``X``)
+    good: np.ndarray    # the last good state
+    jac: np.ndarray     # the loop Jacobian and its work rows (``LOOP_JAC_SHAPE``)
+    vjac: np.ndarray    # the volume Jacobian and its update's work columns (``VJAC_SHAPE``)
+    lin: np.ndarray     # formed flag and the point the volume Jacobian was formed at
+    u_last: np.ndarray  # the commands of the last step (NaN: none yet)
+
+
+def new_work(vols, x):
+    """A run's arrays for volumes ``vols`` (m^3) from the state x (used in place)."""
+    return Work(np.asarray(vols, dtype=float), x, x.copy(), np.zeros(LOOP_JAC_SHAPE),
+                np.zeros(VJAC_SHAPE), np.zeros(N_LIN), np.full(N_U, np.nan))
 
 
 @njit(cache=True, error_model="numpy")
@@ -110,15 +125,16 @@ def _one_volume(x, i_p, far, vol, m_in, h_in, m_f, q_add, m_out):
 
 
 @njit(cache=True, error_model="numpy")
-def _volume_rates(prm, maps, sc, amb, u, vols, x, st, ax):
+def _volume_rates(model, amb, u, vols, x, st, ax):
     """Flows of volumes II, III and V with the loop solved (stations set to x's loop).
 
     HPT between II and III, the mixed stream into V, the nozzle out of V (performance into
     ax). Returns, for II, III and V, ``_one_volume``'s rates.
     """
+    prm = model.prm
     far4 = st[S6, FAR]
     set_station(st, S4, x[X.P_II], x[X.T_II], 0.0, far4)
-    w_hpt = hp_turbine(prm, maps, sc, x[X.NH], x[X.P_II], x[X.T_II], far4,
+    w_hpt = hp_turbine(model, x[X.NH], x[X.P_II], x[X.T_II], far4,
                        x[X.P_II] / (x[X.P_III] / prm.sigma_3), st, ax)
     st[S4, W] = w_hpt
     set_station(st, S44, x[X.P_III], x[X.T_III], st[S6, W], far4)
@@ -134,34 +150,39 @@ def _volume_rates(prm, maps, sc, amb, u, vols, x, st, ax):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _linearisation_point(x, u):
-    """What the volume Jacobian depends on: volume states, speeds, MSV opening, commands."""
+def _linearisation_point(x, u, ax):
+    """What the volume Jacobian depends on: volume states, speeds, MSV opening, commands.
+
+    The variable geometry as in effect (``ax``: commanded or scheduled), not as commanded
+    (NaN while scheduled).
+    """
     return (x[X.P_II], x[X.T_II], x[X.P_III], x[X.T_III], x[X.P_V], x[X.T_V], x[X.NL],
-            x[X.NH], x[X.MSV], u[0], u[1], u[2], u[3], u[4], u[5])
+            x[X.NH], x[X.MSV], u[U_WF], u[U_A8], u[U_ALT], u[U_MSV], u[U_WFAB], u[U_A9R],
+            ax[A_IGV], ax[A_FVABI], ax[A_RVABI])
 
 
 @njit(cache=True, error_model="numpy")
-def _stale(lin, x, u):
+def _stale(lin, x, u, ax):
     """True when the volume Jacobian must be formed again.
 
-    ``lin[0]`` is 1 once formed; ``lin[1:]`` hold the volume states, speeds, MSV opening
-    and commands it was formed at; it is stale when any moved by over ``JAC_MOVE``
-    (relative; MSV opening and mode command absolute).
+    ``lin[0]`` is 1 once formed; ``lin[1:]`` hold the volume states, speeds, MSV opening,
+    commands and geometry it was formed at; it is stale when any moved by over ``JAC_MOVE``
+    (relative; MSV opening, mode command and guide vane angle, rad, absolute).
     """
     if lin[0] == 0.0:
         return True
-    now = _linearisation_point(x, u)
+    now = _linearisation_point(x, u, ax)
     for k in range(len(now)):
         ref = lin[1 + k]
-        scale = 1.0 if k == LIN_MSV or k == LIN_MODE else abs(ref)
+        scale = 1.0 if k == LIN_MSV or k == LIN_MODE or k == LIN_IGV else abs(ref)
         if abs(now[k] - ref) > JAC_MOVE * scale:
             return True
     return False
 
 
 @njit(cache=True, error_model="numpy")
-def _volume_jacobian(prm, maps, sc, amb, u, vols, x, f0, jac, st, ax, vjac, lin):
-    """Jacobian vjac (1/s, K/(Pa s), ...) of the volume state rates in the volume states.
+def _volume_jacobian(model, amb, u, work, f0, st, ax):
+    """Jacobian ``work.vjac`` (1/s, K/(Pa s), ...) of the volume state rates in their states.
 
     States and rates ordered (P, T) of II, III, V. Forward differences (relative
     ``JAC_EPS``) from the rates ``f0`` at x through the whole collaborative update: each
@@ -171,8 +192,9 @@ def _volume_jacobian(prm, maps, sc, amb, u, vols, x, f0, jac, st, ax, vjac, lin)
     ``lin`` formed (or not, when a perturbed loop does not converge); stations and aux are
     left as they were.
     """
+    x, vjac, lin = work.x, work.vjac, work.lin
     st0, ax0 = st.copy(), ax.copy()
-    xp, jp = x.copy(), jac.copy()
+    xp, jp = x.copy(), work.jac.copy()
     lin[0] = 0.0
     for j in range(N_VOLUME_STATES):
         xp[:] = x
@@ -180,14 +202,14 @@ def _volume_jacobian(prm, maps, sc, amb, u, vols, x, f0, jac, st, ax, vjac, lin)
         xp[X.PT21_PREV2:X.PT5_PREV2 + 1] = x[X.PT21:X.PT5 + 1]
         d = JAC_EPS * x[X.P_II + j]
         xp[X.P_II + j] += d
-        if not solve_loop(prm, maps, sc, amb, u, xp, jp, False, st, ax)[0]:
+        if not solve_loop(model, amb, u, xp, jp, False, st, ax)[0]:
             break
-        fj = _volume_rates(prm, maps, sc, amb, u, vols, xp, st, ax)
+        fj = _volume_rates(model, amb, u, work.vols, xp, st, ax)
         for i in range(N_VOL):
             vjac[2 * i, j] = (fj[i][0] - f0[i][0]) / d
             vjac[2 * i + 1, j] = (fj[i][1] - f0[i][1]) / d
     else:
-        lin[1:] = _linearisation_point(x, u)
+        lin[1:] = _linearisation_point(x, u, ax0)
         lin[0] = 1.0
     st[:], ax[:] = st0, ax0
 
@@ -221,30 +243,31 @@ def _advance_volumes(x, rates, vjac, lin, dt):
 
 
 @njit(cache=True, error_model="numpy")
-def step(prm, maps, sc, amb, u, vols, dt, x, jac, vjac, lin, st, ax):
-    """Advance x by one step dt (s).
+def step(model, amb, u, dt, work, st, ax):
+    """Advance ``work.x`` by one step dt (s).
 
     Returns (status, volume index, loop residual, largest relative volume pressure change).
 
     Stations and aux hold the flow path at the start of the step. On failure x is
     left partly updated; the caller keeps its own copy of the last good state.
     """
+    prm, vols, x, jac, vjac, lin = model.prm, work.vols, work.x, work.jac, work.vjac, work.lin
     nl, nh = x[X.NL], x[X.NH]
     y_start, ps_start = jac[WORK.Y_START], jac[WORK.PS_START]
     y_start[:] = x[X.PT21:X.PT5 + 1]
     ps_start[:2] = x[X.PS_FRONT:X.PS_REAR + 1]
-    converged, err, _ = solve_loop(prm, maps, sc, amb, u, x, jac, True, st, ax)
+    converged, err, _ = solve_loop(model, amb, u, x, jac, True, st, ax)
     if not converged:  # again from the last solution, with a fresh Jacobian
         jac[0, 0] = 0.0
         x[X.PT21:X.PT5 + 1] = y_start
         x[X.PS_FRONT:X.PS_REAR + 1] = ps_start[:2]
-        converged, err, _ = solve_loop(prm, maps, sc, amb, u, x, jac, False, st, ax)
+        converged, err, _ = solve_loop(model, amb, u, x, jac, False, st, ax)
     x[X.PT21_PREV2:X.PT5_PREV2 + 1] = x[X.PT21_PREV:X.PT5_PREV + 1]
     x[X.PT21_PREV:X.PT5_PREV + 1] = y_start
     ax[A_MIXOK] = 1.0 if converged else 0.0
-    rates = _volume_rates(prm, maps, sc, amb, u, vols, x, st, ax)
-    if converged and _stale(lin, x, u):
-        _volume_jacobian(prm, maps, sc, amb, u, vols, x, rates, jac, st, ax, vjac, lin)
+    rates = _volume_rates(model, amb, u, vols, x, st, ax)
+    if converged and _stale(lin, x, u, ax):
+        _volume_jacobian(model, amb, u, work, rates, st, ax)
     ax[A_MSV] = x[X.MSV]
     net_low, net_high = shaft_powers(prm, ax)
     ax[A_DNL] = speed_rate(net_low, prm.j_low, nl)
@@ -260,125 +283,26 @@ def step(prm, maps, sc, amb, u, vols, dt, x, jac, vjac, lin, st, ax):
 
 
 @njit(cache=True, error_model="numpy")
-def state_rates(prm, maps, sc, amb, u, vols, x, jac, st, ax, out):
-    """Time derivatives of the dynamic states at x, the model's own (for linear models).
+def state_rates(model, amb, u, work, st, ax, out):
+    """Time derivatives of the dynamic states at ``work.x``, the model's own (linear models).
 
     ``out`` gets dnL/dt, dnH/dt (rpm/s), then dP/dt (Pa/s) and dT/dt (K/s) of volumes II,
     III and V: the order of ``X``. The loop is solved from x's unknowns as at rest (to
     ``LOOP_TOL_STEADY``, a fresh Jacobian); stations and aux are left at its solution.
     Returns (converged, largest loop residual).
     """
+    prm, x, jac = model.prm, work.x, work.jac
     x[X.PT21_PREV:X.PT5_PREV + 1] = x[X.PT21:X.PT5 + 1]
     x[X.PT21_PREV2:X.PT5_PREV2 + 1] = x[X.PT21:X.PT5 + 1]
     jac[0, 0] = 0.0
-    converged, err, _ = solve_loop(prm, maps, sc, amb, u, x, jac, False, st, ax)
-    rates = _volume_rates(prm, maps, sc, amb, u, vols, x, st, ax)
+    converged, err, _ = solve_loop(model, amb, u, x, jac, False, st, ax)
+    rates = _volume_rates(model, amb, u, work.vols, x, st, ax)
     net_low, net_high = shaft_powers(prm, ax)
     ax[A_DNL] = out[X.NL] = speed_rate(net_low, prm.j_low, x[X.NL])
     ax[A_DNH] = out[X.NH] = speed_rate(net_high, prm.j_high, x[X.NH])
     for k in range(N_VOL):
         out[X.P_II + 2 * k], out[X.T_II + 2 * k] = rates[k][0], rates[k][1]
     return converged, err
-
-
-@njit(cache=True, error_model="numpy")
-def traced_step(prm, maps, sc, amb, u, u_prev, vols, dt, t, x, good, jac, vjac, lin, st, ax,
-                row):
-    """One step dt from the last good state ``good`` (= x), traced into ``row`` at time t.
-
-    A step that fails, or moves a volume pressure by more than ``SPLIT_CHANGE`` of itself
-    (an accuracy limit: such a step is far outside the linearisation of the implicit update,
-    and after a large command step at 20 ms it rings), is tried again from ``good`` as 2, 4,
-    ... ``2**MAX_HALVINGS`` sub-steps of the same volumes; so is a step that ends with a
-    compressor past its surge line, in sub-steps of at most ``SURGE_STEP_S`` (``_sub_steps``).
-    Once a try has failed, the sub-steps also take the commands from the last step's
-    ``u_prev`` to ``u`` in equal parts: a command jump the loop cannot take from the last
-    good state at once (from deep surge, say) goes in over the step, as through an actuator
-    as fast as the step. The row then holds the start of the first sub-step. Returns (status,
-    volume index, loop residual, sub-steps: 1 if the step went in one).
-    """
-    n, ramp = 1, False
-    while True:
-        largest = 0.0
-        for k in range(n):
-            u_k = _ramped(u_prev, u, (k + 1) / n) if ramp else u
-            status, which, err, change = step(prm, maps, sc, amb, u_k, vols, dt / n, x, jac,
-                                              vjac, lin, st, ax)
-            largest = max(largest, change)
-            if k == 0 or status != OK:
-                status = trace_into(t, u, st, ax, status, err, row)
-            if status != OK:
-                break
-        wanted = _sub_steps(status == OK and largest <= SPLIT_CHANGE, _surging(ax), dt, n)
-        if wanted == n:
-            return status, which, err, n
-        ramp = ramp or status != OK
-        x[:] = good
-        jac[0, 0] = lin[0] = 0.0
-        n = wanted
-
-
-@njit(cache=True, error_model="numpy")
-def _ramped(u_from, u_to, frac):
-    """Commands ``frac`` (0..1) of the way from u_from to u_to; the MSV target is u_to's."""
-    u = u_to.copy()
-    for j in range(len(u)):  # the numeric commands: all but the MSV target
-        u[j] = u_to[j] if j == U_MSV else u_from[j] + frac * (u_to[j] - u_from[j])
-    return u
-
-
-@njit(cache=True, error_model="numpy", inline="always")
-def _surging(ax):
-    """True when fan, CDFS or HPC runs past its surge line (a negative surge margin)."""
-    return min(ax[A_SMFAN], ax[A_SMCDFS], ax[A_SMHPC]) < 0.0
-
-
-@njit(cache=True, error_model="numpy")
-def _sub_steps(accepted, surging, dt, n):
-    """Sub-steps the step dt wants after a try in n: n when it stands, else more.
-
-    Twice n when the try was not ``accepted`` (failed, or moved a volume too far); in surge,
-    the fewest of 2, 4, ... for sub-steps of at most ``SURGE_STEP_S``; never above
-    ``2**MAX_HALVINGS``.
-    """
-    wanted = n if accepted else 2 * n
-    if surging:
-        while dt / wanted > SURGE_STEP_S * (1.0 + 1e-9):
-            wanted *= 2
-    return min(wanted, 2 ** MAX_HALVINGS)
-
-
-@njit(cache=True, error_model="numpy")
-def run_inputs(prm, maps, sc, amb, inputs, vols, dt, t0, x, jac, vjac, lin, u_last, st, ax,
-               rows):
-    """Transient over the rows of ``inputs`` (per-step commands); traces into ``rows``.
-
-    A step that fails even in sub-steps (``traced_step``) is traced with its status, then
-    the state before it is restored (the last good state) and the run goes on. ``u_last``
-    (``N_U``,): the commands of the step before the first (NaN: none); left at the last row's.
-    Returns (worst status, last loop residual, failed steps, volume index of the first
-    failure, steps that needed sub-steps).
-    """
-    good = x.copy()
-    worst, err, failures, where, split = OK, 0.0, 0, -1, 0
-    for i in range(inputs.shape[0]):
-        u_prev = inputs[i - 1] if i > 0 else (u_last if u_last[0] == u_last[0] else inputs[0])
-        status, which, err, n = traced_step(prm, maps, sc, amb, inputs[i], u_prev, vols, dt,
-                                            t0 + i * dt, x, good, jac, vjac, lin, st, ax,
-                                            rows[i])
-        if status == OK:
-            split += n > 1
-            good[:] = x
-            continue
-        if failures == 0:
-            where = which
-        failures += 1
-        worst = max(worst, status)
-        x[:] = good
-        jac[0, 0] = lin[0] = 0.0
-    if inputs.shape[0]:
-        u_last[:] = inputs[inputs.shape[0] - 1]
-    return worst, err, failures, where, split
 
 
 def describe(status, which, dt, vols):

@@ -24,6 +24,7 @@ and limited Newton steps with backtracking, Broyden rank-one updates between Jac
 evaluations, the previous solution as the initial guess.
 """
 from enum import IntEnum
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -31,7 +32,7 @@ from numba import njit
 from vce_ros.engine.thermo import gas
 from vce_ros.engine.solvers.flowpath import (A_DNH, A_DNL, A_MSV, AMB_PT0, FAR, PS, PT, S13,
                                              S15, S163, S2, S21, S224, S24, S27, S4, S42, S44, S5,
-                                             S6, S65, S7, TT, U_ALT, U_WF, W, afterburner,
+                                             S6, S65, S7, TT, U_ALT, U_MSV, U_WF, W, afterburner,
                                              combustion, compression, fvabi_areas, hp_turbine,
                                              lp_turbine, mixer_statics, nozzle_and_performance,
                                              rear_mixer_areas, set_station, shaft_powers,
@@ -58,6 +59,14 @@ class XN(IntEnum):
     PT15 = 7  # the front mixer exit total pressure over the fan inlet total pressure
 
 
+class Work(NamedTuple):
+    """What a CLM_NR run works on, besides the model and the station tables."""
+
+    msv: np.ndarray  # (1,): the MSV opening (1 open, 0 shut)
+    x: np.ndarray    # the unknowns (``XN``)
+    jac: np.ndarray  # the Jacobian, (N_UNKNOWNS, N_UNKNOWNS); jac[0, 0] == 0: form afresh
+
+
 N_UNKNOWNS = len(XN)
 N_STEADY = N_UNKNOWNS
 N_TRANSIENT = 6
@@ -71,17 +80,18 @@ CDFS_PR_FLOOR = 0.5  # lowest CDFS ratio: past choke it throttles (ratio below 1
 
 
 @njit(cache=True, error_model="numpy")
-def residuals(prm, maps, sc, amb, u, msv, nrm, x, st, ax, res):
+def residuals(model, amb, u, msv, x, st, ax, res):
     """One flow-path pass from inlet to nozzle at unknowns x; fills the eight residuals."""
+    prm, nrm = model.prm, model.nrm
     nl, nh = x[XN.NL], x[XN.NH]
-    compression(prm, maps, sc, amb, u, msv, nl, nh, x[XN.PR_FAN], x[XN.PR_CDFS], x[XN.PR_HPC],
+    compression(model, amb, u, msv, nl, nh, x[XN.PR_FAN], x[XN.PR_CDFS], x[XN.PR_HPC],
                 0.0, st, ax)
     combustion(prm, u[U_WF], st)
     far4 = st[S4, FAR]
-    w_hpt = hp_turbine(prm, maps, sc, nh, st[S4, PT], st[S4, TT], far4, x[XN.PR_HPT], st,
+    w_hpt = hp_turbine(model, nh, st[S4, PT], st[S4, TT], far4, x[XN.PR_HPT], st,
                        ax)
     set_station(st, S44, st[S42, PT] * prm.sigma_3, st[S42, TT], w_hpt, far4)
-    w_lpt = lp_turbine(prm, maps, sc, nl, st[S44, PT], st[S44, TT], far4, x[XN.PR_LPT], u[U_ALT],
+    w_lpt = lp_turbine(model, nl, st[S44, PT], st[S44, TT], far4, x[XN.PR_LPT], u[U_ALT],
                        st, ax)
     set_station(st, S6, st[S5, PT] * prm.sigma_4, st[S5, TT], w_lpt, far4)
     split13, w27 = st[S13, W], st[S27, W]
@@ -123,7 +133,7 @@ def residuals(prm, maps, sc, amb, u, msv, nrm, x, st, ax, res):
 
 
 @njit(cache=True, error_model="numpy")
-def _jacobian(prm, maps, sc, amb, u, msv, nrm, x, n, r0, st, ax, jac):
+def _jacobian(model, amb, u, msv, x, n, r0, st, ax, jac):
     """Forward-difference Jacobian of the first n residuals in the first n of ``ORDER``."""
     xp = x.copy()
     rp = np.empty(N_UNKNOWNS)
@@ -131,7 +141,7 @@ def _jacobian(prm, maps, sc, amb, u, msv, nrm, x, n, r0, st, ax, jac):
         k = ORDER[j]
         dx = 1e-7 * abs(x[k]) + 1e-9
         xp[k] = x[k] + dx
-        residuals(prm, maps, sc, amb, u, msv, nrm, xp, st, ax, rp)
+        residuals(model, amb, u, msv, xp, st, ax, rp)
         for i in range(n):
             jac[i, j] = (rp[i] - r0[i]) / dx
         xp[k] = x[k]
@@ -160,7 +170,7 @@ def _limit_step(x, dx, n):
 
 
 @njit(cache=True, error_model="numpy")
-def solve(prm, maps, sc, amb, u, msv, nrm, x, n, jac, max_iter, st, ax):
+def solve(model, amb, u, msv, x, n, jac, max_iter, st, ax):
     """Newton-Raphson on the first n unknowns of ``ORDER`` (x in place), jac reused.
 
     Returns (status, max |residual|, iterations). ``jac[0, 0] == 0`` forces a fresh
@@ -169,13 +179,13 @@ def solve(prm, maps, sc, amb, u, msv, nrm, x, n, jac, max_iter, st, ax):
     r = np.empty(N_UNKNOWNS)
     r_new = np.empty(N_UNKNOWNS)
     x_new = x.copy()
-    residuals(prm, maps, sc, amb, u, msv, nrm, x, st, ax, r)
+    residuals(model, amb, u, msv, x, st, ax, r)
     err = max_abs(r, n)
     if err <= RES_TOL:
         return OK, err, 0
     fresh = jac[0, 0] == 0.0
     if fresh:
-        _jacobian(prm, maps, sc, amb, u, msv, nrm, x, n, r, st, ax, jac)
+        _jacobian(model, amb, u, msv, x, n, r, st, ax, jac)
     it = 0
     while it < max_iter:
         it += 1
@@ -189,7 +199,7 @@ def solve(prm, maps, sc, amb, u, msv, nrm, x, n, jac, max_iter, st, ax):
         for _ in range(12):
             for j in range(n):
                 x_new[ORDER[j]] = x[ORDER[j]] + lam * try_dx[j]
-            residuals(prm, maps, sc, amb, u, msv, nrm, x_new, st, ax, r_new)
+            residuals(model, amb, u, msv, x_new, st, ax, r_new)
             err_new = max_abs(r_new, n)
             if err_new < err:
                 improved = True
@@ -197,9 +207,9 @@ def solve(prm, maps, sc, amb, u, msv, nrm, x, n, jac, max_iter, st, ax):
             lam *= 0.5
         if not improved:
             if fresh:
-                residuals(prm, maps, sc, amb, u, msv, nrm, x, st, ax, r)
+                residuals(model, amb, u, msv, x, st, ax, r)
                 return NOT_CONVERGED, err, it
-            _jacobian(prm, maps, sc, amb, u, msv, nrm, x, n, r, st, ax, jac)
+            _jacobian(model, amb, u, msv, x, n, r, st, ax, jac)
             fresh = True
             continue
         broyden_update(jac, r_new - r, lam * try_dx, n)  # with the step actually taken
@@ -213,22 +223,22 @@ def solve(prm, maps, sc, amb, u, msv, nrm, x, n, jac, max_iter, st, ax):
         if err <= RES_TOL:
             return OK, err, it
         if slow:
-            _jacobian(prm, maps, sc, amb, u, msv, nrm, x, n, r, st, ax, jac)
+            _jacobian(model, amb, u, msv, x, n, r, st, ax, jac)
             fresh = True
     return NOT_CONVERGED, err, it
 
 
 @njit(cache=True, error_model="numpy")
-def transient_step(prm, maps, sc, amb, u, msv, nrm, x, jac, dt, st, ax):
+def transient_step(model, amb, u, msv, x, jac, dt, st, ax):
     """Solve the six matching unknowns at the current speeds, then advance speeds by dt.
 
     Stations and aux hold the solved state at the start of the step. Returns
     (status, residual, iterations).
     """
-    status, err, it = solve(prm, maps, sc, amb, u, msv, nrm, x, N_TRANSIENT, jac, 30, st, ax)
+    status, err, it = solve(model, amb, u, msv, x, N_TRANSIENT, jac, 30, st, ax)
     if status != OK:
         jac[0, 0] = 0.0
-        status, err, it = solve(prm, maps, sc, amb, u, msv, nrm, x, N_TRANSIENT, jac, 40, st,
+        status, err, it = solve(model, amb, u, msv, x, N_TRANSIENT, jac, 40, st,
                                 ax)
     x[XN.NL] += dt * ax[A_DNL]
     x[XN.NH] += dt * ax[A_DNH]
@@ -243,22 +253,17 @@ def move_valve(opening, target, rate, dt):
 
 
 @njit(cache=True, error_model="numpy")
-def run_steps(prm, maps, sc, amb, u, msv, nrm, x, jac, dt, st, ax, n):
-    """N transient steps at constant inputs; ``msv`` is a one-element array (opening).
-
-    Returns (worst status, last residual).
-    """
+def run_steps(model, amb, u, dt, work, st, ax, n):
+    """N transient steps at constant inputs. Returns (worst status, last residual)."""
     worst, err = OK, 0.0
     for _ in range(n):
-        status, err, _ = transient_step(prm, maps, sc, amb, u, msv[0], nrm, x, jac, dt, st,
-                                        ax)
-        msv[0] = move_valve(msv[0], u[3], prm.msv_rate, dt)
+        status, err = _advance(model, amb, u, dt, work, st, ax)
         worst = max(worst, status)
     return worst, err
 
 
 @njit(cache=True, error_model="numpy")
-def run_inputs(prm, maps, sc, amb, inputs, msv, nrm, x, jac, dt, t0, st, ax, rows):
+def run_inputs(model, amb, inputs, dt, t0, work, st, ax, rows):
     """Transient over the rows of ``inputs`` (per-step commands); traces into ``rows``.
 
     A step that does not converge is recorded with its status and the run goes on from
@@ -268,9 +273,20 @@ def run_inputs(prm, maps, sc, amb, inputs, msv, nrm, x, jac, dt, t0, st, ax, row
     """
     failures = 0
     for i in range(inputs.shape[0]):
-        u = inputs[i]
-        status, err, _ = transient_step(prm, maps, sc, amb, u, msv[0], nrm, x, jac, dt, st,
-                                        ax)
-        msv[0] = move_valve(msv[0], u[3], prm.msv_rate, dt)
-        failures += trace_into(t0 + i * dt, u, st, ax, status, err, rows[i]) != OK
+        status, err = _advance(model, amb, inputs[i], dt, work, st, ax)
+        failures += trace_into(t0 + i * dt, inputs[i], st, ax, status, err, rows[i]) != OK
     return failures
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _advance(model, amb, u, dt, work, st, ax):
+    """One transient step and the MSV's move over it; returns (status, residual)."""
+    msv = work.msv
+    status, err, _ = transient_step(model, amb, u, msv[0], work.x, work.jac, dt, st, ax)
+    msv[0] = move_valve(msv[0], u[U_MSV], model.prm.msv_rate, dt)
+    return status, err
+
+
+def new_work(x, msv):
+    """A run's arrays: the unknowns x (used in place), the MSV opening ``msv``, a Jacobian."""
+    return Work(np.array([msv], dtype=float), x, np.zeros((N_UNKNOWNS, N_UNKNOWNS)))

@@ -17,7 +17,7 @@ from vce_ros.engine.health import health_dict, health_scales, health_table
 from vce_ros.engine.inputs import InputError, shown
 from vce_ros.engine.solvers import improved, nr, volumetric
 from vce_ros.engine.solvers.steppers import NRStepper, VolumetricStepper
-from vce_ros.engine.solvers.flowpath import N_TRACE, TRACE, U_WF, U_WFAB
+from vce_ros.engine.solvers.flowpath import N_TRACE, TRACE, U_MSV, U_WF, U_WFAB
 from vce_ros.engine.vocabulary import DEFAULT_STEP, MAX_STEP_S, SOLVERS, STEP_RANGE_S
 from vce_ros.engine.solvers.status import STATUS_TEXT
 from vce_ros.engine.solvers.steady import (Conditions, flight_scales, operating_point_record,
@@ -71,13 +71,13 @@ class Simulation:
                              f"(residual {err:.3g})")
         self.st, self.ax = st, ax
         if solver == "nr":
-            self.stepper = NRStepper(self.stepping_engine, x, self.cond.u[3], self.step_s)
+            self.stepper = NRStepper(self.stepping_engine, x, self.cond.u[U_MSV], self.step_s)
         else:
             labels = solver_volume_labels(solver)
             vols = (reference_volumes(engine, labels, solver == "conventional")
                     if volumes is None else volumes)
             self.stepper = VolumetricStepper(self.stepping_engine, solver == "improved", vols,
-                                             st, x, self.cond.u[3], self.step_s)
+                                             st, x, self.cond.u[U_MSV], self.step_s)
         self.time_s = 0.0
         self.steps = 0
         self.failures = 0
@@ -205,7 +205,7 @@ class Simulation:
         status, err, x, st, ax = solve_nr_steady(self.engine, self.cond)
         if status != nr.OK:
             return False
-        self.stepper.retrim(st, x, self.cond.u[3])
+        self.stepper.retrim(st, x, self.cond.u[U_MSV])
         self.st[:], self.ax[:] = st, ax
         self.status, self.residual, self.failed_where = nr.OK, err, -1
         return True

@@ -14,7 +14,7 @@ from vce_ros.engine.components.nozzle import ideal_velocity
 from vce_ros.engine.vocabulary import COMPONENTS, MODES, P_STD_PA, T_STD_K
 from vce_ros.engine.solvers.flowpath import (AUX, FAR, N_U, PS, PT, STATIONS, TT, U_A8, U_A9R,
                                              U_ALT, U_FVABI, U_IGV, U_MSV, U_RVABI, U_WF,
-                                             U_WFAB, W, new_tables)
+                                             U_WFAB, W, Model, new_tables)
 
 MIXER_INLETS = ("13", "224", "6", "163")
 COMMAND_INDEX = {"fuel_flow": U_WF, "nozzle_area": U_A8, "lpt_guide_area": U_ALT}
@@ -164,6 +164,16 @@ def normalisation(engine):
     return np.array([d.w2, d.w_hpt, d.w_nozzle, d.p_low, d.p_high])
 
 
+def kernel_model(engine, cond=None):
+    """The compiled kernels' fixed inputs (``flowpath.Model``) of ``engine``.
+
+    With ``cond``, its map scaling at cond's flight condition (a copy, ``flight_scales``);
+    without, ``engine.scales`` itself (as the engine's holder updates it in place).
+    """
+    sc = engine.scales if cond is None else flight_scales(engine, cond)
+    return Model(engine.prm, engine.maps, sc, normalisation(engine))
+
+
 def design_guess(engine):
     """NR unknowns at the design point: five PRs, two speeds (rpm), Pt15 / Pt2."""
     d = engine.design
@@ -177,26 +187,25 @@ def solve_nr_steady(engine, cond, guess=None, max_iter=60):
     first; if it fails, fuel flow is stepped from the design value in up to 16 stages.
     """
     st, ax = new_tables()
-    nrm = normalisation(engine)
     x = design_guess(engine) if guess is None else np.array(guess, dtype=float)
     jac = np.zeros((nr.N_UNKNOWNS, nr.N_UNKNOWNS))
-    sc = flight_scales(engine, cond)
-    status, err, _ = nr.solve(engine.prm, engine.maps, sc, cond.amb, cond.u,
-                              cond.u[3], nrm, x, nr.N_STEADY, jac, max_iter, st, ax)
+    model = kernel_model(engine, cond)
+    status, err, _ = nr.solve(model, cond.amb, cond.u, cond.u[U_MSV], x, nr.N_STEADY, jac,
+                              max_iter, st, ax)
     if status == nr.OK:
         return status, err, x, st, ax
     x = design_guess(engine)
     u = cond.u.copy()
-    wf_target = cond.u[0]
+    wf_target = cond.u[U_WF]
     wf_design = engine.design_fuel_flow
     for frac in np.linspace(0.0, 1.0, 17)[1:]:
-        u[0] = wf_design + frac * (wf_target - wf_design)
+        u[U_WF] = wf_design + frac * (wf_target - wf_design)
         start = (wf_design, engine.prm.a8_design, engine.prm.alt_design, 1.0, 0.0, 1.0)
         for j in range(1, len(start)):  # the geometry stays as commanded (or scheduled)
             u[j] = start[j] + frac * (cond.u[j] - start[j])
         jac[0, 0] = 0.0
-        status, err, _ = nr.solve(engine.prm, engine.maps, sc, cond.amb, u, u[3],
-                                  nrm, x, nr.N_STEADY, jac, max_iter, st, ax)
+        status, err, _ = nr.solve(model, cond.amb, u, u[U_MSV], x, nr.N_STEADY, jac, max_iter,
+                                  st, ax)
         if status != nr.OK:
             break
     return status, err, x, st, ax

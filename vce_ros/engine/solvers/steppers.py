@@ -1,19 +1,21 @@
 """One adapter per solver over its compiled loops: the same small interface for each.
 
-A stepper owns the solver's state arrays (beside the shared station table ``st`` and aux
-array ``ax``) and offers ``advance`` (n steps at held commands), ``run_inputs`` (per-step
-commands with a trace), ``state_vector`` (for settling), ``describe`` (failure text),
-``snapshot`` / ``restore`` (the last good state), ``retrim`` (re-seed at a steady point)
-and ``volume_labels``. A failed step never leaves a broken state behind: the compiled loops
-restore the state before it and go on.
+A stepper owns the kernels' fixed inputs (``flowpath.Model``: its engine's scales are
+updated in place when health or flight condition change them) and the solver's ``Work``
+arrays (beside the shared station table ``st`` and aux array ``ax``), and offers
+``advance`` (n steps at held commands), ``run_inputs`` (per-step commands with a trace),
+``state_vector`` (for settling), ``describe`` (failure text), ``snapshot`` / ``restore``
+(the last good state), ``retrim`` (re-seed at a steady point) and ``volume_labels``. A
+failed step never leaves a broken state behind: the compiled loops restore the state
+before it and go on.
 """
 import numpy as np
 
 from vce_ros.engine.inputs import InputError, shown
-from vce_ros.engine.solvers import improved, nr, volumetric
-from vce_ros.engine.solvers.flowpath import N_TRACE, N_U
+from vce_ros.engine.solvers import improved, improved_run, nr, volumetric
+from vce_ros.engine.solvers.flowpath import N_TRACE
 from vce_ros.engine.solvers.status import STATUS_TEXT
-from vce_ros.engine.solvers.steady import normalisation
+from vce_ros.engine.solvers.steady import kernel_model
 
 
 class NRStepper:
@@ -23,23 +25,20 @@ class NRStepper:
     volumes = np.zeros(0)
 
     def __init__(self, engine, x, msv, step_s):
-        self.engine, self.step_s = engine, step_s
-        self.x, self.msv = x, np.array([msv])
-        self.nrm = normalisation(engine)
-        self.jac = np.zeros((nr.N_UNKNOWNS, nr.N_UNKNOWNS))
+        self.model, self.step_s = kernel_model(engine), step_s
+        self.work = nr.new_work(x, msv)
+        self.x, self.msv = self.work.x, self.work.msv
 
     def advance(self, cond, st, ax, n):
         """N steps at cond's commands; returns (worst status, residual, failures, where, 0)."""
-        e = self.engine
-        status, err = nr.run_steps(e.prm, e.maps, e.scales, cond.amb, cond.u, self.msv,
-                                   self.nrm, self.x, self.jac, self.step_s, st, ax, n)
+        status, err = nr.run_steps(self.model, cond.amb, cond.u, self.step_s, self.work, st,
+                                   ax, n)
         return status, err, int(status != nr.OK), -1, 0
 
     def run_inputs(self, amb, inputs, t0, st, ax, rows):
         """Per-step commands; returns (worst status, last residual, failures, where, 0)."""
-        e = self.engine
-        failures = nr.run_inputs(e.prm, e.maps, e.scales, amb, inputs, self.msv, self.nrm,
-                                 self.x, self.jac, self.step_s, t0, st, ax, rows)
+        failures = nr.run_inputs(self.model, amb, inputs, self.step_s, t0, self.work, st, ax,
+                                 rows)
         return (nr.NOT_CONVERGED if failures else nr.OK), float(rows[-1, -1]), failures, -1, 0
 
     def state_vector(self):
@@ -57,7 +56,7 @@ class NRStepper:
     def restore(self, saved):
         """Back to a snapshot."""
         self.x[:], self.msv[:] = saved
-        self.jac[0, 0] = 0.0
+        self.work.jac[0, 0] = 0.0
 
     def retrim(self, st, x_nr, msv):
         """Re-seed at a steady NR point (unknowns ``x_nr``, MSV opening ``msv``)."""
@@ -68,20 +67,17 @@ class VolumetricStepper:
     """CLM_V (module ``volumetric``) or CLM_ImV (module ``improved``, its loop Jacobian kept)."""
 
     def __init__(self, engine, improved_method, volumes, st, x_nr, msv, step_s):
-        self.engine, self.step_s = engine, step_s
+        self.model, self.step_s = kernel_model(engine), step_s
         self.mod = improved if improved_method else volumetric
+        self._run = improved_run.run_inputs if improved_method else volumetric.run_inputs
         self.volume_labels = self.mod.VOLUME_LABELS
-        self.volumes = np.array(volumes, dtype=float)
+        vols = np.array(volumes, dtype=float)
         n = len(self.volume_labels)
-        if self.volumes.shape != (n,) or not np.all(self.volumes > 0) \
-                or not np.all(np.isfinite(self.volumes)):
+        if vols.shape != (n,) or not np.all(vols > 0) or not np.all(np.isfinite(vols)):
             raise InputError(f"volumes {shown(list(volumes))}: {n} positive sizes in m^3 "
                              f"({', '.join(self.volume_labels)}) are required")
-        self.x = self.mod.initial_state(st, x_nr, msv)
-        self.u_last = np.full(N_U, np.nan)  # commands of the last step (CLM_ImV)
-        self.state = ((self.x, np.zeros(improved.LOOP_JAC_SHAPE),
-                       np.zeros(improved.VJAC_SHAPE), np.zeros(improved.N_LIN), self.u_last)
-                      if improved_method else (self.x,))
+        self.work = self.mod.new_work(vols, self.mod.initial_state(st, x_nr, msv))
+        self.x, self.volumes = self.work.x, self.work.vols
         self._rows = np.zeros((0, N_TRACE))
 
     def advance(self, cond, st, ax, n):
@@ -95,9 +91,7 @@ class VolumetricStepper:
 
         ``split``: steps taken in sub-steps (CLM_ImV only).
         """
-        e = self.engine
-        return self.mod.run_inputs(e.prm, e.maps, e.scales, amb, inputs, self.volumes,
-                                   self.step_s, t0, *self.state, st, ax, rows)
+        return self._run(self.model, amb, inputs, self.step_s, t0, self.work, st, ax, rows)
 
     def state_vector(self):
         """Speeds and volume pressures and temperatures."""
@@ -114,9 +108,9 @@ class VolumetricStepper:
     def restore(self, saved):
         """Back to a snapshot."""
         self.x[:] = saved[0]
-        for jac in self.state[1:4]:
-            jac.flat[0] = 0.0  # fresh loop and volume Jacobians at the restored state
-        self.u_last[:] = np.nan  # the commands before the restored state are not known
+        if self.mod is improved:
+            self.work.jac[0, 0] = self.work.lin[0] = 0.0  # fresh Jacobians at the restored state
+            self.work.u_last[:] = np.nan  # the commands before the restored state are not known
 
     def retrim(self, st, x_nr, msv):
         """Re-seed at a steady NR point: volumes (and loop) at its stations."""

@@ -1,6 +1,6 @@
 """CLM_V: conventional volumetric dynamics (the paper's baseline), one flow path per step.
 
-State ``x`` (indices ``X_*``): rotor speeds (rpm), the outlet total pressure (Pa) and total
+State ``x`` (indices ``XV``): rotor speeds (rpm), the outlet total pressure (Pa) and total
 temperature (K) of six volumes, the static pressures the outer streams met at the two
 mixers in the last step (Eq. 12 references) and the MSV opening (1 open, 0 shut).
 
@@ -30,6 +30,8 @@ mode switch is a continuous change of that area; Eq. 12 takes a square root (see
 ``_eq12``); the volumes are updated by the linearly implicit step of ``volume``.
 """
 import math
+from enum import IntEnum
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -52,10 +54,31 @@ from vce_ros.engine.components.shaft import speed_rate
 from vce_ros.engine.components.volume import advance_volume
 from vce_ros.engine.solvers.status import OK, check_volumes, describe_volume_failure
 
-(X_NL, X_NH, X_PIS, X_TIS, X_PID, X_TID, X_P2, X_T2, X_P3, X_T3, X_P4, X_T4, X_P5, X_T5,
- X_PS13, X_PS224, X_PS6, X_MSV) = range(18)
-N_STATE = 18
-N_DYNAMIC = X_T5 + 1  # speeds and volume states: what settles
+class XV(IntEnum):
+    """Indices of the CLM_V state vector."""
+
+    NL = 0
+    NH = 1
+    PIS = 2
+    TIS = 3
+    PID = 4
+    TID = 5
+    P2 = 6
+    T2 = 7
+    P3 = 8
+    T3 = 9
+    P4 = 10
+    T4 = 11
+    P5 = 12
+    T5 = 13
+    PS13 = 14
+    PS224 = 15
+    PS6 = 16
+    MSV = 17
+
+
+N_STATE = len(XV)
+N_DYNAMIC = XV.T5 + 1  # speeds and volume states: what settles
 N_VOL = 6
 VOLUME_LABELS = VOLUME_NAMES
 EQ12_EXPONENT = 0.5
@@ -64,11 +87,11 @@ EQ12_EXPONENT = 0.5
 @njit(cache=True, error_model="numpy")
 def _pressure_ratios(prm, amb, x):
     """Fan, CDFS, HPC, HPT and LPT pressure ratios from the volume pressures."""
-    pt21 = x[X_PIS] / prm.sigma_fc
-    pt24 = x[X_PID] / prm.sigma_1
+    pt21 = x[XV.PIS] / prm.sigma_fc
+    pt24 = x[XV.PID] / prm.sigma_1
     return (pt21 / (amb[AMB_PT0] * prm.sigma_inlet), pt24 / (pt21 * prm.sigma_fc),
-            x[X_P2] / prm.sigma_2 / (pt24 * prm.sigma_cs), x[X_P2] / (x[X_P3] / prm.sigma_3),
-            x[X_P3] / (x[X_P4] / prm.sigma_4))
+            x[XV.P2] / prm.sigma_2 / (pt24 * prm.sigma_cs), x[XV.P2] / (x[XV.P3] / prm.sigma_3),
+            x[XV.P3] / (x[XV.P4] / prm.sigma_4))
 
 
 @njit(cache=True, error_model="numpy")
@@ -108,31 +131,31 @@ def _conventional_mixers(prm, ax, x, msv, w13, w224, tt15, w6, far6, pt65, st):
     Sets the reference statics of Eq. 12 for the next step in x: the outer streams' (Ps13
     for 13 and 224, Ps163 for 6).
     """
-    tt6, tt21, tt224 = x[X_T4], st[S21, TT], x[X_TID]
+    tt6, tt21, tt224 = x[XV.T4], st[S21, TT], x[XV.TID]
     w15 = w13 + w224
     tt65, far65 = mixed_stagnation(w15, tt15, 0.0, w6, tt6, far6)
     k6, r6 = gas.gamma(tt6, far6), gas.gas_constant(far6)
     r0 = gas.gas_constant(0.0)
     a163, a6 = rear_mixer_areas(prm, ax)
     imp163 = (exit_impulse(w15 + w6, pt65, tt65, far65, prm.a65)
-              - impulse(w6, x[X_P4], tt6, a6, k6, r6))
+              - impulse(w6, x[XV.P4], tt6, a6, k6, r6))
     pt163 = total_pressure_from_impulse(imp163, w15, tt15, a163, gas.gamma(tt15, 0.0), r0)
     ps163 = stream_static(w15, pt163, tt15, 0.0, a163)
     pt15 = pt163 / prm.sigma_rb
     a13, a224 = fvabi_areas(prm, msv, ax)
-    ps224 = stream_static(w224, x[X_PID], tt224, 0.0, a224)
+    ps224 = stream_static(w224, x[XV.PID], tt224, 0.0, a224)
     pt13, ps13 = st[S21, PT] * prm.sigma_sb, ps224
     if w13 > 0.0 and msv > 0.0:
         imp13 = (exit_impulse(w15, pt15, tt15, 0.0, prm.a15)
-                 - impulse(w224, x[X_PID], tt224, a224, gas.gamma(tt224, 0.0), r0))
+                 - impulse(w224, x[XV.PID], tt224, a224, gas.gamma(tt224, 0.0), r0))
         pt13_m = total_pressure_from_impulse(imp13, w13, tt21, a13, gas.gamma(tt21, 0.0), r0)
         if imp13 > 0.0 and pt13_m > 0.0 and math.isfinite(pt13_m):
             pt13 = pt13_m
             ps13 = stream_static(w13, pt13, tt21, 0.0, a13)
     else:
         _, _, ps13, _ = mix_back_solve(0.0, tt21, 0.0, 0.0, w224, tt224, 0.0, a224, pt15,
-                                       prm.a15, x[X_PS224])
-    x[X_PS13], x[X_PS224], x[X_PS6] = ps13, ps13, ps163
+                                       prm.a15, x[XV.PS224])
+    x[XV.PS13], x[XV.PS224], x[XV.PS6] = ps13, ps13, ps163
 
 
 @njit(cache=True, error_model="numpy")
@@ -149,64 +172,65 @@ def _own_mixer_stations(prm, ax, msv, pt65, tt65, far65, st):
 
 
 @njit(cache=True, error_model="numpy")
-def step(prm, maps, sc, amb, u, vols, dt, x, st, ax):
+def step(model, amb, u, vols, dt, x, st, ax):
     """Advance the state x by one step dt (s). Returns (status, volume index).
 
     Stations and aux hold the flow path evaluated at the start of the step.
     """
-    msv, nl, nh = x[X_MSV], x[X_NL], x[X_NH]
+    prm = model.prm
+    msv, nl, nh = x[XV.MSV], x[XV.NL], x[XV.NH]
     pr_fan, pr_cdfs, pr_hpc, pr_hpt, pr_lpt = _pressure_ratios(prm, amb, x)
-    compression(prm, maps, sc, amb, u, msv, nl, nh, pr_fan, pr_cdfs, pr_hpc, x[X_TIS], st, ax)
+    compression(model, amb, u, msv, nl, nh, pr_fan, pr_cdfs, pr_hpc, x[XV.TIS], st, ax)
     w2, w24, w25, w27 = st[S2, W], st[S24, W], st[S25, W], st[S27, W]
     wf = u[U_WF]
     far4 = burned_fuel(wf, w25) / w25
-    set_station(st, S4, x[X_P2], x[X_T2], 0.0, far4)
-    st[S4, W] = hp_turbine(prm, maps, sc, nh, x[X_P2], x[X_T2], far4, pr_hpt, st, ax)
-    set_station(st, S44, x[X_P3], x[X_T3], 0.0, far4)
-    st[S44, W] = lp_turbine(prm, maps, sc, nl, x[X_P3], x[X_T3], far4, pr_lpt, u[U_ALT], st,
+    set_station(st, S4, x[XV.P2], x[XV.T2], 0.0, far4)
+    st[S4, W] = hp_turbine(model, nh, x[XV.P2], x[XV.T2], far4, pr_hpt, st, ax)
+    set_station(st, S44, x[XV.P3], x[XV.T3], 0.0, far4)
+    st[S44, W] = lp_turbine(model, nl, x[XV.P3], x[XV.T3], far4, pr_lpt, u[U_ALT], st,
                             ax)
     w_hpt, w_lpt = st[S4, W], st[S44, W]
-    tt21, tt224, tt6 = st[S21, TT], x[X_TID], x[X_T4]
+    tt21, tt224, tt6 = st[S21, TT], x[XV.TID], x[XV.T4]
     pt13_own = st[S21, PT] * prm.sigma_sb
     a13, a224 = fvabi_areas(prm, msv, ax)
-    w13 = _second_bypass_flow(w2 - w24, pt13_own, tt21, a13, x[X_PS13])
-    w224 = _eq12(w27, x[X_PID], tt224, 0.0, a224, x[X_PS224])
-    w6 = _eq12(w_lpt, x[X_P4], tt6, far4, rear_mixer_areas(prm, ax)[1], x[X_PS6])
+    w13 = _second_bypass_flow(w2 - w24, pt13_own, tt21, a13, x[XV.PS13])
+    w224 = _eq12(w27, x[XV.PID], tt224, 0.0, a224, x[XV.PS224])
+    w6 = _eq12(w_lpt, x[XV.P4], tt6, far4, rear_mixer_areas(prm, ax)[1], x[XV.PS6])
     w15 = w13 + w224
     tt15, _ = mixed_stagnation(w13, tt21, 0.0, w224, tt224, 0.0)
-    set_station(st, S224, x[X_PID], tt224, w224, 0.0)
-    set_station(st, S6, x[X_P4], tt6, w6, far4)
-    pt65 = reheat_pt65(prm, u, x[X_P5], x[X_T5], w15, tt15, w6, tt6, far4)
+    set_station(st, S224, x[XV.PID], tt224, w224, 0.0)
+    set_station(st, S6, x[XV.P4], tt6, w6, far4)
+    pt65 = reheat_pt65(prm, u, x[XV.P5], x[XV.T5], w15, tt15, w6, tt6, far4)
     _conventional_mixers(prm, ax, x, msv, w13, w224, tt15, w6, far4, pt65, st)
     ax[A_MIXOK] = 1.0
     tt65, far65 = mixed_stagnation(w15, tt15, 0.0, w6, tt6, far4)
     w65 = w15 + w6
     set_station(st, S13, pt13_own, tt21, w13, 0.0)
     _own_mixer_stations(prm, ax, msv, pt65, tt65, far65, st)
-    q_ab, far7 = reheat_volume(prm, u, x[X_P5], x[X_T5], st, ax)
-    w_noz = nozzle_and_performance(prm, amb, u, x[X_P5], x[X_T5], far7, st, ax)
+    q_ab, far7 = reheat_volume(prm, u, x[XV.P5], x[XV.T5], st, ax)
+    w_noz = nozzle_and_performance(prm, amb, u, x[XV.P5], x[XV.T5], far7, st, ax)
     ax[A_MSV] = msv
     net_low, net_high = shaft_powers(prm, ax)
     ax[A_DNL] = speed_rate(net_low, prm.j_low, nl)
     ax[A_DNH] = speed_rate(net_high, prm.j_high, nh)
     q_fuel = heat_release(far4 * st[S25, W], prm.eta_c, prm.t_fuel)  # burned fuel's heat
     changes = (
-        advance_volume(x, X_PIS, 0.0, vols[0], w2, gas.h(st[S21, TT], 0.0), 0.0, 0.0,
+        advance_volume(x, XV.PIS, 0.0, vols[0], w2, gas.h(st[S21, TT], 0.0), 0.0, 0.0,
                        w24 + w13, dt),
-        advance_volume(x, X_PID, 0.0, vols[1], w27, gas.h(st[S24, TT], 0.0), 0.0, 0.0, w224,
+        advance_volume(x, XV.PID, 0.0, vols[1], w27, gas.h(st[S24, TT], 0.0), 0.0, 0.0, w224,
                        dt),
-        advance_volume(x, X_P2, far4, vols[2], w25, gas.h(st[S3, TT], 0.0), wf,
+        advance_volume(x, XV.P2, far4, vols[2], w25, gas.h(st[S3, TT], 0.0), wf,
                        q_fuel, w_hpt, dt),
-        advance_volume(x, X_P3, far4, vols[3], w_hpt, gas.h(st[S42, TT], far4), 0.0, 0.0,
+        advance_volume(x, XV.P3, far4, vols[3], w_hpt, gas.h(st[S42, TT], far4), 0.0, 0.0,
                        w_lpt, dt),
-        advance_volume(x, X_P4, far4, vols[4], w_lpt, gas.h(st[S5, TT], far4), 0.0, 0.0, w6,
+        advance_volume(x, XV.P4, far4, vols[4], w_lpt, gas.h(st[S5, TT], far4), 0.0, 0.0, w6,
                        dt),
-        advance_volume(x, X_P5, far7, vols[5], w65, gas.h(tt65, far65), u[U_WFAB], q_ab, w_noz,
+        advance_volume(x, XV.P5, far7, vols[5], w65, gas.h(tt65, far65), u[U_WFAB], q_ab, w_noz,
                        dt))
-    x[X_NL] += dt * ax[A_DNL]
-    x[X_NH] += dt * ax[A_DNH]
-    x[X_MSV] = move_valve(x[X_MSV], u[U_MSV], prm.msv_rate, dt)
-    return check_volumes(x, N_DYNAMIC, X_PIS, changes, prm)
+    x[XV.NL] += dt * ax[A_DNL]
+    x[XV.NH] += dt * ax[A_DNH]
+    x[XV.MSV] = move_valve(x[XV.MSV], u[U_MSV], prm.msv_rate, dt)
+    return check_volumes(x, N_DYNAMIC, XV.PIS, changes, prm)
 
 
 def describe(status, which, dt, vols):
@@ -217,26 +241,39 @@ def describe(status, which, dt, vols):
 def initial_state(st, x_nr, msv):
     """Volumetric state at a (steady) NR operating point: volumes at their stations."""
     x = np.zeros(N_STATE)
-    x[X_NL], x[X_NH] = x_nr[XN.NL], x_nr[XN.NH]
+    x[XV.NL], x[XV.NH] = x_nr[XN.NL], x_nr[XN.NH]
     for i, label in enumerate((S22, S224, S4, S44, S6, S7)):
-        x[X_PIS + 2 * i], x[X_PIS + 2 * i + 1] = st[label, PT], st[label, TT]
-    x[X_PS13], x[X_PS224], x[X_PS6] = st[S13, PS], st[S224, PS], st[S163, PS]
-    x[X_MSV] = msv
+        x[XV.PIS + 2 * i], x[XV.PIS + 2 * i + 1] = st[label, PT], st[label, TT]
+    x[XV.PS13], x[XV.PS224], x[XV.PS6] = st[S13, PS], st[S224, PS], st[S163, PS]
+    x[XV.MSV] = msv
     return x
 
 
+class Work(NamedTuple):
+    """What a CLM_V run works on, besides the model and the station tables."""
+
+    vols: np.ndarray  # the virtual volumes, m^3 (``VOLUME_LABELS``)
+    x: np.ndarray     # the state (``XV``)
+
+
+def new_work(vols, x):
+    """A run's arrays for volumes ``vols`` (m^3) from the state x (used in place)."""
+    return Work(np.asarray(vols, dtype=float), x)
+
+
 @njit(cache=True, error_model="numpy")
-def run_inputs(prm, maps, sc, amb, inputs, vols, dt, t0, x, st, ax, rows):
+def run_inputs(model, amb, inputs, dt, t0, work, st, ax, rows):
     """Transient over the rows of ``inputs`` (per-step commands); traces into ``rows``.
 
     A failed step is traced with its status, then the last good state is restored and
     the run goes on. Returns (worst status, 0.0, failed steps, volume of the first failure,
     0: CLM_V, the paper's baseline, never splits a step).
     """
+    x = work.x
     good = x.copy()
     worst, failures, where = OK, 0, -1
     for i in range(inputs.shape[0]):
-        status, which = step(prm, maps, sc, amb, inputs[i], vols, dt, x, st, ax)
+        status, which = step(model, amb, inputs[i], work.vols, dt, x, st, ax)
         status = trace_into(t0 + i * dt, inputs[i], st, ax, status, 0.0, rows[i])
         if status != OK:
             where = which if failures == 0 else where

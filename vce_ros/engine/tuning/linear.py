@@ -31,11 +31,11 @@ from vce_ros.engine.definition import reference_volumes
 from vce_ros.engine.inputs import InputError, check_choice, check_number
 from vce_ros.engine.solvers import improved, nr
 from vce_ros.engine.solvers.flowpath import (A_DNH, A_DNL, A_FN, A_NH, A_NL, A_SMCDFS, A_SMFAN,
-                                             A_SMHPC, PT, S3, S4, TRACE, TT, U_A8, U_ALT, U_WF,
-                                             new_tables)
+                                             A_SMHPC, PT, S3, S4, TRACE, TT, U_A8, U_ALT, U_MSV,
+                                             U_WF, new_tables)
 from vce_ros.engine.solvers.simulation import Simulation
 from vce_ros.engine.solvers.status import STATUS_TEXT
-from vce_ros.engine.solvers.steady import flight_scales, normalisation, solve_nr_steady
+from vce_ros.engine.solvers.steady import kernel_model, solve_nr_steady
 
 REL_STEP = 1e-4  # central-difference step, relative to the value perturbed
 STATES = (("nl_rpm", "rpm"), ("nh_rpm", "rpm"))
@@ -154,7 +154,7 @@ class RotorModel:
         self.engine, self.cond = engine, cond
         self.x_nr = np.array(x_nr, dtype=float)
         self.x0 = self.x_nr[nr.XN.NL:nr.XN.NH + 1].copy()
-        self.nrm = normalisation(engine)
+        self.model = kernel_model(engine, cond)
 
     def evaluate(self, speeds_rpm, commands):
         """Rotor accelerations (rpm/s) and the outputs at speeds (nL, nH) and commands.
@@ -162,20 +162,19 @@ class RotorModel:
         ``commands`` are the three inputs (fuel flow, A8, ALT); the matching is solved from
         the trim's pressure ratios with a fresh Jacobian. LinearisationError if it fails.
         """
-        e, x = self.engine, self.x_nr.copy()
-        x[5:7] = speeds_rpm
+        x = self.x_nr.copy()
+        x[nr.XN.NL:nr.XN.NH + 1] = speeds_rpm
         u = _commands(self.cond, commands)
         st, ax = new_tables()
         jac = np.zeros((nr.N_UNKNOWNS, nr.N_UNKNOWNS))
         res = np.empty(nr.N_UNKNOWNS)
-        sc = flight_scales(e, self.cond)
-        status, err, _ = nr.solve(e.prm, e.maps, sc, self.cond.amb, u, u[3], self.nrm, x,
-                                  nr.N_TRANSIENT, jac, 60, st, ax)
+        status, err, _ = nr.solve(self.model, self.cond.amb, u, u[U_MSV], x, nr.N_TRANSIENT,
+                                  jac, 60, st, ax)
         if status != nr.OK:
             raise LinearisationError(f"the flow path does not match at nL {x[nr.XN.NL]:.6g} "
                                      f"rpm, nH {x[nr.XN.NH]:.6g} rpm ({STATUS_TEXT[status]}, "
                                      f"residual {err:.3g}) near {self.cond.held_text()}")
-        nr.residuals(e.prm, e.maps, sc, self.cond.amb, u, u[3], self.nrm, x, st, ax, res)
+        nr.residuals(self.model, self.cond.amb, u, u[U_MSV], x, st, ax, res)
         return np.array([ax[A_DNL], ax[A_DNH]]), _outputs(st, ax)
 
 
@@ -190,19 +189,19 @@ class VolumeModel:
 
     def __init__(self, engine, cond, x_nr, stations):
         self.engine, self.cond = engine, cond
-        self.x_imv = improved.initial_state(stations, x_nr, cond.u[3])
+        self.x_imv = improved.initial_state(stations, x_nr, cond.u[U_MSV])
         self.x0 = self.x_imv[:improved.N_DYNAMIC].copy()
         self.vols = reference_volumes(engine, improved.VOLUME_LABELS)
+        self.model = kernel_model(engine, cond)
 
     def evaluate(self, states, commands):
         """State rates (rpm/s, Pa/s, K/s) and the outputs at the states and commands."""
-        e, x = self.engine, self.x_imv.copy()
-        x[:improved.N_DYNAMIC] = states
+        work = improved.new_work(self.vols, self.x_imv.copy())
+        work.x[:improved.N_DYNAMIC] = states
         st, ax = new_tables()
         rates = np.empty(improved.N_DYNAMIC)
-        ok, err = improved.state_rates(e.prm, e.maps, flight_scales(e, self.cond),
-                                       self.cond.amb, _commands(self.cond, commands), self.vols, x,
-                                       np.zeros(improved.LOOP_JAC_SHAPE), st, ax, rates)
+        ok, err = improved.state_rates(self.model, self.cond.amb,
+                                       _commands(self.cond, commands), work, st, ax, rates)
         if not ok or err > LOOP_RESIDUAL:
             raise LinearisationError(f"the collaborative update does not converge (residual "
                                      f"{err:.3g}) near {self.cond.held_text()}")
