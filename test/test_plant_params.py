@@ -114,6 +114,22 @@ def test_the_trim_envelope_is_refused_by_reason_and_the_near_part_starts():
     assert reason is not None and NO_TRIM in reason and "\n" not in reason
 
 
+
+def test_no_steady_start_says_where_the_envelope_is_or_what_fuel_runs_there():
+    """Refused outside the envelope with its Mach range; inside, with the fuel to start on.
+
+    At 11 km, Mach 0.9 the design fuel flow has no steady state (too hot); the refusal gives
+    the dry Tt4 schedule's fuel flow there, and the plant starts on it.
+    """
+    reason = _start(altitude_m=12000.0, initial_fuel_flow=0.5)
+    assert NO_TRIM in reason and "outside the operating envelope" in reason
+    assert "Mach 0.47..2.00 at this altitude" in reason
+    reason = _start(altitude_m=11000.0, mach=0.9)
+    assert NO_TRIM in reason and "\n" not in reason
+    fuel = float(reason.split("runs on ")[1].split(" kg/s")[0])
+    assert 0.3 < fuel < ENGINE.design_fuel_flow
+    assert _start(altitude_m=11000.0, mach=0.9, initial_fuel_flow=fuel) is None
+
 @FAST
 @given(st.data())
 def test_every_command_in_range_is_accepted_at_run_time(data):

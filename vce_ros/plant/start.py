@@ -13,7 +13,9 @@ import copy
 from dataclasses import dataclass
 
 from vce_ros.engine.inputs import InputError
-from vce_ros.engine.solvers.simulation import Simulation
+from vce_ros.engine import envelope
+from vce_ros.engine.solvers.simulation import NoSteadyStart, Simulation
+from vce_ros.engine.solvers.flowpath import U_WF
 from vce_ros.engine.solvers.steady import REHEAT_INDEX, Conditions
 from vce_ros.engine.tuning.adaptive import adaptive_lookup, load_table
 from vce_ros.engine.vocabulary import GEOMETRY_COMMANDS, NUMERIC_COMMANDS, REHEAT_COMMANDS
@@ -68,6 +70,9 @@ def start_model(engine, values: dict, specs: dict[str, core.ParamSpec]) -> Model
         recovery = Recovery(sim)
     except ConfigError:
         raise
+    except NoSteadyStart as exc:
+        raise ConfigError(f"the plant cannot start at these parameters: {exc}; "
+                          + start_hint(engine, cond)) from None
     except (InputError, ValueError) as exc:
         raise ConfigError(f"the plant cannot start at these parameters: {exc}") from None
     held = {c: float(v[core.COMMAND_PARAMS[c][2]]) for c in NUMERIC_COMMANDS}
@@ -99,3 +104,26 @@ def start_devices(values: dict, recovery: Recovery, held: dict, limits: dict):
     except InputError as exc:
         raise ConfigError(str(exc)) from None
     return out
+
+
+def start_hint(engine, cond):
+    """Why the trim may find no steady state at ``cond``: the envelope, or the fuel there.
+
+    Outside the documented operating envelope (``engine.envelope``), the Mach numbers it
+    has at that altitude; inside, the fuel flow of the dry Tt4 schedule there (kg/s).
+    """
+    alt, mach = cond.ambient["altitude_m"], cond.ambient["mach"]
+    low, high = envelope.mach_range(alt)
+    if not envelope.inside(alt, mach):
+        where = (f"Mach {low:.2f}..{high:.2f} at this altitude"
+                 if alt <= envelope.ALTITUDE_MAX_M and low <= high
+                 else f"up to {envelope.ALTITUDE_MAX_M:g} m")
+        return (f"altitude {alt:g} m, Mach {mach:g} is outside the operating envelope "
+                f"({where}; README, The flight envelope)")
+    try:
+        trimmed, _ = envelope.trim_tt4(engine, alt, mach, cond.ambient["isa_deviation_k"],
+                                       cond.mode)
+    except InputError:
+        return f"the dry Tt4 schedule has no steady state at altitude {alt:g} m, Mach {mach:g}"
+    return (f"at altitude {alt:g} m, Mach {mach:g} the dry Tt4 schedule runs on "
+            f"{trimmed.u[U_WF]:.4g} kg/s of fuel (initial_fuel_flow)")

@@ -33,6 +33,10 @@ __all__ = ["TRACE", "Simulation", "run_scenario", "mixer_deviation_pct", "settle
            "bench"]
 
 
+class NoSteadyStart(InputError):
+    """The trim finds no steady state at a simulation's initial commands and condition."""
+
+
 class Simulation:
     """One engine, one solver, fixed step; commands held between calls of ``advance``.
 
@@ -67,8 +71,8 @@ class Simulation:
         self.stepping_engine = engine._replace(scales=flight_scales(engine, self.cond))
         status, err, x, st, ax = solve_nr_steady(engine, self.cond)
         if status != nr.OK:
-            raise InputError(f"no steady starting point at the initial commands "
-                             f"(residual {err:.3g})")
+            raise NoSteadyStart(f"no steady starting point at the initial commands "
+                                f"(residual {err:.3g})")
         self.st, self.ax = st, ax
         if solver == "nr":
             self.stepper = NRStepper(self.stepping_engine, x, self.cond.u[U_MSV], self.step_s)
