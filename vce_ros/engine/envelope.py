@@ -20,6 +20,7 @@ from vce_ros.engine.flight import fuel_range_factor
 from vce_ros.engine.inputs import InputError
 from vce_ros.engine.solvers import nr
 from vce_ros.engine.solvers.flowpath import S4, TT, U_WF
+from vce_ros.engine.solvers.status import OK
 from vce_ros.engine.solvers.steady import (Conditions, command_limits, design_guess,
                                            fuel_range, operating_point_record, solve_nr_steady)
 from vce_ros.engine.thermo.atmosphere import flight_condition, isa
@@ -106,7 +107,7 @@ def trim_tt4(engine, altitude_m, mach, isa_deviation_k=0.0, mode="double_bypass"
     x, slope, last = _guess(engine, cond), _FUEL_EXPONENT, None
     for _ in range(max_iter):
         status, err, x_new, st, ax = solve_nr_steady(engine, cond, x)
-        if status != nr.OK:
+        if status != OK:
             break
         x, tt4 = x_new, st[S4, TT]
         if abs(tt4 / target - 1.0) <= TT4_TOL:

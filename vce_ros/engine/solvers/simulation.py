@@ -15,11 +15,11 @@ import numpy as np
 from vce_ros.engine.definition import reference_volumes
 from vce_ros.engine.health import health_dict, health_scales, health_table
 from vce_ros.engine.inputs import InputError, shown
-from vce_ros.engine.solvers import improved, nr, volumetric
+from vce_ros.engine.solvers import improved, volumetric
 from vce_ros.engine.solvers.steppers import NRStepper, VolumetricStepper
 from vce_ros.engine.solvers.flowpath import N_TRACE, TRACE, U_MSV, U_WF, U_WFAB
 from vce_ros.engine.vocabulary import DEFAULT_STEP, MAX_STEP_S, SOLVERS, STEP_RANGE_S
-from vce_ros.engine.solvers.status import STATUS_TEXT
+from vce_ros.engine.solvers.status import OK, STATUS_TEXT
 from vce_ros.engine.solvers.steady import (Conditions, flight_scales, operating_point_record,
                                            solve_nr_steady)
 from vce_ros.engine.flight import fuel_range_factor
@@ -70,7 +70,7 @@ class Simulation:
         # (health x Reynolds factors), rewritten in place when either changes
         self.stepping_engine = engine._replace(scales=flight_scales(engine, self.cond))
         status, err, x, st, ax = solve_nr_steady(engine, self.cond)
-        if status != nr.OK:
+        if status != OK:
             raise NoSteadyStart(f"no steady starting point at the initial commands "
                                 f"(residual {err:.3g})")
         self.st, self.ax = st, ax
@@ -86,7 +86,7 @@ class Simulation:
         self.steps = 0
         self.failures = 0
         self.split_steps = 0  # steps that CLM_ImV took in sub-steps after a failed try
-        self.status, self.residual, self.failed_where = nr.OK, err, -1
+        self.status, self.residual, self.failed_where = OK, err, -1
         self._trace = np.zeros((0, N_TRACE))  # rows of advance_inputs (not kept)
 
     @property
@@ -173,7 +173,7 @@ class Simulation:
     @property
     def ok(self):
         """True when the last step (or every step of the last call) succeeded."""
-        return self.status == nr.OK
+        return self.status == OK
 
     def reason(self):
         """Text for a failed step, empty when fine."""
@@ -207,11 +207,11 @@ class Simulation:
         otherwise the state is left as it was.
         """
         status, err, x, st, ax = solve_nr_steady(self.engine, self.cond)
-        if status != nr.OK:
+        if status != OK:
             return False
         self.stepper.retrim(st, x, self.cond.u[U_MSV])
         self.st[:], self.ax[:] = st, ax
-        self.status, self.residual, self.failed_where = nr.OK, err, -1
+        self.status, self.residual, self.failed_where = OK, err, -1
         return True
 
 
@@ -225,7 +225,7 @@ def settle(sim, tol=1e-12, chunk_s=0.5, max_time_s=400.0):
     change = np.inf
     while sim.time_s < max_time_s:
         before = sim.state_vector()
-        if sim.advance(n) != nr.OK:
+        if sim.advance(n) != OK:
             return False, change
         change = float(np.max(np.abs(sim.state_vector() / before - 1.0)))
         if change <= tol:
@@ -250,7 +250,7 @@ def settle_at(sim, cond, fuel_rate=0.5, **settle_args):
     while np.max(np.abs(sim.cond.u[fuel] - wf_target)) > 1e-12:
         dwf = fuel_rate * n * sim.step_s
         sim.cond.u[fuel] = np.clip(wf_target, sim.cond.u[fuel] - dwf, sim.cond.u[fuel] + dwf)
-        if sim.advance(n) != nr.OK:
+        if sim.advance(n) != OK:
             return False, np.inf
     return settle(sim, **settle_args)
 
@@ -302,8 +302,8 @@ def steady_record(engine, solver, cond, step=None):
     check_solver(solver)
     if solver == "nr":
         status, err, _, st, ax = solve_nr_steady(engine, cond)
-        rec = operating_point_record(solver, status == nr.OK, err, st, ax, engine.design.n_rpm,
-                                     "" if status == nr.OK else STATUS_TEXT[status])
+        rec = operating_point_record(solver, status == OK, err, st, ax, engine.design.n_rpm,
+                                     "" if status == OK else STATUS_TEXT[status])
         rec["health"] = health_dict(engine.health)
         return rec
     sim = _trimmed_start(engine, solver, step, cond)

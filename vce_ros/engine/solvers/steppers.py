@@ -14,7 +14,7 @@ import numpy as np
 from vce_ros.engine.inputs import InputError, shown
 from vce_ros.engine.solvers import improved, improved_run, nr, volumetric
 from vce_ros.engine.solvers.flowpath import N_TRACE
-from vce_ros.engine.solvers.status import STATUS_TEXT
+from vce_ros.engine.solvers.status import NOT_CONVERGED, OK, STATUS_TEXT
 from vce_ros.engine.solvers.steady import kernel_model
 
 
@@ -33,13 +33,13 @@ class NRStepper:
         """N steps at cond's commands; returns (worst status, residual, failures, where, 0)."""
         status, err = nr.run_steps(self.model, cond.amb, cond.u, self.step_s, self.work, st,
                                    ax, n)
-        return status, err, int(status != nr.OK), -1, 0
+        return status, err, int(status != OK), -1, 0
 
     def run_inputs(self, amb, inputs, t0, st, ax, rows):
         """Per-step commands; returns (worst status, last residual, failures, where, 0)."""
         failures = nr.run_inputs(self.model, amb, inputs, self.step_s, t0, self.work, st, ax,
                                  rows)
-        return (nr.NOT_CONVERGED if failures else nr.OK), float(rows[-1, -1]), failures, -1, 0
+        return (NOT_CONVERGED if failures else OK), float(rows[-1, -1]), failures, -1, 0
 
     def state_vector(self):
         """PRs and speeds."""

@@ -34,7 +34,7 @@ from vce_ros.engine.solvers.flowpath import (A_DNH, A_DNL, A_FN, A_NH, A_NL, A_S
                                              A_SMHPC, PT, S3, S4, TRACE, TT, U_A8, U_ALT, U_MSV,
                                              U_WF, new_tables)
 from vce_ros.engine.solvers.simulation import Simulation
-from vce_ros.engine.solvers.status import STATUS_TEXT
+from vce_ros.engine.solvers.status import OK, STATUS_TEXT
 from vce_ros.engine.solvers.steady import kernel_model, solve_nr_steady
 
 REL_STEP = 1e-4  # central-difference step, relative to the value perturbed
@@ -170,7 +170,7 @@ class RotorModel:
         res = np.empty(nr.N_UNKNOWNS)
         status, err, _ = nr.solve(self.model, self.cond.amb, u, u[U_MSV], x, nr.N_TRANSIENT,
                                   jac, 60, st, ax)
-        if status != nr.OK:
+        if status != OK:
             raise LinearisationError(f"the flow path does not match at nL {x[nr.XN.NL]:.6g} "
                                      f"rpm, nH {x[nr.XN.NH]:.6g} rpm ({STATUS_TEXT[status]}, "
                                      f"residual {err:.3g}) near {self.cond.held_text()}")
@@ -225,7 +225,7 @@ def linearize(engine, cond, solver="nr", rel_step=REL_STEP):
     """
     check_choice("solver", solver, LINEAR_SOLVERS)
     status, err, x_nr, st, _ = solve_nr_steady(engine, cond)
-    if status != nr.OK:
+    if status != OK:
         raise LinearisationError(f"no steady state at {cond.held_text()} "
                                  f"({STATUS_TEXT[status]}, residual {err:.3g})")
     model = RotorModel(engine, cond, x_nr) if solver == "nr" else VolumeModel(engine, cond,
@@ -259,7 +259,7 @@ def steady_thrust(engine, cond, fuel_flow):
     """Net thrust (N) of the NR steady state at ``cond`` with the fuel flow set; None if none."""
     cond.set("fuel_flow", fuel_flow)
     status, _, _, _, ax = solve_nr_steady(engine, cond)
-    return float(ax[A_FN]) if status == nr.OK else None
+    return float(ax[A_FN]) if status == OK else None
 
 
 def fuel_for_thrust(engine, cond, thrust_n, max_iter=30):
