@@ -5,10 +5,11 @@ start path without ROS) or is accepted at run time; outside it is refused with a
 that names it; never another exception. Two real ``vce_plant`` starts check the boundary
 of the altitude, where the declared range used to exceed the atmosphere's.
 
-The trim (``engine.solvers.steady``) finds no steady starting point over much of the
-declared flight envelope (above about 4 km at Mach 0, above Mach 1.6 at sea level, at the
-design fuel flow): there, and for the initial commands, the refusal "no steady starting
-point" is the one other outcome allowed, and it is a reason, not a traceback.
+The trim (``engine.solvers.steady``) finds no steady starting point outside the operating
+envelope (the atmosphere's ranges are wider) nor where the initial fuel flow is far from the
+flight condition's (the design fuel flow is too hot at 11 km): there, and for the initial
+commands, the refusal "no steady starting point" with its hint (the envelope's Mach range,
+or the fuel flow to start on) is the one other outcome allowed, a reason, not a traceback.
 """
 import math
 import signal
@@ -129,6 +130,22 @@ def test_no_steady_start_says_where_the_envelope_is_or_what_fuel_runs_there():
     fuel = float(reason.split("runs on ")[1].split(" kg/s")[0])
     assert 0.3 < fuel < ENGINE.design_fuel_flow
     assert _start(altitude_m=11000.0, mach=0.9, initial_fuel_flow=fuel) is None
+
+
+def test_the_fuel_range_at_the_initial_flight_condition_is_the_corrected_one():
+    """At 18 km, Mach 0.8 the Tt4 schedule's fuel is below fuel_flow_min (sea level): the
+    plant starts on it, accepts fuel down to the corrected minimum, and says so when below.
+    """
+    reason = _start(altitude_m=18000.0, mach=0.8)
+    fuel = float(reason.split("runs on ")[1].split(" kg/s")[0])
+    assert fuel < DEFAULTS["fuel_flow_min"]
+    values = dict(DEFAULTS, altitude_m=18000.0, mach=0.8, initial_fuel_flow=fuel)
+    started = start_model(ENGINE, values, SPECS)
+    low, high = started.intake.limits["fuel_flow"]
+    assert low < fuel and high == DEFAULTS["fuel_flow_max"]
+    assert started.sim.cond.limits["fuel_flow"][:2] == (low, high)
+    reason = _start(altitude_m=18000.0, mach=0.8, initial_fuel_flow=0.5 * low)
+    assert reason.startswith("initial_fuel_flow") and "at the initial flight condition" in reason
 
 @FAST
 @given(st.data())

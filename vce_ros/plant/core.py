@@ -31,7 +31,8 @@ from vce_ros.engine.health import DELTA, HEALTH_KEYS, QUANTITIES
 from vce_ros.engine.inputs import shown
 from vce_ros.engine.solvers.flowpath import STATIONS
 from vce_ros.engine.solvers.simulation import solver_volume_labels
-from vce_ros.engine.solvers.steady import command_limits
+from vce_ros.engine.flight import fuel_range_factor
+from vce_ros.engine.solvers.steady import FUEL_COMMANDS, command_limits, fuel_range
 from vce_ros.engine.thermo.atmosphere import AMBIENT, ALTITUDE_M, ISA_DEVIATION_K, MACH
 from vce_ros.engine.vocabulary import (AMBIENT_COMMANDS, COMMANDS, DEFAULT_STEP, MAX_STEP_S, MODES,
                                        SOLVERS, STEP_RANGE_S)
@@ -55,6 +56,26 @@ COMMAND_PARAMS = {"fuel_flow": ("fuel_flow_min", "fuel_flow_max", "initial_fuel_
                   "nozzle_area": ("A8_min", "A8_max", "A8"),
                   "lpt_guide_area": ("ALT_min", "ALT_max", "ALT")}
 MIXER_INLETS = ("13", "224", "6", "163")
+
+
+def command_range(cmd: str, values: dict[str, Any], ambient: dict[str, float]):
+    """(low, high) a command is accepted in: its min and max parameters in ``values``.
+
+    Fuel flow's are its sea-level static range, widened to the corrected range at the flight
+    condition ``ambient`` (altitude_m, mach, isa_deviation_k; ``steady.fuel_range``).
+    """
+    pmin, pmax, _ = COMMAND_PARAMS[cmd]
+    base = (float(values[pmin]), float(values[pmax]))
+    if cmd not in FUEL_COMMANDS:
+        return base
+    return fuel_range(base, fuel_range_factor(**ambient))[:2]
+
+
+def initial_ambient(values: dict[str, Any]) -> dict[str, float]:
+    """The flight condition the plant starts at, from its parameter ``values``."""
+    return {name: float(values[name]) for name in AMBIENT_COMMANDS}
+
+
 STATION_LABELS = tuple(STATIONS)
 DEFAULT_STATIONS = ("2", "21", "13", "224", "3", "4", "6", "163", "65", "7", "8")
 CLOCKS = ("wall", "sim")
@@ -157,10 +178,11 @@ def param_specs(engine=None, solver: str = "improved") -> dict[str, ParamSpec]:
                   "cmd/nozzle_area)", "m^2", 0.001, 10.0, runtime="initial"),
         ParamSpec("ALT", "double", alt_design, "initial LPT guide vane area (then "
                   "cmd/lpt_guide_area)", "m^2", 0.001, 10.0, runtime="initial"),
-        ParamSpec("fuel_flow_min", "double", fl, "lowest accepted cmd/fuel_flow", "kg/s",
-                  *fuel, runtime="apply"),
-        ParamSpec("fuel_flow_max", "double", fh, "highest accepted cmd/fuel_flow", "kg/s",
-                  *fuel, runtime="apply"),
+        ParamSpec("fuel_flow_min", "double", fl, "lowest accepted cmd/fuel_flow at sea-level "
+                  "static (lower in the flight condition's corrected range)", "kg/s", *fuel,
+                  runtime="apply"),
+        ParamSpec("fuel_flow_max", "double", fh, "highest accepted cmd/fuel_flow at sea-level "
+                  "static (higher in ram)", "kg/s", *fuel, runtime="apply"),
         ParamSpec("A8_min", "double", al, "smallest accepted cmd/nozzle_area", "m^2",
                   0.001, 10.0, runtime="apply"),
         ParamSpec("A8_max", "double", ah, "largest accepted cmd/nozzle_area", "m^2",
@@ -325,11 +347,14 @@ def validate_config(values: dict[str, Any], specs: dict[str, ParamSpec]) -> list
     for cmd, (pmin, pmax, pinit) in COMMAND_PARAMS.items():
         low, high, init = float(values[pmin]), float(values[pmax]), float(values[pinit])
         unit = COMMAND_UNITS[cmd]
+        there = command_range(cmd, values, initial_ambient(values))
         if not low < high:
             errors.append(f"{pmin} ({low:g} {unit}) must be below {pmax} ({high:g} {unit})")
-        elif not low <= init <= high:
+        elif not there[0] <= init <= there[1]:
+            wider = "" if there == (low, high) else \
+                f" ({there[0]:.4g}..{there[1]:.4g} {unit} at the initial flight condition)"
             errors.append(f"{pinit} {init:g} {unit} is outside the command range "
-                          f"{pmin}..{pmax} = {low:g}..{high:g} {unit}")
+                          f"{pmin}..{pmax} = {low:g}..{high:g} {unit}{wider}")
     errors += [r for r in [safe_fuel_error(values)] if r]
     if values.get("devices_file") and not os.path.isfile(values["devices_file"]):
         errors.append(f"devices_file {shown(values['devices_file'])}: no such file; give the "

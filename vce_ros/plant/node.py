@@ -34,9 +34,7 @@ from std_msgs.msg import String
 
 from vce_ros import __version__
 from vce_ros.engine.definition import load_engine, portable_path
-from vce_ros.engine.flight import fuel_range_factor
 from vce_ros.engine.inputs import InputError, shown
-from vce_ros.engine.solvers.steady import fuel_range
 from vce_ros.plant import core
 from vce_ros.plant.cdr import encode_diagnostic_array
 from vce_ros.plant.command_table import CommandTable
@@ -228,10 +226,7 @@ class PlantNode(Node):
             else:
                 for cmd, (pmin, pmax, _) in core.COMMAND_PARAMS.items():
                     if p.name in (pmin, pmax):
-                        low, high = float(self.values[pmin]), float(self.values[pmax])
-                        self.intake.limits[cmd] = (low, high)
-                        self.sim.cond.limits[cmd] = (low, high, core.COMMAND_UNITS[cmd])
-                        self.devices.set_range(cmd, (low, high))
+                        self._set_command_range(cmd)
         self.get_logger().info("parameters changed: " + ", ".join(
             f"{p.name}={p.value!r}" for p in params))
 
@@ -463,18 +458,14 @@ class PlantNode(Node):
         if pending:
             self.recovery.commands_changed(clock_s)
         if any(cmd in core.AMBIENT_LIMITS for cmd in pending):
-            self._follow_fuel_range()
+            self._set_command_range("fuel_flow")  # widened to the corrected range there
 
-    def _follow_fuel_range(self):
-        """The accepted fuel range at the new flight condition.
-
-        fuel_flow_min..max widened to the corrected range there
-        (``engine.solvers.steady.fuel_range``).
-        """
-        base = (float(self.values["fuel_flow_min"]), float(self.values["fuel_flow_max"]))
-        low, high, _ = fuel_range(base, fuel_range_factor(**self.sim.cond.ambient))
-        self.intake.limits["fuel_flow"] = (low, high)
-        self.devices.set_range("fuel_flow", (low, high))
+    def _set_command_range(self, cmd):
+        """The accepted range of ``cmd`` from its parameters at the flight condition now."""
+        low, high = core.command_range(cmd, self.values, self.sim.cond.ambient)
+        self.intake.limits[cmd] = (low, high)
+        self.sim.cond.limits[cmd] = (low, high, core.COMMAND_UNITS[cmd])
+        self.devices.set_range(cmd, (low, high))
 
     def _end_tick(self, clock_s):
         self.recovery.end_tick(clock_s)

@@ -51,10 +51,9 @@ def start_model(engine, values: dict, specs: dict[str, core.ParamSpec]) -> Model
                           altitude_m=float(v["altitude_m"]), mach=float(v["mach"]),
                           isa_deviation_k=float(v["isa_deviation_k"]))
         limits = {}
-        for cmd, (pmin, pmax, pinit) in core.COMMAND_PARAMS.items():
-            low, high = float(v[pmin]), float(v[pmax])
-            limits[cmd] = (low, high)
-            cond.limits[cmd] = (low, high, core.COMMAND_UNITS[cmd])
+        for cmd, (_, _, pinit) in core.COMMAND_PARAMS.items():
+            limits[cmd] = core.command_range(cmd, v, cond.ambient)
+            cond.limits[cmd] = (*limits[cmd], core.COMMAND_UNITS[cmd])
             cond.set(cmd, float(v[pinit]))
         for cmd, limit in core.AMBIENT_LIMITS.items():
             limits[cmd] = (limit.low, limit.high)
