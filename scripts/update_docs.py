@@ -53,7 +53,7 @@ from vce_ros.engine.scenario import Scenario  # noqa: E402
 from vce_ros.engine.modes import mode_switch  # noqa: E402
 from vce_ros.engine.solvers.flowpath import STATIONS  # noqa: E402
 from vce_ros.engine import reheat  # noqa: E402
-from vce_ros.engine.solvers.flowpath import TRACE  # noqa: E402
+from vce_ros.engine.solvers.flowpath import TRACE, U_A9R, U_WFAB  # noqa: E402
 from vce_ros.engine.solvers.simulation import (Simulation, run_scenario,  # noqa: E402
                                                steady_record)
 from vce_ros.engine.solvers.steady import Conditions  # noqa: E402
@@ -246,14 +246,16 @@ def _device_topics():
 # --------------------------------------------------------------------------- engine
 
 STATION_PLACES = {
-    "0": "ambient", "2": "fan inlet (engine inlet)", "21": "fan exit", "22": "CDFS inlet "
-    "(after the fan-CDFS duct)", "24": "CDFS exit", "25": "HPC inlet", "27": "first-bypass "
-    "inlet", "13": "second-bypass exit = front-mixer (FVABI) outer inlet", "224":
-    "first-bypass exit = front-mixer inner inlet", "3": "HPC exit = combustor inlet (bleed and cooling air leave)", "4":
-    "combustor exit", "41": "HPT rotor inlet (NGV cooling in)", "42": "HPT rotor exit", "43":
-    "HPT exit with the rotor cooling", "44": "LPT inlet (after the HPT-LPT duct)", "49":
-    "LPT rotor exit", "5": "LPT exit with the LPT cooling", "6": "rear-mixer (RVABI) inner inlet", "15": "front-mixer exit (rear "
-    "bypass inlet)", "163": "rear-bypass exit = rear-mixer outer inlet", "65": "rear-mixer exit",
+    "0": "ambient", "2": "fan inlet (engine inlet)", "21": "fan exit",
+    "22": "CDFS inlet (after the fan-CDFS duct)", "24": "CDFS exit", "25": "HPC inlet",
+    "27": "first-bypass inlet", "13": "second-bypass exit = front-mixer (FVABI) outer inlet",
+    "224": "first-bypass exit = front-mixer inner inlet",
+    "3": "HPC exit = combustor inlet (bleed and cooling air leave)", "4": "combustor exit",
+    "41": "HPT rotor inlet (NGV cooling in)", "42": "HPT rotor exit",
+    "43": "HPT exit with the rotor cooling", "44": "LPT inlet (after the HPT-LPT duct)",
+    "49": "LPT rotor exit", "5": "LPT exit with the LPT cooling",
+    "6": "rear-mixer (RVABI) inner inlet", "15": "front-mixer exit (rear bypass inlet)",
+    "163": "rear-bypass exit = rear-mixer outer inlet", "65": "rear-mixer exit",
     "7": "nozzle inlet (after the afterburner)", "8": "nozzle throat (area A8)",
 }
 
@@ -517,7 +519,7 @@ def reheat_figures(_):
     for label, best in (("max reheat, convergent", False), ("max reheat, C-D", True)):
         cond = Conditions(e, e.design_fuel_flow)
         cond, rec = (reheat.max_reheat(e, cond) if best else reheat.trim_tt7(e, cond))
-        points.append((label, rec, cond.u[4], cond.u[5]))
+        points.append((label, rec, cond.u[U_WFAB], cond.u[U_A9R]))
     rows = [(label, g(r["afterburner_fuel_flow_kg_s"]), f"{ratio:.3f}",
              f"{r['tt7_k']:.0f}", g(r["nozzle_throat_m2"]), f"{r['thrust_n'] / 1e3:.2f}",
              f"{r['thrust_n'] / dry['thrust_n']:.3f}", g(r["sfc_kg_per_n_h"]),

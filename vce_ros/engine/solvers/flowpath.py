@@ -7,6 +7,7 @@ filled in place by the compiled sections below. The solvers (``nr``, ``volumetri
 differ in where the pressure ratios and the turbine/nozzle inlet states come from.
 """
 import math
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -63,6 +64,16 @@ U_IGV, U_FVABI, U_RVABI = range(U_A9R + 1, U_A9R + 4)
 N_U = U_RVABI + 1
 
 
+
+class Model(NamedTuple):
+    """The fixed inputs of the compiled kernels: the engine at its flight condition."""
+
+    prm: tuple         # scalar parameters (``definition.Engine.prm``; SI)
+    maps: tuple        # the component maps, rows ``Component``
+    sc: np.ndarray     # the maps' scaling onto the engine, rows ``Component``, ``Scale``
+    nrm: np.ndarray    # design flows (kg/s) and shaft powers (W) that scale NR residuals
+
+
 def new_tables():
     """Fresh station table and auxiliary array."""
     return np.zeros((len(STATIONS), N_COLS)), np.zeros(N_AUX)
@@ -93,7 +104,7 @@ def variable_geometry(prm, sc, u, msv, nl, tt2, nh, tt22, ax):
 
 
 @njit(cache=True, error_model="numpy")
-def compression(prm, maps, sc, amb, u, msv, nl, nh, pr_fan, pr_cdfs, pr_hpc, tt22, st, ax):
+def compression(model, amb, u, msv, nl, nh, pr_fan, pr_cdfs, pr_hpc, tt22, st, ax):
     """Inlet, fan, fan-CDFS duct, CDFS, first-bypass split and HPC at the given ratios.
 
     ``tt22`` is the CDFS inlet total temperature (K) when a volume sits in the fan-CDFS
@@ -103,6 +114,7 @@ def compression(prm, maps, sc, amb, u, msv, nl, nh, pr_fan, pr_cdfs, pr_hpc, tt2
     the fan delivers beyond the CDFS (second bypass or, with the MSV shut, the imbalance);
     the bleed and cooling flows taken from W3 go into ``ax``.
     """
+    prm, maps, sc = model.prm, model.maps, model.sc
     st[S0, PT] = amb[AMB_P0]
     st[S0, TT] = amb[AMB_T0]
     pt2, tt2 = amb[AMB_PT0] * prm.sigma_inlet, amb[AMB_TT0]
@@ -149,13 +161,13 @@ def combustion(prm, wf, st):
 
 
 @njit(cache=True, error_model="numpy")
-def hp_turbine(prm, maps, sc, nh, pt41, tt41, far41, pr_hpt, st, ax):
+def hp_turbine(model, nh, pt41, tt41, far41, pr_hpt, st, ax):
     """HPT at expansion ratio pr_hpt from the given rotor inlet state (41).
 
     Fills 42 (rotor exit) and 43 (with the rotor cooling from station 3); returns the flow.
     """
-    w, tt42, p, off, ax[A_TISHPT] = turbine(maps[HPT], sc[HPT], pt41, tt41, far41, nh, pr_hpt,
-                                            1.0, ax[A_TISHPT])
+    w, tt42, p, off, ax[A_TISHPT] = turbine(model.maps[HPT], model.sc[HPT], pt41, tt41, far41,
+                                            nh, pr_hpt, 1.0, ax[A_TISHPT])
     set_station(st, S42, pt41 / pr_hpt, tt42, w, far41)
     w43, tt43, far43 = cooled(w, tt42, far41, ax[A_WROTOR], st[S3, TT])
     set_station(st, S43, st[S42, PT], tt43, w43, far43)
@@ -164,26 +176,26 @@ def hp_turbine(prm, maps, sc, nh, pt41, tt41, far41, pr_hpt, st, ax):
 
 
 @njit(cache=True, error_model="numpy")
-def hpt_from_volume(prm, maps, sc, wf, nh, p41, tt41, far41, pr_hpt, st, ax):
+def hpt_from_volume(model, wf, nh, p41, tt41, far41, pr_hpt, st, ax):
     """Volumetric form: HPT from volume II's state (41, combustor gas and NGV cooling).
 
     Station 4 is the quasi-steady burner exit at that pressure (``combustion``); 41 gets
     the volume's state and the HPT's flow, which the function returns (kg/s).
     """
-    combustion(prm, wf, st)
-    w = hp_turbine(prm, maps, sc, nh, p41, tt41, far41, pr_hpt, st, ax)
+    combustion(model.prm, wf, st)
+    w = hp_turbine(model, nh, p41, tt41, far41, pr_hpt, st, ax)
     set_station(st, S41, p41, tt41, w, far41)
     return w
 
 
 @njit(cache=True, error_model="numpy")
-def lp_turbine(prm, maps, sc, nl, pt44, tt44, far, pr_lpt, alt, st, ax):
+def lp_turbine(model, nl, pt44, tt44, far, pr_lpt, alt, st, ax):
     """LPT at expansion ratio pr_lpt, flow capacity scaled by ALT; returns the flow.
 
     Fills 49 (rotor exit) and 5 (with the LPT cooling from station 3).
     """
-    w, tt49, p, off, ax[A_TISLPT] = turbine(maps[LPT], sc[LPT], pt44, tt44, far, nl, pr_lpt,
-                                            alt / prm.alt_design, ax[A_TISLPT])
+    w, tt49, p, off, ax[A_TISLPT] = turbine(model.maps[LPT], model.sc[LPT], pt44, tt44, far, nl,
+                                            pr_lpt, alt / model.prm.alt_design, ax[A_TISLPT])
     set_station(st, S49, pt44 / pr_lpt, tt49, w, far)
     w5, tt5, far5 = cooled(w, tt49, far, ax[A_WLPTC], st[S3, TT])
     set_station(st, S5, st[S49, PT], tt5, w5, far5)
