@@ -27,7 +27,8 @@ def test_steady_json_fields():
     s = d["stations"]
     assert abs(s["13"]["ps_pa"] / s["224"]["ps_pa"] - 1) < 1e-8
     assert abs(s["163"]["ps_pa"] / s["6"]["ps_pa"] - 1) < 1e-8
-    assert abs(d["nozzle_flow_kg_s"] - d["w2_kg_s"] - d["fuel_flow_kg_s"]) < 1e-8
+    assert abs(d["nozzle_flow_kg_s"] + d["bleeds_kg_s"]["customer"] - d["w2_kg_s"]
+               - d["fuel_flow_kg_s"]) < 1e-8  # the customer bleed leaves overboard
 
 
 def test_steady_bad_fuel_is_clear_error():

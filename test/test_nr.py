@@ -51,7 +51,7 @@ def test_e1_all_points_converge_with_tight_residual(sweep):
 def test_e1_mass_and_power_balance(engine, sweep):
     for frac, _, _, x, st, ax in sweep:
         w_in = st[S2, W] + ax[A["fuel_flow"]]
-        assert abs(st[S8, W] - w_in) / w_in <= 1e-9
+        assert abs(st[S8, W] + ax[A["w_bleed"]] - w_in) / w_in <= 1e-9  # bleed: overboard
         low = engine.prm.eta_m_low * ax[A["p_lpt"]] - ax[A["p_fan"]]
         high = engine.prm.eta_m_high * ax[A["p_hpt"]] - ax[A["p_cdfs"]] - ax[A["p_hpc"]]
         assert abs(low) <= 1e-9 * ax[A["p_fan"]]

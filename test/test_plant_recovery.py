@@ -2,8 +2,8 @@
 
 One improved plant on clock sim at 10x real time, recording, started with a nozzle range
 widened far below the engine's (``A8_min``, as an operator could) so that a real command
-makes the model fail where no steady state exists, and with a Tt4 limit (1750 K) that full
-fuel with the nozzle open exceeds. Its actuators are ideal (commands act at once): the
+makes the model fail where no steady state exists, and with a Tt4 limit (38 K above the
+design point's) that full fuel with the nozzle open exceeds. Its actuators are ideal (commands act at once): the
 recovery's holds and re-trims are about the commands the model holds; the actuators' own
 dynamics are tested in ``test_plant_devices``. The tests talk to it from this process with
 rclpy.
@@ -34,6 +34,7 @@ RPM = 2 * math.pi / 60
 ENGINE = load_engine()
 LIMITS = command_limits(ENGINE)
 A8, ALT, WF = ENGINE.prm.a8_design, ENGINE.prm.alt_design, ENGINE.design_fuel_flow
+TT4_LIMIT_K = round(ENGINE.design.stations["4"][1]) + 38.0  # above design, below full fuel
 DESIGN = {"fuel_flow": WF, "nozzle_area": A8, "lpt_guide_area": ALT, "mode": "double_bypass"}
 CMD_TYPES = {"fuel_flow": Float64, "nozzle_area": Float64, "lpt_guide_area": Float64,
              "mode": String}
@@ -45,7 +46,7 @@ def plant(tmp_path_factory):
     record = tmp / "recovery.mcap"
     proc = start(tmp, "plant", "vce_plant", DOMAIN_ID, params=(
         "solver:=improved", "clock:=sim", "real_time_factor:=10.0", "publish_rate:=2.0",
-        "diagnostics_period:=2.0", f"A8_min:={0.25 * A8}", "tt4_limit_k:=1750.0",
+        "diagnostics_period:=2.0", f"A8_min:={0.25 * A8}", f"tt4_limit_k:={TT4_LIMIT_K}",
         'published_stations:=["4"]', "actuators:=ideal", f"record:={record}"))
     lis = Listener(DOMAIN_ID, {"/clock": Clock, "/diagnostics": DiagnosticArray,
                                NL: JointState},
@@ -115,9 +116,9 @@ def test_overspeed_is_not_converged_and_exceedances_carry_values(plant):
     assert d["converged"] == "False" and d["off_map"] == "none" and d["surge"] == "none"
     assert "nL" in d["overspeed"] and "% of design, above 105 %" in d["overspeed"]
     assert _nl_rpm(plant) > 1.05 * ENGINE.design.n_rpm[0]
-    assert d["over_temperature"].startswith("Tt4 ") and "above the limit 1750 K" in \
-        d["over_temperature"]
-    assert float(d["tt4_k"]) > 1750.0
+    assert d["over_temperature"].startswith("Tt4 ") and \
+        f"above the limit {TT4_LIMIT_K:.0f} K" in d["over_temperature"]
+    assert float(d["tt4_k"]) > TT4_LIMIT_K
     _back_to_design(plant)
     d = _model(plant)
     assert d["converged"] == "True" and d["overspeed"] == "none"

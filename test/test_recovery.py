@@ -2,10 +2,10 @@
 
 Failures are forced with real commands: a nozzle area far below the accepted range (limits
 widened as the plant's A8_min parameter can) on the improved model, where no steady state
-exists either, and an in-range slam (``SLAM``, found by ``scripts/held_commands.py``): from
-a trim at 0.68 kg/s with the nozzle at its minimum, fuel to its maximum, the nozzle open, the
-LPT guide area to its maximum and single bypass, all at once; the HPC is 27 % past its surge
-line after one step of 1 ms and the next fails.
+exists either, and an in-range slam (``SLAM``, found by a random search of command jumps
+from trims like ``scripts/held_commands.py``'s): from a trim at 0.344 kg/s, double bypass,
+the LPT guide area at its minimum, to 0.959 kg/s, the nozzle open, single bypass, all at
+once; a step within the first 10 ms fails, and a steady state exists at the new commands.
 """
 import pytest
 
@@ -16,9 +16,9 @@ from vce_ros.engine.solvers.steady import Conditions, command_limits, solve_nr_s
 from vce_ros.plant import recovery
 
 TICK_STEPS = 10
-SLAM_FROM = {"fuel_flow": 0.68, "nozzle_area": "low", "lpt_guide_area": 1.087,
+SLAM_FROM = {"fuel_flow": 0.344, "nozzle_area": 0.165, "lpt_guide_area": "low",
              "mode": "double_bypass"}
-SLAM = {"fuel_flow": "high", "nozzle_area": 0.178, "lpt_guide_area": "high",
+SLAM = {"fuel_flow": 0.959, "nozzle_area": "high", "lpt_guide_area": 0.901,
         "mode": "single_bypass"}
 
 
@@ -102,8 +102,8 @@ def test_in_range_failure_is_retrimmed_at_once_and_steps_on(engine):
     assert first["nl_rpm"] == pytest.approx(trim[4][AUX.index("nl")], rel=1e-6)
     out = _run(rec, 2.0, 1.0)
     assert rec.failures == 1 and rec.state == recovery.RUNNING
-    # no step failed again; nH holds 111 % of design there: reported, as an overspeed
-    assert all(r["reason"].startswith("overspeed: nH") for r in out)
+    # no step failed again: the re-trimmed point is a steady operating point and holds
+    assert all(r["converged"] and r["reason"] == "" for r in out), out[-1]["reason"]
     assert out[-1]["nl_rpm"] == pytest.approx(first["nl_rpm"], rel=1e-6)
 
 

@@ -73,7 +73,7 @@ variable_geometry:
   igv_flow_per_rad: 0.3
   igv_pressure_rise_per_rad: 0.5
   igv_efficiency_per_rad2: 0.3
-  fvabi_single_bypass_of_design: 0.64  # first-bypass inlet area in single-bypass mode
+  fvabi_single_bypass_of_design: 0.62  # first-bypass inlet area in single-bypass mode
   fvabi_opening_per_speed_of_design: 1.5  # its opening per unit fall of fan corrected speed
   rvabi_single_bypass_of_design: 1.5   # rear-mixer bypass inlet area in single-bypass mode
 maps:
