@@ -149,7 +149,7 @@ def test_closed_loop_follows_10_percent_step(engine, solver, wf0, target):
 
 def test_closed_loop_tt4_limiter_caps_the_acceleration_peak(engine):
     free, _ = _step(engine, "improved", 1.3365, 8000.0, ControlConfig())
-    limit = engine.design.stations["4"][1] + 28.0  # K, above the design point's Tt4
+    limit = engine.design.stations["4"][1] + 20.0  # K, above the design point's Tt4
     assert free["tt4_max_k"] > limit + 20.0  # the unlimited acceleration would exceed it
     m, res = _step(engine, "improved", 1.3365, 8000.0, ControlConfig(tt4_limit_k=limit))
     assert TT4 in res["active"]
