@@ -110,6 +110,7 @@ class Probe:
         self.exe = SingleThreadedExecutor(context=self.ctx)
         self.exe.add_node(self.node)
         self.last, self.count, self.stamps = {}, {}, {}
+        self.worst = {}  # status name suffix -> highest level seen since cleared
         topics = dict(OUTPUT_TOPICS, **{"/diagnostics": DiagnosticArray, "/clock": Clock})
         for topic, msg_type in topics.items():
             self.node.create_subscription(msg_type, topic,
@@ -120,6 +121,9 @@ class Probe:
     def _store(self, topic, msg):
         self.last[topic] = msg
         self.count[topic] = self.count.get(topic, 0) + 1
+        if topic == "/diagnostics":
+            for name, (level, _, _) in self.diag().items():
+                self.worst[name] = max(self.worst.get(name, 0), level)
         if hasattr(msg, "header"):
             self.stamps.setdefault(topic, []).append(stamp_ns(msg))
 
@@ -167,6 +171,23 @@ class Probe:
         msg = String(data=value) if cmd == "mode" else Float64(data=float(value))
         self.pubs[topic].publish(msg)
 
+    def send_held(self, cmd, value, timeout=20.0):
+        """Send a numeric command until the plant's commands status holds it.
+
+        A reliable writer's first message can be lost while the plant's reader has not yet
+        matched it (discovery under load); the status on /diagnostics says what is held.
+        """
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            self.send(cmd, value)
+            try:
+                self.wait_diag(lambda d: _held(d, cmd) == pytest.approx(float(value)), 1.0,
+                               f"{cmd} held at {value}")
+                return
+            except AssertionError:
+                continue
+        raise AssertionError(f"the plant did not take {cmd} {value} in {timeout} s")
+
     def diag(self):
         """Latest /diagnostics as {status-suffix: (level, message, {key: value})}."""
         msg = self.last.get("/diagnostics")
@@ -194,6 +215,12 @@ class Probe:
         self.node.destroy_node()
         self.exe.shutdown()
         rclpy.try_shutdown(context=self.ctx)
+
+
+def _held(diag, cmd):
+    """The value the commands status says is held for ``cmd`` (NaN while not reported)."""
+    held = diag.get("commands", (0, "", {}))[2].get(f"{cmd}_held")
+    return float("nan") if held is None else float(held)
 
 
 @pytest.fixture(scope="module")
@@ -291,13 +318,13 @@ def test_settled_values_match_steady_model(plant, probe, engine):
 
 
 def test_fuel_step_raises_thrust_and_speeds(plant, probe, engine):
-    probe.send("fuel_flow", 1.3)
+    probe.send_held("fuel_flow", 1.3)
     try:
         probe.wait_model(5.0)
         low = probe.snapshot()
         assert_matches(low, steady(engine, fuel_flow=1.3))
     finally:
-        probe.send("fuel_flow", 1.588)
+        probe.send_held("fuel_flow", 1.588)
         probe.wait_model(5.0)
     high = probe.snapshot()
     assert high["thrust"] > low["thrust"] and high["nl"] > low["nl"] and high["nh"] > low["nh"]
@@ -315,12 +342,12 @@ def test_area_commands_move_operating_point_like_steady_model(plant, probe, engi
     base = steady(engine)
     ref = steady(engine, **{cmd: base_area * factor})
     before = probe.snapshot()
-    probe.send(cmd, base_area * factor)
+    probe.send_held(cmd, base_area * factor)
     try:
         probe.wait_model(5.0)
         after = probe.snapshot()
     finally:
-        probe.send(cmd, base_area)
+        probe.send_held(cmd, base_area)
     for key, rkey in (("nl", "nl_rpm"), ("nh", "nh_rpm"), ("thrust", "thrust_n")):
         assert math.copysign(1, after[key] - before[key]) == math.copysign(
             1, ref[rkey] - base[rkey]), key
@@ -333,6 +360,7 @@ def test_bad_inputs_are_rejected_counted_and_change_nothing(plant, probe):
     before = probe.snapshot()
     d0 = probe.diag()["commands"][2]
     rej0 = {c: int(d0[f"{c}_rejected"]) for c in ("fuel_flow", "nozzle_area", "mode")}
+    probe.worst.clear()
     for value in (float("nan"), float("inf"), -1.0, 99.0):
         probe.send("fuel_flow", value)
     probe.send("nozzle_area", -0.2)
@@ -351,7 +379,7 @@ def test_bad_inputs_are_rejected_counted_and_change_nothing(plant, probe):
     for k, v in before.items():
         assert _rel(after[k], v) < 1e-5, (k, v, after[k])
     d = probe.diag()
-    assert d["commands"][0] == 1  # WARN while the burst lasts
+    assert probe.worst["commands"] == 1  # WARN while the burst lasts
     assert d["commands"][2]["fuel_flow_held"] == "1.588"
     assert "not finite" in d["commands"][2]["fuel_flow_last_rejection"]
     assert d["model"][2]["converged"] == "True"

@@ -133,8 +133,10 @@ def test_no_steady_start_says_where_the_envelope_is_or_what_fuel_runs_there():
 
 
 def test_the_fuel_range_at_the_initial_flight_condition_is_the_corrected_one():
-    """At 18 km, Mach 0.8 the Tt4 schedule's fuel is below fuel_flow_min (sea level): the
-    plant starts on it, accepts fuel down to the corrected minimum, and says so when below.
+    """At 18 km, Mach 0.8 the plant starts on fuel below fuel_flow_min (sea level's).
+
+    The Tt4 schedule's fuel flow there; the plant accepts fuel down to the corrected
+    minimum, and says so when below it.
     """
     reason = _start(altitude_m=18000.0, mach=0.8)
     fuel = float(reason.split("runs on ")[1].split(" kg/s")[0])
