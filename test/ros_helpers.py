@@ -14,6 +14,7 @@ import subprocess
 import sys
 import time
 
+import pytest
 import rclpy
 from rcl_interfaces.msg import Parameter as ParameterMsg
 from rcl_interfaces.msg import ParameterType, ParameterValue
@@ -22,6 +23,7 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import QoSDurabilityPolicy, QoSProfile, QoSReliabilityPolicy
 from rclpy.serialization import deserialize_message
+from std_msgs.msg import Float64
 
 from vce_ros.tools.demo import message_class
 from vce_ros.plant.outputs import is_device_topic
@@ -100,6 +102,16 @@ def running_plant(proc, lis):
         stop(proc)
 
 
+def held_value(diagnostics, cmd):
+    """What the commands status of a /diagnostics message holds for ``cmd`` (NaN: not there)."""
+    for status in (diagnostics.status if diagnostics is not None else ()):
+        if status.name.endswith(": commands"):
+            for kv in status.values:
+                if kv.key == f"{cmd}_held":
+                    return float(kv.value)
+    return float("nan")
+
+
 class Listener:
     """Latest message per topic (and, optionally, every message) in the test process."""
 
@@ -157,6 +169,26 @@ class Listener:
         self.spin_until(lambda: self.clock_s() > 0 and "/diagnostics" in self.last
                         and all(p.get_subscription_count() for p in self.pubs.values()),
                         timeout, "plant topics", procs)
+
+    def send_held(self, topic, value, procs=(), timeout=20.0):
+        """Publish Float64 ``value`` on ``topic`` (.../cmd/NAME) until the plant holds it.
+
+        The plant's commands status on /diagnostics says what it holds (``NAME_held``); a
+        reliable writer's first message can be lost while the plant's reader has not yet
+        matched it (discovery under load), so the message goes again each second.
+        """
+        cmd = topic.rsplit("/", 1)[1]
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            self.pubs[topic].publish(Float64(data=float(value)))
+            try:
+                self.spin_until(lambda: held_value(self.last.get("/diagnostics"), cmd)
+                                == pytest.approx(float(value)), 1.0, f"{cmd} held", procs)
+                return
+            except AssertionError as exc:
+                if "exited" in str(exc):
+                    raise
+        raise AssertionError(f"the plant did not take {topic} {value} in {timeout} s")
 
     def wait_model_s(self, dt, procs, what="model time"):
         """Spin until /clock has moved on by ``dt`` s."""

@@ -57,8 +57,11 @@ def plant(tmp_path_factory):
 
 
 def _send(lis, cmd, value):
-    lis.pubs[f"{NS}/cmd/{cmd}"].publish(String(data=value) if cmd == "mode"
-                                        else Float64(data=value))
+    """A command; a numeric one again until the plant holds it (``Listener.send_held``)."""
+    if cmd == "mode":
+        lis.pubs[f"{NS}/cmd/{cmd}"].publish(String(data=value))
+    else:
+        lis.send_held(f"{NS}/cmd/{cmd}", value)
 
 
 def _model(plant):
@@ -139,8 +142,9 @@ COMMAND = st.one_of(
 @given(st.lists(COMMAND, min_size=1, max_size=60))
 def test_random_command_bursts_never_stop_time_or_publish_non_finite(plant, burst):
     lis = plant.lis
-    for cmd, value in burst:
-        _send(lis, cmd, value)
+    for cmd, value in burst:  # as sent, rejected or not (a burst, not a confirmed command)
+        lis.pubs[f"{NS}/cmd/{cmd}"].publish(String(data=value) if cmd == "mode"
+                                            else Float64(data=value))
     t0 = lis.clock_s()
     _wait_model_time(plant, 1.0, "model time after a burst")
     assert lis.clock_s() > t0 and plant.poll() is None
