@@ -134,3 +134,19 @@ def test_mode_switch_transient_reaches_the_single_bypass_steady_state(engine, sw
     single = switch["design_fuel"]["single_bypass"]
     assert rec["thrust_n"] == pytest.approx(single["thrust_n"], rel=2e-3)
     assert bypass_ratio(sim.st) == pytest.approx(single["bypass_ratio"], rel=5e-3)
+
+
+def test_a_failed_steps_command_ramp_keeps_a_new_geometry_command():
+    """A new geometry command holds at once in the sub-steps of a failed step.
+
+    Those take the commands from the last step's to the new ones; NaN (schedule) at either
+    end is not ramped.
+    """
+    from vce_ros.engine.solvers.flowpath import N_U, U_MSV, U_WF
+    from vce_ros.engine.solvers.improved_run import ramped_commands
+    last, new = np.full(N_U, np.nan), np.full(N_U, np.nan)
+    last[:U_MSV + 1], new[:U_MSV + 1] = (1.0, 0.17, 0.1, 1.0), (2.0, 0.17, 0.1, 0.0)
+    new[U_IGV], last[U_RVABI] = 0.3, 0.1
+    half = ramped_commands(last, new, 0.5)
+    assert half[U_WF] == 1.5 and half[U_MSV] == 0.0
+    assert half[U_IGV] == 0.3 and np.isnan(half[U_RVABI]) and np.isnan(half[U_FVABI])

@@ -6,6 +6,8 @@ volume pressure by more than ``SPLIT_CHANGE`` of itself, or ends with a compress
 surge line is tried again in sub-steps (``traced_step``); a step that fails even so is traced
 with its status and the state before it restored.
 """
+import math
+
 from numba import njit
 
 from vce_ros.engine.solvers.flowpath import A_SMCDFS, A_SMFAN, A_SMHPC, U_MSV, trace_into
@@ -38,7 +40,7 @@ def traced_step(model, amb, u, u_prev, dt, t, work, st, ax, row):
     while True:
         largest = 0.0
         for k in range(n):
-            u_k = _ramped(u_prev, u, (k + 1) / n) if ramp else u
+            u_k = ramped_commands(u_prev, u, (k + 1) / n) if ramp else u
             status, which, err, change = step(model, amb, u_k, dt / n, work, st, ax)
             largest = max(largest, change)
             if k == 0 or status != OK:
@@ -54,11 +56,16 @@ def traced_step(model, amb, u, u_prev, dt, t, work, st, ax, row):
 
 
 @njit(cache=True, error_model="numpy")
-def _ramped(u_from, u_to, frac):
-    """Commands ``frac`` (0..1) of the way from u_from to u_to; the MSV target is u_to's."""
+def ramped_commands(u_from, u_to, frac):
+    """Commands ``frac`` (0..1) of the way from u_from to u_to.
+
+    The MSV target is u_to's, and so is a geometry command that is or was on its schedule
+    (NaN at either end: there is nothing to ramp between).
+    """
     u = u_to.copy()
-    for j in range(len(u)):  # the numeric commands: all but the MSV target
-        u[j] = u_to[j] if j == U_MSV else u_from[j] + frac * (u_to[j] - u_from[j])
+    for j in range(len(u)):
+        if j != U_MSV and not (math.isnan(u_from[j]) or math.isnan(u_to[j])):
+            u[j] = u_from[j] + frac * (u_to[j] - u_from[j])
     return u
 
 
