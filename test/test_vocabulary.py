@@ -3,6 +3,7 @@
 Names and ranges in ``engine/vocabulary.py``, the topics' QoS profile in ``plant/qos.py``.
 """
 import pathlib
+import re
 
 import pytest
 
@@ -46,3 +47,19 @@ def test_vocabulary_is_consistent():
                                    + vocabulary.GEOMETRY_COMMANDS)
     assert set(vocabulary.AMBIENT_COMMANDS) == set(AMBIENT)
     assert sorted(vocabulary.MODES.values()) == [0.0, 1.0]
+
+
+def test_station_and_aux_constants_are_their_tables_rows():
+    """The kernels' named indices are their tables' rows, each once.
+
+    ``S<label>`` is the row of that label in ``STATIONS``; the ``A_*`` constants are one
+    each of the rows of ``AUX``; the state indices are IntEnums numbered from 0 on.
+    """
+    from vce_ros.engine.solvers import collaborative, flowpath, nr, volumetric
+    stations = {n: v for n, v in vars(flowpath).items() if re.fullmatch(r"S\d+", n)}
+    assert stations == {"S" + label: i for i, label in enumerate(flowpath.STATIONS)}
+    aux = sorted(v for n, v in vars(flowpath).items() if n.startswith("A_") and n != "A_"
+                 and isinstance(v, int) and not n.startswith("AMB_"))
+    assert aux == list(range(len(flowpath.AUX)))
+    for enum in (collaborative.X, nr.XN, volumetric.XV):
+        assert [int(m) for m in enum] == list(range(len(enum)))
