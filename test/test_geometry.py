@@ -150,3 +150,19 @@ def test_a_failed_steps_command_ramp_keeps_a_new_geometry_command():
     half = ramped_commands(last, new, 0.5)
     assert half[U_WF] == 1.5 and half[U_MSV] == 0.0
     assert half[U_IGV] == 0.3 and np.isnan(half[U_RVABI]) and np.isnan(half[U_FVABI])
+
+
+def test_the_volume_jacobian_is_formed_again_when_the_geometry_moves(engine):
+    """A guide vane command forms CLM_ImV's volume Jacobian again.
+
+    The linearly implicit volume update keeps its Jacobian while nothing it depends on moved
+    by 2 %; the geometry in effect is one of those things.
+    """
+    from vce_ros.engine.solvers.improved import LIN_IGV
+    sim = Simulation(engine, "improved", 0.001)
+    sim.advance(5)
+    lin = sim.stepper.work.lin
+    assert lin[0] == 1.0 and lin[1 + LIN_IGV] == pytest.approx(engine.prm.igv_design)
+    sim.set_command("cdfs_igv_angle", engine.prm.igv_design + 0.05)
+    sim.advance(1)
+    assert lin[0] == 1.0 and lin[1 + LIN_IGV] == pytest.approx(engine.prm.igv_design + 0.05)
