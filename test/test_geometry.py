@@ -134,3 +134,35 @@ def test_mode_switch_transient_reaches_the_single_bypass_steady_state(engine, sw
     single = switch["design_fuel"]["single_bypass"]
     assert rec["thrust_n"] == pytest.approx(single["thrust_n"], rel=2e-3)
     assert bypass_ratio(sim.st) == pytest.approx(single["bypass_ratio"], rel=5e-3)
+
+
+def test_a_failed_steps_command_ramp_keeps_a_new_geometry_command():
+    """A new geometry command holds at once in the sub-steps of a failed step.
+
+    Those take the commands from the last step's to the new ones; NaN (schedule) at either
+    end is not ramped.
+    """
+    from vce_ros.engine.solvers.flowpath import N_U, U_MSV, U_WF
+    from vce_ros.engine.solvers.improved_run import ramped_commands
+    last, new = np.full(N_U, np.nan), np.full(N_U, np.nan)
+    last[:U_MSV + 1], new[:U_MSV + 1] = (1.0, 0.17, 0.1, 1.0), (2.0, 0.17, 0.1, 0.0)
+    new[U_IGV], last[U_RVABI] = 0.3, 0.1
+    half = ramped_commands(last, new, 0.5)
+    assert half[U_WF] == 1.5 and half[U_MSV] == 0.0
+    assert half[U_IGV] == 0.3 and np.isnan(half[U_RVABI]) and np.isnan(half[U_FVABI])
+
+
+def test_the_volume_jacobian_is_formed_again_when_the_geometry_moves(engine):
+    """A guide vane command forms CLM_ImV's volume Jacobian again.
+
+    The linearly implicit volume update keeps its Jacobian while nothing it depends on moved
+    by 2 %; the geometry in effect is one of those things.
+    """
+    from vce_ros.engine.solvers.improved import LIN_IGV
+    sim = Simulation(engine, "improved", 0.001)
+    sim.advance(5)
+    lin = sim.stepper.work.lin
+    assert lin[0] == 1.0 and lin[1 + LIN_IGV] == pytest.approx(engine.prm.igv_design)
+    sim.set_command("cdfs_igv_angle", engine.prm.igv_design + 0.05)
+    sim.advance(1)
+    assert lin[0] == 1.0 and lin[1 + LIN_IGV] == pytest.approx(engine.prm.igv_design + 0.05)
