@@ -12,13 +12,13 @@ and 7; pyCycle's and NPSS's "chargeable / non-chargeable" turbine cooling; MODEL
 
 Each re-entry is an adiabatic mix at the main stream's total pressure (the coolant's higher
 pressure is lost in the injection): mass, fuel and ``W h(T, FAR)`` are conserved with the
-model's gas properties (``mixer.mixed_stagnation``).
+model's gas properties (``cooled``).
 """
 from numba import njit
 
 from vce_ros.engine.components.combustor import burned_fuel
-from vce_ros.engine.components.mixer import mixed_stagnation
 from vce_ros.engine.inputs import Num
+from vce_ros.engine.thermo import gas
 
 # the engine file's ``bleeds`` group: shares of the HPC exit flow W3
 _SHARE = Num(0.0, 0.2)
@@ -61,8 +61,14 @@ def core_fars(prm, wf, w3):
 
 @njit(cache=True, error_model="numpy")
 def cooled(w, tt, far, w_cool, tt_cool):
-    """Flow (kg/s), total temperature (K) and fuel-air ratio once air w_cool at tt_cool is in."""
+    """Flow (kg/s), total temperature (K) and fuel-air ratio once air w_cool at tt_cool is in.
+
+    ``mixer.mixed_stagnation``'s balance, its temperature iteration started from the
+    flow-weighted temperature (within a few K of the answer for a coolant stream).
+    """
     if w_cool <= 0.0:
         return w, tt, far
-    tt_mix, far_mix = mixed_stagnation(w, tt, far, w_cool, tt_cool, 0.0)
-    return w + w_cool, tt_mix, far_mix
+    w_out = w + w_cool
+    far_out = gas.far_of_mixture(w, far, w_cool, 0.0)
+    h_out = (w * gas.h(tt, far) + w_cool * gas.h(tt_cool, 0.0)) / w_out
+    return w_out, gas.t_from_h(h_out, far_out, (w * tt + w_cool * tt_cool) / w_out), far_out

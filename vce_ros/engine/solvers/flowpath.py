@@ -146,17 +146,23 @@ def compression(model, amb, u, msv, nl, nh, pr_fan, pr_cdfs, pr_hpc, tt22, st, a
 
 
 @njit(cache=True, error_model="numpy")
-def combustion(prm, wf, st):
-    """Main combustor and NGV cooling: stations 4 and 41 from station 3 and fuel flow.
+def burner(prm, wf, st):
+    """Main combustor: station 4 from station 3 and fuel flow wf (kg/s).
 
-    The combustor burns wf in W3's burner air (``bleed.burner_air``) at ``Pt3 sigma2``; the
-    NGV cooling mixes in at that pressure (41). The NR's combustor; the volumetric models
-    take 4 as the quasi-steady burner exit at their volume's pressure, 41 as the volume's.
+    It burns wf in W3's burner air (``bleed.burner_air``) at ``Pt3 sigma2``; the volumetric
+    models take this as the quasi-steady burner exit at volume II's pressure.
     """
     w_air = burner_air(prm, st[S3, W])
     tt4, far4 = burner_exit(w_air, st[S3, TT], wf, prm.eta_c, prm.t_fuel)
     set_station(st, S4, st[S3, PT] * prm.sigma_2, tt4, w_air + wf, far4)
-    w41, tt41, far41 = cooled(w_air + wf, tt4, far4, prm.f_ngv * st[S3, W], st[S3, TT])
+
+
+@njit(cache=True, error_model="numpy")
+def combustion(prm, wf, st):
+    """NR and steady form: the combustor (``burner``), then the NGV cooling mixed in (41)."""
+    burner(prm, wf, st)
+    w41, tt41, far41 = cooled(st[S4, W], st[S4, TT], st[S4, FAR], prm.f_ngv * st[S3, W],
+                              st[S3, TT])
     set_station(st, S41, st[S4, PT], tt41, w41, far41)
 
 
@@ -179,10 +185,10 @@ def hp_turbine(model, nh, pt41, tt41, far41, pr_hpt, st, ax):
 def hpt_from_volume(model, wf, nh, p41, tt41, far41, pr_hpt, st, ax):
     """Volumetric form: HPT from volume II's state (41, combustor gas and NGV cooling).
 
-    Station 4 is the quasi-steady burner exit at that pressure (``combustion``); 41 gets
-    the volume's state and the HPT's flow, which the function returns (kg/s).
+    Station 4 is the quasi-steady burner exit at that pressure (``burner``); 41 gets the
+    volume's state and the HPT's flow, which the function returns (kg/s).
     """
-    combustion(model.prm, wf, st)
+    burner(model.prm, wf, st)
     w = hp_turbine(model, nh, p41, tt41, far41, pr_hpt, st, ax)
     set_station(st, S41, p41, tt41, w, far41)
     return w
