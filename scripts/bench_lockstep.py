@@ -8,9 +8,11 @@ window after start-up, and the CPU time (utime + stime) each of the two spends p
 over it. Repeated --runs times; the medians are reported (JSON with --json), with the load.
 No controller-side timing enters the loop: how fast it goes is what the two processes give.
 ``--executor`` sets both nodes' ``executor`` parameter (default ``events``, theirs). For
-scale, ``--floor`` also times a bare rclpy ping-pong (std_msgs/UInt64 there and back, in
-SingleThreadedExecutors) between two processes: no lockstep exchange of those executors can
-be quicker than that round trip.
+scale, ``--floor`` also times, between two processes, a bare rclpy ping-pong (std_msgs/UInt64
+there and back) in SingleThreadedExecutors and in EventsExecutors, and a bare lockstep
+exchange in EventsExecutors: the controller's three sensed inputs and /clock out, its
+command and ack back, pre-built messages and no work on either side. No lockstep exchange
+can be quicker than that.
 
     .venv/bin/python scripts/bench_lockstep.py --runs 3 --seconds 10 --floor --json
 """
@@ -30,10 +32,16 @@ import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
-from std_msgs.msg import UInt64
+from geometry_msgs.msg import Vector3Stamped
+from sensor_msgs.msg import JointState, Temperature
+from std_msgs.msg import Float64, UInt64, UInt64MultiArray
 
 from bench_plant import cpu_s, stop_child  # scripts/ is on the path of a script run from it
+from vce_ros.plant.cdr import StampedEncoder, encode_clock, stamp_bytes
 from vce_ros.plant.core import DEFAULT_STATIONS, EXECUTORS
+from vce_ros.plant.lockstep import ACK_TOPIC
+from vce_ros.plant.node_main import make_executor
+from vce_ros.plant.qos import QOS, QUIET_PUB, QUIET_SUB
 
 DOMAIN_ID = 66
 START_TIMEOUT_S = 120.0
@@ -66,38 +74,85 @@ class ClockWatch:
 
 CPU_KEYS = ("plant_cpu_us_per_exchange", "controller_cpu_us_per_exchange")
 PING_COUNT = 3000  # timed round trips (after 200 untimed ones)
+# --floor: (kind, executor) -> key of the figure; a ping-pong of std_msgs/UInt64 in either
+# executor, and a bare lockstep exchange (``exchange_floor``) in the events executor
+FLOORS = {("ping", "single"): "ping_pong_round_trip_us",
+          ("ping", "events"): "ping_pong_events_round_trip_us",
+          ("exchange", "events"): "bare_exchange_us"}
+# the bare exchange: the plant's three sensed inputs of the controller and /clock out, the
+# controller's command and ack back; relative topic -> message type
+SENSED_INPUTS = {"sensed/rotor/low_speed": JointState, "sensed/fuel_flow": Vector3Stamped,
+                 "sensed/stations/s4/total_temperature": Temperature}
 
 
-def echo(ctx):
-    """The far end of the ping-pong: publish every ``ping`` back on ``pong``, plus one."""
+def exchange_inputs():
+    """[(topic, type, serialized message)]: what a plant sample sends a controller."""
+    stamp = stamp_bytes(1, 0)
+    data = {JointState: StampedEncoder("vce", 1, ("low_shaft",)).encode(stamp, 800.0),
+            Vector3Stamped: StampedEncoder("vce", 3).encode(stamp, 1.3, 0.0, 0.0),
+            Temperature: StampedEncoder("vce", 2).encode(stamp, 1200.0, 0.0)}
+    return [(t, kind, data[kind]) for t, kind in SENSED_INPUTS.items()] + [
+        ("/clock", Clock, encode_clock(1, 0))]
+
+
+def echo(ctx, kind, executor):
+    """The far end of a floor: ``ping`` back on ``pong`` plus one, or a bare controller.
+
+    The bare controller answers every three sensed inputs with ``cmd/fuel_flow`` and the
+    ack, as ``vce_speed_controller`` does, without a control law.
+    """
     node = Node("bench_echo", context=ctx)
-    pub = node.create_publisher(UInt64, "pong", 10)
-    node.create_subscription(UInt64, "ping", lambda m: pub.publish(UInt64(data=m.data + 1)),
-                             10)
-    exe = SingleThreadedExecutor(context=ctx)
+    if kind == "ping":
+        pub = node.create_publisher(UInt64, "pong", 10)
+        node.create_subscription(UInt64, "ping",
+                                 lambda m: pub.publish(UInt64(data=m.data + 1)), 10)
+    else:
+        cmd = node.create_publisher(Float64, "cmd/fuel_flow", QOS, event_callbacks=QUIET_PUB)
+        ack = node.create_publisher(UInt64MultiArray, ACK_TOPIC, QOS, event_callbacks=QUIET_PUB)
+        msg_cmd, msg_ack, seen = Float64(data=1.3), UInt64MultiArray(data=[0, 1]), [0]
+
+        def on_input(_msg):
+            seen[0] += 1
+            if seen[0] % len(SENSED_INPUTS) == 0:
+                cmd.publish(msg_cmd)
+                ack.publish(msg_ack)
+
+        for topic, msg_type in SENSED_INPUTS.items():
+            node.create_subscription(msg_type, topic, on_input, QOS, event_callbacks=QUIET_SUB)
+    exe = make_executor(executor, ctx)
     exe.add_node(node)
-    exe.spin()
+    while ctx.ok():
+        exe.spin_once(timeout_sec=0.25)
 
 
-def ping_pong_us(ctx, tmp, domain):
-    """Median over three series of the round trip of a bare rclpy ping-pong, us.
+def floor_us(ctx, tmp, domain, kind, executor):
+    """Median over three series of the round trip of a floor (``FLOORS``) between processes, us.
 
-    Both ends spin a SingleThreadedExecutor.
+    Both ends spin the named executor.
     """
     env = dict(os.environ, ROS_DOMAIN_ID=str(domain),
                ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
-    log = open(tmp / "echo.log", "w")
-    proc = subprocess.Popen([sys.executable, __file__, "--echo", "--domain", str(domain)],
+    log = open(tmp / f"echo_{kind}_{executor}.log", "w")
+    proc = subprocess.Popen([sys.executable, __file__, "--echo", kind, "--executor", executor,
+                             "--domain", str(domain)],
                             stdout=log, stderr=subprocess.STDOUT, env=env)
     node = Node("bench_ping", context=ctx)
-    exe = SingleThreadedExecutor(context=ctx)
+    exe = make_executor(executor, ctx)
     exe.add_node(node)
     got = []
-    pub = node.create_publisher(UInt64, "ping", 10)
-    node.create_subscription(UInt64, "pong", lambda m: got.append(m.data), 10)
+    if kind == "ping":
+        outs = [(node.create_publisher(UInt64, "ping", 10), None)]
+        replies = [(UInt64, "pong")]
+    else:
+        outs = [(node.create_publisher(msg_type, topic, QOS, event_callbacks=QUIET_PUB), data)
+                for topic, msg_type, data in exchange_inputs()]
+        replies = [(Float64, "cmd/fuel_flow"), (UInt64MultiArray, ACK_TOPIC)]
+    for msg_type, topic in replies:
+        node.create_subscription(msg_type, topic, got.append, QOS, event_callbacks=QUIET_SUB)
     try:
         end = time.monotonic() + START_TIMEOUT_S
-        while not (pub.get_subscription_count() and node.count_publishers("pong")):
+        while not (all(p.get_subscription_count() for p, _ in outs[:len(SENSED_INPUTS)])
+                   and all(node.count_publishers(t) for _, t in replies)):
             exe.spin_once(timeout_sec=0.1)
             if time.monotonic() > end:
                 raise RuntimeError(f"the echo process did not start; see {tmp}")
@@ -108,9 +163,10 @@ def ping_pong_us(ctx, tmp, domain):
             for k in range(200 + PING_COUNT):
                 if k == 200:
                     t0 = time.perf_counter()
-                n = len(got)
-                pub.publish(UInt64(data=k))
-                while len(got) == n:
+                n = len(got) + len(replies)
+                for pub, data in outs:
+                    pub.publish(UInt64(data=k) if data is None else data)
+                while len(got) < n:
                     exe.spin_once(timeout_sec=1.0)
             series.append((time.perf_counter() - t0) / PING_COUNT * 1e6)
     finally:
@@ -176,7 +232,7 @@ def main():
     parser.add_argument("--executor", choices=EXECUTORS, default="events",
                         help="the executor of plant and controller")
     parser.add_argument("--domain", type=int, default=DOMAIN_ID, help="ROS_DOMAIN_ID")
-    parser.add_argument("--echo", action="store_true", help=argparse.SUPPRESS)
+    parser.add_argument("--echo", choices=("ping", "exchange"), help=argparse.SUPPRESS)
     parser.add_argument("--json", action="store_true")
     opts = parser.parse_args()
     os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
@@ -184,14 +240,15 @@ def main():
     rclpy.init(context=ctx, domain_id=opts.domain)
     if opts.echo:
         try:
-            echo(ctx)
+            echo(ctx, opts.echo, opts.executor)
         except (KeyboardInterrupt, ExternalShutdownException):
             pass
         return 0
     tmp = Path(tempfile.mkdtemp(prefix="bench_lockstep_"))
     try:
         runs = [one_run(ctx, opts, tmp, f"run{i}") for i in range(opts.runs)]
-        floor_us = ping_pong_us(ctx, tmp, opts.domain) if opts.floor else None
+        floors = {key: floor_us(ctx, tmp, opts.domain, kind, executor)
+                  for (kind, executor), key in FLOORS.items()} if opts.floor else {}
     finally:
         rclpy.try_shutdown(context=ctx)
         for f in tmp.glob("*.mcap"):
@@ -203,7 +260,7 @@ def main():
            "exchanges_per_s_median": statistics.median(r["exchanges_per_s"] for r in runs),
            **{f"{k}_median": statistics.median(r[k] for r in runs) for k in CPU_KEYS},
            "load_average": os.getloadavg(),
-           "ping_pong_round_trip_us": floor_us, "runs": runs}
+           **{key: floors.get(key) for key in FLOORS.values()}, "runs": runs}
     if opts.json:
         print(json.dumps(out, indent=1))
     else:
@@ -214,9 +271,10 @@ def main():
               f"plant {out['plant_cpu_us_per_exchange_median']:.0f} us, controller "
               f"{out['controller_cpu_us_per_exchange_median']:.0f} us; load "
               + " ".join(f"{x:.1f}" for x in out["load_average"]))
-        if floor_us is not None:
-            print(f"bare rclpy ping-pong round trip: {floor_us:.0f} us (at most "
-                  f"{1e6 / floor_us / opts.rate:.1f} x real time at {opts.rate:g} Hz)")
+        for (kind, executor), key in FLOORS.items() if floors else ():
+            what = "ping-pong round trip" if kind == "ping" else "bare lockstep exchange"
+            print(f"{what}, {executor} executors: {floors[key]:.0f} us (at most "
+                  f"{1e6 / floors[key] / opts.rate:.1f} x real time at {opts.rate:g} Hz)")
     return 0
 
 

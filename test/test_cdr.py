@@ -5,7 +5,9 @@ from rclpy.serialization import deserialize_message, serialize_message
 from sensor_msgs.msg import FluidPressure, JointState, Temperature
 from std_msgs.msg import String
 
-from vce_ros.plant.cdr import StampedEncoder, encode_string, stamp_bytes
+from rosgraph_msgs.msg import Clock
+
+from vce_ros.plant.cdr import StampedEncoder, encode_clock, encode_string, stamp_bytes
 from vce_ros.engine.definition import load_engine
 from vce_ros.engine.solvers.simulation import Simulation
 from vce_ros.plant.outputs import OutputMessages
@@ -47,6 +49,9 @@ def test_scalar_and_vector_layouts_match_rclpy(frame):
     w.wrench.force.x = 7.0e4
     _same_layout(StampedEncoder(frame, 6).encode(stamp, 7.0e4, 0, 0, 0, 0, 0), w)
     assert encode_string("double_bypass") == serialize_message(String(data="double_bypass"))
+    clock = Clock()
+    clock.clock.sec, clock.clock.nanosec = SEC, NSEC
+    assert encode_clock(SEC, NSEC) == serialize_message(clock)
 
 
 def test_joint_state_decodes_to_the_same_message():

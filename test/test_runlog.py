@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import functools
 import json
+import math
 import os
 import signal
 import subprocess
@@ -23,7 +25,7 @@ from rclpy.qos import (
     QoSReliabilityPolicy,
     qos_profile_sensor_data,
 )
-from rclpy.serialization import deserialize_message
+from rclpy.serialization import deserialize_message, serialize_message
 from rosbags.highlevel import AnyReader
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import FluidPressure, Temperature
@@ -94,23 +96,51 @@ def make_messages(i: int, t_ns: int) -> dict:
     return {k: v for k, v in all_msgs.items() if i % TOPICS[k][3] == 0}
 
 
-@pytest.fixture(scope="module")
-def run_file(tmp_path_factory) -> tuple[Path, list]:
-    """A finished run file plus the list of (topic, i, t_ns) written, in order."""
-    path = tmp_path_factory.mktemp("runlog") / "sub" / "run.mcap"
+@functools.cache
+def serialized_messages(i: int, t_ns: int) -> tuple:
+    """``make_messages`` serialized once: ((topic, bytes), ...) (rclpy's padding varies)."""
+    return tuple((topic, serialize_message(msg)) for topic, msg in make_messages(i, t_ns).items())
+
+
+def write_run(path: Path, writes: str, flush_period_s: float = 0.5) -> list:
+    """Write the test run to ``path``; the list of (topic, i, t_ns) written, in order.
+
+    ``writes``: "batch": each step's messages in one ``write_batch`` (as the plant writes a
+    sample); "serialized": one ``write_serialized`` a message; "message": one ``write``.
+    """
     written = []
-    with RunLog(path, RUN_CONFIG) as log:
+    with RunLog(path, RUN_CONFIG, flush_period_s=flush_period_s) as log:
         for topic, (msg_type, qos, _, _) in TOPICS.items():
             log.add_topic(topic, msg_type, qos)
             log.add_topic(topic, msg_type, qos)  # idempotent
         for i in range(N):
             t_ns = T0 + i * DT
-            for topic, msg in make_messages(i, t_ns).items():
-                log.write(topic, msg, t_ns)
+            messages = make_messages(i, t_ns)
+            if writes == "batch":
+                log.write_batch(serialized_messages(i, t_ns), t_ns)
+            for topic, data in serialized_messages(i, t_ns):
+                if writes == "serialized":
+                    log.write_serialized(topic, data, t_ns)
+                elif writes == "message":
+                    log.write(topic, messages[topic], t_ns)
                 written.append((topic, i, t_ns))
         assert log.message_count == len(written)
         assert log.path == path
-    return path, written
+    return written
+
+
+@pytest.fixture(scope="module", params=["message", "batch"])
+def run_file(tmp_path_factory, request) -> tuple[Path, list]:
+    """A finished run file plus the list of (topic, i, t_ns) written, in order."""
+    path = tmp_path_factory.mktemp("runlog") / "sub" / "run.mcap"
+    return path, write_run(path, request.param)
+
+
+def test_batches_write_the_same_bytes_as_single_messages(tmp_path):
+    one, many = tmp_path / "one.mcap", tmp_path / "many.mcap"
+    write_run(one, "serialized", flush_period_s=math.inf)
+    write_run(many, "batch", flush_period_s=math.inf)
+    assert one.read_bytes() == many.read_bytes()
 
 
 def expected_counts(written: list) -> dict[str, int]:
@@ -304,7 +334,8 @@ def test_truncated_file_reads_a_prefix(tmp_path):
 def test_periodic_flush_reaches_disk_without_close(tmp_path):
     path = tmp_path / "open.mcap"
     log = RunLog(path, {}, flush_period_s=0.05)
-    log.add_topic("/x", Float64, RELIABLE)
+    log.add_topic("/x", Float64, RELIABLE)  # the first look-up of a .msg text may take long
+    log.flush()  # nothing to write: the period starts again
     for i in range(10):
         log.write("/x", Float64(data=float(i)), T0 + i * DT)
     assert list(read_messages(path)) == []  # still in the open chunk
@@ -317,14 +348,21 @@ def test_periodic_flush_reaches_disk_without_close(tmp_path):
 CHILD = """
 import sys, time
 from rclpy.qos import QoSProfile
+from rclpy.serialization import serialize_message
 from std_msgs.msg import Float64
 from vce_ros.plant.runlog import RunLog
 log = RunLog(sys.argv[1], {"child": True})
-log.add_topic("/x", Float64, QoSProfile(depth=10))
+topics = ["/x"] + (["/y"] if sys.argv[2] == "batch" else [])
+for topic in topics:
+    log.add_topic(topic, Float64, QoSProfile(depth=10))
 n = 0
 next_t = time.monotonic()
 while True:
-    log.write("/x", Float64(data=float(n)), time.time_ns())
+    if len(topics) == 1:
+        log.write("/x", Float64(data=float(n)), time.time_ns())
+    else:  # a sample of two topics
+        data = serialize_message(Float64(data=float(n)))
+        log.write_batch([(topic, data) for topic in topics], time.time_ns())
     n += 1
     print(n, time.monotonic(), flush=True)
     next_t += 0.01
@@ -332,13 +370,15 @@ while True:
 """
 
 
-def test_sigkill_loses_at_most_the_last_second(tmp_path):
+@pytest.mark.parametrize("writes", ["message", "batch"])
+def test_sigkill_loses_at_most_the_last_second(tmp_path, writes):
+    """Killed, a run file keeps every message flushed; a batch is never split."""
     path = tmp_path / "killed.mcap"
     env = dict(
         os.environ, PYTHONPATH=os.pathsep.join([str(REPO), os.environ.get("PYTHONPATH", "")])
     )
     proc = subprocess.Popen(
-        [sys.executable, "-c", CHILD, str(path)],
+        [sys.executable, "-c", CHILD, str(path), writes],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
@@ -368,7 +408,11 @@ def test_sigkill_loses_at_most_the_last_second(tmp_path):
     assert proc.returncode == -signal.SIGKILL
     must_have = sum(1 for _, t in lines if t <= t_kill - 1.2)
     assert must_have >= 100, lines[-1]
-    values = [deserialize_message(m.data, Float64).data for _, _, m in read_messages(path)]
+    seen: dict[str, list] = {}
+    for _, channel, m in read_messages(path):
+        seen.setdefault(channel.topic, []).append(deserialize_message(m.data, Float64).data)
+    values = seen["/x"]
+    assert seen.get("/y", values) == values
     assert len(values) >= must_have
     assert len(values) <= lines[-1][0] + 1  # at most the message being printed at the kill
     assert values == [float(i) for i in range(len(values))]

@@ -156,9 +156,11 @@ class SpeedControllerNode(Node):
                                  event_callbacks=QUIET_SUB)
         self.add_on_set_parameters_callback(self._check_parameters)
         self.join = SampleJoin(("nl", "tt4", "wf"))
+        self.msg_wf = Float64()  # filled and published again each period (no new message)
         if self.sync == "lockstep":
             self.pub_ack = self.create_publisher(UInt64MultiArray, ACK_TOPIC, QOS,
                                                  event_callbacks=QUIET_PUB)
+            self.msg_ack = UInt64MultiArray(data=[0, 0])
         else:
             self.timer = self.create_timer(1.0 / self.rate_hz, self._tick)
         self._last_active = None
@@ -191,7 +193,8 @@ class SpeedControllerNode(Node):
         t_ns = self.join.ready()
         if t_ns is not None:
             sent = self._control(t_ns * 1e-9)
-            self.pub_ack.publish(UInt64MultiArray(data=[t_ns, int(sent)]))
+            self.msg_ack.data[0], self.msg_ack.data[1] = t_ns, int(sent)
+            self.pub_ack.publish(self.msg_ack)
 
     def _on_demand(self, msg):
         value = msg.data
@@ -242,7 +245,8 @@ class SpeedControllerNode(Node):
             return False
         self.last_t = now
         wf = self.law.update(dt, self.demand, self.nl, self.tt4)
-        self.pub.publish(Float64(data=wf))
+        self.msg_wf.data = wf
+        self.pub.publish(self.msg_wf)
         if self.law.active != self._last_active:
             self._last_active = self.law.active
             self.pub_active.publish(String(data=self.law.active))

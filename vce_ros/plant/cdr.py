@@ -6,7 +6,8 @@ Layouts (alignment counted from the end of the 4-byte encapsulation header): a
 ``std_msgs/Header`` (int32 sec, uint32 nanosec, string frame_id) followed by float64 fields
 for FluidPressure, Temperature, Vector3Stamped and WrenchStamped; JointState adds its
 string[] name and the float64[] position (empty), velocity and effort (empty); String is
-one string. ``test/test_cdr.py`` checks every layout against rclpy's own serializer.
+one string; Clock is the stamp alone. ``test/test_cdr.py`` checks every layout against
+rclpy's own serializer.
 """
 import struct
 
@@ -62,6 +63,11 @@ class StampedEncoder:
 def stamp_bytes(sec: int, nanosec: int) -> bytes:
     """The 8 bytes of a builtin_interfaces/Time."""
     return _STAMP.pack(sec, nanosec)
+
+
+def encode_clock(sec: int, nanosec: int) -> bytes:
+    """Serialized rosgraph_msgs/Clock (a builtin_interfaces/Time)."""
+    return ENCAPSULATION + _STAMP.pack(sec, nanosec)
 
 
 def encode_string(text: str) -> bytes:

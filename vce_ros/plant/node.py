@@ -38,7 +38,7 @@ from vce_ros.engine.flight import fuel_range_factor
 from vce_ros.engine.inputs import InputError, shown
 from vce_ros.engine.solvers.steady import fuel_range
 from vce_ros.plant import core
-from vce_ros.plant.cdr import encode_diagnostic_array
+from vce_ros.plant.cdr import encode_clock, encode_diagnostic_array
 from vce_ros.plant.command_table import CommandTable
 from vce_ros.plant.diagnostics import OVERRUN_CLEAR_S, plant_diagnostics
 from vce_ros.plant.lockstep import PublishGrid, RecentWarn
@@ -276,7 +276,8 @@ class PlantNode(Node):
         self.pub_clock = self.create_publisher(ClockMsg, "/clock", QOS,
                                                event_callbacks=QUIET_PUB) if (
             self.sim_clock and self.values["clock_publish"] != "none") else None
-        self.msg_clock = ClockMsg()
+        self._clock_cdr = encode_clock(0, 0)  # the /clock last published, serialized
+        self._clock_topic = None if self.pub_clock is None else self.pub_clock.topic_name
 
     def _make_station_publishers(self):
         """Match the output publishers to ``published_stations`` (start-up and runtime)."""
@@ -527,7 +528,7 @@ class PlantNode(Node):
             if topic in self._listened:
                 self._out_pubs[topic].publish(data)
         if self.pub_clock is not None:
-            self.pub_clock.publish(self.msg_clock)
+            self.pub_clock.publish(self._clock_cdr)
 
     def _tick(self):
         clock_s = time.monotonic() - self._t0
@@ -589,13 +590,14 @@ class PlantNode(Node):
 
     def _publish_outputs(self, t_ns, sec, nanosec):
         """The output topics (and /clock on clock sim) at stamp t_ns, into the run file too."""
-        log = self.runlog
-        pubs, names, listened = self._out_pubs, self._out_names, self._listened
-        for topic, data in self._encoded_outputs(sec, nanosec):
+        pubs, listened = self._out_pubs, self._listened
+        encoded = self._encoded_outputs(sec, nanosec)
+        for topic, data in encoded:
             if topic in listened:
                 pubs[topic].publish(data)  # the same serialized bytes on DDS and in the run file
-            if log is not None:
-                log.write_serialized(names[topic], data, t_ns)
+        if self.runlog is not None:  # the sample's messages in one pass
+            names = self._out_names
+            self.runlog.write_batch([(names[topic], data) for topic, data in encoded], t_ns)
         self._publish_clock(t_ns, sec, nanosec)
 
     def _encoded_outputs(self, sec, nanosec):
@@ -607,11 +609,10 @@ class PlantNode(Node):
     def _publish_clock(self, t_ns, sec, nanosec):
         """/clock at t_ns (clock sim, unless clock_publish is none), into the run file too."""
         if self.pub_clock is not None:
-            self.msg_clock.clock.sec = sec
-            self.msg_clock.clock.nanosec = nanosec
-            self.pub_clock.publish(self.msg_clock)
+            self._clock_cdr = data = encode_clock(sec, nanosec)
+            self.pub_clock.publish(data)
             if self.runlog is not None:
-                self.runlog.write(self.pub_clock.topic_name, self.msg_clock, t_ns)
+                self.runlog.write_serialized(self._clock_topic, data, t_ns)
 
     def _diagnostics_due(self, clock_s):
         """True when /diagnostics is due.

@@ -136,6 +136,15 @@ def _joint_state_cdr_end(data: bytes) -> int:
 
 # type name -> function giving the unpadded payload length (little-endian CDR only)
 _CDR_END = {"sensor_msgs/msg/JointState": _joint_state_cdr_end}
+
+
+def _trimmed(data: bytes, cdr_end) -> bytes:
+    """``data`` without the unused bytes past its fields (``_joint_state_cdr_end``)."""
+    try:
+        n = cdr_end(data)
+    except struct.error:
+        return data
+    return data[:n] if n < len(data) else data
 # rosbag2's MSG_FIELD_TYPE_REGEX: the type token at the start of each field line.
 _FIELD_TYPE_RE = re.compile(r"(?:^|\n)\s*([a-zA-Z0-9_/]+)(?:\[[^\]]*\])?\s+")
 _PRIMITIVES = frozenset(
@@ -262,12 +271,13 @@ _TAIL = _encode(DataEnd(data_section_crc=0)) + _encode(
 class _Channel:
     """Per-topic state: id, last sequence, and the current chunk's message index."""
 
-    __slots__ = ("id", "index", "record", "seq", "type_name")
+    __slots__ = ("cdr_end", "id", "index", "record", "seq", "type_name")
 
     def __init__(self, record: Channel, type_name: str):
         self.record = record
         self.id = record.id
         self.type_name = type_name
+        self.cdr_end = _CDR_END.get(type_name)  # payload-length function, or None
         self.seq = 0
         self.index: list[int] = []  # flat [log_time, offset_in_chunk, ...] of the open chunk
 
@@ -478,31 +488,34 @@ class RunLog:
 
     def write_serialized(self, topic: str, data: bytes, time_ns: int) -> None:
         """Append an already CDR-serialized message (e.g. the bytes just published)."""
+        self.write_batch(((topic, data),), time_ns)
+
+    def write_batch(self, messages, time_ns: int) -> None:
+        """Append ``[(topic, CDR-serialized message)]``, all with log/publish time ``time_ns``.
+
+        One pass over a sample's messages (the plant's outputs of one stamp): the chunk-size
+        and flush checks run once, after the last; a sample is never split between chunks.
+        """
         if self._closed:
-            raise RuntimeError(f"RunLog {self._base} is closed; cannot write to {topic!r}")
-        try:
-            channel = self._channels[topic]
-        except KeyError:
-            raise KeyError(f"topic {topic!r} is not registered; call add_topic()") from None
-        end = _CDR_END.get(channel.type_name)
-        if end is not None and data[1:2] == b"\x01":
-            try:
-                n = end(data)
-            except struct.error:
-                n = len(data)
-            if n < len(data):
-                data = data[:n]
-        channel.seq = seq = (channel.seq + 1) & 0xFFFFFFFF
-        channel.index += (time_ns, self._chunk_size)
-        self._parts += (
-            _MESSAGE_HEAD.pack(Opcode.MESSAGE, 22 + len(data), channel.id, seq, time_ns, time_ns),
-            data,
-        )
-        self._chunk_size += 31 + len(data)
+            raise RuntimeError(f"RunLog {self._base} is closed; cannot write "
+                               f"{len(messages)} message(s)")
+        channels, parts, size = self._channels, self._parts, self._chunk_size
+        head, opcode = _MESSAGE_HEAD.pack, Opcode.MESSAGE
+        for topic, data in messages:
+            channel = channels.get(topic)
+            if channel is None:
+                raise KeyError(f"topic {topic!r} is not registered; call add_topic()")
+            if channel.cdr_end is not None and data[1:2] == b"\x01":
+                data = _trimmed(data, channel.cdr_end)
+            channel.seq = seq = (channel.seq + 1) & 0xFFFFFFFF
+            channel.index += (time_ns, size)
+            parts += (head(opcode, 22 + len(data), channel.id, seq, time_ns, time_ns), data)
+            size += 31 + len(data)
+        self._chunk_size = size
         self._chunk_start = min(self._chunk_start, time_ns)
         self._chunk_end = max(self._chunk_end, time_ns)
-        self.message_count += 1
-        if self._chunk_size >= CHUNK_SIZE:
+        self.message_count += len(messages)
+        if size >= CHUNK_SIZE:
             self._end_chunk()
         if time.monotonic() - self._last_flush >= self._flush_period_s:
             self.flush()
