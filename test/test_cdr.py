@@ -3,11 +3,13 @@ import pytest
 from geometry_msgs.msg import Vector3Stamped, WrenchStamped
 from rclpy.serialization import deserialize_message, serialize_message
 from sensor_msgs.msg import FluidPressure, JointState, Temperature
-from std_msgs.msg import String
+from std_msgs.msg import Float64, String, UInt64MultiArray
 
 from rosgraph_msgs.msg import Clock
 
-from vce_ros.plant.cdr import StampedEncoder, encode_clock, encode_string, stamp_bytes
+from vce_ros.plant.cdr import (StampedEncoder, decode_first_double, decode_joint_velocity,
+                               decode_stamp_ns, encode_ack, encode_clock, encode_float64,
+                               encode_string, stamp_bytes)
 from vce_ros.engine.definition import load_engine
 from vce_ros.engine.solvers.simulation import Simulation
 from vce_ros.plant.outputs import OutputMessages
@@ -101,3 +103,30 @@ def test_health_array_decodes_to_the_same_message_with_zero_padding():
     assert len(data) == len(serialize_message(msg))
     # the 4 alignment bytes before the float64 data are zero
     assert data[-8 * len(msg.data) - 4:-8 * len(msg.data)] == b"\0" * 4
+
+
+@pytest.mark.parametrize("frame", ["vce", "", "abcde"])
+@pytest.mark.parametrize("names", [(), ("low_shaft",), ("a", "bc", "def")])
+@pytest.mark.parametrize("positions", [(), (1.5,), (1.5, -2.0, 3.0)])
+def test_controller_decoders_read_rclpy_messages(frame, names, positions):
+    joint = _stamped(JointState, frame)
+    joint.name, joint.position = list(names), list(positions)
+    joint.velocity = [837.758, 1.0][:len(names) or 1]
+    data = serialize_message(joint)
+    assert decode_stamp_ns(data) == SEC * 1_000_000_000 + NSEC
+    assert decode_joint_velocity(data) == 837.758
+    joint.velocity = []
+    assert decode_joint_velocity(serialize_message(joint)) is None
+    t = _stamped(Temperature, frame)
+    t.temperature, t.variance = -12.25, 3.0
+    assert decode_first_double(serialize_message(t)) == -12.25
+    v = _stamped(Vector3Stamped, frame)
+    v.vector.x, v.vector.y = 1.3365, 9.0
+    assert decode_first_double(serialize_message(v)) == 1.3365
+
+
+def test_controller_encoders_decode_with_rclpy():
+    assert deserialize_message(encode_float64(1.3365), Float64).data == 1.3365
+    ack = deserialize_message(encode_ack(2**63 + 5, 1), UInt64MultiArray)
+    assert list(ack.data) == [2**63 + 5, 1] and len(ack.layout.dim) == 0
+    assert ack.layout.data_offset == 0

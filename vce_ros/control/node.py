@@ -37,6 +37,8 @@ from sensor_msgs.msg import JointState, Temperature
 from std_msgs.msg import Float64, String, UInt64MultiArray
 
 from vce_ros.control.law import ControlConfig, SpeedController
+from vce_ros.plant.cdr import (decode_first_double, decode_joint_velocity, decode_stamp_ns,
+                               encode_ack, encode_float64)
 from vce_ros.plant.core import EXECUTOR_TEXT, EXECUTORS, SYNCS
 from vce_ros.plant.lockstep import ACK_TOPIC, SampleJoin
 from vce_ros.plant.node_main import NodeCli, ParamRow, spin_node
@@ -151,16 +153,14 @@ class SpeedControllerNode(Node):
                                          ("tt4", Temperature, self._on_tt4),
                                          ("wf", Vector3Stamped, self._on_wf)):
             self.create_subscription(msg_type, prefix + MEASURED[name], callback, QOS,
-                                     event_callbacks=QUIET_SUB)
+                                     event_callbacks=QUIET_SUB, raw=True)
         self.create_subscription(Float64, "cmd/nl_demand", self._on_demand, QOS,
                                  event_callbacks=QUIET_SUB)
         self.add_on_set_parameters_callback(self._check_parameters)
         self.join = SampleJoin(("nl", "tt4", "wf"))
-        self.msg_wf = Float64()  # filled and published again each period (no new message)
         if self.sync == "lockstep":
             self.pub_ack = self.create_publisher(UInt64MultiArray, ACK_TOPIC, QOS,
                                                  event_callbacks=QUIET_PUB)
-            self.msg_ack = UInt64MultiArray(data=[0, 0])
         else:
             self.timer = self.create_timer(1.0 / self.rate_hz, self._tick)
         self._last_active = None
@@ -171,30 +171,31 @@ class SpeedControllerNode(Node):
             f"{self.resolve_topic_name(prefix + MEASURED['nl'])}")
 
     # ------------------------------------------------------------------ inputs
-    def _on_nl(self, msg):
-        if msg.velocity:
-            self.nl = msg.velocity[0] * RAD_S_TO_RPM
-            self._joined("nl", msg)
+    # the measured inputs arrive serialized (raw) and are read with plant.cdr's decoders,
+    # and the commands go out serialized: no Python message is built in an exchange
+    def _on_nl(self, data):
+        velocity = decode_joint_velocity(data)
+        if velocity is not None:
+            self.nl = velocity * RAD_S_TO_RPM
+            self._joined("nl", data)
 
-    def _on_tt4(self, msg):
-        self.tt4 = msg.temperature + 273.15
-        self._joined("tt4", msg)
+    def _on_tt4(self, data):
+        self.tt4 = decode_first_double(data) + 273.15
+        self._joined("tt4", data)
 
-    def _on_wf(self, msg):
-        self.wf_plant = msg.vector.x
-        self._joined("wf", msg)
+    def _on_wf(self, data):
+        self.wf_plant = decode_first_double(data)
+        self._joined("wf", data)
 
-    def _joined(self, name, msg):
+    def _joined(self, name, data):
         """Lockstep: note the input's stamp; run the law once all three share a new one."""
         if self.sync != "lockstep":
             return
-        stamp = msg.header.stamp
-        self.join.put(name, stamp.sec * 1_000_000_000 + stamp.nanosec)
+        self.join.put(name, decode_stamp_ns(data))
         t_ns = self.join.ready()
         if t_ns is not None:
             sent = self._control(t_ns * 1e-9)
-            self.msg_ack.data[0], self.msg_ack.data[1] = t_ns, int(sent)
-            self.pub_ack.publish(self.msg_ack)
+            self.pub_ack.publish(encode_ack(t_ns, int(sent)))
 
     def _on_demand(self, msg):
         value = msg.data
@@ -245,8 +246,7 @@ class SpeedControllerNode(Node):
             return False
         self.last_t = now
         wf = self.law.update(dt, self.demand, self.nl, self.tt4)
-        self.msg_wf.data = wf
-        self.pub.publish(self.msg_wf)
+        self.pub.publish(encode_float64(wf))
         if self.law.active != self._last_active:
             self._last_active = self.law.active
             self.pub_active.publish(String(data=self.law.active))

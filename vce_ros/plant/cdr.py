@@ -124,3 +124,58 @@ def encode_float64_multiarray(msg) -> bytes:
     put(struct.pack("<II", msg.layout.data_offset, len(msg.data)))
     put(struct.pack(f"<{len(msg.data)}d", *msg.data), 8)
     return ENCAPSULATION + b"".join(parts)
+
+
+_U32 = struct.Struct("<I")
+_F64 = struct.Struct("<d")
+_ACK = struct.Struct("<III4xQQ")  # layout.dim count, data_offset, data count, pad, data[2]
+
+
+def encode_float64(value: float) -> bytes:
+    """Serialized std_msgs/Float64."""
+    return ENCAPSULATION + _F64.pack(value)
+
+
+def encode_ack(t_ns: int, commands: int) -> bytes:
+    """Serialized std_msgs/UInt64MultiArray ``[t_ns, commands]`` (no layout): a lockstep ack."""
+    return ENCAPSULATION + _ACK.pack(0, 0, 2, t_ns, commands)
+
+
+def decode_stamp_ns(data: bytes) -> int:
+    """Header stamp (ns) of a serialized stamped message (little-endian CDR)."""
+    sec, nanosec = _STAMP.unpack_from(data, 4)
+    return sec * 1_000_000_000 + nanosec
+
+
+def _after_frame_id(data: bytes) -> int:
+    """Offset just past a serialized Header's frame_id."""
+    return 16 + _U32.unpack_from(data, 12)[0]
+
+
+def _align(pos: int, n: int) -> int:
+    """``pos`` aligned to n bytes (alignment counts from the end of the encapsulation)."""
+    return 4 + (pos - 4 + n - 1) // n * n
+
+
+def decode_first_double(data: bytes) -> float:
+    """The first float64 after the Header: FluidPressure, Temperature, Vector3Stamped .x."""
+    return _F64.unpack_from(data, _align(_after_frame_id(data), 8))[0]
+
+
+def decode_joint_velocity(data: bytes) -> float | None:
+    """``velocity[0]`` of a serialized sensor_msgs/JointState, None if it has no velocity."""
+    pos = _align(_after_frame_id(data), 4)
+    names = _U32.unpack_from(data, pos)[0]
+    pos += 4
+    for _ in range(names):
+        pos = _align(pos, 4)
+        pos += 4 + _U32.unpack_from(data, pos)[0]
+    pos = _align(pos, 4)
+    positions = _U32.unpack_from(data, pos)[0]
+    pos += 4
+    if positions:
+        pos = _align(pos, 8) + 8 * positions
+    pos = _align(pos, 4)
+    if not _U32.unpack_from(data, pos)[0]:
+        return None
+    return _F64.unpack_from(data, _align(pos + 4, 8))[0]

@@ -25,16 +25,19 @@ uses them, so the file can be read linearly without its summary.
 
 Why not ``mcap.writer.Writer``: its per-message path costs ~4-5 us of Python on top of
 ``serialize_message`` (3-7 us). Here a message is one ``struct.pack`` of the record header plus
-two list appends; the non-hot records are encoded with ``mcap.records``.
+two list appends, and ``write_batch`` takes a whole sample (the plant's seventy-odd outputs of
+one stamp) in one pass, about 0.7 us a message; the non-hot records are encoded with
+``mcap.records``.
 
 Crash safety: the file on disk is a complete MCAP after every write. Each write (the
 header and metadata, a new schema/channel, a finished chunk with its message indexes) goes
 where the previous tail began and ends in a new 50-byte tail: DataEnd, a Footer with
-summary_start 0 (no summary) and the magic, all in one ``pwrite``. ``write()`` ends the chunk
-whenever ``flush_period_s`` has passed (checked on each call, no timer thread) or the chunk
-exceeds ``CHUNK_SIZE``; after a SIGKILL the last ``flush_period_s`` of messages is lost and
-the file opens as it is in ``rosbags`` (linear scan) and ``mcap``'s ``make_reader`` (no
-summary: it falls back to reading the data section). ``close()`` writes the summary.
+summary_start 0 (no summary) and the magic, all in one ``pwrite``. A write ends the chunk
+whenever ``flush_period_s`` has passed (checked on each call, after a batch's last message;
+no timer thread) or the chunk exceeds ``CHUNK_SIZE``; after a SIGKILL the last
+``flush_period_s`` of messages is lost and the file opens as it is in ``rosbags`` (linear
+scan) and ``mcap``'s ``make_reader`` (no summary: it falls back to reading the data
+section). ``close()`` writes the summary.
 A kill inside the one ``pwrite`` can leave a torn tail: ``vce_sim recover`` mends that.
 
 Memory: per finished chunk one fixed-size row (7 integers) is kept for the summary's chunk
