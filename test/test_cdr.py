@@ -9,7 +9,7 @@ from rosgraph_msgs.msg import Clock
 
 from vce_ros.plant.cdr import (StampedEncoder, decode_first_double, decode_joint_velocity,
                                decode_stamp_ns, encode_ack, encode_clock, encode_float64,
-                               encode_string, stamp_bytes)
+                               encode_string, joint_state_end, stamp_bytes)
 from vce_ros.engine.definition import load_engine
 from vce_ros.engine.solvers.simulation import Simulation
 from vce_ros.plant.outputs import OutputMessages
@@ -58,6 +58,7 @@ def test_scalar_and_vector_layouts_match_rclpy(frame):
 
 def test_joint_state_decodes_to_the_same_message():
     data = StampedEncoder("vce", 1, ("low_shaft",)).encode(stamp_bytes(SEC, NSEC), 837.758)
+    assert joint_state_end(data) == len(data)  # nothing past its fields
     msg = deserialize_message(data, JointState)
     assert msg.header.stamp.sec == SEC and msg.header.stamp.nanosec == NSEC
     assert msg.header.frame_id == "vce" and list(msg.name) == ["low_shaft"]
@@ -115,6 +116,9 @@ def test_controller_decoders_read_rclpy_messages(frame, names, positions):
     data = serialize_message(joint)
     assert decode_stamp_ns(data) == SEC * 1_000_000_000 + NSEC
     assert decode_joint_velocity(data) == 837.758
+    end = joint_state_end(data)  # past the last field: rclpy may leave unused bytes after it
+    assert end <= len(data) and end % 4 == 0
+    assert deserialize_message(data[:end], JointState) == joint
     joint.velocity = []
     assert decode_joint_velocity(serialize_message(joint)) is None
     t = _stamped(Temperature, frame)

@@ -162,20 +162,31 @@ def decode_first_double(data: bytes) -> float:
     return _F64.unpack_from(data, _align(_after_frame_id(data), 8))[0]
 
 
-def decode_joint_velocity(data: bytes) -> float | None:
-    """``velocity[0]`` of a serialized sensor_msgs/JointState, None if it has no velocity."""
+def _joint_arrays(data: bytes) -> list[tuple[int, int]]:
+    """(count, offset of the first float64) of JointState's position, velocity, effort."""
     pos = _align(_after_frame_id(data), 4)
     names = _U32.unpack_from(data, pos)[0]
     pos += 4
     for _ in range(names):
         pos = _align(pos, 4)
         pos += 4 + _U32.unpack_from(data, pos)[0]
-    pos = _align(pos, 4)
-    positions = _U32.unpack_from(data, pos)[0]
-    pos += 4
-    if positions:
-        pos = _align(pos, 8) + 8 * positions
-    pos = _align(pos, 4)
-    if not _U32.unpack_from(data, pos)[0]:
-        return None
-    return _F64.unpack_from(data, _align(pos + 4, 8))[0]
+    out = []
+    for _ in range(3):
+        pos = _align(pos, 4)
+        n = _U32.unpack_from(data, pos)[0]
+        start = _align(pos + 4, 8) if n else pos + 4
+        out.append((n, start))
+        pos = start + 8 * n
+    return out
+
+
+def joint_state_end(data: bytes) -> int:
+    """Byte length of a serialized sensor_msgs/JointState without trailing padding."""
+    n, start = _joint_arrays(data)[-1]
+    return start + 8 * n
+
+
+def decode_joint_velocity(data: bytes) -> float | None:
+    """``velocity[0]`` of a serialized sensor_msgs/JointState, None if it has no velocity."""
+    n, start = _joint_arrays(data)[1]
+    return _F64.unpack_from(data, start)[0] if n else None

@@ -88,6 +88,7 @@ from rclpy.qos import (
 from rclpy.serialization import deserialize_message, serialize_message
 
 from vce_ros import __version__
+from vce_ros.plant.cdr import joint_state_end
 from vce_ros.plant.mcap_records import (  # noqa: F401 - the reader side, re-exported
     METADATA_NAME, RunFileError, message_class, read_messages, read_run_metadata)
 
@@ -103,46 +104,20 @@ _MAGIC = b"\x89MCAP0\r\n"
 # Message record: opcode, record length, channel_id, sequence, log_time, publish_time
 _MESSAGE_HEAD = struct.Struct("<BQHIQQ")
 _DELIMITER = "=" * 80 + "\n"
-_U32 = struct.Struct("<I")
 _INDEX_HEAD = struct.Struct("<BQH")  # MessageIndex: opcode, record length, channel id
 
 
-def _joint_state_cdr_end(data: bytes) -> int:
-    """Byte length of a little-endian ``sensor_msgs/msg/JointState`` CDR payload, no padding.
-
-    Fast-CDR (rclpy's ``serialize_message``) sizes the buffer as if every *empty* float64
-    sequence were followed by alignment to 8 bytes, so a JointState with ``position = []`` or
-    ``effort = []`` ends in up to 4 unused bytes per empty sequence; strict readers
-    (``rosbags``) reject a payload longer than its fields plus 3. ``RunLog`` drops those bytes;
-    rclpy and rosbags both read the trimmed payload.
-    """
-    pos = 4 + 8  # encapsulation header, stamp
-
-    def align(p, n):
-        return 4 + (p - 4 + n - 1) // n * n
-
-    pos += 4 + _U32.unpack_from(data, pos)[0]  # frame_id
-    pos = align(pos, 4)
-    names = _U32.unpack_from(data, pos)[0]
-    pos += 4
-    for _ in range(names):
-        pos = align(pos, 4)
-        pos += 4 + _U32.unpack_from(data, pos)[0]
-    for _ in range(3):  # position, velocity, effort: float64[]
-        pos = align(pos, 4)
-        n = _U32.unpack_from(data, pos)[0]
-        pos += 4
-        if n:
-            pos = align(pos, 8) + 8 * n
-    return pos
-
-
+# Fast-CDR (rclpy's ``serialize_message``) sizes the buffer as if every *empty* float64
+# sequence were followed by alignment to 8 bytes, so a JointState with ``position = []`` or
+# ``effort = []`` ends in up to 4 unused bytes per empty sequence; strict readers
+# (``rosbags``) reject a payload longer than its fields plus 3. ``RunLog`` drops those bytes;
+# rclpy and rosbags both read the trimmed payload.
 # type name -> function giving the unpadded payload length (little-endian CDR only)
-_CDR_END = {"sensor_msgs/msg/JointState": _joint_state_cdr_end}
+_CDR_END = {"sensor_msgs/msg/JointState": joint_state_end}
 
 
 def _trimmed(data: bytes, cdr_end) -> bytes:
-    """``data`` without the unused bytes past its fields (``_joint_state_cdr_end``)."""
+    """``data`` without the unused bytes past its fields (``_CDR_END``)."""
     try:
         n = cdr_end(data)
     except struct.error:
