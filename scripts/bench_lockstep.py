@@ -37,7 +37,7 @@ from sensor_msgs.msg import JointState, Temperature
 from std_msgs.msg import Float64, UInt64, UInt64MultiArray
 
 from bench_plant import cpu_s, stop_child  # scripts/ is on the path of a script run from it
-from vce_ros.plant.cdr import StampedEncoder, encode_clock, stamp_bytes
+from vce_ros.plant.cdr import StampedEncoder, encode_ack, encode_clock, encode_float64, stamp_bytes
 from vce_ros.plant.core import DEFAULT_STATIONS, EXECUTORS
 from vce_ros.plant.lockstep import ACK_TOPIC
 from vce_ros.plant.node_main import make_executor
@@ -99,7 +99,7 @@ def echo(ctx, kind, executor):
     """The far end of a floor: ``ping`` back on ``pong`` plus one, or a bare controller.
 
     The bare controller answers every three sensed inputs with ``cmd/fuel_flow`` and the
-    ack, as ``vce_speed_controller`` does, without a control law.
+    ack, as ``vce_speed_controller`` does (raw in, serialized out), without a control law.
     """
     node = Node("bench_echo", context=ctx)
     if kind == "ping":
@@ -109,16 +109,17 @@ def echo(ctx, kind, executor):
     else:
         cmd = node.create_publisher(Float64, "cmd/fuel_flow", QOS, event_callbacks=QUIET_PUB)
         ack = node.create_publisher(UInt64MultiArray, ACK_TOPIC, QOS, event_callbacks=QUIET_PUB)
-        msg_cmd, msg_ack, seen = Float64(data=1.3), UInt64MultiArray(data=[0, 1]), [0]
+        seen = [0]
 
-        def on_input(_msg):
+        def on_input(_data):
             seen[0] += 1
             if seen[0] % len(SENSED_INPUTS) == 0:
-                cmd.publish(msg_cmd)
-                ack.publish(msg_ack)
+                cmd.publish(encode_float64(1.3))
+                ack.publish(encode_ack(seen[0], 1))
 
         for topic, msg_type in SENSED_INPUTS.items():
-            node.create_subscription(msg_type, topic, on_input, QOS, event_callbacks=QUIET_SUB)
+            node.create_subscription(msg_type, topic, on_input, QOS, event_callbacks=QUIET_SUB,
+                                     raw=True)
     exe = make_executor(executor, ctx)
     exe.add_node(node)
     while ctx.ok():
@@ -148,7 +149,8 @@ def floor_us(ctx, tmp, domain, kind, executor):
                 for topic, msg_type, data in exchange_inputs()]
         replies = [(Float64, "cmd/fuel_flow"), (UInt64MultiArray, ACK_TOPIC)]
     for msg_type, topic in replies:
-        node.create_subscription(msg_type, topic, got.append, QOS, event_callbacks=QUIET_SUB)
+        node.create_subscription(msg_type, topic, got.append, QOS, event_callbacks=QUIET_SUB,
+                                 raw=kind == "exchange")
     try:
         end = time.monotonic() + START_TIMEOUT_S
         while not (all(p.get_subscription_count() for p, _ in outs[:len(SENSED_INPUTS)])
