@@ -25,16 +25,19 @@ uses them, so the file can be read linearly without its summary.
 
 Why not ``mcap.writer.Writer``: its per-message path costs ~4-5 us of Python on top of
 ``serialize_message`` (3-7 us). Here a message is one ``struct.pack`` of the record header plus
-two list appends; the non-hot records are encoded with ``mcap.records``.
+two list appends, and ``write_batch`` takes a whole sample (the plant's seventy-odd outputs of
+one stamp) in one pass, about 0.7 us a message; the non-hot records are encoded with
+``mcap.records``.
 
 Crash safety: the file on disk is a complete MCAP after every write. Each write (the
 header and metadata, a new schema/channel, a finished chunk with its message indexes) goes
 where the previous tail began and ends in a new 50-byte tail: DataEnd, a Footer with
-summary_start 0 (no summary) and the magic, all in one ``pwrite``. ``write()`` ends the chunk
-whenever ``flush_period_s`` has passed (checked on each call, no timer thread) or the chunk
-exceeds ``CHUNK_SIZE``; after a SIGKILL the last ``flush_period_s`` of messages is lost and
-the file opens as it is in ``rosbags`` (linear scan) and ``mcap``'s ``make_reader`` (no
-summary: it falls back to reading the data section). ``close()`` writes the summary.
+summary_start 0 (no summary) and the magic, all in one ``pwrite``. A write ends the chunk
+whenever ``flush_period_s`` has passed (checked on each call, after a batch's last message;
+no timer thread) or the chunk exceeds ``CHUNK_SIZE``; after a SIGKILL the last
+``flush_period_s`` of messages is lost and the file opens as it is in ``rosbags`` (linear
+scan) and ``mcap``'s ``make_reader`` (no summary: it falls back to reading the data
+section). ``close()`` writes the summary.
 A kill inside the one ``pwrite`` can leave a torn tail: ``vce_sim recover`` mends that.
 
 Memory: per finished chunk one fixed-size row (7 integers) is kept for the summary's chunk
@@ -85,6 +88,7 @@ from rclpy.qos import (
 from rclpy.serialization import deserialize_message, serialize_message
 
 from vce_ros import __version__
+from vce_ros.plant.cdr import joint_state_end
 from vce_ros.plant.mcap_records import (  # noqa: F401 - the reader side, re-exported
     METADATA_NAME, RunFileError, message_class, read_messages, read_run_metadata)
 
@@ -100,42 +104,25 @@ _MAGIC = b"\x89MCAP0\r\n"
 # Message record: opcode, record length, channel_id, sequence, log_time, publish_time
 _MESSAGE_HEAD = struct.Struct("<BQHIQQ")
 _DELIMITER = "=" * 80 + "\n"
-_U32 = struct.Struct("<I")
 _INDEX_HEAD = struct.Struct("<BQH")  # MessageIndex: opcode, record length, channel id
 
 
-def _joint_state_cdr_end(data: bytes) -> int:
-    """Byte length of a little-endian ``sensor_msgs/msg/JointState`` CDR payload, no padding.
-
-    Fast-CDR (rclpy's ``serialize_message``) sizes the buffer as if every *empty* float64
-    sequence were followed by alignment to 8 bytes, so a JointState with ``position = []`` or
-    ``effort = []`` ends in up to 4 unused bytes per empty sequence; strict readers
-    (``rosbags``) reject a payload longer than its fields plus 3. ``RunLog`` drops those bytes;
-    rclpy and rosbags both read the trimmed payload.
-    """
-    pos = 4 + 8  # encapsulation header, stamp
-
-    def align(p, n):
-        return 4 + (p - 4 + n - 1) // n * n
-
-    pos += 4 + _U32.unpack_from(data, pos)[0]  # frame_id
-    pos = align(pos, 4)
-    names = _U32.unpack_from(data, pos)[0]
-    pos += 4
-    for _ in range(names):
-        pos = align(pos, 4)
-        pos += 4 + _U32.unpack_from(data, pos)[0]
-    for _ in range(3):  # position, velocity, effort: float64[]
-        pos = align(pos, 4)
-        n = _U32.unpack_from(data, pos)[0]
-        pos += 4
-        if n:
-            pos = align(pos, 8) + 8 * n
-    return pos
-
-
+# Fast-CDR (rclpy's ``serialize_message``) sizes the buffer as if every *empty* float64
+# sequence were followed by alignment to 8 bytes, so a JointState with ``position = []`` or
+# ``effort = []`` ends in up to 4 unused bytes per empty sequence; strict readers
+# (``rosbags``) reject a payload longer than its fields plus 3. ``RunLog`` drops those bytes;
+# rclpy and rosbags both read the trimmed payload.
 # type name -> function giving the unpadded payload length (little-endian CDR only)
-_CDR_END = {"sensor_msgs/msg/JointState": _joint_state_cdr_end}
+_CDR_END = {"sensor_msgs/msg/JointState": joint_state_end}
+
+
+def _trimmed(data: bytes, cdr_end) -> bytes:
+    """``data`` without the unused bytes past its fields (``_CDR_END``)."""
+    try:
+        n = cdr_end(data)
+    except struct.error:
+        return data
+    return data[:n] if n < len(data) else data
 # rosbag2's MSG_FIELD_TYPE_REGEX: the type token at the start of each field line.
 _FIELD_TYPE_RE = re.compile(r"(?:^|\n)\s*([a-zA-Z0-9_/]+)(?:\[[^\]]*\])?\s+")
 _PRIMITIVES = frozenset(
@@ -262,12 +249,13 @@ _TAIL = _encode(DataEnd(data_section_crc=0)) + _encode(
 class _Channel:
     """Per-topic state: id, last sequence, and the current chunk's message index."""
 
-    __slots__ = ("id", "index", "record", "seq", "type_name")
+    __slots__ = ("cdr_end", "id", "index", "record", "seq", "type_name")
 
     def __init__(self, record: Channel, type_name: str):
         self.record = record
         self.id = record.id
         self.type_name = type_name
+        self.cdr_end = _CDR_END.get(type_name)  # payload-length function, or None
         self.seq = 0
         self.index: list[int] = []  # flat [log_time, offset_in_chunk, ...] of the open chunk
 
@@ -478,31 +466,34 @@ class RunLog:
 
     def write_serialized(self, topic: str, data: bytes, time_ns: int) -> None:
         """Append an already CDR-serialized message (e.g. the bytes just published)."""
+        self.write_batch(((topic, data),), time_ns)
+
+    def write_batch(self, messages, time_ns: int) -> None:
+        """Append ``[(topic, CDR-serialized message)]``, all with log/publish time ``time_ns``.
+
+        One pass over a sample's messages (the plant's outputs of one stamp): the chunk-size
+        and flush checks run once, after the last; a sample is never split between chunks.
+        """
         if self._closed:
-            raise RuntimeError(f"RunLog {self._base} is closed; cannot write to {topic!r}")
-        try:
-            channel = self._channels[topic]
-        except KeyError:
-            raise KeyError(f"topic {topic!r} is not registered; call add_topic()") from None
-        end = _CDR_END.get(channel.type_name)
-        if end is not None and data[1:2] == b"\x01":
-            try:
-                n = end(data)
-            except struct.error:
-                n = len(data)
-            if n < len(data):
-                data = data[:n]
-        channel.seq = seq = (channel.seq + 1) & 0xFFFFFFFF
-        channel.index += (time_ns, self._chunk_size)
-        self._parts += (
-            _MESSAGE_HEAD.pack(Opcode.MESSAGE, 22 + len(data), channel.id, seq, time_ns, time_ns),
-            data,
-        )
-        self._chunk_size += 31 + len(data)
+            raise RuntimeError(f"RunLog {self._base} is closed; cannot write "
+                               f"{len(messages)} message(s)")
+        channels, parts, size = self._channels, self._parts, self._chunk_size
+        head, opcode = _MESSAGE_HEAD.pack, Opcode.MESSAGE
+        for topic, data in messages:
+            channel = channels.get(topic)
+            if channel is None:
+                raise KeyError(f"topic {topic!r} is not registered; call add_topic()")
+            if channel.cdr_end is not None and data[1:2] == b"\x01":
+                data = _trimmed(data, channel.cdr_end)
+            channel.seq = seq = (channel.seq + 1) & 0xFFFFFFFF
+            channel.index += (time_ns, size)
+            parts += (head(opcode, 22 + len(data), channel.id, seq, time_ns, time_ns), data)
+            size += 31 + len(data)
+        self._chunk_size = size
         self._chunk_start = min(self._chunk_start, time_ns)
         self._chunk_end = max(self._chunk_end, time_ns)
-        self.message_count += 1
-        if self._chunk_size >= CHUNK_SIZE:
+        self.message_count += len(messages)
+        if size >= CHUNK_SIZE:
             self._end_chunk()
         if time.monotonic() - self._last_flush >= self._flush_period_s:
             self.flush()
