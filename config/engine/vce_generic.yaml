@@ -36,6 +36,14 @@ shafts:
   mech_efficiency_low: 0.99
   mech_efficiency_high: 0.99
   power_offtake_w: 0.0              # accessories/generator offtake from the high shaft, W
+# Air taken from the HPC exit W3 (MODEL.md 3.6, engine/components/bleed.py): a fighter's
+# customer bleed (cabin, avionics cooling) and the turbine cooling (Walsh & Fletcher ch. 5, 7)
+# (typical shares of a fighter near 1800 K combustor exit: NGV 6 %, HPT rotor 4 %, LPT 2 %)
+bleeds:
+  customer_bleed_of_w3: 0.01        # overboard, leaves the engine
+  hpt_ngv_cooling_of_w3: 0.06       # re-enters ahead of the HPT rotor (does work there)
+  hpt_rotor_cooling_of_w3: 0.04     # re-enters behind the HPT rotor (no work)
+  lpt_cooling_of_w3: 0.02           # re-enters behind the LPT (no work)
 nozzle:
   discharge_coefficient: 0.98
   velocity_coefficient: 0.985
@@ -65,9 +73,9 @@ variable_geometry:
   igv_flow_per_rad: 0.3
   igv_pressure_rise_per_rad: 0.5
   igv_efficiency_per_rad2: 0.3
-  fvabi_single_bypass_of_design: 0.64  # first-bypass inlet area in single-bypass mode
+  fvabi_single_bypass_of_design: 0.62  # first-bypass inlet area in single-bypass mode
   fvabi_opening_per_speed_of_design: 1.5  # its opening per unit fall of fan corrected speed
-  rvabi_single_bypass_of_design: 1.3   # rear-mixer bypass inlet area in single-bypass mode
+  rvabi_single_bypass_of_design: 1.5   # rear-mixer bypass inlet area in single-bypass mode
 maps:
   fan: ../maps/fan.map
   cdfs: ../maps/cdfs.map
