@@ -1,4 +1,6 @@
 """The plant's direct CDR encoding against rclpy's serializer, message by message."""
+import struct
+
 import pytest
 from geometry_msgs.msg import Vector3Stamped, WrenchStamped
 from rclpy.serialization import deserialize_message, serialize_message
@@ -134,3 +136,14 @@ def test_controller_encoders_decode_with_rclpy():
     ack = deserialize_message(encode_ack(2**63 + 5, 1), UInt64MultiArray)
     assert list(ack.data) == [2**63 + 5, 1] and len(ack.layout.dim) == 0
     assert ack.layout.data_offset == 0
+
+
+def test_controller_decoders_refuse_what_they_cannot_read():
+    """A big-endian encapsulation or a cut message is an error, never a wrong value."""
+    data = bytearray(serialize_message(_stamped(Temperature, "vce")))
+    with pytest.raises(ValueError, match="little-endian"):
+        decode_stamp_ns(bytes([0, 0]) + bytes(data[2:]))
+    with pytest.raises(ValueError, match="little-endian"):
+        decode_stamp_ns(b"\0\1")
+    with pytest.raises(struct.error):
+        decode_first_double(bytes(data[:20]))

@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import struct
 import sys
 
 import rclpy
@@ -174,18 +175,33 @@ class SpeedControllerNode(Node):
     # the measured inputs arrive serialized (raw) and are read with plant.cdr's decoders,
     # and the commands go out serialized: no Python message is built in an exchange
     def _on_nl(self, data):
-        velocity = decode_joint_velocity(data)
+        velocity = self._read("nl", decode_joint_velocity, data)
         if velocity is not None:
             self.nl = velocity * RAD_S_TO_RPM
             self._joined("nl", data)
 
     def _on_tt4(self, data):
-        self.tt4 = decode_first_double(data) + 273.15
-        self._joined("tt4", data)
+        tt4_c = self._read("tt4", decode_first_double, data)
+        if tt4_c is not None:
+            self.tt4 = tt4_c + 273.15
+            self._joined("tt4", data)
 
     def _on_wf(self, data):
-        self.wf_plant = decode_first_double(data)
-        self._joined("wf", data)
+        wf = self._read("wf", decode_first_double, data)
+        if wf is not None:
+            self.wf_plant = wf
+            self._joined("wf", data)
+
+    def _read(self, name, decode, data):
+        """``decode(data)``, or None (the message dropped, said once) if it cannot be read."""
+        try:
+            value = decode(data)
+            decode_stamp_ns(data)
+            return value
+        except (ValueError, struct.error, IndexError) as exc:
+            self.get_logger().warning(f"dropped a {name} message that is not little-endian "
+                                      f"CDR of its type ({exc})", once=True)
+            return None
 
     def _joined(self, name, data):
         """Lockstep: note the input's stamp; run the law once all three share a new one."""

@@ -142,7 +142,12 @@ def encode_ack(t_ns: int, commands: int) -> bytes:
 
 
 def decode_stamp_ns(data: bytes) -> int:
-    """Header stamp (ns) of a serialized stamped message (little-endian CDR)."""
+    """Header stamp (ns) of a serialized stamped message (little-endian CDR).
+
+    ValueError when the encapsulation is not little-endian CDR (as the decoders here read).
+    """
+    if len(data) < 4 or data[1] != 1:
+        raise ValueError("the encapsulation is not little-endian CDR")
     sec, nanosec = _STAMP.unpack_from(data, 4)
     return sec * 1_000_000_000 + nanosec
 
