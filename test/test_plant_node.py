@@ -39,7 +39,7 @@ from vce_ros.engine.vocabulary import AMBIENT_COMMANDS, REHEAT_COMMANDS
 from vce_ros.plant.core import DEFAULT_STATIONS, MIXER_INLETS, station_token
 from vce_ros.plant.outputs import device_topics
 from vce_ros.plant.runlog import read_messages, read_run_metadata
-from ros_helpers import domain
+from ros_helpers import domain, held_value
 
 DOMAIN_ID = domain(41)
 NS = "/vce"
@@ -181,8 +181,8 @@ class Probe:
         while time.monotonic() < end:
             self.send(cmd, value)
             try:
-                self.wait_diag(lambda d: _held(d, cmd) == pytest.approx(float(value)), 1.0,
-                               f"{cmd} held at {value}")
+                self.spin_until(lambda: held_value(self.last.get("/diagnostics"), cmd)
+                                == pytest.approx(float(value)), 1.0, f"{cmd} held at {value}")
                 return
             except AssertionError:
                 continue
@@ -215,12 +215,6 @@ class Probe:
         self.node.destroy_node()
         self.exe.shutdown()
         rclpy.try_shutdown(context=self.ctx)
-
-
-def _held(diag, cmd):
-    """The value the commands status says is held for ``cmd`` (NaN while not reported)."""
-    held = diag.get("commands", (0, "", {}))[2].get(f"{cmd}_held")
-    return float("nan") if held is None else float(held)
 
 
 @pytest.fixture(scope="module")
