@@ -219,11 +219,21 @@ def test_live_plant_flies_a_profile_from_vce_scenario(tmp_path):
     finally:
         lis.close()
         stop(plant)
-    times, thrust = (np.array(x) for x in bag_series(record, ("thrust",))["thrust"])
+    series = bag_series(record, ("thrust", "cmd/altitude_m"))
+    times, thrust = (np.array(x) for x in series["thrust"])
     assert loop["failure_episodes"] == "0" and loop["status"] == "ok", loop
+    start_ = steady_record(ENGINE, "nr", Conditions(ENGINE, 1.4, altitude_m=0.0, mach=0.3))
     end = steady_record(ENGINE, "nr", Conditions(ENGINE, 1.4, altitude_m=1500.0, mach=0.5))
     assert np.all(np.isfinite(thrust)) and thrust[-1] == pytest.approx(end["thrust_n"], rel=1e-4)
-    assert np.max(np.abs(np.diff(thrust))) < 0.01 * thrust[0]  # smooth: no steps
+    # smooth: no thrust step beyond what the commanded climb explains between two samples (the
+    # player may be starved on a loaded machine and jump the profile on; altitude and Mach move
+    # together, so the commanded altitude's share of the climb measures the profile's progress)
+    cmd_t, cmd_h = (np.array(x) for x in series["cmd/altitude_m"])
+    held = np.concatenate(([0.0], cmd_h))[np.searchsorted(cmd_t, times, side="right")]
+    progress = np.abs(held[2:] - held[:-2]) / 1500.0  # over the two intervals around a sample
+    allowed = 3.0 * abs(end["thrust_n"] - start_["thrust_n"]) * progress + 0.002 * thrust[0]
+    steps = np.abs(np.diff(thrust))
+    assert np.all(steps[1:] <= allowed) and steps[0] <= allowed[0], (steps.max(), allowed.min())
 
 
 def test_a_study_holds_one_ambient_factor_of_a_profile():
