@@ -114,3 +114,21 @@ def test_steady_takes_the_variable_geometry():
     code, out, err = run("steady", "--fuel-flow", "1.4", "--cdfs-igv-angle", "5")
     assert code == 2 and err.strip().count("\n") == 0
     assert "5.0 rad" in err and "allowed" in err
+
+
+def test_steady_says_when_the_fvabi_command_is_capped():
+    """Double-bypass: the FVABI is at most what the open second bypass leaves of the front mixer.
+
+    A larger --fvabi-area is held at that (the point's geometry shows it) and stderr says so
+    in one line naming both; single-bypass, with the second bypass shut, takes it as given.
+    """
+    code, out, _ = run("steady", "--solver", "nr", "--fuel-flow", "1.4", "--json")
+    design = json.loads(out)["geometry"]["fvabi_area_m2"]
+    area = 1.2 * design
+    code, out, err = run("steady", "--solver", "nr", "--fuel-flow", "1.4", "--json",
+                         "--fvabi-area", str(area))
+    assert code == 0 and json.loads(out)["geometry"]["fvabi_area_m2"] == design
+    assert err.strip().count("\n") == 0 and f"{area:g} m^2" in err and f"{design:.6g}" in err
+    code, out, err = run("steady", "--solver", "nr", "--fuel-flow", "1.4", "--json",
+                         "--mode", "single_bypass", "--fvabi-area", str(area))
+    assert code == 0 and json.loads(out)["geometry"]["fvabi_area_m2"] == area and err == ""

@@ -7,12 +7,12 @@ double-bypass the low-SFC one at equal thrust; the CDFS on its map in both modes
 import numpy as np
 import pytest
 
-from vce_ros.engine.components.geometry import igv_factors
+from vce_ros.engine.components.geometry import capped, igv_factors
 from vce_ros.engine.definition import load_engine
 from vce_ros.engine.inputs import InputError
 from vce_ros.engine.modes import bypass_ratio, mode_switch
 from vce_ros.engine.scenario import Scenario
-from vce_ros.engine.solvers.flowpath import U_FVABI, U_IGV, U_RVABI
+from vce_ros.engine.solvers.flowpath import A_FVABI, A_IGV, A_RVABI, U_FVABI, U_IGV, U_RVABI
 from vce_ros.engine.solvers.simulation import Simulation
 from vce_ros.engine.solvers.steady import Conditions, solve_nr_steady
 
@@ -166,3 +166,19 @@ def test_the_volume_jacobian_is_formed_again_when_the_geometry_moves(engine):
     sim.set_command("cdfs_igv_angle", engine.prm.igv_design + 0.05)
     sim.advance(1)
     assert lin[0] == 1.0 and lin[1 + LIN_IGV] == pytest.approx(engine.prm.igv_design + 0.05)
+
+
+def test_capped_names_only_a_command_held_at_another_value(engine):
+    """``capped``: the FVABI above what the open second bypass leaves is named, with both values."""
+    cap = engine.prm.a15 - engine.prm.a13  # the MSV open
+    for mode, area, held in (("double_bypass", 1.3 * cap, cap), ("single_bypass", 1.3 * cap,
+                                                                 1.3 * cap)):
+        cond = Conditions(engine, 1.4, mode=mode, fvabi_area=area)
+        st, ax = solve_nr_steady(engine, cond)[3:]
+        geometry = {"fvabi_area_m2": ax[A_FVABI], "cdfs_igv_angle_rad": ax[A_IGV],
+                    "rvabi_area_m2": ax[A_RVABI]}
+        assert geometry["fvabi_area_m2"] == pytest.approx(held, rel=1e-12)
+        commanded = {"fvabi_area": area, "cdfs_igv_angle": float("nan"), "rvabi_area": None}
+        expected = {"fvabi_area": (area, held)} if held != area else {}
+        assert capped(commanded, geometry) == expected, mode
+    assert capped({"rvabi_area": 0.02}, {**geometry, "rvabi_area_m2": 0.02 * (1 + 1e-12)}) == {}

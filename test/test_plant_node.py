@@ -349,6 +349,23 @@ def test_area_commands_move_operating_point_like_steady_model(plant, probe, engi
     probe.wait_model(5.0)
 
 
+def test_an_fvabi_command_beyond_the_open_second_bypass_is_held_there_and_said(plant, probe,
+                                                                               engine):
+    """Double-bypass: an FVABI area above ``a15 - a13`` is held at that, WARN until taken back."""
+    cap = engine.prm.a15 - engine.prm.a13
+    probe.send_held("fvabi_area", 1.2 * cap)
+    try:
+        probe.wait_diag(lambda d: "fvabi_area_in_effect" in d["commands"][2], 10.0,
+                        "the capped FVABI said")
+        level, msg, kv = probe.diag()["commands"]
+        assert level >= 1 and float(kv["fvabi_area_in_effect"]) == pytest.approx(cap, rel=1e-5)
+        assert f"cmd/fvabi_area {1.2 * cap:g} held at" in msg
+    finally:
+        probe.send_held("fvabi_area", cap)
+    probe.wait_diag(lambda d: "fvabi_area_in_effect" not in d["commands"][2], 10.0,
+                    "the capped FVABI no longer said")
+
+
 def test_bad_inputs_are_rejected_counted_and_change_nothing(plant, probe):
     probe.wait_model(2.0)
     before = probe.snapshot()

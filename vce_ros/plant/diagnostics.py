@@ -7,6 +7,8 @@ node's hardware_id.
 
 from __future__ import annotations
 
+from vce_ros.engine.components.geometry import capped
+from vce_ros.engine.vocabulary import GEOMETRY_COMMANDS
 from vce_ros.plant import core
 from vce_ros.plant.outputs import diagnostic_array
 
@@ -70,8 +72,12 @@ def loop_status(node):
         kv.append(("other_clock_publishers", " ".join(other)))
     return level, msg, kv
 
-def commands_status(intake, devices):
-    """Level, message and key/values of the commands (``core.CommandIntake``, ``Devices``)."""
+def commands_status(intake, devices, geometry):
+    """Level, message and key/values of the commands (``core.CommandIntake``, ``Devices``).
+
+    ``geometry``: the record's geometry in effect; a geometry command held at another value
+    (the FVABI capped, ``components.geometry.capped``) gives ``<cmd>_in_effect`` and a WARN.
+    """
     c_kv = []
     for cmd in core.COMMANDS:
         c_kv.append((f"{cmd}_held", f"{intake.held[cmd]}"))
@@ -86,10 +92,14 @@ def commands_status(intake, devices):
     c_kv.append(("rejected_total", str(total)))
     c_kv += [("saturated_total", str(sum(intake.saturated.values()))),
              ("command_policy", intake.policy), *devices.diagnostics()]
+    held_at = capped({cmd: intake.held[cmd] for cmd in GEOMETRY_COMMANDS}, geometry)
+    c_kv += [(f"{cmd}_in_effect", f"{used:.6g}") for cmd, (_, used) in held_at.items()]
     tripped = devices.watchdog.tripped
-    c_level = core.WARN if tripped or any(g.active for g in intake.gates.values()) \
-        else core.OK
-    c_msg = ("command watchdog tripped; " if tripped else "") + (
+    c_level = core.WARN if tripped or held_at or any(
+        g.active for g in intake.gates.values()) else core.OK
+    c_msg = ("command watchdog tripped; " if tripped else "") + "".join(
+        f"cmd/{cmd} {value:g} held at {used:.6g} (what the open second bypass leaves of the "
+        "front mixer); " for cmd, (value, used) in held_at.items()) + (
         f"{total} commands rejected" if total else "all commands accepted")
     return c_level, c_msg, c_kv
 
@@ -107,7 +117,8 @@ def plant_diagnostics(node, sec, nanosec):
     m_kv += [("nl_rpm", f"{rec['nl_rpm']:.2f}"), ("nh_rpm", f"{rec['nh_rpm']:.2f}"),
              ("thrust_n", f"{rec['thrust_n']:.2f}"),
              ("msv_opening", f"{rec['msv_opening']:.4f}"), ("mode", node.sim.cond.mode)]
-    c_level, c_msg, c_kv = commands_status(node.intake, node.devices)
+    c_level, c_msg, c_kv = commands_status(node.intake, node.devices,
+                                            node.record["geometry"])
     name = node.get_name()  # diagnostic_updater style: "vce_plant: loop"
     hardware_id = v["hardware_id"] or node.get_fully_qualified_name().lstrip("/")
     return diagnostic_array(sec, nanosec, ((f"{name}: loop", loop_level, loop_msg, loop_kv),

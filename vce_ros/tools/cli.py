@@ -26,7 +26,7 @@ from vce_ros.tools.batch import add_batch_parser, run_batch_args, show_batch
 from vce_ros.tools.batch_faults import run_with_devices
 from vce_ros.tools.compare import compare, format_text, plot
 from vce_ros.tools.condition_args import (add_condition_arguments, add_health_argument,
-                                          conditions_from, health_engine)
+                                          conditions_from, health_engine, report_capped)
 from vce_ros.tools.volume_args import resolve_volumes
 from vce_ros.tools.linear_cli import add_linearize_parser, run_linearize, show_linearize
 from vce_ros.tools.paper import run_paper
@@ -69,6 +69,7 @@ def cmd_steady(args):
     engine = health_engine(load_engine(args.engine), args.health)
     cond = conditions_from(engine, args, args.fuel_flow)
     rec = steady_record(engine, args.solver, cond, args.step)
+    report_capped("vce_sim steady", cond, rec["geometry"])
     rec["inputs"] = steady_inputs(args, cond)
     return rec if rec["converged"] else not_converged(rec)
 

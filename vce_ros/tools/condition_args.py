@@ -4,11 +4,14 @@ Mode, A8, ALT, reheat (afterburner fuel, A9/A8), the variable geometry (CDFS gui
 FVABI and RVABI areas; on their schedules unless given) and the ambient (altitude, Mach, ISA
 deviation): the options and the ``Conditions`` they give, shared so that every subcommand
 names and checks them alike; ``--health KEY=DELTA`` (``health_engine``) the engine's health
-deltas.
+deltas; ``report_capped`` says on stderr when a geometry option could not be held.
 """
+import sys
+
+from vce_ros.engine.components.geometry import capped
 from vce_ros.engine.health import DELTA, HEALTH_KEYS, with_health
 from vce_ros.engine.inputs import InputError, check_number, shown
-from vce_ros.engine.solvers.steady import Conditions
+from vce_ros.engine.solvers.steady import GEOMETRY_INDEX, Conditions
 from vce_ros.engine.vocabulary import GEOMETRY_COMMANDS, MODES
 
 
@@ -46,6 +49,20 @@ def conditions_from(engine, args, fuel_flow):
     return Conditions(engine, fuel_flow, args.nozzle_area, args.lpt_guide_area, args.mode,
                       args.altitude, args.mach, args.isa_deviation, args.afterburner_fuel_flow,
                       args.nozzle_exit_ratio, **geometry)
+
+
+def report_capped(prog, cond, geometry):
+    """One stderr line for each geometry command ``cond`` holds but the point does not.
+
+    ``geometry``: the operating point record's geometry in effect (the FVABI is capped at
+    what the open second bypass leaves of the front mixer, ``components.geometry.capped``).
+    """
+    commanded = {name: cond.u[i] for name, i in GEOMETRY_INDEX.items()}
+    for name, (value, used) in capped(commanded, geometry).items():
+        unit = cond.limits[name][2]
+        print(f"{prog}: --{name.replace('_', '-')} {value:g} {unit} is more than the open "
+              f"second bypass leaves of the front mixer here; {used:.6g} {unit} in effect",
+              file=sys.stderr)
 
 
 def add_health_argument(parser):

@@ -103,3 +103,27 @@ def rvabi_area(prm, msv, cmd):
     if not math.isnan(cmd):
         return cmd
     return prm.a163 + (1.0 - msv) * (prm.a163_single - prm.a163)
+
+
+# the record's ``geometry`` key (the geometry in effect) of each variable-geometry command
+IN_EFFECT_KEYS = {"cdfs_igv_angle": "cdfs_igv_angle_rad", "fvabi_area": "fvabi_area_m2",
+                  "rvabi_area": "rvabi_area_m2"}
+CAP_TOLERANCE = 1e-9  # relative: a command this close to the value in effect is applied
+
+
+def capped(commanded: dict, in_effect: dict) -> dict:
+    """The commands the model holds at another value: name -> (commanded, in effect).
+
+    ``commanded``: command name -> value (NaN or None: on its schedule); ``in_effect``: a
+    record's ``geometry`` (SI). Only the FVABI can be capped: at most what the open second
+    bypass leaves of the front mixer's area (``fvabi_area``), which shrinks as the MSV opens.
+    """
+    out = {}
+    for name, key in IN_EFFECT_KEYS.items():
+        value = commanded.get(name)
+        if value is None or math.isnan(value):
+            continue
+        used = in_effect[key]
+        if abs(used - value) > CAP_TOLERANCE * max(abs(value), 1.0):
+            out[name] = (value, used)
+    return out
