@@ -395,7 +395,10 @@ def test_bad_inputs_are_rejected_counted_and_change_nothing(plant, probe):
     assert "not finite" in d["commands"][2]["fuel_flow_last_rejection"]
     assert d["model"][2]["converged"] == "True"
     log = plant.log_path.read_text()
-    assert 1 <= log.count("rejected cmd/fuel_flow") <= 2  # warn once per burst
+    # warned once per burst: a burst ends (and is said to) after BURST_GAP_S without a
+    # rejection, which a loaded machine can leave inside this one; one may still be open
+    warned, ended = log.count("rejected cmd/fuel_flow"), log.count("cmd/fuel_flow: a burst of")
+    assert 1 <= warned and ended <= warned <= ended + 1, (warned, ended)
     assert "Traceback" not in log
 
 
@@ -501,6 +504,10 @@ def test_a_tick_without_a_model_step_publishes_nothing_new(tmp_path):
     proc = start_plant(tmp_path, "slow", "clock:=sim", "real_time_factor:=0.05",
                        "publish_rate:=1000.0", f"record:={record}")
     try:
+        end = time.monotonic() + 60  # start-up first (slow on a loaded machine), then 8 s
+        while time.monotonic() < end and not record.exists():
+            assert proc.poll() is None, proc.log_path.read_text()
+            time.sleep(0.2)
         time.sleep(8.0)
         assert proc.poll() is None, proc.log_path.read_text()
     finally:
