@@ -175,39 +175,41 @@ class SpeedControllerNode(Node):
     # the measured inputs arrive serialized (raw) and are read with plant.cdr's decoders,
     # and the commands go out serialized: no Python message is built in an exchange
     def _on_nl(self, data):
-        velocity = self._read("nl", decode_joint_velocity, data)
-        if velocity is not None:
-            self.nl = velocity * RAD_S_TO_RPM
-            self._joined("nl", data)
+        got = self._read("nl", decode_joint_velocity, data)
+        if got is not None and got[0] is not None:
+            self.nl = got[0] * RAD_S_TO_RPM
+            self._joined("nl", got[1])
 
     def _on_tt4(self, data):
-        tt4_c = self._read("tt4", decode_first_double, data)
-        if tt4_c is not None:
-            self.tt4 = tt4_c + 273.15
-            self._joined("tt4", data)
+        got = self._read("tt4", decode_first_double, data)
+        if got is not None:
+            self.tt4 = got[0] + 273.15
+            self._joined("tt4", got[1])
 
     def _on_wf(self, data):
-        wf = self._read("wf", decode_first_double, data)
-        if wf is not None:
-            self.wf_plant = wf
-            self._joined("wf", data)
+        got = self._read("wf", decode_first_double, data)
+        if got is not None:
+            self.wf_plant = got[0]
+            self._joined("wf", got[1])
 
     def _read(self, name, decode, data):
-        """``decode(data)``, or None (the message dropped, said once) if it cannot be read."""
+        """(``decode(data)``, stamp ns), or None (dropped, said once) if it cannot be read.
+
+        The stamp is read first: ``decode_stamp_ns`` checks the encapsulation.
+        """
         try:
-            value = decode(data)
-            decode_stamp_ns(data)
-            return value
+            stamp_ns = decode_stamp_ns(data)
+            return decode(data), stamp_ns
         except (ValueError, struct.error, IndexError) as exc:
             self.get_logger().warning(f"dropped a {name} message that is not little-endian "
                                       f"CDR of its type ({exc})", once=True)
             return None
 
-    def _joined(self, name, data):
-        """Lockstep: note the input's stamp; run the law once all three share a new one."""
+    def _joined(self, name, stamp_ns):
+        """Lockstep: note the input's stamp (ns); run the law once all three share a new one."""
         if self.sync != "lockstep":
             return
-        self.join.put(name, decode_stamp_ns(data))
+        self.join.put(name, stamp_ns)
         t_ns = self.join.ready()
         if t_ns is not None:
             sent = self._control(t_ns * 1e-9)

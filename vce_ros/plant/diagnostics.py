@@ -7,7 +7,7 @@ node's hardware_id.
 
 from __future__ import annotations
 
-from vce_ros.engine.components.geometry import capped
+from vce_ros.engine.components.geometry import FVABI_CAP, capped
 from vce_ros.engine.vocabulary import GEOMETRY_COMMANDS
 from vce_ros.plant import core
 from vce_ros.plant.outputs import diagnostic_array
@@ -98,8 +98,8 @@ def commands_status(intake, devices, geometry):
     c_level = core.WARN if tripped or held_at or any(
         g.active for g in intake.gates.values()) else core.OK
     c_msg = ("command watchdog tripped; " if tripped else "") + "".join(
-        f"cmd/{cmd} {value:g} held at {used:.6g} (what the open second bypass leaves of the "
-        "front mixer); " for cmd, (value, used) in held_at.items()) + (
+        f"cmd/{cmd} {value:g} held at {used:.6g} ({FVABI_CAP}); "
+        for cmd, (value, used) in held_at.items()) + (
         f"{total} commands rejected" if total else "all commands accepted")
     return c_level, c_msg, c_kv
 

@@ -8,7 +8,7 @@ deltas; ``report_capped`` says on stderr when a geometry option could not be hel
 """
 import sys
 
-from vce_ros.engine.components.geometry import capped
+from vce_ros.engine.components.geometry import FVABI_CAP, capped
 from vce_ros.engine.health import DELTA, HEALTH_KEYS, with_health
 from vce_ros.engine.inputs import InputError, check_number, shown
 from vce_ros.engine.solvers.steady import GEOMETRY_INDEX, Conditions
@@ -60,9 +60,8 @@ def report_capped(prog, cond, geometry):
     commanded = {name: cond.u[i] for name, i in GEOMETRY_INDEX.items()}
     for name, (value, used) in capped(commanded, geometry).items():
         unit = cond.limits[name][2]
-        print(f"{prog}: --{name.replace('_', '-')} {value:g} {unit} is more than the open "
-              f"second bypass leaves of the front mixer here; {used:.6g} {unit} in effect",
-              file=sys.stderr)
+        print(f"{prog}: --{name.replace('_', '-')} {value:g} {unit} is more than {FVABI_CAP} "
+              f"here; {used:.6g} {unit} in effect", file=sys.stderr)
 
 
 def add_health_argument(parser):

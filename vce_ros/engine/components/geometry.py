@@ -109,6 +109,7 @@ def rvabi_area(prm, msv, cmd):
 IN_EFFECT_KEYS = {"cdfs_igv_angle": "cdfs_igv_angle_rad", "fvabi_area": "fvabi_area_m2",
                   "rvabi_area": "rvabi_area_m2"}
 CAP_TOLERANCE = 1e-9  # relative: a command this close to the value in effect is applied
+FVABI_CAP = "what the open second bypass leaves of the front mixer"  # the FVABI's upper bound
 
 
 def capped(commanded: dict, in_effect: dict) -> dict:
