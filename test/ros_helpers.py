@@ -14,6 +14,7 @@ import subprocess
 import sys
 import time
 
+import numpy as np
 import pytest
 import rclpy
 from rcl_interfaces.msg import Parameter as ParameterMsg
@@ -263,6 +264,21 @@ def _value(topic, msg):
     if hasattr(msg, "data"):
         return msg.data
     return None
+
+
+def held_command(cmd_times, cmd_values, times, initial=0.0):
+    """The command in force at each of ``times`` (s): the last value received, else ``initial``."""
+    held = np.concatenate(([initial], np.asarray(cmd_values, dtype=float)))
+    return held[np.searchsorted(np.asarray(cmd_times), np.asarray(times), side="right")]
+
+
+def command_progress(held, span):
+    """Share of ``span`` the held command moved around each interior sample (two intervals).
+
+    A player starved on a loaded machine jumps its profile on: bounds on a step between two
+    samples then follow what the command really did.
+    """
+    return np.abs(held[2:] - held[:-2]) / span
 
 
 def bag_series(path, suffixes):

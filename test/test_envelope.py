@@ -15,7 +15,8 @@ from std_msgs.msg import Float64
 
 import yaml
 
-from ros_helpers import Listener, bag_series, domain, running_plant, start, stop, wait_exit
+from ros_helpers import (Listener, bag_series, command_progress, domain, held_command,
+                         running_plant, start, stop, wait_exit)
 from vce_ros.engine import envelope
 from vce_ros.engine.definition import load_engine
 from vce_ros.engine.flight import (RNI_CRITICAL, RNI_EXPONENT, ambient_array,
@@ -228,9 +229,7 @@ def test_live_plant_flies_a_profile_from_vce_scenario(tmp_path):
     # smooth: no thrust step beyond what the commanded climb explains between two samples (the
     # player may be starved on a loaded machine and jump the profile on; altitude and Mach move
     # together, so the commanded altitude's share of the climb measures the profile's progress)
-    cmd_t, cmd_h = (np.array(x) for x in series["cmd/altitude_m"])
-    held = np.concatenate(([0.0], cmd_h))[np.searchsorted(cmd_t, times, side="right")]
-    progress = np.abs(held[2:] - held[:-2]) / 1500.0  # over the two intervals around a sample
+    progress = command_progress(held_command(*series["cmd/altitude_m"], times), 1500.0)
     allowed = 3.0 * abs(end["thrust_n"] - start_["thrust_n"]) * progress + 0.002 * thrust[0]
     steps = np.abs(np.diff(thrust))
     assert np.all(steps[1:] <= allowed) and steps[0] <= allowed[0], (steps.max(), allowed.min())

@@ -126,8 +126,7 @@ def test_sensor_faults_are_seen_on_their_topics_and_in_diagnostics(plant):
     true_pt6, pt6 = _series(plant, PT6), _series(plant, SENSED[PT6])
     gap = [t for t in true_pt6 if ONSET_S <= t < DROPOUT_END_S]
     assert len(gap) > 25 and not [t for t in pt6 if ONSET_S <= t < DROPOUT_END_S]
-    last, back = max(t for t in pt6 if t < ONSET_S), min(t for t in pt6 if t >= ONSET_S)
-    assert last >= ONSET_S - 0.1 and back <= DROPOUT_END_S + 0.1, (last, back)
+    assert [t for t in pt6 if t >= DROPOUT_END_S]  # back (the edges: in the run file)
     level, message, kv = _faults_status(plant)
     assert level == 1 and "3 injected fault(s) active" in message
     assert kv["bias sensed/rotor/low_speed"] == "active since 4.000 s: +50 rpm bias"
@@ -264,6 +263,11 @@ def test_the_run_file_records_the_faults(plant):
     records = [json.loads(deserialize_message(m.data, String).data) for _, c, m in
                read_messages(plant.record) if c.topic == FAULTS]
     first_active = next(r for r in records if any(f["active"] for f in r["faults"]))
+    sensed_pt6 = [_stamp(deserialize_message(m.data, FluidPressure)) for _, c, m in
+                  read_messages(plant.record) if c.topic == SENSED[PT6]]  # all it published
+    last = max(t for t in sensed_pt6 if t < ONSET_S)
+    back = min(t for t in sensed_pt6 if t >= ONSET_S)
+    assert ONSET_S - 0.03 < last and DROPOUT_END_S <= back < DROPOUT_END_S + 0.03, (last, back)
     assert first_active["model_time_s"] == pytest.approx(ONSET_S, abs=0.02)
     assert {f["kind"] for f in first_active["faults"]} == {"bias", "drift", "stuck", "dropout"}
     assert any(f["target"] == "actuators/nozzle_area" for r in records for f in r["faults"])

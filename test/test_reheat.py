@@ -16,7 +16,8 @@ from rosgraph_msgs.msg import Clock
 from scipy.optimize import brentq
 from std_msgs.msg import Float64
 
-from ros_helpers import Listener, bag_series, domain, start, stop, wait_exit
+from ros_helpers import (Listener, bag_series, command_progress, domain, held_command,
+                         start, stop, wait_exit)
 
 from vce_ros.engine import envelope, reheat
 from vce_ros.engine.components.afterburner import (FAR_AB_BLOWOUT, FAR_AB_LIGHT,
@@ -218,12 +219,26 @@ def test_live_plant_plays_a_reheat_cycle_from_vce_scenario(tmp_path):
     finally:
         lis.close()
         stop(plant)
-    _, thrust = (np.array(x) for x in bag_series(record, ("thrust",))["thrust"])
+    series = bag_series(record, ("thrust", "cmd/afterburner_fuel_flow"))
+    times, thrust = (np.array(x) for x in series["thrust"])
+    top = Scenario.load("e7_reheat", ENGINE).tables["afterburner_fuel_flow"][:, 1].max()
+    cmd_t, cmd_wf = (np.array(x) for x in series["cmd/afterburner_fuel_flow"])
+    played = cmd_wf <= top  # not the refused 9 kg/s at the end
+    held = held_command(cmd_t[played], cmd_wf[played], times)
     _, ref = reheat.max_reheat(ENGINE, Conditions(ENGINE, ENGINE.design_fuel_flow))
     assert loop["failure_episodes"] == "0" and loop["status"] == "ok", loop
     assert np.all(np.isfinite(thrust))
-    assert np.max(thrust) == pytest.approx(ref["thrust_n"], rel=1e-3)
+    # max reheat held 1 s of model time: NR's steady max reheat (the player may be starved and
+    # step the ramp, so the peak on the way may overshoot a little)
+    full = times[held == top]
+    plateau = thrust[(held == top) & (times >= full[0] + 1.0)]
+    assert len(plateau) > 10 and full[-1] - full[0] > 1.5, (len(plateau), full)
+    assert plateau == pytest.approx(ref["thrust_n"], rel=1e-3)
+    assert np.max(thrust) < 1.01 * ref["thrust_n"]
     assert thrust[-1] == pytest.approx(thrust[0], rel=1e-4)  # cancelled: dry again
-    # smooth: no sample jumps by half the reheat thrust gain (light-off in 50 ms, cancel 0.5 s)
-    assert np.max(np.abs(np.diff(thrust))) < 0.5 * (np.max(thrust) - thrust[0])
+    # smooth: no thrust step beyond what the commanded reheat fuel explains between two samples
+    gain = ref["thrust_n"] - thrust[0]
+    allowed = 3.0 * gain * command_progress(held, top) + 0.002 * thrust[0]
+    steps = np.abs(np.diff(thrust))
+    assert np.all(steps[1:] <= allowed) and steps[0] <= allowed[0], (steps.max(), allowed.min())
     assert "Traceback" not in plant.log_path.read_text()

@@ -12,11 +12,13 @@ Bad input (``InputError``: a file or value refused by its loader) while the node
 in the options of ``vce_scenario``/``vce_replay`` (``input_error``), is one line on stderr
 and exit code 2, never a traceback.
 
-Ctrl-C and SIGTERM end the spin without a traceback (rclpy's signal handlers shut the
-context down: Jazzy's ``ExternalShutdownException`` pattern), also while the node is being
-made (the constructor's next rcl call then fails; that is exit 0); further signals are ignored
-while the node cleans up (so a run file is always finished); a configuration error is one
-line on stderr and exit code 2.
+Ctrl-C and SIGTERM end the spin without a traceback: rclpy's signal handlers shut the
+context down, and the Python handler they chain to (``_SignalFlag``) only notes the signal, so
+no ``KeyboardInterrupt`` lands inside a callback (a run file half-way through a chunk or a
+split stays whole). The spin ends when the callback in hand returns; a signal while the node
+is being made ends it after the constructor (or at its next rcl call, which then fails; exit
+0); further signals are ignored while the node cleans up, so a run file is always finished. A
+configuration error is one line on stderr and exit code 2.
 """
 import argparse
 import copy
@@ -266,6 +268,7 @@ def spin_node(make_node, name, config_errors=(), on_close=None, argv=None, cli=N
     code = None if cli is None else check_command_line(cli, argv)
     if code is not None:
         return code
+    signalled = _SignalFlag()  # before rclpy.init: its handlers chain to this one
     try:
         rclpy.init(args=argv)
     except Exception as exc:  # rcl's argument / params-file parse errors
@@ -278,30 +281,24 @@ def spin_node(make_node, name, config_errors=(), on_close=None, argv=None, cli=N
         print(f"[ERROR] [{name}]: {exc}", file=sys.stderr, flush=True)
         rclpy.try_shutdown()
         return 2
-    except (KeyboardInterrupt, ExternalShutdownException):
-        rclpy.try_shutdown()
-        return 0
     except Exception:
         # Ctrl-C/SIGTERM while the node is made: rclpy's handler shuts the context down
         # and the next rcl call (a parameter event, a timer) raises RCLError
-        if rclpy.ok():
+        if rclpy.ok() and not signalled:
             raise
+        rclpy.try_shutdown()
         return 0
     try:
-        try:
-            if node.context.ok():  # not shut down by a signal while the node was made
-                executor = make_executor(node.executor_kind, node.context)
-                executor.add_node(node)
-            while node.context.ok():
-                executor.spin_once(timeout_sec=SHUTDOWN_CHECK_S)
-        except Exception:
-            # a signal can shut the context down before the executor is made or while it
-            # builds its wait set; rclpy then raises RCLError("context is not valid")
-            # instead of ExternalShutdownException (an Exception too)
-            if node.context.ok():
-                raise
-    except KeyboardInterrupt:  # also when it lands while the handler above runs
-        pass
+        if node.context.ok() and not signalled:  # no signal while the node was made
+            executor = make_executor(node.executor_kind, node.context)
+            executor.add_node(node)
+        while node.context.ok() and not signalled:
+            executor.spin_once(timeout_sec=SHUTDOWN_CHECK_S)
+    except Exception:
+        # a signal can shut the context down while the executor is made or builds its wait
+        # set: rclpy then raises ExternalShutdownException or RCLError("context is not valid")
+        if node.context.ok() and not signalled:
+            raise
     finally:
         signal.signal(signal.SIGINT, signal.SIG_IGN)
         signal.signal(signal.SIGTERM, signal.SIG_IGN)
@@ -310,6 +307,25 @@ def spin_node(make_node, name, config_errors=(), on_close=None, argv=None, cli=N
         node.destroy_node()
         rclpy.try_shutdown()
     return 0
+
+
+class _SignalFlag:
+    """SIGINT/SIGTERM handler that notes the signal instead of raising ``KeyboardInterrupt``.
+
+    Installed before ``rclpy.init``, whose own handlers (shutting the context down) call it
+    after theirs; truthy once a signal has come.
+    """
+
+    def __init__(self):
+        self.count = 0
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(sig, self._note)
+
+    def _note(self, signum, frame):
+        self.count += 1
+
+    def __bool__(self):
+        return self.count > 0
 
 
 # a signal shuts the context down but may miss waking a wait that has no timer in it (an idle
