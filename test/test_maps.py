@@ -15,6 +15,8 @@ from vce_ros.engine.maps.tables import (
     compressor_lookup,
     compressor_surge_margin,
     format_map,
+    pack_map,
+    pack_maps,
     parse_map,
     read_map,
     turbine_lookup,
@@ -151,9 +153,10 @@ def test_generate_writes_valid_files(tmp_path):
 def test_compressor_reproduces_nodes(maps, name):
     """Compressor interpolation returns the grid values at the nodes."""
     m = maps[name]
+    pm = pack_map(m)  # what the njit lookups read
     for i, n in enumerate(m.speed):
         for j, b in enumerate(m.beta):
-            wc, pr, eta, off = compressor_lookup(m, n, b)
+            wc, pr, eta, off = compressor_lookup(pm, n, b)
             assert off == 0.0
             assert abs(wc - m.wc[i, j]) < 1e-12
             assert abs(pr - m.pr[i, j]) < 1e-12
@@ -164,9 +167,10 @@ def test_compressor_reproduces_nodes(maps, name):
 def test_turbine_reproduces_nodes(maps, name):
     """Turbine interpolation returns the grid values at the nodes."""
     m = maps[name]
+    pm = pack_map(m)  # what the njit lookups read
     for i, n in enumerate(m.speed):
         for j, p in enumerate(m.pr):
-            wc, eta, off = turbine_lookup(m, n, p)
+            wc, eta, off = turbine_lookup(pm, n, p)
             assert off == 0.0
             assert abs(wc - m.wc[i, j]) < 1e-12
             assert abs(eta - m.eta[i, j]) < 1e-12
@@ -189,16 +193,17 @@ def _jumps(f, xs, h):
 def test_compressor_c1(maps, name):
     """Compressor slopes are continuous across grid lines where bilinear ones jump."""
     m = maps[name]
+    pm = pack_map(m)  # what the njit lookups read
     tol = 1e-4
     for field in (0, 1, 2):
         for b0 in (0.12, 0.52, 0.93):
-            herm, lin = _jumps(lambda n, b0=b0, k=field: compressor_lookup(m, n, b0)[k], m.speed, 1e-6)
+            herm, lin = _jumps(lambda n, b0=b0, k=field: compressor_lookup(pm, n, b0)[k], m.speed, 1e-6)
             assert herm.max() < tol, (field, b0, herm)
             assert lin.min() > tol, (field, b0, lin)  # bilinear would fail here
         for n0 in (0.36, 0.87, 1.07):
             # small step: the steep choke extension is curved (the one-sided slopes of a
             # C1 curve still differ by about h |f''|)
-            herm, lin = _jumps(lambda b, n0=n0, k=field: compressor_lookup(m, n0, b)[k], m.beta, 1e-8)
+            herm, lin = _jumps(lambda b, n0=n0, k=field: compressor_lookup(pm, n0, b)[k], m.beta, 1e-8)
             assert herm.max() < tol, (field, n0, herm)
             # the choke extension continues the main part with its first secant, so at the
             # junction node (beta = B_E) a bilinear Wc has almost no slope jump either
@@ -210,15 +215,16 @@ def test_compressor_c1(maps, name):
 def test_turbine_c1(maps, name):
     """Turbine slopes are continuous across grid lines where bilinear ones jump."""
     m = maps[name]
+    pm = pack_map(m)  # what the njit lookups read
     tol = 2e-5
     for field in (0, 1):
         for p0 in (1.3, 2.2, 3.4):
-            herm, lin = _jumps(lambda n, p0=p0, k=field: turbine_lookup(m, n, p0)[k], m.speed, 1e-7)
+            herm, lin = _jumps(lambda n, p0=p0, k=field: turbine_lookup(pm, n, p0)[k], m.speed, 1e-7)
             assert herm.max() < tol, (field, p0, herm)
             assert lin.min() > tol, (field, p0, lin)
         for n0 in (0.55, 0.93, 1.12):
             # small step: the flow is steep and curved towards PR = 1
-            herm, lin = _jumps(lambda p, n0=n0, k=field: turbine_lookup(m, n0, p)[k], m.pr, 1e-8)
+            herm, lin = _jumps(lambda p, n0=n0, k=field: turbine_lookup(pm, n0, p)[k], m.pr, 1e-8)
             assert herm.max() < tol, (field, n0, herm)
             # the PR lines become straight where choked; bilinear fails on most of them
             assert np.mean(lin > tol) > 0.75, (field, n0, lin)
@@ -227,9 +233,10 @@ def test_turbine_c1(maps, name):
 def test_smooth_between_nodes_not_linear(maps):
     """Midpoint values differ from the linear average where the map is curved."""
     m = maps["hpc"]
+    pm = pack_map(m)  # what the njit lookups read
     i = int(np.searchsorted(m.speed, 1.0))
     for j in (0, N_EXT):  # first cell of the choke extension, first of the main part
-        _, pr, _, _ = compressor_lookup(m, 1.0, 0.5 * (m.beta[j] + m.beta[j + 1]))
+        _, pr, _, _ = compressor_lookup(pm, 1.0, 0.5 * (m.beta[j] + m.beta[j + 1]))
         assert abs(pr - 0.5 * (m.pr[i, j] + m.pr[i, j + 1])) > 1e-5
 
 
@@ -240,13 +247,14 @@ def test_smooth_between_nodes_not_linear(maps):
 def test_compressor_shape(maps, name):
     """Speed lines, surge line, choke, efficiency peak and design point look right."""
     m = maps[name]
+    pm = pack_map(m)  # what the njit lookups read
     assert m.speed[0] <= 0.2 + 1e-12 and m.speed[-1] >= 1.25 - 1e-12
     assert 12 <= m.speed.size <= 18
     assert np.all(np.diff(m.pr, axis=1) > 0.0)
     assert np.all(np.diff(m.wc, axis=1) < 0.0)
     # the same along finely interpolated speed lines
     for n in np.linspace(m.speed[0], m.speed[-1], 37):
-        vals = np.array([compressor_lookup(m, n, b)[:2] for b in np.linspace(0, 1, 201)])
+        vals = np.array([compressor_lookup(pm, n, b)[:2] for b in np.linspace(0, 1, 201)])
         assert np.all(np.diff(vals[:, 1]) > 0.0), n
         assert np.all(np.diff(vals[:, 0]) <= 0.0), n
     assert np.all(np.diff(m.pr[:, -1]) > 0.0)  # surge PR rises with speed
@@ -256,10 +264,10 @@ def test_compressor_shape(maps, name):
     i, _ = np.unravel_index(np.argmax(m.eta), m.eta.shape)
     assert 0.8 <= m.speed[i] <= 1.05
     # design point: near peak efficiency, with some surge margin
-    wc, pr, eta, off = compressor_lookup(m, m.design[0], m.design[1])
+    wc, pr, eta, off = compressor_lookup(pm, m.design[0], m.design[1])
     assert off == 0.0 and m.design[0] == 1.0 and m.design[1] == main_to_beta(0.55)
     assert eta > m.eta.max() - 0.02
-    sm = compressor_surge_margin(m, m.design[0], wc, pr)
+    sm = compressor_surge_margin(pm, m.design[0], wc, pr)
     assert 0.15 <= sm <= 0.25
 
 
@@ -267,6 +275,7 @@ def test_compressor_shape(maps, name):
 def test_turbine_shape(maps, name):
     """Turbine flow rises with PR and is choked at the top; eta peaks at design."""
     m = maps[name]
+    pm = pack_map(m)  # what the njit lookups read
     assert np.all(np.diff(m.wc, axis=1) >= 0.0)
     k = int(np.searchsorted(m.speed, 1.0))
     assert m.speed[k] == 1.0
@@ -275,10 +284,10 @@ def test_turbine_shape(maps, name):
     assert (w.max() - w.min()) / w.max() < 0.01
     # fine check of the interpolated flow
     pf = np.linspace(m.pr[0], m.pr[-1], 400)
-    wf = np.array([turbine_lookup(m, 1.0, p)[0] for p in pf])
+    wf = np.array([turbine_lookup(pm, 1.0, p)[0] for p in pf])
     assert np.all(np.diff(wf) >= -1e-12)
     # efficiency peaks at the design point
-    _, ed, off = turbine_lookup(m, m.design[0], m.design[1])
+    _, ed, off = turbine_lookup(pm, m.design[0], m.design[1])
     assert off == 0.0 and ed >= m.eta.max() - 1e-3
 
 
@@ -288,31 +297,33 @@ def test_turbine_shape(maps, name):
 def test_compressor_clamping(maps):
     """Out-of-range nc or beta is clamped to the edge and flagged."""
     m = maps["fan"]
+    pm = pack_map(m)  # what the njit lookups read
     for n in (0.5, 0.93, 1.0):
-        on = compressor_lookup(m, n, 1.0)
-        hi = compressor_lookup(m, n, 1.3)
+        on = compressor_lookup(pm, n, 1.0)
+        hi = compressor_lookup(pm, n, 1.3)
         assert on[3] == 0.0 and hi[3] == 1.0
         assert hi[:3] == on[:3]
-        lo = compressor_lookup(m, n, -0.2)
-        assert lo[3] == 1.0 and lo[:3] == compressor_lookup(m, n, 0.0)[:3]
-    low = compressor_lookup(m, 0.1, 0.4)
-    assert low[3] == 1.0 and low[:3] == compressor_lookup(m, m.speed[0], 0.4)[:3]
-    high = compressor_lookup(m, 1.4, 0.4)
-    assert high[3] == 1.0 and high[:3] == compressor_lookup(m, m.speed[-1], 0.4)[:3]
-    assert compressor_lookup(m, 0.77, 0.31)[3] == 0.0
-    assert compressor_lookup(m, np.nan, 0.31)[3] == 1.0
+        lo = compressor_lookup(pm, n, -0.2)
+        assert lo[3] == 1.0 and lo[:3] == compressor_lookup(pm, n, 0.0)[:3]
+    low = compressor_lookup(pm, 0.1, 0.4)
+    assert low[3] == 1.0 and low[:3] == compressor_lookup(pm, m.speed[0], 0.4)[:3]
+    high = compressor_lookup(pm, 1.4, 0.4)
+    assert high[3] == 1.0 and high[:3] == compressor_lookup(pm, m.speed[-1], 0.4)[:3]
+    assert compressor_lookup(pm, 0.77, 0.31)[3] == 0.0
+    assert compressor_lookup(pm, np.nan, 0.31)[3] == 1.0
 
 
 def test_turbine_clamping(maps):
     """Out-of-range nc or pr is clamped to the edge and flagged."""
     m = maps["hpt"]
-    hi = turbine_lookup(m, 1.0, 50.0)
-    assert hi[2] == 1.0 and hi[:2] == turbine_lookup(m, 1.0, m.pr[-1])[:2]
-    lo = turbine_lookup(m, 1.0, 1.0)
-    assert lo[2] == 1.0 and lo[:2] == turbine_lookup(m, 1.0, m.pr[0])[:2]
-    low = turbine_lookup(m, 0.1, 2.0)
-    assert low[2] == 1.0 and low[:2] == turbine_lookup(m, m.speed[0], 2.0)[:2]
-    assert turbine_lookup(m, 0.83, 2.7)[2] == 0.0
+    pm = pack_map(m)  # what the njit lookups read
+    hi = turbine_lookup(pm, 1.0, 50.0)
+    assert hi[2] == 1.0 and hi[:2] == turbine_lookup(pm, 1.0, m.pr[-1])[:2]
+    lo = turbine_lookup(pm, 1.0, 1.0)
+    assert lo[2] == 1.0 and lo[:2] == turbine_lookup(pm, 1.0, m.pr[0])[:2]
+    low = turbine_lookup(pm, 0.1, 2.0)
+    assert low[2] == 1.0 and low[:2] == turbine_lookup(pm, m.speed[0], 2.0)[:2]
+    assert turbine_lookup(pm, 0.83, 2.7)[2] == 0.0
 
 
 # ----------------------------------------------------------------- inversion, surge margin
@@ -322,18 +333,19 @@ def test_turbine_clamping(maps):
 def test_beta_from_pr_inverts_lookup(maps, name):
     """compressor_beta_from_pr inverts compressor_lookup and clamps beyond the line ends."""
     m = maps[name]
+    pm = pack_map(m)  # what the njit lookups read
     for n in np.linspace(m.speed[0], m.speed[-1], 29):
         for b in np.linspace(0.0, 1.0, 41):
-            pr = compressor_lookup(m, n, b)[1]
-            bb, off = compressor_beta_from_pr(m, n, pr)
+            pr = compressor_lookup(pm, n, b)[1]
+            bb, off = compressor_beta_from_pr(pm, n, pr)
             assert abs(bb - b) < 1e-10, (n, b, bb)
             assert off == 0.0
     n = 0.9
-    pr_s = compressor_lookup(m, n, 1.0)[1]
-    pr_c = compressor_lookup(m, n, 0.0)[1]
-    assert compressor_beta_from_pr(m, n, pr_s * 1.1) == (1.0, 1.0)
-    assert compressor_beta_from_pr(m, n, pr_c * 0.9) == (0.0, 1.0)
-    b, off = compressor_beta_from_pr(m, 0.1, compressor_lookup(m, 0.1, 0.5)[1])
+    pr_s = compressor_lookup(pm, n, 1.0)[1]
+    pr_c = compressor_lookup(pm, n, 0.0)[1]
+    assert compressor_beta_from_pr(pm, n, pr_s * 1.1) == (1.0, 1.0)
+    assert compressor_beta_from_pr(pm, n, pr_c * 0.9) == (0.0, 1.0)
+    b, off = compressor_beta_from_pr(pm, 0.1, compressor_lookup(pm, 0.1, 0.5)[1])
     assert off == 1.0 and abs(b - 0.5) < 1e-10
 
 
@@ -341,23 +353,32 @@ def test_beta_from_pr_inverts_lookup(maps, name):
 def test_surge_margin(maps, name):
     """Surge margin is zero on the surge line, positive and growing below it."""
     m = maps[name]
+    pm = pack_map(m)  # what the njit lookups read
     for n in np.linspace(0.25, 1.2, 20):
-        wc, pr, _, _ = compressor_lookup(m, n, 1.0)
-        assert abs(compressor_surge_margin(m, n, wc, pr)) < 1e-12
+        wc, pr, _, _ = compressor_lookup(pm, n, 1.0)
+        assert abs(compressor_surge_margin(pm, n, wc, pr)) < 1e-12
         prev = 0.0
         for b in (0.9, 0.7, 0.5, 0.3, 0.1, 0.0):
-            wc, pr, _, _ = compressor_lookup(m, n, b)
-            sm = compressor_surge_margin(m, n, wc, pr)
+            wc, pr, _, _ = compressor_lookup(pm, n, b)
+            sm = compressor_surge_margin(pm, n, wc, pr)
             assert sm > prev, (n, b, sm)
             prev = sm
-        wc, pr, _, _ = compressor_lookup(m, n, 1.0)
-        assert compressor_surge_margin(m, n, wc, pr * 1.05) < 0.0
+        wc, pr, _, _ = compressor_lookup(pm, n, 1.0)
+        assert compressor_surge_margin(pm, n, wc, pr * 1.05) < 0.0
 
 
-def test_plain_tuple_accepted(maps):
-    """A plain tuple of the fields works like the NamedTuple."""
-    m = maps["fan"]
-    assert compressor_lookup(tuple(m), 0.9, 0.4) == compressor_lookup(m, 0.9, 0.4)
+def test_the_kernels_rows_read_as_their_maps(maps):
+    """Each row of ``pack_maps`` (zero-padded to the longest) reads as its map's ``pack_map``."""
+    names = COMPRESSORS + TURBINES
+    rows = pack_maps([maps[n] for n in names])
+    assert rows.shape[0] == 5 and rows.shape[1] == max(pack_map(maps[n]).size for n in names)
+    for row, name in zip(rows, names):
+        m = maps[name]
+        lookup, axis = (compressor_lookup, m.beta) if name in COMPRESSORS else (turbine_lookup,
+                                                                               m.pr)
+        for x in np.linspace(axis[0], axis[-1], 7):
+            for n in (m.speed[0], 0.93, m.speed[-1] + 0.1):
+                assert lookup(row, n, x) == lookup(pack_map(m), n, x), (name, n, x)
 
 
 # ----------------------------------------------------------------- coverage of the extended maps
@@ -379,10 +400,12 @@ def test_design_point_lookups_unchanged(maps):
     """The design point of every map gives the values the engine's scaling was built on."""
     for name in COMPRESSORS:
         m = maps[name]
-        assert compressor_lookup(m, m.design[0], m.design[1])[:3] == DESIGN_LOOKUPS[name]
+        pm = pack_map(m)  # what the njit lookups read
+        assert compressor_lookup(pm, m.design[0], m.design[1])[:3] == DESIGN_LOOKUPS[name]
     for name in TURBINES:
         m = maps[name]
-        assert turbine_lookup(m, m.design[0], m.design[1])[:2] == DESIGN_LOOKUPS[name]
+        pm = pack_map(m)  # what the njit lookups read
+        assert turbine_lookup(pm, m.design[0], m.design[1])[:2] == DESIGN_LOOKUPS[name]
     eng = load_engine()
     prs = [3.7, 1.25, 6.3] + list(eng.design.pr[3:])
     for k, name in enumerate(COMPRESSORS + TURBINES):
@@ -413,6 +436,7 @@ def test_old_region_unchanged(maps, name):
 def test_choke_extension(maps, name):
     """Every speed line runs on at choked flow down to PR <= 1.1, efficiency falling away."""
     m = maps[name]
+    pm = pack_map(m)  # what the njit lookups read
     assert m.speed[0] <= 0.2 and m.speed[-1] >= 1.25
     assert np.all(m.pr[:, 0] > 1.0) and np.all(m.pr[:, 0] <= 1.1)
     j = int(np.searchsorted(m.beta, B_E))  # junction with the main part
@@ -424,7 +448,7 @@ def test_choke_extension(maps, name):
     assert np.all(m.eta > 0.0)
     # lookups on every speed line between the nodes: PR rising, Wc not rising, eta > 0
     for n in np.linspace(m.speed[0], m.speed[-1], 61):
-        vals = np.array([compressor_lookup(m, n, b)[:3] for b in np.linspace(0.0, B_E, 121)])
+        vals = np.array([compressor_lookup(pm, n, b)[:3] for b in np.linspace(0.0, B_E, 121)])
         assert vals[0, 1] <= 1.1 and np.all(np.diff(vals[:, 1]) > 0.0), n
         assert np.all(np.diff(vals[:, 0]) <= 0.0) and np.all(vals[:, 2] > 0.0), n
 
@@ -433,12 +457,13 @@ def test_choke_extension(maps, name):
 def test_turbine_low_pr_and_speed_range(maps, name):
     """Turbine maps reach PR <= 1.05 with the flow falling towards zero, speeds 0.2..1.3."""
     m = maps[name]
+    pm = pack_map(m)  # what the njit lookups read
     assert m.pr[0] <= 1.05 and m.speed[0] <= 0.2 and m.speed[-1] >= 1.3
     assert np.all(m.wc[:, 0] < 0.4 * m.wc[:, -1])
     k = int(np.searchsorted(m.pr, 1.05))
     assert m.pr[k] == 1.05 and np.all(m.eta[:, 0] < 0.7 * m.eta[:, k])
     for n in np.linspace(m.speed[0], m.speed[-1], 27):
-        vals = np.array([turbine_lookup(m, n, p)[:2] for p in np.geomspace(m.pr[0], 1.2, 80)])
+        vals = np.array([turbine_lookup(pm, n, p)[:2] for p in np.geomspace(m.pr[0], 1.2, 80)])
         assert np.all(np.diff(vals[:, 0]) > 0.0) and np.all(vals[:, 1] > 0.0), n
 
 

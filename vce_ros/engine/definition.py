@@ -27,8 +27,8 @@ from vce_ros.engine.thermo.atmosphere import (ALTITUDE_M, ISA_DEVIATION_K, MACH,
 from vce_ros.engine.components.combustor import burner_exit
 from vce_ros.engine.health import health_from_doc, health_scales
 from vce_ros.engine.thermo.gasdyn import flow_constant, lam_from_pi, pi_lam, q_lam
-from vce_ros.engine.maps.tables import (CompressorMap, TurbineMap, compressor_lookup, read_map,
-                                        turbine_lookup)
+from vce_ros.engine.maps.tables import (CompressorMap, TurbineMap, compressor_lookup, pack_map,
+                                        read_map, turbine_lookup)
 from vce_ros.engine.components.mixer import mix_forward
 from vce_ros.engine.components.nozzle import convergent_nozzle
 from vce_ros.engine.vocabulary import COMPONENTS, P_STD_PA, T_STD_K, VOLUME_NAMES
@@ -202,14 +202,14 @@ def _area_for_static(w, pt, tt, far, ps):
 
 
 def _scale_compressor(cmap, w, pt, tt, pr, eta, n_rpm):
-    wc_m, pr_m, eta_m, _ = compressor_lookup(cmap, cmap.design[0], cmap.design[1])
+    wc_m, pr_m, eta_m, _ = compressor_lookup(pack_map(cmap), *cmap.design)
     nc = n_rpm / math.sqrt(tt / T_STD_K)
     return [_corrected(w, pt, tt) / wc_m, (pr - 1.0) / (pr_m - 1.0), eta / eta_m, nc,
             cmap.design[0]]
 
 
 def _scale_turbine(tmap, w, pt, tt, pr, eta, n_rpm):
-    wc_m, eta_m, _ = turbine_lookup(tmap, tmap.design[0], tmap.design[1])
+    wc_m, eta_m, _ = turbine_lookup(pack_map(tmap), *tmap.design)
     nc = n_rpm / math.sqrt(tt / T_STD_K)
     return [_corrected(w, pt, tt) / wc_m, (pr - 1.0) / (tmap.design[1] - 1.0), eta / eta_m,
             nc, tmap.design[0]]

@@ -3,7 +3,8 @@
 A component's scaling array ``sc`` holds ``[s_wc, s_pr, s_eta, nc_design, map_speed_design]``:
 ``PR = s_pr (PR_map - 1) + 1``, ``Wc = s_wc Wc_map``, ``eta = s_eta eta_map``, and the map
 speed is ``map_speed_design * nc / nc_design`` with ``nc = n / sqrt(tt_in / T_STD_K)`` (rpm).
-Corrected flow is ``w sqrt(tt/T_STD_K) / (pt/P_STD_PA)`` (kg/s).
+Corrected flow is ``w sqrt(tt/T_STD_K) / (pt/P_STD_PA)`` (kg/s). ``cmap`` / ``tmap``: the
+component's map packed into one array (``maps.tables.pack_map``).
 """
 import math
 from enum import IntEnum

@@ -102,8 +102,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from vce_ros.engine.maps.tables import (CompressorMap, TurbineMap, compressor_lookup, read_map,
-                                        turbine_lookup, write_map)
+from vce_ros.engine.maps.tables import (CompressorMap, TurbineMap, compressor_lookup, pack_map,
+                                        read_map, turbine_lookup, write_map)
 
 COMPRESSOR_SPEEDS = np.array(
     [0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.85, 0.9, 0.95, 1.0, 1.05, 1.1, 1.15, 1.2, 1.25])
@@ -359,6 +359,7 @@ def plot_maps(outdir, map_dir=None):
     os.makedirs(outdir, exist_ok=True)
     paths = []
     for name, m in maps.items():
+        packed = pack_map(m)
         if isinstance(m, CompressorMap):
             fig, ax = plt.subplots(figsize=(8, 6.5))
             nf = np.linspace(m.speed[0], m.speed[-1], 120)
@@ -368,7 +369,7 @@ def plot_maps(outdir, map_dir=None):
             E = np.empty_like(W)
             for i, n in enumerate(nf):
                 for j, b in enumerate(bf):
-                    W[i, j], P[i, j], E[i, j], _ = compressor_lookup(m, n, b)
+                    W[i, j], P[i, j], E[i, j], _ = compressor_lookup(packed, n, b)
             emax = float(m.eta.max())
             levels = np.round(emax - np.array([0.30, 0.2, 0.12, 0.08, 0.05, 0.03, 0.015,
                                                0.005]), 3)
@@ -378,14 +379,14 @@ def plot_maps(outdir, map_dir=None):
                 ax.plot(m.wc[:, j], m.pr[:, j], color="0.75", lw=0.6, ls="--")
             for i, n in enumerate(m.speed):
                 bl = np.linspace(0.0, 1.0, 60)
-                w = [compressor_lookup(m, n, b)[0] for b in bl]
-                p = [compressor_lookup(m, n, b)[1] for b in bl]
+                w = [compressor_lookup(packed, n, b)[0] for b in bl]
+                p = [compressor_lookup(packed, n, b)[1] for b in bl]
                 ax.plot(w, p, color="tab:blue", lw=1.0)
                 ax.plot(m.wc[i], m.pr[i], ".", color="tab:blue", ms=2)
                 ax.annotate(f"{n:g}", (m.wc[i, -1], m.pr[i, -1]), fontsize=7,
                             xytext=(-14, 3), textcoords="offset points")
             ax.plot(m.wc[:, -1], m.pr[:, -1], color="tab:red", lw=2.0, label="surge line")
-            wd, pd, ed, _ = compressor_lookup(m, m.design[0], m.design[1])
+            wd, pd, ed, _ = compressor_lookup(packed, m.design[0], m.design[1])
             ax.plot([wd], [pd], "k*", ms=12, label=f"design (eta {ed:.3f})")
             ax.set_xlabel("corrected flow (map-relative)")
             ax.set_ylabel("total pressure ratio")
@@ -398,11 +399,11 @@ def plot_maps(outdir, map_dir=None):
             fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(12, 5))
             pf = np.geomspace(m.pr[0], m.pr[-1], 200)
             for n in m.speed:
-                w = [turbine_lookup(m, n, p)[0] for p in pf]
-                e = [turbine_lookup(m, n, p)[1] for p in pf]
+                w = [turbine_lookup(packed, n, p)[0] for p in pf]
+                e = [turbine_lookup(packed, n, p)[1] for p in pf]
                 ax1.plot(pf - 1.0, w, lw=1.0, label=f"{n:g}")
                 ax2.plot(pf - 1.0, e, lw=1.0, label=f"{n:g}")
-            wd, ed, _ = turbine_lookup(m, m.design[0], m.design[1])
+            wd, ed, _ = turbine_lookup(packed, m.design[0], m.design[1])
             ax1.plot([m.design[1] - 1.0], [wd], "k*", ms=12)
             ax2.plot([m.design[1] - 1.0], [ed], "k*", ms=12)
             ticks = [t for t in (1.01, 1.05, 1.2, 1.5, 2.0, 3.0, 5.0, 7.0)

@@ -19,9 +19,9 @@ Data structures
     ``speed`` (Ns,); ``pr`` (Np,) ascending expansion ratio (> 1); ``wc``, ``eta``
     (Ns, Np); ``design`` (2,) = [speed_d, pr_d].
 
-All fields are C-contiguous float64 arrays, so a map passes into numba ``njit``
-functions as a (named) tuple; the njit functions index fields by position, so
-a plain ``tuple(m)`` works as well.
+All fields are C-contiguous float64 arrays. The njit lookups read a map *packed* into one
+float64 array (``pack_map``: the axis lengths, the axes, then the tables), and the kernels
+hold the engine's five maps as the rows of one array (``pack_maps``).
 
 File format (plain text, ``.map``)
 ----------------------------------
@@ -58,9 +58,9 @@ slopes from the three-point finite difference on the (possibly non-uniform)
 grid and one-sided secants at the ends.  It reproduces the grid nodes exactly
 and is C1 everywhere inside the table.  Inputs outside the table are clamped to
 its edge and flagged (``offmap = 1.0``), never extrapolated.  The njit functions
-use ``error_model="numpy"`` (no exceptions, no Python objects, no allocation) and
-keep array accesses out of branches with single exits, so numba prunes all
-reference counting; a lookup costs about 40-80 ns.
+use ``error_model="numpy"`` (no exceptions, no Python objects, no allocation) and read
+the packed map in place by index (no views, whose references numba would count atomically
+wherever a branch follows); a lookup costs about 40-80 ns.
 
 Length: one file format with its parser/writer and the numba lookups that read it;
 the 64-line docstring is the format's specification.
@@ -353,17 +353,55 @@ def as_numba(m):
     return type(m)(*(np.ascontiguousarray(np.array(f, dtype=np.float64)) for f in m))
 
 
+PACK_HEAD = 2  # a packed map's header: the lengths of its two axes
+
+
+def pack_map(m):
+    """Map ``m`` as the one float64 array the njit lookups read.
+
+    ``[Ns, Nb, speed (Ns), beta (Nb), wc, pr, eta]`` for a compressor, ``[Ns, Np, speed, pr
+    (Np), wc, eta]`` for a turbine; each table (Ns, Nb) row by row. One array, not a tuple of
+    six: a kernel with a branch increfs every array it holds, so the engine's maps as five
+    arrays (``pack_maps``) cost five atomic increments there, not thirty.
+    """
+    compressor = isinstance(m, CompressorMap)
+    axis = m.beta if compressor else m.pr
+    tables = (m.wc, m.pr, m.eta) if compressor else (m.wc, m.eta)
+    return np.concatenate(([len(m.speed), len(axis)], m.speed, axis,
+                           *(np.ravel(t) for t in tables))).astype(np.float64)
+
+
+def pack_maps(maps):
+    """The packed ``maps`` as the rows of one zero-padded 2-D array, in order."""
+    rows = [pack_map(m) for m in maps]
+    out = np.zeros((len(rows), max(len(r) for r in rows)))
+    for k, row in enumerate(rows):
+        out[k, :len(row)] = row
+    return out
+
+
 # --------------------------------------------------------------------------- njit core
+# A packed map ``p`` (``pack_map``) is read in place: an axis is its first index ``o`` in p
+# and its length ``n``, a table its first index and its row length (one row per speed). No
+# views: each would be a reference that numba counts wherever a branch follows.
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def _cell(x, v):
-    """Index i of the cell [x[i], x[i+1]] holding v (v already clamped to the axis)."""
+def _layout(p):
+    """(Ns, Nb, index of the speed axis, of the second axis, of the first table, table size)."""
+    ns = int(p[0])
+    nb = int(p[1])
+    return ns, nb, PACK_HEAD, PACK_HEAD + ns, PACK_HEAD + ns + nb, ns * nb
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _cell(p, o, n, v):
+    """Index i of the cell [x[i], x[i+1]] of axis (o, n) holding v (v already clamped)."""
     lo = 0
-    hi = x.shape[0] - 1
+    hi = n - 1
     while hi - lo > 1:
         mid = (lo + hi) >> 1
-        if v >= x[mid]:
+        if v >= p[o + mid]:
             lo = mid
         else:
             hi = mid
@@ -375,8 +413,6 @@ def _slope_coef(xm, x0, xp, first, last):
     """Coefficients (a, b, c) of the slope at a node x0 on f[k-1], f[k], f[k+1].
 
     xm, xp are the neighbouring nodes; one-sided secants where first/last is set.
-    Scalars only (no array use inside branches keeps numba's refcount pruning
-    effective, so the lookups do no atomic reference counting).
     """
     if first:
         a = 0.0
@@ -394,15 +430,14 @@ def _slope_coef(xm, x0, xp, first, last):
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def _hermite_weights(x, i, t):
-    """Hermite weights on nodes i-1, i, i+1, i+2 at fraction t of cell i of axis x."""
-    n = x.shape[0]
+def _hermite_weights(p, o, n, i, t):
+    """Hermite weights on nodes i-1, i, i+1, i+2 at fraction t of cell i of axis (o, n)."""
     im = i - 1 if i > 0 else 0
     ip = i + 2 if i + 2 < n else n - 1
-    xm = x[im]
-    x0 = x[i]
-    x1 = x[i + 1]
-    x2 = x[ip]
+    xm = p[o + im]
+    x0 = p[o + i]
+    x1 = p[o + i + 1]
+    x2 = p[o + ip]
     h = x1 - x0
     t2 = t * t
     t3 = t2 * t
@@ -420,18 +455,18 @@ def _hermite_weights(x, i, t):
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def _weights(x, v):
+def _weights(p, o, n, v):
     """Cell index i and Hermite weights on nodes i-1, i, i+1, i+2 for position v."""
-    i = _cell(x, v)
-    wm, w0, w1, w2 = _hermite_weights(x, i, (v - x[i]) / (x[i + 1] - x[i]))
+    i = _cell(p, o, n, v)
+    wm, w0, w1, w2 = _hermite_weights(p, o, n, i, (v - p[o + i]) / (p[o + i + 1] - p[o + i]))
     return i, wm, w0, w1, w2
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def _clamp(x, v):
-    """Clamp v to the axis x; returns (v, flag) with flag 1.0 if clamped or NaN."""
-    lo = x[0]
-    hi = x[x.shape[0] - 1]
+def _clamp(p, o, n, v):
+    """Clamp v to the axis (o, n); returns (v, flag) with flag 1.0 if clamped or NaN."""
+    lo = p[o]
+    hi = p[o + n - 1]
     flag = 0.0
     if v < lo:
         v = lo
@@ -445,110 +480,107 @@ def _clamp(x, v):
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def _eval(tab, i, a0, a1, a2, a3, j, b0, b1, b2, b3):
-    """Separable 4x4 weighted sum of tab around cell (i, j)."""
-    n0 = tab.shape[0]
-    n1 = tab.shape[1]
+def _eval(p, o, n0, n1, i, a0, a1, a2, a3, j, b0, b1, b2, b3):
+    """Separable 4x4 weighted sum of the (n0, n1) table at o around cell (i, j)."""
     im = i - 1 if i > 0 else 0
     ip = i + 2 if i + 2 < n0 else n0 - 1
     jm = j - 1 if j > 0 else 0
     jp = j + 2 if j + 2 < n1 else n1 - 1
-    r0 = b0 * tab[im, jm] + b1 * tab[im, j] + b2 * tab[im, j + 1] + b3 * tab[im, jp]
-    r1 = b0 * tab[i, jm] + b1 * tab[i, j] + b2 * tab[i, j + 1] + b3 * tab[i, jp]
-    r2 = b0 * tab[i + 1, jm] + b1 * tab[i + 1, j] + b2 * tab[i + 1, j + 1] + b3 * tab[i + 1, jp]
-    r3 = b0 * tab[ip, jm] + b1 * tab[ip, j] + b2 * tab[ip, j + 1] + b3 * tab[ip, jp]
-    return a0 * r0 + a1 * r1 + a2 * r2 + a3 * r3
+    rm = o + im * n1
+    r0 = o + i * n1
+    r1 = r0 + n1
+    rp = o + ip * n1
+    s0 = b0 * p[rm + jm] + b1 * p[rm + j] + b2 * p[rm + j + 1] + b3 * p[rm + jp]
+    s1 = b0 * p[r0 + jm] + b1 * p[r0 + j] + b2 * p[r0 + j + 1] + b3 * p[r0 + jp]
+    s2 = b0 * p[r1 + jm] + b1 * p[r1 + j] + b2 * p[r1 + j + 1] + b3 * p[r1 + jp]
+    s3 = b0 * p[rp + jm] + b1 * p[rp + j] + b2 * p[rp + j + 1] + b3 * p[rp + jp]
+    return a0 * s0 + a1 * s1 + a2 * s2 + a3 * s3
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def _col(tab, i, a0, a1, a2, a3, j):
-    """Value of column j interpolated along the first axis (speed) around row cell i."""
-    n0 = tab.shape[0]
+def _col(p, o, n0, n1, i, a0, a1, a2, a3, j):
+    """Column j of the (n0, n1) table at o interpolated along speed around row cell i."""
     im = i - 1 if i > 0 else 0
     ip = i + 2 if i + 2 < n0 else n0 - 1
-    return a0 * tab[im, j] + a1 * tab[i, j] + a2 * tab[i + 1, j] + a3 * tab[ip, j]
+    return (a0 * p[o + im * n1 + j] + a1 * p[o + i * n1 + j] + a2 * p[o + (i + 1) * n1 + j]
+            + a3 * p[o + ip * n1 + j])
 
 
 @njit(cache=True, error_model="numpy")
-def compressor_lookup(m, nc, beta):
-    """Compressor map at (nc, beta) -> (wc, pr, eta, offmap).
+def compressor_lookup(p, nc, beta):
+    """Compressor map (packed, ``pack_map``) at (nc, beta) -> (wc, pr, eta, offmap).
 
     ``offmap`` is 0.0 on the map and 1.0 if nc or beta had to be clamped.
     """
-    speed = m[0]
-    bax = m[1]
-    nc, f1 = _clamp(speed, nc)
-    beta, f2 = _clamp(bax, beta)
-    i, a0, a1, a2, a3 = _weights(speed, nc)
-    j, b0, b1, b2, b3 = _weights(bax, beta)
-    wc = _eval(m[2], i, a0, a1, a2, a3, j, b0, b1, b2, b3)
-    pr = _eval(m[3], i, a0, a1, a2, a3, j, b0, b1, b2, b3)
-    eta = _eval(m[4], i, a0, a1, a2, a3, j, b0, b1, b2, b3)
+    ns, nb, o_n, o_b, o_wc, size = _layout(p)
+    nc, f1 = _clamp(p, o_n, ns, nc)
+    beta, f2 = _clamp(p, o_b, nb, beta)
+    i, a0, a1, a2, a3 = _weights(p, o_n, ns, nc)
+    j, b0, b1, b2, b3 = _weights(p, o_b, nb, beta)
+    wc = _eval(p, o_wc, ns, nb, i, a0, a1, a2, a3, j, b0, b1, b2, b3)
+    pr = _eval(p, o_wc + size, ns, nb, i, a0, a1, a2, a3, j, b0, b1, b2, b3)
+    eta = _eval(p, o_wc + 2 * size, ns, nb, i, a0, a1, a2, a3, j, b0, b1, b2, b3)
     return wc, pr, eta, max(f1, f2)
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def _beta_on_line(m, i, a0, a1, a2, a3, pr):
+def _beta_on_line(p, o_b, o_pr, ns, nb, i, a0, a1, a2, a3, pr):
     """Beta cell j, fraction t in it, beta and offmap on the speed line of weights (i, a*).
 
+    ``o_b``, ``o_pr``: where the beta axis and the pressure-ratio table start in ``p``.
     Safeguarded Newton/bisection on the interpolated speed line (tolerance 1e-13 in
     beta). If pr lies above the surge end (below the choke end) beta is clamped to
     1 (0), at t = 1 of the last cell (t = 0 of the first), and offmap is 1.0; a NaN pr
     gives a NaN beta and t.
     """
-    bax = m[1]
-    prt = m[3]
-    nb = bax.shape[0]
-    g_lo = _col(prt, i, a0, a1, a2, a3, 0)
-    g_hi = _col(prt, i, a0, a1, a2, a3, nb - 1)
-    # clamp pr to the speed line; the array work below then runs on every path
-    # (single exit keeps numba's refcount pruning effective: no atomics per call)
+    g_lo = _col(p, o_pr, ns, nb, i, a0, a1, a2, a3, 0)
+    g_hi = _col(p, o_pr, ns, nb, i, a0, a1, a2, a3, nb - 1)
     side = 0
-    p = pr
+    q = pr
     if pr > g_hi:
-        p = g_hi
+        q = g_hi
         side = 1
     elif pr < g_lo:
-        p = g_lo
+        q = g_lo
         side = -1
     elif math.isnan(pr):
-        p = g_lo
+        q = g_lo
         side = 2
-    # bracket the node cell: g(lo) <= p <= g(hi)
+    # bracket the node cell: g(lo) <= q <= g(hi)
     lo = 0
     hi = nb - 1
     while hi - lo > 1:
         mid = (lo + hi) >> 1
-        if _col(prt, i, a0, a1, a2, a3, mid) <= p:
+        if _col(p, o_pr, ns, nb, i, a0, a1, a2, a3, mid) <= q:
             lo = mid
         else:
             hi = mid
     j = lo
     jm = j - 1 if j > 0 else 0
     jp = j + 2 if j + 2 < nb else nb - 1
-    gm = _col(prt, i, a0, a1, a2, a3, jm)
-    g0 = _col(prt, i, a0, a1, a2, a3, j)
-    g1 = _col(prt, i, a0, a1, a2, a3, j + 1)
-    g2 = _col(prt, i, a0, a1, a2, a3, jp)
-    xm = bax[jm]
-    x0 = bax[j]
-    x1 = bax[j + 1]
-    x2 = bax[jp]
+    gm = _col(p, o_pr, ns, nb, i, a0, a1, a2, a3, jm)
+    g0 = _col(p, o_pr, ns, nb, i, a0, a1, a2, a3, j)
+    g1 = _col(p, o_pr, ns, nb, i, a0, a1, a2, a3, j + 1)
+    g2 = _col(p, o_pr, ns, nb, i, a0, a1, a2, a3, jp)
+    xm = p[o_b + jm]
+    x0 = p[o_b + j]
+    x1 = p[o_b + j + 1]
+    x2 = p[o_b + jp]
     h = x1 - x0
     ca, cb, cc = _slope_coef(xm, x0, x1, j == 0, False)
     s0 = (ca * gm + cb * g0 + cc * g1) * h
     ca, cb, cc = _slope_coef(x0, x1, x2, False, j + 2 >= nb)
     s1 = (ca * g0 + cb * g1 + cc * g2) * h
-    # p(t) = g0 + s0 t + c2 t^2 + c3 t^3 on t in [0, 1]
+    # q(t) = g0 + s0 t + c2 t^2 + c3 t^3 on t in [0, 1]
     c2 = 3.0 * (g1 - g0) - 2.0 * s0 - s1
     c3 = 2.0 * (g0 - g1) + s0 + s1
     tl = 0.0
     th = 1.0
-    t = (p - g0) / (g1 - g0)
+    t = (q - g0) / (g1 - g0)
     t = min(max(t, 0.0), 1.0)
     tol = 1e-13 / h
     for _ in range(100):
-        f = g0 - p + t * (s0 + t * (c2 + t * c3))
+        f = g0 - q + t * (s0 + t * (c2 + t * c3))
         if f < 0.0:
             tl = t
         elif f > 0.0:
@@ -565,15 +597,15 @@ def _beta_on_line(m, i, a0, a1, a2, a3, pr):
             break
     beta = x0 + t * h
     off = 0.0
-    if side == 1 or (side == 0 and p == g_hi):
+    if side == 1 or (side == 0 and q == g_hi):
         j = nb - 2
         t = 1.0
-        beta = bax[nb - 1]
+        beta = p[o_b + nb - 1]
         off = 1.0 if side == 1 else 0.0
-    elif side == -1 or (side == 0 and p == g_lo):
+    elif side == -1 or (side == 0 and q == g_lo):
         j = 0
         t = 0.0
-        beta = bax[0]
+        beta = p[o_b]
         off = 1.0 if side == -1 else 0.0
     elif side == 2:
         j = 0
@@ -584,36 +616,37 @@ def _beta_on_line(m, i, a0, a1, a2, a3, pr):
 
 
 @njit(cache=True, error_model="numpy")
-def compressor_beta_from_pr(m, nc, pr):
-    """Beta on speed line nc whose PR equals pr -> (beta, offmap).
+def compressor_beta_from_pr(p, nc, pr):
+    """Beta on speed line nc of packed map ``p`` whose PR equals pr -> (beta, offmap).
 
     ``_beta_on_line``'s search; offmap is also 1.0 if nc was clamped.
     """
-    nc, off = _clamp(m[0], nc)
-    i, a0, a1, a2, a3 = _weights(m[0], nc)
-    _, _, beta, off_line = _beta_on_line(m, i, a0, a1, a2, a3, pr)
+    ns, nb, o_n, o_b, o_wc, size = _layout(p)
+    nc, off = _clamp(p, o_n, ns, nc)
+    i, a0, a1, a2, a3 = _weights(p, o_n, ns, nc)
+    _, _, beta, off_line = _beta_on_line(p, o_b, o_wc + size, ns, nb, i, a0, a1, a2, a3, pr)
     return beta, max(off, off_line)
 
 
 @njit(cache=True, error_model="numpy")
-def compressor_on_line(m, nc, pr):
-    """The compressor map on speed line nc at ratio pr, the speed line's weights found once.
+def compressor_on_line(p, nc, pr):
+    """The packed compressor map ``p`` on speed line nc at ratio pr, its weights found once.
 
     Returns (beta, wc, pr at beta, eta, wc and pr of the surge end, offmap): beta as
     ``compressor_beta_from_pr`` gives it, the rest as ``compressor_lookup`` at that beta
     (the pr at beta is pr itself on the line, the end's when clamped).
     """
-    speed = m[0]
-    nc, off = _clamp(speed, nc)
-    i, a0, a1, a2, a3 = _weights(speed, nc)
-    j, t, beta, off_line = _beta_on_line(m, i, a0, a1, a2, a3, pr)
-    b0, b1, b2, b3 = _hermite_weights(m[1], j, t)
-    wc = _eval(m[2], i, a0, a1, a2, a3, j, b0, b1, b2, b3)
-    pr_beta = _eval(m[3], i, a0, a1, a2, a3, j, b0, b1, b2, b3)
-    eta = _eval(m[4], i, a0, a1, a2, a3, j, b0, b1, b2, b3)
-    nb = m[1].shape[0]
-    wcs = _col(m[2], i, a0, a1, a2, a3, nb - 1)
-    prs = _col(m[3], i, a0, a1, a2, a3, nb - 1)
+    ns, nb, o_n, o_b, o_wc, size = _layout(p)
+    o_pr = o_wc + size
+    nc, off = _clamp(p, o_n, ns, nc)
+    i, a0, a1, a2, a3 = _weights(p, o_n, ns, nc)
+    j, t, beta, off_line = _beta_on_line(p, o_b, o_pr, ns, nb, i, a0, a1, a2, a3, pr)
+    b0, b1, b2, b3 = _hermite_weights(p, o_b, nb, j, t)
+    wc = _eval(p, o_wc, ns, nb, i, a0, a1, a2, a3, j, b0, b1, b2, b3)
+    pr_beta = _eval(p, o_pr, ns, nb, i, a0, a1, a2, a3, j, b0, b1, b2, b3)
+    eta = _eval(p, o_pr + size, ns, nb, i, a0, a1, a2, a3, j, b0, b1, b2, b3)
+    wcs = _col(p, o_wc, ns, nb, i, a0, a1, a2, a3, nb - 1)
+    prs = _col(p, o_pr, ns, nb, i, a0, a1, a2, a3, nb - 1)
     return beta, wc, pr_beta, eta, wcs, prs, max(off, off_line)
 
 
@@ -624,29 +657,27 @@ def surge_margin(wc_surge, pr_surge, wc, pr):
 
 
 @njit(cache=True, error_model="numpy")
-def compressor_surge_margin(m, nc, wc, pr):
-    """Surge margin SM = (PR_surge / Wc_surge) / (pr / wc) - 1 on speed line nc.
+def compressor_surge_margin(p, nc, wc, pr):
+    """Surge margin SM = (PR_surge / Wc_surge) / (pr / wc) - 1 on speed line nc of map ``p``.
 
-    The surge point is the beta = 1 end of the (clamped) speed line nc.
+    The surge point is the beta = 1 end of the (clamped) speed line nc; ``p`` packed.
     """
-    speed = m[0]
-    nb = m[1].shape[0]
-    nc, _ = _clamp(speed, nc)
-    i, a0, a1, a2, a3 = _weights(speed, nc)
-    wcs = _col(m[2], i, a0, a1, a2, a3, nb - 1)
-    prs = _col(m[3], i, a0, a1, a2, a3, nb - 1)
+    ns, nb, o_n, _, o_wc, size = _layout(p)
+    nc, _ = _clamp(p, o_n, ns, nc)
+    i, a0, a1, a2, a3 = _weights(p, o_n, ns, nc)
+    wcs = _col(p, o_wc, ns, nb, i, a0, a1, a2, a3, nb - 1)
+    prs = _col(p, o_wc + size, ns, nb, i, a0, a1, a2, a3, nb - 1)
     return surge_margin(wcs, prs, wc, pr)
 
 
 @njit(cache=True, error_model="numpy")
-def turbine_lookup(m, nc, pr):
-    """Turbine map at (nc, pr) -> (wc, eta, offmap); offmap 1.0 if nc or pr was clamped."""
-    speed = m[0]
-    pax = m[1]
-    nc, f1 = _clamp(speed, nc)
-    pr, f2 = _clamp(pax, pr)
-    i, a0, a1, a2, a3 = _weights(speed, nc)
-    j, b0, b1, b2, b3 = _weights(pax, pr)
-    wc = _eval(m[2], i, a0, a1, a2, a3, j, b0, b1, b2, b3)
-    eta = _eval(m[3], i, a0, a1, a2, a3, j, b0, b1, b2, b3)
+def turbine_lookup(p, nc, pr):
+    """Turbine map (packed) at (nc, pr) -> (wc, eta, offmap); offmap 1.0 if clamped."""
+    ns, npr, o_n, o_p, o_wc, size = _layout(p)
+    nc, f1 = _clamp(p, o_n, ns, nc)
+    pr, f2 = _clamp(p, o_p, npr, pr)
+    i, a0, a1, a2, a3 = _weights(p, o_n, ns, nc)
+    j, b0, b1, b2, b3 = _weights(p, o_p, npr, pr)
+    wc = _eval(p, o_wc, ns, npr, i, a0, a1, a2, a3, j, b0, b1, b2, b3)
+    eta = _eval(p, o_wc + size, ns, npr, i, a0, a1, a2, a3, j, b0, b1, b2, b3)
     return wc, eta, max(f1, f2)

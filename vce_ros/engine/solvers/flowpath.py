@@ -69,7 +69,7 @@ class Model(NamedTuple):
     """The fixed inputs of the compiled kernels: the engine at its flight condition."""
 
     prm: tuple         # scalar parameters (``definition.Engine.prm``; SI)
-    maps: tuple        # the component maps, rows ``Component``
+    maps: np.ndarray   # the component maps packed (``tables.pack_maps``), rows ``Component``
     sc: np.ndarray     # the maps' scaling onto the engine, rows ``Component``, ``Scale``
     nrm: np.ndarray    # design flows (kg/s) and shaft powers (W) that scale NR residuals
 

@@ -7,6 +7,7 @@ from vce_ros.engine.inputs import InputError, check_choice, check_number
 from vce_ros.engine.solvers import nr
 from vce_ros.engine.flight import ambient_array, fuel_range_factor, reynolds_factors
 from vce_ros.engine.thermo.atmosphere import AMBIENT
+from vce_ros.engine.maps.tables import pack_maps
 from vce_ros.engine.components.afterburner import (AREA_RATIO_RANGE, TT7_LIMIT_K,
                                                    WF_AB_MAX_KG_S)
 from vce_ros.engine.components.combustor import FAR_LEAN, FAR_RICH
@@ -171,7 +172,7 @@ def kernel_model(engine, cond=None):
     without, ``engine.scales`` itself (as the engine's holder updates it in place).
     """
     sc = engine.scales if cond is None else flight_scales(engine, cond)
-    return Model(engine.prm, engine.maps, sc, normalisation(engine))
+    return Model(engine.prm, pack_maps(engine.maps), sc, normalisation(engine))
 
 
 def design_guess(engine):
