@@ -456,10 +456,9 @@ def _hermite_weights(p, o, n, i, t):
 
 @njit(cache=True, inline="always", error_model="numpy")
 def _weights(p, o, n, v):
-    """Cell index i and Hermite weights on nodes i-1, i, i+1, i+2 for position v."""
+    """Cell index i and the Hermite weights on nodes i-1, i, i+1, i+2 for position v."""
     i = _cell(p, o, n, v)
-    wm, w0, w1, w2 = _hermite_weights(p, o, n, i, (v - p[o + i]) / (p[o + i + 1] - p[o + i]))
-    return i, wm, w0, w1, w2
+    return i, _hermite_weights(p, o, n, i, (v - p[o + i]) / (p[o + i + 1] - p[o + i]))
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -480,8 +479,13 @@ def _clamp(p, o, n, v):
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def _eval(p, o, n0, n1, i, a0, a1, a2, a3, j, b0, b1, b2, b3):
-    """Separable 4x4 weighted sum of the (n0, n1) table at o around cell (i, j)."""
+def _eval(p, o, n0, n1, i, a, j, b):
+    """Separable 4x4 weighted sum of the (n0, n1) table at o around cell (i, j).
+
+    Weights ``a`` along speed, ``b`` along the second axis (``_weights``).
+    """
+    a0, a1, a2, a3 = a
+    b0, b1, b2, b3 = b
     im = i - 1 if i > 0 else 0
     ip = i + 2 if i + 2 < n0 else n0 - 1
     jm = j - 1 if j > 0 else 0
@@ -498,12 +502,28 @@ def _eval(p, o, n0, n1, i, a0, a1, a2, a3, j, b0, b1, b2, b3):
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def _col(p, o, n0, n1, i, a0, a1, a2, a3, j):
-    """Column j of the (n0, n1) table at o interpolated along speed around row cell i."""
+def _col(p, o, n0, n1, i, a, j):
+    """Column j of the (n0, n1) table at o interpolated along speed (weights a) at cell i."""
+    a0, a1, a2, a3 = a
     im = i - 1 if i > 0 else 0
     ip = i + 2 if i + 2 < n0 else n0 - 1
     return (a0 * p[o + im * n1 + j] + a1 * p[o + i * n1 + j] + a2 * p[o + (i + 1) * n1 + j]
             + a3 * p[o + ip * n1 + j])
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _grid_point(p, nc, x):
+    """Where (nc, x), both clamped to the axes, falls in the packed map ``p``.
+
+    Returns the table shape (Ns, Nb), the first table's index, the table size, the speed
+    cell and its weights, the second axis's cell and weights, and the offmap flag.
+    """
+    ns, nb, o_n, o_x, o_t, size = _layout(p)
+    nc, f1 = _clamp(p, o_n, ns, nc)
+    x, f2 = _clamp(p, o_x, nb, x)
+    i, a = _weights(p, o_n, ns, nc)
+    j, b = _weights(p, o_x, nb, x)
+    return ns, nb, o_t, size, i, a, j, b, max(f1, f2)
 
 
 @njit(cache=True, error_model="numpy")
@@ -512,19 +532,15 @@ def compressor_lookup(p, nc, beta):
 
     ``offmap`` is 0.0 on the map and 1.0 if nc or beta had to be clamped.
     """
-    ns, nb, o_n, o_b, o_wc, size = _layout(p)
-    nc, f1 = _clamp(p, o_n, ns, nc)
-    beta, f2 = _clamp(p, o_b, nb, beta)
-    i, a0, a1, a2, a3 = _weights(p, o_n, ns, nc)
-    j, b0, b1, b2, b3 = _weights(p, o_b, nb, beta)
-    wc = _eval(p, o_wc, ns, nb, i, a0, a1, a2, a3, j, b0, b1, b2, b3)
-    pr = _eval(p, o_wc + size, ns, nb, i, a0, a1, a2, a3, j, b0, b1, b2, b3)
-    eta = _eval(p, o_wc + 2 * size, ns, nb, i, a0, a1, a2, a3, j, b0, b1, b2, b3)
-    return wc, pr, eta, max(f1, f2)
+    ns, nb, o_wc, size, i, a, j, b, off = _grid_point(p, nc, beta)
+    wc = _eval(p, o_wc, ns, nb, i, a, j, b)
+    pr = _eval(p, o_wc + size, ns, nb, i, a, j, b)
+    eta = _eval(p, o_wc + 2 * size, ns, nb, i, a, j, b)
+    return wc, pr, eta, off
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def _beta_on_line(p, o_b, o_pr, ns, nb, i, a0, a1, a2, a3, pr):
+def _beta_on_line(p, o_b, o_pr, ns, nb, i, a, pr):
     """Beta cell j, fraction t in it, beta and offmap on the speed line of weights (i, a*).
 
     ``o_b``, ``o_pr``: where the beta axis and the pressure-ratio table start in ``p``.
@@ -533,8 +549,8 @@ def _beta_on_line(p, o_b, o_pr, ns, nb, i, a0, a1, a2, a3, pr):
     1 (0), at t = 1 of the last cell (t = 0 of the first), and offmap is 1.0; a NaN pr
     gives a NaN beta and t.
     """
-    g_lo = _col(p, o_pr, ns, nb, i, a0, a1, a2, a3, 0)
-    g_hi = _col(p, o_pr, ns, nb, i, a0, a1, a2, a3, nb - 1)
+    g_lo = _col(p, o_pr, ns, nb, i, a, 0)
+    g_hi = _col(p, o_pr, ns, nb, i, a, nb - 1)
     side = 0
     q = pr
     if pr > g_hi:
@@ -551,17 +567,17 @@ def _beta_on_line(p, o_b, o_pr, ns, nb, i, a0, a1, a2, a3, pr):
     hi = nb - 1
     while hi - lo > 1:
         mid = (lo + hi) >> 1
-        if _col(p, o_pr, ns, nb, i, a0, a1, a2, a3, mid) <= q:
+        if _col(p, o_pr, ns, nb, i, a, mid) <= q:
             lo = mid
         else:
             hi = mid
     j = lo
     jm = j - 1 if j > 0 else 0
     jp = j + 2 if j + 2 < nb else nb - 1
-    gm = _col(p, o_pr, ns, nb, i, a0, a1, a2, a3, jm)
-    g0 = _col(p, o_pr, ns, nb, i, a0, a1, a2, a3, j)
-    g1 = _col(p, o_pr, ns, nb, i, a0, a1, a2, a3, j + 1)
-    g2 = _col(p, o_pr, ns, nb, i, a0, a1, a2, a3, jp)
+    gm = _col(p, o_pr, ns, nb, i, a, jm)
+    g0 = _col(p, o_pr, ns, nb, i, a, j)
+    g1 = _col(p, o_pr, ns, nb, i, a, j + 1)
+    g2 = _col(p, o_pr, ns, nb, i, a, jp)
     xm = p[o_b + jm]
     x0 = p[o_b + j]
     x1 = p[o_b + j + 1]
@@ -623,8 +639,8 @@ def compressor_beta_from_pr(p, nc, pr):
     """
     ns, nb, o_n, o_b, o_wc, size = _layout(p)
     nc, off = _clamp(p, o_n, ns, nc)
-    i, a0, a1, a2, a3 = _weights(p, o_n, ns, nc)
-    _, _, beta, off_line = _beta_on_line(p, o_b, o_wc + size, ns, nb, i, a0, a1, a2, a3, pr)
+    i, a = _weights(p, o_n, ns, nc)
+    _, _, beta, off_line = _beta_on_line(p, o_b, o_wc + size, ns, nb, i, a, pr)
     return beta, max(off, off_line)
 
 
@@ -639,14 +655,14 @@ def compressor_on_line(p, nc, pr):
     ns, nb, o_n, o_b, o_wc, size = _layout(p)
     o_pr = o_wc + size
     nc, off = _clamp(p, o_n, ns, nc)
-    i, a0, a1, a2, a3 = _weights(p, o_n, ns, nc)
-    j, t, beta, off_line = _beta_on_line(p, o_b, o_pr, ns, nb, i, a0, a1, a2, a3, pr)
-    b0, b1, b2, b3 = _hermite_weights(p, o_b, nb, j, t)
-    wc = _eval(p, o_wc, ns, nb, i, a0, a1, a2, a3, j, b0, b1, b2, b3)
-    pr_beta = _eval(p, o_pr, ns, nb, i, a0, a1, a2, a3, j, b0, b1, b2, b3)
-    eta = _eval(p, o_pr + size, ns, nb, i, a0, a1, a2, a3, j, b0, b1, b2, b3)
-    wcs = _col(p, o_wc, ns, nb, i, a0, a1, a2, a3, nb - 1)
-    prs = _col(p, o_pr, ns, nb, i, a0, a1, a2, a3, nb - 1)
+    i, a = _weights(p, o_n, ns, nc)
+    j, t, beta, off_line = _beta_on_line(p, o_b, o_pr, ns, nb, i, a, pr)
+    b = _hermite_weights(p, o_b, nb, j, t)
+    wc = _eval(p, o_wc, ns, nb, i, a, j, b)
+    pr_beta = _eval(p, o_pr, ns, nb, i, a, j, b)
+    eta = _eval(p, o_pr + size, ns, nb, i, a, j, b)
+    wcs = _col(p, o_wc, ns, nb, i, a, nb - 1)
+    prs = _col(p, o_pr, ns, nb, i, a, nb - 1)
     return beta, wc, pr_beta, eta, wcs, prs, max(off, off_line)
 
 
@@ -664,20 +680,16 @@ def compressor_surge_margin(p, nc, wc, pr):
     """
     ns, nb, o_n, _, o_wc, size = _layout(p)
     nc, _ = _clamp(p, o_n, ns, nc)
-    i, a0, a1, a2, a3 = _weights(p, o_n, ns, nc)
-    wcs = _col(p, o_wc, ns, nb, i, a0, a1, a2, a3, nb - 1)
-    prs = _col(p, o_wc + size, ns, nb, i, a0, a1, a2, a3, nb - 1)
+    i, a = _weights(p, o_n, ns, nc)
+    wcs = _col(p, o_wc, ns, nb, i, a, nb - 1)
+    prs = _col(p, o_wc + size, ns, nb, i, a, nb - 1)
     return surge_margin(wcs, prs, wc, pr)
 
 
 @njit(cache=True, error_model="numpy")
 def turbine_lookup(p, nc, pr):
     """Turbine map (packed) at (nc, pr) -> (wc, eta, offmap); offmap 1.0 if clamped."""
-    ns, npr, o_n, o_p, o_wc, size = _layout(p)
-    nc, f1 = _clamp(p, o_n, ns, nc)
-    pr, f2 = _clamp(p, o_p, npr, pr)
-    i, a0, a1, a2, a3 = _weights(p, o_n, ns, nc)
-    j, b0, b1, b2, b3 = _weights(p, o_p, npr, pr)
-    wc = _eval(p, o_wc, ns, npr, i, a0, a1, a2, a3, j, b0, b1, b2, b3)
-    eta = _eval(p, o_wc + size, ns, npr, i, a0, a1, a2, a3, j, b0, b1, b2, b3)
-    return wc, eta, max(f1, f2)
+    ns, npr, o_wc, size, i, a, j, b, off = _grid_point(p, nc, pr)
+    wc = _eval(p, o_wc, ns, npr, i, a, j, b)
+    eta = _eval(p, o_wc + size, ns, npr, i, a, j, b)
+    return wc, eta, off
