@@ -3,6 +3,8 @@ import json
 import subprocess
 import sys
 
+import pytest
+
 CMD = [sys.executable, "-m", "vce_ros.tools.cli"]
 
 
@@ -132,3 +134,17 @@ def test_steady_says_when_the_fvabi_command_is_capped():
     code, out, err = run("steady", "--solver", "nr", "--fuel-flow", "1.4", "--json",
                          "--mode", "single_bypass", "--fvabi-area", str(area))
     assert code == 0 and json.loads(out)["geometry"]["fvabi_area_m2"] == area and err == ""
+
+
+def test_linearize_says_when_the_fvabi_command_is_capped():
+    """The linear model's trim is at the FVABI in effect, the steady state's, and it says so."""
+    _, out, _ = run("steady", "--solver", "nr", "--fuel-flow", "1.4", "--json")
+    steady = json.loads(out)["geometry"]
+    area = 1.2 * steady["fvabi_area_m2"]
+    code, out, err = run("linearize", "--fuel-flow", "1.4", "--json", "--fvabi-area", str(area))
+    assert code == 0 and json.loads(out)["trim"]["geometry"] == pytest.approx(steady, rel=1e-12)
+    assert err.startswith("vce_sim linearize: --fvabi-area") and err.strip().count("\n") == 0
+    code, out, err = run("linearize", "--sweep", "1.0,1.4", "--json", "--fvabi-area", str(area))
+    assert code == 0 and err.strip().count("\n") == 0 and f"{area:g} m^2" in err
+    code, _, err = run("linearize", "--fuel-flow", "1.4", "--json")
+    assert code == 0 and err == ""

@@ -4,7 +4,7 @@ import numpy as np
 from vce_ros.engine.definition import load_engine
 from vce_ros.engine.inputs import InputError, shown
 from vce_ros.engine.tuning import linear
-from vce_ros.tools.condition_args import add_condition_arguments, conditions_from
+from vce_ros.tools.condition_args import add_condition_arguments, conditions_from, report_capped
 
 ONE_OF = "one of --fuel-flow, --thrust, --sweep is required"
 
@@ -61,6 +61,7 @@ def run_linearize(args):
             cond.set("fuel_flow", args.fuel_flow)
         models = [linear.linearize(engine, cond, args.solver)]
         out = {"solver": args.solver, "thrust_target_n": args.thrust, **models[0].to_json()}
+    report_capped("vce_sim linearize", cond, models[0].trim["geometry"])  # fuel moves no cap
     if args.npz:
         linear.save_models_npz(args.npz, models, stacked=args.sweep is not None)
         out["npz"] = args.npz

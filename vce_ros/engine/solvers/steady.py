@@ -13,9 +13,10 @@ from vce_ros.engine.components.afterburner import (AREA_RATIO_RANGE, TT7_LIMIT_K
 from vce_ros.engine.components.combustor import FAR_LEAN, FAR_RICH
 from vce_ros.engine.components.nozzle import ideal_velocity
 from vce_ros.engine.vocabulary import COMPONENTS, MODES, P_STD_PA, T_STD_K
-from vce_ros.engine.solvers.flowpath import (AUX, FAR, N_U, PS, PT, STATIONS, TT, U_A8, U_A9R,
-                                             U_ALT, U_FVABI, U_IGV, U_MSV, U_RVABI, U_WF,
-                                             U_WFAB, W, Model, new_tables)
+from vce_ros.engine.solvers.flowpath import (A_FVABI, A_IGV, A_RVABI, AUX, FAR, N_U, PS, PT,
+                                             STATIONS, TT, U_A8, U_A9R, U_ALT, U_FVABI, U_IGV,
+                                             U_MSV, U_RVABI, U_WF, U_WFAB, W, Model,
+                                             new_tables)
 
 MIXER_INLETS = ("13", "224", "6", "163")
 COMMAND_INDEX = {"fuel_flow": U_WF, "nozzle_area": U_A8, "lpt_guide_area": U_ALT}
@@ -181,6 +182,15 @@ def design_guess(engine):
     return np.concatenate([d.pr, d.n_rpm, [d.stations["15"][0] / d.stations["2"][0]]])
 
 
+def geometry_in_effect(ax):
+    """The variable geometry an operating point ran with, from its aux array ``ax``.
+
+    CDFS guide vane angle rad, FVABI and RVABI areas m^2 (``geometry.IN_EFFECT_KEYS``).
+    """
+    return {"cdfs_igv_angle_rad": float(ax[A_IGV]), "fvabi_area_m2": float(ax[A_FVABI]),
+            "rvabi_area_m2": float(ax[A_RVABI])}
+
+
 def solve_nr_steady(engine, cond, guess=None, max_iter=60):
     """Steady operating point by Newton-Raphson (eight unknowns), with fuel continuation.
 
@@ -266,8 +276,7 @@ def operating_point_record(solver, status_ok, residual, st, ax, design_rpm, reas
                         "hpt_rotor_cooling": a["w_rotor_cooling"],
                         "lpt_cooling": a["w_lpt_cooling"]},
         "gross_thrust_coefficient": gross_thrust_coefficient(st, a),
-        "geometry": {"cdfs_igv_angle_rad": a["igv_cdfs"], "fvabi_area_m2": a["a_fvabi"],
-                     "rvabi_area_m2": a["a_rvabi"]},
+        "geometry": geometry_in_effect(ax),
         "components": component_points(st, a),
         "stations": stations,
     }

@@ -35,7 +35,7 @@ from vce_ros.engine.solvers.flowpath import (A_DNH, A_DNL, A_FN, A_NH, A_NL, A_S
                                              U_WF, new_tables)
 from vce_ros.engine.solvers.simulation import Simulation
 from vce_ros.engine.solvers.status import OK, STATUS_TEXT
-from vce_ros.engine.solvers.steady import kernel_model, solve_nr_steady
+from vce_ros.engine.solvers.steady import geometry_in_effect, kernel_model, solve_nr_steady
 
 REL_STEP = 1e-4  # central-difference step, relative to the value perturbed
 STATES = (("nl_rpm", "rpm"), ("nh_rpm", "rpm"))
@@ -224,7 +224,7 @@ def linearize(engine, cond, solver="nr", rel_step=REL_STEP):
     ``solver`` "nr": ``RotorModel``; "improved": ``VolumeModel`` (LINEAR_SOLVERS).
     """
     check_choice("solver", solver, LINEAR_SOLVERS)
-    status, err, x_nr, st, _ = solve_nr_steady(engine, cond)
+    status, err, x_nr, st, ax = solve_nr_steady(engine, cond)
     if status != OK:
         raise LinearisationError(f"no steady state at {cond.held_text()} "
                                  f"({STATUS_TEXT[status]}, residual {err:.3g})")
@@ -251,7 +251,8 @@ def linearize(engine, cond, solver="nr", rel_step=REL_STEP):
             "solver": solver, "x0": dict(zip(_names(model.states), x0.tolist())),
             "u0": dict(zip(_names(INPUTS), u0.tolist())),
             "y0": dict(zip(_names(OUTPUTS), y0.tolist())),
-            "trim_rates": rates0.tolist(), "rel_step": rel_step}
+            "geometry": geometry_in_effect(ax), "trim_rates": rates0.tolist(),
+            "rel_step": rel_step}
     return LinearModel(jac[:k, :n], jac[:k, n:], jac[k:, :n], jac[k:, n:], trim, model.states)
 
 
