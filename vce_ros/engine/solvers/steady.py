@@ -19,6 +19,7 @@ from vce_ros.engine.solvers.flowpath import (A_FVABI, A_IGV, A_RVABI, AUX, FAR, 
                                              new_tables)
 
 MIXER_INLETS = ("13", "224", "6", "163")
+STATIC_STATIONS = frozenset(MIXER_INLETS + ("8",))  # stations whose record has ps_pa
 COMMAND_INDEX = {"fuel_flow": U_WF, "nozzle_area": U_A8, "lpt_guide_area": U_ALT}
 REHEAT_INDEX = {"afterburner_fuel_flow": U_WFAB, "nozzle_exit_ratio": U_A9R}
 FUEL_COMMANDS = ("fuel_flow", "afterburner_fuel_flow")  # ranges widen with the condition
@@ -230,10 +231,10 @@ def operating_point_record(solver, status_ok, residual, st, ax, design_rpm, reas
     """
     a = dict(zip(AUX, ax.tolist()))
     stations = {}
-    for i, label in enumerate(STATIONS):
-        rec = {"pt_pa": float(st[i, PT]), "tt_k": float(st[i, TT]), "w_kg_s": float(st[i, W])}
-        if label in MIXER_INLETS or label == "8":
-            rec["ps_pa"] = float(st[i, PS])
+    for label, row in zip(STATIONS, st.tolist()):  # Python floats in one pass
+        rec = {"pt_pa": row[PT], "tt_k": row[TT], "w_kg_s": row[W]}
+        if label in STATIC_STATIONS:
+            rec["ps_pa"] = row[PS]
         stations[label] = rec
     surge = [n for n in ("fan", "cdfs", "hpc") if a["sm_" + n] < 0.0]
     off_map = [n for n in COMPONENTS if a["off_" + n] > 0.5]
