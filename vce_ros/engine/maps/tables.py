@@ -348,11 +348,6 @@ def write_map(path, m, name, comment=""):
         fh.write(text)
 
 
-def as_numba(m):
-    """Return a copy of ``m`` whose fields are C-contiguous writable float64 arrays."""
-    return type(m)(*(np.ascontiguousarray(np.array(f, dtype=np.float64)) for f in m))
-
-
 PACK_HEAD = 2  # a packed map's header: the lengths of its two axes
 
 
