@@ -278,6 +278,16 @@ def test_split_by_size_gives_complete_files(tmp_path):
     assert values == [float(i) for i in range(600)]
 
 
+def test_a_run_that_ends_on_a_split_leaves_no_empty_part(tmp_path):
+    """Every chunk splits (max_bytes 1): three messages, three parts, and no fourth on disk."""
+    log = _log_file(tmp_path / "each.mcap", 3, max_bytes=1)
+    assert [p.name for p in log.paths] == ["each.mcap", "each_1.mcap", "each_2.mcap"]
+    assert sorted(p.name for p in tmp_path.glob("each*.mcap")) == [p.name for p in log.paths]
+    for path in log.paths:
+        with open(path, "rb") as f:
+            assert make_reader(f).get_summary().statistics.message_count == 1
+
+
 def test_split_by_duration(tmp_path):
     log = _log_file(tmp_path / "long.mcap", 500, max_duration_s=1.0)  # 5 s of log time
     spans = [(_mcap_times(p)[-1] - _mcap_times(p)[0]) * 1e-9 for p in log.paths]
@@ -308,3 +318,28 @@ def test_sim_clock_plant_records_clock_and_splits(tmp_path):
         assert summary is not None and summary.statistics.message_count > 0
         assert read_run_metadata(path)["clock"] == "sim"
     assert record.stat().st_size < 150_000 + 800_000
+
+
+def test_ctrl_c_while_the_plant_splits_leaves_every_file_whole(tmp_path):
+    """A SIGINT at any moment, here while the run file splits at every chunk, breaks nothing.
+
+    The plant's Python signal handler only notes the signal (``node_main``): no
+    KeyboardInterrupt lands half-way through a chunk or a split. Exit 0, no traceback, and
+    every part is a complete MCAP with its summary.
+    """
+    for i, delay_s in enumerate((0.0, 0.07, 0.19, 0.31, 0.43, 0.61)):
+        record = tmp_path / f"run{i}" / "split.mcap"
+        proc = start(tmp_path, f"split{i}", "vce_plant", SPLIT_DOMAIN_ID, params=(
+            "solver:=nr", "clock:=sim", "real_time_factor:=0.0", "publish_rate:=100.0",
+            "record_max_bytes:=100000.0", f"record:={record}"))
+        try:
+            _wait_for(proc, (record.parent / "split_2.mcap").exists, 90.0)
+            time.sleep(delay_s)
+        finally:
+            stop(proc, signal.SIGINT)
+        log = proc.log_path.read_text()
+        assert proc.returncode == 0 and "Traceback" not in log, log[-3000:]
+        for path in sorted(record.parent.glob("split*.mcap")):
+            with open(path, "rb") as f:
+                summary = make_reader(f).get_summary()
+            assert summary is not None and summary.statistics.message_count > 0, path

@@ -505,7 +505,10 @@ class RunLog:
         self._last_flush = time.monotonic()
 
     def close(self) -> None:
-        """Finish the file (last chunk, summary, footer) and close it; idempotent."""
+        """Finish the file (last chunk, summary, footer) and close it; idempotent.
+
+        A split part that got no message (the run ended right after a split) is removed.
+        """
         if self._closed:
             return
         self._closed = True
@@ -513,6 +516,8 @@ class RunLog:
             self._end_chunk(split=False)
         finally:
             self._close_file()
+        if self._out.message_count == 0 and len(self.paths) > 1:
+            self.paths.pop().unlink()
 
     def __enter__(self) -> Self:
         return self
