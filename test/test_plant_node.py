@@ -36,7 +36,8 @@ from vce_ros.engine.definition import load_engine
 from vce_ros.engine.solvers.simulation import Simulation
 from vce_ros.engine.solvers.steady import Conditions
 from vce_ros.engine.vocabulary import AMBIENT_COMMANDS, REHEAT_COMMANDS
-from vce_ros.plant.core import DEFAULT_STATIONS, MIXER_INLETS, station_token
+from vce_ros.engine.solvers.steady import MIXER_INLETS
+from vce_ros.plant.core import DEFAULT_STATIONS, station_token
 from vce_ros.plant.outputs import device_topics
 from vce_ros.plant.runlog import read_messages, read_run_metadata
 from ros_helpers import domain, held_value

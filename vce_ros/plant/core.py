@@ -55,7 +55,6 @@ REHEAT_LIMITS = {"afterburner_fuel_flow": (0.0, WF_AB_MAX_KG_S),
 COMMAND_PARAMS = {"fuel_flow": ("fuel_flow_min", "fuel_flow_max", "initial_fuel_flow"),
                   "nozzle_area": ("A8_min", "A8_max", "A8"),
                   "lpt_guide_area": ("ALT_min", "ALT_max", "ALT")}
-MIXER_INLETS = ("13", "224", "6", "163")
 
 
 def command_range(cmd: str, values: dict[str, Any], ambient: dict[str, float]):

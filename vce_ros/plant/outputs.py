@@ -34,7 +34,8 @@ from vce_ros.engine.vocabulary import COMPONENTS
 from vce_ros.engine.health import HEALTH_KEYS, QUANTITIES
 from vce_ros.plant.cdr import StampedEncoder, encode_float64_multiarray, encode_string, stamp_bytes
 from vce_ros.engine.vocabulary import NUMERIC_COMMANDS
-from vce_ros.plant.core import DEFAULT_STATIONS, MIXER_INLETS, station_token
+from vce_ros.engine.solvers.steady import MIXER_INLETS
+from vce_ros.plant.core import DEFAULT_STATIONS, station_token
 from vce_ros.plant.sensors import channels
 
 FRAME_ID = "vce"
