@@ -52,6 +52,7 @@ from vce_ros.engine.maps.tables import CompressorMap  # noqa: E402
 from vce_ros.engine.scenario import Scenario  # noqa: E402
 from vce_ros.engine.modes import mode_switch  # noqa: E402
 from vce_ros.engine.solvers.flowpath import STATIONS  # noqa: E402
+from vce_ros.engine.solvers.steady import MIXER_INLETS  # noqa: E402
 from vce_ros.engine import reheat  # noqa: E402
 from vce_ros.engine.solvers.flowpath import TRACE, U_A9R, U_WFAB  # noqa: E402
 from vce_ros.engine.solvers.simulation import (Simulation, run_scenario,  # noqa: E402
@@ -220,7 +221,7 @@ def topics(kind):
     rows = {}
     for topic, cls in outputs.output_topics(core.STATION_LABELS).items():
         rows.setdefault(_pattern(topic), (msg_type(cls), _unit(topic)))
-    notes = {"stations/s<label>/static_pressure": " (" + ", ".join(core.MIXER_INLETS) + ")",
+    notes = {"stations/s<label>/static_pressure": " (" + ", ".join(MIXER_INLETS) + ")",
              "components/<component>/operating_point": " (" + ", ".join(outputs.COMPONENTS)
              + ")"}
     return table(("topic", "type", "unit and field"),
@@ -861,6 +862,10 @@ FIELDS = {  # meaning of every key; an automatic list of sub-keys follows unless
         "thrust_target_n": "net thrust asked for with --thrust, N (null otherwise)",
         "trim": "the trim point: `mode`, `ambient` (p0_pa, t0_k, pt0_pa, tt0_k, v0_m_s), "
                 "`solver`, `x0` states, `u0` inputs, `y0` outputs (keyed by name), "
+                "`geometry` (the variable geometry in effect: `cdfs_igv_angle_rad`, "
+                "`fvabi_area_m2`, `rvabi_area_m2`; an FVABI command above what the open "
+                "second bypass leaves is held there, and `vce_sim linearize` says so in one "
+                "stderr line), "
                 "`trim_rates` (state rates there, about 0, in the states' units per s), "
                 "`rel_step` (the central-difference step, relative)",
         "states": "`name` and `unit` of each state (rows of A and B, columns of A and C)",

@@ -60,8 +60,8 @@ class LinearModel:
 
     ``trim`` (JSON-ready) holds the model linearised (``solver``), the ``mode``, the
     ``ambient`` (p0_pa, t0_k, pt0_pa, tt0_k, v0_m_s), ``x0``, ``u0`` and ``y0`` keyed by
-    name, the state rates there (``trim_rates``, about 0) and the difference step
-    (``rel_step``).
+    name, the variable geometry in effect (``geometry``), the state rates there
+    (``trim_rates``, about 0) and the difference step (``rel_step``).
     """
 
     a: np.ndarray
