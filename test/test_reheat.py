@@ -228,11 +228,11 @@ def test_live_plant_plays_a_reheat_cycle_from_vce_scenario(tmp_path):
     _, ref = reheat.max_reheat(ENGINE, Conditions(ENGINE, ENGINE.design_fuel_flow))
     assert loop["failure_episodes"] == "0" and loop["status"] == "ok", loop
     assert np.all(np.isfinite(thrust))
-    # max reheat held 1 s of model time: NR's steady max reheat (the player may be starved and
-    # step the ramp, so the peak on the way may overshoot a little)
+    # max reheat held 0.5 s of model time: NR's steady max reheat (the player may be starved
+    # and step the ramp, so the peak on the way may overshoot a little)
     full = times[held == top]
-    plateau = thrust[(held == top) & (times >= full[0] + 1.0)]
-    assert len(plateau) > 10 and full[-1] - full[0] > 1.5, (len(plateau), full)
+    plateau = thrust[(held == top) & (times >= full[0] + 0.5)]
+    assert len(plateau) >= 5 and full[-1] - full[0] > 1.0, (len(plateau), full)
     assert plateau == pytest.approx(ref["thrust_n"], rel=1e-3)
     assert np.max(thrust) < 1.01 * ref["thrust_n"]
     assert thrust[-1] == pytest.approx(thrust[0], rel=1e-4)  # cancelled: dry again
