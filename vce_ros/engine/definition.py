@@ -28,7 +28,7 @@ from vce_ros.engine.components.combustor import burner_exit
 from vce_ros.engine.health import health_from_doc, health_scales
 from vce_ros.engine.thermo.gasdyn import flow_constant, lam_from_pi, pi_lam, q_lam
 from vce_ros.engine.maps.tables import (CompressorMap, TurbineMap, compressor_lookup, pack_map,
-                                        read_map, turbine_lookup)
+                                        pack_maps, read_map, turbine_lookup)
 from vce_ros.engine.components.mixer import mix_forward
 from vce_ros.engine.components.nozzle import convergent_nozzle
 from vce_ros.engine.vocabulary import COMPONENTS, P_STD_PA, T_STD_K, VOLUME_NAMES
@@ -151,6 +151,7 @@ class Engine(NamedTuple):
     sha256: str
     prm: EngineParams
     maps: tuple            # (fan, cdfs, hpc) CompressorMap, (hpt, lpt) TurbineMap
+    packed_maps: np.ndarray  # the same, as the kernels read them (``tables.pack_maps``)
     scales: np.ndarray     # (5, 5): per component [s_wc, s_pr, s_eta, nc_design, speed_d]
     volumes: np.ndarray    # (6,) reference volumes (duct area x length), m^3, VOLUME_NAMES
     conventional_volumes: np.ndarray  # (6,) CLM_V's virtual volumes, m^3, VOLUME_NAMES
@@ -428,7 +429,7 @@ def load_engine(path=None):
     volumes = np.array([duct_volume(doc["geometry"][VOLUME_DUCTS[n]]) for n in VOLUME_NAMES],
                        dtype=np.float64)
     return Engine(name=doc.get("name", os.path.basename(path)), path=path,
-                  sha256=_file_sha256(path), prm=prm, maps=maps,
+                  sha256=_file_sha256(path), prm=prm, maps=maps, packed_maps=pack_maps(maps),
                   scales=health_scales(scales, health),
                   volumes=volumes,
                   conventional_volumes=np.array([doc["conventional_volumes_m3"][n]

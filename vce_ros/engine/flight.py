@@ -28,7 +28,7 @@ import math
 import numpy as np
 
 from vce_ros.engine.components.turbomachine import Scale
-from vce_ros.engine.maps.tables import compressor_lookup, pack_map, turbine_lookup
+from vce_ros.engine.maps.tables import compressor_lookup, turbine_lookup
 from vce_ros.engine.thermo.atmosphere import flight_condition, ram_recovery
 from vce_ros.engine.vocabulary import P_STD_PA, T_STD_K
 
@@ -67,9 +67,9 @@ def component_indices(engine, amb):
 def design_efficiencies(engine):
     """Each component's efficiency at its map's design point, scaled (new engine)."""
     out = []
-    for i, m in enumerate(engine.maps):
+    for i, (m, packed) in enumerate(zip(engine.maps, engine.packed_maps)):
         lookup = compressor_lookup if i < 3 else turbine_lookup
-        eta_map = lookup(pack_map(m), *m.design)[2 if i < 3 else 1]
+        eta_map = lookup(packed, *m.design)[2 if i < 3 else 1]
         out.append(engine.new_scales[i, Scale.ETA] * eta_map)
     return np.array(out)
 

@@ -7,10 +7,10 @@ from vce_ros.engine.inputs import InputError, check_choice, check_number
 from vce_ros.engine.solvers import nr
 from vce_ros.engine.flight import ambient_array, fuel_range_factor, reynolds_factors
 from vce_ros.engine.thermo.atmosphere import AMBIENT
-from vce_ros.engine.maps.tables import pack_maps
 from vce_ros.engine.components.afterburner import (AREA_RATIO_RANGE, TT7_LIMIT_K,
                                                    WF_AB_MAX_KG_S)
 from vce_ros.engine.components.combustor import FAR_LEAN, FAR_RICH
+from vce_ros.engine.components.geometry import IN_EFFECT_KEYS
 from vce_ros.engine.components.nozzle import ideal_velocity
 from vce_ros.engine.vocabulary import COMPONENTS, MODES, P_STD_PA, T_STD_K
 from vce_ros.engine.solvers.flowpath import (A_FVABI, A_IGV, A_RVABI, AUX, FAR, N_U, PS, PT,
@@ -174,7 +174,7 @@ def kernel_model(engine, cond=None):
     without, ``engine.scales`` itself (as the engine's holder updates it in place).
     """
     sc = engine.scales if cond is None else flight_scales(engine, cond)
-    return Model(engine.prm, pack_maps(engine.maps), sc, normalisation(engine))
+    return Model(engine.prm, engine.packed_maps, sc, normalisation(engine))
 
 
 def design_guess(engine):
@@ -183,13 +183,15 @@ def design_guess(engine):
     return np.concatenate([d.pr, d.n_rpm, [d.stations["15"][0] / d.stations["2"][0]]])
 
 
+GEOMETRY_AUX = {"cdfs_igv_angle": A_IGV, "fvabi_area": A_FVABI, "rvabi_area": A_RVABI}
+
+
 def geometry_in_effect(ax):
     """The variable geometry an operating point ran with, from its aux array ``ax``.
 
     CDFS guide vane angle rad, FVABI and RVABI areas m^2 (``geometry.IN_EFFECT_KEYS``).
     """
-    return {"cdfs_igv_angle_rad": float(ax[A_IGV]), "fvabi_area_m2": float(ax[A_FVABI]),
-            "rvabi_area_m2": float(ax[A_RVABI])}
+    return {key: float(ax[GEOMETRY_AUX[cmd]]) for cmd, key in IN_EFFECT_KEYS.items()}
 
 
 def solve_nr_steady(engine, cond, guess=None, max_iter=60):
