@@ -124,10 +124,15 @@ def test_playlist_selects_and_retargets_commands(original):
     assert len(every.items) > 10 * len(cmds.items)
     table = CommandTable.from_run_file(original)
     assert table.namespace == NS and table.commands == ("fuel_flow", "mode")
-    t_cut = next(t for t, v in zip(table.times["fuel_flow"], table.values["fuel_flow"])
-                 if v < 1.588)
+    times, values = table.times["fuel_flow"], table.values["fuel_flow"]
+    t_cut = next(t for t, v in zip(times, values) if v < 1.588)
     assert table.value_at("fuel_flow", t_cut - 1e-6) == 1.588
-    assert table.value_at("fuel_flow", t_cut + 4.0) == pytest.approx(1.30)
+    # the 1.30 kg/s hold, wherever a starved player's lag put its edges in model time
+    t_low = next(t for t, v in zip(times, values) if v == pytest.approx(1.30))
+    t_rise = next(t for t, v in zip(times, values) if t > t_low and v > 1.30 + 1e-9)
+    assert t_rise - t_low > 2.5
+    assert table.value_at("fuel_flow", 0.5 * (t_low + t_rise)) == pytest.approx(1.30)
+    assert table.value_at("fuel_flow", t_rise - 1e-6) == pytest.approx(1.30)
 
 
 def test_replay_into_nr_plant_agrees_on_settled_segments(original, listener, tmp_path):
