@@ -76,10 +76,10 @@ def tick(sim, intake, rec, clock_s):
         rec.commands_changed(clock_s)
     before = sim.steps
     rec.step(TICK_STEPS, clock_s)
-    record = rec.end_tick(clock_s)
+    rec.end_tick(clock_s)
     assert sim.steps == before + TICK_STEPS
-    assert core.finite_record(record)
-    return record
+    assert rec.point.finite
+    return rec.record
 
 
 def check_sequence(ranges, sequence):

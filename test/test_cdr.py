@@ -1,4 +1,5 @@
 """The plant's direct CDR encoding against rclpy's serializer, message by message."""
+import math
 import struct
 
 import pytest
@@ -74,25 +75,42 @@ def test_joint_state_decodes_to_the_same_message():
     assert len(data) == 4 + 60
 
 
+SCALAR_KEYS = {"sfc": "sfc_kg_per_n_h", "fuel_flow": "fuel_flow_kg_s", "air_flow": "w2_kg_s"}
+
+
 def test_every_output_of_a_record_decodes_to_its_value():
     engine = load_engine()
-    rec = Simulation(engine, "nr").record()
+    point = Simulation(engine, "nr").point()
+    rec = point.record  # built by operating_point_record, apart from the encoder's reads
     out = OutputMessages()
     types = out.topics()
-    for topic, data in out.encode(rec, SEC, NSEC, "double_bypass"):
+    for topic, data in out.encode(point, SEC, NSEC, "double_bypass"):
         kind = types[topic]
         msg = deserialize_message(data, message_class(
             f"{kind.__module__.split('.')[0]}/msg/{kind.__name__}"))
+        label = topic.split("/")[1][1:] if topic.startswith("stations/") else None
         if topic.endswith("total_pressure"):
-            label = topic.split("/")[1][1:]
             assert msg.fluid_pressure == rec["stations"][label]["pt_pa"]
+        elif topic.endswith("static_pressure"):
+            assert msg.fluid_pressure == rec["stations"][label]["ps_pa"]
+        elif topic.endswith("total_temperature"):
+            assert msg.temperature == pytest.approx(rec["stations"][label]["tt_k"] - 273.15,
+                                                    rel=1e-15)
+        elif topic.startswith("rotor/"):
+            key = "nl_rpm" if topic == "rotor/low_speed" else "nh_rpm"
+            assert msg.velocity[0] == pytest.approx(rec[key] * math.pi / 30.0, rel=1e-15)
         elif topic == "thrust":
             assert msg.wrench.force.x == rec["thrust_n"]
-        elif topic == "components/hpc/operating_point":
-            assert (msg.vector.x, msg.vector.y) == (rec["components"]["hpc"]["wc_kg_s"],
-                                                    rec["components"]["hpc"]["pr"])
+        elif topic in SCALAR_KEYS:
+            assert msg.vector.x == rec[SCALAR_KEYS[topic]]
+        elif topic.startswith("components/"):
+            p = rec["components"][topic.split("/")[1]]
+            assert (msg.vector.x, msg.vector.y, msg.vector.z) == (p["wc_kg_s"], p["pr"],
+                                                                  p["nc_rpm"])
         elif topic == "mode":
             assert msg.data == "double_bypass"
+        else:
+            assert topic == "health" and list(msg.data) == list(rec["health"].values())
 
 
 def test_health_array_decodes_to_the_same_message_with_zero_padding():

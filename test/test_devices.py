@@ -206,7 +206,7 @@ def _run(values, commands, steps=400):
     out = []
     for _ in range(steps // 20):
         started.devices.advance(20, 0.0)
-        out.append(started.recovery.end_tick(0.0))
+        out.append(started.recovery.end_tick(0.0).record)
     return started, out
 
 

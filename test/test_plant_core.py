@@ -5,6 +5,10 @@ import pathlib
 import pytest
 import yaml
 
+from vce_ros.engine.definition import load_engine
+from vce_ros.engine.solvers import flowpath
+from vce_ros.engine.solvers.point import OperatingPoint
+from vce_ros.engine.solvers.simulation import Simulation
 from vce_ros.plant import core as core
 
 
@@ -262,10 +266,30 @@ def test_model_status_levels():
     assert dict(kv)["converged"] == "False"
 
 
-def test_finite_record():
-    assert core.finite_record(_record())
-    assert not core.finite_record(_record(thrust_n=float("nan")))
-    assert not core.finite_record(_record(stations={"4": {"tt_k": -math.inf}}))
-    # finite numbers whose sum overflows are still finite; +inf and -inf do not cancel
-    assert core.finite_record(_record(thrust_n=1e308, nl_rpm=1e308))
-    assert not core.finite_record(_record(thrust_n=math.inf, nl_rpm=-math.inf))
+def _point_with(**cells):
+    """The design point's OperatingPoint with station cells (label, column) or aux set."""
+    sim = Simulation(load_engine(), "nr")
+    st, ax = sim.st.copy(), sim.ax.copy()
+    for name, value in cells.items():
+        if name in flowpath.AUX:
+            ax[flowpath.AUX.index(name)] = value
+        else:
+            label, col = name.split("_")
+            st[flowpath.STATIONS.index(label), "pt tt w far ps".split().index(col)] = value
+    return OperatingPoint("nr", True, 0.0, "", st, ax, (8000.0, 13500.0), sim.health)
+
+
+def test_operating_point_is_finite_only_when_every_published_number_is():
+    assert _point_with().finite
+    assert not _point_with(thrust_net=math.nan).finite
+    assert not _point_with(**{"4_tt": -math.inf}).finite
+    assert not _point_with(**{"13_ps": math.nan}).finite  # a static pressure published
+    assert _point_with(**{"4_ps": math.nan}).finite  # station 4 publishes no Ps
+    assert _point_with(thrust_net=1e308, nl=1e308).finite
+    # a fan inlet at a negative temperature: no corrected flow (NaN), never an exception
+    bad = _point_with(**{"2_tt": -10.0})
+    assert math.isnan(bad.components["fan"]["wc_kg_s"]) and not bad.finite
+    # the lazily built record holds what the arrays hold
+    point = _point_with()
+    assert point.record["thrust_n"] == point.ax[flowpath.A_FN]
+    assert point.record["stations"]["4"]["tt_k"] == point.st[flowpath.S4, flowpath.TT]

@@ -31,7 +31,7 @@ def _tick(rec, clock_s):
     """One plant tick: the steps of a 10 ms tick at 1 ms (or 10 NR steps), then its check."""
     before = rec.sim.steps
     rec.step(TICK_STEPS, clock_s)
-    out = rec.end_tick(clock_s)
+    out = rec.end_tick(clock_s).record
     assert rec.sim.steps == before + TICK_STEPS  # model time goes on whatever happens
     return out
 

@@ -742,24 +742,3 @@ def model_status(record: dict | None, ok: bool, reason: str, tt4_limit_k: float,
     if problems:
         return WARN, "; ".join(problems), kv
     return OK, "converged, within limits", kv
-
-
-def _record_numbers(record: dict):
-    """Every number published from a record, one by one."""
-    yield from (record["nl_rpm"], record["nh_rpm"], record["thrust_n"],
-                record["sfc_kg_per_n_h"], record["w2_kg_s"], record["fuel_flow_kg_s"])
-    for st in record["stations"].values():
-        yield from st.values()
-    for point in record.get("components", {}).values():
-        yield from point.values()
-
-
-def finite_record(record: dict) -> bool:
-    """True when every number published from a record is finite.
-
-    Their sum is finite only if all of them are (a NaN or an infinity stays in a sum), so one
-    sum decides at once; a non-finite sum (or an overflow of finite numbers) is checked number
-    by number.
-    """
-    return (math.isfinite(sum(_record_numbers(record)))
-            or all(map(math.isfinite, _record_numbers(record))))

@@ -580,30 +580,45 @@ class PlantNode(Node):
                 self._next_flush_step = self.flush_grid.next_after(self.sim.steps)
 
     def _publish_outputs(self, t_ns, sec, nanosec):
-        """The output topics (and /clock on clock sim) at stamp t_ns, into the run file too."""
+        """The output topics (and /clock on clock sim) at stamp t_ns, then into the run file.
+
+        All of DDS first: in lockstep the controller's turn starts while the file is written.
+        """
         pubs, listened = self._out_pubs, self._listened
         encoded = self._encoded_outputs(sec, nanosec)
         for topic, data in encoded:
             if topic in listened:
                 pubs[topic].publish(data)  # the same serialized bytes on DDS and in the run file
+        clock = self._send_clock(sec, nanosec)
         if self.runlog is not None:  # the sample's messages in one pass
             names = self._out_names
             self.runlog.write_batch([(names[topic], data) for topic, data in encoded], t_ns)
-        self._publish_clock(t_ns, sec, nanosec)
+            if clock is not None:
+                self.runlog.write_serialized(self._clock_topic, clock, t_ns)
 
     def _encoded_outputs(self, sec, nanosec):
         """[(relative topic, serialized message)]: the outputs and the devices, stamped."""
         devices = self.outputs.encode_devices(self.devices.actuator_states(),
                                               self.devices.sensed(), sec, nanosec)
-        return self.outputs.encode(self.record, sec, nanosec, self.sim.cond.mode) + devices
+        return self.outputs.encode(self.recovery.point, sec, nanosec,
+                                   self.sim.cond.mode) + devices
+
+    def _send_clock(self, sec, nanosec):
+        """/clock at (sec, nanosec) on DDS; its serialized message (None: no /clock here).
+
+        Clock sim publishes /clock unless ``clock_publish`` is none.
+        """
+        if self.pub_clock is None:
+            return None
+        self._clock_cdr = data = encode_clock(sec, nanosec)
+        self.pub_clock.publish(data)
+        return data
 
     def _publish_clock(self, t_ns, sec, nanosec):
         """/clock at t_ns (clock sim, unless clock_publish is none), into the run file too."""
-        if self.pub_clock is not None:
-            self._clock_cdr = data = encode_clock(sec, nanosec)
-            self.pub_clock.publish(data)
-            if self.runlog is not None:
-                self.runlog.write_serialized(self._clock_topic, data, t_ns)
+        data = self._send_clock(sec, nanosec)
+        if data is not None and self.runlog is not None:
+            self.runlog.write_serialized(self._clock_topic, data, t_ns)
 
     def _diagnostics_due(self, clock_s):
         """True when /diagnostics is due.

@@ -1,8 +1,8 @@
 """The plant's output and command messages, built in one place (no node needed).
 
-``vce_plant`` (live) and ``vce_sim run --out`` (offline) both turn an operating-point
-``record`` (``Simulation.record()``, see ``engine.solvers.steady.operating_point_record``) into the
-same stamped messages on the same relative topics (``docs/INTERFACE.md``):
+``vce_plant`` (live) and ``vce_sim run --out`` (offline) both turn an operating point
+(``engine.solvers.point.OperatingPoint``, the values of its record) into the same stamped
+messages on the same relative topics (``docs/INTERFACE.md``):
 
 - ``stations/s<label>/total_pressure`` (FluidPressure, Pa), ``.../total_temperature``
   (Temperature, degrees Celsius), ``.../static_pressure`` at the mixer inlets 13, 224, 6, 163;
@@ -34,6 +34,8 @@ from vce_ros.engine.vocabulary import COMPONENTS
 from vce_ros.engine.health import HEALTH_KEYS, QUANTITIES
 from vce_ros.plant.cdr import StampedEncoder, encode_float64_multiarray, encode_string, stamp_bytes
 from vce_ros.engine.vocabulary import NUMERIC_COMMANDS
+from vce_ros.engine.solvers.flowpath import (A_FN, A_NH, A_NL, A_SFC, A_WF, PS, PT, S2,
+                                             STATIONS, TT, W)
 from vce_ros.engine.solvers.steady import MIXER_INLETS
 from vce_ros.plant.core import DEFAULT_STATIONS, station_token
 from vce_ros.plant.sensors import channels
@@ -116,6 +118,8 @@ class OutputMessages:
     def set_stations(self, stations) -> None:
         """Publish these stations from now on."""
         self.stations = list(stations)
+        self._station_rows = [(label, f"stations/{station_token(label)}/", STATIONS.index(label))
+                              for label in self.stations]
         self._topics = {}
         for label in self.stations:
             self._topics.update(station_topics(label))
@@ -148,38 +152,41 @@ class OutputMessages:
             out.append((SENSED + topic, data))
         return out
 
-    def encode(self, record: dict, sec: int, nanosec: int, mode: str) -> list:
-        """[(relative topic, serialized message)] of ``record`` stamped (sec, nanosec)."""
+    def encode(self, point, sec: int, nanosec: int, mode: str) -> list:
+        """[(relative topic, serialized message)] of an ``OperatingPoint`` stamped (sec, nanosec).
+
+        The values are those of its record (``point.record``), read from its arrays.
+        """
         stamp = stamp_bytes(sec, nanosec)
         scalar, vec, wrench = self._one[1], self._one[3], self._one[6]
-        st = record["stations"]
+        rows, a = point.rows, point.aux
         out = []
-        for label in self.stations:
-            s = st[label]
-            base = f"stations/{station_token(label)}/"
-            out.append((base + "total_pressure", scalar.encode(stamp, s["pt_pa"], 0.0)))
+        for label, base, row in self._station_rows:
+            s = rows[row]
+            out.append((base + "total_pressure", scalar.encode(stamp, s[PT], 0.0)))
             out.append((base + "total_temperature",
-                        scalar.encode(stamp, s["tt_k"] - KELVIN_OFFSET, 0.0)))
+                        scalar.encode(stamp, s[TT] - KELVIN_OFFSET, 0.0)))
             if label in MIXER_INLETS:
-                out.append((base + "static_pressure", scalar.encode(stamp, s["ps_pa"], 0.0)))
+                out.append((base + "static_pressure", scalar.encode(stamp, s[PS], 0.0)))
         out += [
-            ("rotor/low_speed", self._low.encode(stamp, record["nl_rpm"] * RPM_TO_RAD_S)),
-            ("rotor/high_speed", self._high.encode(stamp, record["nh_rpm"] * RPM_TO_RAD_S)),
-            ("thrust", wrench.encode(stamp, record["thrust_n"], 0.0, 0.0, 0.0, 0.0, 0.0)),
-            ("sfc", vec.encode(stamp, record["sfc_kg_per_n_h"], 0.0, 0.0)),
-            ("fuel_flow", vec.encode(stamp, record["fuel_flow_kg_s"], 0.0, 0.0)),
-            ("air_flow", vec.encode(stamp, record["w2_kg_s"], 0.0, 0.0))]
-        for name in COMPONENTS:
-            p = record["components"][name]
+            ("rotor/low_speed", self._low.encode(stamp, a[A_NL] * RPM_TO_RAD_S)),
+            ("rotor/high_speed", self._high.encode(stamp, a[A_NH] * RPM_TO_RAD_S)),
+            ("thrust", wrench.encode(stamp, a[A_FN], 0.0, 0.0, 0.0, 0.0, 0.0)),
+            ("sfc", vec.encode(stamp, a[A_SFC], 0.0, 0.0)),
+            ("fuel_flow", vec.encode(stamp, a[A_WF], 0.0, 0.0)),
+            ("air_flow", vec.encode(stamp, rows[S2][W], 0.0, 0.0))]
+        for name, p in point.components.items():
             out.append((f"components/{name}/operating_point",
                         vec.encode(stamp, p["wc_kg_s"], p["pr"], p["nc_rpm"])))
         out.append(("mode", encode_string(mode)))
-        out.append(("health", self._health_bytes(record["health"])))
+        out.append(("health", self._health_bytes(point.health)))
         return out
 
-    def _health_bytes(self, health: dict) -> bytes:
-        """The serialized ``health_message``, encoded again only when the deltas change."""
-        values = tuple(health[k] for k in HEALTH_KEYS)
+    def _health_bytes(self, values: tuple) -> bytes:
+        """The serialized ``health_message`` of the deltas (``HEALTH_KEYS`` order).
+
+        Encoded again only when they change.
+        """
         if values != self._health[0]:
             self._health = (values, encode_float64_multiarray(health_message(values)))
         return self._health[1]

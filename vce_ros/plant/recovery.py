@@ -24,7 +24,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from vce_ros.plant.core import finite_record
+from vce_ros.engine.solvers.point import OperatingPoint
 
 RUNNING, RECOVERING, HOLDING = "running", "recovering", "holding"
 RETRIM = "re-trim at the held commands"
@@ -51,10 +51,10 @@ class Recovery:
         self.sim = sim
         self.retry_s, self.clean_s = float(retry_s), float(clean_s)
         self.log_gap_s = float(log_gap_s)
-        self.record = sim.record()
-        if not finite_record(self.record):
-            raise ValueError("the starting operating point is not finite")
         self._good = sim.snapshot()
+        self.point = sim.point(self._good)  # the last good operating point (what is published)
+        if not self.point.finite:
+            raise ValueError("the starting operating point is not finite")
         self.state = RUNNING
         self.episode: Episode | None = None  # the open episode
         self.last: Episode | None = None  # the last one that ended
@@ -66,6 +66,11 @@ class Recovery:
         self._next_retry_s = math.inf
         self._last_log_clock = -math.inf
         self.messages: list[tuple[str, str]] = []  # (level, text) for the node to log
+
+    @property
+    def record(self) -> dict:
+        """The JSON record of the last good operating point."""
+        return self.point.record
 
     @property
     def holding(self) -> bool:
@@ -104,27 +109,31 @@ class Recovery:
         sim = self.sim
         if not sim.retrim():
             return False
-        record = sim.record()
-        if not finite_record(record):
+        saved = sim.snapshot()
+        point = sim.point(saved)
+        if not point.finite:
             sim.restore(self._good)
             return False
-        self.record, self._good = record, sim.snapshot()
+        self.point, self._good = point, saved
         self.state, self.episode, self._next_retry_s = RUNNING, None, math.inf
         return True
 
-    def end_tick(self, clock_s: float) -> dict:
-        """Close a tick: check the operating point, keep it as the good state; return it."""
+    def end_tick(self, clock_s: float) -> OperatingPoint:
+        """Close a tick: check the operating point, keep it as the good state; the good point.
+
+        That is this one, or the last good one when it is not finite or while holding.
+        """
         if self.holding:
-            return self.record
-        rec = self.sim.record()
-        if not finite_record(rec):
+            return self.point
+        saved = self.sim.snapshot()
+        point = self.sim.point(saved)
+        if not point.finite:
             self._fail("non-finite operating point", clock_s)
-            return self.record
-        self.record = rec
-        self._good = self.sim.snapshot()
+            return self.point
+        self.point, self._good = point, saved
         if self.state == RECOVERING and self.sim.time_s - self._clean_since_s >= self.clean_s:
             self._end_episode()
-        return rec
+        return point
 
     def _fail(self, reason: str, clock_s: float) -> None:
         """A failed chunk: count it, open or extend the episode, restore and re-trim."""
@@ -150,15 +159,15 @@ class Recovery:
     def _retrim(self, clock_s: float) -> None:
         """Re-trim at the held commands; hold the last good outputs if that fails."""
         sim = self.sim
-        record = sim.record() if sim.retrim() else None
-        if record is not None and finite_record(record):
+        saved = sim.snapshot() if sim.retrim() else None
+        point = None if saved is None else sim.point(saved)
+        if point is not None and point.finite:
             self.retrims += 1
             self.state = RECOVERING
             self._clean_since_s = sim.time_s
             self._next_retry_s = math.inf
             self.episode.recovered_by = f"{RETRIM} at t = {sim.time_s:.3f} s"
-            self.record = record
-            self._good = sim.snapshot()
+            self.point, self._good = point, saved
             return
         sim.restore(self._good)
         self.state = HOLDING

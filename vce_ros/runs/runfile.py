@@ -5,7 +5,7 @@ exactly as ``vce_plant`` schedules its steps on a publish tick (``plant.core.Ste
 at publish instant ``j`` of period ``1/publish_rate`` the steps up to
 ``floor(j * period / step)`` are done; with a step longer than the period some instants get
 no new step and republish the held operating point, like the live plant). After each chunk
-``sim.record()`` goes through ``vce_ros.plant.outputs.OutputMessages`` and is written with
+``sim.point()`` goes through ``vce_ros.plant.outputs.OutputMessages`` and is written with
 ``RunLog`` under the namespace (``/vce``), stamped with model time (like ``clock: sim``).
 A chunk ends every ``FLUSH_PERIOD_S`` of model time (a live plant's chunks at real time), not
 of wall time, so the same run gives the same file.
@@ -180,7 +180,7 @@ def run_to_file(engine, scenario, path, solver="improved", step=None, volumes=No
             t_ns = int(round(drive.done * sim.step_s * 1e9))
             sec, nanosec = divmod(t_ns, 1_000_000_000)
             mode = MODE_NAMES[float(sim.cond.u[U_MSV])]
-            encoded = outputs.encode(sim.record(), sec, nanosec, mode)
+            encoded = outputs.encode(sim.point(), sec, nanosec, mode)
             if dev is not None:
                 encoded += outputs.encode_devices(dev.devices.actuator_states(),
                                                   dev.sensed(), sec, nanosec)

@@ -16,6 +16,7 @@ from vce_ros.engine.definition import reference_volumes
 from vce_ros.engine.health import health_dict, health_scales, health_table
 from vce_ros.engine.inputs import InputError, shown
 from vce_ros.engine.solvers import improved, volumetric
+from vce_ros.engine.solvers.point import OperatingPoint
 from vce_ros.engine.solvers.steppers import NRStepper, VolumetricStepper
 from vce_ros.engine.solvers.flowpath import N_TRACE, TRACE, U_MSV, U_WF, U_WFAB
 from vce_ros.engine.vocabulary import DEFAULT_STEP, MAX_STEP_S, SOLVERS, STEP_RANGE_S
@@ -179,12 +180,18 @@ class Simulation:
         """Text for a failed step, empty when fine."""
         return "" if self.ok else self.stepper.describe(self.status, self.failed_where)
 
+    def point(self, saved=None):
+        """The operating point now (``OperatingPoint``) on copies of the arrays.
+
+        ``saved``: a ``snapshot`` just taken, whose station and aux copies it uses.
+        """
+        st, ax = (self.st.copy(), self.ax.copy()) if saved is None else saved[1:]
+        return OperatingPoint(self.solver, self.ok, self.residual, self.reason(), st, ax,
+                              self.engine.design.n_rpm, self.health)
+
     def record(self):
         """JSON-ready operating point at the start of the last step, with its health."""
-        rec = operating_point_record(self.solver, self.ok, self.residual, self.st, self.ax,
-                                     self.engine.design.n_rpm, self.reason())
-        rec["health"] = health_dict(self.health)
-        return rec
+        return self.point().record
 
     def state_vector(self):
         """Speeds and pressures that define the operating point (for settling checks)."""

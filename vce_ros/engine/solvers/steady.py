@@ -13,10 +13,11 @@ from vce_ros.engine.components.combustor import FAR_LEAN, FAR_RICH
 from vce_ros.engine.components.geometry import IN_EFFECT_KEYS
 from vce_ros.engine.components.nozzle import ideal_velocity
 from vce_ros.engine.vocabulary import COMPONENTS, MODES, P_STD_PA, T_STD_K
-from vce_ros.engine.solvers.flowpath import (A_FVABI, A_IGV, A_RVABI, AUX, FAR, N_U, PS, PT,
-                                             STATIONS, TT, U_A8, U_A9R, U_ALT, U_FVABI, U_IGV,
-                                             U_MSV, U_RVABI, U_WF, U_WFAB, W, Model,
-                                             new_tables)
+from vce_ros.engine.solvers.flowpath import (A_FVABI, A_IGV, A_NH, A_NL, A_PRCDFS, A_PRFAN,
+                                             A_PRHPC, A_PRHPT, A_PRLPT, A_RVABI, AUX, FAR, N_U,
+                                             PS, PT, S2, S22, S25, S41, S44, STATIONS, TT, U_A8,
+                                             U_A9R, U_ALT, U_FVABI, U_IGV, U_MSV, U_RVABI, U_WF,
+                                             U_WFAB, W, Model, new_tables)
 
 MIXER_INLETS = ("13", "224", "6", "163")
 STATIC_STATIONS = frozenset(MIXER_INLETS + ("8",))  # stations whose record has ps_pa
@@ -280,7 +281,7 @@ def operating_point_record(solver, status_ok, residual, st, ax, design_rpm, reas
                         "lpt_cooling": a["w_lpt_cooling"]},
         "gross_thrust_coefficient": gross_thrust_coefficient(st, a),
         "geometry": geometry_in_effect(ax),
-        "components": component_points(st, a),
+        "components": component_points(st, ax),
         "stations": stations,
     }
 
@@ -292,19 +293,25 @@ def gross_thrust_coefficient(st, a):
     return a["thrust_gross"] / ideal if ideal > 0.0 else 0.0
 
 
-COMPONENT_INLETS = {"fan": ("2", "nl"), "cdfs": ("22", "nh"), "hpc": ("25", "nh"),
-                    "hpt": ("41", "nh"), "lpt": ("44", "nl")}
+# rotating component -> (inlet station row, aux index of its pressure ratio, of its speed)
+COMPONENT_INLETS = {"fan": (S2, A_PRFAN, A_NL), "cdfs": (S22, A_PRCDFS, A_NH),
+                    "hpc": (S25, A_PRHPC, A_NH), "hpt": (S41, A_PRHPT, A_NH),
+                    "lpt": (S44, A_PRLPT, A_NL)}
 
 
-def component_points(st, a):
+def component_points(st, ax):
     """Operating point of each rotating component.
 
-    Corrected flow (kg/s) at its inlet, total pressure ratio, corrected speed (rpm).
+    Corrected flow (kg/s) at its inlet, total pressure ratio, corrected speed (rpm); NaN
+    where the inlet temperature is not positive or the inlet pressure is zero. ``st``: the
+    station table, ``ax``: the aux array (arrays, or their ``tolist()``).
     """
     out = {}
-    for name, (label, spool) in COMPONENT_INLETS.items():
-        i = STATIONS.index(label)
-        theta = st[i, TT] / T_STD_K
-        out[name] = {"wc_kg_s": float(st[i, W] * math.sqrt(theta) / (st[i, PT] / P_STD_PA)),
-                     "pr": a["pr_" + name], "nc_rpm": a[spool] / math.sqrt(theta)}
+    for name, (i, pr, spool) in COMPONENT_INLETS.items():
+        row = st[i]
+        theta = row[TT] / T_STD_K
+        root = math.sqrt(theta) if theta > 0.0 else math.nan
+        delta = row[PT] / P_STD_PA
+        out[name] = {"wc_kg_s": float(row[W] * root / delta) if delta else math.nan,
+                     "pr": float(ax[pr]), "nc_rpm": float(ax[spool] / root)}
     return out
