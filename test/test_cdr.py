@@ -10,8 +10,9 @@ from std_msgs.msg import Float64, String, UInt64MultiArray
 
 from rosgraph_msgs.msg import Clock
 
-from vce_ros.plant.cdr import (StampedEncoder, decode_first_double, decode_joint_velocity,
-                               decode_stamp_ns, encode_ack, encode_clock, encode_float64,
+from vce_ros.plant.cdr import (StampedEncoder, decode_first_double, decode_float64,
+                               decode_joint_velocity, decode_stamp_ns, decode_string,
+                               decode_uint64_array, encode_ack, encode_clock, encode_float64,
                                encode_string, joint_state_end, stamp_bytes)
 from vce_ros.engine.definition import load_engine
 from vce_ros.engine.solvers.simulation import Simulation
@@ -165,3 +166,39 @@ def test_controller_decoders_refuse_what_they_cannot_read():
         decode_stamp_ns(b"\0\1")
     with pytest.raises(struct.error):
         decode_first_double(bytes(data[:20]))
+
+
+@pytest.mark.parametrize("value", [0.0, -1.5, 1e300, math.inf, math.nan])
+def test_float64_reads_what_rclpy_writes(value):
+    got = decode_float64(serialize_message(Float64(data=value)))
+    assert got == value or (math.isnan(got) and math.isnan(value))
+
+
+@pytest.mark.parametrize("text", ["", "double_bypass", "Tt4 \u00b0C \u2264 1900"])
+def test_string_reads_what_rclpy_writes(text):
+    assert decode_string(serialize_message(String(data=text))) == text
+
+
+def test_uint64_array_reads_what_rclpy_writes_with_or_without_a_layout():
+    from std_msgs.msg import MultiArrayDimension
+    plain = UInt64MultiArray(data=[7, 2**64 - 1])
+    assert decode_uint64_array(serialize_message(plain)) == [7, 2**64 - 1]
+    assert decode_uint64_array(encode_ack(123_000_000, 1)) == [123_000_000, 1]
+    laid = UInt64MultiArray(data=[5, 6, 7])
+    laid.layout.dim = [MultiArrayDimension(label="abc", size=3, stride=3),
+                       MultiArrayDimension(label="", size=1, stride=1)]
+    laid.layout.data_offset = 2
+    assert decode_uint64_array(serialize_message(laid)) == [5, 6, 7]
+    assert decode_uint64_array(serialize_message(UInt64MultiArray())) == []
+
+
+@pytest.mark.parametrize("decode, data", [
+    (decode_float64, b"\x00\x00\x00\x00" + bytes(8)),  # big-endian CDR
+    (decode_float64, b"\x00\x01\x00\x00\x01"),  # truncated
+    (decode_string, b"\x00\x01\x00\x00" + struct.pack("<I", 50) + b"abc\x00"),
+    (decode_string, b""),
+    (decode_uint64_array, b"\x00\x01\x00\x00" + struct.pack("<III", 0, 0, 9)),
+])
+def test_what_is_not_such_a_message_raises_a_decode_error(decode, data):
+    with pytest.raises((ValueError, struct.error)):
+        decode(data)

@@ -141,15 +141,54 @@ def encode_ack(t_ns: int, commands: int) -> bytes:
     return ENCAPSULATION + _ACK.pack(0, 0, 2, t_ns, commands)
 
 
+def _check_le(data: bytes) -> None:
+    """ValueError unless ``data`` is little-endian CDR (the encoding the decoders here read)."""
+    if len(data) < 4 or data[1] != 1:
+        raise ValueError("the encapsulation is not little-endian CDR")
+
+
 def decode_stamp_ns(data: bytes) -> int:
     """Header stamp (ns) of a serialized stamped message (little-endian CDR).
 
-    ValueError when the encapsulation is not little-endian CDR (as the decoders here read).
+    ValueError when the encapsulation is not little-endian CDR.
     """
-    if len(data) < 4 or data[1] != 1:
-        raise ValueError("the encapsulation is not little-endian CDR")
+    _check_le(data)
     sec, nanosec = _STAMP.unpack_from(data, 4)
     return sec * 1_000_000_000 + nanosec
+
+
+def decode_float64(data: bytes) -> float:
+    """The value of a serialized std_msgs/Float64 (ValueError or struct.error if it is not)."""
+    _check_le(data)
+    return _F64.unpack_from(data, 4)[0]
+
+
+def decode_string(data: bytes) -> str:
+    """The text of a serialized std_msgs/String (ValueError or struct.error if it is not)."""
+    _check_le(data)
+    n = _U32.unpack_from(data, 4)[0]
+    if n < 1 or len(data) < 8 + n or data[7 + n] != 0:
+        raise ValueError(f"a string of {n} bytes does not fit the {len(data)}-byte message")
+    return data[8:7 + n].decode("utf-8")
+
+
+def decode_uint64_array(data: bytes) -> list[int]:
+    """The ``data`` of a serialized std_msgs/UInt64MultiArray (its layout skipped).
+
+    ValueError or struct.error if it is not one.
+    """
+    _check_le(data)
+    pos = 4
+    (dims,) = _U32.unpack_from(data, pos)
+    pos += 4
+    for _ in range(dims):  # label (string), size, stride
+        pos = _align(pos, 4)
+        pos += 4 + _U32.unpack_from(data, pos)[0]
+        pos = _align(pos, 4) + 8
+    pos = _align(pos, 4) + 4  # data_offset
+    (n,) = _U32.unpack_from(data, pos)
+    start = _align(pos + 4, 8) if n else pos + 4
+    return list(struct.unpack_from(f"<{n}Q", data, start))
 
 
 def _after_frame_id(data: bytes) -> int:

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import datetime
 import math
+import struct
 import sys
 import time
 
@@ -42,7 +43,8 @@ from vce_ros.plant.diagnostics import OVERRUN_CLEAR_S, plant_diagnostics
 from vce_ros.plant.lockstep import PublishGrid, RecentWarn
 from vce_ros.plant.node_main import spin_node
 from vce_ros.plant.parameters import CLI, DEFAULT_NAMESPACE, NODE_NAME, descriptor, plant_specs
-from vce_ros.plant.outputs import COMMAND_TYPES, FRAME_ID, OutputMessages, device_topics
+from vce_ros.plant.outputs import (COMMAND_DECODERS, COMMAND_TYPES, FRAME_ID, OutputMessages,
+                                   device_topics)
 from vce_ros.plant.runlog import FLUSH_PERIOD_S, RunLog
 from vce_ros.plant.services import PlantControls
 from vce_ros.plant.start import ConfigError, start_model
@@ -114,8 +116,8 @@ class PlantNode(Node):
         self._subs = {}  # with commands_from the commands come from a run file instead
         for cmd, msg_type in ({} if v["commands_from"] else COMMAND_TYPES).items():
             self._subs[cmd] = self.create_subscription(
-                msg_type, f"cmd/{cmd}", lambda msg, c=cmd: self._on_command(c, msg), QOS,
-                event_callbacks=QUIET_SUB)
+                msg_type, f"cmd/{cmd}", lambda data, c=cmd: self._on_command(c, data), QOS,
+                event_callbacks=QUIET_SUB, raw=True)
         if v["record"]:
             self._open_log(v["record"])
         self.cmd_cursor = self._commands_from(v["commands_from"]) if v["commands_from"] \
@@ -345,17 +347,22 @@ class PlantNode(Node):
                 print(f"[INFO] [{NODE_NAME}]: {text}", file=sys.stderr, flush=True)
 
     # ------------------------------------------------------------------ commands
-    def _on_command(self, cmd, msg):
+    def _on_command(self, cmd, data):
+        """A command message as received (serialized: read here, recorded as it came)."""
         now_s = self.sim.time_s if self.lockstep else time.monotonic() - self._t0
-        ok, reason, warn = self.intake.offer(cmd, msg.data, now_s)
+        try:
+            value = COMMAND_DECODERS[cmd](data)
+        except (ValueError, struct.error, UnicodeDecodeError) as exc:  # rejected, not recorded
+            value, data = f"<not a CDR {COMMAND_TYPES[cmd].__name__}: {exc}>", None
+        ok, reason, warn = self.intake.offer(cmd, value, now_s)
         if warn:
             held = self.intake.held[cmd]
             what = "saturated" if ok else "rejected"
             self.get_logger().warning(
                 f"{what} cmd/{cmd}: {reason}; keeping {held!r} (further {what} commands in "
                 "this burst are counted on /diagnostics, not logged)")
-        if self.runlog is not None:
-            self.runlog.write(self._cmd_topics[cmd], msg, self._stamp_ns())
+        if self.runlog is not None and data is not None:
+            self.runlog.write_serialized(self._cmd_topics[cmd], data, self._stamp_ns())
         if self.lockstep:
             self.controls.gate.command()
             self.run_lockstep()

@@ -32,7 +32,8 @@ from std_msgs.msg import Float64, Float64MultiArray, MultiArrayDimension, String
 
 from vce_ros.engine.vocabulary import COMPONENTS
 from vce_ros.engine.health import HEALTH_KEYS, QUANTITIES
-from vce_ros.plant.cdr import StampedEncoder, encode_float64_multiarray, encode_string, stamp_bytes
+from vce_ros.plant.cdr import (StampedEncoder, decode_float64, decode_string,
+                               encode_float64_multiarray, encode_string, stamp_bytes)
 from vce_ros.engine.vocabulary import NUMERIC_COMMANDS
 from vce_ros.engine.solvers.flowpath import (A_FN, A_NH, A_NL, A_SFC, A_WF, PS, PT, S2,
                                              STATIONS, TT, W)
@@ -49,6 +50,9 @@ COMMAND_TYPES = {"fuel_flow": Float64, "nozzle_area": Float64, "lpt_guide_area":
                  "nozzle_exit_ratio": Float64, "cdfs_igv_angle": Float64, "fvabi_area": Float64,
                  "rvabi_area": Float64}
 COMMAND_TOPICS = {f"cmd/{c}": t for c, t in COMMAND_TYPES.items()}
+# command -> reader of its serialized message (the plant subscribes raw)
+COMMAND_DECODERS = {c: decode_string if t is String else decode_float64
+                    for c, t in COMMAND_TYPES.items()}
 DIAGNOSTICS_TOPIC = "/diagnostics"
 # relative topic -> type of the outputs that do not depend on the published stations
 SCALAR_OUTPUTS = {"rotor/low_speed": JointState, "rotor/high_speed": JointState,

@@ -19,6 +19,7 @@
 """
 from __future__ import annotations
 
+import struct
 import time
 
 from rclpy.clock import Clock, ClockType
@@ -27,6 +28,7 @@ from std_srvs.srv import SetBool, Trigger
 
 from vce_ros.engine.vocabulary import NUMERIC_COMMANDS
 from vce_ros.plant import core
+from vce_ros.plant.cdr import decode_uint64_array
 from vce_ros.plant.lockstep import ACK_TOPIC, LockstepGate
 from vce_ros.plant.qos import ACK_QOS, QOS, QUIET_SUB
 from vce_ros.plant.trim import TRIM_TARGETS, trim_fuel_flow
@@ -56,17 +58,22 @@ class PlantControls:
         node.create_service(Trigger, "~/step", self._on_step)
         if node.lockstep:
             node.create_subscription(UInt64MultiArray, ACK_TOPIC, self._on_ack, ACK_QOS,
-                                     event_callbacks=QUIET_SUB)
+                                     event_callbacks=QUIET_SUB, raw=True)
             node.create_timer(WATCH_PERIOD_S, self._watch,
                               clock=Clock(clock_type=ClockType.STEADY_TIME))
 
     # ------------------------------------------------------------------ lockstep
-    def _on_ack(self, msg):
-        if len(msg.data) != 2:
+    def _on_ack(self, data):
+        """A lockstep ack as received (serialized std_msgs/UInt64MultiArray)."""
+        try:
+            values = decode_uint64_array(data)
+        except (ValueError, struct.error) as exc:
+            values = [f"a message that is not a CDR UInt64MultiArray ({exc})"]
+        if len(values) != 2:
             self.node.get_logger().warning(
-                f"{ACK_TOPIC}: {len(msg.data)} numbers; an ack is [t_ns, command count]")
+                f"{ACK_TOPIC}: dropped {values}; an ack is [t_ns, command count]")
             return
-        if self.gate.ack(int(msg.data[0]), int(msg.data[1])):
+        if self.gate.ack(*values):
             self.node.run_lockstep()
 
     def _watch(self):
