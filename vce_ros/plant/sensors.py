@@ -120,8 +120,11 @@ class Sensors:
         self.enabled = np.array([c.enabled for c in conf])
         self.lag = np.array([math.exp(-self.period_s / c.time_constant_s)
                              if c.enabled and c.time_constant_s > 0 else 0.0 for c in conf])
+        self.gain = 1.0 - self.lag  # 1 where off: the state is the true value
         self.sigma = np.array([c.noise_std if c.enabled else 0.0 for c in conf])
-        self.quantum = np.array([c.quantum if c.enabled else 0.0 for c in conf])
+        quantum = np.array([c.quantum if c.enabled else 0.0 for c in conf])
+        self.quantised = quantum > 0
+        self.quantum = np.where(self.quantised, quantum, 1.0)
         truth = values[self.index]
         self.state = np.array([old.get(t, x) for t, x in zip(self.topics, truth)])
         self.out = self._measure()
@@ -139,11 +142,12 @@ class Sensors:
 
         ``values``: the model's ``state_values`` now.
         """
-        x = values[self.index]
-        if not np.all(np.isfinite(x)):
+        x = values.take(self.index)
+        # a NaN or an infinity stays in the sum; a sum that overflows is looked at value by value
+        if not (math.isfinite(x.sum()) or np.isfinite(x).all()):
             self.skipped += 1
             return
-        self.state = np.where(self.enabled, self.lag * self.state + (1.0 - self.lag) * x, x)
+        self.state = self.lag * self.state + self.gain * x
         self.out = self._measure()
         self.samples += 1
 
@@ -151,7 +155,7 @@ class Sensors:
         """Noise and quantisation on the lag states."""
         noisy = self.state + self.sigma * self.rng.standard_normal(len(self.state))
         q = self.quantum
-        return np.where(q > 0, np.round(noisy / np.where(q > 0, q, 1.0)) * q, noisy)
+        return np.where(self.quantised, np.round(noisy / q) * q, noisy)
 
     def sensed(self, values: np.ndarray) -> dict[str, float]:
         """True topic -> sensed value (kind units) to publish now (``values``: state_values)."""
