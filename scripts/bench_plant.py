@@ -13,7 +13,8 @@ its defaults (actuators and sensors modelled: all actuator and sensed topics) pl
 parameters; ``--repeats N`` runs each N times and adds the medians. The plant puts only the
 topics somebody subscribes on DDS (all go into its run file): ``--listen-all`` subscribes
 every output, actuator and sensed topic of the default stations as well (raw, no
-deserialisation here), so that the plant publishes them all.
+deserialisation here), so that the plant publishes them all; ``--listen-qos sensor_data``
+makes those subscriptions best effort.
 
     .venv/bin/python scripts/bench_plant.py --seconds 60 --json
     .venv/bin/python scripts/bench_plant.py --seconds 30 --sim-seconds 0 --repeats 3 \
@@ -37,12 +38,16 @@ import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
+from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import JointState
 
 from vce_ros.plant.outputs import device_topics, output_topics
 
 DOMAIN_ID = 63
 TICKS = os.sysconf("SC_CLK_TCK")
+# QoS of the --listen-all subscriptions: a reliable keep-last 100, or rclpy's sensor-data
+# profile (best effort), which REP-2003 asks of sensor-data subscribers
+LISTEN_QOS = {"reliable": 100, "sensor_data": qos_profile_sensor_data}
 
 
 def cpu_s(pid):
@@ -54,7 +59,7 @@ def cpu_s(pid):
 class Watch:
     """Subscriber of the plant's low-speed rotor topic and /diagnostics."""
 
-    def __init__(self, ctx, ns, listen_all=False):
+    def __init__(self, ctx, ns, listen_all=False, listen_qos="reliable"):
         self.node = Node("bench_plant", context=ctx)
         self.exe = SingleThreadedExecutor(context=ctx)
         self.exe.add_node(self.node)
@@ -66,8 +71,8 @@ class Watch:
         others = dict(output_topics(), **device_topics()) if listen_all else {}
         others.pop("rotor/low_speed", None)
         for topic, msg_type in others.items():
-            self.node.create_subscription(msg_type, f"{ns}/{topic}", self._count, 100,
-                                          raw=True)
+            self.node.create_subscription(msg_type, f"{ns}/{topic}", self._count,
+                                          LISTEN_QOS[listen_qos], raw=True)
 
     def _count(self, _raw):
         self.received += 1
@@ -98,7 +103,7 @@ def stop_child(proc):
 
 
 def run(ctx, label, params, seconds, warmup_s, tmp, solver, domain=DOMAIN_ID,
-        listen_all=False):
+        listen_all=False, listen_qos="reliable"):
     """Start one plant, measure over a window after warm-up, stop it; return the figures."""
     record = tmp / f"{label}.mcap"
     env = dict(os.environ, ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
@@ -108,7 +113,7 @@ def run(ctx, label, params, seconds, warmup_s, tmp, solver, domain=DOMAIN_ID,
         args += ["-p", p]
     log = open(tmp / f"{label}.log", "w")
     proc = subprocess.Popen(args, stdout=log, stderr=subprocess.STDOUT, env=env)
-    watch = Watch(ctx, "/vce", listen_all)
+    watch = Watch(ctx, "/vce", listen_all, listen_qos)
     try:
         end = time.monotonic() + 60
         while watch.diag is None and time.monotonic() < end and proc.poll() is None:
@@ -143,7 +148,7 @@ def run(ctx, label, params, seconds, warmup_s, tmp, solver, domain=DOMAIN_ID,
         "mcap_bytes": record.stat().st_size if record.exists() else None,
         "mcap_mb_per_60s": (record.stat().st_size / 1e6 * 60.0 / (t1 - t0 + warmup_s + 2))
         if record.exists() else None,
-        "plant_exit_code": proc.returncode, "listen_all": listen_all,
+        "plant_exit_code": proc.returncode, "listen_all": listen_all, "listen_qos": listen_qos,
         "other_messages_received": watch.received,
     }
 
@@ -174,6 +179,9 @@ def main():
     parser.add_argument("--repeats", type=int, default=1, help="runs of each kind")
     parser.add_argument("--listen-all", action="store_true",
                         help="subscribe every output topic (the plant then publishes all)")
+    parser.add_argument("--listen-qos", choices=tuple(LISTEN_QOS), default="reliable",
+                        help="QoS of those subscriptions: reliable (depth 100) or sensor_data "
+                        "(best effort, depth 5: REP-2003's profile for sensor subscribers)")
     parser.add_argument("-p", dest="params", action="append", default=[],
                         metavar="NAME:=VALUE", help="a plant parameter (repeat for more)")
     opts = parser.parse_args()
@@ -192,7 +200,7 @@ def main():
                 results.append(run(ctx, f"{label}_{i}" if opts.repeats > 1 else label,
                                    [f"step:={step}", "publish_rate:=100.0", *params,
                                     *opts.params], seconds, warmup_s, tmp, opts.solver,
-                                   opts.domain, opts.listen_all))
+                                   opts.domain, opts.listen_all, opts.listen_qos))
     finally:
         rclpy.try_shutdown(context=ctx)
         if not opts.keep:
