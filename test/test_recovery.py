@@ -123,3 +123,29 @@ def test_one_error_line_per_episode_and_rate_limited(engine):
             f" m^2, lpt_guide_area {slam['lpt_guide_area']:.6g} m^2, mode single_bypass")
     assert f"held commands: {held};" in messages[0][1]  # enough to replay it offline
     assert dict(rec.diagnostics())["last_failure_commands"] == held
+
+
+@pytest.mark.parametrize("solver", ["improved", "conventional", "nr"])
+def test_snapshot_and_restore_round_trip(engine, solver):
+    """Back to a snapshot: the same arrays, and the same steps from there on (a fuel cut)."""
+    sim = Simulation(engine, solver, cond=Conditions(engine, 1.4))
+    sim.advance(20)
+    saved = sim.snapshot()
+    sim.set_command("fuel_flow", 1.1)
+
+    def run():
+        return [(sim.advance(5), sim.st.copy(), sim.ax.copy()) for _ in range(20)]
+
+    first = run()
+    sim.restore(saved)
+    assert (sim.st == saved[1]).all() and (sim.ax == saved[2]).all()
+    again, third = run(), (sim.restore(saved), run())[1]
+    # a restore is exact and repeatable; from a restored state the solvers start with fresh
+    # Jacobians, so the first run (warm ones) agrees only to the linearised steps' accuracy
+    # (CLM_ImV: 3.8e-6 relative in W13 after 100 ms of the cut), not bit for bit
+    for (s1, st1, ax1), (s2, st2, ax2) in zip(again, third):
+        assert s1 == s2 == 0 and (st1 == st2).all() and (ax1 == ax2).all()
+    for (_, st1, _), (_, st2, _) in zip(first, again):
+        assert st2 == pytest.approx(st1, rel=1e-5, abs=1e-9)
+    # the snapshot is a copy: stepping on did not change it
+    assert not (saved[1] == sim.st).all()
