@@ -381,7 +381,10 @@ def test_bad_inputs_are_rejected_counted_and_change_nothing(plant, probe):
     probe.send("mode", "")
     for _ in range(5000):
         probe.pubs[f"{NS}/cmd/fuel_flow"].publish(Float64(data=float("nan")))
-    probe.wait_diag(lambda d: int(d["commands"][2]["fuel_flow_rejected"]) >= rej0["fuel_flow"] + 14
+    # keep-last 10 on both sides: of the singles and the flood, DDS guarantees only the last
+    # ten (a flood can overrun the plant's shared-memory port; what the writer no longer holds
+    # is not repaired); seen: 10 when the flood overran it, about a thousand when not
+    probe.wait_diag(lambda d: int(d["commands"][2]["fuel_flow_rejected"]) >= rej0["fuel_flow"] + 10
                     and int(d["commands"][2]["nozzle_area_rejected"]) == rej0["nozzle_area"] + 2
                     and int(d["commands"][2]["mode_rejected"]) == rej0["mode"] + 2, 60.0,
                     "rejection counts")
@@ -393,7 +396,7 @@ def test_bad_inputs_are_rejected_counted_and_change_nothing(plant, probe):
     d = probe.diag()
     assert probe.worst["commands"] == 1  # WARN while the burst lasts
     assert d["commands"][2]["fuel_flow_held"] == "1.588"
-    assert "not finite" in d["commands"][2]["fuel_flow_last_rejection"]
+    assert "not finite" in d["commands"][2].get("fuel_flow_last_rejection", "")
     assert d["model"][2]["converged"] == "True"
     log = plant.log_path.read_text()
     # warned once per burst: a burst ends (and is said to) after BURST_GAP_S without a
@@ -401,6 +404,24 @@ def test_bad_inputs_are_rejected_counted_and_change_nothing(plant, probe):
     warned, ended = log.count("rejected cmd/fuel_flow"), log.count("cmd/fuel_flow: a burst of")
     assert 1 <= warned and ended <= warned <= ended + 1, (warned, ended)
     assert "Traceback" not in log
+
+
+def test_a_command_that_is_not_cdr_of_its_type_is_rejected_with_its_reason(plant, probe):
+    """Raw bytes on a command topic (rclpy publishes them as they are): read, refused, counted."""
+    probe.wait_model(1.0)
+    d0 = probe.diag()["commands"][2]
+    rej0 = {c: int(d0[f"{c}_rejected"]) for c in ("fuel_flow", "mode")}
+    probe.pubs[f"{NS}/cmd/fuel_flow"].publish(b"\x00\x01\x00\x00\x01")  # 1 of 8 bytes
+    probe.pubs[f"{NS}/cmd/mode"].publish(b"\x00\x01\x00\x00" + b"\x50\x00\x00\x00ab")
+    # an earlier test's flood of rejected commands may still be draining: wait for the reasons
+    probe.wait_diag(lambda d: "not a CDR Float64" in d["commands"][2].get("fuel_flow_last_rejection", "")
+                    and "not a CDR String" in d["commands"][2].get("mode_last_rejection", ""), 30.0,
+                    "the rejections of the unreadable commands")
+    d = probe.diag()["commands"][2]
+    assert int(d["fuel_flow_rejected"]) > rej0["fuel_flow"]
+    assert int(d["mode_rejected"]) == rej0["mode"] + 1
+    assert d["fuel_flow_held"] == "1.588" and plant.poll() is None
+    assert "Traceback" not in plant.log_path.read_text()
 
 
 def test_runtime_parameter_changes(plant, probe):
