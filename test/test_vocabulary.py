@@ -23,6 +23,7 @@ ONCE = {
     "101325": {"vce_ros/engine/vocabulary.py", "vce_ros/engine/thermo/atmosphere.py"},
     "QoSHistoryPolicy.KEEP_LAST, depth=10": {"vce_ros/plant/qos.py"},
     '"double_bypass", 0.0': set(),
+    '"2", "22", "25", "41", "44"': {"vce_ros/engine/vocabulary.py"},  # component inlets
 }
 
 

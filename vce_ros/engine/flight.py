@@ -30,13 +30,12 @@ import numpy as np
 from vce_ros.engine.components.turbomachine import Scale
 from vce_ros.engine.maps.tables import compressor_lookup, turbine_lookup
 from vce_ros.engine.thermo.atmosphere import flight_condition, ram_recovery
-from vce_ros.engine.vocabulary import P_STD_PA, T_STD_K
+from vce_ros.engine.vocabulary import COMPONENT_INLETS, P_STD_PA, T_STD_K
 
 RNI_CRITICAL = 0.5   # Reynolds-number index below which the maps lose efficiency
 RNI_EXPONENT = 0.2   # (1 - eta) ~ RNI^-0.2 below it
 RNI_FLOW_SHARE = 0.5  # compressor flow capacity change per relative efficiency change
 SUTHERLAND_K = 110.4  # Sutherland constant of air, K
-COMPONENT_INLETS = ("2", "22", "25", "41", "44")  # fan, cdfs, hpc, hpt, lpt (COMPONENTS)
 
 
 def ambient_array(altitude_m, mach, isa_deviation_k=0.0):
@@ -61,7 +60,7 @@ def component_indices(engine, amb):
     delta = amb[2] * engine.prm.sigma_inlet / st["2"][0]
     theta = amb[3] / st["2"][1]
     return np.array([reynolds_index(st[s][0] * delta, st[s][1] * theta)
-                     for s in COMPONENT_INLETS])
+                     for s in COMPONENT_INLETS.values()])
 
 
 def design_efficiencies(engine):

@@ -30,6 +30,9 @@ class Component(IntEnum):
 
 
 COMPONENTS = tuple(c.name.lower() for c in Component)
+# each rotating component's inlet station (flowpath.STATIONS labels), COMPONENTS order
+COMPONENT_INLETS = dict(zip(COMPONENTS, ("2", "22", "25", "41", "44")))
+LOW_SPOOL = ("fan", "lpt")  # the components on the low-pressure shaft (nL); the rest on nH
 VOLUME_NAMES = ("I_s", "I_d", "II", "III", "IV", "V")  # the paper's volumes (MODEL.md)
 
 NUMERIC_COMMANDS = ("fuel_flow", "nozzle_area", "lpt_guide_area")

@@ -12,12 +12,12 @@ from vce_ros.engine.components.afterburner import (AREA_RATIO_RANGE, TT7_LIMIT_K
 from vce_ros.engine.components.combustor import FAR_LEAN, FAR_RICH
 from vce_ros.engine.components.geometry import IN_EFFECT_KEYS
 from vce_ros.engine.components.nozzle import ideal_velocity
-from vce_ros.engine.vocabulary import COMPONENTS, MODES, P_STD_PA, T_STD_K
-from vce_ros.engine.solvers.flowpath import (A_FVABI, A_IGV, A_NH, A_NL, A_PRCDFS, A_PRFAN,
-                                             A_PRHPC, A_PRHPT, A_PRLPT, A_RVABI, AUX, FAR, N_U,
-                                             PS, PT, S2, S22, S25, S41, S44, STATIONS, TT, U_A8,
-                                             U_A9R, U_ALT, U_FVABI, U_IGV, U_MSV, U_RVABI, U_WF,
-                                             U_WFAB, W, Model, new_tables)
+from vce_ros.engine.vocabulary import (COMPONENT_INLETS, COMPONENTS, LOW_SPOOL, MODES, P_STD_PA,
+                                      T_STD_K)
+from vce_ros.engine.solvers.flowpath import (A_FVABI, A_IGV, A_NH, A_NL, A_RVABI, AUX, FAR,
+                                             N_U, PS, PT, STATIONS, TT, U_A8, U_A9R, U_ALT,
+                                             U_FVABI, U_IGV, U_MSV, U_RVABI, U_WF, U_WFAB, W,
+                                             Model, new_tables)
 
 MIXER_INLETS = ("13", "224", "6", "163")
 STATIC_STATIONS = frozenset(MIXER_INLETS + ("8",))  # stations whose record has ps_pa
@@ -294,9 +294,9 @@ def gross_thrust_coefficient(st, a):
 
 
 # rotating component -> (inlet station row, aux index of its pressure ratio, of its speed)
-COMPONENT_INLETS = {"fan": (S2, A_PRFAN, A_NL), "cdfs": (S22, A_PRCDFS, A_NH),
-                    "hpc": (S25, A_PRHPC, A_NH), "hpt": (S41, A_PRHPT, A_NH),
-                    "lpt": (S44, A_PRLPT, A_NL)}
+COMPONENT_ROWS = {name: (STATIONS.index(label), AUX.index("pr_" + name),
+                         A_NL if name in LOW_SPOOL else A_NH)
+                  for name, label in COMPONENT_INLETS.items()}
 
 
 def component_points(st, ax):
@@ -307,7 +307,7 @@ def component_points(st, ax):
     station table, ``ax``: the aux array (arrays, or their ``tolist()``).
     """
     out = {}
-    for name, (i, pr, spool) in COMPONENT_INLETS.items():
+    for name, (i, pr, spool) in COMPONENT_ROWS.items():
         row = st[i]
         theta = row[TT] / T_STD_K
         root = math.sqrt(theta) if theta > 0.0 else math.nan
