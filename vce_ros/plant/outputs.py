@@ -122,8 +122,9 @@ class OutputMessages:
     def set_stations(self, stations) -> None:
         """Publish these stations from now on."""
         self.stations = list(stations)
-        self._station_rows = [(label, f"stations/{station_token(label)}/", STATIONS.index(label))
-                              for label in self.stations]
+        # (topic prefix, station table row, has a static pressure) of each published station
+        self._station_rows = [(f"stations/{station_token(label)}/", STATIONS.index(label),
+                               label in MIXER_INLETS) for label in self.stations]
         self._topics = {}
         for label in self.stations:
             self._topics.update(station_topics(label))
@@ -165,12 +166,12 @@ class OutputMessages:
         scalar, vec, wrench = self._one[1], self._one[3], self._one[6]
         rows, a = point.rows, point.aux
         out = []
-        for label, base, row in self._station_rows:
+        for base, row, has_ps in self._station_rows:
             s = rows[row]
             out.append((base + "total_pressure", scalar.encode(stamp, s[PT], 0.0)))
             out.append((base + "total_temperature",
                         scalar.encode(stamp, s[TT] - KELVIN_OFFSET, 0.0)))
-            if label in MIXER_INLETS:
+            if has_ps:
                 out.append((base + "static_pressure", scalar.encode(stamp, s[PS], 0.0)))
         out += [
             ("rotor/low_speed", self._low.encode(stamp, a[A_NL] * RPM_TO_RAD_S)),

@@ -68,10 +68,12 @@ class PlantControls:
         try:
             values = decode_uint64_array(data)
         except (ValueError, struct.error) as exc:
-            values = [f"a message that is not a CDR UInt64MultiArray ({exc})"]
+            self.node.get_logger().warning(
+                f"{ACK_TOPIC}: dropped a message that is not a CDR UInt64MultiArray ({exc})")
+            return
         if len(values) != 2:
             self.node.get_logger().warning(
-                f"{ACK_TOPIC}: dropped {values}; an ack is [t_ns, command count]")
+                f"{ACK_TOPIC}: {len(values)} numbers; an ack is [t_ns, command count]")
             return
         if self.gate.ack(*values):
             self.node.run_lockstep()
