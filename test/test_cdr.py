@@ -85,7 +85,7 @@ def test_every_output_of_a_record_decodes_to_its_value():
     rec = point.record  # built by operating_point_record, apart from the encoder's reads
     out = OutputMessages()
     types = out.topics()
-    for topic, data in out.encode(point, SEC, NSEC, "double_bypass"):
+    for topic, data in out.frame(point, SEC, NSEC, "double_bypass").messages():
         kind = types[topic]
         msg = deserialize_message(data, message_class(
             f"{kind.__module__.split('.')[0]}/msg/{kind.__name__}"))

@@ -13,6 +13,7 @@ import threading
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 import yaml
 from builtin_interfaces.msg import Time
@@ -32,6 +33,8 @@ from sensor_msgs.msg import FluidPressure, Temperature
 from std_msgs.msg import Float64, String
 
 from vce_ros.plant import mcap_records
+from vce_ros.plant.cdr import StampedEncoder
+from vce_ros.plant.sample_frame import SampleFrame
 from vce_ros.plant.runlog import (
     RunFileError,
     RunLog,
@@ -141,6 +144,84 @@ def test_batches_write_the_same_bytes_as_single_messages(tmp_path):
     write_run(one, "serialized", flush_period_s=math.inf)
     write_run(many, "batch", flush_period_s=math.inf)
     assert one.read_bytes() == many.read_bytes()
+
+
+FRAME_TOPICS = {"/vce/p3": (FluidPressure, 2), "/vce/t4": (Temperature, 2),
+                "/vce/mount": (WrenchStamped, 6)}  # topic -> (type, float64 values)
+
+
+def sample_frames() -> dict:
+    """Two sample layouts over FRAME_TOPICS: all three topics, and p3 and mount only."""
+    frames = {}
+    for topics in (tuple(FRAME_TOPICS), ("/vce/p3", "/vce/mount")):
+        messages = []
+        for topic in topics:
+            template, first = StampedEncoder("engine", FRAME_TOPICS[topic][1]).template()
+            messages.append((topic, template, [first, first + 8], True))
+        frames[topics] = SampleFrame(messages)
+    return frames
+
+
+def write_frames(path: Path, as_frames: bool) -> list:
+    """Samples of two layouts, with single messages on a frame channel and on /clock between.
+
+    ``as_frames``: each sample in one ``write_frame``, else its messages one by one (the
+    reference). Chunks end every 40 samples. Returns the (topic, values) written, in order.
+    """
+    frames, written = sample_frames(), []
+    with RunLog(path, RUN_CONFIG, flush_period_s=math.inf) as log:
+        for topic, (msg_type, _) in FRAME_TOPICS.items():
+            log.add_topic(topic, msg_type, RELIABLE)
+        log.add_topic("/clock", Clock, RELIABLE)
+        for frame in frames.values():
+            log.bind_frame(frame, frame.topics)
+        t4 = [0.0, 0.0]  # the template's values, until the full frame is filled
+        for i in range(300):
+            t_ns = T0 + i * DT
+            full = i % 7 != 0
+            frame = frames[tuple(FRAME_TOPICS) if full else ("/vce/p3", "/vce/mount")]
+            values = [float(i + k) for k in range(frame.n_values)]
+            if full:
+                t4 = values[2:4]  # what the full frame's t4 holds until it is filled again
+            frame.fill(np.array(values), *divmod(t_ns, 1_000_000_000))
+            if as_frames:
+                log.write_frame(frame, t_ns)
+            else:
+                for topic, data in frame.messages():
+                    log.write_serialized(topic, data, t_ns)
+            written += [(topic, values[2 * k:2 * k + 2]) for k, topic in enumerate(frame.topics)]
+            if i % 5 == 0:  # a channel of the frame written on its own, then /clock
+                data = frames[tuple(FRAME_TOPICS)].payload(1)
+                log.write_serialized("/vce/t4", data, t_ns)
+                written.append(("/vce/t4", t4))
+                log.write_serialized("/clock", serialize_message(Clock(clock=stamp(t_ns))), t_ns)
+            if i % 40 == 39:
+                log.flush()
+    return written
+
+
+def test_sample_frames_write_the_same_bytes_as_single_messages(tmp_path):
+    one, framed = tmp_path / "one.mcap", tmp_path / "framed.mcap"
+    write_frames(one, as_frames=False)
+    written = write_frames(framed, as_frames=True)
+    assert framed.read_bytes() == one.read_bytes()
+    with open(framed, "rb") as f:  # an independent reader: sequences, indexes, values
+        reader = make_reader(f, validate_crcs=True)
+        seen, sequences = [], {}
+        for _, channel, message in reader.iter_messages(log_time_order=False):
+            sequences[channel.topic] = sequences.get(channel.topic, 0) + 1
+            assert message.sequence == sequences[channel.topic]
+            if channel.topic != "/clock":
+                msg = deserialize_message(message.data, FRAME_TOPICS[channel.topic][0])
+                got = ([msg.wrench.force.x, msg.wrench.force.y] if channel.topic == "/vce/mount"
+                       else [msg.fluid_pressure, msg.variance] if channel.topic == "/vce/p3"
+                       else [msg.temperature, msg.variance])
+                seen.append((channel.topic, got))
+        assert reader.get_summary().statistics.channel_message_counts == {
+            c.id: sequences[c.topic] for c in reader.get_summary().channels.values()}
+    assert len(seen) == len(written)
+    for (topic, got), (want_topic, want) in zip(seen, written):
+        assert (topic, got) == (want_topic, want)
 
 
 def expected_counts(written: list) -> dict[str, int]:

@@ -59,6 +59,11 @@ class StampedEncoder:
         """Serialized message for a packed stamp (``stamp_bytes``) and the float64 values."""
         return ENCAPSULATION + stamp + self.prefix + self.values.pack(*values) + self.suffix
 
+    def template(self) -> tuple[bytes, int]:
+        """(the message with a zero stamp and zero values, byte offset of its first value)."""
+        zeros = (0.0,) * (self.values.size // 8)
+        return self.encode(stamp_bytes(0, 0), *zeros), len(ENCAPSULATION) + 8 + len(self.prefix)
+
 
 def stamp_bytes(sec: int, nanosec: int) -> bytes:
     """The 8 bytes of a builtin_interfaces/Time."""

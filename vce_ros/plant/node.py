@@ -298,6 +298,15 @@ class PlantNode(Node):
         """
         self._listened = {t for t, p in self._out_pubs.items() if p.get_subscription_count()}
         self._next_listen_s = time.monotonic() - self._t0 + LISTENERS_PERIOD_S
+        self._sent = {}  # SampleFrame -> [(message index, publisher)] of the listened topics
+
+    def _listened_in(self, frame):
+        """[(message index, publisher)] of ``frame``'s topics that have subscribers now."""
+        sent = self._sent.get(frame)
+        if sent is None:
+            sent = self._sent[frame] = [(i, self._out_pubs[t]) for i, t in
+                                        enumerate(frame.topics) if t in self._listened]
+        return sent
 
     def _all_output_topics(self):
         return list(self._out_pubs.values())
@@ -522,9 +531,9 @@ class PlantNode(Node):
         """The last sample's outputs and /clock again, on DDS only (lockstep start-up)."""
         t_ns = self._last_stamp_ns or 0
         self.look_for_listeners()
-        for topic, data in self._encoded_outputs(*divmod(t_ns, 1_000_000_000)):
-            if topic in self._listened:
-                self._out_pubs[topic].publish(data)
+        frame = self._sample_frame(*divmod(t_ns, 1_000_000_000))
+        for i, pub in self._listened_in(frame):
+            pub.publish(frame.payload(i))
         if self.pub_clock is not None:
             self.pub_clock.publish(self._clock_cdr)
 
@@ -590,25 +599,24 @@ class PlantNode(Node):
         """The output topics (and /clock on clock sim) at stamp t_ns, then into the run file.
 
         All of DDS first: in lockstep the controller's turn starts while the file is written.
+        The same serialized bytes go on DDS and into the run file.
         """
-        pubs, listened = self._out_pubs, self._listened
-        encoded = self._encoded_outputs(sec, nanosec)
-        for topic, data in encoded:
-            if topic in listened:
-                pubs[topic].publish(data)  # the same serialized bytes on DDS and in the run file
+        frame = self._sample_frame(sec, nanosec)
+        for i, pub in self._listened_in(frame):
+            pub.publish(frame.payload(i))
         clock = self._send_clock(sec, nanosec)
-        if self.runlog is not None:  # the sample's messages in one pass
-            names = self._out_names
-            self.runlog.write_batch([(names[topic], data) for topic, data in encoded], t_ns)
+        if self.runlog is not None:
+            if not self.runlog.bound(frame):
+                self.runlog.bind_frame(frame, [self._out_names[t] for t in frame.topics])
+            self.runlog.write_frame(frame, t_ns)
             if clock is not None:
                 self.runlog.write_serialized(self._clock_topic, clock, t_ns)
 
-    def _encoded_outputs(self, sec, nanosec):
-        """[(relative topic, serialized message)]: the outputs and the devices, stamped."""
-        devices = self.outputs.encode_devices(self.devices.actuator_states(),
-                                              self.devices.sensed(), sec, nanosec)
-        return self.outputs.encode(self.recovery.point, sec, nanosec,
-                                   self.sim.cond.mode) + devices
+    def _sample_frame(self, sec, nanosec):
+        """The outputs and the devices stamped (sec, nanosec), in their ``SampleFrame``."""
+        devices = (self.devices.actuator_states(), self.devices.sensed())
+        return self.outputs.frame(self.recovery.point, sec, nanosec, self.sim.cond.mode,
+                                  devices)
 
     def _send_clock(self, sec, nanosec):
         """/clock at (sec, nanosec) on DDS; its serialized message (None: no /clock here).

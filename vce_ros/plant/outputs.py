@@ -11,12 +11,13 @@ messages on the same relative topics (``docs/INTERFACE.md``):
   (kg/s) as Vector3Stamped ``.vector.x``; ``mode`` (String);
 - ``health`` (Float64MultiArray, ``health_message``): the health deltas in use.
 
-The live plant also publishes its devices (``device_topics``, ``OutputMessages.encode_devices``):
+The live plant also publishes its devices (``device_topics``, ``OutputMessages.frame``):
 ``actuators/<command>`` (Vector3Stamped: ``.x`` the actuator position the engine gets, ``.y``
 its demand, the accepted command) and ``sensed/<topic>``, what a controller reads: the true
 topic of the same name seen through its sensor (``vce_ros.plant.sensors``), same type and unit.
 
-``OutputMessages.encode`` serializes them straight to CDR (``vce_ros.plant.cdr``).
+``OutputMessages.frame`` writes a sample's CDR (``vce_ros.plant.cdr`` layouts) into one
+buffer (``plant.sample_frame``), the same bytes for DDS and the run file.
 ``command_messages`` builds the four command messages, and
 ``diagnostic_array`` a ``/diagnostics`` array from (name, level, message, key/values).
 """
@@ -25,6 +26,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Vector3Stamped, WrenchStamped
 from sensor_msgs.msg import FluidPressure, JointState, Temperature
@@ -33,12 +35,13 @@ from std_msgs.msg import Float64, Float64MultiArray, MultiArrayDimension, String
 from vce_ros.engine.vocabulary import COMPONENTS
 from vce_ros.engine.health import HEALTH_KEYS, QUANTITIES
 from vce_ros.plant.cdr import (StampedEncoder, decode_float64, decode_string,
-                               encode_float64_multiarray, encode_string, stamp_bytes)
+                               encode_float64_multiarray, encode_string)
 from vce_ros.engine.vocabulary import NUMERIC_COMMANDS
-from vce_ros.engine.solvers.flowpath import (A_FN, A_NH, A_NL, A_SFC, A_WF, PS, PT, S2,
-                                             STATIONS, TT, W)
+from vce_ros.engine.solvers.flowpath import (A_FN, A_NH, A_NL, A_SFC, A_WF, N_AUX, N_COLS,
+                                             PS, PT, S2, STATIONS, TT, W)
 from vce_ros.engine.solvers.steady import MIXER_INLETS
 from vce_ros.plant.core import DEFAULT_STATIONS, station_token
+from vce_ros.plant.sample_frame import SampleFrame
 from vce_ros.plant.sensors import channels
 
 FRAME_ID = "vce"
@@ -64,6 +67,8 @@ SCALAR_OUTPUTS.update({f"components/{c}/operating_point": Vector3Stamped
                        for c in COMPONENTS})
 ACTUATOR_OUTPUTS = {f"actuators/{c}": Vector3Stamped for c in NUMERIC_COMMANDS}
 SENSED = "sensed/"  # prefix of the sensed copy of a true topic
+N_SOURCE_STATIONS = len(STATIONS) * N_COLS  # cells of the station table in a frame's source
+MAX_LAYOUTS = 16  # sample layouts kept (mode x health x dropouts); more: start again
 
 
 def station_topics(label: str) -> dict:
@@ -102,7 +107,7 @@ def device_topics(stations=DEFAULT_STATIONS) -> dict:
 
 
 class OutputMessages:
-    """The serialized output messages of one publish tick (``encode``).
+    """The serialized output messages of one publish tick (``frame``).
 
     ``stations`` is the published-stations list (labels as in ``flowpath.STATIONS``);
     ``set_stations`` changes it at run time (the node adds/removes publishers to match).
@@ -117,6 +122,7 @@ class OutputMessages:
         self._low = StampedEncoder(frame_id, 1, ("low_shaft",))
         self._high = StampedEncoder(frame_id, 1, ("high_shaft",))
         self._health = (None, b"")  # (values, serialized message) last encoded
+        self._layouts = {}  # (mode, health bytes, actuators, sensed topics) -> _layout
         self.set_stations(stations)
 
     def set_stations(self, stations) -> None:
@@ -129,63 +135,91 @@ class OutputMessages:
         for label in self.stations:
             self._topics.update(station_topics(label))
         self._topics.update(SCALAR_OUTPUTS)
+        self._layouts = {}
 
     def topics(self) -> dict:
         """Relative topic -> message type, in publishing order."""
         return dict(self._topics)
 
-    def encode_devices(self, actuators: dict, sensed: dict, sec: int, nanosec: int) -> list:
-        """[(relative topic, serialized message)] of the devices (``device_topics``).
+    def frame(self, point, sec: int, nanosec: int, mode: str, devices=None) -> SampleFrame:
+        """The sample of an ``OperatingPoint`` stamped (sec, nanosec), written into its frame.
 
-        ``actuators``: command -> (position, demand); ``sensed``: true topic -> sensed value in
-        the record's unit (K, Pa, rpm, kg/s, m^2).
+        The outputs (``topics()``) with the values of the point's record, read from its
+        arrays; with ``devices`` = (actuators, sensed) the device topics after them
+        (``device_topics``): ``actuators`` command -> (position, demand), ``sensed`` true topic
+        -> sensed value in the record's unit (K, Pa, rpm, kg/s, m^2), dropouts left out. The
+        frame (``SampleFrame``) is reused while its layout holds: read it before the next call.
         """
-        stamp = stamp_bytes(sec, nanosec)
-        vec, scalar = self._one[3], self._one[1]
-        out = [(f"actuators/{name}", vec.encode(stamp, pos, demand, 0.0))
-               for name, (pos, demand) in actuators.items()]
-        for topic, value in sensed.items():
+        actuators, sensed = devices if devices is not None else ({}, {})
+        health = self._health_bytes(point.health)
+        key = (mode, health, tuple(actuators), tuple(sensed))
+        layout = self._layouts.get(key)
+        if layout is None:
+            if len(self._layouts) >= MAX_LAYOUTS:
+                self._layouts.clear()
+            layout = self._layouts[key] = self._layout(mode, health, actuators, sensed)
+        frame, index, scale, offset = layout
+        comps = [v for p in point.components.values() for v in p.values()]
+        acts = [v for pair in actuators.values() for v in pair]
+        source = np.concatenate((point.st.ravel(), point.ax, comps, acts, list(sensed.values())))
+        values = source.take(index)
+        values *= scale
+        values += offset
+        frame.fill(values, sec, nanosec)
+        return frame
+
+    def _layout(self, mode: str, health: bytes, actuators, sensed):
+        """(frame, source index, scale, offset) of one sample layout (``frame``).
+
+        The source vector is the station table (flat), the aux array, the component points
+        (``component_points`` order), the actuator (position, demand) pairs, the sensed values;
+        a message's variable value is ``source[index] * scale + offset``.
+        """
+        messages, sources = [], []
+        comps = N_SOURCE_STATIONS + N_AUX
+        acts = comps + 3 * len(COMPONENTS)
+        sens = acts + 2 * len(actuators)
+
+        def stamped(topic, encoder, *values):
+            template, first = encoder.template()
+            messages.append((topic, template, [first + 8 * j for j in range(len(values))], True))
+            sources.extend(values)
+
+        scalar, vec, wrench = self._one[1], self._one[3], self._one[6]
+        for base, row, has_ps in self._station_rows:
+            cell = row * N_COLS
+            stamped(base + "total_pressure", scalar, (cell + PT, 1.0, 0.0))
+            stamped(base + "total_temperature", scalar, (cell + TT, 1.0, -KELVIN_OFFSET))
+            if has_ps:
+                stamped(base + "static_pressure", scalar, (cell + PS, 1.0, 0.0))
+        aux = N_SOURCE_STATIONS
+        stamped("rotor/low_speed", self._low, (aux + A_NL, RPM_TO_RAD_S, 0.0))
+        stamped("rotor/high_speed", self._high, (aux + A_NH, RPM_TO_RAD_S, 0.0))
+        stamped("thrust", wrench, (aux + A_FN, 1.0, 0.0))
+        stamped("sfc", vec, (aux + A_SFC, 1.0, 0.0))
+        stamped("fuel_flow", vec, (aux + A_WF, 1.0, 0.0))
+        stamped("air_flow", vec, (S2 * N_COLS + W, 1.0, 0.0))
+        for k, name in enumerate(COMPONENTS):
+            stamped(f"components/{name}/operating_point", vec,
+                    *((comps + 3 * k + j, 1.0, 0.0) for j in range(3)))
+        messages += [("mode", encode_string(mode), [], False),
+                     ("health", health, [], False)]
+        for k, name in enumerate(actuators):
+            stamped(f"actuators/{name}", vec, (acts + 2 * k, 1.0, 0.0),
+                    (acts + 2 * k + 1, 1.0, 0.0))
+        for k, topic in enumerate(sensed):
+            value = sens + k
             if topic.endswith("temperature"):
-                data = scalar.encode(stamp, value - KELVIN_OFFSET, 0.0)
+                stamped(SENSED + topic, scalar, (value, 1.0, -KELVIN_OFFSET))
             elif topic.endswith("pressure"):
-                data = scalar.encode(stamp, value, 0.0)
+                stamped(SENSED + topic, scalar, (value, 1.0, 0.0))
             elif topic.startswith("rotor/"):
                 shaft = self._low if topic == "rotor/low_speed" else self._high
-                data = shaft.encode(stamp, value * RPM_TO_RAD_S)
+                stamped(SENSED + topic, shaft, (value, RPM_TO_RAD_S, 0.0))
             else:
-                data = vec.encode(stamp, value, 0.0, 0.0)
-            out.append((SENSED + topic, data))
-        return out
-
-    def encode(self, point, sec: int, nanosec: int, mode: str) -> list:
-        """[(relative topic, serialized message)] of an ``OperatingPoint`` stamped (sec, nanosec).
-
-        The values are those of its record (``point.record``), read from its arrays.
-        """
-        stamp = stamp_bytes(sec, nanosec)
-        scalar, vec, wrench = self._one[1], self._one[3], self._one[6]
-        rows, a = point.rows, point.aux
-        out = []
-        for base, row, has_ps in self._station_rows:
-            s = rows[row]
-            out.append((base + "total_pressure", scalar.encode(stamp, s[PT], 0.0)))
-            out.append((base + "total_temperature",
-                        scalar.encode(stamp, s[TT] - KELVIN_OFFSET, 0.0)))
-            if has_ps:
-                out.append((base + "static_pressure", scalar.encode(stamp, s[PS], 0.0)))
-        out += [
-            ("rotor/low_speed", self._low.encode(stamp, a[A_NL] * RPM_TO_RAD_S)),
-            ("rotor/high_speed", self._high.encode(stamp, a[A_NH] * RPM_TO_RAD_S)),
-            ("thrust", wrench.encode(stamp, a[A_FN], 0.0, 0.0, 0.0, 0.0, 0.0)),
-            ("sfc", vec.encode(stamp, a[A_SFC], 0.0, 0.0)),
-            ("fuel_flow", vec.encode(stamp, a[A_WF], 0.0, 0.0)),
-            ("air_flow", vec.encode(stamp, rows[S2][W], 0.0, 0.0))]
-        for name, p in point.components.items():
-            out.append((f"components/{name}/operating_point",
-                        vec.encode(stamp, p["wc_kg_s"], p["pr"], p["nc_rpm"])))
-        out.append(("mode", encode_string(mode)))
-        out.append(("health", self._health_bytes(point.health)))
-        return out
+                stamped(SENSED + topic, vec, (value, 1.0, 0.0))
+        index, scale, offset = (np.array(column) for column in zip(*sources))
+        return SampleFrame(messages), index.astype(np.intp), scale, offset
 
     def _health_bytes(self, values: tuple) -> bytes:
         """The serialized ``health_message`` of the deltas (``HEALTH_KEYS`` order).

@@ -25,8 +25,11 @@ uses them, so the file can be read linearly without its summary.
 
 Why not ``mcap.writer.Writer``: its per-message path costs ~4-5 us of Python on top of
 ``serialize_message`` (3-7 us). Here a message is one ``struct.pack`` of the record header plus
-two list appends, and ``write_batch`` takes a whole sample (the plant's seventy-odd outputs of
-one stamp) in one pass, about 0.7 us a message; the non-hot records are encoded with
+two list appends; ``write_batch`` takes several in one pass. The plant's sample (its
+seventy-odd outputs of one stamp) comes as a ``plant.sample_frame.SampleFrame`` whose buffer
+already holds the records: ``write_frame`` sets their sequence numbers and times with two
+numpy scatters and appends the buffer whole, and the sample's message index entries are
+spread over its channels when the chunk ends. The non-hot records are encoded with
 ``mcap.records``.
 
 Crash safety: the file on disk is a complete MCAP after every write. Each write (the
@@ -62,6 +65,7 @@ from functools import cache
 from pathlib import Path
 from typing import Any, Self
 
+import numpy as np
 from mcap.data_stream import RecordBuilder
 from mcap.opcode import Opcode
 from mcap.records import (
@@ -89,6 +93,7 @@ from rclpy.serialization import deserialize_message, serialize_message
 
 from vce_ros import __version__
 from vce_ros.plant.cdr import joint_state_end
+from vce_ros.plant.sample_frame import RECORD_HEAD, SampleFrame
 from vce_ros.plant.mcap_records import (  # noqa: F401 - the reader side, re-exported
     METADATA_NAME, RunFileError, message_class, read_messages, read_run_metadata)
 
@@ -103,6 +108,9 @@ CHUNK_SIZE = 768 * 1024  # uncompressed bytes (rosbag2_storage_mcap's default); 
 _MAGIC = b"\x89MCAP0\r\n"
 # Message record: opcode, record length, channel_id, sequence, log_time, publish_time
 _MESSAGE_HEAD = struct.Struct("<BQHIQQ")
+_HEAD_FIXED = struct.Struct("<BQH")  # its constant part (opcode, record length, channel_id)
+_TIME = struct.Struct("<QQ")  # its log_time and publish_time
+MAX_FRAMES = 32  # sample frames bound at once (one per sample layout); more: start again
 _DELIMITER = "=" * 80 + "\n"
 _INDEX_HEAD = struct.Struct("<BQH")  # MessageIndex: opcode, record length, channel id
 
@@ -245,6 +253,28 @@ def _encode(record: McapRecord) -> bytes:
 # what ends the file between writes: DataEnd, a footer without summary, the magic (50 bytes)
 _TAIL = _encode(DataEnd(data_section_crc=0)) + _encode(
     Footer(summary_start=0, summary_offset_start=0, summary_crc=0)) + _MAGIC
+
+class _FrameBinding:
+    """A ``SampleFrame`` bound to a log's channels (``RunLog.bind_frame``).
+
+    ``offsets``: each record's offset in the frame; ``seq_at`` / ``time_at``: byte positions
+    of the heads' sequence numbers and times; while it is the frame being written, ``seqs``
+    its channels' last sequence numbers and ``times`` / ``starts`` its samples' times and
+    offsets in the open chunk (not yet in the channels' indexes).
+    """
+
+    __slots__ = ("channels", "members", "offsets", "seq_at", "seqs", "starts", "time_at",
+                 "times")
+
+    def __init__(self, channels: list, frame: SampleFrame):
+        self.channels, self.members = channels, set(channels)
+        self.offsets = [start - RECORD_HEAD for start in frame.starts]
+        self.seq_at = frame.record_heads(4, _HEAD_FIXED.size)
+        self.time_at = frame.record_heads(16, _HEAD_FIXED.size + 4)
+        self.seqs = np.zeros(len(channels), dtype=np.uint32)
+        self.times: list[int] = []
+        self.starts: list[int] = []
+
 
 class _Channel:
     """Per-topic state: id, last sequence, and the current chunk's message index."""
@@ -400,6 +430,8 @@ class RunLog:
         self._metadata = _encode(Metadata(name=METADATA_NAME, metadata=_stringify(metadata)))
         self._schemas: dict[str, Schema] = {}  # type name -> schema
         self._channels: dict[str, _Channel] = {}  # topic -> channel state
+        self._frames: dict[SampleFrame, _FrameBinding] = {}
+        self._active: _FrameBinding | None = None  # the frame written last (``write_frame``)
         self._closed = False
         self.message_count = 0  # over all files
         self.paths: list[Path] = []
@@ -483,16 +515,94 @@ class RunLog:
             channel = channels.get(topic)
             if channel is None:
                 raise KeyError(f"topic {topic!r} is not registered; call add_topic()")
+            if self._active is not None and channel in self._active.members:
+                self._settle()
             if channel.cdr_end is not None and data[1:2] == b"\x01":
                 data = _trimmed(data, channel.cdr_end)
             channel.seq = seq = (channel.seq + 1) & 0xFFFFFFFF
             channel.index += (time_ns, size)
             parts += (head(opcode, 22 + len(data), channel.id, seq, time_ns, time_ns), data)
             size += 31 + len(data)
+        self._appended(len(messages), size, time_ns)
+
+    def write_frame(self, frame: SampleFrame, time_ns: int) -> None:
+        """Append a filled ``SampleFrame`` (bound to its topics by ``bind_frame``) at time_ns.
+
+        Its record heads get their sequence numbers and times and the buffer goes in whole.
+        While one frame is written sample after sample its channels' sequence numbers are
+        kept in its binding and its message index entries are spread over the channels at
+        the chunk's end (``_spread_index``); another writer of those channels settles them
+        first (``_settle``).
+        """
+        if self._closed:
+            raise RuntimeError(f"RunLog {self._base} is closed; cannot write a sample")
+        bound = self._frames[frame]
+        if bound is not self._active:
+            self._settle()
+            bound.seqs = np.array([c.seq for c in bound.channels], dtype=np.uint32)
+            self._active = bound
+        bound.seqs += np.uint32(1)  # wraps at 2**32 like a channel's
+        buffer = frame.buffer
+        buffer[bound.seq_at] = bound.seqs.view(np.uint8).reshape(-1, 4)
+        buffer[bound.time_at] = np.frombuffer(_TIME.pack(time_ns, time_ns), dtype=np.uint8)
+        size = self._chunk_size
+        bound.times.append(time_ns)
+        bound.starts.append(size)
+        data = buffer.tobytes()
+        self._parts.append(data)
+        self._appended(len(bound.channels), size + len(data), time_ns)
+
+    def bind_frame(self, frame: SampleFrame, topics) -> None:
+        """Write ``frame``'s samples to these (registered) topics, one per message, from now on.
+
+        Fills the constant fields of its record heads (opcode, length, channel id).
+        """
+        channels = []
+        for topic in topics:
+            channel = self._channels.get(topic)
+            if channel is None:
+                raise KeyError(f"topic {topic!r} is not registered; call add_topic()")
+            channels.append(channel)
+        buffer = frame.buffer
+        for channel, start, end in zip(channels, frame.starts, frame.ends):
+            _HEAD_FIXED.pack_into(buffer, start - RECORD_HEAD, Opcode.MESSAGE,
+                                  22 + end - start, channel.id)
+        if len(self._frames) >= MAX_FRAMES:
+            self._settle()
+            self._frames.clear()
+        self._frames[frame] = _FrameBinding(channels, frame)
+
+    def bound(self, frame: SampleFrame) -> bool:
+        """True when ``frame`` is bound to this log (``bind_frame``)."""
+        return frame in self._frames
+
+    def _spread_index(self) -> None:
+        """The message index entries of the frame being written, onto its channels."""
+        bound = self._active
+        if bound is None or not bound.times:
+            return
+        times = np.array(bound.times, dtype=np.int64)
+        starts = np.array(bound.starts, dtype=np.int64)
+        for channel, offset in zip(bound.channels, bound.offsets):
+            channel.index += np.column_stack((times, starts + offset)).ravel().tolist()
+        bound.times, bound.starts = [], []
+
+    def _settle(self) -> None:
+        """The frame being written hands its channels' sequence numbers and index back."""
+        bound = self._active
+        if bound is None:
+            return
+        self._spread_index()
+        for channel, seq in zip(bound.channels, bound.seqs.tolist()):
+            channel.seq = seq
+        self._active = None
+
+    def _appended(self, messages: int, size: int, time_ns: int) -> None:
+        """Messages at ``time_ns`` went into the open chunk, now ``size`` bytes: end it if due."""
         self._chunk_size = size
         self._chunk_start = min(self._chunk_start, time_ns)
         self._chunk_end = max(self._chunk_end, time_ns)
-        self.message_count += len(messages)
+        self.message_count += messages
         if size >= CHUNK_SIZE:
             self._end_chunk()
         if time.monotonic() - self._last_flush >= self._flush_period_s:
@@ -544,6 +654,7 @@ class RunLog:
         """Write the open chunk and its message indexes; split the file if it is full."""
         if not self._parts:
             return
+        self._spread_index()
         data = b"".join(self._parts)
         compressed = self._compressor.compress(data) if self._compressor else data
         chunk = _encode(Chunk(compression=self._compression, data=compressed,

@@ -180,16 +180,15 @@ def run_to_file(engine, scenario, path, solver="improved", step=None, volumes=No
             t_ns = int(round(drive.done * sim.step_s * 1e9))
             sec, nanosec = divmod(t_ns, 1_000_000_000)
             mode = MODE_NAMES[float(sim.cond.u[U_MSV])]
-            encoded = outputs.encode(sim.point(), sec, nanosec, mode)
-            if dev is not None:
-                encoded += outputs.encode_devices(dev.devices.actuator_states(),
-                                                  dev.sensed(), sec, nanosec)
-                if dev.devices.faults.changes != fault_changes:
-                    fault_changes = dev.devices.faults.changes
-                    encoded.append(("faults", encode_string(
-                        dev.devices.faults.record(sim.steps * sim.step_s))))
-            for topic, data in encoded:
-                log.write_serialized(f"{ns}/{topic}", data, t_ns)
+            frame = outputs.frame(sim.point(), sec, nanosec, mode, None if dev is None else (
+                dev.devices.actuator_states(), dev.sensed()))
+            if not log.bound(frame):
+                log.bind_frame(frame, [f"{ns}/{topic}" for topic in frame.topics])
+            log.write_frame(frame, t_ns)
+            if dev is not None and dev.devices.faults.changes != fault_changes:
+                fault_changes = dev.devices.faults.changes
+                log.write_serialized(f"{ns}/faults", encode_string(
+                    dev.devices.faults.record(sim.steps * sim.step_s)), t_ns)
             commands = drive.next_commands()
             for topic, msg in command_messages(commands):
                 log.write(f"{ns}/{topic}", msg, t_ns)

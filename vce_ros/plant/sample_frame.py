@@ -1,0 +1,71 @@
+"""A sample's messages in one buffer, written in place: the plant's per-sample hot path.
+
+While the published stations, the mode, the health deltas and the sensed topics a dropout
+leaves out stay the same, every message of a sample has a fixed layout: a Header stamp and
+float64 values at fixed offsets of a template (``cdr.StampedEncoder.template``). A
+``SampleFrame`` lays the templates end to end, each after room for the head of an MCAP
+Message record (``RECORD_HEAD`` bytes, ``runlog.RunLog.write_frame`` fills them), and
+``fill`` writes a sample's stamp and values into all of them with two numpy scatters.
+``payload(i)`` is message i's serialized bytes (for DDS), ``buffer`` the whole sample's
+records (for the run file): no message is built one by one.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from vce_ros.plant.cdr import stamp_bytes
+
+RECORD_HEAD = 31  # MCAP Message: opcode u8, length u64, channel u16, sequence u32, 2 x time u64
+STAMP_AT = 4  # a stamped payload's Header stamp follows the 4-byte encapsulation
+
+
+def _bytes_at(starts, width: int) -> np.ndarray:
+    """(len(starts), width) byte positions: ``width`` bytes from each start."""
+    return np.asarray(starts, dtype=np.intp).reshape(-1, 1) + np.arange(width)
+
+
+class SampleFrame:
+    """The messages of one sample layout, end to end in ``buffer``, each after a record head.
+
+    ``messages``: [(relative topic, payload template, byte offsets of its variable float64
+    values in it, stamped)]. ``fill(values, sec, nanosec)`` takes the variable values of all
+    messages in that order (``n_values``).
+    """
+
+    def __init__(self, messages):
+        self.topics = [topic for topic, _, _, _ in messages]
+        parts, starts, ends, value_at, stamp_at = [], [], [], [], []
+        pos = 0
+        for _, template, offsets, stamped in messages:
+            pos += RECORD_HEAD
+            parts += (bytes(RECORD_HEAD), template)
+            starts.append(pos)
+            value_at += [pos + off for off in offsets]
+            if stamped:
+                stamp_at.append(pos + STAMP_AT)
+            pos += len(template)
+            ends.append(pos)
+        self.starts, self.ends = starts, ends
+        self.buffer = np.frombuffer(bytearray(b"".join(parts)), dtype=np.uint8)
+        self._view = memoryview(self.buffer)
+        self._value_at = _bytes_at(value_at, 8)
+        self._stamp_at = _bytes_at(stamp_at, 8)
+        self.n_values = len(value_at)
+
+    def fill(self, values: np.ndarray, sec: int, nanosec: int) -> None:
+        """Write a sample: ``values`` (``n_values`` float64) and the stamp (sec, nanosec)."""
+        self.buffer[self._value_at] = np.asarray(values, dtype="<f8").view(np.uint8).reshape(
+            -1, 8)
+        self.buffer[self._stamp_at] = np.frombuffer(stamp_bytes(sec, nanosec), dtype=np.uint8)
+
+    def payload(self, i: int) -> bytes:
+        """Message i's serialized bytes (as last filled)."""
+        return bytes(self._view[self.starts[i]:self.ends[i]])
+
+    def messages(self) -> list[tuple[str, bytes]]:
+        """[(relative topic, serialized message)] of the sample as last filled."""
+        return [(topic, self.payload(i)) for i, topic in enumerate(self.topics)]
+
+    def record_heads(self, width: int, at: int) -> np.ndarray:
+        """(messages, width) byte positions of a field ``at`` bytes into each record head."""
+        return _bytes_at([s - RECORD_HEAD + at for s in self.starts], width)
