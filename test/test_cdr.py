@@ -16,7 +16,8 @@ from vce_ros.plant.cdr import (StampedEncoder, decode_first_double, decode_float
                                encode_string, joint_state_end, stamp_bytes)
 from vce_ros.engine.definition import load_engine
 from vce_ros.engine.solvers.simulation import Simulation
-from vce_ros.plant.outputs import OutputMessages
+from vce_ros.plant.cdr import encode_float64_multiarray
+from vce_ros.plant.outputs import OutputMessages, health_message
 from vce_ros.plant.runlog import message_class
 
 SEC, NSEC = 1234, 567_890_123
@@ -112,6 +113,39 @@ def test_every_output_of_a_record_decodes_to_its_value():
             assert msg.data == "double_bypass"
         else:
             assert topic == "health" and list(msg.data) == list(rec["health"].values())
+
+
+def test_a_frame_follows_health_and_sensed_values_and_dropouts_change_its_layout():
+    """A frame is filled in place while its layout holds.
+
+    The health deltas and the sensed values written are the ones given; a sensed topic left
+    out (a dropout) is a new layout.
+    """
+    engine = load_engine()
+    sim = Simulation(engine, "nr")
+    out = OutputMessages(["4"])
+    actuators = {"fuel_flow": (1.3, 1.4)}
+    sensed = {"stations/s4/total_temperature": 1500.0, "rotor/low_speed": 8000.0}
+    frames = []
+    for k, delta in enumerate((-0.01, -0.02)):
+        health = engine.health.copy()
+        health[0, 0] = delta
+        sim.set_health(health)
+        frame = out.frame(sim.point(), SEC, NSEC, "double_bypass",
+                          (actuators, {t: v + k for t, v in sensed.items()}))
+        frames.append(frame)
+        got = dict(frame.messages())
+        assert got["health"] == encode_float64_multiarray(health_message(health.flat))
+        temp = deserialize_message(got["sensed/stations/s4/total_temperature"], Temperature)
+        assert temp.temperature == pytest.approx(1500.0 + k - 273.15, rel=1e-15)
+        speed = deserialize_message(got["sensed/rotor/low_speed"], JointState)
+        assert speed.velocity[0] == pytest.approx((8000.0 + k) * math.pi / 30.0, rel=1e-15)
+        assert deserialize_message(got["actuators/fuel_flow"], Vector3Stamped).vector.y == 1.4
+    assert frames[0] is frames[1]  # the same layout, written again
+    dropped = out.frame(sim.point(), SEC, NSEC, "double_bypass",
+                        (actuators, {"rotor/low_speed": 8000.0}))
+    assert dropped is not frames[0]
+    assert "sensed/stations/s4/total_temperature" not in dropped.topics
 
 
 def test_health_array_decodes_to_the_same_message_with_zero_padding():

@@ -68,7 +68,7 @@ SCALAR_OUTPUTS.update({f"components/{c}/operating_point": Vector3Stamped
 ACTUATOR_OUTPUTS = {f"actuators/{c}": Vector3Stamped for c in NUMERIC_COMMANDS}
 SENSED = "sensed/"  # prefix of the sensed copy of a true topic
 N_SOURCE_STATIONS = len(STATIONS) * N_COLS  # cells of the station table in a frame's source
-MAX_LAYOUTS = 16  # sample layouts kept (mode x health x dropouts); more: start again
+MAX_LAYOUTS = 16  # sample layouts kept (mode x dropouts); more: start again
 
 
 def station_topics(label: str) -> dict:
@@ -121,8 +121,7 @@ class OutputMessages:
                      6: StampedEncoder(frame_id, 6)}
         self._low = StampedEncoder(frame_id, 1, ("low_shaft",))
         self._high = StampedEncoder(frame_id, 1, ("high_shaft",))
-        self._health = (None, b"")  # (values, serialized message) last encoded
-        self._layouts = {}  # (mode, health bytes, actuators, sensed topics) -> _layout
+        self._layouts = {}  # (mode, actuators, sensed topics) -> _layout
         self.set_stations(stations)
 
     def set_stations(self, stations) -> None:
@@ -151,33 +150,34 @@ class OutputMessages:
         frame (``SampleFrame``) is reused while its layout holds: read it before the next call.
         """
         actuators, sensed = devices if devices is not None else ({}, {})
-        health = self._health_bytes(point.health)
-        key = (mode, health, tuple(actuators), tuple(sensed))
+        key = (mode, tuple(actuators), tuple(sensed))
         layout = self._layouts.get(key)
         if layout is None:
             if len(self._layouts) >= MAX_LAYOUTS:
                 self._layouts.clear()
-            layout = self._layouts[key] = self._layout(mode, health, actuators, sensed)
-        frame, index, scale, offset = layout
+            layout = self._layouts[key] = self._layout(mode, actuators, sensed)
+        frame, index, converted, scale, offset = layout
         comps = [v for p in point.components.values() for v in p.values()]
         acts = [v for pair in actuators.values() for v in pair]
-        source = np.concatenate((point.st.ravel(), point.ax, comps, acts, list(sensed.values())))
+        source = np.concatenate((point.st.ravel(), point.ax, comps, point.health, acts,
+                                 list(sensed.values())))
         values = source.take(index)
-        values *= scale
-        values += offset
+        values[converted] = values[converted] * scale + offset  # the others bit for bit
         frame.fill(values, sec, nanosec)
         return frame
 
-    def _layout(self, mode: str, health: bytes, actuators, sensed):
-        """(frame, source index, scale, offset) of one sample layout (``frame``).
+    def _layout(self, mode: str, actuators, sensed):
+        """(frame, source index, converted, scale, offset) of one sample layout (``frame``).
 
         The source vector is the station table (flat), the aux array, the component points
-        (``component_points`` order), the actuator (position, demand) pairs, the sensed values;
-        a message's variable value is ``source[index] * scale + offset``.
+        (``component_points`` order), the health deltas, the actuator (position, demand)
+        pairs, the sensed values; a message's variable value is ``source[index]``, times
+        ``scale`` plus ``offset`` where a unit changes (the positions ``converted``).
         """
         messages, sources = [], []
         comps = N_SOURCE_STATIONS + N_AUX
-        acts = comps + 3 * len(COMPONENTS)
+        health = comps + 3 * len(COMPONENTS)
+        acts = health + len(HEALTH_KEYS)
         sens = acts + 2 * len(actuators)
 
         def stamped(topic, encoder, *values):
@@ -202,8 +202,12 @@ class OutputMessages:
         for k, name in enumerate(COMPONENTS):
             stamped(f"components/{name}/operating_point", vec,
                     *((comps + 3 * k + j, 1.0, 0.0) for j in range(3)))
-        messages += [("mode", encode_string(mode), [], False),
-                     ("health", health, [], False)]
+        messages.append(("mode", encode_string(mode), [], False))
+        template = encode_float64_multiarray(health_message((0.0,) * len(HEALTH_KEYS)))
+        first = len(template) - 8 * len(HEALTH_KEYS)  # the data end the message
+        messages.append(("health", template, [first + 8 * j for j in range(len(HEALTH_KEYS))],
+                         False))
+        sources += [(health + j, 1.0, 0.0) for j in range(len(HEALTH_KEYS))]
         for k, name in enumerate(actuators):
             stamped(f"actuators/{name}", vec, (acts + 2 * k, 1.0, 0.0),
                     (acts + 2 * k + 1, 1.0, 0.0))
@@ -219,17 +223,9 @@ class OutputMessages:
             else:
                 stamped(SENSED + topic, vec, (value, 1.0, 0.0))
         index, scale, offset = (np.array(column) for column in zip(*sources))
-        return SampleFrame(messages), index.astype(np.intp), scale, offset
-
-    def _health_bytes(self, values: tuple) -> bytes:
-        """The serialized ``health_message`` of the deltas (``HEALTH_KEYS`` order).
-
-        Encoded again only when they change.
-        """
-        if values != self._health[0]:
-            self._health = (values, encode_float64_multiarray(health_message(values)))
-        return self._health[1]
-
+        converted = np.flatnonzero((scale != 1.0) | (offset != 0.0))
+        return (SampleFrame(messages), index.astype(np.intp), converted, scale[converted],
+                offset[converted])
 
 def health_message(values) -> Float64MultiArray:
     """Health deltas (``engine.health.HEALTH_KEYS`` order) as a 5 x 2 Float64MultiArray.
