@@ -36,11 +36,30 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from vce_ros.engine.solvers.steady import COMMAND_INDEX
 
 ACTUATED = tuple(COMMAND_INDEX)  # fuel_flow, nozzle_area, lpt_guide_area
 SNAP = 1e-12  # relative distance to the demand within which a position snaps to it
+
+
+@njit(cache=True)
+def _track(x, demand, gain, step_max, out):
+    """Positions from x toward ``demand`` at the ends of ``len(out)`` steps; the last one.
+
+    Each step moves ``gain`` of the way, at most ``step_max``; within ``SNAP`` (relative)
+    of the demand the position is the demand.
+    """
+    for i in range(len(out)):
+        if x == demand:
+            out[i:] = demand
+            break
+        x += min(max(gain * (demand - x), -step_max), step_max)
+        if abs(demand - x) <= SNAP * abs(demand):
+            x = demand
+        out[i] = x
+    return x
 
 
 @dataclass(frozen=True)
@@ -104,19 +123,10 @@ class Actuator:
         gain = -math.expm1(-dt / tau) if tau > 0 else 1.0
         step_max = self.rate_per_s * dt
         out = np.empty(n)
-        x, d = self.position, self.demand
         if self.frozen:
-            out[:] = x
+            out[:] = self.position
             return out
-        for i in range(n):
-            if x == d:
-                out[i:] = d
-                break
-            x += min(max(gain * (d - x), -step_max), step_max)
-            if abs(d - x) <= SNAP * abs(d):
-                x = d
-            out[i] = x
-        self.position = x
+        self.position = _track(self.position, self.demand, gain, step_max, out)
         return out
 
 
@@ -156,7 +166,7 @@ class Actuators:
         moving = [(name, a) for name, a in self.items.items() if not a.settled]
         if not moving:
             return None
-        rows = np.tile(u, (n, 1))
+        rows = np.repeat(u[np.newaxis], n, axis=0)
         for name, act in moving:
             rows[:, COMMAND_INDEX[name]] = act.positions(n, dt)
         return rows

@@ -35,6 +35,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from vce_ros.engine.solvers.flowpath import (A_NH, A_NL, A_WF, N_AUX, N_COLS, PS, PT, STATIONS,
                                              TT, U_A8, U_ALT)
@@ -86,6 +87,26 @@ def channels(stations) -> list[tuple[str, str, int]]:
                   ("fuel_flow", "fuel_flow", N_ST + A_WF),
                   ("actuators/nozzle_area", "position", N_ST + N_AUX + U_A8),
                   ("actuators/lpt_guide_area", "position", N_ST + N_AUX + U_ALT)]
+
+
+@njit(cache=True)
+def _measured(state, sigma, noise, quantised, quantum, out):
+    """Noise and quantisation on the lag states, into ``out``.
+
+    ``out = q round((state + sigma noise) / q)`` where the channel is ``quantised`` (round
+    half to even, as ``np.round``), else ``state + sigma noise``.
+    """
+    for i in range(len(state)):
+        noisy = state[i] + sigma[i] * noise[i]
+        out[i] = np.rint(noisy / quantum[i]) * quantum[i] if quantised[i] else noisy
+
+
+@njit(cache=True)
+def _lagged_and_measured(state, lag, gain, x, sigma, noise, quantised, quantum, out):
+    """One sample, in place: the lag states ``lag state + gain x``, then ``_measured``."""
+    for i in range(len(state)):
+        state[i] = lag[i] * state[i] + gain[i] * x[i]
+    _measured(state, sigma, noise, quantised, quantum, out)
 
 
 class Sensors:
@@ -147,15 +168,17 @@ class Sensors:
         if not (math.isfinite(x.sum()) or np.isfinite(x).all()):
             self.skipped += 1
             return
-        self.state = self.lag * self.state + self.gain * x
-        self.out = self._measure()
+        _lagged_and_measured(self.state, self.lag, self.gain, x, self.sigma,
+                             self.rng.standard_normal(len(self.state)), self.quantised,
+                             self.quantum, self.out)
         self.samples += 1
 
     def _measure(self) -> np.ndarray:
-        """Noise and quantisation on the lag states."""
-        noisy = self.state + self.sigma * self.rng.standard_normal(len(self.state))
-        q = self.quantum
-        return np.where(self.quantised, np.round(noisy / q) * q, noisy)
+        """Noise and quantisation on the lag states (a new array)."""
+        out = np.empty(len(self.state))
+        _measured(self.state, self.sigma, self.rng.standard_normal(len(self.state)),
+                  self.quantised, self.quantum, out)
+        return out
 
     def sensed(self, values: np.ndarray) -> dict[str, float]:
         """True topic -> sensed value (kind units) to publish now (``values``: state_values)."""
