@@ -27,8 +27,8 @@ Why not ``mcap.writer.Writer``: its per-message path costs ~4-5 us of Python on 
 ``serialize_message`` (3-7 us). Here a message is one ``struct.pack`` of the record header plus
 two list appends; ``write_batch`` takes several in one pass. The plant's sample (its
 seventy-odd outputs of one stamp) comes as a ``plant.sample_frame.SampleFrame`` whose buffer
-already holds the records: ``write_frame`` sets their sequence numbers and times with two
-numpy scatters and appends the buffer whole, and the sample's message index entries are
+already holds the records: ``write_frame`` sets their sequence numbers and times
+(``sample_frame.scatter``) and appends the buffer whole, and the sample's message index entries are
 spread over its channels when the chunk ends. The non-hot records are encoded with
 ``mcap.records``.
 
@@ -93,7 +93,7 @@ from rclpy.serialization import deserialize_message, serialize_message
 
 from vce_ros import __version__
 from vce_ros.plant.cdr import joint_state_end
-from vce_ros.plant.sample_frame import RECORD_HEAD, SampleFrame
+from vce_ros.plant.sample_frame import RECORD_HEAD, SampleFrame, scatter
 from vce_ros.plant.mcap_records import (  # noqa: F401 - the reader side, re-exported
     METADATA_NAME, RunFileError, message_class, read_messages, read_run_metadata)
 
@@ -269,8 +269,8 @@ class _FrameBinding:
     def __init__(self, channels: list, frame: SampleFrame):
         self.channels, self.members = channels, set(channels)
         self.offsets = [start - RECORD_HEAD for start in frame.starts]
-        self.seq_at = frame.record_heads(4, _HEAD_FIXED.size)
-        self.time_at = frame.record_heads(16, _HEAD_FIXED.size + 4)
+        self.seq_at = frame.record_heads(_HEAD_FIXED.size)
+        self.time_at = frame.record_heads(_HEAD_FIXED.size + 4)
         self.seqs = np.zeros(len(channels), dtype=np.uint32)
         self.times: list[int] = []
         self.starts: list[int] = []
@@ -543,8 +543,9 @@ class RunLog:
             self._active = bound
         bound.seqs += np.uint32(1)  # wraps at 2**32 like a channel's
         buffer = frame.buffer
-        buffer[bound.seq_at] = bound.seqs.view(np.uint8).reshape(-1, 4)
-        buffer[bound.time_at] = np.frombuffer(_TIME.pack(time_ns, time_ns), dtype=np.uint8)
+        scatter(buffer, bound.seq_at, bound.seqs.view(np.uint8), 4)
+        scatter(buffer, bound.time_at, np.frombuffer(_TIME.pack(time_ns, time_ns),
+                                                     dtype=np.uint8), 16)
         size = self._chunk_size
         bound.times.append(time_ns)
         bound.starts.append(size)

@@ -5,13 +5,14 @@ leaves out stay the same, every message of a sample has a fixed layout: a Header
 float64 values at fixed offsets of a template (``cdr.StampedEncoder.template``). A
 ``SampleFrame`` lays the templates end to end, each after room for the head of an MCAP
 Message record (``RECORD_HEAD`` bytes, ``runlog.RunLog.write_frame`` fills them), and
-``fill`` writes a sample's stamp and values into all of them with two numpy scatters.
+``fill`` writes a sample's stamp and values into all of them (``scatter``, compiled).
 ``payload(i)`` is message i's serialized bytes (for DDS), ``buffer`` the whole sample's
 records (for the run file): no message is built one by one.
 """
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 
 from vce_ros.plant.cdr import stamp_bytes
 
@@ -19,9 +20,18 @@ RECORD_HEAD = 31  # MCAP Message: opcode u8, length u64, channel u16, sequence u
 STAMP_AT = 4  # a stamped payload's Header stamp follows the 4-byte encapsulation
 
 
-def _bytes_at(starts, width: int) -> np.ndarray:
-    """(len(starts), width) byte positions: ``width`` bytes from each start."""
-    return np.asarray(starts, dtype=np.intp).reshape(-1, 1) + np.arange(width)
+@njit(cache=True)
+def scatter(buffer, starts, data, width):
+    """Write ``width`` bytes at each of ``starts`` in ``buffer`` (uint8 arrays).
+
+    From ``data``: one ``width``-byte field per start (``len(data) == width * len(starts)``),
+    or the same ``width`` bytes at every start (``len(data) == width``).
+    """
+    each = len(data) != width
+    for k in range(len(starts)):
+        src = k * width if each else 0
+        for j in range(width):
+            buffer[starts[k] + j] = data[src + j]
 
 
 class SampleFrame:
@@ -48,15 +58,15 @@ class SampleFrame:
         self.starts, self.ends = starts, ends
         self.buffer = np.frombuffer(bytearray(b"".join(parts)), dtype=np.uint8)
         self._view = memoryview(self.buffer)
-        self._value_at = _bytes_at(value_at, 8)
-        self._stamp_at = _bytes_at(stamp_at, 8)
+        self._value_at = np.array(value_at, dtype=np.intp)
+        self._stamp_at = np.array(stamp_at, dtype=np.intp)
         self.n_values = len(value_at)
 
     def fill(self, values: np.ndarray, sec: int, nanosec: int) -> None:
         """Write a sample: ``values`` (``n_values`` float64) and the stamp (sec, nanosec)."""
-        self.buffer[self._value_at] = np.asarray(values, dtype="<f8").view(np.uint8).reshape(
-            -1, 8)
-        self.buffer[self._stamp_at] = np.frombuffer(stamp_bytes(sec, nanosec), dtype=np.uint8)
+        scatter(self.buffer, self._value_at, np.asarray(values, dtype="<f8").view(np.uint8), 8)
+        scatter(self.buffer, self._stamp_at,
+                np.frombuffer(stamp_bytes(sec, nanosec), dtype=np.uint8), 8)
 
     def payload(self, i: int) -> bytes:
         """Message i's serialized bytes (as last filled)."""
@@ -66,6 +76,6 @@ class SampleFrame:
         """[(relative topic, serialized message)] of the sample as last filled."""
         return [(topic, self.payload(i)) for i, topic in enumerate(self.topics)]
 
-    def record_heads(self, width: int, at: int) -> np.ndarray:
-        """(messages, width) byte positions of a field ``at`` bytes into each record head."""
-        return _bytes_at([s - RECORD_HEAD + at for s in self.starts], width)
+    def record_heads(self, at: int) -> np.ndarray:
+        """Position in ``buffer`` of a field ``at`` bytes into each record head."""
+        return np.array([s - RECORD_HEAD + at for s in self.starts], dtype=np.intp)
