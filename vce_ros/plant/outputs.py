@@ -157,10 +157,9 @@ class OutputMessages:
                 self._layouts.clear()
             layout = self._layouts[key] = self._layout(mode, actuators, sensed)
         frame, index, converted, scale, offset = layout
-        comps = [v for p in point.components.values() for v in p.values()]
         acts = [v for pair in actuators.values() for v in pair]
-        source = np.concatenate((point.st.ravel(), point.ax, comps, point.health, acts,
-                                 list(sensed.values())))
+        source = np.concatenate((point.st.ravel(), point.ax, point.component_values.ravel(),
+                                 point.health, acts, list(sensed.values())))
         values = source.take(index)
         values[converted] = values[converted] * scale + offset  # the others bit for bit
         frame.fill(values, sec, nanosec)
@@ -170,7 +169,7 @@ class OutputMessages:
         """(frame, source index, converted, scale, offset) of one sample layout (``frame``).
 
         The source vector is the station table (flat), the aux array, the component points
-        (``component_points`` order), the health deltas, the actuator (position, demand)
+        (``component_array`` order), the health deltas, the actuator (position, demand)
         pairs, the sensed values; a message's variable value is ``source[index]``, times
         ``scale`` plus ``offset`` where a unit changes (the positions ``converted``).
         """

@@ -2,7 +2,7 @@
 
 ``OperatingPoint`` keeps the station table ``st`` and aux array ``ax`` of an instant (copies
 that nobody writes to) with the solver's status. The live plant reads what it publishes from
-the arrays at every sample (``rows``, ``aux``, ``components``) and checks ``finite``; the
+the arrays at every sample (``st``, ``ax``, ``component_values``) and checks ``finite``; the
 JSON-ready record of INTERFACE.md (``steady.operating_point_record``, with the health) is
 built only when something asks for it (diagnostics, services, the CLI).
 """
@@ -17,8 +17,8 @@ from vce_ros.engine.health import HEALTH_KEYS
 from vce_ros.engine.solvers.flowpath import (A_FN, A_NH, A_NL, A_PRCDFS, A_PRFAN, A_PRHPC,
                                              A_PRHPT, A_PRLPT, A_SFC, A_WF, N_COLS, PS,
                                              PT, STATIONS, TT, W)
-from vce_ros.engine.solvers.steady import (STATIC_STATIONS, component_points,
-                                           operating_point_record)
+from vce_ros.engine.solvers.steady import (STATIC_STATIONS, component_array,
+                                           component_points, operating_point_record)
 
 # the aux entries a record publishes (speeds, thrust, SFC, fuel flow, component PRs)
 PUBLISHED_AUX = np.array([A_NL, A_NH, A_FN, A_SFC, A_WF, A_PRFAN, A_PRCDFS, A_PRHPC,
@@ -44,19 +44,14 @@ class OperatingPoint:
         self.health = tuple(float(v) for v in np.asarray(health).flat)
 
     @cached_property
-    def rows(self) -> list:
-        """The station table as lists of Python floats (``flowpath.STATIONS`` order)."""
-        return self.st.tolist()
-
-    @cached_property
-    def aux(self) -> list:
-        """The aux array as Python floats (``flowpath.AUX`` order, the ``A_*`` indices)."""
-        return self.ax.tolist()
+    def component_values(self) -> np.ndarray:
+        """(5, 3) corrected flow, pressure ratio, corrected speed (``steady.component_array``)."""
+        return component_array(self.st, self.ax)
 
     @cached_property
     def components(self) -> dict:
         """Corrected flow, pressure ratio and corrected speed of each rotating component."""
-        return component_points(self.rows, self.aux)
+        return component_points(self.st, self.ax)
 
     @cached_property
     def finite(self) -> bool:
@@ -68,11 +63,11 @@ class OperatingPoint:
         by number.
         """
         stations, aux = self.st.take(PUBLISHED_CELLS), self.ax.take(PUBLISHED_AUX)
-        points = [v for p in self.components.values() for v in p.values()]
-        if math.isfinite(float(stations.sum()) + float(aux.sum()) + sum(points)):
+        points = self.component_values
+        if math.isfinite(float(stations.sum()) + float(aux.sum()) + float(points.sum())):
             return True
         return bool(np.isfinite(stations).all() and np.isfinite(aux).all()
-                    and all(map(math.isfinite, points)))
+                    and np.isfinite(points).all())
 
     @cached_property
     def record(self) -> dict:

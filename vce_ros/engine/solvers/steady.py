@@ -1,5 +1,4 @@
 """Operating points: inputs validation, NR steady solve with continuation, result records."""
-import math
 
 import numpy as np
 
@@ -297,21 +296,28 @@ def gross_thrust_coefficient(st, a):
 COMPONENT_ROWS = {name: (STATIONS.index(label), AUX.index("pr_" + name),
                          A_NL if name in LOW_SPOOL else A_NH)
                   for name, label in COMPONENT_INLETS.items()}
+COMPONENT_STATION_ROWS, COMPONENT_PR_AUX, COMPONENT_SPEED_AUX = (
+    np.array(column) for column in zip(*COMPONENT_ROWS.values()))
+
+
+def component_array(st, ax) -> np.ndarray:
+    """(5, 3): corrected flow (kg/s) at its inlet, total pressure ratio, corrected speed (rpm).
+
+    Rows in ``COMPONENT_ROWS`` order; NaN where the inlet temperature is not positive or the
+    inlet pressure is zero. ``st``: the station table, ``ax``: the aux array.
+    """
+    rows = st[COMPONENT_STATION_ROWS]
+    theta, delta = rows[:, TT] / T_STD_K, rows[:, PT] / P_STD_PA
+    root = np.sqrt(np.where(theta > 0.0, theta, np.nan))
+    wc = rows[:, W] * root / np.where(delta != 0.0, delta, np.nan)
+    return np.column_stack((wc, ax[COMPONENT_PR_AUX], ax[COMPONENT_SPEED_AUX] / root))
 
 
 def component_points(st, ax):
-    """Operating point of each rotating component.
+    """``component_array`` as component -> {wc_kg_s, pr, nc_rpm} (Python floats).
 
-    Corrected flow (kg/s) at its inlet, total pressure ratio, corrected speed (rpm); NaN
-    where the inlet temperature is not positive or the inlet pressure is zero. ``st``: the
-    station table, ``ax``: the aux array (arrays, or their ``tolist()``).
+    ``st``, ``ax``: arrays or their ``tolist()``.
     """
-    out = {}
-    for name, (i, pr, spool) in COMPONENT_ROWS.items():
-        row = st[i]
-        theta = row[TT] / T_STD_K
-        root = math.sqrt(theta) if theta > 0.0 else math.nan
-        delta = row[PT] / P_STD_PA
-        out[name] = {"wc_kg_s": float(row[W] * root / delta) if delta else math.nan,
-                     "pr": float(ax[pr]), "nc_rpm": float(ax[spool] / root)}
-    return out
+    values = component_array(np.asarray(st, dtype=float), np.asarray(ax, dtype=float))
+    return {name: dict(zip(("wc_kg_s", "pr", "nc_rpm"), row))
+            for name, row in zip(COMPONENT_ROWS, values.tolist())}
