@@ -288,7 +288,8 @@ def test_operating_point_is_finite_only_when_every_published_number_is():
     assert _point_with(thrust_net=1e308, nl=1e308).finite
     # a fan inlet at a negative temperature: no corrected flow (NaN), never an exception
     bad = _point_with(**{"2_tt": -10.0})
-    assert math.isnan(bad.components["fan"]["wc_kg_s"]) and not bad.finite
+    assert math.isnan(bad.component_values[0, 0]) and not bad.finite  # the fan's row first
+    assert math.isnan(bad.record["components"]["fan"]["wc_kg_s"])
     # the lazily built record holds what the arrays hold
     point = _point_with()
     assert point.record["thrust_n"] == point.ax[flowpath.A_FN]

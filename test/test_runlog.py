@@ -173,8 +173,6 @@ def write_frames(path: Path, as_frames: bool) -> list:
         for topic, (msg_type, _) in FRAME_TOPICS.items():
             log.add_topic(topic, msg_type, RELIABLE)
         log.add_topic("/clock", Clock, RELIABLE)
-        for frame in frames.values():
-            log.bind_frame(frame, frame.topics)
         t4 = [0.0, 0.0]  # the template's values, until the full frame is filled
         for i in range(300):
             t_ns = T0 + i * DT
@@ -185,7 +183,7 @@ def write_frames(path: Path, as_frames: bool) -> list:
                 t4 = values[2:4]  # what the full frame's t4 holds until it is filled again
             frame.fill(np.array(values), *divmod(t_ns, 1_000_000_000))
             if as_frames:
-                log.write_frame(frame, t_ns)
+                log.write_frame(frame, t_ns, str)  # the frames' topics are the full names
             else:
                 for topic, data in frame.messages():
                     log.write_serialized(topic, data, t_ns)

@@ -606,9 +606,7 @@ class PlantNode(Node):
             pub.publish(frame.payload(i))
         clock = self._send_clock(sec, nanosec)
         if self.runlog is not None:
-            if not self.runlog.bound(frame):
-                self.runlog.bind_frame(frame, [self._out_names[t] for t in frame.topics])
-            self.runlog.write_frame(frame, t_ns)
+            self.runlog.write_frame(frame, t_ns, self._out_names.__getitem__)
             if clock is not None:
                 self.runlog.write_serialized(self._clock_topic, clock, t_ns)
 

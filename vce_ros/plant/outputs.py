@@ -226,6 +226,7 @@ class OutputMessages:
         return (SampleFrame(messages), index.astype(np.intp), converted, scale[converted],
                 offset[converted])
 
+
 def health_message(values) -> Float64MultiArray:
     """Health deltas (``engine.health.HEALTH_KEYS`` order) as a 5 x 2 Float64MultiArray.
 

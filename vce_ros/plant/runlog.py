@@ -255,7 +255,7 @@ _TAIL = _encode(DataEnd(data_section_crc=0)) + _encode(
     Footer(summary_start=0, summary_offset_start=0, summary_crc=0)) + _MAGIC
 
 class _FrameBinding:
-    """A ``SampleFrame`` bound to a log's channels (``RunLog.bind_frame``).
+    """A ``SampleFrame`` bound to a log's channels (on its first ``RunLog.write_frame``).
 
     ``offsets``: each record's offset in the frame; ``seq_at`` / ``time_at``: byte positions
     of the heads' sequence numbers and times; while it is the frame being written, ``seqs``
@@ -525,18 +525,20 @@ class RunLog:
             size += 31 + len(data)
         self._appended(len(messages), size, time_ns)
 
-    def write_frame(self, frame: SampleFrame, time_ns: int) -> None:
-        """Append a filled ``SampleFrame`` (bound to its topics by ``bind_frame``) at time_ns.
+    def write_frame(self, frame: SampleFrame, time_ns: int, full_name) -> None:
+        """Append a filled ``SampleFrame`` at ``time_ns``.
 
-        Its record heads get their sequence numbers and times and the buffer goes in whole.
-        While one frame is written sample after sample its channels' sequence numbers are
-        kept in its binding and its message index entries are spread over the channels at
-        the chunk's end (``_spread_index``); another writer of those channels settles them
-        first (``_settle``).
+        ``full_name(topic)``: the registered topic of a frame's relative topic, asked when
+        the frame is first written (its record heads then get their opcode, length and
+        channel id). Each write sets the heads' sequence numbers and times and appends the
+        buffer whole. While one frame is written sample after sample its channels' sequence
+        numbers are kept in its binding and its message index entries are spread over the
+        channels at the chunk's end (``_spread_index``); another writer of those channels
+        settles them first (``_settle``).
         """
         if self._closed:
             raise RuntimeError(f"RunLog {self._base} is closed; cannot write a sample")
-        bound = self._frames[frame]
+        bound = self._frames.get(frame) or self._bind(frame, full_name)
         if bound is not self._active:
             self._settle()
             bound.seqs = np.array([c.seq for c in bound.channels], dtype=np.uint32)
@@ -553,13 +555,10 @@ class RunLog:
         self._parts.append(data)
         self._appended(len(bound.channels), size + len(data), time_ns)
 
-    def bind_frame(self, frame: SampleFrame, topics) -> None:
-        """Write ``frame``'s samples to these (registered) topics, one per message, from now on.
-
-        Fills the constant fields of its record heads (opcode, length, channel id).
-        """
+    def _bind(self, frame: SampleFrame, full_name) -> _FrameBinding:
+        """Bind ``frame``'s messages to the registered topics ``full_name(topic)``."""
         channels = []
-        for topic in topics:
+        for topic in map(full_name, frame.topics):
             channel = self._channels.get(topic)
             if channel is None:
                 raise KeyError(f"topic {topic!r} is not registered; call add_topic()")
@@ -571,11 +570,8 @@ class RunLog:
         if len(self._frames) >= MAX_FRAMES:
             self._settle()
             self._frames.clear()
-        self._frames[frame] = _FrameBinding(channels, frame)
-
-    def bound(self, frame: SampleFrame) -> bool:
-        """True when ``frame`` is bound to this log (``bind_frame``)."""
-        return frame in self._frames
+        bound = self._frames[frame] = _FrameBinding(channels, frame)
+        return bound
 
     def _spread_index(self) -> None:
         """The message index entries of the frame being written, onto its channels."""

@@ -170,6 +170,10 @@ def run_to_file(engine, scenario, path, solver="improved", step=None, volumes=No
     metadata.update(extra_metadata or {})
     outputs = OutputMessages(stations)
     ns = namespace.rstrip("/")
+
+    def full_name(topic):
+        return f"{ns}/{topic}"
+
     fault_changes = -1
     t0 = time.perf_counter()
     flush_every = max(1, int(round(FLUSH_PERIOD_S * publish_rate)))  # instants a chunk
@@ -182,9 +186,7 @@ def run_to_file(engine, scenario, path, solver="improved", step=None, volumes=No
             mode = MODE_NAMES[float(sim.cond.u[U_MSV])]
             frame = outputs.frame(sim.point(), sec, nanosec, mode, None if dev is None else (
                 dev.devices.actuator_states(), dev.sensed()))
-            if not log.bound(frame):
-                log.bind_frame(frame, [f"{ns}/{topic}" for topic in frame.topics])
-            log.write_frame(frame, t_ns)
+            log.write_frame(frame, t_ns, full_name)
             if dev is not None and dev.devices.faults.changes != fault_changes:
                 fault_changes = dev.devices.faults.changes
                 log.write_serialized(f"{ns}/faults", encode_string(

@@ -18,7 +18,7 @@ from vce_ros.engine.solvers.flowpath import (A_FN, A_NH, A_NL, A_PRCDFS, A_PRFAN
                                              A_PRHPT, A_PRLPT, A_SFC, A_WF, N_COLS, PS,
                                              PT, STATIONS, TT, W)
 from vce_ros.engine.solvers.steady import (STATIC_STATIONS, component_array,
-                                           component_points, operating_point_record)
+                                           operating_point_record)
 
 # the aux entries a record publishes (speeds, thrust, SFC, fuel flow, component PRs)
 PUBLISHED_AUX = np.array([A_NL, A_NH, A_FN, A_SFC, A_WF, A_PRFAN, A_PRCDFS, A_PRHPC,
@@ -47,11 +47,6 @@ class OperatingPoint:
     def component_values(self) -> np.ndarray:
         """(5, 3) corrected flow, pressure ratio, corrected speed (``steady.component_array``)."""
         return component_array(self.st, self.ax)
-
-    @cached_property
-    def components(self) -> dict:
-        """Corrected flow, pressure ratio and corrected speed of each rotating component."""
-        return component_points(self.st, self.ax)
 
     @cached_property
     def finite(self) -> bool:
