@@ -77,7 +77,11 @@ def test_sample_join_returns_each_common_stamp_once():
     join.put("tt4", 20)
     assert join.ready() is None  # nl still at 10
     join.put("nl", 20)
-    assert join.ready() == 20
+    assert join.ready() == 20 and join.repeats == 0
+    join.put("nl", 20)  # the plant sends the sample again (its answer was lost)
+    assert join.ready() is None
+    join.put("tt4", 20)
+    assert join.ready() == 20 and join.repeats == 1
 
 
 def test_warn_clears_after_a_clean_period():

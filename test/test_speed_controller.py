@@ -16,15 +16,17 @@ import time
 import signal
 
 import pytest
+from geometry_msgs.msg import Vector3Stamped
 from rosgraph_msgs.msg import Clock
-from sensor_msgs.msg import JointState
-from std_msgs.msg import Float64, String
+from sensor_msgs.msg import JointState, Temperature
+from std_msgs.msg import Float64, String, UInt64MultiArray
 
 from ros_helpers import Listener, bag_series, domain, start, stop
 from vce_ros.control.law import ControlConfig, step_metrics
 
 DOMAIN_ID = domain(72)
 INPUTS_DOMAIN = domain(73)
+REPEAT_DOMAIN = domain(74)
 SPEED_QUANTUM_RPM = 500.0
 NS = "/vce"
 RTF = 2.0
@@ -148,3 +150,58 @@ def test_an_idle_lockstep_controller_ends_on_the_first_sigterm(tmp_path, executo
             assert ctl.wait(timeout=10.0) == 0, ctl.log_path.read_text()
         finally:
             stop(ctl)
+
+
+SENSED_INPUTS = {f"{NS}/sensed/rotor/low_speed": JointState,
+                 f"{NS}/sensed/stations/s4/total_temperature": Temperature,
+                 f"{NS}/sensed/fuel_flow": Vector3Stamped}
+
+
+def _sample(lis, t_ns):
+    """Publish a plant sample of the controller's three inputs stamped t_ns."""
+    for topic, kind in SENSED_INPUTS.items():
+        msg = kind()
+        msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(t_ns, 1_000_000_000)
+        if kind is JointState:
+            msg.name, msg.velocity = ["low_shaft"], [800.0]  # rad/s, about 7640 rpm
+        elif kind is Temperature:
+            msg.temperature = 1100.0
+        else:
+            msg.vector.x = 1.3
+        lis.pubs[topic].publish(msg)
+
+
+def test_a_lockstep_controller_answers_a_sample_sent_again(tmp_path):
+    """A sample sent again is answered again with the same command and ack; an older one not.
+
+    The plant sends a sample again when it has no whole answer (its subscriptions matched
+    the controller's publishers after the answer went out).
+    """
+    ctl = start(tmp_path, "repeat", "vce_speed_controller", REPEAT_DOMAIN,
+                params=("sync:=lockstep", "nl_demand_rpm:=8000.0"))
+    acks, cmds = f"{NS}/lockstep/ack", f"{NS}/cmd/fuel_flow"
+    lis = Listener(REPEAT_DOMAIN, {acks: UInt64MultiArray, cmds: Float64},
+                   publish=SENSED_INPUTS, keep=(acks, cmds))
+    try:
+        lis.spin_until(lambda: all(p.get_subscription_count() for p in lis.pubs.values())
+                       and lis.node.count_publishers(acks) and lis.node.count_publishers(cmds),
+                       60.0, "the controller's topics", (ctl,))
+        answers = []
+        for t_ns in (0, 0, 10_000_000, 10_000_000):
+            _sample(lis, t_ns)
+            n = len(lis.all[acks]) + 1
+            lis.spin_until(lambda: len(lis.all[acks]) >= n, 20.0, f"the ack of {t_ns}", (ctl,))
+            answers.append(list(lis.all[acks][-1].data))
+        assert answers == [[0, 0], [0, 0], [10_000_000, 1], [10_000_000, 1]]
+        lis.spin_until(lambda: len(lis.all[cmds]) >= 2, 5.0, "two commands", (ctl,))
+        first, again = (m.data for m in lis.all[cmds])
+        assert again == first and 0.0 < first < 10.0  # the same command, not a second period
+        _sample(lis, 0)  # older than the last answered: no answer
+        end = time.monotonic() + 1.0
+        while time.monotonic() < end:
+            lis.exe.spin_once(timeout_sec=0.05)
+        assert len(lis.all[acks]) == 4 and len(lis.all[cmds]) == 2
+    finally:
+        lis.close()
+        stop(ctl)
+    assert "answering it again" in ctl.log_path.read_text()

@@ -20,7 +20,8 @@ With ``sync: lockstep`` (a plant with ``sync: lockstep``, docs/INTERFACE.md "Loc
 is no timer: the law runs once per plant sample, when nL, Tt4 and the fuel flow with the same
 header stamp are in (``plant.lockstep.SampleJoin``), with dt the stamp difference; it
 publishes ``cmd/fuel_flow`` and then the ack ``[stamp ns, 1]`` (``[stamp ns, 0]`` on the
-first sample, which only starts the loop) on ``lockstep/ack``.
+first sample, which only starts the loop) on ``lockstep/ack``. A sample the plant sends
+again gets the same answer again.
 """
 
 from __future__ import annotations
@@ -159,6 +160,7 @@ class SpeedControllerNode(Node):
                                  event_callbacks=QUIET_SUB)
         self.add_on_set_parameters_callback(self._check_parameters)
         self.join = SampleJoin(("nl", "tt4", "wf"))
+        self._answer = (-1, [])  # (stamp ns, [(publisher, message)]) of the last sample answered
         if self.sync == "lockstep":
             self.pub_ack = self.create_publisher(UInt64MultiArray, ACK_TOPIC, QOS,
                                                  event_callbacks=QUIET_PUB)
@@ -206,14 +208,30 @@ class SpeedControllerNode(Node):
             return None
 
     def _joined(self, name, stamp_ns):
-        """Lockstep: note the input's stamp (ns); run the law once all three share a new one."""
+        """Lockstep: note the input's stamp (ns); run the law once all three share a new one.
+
+        A sample that comes again (the plant did not get the whole answer: its
+        subscriptions had not matched ours yet, say) is answered again with the same
+        messages; an older one is ignored.
+        """
         if self.sync != "lockstep":
             return
         self.join.put(name, stamp_ns)
         t_ns = self.join.ready()
-        if t_ns is not None:
-            sent = self._control(t_ns * 1e-9)
-            self.pub_ack.publish(encode_ack(t_ns, int(sent)))
+        if t_ns is None or t_ns < self._answer[0]:
+            return
+        if t_ns == self._answer[0]:
+            self.get_logger().warning(
+                f"the plant sent the sample of t = {t_ns * 1e-9:.3f} s again: answering it "
+                f"again ({self.join.repeats} repeated samples so far)", throttle_duration_sec=5.0)
+            for pub, data in self._answer[1]:
+                pub.publish(data)
+            return
+        command = self._control(t_ns * 1e-9)  # published there
+        sent = [] if command is None else [(self.pub, command)]
+        ack = encode_ack(t_ns, len(sent))
+        self.pub_ack.publish(ack)
+        self._answer = (t_ns, sent + [(self.pub_ack, ack)])
 
     def _on_demand(self, msg):
         value = msg.data
@@ -247,9 +265,9 @@ class SpeedControllerNode(Node):
         self._control(self.get_clock().now().nanoseconds * 1e-9)
 
     def _control(self, now):
-        """One control period at ``now`` s; True when a fuel command went out."""
+        """One control period at ``now`` s; the fuel command sent (serialized), or None."""
         if self.nl is None or self.wf_plant is None:
-            return False
+            return None
         if not self.started:  # bumpless: start from the plant's fuel flow and speed
             self.law.reset(self.wf_plant)
             if self.demand <= 0.0:
@@ -258,17 +276,17 @@ class SpeedControllerNode(Node):
             self.last_t = now
             self.get_logger().info(f"closing the loop at nL {self.nl:.1f} rpm, fuel "
                                    f"{self.wf_plant:.4f} kg/s, demand {self.demand:g} rpm")
-            return False
+            return None
         dt = now - self.last_t
         if dt <= 0.0:
-            return False
+            return None
         self.last_t = now
-        wf = self.law.update(dt, self.demand, self.nl, self.tt4)
-        self.pub.publish(encode_float64(wf))
+        command = encode_float64(self.law.update(dt, self.demand, self.nl, self.tt4))
+        self.pub.publish(command)
         if self.law.active != self._last_active:
             self._last_active = self.law.active
             self.pub_active.publish(String(data=self.law.active))
-        return True
+        return command
 
 
 def main(args=None):

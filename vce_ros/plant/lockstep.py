@@ -13,7 +13,8 @@ period without an ack.
 - ``PublishGrid``: the model steps at which samples (or diagnostics, or run-file chunk ends)
   fall, 1/rate of model time apart, in whole steps (no float drift).
 - ``LockstepGate``: the plant's side of the protocol (ack matching, command counting, stalls).
-- ``SampleJoin``: a controller's side: the newest stamp at which all its inputs are present.
+- ``SampleJoin``: a controller's side: the stamp at which all its inputs came, once a sample
+  (a sample the plant sends again, its answer lost, comes again).
 - ``RecentWarn``: a diagnostics WARN that clears after a clean period of model time.
 """
 
@@ -124,29 +125,37 @@ class LockstepGate:
 
 
 class SampleJoin:
-    """A controller's side: the stamp (ns) at which every named input is present, once.
+    """A controller's side: the stamp (ns) at which every named input came, once a sample.
 
     ``put(name, stamp_ns)`` records an input's newest stamp; ``ready()`` returns the common
-    stamp when all inputs share one newer than the last returned, else None.
+    stamp once every input has come again since the last return and all share it, else
+    None. A stamp not newer than the last returned one is a sample the plant sent again (it
+    has no complete answer to it: see ``SampleJoin.repeats``); the caller answers it again.
     """
 
     def __init__(self, names):
         self.stamps = dict.fromkeys(names)
+        self.fresh: set = set()  # inputs come since the last return
         self.last_ns = -1
+        self.repeats = 0  # samples that came again (stamp not newer than the last)
 
     def put(self, name: str, stamp_ns: int) -> None:
         """The input ``name`` arrived with header stamp ``stamp_ns``."""
         self.stamps[name] = stamp_ns
+        self.fresh.add(name)
 
     def ready(self) -> int | None:
-        """The new common stamp, or None (each stamp is returned once)."""
+        """The common stamp of a complete sample (new or sent again), or None."""
+        if len(self.fresh) < len(self.stamps):
+            return None
         values = set(self.stamps.values())
         if len(values) != 1:
             return None
         (t_ns,) = values
-        if t_ns is None or t_ns <= self.last_ns:
-            return None
-        self.last_ns = t_ns
+        self.fresh.clear()
+        if t_ns <= self.last_ns:
+            self.repeats += 1
+        self.last_ns = max(self.last_ns, t_ns)
         return t_ns
 
 
