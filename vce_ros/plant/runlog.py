@@ -93,7 +93,7 @@ from rclpy.serialization import deserialize_message, serialize_message
 
 from vce_ros import __version__
 from vce_ros.plant.cdr import joint_state_end
-from vce_ros.plant.sample_frame import RECORD_HEAD, SampleFrame, scatter
+from vce_ros.plant.sample_frame import MESSAGE_HEAD, RECORD_HEAD, SampleFrame, scatter
 from vce_ros.plant.mcap_records import (  # noqa: F401 - the reader side, re-exported
     METADATA_NAME, RunFileError, message_class, read_messages, read_run_metadata)
 
@@ -106,10 +106,12 @@ FLUSH_PERIOD_S = 0.5  # s between chunk ends by default (the loss of a SIGKILL a
 CHUNK_SIZE = 768 * 1024  # uncompressed bytes (rosbag2_storage_mcap's default); a chunk also
 # ends on every periodic flush
 _MAGIC = b"\x89MCAP0\r\n"
-# Message record: opcode, record length, channel_id, sequence, log_time, publish_time
-_MESSAGE_HEAD = struct.Struct("<BQHIQQ")
-_HEAD_FIXED = struct.Struct("<BQH")  # its constant part (opcode, record length, channel_id)
-_TIME = struct.Struct("<QQ")  # its log_time and publish_time
+# parts of a Message record head (sample_frame.MESSAGE_HEAD): the constant part (opcode,
+# record length, channel id), log_time and publish_time; the record length counts the head
+# from the channel id on
+_HEAD_FIXED = struct.Struct("<BQH")
+_TIME = struct.Struct("<QQ")
+_RECORD_REST = RECORD_HEAD - struct.calcsize("<BQ")
 MAX_FRAMES = 32  # sample frames bound at once (one per sample layout); more: start again
 _DELIMITER = "=" * 80 + "\n"
 _INDEX_HEAD = struct.Struct("<BQH")  # MessageIndex: opcode, record length, channel id
@@ -268,9 +270,9 @@ class _FrameBinding:
 
     def __init__(self, channels: list, frame: SampleFrame):
         self.channels, self.members = channels, set(channels)
-        self.offsets = [start - RECORD_HEAD for start in frame.starts]
-        self.seq_at = frame.record_heads(_HEAD_FIXED.size)
-        self.time_at = frame.record_heads(_HEAD_FIXED.size + 4)
+        self.offsets = frame.heads.tolist()
+        self.seq_at = frame.heads + _HEAD_FIXED.size
+        self.time_at = self.seq_at + 4
         self.seqs = np.zeros(len(channels), dtype=np.uint32)
         self.times: list[int] = []
         self.starts: list[int] = []
@@ -510,7 +512,7 @@ class RunLog:
             raise RuntimeError(f"RunLog {self._base} is closed; cannot write "
                                f"{len(messages)} message(s)")
         channels, parts, size = self._channels, self._parts, self._chunk_size
-        head, opcode = _MESSAGE_HEAD.pack, Opcode.MESSAGE
+        head, opcode = MESSAGE_HEAD.pack, Opcode.MESSAGE
         for topic, data in messages:
             channel = channels.get(topic)
             if channel is None:
@@ -521,8 +523,9 @@ class RunLog:
                 data = _trimmed(data, channel.cdr_end)
             channel.seq = seq = (channel.seq + 1) & 0xFFFFFFFF
             channel.index += (time_ns, size)
-            parts += (head(opcode, 22 + len(data), channel.id, seq, time_ns, time_ns), data)
-            size += 31 + len(data)
+            parts += (head(opcode, _RECORD_REST + len(data), channel.id, seq, time_ns, time_ns),
+                      data)
+            size += RECORD_HEAD + len(data)
         self._appended(len(messages), size, time_ns)
 
     def write_frame(self, frame: SampleFrame, time_ns: int, full_name) -> None:
@@ -564,9 +567,10 @@ class RunLog:
                 raise KeyError(f"topic {topic!r} is not registered; call add_topic()")
             channels.append(channel)
         buffer = frame.buffer
-        for channel, start, end in zip(channels, frame.starts, frame.ends):
-            _HEAD_FIXED.pack_into(buffer, start - RECORD_HEAD, Opcode.MESSAGE,
-                                  22 + end - start, channel.id)
+        for channel, head, start, end in zip(channels, frame.heads.tolist(), frame.starts,
+                                             frame.ends):
+            _HEAD_FIXED.pack_into(buffer, head, Opcode.MESSAGE, _RECORD_REST + end - start,
+                                  channel.id)
         if len(self._frames) >= MAX_FRAMES:
             self._settle()
             self._frames.clear()

@@ -11,12 +11,17 @@ records (for the run file): no message is built one by one.
 """
 from __future__ import annotations
 
+import struct
+
 import numpy as np
 from numba import njit
 
 from vce_ros.plant.cdr import stamp_bytes
 
-RECORD_HEAD = 31  # MCAP Message: opcode u8, length u64, channel u16, sequence u32, 2 x time u64
+# MCAP Message record head: opcode u8, record length u64, channel id u16, sequence u32,
+# log_time u64, publish_time u64; the record length counts from the channel id on
+MESSAGE_HEAD = struct.Struct("<BQHIQQ")
+RECORD_HEAD = MESSAGE_HEAD.size
 STAMP_AT = 4  # a stamped payload's Header stamp follows the 4-byte encapsulation
 
 
@@ -56,6 +61,7 @@ class SampleFrame:
             pos += len(template)
             ends.append(pos)
         self.starts, self.ends = starts, ends
+        self.heads = np.array(starts, dtype=np.intp) - RECORD_HEAD  # each record's offset
         self.buffer = np.frombuffer(bytearray(b"".join(parts)), dtype=np.uint8)
         self._view = memoryview(self.buffer)
         self._value_at = np.array(value_at, dtype=np.intp)
@@ -75,7 +81,3 @@ class SampleFrame:
     def messages(self) -> list[tuple[str, bytes]]:
         """[(relative topic, serialized message)] of the sample as last filled."""
         return [(topic, self.payload(i)) for i, topic in enumerate(self.topics)]
-
-    def record_heads(self, at: int) -> np.ndarray:
-        """Position in ``buffer`` of a field ``at`` bytes into each record head."""
-        return np.array([s - RECORD_HEAD + at for s in self.starts], dtype=np.intp)
