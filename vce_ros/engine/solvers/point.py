@@ -12,6 +12,7 @@ import math
 from functools import cached_property
 
 import numpy as np
+from numba import njit
 
 from vce_ros.engine.health import HEALTH_KEYS
 from vce_ros.engine.solvers.flowpath import (A_FN, A_NH, A_NL, A_PRCDFS, A_PRFAN, A_PRHPC,
@@ -28,6 +29,25 @@ PUBLISHED_AUX = np.array([A_NL, A_NH, A_FN, A_SFC, A_WF, A_PRFAN, A_PRCDFS, A_PR
 PUBLISHED_CELLS = np.array(
     [STATIONS.index(label) * N_COLS + col for label in STATIONS for col in (PT, TT, W)]
     + [STATIONS.index(label) * N_COLS + PS for label in sorted(STATIC_STATIONS)])
+
+
+@njit(cache=True)
+def published_finite(cells, aux, points) -> bool:
+    """True when every number a record publishes is finite.
+
+    ``PUBLISHED_CELLS`` of the flat station table ``cells``, ``PUBLISHED_AUX`` of ``aux``
+    and every component point (``points``).
+    """
+    for i in PUBLISHED_CELLS:
+        if not math.isfinite(cells[i]):
+            return False
+    for i in PUBLISHED_AUX:
+        if not math.isfinite(aux[i]):
+            return False
+    for value in points.flat:
+        if not math.isfinite(value):
+            return False
+    return True
 
 
 class OperatingPoint:
@@ -53,16 +73,9 @@ class OperatingPoint:
         """True when every number a record publishes is finite.
 
         Station Pt, Tt, W (and Ps where the record has it), speeds, thrust, SFC, fuel flow,
-        the component points. A NaN or an infinity stays in their sum, so one sum decides at
-        once; a sum that is not finite (or an overflow of finite numbers) is looked at number
-        by number.
+        the component points.
         """
-        stations, aux = self.st.take(PUBLISHED_CELLS), self.ax.take(PUBLISHED_AUX)
-        points = self.component_values
-        if math.isfinite(float(stations.sum()) + float(aux.sum()) + float(points.sum())):
-            return True
-        return bool(np.isfinite(stations).all() and np.isfinite(aux).all()
-                    and np.isfinite(points).all())
+        return published_finite(self.st.reshape(-1), self.ax, self.component_values)
 
     @cached_property
     def record(self) -> dict:

@@ -1,6 +1,9 @@
 """Operating points: inputs validation, NR steady solve with continuation, result records."""
 
+import math
+
 import numpy as np
+from numba import njit
 
 from vce_ros.engine.inputs import InputError, check_choice, check_number
 from vce_ros.engine.solvers import nr
@@ -300,17 +303,21 @@ COMPONENT_STATION_ROWS, COMPONENT_PR_AUX, COMPONENT_SPEED_AUX = (
     np.array(column) for column in zip(*COMPONENT_ROWS.values()))
 
 
+@njit(cache=True)
 def component_array(st, ax) -> np.ndarray:
     """(5, 3): corrected flow (kg/s) at its inlet, total pressure ratio, corrected speed (rpm).
 
     Rows in ``COMPONENT_ROWS`` order; NaN where the inlet temperature is not positive or the
-    inlet pressure is zero. ``st``: the station table, ``ax``: the aux array.
+    inlet pressure is zero. ``st``: the station table, ``ax``: the aux array (float64).
     """
-    rows = st[COMPONENT_STATION_ROWS]
-    theta, delta = rows[:, TT] / T_STD_K, rows[:, PT] / P_STD_PA
-    root = np.sqrt(np.where(theta > 0.0, theta, np.nan))
-    wc = rows[:, W] * root / np.where(delta != 0.0, delta, np.nan)
-    return np.column_stack((wc, ax[COMPONENT_PR_AUX], ax[COMPONENT_SPEED_AUX] / root))
+    out = np.empty((len(COMPONENT_STATION_ROWS), 3))
+    for i, row in enumerate(COMPONENT_STATION_ROWS):
+        theta, delta = st[row, TT] / T_STD_K, st[row, PT] / P_STD_PA
+        root = math.sqrt(theta) if theta > 0.0 else math.nan
+        out[i, 0] = st[row, W] * root / delta if delta != 0.0 else math.nan
+        out[i, 1] = ax[COMPONENT_PR_AUX[i]]
+        out[i, 2] = ax[COMPONENT_SPEED_AUX[i]] / root
+    return out
 
 
 def component_points(st, ax):
