@@ -2,11 +2,14 @@
 """Benchmark the lockstep closed loop: ``vce_plant`` and ``vce_speed_controller`` in lockstep.
 
 Two processes over DDS (``sync: lockstep`` on both, clock sim, improved model at --step, one
-exchange per sample at --rate Hz of model time, recording). A third process listens to
-``/clock`` only and measures the real-time factor: model time advanced / wall time over a
-window after start-up, and the CPU time (utime + stime) each of the two spends per exchange
-over it. Repeated --runs times; the medians are reported (JSON with --json), with the load.
-No controller-side timing enters the loop: how fast it goes is what the two processes give.
+exchange per sample at --rate Hz of model time, recording). A third process measures the
+real-time factor: model time advanced / wall time over a window after start-up, and the CPU
+time (utime + stime) each of the two spends per exchange over it; it reads the model time
+from ``/diagnostics`` (once per model second), or with ``--watch clock`` from every
+exchange's ``/clock``, which wakes it at each exchange and so slows the loop it measures
+(by a fifth on two cores). Repeated --runs times; the medians are reported (JSON with
+--json), with the load. No controller-side timing enters the loop: how fast it goes is what
+the two processes give.
 ``--executor`` sets both nodes' ``executor`` parameter (default ``events``, theirs). For
 scale, ``--floor`` also times, between two processes, a bare rclpy ping-pong (std_msgs/UInt64
 there and back) in SingleThreadedExecutors and in EventsExecutors, and a bare lockstep
@@ -32,6 +35,7 @@ import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
+from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import Vector3Stamped
 from sensor_msgs.msg import JointState, Temperature
 from std_msgs.msg import Float64, UInt64, UInt64MultiArray
@@ -47,18 +51,31 @@ DOMAIN_ID = 66
 START_TIMEOUT_S = 120.0
 
 
-class ClockWatch:
-    """The latest /clock (s) and when it came (monotonic s)."""
+class ModelTimeWatch:
+    """The model time (s) of the plant's newest ``/clock`` or ``/diagnostics`` message.
 
-    def __init__(self, ctx):
+    ``latest``: (model time, monotonic s when it came, CPU time in s of ``pids`` then).
+
+    ``/diagnostics`` (once per second of model time) measures without a listener on every
+    exchange's ``/clock``: a third process woken at each exchange takes a core from the two
+    of the loop (``--watch clock`` shows how much).
+    """
+
+    def __init__(self, ctx, topic):
         self.node = Node("bench_lockstep", context=ctx)
         self.exe = SingleThreadedExecutor(context=ctx)
         self.exe.add_node(self.node)
-        self.latest = (-1.0, time.monotonic())
-        self.node.create_subscription(Clock, "/clock", self._on_clock, 10)
+        self.pids = []
+        self.latest = (-1.0, time.monotonic(), [])
+        if topic == "clock":
+            self.node.create_subscription(Clock, "/clock", lambda m: self._at(m.clock), 10)
+        else:
+            self.node.create_subscription(DiagnosticArray, "/diagnostics",
+                                          lambda m: self._at(m.header.stamp), 10)
 
-    def _on_clock(self, msg):
-        self.latest = (msg.clock.sec + msg.clock.nanosec * 1e-9, time.monotonic())
+    def _at(self, stamp):
+        self.latest = (stamp.sec + stamp.nanosec * 1e-9, time.monotonic(),
+                       [cpu_s(pid) for pid in self.pids])
 
     def spin_until(self, pred, timeout_s):
         """Spin until ``pred()`` or the timeout; returns pred()."""
@@ -195,15 +212,14 @@ def one_run(ctx, opts, tmp, label):
     logs = [open(tmp / f"{label}_{n}.log", "w") for n in ("plant", "controller")]
     procs = [subprocess.Popen(a, stdout=log, stderr=subprocess.STDOUT, env=env)
              for a, log in zip((plant_args, ctl_args), logs)]
-    watch = ClockWatch(ctx)
+    watch = ModelTimeWatch(ctx, opts.watch)
+    watch.pids = [p.pid for p in procs]
     try:
         if not watch.spin_until(lambda: watch.latest[0] > 0.5, START_TIMEOUT_S):
             raise RuntimeError(f"{label}: the loop did not start; see {tmp}")
-        m0, t0 = watch.latest
-        c0 = [cpu_s(p.pid) for p in procs]
+        m0, t0, c0 = watch.latest
         watch.spin_until(lambda: False, opts.seconds)
-        m1, t1 = watch.latest
-        c1 = [cpu_s(p.pid) for p in procs]
+        m1, t1, c1 = watch.latest
     finally:
         watch.close()
         for p in reversed(procs):
@@ -233,6 +249,8 @@ def main():
                         help="also time a bare rclpy ping-pong between two processes")
     parser.add_argument("--executor", choices=EXECUTORS, default="events",
                         help="the executor of plant and controller")
+    parser.add_argument("--watch", choices=("diagnostics", "clock"), default="diagnostics",
+                        help="the topic the model time is read from")
     parser.add_argument("--domain", type=int, default=DOMAIN_ID, help="ROS_DOMAIN_ID")
     parser.add_argument("--echo", choices=("ping", "exchange"), help=argparse.SUPPRESS)
     parser.add_argument("--json", action="store_true")
@@ -256,7 +274,7 @@ def main():
         for f in tmp.glob("*.mcap"):
             f.unlink()
     out = {"step_s": opts.step, "rate_hz": opts.rate, "record": opts.record,
-           "executor": opts.executor,
+           "executor": opts.executor, "watch": opts.watch,
            "stations": opts.stations,
            "real_time_factor_median": statistics.median(r["real_time_factor"] for r in runs),
            "exchanges_per_s_median": statistics.median(r["exchanges_per_s"] for r in runs),
