@@ -2,6 +2,7 @@
 import math
 import struct
 
+import numpy as np
 import pytest
 from geometry_msgs.msg import Vector3Stamped, WrenchStamped
 from rclpy.serialization import deserialize_message, serialize_message
@@ -17,6 +18,7 @@ from vce_ros.plant.cdr import (StampedEncoder, decode_first_double, decode_float
 from vce_ros.engine.definition import load_engine
 from vce_ros.engine.solvers.simulation import Simulation
 from vce_ros.plant.cdr import encode_float64_multiarray
+from vce_ros.plant.devices import DeviceValues
 from vce_ros.plant.outputs import OutputMessages, health_message
 from vce_ros.plant.runlog import message_class
 
@@ -124,15 +126,19 @@ def test_a_frame_follows_health_and_sensed_values_and_dropouts_change_its_layout
     engine = load_engine()
     sim = Simulation(engine, "nr")
     out = OutputMessages(["4"])
-    actuators = {"fuel_flow": (1.3, 1.4)}
-    sensed = {"stations/s4/total_temperature": 1500.0, "rotor/low_speed": 8000.0}
+    sensed = ("stations/s4/total_temperature", "rotor/low_speed")
+
+    def devices(tt4_k, nl_rpm):
+        return DeviceValues(("fuel_flow",), np.array([1.3, 1.4]), sensed,
+                            np.array([tt4_k, nl_rpm]))
+
     frames = []
     for k, delta in enumerate((-0.01, -0.02)):
         health = engine.health.copy()
         health[0, 0] = delta
         sim.set_health(health)
         frame = out.frame(sim.point(), SEC, NSEC, "double_bypass",
-                          (actuators, {t: v + k for t, v in sensed.items()}))
+                          devices(1500.0 + k, 8000.0 + k))
         frames.append(frame)
         got = dict(frame.messages())
         assert got["health"] == encode_float64_multiarray(health_message(health.flat))
@@ -143,7 +149,8 @@ def test_a_frame_follows_health_and_sensed_values_and_dropouts_change_its_layout
         assert deserialize_message(got["actuators/fuel_flow"], Vector3Stamped).vector.y == 1.4
     assert frames[0] is frames[1]  # the same layout, written again
     dropped = out.frame(sim.point(), SEC, NSEC, "double_bypass",
-                        (actuators, {"rotor/low_speed": 8000.0}))
+                        DeviceValues(("fuel_flow",), np.array([1.3, 1.4]),
+                                     ("rotor/low_speed",), np.array([8000.0])))
     assert dropped is not frames[0]
     assert "sensed/stations/s4/total_temperature" not in dropped.topics
 

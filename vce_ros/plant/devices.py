@@ -20,6 +20,9 @@ from __future__ import annotations
 import difflib
 import math
 from dataclasses import dataclass, fields
+from typing import NamedTuple
+
+import numpy as np
 
 from vce_ros.engine.inputs import InputError, check_number, read_yaml, shown
 from vce_ros.engine.resources import config_path
@@ -30,10 +33,24 @@ from vce_ros.plant.sensors import KIND_UNITS, KINDS, SensorConfig, Sensors, stat
 from vce_ros.plant.watchdog import CommandWatchdog
 
 PACKAGED = config_path("devices.yaml")
+ACTUATOR_NAMES = tuple(COMMAND_INDEX)  # the commands of actuator_states, in its order
 LONGEST_S = 3600.0  # s, the longest time constant or travel time accepted
 NUMBERS = {"time_constant_s": (0.0, LONGEST_S, "s"), "full_travel_s": (0.0, LONGEST_S, "s"),
            "noise_std": (0.0, 1e7, ""), "quantum": (0.0, 1e7, ""),
            "sample_period_s": (1e-4, 10.0, "s"), "seed": (0, 2**32 - 1, "")}
+
+
+class DeviceValues(NamedTuple):
+    """A sample's device values, as ``OutputMessages.frame`` takes them.
+
+    ``actuators`` (command names) with ``actuator_values`` (position, demand of each, flat),
+    the ``sensed`` true topics with ``sensed_values`` (the kind units; dropouts left out).
+    """
+
+    actuators: tuple
+    actuator_values: np.ndarray
+    sensed: tuple
+    sensed_values: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -213,14 +230,25 @@ class Devices:
                     self.held["fuel_flow"] = self.watchdog.safe_fuel_flow
                     self._apply("fuel_flow", self.watchdog.safe_fuel_flow)
 
-    def actuator_states(self) -> dict:
-        """Command -> (position, demand) of the three numeric commands."""
+    def actuator_values(self) -> np.ndarray:
+        """Position and demand of each command of ``ACTUATOR_NAMES``, flat (its unit)."""
         u = self.sim.cond.u
-        out = {}
+        out = []
         for name, index in COMMAND_INDEX.items():
             act = self.actuators.items.get(name)
-            out[name] = (float(u[index]), act.demand if act else float(u[index]))
-        return out
+            out += (u[index], act.demand if act else u[index])
+        return np.array(out)
+
+    def actuator_states(self) -> dict:
+        """Command -> (position, demand) of the three numeric commands."""
+        pairs = self.actuator_values().reshape(-1, 2).tolist()
+        return {name: tuple(pair) for name, pair in zip(ACTUATOR_NAMES, pairs)}
+
+    def frame_values(self) -> DeviceValues:
+        """The actuators' and sensors' values to publish now, as a sample frame takes them."""
+        topics, values = self.faults.apply_sensed_values(
+            self.sensors.topics, self.sensors.sensed_values(self._values()), self.model_s)
+        return DeviceValues(ACTUATOR_NAMES, self.actuator_values(), topics, values)
 
     def sensed(self) -> dict:
         """True topic -> sensed value to publish now (injected faults applied; dropouts absent)."""

@@ -36,6 +36,8 @@ import json
 import math
 from dataclasses import dataclass, field
 
+import numpy as np
+
 from vce_ros.engine.inputs import InputError, check_number, shown
 from vce_ros.plant.core import OK, WARN
 
@@ -284,6 +286,16 @@ class FaultSet:
             else:
                 out[channel] = value
         return out
+
+    def apply_sensed_values(self, topics: tuple, values, now_s: float) -> tuple:
+        """(topics, values) of the sensed values with the active faults; dropouts left out.
+
+        ``topics`` and ``values`` (an array) themselves while no sensor fault is active.
+        """
+        if not any(f.on_sensor for f in self.active):
+            return topics, values
+        out = self.apply_sensed(dict(zip(topics, values.tolist())), now_s)
+        return tuple(out), np.array(list(out.values()))
 
     def actuator(self, command: str) -> tuple[bool, float]:
         """(frozen, rate factor) of a command's actuator under the active faults."""

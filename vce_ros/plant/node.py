@@ -612,9 +612,8 @@ class PlantNode(Node):
 
     def _sample_frame(self, sec, nanosec):
         """The outputs and the devices stamped (sec, nanosec), in their ``SampleFrame``."""
-        devices = (self.devices.actuator_states(), self.devices.sensed())
         return self.outputs.frame(self.recovery.point, sec, nanosec, self.sim.cond.mode,
-                                  devices)
+                                  self.devices.frame_values())
 
     def _send_clock(self, sec, nanosec):
         """/clock at (sec, nanosec) on DDS; its serialized message (None: no /clock here).

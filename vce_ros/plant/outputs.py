@@ -27,6 +27,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numba import njit
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Vector3Stamped, WrenchStamped
 from sensor_msgs.msg import FluidPressure, JointState, Temperature
@@ -144,25 +145,23 @@ class OutputMessages:
         """The sample of an ``OperatingPoint`` stamped (sec, nanosec), written into its frame.
 
         The outputs (``topics()``) with the values of the point's record, read from its
-        arrays; with ``devices`` = (actuators, sensed) the device topics after them
-        (``device_topics``): ``actuators`` command -> (position, demand), ``sensed`` true topic
-        -> sensed value in the record's unit (K, Pa, rpm, kg/s, m^2), dropouts left out. The
-        frame (``SampleFrame``) is reused while its layout holds: read it before the next call.
+        arrays; with ``devices`` (``plant.devices.DeviceValues``: the actuators' position and
+        demand, the sensed values in the record's unit, K, Pa, rpm, kg/s, m^2, dropouts left
+        out) the device topics after them (``device_topics``). The frame (``SampleFrame``) is
+        reused while its layout holds: read it before the next call.
         """
-        actuators, sensed = devices if devices is not None else ({}, {})
-        key = (mode, tuple(actuators), tuple(sensed))
+        actuators, acts, sensed, sensed_values = devices if devices is not None else (
+            (), (), (), ())
+        key = (mode, actuators, sensed)
         layout = self._layouts.get(key)
         if layout is None:
             if len(self._layouts) >= MAX_LAYOUTS:
                 self._layouts.clear()
             layout = self._layouts[key] = self._layout(mode, actuators, sensed)
         frame, index, converted, scale, offset = layout
-        acts = [v for pair in actuators.values() for v in pair]
         source = np.concatenate((point.st.ravel(), point.ax, point.component_values.ravel(),
-                                 point.health, acts, list(sensed.values())))
-        values = source.take(index)
-        values[converted] = values[converted] * scale + offset  # the others bit for bit
-        frame.fill(values, sec, nanosec)
+                                 point.health_values, acts, sensed_values))
+        frame.fill(gathered(source, index, converted, scale, offset), sec, nanosec)
         return frame
 
     def _layout(self, mode: str, actuators, sensed):
@@ -225,6 +224,18 @@ class OutputMessages:
         converted = np.flatnonzero((scale != 1.0) | (offset != 0.0))
         return (SampleFrame(messages), index.astype(np.intp), converted, scale[converted],
                 offset[converted])
+
+
+@njit(cache=True)
+def gathered(source, index, converted, scale, offset) -> np.ndarray:
+    """``source[index]``, times ``scale`` plus ``offset`` at the positions ``converted``.
+
+    The other values are copied bit for bit.
+    """
+    out = source[index]
+    for k, i in enumerate(converted):
+        out[i] = out[i] * scale[k] + offset[k]
+    return out
 
 
 def health_message(values) -> Float64MultiArray:

@@ -120,7 +120,7 @@ class Sensors:
         self.samples = 0
         self.skipped = 0  # samples not taken: a non-finite true value (a failed step)
         self.channels: list = []
-        self.topics: list[str] = []
+        self.topics: tuple[str, ...] = ()
         self.state = np.zeros(0)  # lag states of the channels (kind units)
 
     @property
@@ -135,10 +135,11 @@ class Sensors:
         """
         old = dict(zip(self.topics, self.state))
         self.channels = channels(stations)
-        self.topics = [c[0] for c in self.channels]
+        self.topics = tuple(c[0] for c in self.channels)
         self.index = np.array([c[2] for c in self.channels])
         conf = [self.kinds[kind] for _, kind, _ in self.channels]
         self.enabled = np.array([c.enabled for c in conf])
+        self.all_enabled = bool(self.enabled.all())
         self.lag = np.array([math.exp(-self.period_s / c.time_constant_s)
                              if c.enabled and c.time_constant_s > 0 else 0.0 for c in conf])
         self.gain = 1.0 - self.lag  # 1 where off: the state is the true value
@@ -182,9 +183,16 @@ class Sensors:
 
     def sensed(self, values: np.ndarray) -> dict[str, float]:
         """True topic -> sensed value (kind units) to publish now (``values``: state_values)."""
-        out = self.out if self.enabled.all() else np.where(self.enabled, self.out,
-                                                            values[self.index])
-        return dict(zip(self.topics, out.tolist()))
+        return dict(zip(self.topics, self.sensed_values(values).tolist()))
+
+    def sensed_values(self, values: np.ndarray) -> np.ndarray:
+        """The sensed values of ``topics`` (kind units) to publish now (``values``: state_values).
+
+        The array the sensors hold (read it before the next sample) where every kind is on.
+        """
+        if self.all_enabled:
+            return self.out
+        return np.where(self.enabled, self.out, values[self.index])
 
     def diagnostics(self) -> list[tuple[str, str]]:
         """Key/values for ``/diagnostics``."""

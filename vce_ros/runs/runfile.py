@@ -184,8 +184,8 @@ def run_to_file(engine, scenario, path, solver="improved", step=None, volumes=No
             t_ns = int(round(drive.done * sim.step_s * 1e9))
             sec, nanosec = divmod(t_ns, 1_000_000_000)
             mode = MODE_NAMES[float(sim.cond.u[U_MSV])]
-            frame = outputs.frame(sim.point(), sec, nanosec, mode, None if dev is None else (
-                dev.devices.actuator_states(), dev.sensed()))
+            frame = outputs.frame(sim.point(), sec, nanosec, mode,
+                                  None if dev is None else dev.devices.frame_values())
             log.write_frame(frame, t_ns, full_name)
             if dev is not None and dev.devices.faults.changes != fault_changes:
                 fault_changes = dev.devices.faults.changes

@@ -61,7 +61,7 @@ class OperatingPoint:
                  st: np.ndarray, ax: np.ndarray, design_rpm, health):
         self.solver, self.ok, self.residual, self.reason = solver, ok, residual, reason
         self.st, self.ax, self.design_rpm = st, ax, design_rpm
-        self.health = tuple(float(v) for v in np.asarray(health).flat)
+        self.health_values = np.array(health, dtype=float).ravel()  # HEALTH_KEYS order
 
     @cached_property
     def component_values(self) -> np.ndarray:
@@ -82,5 +82,5 @@ class OperatingPoint:
         """The JSON-ready record of INTERFACE.md, with the health deltas."""
         rec = operating_point_record(self.solver, self.ok, self.residual, self.st, self.ax,
                                      self.design_rpm, self.reason)
-        rec["health"] = dict(zip(HEALTH_KEYS, self.health))
+        rec["health"] = dict(zip(HEALTH_KEYS, self.health_values.tolist()))
         return rec
