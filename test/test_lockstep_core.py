@@ -84,6 +84,23 @@ def test_sample_join_returns_each_common_stamp_once():
     assert join.ready() == 20 and join.repeats == 1
 
 
+def test_sample_join_without_a_dropped_input():
+    """A controller that stops reading an input is ready without it (and keeps its count)."""
+    join = SampleJoin(("nl", "tt4", "wf"))
+    join.put("nl", 0)
+    join.put("tt4", 0)
+    assert join.ready() is None  # wf missing
+    join.put("wf", 0)
+    assert join.ready() == 0
+    join.drop("wf")
+    join.put("nl", 10)
+    join.put("tt4", 10)
+    assert join.ready() == 10
+    join.put("nl", 10)
+    join.put("tt4", 10)
+    assert join.ready() == 10 and join.repeats == 1
+
+
 def test_warn_clears_after_a_clean_period():
     warn = RecentWarn(clear_s=10.0)
     assert not warn.update(0, 0.0)

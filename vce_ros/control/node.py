@@ -6,9 +6,10 @@ anti-windup). Default namespace ``/vce`` (the plant's; ``--ros-args -r __ns:=/ot
 
 Subscribes ``sensed/rotor/low_speed`` (sensor_msgs/JointState, rad/s),
 ``sensed/stations/s4/total_temperature`` (sensor_msgs/Temperature, deg C), ``sensed/fuel_flow``
-(geometry_msgs/Vector3Stamped, the plant's applied fuel flow, for a bumpless start): what the
-plant's sensors read, as a real control would; with ``inputs: truth`` the true topics of the
-same names without ``sensed/``. And the demand ``cmd/nl_demand`` (std_msgs/Float64, rpm).
+(geometry_msgs/Vector3Stamped, the plant's applied fuel flow, for a bumpless start; dropped
+once the loop is closed): what the plant's sensors read, as a real control would; with
+``inputs: truth`` the true topics of the same names without ``sensed/``. And the demand
+``cmd/nl_demand`` (std_msgs/Float64, rpm).
 Publishes ``cmd/fuel_flow`` (std_msgs/Float64, kg/s) every ``1/rate_hz`` s of ROS time
 (so with ``use_sim_time`` it runs on the plant's ``/clock``), and ``controller/active``
 (std_msgs/String: which loop or limit sets the fuel flow: speed, tt4, accel, decel, wf_min,
@@ -17,11 +18,11 @@ wf_max). Parameters: ``nl_demand_rpm`` (initial demand; 0 = hold the speed found
 ``sync``, ``inputs``, ``executor``.
 
 With ``sync: lockstep`` (a plant with ``sync: lockstep``, docs/INTERFACE.md "Lockstep") there
-is no timer: the law runs once per plant sample, when nL, Tt4 and the fuel flow with the same
-header stamp are in (``plant.lockstep.SampleJoin``), with dt the stamp difference; it
-publishes ``cmd/fuel_flow`` and then the ack ``[stamp ns, 1]`` (``[stamp ns, 0]`` on the
-first sample, which only starts the loop) on ``lockstep/ack``. A sample the plant sends
-again gets the same answer again.
+is no timer: the law runs once per plant sample, when nL, Tt4 (and, for the first sample,
+the fuel flow) with the same header stamp are in (``plant.lockstep.SampleJoin``), with dt
+the stamp difference; it publishes ``cmd/fuel_flow`` and then the ack ``[stamp ns, 1]``
+(``[stamp ns, 0]`` on the first sample, which only starts the loop) on ``lockstep/ack``. A
+sample the plant sends again gets the same answer again.
 """
 
 from __future__ import annotations
@@ -151,11 +152,11 @@ class SpeedControllerNode(Node):
                                          event_callbacks=QUIET_PUB)
         self.pub_active = self.create_publisher(String, "controller/active", QOS,
                                                 event_callbacks=QUIET_PUB)
-        for name, msg_type, callback in (("nl", JointState, self._on_nl),
-                                         ("tt4", Temperature, self._on_tt4),
-                                         ("wf", Vector3Stamped, self._on_wf)):
-            self.create_subscription(msg_type, prefix + MEASURED[name], callback, QOS,
-                                     event_callbacks=QUIET_SUB, raw=True)
+        self._subs = {name: self.create_subscription(
+            msg_type, prefix + MEASURED[name], callback, QOS, event_callbacks=QUIET_SUB,
+            raw=True) for name, msg_type, callback in (("nl", JointState, self._on_nl),
+                                                       ("tt4", Temperature, self._on_tt4),
+                                                       ("wf", Vector3Stamped, self._on_wf))}
         self.create_subscription(Float64, "cmd/nl_demand", self._on_demand, QOS,
                                  event_callbacks=QUIET_SUB)
         self.add_on_set_parameters_callback(self._check_parameters)
@@ -190,7 +191,7 @@ class SpeedControllerNode(Node):
 
     def _on_wf(self, data):
         got = self._read("wf", decode_first_double, data)
-        if got is not None:
+        if got is not None and not self.started:  # read for the bumpless start only
             self.wf_plant = got[0]
             self._joined("wf", got[1])
 
@@ -233,6 +234,15 @@ class SpeedControllerNode(Node):
         self.pub_ack.publish(ack)
         self._answer = (t_ns, sent + [(self.pub_ack, ack)])
 
+    def _stop_reading_fuel_flow(self):
+        """The loop is closed: the fuel flow input is no longer read, so unsubscribe it.
+
+        A lockstep sample is then complete with nL and Tt4, and a plant that sees no
+        subscriber on the fuel flow topic stops sending it.
+        """
+        self.join.drop("wf")
+        self.destroy_subscription(self._subs.pop("wf"))
+
     def _on_demand(self, msg):
         value = msg.data
         if not (math.isfinite(value) and 0.0 <= value <= 20000.0):
@@ -273,6 +283,7 @@ class SpeedControllerNode(Node):
             if self.demand <= 0.0:
                 self.demand = self.nl
             self.started = True
+            self._stop_reading_fuel_flow()
             self.last_t = now
             self.get_logger().info(f"closing the loop at nL {self.nl:.1f} rpm, fuel "
                                    f"{self.wf_plant:.4f} kg/s, demand {self.demand:g} rpm")

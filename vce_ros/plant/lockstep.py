@@ -144,6 +144,11 @@ class SampleJoin:
         self.stamps[name] = stamp_ns
         self.fresh.add(name)
 
+    def drop(self, name: str) -> None:
+        """Stop waiting for the input ``name``: a sample is complete without it from now on."""
+        del self.stamps[name]
+        self.fresh.discard(name)
+
     def ready(self) -> int | None:
         """The common stamp of a complete sample (new or sent again), or None."""
         if len(self.fresh) < len(self.stamps):
