@@ -117,17 +117,14 @@ class Actuator:
         if not self.frozen:
             self.position = self.demand
 
-    def positions(self, n: int, dt: float) -> np.ndarray:
-        """The positions at the ends of the next ``n`` steps of ``dt`` s (and advance)."""
-        tau = self.config.time_constant_s
-        gain = -math.expm1(-dt / tau) if tau > 0 else 1.0
-        step_max = self.rate_per_s * dt
-        out = np.empty(n)
+    def track(self, out: np.ndarray, dt: float) -> None:
+        """Advance ``len(out)`` steps of ``dt`` s; the position at the end of each into ``out``."""
         if self.frozen:
             out[:] = self.position
-            return out
-        self.position = _track(self.position, self.demand, gain, step_max, out)
-        return out
+            return
+        tau = self.config.time_constant_s
+        gain = -math.expm1(-dt / tau) if tau > 0 else 1.0
+        self.position = _track(self.position, self.demand, gain, self.rate_per_s * dt, out)
 
 
 class Actuators:
@@ -163,12 +160,14 @@ class Actuators:
 
     def inputs(self, u: np.ndarray, n: int, dt: float) -> np.ndarray | None:
         """Per-step commands (n, len(u)) of the next n steps, None if all are settled."""
-        moving = [(name, a) for name, a in self.items.items() if not a.settled]
-        if not moving:
-            return None
-        rows = np.repeat(u[np.newaxis], n, axis=0)
-        for name, act in moving:
-            rows[:, COMMAND_INDEX[name]] = act.positions(n, dt)
+        rows = None
+        for name, act in self.items.items():
+            if act.settled:
+                continue
+            if rows is None:
+                rows = np.empty((n, len(u)))
+                rows[:] = u
+            act.track(rows[:, COMMAND_INDEX[name]], dt)
         return rows
 
     def set_faults(self, effect) -> None:

@@ -102,10 +102,23 @@ def _measured(state, sigma, noise, quantised, quantum, out):
 
 
 @njit(cache=True)
-def _lagged_and_measured(state, lag, gain, x, sigma, noise, quantised, quantum, out):
-    """One sample, in place: the lag states ``lag state + gain x``, then ``_measured``."""
+def _all_finite_at(values, index) -> bool:
+    """True when ``values[index]`` are all finite."""
+    for i in index:
+        if not math.isfinite(values[i]):
+            return False
+    return True
+
+
+@njit(cache=True)
+def _lagged_and_measured(state, lag, gain, values, index, sigma, noise, quantised, quantum,
+                         out):
+    """One sample, in place: the lag states, then ``_measured``.
+
+    A lag state becomes ``lag state + gain x`` of its true value ``x = values[index]``.
+    """
     for i in range(len(state)):
-        state[i] = lag[i] * state[i] + gain[i] * x[i]
+        state[i] = lag[i] * state[i] + gain[i] * values[index[i]]
     _measured(state, sigma, noise, quantised, quantum, out)
 
 
@@ -114,6 +127,7 @@ class Sensors:
 
     def __init__(self, kinds: dict, sample_period_s: float, seed: int, step_s: float):
         self.kinds = kinds
+        self.any_enabled = any(k.enabled for k in kinds.values())  # some kind is on
         self.every = max(1, int(round(sample_period_s / step_s)))
         self.period_s = self.every * step_s
         self.rng = np.random.default_rng(seed)
@@ -123,10 +137,6 @@ class Sensors:
         self.topics: tuple[str, ...] = ()
         self.state = np.zeros(0)  # lag states of the channels (kind units)
 
-    @property
-    def any_enabled(self) -> bool:
-        """True when some kind is on."""
-        return any(k.enabled for k in self.kinds.values())
 
     def set_channels(self, stations, values: np.ndarray) -> None:
         """Sense these stations (start-up, runtime change); new channels start settled.
@@ -136,7 +146,7 @@ class Sensors:
         old = dict(zip(self.topics, self.state))
         self.channels = channels(stations)
         self.topics = tuple(c[0] for c in self.channels)
-        self.index = np.array([c[2] for c in self.channels])
+        self.index = np.array([c[2] for c in self.channels], dtype=np.intp)
         conf = [self.kinds[kind] for _, kind, _ in self.channels]
         self.enabled = np.array([c.enabled for c in conf])
         self.all_enabled = bool(self.enabled.all())
@@ -164,12 +174,10 @@ class Sensors:
 
         ``values``: the model's ``state_values`` now.
         """
-        x = values.take(self.index)
-        # a NaN or an infinity stays in the sum; a sum that overflows is looked at value by value
-        if not (math.isfinite(x.sum()) or np.isfinite(x).all()):
+        if not _all_finite_at(values, self.index):
             self.skipped += 1
             return
-        _lagged_and_measured(self.state, self.lag, self.gain, x, self.sigma,
+        _lagged_and_measured(self.state, self.lag, self.gain, values, self.index, self.sigma,
                              self.rng.standard_normal(len(self.state)), self.quantised,
                              self.quantum, self.out)
         self.samples += 1
