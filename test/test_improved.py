@@ -181,6 +181,31 @@ def test_failed_step_keeps_the_last_good_state_and_time_goes_on(engine):
     assert np.isfinite(sim.record()["thrust_n"])
 
 
+@pytest.mark.parametrize("solver", ["improved", "conventional"])
+def test_command_arrays_of_any_layout_step_the_same(engine, solver):
+    """Strided command and trace arrays step as C-contiguous ones do.
+
+    The stepper's direct kernel entry (kept after the first call) is for C-contiguous arrays
+    only; strided ones go through numba's dispatcher.
+    """
+    def run(layout):
+        sim = Simulation(engine, solver, 0.001)
+        wf = sim.cond.u[0]
+        for k in range(3):  # the first call keeps the entry, the others may use it
+            inputs = np.repeat(sim.cond.u[np.newaxis], 10, axis=0)
+            inputs[:, 0] = wf * (1.0 + 0.01 * (k + 1))
+            rows = np.zeros((10, len(TRACE)))
+            if layout == "strided" and k > 0:
+                inputs = np.repeat(inputs, 2, axis=0)[::2]
+                rows = np.zeros((20, len(TRACE)))[::2]
+            sim.run_inputs(inputs, rows)
+        return sim.state_vector(), rows.copy()
+
+    (x_plain, rows_plain), (x_strided, rows_strided) = run("plain"), run("strided")
+    assert np.array_equal(x_plain, x_strided) and np.array_equal(rows_plain, rows_strided)
+    assert not np.array_equal(x_plain, Simulation(engine, solver, 0.001).state_vector())
+
+
 def test_vce_sim_run_exits_nonzero_when_steps_failed(tmp_path):
     scen = {"name": "slam", "duration_s": 1.0,
             "commands": {"fuel_flow": [[0.0, 0.3], [0.1, 0.3], [0.1, 1.8], [1.0, 1.8]]}}

@@ -18,6 +18,24 @@ from vce_ros.engine.solvers.status import NOT_CONVERGED, OK, STATUS_TEXT
 from vce_ros.engine.solvers.steady import kernel_model
 
 
+def _plain(array) -> bool:
+    """True for a writeable C-contiguous 2-D float64 array (as the plant's commands and trace)."""
+    return (array.dtype == np.float64 and array.ndim == 2 and array.flags.c_contiguous
+            and array.flags.writeable)
+
+
+def _compiled_entry(kernel, args):
+    """The compiled entry of numba ``kernel`` for ``args``, or None when they are not plain.
+
+    Called directly it skips the dispatcher's typing of every argument on each call (about
+    5 us for the ``Model`` tuple, against a CLM_ImV step of 6 us): the stepper calls it for
+    the same ambient, station and aux arrays and ``_plain`` command and trace arrays.
+    """
+    if not (_plain(args[2]) and _plain(args[8])):
+        return None
+    return kernel.overloads[tuple(kernel.typeof_pyval(a) for a in args)].entry_point
+
+
 class NRStepper:
     """CLM_NR: Newton-Raphson matching each step, speeds integrated explicitly."""
 
@@ -79,6 +97,9 @@ class VolumetricStepper:
         self.work = self.mod.new_work(vols, self.mod.initial_state(st, x_nr, msv))
         self.x, self.volumes = self.work.x, self.work.vols
         self._rows = np.zeros((0, N_TRACE))
+        # (amb, st, ax, the kernel's compiled entry for them and plain command and trace
+        # arrays: ``_compiled_entry``)
+        self._entry = (None, None, None, None)
 
     def advance(self, cond, st, ax, n):
         """N steps at cond's commands; returns what ``run_inputs`` returns."""
@@ -91,7 +112,16 @@ class VolumetricStepper:
 
         ``split``: steps taken in sub-steps (CLM_ImV only).
         """
-        return self._run(self.model, amb, inputs, self.step_s, t0, self.work, st, ax, rows)
+        args = (self.model, amb, inputs, self.step_s, float(t0), self.work, st, ax, rows)
+        known = self._entry
+        if (known[0] is amb and known[1] is st and known[2] is ax and _plain(inputs)
+                and _plain(rows)):
+            return known[3](*args)
+        result = self._run(*args)
+        entry = _compiled_entry(self._run, args)
+        if entry is not None:
+            self._entry = (amb, st, ax, entry)
+        return result
 
     def state_vector(self):
         """Speeds and volume pressures and temperatures."""
