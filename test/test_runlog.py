@@ -162,14 +162,15 @@ def sample_frames() -> dict:
     return frames
 
 
-def write_frames(path: Path, as_frames: bool) -> list:
+def write_frames(path: Path, as_frames: bool, background: bool = False) -> list:
     """Samples of two layouts, with single messages on a frame channel and on /clock between.
 
     ``as_frames``: each sample in one ``write_frame``, else its messages one by one (the
-    reference). Chunks end every 40 samples. Returns the (topic, values) written, in order.
+    reference). Chunks end every 40 samples (``background``: handed to the run log's writer
+    thread). Returns the (topic, values) written, in order.
     """
     frames, written = sample_frames(), []
-    with RunLog(path, RUN_CONFIG, flush_period_s=math.inf) as log:
+    with RunLog(path, RUN_CONFIG, flush_period_s=math.inf, background=background) as log:
         for topic, (msg_type, _) in FRAME_TOPICS.items():
             log.add_topic(topic, msg_type, RELIABLE)
         log.add_topic("/clock", Clock, RELIABLE)
@@ -194,7 +195,10 @@ def write_frames(path: Path, as_frames: bool) -> list:
                 written.append(("/vce/t4", t4))
                 log.write_serialized("/clock", serialize_message(Clock(clock=stamp(t_ns))), t_ns)
             if i % 40 == 39:
-                log.flush()
+                log.flush(wait=not background)
+            if i == 159:  # a channel added while the chunk just ended may be in the writer thread
+                log.add_topic("/clock_late", Clock, RELIABLE)
+                log.write_serialized("/clock_late", serialize_message(Clock()), t_ns)
     return written
 
 
@@ -209,7 +213,7 @@ def test_sample_frames_write_the_same_bytes_as_single_messages(tmp_path):
         for _, channel, message in reader.iter_messages(log_time_order=False):
             sequences[channel.topic] = sequences.get(channel.topic, 0) + 1
             assert message.sequence == sequences[channel.topic]
-            if channel.topic != "/clock":
+            if channel.topic in FRAME_TOPICS:
                 msg = deserialize_message(message.data, FRAME_TOPICS[channel.topic][0])
                 got = ([msg.wrench.force.x, msg.wrench.force.y] if channel.topic == "/vce/mount"
                        else [msg.fluid_pressure, msg.variance] if channel.topic == "/vce/p3"
@@ -220,6 +224,14 @@ def test_sample_frames_write_the_same_bytes_as_single_messages(tmp_path):
     assert len(seen) == len(written)
     for (topic, got), (want_topic, want) in zip(seen, written):
         assert (topic, got) == (want_topic, want)
+
+
+def test_chunks_written_by_the_writer_thread_make_the_same_file(tmp_path):
+    """A lockstep plant's run log compresses and writes its chunks in a thread: same bytes."""
+    here, background = tmp_path / "here.mcap", tmp_path / "background.mcap"
+    write_frames(here, as_frames=True)
+    write_frames(background, as_frames=True, background=True)
+    assert background.read_bytes() == here.read_bytes()
 
 
 def expected_counts(written: list) -> dict[str, int]:

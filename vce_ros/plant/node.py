@@ -331,7 +331,8 @@ class PlantNode(Node):
             self.runlog = RunLog(path, metadata,
                                  flush_period_s=math.inf if self.lockstep else FLUSH_PERIOD_S,
                                  max_bytes=int(self.values["record_max_bytes"]),
-                                 max_duration_s=float(self.values["record_max_duration_s"]))
+                                 max_duration_s=float(self.values["record_max_duration_s"]),
+                                 background=self.lockstep)
         except OSError as exc:
             raise ConfigError(f"record {path!r} cannot be written: {exc}") from None
         for pub in self._all_output_topics():
@@ -592,7 +593,9 @@ class PlantNode(Node):
         self._publish_diagnostics(clock_s, t_ns, sec, nanosec)
         if self.lockstep:
             if self.runlog is not None and self.sim.steps >= self._next_flush_step:
-                self.runlog.flush()  # chunks on model time: the same file every run
+                # chunks on model time: the same file every run; compressed and written by
+                # the run log's writer thread while the controller takes its turn
+                self.runlog.flush(wait=False)
                 self._next_flush_step = self.flush_grid.next_after(self.sim.steps)
 
     def _publish_outputs(self, t_ns, sec, nanosec):

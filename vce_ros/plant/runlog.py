@@ -42,6 +42,8 @@ no timer thread) or the chunk exceeds ``CHUNK_SIZE``; after a SIGKILL the last
 scan) and ``mcap``'s ``make_reader`` (no summary: it falls back to reading the data
 section). ``close()`` writes the summary.
 A kill inside the one ``pwrite`` can leave a torn tail: ``vce_sim recover`` mends that.
+A lockstep plant's run log (``background``) compresses and writes a chunk it ends on model
+time in its writer thread, so a kill then loses that chunk too.
 
 Memory: per finished chunk one fixed-size row (7 integers) is kept for the summary's chunk
 index; the message index offsets are read back from the file on ``close()``.
@@ -59,6 +61,7 @@ import struct
 import sys
 import time
 import zlib
+from concurrent.futures import ThreadPoolExecutor
 from array import array
 from collections.abc import Iterator
 from functools import cache
@@ -416,13 +419,19 @@ class RunLog:
     is closed (summary, footer) and ``NAME_1.mcap``, ``NAME_2.mcap``, ... follow, each with the
     same metadata record, every schema and channel, and its own index.
 
-    Not thread-safe: call from one thread (the plant's tick or the simulator loop).
+    Not thread-safe: call from one thread (the plant's tick or the simulator loop); with
+    ``background`` its own writer thread compresses and writes the chunks ``flush(wait=False)``
+    ends, one at a time, and every other write to the file waits for it.
     """
 
     def __init__(self, path: str | os.PathLike, metadata: dict,
                  flush_period_s: float = FLUSH_PERIOD_S,
-                 max_bytes: int = 0, max_duration_s: float = 0.0):
-        """Create ``path`` (and parents); write the header and the ``vce_ros_run`` metadata."""
+                 max_bytes: int = 0, max_duration_s: float = 0.0, background: bool = False):
+        """Create ``path`` (and parents); write the header and the ``vce_ros_run`` metadata.
+
+        ``background``: ``flush(wait=False)`` hands the chunk to a writer thread (zstd and
+        the write release the GIL), so that a lockstep plant's exchange does not wait for it.
+        """
         self._base = Path(path)
         self._flush_period_s = float(flush_period_s)
         self._max_bytes = int(max_bytes)
@@ -435,6 +444,8 @@ class RunLog:
         self._frames: dict[SampleFrame, _FrameBinding] = {}
         self._active: _FrameBinding | None = None  # the frame written last (``write_frame``)
         self._closed = False
+        self._writer = ThreadPoolExecutor(1, "runlog") if background else None
+        self._pending = None  # the chunk the writer thread is writing (a Future)
         self.message_count = 0  # over all files
         self.paths: list[Path] = []
         self._reset_chunk()
@@ -492,6 +503,7 @@ class RunLog:
         channel = Channel(id=len(self._channels) + 1, topic=topic, message_encoding="cdr",
                           metadata=dict(metadata), schema_id=schema.id)
         self._channels[topic] = _Channel(channel, name)
+        self._wait()
         self._out.append(new + _encode(channel))
 
     def write(self, topic: str, msg: Any, time_ns: int) -> None:
@@ -582,10 +594,12 @@ class RunLog:
         bound = self._active
         if bound is None or not bound.times:
             return
-        times = np.array(bound.times, dtype=np.int64)
-        starts = np.array(bound.starts, dtype=np.int64)
-        for channel, offset in zip(bound.channels, bound.offsets):
-            channel.index += np.column_stack((times, starts + offset)).ravel().tolist()
+        entries = np.empty((len(bound.channels), len(bound.times), 2), dtype=np.int64)
+        entries[:, :, 0] = bound.times
+        entries[:, :, 1] = np.add.outer(bound.offsets, bound.starts)
+        for channel, rows in zip(bound.channels, entries.reshape(len(bound.channels), -1)
+                                 .tolist()):
+            channel.index += rows
         bound.times, bound.starts = [], []
 
     def _settle(self) -> None:
@@ -605,14 +619,18 @@ class RunLog:
         self._chunk_end = max(self._chunk_end, time_ns)
         self.message_count += messages
         if size >= CHUNK_SIZE:
-            self._end_chunk()
+            self._end_chunk(wait=False)
         if time.monotonic() - self._last_flush >= self._flush_period_s:
             self.flush()
 
-    def flush(self) -> None:
-        """End the open chunk: the file on disk then holds every message so far (no fsync)."""
+    def flush(self, wait: bool = True) -> None:
+        """End the open chunk: the file on disk then holds every message so far (no fsync).
+
+        ``wait=False`` with ``background`` on: the chunk goes to the writer thread, on disk
+        a compression later (the next write to the file waits for it).
+        """
         self._check_open()
-        self._end_chunk()
+        self._end_chunk(wait=wait)
         self._last_flush = time.monotonic()
 
     def close(self) -> None:
@@ -626,7 +644,12 @@ class RunLog:
         try:
             self._end_chunk(split=False)
         finally:
-            self._close_file()
+            try:
+                self._wait()
+            finally:
+                self._close_file()
+                if self._writer is not None:
+                    self._writer.shutdown()
         if self._out.message_count == 0 and len(self.paths) > 1:
             self.paths.pop().unlink()
 
@@ -651,17 +674,15 @@ class RunLog:
         self._chunk_start = 1 << 64
         self._chunk_end = -1
 
-    def _end_chunk(self, split: bool = True) -> None:
-        """Write the open chunk and its message indexes; split the file if it is full."""
+    def _end_chunk(self, split: bool = True, wait: bool = True) -> None:
+        """Write the open chunk and its message indexes; split the file if it is full.
+
+        With ``background`` on and no split limit, ``wait=False`` leaves the compressing
+        and writing to the writer thread.
+        """
         if not self._parts:
             return
         self._spread_index()
-        data = b"".join(self._parts)
-        compressed = self._compressor.compress(data) if self._compressor else data
-        chunk = _encode(Chunk(compression=self._compression, data=compressed,
-                              message_start_time=self._chunk_start,
-                              message_end_time=self._chunk_end,
-                              uncompressed_crc=zlib.crc32(data), uncompressed_size=len(data)))
         indexes = bytearray()
         counts: dict[int, int] = {}
         for channel in self._channels.values():
@@ -671,11 +692,32 @@ class RunLog:
                                        channel.id, 8 * n, *channel.index)
                 counts[channel.id] = n // 2
                 channel.index = []
-        row = (self._chunk_start, self._chunk_end, len(compressed), len(data))
-        self._out.add_chunk(chunk, bytes(indexes), row, counts)
+        chunk = (self._parts, self._chunk_start, self._chunk_end, bytes(indexes), counts)
         self._reset_chunk()
+        self._wait()
+        limits = self._max_bytes or self._max_duration_ns
+        if wait or limits or self._writer is None:
+            self._write_chunk(*chunk)
+        else:
+            self._pending = self._writer.submit(self._write_chunk, *chunk)
         out = self._out
         if split and ((self._max_bytes and out.size_bytes >= self._max_bytes)
                       or (self._max_duration_ns and out.span_ns >= self._max_duration_ns)):
             self._close_file()
             self._open_file()
+
+    def _write_chunk(self, parts, start_ns, end_ns, indexes, counts) -> None:
+        """Compress a chunk's records and append the chunk and its message indexes."""
+        data = b"".join(parts)
+        compressed = self._compressor.compress(data) if self._compressor else data
+        chunk = _encode(Chunk(compression=self._compression, data=compressed,
+                              message_start_time=start_ns, message_end_time=end_ns,
+                              uncompressed_crc=zlib.crc32(data), uncompressed_size=len(data)))
+        self._out.add_chunk(chunk, indexes, (start_ns, end_ns, len(compressed), len(data)),
+                            counts)
+
+    def _wait(self) -> None:
+        """Wait for the chunk the writer thread has (its error raised here)."""
+        pending, self._pending = self._pending, None
+        if pending is not None:
+            pending.result()
