@@ -576,6 +576,46 @@ def test_bad_start_parameter_exits_with_reason(tmp_path, param, words):
     assert words in proc.stderr and "Traceback" not in proc.stderr
 
 
+def _thread_nices(pid):
+    """{thread id: (name, nice)} of a process's threads (Linux /proc)."""
+    out = {}
+    for tid in os.listdir(f"/proc/{pid}/task"):
+        try:
+            with open(f"/proc/{pid}/task/{tid}/comm") as f:
+                comm = f.read().strip()
+            with open(f"/proc/{pid}/task/{tid}/stat") as f:
+                out[int(tid)] = (comm, int(f.read().rsplit(")", 1)[1].split()[16]))
+        except OSError:  # the thread ended meanwhile
+            continue
+    return out
+
+
+def test_dds_event_threads_run_at_a_low_priority(tmp_path):
+    """Fast DDS's timed-event threads at nice 19 (VCE_DDS_EVENT_NICE), the node's own at 0."""
+    proc = start_plant(tmp_path, "nice")
+    try:
+        end, events = time.monotonic() + 60, []
+        while time.monotonic() < end:
+            assert proc.poll() is None, proc.log_path.read_text()
+            threads = _thread_nices(proc.pid)
+            events = [nice for name, nice in threads.values() if name.startswith("dds.ev")]
+            if events and set(events) == {19}:
+                break
+            time.sleep(0.2)
+        assert events and set(events) == {19}, threads
+        assert threads[proc.pid][1] == 0  # the main thread: the node's
+    finally:
+        stop(proc)
+
+
+def test_a_bad_dds_event_nice_exits_with_reason():
+    env = dict(child_env(), VCE_DDS_EVENT_NICE="fast")
+    proc = subprocess.run(PLANT, env=env, capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 2
+    assert proc.stderr.strip().count("\n") == 0, proc.stderr
+    assert "VCE_DDS_EVENT_NICE 'fast'" in proc.stderr and "0 ... 19" in proc.stderr
+
+
 def test_adaptive_volumes_take_the_tuned_row_for_the_step(tmp_path):
     from vce_ros.engine.tuning.adaptive import adaptive_lookup
     record = tmp_path / "adaptive.mcap"
