@@ -589,18 +589,24 @@ class RunLog:
         bound = self._frames[frame] = _FrameBinding(channels, frame)
         return bound
 
-    def _spread_index(self) -> None:
-        """The message index entries of the frame being written, onto its channels."""
+    def _frame_index(self) -> dict:
+        """The frame being written: its message index entries since they were last taken.
+
+        Channel -> flat (log time, offset in the chunk, ...) as little-endian u64; taken now.
+        """
         bound = self._active
         if bound is None or not bound.times:
-            return
-        entries = np.empty((len(bound.channels), len(bound.times), 2), dtype=np.int64)
+            return {}
+        entries = np.empty((len(bound.channels), len(bound.times), 2), dtype="<u8")
         entries[:, :, 0] = bound.times
         entries[:, :, 1] = np.add.outer(bound.offsets, bound.starts)
-        for channel, rows in zip(bound.channels, entries.reshape(len(bound.channels), -1)
-                                 .tolist()):
-            channel.index += rows
         bound.times, bound.starts = [], []
+        return dict(zip(bound.channels, entries.reshape(len(bound.channels), -1)))
+
+    def _spread_index(self) -> None:
+        """The message index entries of the frame being written, onto its channels."""
+        for channel, entries in self._frame_index().items():
+            channel.index += entries.tolist()
 
     def _settle(self) -> None:
         """The frame being written hands its channels' sequence numbers and index back."""
@@ -682,14 +688,18 @@ class RunLog:
         """
         if not self._parts:
             return
-        self._spread_index()
+        framed = self._frame_index()
         indexes = bytearray()
         counts: dict[int, int] = {}
         for channel in self._channels.values():
-            if channel.index:
-                n = len(channel.index)
-                indexes += struct.pack(f"<BQHI{n}Q", Opcode.MESSAGE_INDEX, 6 + 8 * n,
-                                       channel.id, 8 * n, *channel.index)
+            entries = framed.get(channel)
+            if channel.index or entries is not None:
+                data = struct.pack(f"<{len(channel.index)}Q", *channel.index)
+                if entries is not None:
+                    data += entries.tobytes()
+                n = len(data) // 8
+                indexes += struct.pack("<BQHI", Opcode.MESSAGE_INDEX, 6 + 8 * n, channel.id,
+                                       8 * n) + data
                 counts[channel.id] = n // 2
                 channel.index = []
         chunk = (self._parts, self._chunk_start, self._chunk_end, bytes(indexes), counts)
