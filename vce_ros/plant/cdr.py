@@ -81,14 +81,24 @@ def encode_string(text: str) -> bytes:
 
 
 def encode_diagnostic_array(msg) -> bytes:
-    """Serialized diagnostic_msgs/DiagnosticArray with zero padding.
+    """Serialized diagnostic_msgs/DiagnosticArray with zero padding (``encode_diagnostics``)."""
+    return encode_diagnostics(
+        msg.header.stamp.sec, msg.header.stamp.nanosec, msg.header.frame_id,
+        [(status.name, status.level[0], status.message, status.hardware_id,
+          [(kv.key, kv.value) for kv in status.values]) for status in msg.status])
 
-    rclpy's serializer leaves the alignment bytes after each status's ``level`` (and before
-    the next string) as they were in memory, so the same message gives different bytes from
-    run to run; a lockstep run file must not.
+
+def encode_diagnostics(sec: int, nanosec: int, frame_id: str, statuses) -> bytes:
+    """Serialized diagnostic_msgs/DiagnosticArray stamped (sec, nanosec), zero padding.
+
+    ``statuses``: [(name, level 0..3, message, hardware_id, [(key, value), ...])], each value
+    written as its ``str``; no message object is built. rclpy's serializer leaves the
+    alignment bytes after each status's ``level`` (and before the next string) as they were
+    in memory, so the same message gives different bytes from run to run; a lockstep run
+    file must not.
     """
-    parts = [_STAMP.pack(msg.header.stamp.sec, msg.header.stamp.nanosec)]
-    raw, off = _string(msg.header.frame_id, 8)
+    parts = [_STAMP.pack(sec, nanosec)]
+    raw, off = _string(frame_id, 8)
     parts.append(raw)
 
     def put(data: bytes, align: int = 4) -> None:
@@ -97,15 +107,15 @@ def encode_diagnostic_array(msg) -> bytes:
         parts.append(pad + data)
         off += len(data)
 
-    put(struct.pack("<I", len(msg.status)))
-    for status in msg.status:
-        put(bytes(status.level), 1)
-        for text in (status.name, status.message, status.hardware_id):
+    put(struct.pack("<I", len(statuses)))
+    for name, level, message, hardware_id, values in statuses:
+        put(bytes((level,)), 1)
+        for text in (name, message, hardware_id):
             put(_string(text, 0)[0])
-        put(struct.pack("<I", len(status.values)))
-        for kv in status.values:
-            put(_string(kv.key, 0)[0])
-            put(_string(kv.value, 0)[0])
+        put(struct.pack("<I", len(values)))
+        for key, value in values:
+            put(_string(key, 0)[0])
+            put(_string(str(value), 0)[0])
     return ENCAPSULATION + b"".join(parts)
 
 

@@ -10,7 +10,8 @@ from __future__ import annotations
 from vce_ros.engine.components.geometry import FVABI_CAP, capped
 from vce_ros.engine.vocabulary import GEOMETRY_COMMANDS
 from vce_ros.plant import core
-from vce_ros.plant.outputs import diagnostic_array
+from vce_ros.plant.cdr import encode_diagnostics
+from vce_ros.plant.outputs import FRAME_ID
 
 # scheduler counts of /diagnostics that only a schedule (real_time_factor > 0) gives
 SCHEDULE_COUNTS = ("overruns", "startup_overruns", "late_ticks", "capped_ticks",
@@ -105,7 +106,10 @@ def commands_status(intake, devices, geometry):
 
 
 def plant_diagnostics(node, sec, nanosec):
-    """The plant's DiagnosticArray: loop, model, commands and faults statuses at sec, nanosec."""
+    """The plant's /diagnostics, serialized (``cdr.encode_diagnostics``).
+
+    Its loop, model, commands and faults statuses, stamped (sec, nanosec).
+    """
     v = node.values
     loop_level, loop_msg, loop_kv = loop_status(node)
     m_level, m_msg, m_kv = core.model_status(
@@ -121,9 +125,9 @@ def plant_diagnostics(node, sec, nanosec):
                                             node.record["geometry"])
     name = node.get_name()  # diagnostic_updater style: "vce_plant: loop"
     hardware_id = v["hardware_id"] or node.get_fully_qualified_name().lstrip("/")
-    return diagnostic_array(sec, nanosec, ((f"{name}: loop", loop_level, loop_msg, loop_kv),
-                                           (f"{name}: model", m_level, m_msg, m_kv),
-                                           (f"{name}: commands", c_level, c_msg, c_kv),
-                                           (f"{name}: faults",
-                                            *node.devices.faults.status())),
-                            hardware_id=hardware_id)
+    f_level, f_msg, f_kv = node.devices.faults.status()
+    return encode_diagnostics(sec, nanosec, FRAME_ID, [
+        (f"{name}: loop", loop_level, loop_msg, hardware_id, loop_kv),
+        (f"{name}: model", m_level, m_msg, hardware_id, m_kv),
+        (f"{name}: commands", c_level, c_msg, hardware_id, c_kv),
+        (f"{name}: faults", f_level, f_msg, hardware_id, f_kv)])

@@ -37,7 +37,7 @@ from vce_ros import __version__
 from vce_ros.engine.definition import load_engine, portable_path
 from vce_ros.engine.inputs import InputError, shown
 from vce_ros.plant import core
-from vce_ros.plant.cdr import encode_clock, encode_diagnostic_array
+from vce_ros.plant.cdr import encode_clock
 from vce_ros.plant.command_table import CommandTable
 from vce_ros.plant.diagnostics import OVERRUN_CLEAR_S, plant_diagnostics
 from vce_ros.plant.lockstep import PublishGrid, RecentWarn
@@ -668,7 +668,7 @@ class PlantNode(Node):
         if t_ns is None:
             t_ns = self._last_stamp_ns or 0
             sec, nanosec = divmod(t_ns, 1_000_000_000)
-        data = encode_diagnostic_array(plant_diagnostics(self, sec, nanosec))
+        data = plant_diagnostics(self, sec, nanosec)
         self.pub_diag.publish(data)
         if self.runlog is not None:
             self.runlog.write_serialized(self.pub_diag.topic_name, data, t_ns)
