@@ -23,7 +23,6 @@ configuration error is one line on stderr and exit code 2.
 import argparse
 import copy
 import difflib
-import os
 import re
 import signal
 import sys
@@ -36,6 +35,7 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.experimental import EventsExecutor
 
 from vce_ros.engine.inputs import MAX_MESSAGE, InputError, clip, read_yaml, shown
+from vce_ros.plant.dds_threads import dds_event_nice, quiet_dds_event_threads
 
 
 class ParamRow(NamedTuple):
@@ -255,42 +255,6 @@ def check_command_line(cli, argv):
                                f"{nearest_name(name, valid)!r}? (all parameters: {cli.prog} "
                                "--help)")
     return None
-
-
-# the nice value (0..19) of Fast DDS's timed-event threads in vce_ros's nodes: environment
-# variable VCE_DDS_EVENT_NICE (0 leaves them at the node's priority)
-DDS_EVENT_NICE_ENV, DDS_EVENT_NICE = "VCE_DDS_EVENT_NICE", 19
-
-
-def dds_event_nice() -> int:
-    """The nice value ``VCE_DDS_EVENT_NICE`` asks for (default 19); InputError if bad."""
-    text = os.environ.get(DDS_EVENT_NICE_ENV, str(DDS_EVENT_NICE))
-    if not re.fullmatch(r"\d{1,2}", text.strip()) or int(text) > 19:
-        raise InputError(f"{DDS_EVENT_NICE_ENV} {shown(text)}: a whole number 0 ... 19")
-    return int(text)
-
-
-def quiet_dds_event_threads(nice: int) -> int:
-    """Lower this process's Fast DDS timed-event threads (``dds.ev.*``) to ``nice``.
-
-    Fast DDS wakes its event thread on reliable writes and reads (heartbeat and ACKNACK
-    timers): some five times an exchange in a lockstep controller, each wake-up preempting
-    the node's own thread at the same priority. At nice 19 it runs when a core is free.
-    Linux (``/proc/self/task``) with Fast DDS only; returns the threads changed.
-    """
-    if not nice or not os.path.isdir("/proc/self/task"):
-        return 0
-    changed = 0
-    for tid in os.listdir("/proc/self/task"):
-        try:
-            with open(f"/proc/self/task/{tid}/comm") as f:
-                if not f.read().startswith("dds.ev"):
-                    continue
-            os.setpriority(os.PRIO_PROCESS, int(tid), nice)  # per thread on Linux
-            changed += 1
-        except OSError:  # the thread ended meanwhile
-            continue
-    return changed
 
 
 def spin_node(make_node, name, config_errors=(), on_close=None, argv=None, cli=None):

@@ -31,9 +31,10 @@ def _compiled_entry(kernel, args):
     5 us for the ``Model`` tuple, against a CLM_ImV step of 6 us): the stepper calls it for
     the same ambient, station and aux arrays and ``_plain`` command and trace arrays.
     """
-    if not (_plain(args[2]) and _plain(args[8])):
+    overload = kernel.overloads.get(tuple(kernel.typeof_pyval(a) for a in args))
+    if overload is None or not (_plain(args[2]) and _plain(args[8])):
         return None
-    return kernel.overloads[tuple(kernel.typeof_pyval(a) for a in args)].entry_point
+    return overload.entry_point
 
 
 class NRStepper:
