@@ -13,7 +13,7 @@ the two processes give.
 ``--executor`` sets both nodes' ``executor`` parameter (default ``events``, theirs). For
 scale, ``--floor`` also times, between two processes, a bare rclpy ping-pong (std_msgs/UInt64
 there and back) in SingleThreadedExecutors and in EventsExecutors, and a bare lockstep
-exchange in EventsExecutors: the controller's three sensed inputs and /clock out, its
+exchange in EventsExecutors: the controller's two sensed inputs and /clock out, its
 command and ack back, pre-built messages and no work on either side. No lockstep exchange
 can be quicker than that.
 
@@ -36,7 +36,6 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from diagnostic_msgs.msg import DiagnosticArray
-from geometry_msgs.msg import Vector3Stamped
 from sensor_msgs.msg import JointState, Temperature
 from std_msgs.msg import Float64, UInt64, UInt64MultiArray
 
@@ -96,17 +95,16 @@ PING_COUNT = 3000  # timed round trips (after 200 untimed ones)
 FLOORS = {("ping", "single"): "ping_pong_round_trip_us",
           ("ping", "events"): "ping_pong_events_round_trip_us",
           ("exchange", "events"): "bare_exchange_us"}
-# the bare exchange: the plant's three sensed inputs of the controller and /clock out, the
-# controller's command and ack back; relative topic -> message type
-SENSED_INPUTS = {"sensed/rotor/low_speed": JointState, "sensed/fuel_flow": Vector3Stamped,
-                 "sensed/stations/s4/total_temperature": Temperature}
+# the bare exchange: the plant's sensed inputs of a controller that has closed the loop (nL
+# and Tt4) and /clock out, the controller's command and ack back; relative topic -> type
+SENSED_INPUTS = {"sensed/stations/s4/total_temperature": Temperature,
+                 "sensed/rotor/low_speed": JointState}
 
 
 def exchange_inputs():
     """[(topic, type, serialized message)]: what a plant sample sends a controller."""
     stamp = stamp_bytes(1, 0)
     data = {JointState: StampedEncoder("vce", 1, ("low_shaft",)).encode(stamp, 800.0),
-            Vector3Stamped: StampedEncoder("vce", 3).encode(stamp, 1.3, 0.0, 0.0),
             Temperature: StampedEncoder("vce", 2).encode(stamp, 1200.0, 0.0)}
     return [(t, kind, data[kind]) for t, kind in SENSED_INPUTS.items()] + [
         ("/clock", Clock, encode_clock(1, 0))]
@@ -115,7 +113,7 @@ def exchange_inputs():
 def echo(ctx, kind, executor):
     """The far end of a floor: ``ping`` back on ``pong`` plus one, or a bare controller.
 
-    The bare controller answers every three sensed inputs with ``cmd/fuel_flow`` and the
+    The bare controller answers every two sensed inputs with ``cmd/fuel_flow`` and the
     ack, as ``vce_speed_controller`` does (raw in, serialized out), without a control law.
     """
     node = Node("bench_echo", context=ctx)

@@ -28,8 +28,8 @@ Why not ``mcap.writer.Writer``: its per-message path costs ~4-5 us of Python on 
 two list appends; ``write_batch`` takes several in one pass. The plant's sample (its
 seventy-odd outputs of one stamp) comes as a ``plant.sample_frame.SampleFrame`` whose buffer
 already holds the records: ``write_frame`` sets their sequence numbers and times
-(``sample_frame.scatter``) and appends the buffer whole, and the sample's message index entries are
-spread over its channels when the chunk ends. The non-hot records are encoded with
+(``sample_frame.scatter``) and appends the buffer whole; the samples' message index entries
+are written from one array when the chunk ends. The non-hot records are encoded with
 ``mcap.records``.
 
 Crash safety: the file on disk is a complete MCAP after every write. Each write (the
@@ -547,9 +547,9 @@ class RunLog:
         the frame is first written (its record heads then get their opcode, length and
         channel id). Each write sets the heads' sequence numbers and times and appends the
         buffer whole. While one frame is written sample after sample its channels' sequence
-        numbers are kept in its binding and its message index entries are spread over the
-        channels at the chunk's end (``_spread_index``); another writer of those channels
-        settles them first (``_settle``).
+        numbers are kept in its binding and its message index entries are written at the
+        chunk's end (``_frame_index``); another writer of those channels settles them first
+        (``_settle``, which spreads the entries over the channels' lists).
         """
         if self._closed:
             raise RuntimeError(f"RunLog {self._base} is closed; cannot write a sample")

@@ -137,7 +137,6 @@ class Sensors:
         self.topics: tuple[str, ...] = ()
         self.state = np.zeros(0)  # lag states of the channels (kind units)
 
-
     def set_channels(self, stations, values: np.ndarray) -> None:
         """Sense these stations (start-up, runtime change); new channels start settled.
 
