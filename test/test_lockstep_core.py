@@ -17,7 +17,7 @@ from rclpy.serialization import deserialize_message, serialize_message
 from vce_ros.engine.definition import load_engine
 from vce_ros.engine.solvers.simulation import Simulation
 from vce_ros.engine.solvers.steady import Conditions
-from vce_ros.plant.cdr import encode_diagnostic_array
+from vce_ros.plant.cdr import encode_diagnostics
 from vce_ros.plant.lockstep import LockstepGate, PublishGrid, RecentWarn, SampleJoin
 from vce_ros.plant.outputs import diagnostic_array
 from vce_ros.plant.trim import steady_value, trim_fuel_flow
@@ -138,9 +138,10 @@ def test_trim_out_of_reach_is_refused(engine, target, value, words):
 
 
 def test_diagnostics_encoding_is_rclpys_with_zero_padding():
-    msg = diagnostic_array(3, 5, (("vce_plant: loop", 1, "m", [("k", "v"), ("key", "vv")]),
-                                  ("b", 0, "", [])), hardware_id="left/vce_plant")
-    data = encode_diagnostic_array(msg)
+    statuses = (("vce_plant: loop", 1, "m", [("k", "v"), ("key", "vv")]), ("b", 0, "", []))
+    msg = diagnostic_array(3, 5, statuses, hardware_id="left/vce_plant")
+    data = encode_diagnostics(3, 5, msg.header.frame_id, [
+        (name, level, text, "left/vce_plant", kv) for name, level, text, kv in statuses])
     assert deserialize_message(data, DiagnosticArray) == msg
     assert len(data) == len(serialize_message(msg))
     level_at = data.index(b"vce_plant: loop") - 4 - 4  # level byte, 3 padding, length

@@ -80,14 +80,6 @@ def encode_string(text: str) -> bytes:
     return ENCAPSULATION + _string(text, 0)[0]
 
 
-def encode_diagnostic_array(msg) -> bytes:
-    """Serialized diagnostic_msgs/DiagnosticArray with zero padding (``encode_diagnostics``)."""
-    return encode_diagnostics(
-        msg.header.stamp.sec, msg.header.stamp.nanosec, msg.header.frame_id,
-        [(status.name, status.level[0], status.message, status.hardware_id,
-          [(kv.key, kv.value) for kv in status.values]) for status in msg.status])
-
-
 def encode_diagnostics(sec: int, nanosec: int, frame_id: str, statuses) -> bytes:
     """Serialized diagnostic_msgs/DiagnosticArray stamped (sec, nanosec), zero padding.
 
@@ -120,7 +112,7 @@ def encode_diagnostics(sec: int, nanosec: int, frame_id: str, statuses) -> bytes
 
 
 def encode_float64_multiarray(msg) -> bytes:
-    """Serialized std_msgs/Float64MultiArray with zero padding (as ``encode_diagnostic_array``).
+    """Serialized std_msgs/Float64MultiArray with zero padding (as ``encode_diagnostics``).
 
     rclpy leaves the alignment bytes before the float64 data as they were in memory.
     """

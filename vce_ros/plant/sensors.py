@@ -39,6 +39,7 @@ from numba import njit
 
 from vce_ros.engine.solvers.flowpath import (A_NH, A_NL, A_WF, N_AUX, N_COLS, PS, PT, STATIONS,
                                              TT, U_A8, U_ALT)
+from vce_ros.engine.solvers.point import all_finite_at
 from vce_ros.engine.solvers.steady import MIXER_INLETS
 from vce_ros.plant.core import station_token
 
@@ -99,15 +100,6 @@ def _measured(state, sigma, noise, quantised, quantum, out):
     for i in range(len(state)):
         noisy = state[i] + sigma[i] * noise[i]
         out[i] = np.rint(noisy / quantum[i]) * quantum[i] if quantised[i] else noisy
-
-
-@njit(cache=True)
-def _all_finite_at(values, index) -> bool:
-    """True when ``values[index]`` are all finite."""
-    for i in index:
-        if not math.isfinite(values[i]):
-            return False
-    return True
 
 
 @njit(cache=True)
@@ -173,7 +165,7 @@ class Sensors:
 
         ``values``: the model's ``state_values`` now.
         """
-        if not _all_finite_at(values, self.index):
+        if not all_finite_at(values, self.index):
             self.skipped += 1
             return
         _lagged_and_measured(self.state, self.lag, self.gain, values, self.index, self.sigma,

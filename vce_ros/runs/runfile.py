@@ -51,6 +51,7 @@ from pathlib import Path
 import numpy as np
 from mcap.records import Channel, Header, Message, Metadata, Schema
 from mcap.writer import Writer
+from diagnostic_msgs.msg import DiagnosticArray
 from std_msgs.msg import String
 
 from vce_ros import __version__
@@ -60,10 +61,10 @@ from vce_ros.engine.inputs import InputError, shown
 from vce_ros.engine.solvers.flowpath import TRACE, U_MSV
 from vce_ros.engine.solvers.simulation import RunResult, Simulation
 from vce_ros.engine.vocabulary import AMBIENT_COMMANDS, GEOMETRY_COMMANDS, REHEAT_COMMANDS
-from vce_ros.plant.cdr import encode_diagnostic_array, encode_string
+from vce_ros.plant.cdr import encode_diagnostics, encode_string
 from vce_ros.plant.offline import MODE_NAMES, OfflineDevices, ScenarioDriver, device_config
-from vce_ros.plant.outputs import (COMMAND_TOPICS, DIAGNOSTICS_TOPIC, OutputMessages,
-                                   command_messages, device_topics, diagnostic_array)
+from vce_ros.plant.outputs import (COMMAND_TOPICS, DIAGNOSTICS_TOPIC, FRAME_ID,
+                                   OutputMessages, command_messages, device_topics)
 from vce_ros.plant.mcap_records import (DamagedChunkError, RunFileError, message_class,
                                         records)
 from vce_ros.plant.runlog import FLUSH_PERIOD_S, RunLog, decode_message
@@ -92,6 +93,7 @@ def _recorded(topic, scenario):
 
 
 def _diagnostics(sim, sec, nanosec, publish_rate, engine, commands):
+    """The offline run's /diagnostics at (sec, nanosec), serialized (``encode_diagnostics``)."""
     rec = sim.record()
     m_level, m_msg, m_kv = core.model_status(
         rec, sim.ok, sim.reason(), limits.TT4_LIMIT_K, tuple(engine.design.n_rpm))
@@ -101,10 +103,10 @@ def _diagnostics(sim, sec, nanosec, publish_rate, engine, commands):
                ("volumes_m3", " ".join(f"{x:g}" for x in sim.volumes))]
     c_kv = [(f"{k}_held", f"{v}") for k, v in commands.items()]
     name = "vce_sim run"
-    return diagnostic_array(sec, nanosec, (
-        (f"{name}: loop", core.OK, "offline run", loop_kv),
-        (f"{name}: model", m_level, m_msg, m_kv),
-        (f"{name}: commands", core.OK, "scenario commands", c_kv)))
+    return encode_diagnostics(sec, nanosec, FRAME_ID, (
+        (f"{name}: loop", core.OK, "offline run", FRAME_ID, loop_kv),
+        (f"{name}: model", m_level, m_msg, FRAME_ID, m_kv),
+        (f"{name}: commands", core.OK, "scenario commands", FRAME_ID, c_kv)))
 
 
 def _metadata(engine, scenario, sim, publish_rate, stations, devices, faults):
@@ -130,7 +132,7 @@ def _add_topics(log, ns, outputs, scenario, stations, devices):
         topics.update(device_topics(stations), faults=String)
     for topic, kind in topics.items():
         log.add_topic(f"{ns}/{topic}", kind, FAULTS_QOS if topic == "faults" else QOS)
-    log.add_topic(DIAGNOSTICS_TOPIC, type(diagnostic_array(0, 0, ())), QOS)
+    log.add_topic(DIAGNOSTICS_TOPIC, DiagnosticArray, QOS)
     for topic, kind in COMMAND_TOPICS.items():
         if _recorded(topic, scenario):
             log.add_topic(f"{ns}/{topic}", kind, QOS)
@@ -196,8 +198,8 @@ def run_to_file(engine, scenario, path, solver="improved", step=None, volumes=No
                 log.write(f"{ns}/{topic}", msg, t_ns)
             if j >= next_diag:
                 next_diag = j + int(round(publish_rate))
-                log.write_serialized(DIAGNOSTICS_TOPIC, encode_diagnostic_array(_diagnostics(
-                    sim, sec, nanosec, publish_rate, engine, commands)), t_ns)
+                log.write_serialized(DIAGNOSTICS_TOPIC, _diagnostics(
+                    sim, sec, nanosec, publish_rate, engine, commands), t_ns)
             if j % flush_every == flush_every - 1:
                 log.flush()
         messages = log.message_count

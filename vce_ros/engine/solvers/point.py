@@ -32,22 +32,23 @@ PUBLISHED_CELLS = np.array(
 
 
 @njit(cache=True)
+def all_finite_at(values, index) -> bool:
+    """True when ``values[index]`` are all finite (1-D ``values``, integer ``index``)."""
+    for i in index:
+        if not math.isfinite(values[i]):
+            return False
+    return True
+
+
+@njit(cache=True)
 def published_finite(cells, aux, points) -> bool:
     """True when every number a record publishes is finite.
 
     ``PUBLISHED_CELLS`` of the flat station table ``cells``, ``PUBLISHED_AUX`` of ``aux``
     and every component point (``points``).
     """
-    for i in PUBLISHED_CELLS:
-        if not math.isfinite(cells[i]):
-            return False
-    for i in PUBLISHED_AUX:
-        if not math.isfinite(aux[i]):
-            return False
-    for value in points.flat:
-        if not math.isfinite(value):
-            return False
-    return True
+    return (all_finite_at(cells, PUBLISHED_CELLS) and all_finite_at(aux, PUBLISHED_AUX)
+            and np.isfinite(points).all())
 
 
 class OperatingPoint:
