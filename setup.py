@@ -48,9 +48,9 @@ setup(
     tests_require=["pytest"],
     entry_points={"console_scripts": [
         "vce_sim = vce_ros.tools.cli:main",
-        "vce_plant = vce_ros.plant.node:main",
-        "vce_scenario = vce_ros.plant.scenario_player:main",
-        "vce_replay = vce_ros.runs.replay:main",
-        "vce_speed_controller = vce_ros.control.node:main",
+        "vce_plant = vce_ros.nodes.plant_node:main",
+        "vce_scenario = vce_ros.nodes.scenario_player:main",
+        "vce_replay = vce_ros.nodes.replay_player:main",
+        "vce_speed_controller = vce_ros.nodes.speed_controller:main",
     ]},
 )

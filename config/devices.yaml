@@ -1,7 +1,7 @@
 # Actuators and sensors of vce_plant (parameter devices_file; '' = this file). A file of
 # your own may give only the values it changes: the others keep these defaults. Switch all
 # actuators or all sensors off with the parameters actuators:=ideal, sensors:=ideal.
-# Reasons for the values: vce_ros/plant/actuators.py and vce_ros/plant/sensors.py.
+# Reasons for the values: vce_ros/devices/actuators.py and vce_ros/devices/sensors.py.
 actuators:
   fuel_flow:                 # fuel metering valve (kg/s)
     enabled: true

@@ -40,11 +40,12 @@ from sensor_msgs.msg import JointState, Temperature
 from std_msgs.msg import Float64, UInt64, UInt64MultiArray
 
 from bench_plant import cpu_s, stop_child  # scripts/ is on the path of a script run from it
-from vce_ros.plant.cdr import StampedEncoder, encode_ack, encode_clock, encode_float64, stamp_bytes
-from vce_ros.plant.core import DEFAULT_STATIONS, EXECUTORS
+from vce_ros.runs.cdr import StampedEncoder, encode_ack, encode_clock, encode_float64, stamp_bytes
+from vce_ros.plant.param_table import DEFAULT_STATIONS, EXECUTORS
 from vce_ros.plant.lockstep import ACK_TOPIC
-from vce_ros.plant.node_main import make_executor
-from vce_ros.plant.qos import QOS, QUIET_PUB, QUIET_SUB
+from vce_ros.nodes.node_main import make_executor
+from vce_ros.nodes.event_handlers import QUIET_PUB, QUIET_SUB
+from vce_ros.runs.qos import QOS
 
 DOMAIN_ID = 66
 START_TIMEOUT_S = 120.0
@@ -198,13 +199,13 @@ def one_run(ctx, opts, tmp, label):
     env = dict(os.environ, ROS_DOMAIN_ID=str(opts.domain),
                ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
     record = tmp / f"{label}.mcap"
-    plant_args = [sys.executable, "-m", "vce_ros.plant.node", "--ros-args",
+    plant_args = [sys.executable, "-m", "vce_ros.nodes.plant_node", "--ros-args",
                   "-p", "clock:=sim", "-p", "sync:=lockstep", "-p", f"step:={opts.step}",
                   "-p", f"publish_rate:={opts.rate}", "-p", "initial_fuel_flow:=1.3365",
                   "-p", f"executor:={opts.executor}",
                   *(["-p", f"record:={record}"] if opts.record else []),
                   "-p", f"published_stations:={json.dumps(opts.stations.split(','))}"]
-    ctl_args = [sys.executable, "-m", "vce_ros.control.node", "--ros-args",
+    ctl_args = [sys.executable, "-m", "vce_ros.nodes.speed_controller", "--ros-args",
                 "-p", "sync:=lockstep", "-p", "nl_demand_rpm:=8000.0",
                 "-p", f"executor:={opts.executor}"]
     logs = [open(tmp / f"{label}_{n}.log", "w") for n in ("plant", "controller")]

@@ -41,7 +41,7 @@ from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import JointState
 
-from vce_ros.plant.outputs import device_topics, output_topics
+from vce_ros.runs.outputs import device_topics, output_topics
 
 DOMAIN_ID = 63
 TICKS = os.sysconf("SC_CLK_TCK")
@@ -107,7 +107,7 @@ def run(ctx, label, params, seconds, warmup_s, tmp, solver, domain=DOMAIN_ID,
     """Start one plant, measure over a window after warm-up, stop it; return the figures."""
     record = tmp / f"{label}.mcap"
     env = dict(os.environ, ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
-    args = [sys.executable, "-m", "vce_ros.plant.node", "--ros-args",
+    args = [sys.executable, "-m", "vce_ros.nodes.plant_node", "--ros-args",
             "-p", f"solver:={solver}", "-p", f"record:={record}"]
     for p in params:
         args += ["-p", p]

@@ -5,7 +5,8 @@ Each figure is the best of seven batches (us a call), so other work on the machi
 little: a serialized publish with no subscriber and with one, a subscriber-count lookup
 (``PlantNode.look_for_listeners``), and one ``SingleThreadedExecutor.spin_once`` with
 nothing ready for a node of the controller's size (five subscriptions, three publishers),
-with rclpy's default QoS event handlers and without (``plant.qos.QUIET_PUB``/``QUIET_SUB``).
+with rclpy's default QoS event handlers and without
+(``nodes.event_handlers.QUIET_PUB``/``QUIET_SUB``).
 An exchange wakes the two executors at least three times (plant: ack and command;
 controller: its inputs), so the spin figure times three is a floor of one exchange.
 
@@ -24,8 +25,9 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from std_msgs.msg import Float64
 
-from vce_ros.plant.cdr import StampedEncoder, stamp_bytes
-from vce_ros.plant.qos import QOS, QUIET_PUB, QUIET_SUB
+from vce_ros.runs.cdr import StampedEncoder, stamp_bytes
+from vce_ros.nodes.event_handlers import QUIET_PUB, QUIET_SUB
+from vce_ros.runs.qos import QOS
 
 DOMAIN_ID = 67
 

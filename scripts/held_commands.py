@@ -8,7 +8,7 @@ segment is found in seconds and can be replayed: the report gives, per failed se
 start time, the commands before and after, the failed steps and the first failure's text;
 a failed segment ends the run (the plant would re-trim there), unless ``--go-on``. With
 ``--actuators`` the commands reach the engine through the live plant's default actuators
-(``plant.actuators``, ``config/devices.yaml``: fuel metering valve lag and slew, A8 and ALT
+(``devices.actuators``, ``config/devices.yaml``: fuel metering valve lag and slew, A8 and ALT
 slew limits), as they do in the plant; without, they act at once.
 
     python scripts/held_commands.py --seed 1 --model-s 600 [--actuators]
@@ -24,8 +24,8 @@ from vce_ros.engine.solvers.simulation import Simulation
 from vce_ros.engine.solvers.steady import command_limits
 from vce_ros.engine.solvers.flowpath import N_TRACE
 from vce_ros.engine.vocabulary import MODES, NUMERIC_COMMANDS, SOLVERS
-from vce_ros.plant.actuators import Actuators
-from vce_ros.plant.devices import load_config
+from vce_ros.devices.actuators import Actuators
+from vce_ros.devices.device_set import load_config
 
 
 def draw(rng, limits):

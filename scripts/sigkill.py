@@ -26,7 +26,7 @@ from mcap.reader import make_reader
 from rclpy.executors import SingleThreadedExecutor
 from rosbags.highlevel import AnyReader
 
-from vce_ros.plant.parameters import DEFAULT_NAMESPACE as NS
+from vce_ros.nodes.parameters import DEFAULT_NAMESPACE as NS
 
 TOPIC = f"{NS}/thrust"
 
@@ -50,7 +50,7 @@ def last_recorded_ns(path):
 def trial(executor, last, run_s, folder):
     """One plant started, recorded for run_s of wall time, killed and read back."""
     record = pathlib.Path(folder) / "killed.mcap"
-    proc = subprocess.Popen([sys.executable, "-m", "vce_ros.plant.node", "--ros-args", "-p",
+    proc = subprocess.Popen([sys.executable, "-m", "vce_ros.nodes.plant_node", "--ros-args", "-p",
                              f"record:={record}"], stdout=subprocess.DEVNULL,
                             stderr=subprocess.DEVNULL)
     end = time.monotonic() + run_s

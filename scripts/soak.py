@@ -45,8 +45,8 @@ from rosgraph_msgs.msg import Clock
 from vce_ros.engine.definition import load_engine
 from vce_ros.engine.solvers.steady import command_limits
 from vce_ros.engine.vocabulary import MODES
-from vce_ros.plant.parameters import DEFAULT_NAMESPACE as NS
-from vce_ros.plant.outputs import (COMMAND_TYPES, DIAGNOSTICS_TOPIC, command_messages,
+from vce_ros.nodes.parameters import DEFAULT_NAMESPACE as NS
+from vce_ros.runs.outputs import (COMMAND_TYPES, DIAGNOSTICS_TOPIC, command_messages,
                                    output_topics)
 
 QOS = QoSProfile(depth=10, reliability=QoSReliabilityPolicy.RELIABLE)
@@ -148,7 +148,7 @@ def start_plant(args, out: pathlib.Path, domain_id: int):
     env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id),
                ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", PYTHONUNBUFFERED="1")
     log = open(out / "plant.log", "w")
-    cmd = [sys.executable, "-m", "vce_ros.plant.node", "--ros-args"]
+    cmd = [sys.executable, "-m", "vce_ros.nodes.plant_node", "--ros-args"]
     cmd += [x for p in params for x in ("-p", p)]
     return subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, env=env)
 

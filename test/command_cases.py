@@ -20,7 +20,8 @@ from vce_ros.engine.definition import load_engine
 from vce_ros.engine.solvers.simulation import Simulation
 from vce_ros.engine.solvers.steady import command_limits
 from vce_ros.engine.vocabulary import NUMERIC_COMMANDS
-from vce_ros.plant import core
+from vce_ros.engine import vocabulary
+from vce_ros.plant import command_intake
 from vce_ros.plant.recovery import Recovery
 
 ENGINE = load_engine()
@@ -49,7 +50,7 @@ def sequences(ranges):
                        st.floats(0.0, 2.0))
     command = st.one_of(
         st.tuples(st.sampled_from(NUMERIC_COMMANDS), number),
-        st.tuples(st.just("mode"), st.one_of(st.sampled_from(tuple(core.MODES)),
+        st.tuples(st.just("mode"), st.one_of(st.sampled_from(tuple(vocabulary.MODES)),
                                              st.text(max_size=20), st.none(), st.floats())))
     return st.lists(st.tuples(st.lists(command, max_size=30), st.integers(1, 80)),
                     min_size=1, max_size=12)
@@ -63,7 +64,7 @@ def plant_core(ranges):
     sim = Simulation(ENGINE, "improved")
     for cmd, (low, high) in ranges.items():
         sim.cond.limits[cmd] = (low, high, LIMITS[cmd][2])
-    intake = core.CommandIntake(limits=dict(ranges), held=dict(DESIGN))
+    intake = command_intake.CommandIntake(limits=dict(ranges), held=dict(DESIGN))
     return sim, intake, Recovery(sim)
 
 
@@ -97,7 +98,7 @@ def check_sequence(ranges, sequence):
             tick(sim, intake, rec, clock_s)
     for cmd, (lo, hi) in ranges.items():
         assert lo <= intake.held[cmd] <= hi and math.isfinite(intake.held[cmd])
-    assert intake.held["mode"] in core.MODES
+    assert intake.held["mode"] in vocabulary.MODES
     assert sum(intake.received.values()) == sum(len(b) for b, _ in sequence)
     for cmd, value in DESIGN.items():
         assert intake.offer(cmd, value, clock_s)[0]

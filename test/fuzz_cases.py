@@ -28,9 +28,9 @@ from vce_ros.engine.inputs import MAX_MESSAGE, InputError
 from vce_ros.engine.maps.tables import read_map
 from vce_ros.engine.scenario import Scenario
 from vce_ros.engine.tuning.adaptive import TABLE_PATH, load_table
-from vce_ros.plant.command_table import CommandTable
-from vce_ros.plant.runlog import RunLog
-from vce_ros.runs.replay import load_playlist
+from vce_ros.runs.command_table import CommandTable
+from vce_ros.runs.runlog import RunLog
+from vce_ros.runs.playlist import load_playlist
 from vce_ros.runs.runfile import recover
 from vce_ros.tools.compare import RunFile
 

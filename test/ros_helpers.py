@@ -27,8 +27,8 @@ from rclpy.serialization import deserialize_message
 from std_msgs.msg import Float64
 
 from vce_ros.tools.demo import message_class
-from vce_ros.plant.outputs import is_device_topic
-from vce_ros.plant.runlog import read_messages
+from vce_ros.runs.outputs import is_device_topic
+from vce_ros.runs.runlog import read_messages
 
 QOS = QoSProfile(depth=10, reliability=QoSReliabilityPolicy.RELIABLE,
                  durability=QoSDurabilityPolicy.VOLATILE)
@@ -36,8 +36,8 @@ LATEST = QoSProfile(depth=1, reliability=QoSReliabilityPolicy.RELIABLE,
                     durability=QoSDurabilityPolicy.VOLATILE)
 RAD_S_TO_RPM = 60.0 / (2.0 * math.pi)
 MAX_DOMAIN_ID = 232  # Fast DDS: the highest domain id whose ports fit in 16 bits
-MODULES = {"vce_plant": "vce_ros.plant.node", "vce_scenario": "vce_ros.plant.scenario_player",
-           "vce_replay": "vce_ros.runs.replay", "vce_speed_controller": "vce_ros.control.node"}
+MODULES = {"vce_plant": "vce_ros.nodes.plant_node", "vce_scenario": "vce_ros.nodes.scenario_player",
+           "vce_replay": "vce_ros.nodes.replay_player", "vce_speed_controller": "vce_ros.nodes.speed_controller"}
 
 
 def domain(base_id):

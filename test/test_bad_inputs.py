@@ -4,7 +4,7 @@ Each case is a real process (``vce_sim`` through its module, the nodes as ``pyth
 ``ros_helpers.MODULES``) on its own ROS domain, given one bad file: an engine YAML (also one
 whose map is bad), a scenario, a tuned volumes table, a run file or a node's params file. The processes run two at
 a time; each test checks one. Plus: a rejected huge command text stays short in the plant's
-log line and ``/diagnostics`` (the intake's reason, ``plant.core``); YAML aliases and
+log line and ``/diagnostics`` (the intake's reason, ``plant.command_intake``); YAML aliases and
 Python tags are refused.
 """
 import concurrent.futures
@@ -19,7 +19,7 @@ import fuzz_cases
 from ros_helpers import MODULES, child_env, domain
 from vce_ros.engine.inputs import MAX_MESSAGE, InputError
 from vce_ros.engine.scenario import Scenario
-from vce_ros.plant import core
+from vce_ros.plant import command_intake
 
 DOMAIN_ID = domain(97)
 ROOT = fuzz_cases.ROOT
@@ -159,7 +159,7 @@ def test_every_kind_reaches_every_entry_point_that_reads_it():
 
 
 def test_huge_rejected_command_text_stays_short():
-    intake = core.CommandIntake(limits={}, held={"mode": "double_bypass"})
+    intake = command_intake.CommandIntake(limits={}, held={"mode": "double_bypass"})
     ok, reason, _ = intake.offer("mode", "x" * 1_000_000, 0.0)
     assert not ok and 0 < len(reason) < 200 and "x" * 70 in reason
     assert intake.last_reason["mode"] == reason  # what /diagnostics shows

@@ -11,16 +11,16 @@ from std_msgs.msg import Float64, String, UInt64MultiArray
 
 from rosgraph_msgs.msg import Clock
 
-from vce_ros.plant.cdr import (StampedEncoder, decode_first_double, decode_float64,
+from vce_ros.runs.cdr import (StampedEncoder, decode_first_double, decode_float64,
                                decode_joint_velocity, decode_stamp_ns, decode_string,
                                decode_uint64_array, encode_ack, encode_clock, encode_float64,
                                encode_string, joint_state_end, stamp_bytes)
 from vce_ros.engine.definition import load_engine
 from vce_ros.engine.solvers.simulation import Simulation
-from vce_ros.plant.cdr import encode_float64_multiarray
-from vce_ros.plant.devices import DeviceValues
-from vce_ros.plant.outputs import OutputMessages, health_message
-from vce_ros.plant.runlog import message_class
+from vce_ros.runs.cdr import encode_float64_multiarray
+from vce_ros.devices.device_set import DeviceValues
+from vce_ros.runs.outputs import OutputMessages, health_message
+from vce_ros.runs.runlog import message_class
 
 SEC, NSEC = 1234, 567_890_123
 
@@ -157,8 +157,8 @@ def test_a_frame_follows_health_and_sensed_values_and_dropouts_change_its_layout
 
 def test_health_array_decodes_to_the_same_message_with_zero_padding():
     from std_msgs.msg import Float64MultiArray
-    from vce_ros.plant.cdr import encode_float64_multiarray
-    from vce_ros.plant.outputs import health_message
+    from vce_ros.runs.cdr import encode_float64_multiarray
+    from vce_ros.runs.outputs import health_message
     msg = health_message([-0.01 * i for i in range(10)])
     data = encode_float64_multiarray(msg)
     back = deserialize_message(data, Float64MultiArray)

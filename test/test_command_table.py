@@ -5,7 +5,7 @@ import pytest
 from rclpy.serialization import serialize_message
 from std_msgs.msg import Float64, String
 
-from vce_ros.plant.command_table import CommandTable, StepCursor, command_of_topic, decode_cdr
+from vce_ros.runs.command_table import CommandTable, StepCursor, command_of_topic, decode_cdr
 
 
 def test_decode_cdr_matches_rclpy_serialization():

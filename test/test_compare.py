@@ -31,12 +31,12 @@ from vce_ros.engine.definition import load_engine
 from vce_ros.engine.resources import CONFIG_DIR
 from vce_ros.engine.scenario import Scenario
 from vce_ros.engine.solvers.simulation import solver_volume_labels
-from vce_ros.plant import mcap_records
-from vce_ros.plant.core import param_specs
+from vce_ros.runs import mcap_records
+from vce_ros.plant.param_table import param_specs
 from vce_ros.engine.vocabulary import AMBIENT_COMMANDS, GEOMETRY_COMMANDS, REHEAT_COMMANDS
-from vce_ros.plant.outputs import COMMAND_TOPICS, device_topics, output_topics
+from vce_ros.runs.outputs import COMMAND_TOPICS, device_topics, output_topics
 from vce_ros.runs.runfile import run_to_file
-from vce_ros.plant.runlog import read_run_metadata
+from vce_ros.runs.runlog import read_run_metadata
 
 ROOT = Path(__file__).resolve().parents[1]
 BAGS = ROOT / "bags"
@@ -217,7 +217,7 @@ def test_live_recording_has_the_same_layout(tmp_path, offline):
     env = dict(os.environ, ROS_DOMAIN_ID=str(DOMAIN_ID),
                ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", PYTHONUNBUFFERED="1")
     log = open(tmp_path / "plant.log", "w")
-    proc = subprocess.Popen([sys.executable, "-m", "vce_ros.plant.node", "--ros-args",
+    proc = subprocess.Popen([sys.executable, "-m", "vce_ros.nodes.plant_node", "--ros-args",
                              "-p", "clock:=sim", "-p", "real_time_factor:=10.0",
                              "-p", "publish_rate:=2.0", "-p", f"record:={bag}"],
                             stdout=log, stderr=subprocess.STDOUT, env=env)

@@ -13,15 +13,15 @@ import pytest
 
 from vce_ros.engine.definition import load_engine
 from vce_ros.engine.inputs import InputError
-from vce_ros.plant import core
-from vce_ros.plant.actuators import ActuatorConfig, Actuators
-from vce_ros.plant.devices import ideal, load_config
-from vce_ros.plant.sensors import SensorConfig, Sensors, channels, state_values
+from vce_ros.plant import command_intake, param_table
+from vce_ros.devices.actuators import ActuatorConfig, Actuators
+from vce_ros.devices.device_set import ideal, load_config
+from vce_ros.devices.sensors import SensorConfig, Sensors, channels, state_values
 from vce_ros.plant.start import start_model
-from vce_ros.plant.watchdog import CommandWatchdog
+from vce_ros.devices.watchdog import CommandWatchdog
 
 ENGINE = load_engine()
-SPECS = core.param_specs(ENGINE)
+SPECS = param_table.param_specs(ENGINE)
 DEFAULTS = {n: s.default for n, s in SPECS.items()}
 DT = 0.001
 U = np.array([1.0, 0.2, 1.0, 1.0])  # fuel kg/s, A8 m^2, ALT m^2, MSV target
@@ -187,8 +187,8 @@ def test_watchdog_trips_once_holds_or_goes_safe_and_clears():
 def test_saturate_clamps_and_counts_reject_keeps_the_last_good_value():
     held = {"fuel_flow": 1.0, "nozzle_area": 0.2, "lpt_guide_area": 1.0, "mode": "double_bypass"}
     limits = {"fuel_flow": (0.3, 1.8), "nozzle_area": (0.1, 0.3), "lpt_guide_area": (0.9, 1.1)}
-    sat = core.CommandIntake(limits=dict(limits), held=dict(held), policy="saturate")
-    rej = core.CommandIntake(limits=dict(limits), held=dict(held))
+    sat = command_intake.CommandIntake(limits=dict(limits), held=dict(held), policy="saturate")
+    rej = command_intake.CommandIntake(limits=dict(limits), held=dict(held))
     ok, reason, warn = sat.offer("fuel_flow", 5.0, 0.0)
     assert ok and warn and "clamped to 1.8 kg/s" in reason and sat.held["fuel_flow"] == 1.8
     assert sat.offer("fuel_flow", -1.0, 0.1)[0] and sat.take_pending()["fuel_flow"] == 0.3

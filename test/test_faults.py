@@ -17,16 +17,16 @@ from vce_ros.engine.definition import load_engine
 from vce_ros.engine.inputs import InputError
 from vce_ros.engine.solvers.flowpath import U_MSV
 from vce_ros.engine.solvers.steady import command_limits
-from vce_ros.plant import core
-from vce_ros.plant.core import WARN
-from vce_ros.plant.faults import FaultSet, parse_fault, parse_faults
+from vce_ros.plant import param_table
+from vce_ros.engine.vocabulary import WARN
+from vce_ros.devices.faults import FaultSet, parse_fault, parse_faults
 from vce_ros.plant.start import ConfigError, start_model
 
 SENSED = {"rotor/low_speed": "speed", "stations/s4/total_temperature": "temperature",
           "fuel_flow": "fuel_flow"}
 ACTUATORS = {"fuel_flow": ("stuck", "slow"), "nozzle_area": ("stuck",), "lpt_guide_area": ()}
 ENGINE = load_engine()
-SPECS = core.param_specs(ENGINE)
+SPECS = param_table.param_specs(ENGINE)
 DEFAULTS = {n: s.default for n, s in SPECS.items()}
 
 

@@ -18,9 +18,9 @@ from pathlib import Path
 import pytest
 
 from ros_helpers import Listener, child_env, domain
-from vce_ros.control import node as controller_node
-from vce_ros.plant import parameters as plant_params
-from vce_ros.plant.node_main import ROS_PARAMETERS
+from vce_ros.nodes import speed_controller as controller_node
+from vce_ros.nodes import parameters as plant_params
+from vce_ros.plant.node_cli import ROS_PARAMETERS
 from vce_ros.tools import cli
 from vce_ros.tools.cli import subcommands
 
@@ -218,7 +218,7 @@ def test_a_signal_while_the_node_is_made_ends_it_cleanly():
     rclpy's handler shuts the context down, so the constructor's next rcl call raises.
     """
     code = ("import sys, rclpy; from rclpy.node import Node\n"
-            "from vce_ros.plant.node_main import spin_node\n"
+            "from vce_ros.nodes.node_main import spin_node\n"
             "def make():\n"
             "    node = Node('being_made')\n"
             "    rclpy.try_shutdown()  # what the signal does\n"

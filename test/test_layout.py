@@ -1,8 +1,10 @@
 """Package layout: the import graph of vce_ros modules (read with ``ast``, nothing imported).
 
-Folder ranks, lowest first: engine (0) < plant (1) < runs, control (2) < tools (3). A module
-imports only from its own folder or a lower rank (runs and control use plant's messages, run
-log and node main); the package root ``vce_ros`` (``__version__``) is open to all but engine.
+Folder ranks, lowest first: engine (0) < devices, control (1) < plant (2) < runs (3) <
+nodes (4) < tools (5) < docgen (6). A module imports only from its own folder or a lower rank;
+the package root ``vce_ros`` (``__version__``) is open to all but engine. rclpy is imported in
+``nodes`` alone, but for its two graph-free modules (message bytes, QoS values) in ``runs``;
+ROS message packages in ``runs``, ``nodes`` and above.
 """
 import ast
 import pathlib
@@ -11,9 +13,15 @@ import pytest
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 PACKAGE = ROOT / "vce_ros"
-RANKS = {"engine": 0, "plant": 1, "runs": 2, "control": 2, "tools": 3}
+RANKS = {"engine": 0, "devices": 1, "control": 1, "plant": 2, "runs": 3, "nodes": 4, "tools": 5,
+         "docgen": 6}
 ROS_ROOTS = {"rclpy", "rosidl_runtime_py", "rosbag2_py", "ament_index_python", "launch",
              "launch_ros", "rcl_interfaces", "rosgraph_msgs", "builtin_interfaces"}
+ROS_LAYER = "nodes"  # the one folder that may use a ROS graph (rclpy)
+# what of ROS each folder below may import: the run-file format encodes messages (rclpy's
+# serialization), records QoS values and reads message definitions, with no ROS graph
+GRAPH_FREE_ROS = {"runs": ("rclpy.serialization", "rclpy.qos", "ament_index_python")}
+MESSAGES_FROM = ("runs", "nodes", "tools", "docgen")  # folders that may import ROS messages
 MAX_LINES = 400
 
 
@@ -143,6 +151,36 @@ def test_engine_is_ros_free_and_self_contained():
     assert not bad, "\n".join(bad)
 
 
+def _is_message_package(module):
+    root = module.split(".")[0]
+    return root.endswith(("_msgs", "_srvs", "_interfaces")) and root != "rcl_interfaces"
+
+
+def _ros_violations(modules):
+    """Imports of ROS outside what a module's folder may import (rclpy: ``nodes`` only)."""
+    bad = []
+    for name, (path, tree) in modules.items():
+        folder = _folder(name)
+        if folder == ROS_LAYER:
+            continue
+        for m in sorted(_imports(name, path, tree)):
+            if not _is_ros(m):
+                continue
+            allowed = any(m == a or m.startswith(a + ".")
+                          for a in GRAPH_FREE_ROS.get(folder, ()))
+            if allowed or (_is_message_package(m) and folder in MESSAGES_FROM):
+                continue
+            bad.append((name, m))
+    # ``from a import b`` reads as a and a.b: name the module alone
+    return [f"{name} -> {m}" for name, m in bad
+            if (name, m.rpartition(".")[0]) not in bad]
+
+
+def test_ros_only_in_the_ros_layer():
+    bad = _ros_violations(MODULES)
+    assert not bad, "ROS imported outside vce_ros.nodes:\n" + "\n".join(bad)
+
+
 def test_folder_ranks():
     bad = _rank_violations(GRAPH)
     assert not bad, "imports that point up or sideways:\n" + "\n".join(bad)
@@ -169,10 +207,26 @@ def test_rules_catch_the_old_flat_layout(tmp_path):
     (flat / "paper.py").write_text("from .cli import main\n" + "x = 1\n" * (MAX_LINES + 1))
     graph = _graph(_modules(flat))
     assert _cycle(graph)
-    assert "vce_ros.cli: in no known folder (engine, plant, runs, control, tools)" in \
-        _rank_violations(graph)
+    assert "vce_ros.cli: in no known folder (" + ", ".join(RANKS) + ")" in _rank_violations(graph)
     assert "vce_ros.engine.gas -> vce_ros" in _rank_violations(graph)
     assert _is_ros("rclpy") and _is_ros("std_msgs.msg")
+
+
+def test_ros_rule_catches_rclpy_outside_the_ros_layer(tmp_path):
+    """An rclpy graph in plant, runs or tools, a message in plant, fail; runs' bytes pass."""
+    root = tmp_path / "vce_ros"
+    for folder in ("plant", "runs", "nodes", "tools"):
+        (root / folder).mkdir(parents=True)
+        (root / folder / "__init__.py").write_text('"""x."""\n')
+    (root / "__init__.py").write_text('"""root."""\n')
+    (root / "plant" / "a.py").write_text("from rclpy.node import Node\nimport std_msgs.msg\n")
+    (root / "tools" / "b.py").write_text("import rclpy\n")
+    (root / "runs" / "c.py").write_text("from rclpy.serialization import serialize_message\n"
+                                        "from rclpy.node import Node\n")
+    (root / "nodes" / "d.py").write_text("import rclpy\nfrom rclpy.node import Node\n")
+    assert _ros_violations(_modules(root)) == [
+        "vce_ros.plant.a -> rclpy.node", "vce_ros.plant.a -> std_msgs.msg",
+        "vce_ros.runs.c -> rclpy.node", "vce_ros.tools.b -> rclpy"]
 
 
 @pytest.mark.parametrize("folder", sorted(RANKS) + ["engine/" + d for d in

@@ -24,7 +24,7 @@ from std_msgs.msg import Float64, String, UInt64MultiArray
 from std_srvs.srv import SetBool, Trigger
 
 from ros_helpers import Listener, domain, start, stop
-from vce_ros.plant.runlog import read_messages, read_run_metadata
+from vce_ros.runs.runlog import read_messages, read_run_metadata
 
 LOOP_DOMAIN = domain(98)
 DRIVE_DOMAIN = domain(99)

@@ -17,9 +17,9 @@ from rclpy.serialization import deserialize_message, serialize_message
 from vce_ros.engine.definition import load_engine
 from vce_ros.engine.solvers.simulation import Simulation
 from vce_ros.engine.solvers.steady import Conditions
-from vce_ros.plant.cdr import encode_diagnostics
+from vce_ros.runs.cdr import encode_diagnostics
 from vce_ros.plant.lockstep import LockstepGate, PublishGrid, RecentWarn, SampleJoin
-from vce_ros.plant.outputs import diagnostic_array
+from vce_ros.runs.outputs import diagnostic_array
 from vce_ros.plant.trim import steady_value, trim_fuel_flow
 
 

@@ -1,4 +1,4 @@
-"""Unit tests of vce_ros.plant.core (no ROS graph)."""
+"""Unit tests of the ROS-free plant logic: step timing, command intake, parameter table, model status."""
 import math
 import pathlib
 
@@ -9,13 +9,14 @@ from vce_ros.engine.definition import load_engine
 from vce_ros.engine.solvers import flowpath
 from vce_ros.engine.solvers.point import OperatingPoint
 from vce_ros.engine.solvers.simulation import Simulation
-from vce_ros.plant import core as core
+from vce_ros.engine import vocabulary
+from vce_ros.plant import command_intake, limits, param_table, step_timing
 
 
 # ---------------------------------------------------------------- scheduler
 
 def test_scheduler_on_time_ticks_follow_clock():
-    s = core.StepScheduler(step_s=0.001, period_s=0.01)
+    s = step_timing.StepScheduler(step_s=0.001, period_s=0.01)
     assert s.due(5.0) == 0  # first tick anchors model time 0
     for k in range(1, 101):
         assert s.due(5.0 + k * 0.01) == 10
@@ -24,7 +25,7 @@ def test_scheduler_on_time_ticks_follow_clock():
 
 
 def test_scheduler_late_tick_catches_up_and_counts_overrun():
-    s = core.StepScheduler(step_s=0.001, period_s=0.01, startup_s=0.0)
+    s = step_timing.StepScheduler(step_s=0.001, period_s=0.01, startup_s=0.0)
     s.due(0.0)
     s.due(0.01)
     assert s.due(0.04) == 30  # three periods late: all due steps integrated
@@ -34,14 +35,14 @@ def test_scheduler_late_tick_catches_up_and_counts_overrun():
 
 
 def test_scheduler_counts_ticks_at_real_time_factor_0():
-    s = core.StepScheduler(step_s=0.001, period_s=0.01)
+    s = step_timing.StepScheduler(step_s=0.001, period_s=0.01)
     s.fast_tick(700)
     s.fast_tick(300)
     assert (s.ticks, s.steps, s.max_due, s.overruns) == (2, 1000, 700, 0)
 
 
 def test_scheduler_cap_drops_backlog_instead_of_spiralling():
-    s = core.StepScheduler(step_s=0.001, period_s=0.01, max_catchup_periods=5)
+    s = step_timing.StepScheduler(step_s=0.001, period_s=0.01, max_catchup_periods=5)
     assert s.cap == 50
     s.due(0.0)
     assert s.due(1.0) == 50  # 1000 due, capped
@@ -52,7 +53,7 @@ def test_scheduler_cap_drops_backlog_instead_of_spiralling():
 
 
 def test_scheduler_no_drift_over_10000_ticks_with_jitter():
-    s = core.StepScheduler(step_s=0.001, period_s=0.01)
+    s = step_timing.StepScheduler(step_s=0.001, period_s=0.01)
     s.due(0.0)
     t = 0.0
     for k in range(1, 10001):
@@ -63,14 +64,14 @@ def test_scheduler_no_drift_over_10000_ticks_with_jitter():
     assert abs(s.model_time_s - 100.0) < 0.0075
     assert s.overruns == 0
     # exactly periodic: exact
-    s2 = core.StepScheduler(step_s=0.001, period_s=0.01)
+    s2 = step_timing.StepScheduler(step_s=0.001, period_s=0.01)
     for k in range(10001):
         s2.due(k * 0.01)
     assert s2.steps == 100000
 
 
 def test_scheduler_rtf_and_rtf_change_keep_model_time_continuous():
-    s = core.StepScheduler(step_s=0.001, period_s=0.01, rtf=10.0)
+    s = step_timing.StepScheduler(step_s=0.001, period_s=0.01, rtf=10.0)
     s.due(0.0)
     assert s.due(0.01) == 100
     s.set_rtf(2.0, 0.01)
@@ -80,7 +81,7 @@ def test_scheduler_rtf_and_rtf_change_keep_model_time_continuous():
 
 
 def test_scheduler_startup_overruns_counted_separately():
-    s = core.StepScheduler(step_s=0.001, period_s=0.01, startup_s=2.0)
+    s = step_timing.StepScheduler(step_s=0.001, period_s=0.01, startup_s=2.0)
     s.due(0.0)
     s.due(0.5)  # late during start-up
     s.due(0.51)
@@ -89,11 +90,11 @@ def test_scheduler_startup_overruns_counted_separately():
 
 
 def test_fast_chunker_and_rate_meter():
-    c = core.FastChunker(fraction=0.5, initial_cost_s=1e-5)
+    c = step_timing.FastChunker(fraction=0.5, initial_cost_s=1e-5)
     assert c.chunk(0.01) == 500
     c.observe(100, 1e-2)
     assert c.cost_s > 1e-5
-    m = core.RateMeter()
+    m = step_timing.RateMeter()
     assert math.isnan(m.sample(0.0, 0.0))
     assert m.sample(1.0, 2.0) == pytest.approx(2.0)
     m.sample(2.0, 3.0)
@@ -107,18 +108,18 @@ def test_fast_chunker_and_rate_meter():
     (9.0, "outside the allowed 0.05..4 kg/s"), ("abc", "not a number"), (True, "not a number"),
 ])
 def test_check_command_rejections_say_what_is_allowed(value, word):
-    reason = core.check_command("fuel_flow", value, 0.05, 4.0)
+    reason = command_intake.check_command("fuel_flow", value, 0.05, 4.0)
     assert word in reason and "0.05..4 kg/s" in reason
 
 
 def test_check_command_accepts_good_values_and_modes():
-    assert core.check_command("fuel_flow", 1.0, 0.05, 4.0) == ""
-    assert core.check_command("mode", "single_bypass") == ""
-    assert "allowed: double_bypass, single_bypass" in core.check_command("mode", "triple")
+    assert command_intake.check_command("fuel_flow", 1.0, 0.05, 4.0) == ""
+    assert command_intake.check_command("mode", "single_bypass") == ""
+    assert "allowed: double_bypass, single_bypass" in command_intake.check_command("mode", "triple")
 
 
 def test_intake_sample_and_hold_and_counts():
-    intake = core.CommandIntake(limits={"fuel_flow": (0.05, 4.0)},
+    intake = command_intake.CommandIntake(limits={"fuel_flow": (0.05, 4.0)},
                                 held={"fuel_flow": 1.588, "nozzle_area": 0.17,
                                       "lpt_guide_area": 1.0, "mode": "double_bypass"})
     assert intake.offer("fuel_flow", 1.0, 0.0)[0]
@@ -134,21 +135,21 @@ def test_intake_sample_and_hold_and_counts():
 
 
 def test_burst_warns_once_and_ends_after_one_quiet_second():
-    intake = core.CommandIntake(limits={}, held={c: 0 for c in core.COMMANDS})
+    intake = command_intake.CommandIntake(limits={}, held={c: 0 for c in vocabulary.COMMANDS})
     warns = [intake.offer("fuel_flow", -1.0, 0.0001 * i)[2] for i in range(5000)]
     assert warns.count(True) == 1 and warns[0]
     assert intake.ended_bursts(0.9) == {}
     assert intake.ended_bursts(1.6) == {"fuel_flow": 5000}
     assert intake.ended_bursts(1.7) == {}
     assert intake.offer("fuel_flow", -1.0, 1.8)[2]  # new burst: warn again
-    g = core.BurstGate(1.0)
+    g = command_intake.BurstGate(1.0)
     assert g.event(0.0) and not g.event(0.9) and not g.event(1.8) and g.event(2.9)
 
 
 # ---------------------------------------------------------------- parameters
 
 def _values(**over):
-    specs = core.param_specs()
+    specs = param_table.param_specs()
     values = {n: s.default for n, s in specs.items()}
     values.update(over)
     return specs, values
@@ -156,10 +157,10 @@ def _values(**over):
 
 def test_defaults_are_valid_and_step_follows_solver():
     specs, values = _values()
-    assert core.validate_config(values, specs) == []
-    assert core.param_specs(solver="nr")["step"].default == 0.025
+    assert param_table.validate_config(values, specs) == []
+    assert param_table.param_specs(solver="nr")["step"].default == 0.025
     assert specs["step"].default == 0.001
-    assert list(specs["published_stations"].default) == list(core.DEFAULT_STATIONS)
+    assert list(specs["published_stations"].default) == list(param_table.DEFAULT_STATIONS)
 
 
 def test_nr_plant_yaml_holds_what_differs_and_layers_over_plant_yaml():
@@ -167,21 +168,21 @@ def test_nr_plant_yaml_holds_what_differs_and_layers_over_plant_yaml():
     config = pathlib.Path(__file__).resolve().parents[1] / "config"
     base, nr = (yaml.safe_load((config / f).read_text())["/**"]["ros__parameters"]
                 for f in ("plant.yaml", "nr_plant.yaml"))
-    assert nr == {"solver": "nr", "step": core.DEFAULT_STEP["nr"]}
+    assert nr == {"solver": "nr", "step": vocabulary.DEFAULT_STEP["nr"]}
     assert base["solver"] == "improved" and set(nr) < set(base)
-    specs = core.param_specs(solver="nr")
+    specs = param_table.param_specs(solver="nr")
     values = dict({n: s.default for n, s in specs.items()}, **base)
     values.update(nr)
-    assert core.validate_config(values, specs) == []
+    assert param_table.validate_config(values, specs) == []
 
 
 def test_adaptive_volumes_refuse_explicit_volumes():
-    size = core.param_specs()["volumes"].size  # the solver's volume count
+    size = param_table.param_specs()["volumes"].size  # the solver's volume count
     specs, values = _values(volumes_mode="adaptive", volumes=[1.0] * size)
     assert any("leave the volumes parameter empty" in e
-               for e in core.validate_config(values, specs))
+               for e in param_table.validate_config(values, specs))
     specs, values = _values(volumes_mode="adaptive")
-    assert core.validate_config(values, specs) == []
+    assert param_table.validate_config(values, specs) == []
 
 
 @pytest.mark.parametrize("name, value, words", [
@@ -199,7 +200,7 @@ def test_adaptive_volumes_refuse_explicit_volumes():
 ])
 def test_bad_parameters_are_refused_with_what_is_allowed(name, value, words):
     specs, values = _values(**{name: value})
-    errors = core.validate_config(values, specs)
+    errors = param_table.validate_config(values, specs)
     assert errors, (name, value)
     for w in words:
         assert any(w in e for e in errors), (w, errors)
@@ -208,25 +209,25 @@ def test_bad_parameters_are_refused_with_what_is_allowed(name, value, words):
 def test_runtime_changes():
     specs, values = _values()
     held = {"fuel_flow": 1.588, "nozzle_area": 0.17, "lpt_guide_area": 1.0, "mode": "x"}
-    assert "restart" in core.runtime_change_error("solver", "nr", values, specs, held)
-    assert "restart" in core.runtime_change_error("step", 0.002, values, specs, held)
-    assert "restart" in core.runtime_change_error("engine", "", values, specs, held)
-    assert "cmd/fuel_flow" in core.runtime_change_error("initial_fuel_flow", 1.0, values,
+    assert "restart" in param_table.runtime_change_error("solver", "nr", values, specs, held)
+    assert "restart" in param_table.runtime_change_error("step", 0.002, values, specs, held)
+    assert "restart" in param_table.runtime_change_error("engine", "", values, specs, held)
+    assert "cmd/fuel_flow" in param_table.runtime_change_error("initial_fuel_flow", 1.0, values,
                                                         specs, held)
-    assert core.runtime_change_error("publish_rate", 50.0, values, specs, held) is None
-    assert core.runtime_change_error("real_time_factor", 5.0, values, specs, held) is None
-    assert core.runtime_change_error("published_stations", ["2"], values, specs, held) is None
-    assert core.runtime_change_error("fuel_flow_max", 3.0, values, specs, held) is None
-    assert "held fuel_flow" in core.runtime_change_error("fuel_flow_max", 1.0, values, specs,
+    assert param_table.runtime_change_error("publish_rate", 50.0, values, specs, held) is None
+    assert param_table.runtime_change_error("real_time_factor", 5.0, values, specs, held) is None
+    assert param_table.runtime_change_error("published_stations", ["2"], values, specs, held) is None
+    assert param_table.runtime_change_error("fuel_flow_max", 3.0, values, specs, held) is None
+    assert "held fuel_flow" in param_table.runtime_change_error("fuel_flow_max", 1.0, values, specs,
                                                          held)
-    assert "1..1000 Hz" in core.runtime_change_error("publish_rate", 5000.0, values, specs,
+    assert "1..1000 Hz" in param_table.runtime_change_error("publish_rate", 5000.0, values, specs,
                                                      held)
-    assert core.runtime_change_error("use_sim_time", True, values, specs, held) is None
+    assert param_table.runtime_change_error("use_sim_time", True, values, specs, held) is None
 
 
 def test_station_tokens_are_valid_ros_names():
-    assert core.station_token("2") == "s2"
-    assert all(core.station_token(s)[0].isalpha() for s in core.STATION_LABELS)
+    assert vocabulary.station_token("2") == "s2"
+    assert all(vocabulary.station_token(s)[0].isalpha() for s in param_table.STATION_LABELS)
 
 
 # ---------------------------------------------------------------- diagnostics
@@ -241,28 +242,28 @@ def _record(**over):
 
 
 def test_model_status_levels():
-    level, msg, kv = core.model_status(_record(), True, "", 1900.0, (8000.0, 13500.0))
-    assert level == core.OK and dict(kv)["limit_exceedances"] == "none"
+    level, msg, kv = limits.model_status(_record(), True, "", 1900.0, (8000.0, 13500.0))
+    assert level == vocabulary.OK and dict(kv)["limit_exceedances"] == "none"
     assert dict(kv)["converged"] == "True" and dict(kv)["overspeed"] == "none"
     hot = _record(stations={"4": {"tt_k": 1950.0}}, nl_rpm=8600.0)
-    level, msg, kv = core.model_status(hot, True, "", 1900.0, (8000.0, 13500.0))
-    assert level == core.WARN and "Tt4" in msg and "nL" in msg
+    level, msg, kv = limits.model_status(hot, True, "", 1900.0, (8000.0, 13500.0))
+    assert level == vocabulary.WARN and "Tt4" in msg and "nL" in msg
     kv = dict(kv)
     assert kv["converged"] == "False"  # overspeed: never converged
     assert kv["overspeed"] == "nL 8600 rpm = 107.5 % of design, above 105 %"
     assert kv["over_temperature"] == "Tt4 1950 K above the limit 1900 K"
-    level, msg, kv = core.model_status(_record(stations={"4": {"tt_k": 1950.0}}), True, "",
+    level, msg, kv = limits.model_status(_record(stations={"4": {"tt_k": 1950.0}}), True, "",
                                        1900.0, (8000.0, 13500.0))
-    assert level == core.WARN and dict(kv)["converged"] == "True"  # hot but a real point
-    level, msg, kv = core.model_status(_record(off_map=["fan"]), True, "", 1900.0,
+    assert level == vocabulary.WARN and dict(kv)["converged"] == "True"  # hot but a real point
+    level, msg, kv = limits.model_status(_record(off_map=["fan"]), True, "", 1900.0,
                                        (8000.0, 13500.0))
-    assert level == core.WARN and dict(kv)["converged"] == "False" and "off map: fan" in msg
-    level, msg, _ = core.model_status(_record(surge_margins={"fan": 0.01}), True, "", 1900.0,
+    assert level == vocabulary.WARN and dict(kv)["converged"] == "False" and "off map: fan" in msg
+    level, msg, _ = limits.model_status(_record(surge_margins={"fan": 0.01}), True, "", 1900.0,
                                       (8000.0, 13500.0))
-    assert level == core.WARN and "fan surge margin" in msg
-    level, msg, kv = core.model_status(_record(), False, "singular Jacobian", 1900.0,
+    assert level == vocabulary.WARN and "fan surge margin" in msg
+    level, msg, kv = limits.model_status(_record(), False, "singular Jacobian", 1900.0,
                                        (8000.0, 13500.0))
-    assert level == core.ERROR and "singular Jacobian" in msg
+    assert level == vocabulary.ERROR and "singular Jacobian" in msg
     assert dict(kv)["converged"] == "False"
 
 

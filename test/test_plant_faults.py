@@ -28,8 +28,8 @@ from vce_ros.engine.definition import load_engine
 from vce_ros.engine.solvers.steady import command_limits
 from rclpy.serialization import deserialize_message
 
-from vce_ros.plant.mcap_records import read_run_metadata
-from vce_ros.plant.runlog import read_messages
+from vce_ros.runs.mcap_records import read_run_metadata
+from vce_ros.runs.runlog import read_messages
 
 DOMAIN_ID = domain(102)
 NS = "/vce"
@@ -213,7 +213,7 @@ def test_reset_and_trim_leave_a_stuck_actuator_stuck(plant):
 
 def test_a_bad_fault_at_start_up_is_exit_code_2_and_one_line(tmp_path):
     proc = subprocess.run(
-        [sys.executable, "-m", "vce_ros.plant.node", "--ros-args", "-p",
+        [sys.executable, "-m", "vce_ros.nodes.plant_node", "--ros-args", "-p",
          'faults:=["drift sensed/rotor/low_speed"]'], capture_output=True, text=True,
         timeout=120, env=child_env(DOMAIN_ID + 1 if DOMAIN_ID < 232 else DOMAIN_ID))
     lines = proc.stderr.strip().splitlines()

@@ -37,15 +37,16 @@ from vce_ros.engine.solvers.simulation import Simulation
 from vce_ros.engine.solvers.steady import Conditions
 from vce_ros.engine.vocabulary import AMBIENT_COMMANDS, REHEAT_COMMANDS
 from vce_ros.engine.solvers.steady import MIXER_INLETS
-from vce_ros.plant.core import DEFAULT_STATIONS, station_token
-from vce_ros.plant.outputs import device_topics
-from vce_ros.plant.runlog import read_messages, read_run_metadata
+from vce_ros.engine.vocabulary import station_token
+from vce_ros.plant.param_table import DEFAULT_STATIONS
+from vce_ros.runs.outputs import device_topics
+from vce_ros.runs.runlog import read_messages, read_run_metadata
 from ros_helpers import domain, held_value
 
 DOMAIN_ID = domain(41)
 NS = "/vce"
 RTF = 10.0
-PLANT = [sys.executable, "-m", "vce_ros.plant.node"]
+PLANT = [sys.executable, "-m", "vce_ros.nodes.plant_node"]
 QOS = QoSProfile(depth=10, reliability=QoSReliabilityPolicy.RELIABLE,
                  durability=QoSDurabilityPolicy.VOLATILE)
 # the probe keeps only the newest sample per topic so that "last" never lags behind the plant

@@ -24,12 +24,13 @@ from vce_ros.engine.definition import load_engine
 from vce_ros.engine.solvers.steady import command_limits
 from vce_ros.engine.vocabulary import GEOMETRY_COMMANDS
 from vce_ros.engine.thermo.atmosphere import ALTITUDE_M
-from vce_ros.plant import core
+from vce_ros.engine import vocabulary
+from vce_ros.plant import command_intake, param_table
 from vce_ros.plant.start import ConfigError, start_model
 from ros_helpers import child_env, domain
 
 ENGINE = load_engine()
-SPECS = core.param_specs(ENGINE)
+SPECS = param_table.param_specs(ENGINE)
 DEFAULTS = {n: s.default for n, s in SPECS.items()}
 NUMBERS = sorted(n for n, s in SPECS.items() if s.kind == "double")
 CHOICES = sorted(n for n, s in SPECS.items() if s.choices)
@@ -37,7 +38,7 @@ CHOICES = sorted(n for n, s in SPECS.items() if s.choices)
 TRIMMED = {"altitude_m", "mach", "isa_deviation_k", "initial_fuel_flow", "A8", "ALT"}
 # parameters in a cross rule with others (min < max, min <= initial <= max, and
 # fuel_flow_min <= safe_fuel_flow <= fuel_flow_max)
-CROSSED = {p for trio in core.COMMAND_PARAMS.values() for p in trio} | {"safe_fuel_flow"}
+CROSSED = {p for trio in param_table.COMMAND_PARAMS.values() for p in trio} | {"safe_fuel_flow"}
 NO_TRIM = "no steady starting point"
 FAST = settings(max_examples=60, deadline=None,
                 suppress_health_check=[HealthCheck.too_slow])
@@ -98,7 +99,7 @@ def test_every_choice_starts_and_any_other_text_is_refused(data):
     choice = data.draw(st.sampled_from(spec.choices))
     changes = {name: choice}
     if name == "solver":
-        changes["step"] = core.DEFAULT_STEP[choice]
+        changes["step"] = vocabulary.DEFAULT_STEP[choice]
     if name == "sync":
         changes["clock"] = "sim"  # lockstep runs on model time
     assert _start(**changes) is None, (name, choice)
@@ -154,9 +155,9 @@ def test_the_fuel_range_at_the_initial_flight_condition_is_the_corrected_one():
 def test_every_command_in_range_is_accepted_at_run_time(data):
     started = start_model(ENGINE, dict(DEFAULTS), SPECS)
     intake = started.intake
-    name = data.draw(st.sampled_from(core.COMMANDS))
+    name = data.draw(st.sampled_from(vocabulary.COMMANDS))
     if name == "mode":
-        value = data.draw(st.sampled_from(tuple(core.MODES)))
+        value = data.draw(st.sampled_from(tuple(vocabulary.MODES)))
     else:
         low, high = intake.limits[name]
         value = data.draw(st.floats(low, high), label=name)
@@ -169,15 +170,15 @@ def test_every_command_in_range_is_accepted_at_run_time(data):
 @given(st.data())
 def test_every_command_outside_its_range_is_refused_with_a_reason(data):
     limits = {c: (SPECS[p].default, SPECS[q].default) for c, (p, q, _)
-              in core.COMMAND_PARAMS.items()}
-    limits.update({c: (r.low, r.high) for c, r in core.AMBIENT_LIMITS.items()})
-    limits.update(core.REHEAT_LIMITS)
+              in param_table.COMMAND_PARAMS.items()}
+    limits.update({c: (r.low, r.high) for c, r in param_table.AMBIENT_LIMITS.items()})
+    limits.update(param_table.REHEAT_LIMITS)
     engine_limits = command_limits(load_engine())
     limits.update({c: engine_limits[c][:2] for c in GEOMETRY_COMMANDS})
-    intake = core.CommandIntake(limits=limits, held={c: 1.0 for c in core.COMMANDS})
-    name = data.draw(st.sampled_from(core.COMMANDS))
+    intake = command_intake.CommandIntake(limits=limits, held={c: 1.0 for c in vocabulary.COMMANDS})
+    name = data.draw(st.sampled_from(vocabulary.COMMANDS))
     if name == "mode":
-        value = data.draw(st.text(max_size=12).filter(lambda t: t not in core.MODES))
+        value = data.draw(st.text(max_size=12).filter(lambda t: t not in vocabulary.MODES))
     else:
         low, high = intake.limits[name]
         value = data.draw(st.one_of(st.floats(max_value=low, exclude_max=True),
@@ -194,18 +195,18 @@ def test_every_run_time_change_in_range_applies_and_outside_is_refused(data):
     name = data.draw(st.sampled_from(runtime))
     spec = SPECS[name]
     inside = data.draw(st.floats(spec.low, spec.high), label=name)
-    reason = core.runtime_change_error(name, inside, dict(DEFAULTS), SPECS)
+    reason = param_table.runtime_change_error(name, inside, dict(DEFAULTS), SPECS)
     assert reason is None or (name in CROSSED and name in reason), (name, inside, reason)
     outside = data.draw(st.one_of(st.floats(max_value=spec.low, exclude_max=True),
                                   st.floats(min_value=spec.high, exclude_min=True)))
-    reason = core.runtime_change_error(name, outside, dict(DEFAULTS), SPECS)
+    reason = param_table.runtime_change_error(name, outside, dict(DEFAULTS), SPECS)
     assert reason and name in reason, (name, outside, reason)
 
 
 def _plant(tmp_path, *params, until=None, timeout=180):
     """Run vce_plant with ``params``; (exit code, output). Stopped with SIGINT at ``until``."""
     log = tmp_path / f"plant_{len(list(tmp_path.iterdir()))}.log"
-    cmd = [sys.executable, "-m", "vce_ros.plant.node", "--ros-args"]
+    cmd = [sys.executable, "-m", "vce_ros.nodes.plant_node", "--ros-args"]
     with open(log, "w") as out:
         proc = subprocess.Popen(cmd + [x for p in params for x in ("-p", p)], stdout=out,
                                 stderr=subprocess.STDOUT, env=child_env(domain(21)))

@@ -25,7 +25,7 @@ from std_msgs.msg import Float64, String
 from ros_helpers import Listener, domain, running_plant, start, stop
 from vce_ros.engine.definition import load_engine
 from vce_ros.engine.solvers.steady import command_limits
-from vce_ros.plant.runlog import read_messages
+from vce_ros.runs.runlog import read_messages
 
 DOMAIN_ID = domain(57)
 NS = "/vce"

@@ -20,11 +20,11 @@ import yaml
 from rosgraph_msgs.msg import Clock
 
 from ros_helpers import Listener, bag_series, domain, start, stop, wait_exit
-from vce_ros.plant.command_table import CommandTable
+from vce_ros.runs.command_table import CommandTable
 from vce_ros.engine.definition import load_engine
 from vce_ros.engine.solvers.simulation import Simulation
 from vce_ros.engine.solvers.steady import Conditions
-from vce_ros.runs.replay import load_playlist
+from vce_ros.runs.playlist import load_playlist
 
 DOMAIN_ID = domain(74)
 NS = "/vce"
@@ -232,9 +232,9 @@ def test_replay_refuses_bad_input(tmp_path):
     import subprocess
     import sys
 
-    bad = subprocess.run([sys.executable, "-m", "vce_ros.runs.replay", str(tmp_path / "none.mcap")],
+    bad = subprocess.run([sys.executable, "-m", "vce_ros.nodes.replay_player", str(tmp_path / "none.mcap")],
                          capture_output=True, text=True, timeout=60)
     assert bad.returncode == 2 and "No such file" in bad.stderr
-    rate = subprocess.run([sys.executable, "-m", "vce_ros.runs.replay", "x.mcap", "--rate", "0"],
+    rate = subprocess.run([sys.executable, "-m", "vce_ros.nodes.replay_player", "x.mcap", "--rate", "0"],
                           capture_output=True, text=True, timeout=60)
     assert rate.returncode == 2 and "--rate" in rate.stderr

@@ -21,9 +21,9 @@ from rosbags.highlevel import AnyReader
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Float64
 
-from vce_ros.plant.mcap_records import DamagedChunkError
-from vce_ros.plant.runlog import RunLog, read_messages, read_run_metadata
-from vce_ros.runs import replay
+from vce_ros.runs.mcap_records import DamagedChunkError
+from vce_ros.runs.runlog import RunLog, read_messages, read_run_metadata
+from vce_ros.nodes import replay_player as replay
 from vce_ros.runs.runfile import recover
 from vce_ros.tools import cli
 from ros_helpers import domain, start, stop

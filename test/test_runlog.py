@@ -1,4 +1,4 @@
-"""Tests for vce_ros.plant.runlog: rosbag2-compatible MCAP run files."""
+"""Tests for vce_ros.runs.runlog: rosbag2-compatible MCAP run files."""
 
 from __future__ import annotations
 
@@ -32,10 +32,10 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import FluidPressure, Temperature
 from std_msgs.msg import Float64, String
 
-from vce_ros.plant import mcap_records
-from vce_ros.plant.cdr import StampedEncoder
-from vce_ros.plant.sample_frame import SampleFrame
-from vce_ros.plant.runlog import (
+from vce_ros.runs import mcap_records
+from vce_ros.runs.cdr import StampedEncoder
+from vce_ros.runs.sample_frame import SampleFrame
+from vce_ros.runs.runlog import (
     RunFileError,
     RunLog,
     message_class,
@@ -441,7 +441,7 @@ import sys, time
 from rclpy.qos import QoSProfile
 from rclpy.serialization import serialize_message
 from std_msgs.msg import Float64
-from vce_ros.plant.runlog import RunLog
+from vce_ros.runs.runlog import RunLog
 log = RunLog(sys.argv[1], {"child": True})
 topics = ["/x"] + (["/y"] if sys.argv[2] == "batch" else [])
 for topic in topics:

@@ -1,6 +1,6 @@
 """One place for each shared name: the literals that used to be copied appear only there.
 
-Names and ranges in ``engine/vocabulary.py``, the topics' QoS profile in ``plant/qos.py``.
+Names and ranges in ``engine/vocabulary.py``, the topics' QoS profile in ``runs/qos.py``.
 """
 import pathlib
 import re
@@ -21,7 +21,7 @@ ONCE = {
     '"single_bypass", "double_bypass"': set(),
     "288.15": {"vce_ros/engine/vocabulary.py", "vce_ros/engine/thermo/atmosphere.py"},
     "101325": {"vce_ros/engine/vocabulary.py", "vce_ros/engine/thermo/atmosphere.py"},
-    "QoSHistoryPolicy.KEEP_LAST, depth=10": {"vce_ros/plant/qos.py"},
+    "QoSHistoryPolicy.KEEP_LAST, depth=10": {"vce_ros/runs/qos.py"},
     '"double_bypass", 0.0': set(),
     '"2", "22", "25", "41", "44"': {"vce_ros/engine/vocabulary.py"},  # component inlets
 }

@@ -1,7 +1,8 @@
-"""Closed-loop control: the speed control law and its node ``vce_speed_controller``.
+"""Control laws, ROS-free: the example nL speed controller's law (unit-tested without ROS).
 
-Modules: law (ROS-free), node.
+Modules: law (PI on nL, min-selected Tt4 and acceleration limiters, bumpless start). Its node
+``vce_speed_controller`` is ``vce_ros.nodes.speed_controller``.
 
-May import: ``vce_ros.engine``, ``vce_ros.plant`` (``node_main``), rclpy and ROS message
-packages, and modules of ``control``.
+May import: the standard library, numpy and modules of ``control``; never rclpy or a ROS
+message package.
 """

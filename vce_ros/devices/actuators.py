@@ -83,7 +83,7 @@ class Actuator:
         self.config = config
         self.position = self.demand = float(position)
         self.low = self.high = 0.0
-        self.frozen = False  # a stuck fault (plant.faults): the position holds
+        self.frozen = False  # a stuck fault (devices.faults): the position holds
         self.rate_factor = 1.0  # a slow fault: the rate limit times this
         self.set_range(command_range)
 
@@ -176,7 +176,7 @@ class Actuators:
             act.frozen, act.rate_factor = effect(name)
 
     def fault_kinds(self) -> dict:
-        """Command -> the actuator fault kinds that can act on it (``plant.faults``)."""
+        """Command -> the actuator fault kinds that can act on it (``devices.faults``)."""
         return {name: (("stuck", "slow") if name in self.items and
                        self.items[name].config.full_travel_s > 0 else
                        ("stuck",) if name in self.items else ()) for name in ACTUATED}

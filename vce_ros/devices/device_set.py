@@ -6,11 +6,11 @@ a bad one is an ``InputError`` of one line naming the file, the dotted key, the 
 what is allowed.
 
 ``Devices`` steps the model for the node through its actuators
-(``vce_ros.plant.actuators``), samples the sensors (``vce_ros.plant.sensors``) at their
-instants and runs the fuel command watchdog (``vce_ros.plant.watchdog``): ``command()``
+(``vce_ros.devices.actuators``), samples the sensors (``vce_ros.devices.sensors``) at their
+instants and runs the fuel command watchdog (``vce_ros.devices.watchdog``): ``command()``
 takes an accepted command, ``advance(n)`` integrates n steps, stopping at each sensor sample
 and at the watchdog's deadline, so both fall on the same model step however the publish
-ticks fall. Injected faults (``vce_ros.plant.faults``) start and end at whole model steps
+ticks fall. Injected faults (``vce_ros.devices.faults``) start and end at whole model steps
 too: ``set_faults()`` takes the parameter's list, ``sensed()`` gives the sensed values with
 them, and a stuck or slow actuator fault freezes or slows its actuator.
 """
@@ -27,10 +27,10 @@ import numpy as np
 from vce_ros.engine.inputs import InputError, check_number, read_yaml, shown
 from vce_ros.engine.resources import config_path
 from vce_ros.engine.solvers.steady import COMMAND_INDEX
-from vce_ros.plant.actuators import ACTUATED, ActuatorConfig, Actuators
-from vce_ros.plant.faults import FaultSet, parse_faults
-from vce_ros.plant.sensors import KIND_UNITS, KINDS, SensorConfig, Sensors, state_values
-from vce_ros.plant.watchdog import CommandWatchdog
+from vce_ros.devices.actuators import ACTUATED, ActuatorConfig, Actuators
+from vce_ros.devices.faults import FaultSet, parse_faults
+from vce_ros.devices.sensors import KIND_UNITS, KINDS, SensorConfig, Sensors, state_values
+from vce_ros.devices.watchdog import CommandWatchdog
 
 PACKAGED = config_path("devices.yaml")
 ACTUATOR_NAMES = tuple(COMMAND_INDEX)  # the commands of actuator_states, in its order

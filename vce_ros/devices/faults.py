@@ -24,7 +24,7 @@ A fault is one line of text, ``KIND TARGET [VALUE] [start_s=T] [end_s=T]`` (the 
 a fault starts when it is given, without ``end_s`` it lasts. Faults act on the sensed and
 actuated path only: the true topics stay the truth. Several faults on one channel add
 (bias and drift); a stuck or dropout fault overrides them. ``FaultSet`` holds the faults,
-their onsets and held values; ``plant.devices.Devices`` steps it at every fault start and
+their onsets and held values; ``devices.device_set.Devices`` steps it at every fault start and
 end (whole model steps).
 """
 
@@ -39,7 +39,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from vce_ros.engine.inputs import InputError, check_number, shown
-from vce_ros.plant.core import OK, WARN
+from vce_ros.engine.vocabulary import OK, WARN
 
 SENSOR_KINDS = ("bias", "drift", "stuck", "dropout")
 ACTUATOR_KINDS = ("stuck", "slow")

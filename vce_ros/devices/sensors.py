@@ -41,7 +41,7 @@ from vce_ros.engine.solvers.flowpath import (A_NH, A_NL, A_WF, N_AUX, N_COLS, PS
                                              TT, U_A8, U_ALT)
 from vce_ros.engine.solvers.point import all_finite_at
 from vce_ros.engine.solvers.steady import MIXER_INLETS
-from vce_ros.plant.core import station_token
+from vce_ros.engine.vocabulary import station_token
 
 KINDS = ("temperature", "pressure", "speed", "fuel_flow", "position")
 KIND_UNITS = {"temperature": "K", "pressure": "Pa", "speed": "rpm", "fuel_flow": "kg/s",

@@ -2,7 +2,7 @@
 
 Every loader of an input file (engine YAML ``definition.load_engine``, map
 ``maps.tables.read_map``, scenario ``scenario.Scenario.load``, tuned volumes table
-``tuning.adaptive.load_table``, run file ``vce_ros.plant.mcap_records.records``) raises
+``tuning.adaptive.load_table``, run file ``vce_ros.runs.mcap_records.records``) raises
 ``InputError`` and nothing else on a bad file; so do the checks of numbers and names given
 on a command line. Its message is one line of at most ``MAX_MESSAGE`` characters that names
 the value and what is allowed; a quoted value is cut to ``MAX_SHOWN`` characters

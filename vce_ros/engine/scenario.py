@@ -9,7 +9,7 @@ Also health tables (``health: {fan: {efficiency: [[t_s, delta], ...]}}``, a degr
 profile; deltas as in ``engine.health``): a component quantity without a table keeps the
 engine file's delta. And a fault table (``faults: ["bias sensed/rotor/low_speed 50
 start_s=1 end_s=3", ...]``): lines of the live plant's ``faults`` parameter
-(``vce_ros.plant.faults``; times from the scenario's start), which ``vce_scenario`` plays
+(``vce_ros.devices.faults``; times from the scenario's start), which ``vce_scenario`` plays
 through the plant's parameters and the offline runs inject through the plant's devices
 (``vce_ros.plant.offline``); here only checked to be a list of texts.
 

@@ -16,6 +16,8 @@ STEP_RANGE_S = (1e-4, 0.1)
 MAX_STEP_S = {"improved": STEP_RANGE_S[1], "conventional": 0.002, "nr": STEP_RANGE_S[1]}
 
 MODES = {"double_bypass": 1.0, "single_bypass": 0.0}  # mode -> MSV target opening
+OK, WARN, ERROR = 0, 1, 2  # status levels (diagnostic_msgs/DiagnosticStatus levels)
+LEVEL_NAMES = {OK: "OK", WARN: "WARN", ERROR: "ERROR"}
 
 
 
@@ -49,3 +51,8 @@ COMMANDS = (NUMERIC_COMMANDS + ("mode",) + AMBIENT_COMMANDS + REHEAT_COMMANDS
 
 T_STD_K = 288.15      # reference temperature of corrected flow and speed
 P_STD_PA = 101325.0   # reference pressure of corrected flow
+
+
+def station_token(label: str) -> str:
+    """Topic name token of a station: ROS names may not start a token with a digit (s13)."""
+    return "s" + label

@@ -9,9 +9,10 @@ from __future__ import annotations
 
 from vce_ros.engine.components.geometry import FVABI_CAP, capped
 from vce_ros.engine.vocabulary import GEOMETRY_COMMANDS
-from vce_ros.plant import core
-from vce_ros.plant.cdr import encode_diagnostics
-from vce_ros.plant.outputs import FRAME_ID
+from vce_ros.engine import vocabulary
+from vce_ros.plant import limits
+from vce_ros.runs.cdr import encode_diagnostics
+from vce_ros.runs.outputs import FRAME_ID
 
 # scheduler counts of /diagnostics that only a schedule (real_time_factor > 0) gives
 SCHEDULE_COUNTS = ("overruns", "startup_overruns", "late_ticks", "capped_ticks",
@@ -56,11 +57,11 @@ def loop_status(node):
         level, msg, extra = node.controls.lockstep_status()
         kv += extra
     elif node.fast:
-        level, msg = core.OK, "as fast as possible (real_time_factor 0)"
+        level, msg = vocabulary.OK, "as fast as possible (real_time_factor 0)"
     else:
         late = sched.overruns - sched.startup_overruns
         recent = node.overrun_warn.update(late, node.sim.time_s)
-        level = core.WARN if recent else core.OK
+        level = vocabulary.WARN if recent else vocabulary.OK
         msg = (f"{late} overruns after start-up" + (
             f", the last within {OVERRUN_CLEAR_S:g} s of model time" if recent else
             f", none in the last {OVERRUN_CLEAR_S:g} s of model time") if late
@@ -68,19 +69,20 @@ def loop_status(node):
                                if sched.startup_overruns else "")
     other = node.controls.other_clock_publishers()
     if other:
-        level = max(level, core.WARN)
+        level = max(level, vocabulary.WARN)
         msg += f"; /clock has another publisher: {', '.join(other)}"
         kv.append(("other_clock_publishers", " ".join(other)))
     return level, msg, kv
 
+
 def commands_status(intake, devices, geometry):
-    """Level, message and key/values of the commands (``core.CommandIntake``, ``Devices``).
+    """Level, message and key/values of the commands (``CommandIntake``, ``Devices``).
 
     ``geometry``: the record's geometry in effect; a geometry command held at another value
     (the FVABI capped, ``components.geometry.capped``) gives ``<cmd>_in_effect`` and a WARN.
     """
     c_kv = []
-    for cmd in core.COMMANDS:
+    for cmd in vocabulary.COMMANDS:
         c_kv.append((f"{cmd}_held", f"{intake.held[cmd]}"))
         c_kv.append((f"{cmd}_received", str(intake.received[cmd])))
         c_kv.append((f"{cmd}_rejected", str(intake.rejected[cmd])))
@@ -96,8 +98,8 @@ def commands_status(intake, devices, geometry):
     held_at = capped({cmd: intake.held[cmd] for cmd in GEOMETRY_COMMANDS}, geometry)
     c_kv += [(f"{cmd}_in_effect", f"{used:.6g}") for cmd, (_, used) in held_at.items()]
     tripped = devices.watchdog.tripped
-    c_level = core.WARN if tripped or held_at or any(
-        g.active for g in intake.gates.values()) else core.OK
+    c_level = vocabulary.WARN if tripped or held_at or any(
+        g.active for g in intake.gates.values()) else vocabulary.OK
     c_msg = ("command watchdog tripped; " if tripped else "") + "".join(
         f"cmd/{cmd} {value:g} held at {used:.6g} ({FVABI_CAP}); "
         for cmd, (value, used) in held_at.items()) + (
@@ -112,7 +114,7 @@ def plant_diagnostics(node, sec, nanosec):
     """
     v = node.values
     loop_level, loop_msg, loop_kv = loop_status(node)
-    m_level, m_msg, m_kv = core.model_status(
+    m_level, m_msg, m_kv = limits.model_status(
         node.record, *node.recovery.status(), float(v["tt4_limit_k"]),
         tuple(node.engine.design.n_rpm), float(v["overspeed_limit"]),
         float(v["surge_margin_min"]))

@@ -1,6 +1,6 @@
 """The plant's parameters as ROS sees them: descriptors, ``--help`` rows and the command line.
 
-The table itself (names, types, defaults, ranges) is ``plant.core.param_specs``; this module
+The table itself (names, types, defaults, ranges) is ``plant.param_table.param_specs``; this module
 turns it into rcl ``ParameterDescriptor``s for ``vce_plant`` and into the rows of
 ``vce_plant --help`` and docs/INTERFACE.md.
 """
@@ -10,8 +10,8 @@ from __future__ import annotations
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, ParameterType
 
 from vce_ros.engine.definition import load_engine
-from vce_ros.plant import core
-from vce_ros.plant.node_main import NodeCli, ParamRow
+from vce_ros.plant import param_table
+from vce_ros.plant.node_cli import NodeCli, ParamRow
 
 NODE_NAME = "vce_plant"
 DEFAULT_NAMESPACE = "/vce"
@@ -25,13 +25,13 @@ _RUNTIME_NOTES = {"restart": "Needs a restart to change.", "initial": "Initial v
                   "apply": "Changeable while running."}
 
 
-def plant_specs(engine, solver: str = "improved") -> dict[str, core.ParamSpec]:
+def plant_specs(engine, solver: str = "improved") -> dict[str, param_table.ParamSpec]:
     """The plant's parameter table for an engine and a solver.
 
     Engine-dependent: design areas, design fuel flow, command ranges; solver-dependent: the
     default step and the labels of the virtual volumes.
     """
-    return core.param_specs(engine, solver)
+    return param_table.param_specs(engine, solver)
 
 
 def _value_text(value) -> str:
@@ -53,11 +53,11 @@ CLI = NodeCli("vce_plant", NODE_NAME, DEFAULT_NAMESPACE,
               "The live engine plant: takes commands on cmd/* through its actuators, publishes "
               "the engine's outputs, what its sensors read (sensed/*) and /diagnostics, "
               "optionally records the run to MCAP (docs/INTERFACE.md).",
-              tuple(core.param_specs()), parameter_rows,
+              tuple(param_table.param_specs()), parameter_rows,
               "vce_plant --ros-args -p solver:=nr -p step:=0.025 -p record:=run.mcap")
 
 
-def descriptor(spec: core.ParamSpec) -> ParameterDescriptor:
+def descriptor(spec: param_table.ParamSpec) -> ParameterDescriptor:
     """The rcl ParameterDescriptor of a plant parameter (description, type, range, choices)."""
     text = f"{spec.description}. Allowed: {spec.allowed()}."
     if spec.runtime != "apply":
@@ -69,7 +69,7 @@ def descriptor(spec: core.ParamSpec) -> ParameterDescriptor:
     if spec.choices:
         d.additional_constraints = "one of: " + ", ".join(spec.choices)
     # Numbers may be written as integers in YAML (publish_rate: 100), an empty list has no
-    # element type; the plant's own validation (plant.core) checks type and range, so
+    # element type; the plant's own validation (plant.param_table) checks type and range, so
     # doubles and arrays are dynamically typed. The range stays in the descriptor for tools
     # (rqt, ros2 param describe).
     d.dynamic_typing = spec.kind in ("double", "double_array", "string_array")

@@ -1,19 +1,19 @@
 """``vce_plant``: the live engine plant as a ROS 2 node (default namespace ``/vce``).
 
 One steady-clock timer; every tick takes the held commands, integrates all model steps that
-are due (``plant.core.StepScheduler``; ``plant.recovery.Recovery`` steps the model and
+are due (``plant.step_timing.StepScheduler``; ``plant.recovery.Recovery`` steps the model and
 recovers from a failed step) and publishes the outputs: with ``clock: wall`` once a tick (at
 ``publish_rate``), with ``clock: sim`` a sample at every ``1/publish_rate`` of model time
 (``plant.lockstep.PublishGrid``), ``/diagnostics`` likewise. With ``sync: lockstep`` there is
 no stepping timer: each period goes when the controller's ack lets it
-(``plant.services.PlantControls``, which also has the services). Topics and parameters:
+(``nodes.services.PlantControls``, which also has the services). Topics and parameters:
 ``docs/INTERFACE.md`` (``vce_plant --help`` lists the parameters); the ROS-free logic lives
-in ``vce_ros.plant.core`` and ``vce_ros.plant.lockstep``, the ``/diagnostics`` statuses in
-``vce_ros.plant.diagnostics``.
+in ``vce_ros.plant`` (parameter table, command intake, step timing, lockstep, start,
+recovery), the ``/diagnostics`` statuses in ``vce_ros.nodes.diagnostics``.
 
 Length: one rclpy Node class (parameters, publishers, timer, run log, commands_from)
-whose methods share the node's state; its logic is in plant/core.py, its parameter
-descriptors in plant/parameters.py, its /diagnostics in plant/diagnostics.py.
+whose methods share the node's state; its logic is in ``vce_ros.plant``, its parameter
+descriptors in nodes/parameters.py, its /diagnostics in nodes/diagnostics.py.
 """
 
 from __future__ import annotations
@@ -36,19 +36,20 @@ from std_msgs.msg import String
 from vce_ros import __version__
 from vce_ros.engine.definition import load_engine, portable_path
 from vce_ros.engine.inputs import InputError, shown
-from vce_ros.plant import core
-from vce_ros.plant.cdr import encode_clock
-from vce_ros.plant.command_table import CommandTable
-from vce_ros.plant.diagnostics import OVERRUN_CLEAR_S, plant_diagnostics
+from vce_ros.plant import param_table, step_timing
+from vce_ros.runs.cdr import encode_clock
+from vce_ros.runs.command_table import CommandTable
+from vce_ros.nodes.diagnostics import OVERRUN_CLEAR_S, plant_diagnostics
 from vce_ros.plant.lockstep import PublishGrid, RecentWarn
-from vce_ros.plant.node_main import spin_node
-from vce_ros.plant.parameters import CLI, DEFAULT_NAMESPACE, NODE_NAME, descriptor, plant_specs
-from vce_ros.plant.outputs import (COMMAND_DECODERS, COMMAND_TYPES, FRAME_ID, OutputMessages,
+from vce_ros.nodes.node_main import spin_node
+from vce_ros.nodes.parameters import CLI, DEFAULT_NAMESPACE, NODE_NAME, descriptor, plant_specs
+from vce_ros.runs.outputs import (COMMAND_DECODERS, COMMAND_TYPES, FRAME_ID, OutputMessages,
                                    device_topics)
-from vce_ros.plant.runlog import FLUSH_PERIOD_S, RunLog
-from vce_ros.plant.services import PlantControls
+from vce_ros.runs.runlog import FLUSH_PERIOD_S, RunLog
+from vce_ros.nodes.services import PlantControls
 from vce_ros.plant.start import ConfigError, start_model
-from vce_ros.plant.qos import FAULTS_QOS, QOS, QUIET_PUB, QUIET_SUB
+from vce_ros.nodes.event_handlers import QUIET_PUB, QUIET_SUB
+from vce_ros.runs.qos import FAULTS_QOS, QOS
 
 # watchdog parameter -> CommandWatchdog attribute (changed while running)
 WATCHDOG_PARAMS = {"command_timeout_s": "timeout_s", "watchdog_action": "action",
@@ -65,13 +66,13 @@ class PlantNode(Node):
         self._timer = None
 
         self.values: dict = {}
-        engine_path = self._declare_one(core.ParamSpec(
+        engine_path = self._declare_one(param_table.ParamSpec(
             "engine", "string", "", "engine definition YAML ('' = the packaged engine)"))
         try:
             self.engine = load_engine(engine_path or None)
         except InputError as exc:
             raise ConfigError(f"engine {shown(engine_path)} cannot be loaded: {exc}") from None
-        solver = self._declare_one(core.param_specs()["solver"])
+        solver = self._declare_one(param_table.param_specs()["solver"])
         self.specs = plant_specs(self.engine, solver)
         for spec in self.specs.values():
             if spec.name not in self.values:
@@ -97,15 +98,15 @@ class PlantNode(Node):
         period = 1.0 / float(v["publish_rate"])
         rtf = float(v["real_time_factor"]) if self.sim_clock else 1.0
         self.fast = self.sim_clock and rtf == 0.0
-        self.sched = core.StepScheduler(self.step_s, self._timer_period_s(),
+        self.sched = step_timing.StepScheduler(self.step_s, self._timer_period_s(),
                                         rtf if rtf > 0 else 1.0)
         self.grid = PublishGrid(self.step_s, period)  # samples on model time (clock sim)
         self.diag_grid = PublishGrid(self.step_s, float(v["diagnostics_period"]))
         self.flush_grid = PublishGrid(self.step_s, FLUSH_PERIOD_S)
         self._next_diag_step = self._next_flush_step = 0
         self.overrun_warn = RecentWarn(OVERRUN_CLEAR_S)
-        self.chunker = core.FastChunker()
-        self.meter = core.RateMeter()
+        self.chunker = step_timing.FastChunker()
+        self.meter = step_timing.RateMeter()
         self.rtf_window = math.nan
         self._next_diag = None
         self.publish_cost_s = 0.0
@@ -143,7 +144,7 @@ class PlantNode(Node):
         """The operating point published: the recovery's last good (or held) record."""
         return self.recovery.record
 
-    def _declare_one(self, spec: core.ParamSpec):
+    def _declare_one(self, spec: param_table.ParamSpec):
         try:
             value = self.declare_parameter(spec.name, spec.default, descriptor(spec)).value
         except (InvalidParameterValueException, InvalidParameterTypeException,
@@ -157,8 +158,8 @@ class PlantNode(Node):
             value = []  # an empty list arrives as an empty byte array
         if spec.kind == "double_array" and isinstance(value, (bytes, list, tuple)):
             value = [float(x) for x in value] if all(
-                core.is_number(x) for x in value) else list(value)
-        reason = core.validate_param(spec, value)
+                param_table.is_number(x) for x in value) else list(value)
+        reason = param_table.validate_param(spec, value)
         if reason:
             raise ConfigError(reason)
         self.values[spec.name] = value
@@ -172,7 +173,7 @@ class PlantNode(Node):
             if p.name in self.specs and self.specs[p.name].kind == "double" and isinstance(
                     value, int) and not isinstance(value, bool):
                 value = float(value)
-            reason = core.runtime_change_error(p.name, value, pending, self.specs, held)
+            reason = param_table.runtime_change_error(p.name, value, pending, self.specs, held)
             if not reason and p.name == "faults":
                 reason = self._fault_error(value)
             if reason:
@@ -224,9 +225,9 @@ class PlantNode(Node):
             elif p.name == "command_policy":
                 self.intake.policy = value
             elif p.name.startswith("health."):
-                self.sim.set_health(core.health_from_values(self.values))
+                self.sim.set_health(param_table.health_from_values(self.values))
             else:
-                for cmd, (pmin, pmax, _) in core.COMMAND_PARAMS.items():
+                for cmd, (pmin, pmax, _) in param_table.COMMAND_PARAMS.items():
                     if p.name in (pmin, pmax):
                         self._set_command_range(cmd)
         self.get_logger().info("parameters changed: " + ", ".join(
@@ -255,7 +256,7 @@ class PlantNode(Node):
     def recorded_publisher(self, msg_type, topic):
         """A publisher on ``topic`` whose messages the run file records too.
 
-        Without rclpy's default QoS event handlers (``plant.qos.QUIET_PUB``).
+        Without rclpy's default QoS event handlers (``nodes.event_handlers.QUIET_PUB``).
         """
         pub = self.create_publisher(msg_type, topic, QOS, event_callbacks=QUIET_PUB)
         if self.runlog is not None:
@@ -264,7 +265,7 @@ class PlantNode(Node):
 
     def _make_publishers(self):
         self.outputs = OutputMessages(self.values["published_stations"], FRAME_ID)
-        self._out_pubs = {}  # relative topic -> publisher (vce_ros.plant.outputs builds the msgs)
+        self._out_pubs = {}  # relative topic -> publisher (vce_ros.runs.outputs builds the msgs)
         self._make_station_publishers()
         self.pub_diag = self.create_publisher(DiagnosticArray, "/diagnostics", QOS,
                                               event_callbacks=QUIET_PUB)
@@ -475,14 +476,14 @@ class PlantNode(Node):
                 self.get_logger().warning(f"command {cmd} {value!r} not applied: {exc}")
         if pending:
             self.recovery.commands_changed(clock_s)
-        if any(cmd in core.AMBIENT_LIMITS for cmd in pending):
+        if any(cmd in param_table.AMBIENT_LIMITS for cmd in pending):
             self._set_command_range("fuel_flow")  # widened to the corrected range there
 
     def _set_command_range(self, cmd):
         """The accepted range of ``cmd`` from its parameters at the flight condition now."""
-        low, high = core.command_range(cmd, self.values, self.sim.cond.ambient)
+        low, high = param_table.command_range(cmd, self.values, self.sim.cond.ambient)
         self.intake.limits[cmd] = (low, high)
-        self.sim.cond.limits[cmd] = (low, high, core.COMMAND_UNITS[cmd])
+        self.sim.cond.limits[cmd] = (low, high, param_table.COMMAND_UNITS[cmd])
         self.devices.set_range(cmd, (low, high))
 
     def _end_tick(self, clock_s):

@@ -32,8 +32,9 @@ from vce_ros.engine.resources import packaged_scenarios
 from vce_ros.engine.scenario import Scenario
 from vce_ros.engine.vocabulary import (AMBIENT_COMMANDS, GEOMETRY_COMMANDS, NUMERIC_COMMANDS,
                                        REHEAT_COMMANDS)
-from vce_ros.plant.node_main import NodeCli, input_error, own_command_line, spin_until_done
-from vce_ros.plant.qos import QOS
+from vce_ros.nodes.node_main import spin_until_done
+from vce_ros.plant.node_cli import NodeCli, input_error, own_command_line
+from vce_ros.runs.qos import QOS
 from vce_ros.plant.scenario_params import ParameterSchedule
 
 MATCH_SETTLE_S = 0.5  # s of wall time between seeing the plant and the first command

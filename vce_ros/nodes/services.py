@@ -27,10 +27,12 @@ from std_msgs.msg import String, UInt64MultiArray
 from std_srvs.srv import SetBool, Trigger
 
 from vce_ros.engine.vocabulary import NUMERIC_COMMANDS
-from vce_ros.plant import core
-from vce_ros.plant.cdr import decode_uint64_array
+from vce_ros.engine import vocabulary
+from vce_ros.plant import param_table
+from vce_ros.runs.cdr import decode_uint64_array
 from vce_ros.plant.lockstep import ACK_TOPIC, LockstepGate
-from vce_ros.plant.qos import ACK_QOS, QOS, QUIET_SUB
+from vce_ros.nodes.event_handlers import QUIET_SUB
+from vce_ros.runs.qos import ACK_QOS, QOS
 from vce_ros.plant.trim import TRIM_TARGETS, trim_fuel_flow
 
 WATCH_PERIOD_S = 0.25  # wall s between lockstep watch checks
@@ -104,9 +106,9 @@ class PlantControls:
               ("lockstep_waiting_for", gate.waiting_for() if gate.t_ns is not None else "")]
         if self.stalled:
             timeout = float(self.node.values["lockstep_timeout_s"])
-            return core.WARN, (f"lockstep stalled: nothing within lockstep_timeout_s = "
+            return vocabulary.WARN, (f"lockstep stalled: nothing within lockstep_timeout_s = "
                                f"{timeout:g} s; waiting for {gate.waiting_for()}"), kv
-        return core.OK, f"lockstep, {gate.exchanges} exchanges", kv
+        return vocabulary.OK, f"lockstep, {gate.exchanges} exchanges", kv
 
     def other_clock_publishers(self):
         """Other nodes that publish /clock while this plant does.
@@ -156,7 +158,7 @@ class PlantControls:
 
     def _on_reset(self, request, response):
         v = self.node.values
-        commands = {c: float(v[core.COMMAND_PARAMS[c][2]]) for c in NUMERIC_COMMANDS}
+        commands = {c: float(v[param_table.COMMAND_PARAMS[c][2]]) for c in NUMERIC_COMMANDS}
         commands.update(afterburner_fuel_flow=0.0, nozzle_exit_ratio=1.0)  # dry, convergent
         commands["mode"] = v["mode"]
         return _reply(response, *self._restart(commands, "reset to the initial trim"))

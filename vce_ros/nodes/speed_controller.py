@@ -40,12 +40,14 @@ from sensor_msgs.msg import JointState, Temperature
 from std_msgs.msg import Float64, String, UInt64MultiArray
 
 from vce_ros.control.law import ControlConfig, SpeedController
-from vce_ros.plant.cdr import (decode_first_double, decode_joint_velocity, decode_stamp_ns,
+from vce_ros.runs.cdr import (decode_first_double, decode_joint_velocity, decode_stamp_ns,
                                encode_ack, encode_float64)
-from vce_ros.plant.core import EXECUTOR_TEXT, EXECUTORS, SYNCS
+from vce_ros.plant.param_table import EXECUTORS, EXECUTOR_TEXT, SYNCS
 from vce_ros.plant.lockstep import ACK_TOPIC, SampleJoin
-from vce_ros.plant.node_main import NodeCli, ParamRow, spin_node
-from vce_ros.plant.qos import QOS, QUIET_PUB, QUIET_SUB
+from vce_ros.nodes.node_main import spin_node
+from vce_ros.plant.node_cli import NodeCli, ParamRow
+from vce_ros.nodes.event_handlers import QUIET_PUB, QUIET_SUB
+from vce_ros.runs.qos import QOS
 
 NODE_NAME = "vce_speed_controller"
 RAD_S_TO_RPM = 60.0 / (2.0 * math.pi)
@@ -175,7 +177,7 @@ class SpeedControllerNode(Node):
             f"{self.resolve_topic_name(prefix + MEASURED['nl'])}")
 
     # ------------------------------------------------------------------ inputs
-    # the measured inputs arrive serialized (raw) and are read with plant.cdr's decoders,
+    # the measured inputs arrive serialized (raw) and are read with runs.cdr's decoders,
     # and the commands go out serialized: no Python message is built in an exchange
     def _on_nl(self, data):
         got = self._read("nl", decode_joint_velocity, data)

@@ -1,11 +1,12 @@
-"""The live plant ``vce_plant`` and the pieces every node and run file shares.
+"""The live plant's logic, ROS-free: what ``vce_plant`` does, unit-tested without a ROS graph.
 
-Modules: core (ROS-free plant logic), limits (exceedances of an operating point), recovery
-(ROS-free stepping and recovery from failed steps), node (the ``vce_plant`` node), outputs
-(output and command messages) and cdr (their CDR encoding), runlog and mcap_records (run-file
-writer and reader), command_table (command tables from a run file), node_main (the main of
-every node), scenario_player (``vce_scenario``).
+Modules: param_table (every parameter, its range and checks), command_intake (command checks,
+sample-and-hold, rejection bursts), step_timing (steps due on the clock, fast chunks, rate),
+lockstep (publish grid, lockstep gate, sample join), limits (exceedances and the model's
+status), start (parameter values -> the running model), recovery (stepping and recovery from
+failed steps), trim (fuel flow of a target), scenario_params (the parameters a scenario sets),
+offline (a scenario stepped offline, with or without devices).
 
-May import: ``vce_ros.engine``, rclpy and ROS message packages, and modules of ``plant``.
-The run log lives here (not in ``runs``) because the plant node writes run files itself.
+May import: ``vce_ros.engine``, ``vce_ros.devices`` and modules of ``plant``; never rclpy or a
+ROS message package.
 """

@@ -10,8 +10,11 @@ stable one inside the maps (no off-map component, no surge, no overspeed).
 
 from __future__ import annotations
 
+import math
+
 from vce_ros.engine.components.afterburner import TT7_LIMIT_K
 from vce_ros.engine.solvers.steady import OVERSPEED_OF_DESIGN
+from vce_ros.engine.vocabulary import ERROR, OK, WARN
 
 SPOOLS = (("nl_rpm", "nL", 0), ("nh_rpm", "nH", 1))
 # the defaults of the plant's limit parameters (tt4_limit_k, overspeed_limit, surge_margin_min)
@@ -57,3 +60,41 @@ def exceedances(record: dict, design_speeds_rpm, overspeed_limit: float, tt4_lim
 def converged(ok: bool, found: dict[str, list[str]]) -> bool:
     """A step that succeeded at a point inside the maps, not past surge, not overspeed."""
     return ok and not (found["off_map"] or found["surge"] or found["overspeed"])
+
+
+def model_status(record: dict | None, ok: bool, reason: str, tt4_limit_k: float,
+                 design_speeds_rpm: tuple[float, float],
+                 overspeed_limit: float = OVERSPEED_LIMIT,
+                 surge_margin_min: float = SURGE_MARGIN_MIN
+                 ) -> tuple[int, str, list[tuple[str, str]]]:
+    """Level, message and key/values of the model for ``/diagnostics``.
+
+    ERROR when the model is not stepping (``ok`` False: outputs hold the last good state),
+    WARN on any exceedance of ``plant.limits.exceedances`` (each with its value), OK
+    otherwise. ``converged`` is False off the maps, past a surge line or overspeed.
+    """
+    if record is None:
+        return ERROR, "no operating point", []
+    found = exceedances(record, design_speeds_rpm, overspeed_limit, tt4_limit_k,
+                               surge_margin_min)
+    problems = [text for texts in found.values() for text in texts]
+    kv = [("converged", str(converged(ok, found))),
+          ("status", "ok" if ok else reason or "failed"),
+          ("residual", f"{record.get('residual', math.nan):.3g}"),
+          ("tt4_k", f"{record['stations']['4']['tt_k']:.1f}"),
+          ("tt4_limit_k", f"{tt4_limit_k:.1f}")]
+    for key, label, i in SPOOLS:
+        kv.append((f"{label}_pct_design", f"{100 * record[key] / design_speeds_rpm[i]:.2f}"))
+    kv += [(f"surge_margin_{comp}", f"{sm:.4f}") for comp, sm in record["surge_margins"].items()]
+    kv += [("surge", ",".join(record.get("surge", [])) or "none"),
+           ("lean_limit", str(bool(record.get("lean_limit")))),
+           ("off_map", ",".join(record.get("off_map", [])) or "none"),
+           ("nozzle_choked", str(bool(record.get("nozzle_choked")))),
+           ("overspeed", "; ".join(found["overspeed"]) or "none"),
+           ("over_temperature", "; ".join(found["over_temperature"]) or "none"),
+           ("limit_exceedances", "; ".join(problems) or "none")]
+    if not ok:
+        return ERROR, f"model step failed: {reason or 'failed'}", kv
+    if problems:
+        return WARN, "; ".join(problems), kv
+    return OK, "converged, within limits", kv

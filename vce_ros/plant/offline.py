@@ -9,7 +9,7 @@ instant that steps and hold until the next one. ``vce_sim run --out`` writes a r
 each instant (``runs.runfile``), ``vce_sim batch`` gathers a case's row (``tools.batch``).
 
 Without devices the steps take the scenario's per-step commands. With them
-(``OfflineDevices``) the run goes through the live plant's ``plant.devices.Devices``:
+(``OfflineDevices``) the run goes through the live plant's ``devices.device_set.Devices``:
 actuators, sensors with their seeded noise, the injected faults. At every instant that steps
 the scenario's commands at that instant are the actuators' demands (a command without an
 actuator acts at once): the commands held between instants, as ``vce_scenario`` publishes a
@@ -35,10 +35,10 @@ from vce_ros.engine.inputs import InputError, check_choice
 from vce_ros.engine.solvers.flowpath import N_TRACE, U_MSV
 from vce_ros.engine.solvers.steady import GEOMETRY_INDEX, REHEAT_INDEX
 from vce_ros.engine.vocabulary import MODES, NUMERIC_COMMANDS
-from vce_ros.plant import devices as plant_devices
-from vce_ros.plant.core import DEFAULT_STATIONS
-from vce_ros.plant.sensors import state_values
-from vce_ros.plant.watchdog import CommandWatchdog
+from vce_ros.devices import device_set as plant_devices
+from vce_ros.plant.param_table import DEFAULT_STATIONS
+from vce_ros.devices.sensors import state_values
+from vce_ros.devices.watchdog import CommandWatchdog
 
 DEVICES = ("none", "ideal", "modelled")
 MODE_NAMES = {opening: mode for mode, opening in MODES.items()}  # MSV target -> mode

@@ -1,28 +1,21 @@
-"""ROS-free logic of the live plant node ``vce_plant`` (unit-tested without a ROS graph).
+"""The live plant's parameter table, ROS-free: every parameter, its range and its checks.
 
-The node (``vce_ros.plant.node``) is a thin rclpy shell around these pieces:
+- ``ParamSpec`` / ``param_specs()``: the table (names, types, defaults, ranges, what a change
+  at run time does), read by the node's descriptors and ``--help`` (``nodes.parameters``).
+- ``validate_param()`` / ``validate_config()`` / ``runtime_change_error()`` /
+  ``safe_fuel_error()``: messages that name the value and say what is allowed.
+- ``command_range()`` / ``initial_ambient()`` and the command tables (units, limits, the
+  parameters that bound each command).
 
-- ``ParamSpec`` / ``param_specs()`` / ``validate_param()`` / ``validate_config()`` /
-  ``runtime_change_error()``: the parameter table, and messages that say what is allowed.
-- ``check_command()`` / ``CommandIntake``: validation of the four commands, sample-and-hold
-  (the latest accepted value waits in ``pending`` until the next model step takes it),
-  rejection counts per command and "warn once per burst" (``BurstGate``).
-- ``StepScheduler``: how many model steps are due on a publish tick so that model time follows
-  the clock (times a real-time factor) without drift; per-tick cap and overrun counting.
-- ``FastChunker``: chunk sizes for ``real_time_factor: 0`` (as fast as possible in a budget).
-- ``RateMeter``: real-time-factor estimate over a window.
-- ``model_status()``: the model part of ``/diagnostics`` (convergence, surge margins, off-map,
-  limit exceedances from ``plant.limits``) as a level, a message and key/value pairs.
-
-Length: the node's whole ROS-free logic in one place (parameter table and validation,
-command intake, step scheduling, diagnostics), so plant/node.py stays a thin rclpy shell.
+Length: one table of some forty parameters with their ranges and reasons, kept whole so that
+a parameter is defined in one place.
 """
 
 from __future__ import annotations
 
 import math
 import os
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 from vce_ros.engine.components.afterburner import AREA_RATIO_RANGE, WF_AB_MAX_KG_S
@@ -34,14 +27,11 @@ from vce_ros.engine.solvers.simulation import solver_volume_labels
 from vce_ros.engine.flight import fuel_range_factor
 from vce_ros.engine.solvers.steady import FUEL_COMMANDS, command_limits, fuel_range
 from vce_ros.engine.thermo.atmosphere import AMBIENT, ALTITUDE_M, ISA_DEVIATION_K, MACH
-from vce_ros.engine.vocabulary import (AMBIENT_COMMANDS, COMMANDS, DEFAULT_STEP, MAX_STEP_S, MODES,
+from vce_ros.engine.vocabulary import (AMBIENT_COMMANDS, DEFAULT_STEP, MAX_STEP_S, MODES,
                                        SOLVERS, STEP_RANGE_S)
-from vce_ros.plant import limits
 from vce_ros.plant.limits import OVERSPEED_LIMIT, SURGE_MARGIN_MIN, TT4_LIMIT_K
 from vce_ros.plant.trim import TRIM_TARGETS
 
-OK, WARN, ERROR = 0, 1, 2  # diagnostic_msgs/DiagnosticStatus levels
-LEVEL_NAMES = {OK: "OK", WARN: "WARN", ERROR: "ERROR"}
 COMMAND_UNITS = {"fuel_flow": "kg/s", "nozzle_area": "m^2", "lpt_guide_area": "m^2",
                  "altitude_m": "m", "mach": "", "isa_deviation_k": "K",
                  "afterburner_fuel_flow": "kg/s", "nozzle_exit_ratio": "",
@@ -84,18 +74,12 @@ EXECUTORS = ("events", "single")  # node_main.make_executor
 EXECUTOR_TEXT = ("events: rclpy's EventsExecutor (C++, about half the CPU time a message of "
                  "the SingleThreadedExecutor); single: the SingleThreadedExecutor")
 VOLUMES_MODES = ("reference", "adaptive")
-BURST_GAP_S = 1.0  # a burst of rejections ends after this long without one
 POLICIES = ("reject", "saturate")
 DEVICE_MODES = ("modelled", "ideal")
 WATCHDOG_ACTIONS = ("hold", "safe_fuel")
 
 
-def station_token(label: str) -> str:
-    """Topic name token of a station: ROS names may not start a token with a digit (s13)."""
-    return "s" + label
 
-
-# --------------------------------------------------------------------------- parameters
 
 @dataclass(frozen=True)
 class ParamSpec:
@@ -421,324 +405,3 @@ def runtime_change_error(name: str, value: Any, values: dict[str, Any],
                         f"would fall outside {low:g}..{high:g} {unit}; command a value inside "
                         "first")
     return None
-
-
-# --------------------------------------------------------------------------- commands
-
-def check_command(name: str, value: Any, low: float = -math.inf, high: float = math.inf) -> str:
-    """Return '' when a command value is acceptable, else the reason (cheap; never raises).
-
-    Numbers below 0 are refused except for the flight condition (altitude down to -500 m,
-    a cold day's negative ISA deviation) and the CDFS guide vane angle (opened past 0).
-    """
-    if name == "mode":
-        if value in MODES:
-            return ""
-        return f"mode {shown(value)} unknown; allowed: {', '.join(MODES)}"
-    unit = COMMAND_UNITS.get(name, "")
-    if not is_number(value):
-        return f"{name} {shown(value)} is not a number; allowed {low:g}..{high:g} {unit}"
-    if not math.isfinite(value):
-        return f"{name} {shown(value)} is not finite; allowed {low:g}..{high:g} {unit}"
-    if value < 0 and name not in AMBIENT_LIMITS and name != "cdfs_igv_angle":
-        return f"{name} {value:g} {unit} is negative; allowed {low:g}..{high:g} {unit}"
-    if not low <= value <= high:
-        return f"{name} {value:g} {unit} is outside the allowed {low:g}..{high:g} {unit}"
-    return ""
-
-
-class BurstGate:
-    """Warn once per burst: a burst ends after ``gap_s`` without an event."""
-
-    __slots__ = ("active", "count", "gap_s", "last")
-
-    def __init__(self, gap_s: float = BURST_GAP_S):
-        self.gap_s = gap_s
-        self.last = -math.inf
-        self.active = False
-        self.count = 0  # events in the current burst
-
-    def event(self, now_s: float) -> bool:
-        """Register an event; True if it starts a new burst (the caller warns)."""
-        new = now_s - self.last > self.gap_s
-        if new:
-            self.count = 0
-        self.last = now_s
-        self.active = True
-        self.count += 1
-        return new
-
-    def ended(self, now_s: float) -> int:
-        """If the current burst has just ended, return its event count once; else 0."""
-        if self.active and now_s - self.last > self.gap_s:
-            self.active = False
-            return self.count
-        return 0
-
-
-@dataclass
-class CommandIntake:
-    """Validated, sample-and-hold commands with rejection bookkeeping.
-
-    ``offer()`` is what a subscription callback calls: it validates, stores the latest accepted
-    value in ``pending`` (the next model step takes it with ``take_pending()``) and counts
-    rejections. ``held`` is the last accepted value of every command.
-    """
-
-    limits: dict[str, tuple[float, float]]
-    held: dict[str, Any]
-    gap_s: float = BURST_GAP_S
-    policy: str = "reject"  # or saturate: an out-of-range number is clamped and counted
-    pending: dict[str, Any] = field(default_factory=dict)
-    rejected: dict[str, int] = field(default_factory=dict)
-    saturated: dict[str, int] = field(default_factory=dict)
-    received: dict[str, int] = field(default_factory=dict)
-    last_reason: dict[str, str] = field(default_factory=dict)
-    last_saturation: dict[str, str] = field(default_factory=dict)
-    gates: dict[str, BurstGate] = field(default_factory=dict)
-
-    def __post_init__(self):
-        for name in COMMANDS:
-            self.rejected.setdefault(name, 0)
-            self.saturated.setdefault(name, 0)
-            self.received.setdefault(name, 0)
-            self.gates.setdefault(name, BurstGate(self.gap_s))
-
-    def offer(self, name: str, value: Any, now_s: float) -> tuple[bool, str, bool]:
-        """Take one received command; return (accepted, reason, warn_now).
-
-        Accepted with a reason: saturated (policy ``saturate``), the clamped value applied.
-        """
-        self.received[name] += 1
-        low, high = self.limits.get(name, (-math.inf, math.inf))
-        reason = check_command(name, value, low, high)
-        if reason and self.policy == "saturate" and name != "mode" and is_number(
-                value) and math.isfinite(value):
-            self.saturated[name] += 1
-            value = min(max(float(value), low), high)
-            self.last_saturation[name] = f"{reason}: clamped to {value:g} {COMMAND_UNITS[name]}"
-            self.pending[name] = self.held[name] = value
-            return True, self.last_saturation[name], self.gates[name].event(now_s)
-        if not reason:
-            self.pending[name] = value
-            self.held[name] = value
-            return True, "", False
-        self.rejected[name] += 1
-        self.last_reason[name] = reason
-        return False, reason, self.gates[name].event(now_s)
-
-    def take_pending(self) -> dict[str, Any]:
-        """Commands accepted since the last call (latest value each), then cleared."""
-        pending, self.pending = self.pending, {}
-        return pending
-
-    def ended_bursts(self, now_s: float) -> dict[str, int]:
-        """Commands whose rejection burst ended now, with the burst's rejection count."""
-        out = {}
-        for name, gate in self.gates.items():
-            n = gate.ended(now_s)
-            if n:
-                out[name] = n
-        return out
-
-    def total_rejected(self) -> int:
-        """Rejected commands over all topics."""
-        return sum(self.rejected.values())
-
-
-# --------------------------------------------------------------------------- scheduling
-
-class StepScheduler:
-    """Model steps due per publish tick so that model time tracks ``rtf`` x clock time.
-
-    Model time is ``steps * step_s``; ``due(clock_s)`` (clock seconds on a steady clock)
-    returns how many steps to integrate now and counts them as done. The first call anchors
-    model time 0 to that clock time. Target step counts are computed from the anchor (not
-    accumulated per tick), so there is no drift. A tick may integrate at most ``cap`` steps
-    (``max_catchup_periods`` publish periods worth); beyond that the backlog is dropped (model
-    time slips, ``slipped_steps``) instead of spiralling. A tick is an overrun when its due
-    steps exceeded the cap or it came later than ``late_factor`` periods after the previous one.
-    At ``real_time_factor: 0`` there is no schedule: ``fast_tick`` counts the ticks and steps.
-    """
-
-    def __init__(self, step_s: float, period_s: float, rtf: float = 1.0,
-                 max_catchup_periods: float = 5.0, late_factor: float = 2.0,
-                 startup_s: float = 2.0):
-        if step_s <= 0 or period_s <= 0 or rtf <= 0:
-            raise ValueError("step_s, period_s and rtf must be positive")
-        self.step_s = float(step_s)
-        self.period_s = float(period_s)
-        self.rtf = float(rtf)
-        self.max_catchup_periods = float(max_catchup_periods)
-        self.late_factor = float(late_factor)
-        self.steps = 0
-        self.ticks = 0
-        self.overruns = 0
-        self.startup_overruns = 0
-        self.startup_s = float(startup_s)
-        self.start_clock: float | None = None
-        self.late_ticks = 0
-        self.capped_ticks = 0
-        self.slipped_steps = 0
-        self.max_due = 0
-        self.anchor_clock: float | None = None
-        self.anchor_steps = 0
-        self.prev_clock: float | None = None
-
-    @property
-    def cap(self) -> int:
-        """Most steps one tick integrates."""
-        return max(1, int(math.ceil(self.max_catchup_periods * self.period_s * self.rtf
-                                    / self.step_s - 1e-9)))
-
-    @property
-    def model_time_s(self) -> float:
-        """Model time of the steps done."""
-        return self.steps * self.step_s
-
-    def target_steps(self, clock_s: float) -> int:
-        """Steps that should be done by ``clock_s``."""
-        exact = (clock_s - self.anchor_clock) * self.rtf / self.step_s
-        return self.anchor_steps + int(math.floor(exact + 1e-6))
-
-    def due(self, clock_s: float) -> int:
-        """Steps to integrate on the tick at ``clock_s`` (counted as done)."""
-        self.ticks += 1
-        if self.anchor_clock is None:
-            self.anchor_clock = self.prev_clock = self.start_clock = clock_s
-            self.anchor_steps = self.steps
-            return 0
-        overrun = False
-        if clock_s - self.prev_clock > self.late_factor * self.period_s:
-            self.late_ticks += 1
-            overrun = True
-        self.prev_clock = clock_s
-        n = max(0, self.target_steps(clock_s) - self.steps)
-        self.max_due = max(self.max_due, n)
-        if n > self.cap:
-            self.capped_ticks += 1
-            overrun = True
-            self.slipped_steps += n - self.cap
-            n = self.cap
-            self.reanchor(clock_s, self.steps + n)
-        self.overruns += overrun
-        if overrun and clock_s - self.start_clock < self.startup_s:
-            self.startup_overruns += 1
-        self.steps += n
-        return n
-
-    def fast_tick(self, steps: int) -> None:
-        """Count a tick at ``real_time_factor: 0`` that integrated ``steps`` (no schedule)."""
-        self.ticks += 1
-        self.steps += steps
-        self.max_due = max(self.max_due, steps)
-
-    def reanchor(self, clock_s: float, steps: int | None = None) -> None:
-        """Tie model step count ``steps`` (default: those done) to clock time ``clock_s``."""
-        self.anchor_clock = clock_s
-        self.anchor_steps = self.steps if steps is None else steps
-
-    def set_rtf(self, rtf: float, clock_s: float) -> None:
-        """Change the real-time factor from ``clock_s`` on (continuous model time)."""
-        if rtf <= 0:
-            raise ValueError("rtf must be positive")
-        if self.anchor_clock is not None:
-            self.reanchor(clock_s)
-        self.rtf = float(rtf)
-
-    def set_period(self, period_s: float) -> None:
-        """Change the publish period (the cap and the lateness test follow)."""
-        self.period_s = float(period_s)
-
-    def clock_of_model(self, model_time_s: float) -> float:
-        """Clock time (s) that corresponds to a model time under the current anchor."""
-        anchor = 0.0 if self.anchor_clock is None else self.anchor_clock
-        return anchor + (model_time_s - self.anchor_steps * self.step_s) / self.rtf
-
-
-class FastChunker:
-    """Chunk size for running as fast as possible within a time budget per tick.
-
-    Keeps an exponential average of the cost of one model step and proposes chunks that take
-    about ``fraction`` of the remaining budget (at least 1 step).
-    """
-
-    def __init__(self, fraction: float = 0.25, initial_cost_s: float = 20e-6,
-                 max_chunk: int = 100_000):
-        self.fraction = fraction
-        self.cost_s = initial_cost_s
-        self.max_chunk = max_chunk
-
-    def chunk(self, remaining_s: float) -> int:
-        """Steps to run next with ``remaining_s`` of budget left."""
-        return int(min(self.max_chunk, max(1.0, self.fraction * remaining_s / self.cost_s + 1e-9)))
-
-    def observe(self, steps: int, elapsed_s: float) -> None:
-        """Update the step-cost estimate from one chunk."""
-        if steps > 0 and elapsed_s > 0:
-            self.cost_s = 0.7 * self.cost_s + 0.3 * elapsed_s / steps
-
-
-class RateMeter:
-    """Real-time factor = model seconds per clock second, over the last window and overall."""
-
-    def __init__(self):
-        self.first: tuple[float, float] | None = None
-        self.last: tuple[float, float] | None = None
-        self.window: float = math.nan
-
-    def sample(self, clock_s: float, model_s: float) -> float:
-        """Add a sample; return the factor since the previous sample (nan on the first)."""
-        if self.first is None:
-            self.first = (clock_s, model_s)
-        elif clock_s > self.last[0]:
-            self.window = (model_s - self.last[1]) / (clock_s - self.last[0])
-        self.last = (clock_s, model_s)
-        return self.window
-
-    @property
-    def overall(self) -> float:
-        """Factor since the first sample (nan until two samples)."""
-        if self.first is None or self.last[0] <= self.first[0]:
-            return math.nan
-        return (self.last[1] - self.first[1]) / (self.last[0] - self.first[0])
-
-
-# --------------------------------------------------------------------------- diagnostics
-
-def model_status(record: dict | None, ok: bool, reason: str, tt4_limit_k: float,
-                 design_speeds_rpm: tuple[float, float],
-                 overspeed_limit: float = OVERSPEED_LIMIT,
-                 surge_margin_min: float = SURGE_MARGIN_MIN
-                 ) -> tuple[int, str, list[tuple[str, str]]]:
-    """Level, message and key/values of the model for ``/diagnostics``.
-
-    ERROR when the model is not stepping (``ok`` False: outputs hold the last good state),
-    WARN on any exceedance of ``plant.limits.exceedances`` (each with its value), OK
-    otherwise. ``converged`` is False off the maps, past a surge line or overspeed.
-    """
-    if record is None:
-        return ERROR, "no operating point", []
-    found = limits.exceedances(record, design_speeds_rpm, overspeed_limit, tt4_limit_k,
-                               surge_margin_min)
-    problems = [text for texts in found.values() for text in texts]
-    kv = [("converged", str(limits.converged(ok, found))),
-          ("status", "ok" if ok else reason or "failed"),
-          ("residual", f"{record.get('residual', math.nan):.3g}"),
-          ("tt4_k", f"{record['stations']['4']['tt_k']:.1f}"),
-          ("tt4_limit_k", f"{tt4_limit_k:.1f}")]
-    for key, label, i in limits.SPOOLS:
-        kv.append((f"{label}_pct_design", f"{100 * record[key] / design_speeds_rpm[i]:.2f}"))
-    kv += [(f"surge_margin_{comp}", f"{sm:.4f}") for comp, sm in record["surge_margins"].items()]
-    kv += [("surge", ",".join(record.get("surge", [])) or "none"),
-           ("lean_limit", str(bool(record.get("lean_limit")))),
-           ("off_map", ",".join(record.get("off_map", [])) or "none"),
-           ("nozzle_choked", str(bool(record.get("nozzle_choked")))),
-           ("overspeed", "; ".join(found["overspeed"]) or "none"),
-           ("over_temperature", "; ".join(found["over_temperature"]) or "none"),
-           ("limit_exceedances", "; ".join(problems) or "none")]
-    if not ok:
-        return ERROR, f"model step failed: {reason or 'failed'}", kv
-    if problems:
-        return WARN, "; ".join(problems), kv
-    return OK, "converged, within limits", kv

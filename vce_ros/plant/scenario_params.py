@@ -14,10 +14,10 @@ import numpy as np
 from vce_ros.engine.health import QUANTITIES
 from vce_ros.engine.inputs import InputError, clip
 from vce_ros.engine.vocabulary import COMPONENTS
-from vce_ros.plant.faults import ACTUATOR_KINDS, parse_faults
-from vce_ros.plant.sensors import channels
-from vce_ros.plant.core import STATION_LABELS
-from vce_ros.plant.actuators import ACTUATED
+from vce_ros.devices.faults import ACTUATOR_KINDS, parse_faults
+from vce_ros.devices.sensors import channels
+from vce_ros.plant.param_table import STATION_LABELS
+from vce_ros.devices.actuators import ACTUATED
 
 HEALTH_PERIOD_S = 0.1  # s of scenario time between two health updates
 

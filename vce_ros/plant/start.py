@@ -3,7 +3,7 @@
 ``start_model`` is what ``vce_plant`` does with its parameter values before it makes any
 publisher: the cross-parameter checks, the flight condition and initial commands, the
 virtual volumes, the steady starting point (the trim), the step recovery and the devices
-around the model (actuators, sensors, watchdog: ``plant.devices``). Anything it
+around the model (actuators, sensors, watchdog: ``devices.device_set``). Anything it
 cannot start with is a ``ConfigError`` (an ``InputError``: one line, exit code 2) that says
 why; the property test (``test/test_plant_params.py``) drives it over every parameter.
 """
@@ -19,9 +19,10 @@ from vce_ros.engine.solvers.flowpath import U_WF
 from vce_ros.engine.solvers.steady import REHEAT_INDEX, Conditions
 from vce_ros.engine.tuning.adaptive import adaptive_lookup, load_table
 from vce_ros.engine.vocabulary import GEOMETRY_COMMANDS, NUMERIC_COMMANDS, REHEAT_COMMANDS
-from vce_ros.plant import core, devices
+from vce_ros.plant import command_intake, param_table
+from vce_ros.devices import device_set as devices
 from vce_ros.plant.recovery import Recovery
-from vce_ros.plant.watchdog import CommandWatchdog
+from vce_ros.devices.watchdog import CommandWatchdog
 
 
 class ConfigError(InputError):
@@ -34,14 +35,14 @@ class ModelStart:
 
     sim: Simulation
     recovery: Recovery
-    intake: core.CommandIntake
+    intake: command_intake.CommandIntake
     devices: devices.Devices
     volumes_note: str  # why the tuned table's volumes are not exactly the step's ('' = they are)
 
 
-def start_model(engine, values: dict, specs: dict[str, core.ParamSpec]) -> ModelStart:
+def start_model(engine, values: dict, specs: dict[str, param_table.ParamSpec]) -> ModelStart:
     """Start the model at the parameter ``values`` (every spec's value); ConfigError if not."""
-    errors = core.validate_config(values, specs)
+    errors = param_table.validate_config(values, specs)
     if errors:
         raise ConfigError("; ".join(errors))
     v = values
@@ -51,18 +52,18 @@ def start_model(engine, values: dict, specs: dict[str, core.ParamSpec]) -> Model
                           altitude_m=float(v["altitude_m"]), mach=float(v["mach"]),
                           isa_deviation_k=float(v["isa_deviation_k"]))
         limits = {}
-        for cmd, (_, _, pinit) in core.COMMAND_PARAMS.items():
-            limits[cmd] = core.command_range(cmd, v, cond.ambient)
-            cond.limits[cmd] = (*limits[cmd], core.COMMAND_UNITS[cmd])
+        for cmd, (_, _, pinit) in param_table.COMMAND_PARAMS.items():
+            limits[cmd] = param_table.command_range(cmd, v, cond.ambient)
+            cond.limits[cmd] = (*limits[cmd], param_table.COMMAND_UNITS[cmd])
             cond.set(cmd, float(v[pinit]))
-        for cmd, limit in core.AMBIENT_LIMITS.items():
+        for cmd, limit in param_table.AMBIENT_LIMITS.items():
             limits[cmd] = (limit.low, limit.high)
-        limits.update(core.REHEAT_LIMITS)
+        limits.update(param_table.REHEAT_LIMITS)
         limits.update({cmd: cond.limits[cmd][:2] for cmd in GEOMETRY_COMMANDS})
         volumes, note = list(v["volumes"]) or None, ""
         if v["volumes_mode"] == "adaptive" and solver != "nr":
             volumes, note = adaptive_lookup(step, load_table(v["volumes_table"] or None))
-        sim = Simulation(engine, solver, step, cond, volumes, core.health_from_values(v))
+        sim = Simulation(engine, solver, step, cond, volumes, param_table.health_from_values(v))
         # compile (or load from numba's cache) the stepping code before the clock starts, on
         # a throwaway copy, so the first tick does not stall for a JIT compile
         Simulation(engine, solver, step, copy.deepcopy(cond), volumes).advance(1)
@@ -74,12 +75,12 @@ def start_model(engine, values: dict, specs: dict[str, core.ParamSpec]) -> Model
                           + start_hint(engine, cond)) from None
     except (InputError, ValueError) as exc:
         raise ConfigError(f"the plant cannot start at these parameters: {exc}") from None
-    held = {c: float(v[core.COMMAND_PARAMS[c][2]]) for c in NUMERIC_COMMANDS}
+    held = {c: float(v[param_table.COMMAND_PARAMS[c][2]]) for c in NUMERIC_COMMANDS}
     held["mode"] = v["mode"]
-    held.update({c: float(v[c]) for c in core.AMBIENT_LIMITS})
+    held.update({c: float(v[c]) for c in param_table.AMBIENT_LIMITS})
     held.update({c: float(cond.u[REHEAT_INDEX[c]]) for c in REHEAT_COMMANDS})
     held.update({c: float("nan") for c in GEOMETRY_COMMANDS})  # on the default schedule
-    intake = core.CommandIntake(limits=limits, held=held, policy=v["command_policy"])
+    intake = command_intake.CommandIntake(limits=limits, held=held, policy=v["command_policy"])
     return ModelStart(sim, recovery, intake, start_devices(v, recovery, held, limits), note)
 
 

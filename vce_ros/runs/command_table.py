@@ -28,7 +28,7 @@ from typing import Any
 
 from vce_ros.engine.inputs import InputError
 from vce_ros.engine.vocabulary import COMMANDS
-from vce_ros.plant.mcap_records import RunFileError, read_messages
+from vce_ros.runs.mcap_records import RunFileError, read_messages
 
 TYPES = {"fuel_flow": "std_msgs/msg/Float64", "nozzle_area": "std_msgs/msg/Float64",
          "lpt_guide_area": "std_msgs/msg/Float64", "mode": "std_msgs/msg/String",

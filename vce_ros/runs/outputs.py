@@ -14,10 +14,10 @@ messages on the same relative topics (``docs/INTERFACE.md``):
 The live plant also publishes its devices (``device_topics``, ``OutputMessages.frame``):
 ``actuators/<command>`` (Vector3Stamped: ``.x`` the actuator position the engine gets, ``.y``
 its demand, the accepted command) and ``sensed/<topic>``, what a controller reads: the true
-topic of the same name seen through its sensor (``vce_ros.plant.sensors``), same type and unit.
+topic of the same name seen through its sensor (``vce_ros.devices.sensors``), same type and unit.
 
-``OutputMessages.frame`` writes a sample's CDR (``vce_ros.plant.cdr`` layouts) into one
-buffer (``plant.sample_frame``), the same bytes for DDS and the run file.
+``OutputMessages.frame`` writes a sample's CDR (``vce_ros.runs.cdr`` layouts) into one
+buffer (``runs.sample_frame``), the same bytes for DDS and the run file.
 ``command_messages`` builds the four command messages, and
 ``diagnostic_array`` a ``/diagnostics`` array from (name, level, message, key/values).
 """
@@ -35,15 +35,16 @@ from std_msgs.msg import Float64, Float64MultiArray, MultiArrayDimension, String
 
 from vce_ros.engine.vocabulary import COMPONENTS
 from vce_ros.engine.health import HEALTH_KEYS, QUANTITIES
-from vce_ros.plant.cdr import (StampedEncoder, decode_float64, decode_string,
+from vce_ros.runs.cdr import (StampedEncoder, decode_float64, decode_string,
                                encode_float64_multiarray, encode_string)
 from vce_ros.engine.vocabulary import NUMERIC_COMMANDS
 from vce_ros.engine.solvers.flowpath import (A_FN, A_NH, A_NL, A_SFC, A_WF, N_AUX, N_COLS,
                                              PS, PT, S2, STATIONS, TT, W)
 from vce_ros.engine.solvers.steady import MIXER_INLETS
-from vce_ros.plant.core import DEFAULT_STATIONS, station_token
-from vce_ros.plant.sample_frame import SampleFrame
-from vce_ros.plant.sensors import channels
+from vce_ros.engine.vocabulary import station_token
+from vce_ros.plant.param_table import DEFAULT_STATIONS
+from vce_ros.runs.sample_frame import SampleFrame
+from vce_ros.devices.sensors import channels
 
 FRAME_ID = "vce"
 RPM_TO_RAD_S = 2.0 * math.pi / 60.0
@@ -112,7 +113,7 @@ class OutputMessages:
 
     ``stations`` is the published-stations list (labels as in ``flowpath.STATIONS``);
     ``set_stations`` changes it at run time (the node adds/removes publishers to match).
-    Messages are CDR-encoded directly (``vce_ros.plant.cdr``), the same bytes for DDS and the
+    Messages are CDR-encoded directly (``vce_ros.runs.cdr``), the same bytes for DDS and the
     run file.
     """
 
@@ -145,7 +146,7 @@ class OutputMessages:
         """The sample of an ``OperatingPoint`` stamped (sec, nanosec), written into its frame.
 
         The outputs (``topics()``) with the values of the point's record, read from its
-        arrays; with ``devices`` (``plant.devices.DeviceValues``: the actuators' position and
+        arrays; with ``devices`` (``devices.device_set.DeviceValues``: the actuators' position and
         demand, the sensed values in the record's unit, K, Pa, rpm, kg/s, m^2, dropouts left
         out) the device topics after them (``device_topics``). The frame (``SampleFrame``) is
         reused while its layout holds: read it before the next call.

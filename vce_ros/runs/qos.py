@@ -1,4 +1,4 @@
-"""The QoS profiles of vce_ros's topics: one place, every node uses them.
+"""The QoS profiles of vce_ros's topics: one place, every node and run file uses them.
 
 ``QOS`` (commands, outputs, /clock, events): reliable, volatile, keep last 10: a late
 subscriber gets no history, a slow one the last tenth of a second at 100 Hz. ``ACK_QOS``
@@ -6,19 +6,14 @@ subscriber gets no history, a slow one the last tenth of a second at 100 Hz. ``A
 (the plant's ``faults`` topic, published on every change): reliable, transient local, keep
 last 1, so a subscriber that comes late gets the faults injected now.
 
-``QUIET_PUB`` and ``QUIET_SUB``: no QoS event handlers. rclpy's defaults add two waitables
-(incompatible QoS, incompatible type) to every publisher and subscription, which the
-executor walks on every wait: a spin of a node of the controller's size costs about 350 us
-with them, 240 us without (``scripts/bench_rclpy_costs.py``).
+Value types only (``rclpy.qos``, no ROS graph): a run file records them as each channel's
+``offered_qos_profiles``. The nodes' event handlers are ``nodes.event_handlers``.
 """
-from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
 from rclpy.qos import QoSDurabilityPolicy, QoSHistoryPolicy, QoSProfile, QoSReliabilityPolicy
 
 QOS = QoSProfile(history=QoSHistoryPolicy.KEEP_LAST, depth=10,
                  reliability=QoSReliabilityPolicy.RELIABLE,
                  durability=QoSDurabilityPolicy.VOLATILE)
-QUIET_PUB = PublisherEventCallbacks(use_default_callbacks=False)
-QUIET_SUB = SubscriptionEventCallbacks(use_default_callbacks=False)
 ACK_QOS = QoSProfile(history=QoSHistoryPolicy.KEEP_LAST, depth=100,
                      reliability=QoSReliabilityPolicy.RELIABLE,
                      durability=QoSDurabilityPolicy.VOLATILE)

@@ -1,11 +1,11 @@
 """Offline run files: ``vce_sim run SCENARIO --out FILE.mcap`` (the plant's MCAP layout).
 
 The scenario is stepped by ``plant.offline.ScenarioDriver``, one chunk per publish instant,
-exactly as ``vce_plant`` schedules its steps on a publish tick (``plant.core.StepScheduler``:
-at publish instant ``j`` of period ``1/publish_rate`` the steps up to
-``floor(j * period / step)`` are done; with a step longer than the period some instants get
+exactly as ``vce_plant`` schedules its steps on a publish tick
+(``plant.step_timing.StepScheduler``: at publish instant ``j`` of period ``1/publish_rate``
+the steps up to ``floor(j * period / step)`` are done; with a step longer than the period some instants get
 no new step and republish the held operating point, like the live plant). After each chunk
-``sim.point()`` goes through ``vce_ros.plant.outputs.OutputMessages`` and is written with
+``sim.point()`` goes through ``vce_ros.runs.outputs.OutputMessages`` and is written with
 ``RunLog`` under the namespace (``/vce``), stamped with model time (like ``clock: sim``).
 A chunk ends every ``FLUSH_PERIOD_S`` of model time (a live plant's chunks at real time), not
 of wall time, so the same run gives the same file.
@@ -55,20 +55,21 @@ from diagnostic_msgs.msg import DiagnosticArray
 from std_msgs.msg import String
 
 from vce_ros import __version__
-from vce_ros.plant import core, limits
+from vce_ros.engine import vocabulary
+from vce_ros.plant import limits, param_table
 from vce_ros.engine.definition import portable_path
 from vce_ros.engine.inputs import InputError, shown
 from vce_ros.engine.solvers.flowpath import TRACE, U_MSV
 from vce_ros.engine.solvers.simulation import RunResult, Simulation
 from vce_ros.engine.vocabulary import AMBIENT_COMMANDS, GEOMETRY_COMMANDS, REHEAT_COMMANDS
-from vce_ros.plant.cdr import encode_diagnostics, encode_string
+from vce_ros.runs.cdr import encode_diagnostics, encode_string
 from vce_ros.plant.offline import MODE_NAMES, OfflineDevices, ScenarioDriver, device_config
-from vce_ros.plant.outputs import (COMMAND_TOPICS, DIAGNOSTICS_TOPIC, FRAME_ID,
+from vce_ros.runs.outputs import (COMMAND_TOPICS, DIAGNOSTICS_TOPIC, FRAME_ID,
                                    OutputMessages, command_messages, device_topics)
-from vce_ros.plant.mcap_records import (DamagedChunkError, RunFileError, message_class,
+from vce_ros.runs.mcap_records import (DamagedChunkError, RunFileError, message_class,
                                         records)
-from vce_ros.plant.runlog import FLUSH_PERIOD_S, RunLog, decode_message
-from vce_ros.plant.qos import FAULTS_QOS, QOS
+from vce_ros.runs.runlog import FLUSH_PERIOD_S, RunLog, decode_message
+from vce_ros.runs.qos import FAULTS_QOS, QOS
 
 NAMESPACE = "/vce"
 
@@ -95,7 +96,7 @@ def _recorded(topic, scenario):
 def _diagnostics(sim, sec, nanosec, publish_rate, engine, commands):
     """The offline run's /diagnostics at (sec, nanosec), serialized (``encode_diagnostics``)."""
     rec = sim.record()
-    m_level, m_msg, m_kv = core.model_status(
+    m_level, m_msg, m_kv = limits.model_status(
         rec, sim.ok, sim.reason(), limits.TT4_LIMIT_K, tuple(engine.design.n_rpm))
     loop_kv = [("solver", sim.solver), ("step_s", f"{sim.step_s:g}"), ("clock", "offline"),
                ("publish_rate_hz", f"{publish_rate:g}"),
@@ -104,9 +105,9 @@ def _diagnostics(sim, sec, nanosec, publish_rate, engine, commands):
     c_kv = [(f"{k}_held", f"{v}") for k, v in commands.items()]
     name = "vce_sim run"
     return encode_diagnostics(sec, nanosec, FRAME_ID, (
-        (f"{name}: loop", core.OK, "offline run", FRAME_ID, loop_kv),
+        (f"{name}: loop", vocabulary.OK, "offline run", FRAME_ID, loop_kv),
         (f"{name}: model", m_level, m_msg, FRAME_ID, m_kv),
-        (f"{name}: commands", core.OK, "scenario commands", FRAME_ID, c_kv)))
+        (f"{name}: commands", vocabulary.OK, "scenario commands", FRAME_ID, c_kv)))
 
 
 def _metadata(engine, scenario, sim, publish_rate, stations, devices, faults):
@@ -146,7 +147,7 @@ class RecordedRun(RunResult):
 
 
 def run_to_file(engine, scenario, path, solver="improved", step=None, volumes=None,
-                publish_rate=100.0, stations=core.DEFAULT_STATIONS, namespace=NAMESPACE,
+                publish_rate=100.0, stations=param_table.DEFAULT_STATIONS, namespace=NAMESPACE,
                 extra_metadata=None, devices="none", devices_file="", faults=()):
     """Run ``scenario`` and write the run file ``path``.
 
@@ -159,10 +160,10 @@ def run_to_file(engine, scenario, path, solver="improved", step=None, volumes=No
     """
     if not 0.1 <= publish_rate <= 1000.0:
         raise InputError(f"publish rate {publish_rate!r} Hz outside 0.1..1000 Hz")
-    bad = [s for s in stations if s not in core.STATION_LABELS]
+    bad = [s for s in stations if s not in param_table.STATION_LABELS]
     if bad:
         raise InputError(f"unknown station label(s) {shown(', '.join(bad))}; allowed: "
-                         + " ".join(core.STATION_LABELS))
+                         + " ".join(param_table.STATION_LABELS))
     sim = Simulation(engine, solver, step, scenario.start_conditions(engine), volumes,
                      scenario.health_at(0.0, engine))
     dev = None if devices == "none" else OfflineDevices(

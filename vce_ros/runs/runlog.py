@@ -26,7 +26,7 @@ uses them, so the file can be read linearly without its summary.
 Why not ``mcap.writer.Writer``: its per-message path costs ~4-5 us of Python on top of
 ``serialize_message`` (3-7 us). Here a message is one ``struct.pack`` of the record header plus
 two list appends; ``write_batch`` takes several in one pass. The plant's sample (its
-seventy-odd outputs of one stamp) comes as a ``plant.sample_frame.SampleFrame`` whose buffer
+seventy-odd outputs of one stamp) comes as a ``runs.sample_frame.SampleFrame`` whose buffer
 already holds the records: ``write_frame`` sets their sequence numbers and times
 (``sample_frame.scatter``) and appends the buffer whole; the samples' message index entries
 are written from one array when the chunk ends. The non-hot records are encoded with
@@ -95,9 +95,9 @@ from rclpy.qos import (
 from rclpy.serialization import deserialize_message, serialize_message
 
 from vce_ros import __version__
-from vce_ros.plant.cdr import joint_state_end
-from vce_ros.plant.sample_frame import MESSAGE_HEAD, RECORD_HEAD, SampleFrame, scatter
-from vce_ros.plant.mcap_records import (  # noqa: F401 - the reader side, re-exported
+from vce_ros.runs.cdr import joint_state_end
+from vce_ros.runs.sample_frame import MESSAGE_HEAD, RECORD_HEAD, SampleFrame, scatter
+from vce_ros.runs.mcap_records import (  # noqa: F401 - the reader side, re-exported
     METADATA_NAME, RunFileError, message_class, read_messages, read_run_metadata)
 
 try:

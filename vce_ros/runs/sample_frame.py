@@ -16,7 +16,7 @@ import struct
 import numpy as np
 from numba import njit
 
-from vce_ros.plant.cdr import stamp_bytes
+from vce_ros.runs.cdr import stamp_bytes
 
 # MCAP Message record head: opcode u8, record length u64, channel id u16, sequence u32,
 # log_time u64, publish_time u64; the record length counts from the channel id on

@@ -18,7 +18,7 @@ from vce_ros.engine.solvers.simulation import (TRACE, bench, check_solver,
                                                mixer_deviation_pct, run_scenario, steady_record)
 from vce_ros.engine.solvers.steady import COMMAND_INDEX, REHEAT_INDEX
 from vce_ros.engine.vocabulary import DEFAULT_STEP, SOLVERS
-from vce_ros.plant.node_main import HelpFormatter
+from vce_ros.plant.node_cli import HelpFormatter
 from vce_ros.plant.offline import DEVICES, devices_for
 from vce_ros.plant.scenario_params import scenario_faults
 from vce_ros.runs.runfile import recover, run_to_file

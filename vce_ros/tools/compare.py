@@ -1,6 +1,6 @@
 """``vce_sim compare A.mcap B.mcap``: compare two run files (live ``vce_plant`` or offline).
 
-Reading: every message of either file is read with ``vce_ros.plant.runlog.read_messages`` (a
+Reading: every message of either file is read with ``vce_ros.runs.runlog.read_messages`` (a
 crashed, truncated file reads up to its last whole chunk) and deserialized with rclpy;
 topics are matched by their name relative to the plant namespace (``/vce`` or any other:
 the namespace is whatever precedes ``rotor/low_speed``). Times are the messages' log times.
@@ -61,8 +61,8 @@ from vce_ros.engine.definition import load_engine
 from vce_ros.engine.inputs import InputError
 from vce_ros.engine.tuning import cooperating
 from vce_ros.engine.vocabulary import COMPONENTS
-from vce_ros.plant.outputs import is_device_topic
-from vce_ros.plant.runlog import (METADATA_NAME, RunFileError, decode_message, message_class,
+from vce_ros.runs.outputs import is_device_topic
+from vce_ros.runs.runlog import (METADATA_NAME, RunFileError, decode_message, message_class,
                                   read_messages)
 from vce_ros.tools import plots
 

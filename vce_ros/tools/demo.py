@@ -14,7 +14,6 @@ import sys
 from collections import Counter
 
 import numpy as np
-from rclpy.serialization import deserialize_message
 
 from vce_ros.engine.definition import load_engine
 from vce_ros.engine.resources import config_path
@@ -22,8 +21,8 @@ from vce_ros.engine.solvers.flowpath import AUX, S4, TT
 from vce_ros.engine.scenario import Scenario
 from vce_ros.engine.solvers.simulation import TRACE, run_scenario
 from vce_ros.engine.solvers.steady import Conditions, solve_nr_steady
-from vce_ros.plant.outputs import is_device_topic
-from vce_ros.plant.runlog import message_class, read_messages
+from vce_ros.runs.outputs import is_device_topic
+from vce_ros.runs.runlog import decode_message, message_class, read_messages
 
 A = {k: i for i, k in enumerate(AUX)}
 
@@ -74,7 +73,7 @@ def summarise_bag(path):
     for topic, (type_name, data) in last.items():
         if is_device_topic(topic):
             continue
-        msg = deserialize_message(data, message_class(type_name))
+        msg = decode_message(data, message_class(type_name), f"{path}: {topic}")
         if topic.endswith("/thrust"):
             out["thrust_n"] = msg.wrench.force.x
         elif topic.endswith("rotor/low_speed"):

@@ -42,7 +42,7 @@ from vce_ros.engine.inputs import (InputError, check_choice, check_number, clip,
 from vce_ros.engine.solvers.simulation import MAX_STEP_S, SOLVERS, STEP_RANGE_S
 from vce_ros.engine.scenario import MAX_DURATION_S
 from vce_ros.engine.thermo.atmosphere import AMBIENT
-from vce_ros.plant.faults import ACTUATOR_KINDS, SENSOR_KINDS
+from vce_ros.devices.faults import ACTUATOR_KINDS, SENSOR_KINDS
 from vce_ros.plant.offline import DEVICES, devices_for
 from vce_ros.plant.scenario_params import check_fault_lines
 

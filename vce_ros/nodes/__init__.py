@@ -1,0 +1,13 @@
+"""Every rclpy node and player of vce_ros: the only package that talks to a ROS graph.
+
+Modules: plant_node (``vce_plant``), speed_controller (``vce_speed_controller``),
+scenario_player (``vce_scenario``), replay_player (``vce_replay``), node_main (the console-script
+main of every node: command line, init, spin, shutdown), parameters (descriptors and
+``--help`` of the plant's parameters), services (the plant's services and lockstep wiring),
+diagnostics (the plant's ``/diagnostics``), event_handlers (no QoS event handlers),
+dds_threads (Fast DDS's event threads at a low priority).
+
+May import: rclpy and ROS message packages, every lower folder (``engine``, ``devices``,
+``control``, ``plant``, ``runs``) and modules of ``nodes``; the nodes drive the ROS-free logic,
+never the other way.
+"""
