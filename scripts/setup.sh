@@ -1,16 +1,24 @@
 #!/usr/bin/env bash
-# Create .venv (Python 3.11) and install vce_ros with its run and test dependencies.
-# Quiet on success; on failure the pip log is printed.
+# Create .venv (Python 3.11), install vce_ros with its run and test dependencies, and compile
+# the numba kernels every executable runs (vce_sim warmup: about a minute a solver on a cold
+# cache, nothing once cached). pip runs again only when the requirements or the package's
+# metadata changed (.venv/setup.stamp holds their hash). Quiet on success but for the
+# warm-up's lines; on failure the pip log is printed.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 PY=${PYTHON:-python3.11}
 command -v "$PY" >/dev/null || PY=python3
 [ -x .venv/bin/python ] || "$PY" -m venv .venv
-log=$(mktemp)
-if ! { .venv/bin/python -m pip install -q --upgrade pip &&
-       .venv/bin/python -m pip install -q -r requirements-test.txt &&
-       .venv/bin/python -m pip install -q -e . ; } >"$log" 2>&1; then
-  grep -v "is ignored" "$log"; rm -f "$log"; exit 1
+stamp=$(cat requirements.txt requirements-test.txt setup.py setup.cfg package.xml | sha256sum)
+if [ "$(cat .venv/setup.stamp 2>/dev/null)" != "$stamp" ]; then
+  log=$(mktemp)
+  if ! { .venv/bin/python -m pip install -q --upgrade pip &&
+         .venv/bin/python -m pip install -q -r requirements-test.txt &&
+         .venv/bin/python -m pip install -q -e . ; } >"$log" 2>&1; then
+    grep -v "is ignored" "$log"; rm -f "$log"; exit 1
+  fi
+  rm -f "$log"
+  .venv/bin/python -c "import rclpy, numba, mcap, rosbags, vce_ros.engine.solvers.nr"
+  echo "$stamp" > .venv/setup.stamp
 fi
-rm -f "$log"
-.venv/bin/python -c "import rclpy, numba, mcap, rosbags, vce_ros.engine.solvers.nr"
+.venv/bin/vce_sim warmup

@@ -1,8 +1,8 @@
 """Helpers for tests that run vce_ros executables as real processes over DDS.
 
-Every test module picks its own ROS_DOMAIN_ID (``domain``); discovery stays on localhost. Children are
-started with their output in a log file under the test's tmp dir and always killed in
-teardown (``stop``). ``Listener`` is a test-process node on its own context.
+Every test module picks its own ROS_DOMAIN_ID (``domain``); discovery stays on localhost.
+Children are started with their output in a log file under the test's tmp dir and always
+killed in teardown (``stop``). ``Listener`` is a test-process node on its own context.
 """
 from __future__ import annotations
 
@@ -26,7 +26,7 @@ from rclpy.qos import QoSDurabilityPolicy, QoSProfile, QoSReliabilityPolicy
 from rclpy.serialization import deserialize_message
 from std_msgs.msg import Float64
 
-from vce_ros.tools.demo import message_class
+from vce_ros.tools.demo import lock_domain, message_class
 from vce_ros.runs.outputs import is_device_topic
 from vce_ros.runs.runlog import read_messages
 
@@ -40,15 +40,21 @@ MODULES = {"vce_plant": "vce_ros.nodes.plant_node", "vce_scenario": "vce_ros.nod
            "vce_replay": "vce_ros.nodes.replay_player", "vce_speed_controller": "vce_ros.nodes.speed_controller"}
 
 
+HELD_DOMAINS = []  # the domain locks of this test process, held until it exits
+
+
 def domain(base_id):
     """The ROS_DOMAIN_ID of a test module: its base id plus VCE_TEST_DOMAIN_OFFSET (default 0).
 
     Two checkouts that run their suites at once with different offsets do not hear each other.
+    The id's domain lock is taken (``demo.lock_domain``), so a demo started meanwhile picks
+    another.
     """
     offset = int(os.environ.get("VCE_TEST_DOMAIN_OFFSET", "0"))
     if not 0 <= base_id + offset <= MAX_DOMAIN_ID:
         raise ValueError(f"VCE_TEST_DOMAIN_OFFSET {offset} gives ROS_DOMAIN_ID "
                          f"{base_id + offset}; DDS allows 0..{MAX_DOMAIN_ID} (its UDP ports)")
+    HELD_DOMAINS.append(lock_domain(base_id + offset))
     return base_id + offset
 
 

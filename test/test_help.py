@@ -21,6 +21,7 @@ from ros_helpers import Listener, child_env, domain
 from vce_ros.nodes import speed_controller as controller_node
 from vce_ros.nodes import parameters as plant_params
 from vce_ros.plant.node_cli import ROS_PARAMETERS
+from vce_ros.plant.plant_wait import WAIT_S
 from vce_ros.tools import cli
 from vce_ros.tools.cli import subcommands
 
@@ -101,7 +102,7 @@ def test_plant_usage_has_the_engine_defaults():
 @pytest.mark.parametrize("name", ["vce_scenario", "vce_replay"])
 def test_players_usage_ends_with_the_ros_part(name):
     out = run_script(name, "--help").stdout
-    assert "(default: 30.0)" in out  # --wait-s
+    assert f"(default: {WAIT_S})" in out  # --wait-s
     assert out.index("ROS arguments (after --ros-args)") > out.index("options:")
     assert "use_sim_time = false; true or false" in out
 

@@ -36,6 +36,7 @@ from std_msgs.msg import String
 from vce_ros import __version__
 from vce_ros.engine.definition import load_engine, portable_path
 from vce_ros.engine.inputs import InputError, shown
+from vce_ros.engine.kernel_cache import COMPILE_S, cold_solvers
 from vce_ros.plant import param_table, step_timing
 from vce_ros.runs.cdr import encode_clock
 from vce_ros.runs.command_table import CommandTable
@@ -78,6 +79,11 @@ class PlantNode(Node):
             if spec.name not in self.values:
                 self._declare_one(spec)
         v = self.values
+        if cold_solvers([v["solver"]]):
+            self.get_logger().info(
+                f"compiling the {v['solver']} model's numba kernels before the first step "
+                f"(once after an install or an edit; about {COMPILE_S} s on two cores; "
+                "'vce_sim warmup' does it ahead)")
         started = start_model(self.engine, v, self.specs)
         self.solver = v["solver"]
         self.step_s = float(v["step"])

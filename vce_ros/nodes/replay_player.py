@@ -1,7 +1,7 @@
 """``vce_replay``: republish the commands (or every topic) of a recorded run, in time.
 
 ``vce_replay BAG.mcap [--topics commands|all] [--rate FACTOR] [--loop] [--namespace /vce]
-[--wait-s 30]`` [``--ros-args -p use_sim_time:=true``]
+[--wait-s 120]`` [``--ros-args -p use_sim_time:=true``]
 
 Message times are the run file's log times relative to its first replayed message, divided
 by ``--rate`` (2 = twice as fast). Time runs on the steady wall clock, or on ``/clock`` with
@@ -27,10 +27,10 @@ from rclpy.qos import QoSDurabilityPolicy, QoSHistoryPolicy, QoSProfile, QoSReli
 from vce_ros.engine.inputs import InputError, check_number
 from vce_ros.nodes.node_main import spin_until_done
 from vce_ros.plant.node_cli import NodeCli, input_error, own_command_line
+from vce_ros.plant.plant_wait import WAIT_S, PlantWait, check_wait_s
 from vce_ros.runs.playlist import Playlist, load_playlist
 from vce_ros.runs.runlog import message_class
 
-MATCH_DELAY_S = 0.5
 QOS = QoSProfile(history=QoSHistoryPolicy.KEEP_LAST, depth=50,
                  reliability=QoSReliabilityPolicy.RELIABLE,
                  durability=QoSDurabilityPolicy.VOLATILE)
@@ -47,15 +47,17 @@ class Replayer(Node):
     def __init__(self, playlist: Playlist, rate: float, loop: bool, wait_topic: str | None,
                  wait_s: float):
         super().__init__("vce_replay")
-        self.playlist, self.rate, self.loop, self.wait_s = playlist, rate, loop, wait_s
+        self.playlist, self.rate, self.loop = playlist, rate, loop
         self.pubs = {topic: self.create_publisher(message_class(type_name), topic, QOS)
                      for topic, type_name in playlist.topics.items()}
         self.wait_pubs = [self.pubs[wait_topic]] if wait_topic in self.pubs else list(
             self.pubs.values())
         self.sim_time = self.get_parameter("use_sim_time").value
         self.steady = Clock(clock_type=ClockType.STEADY_TIME)
-        self.created = time.monotonic()
-        self.seen = None  # steady time the subscriber was first seen
+        what = self.wait_pubs[0].topic_name if len(self.wait_pubs) == 1 else "any replayed topic"
+        self.wait = PlantWait(f"subscriber on {what}" + (" and /clock" if self.sim_time
+                                                           else ""), wait_s, time.monotonic())
+        self.get_logger().info(self.wait.announcement())
         self.t_start = None
         self.index = 0
         self.loops = 0
@@ -77,18 +79,11 @@ class Replayer(Node):
     def step(self) -> float:
         """Publish what is due; return seconds (playback clock) until the next message."""
         if self.t_start is None:
-            if self.ready() and self.seen is None:
-                self.seen = time.monotonic()
-            # start MATCH_DELAY_S after the subscriber showed up: the first messages of a new
-            # publisher can be dropped until the subscriber's side has matched it, too
-            if self.seen is None or time.monotonic() - self.seen < MATCH_DELAY_S:
-                if self.seen is None and time.monotonic() - self.created > self.wait_s:
-                    what = self.wait_pubs[0].topic_name if len(self.wait_pubs) == 1 else \
-                        "any replayed topic"
-                    self.get_logger().error(f"no subscriber on {what}" + (
-                        "" if not self.sim_time or self.get_clock().now().nanoseconds
-                        else " / no /clock") + f" after {self.wait_s:g} s")
-                    self.done = self.failed = True
+            state = self.wait.update(self.ready(), time.monotonic())
+            if state == "gave_up":
+                self.get_logger().error(self.wait.failure())
+                self.done = self.failed = True
+            if state != "go":
                 return 0.05
             self.t_start = self.now_s()
             self.get_logger().info(
@@ -127,11 +122,12 @@ def main(args=None):
                         help="playback rate factor (0.001..1000; 2 = twice as fast)")
     parser.add_argument("--loop", action="store_true", help="play again and again")
     parser.add_argument("--namespace", default="/vce", help="namespace of the target plant")
-    parser.add_argument("--wait-s", type=float, default=30.0,
-                        help="how long to wait for a subscriber, s")
+    parser.add_argument("--wait-s", type=float, default=WAIT_S,
+                        help="how long to wait for a subscriber, s (then exit 1)")
     opts = parser.parse_args(cli)
     try:
         check_number("--rate", opts.rate, 0.001, 1000.0, "")
+        check_wait_s(opts.wait_s)
         playlist = load_playlist(opts.bag, opts.topics, opts.namespace)
     except InputError as exc:
         return input_error(CLI, exc)

@@ -1,6 +1,6 @@
 """``vce_scenario``: publish a scenario file's command time table on the plant's command topics.
 
-``vce_scenario SCENARIO.yaml [--rate-hz 100] [--namespace /vce] [--wait-s 30] [--engine
+``vce_scenario SCENARIO.yaml [--rate-hz 100] [--namespace /vce] [--wait-s 120] [--engine
 ENGINE.yaml]`` [``--ros-args -p use_sim_time:=true``]. The scenario is read by the shared
 loader (``Scenario.load``) with the engine's command ranges, so it refuses what ``vce_sim run``
 refuses (exit code 2, one line on stderr). Time runs from the start of playback: wall (steady)
@@ -35,9 +35,9 @@ from vce_ros.engine.vocabulary import (AMBIENT_COMMANDS, GEOMETRY_COMMANDS, NUME
 from vce_ros.nodes.node_main import spin_until_done
 from vce_ros.plant.node_cli import NodeCli, input_error, own_command_line
 from vce_ros.runs.qos import QOS
+from vce_ros.plant.plant_wait import WAIT_S, PlantWait, check_wait_s
 from vce_ros.plant.scenario_params import ParameterSchedule
 
-MATCH_SETTLE_S = 0.5  # s of wall time between seeing the plant and the first command
 CLI = NodeCli("vce_scenario", "vce_scenario", "/vce",
               "Publish a scenario file's command time table on the plant's command topics "
               "(cmd/fuel_flow, cmd/nozzle_area, cmd/lpt_guide_area, cmd/mode) and play its "
@@ -67,9 +67,12 @@ class ScenarioPlayer(Node):
                              for name in AMBIENT_COMMANDS if scenario.ambient_changes}
         self.pub_mode = self.create_publisher(String, "cmd/mode", QOS)
         self.sim_time = self.get_parameter("use_sim_time").value
-        self._created = time.monotonic()
         self._t0 = None
-        self._matched = None
+        self._wait = PlantWait(f"plant subscribed to {self.pubs['fuel_flow'].topic_name}"
+                               + (" and its parameter service" if self.params else "")
+                               + (" and /clock" if self.sim_time else ""), wait_s,
+                               time.monotonic())
+        self.get_logger().info(self._wait.announcement())
         self._last_mode = None
         self._timer = self.create_timer(1.0 / rate_hz, self._tick,
                                         clock=Clock(clock_type=ClockType.STEADY_TIME))
@@ -82,23 +85,14 @@ class ScenarioPlayer(Node):
     def _tick(self):
         if self._t0 is None:
             subscribed = self.pubs["fuel_flow"].get_subscription_count() > 0
-            waited = time.monotonic() - self._created
             clock_ok = not self.sim_time or self.get_clock().now().nanoseconds > 0
             if self.params is not None:
                 subscribed = subscribed and self.params.services_are_ready()
-            if not (subscribed and clock_ok):
-                self._matched = None
-                if waited > self.wait_s:
-                    self.get_logger().error(
-                        f"no plant subscribed to {self.pubs['fuel_flow'].topic_name}"
-                        + ("" if clock_ok else " / no /clock") + f" after {self.wait_s:g} s")
-                    self.done = True
-                return
-            # the writer sees the reader before the reader has matched the writer: samples
-            # sent in that gap are lost, so give discovery a moment (as vce_replay does)
-            if self._matched is None:
-                self._matched = time.monotonic()
-            if time.monotonic() - self._matched < MATCH_SETTLE_S:
+            state = self._wait.update(subscribed and clock_ok, time.monotonic())
+            if state == "gave_up":
+                self.get_logger().error(self._wait.failure("" if clock_ok else " / no /clock"))
+                self.done = True
+            if state != "go":
                 return
             self._t0 = self._now_s()
             self.get_logger().info(f"playing {self.scenario.name} "
@@ -153,14 +147,15 @@ def main(args=None):
     parser.add_argument("--rate-hz", type=float, default=100.0,
                         help="publish rate, Hz (0.1..1000)")
     parser.add_argument("--namespace", default="/vce", help="namespace of the plant")
-    parser.add_argument("--wait-s", type=float, default=30.0,
-                        help="how long to wait for the plant, s")
+    parser.add_argument("--wait-s", type=float, default=WAIT_S,
+                        help="how long to wait for the plant, s (then exit 1)")
     parser.add_argument("--engine", default=None,
                         help="engine YAML whose command ranges the scenario must keep "
                         "(default: the packaged config/engine/vce_generic.yaml)")
     opts = parser.parse_args(cli)
     try:
         check_number("--rate-hz", opts.rate_hz, 0.1, 1000.0, "Hz")
+        check_wait_s(opts.wait_s)
         scenario = Scenario.load(opts.scenario, load_engine(opts.engine))
         ParameterSchedule(scenario)  # its fault lines checked as the plant checks them
     except InputError as exc:

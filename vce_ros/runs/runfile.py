@@ -3,12 +3,12 @@
 The scenario is stepped by ``plant.offline.ScenarioDriver``, one chunk per publish instant,
 exactly as ``vce_plant`` schedules its steps on a publish tick
 (``plant.step_timing.StepScheduler``: at publish instant ``j`` of period ``1/publish_rate``
-the steps up to ``floor(j * period / step)`` are done; with a step longer than the period some instants get
-no new step and republish the held operating point, like the live plant). After each chunk
-``sim.point()`` goes through ``vce_ros.runs.outputs.OutputMessages`` and is written with
-``RunLog`` under the namespace (``/vce``), stamped with model time (like ``clock: sim``).
-A chunk ends every ``FLUSH_PERIOD_S`` of model time (a live plant's chunks at real time), not
-of wall time, so the same run gives the same file.
+the steps up to ``floor(j * period / step)`` are done; with a step longer than the period
+some instants get no new step and republish the held operating point, like the live plant).
+After each chunk ``sim.point()`` goes through ``vce_ros.runs.outputs.OutputMessages`` and is
+written with ``RunLog`` under the namespace (``/vce``), stamped with model time (like
+``clock: sim``). A chunk ends every ``FLUSH_PERIOD_S`` of model time (a live plant's chunks at
+real time), not of wall time, so the same run gives the same file.
 
 Commands: at every publish instant the four commands that the *next* steps use (the
 scenario's values at that instant) are written on ``cmd/fuel_flow``, ``cmd/nozzle_area``,

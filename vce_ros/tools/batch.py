@@ -210,10 +210,8 @@ def run_batch(study, table, workers=1, scheduler=None):
             "wall_s": time.perf_counter() - t0}
 
 
-def add_batch_parser(sub):
-    """Add the ``batch`` subcommand to the vce_sim subparsers."""
-    b = sub.add_parser("batch", help="run a study (a grid or random sample of cases) into a "
-                       "table")
+def add_batch_arguments(b):
+    """Add the arguments of ``vce_sim batch`` to its parser ``b``."""
     b.add_argument("study", help="study YAML (vce_ros.tools.study)")
     b.add_argument("--out", default=None, help="table to write (.csv or .parquet; default: "
                    "the study's table)")
@@ -222,8 +220,6 @@ def add_batch_parser(sub):
     b.add_argument("--scheduler", default=None, metavar="ADDRESS",
                    help="run on the Dask cluster of this scheduler (tcp://host:port) instead "
                    "(default: the local pool)")
-    b.add_argument("--json", action="store_true", help="print one JSON object")
-    return b
 
 
 def show_batch(out):

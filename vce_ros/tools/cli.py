@@ -3,34 +3,23 @@
 Every subcommand prints a human summary, or with ``--json`` one JSON object on stdout (its
 fields: ``docs/INTERFACE.md``). Exit code 0 when done, 1 when done but not converged or a
 self-check failed, 2 on bad input (one line on stderr; with ``--json`` ``{"error": ...}``).
+
+Heavy libraries load only where they are used: ``main`` builds the arguments of the one
+subcommand asked for (the others are a name and a help line), and each ``cmd_*`` imports
+what it runs, so ``vce_sim --help`` loads no numba and ``vce_sim steady`` no python-control,
+matplotlib, Dask or rclpy (``test/test_cli.py`` checks ``sys.modules``).
 """
 import argparse
+import importlib
 import json
 import sys
 
-import numpy as np
-
-from vce_ros.engine.definition import load_engine
 from vce_ros.engine.inputs import InputError
 from vce_ros.engine.resources import config_path, packaged_scenarios
-from vce_ros.engine.scenario import Scenario
-from vce_ros.engine.solvers.simulation import (TRACE, bench, check_solver,
-                                               mixer_deviation_pct, run_scenario, steady_record)
-from vce_ros.engine.solvers.steady import COMMAND_INDEX, REHEAT_INDEX
 from vce_ros.engine.vocabulary import DEFAULT_STEP, SOLVERS
 from vce_ros.plant.node_cli import HelpFormatter
-from vce_ros.plant.offline import DEVICES, devices_for
-from vce_ros.plant.scenario_params import scenario_faults
-from vce_ros.runs.runfile import recover, run_to_file
-from vce_ros.tools.batch import add_batch_parser, run_batch_args, show_batch
-from vce_ros.tools.batch_faults import run_with_devices
-from vce_ros.tools.compare import compare, format_text, plot
-from vce_ros.tools.condition_args import (add_condition_arguments, add_health_argument,
-                                          conditions_from, health_engine, report_capped)
-from vce_ros.tools.volume_args import resolve_volumes
-from vce_ros.tools.linear_cli import add_linearize_parser, run_linearize, show_linearize
-from vce_ros.tools.paper import run_paper
-from vce_ros.tools.tune_cli import add_tune_parser, run_tune
+from vce_ros.tools.summaries import (show_bench, show_compare, show_paper, show_recover,
+                                     show_run, show_steady, show_tune, show_warmup)
 
 
 DESCRIPTION = ("Offline work with the engine model, no ROS graph: steady operating points, "
@@ -42,6 +31,7 @@ STEADY_META = ("solver", "converged", "residual", "reason", "settle_time_s", "in
 
 def steady_inputs(args, cond):
     """The inputs a steady solve was asked for (defaults filled in), SI units in the keys."""
+    from vce_ros.engine.solvers.steady import COMMAND_INDEX, REHEAT_INDEX
     return {"fuel_flow_kg_s": float(cond.u[COMMAND_INDEX["fuel_flow"]]),
             "nozzle_area_m2": float(cond.u[COMMAND_INDEX["nozzle_area"]]),
             "lpt_guide_area_m2": float(cond.u[COMMAND_INDEX["lpt_guide_area"]]),
@@ -66,6 +56,9 @@ def not_converged(rec):
 
 def cmd_steady(args):
     """Steady operating point at the given commands."""
+    from vce_ros.engine.definition import load_engine
+    from vce_ros.engine.solvers.simulation import steady_record
+    from vce_ros.tools.condition_args import conditions_from, health_engine, report_capped
     engine = health_engine(load_engine(args.engine), args.health)
     cond = conditions_from(engine, args, args.fuel_flow)
     rec = steady_record(engine, args.solver, cond, args.step)
@@ -76,6 +69,17 @@ def cmd_steady(args):
 
 def cmd_run(args):
     """Run a scenario file with a solver at a step."""
+    import numpy as np
+
+    from vce_ros.engine.definition import load_engine
+    from vce_ros.engine.scenario import Scenario
+    from vce_ros.engine.solvers.simulation import (TRACE, check_solver, mixer_deviation_pct,
+                                                   run_scenario)
+    from vce_ros.plant.offline import devices_for
+    from vce_ros.plant.scenario_params import scenario_faults
+    from vce_ros.runs.runfile import run_to_file
+    from vce_ros.tools.batch_faults import run_with_devices
+    from vce_ros.tools.volume_args import resolve_volumes
     check_solver(args.solver)
     args.volumes = resolve_volumes(args.volumes, args.solver, args.step, args.volumes_table)
     engine = load_engine(args.engine)
@@ -117,6 +121,9 @@ def cmd_run(args):
 
 def cmd_bench(args):
     """Median time of one model step on the E2 transient, per solver."""
+    from vce_ros.engine.definition import load_engine
+    from vce_ros.engine.scenario import Scenario
+    from vce_ros.engine.solvers.simulation import bench
     engine = load_engine(args.engine)
     scen = Scenario.load(args.scenario or config_path("scenarios", "e2_fuel_cut.yaml"), engine)
     out = {"scenario": scen.name}
@@ -127,13 +134,9 @@ def cmd_bench(args):
     return out
 
 
-def cmd_tune(args):
-    """PSO tuning of the virtual volumes for one step (vce_ros.engine.tuning.adaptive)."""
-    return run_tune(args)
-
-
 def cmd_compare(args):
     """Compare two run files (vce_ros.tools.compare): per-signal RMSE, mixer ratios, lines, J."""
+    from vce_ros.tools.compare import compare, plot
     out, run_a, run_b = compare(args.a, args.b, args.settled_s, args.state_time)
     if args.plots:
         out["plots"] = plot(run_a, run_b, args.plots)
@@ -142,132 +145,81 @@ def cmd_compare(args):
 
 def cmd_recover(args):
     """Rewrite a (killed or damaged) run file whole (vce_ros.runs.runfile.recover)."""
+    from vce_ros.runs.runfile import recover
     return recover(args.file, args.out)
 
 
 def cmd_paper(args):
     """Rerun the paper's experiments E1-E6 (vce_ros.tools.paper) and write the report."""
+    from vce_ros.tools.paper import run_paper
     return run_paper(args.outdir, args.quick, args.engine)
 
 
-def _table(rec):
-    keys = ("nl_rpm", "nh_rpm", "thrust_n", "sfc_kg_per_n_h", "w2_kg_s", "fuel_flow_kg_s")
-    return "\n".join(f"{k:>18}: {rec[k]:.6g}" for k in keys)
+def cmd_warmup(args):
+    """Compile every cold solver's numba kernels: an offline E2 run file with devices each.
+
+    What the executables run first (NR trim, the solver's loops, the devices, the sample
+    frame), so that the first ``vce_plant`` after set-up starts as fast as the second. A
+    solver whose kernels are cached is skipped (``--force``: run it anyway).
+    """
+    import os
+    import tempfile
+    import time
+
+    from vce_ros.engine.definition import load_engine
+    from vce_ros.engine.kernel_cache import COMPILE_S, cold_solvers
+    from vce_ros.engine.scenario import Scenario
+    from vce_ros.runs.runfile import run_to_file
+
+    cold = cold_solvers(args.solvers)
+    out = {"solvers": {s: {"compiled": s in cold, "wall_s": 0.0} for s in args.solvers}}
+    todo = args.solvers if args.force else cold
+    if not todo:
+        return out
+    engine = load_engine(args.engine)
+    scen = Scenario.load(config_path("scenarios", "e2_fuel_cut.yaml"), engine)
+    with tempfile.TemporaryDirectory() as tmp:
+        for solver in todo:
+            if not args.json:
+                print(f"warmup: {solver}: " + (f"compiling its numba kernels (about "
+                                               f"{COMPILE_S} s)" if solver in cold else
+                                               "running") + " ...", flush=True)
+            t0 = time.perf_counter()
+            run_to_file(engine, scen, os.path.join(tmp, f"{solver}.mcap"), solver,
+                        devices="modelled")
+            out["solvers"][solver]["wall_s"] = time.perf_counter() - t0
+    return out
 
 
-def _inputs_text(inputs):
-    reheat = inputs.get("afterburner_fuel_flow_kg_s", 0.0) > 0.0 or inputs.get(
-        "nozzle_exit_ratio", 1.0) != 1.0
-    return (f"fuel flow {inputs['fuel_flow_kg_s']:g} kg/s, A8 {inputs['nozzle_area_m2']:.6g} "
-            f"m^2, ALT {inputs['lpt_guide_area_m2']:.6g} m^2, {inputs['mode']}, altitude "
-            f"{inputs['altitude_m']:g} m, Mach {inputs['mach']:g}, ISA "
-            f"{inputs['isa_deviation_k']:+g} K" + (
-                f", afterburner fuel {inputs['afterburner_fuel_flow_kg_s']:g} kg/s, A9/A8 "
-                f"{inputs['nozzle_exit_ratio']:g}" if reheat else ""))
+def _warmup_arguments(w):
+    w.add_argument("--solvers", nargs="+", default=list(SOLVERS), choices=SOLVERS,
+                   metavar="SOLVER", help=f"solvers to compile ({', '.join(SOLVERS)})")
+    w.add_argument("--force", action="store_true", help="run the cached solvers too")
 
 
-def show_steady(out):
-    """Human summary of ``steady``."""
-    if not out["converged"]:
-        last = out["last_iterate"]
-        print(f"NOT CONVERGED: {out['reason'] or 'no steady state'} "
-              f"(residual {out['residual']:.2e})")
-        print(f"asked for: {_inputs_text(out['inputs'])}")
-        print(f"no operating point; the solver stopped at fuel flow "
-              f"{last['fuel_flow_kg_s']:.6g} kg/s (--json: last_iterate)")
-        return
-    print(f"converged (residual {out['residual']:.2e}) at {_inputs_text(out['inputs'])}")
-    print(_table(out))
-    print(f"{'Tt4_k':>18}: {out['stations']['4']['tt_k']:.6g}")
+def _lazy(target):
+    """A function ``module:name`` imported when first called (its module may be heavy)."""
+    module, _, name = target.partition(":")
+
+    def call(*args):
+        return getattr(importlib.import_module(module), name)(*args)
+    return call
 
 
-def show_run(out):
-    """Human summary of ``run``."""
-    print(f"{out['scenario']}: {out['steps']} steps of {out['step_s']} s with "
-          f"{out['solver']}, {out['wall_s']:.3f} s wall, {out['failed_steps']} failed")
-    if out["first_failure"]:
-        print(f"first failure: {out['first_failure']}")
-    print(_table(out["final"]))
-    m = out["mixer_ps_deviation_max_pct"]
-    print(f"mixer Ps ratio change: front {m['front']:.4g} %, rear {m['rear']:.4g} %")
-    if out["devices"] != "none":
-        print(f"devices {out['devices']}, faults: " + ("; ".join(out["faults"]) or "none"))
-    if "out" in out:
-        print(f"run file {out['out']['path']}: {out['out']['messages']} messages, "
-              f"{out['out']['bytes'] / 1e6:.2f} MB")
+def _steady_arguments(s):
+    from vce_ros.tools.condition_args import add_condition_arguments, add_health_argument
 
-
-def show_bench(out):
-    """Human summary of ``bench``."""
-    print(f"median time of one model step on {out['scenario']}:")
-    for solver in ("nr", "conventional", "improved"):
-        r = out[solver]
-        print(f"{solver:>14}: {r['step_us']:.1f} us (step {r['step_s'] * 1e3:g} ms)")
-
-
-def show_tune(out):
-    """Human summary of ``tune``."""
-    vols = ", ".join(f"{k} {v:.4g}" for k, v in out["volumes_m3"].items())
-    print(f"step {out['step_s'] * 1e3:g} ms on {out['scenario']}: J {out['J_untuned']:.6f} "
-          f"untuned -> {out['J_tuned']:.6f} tuned ({out['evaluations']} runs, "
-          f"{out['wall_s']:.1f} s)")
-    print(f"tuned volumes (m^3): {vols}")
-    for tag in ("untuned", "tuned"):
-        if f"lag_nl_ms_{tag}" in out:
-            print(f"speed lag against the benchmark, {tag}: nL {out[f'lag_nl_ms_{tag}']:+.2f} "
-                  f"ms, nH {out[f'lag_nh_ms_{tag}']:+.2f} ms")
-        if f"nr_rmse_pct_{tag}" in out:
-            print(f"nL + nH RMSE against NR at 1 ms, {tag}: {out[f'nr_rmse_pct_{tag}']:.4g} %")
-
-
-def show_compare(out):
-    """Human summary of ``compare``."""
-    print(format_text(out))
-
-
-def show_recover(out):
-    """Human summary of ``recover``."""
-    print(f"recovered {out['path']} -> {out['out']}: {out['messages']} messages on "
-          f"{out['channels']} channels, {out['duration_s']:.3f} s of log time, "
-          f"{out['damaged_chunks']} damaged chunks skipped")
-    for text in out["damage"]:
-        print(f"  {text}")
-    for count, what, names in (
-            (out["unknown_type_messages"], "of types not installed here", out["unknown_types"]),
-            (out["undecodable_messages"], "whose payload does not decode as its type",
-             out["undecodable_topics"])):
-        if count:
-            print(f"kept {count} messages {what}: "
-                  + ", ".join(f"{k} ({n})" for k, n in names.items()))
-
-
-def show_paper(out):
-    """Human summary of ``paper``."""
-    for text, c in out["checks"].items():
-        print(f"{'PASS' if c['ok'] else 'FAIL'}: {text} (got {c['value']:.3g})")
-    print(f"report: {out['report']} ({out['wall_s']:.1f} s)")
-
-
-def _subcommand(sub, name, text, func, show):
-    q = sub.add_parser(name, help=text, description=text)
-    q.set_defaults(func=func, show=show)
-    return q
-
-
-def _steady_parser(sub):
-    s = _subcommand(sub, "steady", "steady operating point at the given commands",
-                    cmd_steady, show_steady)
     s.add_argument("--solver", default="improved", choices=SOLVERS, help="engine model")
     s.add_argument("--step", type=float, default=None,
                    help="model step, s (volumetric solvers; default: the solver's)")
     s.add_argument("--fuel-flow", type=float, required=True, help="main fuel flow, kg/s")
     add_condition_arguments(s)
     add_health_argument(s)
-    return s
 
 
-def _run_parser(sub):
-    r = _subcommand(sub, "run", "run a scenario file", cmd_run, show_run)
+def _run_arguments(r):
+    from vce_ros.plant.offline import DEVICES
+
     r.add_argument("scenario", help="scenario YAML, or the name of a packaged one "
                    f"({', '.join(packaged_scenarios())})")
     r.add_argument("--solver", default="improved", choices=SOLVERS, help="engine model")
@@ -299,12 +251,21 @@ def _run_parser(sub):
                    help="inject a fault 'KIND TARGET [VALUE] [start_s=T] [end_s=T]' (as the "
                    "plant's faults parameter), after the scenario's fault table; repeatable "
                    "(default: the scenario's fault table alone)")
-    return r
 
 
-def _compare_parser(sub):
-    c = _subcommand(sub, "compare", "compare two run files (MCAP) on common model times",
-                    cmd_compare, show_compare)
+def _bench_arguments(b):
+    b.add_argument("--scenario", default=None,
+                   help="scenario YAML (default: config/scenarios/e2_fuel_cut.yaml)")
+    b.add_argument("--repeats", type=int, default=5, help="timed runs per solver")
+
+
+def _recover_arguments(rc):
+    rc.add_argument("file", help="run file (MCAP)")
+    rc.add_argument("out", nargs="?", default=None,
+                    help="output file (default: FILE with .recovered before .mcap)")
+
+
+def _compare_arguments(c):
     c.add_argument("a", help="run file A (the reference)")
     c.add_argument("b", help="run file B")
     c.add_argument("--plots", default=None, metavar="DIR",
@@ -313,12 +274,56 @@ def _compare_parser(sub):
                    help="length of the final settled window, s")
     c.add_argument("--state-time", action="store_true",
                    help="move each file's outputs back by its model step (state time)")
-    return c
 
 
-def build_parser():
-    """Argument parser of vce_sim."""
-    return _parsers()[0]
+def _paper_arguments(pp):
+    pp.add_argument("outdir", help="folder for report.md, report.json and the PNGs")
+    pp.add_argument("--quick", action="store_true", help="reduced budget (CI, < 2 min)")
+
+
+# name -> (help, adds the arguments, runs it, prints its summary); the functions of other
+# modules are named "module:function" and imported only when the subcommand is used
+SUBCOMMANDS = {
+    "steady": ("steady operating point at the given commands", _steady_arguments,
+               cmd_steady, show_steady),
+    "run": ("run a scenario file", _run_arguments, cmd_run, show_run),
+    "bench": ("median time per model step of each solver", _bench_arguments, cmd_bench,
+              show_bench),
+    "compare": ("compare two run files (MCAP) on common model times", _compare_arguments,
+                cmd_compare, show_compare),
+    "recover": ("rewrite a run file whole (a killed run's or a damaged one): intact chunks "
+                "kept, summary and footer written", _recover_arguments, cmd_recover,
+                show_recover),
+    "paper": ("rerun the paper's experiments E1-E6, write a report", _paper_arguments,
+              cmd_paper, show_paper),
+    "warmup": ("compile the numba kernels of every executable ahead (set-up does it; "
+               "an installed package's first run otherwise compiles, about a minute)",
+               _warmup_arguments, cmd_warmup, show_warmup),
+    "tune": ("PSO-tune the virtual volumes for a time step (E4)",
+             "vce_ros.tools.tune_cli:add_tune_arguments", "vce_ros.tools.tune_cli:run_tune",
+             show_tune),
+    "batch": ("run a study (a grid or random sample of cases) into a table",
+              "vce_ros.tools.batch:add_batch_arguments", "vce_ros.tools.batch:run_batch_args",
+              "vce_ros.tools.batch:show_batch"),
+    "linearize": ("linear model (A, B, C, D) at a trim point or over a fuel sweep, from the "
+                  "model's own derivatives (central differences)",
+                  "vce_ros.tools.linear_cli:add_linearize_arguments",
+                  "vce_ros.tools.linear_cli:run_linearize",
+                  "vce_ros.tools.linear_cli:show_linearize"),
+}
+
+
+def _function(f):
+    return _lazy(f) if isinstance(f, str) else f
+
+
+def build_parser(only=None):
+    """Argument parser of vce_sim (every subcommand's arguments by default).
+
+    With ``only`` (a subcommand's name, or "" for none) the others get their name and help
+    line alone, and nothing of theirs is imported.
+    """
+    return _parsers(only)[0]
 
 
 def subcommands():
@@ -326,37 +331,28 @@ def subcommands():
     return dict(_parsers()[1].choices)
 
 
-def _parsers():
+def _parsers(only=None):
     p = argparse.ArgumentParser(prog="vce_sim", description=DESCRIPTION,
                                 formatter_class=HelpFormatter)
     p.add_argument("--engine", default=None,
                    help="engine YAML (default: the packaged config/engine/vce_generic.yaml)")
     sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND",
                            parser_class=_SubParser)
-    parsers = [_steady_parser(sub), _run_parser(sub)]
-    b = _subcommand(sub, "bench", "median time per model step of each solver", cmd_bench,
-                    show_bench)
-    b.add_argument("--scenario", default=None,
-                   help="scenario YAML (default: config/scenarios/e2_fuel_cut.yaml)")
-    b.add_argument("--repeats", type=int, default=5, help="timed runs per solver")
-    rc = _subcommand(sub, "recover", "rewrite a run file whole (a killed run's or a damaged "
-                     "one): intact chunks kept, summary and footer written", cmd_recover,
-                     show_recover)
-    rc.add_argument("file", help="run file (MCAP)")
-    rc.add_argument("out", nargs="?", default=None,
-                    help="output file (default: FILE with .recovered before .mcap)")
-    parsers += [b, _compare_parser(sub), rc]
-    pp = _subcommand(sub, "paper", "rerun the paper's experiments E1-E6, write a report",
-                     cmd_paper, show_paper)
-    pp.add_argument("outdir", help="folder for report.md, report.json and the PNGs")
-    pp.add_argument("--quick", action="store_true", help="reduced budget (CI, < 2 min)")
-    parsers.append(pp)
-    for q in parsers:
-        q.add_argument("--json", action="store_true", help="print one JSON object")
-    add_tune_parser(sub).set_defaults(func=cmd_tune, show=show_tune)
-    add_batch_parser(sub).set_defaults(func=run_batch_args, show=show_batch)
-    add_linearize_parser(sub).set_defaults(func=run_linearize, show=show_linearize)
+    for name, (text, arguments, func, show) in SUBCOMMANDS.items():
+        q = sub.add_parser(name, help=text, description=text)
+        if only is None or name == only:
+            _function(arguments)(q)
+            q.add_argument("--json", action="store_true", help="print one JSON object")
+            q.set_defaults(func=_function(func), show=_function(show))
     return p, sub
+
+
+def requested(argv):
+    """The subcommand an argument list asks for ("" if none): the first word after --engine."""
+    words = list(argv)
+    while words and words[0].startswith("-"):
+        words = words[2:] if words[0] == "--engine" else words[1:]
+    return words[0] if words and words[0] in SUBCOMMANDS else ""
 
 
 class _SubParser(argparse.ArgumentParser):
@@ -369,7 +365,8 @@ class _SubParser(argparse.ArgumentParser):
 
 def main(argv=None):
     """Entry point of the vce_sim console script."""
-    args = build_parser().parse_args(argv)
+    argv = sys.argv[1:] if argv is None else argv
+    args = build_parser(requested(argv)).parse_args(argv)
     try:
         out = args.func(args)
     except (InputError, OSError) as exc:  # bad input; an output file that cannot be written

@@ -64,7 +64,6 @@ from vce_ros.engine.vocabulary import COMPONENTS
 from vce_ros.runs.outputs import is_device_topic
 from vce_ros.runs.runlog import (METADATA_NAME, RunFileError, decode_message, message_class,
                                   read_messages)
-from vce_ros.tools import plots
 
 RPM = 2.0 * math.pi / 60.0
 # signal -> (relative topic, value getter); the Table 1 / Fig. 10 signals and the mixer statics
@@ -396,6 +395,8 @@ def _curves(runs, labels, name, value):
 
 def _history_panels(a, b, labels):
     """Panels of the Fig. 10 signals: both files' samples, B - A (%) on common times."""
+    from vce_ros.tools import plots  # matplotlib: only when plotting
+
     panels = []
     for name in FIG10:
         k = SCALE.get(name, 1.0)
@@ -408,6 +409,8 @@ def _history_panels(a, b, labels):
 
 def _mixer_panels(a, b, labels):
     """Panels of Ps13/Ps224 and Ps163/Ps6: both files, B - A on common times."""
+    from vce_ros.tools import plots  # matplotlib: only when plotting
+
     panels = []
     for num, den, title in (("ps13_pa", "ps224_pa", "Ps13 / Ps224"),
                             ("ps163_pa", "ps6_pa", "Ps163 / Ps6")):
@@ -427,6 +430,8 @@ def plot(a, b, outdir):
 
     Returns the paths written (no fan figure when neither file has the fan line).
     """
+    from vce_ros.tools import plots  # matplotlib: only when plotting
+
     os.makedirs(outdir, exist_ok=True)
     labels = legend_labels(a, b)
     files = [plots.paired_figure(_history_panels(a, b, labels), 2,

@@ -3,19 +3,26 @@
 Starts ``vce_plant`` (improved model, 1 ms, recording to ``bags/``), plays the paper's E2
 fuel cut on its command topics with ``vce_scenario``, stops the plant with Ctrl-C, then
 reads the run file back and prints where it is, the final state and the real-time factor.
-``--offline`` instead prints the E1 sweep and the E2 transient of CLM_NR as tables.
+The nodes run in a ROS domain of their own (``claim_domain``: ``ROS_DOMAIN_ID`` if set, else
+one no other vce_ros demo or test on this host uses), printed first. The player waits for the
+plant to be ready (``plant.plant_wait``); a plant that ends first, or a player that gives up,
+is one line and exit code 1. ``--offline`` instead prints the E1 sweep and the E2 transient
+of CLM_NR as tables.
 """
 import argparse
 import datetime
+import fcntl
 import os
 import signal
 import subprocess
 import sys
+import tempfile
 from collections import Counter
 
 import numpy as np
 
 from vce_ros.engine.definition import load_engine
+from vce_ros.engine.inputs import InputError
 from vce_ros.engine.resources import config_path
 from vce_ros.engine.solvers.flowpath import AUX, S4, TT
 from vce_ros.engine.scenario import Scenario
@@ -25,6 +32,8 @@ from vce_ros.runs.outputs import is_device_topic
 from vce_ros.runs.runlog import decode_message, message_class, read_messages
 
 A = {k: i for i, k in enumerate(AUX)}
+DOMAIN_IDS = range(1, 102)  # the ids safe on Linux beside 0 (ROS 2's domain id docs)
+MAX_DOMAIN_ID = 232
 
 
 def e1_table(engine):
@@ -56,11 +65,61 @@ def e2_table(engine):
         print(" ".join(f"{row[i]:14.6g}" for i in idx))
 
 
+def lock_domain(domain):
+    """An exclusive lock on ``<tmp>/vce_ros_domain_<domain>.lock`` (an open file), or None.
+
+    A vce_ros demo or test holds it while it runs nodes on that domain; None when another
+    process holds it.
+    """
+    lock = open(os.path.join(tempfile.gettempdir(), f"vce_ros_domain_{domain}.lock"), "a")
+    try:
+        fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        return lock
+    except OSError:
+        lock.close()
+        return None
+
+
+def claim_domain(environ):
+    """(ROS domain id, lock file or None) for the demo's nodes.
+
+    ``ROS_DOMAIN_ID`` when it is set; else the first id of ``DOMAIN_IDS`` (from one that
+    follows the process id) that no other vce_ros demo or test on this host holds
+    (``lock_domain``). Domain 0, every ROS user's default, is never picked. InputError for a
+    bad ``ROS_DOMAIN_ID``.
+    """
+    given = environ.get("ROS_DOMAIN_ID", "")
+    if given:
+        if not (given.isdigit() and int(given) <= MAX_DOMAIN_ID):
+            raise InputError(f"ROS_DOMAIN_ID {given!r}: allowed 0..{MAX_DOMAIN_ID}")
+        return int(given), None
+    first = os.getpid() % len(DOMAIN_IDS)
+    for k in range(len(DOMAIN_IDS)):
+        domain = DOMAIN_IDS[(first + k) % len(DOMAIN_IDS)]
+        lock = lock_domain(domain)
+        if lock is not None:
+            return domain, lock
+    raise InputError(f"every ROS domain id {DOMAIN_IDS[0]}..{DOMAIN_IDS[-1]} is held by "
+                     "another vce_ros process; set ROS_DOMAIN_ID")
+
+
 def _child_env(domain_id):
     env = dict(os.environ)
-    env.setdefault("ROS_DOMAIN_ID", str(domain_id))
+    env["ROS_DOMAIN_ID"] = str(domain_id)
     env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     return env
+
+
+def _wait_both(player, plant):
+    """The player's exit code, or None when the plant ended first (the player stopped)."""
+    while True:
+        try:
+            return player.wait(timeout=0.5)
+        except subprocess.TimeoutExpired:
+            if plant.poll() is not None:
+                player.terminate()
+                player.wait()
+                return None
 
 
 def summarise_bag(path):
@@ -95,19 +154,26 @@ def live_demo(domain_id, bag_dir):
     bag = os.path.join(bag_dir, f"demo_e2_improved_{stamp}.mcap")
     env = _child_env(domain_id)
     exe = os.path.dirname(sys.executable)
+    print(f"ROS_DOMAIN_ID={domain_id} (set ROS_DOMAIN_ID to choose another)", flush=True)
     plant = subprocess.Popen([os.path.join(exe, "vce_plant"), "--ros-args", "--params-file",
                               config_path("plant.yaml"), "-p", f"record:={bag}"],
                              env=env)
     try:
-        print(f"vce_plant started (pid {plant.pid}); playing E2 with vce_scenario ...")
-        code = subprocess.call([os.path.join(exe, "vce_scenario"),
-                                config_path("scenarios", "e2_fuel_cut.yaml")],
-                               env=env, timeout=120)
+        print(f"vce_plant started (pid {plant.pid}); playing E2 with vce_scenario ...",
+              flush=True)
+        player = subprocess.Popen([os.path.join(exe, "vce_scenario"),
+                                   config_path("scenarios", "e2_fuel_cut.yaml")], env=env)
+        code = _wait_both(player, plant)
     finally:
-        plant.send_signal(signal.SIGINT)
-        plant.wait(timeout=30)
+        if plant.poll() is None:
+            plant.send_signal(signal.SIGINT)
+        plant.wait()
+    if code is None:
+        print(f"demo failed: vce_plant exited with code {plant.returncode} before the "
+              "scenario was played (its log is above)")
+        return 1
     if code != 0 or not os.path.exists(bag):
-        print(f"demo failed: vce_scenario exit code {code}, bag present: "
+        print(f"demo failed: vce_scenario exit code {code}, run file present: "
               f"{os.path.exists(bag)}")
         return 1
     s = summarise_bag(bag)
@@ -125,7 +191,6 @@ def main(argv=None):
     """Run the live demo (default) or the offline NR tables."""
     p = argparse.ArgumentParser(prog="vce_demo", description=__doc__)
     p.add_argument("--offline", action="store_true", help="NR E1/E2 tables, no ROS graph")
-    p.add_argument("--domain-id", type=int, default=37, help="ROS_DOMAIN_ID if unset")
     p.add_argument("--bags", default=os.path.join(os.getcwd(), "bags"), help="output folder")
     args = p.parse_args(argv)
     if args.offline:
@@ -133,7 +198,16 @@ def main(argv=None):
         e1_table(engine)
         e2_table(engine)
         return 0
-    return live_demo(args.domain_id, args.bags)
+    try:
+        domain_id, lock = claim_domain(os.environ)
+    except InputError as exc:
+        print(f"vce_demo: error: {exc}", file=sys.stderr)
+        return 2
+    try:
+        return live_demo(domain_id, args.bags)
+    finally:
+        if lock is not None:
+            lock.close()
 
 
 if __name__ == "__main__":

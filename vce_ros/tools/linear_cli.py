@@ -9,11 +9,8 @@ from vce_ros.tools.condition_args import add_condition_arguments, conditions_fro
 ONE_OF = "one of --fuel-flow, --thrust, --sweep is required"
 
 
-def add_linearize_parser(sub):
-    """Add the ``linearize`` subcommand to the vce_sim subparsers."""
-    text = ("linear model (A, B, C, D) at a trim point or over a fuel sweep, from the "
-            "model's own derivatives (central differences)")
-    q = sub.add_parser("linearize", help=text, description=text)
+def add_linearize_arguments(q):
+    """Add the arguments of ``vce_sim linearize`` to its parser ``q``."""
     trim = q.add_mutually_exclusive_group(required=True)
     trim.add_argument("--fuel-flow", type=float, default=None,
                       help=f"trim at this main fuel flow, kg/s ({ONE_OF})")
@@ -28,8 +25,6 @@ def add_linearize_parser(sub):
     q.add_argument("--npz", default=None, metavar="FILE",
                    help="write the matrices to this .npz file (a sweep: stacked on a first "
                    "axis) (default: none)")
-    q.add_argument("--json", action="store_true", help="print one JSON object")
-    return q
 
 
 def sweep_fuel_flows(text):

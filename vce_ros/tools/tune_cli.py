@@ -3,9 +3,8 @@ from vce_ros.engine.inputs import InputError
 from vce_ros.engine.tuning import adaptive
 
 
-def add_tune_parser(sub):
-    """Add the ``tune`` subcommand to the vce_sim subparsers."""
-    t = sub.add_parser("tune", help="PSO-tune the virtual volumes for a time step (E4)")
+def add_tune_arguments(t):
+    """Add the arguments of ``vce_sim tune`` to its parser ``t``."""
     t.add_argument("--step", type=float, required=True, help="s")
     t.add_argument("--particles", type=int, default=adaptive.DEFAULT_PARTICLES)
     t.add_argument("--iterations", type=int, default=adaptive.DEFAULT_ITERATIONS)
@@ -21,8 +20,6 @@ def add_tune_parser(sub):
     t.add_argument("--nr-weight", type=float, default=adaptive.DEFAULT_NR_WEIGHT,
                    help="J per %% of nL+nH RMSE against CLM_NR at 1 ms subtracted (0: none)")
     t.add_argument("--no-progress", action="store_true", help="no progress bar")
-    t.add_argument("--json", action="store_true", help="print one JSON object")
-    return t
 
 
 def run_tune(args):
