@@ -3,8 +3,9 @@
 A short improved-plant run is recorded once, driven by vce_scenario over DDS on the plant's
 simulated /clock (three settled fuel-flow segments). Then
 
-- vce_replay republishes its commands, on /clock, into a second plant with ``solver:=nr``
-  (config/plant.yaml with config/nr_plant.yaml over it); at the settled end of every segment both runs agree to 1e-4;
+- vce_replay hands its command table to a second plant with ``solver:=nr`` (config/plant.yaml
+  with config/nr_plant.yaml over it), which plays it at model time; at the settled end of
+  every segment both runs agree to 1e-4;
 - a third plant takes the commands straight from the run file (``commands_from``) and runs as
   fast as it can; it and the original both match, at every published stamp, an offline
   re-run that applies the file's command table at the same model steps (the original and
@@ -153,7 +154,7 @@ def test_replay_into_nr_plant_agrees_on_settled_segments(original, listener, tmp
             stop(replay)
         stop(plant)
     assert plant.returncode == 0 and "Traceback" not in plant.log_path.read_text()
-    assert "replay finished" in replay.log_path.read_text()
+    assert "play improved.mcap done at model time" in replay.log_path.read_text()
     listener.forget()
 
     seg_a, seg_b = segments(original), segments(record)

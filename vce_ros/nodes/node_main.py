@@ -69,7 +69,7 @@ def spin_node(make_node, name, config_errors=(), on_close=None, argv=None, cli=N
             executor = make_executor(node.executor_kind, node.context)
             executor.add_node(node)
             quiet_dds_event_threads(nice)
-        while node.context.ok() and not signalled:
+        while node.context.ok() and not signalled and not getattr(node, "finished", False):
             executor.spin_once(timeout_sec=SHUTDOWN_CHECK_S)
     except Exception:
         # a signal can shut the context down while the executor is made or builds its wait

@@ -41,6 +41,7 @@ from vce_ros.plant import param_table, step_timing
 from vce_ros.runs.cdr import encode_clock
 from vce_ros.runs.command_table import CommandTable
 from vce_ros.nodes.diagnostics import OVERRUN_CLEAR_S, plant_diagnostics
+from vce_ros.plant.command_playback import CommandPlayback
 from vce_ros.plant.lockstep import PublishGrid, RecentWarn
 from vce_ros.nodes.node_main import spin_node
 from vce_ros.nodes.parameters import CLI, DEFAULT_NAMESPACE, NODE_NAME, descriptor, plant_specs
@@ -120,6 +121,9 @@ class PlantNode(Node):
         self.tick_cost_max_s = 0.0
 
         self._make_publishers()
+        self.finished = False  # the run ended (run_duration_s, stop_when): spin_node returns
+        self.playback = CommandPlayback(self.step_s, float(v["run_duration_s"]),
+                                        v["stop_when"])
         self._subs = {}  # with commands_from the commands come from a run file instead
         for cmd, msg_type in ({} if v["commands_from"] else COMMAND_TYPES).items():
             self._subs[cmd] = self.create_subscription(
@@ -127,8 +131,11 @@ class PlantNode(Node):
                 event_callbacks=QUIET_SUB, raw=True)
         if v["record"]:
             self._open_log(v["record"])
-        self.cmd_cursor = self._commands_from(v["commands_from"]) if v["commands_from"] \
-            else None
+        if v["commands_from"]:
+            self._commands_from(v["commands_from"])
+        else:
+            self._play_sub = self.create_subscription(String, "~/play", self._on_play, QOS,
+                                                      event_callbacks=QUIET_SUB)
         self.add_on_set_parameters_callback(self._check_parameters)
         self.add_post_set_parameters_callback(self._apply_parameters)
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
@@ -371,7 +378,9 @@ class PlantNode(Node):
             value = COMMAND_DECODERS[cmd](data)
         except (ValueError, struct.error, UnicodeDecodeError) as exc:  # rejected, not recorded
             value, data = f"<not a CDR {COMMAND_TYPES[cmd].__name__}: {exc}>", None
-        ok, reason, warn = self.intake.offer(cmd, value, now_s)
+        held_by_table = self.playback.refusal(cmd)
+        ok, reason, warn = self.intake.offer(cmd, value, now_s) if not held_by_table else \
+            self.intake.refuse(cmd, held_by_table, now_s)
         if warn:
             held = self.intake.held[cmd]
             what = "saturated" if ok else "rejected"
@@ -399,7 +408,29 @@ class PlantNode(Node):
             f"commands_from {path}: {sum(len(t) for t in table.times.values())} commands "
             f"({', '.join(table.commands)}) over {table.duration_s:g} s of model time; the "
             "cmd/ topics are not subscribed")
-        return table.cursor(self.step_s)
+        self.playback.load(table, str(path), 0)
+
+    def _on_play(self, msg):
+        """A command table handed over on ``~/play``: played from the next sample boundary."""
+        try:
+            table = CommandTable.from_text(msg.data)
+        except InputError as exc:
+            self._event(f"play refused: {exc}", warn=True)
+            return
+        steps = self.sim.steps
+        start = steps if not self.sim_clock or self.grid.next_after(steps - 1) == steps \
+            else self.grid.next_after(steps)
+        if self.runlog is not None:
+            for cmd in table.commands:
+                if cmd not in self._cmd_topics:  # not subscribed (commands_from): add it
+                    self._cmd_topics[cmd] = f"{self.get_namespace().rstrip('/')}/cmd/{cmd}"
+                    self.runlog.add_topic(self._cmd_topics[cmd], COMMAND_TYPES[cmd], QOS)
+        self._event(self.playback.load(table, table.source, start))
+
+    def _event(self, text, warn=False):
+        """One line on ``~/events`` (and in the run file) and in the log."""
+        self.controls.publish_event(text)
+        (self.get_logger().warning if warn else self.get_logger().info)(text)
 
     def _table_command(self, cmd, value):
         """Apply one command of the ``commands_from`` table now (validated like a topic's)."""
@@ -431,7 +462,8 @@ class PlantNode(Node):
             if self.recovery.holding:  # nothing to integrate: the steps stepping would take
                 done = max(1, int((deadline - tick_start) / self.chunker.cost_s))
                 self._advance(done, clock_s)
-            while not self.recovery.holding and time.perf_counter() < deadline:
+            while not (self.recovery.holding or self.finished) and \
+                    time.perf_counter() < deadline:
                 now = time.perf_counter()
                 n = self.chunker.chunk(deadline - now)
                 self._advance(n, clock_s)
@@ -449,7 +481,7 @@ class PlantNode(Node):
             self._integrate(n, clock_s)
             return
         every_step = self.values["clock_publish"] == "step"
-        while n > 0:
+        while n > 0 and not self.finished:
             to_next = self.grid.steps_to_next(self.sim.steps)
             k = 1 if every_step else min(n, to_next)
             self._integrate(k, clock_s)
@@ -461,15 +493,15 @@ class PlantNode(Node):
 
     def _integrate(self, n, clock_s):
         """Integrate n steps; with ``commands_from``, stopping to apply each recorded command."""
-        sim, cursor, step = self.sim, self.cmd_cursor, self.devices.advance
-        if cursor is None:
+        sim, playback, step = self.sim, self.playback, self.devices.advance
+        if playback.next_step() is None:
             step(n, clock_s)
             return
         end = sim.steps + n
         while sim.steps < end:
-            for cmd, value, _ in cursor.due(sim.steps):
+            for cmd, value, _ in playback.due(sim.steps):
                 self._table_command(cmd, value)
-            nxt = cursor.next_step()
+            nxt = playback.next_step()
             step((end if nxt is None else min(end, nxt)) - sim.steps, clock_s)
 
     def _apply_pending(self, clock_s):
@@ -514,7 +546,7 @@ class PlantNode(Node):
 
     def run_lockstep(self):
         """Integrate the periods the lockstep gate lets go (none while paused)."""
-        while not self.paused and self.controls.gate.take():
+        while not (self.paused or self.finished) and self.controls.gate.take():
             self.advance_period()
 
     def set_paused(self, paused):
@@ -549,7 +581,7 @@ class PlantNode(Node):
         clock_s = time.monotonic() - self._t0
         if clock_s >= self._next_listen_s:
             self.look_for_listeners()
-        if self.paused:
+        if self.paused or self.finished:
             return
         tick_start = time.perf_counter()
         if self.sim_clock and self._last_stamp_ns is None:
@@ -560,6 +592,7 @@ class PlantNode(Node):
         t_pub = time.perf_counter()
         if not self.sim_clock:  # with clock sim the samples went out at their steps
             self._publish(clock_s)
+            self._check_end()
         t_end = time.perf_counter()
         self.publish_cost_s = 0.8 * self.publish_cost_s + 0.2 * (t_end - t_pub)
         self.tick_cost_max_s = max(self.tick_cost_max_s, t_end - tick_start)
@@ -604,6 +637,17 @@ class PlantNode(Node):
                 # the run log's writer thread while the controller takes its turn
                 self.runlog.flush(wait=False)
                 self._next_flush_step = self.flush_grid.next_after(self.sim.steps)
+        self._check_end()
+
+    def _check_end(self):
+        """Say when a played table is done; end the run when a stop rule says so."""
+        done = self.playback.done(self.sim.steps)
+        if done:
+            self._event(done)
+        reason = self.playback.stop_reason(self.sim.steps)
+        if reason and not self.finished:
+            self.finished = True
+            self._event(f"run ends: {reason}; the run file is closed, exit 0")
 
     def _publish_outputs(self, t_ns, sec, nanosec):
         """The output topics (and /clock on clock sim) at stamp t_ns, then into the run file.

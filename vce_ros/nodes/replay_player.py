@@ -1,21 +1,27 @@
-"""``vce_replay``: republish the commands (or every topic) of a recorded run, in time.
+"""``vce_replay``: play the commands (or republish every topic) of a recorded run.
 
 ``vce_replay BAG.mcap [--topics commands|all] [--rate FACTOR] [--loop] [--namespace /vce]
 [--wait-s 120]`` [``--ros-args -p use_sim_time:=true``]
 
-Message times are the run file's log times relative to its first replayed message, divided
-by ``--rate`` (2 = twice as fast). Time runs on the steady wall clock, or on ``/clock`` with
-``use_sim_time`` (then a plant with ``clock:=sim`` at any real-time factor gets the commands
-at the model times they were recorded at, to within one of its publish ticks). The recorded
-namespace of the topics (e.g. ``/vce``) is replaced by ``--namespace``. The player waits for a
-subscriber on ``<namespace>/cmd/fuel_flow`` (with ``--topics all``: on any replayed topic),
-plays once or ``--loop``s, and exits 0 when done (1 if nobody subscribed in ``--wait-s``).
+``--topics commands`` (the default): the run file's command table (``CommandTable``, model
+times), its first command at t = 0 and times divided by ``--rate``, is handed to the plant of
+``--namespace`` on ``~/play`` (``nodes.play_client``); the plant applies each command at its
+model time, so the replay is the recorded run again at any clock, real-time factor or in
+lockstep (compared from the first command on, as ``vce_sim compare`` does). ``--loop`` hands
+it over again each time it is done. The player exits 0 when the plant says it is done.
 
-The bytes are republished as recorded (CDR), so any message type in the file works.
+``--topics all``: every message is republished as recorded (CDR bytes, so any type works) at
+its log time relative to the first, divided by ``--rate``, on the steady wall clock or on
+``/clock`` with ``use_sim_time``; the recorded namespace of the topics is replaced by
+``--namespace``. This is for viewers and other subscribers: its timing is the player's clock
+(to within a tick), not a plant's model time. It waits for a subscriber on any replayed topic.
+
+Exit code 1 if nothing was there to play to within ``--wait-s``.
 """
 
 from __future__ import annotations
 
+import os
 import sys
 import time
 
@@ -26,8 +32,10 @@ from rclpy.qos import QoSDurabilityPolicy, QoSHistoryPolicy, QoSProfile, QoSReli
 
 from vce_ros.engine.inputs import InputError, check_number
 from vce_ros.nodes.node_main import spin_until_done
+from vce_ros.nodes.play_client import PlayClient
 from vce_ros.plant.node_cli import NodeCli, input_error, own_command_line
 from vce_ros.plant.plant_wait import WAIT_S, PlantWait, check_wait_s
+from vce_ros.runs.command_table import CommandTable
 from vce_ros.runs.playlist import Playlist, load_playlist
 from vce_ros.runs.runlog import message_class
 
@@ -35,28 +43,29 @@ QOS = QoSProfile(history=QoSHistoryPolicy.KEEP_LAST, depth=50,
                  reliability=QoSReliabilityPolicy.RELIABLE,
                  durability=QoSDurabilityPolicy.VOLATILE)
 CLI = NodeCli("vce_replay", "vce_replay", "/",
-              "Republish the command topics (or every topic) of a recorded run file in time, "
-              "at a rate factor, once or looped, then exit.", (), tuple,
+              "Play the commands of a recorded run file into a plant at their model times "
+              "(or republish every topic in time), at a rate factor, once or looped, then "
+              "exit.", (), tuple,
               "vce_replay run.mcap --rate 2 --ros-args -p use_sim_time:=true",
               own_arguments=True)
 
 
 class Replayer(Node):
-    """Plays a ``Playlist`` in time (wall or ``/clock``); ``done`` when finished."""
+    """Republishes every topic of a ``Playlist`` in time (wall or ``/clock``; ``--topics all``).
 
-    def __init__(self, playlist: Playlist, rate: float, loop: bool, wait_topic: str | None,
-                 wait_s: float):
+    ``done`` when finished.
+    """
+
+    def __init__(self, playlist: Playlist, rate: float, loop: bool, wait_s: float):
         super().__init__("vce_replay")
         self.playlist, self.rate, self.loop = playlist, rate, loop
         self.pubs = {topic: self.create_publisher(message_class(type_name), topic, QOS)
                      for topic, type_name in playlist.topics.items()}
-        self.wait_pubs = [self.pubs[wait_topic]] if wait_topic in self.pubs else list(
-            self.pubs.values())
+        self.wait_pubs = list(self.pubs.values())
         self.sim_time = self.get_parameter("use_sim_time").value
         self.steady = Clock(clock_type=ClockType.STEADY_TIME)
-        what = self.wait_pubs[0].topic_name if len(self.wait_pubs) == 1 else "any replayed topic"
-        self.wait = PlantWait(f"subscriber on {what}" + (" and /clock" if self.sim_time
-                                                           else ""), wait_s, time.monotonic())
+        self.wait = PlantWait("subscriber on any replayed topic" + (
+            " and /clock" if self.sim_time else ""), wait_s, time.monotonic())
         self.get_logger().info(self.wait.announcement())
         self.t_start = None
         self.index = 0
@@ -109,6 +118,22 @@ class Replayer(Node):
         return (items[self.index][0] - t) / self.rate
 
 
+def play_commands(table, opts):
+    """Hand ``table`` to the plant (again with ``--loop``) until done; the exit code."""
+    node = Node("vce_replay")
+    client = PlayClient(node, "/" + opts.namespace.strip("/"), table.to_text(
+        os.path.basename(opts.bag)), os.path.basename(opts.bag), opts.wait_s)
+
+    def tick():
+        state = client.tick()
+        if state == "done" and opts.loop:
+            client.again()
+        return None if state in ("done", "failed") else 0.01
+
+    spin_until_done(node, tick)
+    return 0 if client.state == "done" else 1
+
+
 def main(args=None):
     """Console script ``vce_replay``."""
     argv = sys.argv if args is None else args
@@ -123,22 +148,26 @@ def main(args=None):
     parser.add_argument("--loop", action="store_true", help="play again and again")
     parser.add_argument("--namespace", default="/vce", help="namespace of the target plant")
     parser.add_argument("--wait-s", type=float, default=WAIT_S,
-                        help="how long to wait for a subscriber, s (then exit 1)")
+                        help="how long to wait for the plant (--topics all: a subscriber), s "
+                        "(then exit 1)")
     opts = parser.parse_args(cli)
     try:
         check_number("--rate", opts.rate, 0.001, 1000.0, "")
         check_wait_s(opts.wait_s)
-        playlist = load_playlist(opts.bag, opts.topics, opts.namespace)
+        if opts.topics == "commands":
+            table = CommandTable.from_run_file(opts.bag).shifted(opts.rate)
+        else:
+            playlist = load_playlist(opts.bag, opts.topics, opts.namespace)
     except InputError as exc:
         return input_error(CLI, exc)
-    ns = "/" + opts.namespace.strip("/") if opts.namespace.strip("/") else ""
-    wait_topic = f"{ns}/cmd/fuel_flow" if opts.topics == "commands" else None
     try:
         rclpy.init(args=argv)
     except Exception as exc:  # rcl's argument parse errors
         print(f"vce_replay: bad --ros-args: {exc}", file=sys.stderr)
         return 2
-    node = Replayer(playlist, opts.rate, opts.loop, wait_topic, opts.wait_s)
+    if opts.topics == "commands":
+        return play_commands(table, opts)
+    node = Replayer(playlist, opts.rate, opts.loop, opts.wait_s)
 
     def tick():
         if node.done:

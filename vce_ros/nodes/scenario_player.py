@@ -1,17 +1,19 @@
-"""``vce_scenario``: publish a scenario file's command time table on the plant's command topics.
+"""``vce_scenario``: play a scenario file into a plant at its model times.
 
 ``vce_scenario SCENARIO.yaml [--rate-hz 100] [--namespace /vce] [--wait-s 120] [--engine
 ENGINE.yaml]`` [``--ros-args -p use_sim_time:=true``]. The scenario is read by the shared
 loader (``Scenario.load``) with the engine's command ranges, so it refuses what ``vce_sim run``
-refuses (exit code 2, one line on stderr). Time runs from the start of playback: wall (steady)
-time, or ``/clock`` with ``use_sim_time`` (playback starts at the first clock message). The
-player waits for the plant's ``cmd/fuel_flow`` subscription before it starts, publishes
-``cmd/fuel_flow`` (and ``cmd/nozzle_area``, ``cmd/lpt_guide_area`` when the scenario has them,
-and ``cmd/mode``; ``cmd/altitude_m``, ``cmd/mach``, ``cmd/isa_deviation_k`` when its ambient
-is a flight profile) every tick, and exits after the scenario's duration. A scenario's health
-tables and fault table are played through the plant's parameters (``health.*``, ``faults``;
-``vce_ros.plant.scenario_params``): the player then waits for the plant's parameter service
-too, and a change the plant refuses is an error line and exit code 1.
+refuses (exit code 2, one line on stderr). Its commands (``cmd/fuel_flow`` and, when the
+scenario has them, ``cmd/nozzle_area``, ``cmd/lpt_guide_area``, reheat, geometry, the flight
+condition of a flight profile, and ``cmd/mode``) are sampled every ``1/rate_hz`` of scenario
+time (``CommandTable.from_scenario``) and handed to the plant as one table on ``~/play``
+(``nodes.play_client``); the plant applies each at its model time from the sample boundary it
+took the table at, at any clock and real-time factor and in lockstep. The player exits 0 when
+the plant says the table is done. A scenario's health tables and fault table are played
+through the plant's parameters (``health.*``, ``faults``; ``vce_ros.plant.scenario_params``)
+on the player's clock from the table's start (with ``use_sim_time``: ``/clock`` against the
+model time the plant took the table at): the player then waits for the plant's parameter
+service too, and a change the plant refuses is an error line and exit code 1.
 """
 
 from __future__ import annotations
@@ -24,30 +26,29 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
-from std_msgs.msg import Float64, String
 
 from vce_ros.engine.definition import load_engine
 from vce_ros.engine.inputs import InputError, check_number
 from vce_ros.engine.resources import packaged_scenarios
 from vce_ros.engine.scenario import Scenario
-from vce_ros.engine.vocabulary import (AMBIENT_COMMANDS, GEOMETRY_COMMANDS, NUMERIC_COMMANDS,
-                                       REHEAT_COMMANDS)
 from vce_ros.nodes.node_main import spin_until_done
 from vce_ros.plant.node_cli import NodeCli, input_error, own_command_line
-from vce_ros.runs.qos import QOS
-from vce_ros.plant.plant_wait import WAIT_S, PlantWait, check_wait_s
+from vce_ros.nodes.play_client import PlayClient
+from vce_ros.plant.plant_wait import WAIT_S, check_wait_s
+from vce_ros.runs.command_table import CommandTable
 from vce_ros.plant.scenario_params import ParameterSchedule
 
 CLI = NodeCli("vce_scenario", "vce_scenario", "/vce",
-              "Publish a scenario file's command time table on the plant's command topics "
-              "(cmd/fuel_flow, cmd/nozzle_area, cmd/lpt_guide_area, cmd/mode) and play its "
-              "health and fault tables through the plant's parameters, then exit.",
+              "Play a scenario file into the plant: its command time table is handed to the "
+              "plant, which applies each command at its model time (cmd/fuel_flow, "
+              "cmd/nozzle_area, cmd/lpt_guide_area, cmd/mode, ...); its health and fault "
+              "tables go through the plant's parameters; exit when it was played.",
               (), tuple, "vce_scenario config/scenarios/e2_fuel_cut.yaml --ros-args "
               "-p use_sim_time:=true", own_arguments=True)
 
 
 class ScenarioPlayer(Node):
-    """Publishes one scenario in time, then sets ``done``."""
+    """Hands one scenario to the plant and follows it; ``done`` when it was played."""
 
     def __init__(self, scenario: Scenario, rate_hz: float, namespace: str, wait_s: float):
         super().__init__("vce_scenario", namespace=namespace)
@@ -58,23 +59,16 @@ class ScenarioPlayer(Node):
         self.waiting = set()  # parameter requests not answered yet
         self.refused = 0
         self.done = False
-        self.wait_s = wait_s
-        self.pubs = {name: self.create_publisher(Float64, f"cmd/{name}", QOS)
-                     for name in NUMERIC_COMMANDS + REHEAT_COMMANDS + GEOMETRY_COMMANDS
-                     if name in scenario.tables}
-        # a flight profile: its condition on the flight-condition topics too
-        self.ambient_pubs = {name: self.create_publisher(Float64, f"cmd/{name}", QOS)
-                             for name in AMBIENT_COMMANDS if scenario.ambient_changes}
-        self.pub_mode = self.create_publisher(String, "cmd/mode", QOS)
         self.sim_time = self.get_parameter("use_sim_time").value
-        self._t0 = None
-        self._wait = PlantWait(f"plant subscribed to {self.pubs['fuel_flow'].topic_name}"
-                               + (" and its parameter service" if self.params else "")
-                               + (" and /clock" if self.sim_time else ""), wait_s,
-                               time.monotonic())
-        self.get_logger().info(self._wait.announcement())
-        self._last_mode = None
-        self._timer = self.create_timer(1.0 / rate_hz, self._tick,
+        also = ([(" and its parameter service", self.params.services_are_ready)]
+                if self.params else []) + (
+            [(" and /clock", lambda: self.get_clock().now().nanoseconds > 0)]
+            if self.sim_time else [])
+        table = CommandTable.from_scenario(scenario, rate_hz)
+        self.client = PlayClient(self, namespace, table.to_text(scenario.name), scenario.name,
+                                 wait_s, also)
+        self._t0 = None  # the player's clock at the table's start
+        self._timer = self.create_timer(0.01, self._tick,
                                         clock=Clock(clock_type=ClockType.STEADY_TIME))
 
     def _now_s(self):
@@ -83,35 +77,15 @@ class ScenarioPlayer(Node):
         return time.monotonic()
 
     def _tick(self):
-        if self._t0 is None:
-            subscribed = self.pubs["fuel_flow"].get_subscription_count() > 0
-            clock_ok = not self.sim_time or self.get_clock().now().nanoseconds > 0
+        state = self.client.tick()
+        if state == "playing" and self._t0 is None:
+            self._t0 = (self.client.start_model_s if self.sim_time else time.monotonic())
+        if self._t0 is not None:
+            tq = self.scenario.duration if state == "done" else min(
+                self._now_s() - self._t0, self.scenario.duration)
             if self.params is not None:
-                subscribed = subscribed and self.params.services_are_ready()
-            state = self._wait.update(subscribed and clock_ok, time.monotonic())
-            if state == "gave_up":
-                self.get_logger().error(self._wait.failure("" if clock_ok else " / no /clock"))
-                self.done = True
-            if state != "go":
-                return
-            self._t0 = self._now_s()
-            self.get_logger().info(f"playing {self.scenario.name} "
-                                   f"({self.scenario.duration:g} s)")
-        t = self._now_s() - self._t0
-        tq = min(t, self.scenario.duration)
-        for name, pub in self.pubs.items():
-            pub.publish(Float64(data=self.scenario.value(name, tq)))
-        ambient = self.scenario.ambient_at(tq)
-        for name, pub in self.ambient_pubs.items():
-            pub.publish(Float64(data=ambient[name]))
-        self._set_parameters(tq)
-        mode = self.scenario.mode_at(tq)
-        self.pub_mode.publish(String(data=mode))
-        if mode != self._last_mode:
-            self.get_logger().info(f"t = {tq:.3f} s: mode {mode}")
-            self._last_mode = mode
-        if t >= self.scenario.duration and not self.waiting:
-            self.get_logger().info(f"{self.scenario.name} finished")
+                self._set_parameters(max(tq, 0.0))
+        if state == "failed" or (state == "done" and not self.waiting):
             self.done = True
 
     def _set_parameters(self, t):
@@ -145,7 +119,7 @@ def main(args=None):
     parser.add_argument("scenario", help="scenario YAML file, or the name of a packaged one "
                         f"({', '.join(packaged_scenarios())})")
     parser.add_argument("--rate-hz", type=float, default=100.0,
-                        help="publish rate, Hz (0.1..1000)")
+                        help="commands per second of scenario time, Hz (0.1..1000)")
     parser.add_argument("--namespace", default="/vce", help="namespace of the plant")
     parser.add_argument("--wait-s", type=float, default=WAIT_S,
                         help="how long to wait for the plant, s (then exit 1)")
@@ -163,7 +137,7 @@ def main(args=None):
     rclpy.init(args=argv)
     node = ScenarioPlayer(scenario, opts.rate_hz, opts.namespace, opts.wait_s)
     spin_until_done(node, lambda: None if node.done else 0.1)
-    ok = node._t0 is not None and not node.refused
+    ok = node.client.state == "done" and not node.refused
     return 0 if ok else 1
 
 

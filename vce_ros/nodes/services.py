@@ -152,9 +152,13 @@ class PlantControls:
         text = (f"{what} at t = {t:.3f} s: {node.sim.cond.held_text()}; nL "
                 f"{rec['nl_rpm']:.1f} rpm, thrust {rec['thrust_n']:.1f} N"
                 + "".join(f"; {s}" for s in stuck))
-        node.publish_recorded(self.pub_events, String(data=text))
+        self.publish_event(text)
         node.get_logger().info(text)
         return True, text
+
+    def publish_event(self, text):
+        """One line on ``~/events``, recorded in the run file at the current model time."""
+        self.node.publish_recorded(self.pub_events, String(data=text))
 
     def _on_reset(self, request, response):
         v = self.node.values

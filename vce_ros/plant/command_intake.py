@@ -102,20 +102,26 @@ class CommandIntake:
 
         Accepted with a reason: saturated (policy ``saturate``), the clamped value applied.
         """
-        self.received[name] += 1
         low, high = self.limits.get(name, (-math.inf, math.inf))
         reason = check_command(name, value, low, high)
         if reason and self.policy == "saturate" and name != "mode" and is_number(
                 value) and math.isfinite(value):
+            self.received[name] += 1
             self.saturated[name] += 1
             value = min(max(float(value), low), high)
             self.last_saturation[name] = f"{reason}: clamped to {value:g} {COMMAND_UNITS[name]}"
             self.pending[name] = self.held[name] = value
             return True, self.last_saturation[name], self.gates[name].event(now_s)
         if not reason:
+            self.received[name] += 1
             self.pending[name] = value
             self.held[name] = value
             return True, "", False
+        return self.refuse(name, reason, now_s)
+
+    def refuse(self, name: str, reason: str, now_s: float) -> tuple[bool, str, bool]:
+        """Count one received command of ``name`` as rejected for ``reason``; as ``offer``."""
+        self.received[name] += 1
         self.rejected[name] += 1
         self.last_reason[name] = reason
         return False, reason, self.gates[name].event(now_s)

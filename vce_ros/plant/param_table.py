@@ -29,6 +29,7 @@ from vce_ros.engine.solvers.steady import FUEL_COMMANDS, command_limits, fuel_ra
 from vce_ros.engine.thermo.atmosphere import AMBIENT, ALTITUDE_M, ISA_DEVIATION_K, MACH
 from vce_ros.engine.vocabulary import (AMBIENT_COMMANDS, DEFAULT_STEP, MAX_STEP_S, MODES,
                                        SOLVERS, STEP_RANGE_S)
+from vce_ros.plant.command_playback import STOP_WHEN
 from vce_ros.plant.limits import OVERSPEED_LIMIT, SURGE_MARGIN_MIN, TT4_LIMIT_K
 from vce_ros.plant.trim import TRIM_TARGETS
 
@@ -214,6 +215,11 @@ def param_specs(engine=None, solver: str = "improved") -> dict[str, ParamSpec]:
         ParamSpec("commands_from", "string", "", "run file (MCAP) whose command topics drive "
                   "the plant at their recorded model times, for a deterministic re-run; the "
                   "cmd/ topics are then not subscribed ('' = take commands from the topics)"),
+        ParamSpec("run_duration_s", "double", 0.0, "end the run at this model time: the run "
+                  "file is closed and the plant exits 0 (0 = run until stopped)", "s", 0.0, 1e7),
+        ParamSpec("stop_when", "string", "never", "commands_end: end the run (as "
+                  "run_duration_s) when the commands of commands_from or of a table played on "
+                  "~/play are done; never: run until stopped", choices=STOP_WHEN),
         ParamSpec("volumes", "double_array", [], f"virtual volumes {' '.join(volume_names)} "
                   f"(m^3, {len(volume_names)} positive numbers) for the volumetric solvers; "
                   "empty = engine reference", size=len(volume_names)),

@@ -11,7 +11,9 @@ logged before it count as t = 0). A file without outputs starts at its first com
 
 ``value_at()`` is a sample-and-hold lookup (the plant holds the last command); ``StepCursor``
 hands out the commands due before each fixed model step, which is how ``vce_plant`` with
-``commands_from`` re-runs a recording deterministically.
+``commands_from`` re-runs a recording deterministically, and how it plays a table a player
+hands it on ``~/play`` (``to_text``/``from_text``: ``{"name": ..., "events": [[t_s, command,
+value], ...]}``; ``from_scenario`` samples a scenario file as ``vce_scenario`` plays it).
 
 The two message types are decoded here from their CDR bytes, so this module needs neither
 rclpy nor the message packages.
@@ -20,14 +22,15 @@ rclpy nor the message packages.
 from __future__ import annotations
 
 import bisect
+import json
 import math
 import os
 import struct
 from dataclasses import dataclass, field
 from typing import Any
 
-from vce_ros.engine.inputs import InputError
-from vce_ros.engine.vocabulary import COMMANDS
+from vce_ros.engine.inputs import InputError, shown
+from vce_ros.engine.vocabulary import COMMANDS, MODES
 from vce_ros.runs.mcap_records import RunFileError, read_messages
 
 TYPES = {"fuel_flow": "std_msgs/msg/Float64", "nozzle_area": "std_msgs/msg/Float64",
@@ -38,6 +41,8 @@ TYPES = {"fuel_flow": "std_msgs/msg/Float64", "nozzle_area": "std_msgs/msg/Float
          "nozzle_exit_ratio": "std_msgs/msg/Float64", "cdfs_igv_angle": "std_msgs/msg/Float64",
          "fvabi_area": "std_msgs/msg/Float64", "rvabi_area": "std_msgs/msg/Float64"}
 MODEL_TIME_CLOCKS = ("sim", "offline")  # run metadata clocks whose log times are model time
+MAX_EVENTS = 1_000_000  # commands in a table handed over on ~/play (about 30 MB of text)
+MAX_TABLE_S = 1e6  # s, the latest command time of a handed-over table
 
 
 def command_of_topic(topic: str, namespace: str | None = None) -> str | None:
@@ -127,6 +132,60 @@ class CommandTable:
             table.values.setdefault(name, []).append(value)
         return table
 
+    @classmethod
+    def from_events(cls, events, source: str = "") -> CommandTable:
+        """A table of ``(t_s, name, value)`` events (any order; equal times keep theirs)."""
+        table = cls(source=source)
+        for t_s, name, value in sorted(events, key=lambda e: e[0]):
+            table.times.setdefault(name, []).append(float(t_s))
+            table.values.setdefault(name, []).append(value)
+        return table
+
+    @classmethod
+    def from_scenario(cls, scenario, rate_hz: float) -> CommandTable:
+        """The commands ``vce_scenario`` plays: the scenario at every 1/rate_hz, from t = 0.
+
+        Its numeric tables, the flight condition when it moves, and the mode, at each instant
+        of the grid up to the scenario's duration (linear between table points).
+        """
+        n = int(math.floor(scenario.duration * rate_hz + 1e-9))
+        events = []
+        for k in range(n + 1):
+            t_s = k / rate_hz
+            events += [(t_s, name, scenario.value(name, t_s)) for name in scenario.tables]
+            if scenario.ambient_changes:
+                events += list((t_s, name, value) for name, value in
+                               scenario.ambient_at(t_s).items())
+            events.append((t_s, "mode", scenario.mode_at(t_s)))
+        return cls.from_events(events, scenario.name)
+
+    @classmethod
+    def from_text(cls, text: str) -> CommandTable:
+        """The table of a ``to_text`` JSON text; InputError naming what is wrong."""
+        try:
+            doc = json.loads(text)
+        except (ValueError, RecursionError):
+            raise InputError("a command table must be JSON: {\"name\": ..., \"events\": "
+                             "[[t_s, command, value], ...]}") from None
+        if not isinstance(doc, dict) or not isinstance(doc.get("events"), list):
+            raise InputError("a command table needs \"events\": [[t_s, command, value], ...]")
+        events = doc["events"]
+        if not 0 < len(events) <= MAX_EVENTS:
+            raise InputError(f"a command table holds {len(events)} events; allowed "
+                             f"1..{MAX_EVENTS}")
+        return cls.from_events([_checked_event(e) for e in events], str(doc.get("name", "")))
+
+    def to_text(self, name: str = "") -> str:
+        """This table as the JSON text ``from_text`` reads (``~/play`` of ``vce_plant``)."""
+        return json.dumps({"name": name or self.source,
+                           "events": [list(e) for e in self.events()]}, separators=(",", ":"))
+
+    def shifted(self, rate: float = 1.0) -> CommandTable:
+        """This table with its first command at t = 0 and times divided by ``rate``."""
+        t0 = min((t[0] for t in self.times.values()), default=0.0)
+        return CommandTable.from_events([((t - t0) / rate, name, v) for t, name, v in
+                                         self.events()], self.source)
+
     @property
     def commands(self) -> tuple[str, ...]:
         """Names of the commands present, in the order of ``COMMANDS``."""
@@ -152,9 +211,33 @@ class CommandTable:
         out.sort(key=lambda e: e[0])
         return out
 
-    def cursor(self, step_s: float) -> StepCursor:
-        """A ``StepCursor`` over this table for a model with fixed step ``step_s``."""
-        return StepCursor(self, step_s)
+    def cursor(self, step_s: float, start_step: int = 0) -> StepCursor:
+        """A ``StepCursor`` over this table, its t = 0 at model step ``start_step``."""
+        return StepCursor(self, step_s, start_step)
+
+
+def _checked_event(event) -> tuple[float, str, Any]:
+    """One ``[t_s, command, value]`` of a handed-over table, checked; InputError if bad.
+
+    The value's type is checked here (a number, a mode name); its range is the plant's to
+    check as for a topic's command.
+    """
+    if not (isinstance(event, list) and len(event) == 3):
+        raise InputError(f"command table event {shown(event)}: [t_s, command, value] expected")
+    t_s, name, value = event
+    if name not in COMMANDS:
+        raise InputError(f"command table event {shown(event)}: command {shown(name)} unknown; "
+                         f"allowed: {', '.join(COMMANDS)}")
+    if not (isinstance(t_s, (int, float)) and not isinstance(t_s, bool)
+            and 0.0 <= t_s <= MAX_TABLE_S):
+        raise InputError(f"command table event {shown(event)}: time {shown(t_s)} s; allowed "
+                         f"0..{MAX_TABLE_S:g} s")
+    if name == "mode" and value not in MODES:
+        raise InputError(f"command table event {shown(event)}: mode {shown(value)}; allowed: "
+                         f"{', '.join(MODES)}")
+    if name != "mode" and (isinstance(value, bool) or not isinstance(value, (int, float))):
+        raise InputError(f"command table event {shown(event)}: {name} must be a number")
+    return float(t_s), name, value if name == "mode" else float(value)
 
 
 class StepCursor:
@@ -164,12 +247,13 @@ class StepCursor:
     integrates; its log time is t, so this reproduces the original run step for step.)
     """
 
-    def __init__(self, table: CommandTable, step_s: float):
+    def __init__(self, table: CommandTable, step_s: float, start_step: int = 0):
         if not step_s > 0:
             raise ValueError("step_s must be positive")
         self.step_s = float(step_s)
-        self.events = [(max(0, int(math.ceil(t / self.step_s - 1e-6))), t, name, value)
-                       for t, name, value in table.events()]
+        self.start_step = start_step
+        self.events = [(start_step + max(0, int(math.ceil(t / self.step_s - 1e-6))), t, name,
+                        value) for t, name, value in table.events()]
         self.index = 0
 
     def due(self, step: int) -> list[tuple[str, Any, float]]:
