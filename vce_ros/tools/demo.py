@@ -1,7 +1,7 @@
 """Main job: the live plant demo (``./scripts/demo.sh``).
 
 Starts ``vce_plant`` (improved model, 1 ms, recording to ``bags/``), plays the paper's E2
-fuel cut on its command topics with ``vce_scenario``, stops the plant with Ctrl-C, then
+fuel cut into it with ``vce_scenario`` (the plant ends the run when its commands are done), then
 reads the run file back and prints where it is, the final state and the real-time factor.
 The nodes run in a ROS domain of their own (``claim_domain``: ``ROS_DOMAIN_ID`` if set, else
 one no other vce_ros demo or test on this host uses), printed first. The player waits for the
@@ -147,6 +147,15 @@ def summarise_bag(path):
     return out
 
 
+def _end(plant, wait_s):
+    """Let the plant end its run within ``wait_s`` (``stop_when: commands_end``), else Ctrl-C."""
+    try:
+        plant.wait(timeout=wait_s)
+    except subprocess.TimeoutExpired:
+        plant.send_signal(signal.SIGINT)
+        plant.wait()
+
+
 def live_demo(domain_id, bag_dir):
     """Plant + E2 scenario over DDS, recorded; prints the summary. Returns an exit code."""
     os.makedirs(bag_dir, exist_ok=True)
@@ -156,8 +165,9 @@ def live_demo(domain_id, bag_dir):
     exe = os.path.dirname(sys.executable)
     print(f"ROS_DOMAIN_ID={domain_id} (set ROS_DOMAIN_ID to choose another)", flush=True)
     plant = subprocess.Popen([os.path.join(exe, "vce_plant"), "--ros-args", "--params-file",
-                              config_path("plant.yaml"), "-p", f"record:={bag}"],
-                             env=env)
+                              config_path("plant.yaml"), "-p", f"record:={bag}", "-p",
+                              "stop_when:=commands_end"], env=env)
+    code = None
     try:
         print(f"vce_plant started (pid {plant.pid}); playing E2 with vce_scenario ...",
               flush=True)
@@ -165,9 +175,7 @@ def live_demo(domain_id, bag_dir):
                                    config_path("scenarios", "e2_fuel_cut.yaml")], env=env)
         code = _wait_both(player, plant)
     finally:
-        if plant.poll() is None:
-            plant.send_signal(signal.SIGINT)
-        plant.wait()
+        _end(plant, 30.0 if code == 0 else 0.0)
     if code is None:
         print(f"demo failed: vce_plant exited with code {plant.returncode} before the "
               "scenario was played (its log is above)")
@@ -182,8 +190,9 @@ def live_demo(domain_id, bag_dir):
           f"{s.get('nh_rpm', float('nan')):.1f} rpm, net thrust "
           f"{s.get('thrust_n', float('nan')) / 1e3:.2f} kN")
     print(f"real-time factor (plant's last diagnostics): {s.get('real_time_factor', 'n/a')}")
-    print("compare it offline with: vce_sim run e2_fuel_cut "
-          "--solver improved --json")
+    print("compare it with the offline run through the same devices:\n"
+          "  vce_sim run e2_fuel_cut --solver improved --devices modelled --out out/e2.mcap\n"
+          f"  vce_sim compare out/e2.mcap {os.path.relpath(bag)}")
     return 0
 
 
