@@ -12,6 +12,7 @@ matplotlib, Dask or rclpy (``test/test_cli.py`` checks ``sys.modules``).
 import argparse
 import importlib
 import json
+import signal
 import sys
 
 from vce_ros.engine.inputs import InputError
@@ -156,13 +157,18 @@ def cmd_paper(args):
 
 
 def _warm(engine_path, solver):
-    """One solver's offline E2 run file with modelled devices, in a scratch folder; wall s."""
+    """One solver's kernels compiled (or loaded); wall s.
+
+    An offline E2 run file with modelled devices in a scratch folder, and a few steps at held
+    commands (the live plant's loop).
+    """
     import os
     import tempfile
     import time
 
     from vce_ros.engine.definition import load_engine
     from vce_ros.engine.scenario import Scenario
+    from vce_ros.engine.solvers.simulation import Simulation
     from vce_ros.runs.runfile import run_to_file
 
     t0 = time.perf_counter()
@@ -170,6 +176,7 @@ def _warm(engine_path, solver):
     scen = Scenario.load(config_path("scenarios", "e2_fuel_cut.yaml"), engine)
     with tempfile.TemporaryDirectory() as tmp:
         run_to_file(engine, scen, os.path.join(tmp, "warmup.mcap"), solver, devices="modelled")
+    Simulation(engine, solver, None, scen.start_conditions(engine)).advance(3)
     return time.perf_counter() - t0
 
 
@@ -376,6 +383,8 @@ class _SubParser(argparse.ArgumentParser):
 
 def main(argv=None):
     """Entry point of the vce_sim console script."""
+    if argv is None:  # the console script: a closed pipe (vce_sim ... | head) ends it quietly
+        signal.signal(signal.SIGPIPE, signal.SIG_DFL)
     argv = sys.argv[1:] if argv is None else argv
     args = build_parser(requested(argv)).parse_args(argv)
     try:
