@@ -33,7 +33,7 @@ from rclpy.qos import QoSDurabilityPolicy, QoSHistoryPolicy, QoSProfile, QoSReli
 from vce_ros.engine.inputs import InputError, check_number
 from vce_ros.nodes.node_main import spin_until_done
 from vce_ros.nodes.play_client import PlayClient
-from vce_ros.plant.node_cli import NodeCli, input_error, own_command_line
+from vce_ros.plant.node_cli import NodeCli, check_namespace, input_error, own_command_line
 from vce_ros.plant.plant_wait import WAIT_S, PlantWait, check_wait_s
 from vce_ros.runs.command_table import CommandTable
 from vce_ros.runs.playlist import Playlist, load_playlist
@@ -154,6 +154,7 @@ def main(args=None):
     try:
         check_number("--rate", opts.rate, 0.001, 1000.0, "")
         check_wait_s(opts.wait_s)
+        opts.namespace = check_namespace(opts.namespace)
         if opts.topics == "commands":
             table = CommandTable.from_run_file(opts.bag).shifted(opts.rate)
         else:

@@ -32,7 +32,7 @@ from vce_ros.engine.inputs import InputError, check_number
 from vce_ros.engine.resources import packaged_scenarios
 from vce_ros.engine.scenario import Scenario
 from vce_ros.nodes.node_main import spin_until_done
-from vce_ros.plant.node_cli import NodeCli, input_error, own_command_line
+from vce_ros.plant.node_cli import NodeCli, check_namespace, input_error, own_command_line
 from vce_ros.nodes.play_client import PlayClient
 from vce_ros.plant.plant_wait import WAIT_S, check_wait_s
 from vce_ros.runs.command_table import CommandTable
@@ -130,6 +130,7 @@ def main(args=None):
     try:
         check_number("--rate-hz", opts.rate_hz, 0.1, 1000.0, "Hz")
         check_wait_s(opts.wait_s)
+        opts.namespace = check_namespace(opts.namespace)
         scenario = Scenario.load(opts.scenario, load_engine(opts.engine))
         ParameterSchedule(scenario)  # its fault lines checked as the plant checks them
     except InputError as exc:

@@ -44,6 +44,7 @@ from vce_ros.runs.cdr import (decode_first_double, decode_joint_velocity, decode
                                encode_ack, encode_float64)
 from vce_ros.plant.param_table import EXECUTORS, EXECUTOR_TEXT, SYNCS
 from vce_ros.plant.lockstep import ACK_TOPIC, SampleJoin
+from vce_ros.engine.inputs import check_number
 from vce_ros.nodes.node_main import spin_node
 from vce_ros.plant.node_cli import NodeCli, ParamRow
 from vce_ros.nodes.event_handlers import QUIET_PUB, QUIET_SUB
@@ -128,6 +129,8 @@ class SpeedControllerNode(Node):
         values = {name: float(self.declare_parameter(
             name, default, _descriptor(text, low, high)).value)
             for name, (text, low, high, default) in parameter_table().items()}
+        for name, (_, low, high, _) in parameter_table().items():
+            check_number(name, values[name], low, high, "")  # rcl does not check overrides
         self.sync = self.declare_parameter("sync", "free", ParameterDescriptor(
             description=SYNC_ROW.description, read_only=True)).value
         if self.sync not in SYNCS:

@@ -242,3 +242,16 @@ def check_command_line(cli, argv):
                                f"{nearest_name(name, valid)!r}? (all parameters: {cli.prog} "
                                "--help)")
     return None
+
+
+NAMESPACE = re.compile(r"/|(/[A-Za-z_][A-Za-z0-9_]*)+")
+
+
+def check_namespace(text: str) -> str:
+    """A ``--namespace`` as ROS takes it (``/vce``, a leading slash added); else InputError."""
+    ns = "/" + text.lstrip("/") if text else "/"
+    if not NAMESPACE.fullmatch(ns):
+        raise InputError(f"--namespace {shown(text)}: allowed a ROS namespace, tokens of "
+                         "letters, digits and _ (not starting with a digit) separated by /, "
+                         "e.g. /vce")
+    return ns

@@ -142,8 +142,14 @@ def records(path: str | os.PathLike, emit_chunks: bool = False,
 
 @functools.lru_cache(maxsize=256)
 def _installed_class(type_name: str | None):
-    """The generated message class of a ros2 type name, None if there is none here."""
-    if not re.fullmatch(r"[a-z][a-z0-9_]*/msg/[A-Z][A-Za-z0-9]*", type_name or ""):
+    """The generated message class of a ros2 type name, None if there is none here.
+
+    Only a ROS interface package is imported (its name ends in ``_msgs`` or ``_interfaces``,
+    as every one of ROS 2's does): a run file's schema name never makes Python import any
+    other installed module (``this/msg/Zen`` would import the standard library's ``this``).
+    """
+    if not re.fullmatch(r"[a-z][a-z0-9_]*(_msgs|_interfaces)/msg/[A-Z][A-Za-z0-9]*",
+                        type_name or ""):
         return None
     package, kind, name = type_name.split("/")
     try:

@@ -15,7 +15,7 @@ import json
 import signal
 import sys
 
-from vce_ros.engine.inputs import InputError
+from vce_ros.engine.inputs import InputError, check_number
 from vce_ros.engine.resources import config_path, packaged_scenarios
 from vce_ros.engine.vocabulary import DEFAULT_STEP, SOLVERS
 from vce_ros.plant.node_cli import HelpFormatter
@@ -122,6 +122,8 @@ def cmd_run(args):
 
 def cmd_bench(args):
     """Median time of one model step on the E2 transient, per solver."""
+    if args.repeats < 1:
+        raise InputError(f"--repeats {args.repeats}: at least 1 timed run is required")
     from vce_ros.engine.definition import load_engine
     from vce_ros.engine.scenario import Scenario
     from vce_ros.engine.solvers.simulation import bench
@@ -138,6 +140,8 @@ def cmd_bench(args):
 def cmd_compare(args):
     """Compare two run files (vce_ros.tools.compare): per-signal RMSE, mixer ratios, lines, J."""
     from vce_ros.tools.compare import compare, plot
+
+    check_number("--settled-s", args.settled_s, 0.001, 1e6, "s")
     out, run_a, run_b = compare(args.a, args.b, args.settled_s, args.state_time)
     if args.plots:
         out["plots"] = plot(run_a, run_b, args.plots)
