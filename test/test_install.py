@@ -11,6 +11,9 @@ The venv's numba cache is seeded with the source tree's (numba keys a cache on t
 source's sha256, so an entry of other code is not used), which spares a minute of
 compiling when the suite has compiled the kernels already.
 
+The last test makes the installed package folder read-only (``chattr +i``) and checks that
+``vce_sim warmup`` then compiles into the per-user numba cache (``~/.cache/numba``).
+
 Marked ``install`` (runs in the normal suite; ``-m "not install"`` leaves it out).
 """
 import json
@@ -154,3 +157,36 @@ def test_pip_install_of_the_source_directory(venv):
     steady = json.loads(_run([bindir / "vce_sim", "steady", "--fuel-flow", "1.2", "--json"],
                              elsewhere))
     assert steady["converged"] is True
+
+
+def _chattr(flag, root):
+    """``chattr FLAG`` on every folder under ``root`` (immutable: not even root writes there)."""
+    folders = [str(p) for p in [root, *root.rglob("*")] if p.is_dir()]
+    return subprocess.run(["chattr", flag, *folders], capture_output=True).returncode == 0
+
+
+def test_a_read_only_install_caches_its_kernels_per_user(venv, tmp_path):
+    """With the package folder read-only, vce_sim warmup compiles into ~/.cache/numba."""
+    python, bindir, _, _, elsewhere = venv
+    package = pathlib.Path(_run([python, "-c", "import vce_ros, os; print(os.path.dirname("
+                                 "vce_ros.__file__))"], elsewhere).strip())
+    for pattern in NUMBA_CACHE:  # no seeded cache beside the modules: a cold install
+        for f in package.rglob(pattern):
+            f.unlink()
+    home = tmp_path / "home"
+    home.mkdir()
+    env = {k: v for k, v in os.environ.items() if k not in ("NUMBA_CACHE_DIR", "XDG_CACHE_HOME")}
+    env["HOME"] = str(home)
+    if shutil.which("chattr") is None or not _chattr("+i", package):
+        _chattr("-i", package)
+        pytest.skip("no chattr +i here (a file system without immutable folders)")
+    try:
+        warm = [bindir / "vce_sim", "warmup", "--solvers", "nr", "--jobs", "1", "--json"]
+        first = json.loads(_run(warm, elsewhere, env=env))
+        second = json.loads(_run(warm, elsewhere, env=env))
+    finally:
+        assert _chattr("-i", package)
+    assert first["solvers"]["nr"]["compiled"] is True
+    assert second["solvers"]["nr"]["compiled"] is False  # cached, found per user
+    assert list((home / ".cache" / "numba").rglob("*.nbi"))
+    assert not [f for pattern in NUMBA_CACHE for f in package.rglob(pattern)]
