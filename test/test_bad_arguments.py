@@ -53,3 +53,16 @@ def test_a_schema_name_imports_no_other_module():
     lines = out.stdout.splitlines()
     assert lines[0].startswith("refused") and "this/msg/Zen" in lines[0]
     assert lines[-1] == "False True"
+
+
+@pytest.mark.parametrize("exe, args", [
+    ("vce_sim", ["run", "{fifo}"]), ("vce_scenario", ["{fifo}"]),
+    ("vce_sim", ["compare", "{fifo}", "bags/e2_nr.mcap"]), ("vce_replay", ["{fifo}"])])
+def test_a_fifo_given_as_a_file_is_refused_not_waited_on(exe, args, tmp_path):
+    fifo = tmp_path / "commands.yaml"
+    os.mkfifo(fifo)
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    out = subprocess.run([sys.executable, "-m", MODULES[exe],
+                          *[a.format(fifo=fifo) for a in args]], capture_output=True,
+                         text=True, timeout=120, cwd=root)
+    assert out.returncode == 2 and "is not a regular file" in out.stderr, out.stderr

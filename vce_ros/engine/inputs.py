@@ -10,7 +10,9 @@ the value and what is allowed; a quoted value is cut to ``MAX_SHOWN`` characters
 (``vce_sim``'s main, the nodes' mains) catch it once and exit with code 2.
 """
 import math
+import os
 import re
+import stat
 from typing import NamedTuple
 
 import yaml
@@ -52,8 +54,13 @@ class InputError(ValueError):
 
 
 def read_text(path, what):
-    """The text of file ``path`` (UTF-8, at most ``MAX_TEXT`` characters); InputError if not."""
+    """The text of file ``path`` (UTF-8, at most ``MAX_TEXT`` characters); InputError if not.
+
+    Only a regular file is opened: a FIFO or a device would block the open or the read.
+    """
     try:
+        if not stat.S_ISREG(os.stat(path).st_mode):
+            raise InputError(f"{what} {shown(str(path))} is not a regular file")
         with open(path, encoding="utf-8") as fh:
             text = fh.read(MAX_TEXT + 1)
     except OSError as exc:

@@ -20,6 +20,7 @@ import importlib
 import io
 import os
 import re
+import stat
 import struct
 from collections.abc import Callable, Iterator
 from typing import Any
@@ -112,6 +113,8 @@ def records(path: str | os.PathLike, emit_chunks: bool = False,
     Raises ``RunFileError`` if the file is not MCAP at all or cannot be read.
     """
     try:
+        if not stat.S_ISREG(os.stat(path).st_mode):  # a FIFO would block the read for ever
+            raise RunFileError(f"run file {shown(str(path))} is not a regular file")
         f = open(path, "rb")
     except OSError as exc:
         raise RunFileError(f"run file {shown(str(path))} cannot be read: "
