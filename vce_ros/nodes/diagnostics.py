@@ -72,6 +72,11 @@ def loop_status(node):
         level = max(level, vocabulary.WARN)
         msg += f"; /clock has another publisher: {', '.join(other)}"
         kv.append(("other_clock_publishers", " ".join(other)))
+    error = node.runlog.error if node.runlog else ""
+    if error:  # the model runs on; what is lost is said
+        level = vocabulary.ERROR
+        msg += f"; recording stopped: {error}"
+        kv += [("recording_error", error), ("recording_dropped", str(node.runlog.dropped))]
     return level, msg, kv
 
 

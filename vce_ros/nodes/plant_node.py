@@ -122,6 +122,7 @@ class PlantNode(Node):
 
         self._make_publishers()
         self.finished = False  # the run ended (run_duration_s, stop_when): spin_node returns
+        self._said_record_error = False
         self.playback = CommandPlayback(self.step_s, float(v["run_duration_s"]),
                                         v["stop_when"])
         self._subs = {}  # with commands_from the commands come from a run file instead
@@ -364,7 +365,9 @@ class PlantNode(Node):
             self.runlog.close()
             log = self.runlog
             parts = f" in {len(log.paths)} files" if len(log.paths) > 1 else ""
-            text = f"run recorded to {log.path} ({log.message_count} messages{parts})"
+            text = f"run recorded to {log.path} ({log.message_count} messages{parts})" + (
+                f"; recording stopped early: {log.error}, {log.dropped} messages not written"
+                if log.error else "")
             if self.context.ok():
                 self.get_logger().info(text)
             else:  # after Ctrl-C/SIGTERM the context is gone: /rosout cannot take it
@@ -526,6 +529,12 @@ class PlantNode(Node):
 
     def _end_tick(self, clock_s):
         self.recovery.end_tick(clock_s)
+        if self.runlog is not None and self.runlog.error and not self._said_record_error:
+            self._said_record_error = True
+            self.get_logger().error(
+                f"recording stopped at model time {self.sim.time_s:.3f} s: "
+                f"{self.runlog.error}; the run file is whole up to its last chunk (every "
+                "reader opens it); the plant runs on (/diagnostics: recording_dropped)")
         if self.devices.faults.changes != self._fault_changes:
             self._publish_faults()
         for level, text in self.recovery.take_messages() + self.devices.take_messages():

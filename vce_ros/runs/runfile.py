@@ -204,6 +204,9 @@ def run_to_file(engine, scenario, path, solver="improved", step=None, volumes=No
             if j % flush_every == flush_every - 1:
                 log.flush()
         messages = log.message_count
+    if log.error:  # vce_sim: exit 2 with this line; the file is whole up to its last chunk
+        raise OSError(f"run file {path}: writing stopped: {log.error}; {messages} messages "
+                      f"kept (the file opens in every reader), {log.dropped} not written")
     wall = time.perf_counter() - t0
     rows = drive.rows[:drive.done]
     failures = int(np.count_nonzero(rows[:, TRACE.index("status")]))

@@ -54,6 +54,7 @@ MCAP/rosbag2 layout); the reader side is in ``mcap_records``.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import re
@@ -328,14 +329,34 @@ class _McapFile:
         return 0 if self.t_first is None else self.t_last - self.t_first
 
     def append(self, data: bytes) -> None:
-        """Write ``data`` where the tail was, followed by a new tail."""
-        _pwrite_all(self._fd, data + _TAIL, self._end)
+        """Write ``data`` where the tail was, followed by a new tail.
+
+        A write that fails (a full disk, a file size limit) leaves the file as it was before
+        it, a complete MCAP, and raises its OSError.
+        """
+        try:
+            _pwrite_all(self._fd, data + _TAIL, self._end)
+        except OSError:
+            self._restore_tail()
+            raise
         self._end += len(data)
+
+    def _restore_tail(self) -> None:
+        """The file back to its last whole state: the part written cut, the old tail again.
+
+        Cut to the old tail's end first, so that rewriting the tail needs no new disk space.
+        """
+        try:
+            os.ftruncate(self._fd, self._end + len(_TAIL))
+            _pwrite_all(self._fd, _TAIL, self._end)
+        except OSError:
+            pass  # nothing more can be done; the reader and recover handle a torn tail
 
     def add_chunk(self, chunk: bytes, indexes: bytes, row: tuple, counts: dict) -> None:
         """Append a chunk record and its message indexes; ``row`` = (start, end, sizes)."""
-        self._rows.extend((self._end, len(chunk), len(indexes)) + row)
-        self.append(chunk + indexes)
+        offset = self._end
+        self.append(chunk + indexes)  # first: a chunk that failed to go out is not indexed
+        self._rows.extend((offset, len(chunk), len(indexes)) + row)
         for channel_id, n in counts.items():
             self.counts[channel_id] = self.counts.get(channel_id, 0) + n
             self.message_count += n
@@ -370,6 +391,9 @@ class _McapFile:
             data_end = _encode(DataEnd(data_section_crc=0))
             _pwrite_all(self._fd, data_end + _summary(groups, self._end + len(data_end)),
                         self._end)
+        except OSError:
+            self._restore_tail()  # no room for the summary: the file stays whole without it
+            raise
         finally:
             os.close(self._fd)
 
@@ -446,8 +470,11 @@ class RunLog:
         self._closed = False
         self._writer = ThreadPoolExecutor(1, "runlog") if background else None
         self._pending = None  # the chunk the writer thread is writing (a Future)
+        self._pending_messages = 0  # its messages
         self.message_count = 0  # over all files
         self.paths: list[Path] = []
+        self.error = ""  # why writing stopped (a full disk ...): the files are whole up to it
+        self.dropped = 0  # messages not written since
         self._reset_chunk()
         self._open_file()
         self._last_flush = time.monotonic()
@@ -504,7 +531,8 @@ class RunLog:
                           metadata=dict(metadata), schema_id=schema.id)
         self._channels[topic] = _Channel(channel, name)
         self._wait()
-        self._out.append(new + _encode(channel))
+        with self._writing():
+            self._out.append(new + _encode(channel))
 
     def write(self, topic: str, msg: Any, time_ns: int) -> None:
         """Serialize ``msg`` and append it to ``topic`` with log/publish time ``time_ns``."""
@@ -523,6 +551,9 @@ class RunLog:
         if self._closed:
             raise RuntimeError(f"RunLog {self._base} is closed; cannot write "
                                f"{len(messages)} message(s)")
+        if self.error:
+            self.dropped += len(messages)
+            return
         channels, parts, size = self._channels, self._parts, self._chunk_size
         head, opcode = MESSAGE_HEAD.pack, Opcode.MESSAGE
         for topic, data in messages:
@@ -553,6 +584,9 @@ class RunLog:
         """
         if self._closed:
             raise RuntimeError(f"RunLog {self._base} is closed; cannot write a sample")
+        if self.error:
+            self.dropped += len(frame.topics)
+            return
         bound = self._frames.get(frame) or self._bind(frame, full_name)
         if bound is not self._active:
             self._settle()
@@ -653,7 +687,8 @@ class RunLog:
             try:
                 self._wait()
             finally:
-                self._close_file()
+                with self._writing():
+                    self._close_file()
                 if self._writer is not None:
                     self._writer.shutdown()
         if self._out.message_count == 0 and len(self.paths) > 1:
@@ -705,16 +740,24 @@ class RunLog:
         chunk = (self._parts, self._chunk_start, self._chunk_end, bytes(indexes), counts)
         self._reset_chunk()
         self._wait()
+        if self.error:  # the chunk before this one failed (the writer thread's)
+            self.message_count -= sum(counts.values())
+            self.dropped += sum(counts.values())
+            return
         limits = self._max_bytes or self._max_duration_ns
-        if wait or limits or self._writer is None:
-            self._write_chunk(*chunk)
-        else:
-            self._pending = self._writer.submit(self._write_chunk, *chunk)
+        with self._writing(sum(counts.values())):
+            if wait or limits or self._writer is None:
+                self._write_chunk(*chunk)
+            else:
+                self._pending = self._writer.submit(self._write_chunk, *chunk)
+                self._pending_messages = sum(counts.values())
         out = self._out
-        if split and ((self._max_bytes and out.size_bytes >= self._max_bytes)
-                      or (self._max_duration_ns and out.span_ns >= self._max_duration_ns)):
-            self._close_file()
-            self._open_file()
+        if split and not self.error and (
+                (self._max_bytes and out.size_bytes >= self._max_bytes)
+                or (self._max_duration_ns and out.span_ns >= self._max_duration_ns)):
+            with self._writing():
+                self._close_file()
+                self._open_file()
 
     def _write_chunk(self, parts, start_ns, end_ns, indexes, counts) -> None:
         """Compress a chunk's records and append the chunk and its message indexes."""
@@ -727,7 +770,23 @@ class RunLog:
                             counts)
 
     def _wait(self) -> None:
-        """Wait for the chunk the writer thread has (its error raised here)."""
+        """Wait for the chunk the writer thread has (a write error stops the recording)."""
         pending, self._pending = self._pending, None
         if pending is not None:
-            pending.result()
+            with self._writing(self._pending_messages):
+                pending.result()
+
+    @contextlib.contextmanager
+    def _writing(self, messages: int = 0):
+        """A write to the file; one that fails (a full disk, a size limit) stops the recording.
+
+        ``error`` then says why; the file keeps every chunk written before, whole, and the
+        ``messages`` of the write that failed count as dropped.
+        """
+        try:
+            yield
+        except OSError as exc:
+            if not self.error:
+                self.error = f"{exc.strerror or exc} ({self._out.path.name})"
+            self.message_count -= messages
+            self.dropped += messages
