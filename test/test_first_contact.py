@@ -112,8 +112,8 @@ def test_scenario_without_a_plant_gives_up_in_one_line(tmp_path):
     assert wait_exit(proc, 60) == 1
     log = proc.log_path.read_text()
     errors = [line for line in log.splitlines() if "ERROR" in line]
-    assert "waiting for a plant subscribed to /nobody/cmd/fuel_flow (up to 2 s" in log
-    assert len(errors) == 1 and "no plant subscribed to /nobody/cmd/fuel_flow after 2 s" \
+    assert "waiting for a plant subscribed to /nobody/vce_plant/play (up to 2 s" in log
+    assert len(errors) == 1 and "no plant subscribed to /nobody/vce_plant/play after 2 s" \
         in errors[0] and "Traceback" not in log
 
 
@@ -133,7 +133,7 @@ def test_scenario_waits_for_a_plant_that_starts_late(tmp_path):
         stop(player)
     fuel = [m for _, c, m in read_messages(record) if c.topic == "/vce/cmd/fuel_flow"]
     assert len(fuel) > 100  # E2 played at 100 Hz for its 6 s into the late plant
-    assert "playing E2_fuel_cut" in player.log_path.read_text()
+    assert "play E2_fuel_cut done at model time" in player.log_path.read_text()
 
 
 def wait_exit_or_running(proc, seconds):

@@ -33,8 +33,9 @@ from rclpy.qos import QoSDurabilityPolicy, QoSHistoryPolicy, QoSProfile, QoSReli
 from vce_ros.engine.inputs import InputError, check_number
 from vce_ros.nodes.node_main import spin_until_done
 from vce_ros.nodes.play_client import PlayClient
-from vce_ros.plant.node_cli import NodeCli, check_namespace, input_error, own_command_line
-from vce_ros.plant.plant_wait import WAIT_S, PlantWait, check_wait_s
+from vce_ros.plant.node_cli import (NodeCli, add_player_arguments, check_player_arguments,
+                                    input_error, own_command_line)
+from vce_ros.plant.plant_wait import PlantWait
 from vce_ros.runs.command_table import CommandTable
 from vce_ros.runs.playlist import Playlist, load_playlist
 from vce_ros.runs.runlog import message_class
@@ -146,15 +147,12 @@ def main(args=None):
     parser.add_argument("--rate", type=float, default=1.0,
                         help="playback rate factor (0.001..1000; 2 = twice as fast)")
     parser.add_argument("--loop", action="store_true", help="play again and again")
-    parser.add_argument("--namespace", default="/vce", help="namespace of the target plant")
-    parser.add_argument("--wait-s", type=float, default=WAIT_S,
-                        help="how long to wait for the plant (--topics all: a subscriber), s "
-                        "(then exit 1)")
+    add_player_arguments(parser, "namespace of the target plant", "how long to wait for the "
+                         "plant (--topics all: a subscriber), s (then exit 1)")
     opts = parser.parse_args(cli)
     try:
         check_number("--rate", opts.rate, 0.001, 1000.0, "")
-        check_wait_s(opts.wait_s)
-        opts.namespace = check_namespace(opts.namespace)
+        check_player_arguments(opts)
         if opts.topics == "commands":
             table = CommandTable.from_run_file(opts.bag).shifted(opts.rate)
         else:

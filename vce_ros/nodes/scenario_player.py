@@ -32,9 +32,9 @@ from vce_ros.engine.inputs import InputError, check_number
 from vce_ros.engine.resources import packaged_scenarios
 from vce_ros.engine.scenario import Scenario
 from vce_ros.nodes.node_main import spin_until_done
-from vce_ros.plant.node_cli import NodeCli, check_namespace, input_error, own_command_line
+from vce_ros.plant.node_cli import (NodeCli, add_player_arguments, check_player_arguments,
+                                    input_error, own_command_line)
 from vce_ros.nodes.play_client import PlayClient
-from vce_ros.plant.plant_wait import WAIT_S, check_wait_s
 from vce_ros.runs.command_table import CommandTable
 from vce_ros.plant.scenario_params import ParameterSchedule
 
@@ -120,17 +120,15 @@ def main(args=None):
                         f"({', '.join(packaged_scenarios())})")
     parser.add_argument("--rate-hz", type=float, default=100.0,
                         help="commands per second of scenario time, Hz (0.1..1000)")
-    parser.add_argument("--namespace", default="/vce", help="namespace of the plant")
-    parser.add_argument("--wait-s", type=float, default=WAIT_S,
-                        help="how long to wait for the plant, s (then exit 1)")
+    add_player_arguments(parser, "namespace of the plant",
+                         "how long to wait for the plant, s (then exit 1)")
     parser.add_argument("--engine", default=None,
                         help="engine YAML whose command ranges the scenario must keep "
                         "(default: the packaged config/engine/vce_generic.yaml)")
     opts = parser.parse_args(cli)
     try:
         check_number("--rate-hz", opts.rate_hz, 0.1, 1000.0, "Hz")
-        check_wait_s(opts.wait_s)
-        opts.namespace = check_namespace(opts.namespace)
+        check_player_arguments(opts)
         scenario = Scenario.load(opts.scenario, load_engine(opts.engine))
         ParameterSchedule(scenario)  # its fault lines checked as the plant checks them
     except InputError as exc:

@@ -23,6 +23,7 @@ from dataclasses import dataclass
 from typing import Callable, NamedTuple
 
 from vce_ros.engine.inputs import MAX_MESSAGE, InputError, clip, read_yaml, shown
+from vce_ros.plant.plant_wait import WAIT_S, check_wait_s
 
 
 class ParamRow(NamedTuple):
@@ -255,3 +256,15 @@ def check_namespace(text: str) -> str:
                          "letters, digits and _ (not starting with a digit) separated by /, "
                          "e.g. /vce")
     return ns
+
+
+def add_player_arguments(parser, namespace_help: str, wait_help: str) -> None:
+    """Add the players' ``--namespace`` (of the plant) and ``--wait-s`` (for it)."""
+    parser.add_argument("--namespace", default="/vce", help=namespace_help)
+    parser.add_argument("--wait-s", type=float, default=WAIT_S, help=wait_help)
+
+
+def check_player_arguments(opts) -> None:
+    """``--wait-s`` and ``--namespace`` of a player checked (namespace normalised)."""
+    check_wait_s(opts.wait_s)
+    opts.namespace = check_namespace(opts.namespace)

@@ -160,65 +160,6 @@ def cmd_paper(args):
     return run_paper(args.outdir, args.quick, args.engine)
 
 
-def _warm(engine_path, solver):
-    """One solver's kernels compiled (or loaded); wall s.
-
-    An offline E2 run file with modelled devices in a scratch folder, and a few steps at held
-    commands (the live plant's loop).
-    """
-    import os
-    import tempfile
-    import time
-
-    from vce_ros.engine.definition import load_engine
-    from vce_ros.engine.scenario import Scenario
-    from vce_ros.engine.solvers.simulation import Simulation
-    from vce_ros.runs.runfile import run_to_file
-
-    t0 = time.perf_counter()
-    engine = load_engine(engine_path)
-    scen = Scenario.load(config_path("scenarios", "e2_fuel_cut.yaml"), engine)
-    with tempfile.TemporaryDirectory() as tmp:
-        run_to_file(engine, scen, os.path.join(tmp, "warmup.mcap"), solver, devices="modelled")
-    Simulation(engine, solver, None, scen.start_conditions(engine)).advance(3)
-    return time.perf_counter() - t0
-
-
-def cmd_warmup(args):
-    """Compile every cold solver's numba kernels: an offline E2 run file with devices each.
-
-    What the executables run first (NR trim, the solver's loops, the devices, the sample
-    frame), so that the first ``vce_plant`` after set-up starts as fast as the second; the
-    solvers in ``--jobs`` processes at once. A solver whose kernels are cached is skipped
-    (``--force``: run it anyway).
-    """
-    from concurrent.futures import ProcessPoolExecutor
-
-    from vce_ros.engine.kernel_cache import COMPILE_S, cold_solvers
-
-    if args.jobs < 1:
-        raise InputError(f"--jobs {args.jobs}: at least 1 is required")
-    cold = cold_solvers(args.solvers)
-    out = {"solvers": {s: {"compiled": s in cold, "wall_s": 0.0} for s in args.solvers}}
-    todo = args.solvers if args.force else cold
-    jobs = min(args.jobs, len(todo) or 1)
-    if todo and not args.json:
-        print(f"warmup: compiling the numba kernels of {', '.join(todo)} in {jobs} "
-              f"process{'es' if jobs > 1 else ''} (about {COMPILE_S} s) ...", flush=True)
-    with ProcessPoolExecutor(max_workers=jobs) as pool:
-        walls = pool.map(_warm, [args.engine] * len(todo), todo)
-        for solver, wall in zip(todo, walls):
-            out["solvers"][solver]["wall_s"] = wall
-    return out
-
-
-def _warmup_arguments(w):
-    w.add_argument("--solvers", nargs="+", default=list(SOLVERS), choices=SOLVERS,
-                   metavar="SOLVER", help=f"solvers to compile ({', '.join(SOLVERS)})")
-    w.add_argument("--force", action="store_true", help="run the cached solvers too")
-    w.add_argument("--jobs", type=int, default=2, help="processes compiling at once")
-
-
 def _lazy(target):
     """A function ``module:name`` imported when first called (its module may be heavy)."""
     module, _, name = target.partition(":")
@@ -320,7 +261,8 @@ SUBCOMMANDS = {
               cmd_paper, show_paper),
     "warmup": ("compile the numba kernels of every executable ahead (set-up does it; "
                "an installed package's first run otherwise compiles, about a minute)",
-               _warmup_arguments, cmd_warmup, show_warmup),
+               "vce_ros.tools.warmup:add_warmup_arguments", "vce_ros.tools.warmup:cmd_warmup",
+               show_warmup),
     "tune": ("PSO-tune the virtual volumes for a time step (E4)",
              "vce_ros.tools.tune_cli:add_tune_arguments", "vce_ros.tools.tune_cli:run_tune",
              show_tune),
