@@ -1,9 +1,10 @@
 """Command-line tools and reports: ``vce_sim`` and what it runs, no ROS graph.
 
-Modules: cli and tune_cli (``vce_sim``), compare (run-file comparison), paper and
-paper_fidelity (the paper report), transients (fidelity and robustness studies), batch,
-batch_faults and study (batch studies), linear_cli, condition_args and volume_args (argument
-groups), plots (shared plotting), demo (the main job; it starts the nodes as processes).
+Modules: cli (``vce_sim``), summaries (its human summaries), tune_cli, linear_cli and warmup
+(subcommands), compare (run-file comparison), paper and paper_fidelity (the paper report),
+transients (fidelity and robustness studies), batch, batch_faults and study (batch studies),
+condition_args and volume_args (argument groups), plots (shared plotting), demo (the main
+job; it starts the nodes as processes).
 
 May import: every lower folder (``engine``, ``devices``, ``control``, ``plant``, ``runs``,
 ``nodes`` for their ``--help`` tables), ROS message packages and modules of ``tools``;
