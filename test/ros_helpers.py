@@ -28,7 +28,7 @@ from std_msgs.msg import Float64
 
 from vce_ros.tools.demo import lock_domain, message_class
 from vce_ros.runs.outputs import is_device_topic
-from vce_ros.runs.runlog import read_messages
+from vce_ros.runs.runlog import read_messages, read_run_metadata
 
 QOS = QoSProfile(depth=10, reliability=QoSReliabilityPolicy.RELIABLE,
                  durability=QoSDurabilityPolicy.VOLATILE)
@@ -287,18 +287,24 @@ def command_progress(held, span):
     return np.abs(held[2:] - held[:-2]) / span
 
 
+def log_time_origin_ns(path):
+    """Log time of model time 0 of a sim-clock run file (its metadata), 0 for the others."""
+    return int(read_run_metadata(path).get("log_time_origin_ns", 0))
+
+
 def bag_series(path, suffixes):
     """Time series ``{suffix: (times_s, values)}`` of topics ending in ``suffixes``.
 
-    Times are log times in s; values: rpm for rotor speeds, K for temperatures, Pa, N, or the
+    Times are model times in s (log times less ``log_time_origin_ns``); values: rpm for rotor speeds, K for temperatures, Pa, N, or the
     vector.x / data of the message.
     """
     out = {s: ([], []) for s in suffixes}
+    origin = log_time_origin_ns(path)
     for schema, channel, message in read_messages(path):
         for s in suffixes:
             if channel.topic.endswith(s) and (is_device_topic(s) or not is_device_topic(
                     channel.topic)):
                 msg = deserialize_message(message.data, message_class(schema.name))
-                out[s][0].append(message.log_time * 1e-9)
+                out[s][0].append((message.log_time - origin) * 1e-9)
                 out[s][1].append(_value(channel.topic, msg))
     return out

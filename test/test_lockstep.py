@@ -33,7 +33,8 @@ STEP_CLOCK_DOMAIN = domain(101)
 NS = "/vce"
 PLANT = f"{NS}/vce_plant"
 PERIOD_NS = 10_000_000  # publish_rate 100 Hz
-LOCKSTEP = ("clock:=sim", "sync:=lockstep", "solver:=improved", "initial_fuel_flow:=1.3365")
+LOCKSTEP = ("clock:=sim", "sync:=lockstep", "solver:=improved", "initial_fuel_flow:=1.3365",
+            "log_time:=model")  # model-time log times: two runs give identical files
 
 
 def _run_loop(tmp_path, record):

@@ -494,9 +494,10 @@ def test_recorded_mcap_reads_back_after_sigterm(plant, probe):
         assert reader.topics[f"{NS}/cmd/mode"].msgcount >= 4
         conn = next(c for c in reader.connections if c.topic == f"{NS}/thrust")
         last = None
+        origin = int(read_run_metadata(path)["log_time_origin_ns"])  # the start, UTC
         for _, t_ns, raw in reader.messages(connections=[conn]):
             msg = reader.deserialize(raw, conn.msgtype)
-            assert stamp_ns(msg) == t_ns and (last is None or t_ns > last)
+            assert origin + stamp_ns(msg) == t_ns and (last is None or t_ns > last)
             last = t_ns
     with open(path, "rb") as f:
         reader = make_reader(f, validate_crcs=True)

@@ -7,18 +7,23 @@
   independent process with no DDS): nL RMSE at most 0.01 %, fuel flow at most 0.1 %.
 - That run replayed by ``vce_replay`` into a second plant of the same solver (5 x): nL and
   thrust RMSE against it at most 0.01 %, J at least 4.9999.
-- ``run_duration_s`` ends a run at its model time with the run file whole; a table that is
-  not one is refused on ``~/events`` and the plant runs on.
+- ``run_duration_s`` ends a run at its model time with the run file whole, dated: its log
+  times are the run's start (UTC) plus model time in ``mcap``'s reader and ``rosbags``, its
+  header stamps model time; a table that is not one is refused on ``~/events`` and the plant
+  runs on.
 """
+import datetime
 import subprocess
 import sys
 import time
 
 import pytest
+from mcap.reader import make_reader
+from rosbags.highlevel import AnyReader
 from std_msgs.msg import String
 
 from ros_helpers import Listener, domain, start, stop, wait_exit
-from vce_ros.runs.runlog import read_messages
+from vce_ros.runs.runlog import read_messages, read_run_metadata
 from vce_ros.tools.compare import compare
 
 SCENARIO_DOMAIN = domain(105)
@@ -114,10 +119,30 @@ def test_run_duration_ends_the_run_at_its_model_time(tmp_path):
         assert wait_exit(plant, 120) == 0, plant.log_path.read_text()[-3000:]
     finally:
         stop(plant)
-    stamps = [m.log_time for _, c, m in read_messages(record)
+    origin = int(read_run_metadata(record)["log_time_origin_ns"])
+    stamps = [m.log_time - origin for _, c, m in read_messages(record)
               if c.topic == f"{NS}/rotor/low_speed"]
     assert stamps[-1] == 2_000_000_000 and len(stamps) == 201
     assert "run_duration_s 2 s of model time reached" in plant.log_path.read_text()
+    _dated_today(record, origin)
+
+
+def _dated_today(record, origin):
+    """Both readers see the run on its real date; the header stamps keep model time."""
+    now = time.time_ns()
+    assert now - 600e9 < origin < now  # the plant started a moment ago
+    with open(record, "rb") as f:
+        first = next(make_reader(f).iter_messages(log_time_order=True))
+    assert first[2].log_time == origin
+    with AnyReader([record]) as reader:
+        assert reader.start_time == origin
+        day = datetime.datetime.fromtimestamp(reader.start_time * 1e-9, datetime.timezone.utc)
+        assert day.date() == datetime.datetime.now(datetime.timezone.utc).date() or \
+            (now - origin) < 600e9  # a run started just before midnight UTC
+        connection = next(c for c in reader.connections if c.topic == f"{NS}/rotor/low_speed")
+        _, _, raw = next(reader.messages([connection]))
+        msg = reader.deserialize(raw, connection.msgtype)
+    assert (msg.header.stamp.sec, msg.header.stamp.nanosec) == (0, 0)  # model time 0
 
 
 def test_a_bad_table_is_refused_and_the_plant_runs_on(tmp_path):

@@ -311,8 +311,9 @@ def test_sim_clock_plant_records_clock_and_splits(tmp_path):
         clocks = [(deserialize_message(m.data, Clock), m.log_time)
                   for _, c, m in read_messages(path) if c.topic == "/clock"]
         assert len(clocks) > 10
+        origin = int(read_run_metadata(path)["log_time_origin_ns"])  # the run's start, UTC
         for msg, t_ns in clocks:
-            assert msg.clock.sec * 1_000_000_000 + msg.clock.nanosec == t_ns
+            assert origin + msg.clock.sec * 1_000_000_000 + msg.clock.nanosec == t_ns
         with open(path, "rb") as f:
             summary = make_reader(f).get_summary()
         assert summary is not None and summary.statistics.message_count > 0

@@ -340,10 +340,16 @@ class PlantNode(Node):
             "parameters": {k: (list(x) if isinstance(x, (list, tuple)) else x)
                            for k, x in self.values.items()},
         }
-        if self.lockstep:  # no wall-clock value in the file: two runs give the same bytes
+        offset_ns = self._epoch_ns if self.sim_clock and self.values["log_time"] == "utc" \
+            else 0
+        if self.sim_clock:
+            metadata["log_time_origin_ns"] = offset_ns
+            metadata["time_origin"] = ("log time = log_time_origin_ns + model time (ns); "
+                                       "header stamps are model time")
+        if self.lockstep and not offset_ns:  # no wall-clock value: two runs, the same bytes
             del metadata["started_utc"]
         try:
-            self.runlog = RunLog(path, metadata,
+            self.runlog = RunLog(path, metadata, log_time_offset_ns=offset_ns,
                                  flush_period_s=math.inf if self.lockstep else FLUSH_PERIOD_S,
                                  max_bytes=int(self.values["record_max_bytes"]),
                                  max_duration_s=float(self.values["record_max_duration_s"]),

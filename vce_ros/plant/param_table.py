@@ -75,6 +75,7 @@ EXECUTORS = ("events", "single")  # node_main.make_executor
 EXECUTOR_TEXT = ("events: rclpy's EventsExecutor (C++, about half the CPU time a message of "
                  "the SingleThreadedExecutor); single: the SingleThreadedExecutor")
 VOLUMES_MODES = ("reference", "adaptive")
+LOG_TIMES = ("utc", "model")  # a sim-clock run file's log times (parameter log_time)
 POLICIES = ("reject", "saturate")
 DEVICE_MODES = ("modelled", "ideal")
 WATCHDOG_ACTIONS = ("hold", "safe_fuel")
@@ -212,6 +213,11 @@ def param_specs(engine=None, solver: str = "improved") -> dict[str, ParamSpec]:
                   "a complete MCAP (0 = no split by size)", "bytes", 0.0, 1e12),
         ParamSpec("record_max_duration_s", "double", 0.0, "split the recording when a file's "
                   "messages span this much log time (0 = no split by duration)", "s", 0.0, 1e7),
+        ParamSpec("log_time", "string", "utc", "clock sim: the run file's log times: utc "
+                  "(the run's start, UTC, plus model time: viewers show the real date) or "
+                  "model (model time from 0: two lockstep runs give identical files); header "
+                  "stamps are model time either way (metadata log_time_origin_ns)",
+                  choices=LOG_TIMES),
         ParamSpec("commands_from", "string", "", "run file (MCAP) whose command topics drive "
                   "the plant at their recorded model times, for a deterministic re-run; the "
                   "cmd/ topics are then not subscribed ('' = take commands from the topics)"),

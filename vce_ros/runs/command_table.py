@@ -5,7 +5,8 @@ received on ``<ns>/cmd/fuel_flow``, ``cmd/nozzle_area``, ``cmd/lpt_guide_area`` 
 and ``cmd/mode`` (std_msgs/String), logged at the model time the plant applied it from.
 ``CommandTable.from_run_file()`` turns them into per-command ``(t_s, value)`` tables with
 times relative to the run's model time 0: log times are model times in a run with
-``clock: sim`` (or an offline ``vce_sim run``); with the wall clock, model time 0 is the time
+``clock: sim`` (from the metadata's ``log_time_origin_ns``, the run's start date, or 0) or an
+offline ``vce_sim run`` (from 0); with the wall clock, model time 0 is the time
 of the first output message (the plant publishes its first outputs at model time 0; commands
 logged before it count as t = 0). A file without outputs starts at its first command.
 
@@ -122,8 +123,9 @@ class CommandTable:
             raise RunFileError(f"{path}: no command messages (.../cmd/fuel_flow, ...) in this "
                                "file")
         events.sort(key=lambda e: e[0])  # stable: equal times keep file order
-        if meta.get("vce_ros_run", {}).get("clock") in MODEL_TIME_CLOCKS:
-            origin = 0  # log times are model times
+        run = meta.get("vce_ros_run", {})
+        if run.get("clock") in MODEL_TIME_CLOCKS:  # log times are model times (+ an origin)
+            origin = _origin_ns(run)
         else:
             origin = first_output if first_output is not None else events[0][0]
         table = cls(source=str(path), origin_ns=origin, namespace=found_ns)
@@ -214,6 +216,15 @@ class CommandTable:
     def cursor(self, step_s: float, start_step: int = 0) -> StepCursor:
         """A ``StepCursor`` over this table, its t = 0 at model step ``start_step``."""
         return StepCursor(self, step_s, start_step)
+
+
+def _origin_ns(run: dict) -> int:
+    """Log time of model time 0 in a model-time run file (``log_time_origin_ns``, else 0)."""
+    try:
+        return int(run.get("log_time_origin_ns", 0))
+    except ValueError:
+        raise RunFileError(f"log_time_origin_ns {shown(run['log_time_origin_ns'])} in the "
+                           "run metadata is not an integer") from None
 
 
 def _checked_event(event) -> tuple[float, str, Any]:

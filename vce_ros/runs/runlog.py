@@ -450,13 +450,18 @@ class RunLog:
 
     def __init__(self, path: str | os.PathLike, metadata: dict,
                  flush_period_s: float = FLUSH_PERIOD_S,
-                 max_bytes: int = 0, max_duration_s: float = 0.0, background: bool = False):
+                 max_bytes: int = 0, max_duration_s: float = 0.0, background: bool = False,
+                 log_time_offset_ns: int = 0):
         """Create ``path`` (and parents); write the header and the ``vce_ros_run`` metadata.
+
+        ``log_time_offset_ns`` is added to every time given (a sim-clock plant's model time
+        becomes a date: its start's UTC time plus model time; header stamps are not touched).
 
         ``background``: ``flush(wait=False)`` hands the chunk to a writer thread (zstd and
         the write release the GIL), so that a lockstep plant's exchange does not wait for it.
         """
         self._base = Path(path)
+        self._offset_ns = int(log_time_offset_ns)
         self._flush_period_s = float(flush_period_s)
         self._max_bytes = int(max_bytes)
         self._max_duration_ns = int(round(float(max_duration_s) * 1e9))
@@ -554,6 +559,7 @@ class RunLog:
         if self.error:
             self.dropped += len(messages)
             return
+        time_ns += self._offset_ns
         channels, parts, size = self._channels, self._parts, self._chunk_size
         head, opcode = MESSAGE_HEAD.pack, Opcode.MESSAGE
         for topic, data in messages:
@@ -587,6 +593,7 @@ class RunLog:
         if self.error:
             self.dropped += len(frame.topics)
             return
+        time_ns += self._offset_ns
         bound = self._frames.get(frame) or self._bind(frame, full_name)
         if bound is not self._active:
             self._settle()
