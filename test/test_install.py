@@ -12,7 +12,7 @@ source's sha256, so an entry of other code is not used), which spares a minute o
 compiling when the suite has compiled the kernels already.
 
 The last test makes the installed package folder read-only (``chattr +i``) and checks that
-``vce_sim warmup`` then compiles into the per-user numba cache (``~/.cache/numba``).
+the kernels are then compiled into the per-user numba cache (``~/.cache/numba``).
 
 Marked ``install`` (runs in the normal suite; ``-m "not install"`` leaves it out).
 """
@@ -79,7 +79,8 @@ def venv(tmp_path_factory):
     _run([sys.executable, "-m", "venv", base / "venv"], base)
     bindir = base / "venv" / "bin"
     python = bindir / "python"
-    _run([python, "-m", "pip", "install", "-q", "-r", ROOT / "requirements.txt"], base)
+    _run([python, "-m", "pip", "install", "-q", "--no-compile", "-r", ROOT / "requirements.txt"],
+         base)
     _run([python, "-m", "pip", "wheel", "-q", "--no-deps", "-w", wheels, src], base)
     wheel = next(wheels.glob("vce_ros-*.whl"))
     _run([python, "-m", "pip", "install", "-q", "--no-deps", wheel], base)
@@ -166,7 +167,11 @@ def _chattr(flag, root):
 
 
 def test_a_read_only_install_caches_its_kernels_per_user(venv, tmp_path):
-    """With the package folder read-only, vce_sim warmup compiles into ~/.cache/numba."""
+    """With the package folder read-only, the kernels are compiled into ~/.cache/numba.
+
+    NR's steady solve is compiled (the cheapest kernels a command runs): before it the
+    cache of ``nr.solve`` is cold, after it warm, read from the per-user folder.
+    """
     python, bindir, _, _, elsewhere = venv
     package = pathlib.Path(_run([python, "-c", "import vce_ros, os; print(os.path.dirname("
                                  "vce_ros.__file__))"], elsewhere).strip())
@@ -180,13 +185,15 @@ def test_a_read_only_install_caches_its_kernels_per_user(venv, tmp_path):
     if shutil.which("chattr") is None or not _chattr("+i", package):
         _chattr("-i", package)
         pytest.skip("no chattr +i here (a file system without immutable folders)")
+    cached = [python, "-c", "from vce_ros.engine.kernel_cache import is_cached; "
+              "from vce_ros.engine.solvers import nr; print(is_cached(nr.solve))"]
     try:
-        warm = [bindir / "vce_sim", "warmup", "--solvers", "nr", "--jobs", "1", "--json"]
-        first = json.loads(_run(warm, elsewhere, env=env))
-        second = json.loads(_run(warm, elsewhere, env=env))
+        before = _run(cached, elsewhere, env=env).strip()
+        steady = json.loads(_run([bindir / "vce_sim", "steady", "--solver", "nr",
+                                  "--fuel-flow", "1.2", "--json"], elsewhere, env=env))
+        after = _run(cached, elsewhere, env=env).strip()
     finally:
         assert _chattr("-i", package)
-    assert first["solvers"]["nr"]["compiled"] is True
-    assert second["solvers"]["nr"]["compiled"] is False  # cached, found per user
-    assert list((home / ".cache" / "numba").rglob("*.nbi"))
+    assert (before, after) == ("False", "True") and steady["converged"] is True
+    assert list((home / ".cache" / "numba").rglob("nr.solve-*.nbi"))
     assert not [f for pattern in NUMBA_CACHE for f in package.rglob(pattern)]
