@@ -30,7 +30,7 @@ from vce_ros.engine.solvers.simulation import (SOLVERS, Simulation, run_scenario
 from vce_ros.engine.solvers.steady import Conditions
 from vce_ros.runs.runfile import run_to_file
 
-DOMAIN_ID = domain(88)
+DOMAIN_ID = domain(59)  # 80 + n: the README blocks (test_readme)
 NS = "/vce"
 KEYS = ("nl_rpm", "nh_rpm", "w2_kg_s", "thrust_n", "sfc_kg_per_n_h")
 
@@ -97,12 +97,14 @@ def test_health_deltas_are_checked_with_one_line_naming_value_and_range():
     assert health_from_doc({"lpt": {"flow": -0.03}}, "h")[4, 1] == -0.03
 
 
-def test_engine_yaml_health_rescales_the_maps(engine, tmp_path):
+def test_engine_yaml_health_rescales_the_maps(engine, tmp_path_factory):
     doc = yaml.safe_load(open(engine.path).read())
     doc["maps"] = {c: os.path.join(os.path.dirname(engine.path), m)
                    for c, m in doc["maps"].items()}
     doc["health"] = {"hpc": {"efficiency": -0.03, "flow": 0.02}}
-    path = tmp_path / "worn.yaml"
+    # a short folder: messages clip a path to 80 characters (inputs.clip), and a worker's
+    # tmp_path (.../popen-gw0/test_engine_yaml_health_rescal0) would cut the file name
+    path = tmp_path_factory.mktemp("worn") / "worn.yaml"
     path.write_text(yaml.safe_dump(doc))
     worn = load_engine(str(path))
     assert np.array_equal(worn.new_scales, engine.new_scales)

@@ -26,7 +26,7 @@ from vce_ros.control.law import ControlConfig, step_metrics
 
 DOMAIN_ID = domain(72)
 INPUTS_DOMAIN = domain(73)
-REPEAT_DOMAIN = domain(74)
+REPEAT_DOMAIN = domain(75)  # 74 is test_replay's
 SPEED_QUANTUM_RPM = 500.0
 NS = "/vce"
 RTF = 2.0
