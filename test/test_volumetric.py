@@ -8,7 +8,7 @@ import tracemalloc
 import numpy as np
 import pytest
 
-from vce_ros.tools.cli import steady_record
+from vce_ros.engine.solvers.simulation import steady_record
 from vce_ros.engine.thermo import gas
 from vce_ros.engine.solvers import nr, status
 from vce_ros.engine.components.combustor import heat_release
