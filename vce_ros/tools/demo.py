@@ -110,16 +110,23 @@ def _child_env(domain_id):
     return env
 
 
-def _wait_both(player, plant):
-    """The player's exit code, or None when the plant ended first (the player stopped)."""
+def _wait_both(player, plant, grace_s=5.0):
+    """The player's exit code, or None when the plant ended without it (the player stopped).
+
+    A plant that ends its run when the commands are done may exit just before the player
+    has taken its last event: the player gets ``grace_s`` to end by itself.
+    """
     while True:
         try:
             return player.wait(timeout=0.5)
         except subprocess.TimeoutExpired:
             if plant.poll() is not None:
-                player.terminate()
-                player.wait()
-                return None
+                try:
+                    return player.wait(timeout=grace_s)
+                except subprocess.TimeoutExpired:
+                    player.terminate()
+                    player.wait()
+                    return None
 
 
 def summarise_bag(path):
