@@ -13,8 +13,8 @@ stamp=$(cat requirements.txt requirements-test.txt setup.py setup.cfg package.xm
 if [ "$(cat .venv/setup.stamp 2>/dev/null)" != "$stamp" ]; then
   log=$(mktemp)
   if ! { .venv/bin/python -m pip install -q --upgrade pip &&
-         .venv/bin/python -m pip install -q --no-compile -r requirements-test.txt &&
-         .venv/bin/python -m pip install -q --no-compile -e . ; } >"$log" 2>&1; then
+         .venv/bin/python -m pip install -q -r requirements-test.txt &&
+         .venv/bin/python -m pip install -q -e . ; } >"$log" 2>&1; then
     grep -v "is ignored" "$log"; rm -f "$log"; exit 1
   fi
   rm -f "$log"
