@@ -235,12 +235,13 @@ def test_block_order_keeps_blocks_that_share_files_in_readme_order():
 def test_domain_ids_of_modules_and_node_blocks_are_their_own():
     """No two test modules share a ROS domain id, nor one with a README block that runs nodes.
 
-    The suite runs modules in parallel. A module's ids: its literal ``domain(N)`` calls; a
-    block's: FIRST_DOMAIN_ID + its index.
+    The suite runs modules in parallel. A module's ids: its literal ``domain(N)`` calls and
+    ``ROS_DOMAIN_ID`` values; a block's: FIRST_DOMAIN_ID + its index.
     """
     claims = {}
+    literal = re.compile(r"\bdomain\((\d+)\)|ROS_DOMAIN_ID[\"']?\s*[:=]\s*[\"'](\d+)[\"']")
     for path in sorted(Path(__file__).parent.glob("test_*.py")):
-        for base in set(map(int, re.findall(r"\bdomain\((\d+)\)", path.read_text()))):
+        for base in {int(a or b) for a, b in literal.findall(path.read_text())}:
             claims.setdefault(base, set()).add(path.name)
     shared = {base: names for base, names in claims.items() if len(names) > 1}
     assert not shared, f"test modules sharing a ROS domain id: {shared}"
