@@ -350,7 +350,7 @@ class _McapFile:
             os.ftruncate(self._fd, self._end + len(_TAIL))
             _pwrite_all(self._fd, _TAIL, self._end)
         except OSError:
-            pass  # nothing more can be done; the reader and recover handle a torn tail
+            return  # the disk refuses even this: the reader and recover handle a torn tail
 
     def add_chunk(self, chunk: bytes, indexes: bytes, row: tuple, counts: dict) -> None:
         """Append a chunk record and its message indexes; ``row`` = (start, end, sizes)."""
