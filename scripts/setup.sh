@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# Create .venv (Python 3.11), install vce_ros with its run and test dependencies, and compile
-# the numba kernels every executable runs (vce_sim warmup: about a minute a solver on a cold
+# Create .venv (Python 3.11), install vce_ros with its run and test dependencies, compile the
+# package's bytecode and the numba kernels every executable runs (vce_sim warmup: about a minute a solver on a cold
 # cache, nothing once cached). pip runs again only when the requirements or the package's
 # metadata changed (.venv/setup.stamp holds their hash). Quiet on success but for the
 # warm-up's lines; on failure the pip log is printed.
@@ -21,4 +21,7 @@ if [ "$(cat .venv/setup.stamp 2>/dev/null)" != "$stamp" ]; then
   .venv/bin/python -c "import rclpy, numba, mcap, rosbags, vce_ros.engine.solvers.nr"
   echo "$stamp" > .venv/setup.stamp
 fi
+# the package's own bytecode, written even where PYTHONDONTWRITEBYTECODE is set (every vce_sim
+# call would otherwise compile some fifty modules from source: 0.1-0.2 s a call)
+.venv/bin/python -m compileall -q vce_ros
 .venv/bin/vce_sim warmup

@@ -169,14 +169,19 @@ def test_design_state_after_the_fuzz_and_run_file_holds_the_exceedances(plant):
     assert overspeed and all("% of design" in v for v in overspeed)
 
 
-def _rss_kb(pid):
-    """Resident memory of a process, kB."""
+def _anon_rss_kb(pid):
+    """Resident anonymous memory of a process (heap and the like, what a leak grows), kB.
+
+    Not VmRSS: that counts the file-backed pages of the shared libraries too, which the
+    page cache maps in and out (llvmlite's 40 MB more on a fresh clone, whose files were
+    just written, and rising as the run touches more of them).
+    """
     with open(f"/proc/{pid}/status") as f:
-        return next(int(line.split()[1]) for line in f if line.startswith("VmRSS:"))
+        return next(int(line.split()[1]) for line in f if line.startswith("RssAnon:"))
 
 
 def test_memory_is_flat_while_recording_as_fast_as_possible(tmp_path):
-    """RSS after 60 s of model time vs after 600 s (rtf 0, recording, all default topics)."""
+    """Anonymous RSS after 60 s of model time vs after 600 s (rtf 0, recording, all topics)."""
     proc = start(tmp_path, "fast", "vce_plant", domain(58), params=(
         "clock:=sim", "real_time_factor:=0.0", "publish_rate:=2.0",
         f"record:={tmp_path / 'fast.mcap'}"))
@@ -186,10 +191,38 @@ def test_memory_is_flat_while_recording_as_fast_as_possible(tmp_path):
         for model_s in range(60, 601, 60):
             lis.spin_until(lambda: lis.clock_s() >= model_s, 300.0, f"model time {model_s} s",
                            (proc,))
-            samples.append(_rss_kb(proc.pid))
+            samples.append(_anon_rss_kb(proc.pid))
     finally:
         lis.close()
         stop(proc)
     growth_kb = min(samples[-3:]) - max(samples[:3])
     assert growth_kb < 1024, samples
     assert "Traceback" not in proc.log_path.read_text()
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+def test_a_signal_under_a_busy_step_loop_ends_cleanly(tmp_path, sig):
+    """A signal inside a long tick ends the plant with exit 0 and nothing logged above INFO.
+
+    At real_time_factor 0 a tick steps the model for as long as it may, publishing as it
+    goes; a signal then lands inside that callback. The plant used to shut its context down
+    at once, and the callback's next publish logged FATAL ("publisher's context is invalid").
+    Now the callback finishes, the spin ends, the run file is closed, every /clock message in
+    the file advancing.
+    """
+    record = tmp_path / "busy.mcap"
+    proc = start(tmp_path, "busy", "vce_plant", domain(58), params=(
+        "clock:=sim", "real_time_factor:=0.0", "publish_rate:=50.0", f"record:={record}"))
+    lis = Listener(domain(58), {"/clock": Clock}, name="signal_probe")
+    try:
+        lis.spin_until(lambda: lis.clock_s() >= 5.0, 300.0, "model time 5 s", (proc,))
+    finally:
+        lis.close()
+        stop(proc, sig)
+    log = proc.log_path.read_text()
+    assert proc.returncode == 0, log
+    for word in ("FATAL", "ERROR", "WARN", "Traceback", "Failed to publish"):
+        assert word not in log, log
+    assert "run recorded to" in log
+    clocks = [m.log_time for _, channel, m in read_messages(record) if channel.topic == "/clock"]
+    assert len(clocks) > 100 and all(b > a for a, b in zip(clocks, clocks[1:]))

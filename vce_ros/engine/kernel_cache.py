@@ -13,11 +13,12 @@ COMPILE_S = 60  # s, a cold compile of one solver's kernels on two cores (vce_si
 
 
 def _entry_points(solver: str):
-    """The compiled loops a run of ``solver`` enters (with the NR trim every start does)."""
-    from vce_ros.engine.solvers import improved_run, nr, volumetric
+    """The compiled kernels a run of ``solver`` enters: the NR trim every start does, the
+    solver's loops, and the finite check of the point the live plant takes every sample."""
+    from vce_ros.engine.solvers import improved_run, nr, point, volumetric
     loops = {"nr": (nr.run_steps, nr.run_inputs), "improved": (improved_run.run_inputs,),
              "conventional": (volumetric.run_inputs,)}
-    return (nr.solve,) + loops[solver]
+    return (nr.solve, point.published_finite) + loops[solver]
 
 
 def is_cached(kernel) -> bool:

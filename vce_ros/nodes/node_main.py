@@ -6,13 +6,15 @@ ROS arguments, unknown parameters; one line on stderr and exit 2 on an error).
 Bad input (``InputError``: a file or value refused by its loader) while the node is made is
 one line on stderr and exit code 2, never a traceback.
 
-Ctrl-C and SIGTERM end the spin without a traceback: rclpy's signal handlers shut the
-context down, and the Python handler they chain to (``_SignalFlag``) only notes the signal, so
-no ``KeyboardInterrupt`` lands inside a callback (a run file half-way through a chunk or a
-split stays whole). The spin ends when the callback in hand returns; a signal while the node
-is being made ends it after the constructor (or at its next rcl call, which then fails; exit
-0); further signals are ignored while the node cleans up, so a run file is always finished. A
-configuration error is one line on stderr and exit code 2.
+Ctrl-C and SIGTERM end the spin without a traceback and without a FATAL log: rclpy's own
+signal handlers are not installed (they would shut the context down at once, under a
+callback that is still publishing), and the Python handler (``_SignalFlag``) only notes the
+signal, so no ``KeyboardInterrupt`` lands inside a callback (a run file half-way through a
+chunk or a split stays whole). The spin ends when the callback in hand returns (within
+``SHUTDOWN_CHECK_S`` of an idle wait); a signal while the node is being made ends it after
+the constructor; further signals are ignored while the node cleans up, so a run file is
+always finished; the context is shut down last. A configuration error is one line on stderr
+and exit code 2.
 """
 import signal
 import sys
@@ -20,6 +22,7 @@ import sys
 import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.experimental import EventsExecutor
+from rclpy.signals import SignalHandlerOptions
 
 from vce_ros.engine.inputs import MAX_MESSAGE, InputError, clip
 from vce_ros.plant.node_cli import check_command_line
@@ -44,9 +47,9 @@ def spin_node(make_node, name, config_errors=(), on_close=None, argv=None, cli=N
     except InputError as exc:
         print(f"[ERROR] [{name}]: {exc}", file=sys.stderr, flush=True)
         return 2
-    signalled = _SignalFlag()  # before rclpy.init: its handlers chain to this one
+    signalled = _SignalFlag()
     try:
-        rclpy.init(args=argv)
+        rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
     except Exception as exc:  # rcl's argument / params-file parse errors
         print(f"[ERROR] [{name}]: bad command line or params file: "
               f"{clip(exc, MAX_MESSAGE)}", file=sys.stderr, flush=True)
@@ -57,13 +60,6 @@ def spin_node(make_node, name, config_errors=(), on_close=None, argv=None, cli=N
         print(f"[ERROR] [{name}]: {exc}", file=sys.stderr, flush=True)
         rclpy.try_shutdown()
         return 2
-    except Exception:
-        # Ctrl-C/SIGTERM while the node is made: rclpy's handler shuts the context down
-        # and the next rcl call (a parameter event, a timer) raises RCLError
-        if rclpy.ok() and not signalled:
-            raise
-        rclpy.try_shutdown()
-        return 0
     try:
         if node.context.ok() and not signalled:  # no signal while the node was made
             executor = make_executor(node.executor_kind, node.context)
@@ -71,11 +67,6 @@ def spin_node(make_node, name, config_errors=(), on_close=None, argv=None, cli=N
             quiet_dds_event_threads(nice)
         while node.context.ok() and not signalled and not getattr(node, "finished", False):
             executor.spin_once(timeout_sec=SHUTDOWN_CHECK_S)
-    except Exception:
-        # a signal can shut the context down while the executor is made or builds its wait
-        # set: rclpy then raises ExternalShutdownException or RCLError("context is not valid")
-        if node.context.ok() and not signalled:
-            raise
     finally:
         signal.signal(signal.SIGINT, signal.SIG_IGN)
         signal.signal(signal.SIGTERM, signal.SIG_IGN)
@@ -89,8 +80,8 @@ def spin_node(make_node, name, config_errors=(), on_close=None, argv=None, cli=N
 class _SignalFlag:
     """SIGINT/SIGTERM handler that notes the signal instead of raising ``KeyboardInterrupt``.
 
-    Installed before ``rclpy.init``, whose own handlers (shutting the context down) call it
-    after theirs; truthy once a signal has come.
+    The only handler of both signals in a spun node (rclpy's are off); truthy once a signal
+    has come.
     """
 
     def __init__(self):

@@ -11,7 +11,8 @@ def _warm(engine_path, solver):
     """One solver's kernels compiled (or loaded); wall s.
 
     An offline E2 run file with modelled devices in a scratch folder, and a few steps at held
-    commands (the live plant's loop).
+    commands with the finite check of the point after them (the live plant's loop and its
+    recovery's check).
     """
     import os
     import tempfile
@@ -27,7 +28,9 @@ def _warm(engine_path, solver):
     scen = Scenario.load(config_path("scenarios", "e2_fuel_cut.yaml"), engine)
     with tempfile.TemporaryDirectory() as tmp:
         run_to_file(engine, scen, os.path.join(tmp, "warmup.mcap"), solver, devices="modelled")
-    Simulation(engine, solver, None, scen.start_conditions(engine)).advance(3)
+    sim = Simulation(engine, solver, None, scen.start_conditions(engine))
+    sim.advance(3)
+    _ = sim.point().finite  # compiles the recovery's check of every sample
     return time.perf_counter() - t0
 
 
