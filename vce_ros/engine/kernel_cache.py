@@ -13,8 +13,11 @@ COMPILE_S = 60  # s, a cold compile of one solver's kernels on two cores (vce_si
 
 
 def _entry_points(solver: str):
-    """The compiled kernels a run of ``solver`` enters: the NR trim every start does, the
-    solver's loops, and the finite check of the point the live plant takes every sample."""
+    """The compiled kernels a run of ``solver`` enters.
+
+    The NR trim every start does, the solver's loops, and the finite check of the point the
+    live plant takes every sample.
+    """
     from vce_ros.engine.solvers import improved_run, nr, point, volumetric
     loops = {"nr": (nr.run_steps, nr.run_inputs), "improved": (improved_run.run_inputs,),
              "conventional": (volumetric.run_inputs,)}
