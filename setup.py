@@ -48,9 +48,9 @@ setup(
     tests_require=["pytest"],
     entry_points={"console_scripts": [
         "vce_sim = vce_ros.tools.cli:main",
-        "vce_plant = vce_ros.nodes.plant_node:main",
-        "vce_scenario = vce_ros.nodes.scenario_player:main",
-        "vce_replay = vce_ros.nodes.replay_player:main",
-        "vce_speed_controller = vce_ros.nodes.speed_controller:main",
+        "vce_plant = vce_ros.nodes.entry:plant",
+        "vce_scenario = vce_ros.nodes.entry:scenario",
+        "vce_replay = vce_ros.nodes.entry:replay",
+        "vce_speed_controller = vce_ros.nodes.entry:speed_controller",
     ]},
 )

@@ -1,4 +1,6 @@
 # vce_plant, improved volumetric plant: 1 ms step, 100 Hz publishing, wall clock.
+# Every value here is the node's own default (test_plant_core checks it): a starting point
+# to edit, not a different configuration.
 # vce_plant --ros-args --params-file config/plant.yaml   (or ros2 run vce_ros vce_plant ...)
 /**:
   ros__parameters:
@@ -12,11 +14,9 @@
     mach: 0.0
     isa_deviation_k: 0.0
     initial_fuel_flow: 1.588   # kg/s; then cmd/fuel_flow
-    # A8 (m^2), its accepted range A8_min/A8_max and ALT default to the engine design values
-    fuel_flow_min: 0.05        # kg/s, accepted command range
-    fuel_flow_max: 4.0
-    ALT_min: 0.7
-    ALT_max: 1.3
+    # A8 and ALT (m^2) default to the engine's design values, and the accepted command ranges
+    # (fuel_flow_min/max, A8_min/max, ALT_min/max) to the engine's (docs/INTERFACE.md): set
+    # them here to widen or narrow a range
     published_stations: ["2", "21", "13", "224", "3", "4", "6", "163", "65", "7", "8"]
     volumes_mode: reference    # reference (engine volumes) | adaptive (tuned for the step)
     engine: ""                 # "" = packaged engine config/engine/vce_generic.yaml

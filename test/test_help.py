@@ -214,17 +214,21 @@ def test_vce_sim_prints_json_only_with_json(args, expect):
 
 
 def test_a_signal_while_the_node_is_made_ends_it_cleanly():
-    """Ctrl-C while the node is made ends it with exit 0, not a traceback.
+    """Ctrl-C while the node is made: the constructor finishes, the node never spins, exit 0.
 
-    rclpy's handler shuts the context down, so the constructor's next rcl call raises.
+    The signal only is noted (rclpy's handlers, which would shut the context down under the
+    constructor's next rcl call, are off): the parameter declared after it still works.
     """
-    code = ("import sys, rclpy; from rclpy.node import Node\n"
+    code = ("import os, signal, sys; from rclpy.node import Node\n"
             "from vce_ros.nodes.node_main import spin_node\n"
             "def make():\n"
             "    node = Node('being_made')\n"
-            "    rclpy.try_shutdown()  # what the signal does\n"
+            "    os.kill(os.getpid(), signal.SIGINT)\n"
             "    node.declare_parameter('solver', 'improved')  # publishes a parameter event\n"
+            "    node.create_timer(0.01, lambda: print('spun', flush=True))\n"
+            "    return node\n"
             "sys.exit(spin_node(make, 'being_made', argv=['being_made']))")
     run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          timeout=60, env=child_env(DOMAIN_ID))
+    assert "spun" not in run.stdout
     assert run.returncode == 0 and "Traceback" not in run.stderr, run.stderr[-2000:]

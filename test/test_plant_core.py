@@ -163,6 +163,18 @@ def test_defaults_are_valid_and_step_follows_solver():
     assert list(specs["published_stations"].default) == list(param_table.DEFAULT_STATIONS)
 
 
+def test_plant_yaml_holds_the_nodes_defaults():
+    """config/plant.yaml, presented as the defaults, is the node's defaults, value for value."""
+    config = pathlib.Path(__file__).resolve().parents[1] / "config"
+    base = yaml.safe_load((config / "plant.yaml").read_text())["/**"]["ros__parameters"]
+    specs = param_table.param_specs()
+    assert set(base) <= set(specs), set(base) - set(specs)
+    differ = {n: (v, specs[n].default) for n, v in base.items()
+              if (list(v) if isinstance(v, list) else v)
+              != (list(specs[n].default) if isinstance(v, list) else specs[n].default)}
+    assert differ == {}, differ
+
+
 def test_nr_plant_yaml_holds_what_differs_and_layers_over_plant_yaml():
     """config/nr_plant.yaml after config/plant.yaml: the NR node, all else plant.yaml's."""
     config = pathlib.Path(__file__).resolve().parents[1] / "config"

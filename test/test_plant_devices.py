@@ -131,6 +131,14 @@ def test_saturate_clamps_and_counts_reject_refuses(plant):
     _wait(plant, 2.0)
 
 
+def test_an_undeclared_parameter_is_refused_by_name_with_the_nearest(plant):
+    """Not rclpy's "Invalid access to undeclared parameter(s): []": the name and a guess."""
+    result = plant.lis.set_parameter(NODE, "comand_policy", "saturate")
+    assert not result.successful
+    assert "'comand_policy'" in result.reason and "'command_policy'" in result.reason, result.reason
+    assert _commands(plant)[1]["command_policy"] == "reject"  # nothing changed
+
+
 def test_watchdog_goes_to_safe_fuel_reports_once_and_clears(plant):
     lis = plant.lis
     for name, value in (("safe_fuel_flow", 1.2), ("watchdog_action", "safe_fuel"),

@@ -11,18 +11,24 @@ rclpy.
 from __future__ import annotations
 
 import math
+import random
 import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
 
 import pytest
 from diagnostic_msgs.msg import DiagnosticArray
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from mcap.reader import make_reader
 from rclpy.serialization import deserialize_message
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64, String
 
-from ros_helpers import Listener, domain, running_plant, start, stop
+from ros_helpers import Listener, child_env, domain, running_plant, start, stop
 from vce_ros.engine.definition import load_engine
 from vce_ros.engine.solvers.steady import command_limits
 from vce_ros.runs.runlog import read_messages
@@ -226,3 +232,32 @@ def test_a_signal_under_a_busy_step_loop_ends_cleanly(tmp_path, sig):
     assert "run recorded to" in log
     clocks = [m.log_time for _, channel, m in read_messages(record) if channel.topic == "/clock"]
     assert len(clocks) > 100 and all(b > a for a, b in zip(clocks, clocks[1:]))
+
+
+def test_signals_at_random_moments_of_a_start_and_a_run_end_every_plant_cleanly(tmp_path):
+    """Ten plants (the console script, as a user starts it) signalled at random moments.
+
+    From the first import to a busy step loop: each exits 0 with nothing above INFO in its
+    output, and a run file it began opens in ``mcap``'s reader to its last message.
+    """
+    rng = random.Random(31)
+    script = Path(sys.executable).parent / "vce_plant"
+    for i in range(10):
+        sig, delay_s = rng.choice((signal.SIGINT, signal.SIGTERM)), rng.uniform(0.0, 6.0)
+        record = tmp_path / f"moment_{i}.mcap"
+        run = subprocess.Popen(
+            [str(script), "--ros-args", "-p", "clock:=sim", "-p", "real_time_factor:=0.0",
+             "-p", "publish_rate:=50.0", "-p", f"record:={record}"],
+            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+            env=child_env(domain(58)))
+        time.sleep(delay_s)
+        run.send_signal(sig)
+        out, _ = run.communicate(timeout=60)
+        what = f"{sig.name} after {delay_s:.2f} s:\n{out}"
+        assert run.returncode == 0, what
+        for word in ("FATAL", "ERROR", "WARN", "Traceback", "Failed to publish"):
+            assert word not in out, what
+        if record.exists():  # the plant had begun its run file: it says how much it holds
+            with open(record, "rb") as f:
+                read = sum(1 for _ in make_reader(f).iter_messages())
+            assert f"run recorded to {record} ({read} messages)" in out, what

@@ -19,6 +19,7 @@ from vce_ros.engine.resources import CONFIG_DIR
 from vce_ros.engine.scenario import Scenario
 from vce_ros.engine.solvers.simulation import steady_record
 from vce_ros.engine.solvers.steady import Conditions
+from vce_ros.nodes import entry
 from vce_ros.runs.runfile import run_to_file
 from vce_ros.runs.runlog import read_run_metadata
 from vce_ros.tools import cli
@@ -97,6 +98,12 @@ def captured(func, argv):
     finally:
         sys.argv = old
     return buf.getvalue()
+
+
+def executable_module(prog):
+    """The module that implements a console script (the nodes' start under ``nodes.entry``)."""
+    module, func = console_scripts()[prog]
+    return entry.MODULES[func] if module == entry.__name__ else module
 
 
 def entry_point(prog):

@@ -7,7 +7,7 @@ import re
 
 from vce_ros.devices import sensors
 from vce_ros.docgen.common import (captured, code, console_scripts, design_record, entry_point,
-                                   g, msg_type, offline_file, table)
+                                   executable_module, g, msg_type, offline_file, table)
 from vce_ros.engine import vocabulary
 from vce_ros.engine.solvers.flowpath import STATIONS
 from vce_ros.engine.solvers.steady import MIXER_INLETS
@@ -20,8 +20,8 @@ from vce_ros.runs import outputs
 def executables(_):
     """Console scripts of setup.py with the summary their --help starts with."""
     rows = []
-    for prog, (module, _) in console_scripts().items():
-        mod = importlib.import_module(module)
+    for prog in console_scripts():
+        mod = importlib.import_module(executable_module(prog))
         summary = mod.CLI.summary if hasattr(mod, "CLI") else mod.DESCRIPTION
         rows.append((f"`{prog}`", summary))
     return table(("executable", "what it is (first lines of `--help`)"), rows)

@@ -8,13 +8,14 @@ one line on stderr and exit code 2, never a traceback.
 
 Ctrl-C and SIGTERM end the spin without a traceback and without a FATAL log: rclpy's own
 signal handlers are not installed (they would shut the context down at once, under a
-callback that is still publishing), and the Python handler (``_SignalFlag``) only notes the
-signal, so no ``KeyboardInterrupt`` lands inside a callback (a run file half-way through a
-chunk or a split stays whole). The spin ends when the callback in hand returns (within
-``SHUTDOWN_CHECK_S`` of an idle wait); a signal while the node is being made ends it after
-the constructor; further signals are ignored while the node cleans up, so a run file is
-always finished; the context is shut down last. A configuration error is one line on stderr
-and exit code 2.
+callback that is still publishing), and the Python handler (``signal_flag.SignalFlag``,
+installed by the console script before the module was imported) only notes the signal, so
+no ``KeyboardInterrupt`` lands inside a callback (a run file half-way through a chunk or a
+split stays whole). The spin ends when the callback in hand returns (within
+``SHUTDOWN_CHECK_S`` of an idle wait); a signal while the module was imported ends the
+process before rclpy starts, one while the node is being made after the constructor;
+further signals are ignored while the node cleans up, so a run file is always finished; the
+context is shut down last. A configuration error is one line on stderr and exit code 2.
 """
 import signal
 import sys
@@ -27,6 +28,7 @@ from rclpy.signals import SignalHandlerOptions
 from vce_ros.engine.inputs import MAX_MESSAGE, InputError, clip
 from vce_ros.plant.node_cli import check_command_line
 from vce_ros.nodes.dds_threads import dds_event_nice, quiet_dds_event_threads
+from vce_ros.nodes.signal_flag import installed_flag
 
 
 def spin_node(make_node, name, config_errors=(), on_close=None, argv=None, cli=None):
@@ -47,7 +49,9 @@ def spin_node(make_node, name, config_errors=(), on_close=None, argv=None, cli=N
     except InputError as exc:
         print(f"[ERROR] [{name}]: {exc}", file=sys.stderr, flush=True)
         return 2
-    signalled = _SignalFlag()
+    signalled = installed_flag()
+    if signalled:  # while the node's module was imported
+        return 0
     try:
         rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
     except Exception as exc:  # rcl's argument / params-file parse errors
@@ -77,27 +81,8 @@ def spin_node(make_node, name, config_errors=(), on_close=None, argv=None, cli=N
     return 0
 
 
-class _SignalFlag:
-    """SIGINT/SIGTERM handler that notes the signal instead of raising ``KeyboardInterrupt``.
-
-    The only handler of both signals in a spun node (rclpy's are off); truthy once a signal
-    has come.
-    """
-
-    def __init__(self):
-        self.count = 0
-        for sig in (signal.SIGINT, signal.SIGTERM):
-            signal.signal(sig, self._note)
-
-    def _note(self, signum, frame):
-        self.count += 1
-
-    def __bool__(self):
-        return self.count > 0
-
-
-# a signal shuts the context down but may miss waking a wait that has no timer in it (an idle
-# lockstep controller: about one SIGTERM in ten in the first seconds): wake up this often, s
+# a signal does not wake a wait that has no timer in it (an idle lockstep controller): the
+# spin looks at the signal flag this often, s
 SHUTDOWN_CHECK_S = 0.25
 
 

@@ -43,6 +43,7 @@ from vce_ros.runs.command_table import CommandTable
 from vce_ros.nodes.diagnostics import OVERRUN_CLEAR_S, plant_diagnostics
 from vce_ros.plant.command_playback import CommandPlayback
 from vce_ros.plant.lockstep import PublishGrid, RecentWarn
+from vce_ros.nodes.declared_only import DeclaredOnly
 from vce_ros.nodes.node_main import spin_node
 from vce_ros.nodes.parameters import CLI, DEFAULT_NAMESPACE, NODE_NAME, descriptor, plant_specs
 from vce_ros.runs.outputs import (COMMAND_DECODERS, COMMAND_TYPES, FRAME_ID, OutputMessages,
@@ -59,7 +60,7 @@ WATCHDOG_PARAMS = {"command_timeout_s": "timeout_s", "watchdog_action": "action"
 LISTENERS_PERIOD_S = 0.25  # wall s between looks at which output topics have subscribers
 
 
-class PlantNode(Node):
+class PlantNode(DeclaredOnly, Node):
     """The live plant: commands in, stamped outputs and diagnostics out, optional MCAP log."""
 
     def __init__(self, **kwargs):

@@ -45,6 +45,7 @@ from vce_ros.runs.cdr import (decode_first_double, decode_joint_velocity, decode
 from vce_ros.plant.param_table import EXECUTORS, EXECUTOR_TEXT, SYNCS
 from vce_ros.plant.lockstep import ACK_TOPIC, SampleJoin
 from vce_ros.engine.inputs import check_number
+from vce_ros.nodes.declared_only import DeclaredOnly
 from vce_ros.nodes.node_main import spin_node
 from vce_ros.plant.node_cli import NodeCli, ParamRow
 from vce_ros.nodes.event_handlers import QUIET_PUB, QUIET_SUB
@@ -121,7 +122,7 @@ CLI = NodeCli(NODE_NAME, NODE_NAME, "/vce",
               "vce_speed_controller --ros-args -p use_sim_time:=true -p nl_demand_rpm:=7200.0")
 
 
-class SpeedControllerNode(Node):
+class SpeedControllerNode(DeclaredOnly, Node):
     """Measurements in, ``cmd/fuel_flow`` out at a fixed rate of ROS time."""
 
     def __init__(self):

@@ -239,10 +239,14 @@ def check_command_line(cli, argv):
         return input_error(cli, exc)
     for name in given:
         if name not in valid:
-            return input_error(cli, f"unknown parameter {shown(name)}; did you mean "
-                               f"{nearest_name(name, valid)!r}? (all parameters: {cli.prog} "
-                               "--help)")
+            return input_error(cli, unknown_parameter(name, valid, cli.prog))
     return None
+
+
+def unknown_parameter(name, valid, prog):
+    """The one line that refuses parameter ``name`` of node ``prog`` (``valid``: its names)."""
+    return (f"unknown parameter {shown(name)}; did you mean {nearest_name(name, valid)!r}? "
+            f"(all parameters: {prog} --help)")
 
 
 NAMESPACE = re.compile(r"/|(/[A-Za-z_][A-Za-z0-9_]*)+")

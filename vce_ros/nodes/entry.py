@@ -1,0 +1,48 @@
+"""The console scripts of the nodes and players: a signal is noted from the first moment.
+
+Each entry installs ``SignalFlag`` and only then imports the executable's module. A signal
+while it imports ends the process with exit 0 (nothing has started). The spun nodes
+(``vce_plant``, ``vce_speed_controller``) keep the flag, which ``node_main.spin_node`` reads;
+the players get the default handlers back, which their ``rclpy.init`` chains to.
+"""
+import importlib
+
+from vce_ros.nodes.signal_flag import SignalFlag
+
+
+MODULES = {"plant": "vce_ros.nodes.plant_node",
+           "speed_controller": "vce_ros.nodes.speed_controller",
+           "scenario": "vce_ros.nodes.scenario_player",
+           "replay": "vce_ros.nodes.replay_player"}
+SPUN = ("plant", "speed_controller")  # keep the flag: node_main.spin_node reads it
+
+
+def _run(entry: str) -> int:
+    """Import the module of ``entry`` under a ``SignalFlag``; its ``main()``'s exit code."""
+    flag = SignalFlag()
+    module = importlib.import_module(MODULES[entry])
+    if flag:
+        return 0
+    if entry not in SPUN:
+        flag.restore()
+    return module.main()
+
+
+def plant() -> int:
+    """``vce_plant``."""
+    return _run("plant")
+
+
+def speed_controller() -> int:
+    """``vce_speed_controller``."""
+    return _run("speed_controller")
+
+
+def scenario() -> int:
+    """``vce_scenario``."""
+    return _run("scenario")
+
+
+def replay() -> int:
+    """``vce_replay``."""
+    return _run("replay")
