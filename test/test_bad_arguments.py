@@ -9,6 +9,8 @@ import sys
 
 import pytest
 
+from ros_helpers import domain
+
 MODULES = {"vce_sim": "vce_ros.tools.cli", "vce_scenario": "vce_ros.nodes.scenario_player",
            "vce_replay": "vce_ros.nodes.replay_player",
            "vce_speed_controller": "vce_ros.nodes.speed_controller"}
@@ -26,12 +28,17 @@ CASES = [
      "--settled-s -1"),
     ("vce_sim", ["bench", "--repeats", "0"], "--repeats 0"),
     ("vce_sim", ["warmup", "--jobs", "0"], "--jobs 0"),
+    ("vce_sim", ["steady", "--fuel-flow", "x"], "--fuel-flow: invalid float value: 'x'"),
+    ("vce_sim", ["tune", "--workers"], "--workers: expected one argument"),
+    ("vce_scenario", ["--wait-s"], "--wait-s: expected one argument"),
+    ("vce_speed_controller", ["--ros-args", "-p", "tt4_limit_k:="], "'tt4_limit_k:='"),
+    ("vce_speed_controller", ["--ros-args", "-p", "kp:=[1, 2"], "is not YAML"),
 ]
 
 
 @pytest.mark.parametrize("exe, args, named", CASES, ids=[" ".join(c[1]) for c in CASES])
 def test_bad_argument_is_one_line_and_exit_2(exe, args, named):
-    env_domain = {"ROS_DOMAIN_ID": "107", "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST"}
+    env_domain = {"ROS_DOMAIN_ID": str(domain(107)), "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST"}
     out = subprocess.run([sys.executable, "-m", MODULES[exe], *args], capture_output=True,
                          text=True, timeout=120, env=dict(os.environ, **env_domain),
                          cwd=os.path.dirname(os.path.dirname(os.path.abspath(__file__))))

@@ -22,6 +22,8 @@ import textwrap
 from dataclasses import dataclass
 from typing import Callable, NamedTuple
 
+import yaml
+
 from vce_ros.engine.inputs import MAX_MESSAGE, InputError, clip, read_yaml, shown
 from vce_ros.plant.plant_wait import WAIT_S, check_wait_s
 
@@ -146,6 +148,25 @@ def _file_parameters(path, fqn):
     return names
 
 
+def rule_error(rule):
+    """Why rcl would refuse the parameter rule ``rule`` (``[node:]name:=value``), or None.
+
+    rcl reads the value as YAML and fails the whole start on a rule it cannot parse, with
+    a log line of its own before the node's; this says it first, in one line.
+    """
+    name, sep, value = rule.partition(":=")
+    if not sep or not name.rpartition(":")[2]:
+        return f"-p {shown(rule)}: a parameter rule is NAME:=VALUE"
+    try:
+        parsed = yaml.safe_load(value)
+    except yaml.YAMLError:
+        return f"-p {shown(rule)}: the value is not YAML (a number, a string, true/false, [..])"
+    if value.strip() == "" or parsed is None or isinstance(parsed, dict):
+        return (f"-p {shown(rule)}: give a value (a number, a string, true/false or a "
+                "list [..])")
+    return None
+
+
 def given_parameters(ros_args, fqn):
     """Names of the parameters that ROS arguments set for node ``fqn`` (``-p``, params files).
 
@@ -183,13 +204,26 @@ def ros_section(cli):
     return "\n".join(lines)
 
 
+class OneLineParser(argparse.ArgumentParser):
+    """An argparse parser whose errors are one line on stderr and exit code 2.
+
+    argparse prints the whole usage before its error line; here the error names the argument
+    and points to ``--help`` instead.
+    """
+
+    def error(self, message):
+        """Print ``prog: error: message (see prog --help)`` and exit 2."""
+        self.exit(2, f"{self.prog}: error: {clip(message, MAX_MESSAGE)} "
+                     f"(see {self.prog} --help)\n")
+
+
 def node_argument_parser(cli):
     """The argparse parser of a node program with arguments of its own (``own_arguments``).
 
     Its ``--help`` ends with the ROS arguments and the node's parameters (``ros_section``).
     """
-    return argparse.ArgumentParser(prog=cli.prog, description=textwrap.fill(cli.summary, 79),
-                                   epilog=ros_section(cli), formatter_class=HelpFormatter)
+    return OneLineParser(prog=cli.prog, description=textwrap.fill(cli.summary, 79),
+                         epilog=ros_section(cli), formatter_class=HelpFormatter)
 
 
 def own_command_line(cli, argv):
@@ -233,6 +267,9 @@ def check_command_line(cli, argv):
         return input_error(cli, f"unexpected argument {shown(plain[0])}; {cli.prog} takes "
                            "--help or --ros-args ... (see --help)")
     valid = list(cli.names) + [r.name for r in ROS_PARAMETERS]
+    bad_rule = next((r for r in _values_of(ros, PARAM_FLAGS) if rule_error(r)), None)
+    if bad_rule is not None:
+        return input_error(cli, rule_error(bad_rule))
     try:
         given = given_parameters(ros, node_fqn(ros, cli.node, cli.namespace))
     except InputError as exc:

@@ -9,7 +9,6 @@ subcommand asked for (the others are a name and a help line), and each ``cmd_*``
 what it runs, so ``vce_sim --help`` loads no numba and ``vce_sim steady`` no python-control,
 matplotlib, Dask or rclpy (``test/test_cli.py`` checks ``sys.modules``).
 """
-import argparse
 import importlib
 import json
 import signal
@@ -18,7 +17,7 @@ import sys
 from vce_ros.engine.inputs import InputError, check_number
 from vce_ros.engine.resources import config_path, packaged_scenarios
 from vce_ros.engine.vocabulary import DEFAULT_STEP, SOLVERS
-from vce_ros.plant.node_cli import HelpFormatter
+from vce_ros.plant.node_cli import HelpFormatter, OneLineParser
 from vce_ros.tools.summaries import (show_bench, show_compare, show_paper, show_recover,
                                      show_run, show_steady, show_tune, show_warmup)
 
@@ -296,8 +295,7 @@ def subcommands():
 
 
 def _parsers(only=None):
-    p = argparse.ArgumentParser(prog="vce_sim", description=DESCRIPTION,
-                                formatter_class=HelpFormatter)
+    p = OneLineParser(prog="vce_sim", description=DESCRIPTION, formatter_class=HelpFormatter)
     p.add_argument("--engine", default=None,
                    help="engine YAML (default: the packaged config/engine/vce_generic.yaml)")
     sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND",
@@ -319,7 +317,7 @@ def requested(argv):
     return words[0] if words and words[0] in SUBCOMMANDS else ""
 
 
-class _SubParser(argparse.ArgumentParser):
+class _SubParser(OneLineParser):
     """Subcommand parsers with vce_sim's help format (defaults and choices shown)."""
 
     def __init__(self, **kwargs):
@@ -335,6 +333,9 @@ def main(argv=None):
     args = build_parser(requested(argv)).parse_args(argv)
     try:
         out = args.func(args)
+    except KeyboardInterrupt:  # Ctrl-C: one line, the shell's code for SIGINT
+        print("vce_sim: interrupted", file=sys.stderr)
+        return 130
     except (InputError, OSError) as exc:  # bad input; an output file that cannot be written
         if args.json:
             print(json.dumps({"error": str(exc)}))
