@@ -13,7 +13,8 @@ from ros_helpers import domain
 
 MODULES = {"vce_sim": "vce_ros.tools.cli", "vce_scenario": "vce_ros.nodes.scenario_player",
            "vce_replay": "vce_ros.nodes.replay_player",
-           "vce_speed_controller": "vce_ros.nodes.speed_controller"}
+           "vce_speed_controller": "vce_ros.nodes.speed_controller",
+           "vce_plant": "vce_ros.nodes.plant_node"}
 CASES = [
     ("vce_scenario", ["e2_fuel_cut", "--namespace", "bad ns!"], "--namespace 'bad ns!'"),
     ("vce_scenario", ["e2_fuel_cut", "--namespace", "/1x"], "--namespace '/1x'"),
@@ -33,6 +34,9 @@ CASES = [
     ("vce_scenario", ["--wait-s"], "--wait-s: expected one argument"),
     ("vce_speed_controller", ["--ros-args", "-p", "tt4_limit_k:="], "'tt4_limit_k:='"),
     ("vce_speed_controller", ["--ros-args", "-p", "kp:=[1, 2"], "is not YAML"),
+    ("vce_sim", ["run", "e2_fuel_cut", "--devices-file", "missing.yaml"], "'missing.yaml'"),
+    ("vce_sim", ["run", "e2_fuel_cut", "--volumes-table", "missing.yaml"], "'missing.yaml'"),
+    ("vce_plant", ["--ros-args", "-p", "volumes_table:=missing.yaml"], "'missing.yaml'"),
 ]
 
 

@@ -161,7 +161,7 @@ def test_every_kind_reaches_every_entry_point_that_reads_it():
 def test_huge_rejected_command_text_stays_short():
     intake = command_intake.CommandIntake(limits={}, held={"mode": "double_bypass"})
     ok, reason, _ = intake.offer("mode", "x" * 1_000_000, 0.0)
-    assert not ok and 0 < len(reason) < 200 and "x" * 70 in reason
+    assert not ok and 0 < len(reason) < 200 and "x" * 35 + "..." + "x" * 35 in reason
     assert intake.last_reason["mode"] == reason  # what /diagnostics shows
 
 

@@ -153,6 +153,22 @@ def test_recover_cli_errors_exit_2(tmp_path, capsys):
     assert len(err) == 2 and "not an MCAP file" in err[1]
 
 
+def test_recover_refuses_a_file_with_no_message_and_writes_nothing(tmp_path, capsys):
+    """Empty, the magic alone, a header and footer with no message: exit 2, one line each."""
+    (tmp_path / "empty.mcap").write_bytes(b"")
+    (tmp_path / "magic.mcap").write_bytes(b"\x89MCAP0\r\n")
+    with open(tmp_path / "header_only.mcap", "wb") as f:
+        writer = Writer(f)
+        writer.start("ros2", "test")
+        writer.finish()
+    for name, words in (("empty", "holds no MCAP record"), ("magic", "holds no MCAP record"),
+                        ("header_only", "holds no message")):
+        assert cli.main(["recover", str(tmp_path / f"{name}.mcap")]) == 2, name
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and words in err[0] and f"{name}.mcap" in err[0], err
+        assert not (tmp_path / f"{name}.recovered.mcap").exists()
+
+
 def _mixed_file(path):
     """A run file with good, unknown-type and short (undecodable) messages: (topic, bytes)."""
     good, short = serialize_message(Float64(data=2.5)), b"\x00\x01\x00\x00\x07"

@@ -34,15 +34,21 @@ class _SafeLoader(yaml.SafeLoader):
 
 
 def clip(text, limit=MAX_SHOWN):
-    """``text`` on one line, cut to ``limit`` characters with an ellipsis."""
+    """``text`` on one line, cut to ``limit`` characters by an ellipsis in the middle.
+
+    Both ends stay: the start of a value and the end of a path (its file name).
+    """
     flat = " ".join(str(text).split())
-    return flat if len(flat) <= limit else flat[:limit - 3] + "..."
+    if len(flat) <= limit:
+        return flat
+    head = (limit - 3) // 2
+    return flat[:head] + "..." + flat[len(flat) - (limit - 3 - head):]
 
 
 def shown(value, limit=MAX_SHOWN):
     """``repr(value)`` cut to ``limit`` characters (for messages that quote a value)."""
     if isinstance(value, (str, bytes)) and len(value) > 4 * limit:
-        value = value[:4 * limit]  # repr of a huge text would cost its whole size first
+        value = value[:2 * limit] + value[-2 * limit:]  # repr of a huge text costs its size
     return clip(repr(value), limit)
 
 

@@ -61,8 +61,9 @@ def start_model(engine, values: dict, specs: dict[str, param_table.ParamSpec]) -
         limits.update(param_table.REHEAT_LIMITS)
         limits.update({cmd: cond.limits[cmd][:2] for cmd in GEOMETRY_COMMANDS})
         volumes, note = list(v["volumes"]) or None, ""
+        table = load_table(v["volumes_table"]) if v["volumes_table"] else None  # used or not
         if v["volumes_mode"] == "adaptive" and solver != "nr":
-            volumes, note = adaptive_lookup(step, load_table(v["volumes_table"] or None))
+            volumes, note = adaptive_lookup(step, table or load_table())
         sim = Simulation(engine, solver, step, cond, volumes, param_table.health_from_values(v))
         # compile (or load from numba's cache) the stepping code before the clock starts, on
         # a throwaway copy, so the first tick does not stall for a JIT compile

@@ -31,7 +31,7 @@ from mcap.opcode import Opcode
 from mcap.records import Channel, Chunk, Header, Message, Metadata, Schema
 from mcap.stream_reader import breakup_chunk
 
-from vce_ros.engine.inputs import InputError, clip, shown
+from vce_ros.engine.inputs import MAX_MESSAGE, InputError, clip, shown
 
 METADATA_NAME = "vce_ros_run"
 MAGIC = b"\x89MCAP0\r\n"
@@ -169,7 +169,8 @@ def message_class(type_name: str, where: str = "run file"):
     """
     cls = _installed_class(type_name)
     if cls is None:
-        raise RunFileError(f"{clip(where)}: message type {shown(type_name)} is unknown here; "
+        raise RunFileError(f"{clip(where, MAX_MESSAGE // 2)}: message type {shown(type_name)} "
+                           "is unknown here; "
                            "allowed: a ROS 2 message type installed here (pkg/msg/Name)")
     return cls
 

@@ -295,6 +295,9 @@ def recover(src, out=None):
     if out.resolve() == Path(src).resolve():
         raise InputError(f"recover: OUT must differ from FILE ({src})")
     first = next(records(src, emit_chunks=True, on_damage=lambda error: None), None)
+    if first is None:
+        raise InputError(f"recover: run file {shown(str(src))} holds no MCAP record (empty or "
+                         "no MCAP magic): nothing to recover")
     out.parent.mkdir(parents=True, exist_ok=True)
     with open(out, "wb") as f:
         writer = Writer(f)
@@ -304,6 +307,10 @@ def recover(src, out=None):
         for record in records(src, on_damage=found.on_damage):
             found.add(record)
         writer.finish()
+    if not found.messages:
+        out.unlink()
+        raise InputError(f"recover: run file {shown(str(src))} holds no message (a header only"
+                         + "".join(f"; {d}" for d in found.damage[:1]) + "): nothing to recover")
     t0, t1 = found.t_ns
     if found.orphans:
         found.damage.append(f"{found.orphans} messages on channels the file does not define "

@@ -75,7 +75,7 @@ def cmd_run(args):
     from vce_ros.engine.scenario import Scenario
     from vce_ros.engine.solvers.simulation import (TRACE, check_solver, mixer_deviation_pct,
                                                    run_scenario)
-    from vce_ros.plant.offline import devices_for
+    from vce_ros.plant.offline import device_config, devices_for
     from vce_ros.plant.scenario_params import scenario_faults
     from vce_ros.runs.runfile import run_to_file
     from vce_ros.tools.batch_faults import run_with_devices
@@ -87,6 +87,8 @@ def cmd_run(args):
     scenario_faults(scen)  # refused as vce_scenario refuses it
     faults = list(scen.fault_lines) + list(args.fault or [])
     devices = devices_for(args.devices, faults)
+    if args.devices_file:  # read, and refused if bad, whether the run has devices or not
+        device_config("modelled", args.devices_file)
     info = sensed = None
     if args.out:
         stations = args.stations.split(",") if args.stations else None
