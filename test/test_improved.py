@@ -16,15 +16,18 @@ import yaml
 import gasdyn_reference as ref
 
 from vce_ros.engine.components.mixer import mix_back_solve
+from vce_ros.engine.components.shaft import speed_after, speed_rate
 from vce_ros.engine.definition import load_engine
 from vce_ros.engine.scenario import Scenario
-from vce_ros.engine.solvers.flowpath import (FAR, PS, PT, S13, S163, S224, S44, S5, S6, TRACE,
-                                             TT, W, A_PRLPT, fvabi_areas,
-                                             rear_mixer_areas)
+from vce_ros.engine.solvers.flowpath import (FAR, PS, PT, S13, S15, S163, S224, S44, S5, S6,
+                                             TRACE, TT, W, A_PRLPT, fvabi_areas,
+                                             rear_mixer_areas, shaft_powers)
+from vce_ros.engine.solvers.front_mixer import exit_total
 from vce_ros.engine.solvers.simulation import (Simulation, mixer_deviation_pct, run_scenario)
 from vce_ros.engine.solvers.status import OK, STATUS_TEXT
 from vce_ros.engine.solvers.steady import Conditions, command_limits
 from vce_ros.engine.thermo import gas
+from vce_ros.engine.thermo.gasdyn import choked_total
 from vce_ros.engine.tuning.fidelity import fidelity, meets_targets, ringing_steps
 from vce_ros.engine.vocabulary import SOLVERS
 from vce_ros.tools.paper_fidelity import loop_gain
@@ -420,3 +423,108 @@ def test_command_jumps_from_deep_surge_go_in_over_the_failed_step():
     report = json.loads(out.stdout)
     assert report["model_s"] >= 65.0 and report["segments"] >= 20
     assert report["failed_segments"] == []
+
+
+# ---- the bypass duct choking in a fast fuel cut ------------------------------------------
+
+def _duct_capacity_total(st, prm):
+    """The total pressure (Pa) station 15's flow needs at Mach 1 in the bypass duct."""
+    tt15 = st[S15, TT]
+    return choked_total(st[S15, W], tt15, prm.a15, gas.gamma(tt15, 0.0), gas.gas_constant(0.0))
+
+
+def test_exit_total_is_the_rear_mixers_until_the_duct_chokes(engine):
+    """Pt15 from downstream while the duct passes its flow, the flow's choked total past it."""
+    prm, w15, tt15 = engine.prm, 38.0, 430.0
+    pt_c = choked_total(w15, tt15, prm.a15, gas.gamma(tt15, 0.0), gas.gas_constant(0.0))
+    assert exit_total(1.2 * pt_c, w15, tt15, prm.a15) == 1.2 * pt_c
+    assert exit_total(0.9 * pt_c, w15, tt15, prm.a15) == pytest.approx(pt_c, rel=1e-14)
+    assert exit_total(0.9 * pt_c, 1.1 * w15, tt15, prm.a15) == pytest.approx(1.1 * pt_c,
+                                                                            rel=1e-12)
+
+
+@pytest.mark.parametrize("fuel", [1.588, 1.8])
+def test_a_fuel_cut_through_the_bypass_duct_choke_runs_at_1_ms(engine, fuel):
+    """Fuel 1.588 (or 1.8) -> 0.5 kg/s as a step at 1 s, CLM_ImV at its default 1 ms.
+
+    About 0.12 s into the cut the front mixer's exit (the bypass duct, area a15) reaches its
+    capacity: before ``exit_total`` the loop then had no root (its residual folded where the
+    exit impulse was taken at Mach 1 of a too-low Pt15) and every step from t = 1.121 s on
+    failed, the state frozen. Now the duct chokes on the way and the run goes through
+    without a failed step to NR's end state.
+    """
+    doc = event_scenario("cut", engine, "fuel_flow", value=0.5, fuel=fuel, duration=4.0)
+    scen = Scenario(doc)
+    sim = Simulation(engine, "improved", 0.001, scen.start_conditions(engine))
+    inputs = scen.inputs(np.arange(4000) * 0.001, engine)
+    rows = np.zeros((len(inputs), len(TRACE)))
+    choked = 0
+    for k in range(0, len(inputs), 10):
+        sim.run_inputs(inputs[k:k + 10], rows[k:k + 10])
+        choked += sim.st[S15, PT] <= _duct_capacity_total(sim.st, engine.prm) * (1 + 1e-9)
+    assert sim.failures == 0 and sim.retrims == 0, sim.reason()
+    assert choked > 0  # the duct choked on the way
+    nr_end = run_scenario(engine, scen, "nr", 0.001).rows[-1]
+    for name in ("nl_rpm", "nh_rpm"):
+        assert rows[-1, TRACE.index(name)] == pytest.approx(nr_end[TRACE.index(name)],
+                                                            rel=0.01)
+
+
+def test_an_offline_run_retrims_after_a_step_that_fails_for_good(engine):
+    """A slam that fails for good gets going again from a re-trim at that step's commands.
+
+    ``TINY_VOLUMES`` at 10 ms: the slam fails within a few steps, and the last good state has
+    no solution at the new commands, so stepping on from it (``advance_inputs``, the live
+    plant's call, whose ``Recovery`` re-trims) fails every later step. An offline run
+    (``run_inputs``) re-trims at the failed step and ends at the NR steady state.
+    """
+    scen = Scenario({"name": "slam", "duration_s": 1.0, "commands": {
+        "fuel_flow": [[0.0, 0.3], [0.1, 0.3], [0.1, 1.8], [1.0, 1.8]]}})
+    inputs = scen.inputs(np.arange(100) * 0.01, engine)
+    held = Simulation(engine, "improved", 0.01, scen.start_conditions(engine), TINY_VOLUMES)
+    held.advance_inputs(inputs)
+    result = run_scenario(engine, scen, "improved", 0.01, TINY_VOLUMES)
+    assert held.failures > 50  # frozen at the last good state
+    assert result.failed_steps == 1 and result.final["retrims"] == 1
+    status = result.rows[:, TRACE.index("status")]
+    assert np.count_nonzero(status) == 1 and status[-1] == OK
+    steady = Simulation(engine, "nr", 0.025, Conditions(engine, 1.8)).record()
+    assert result.final["nl_rpm"] == pytest.approx(steady["nl_rpm"], rel=1e-6)
+    assert held.record()["nl_rpm"] < 0.5 * steady["nl_rpm"]
+
+
+# ---- rotor energy ------------------------------------------------------------------------
+
+def test_speed_after_stores_exactly_the_work_done():
+    """Kinetic energy after a step less before it is dt x the net power (to rounding)."""
+    inertia, n, power, dt = 3.2, 9000.0, -2.5e6, 0.025
+    n_new = speed_after(n, speed_rate(power, inertia, n), dt)
+    energy = 0.5 * inertia * (np.pi / 30.0) ** 2 * (n_new ** 2 - n ** 2)
+    assert energy == pytest.approx(dt * power, rel=1e-12)
+    assert speed_after(100.0, -1e6, 1.0) == 0.0  # stopped: the speed guard fails the step
+
+
+@pytest.mark.parametrize("solver", SOLVERS)
+def test_rotors_store_the_work_done_on_them_over_a_fuel_cut(engine, solver):
+    """Over 0.3 s of the E2 cut, each rotor's kinetic energy change is the net work on it.
+
+    The net power of each step (``shaft_powers`` of the flow path at its start) times the
+    step, summed, against ``J (pi / 30)^2 (n_end^2 - n_start^2) / 2``: within 1e-9 of the
+    work (explicit Euler on the speed left 2e-4 for ImV at 1 ms, 5.4e-3 for NR at 25 ms).
+    """
+    scen = Scenario.load("config/scenarios/e2_fuel_cut.yaml")
+    sim = Simulation(engine, solver, None, scen.start_conditions(engine))
+    dt = sim.step_s
+    inputs = scen.inputs(np.arange(int(round(1.3 / dt))) * dt, engine)
+    sim.run_inputs(inputs[:int(round(1.0 / dt))], np.zeros((int(round(1.0 / dt)), len(TRACE))))
+    prm, work = engine.prm, np.zeros(2)
+    speeds = slice(5, 7) if solver == "nr" else slice(0, 2)  # XN.NL, XN.NH; X.NL, X.NH
+    start = sim.state_vector()[speeds]
+    for u in inputs[int(round(1.0 / dt)):]:
+        sim.run_inputs(u[np.newaxis], np.zeros((1, len(TRACE))))
+        work += dt * np.array(shaft_powers(prm, sim.ax))
+    end = sim.state_vector()[speeds]
+    stored = 0.5 * np.array([prm.j_low, prm.j_high]) * (np.pi / 30) ** 2 * (end ** 2
+                                                                             - start ** 2)
+    assert sim.failures == 0
+    assert np.abs(stored - work).max() <= 1e-9 * np.abs(work).max(), (stored, work)

@@ -17,7 +17,7 @@ from vce_ros.engine.solvers.flowpath import (AMB_PT0, FAR, S13, S15, S163, S2, S
                                              S25, S27, S5, S6, TT, U_ALT, U_WF, W, compression,
                                              fvabi_areas, lp_turbine, rear_mixer_areas,
                                              reheat_pt65, set_station)
-from vce_ros.engine.solvers.front_mixer import front_conditions, front_inflows
+from vce_ros.engine.solvers.front_mixer import exit_total, front_conditions, front_inflows
 from vce_ros.engine.solvers.linalg import broyden_update, max_abs, solve_in_place
 
 
@@ -80,7 +80,8 @@ LOOP_MAX_ITER = 40
 def loop_residuals(model, amb, u, x, y, st, ax, r):
     """Flow path from inlet to mixers at loop unknowns y = (Pt21, Pt24, Pt5) Pa; fills r.
 
-    r0, r1: the fan and CDFS conditions of ``front_mixer`` at Pt15 = Pt163 / sigma_rb;
+    r0, r1: the fan and CDFS conditions of ``front_mixer`` at Pt15 = Pt163 / sigma_rb (or,
+    the bypass duct choked, the total its flow needs: ``front_mixer.exit_total``);
     r2: ``Pt5 sigma4 / Pt6 - 1`` with Pt163, Pt6 back-solved from Pt65 (``Pt7 / sigma5``
     dry, ``flowpath.reheat_pt65``). Returns the loop's
     mixer convergence flag (1 when both back-solves converged).
@@ -104,7 +105,7 @@ def loop_residuals(model, amb, u, x, y, st, ax, r):
     a163, a6 = rear_mixer_areas(prm, ax)
     pt163, pt6, ps_r, ok_r = mix_back_solve(w15, tt15, 0.0, a163, w6, tt6, far6, a6, pt65,
                                             prm.a65, x[X.PS_REAR])
-    pt15 = pt163 / prm.sigma_rb
+    pt15 = exit_total(pt163 / prm.sigma_rb, w15, tt15, prm.a15)
     r[0], r[1], ps_f, ok_f = front_conditions(x[X.MSV], a13, a224, prm.a15, split13, w27, w13,
                                               w224, st[S2, W], tt21, tt24, tt15,
                                               y[0] * prm.sigma_sb, y[1] * prm.sigma_1, pt15,

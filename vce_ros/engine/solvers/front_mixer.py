@@ -15,15 +15,31 @@ the conditions compare them with the pressures the fan and CDFS deliver:
 
 A stream that chokes at its inlet gets the total pressure its flow needs at Mach 1, so the
 condition then holds its flow at the inlet's capacity and no longer depends on Pt15: the
-pressure downstream of a choked inlet does not reach back up it.
+pressure downstream of a choked inlet does not reach back up it. The same holds at the
+mixer's exit (``exit_total``): when the bypass duct cannot pass the mixed flow subsonic at the
+Pt15 the rear mixer asks for, the duct chokes and Pt15 is the total its flow needs at Mach 1.
 """
 from numba import njit
 
 from vce_ros.engine.components.mixer import mix_back_solve_mixed, mixed_stagnation
 from vce_ros.engine.thermo import gas
-from vce_ros.engine.thermo.gasdyn import orifice_flow, static_pressure
+from vce_ros.engine.thermo.gasdyn import choked_total, orifice_flow, static_pressure
 
 MSV_FLOW_FORM, MSV_PRESSURE_FORM = 0.2, 0.6  # openings where the fan condition changes form
+
+
+@njit(cache=True, error_model="numpy")
+def exit_total(pt15_downstream, w15, tt15, a15):
+    """Front mixer exit total pressure (Pa) for the Pt15 the rear mixer back-solved.
+
+    That Pt15 while the bypass duct (area ``a15`` m^2) passes the mixed flow ``w15`` (kg/s,
+    at ``tt15`` K) subsonic; else the duct is choked and Pt15 is the total the flow needs at
+    Mach 1 (the rear mixer's lower Pt163 then follows a shock). Without this the exit
+    impulse of a too-low Pt15 is taken at Mach 1 of that Pt15, which no longer rises with the
+    flow, and the loop's residual folds: past the fold the collaborative update has no root.
+    """
+    return max(pt15_downstream, choked_total(w15, tt15, a15, gas.gamma(tt15, 0.0),
+                                              gas.gas_constant(0.0)))
 
 
 @njit(cache=True, error_model="numpy")

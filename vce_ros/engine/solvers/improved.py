@@ -13,7 +13,8 @@ One step:
 1. HPT between volumes II and III (``Pt42 = Pt44 / sigma3``), nozzle from volume V.
 2. Collaborative update. ``Pt65 = Pt7 / sigma5``; the rear mixer is back-solved by
    momentum (Eq. 13) with static pressure balance (Eqs. 14-15) for ``Pt6`` and ``Pt163``;
-   ``Pt15 = Pt163 / sigma_rb``; the front mixer is back-solved the same way (Eqs. 16-18)
+   ``Pt15 = Pt163 / sigma_rb`` (or, the bypass duct choked, the total its flow needs:
+   ``front_mixer.exit_total``); the front mixer is back-solved the same way (Eqs. 16-18)
    for ``Pt13`` and ``Pt224``. ``Pt6`` sets the LPT ratio (``Pt5 = Pt6 / sigma4``),
    ``Pt224`` the CDFS ratio (``Pt24 = Pt224 / sigma1``) and ``Pt13`` the fan ratio
    (``Pt21 = Pt13 / sigma_sb``). The mixer inflows depend on those ratios through the maps
@@ -51,7 +52,7 @@ from numba import njit
 
 from vce_ros.engine.components.bleed import burner_air, core_fars
 from vce_ros.engine.components.combustor import heat_release
-from vce_ros.engine.components.shaft import speed_rate
+from vce_ros.engine.components.shaft import speed_after, speed_rate
 from vce_ros.engine.components.volume import relaxation_rates, relaxed, volume_rates
 from vce_ros.engine.solvers.collaborative import (LOOP_JAC_SHAPE, N_DYNAMIC, N_LOOP, N_STATE,
                                                   WORK, X, loop_residuals, solve_loop)
@@ -273,8 +274,8 @@ def step(model, amb, u, dt, work, st, ax):
     ax[A_DNL] = speed_rate(net_low, prm.j_low, nl)
     ax[A_DNH] = speed_rate(net_high, prm.j_high, nh)
     changes = _advance_volumes(x, rates, vjac, lin, dt)
-    x[X.NL] += dt * ax[A_DNL]
-    x[X.NH] += dt * ax[A_DNH]
+    x[X.NL] = speed_after(x[X.NL], ax[A_DNL], dt)
+    x[X.NH] = speed_after(x[X.NH], ax[A_DNH], dt)
     x[X.MSV] = move_valve(x[X.MSV], u[U_MSV], prm.msv_rate, dt)
     if not converged:
         return NOT_CONVERGED, -1, err, 0.0

@@ -6,7 +6,8 @@ the pressure ratios, so a guess holds at any flight condition). Residuals, each 
 
 0. the fan condition and 5. the CDFS condition of ``front_mixer`` at Pt15 (the front
    mixer back-solved from its exit, as CLM_ImV does: with the MSV shut the fan condition
-   is fan-CDFS flow continuity);
+   is fan-CDFS flow continuity; with the bypass duct choked, at the total its flow needs,
+   ``front_mixer.exit_total``);
 1. HPT flow continuity (at 41, the NGV cooling in); 2. LPT flow continuity (at 44, the
    HPT rotor cooling in);
 3. rear mixer static pressure balance Ps163 = Ps6 (flow form), Pt163 = Pt15 sigma_rb;
@@ -41,9 +42,9 @@ from vce_ros.engine.solvers.flowpath import (A_DNH, A_DNL, A_MSV, AMB_PT0, FAR, 
 from vce_ros.engine.thermo.gasdyn import orifice_flow
 from vce_ros.engine.solvers.linalg import broyden_update, lu_solve, max_abs
 from vce_ros.engine.components.mixer import mix_forward, stream_static
-from vce_ros.engine.solvers.front_mixer import front_conditions, front_inflows
+from vce_ros.engine.solvers.front_mixer import exit_total, front_conditions, front_inflows
 from vce_ros.engine.solvers.status import NOT_CONVERGED, OK, SINGULAR
-from vce_ros.engine.components.shaft import speed_rate
+from vce_ros.engine.components.shaft import speed_after, speed_rate
 
 
 
@@ -101,16 +102,17 @@ def residuals(model, amb, u, msv, x, st, ax, res):
     a13, a224 = fvabi_areas(prm, msv, ax)
     a163, a6 = rear_mixer_areas(prm, ax)
     w13, w224, tt15 = front_inflows(a13, split13, w27, tt21, tt24)
-    pt15 = x[XN.PT15] * amb[AMB_PT0] * prm.sigma_inlet
+    w15 = max(split13 + w27, 1e-6)  # signed: flow reversed into a bypass leaves the mixer
+    pt15_rear = x[XN.PT15] * amb[AMB_PT0] * prm.sigma_inlet  # the rear mixer's Pt163 / sigma_rb
+    pt15 = exit_total(pt15_rear, w15, tt15, prm.a15)
     res[0], res[5], ps_f, _ = front_conditions(msv, a13, a224, prm.a15, split13, w27, w13, w224,
                                                st[S2, W], tt21, tt24, tt15, pt13, pt224, pt15,
                                                st[S15, PS])
     set_station(st, S13, pt13, tt21, w13, 0.0)
     set_station(st, S224, pt224, tt24, w224, 0.0)
-    w15 = max(split13 + w27, 1e-6)  # signed: flow reversed into a bypass leaves the mixer
     set_station(st, S15, pt15, tt15, w15, 0.0)
     st[S15, PS] = ps_f  # the front mixer's common static: the next back-solve's first guess
-    set_station(st, S163, pt15 * prm.sigma_rb, tt15, w15, 0.0)
+    set_station(st, S163, pt15_rear * prm.sigma_rb, tt15, w15, 0.0)
     ps6 = stream_static(w6, st[S6, PT], st[S6, TT], far6, a6)
     w_rb = orifice_flow(st[S163, PT], tt15, a163, ps6, gas.gamma(tt15, 0.0),
                         gas.gas_constant(0.0))
@@ -241,8 +243,8 @@ def transient_step(model, amb, u, msv, x, jac, dt, st, ax):
         jac[0, 0] = 0.0
         status, err, it = solve(model, amb, u, msv, x, N_TRANSIENT, jac, 40, st,
                                 ax)
-    x[XN.NL] += dt * ax[A_DNL]
-    x[XN.NH] += dt * ax[A_DNH]
+    x[XN.NL] = speed_after(x[XN.NL], ax[A_DNL], dt)
+    x[XN.NH] = speed_after(x[XN.NH], ax[A_DNH], dt)
     return status, err, it
 
 

@@ -52,7 +52,7 @@ from vce_ros.engine.thermo.gasdyn import impulse, orifice_flow, total_pressure_f
 from vce_ros.engine.solvers.nr import XN, move_valve
 from vce_ros.engine.components.mixer import (exit_impulse, mix_back_solve, mix_forward,
                                              mixed_stagnation, stream_static)
-from vce_ros.engine.components.shaft import speed_rate
+from vce_ros.engine.components.shaft import speed_after, speed_rate
 from vce_ros.engine.components.volume import advance_volume
 from vce_ros.engine.solvers.status import OK, check_volumes, describe_volume_failure
 
@@ -229,8 +229,8 @@ def step(model, amb, u, vols, dt, x, st, ax):
                        0.0, w6, dt),
         advance_volume(x, XV.P5, far7, vols[5], w65, gas.h(tt65, far65), u[U_WFAB], q_ab, w_noz,
                        dt))
-    x[XV.NL] += dt * ax[A_DNL]
-    x[XV.NH] += dt * ax[A_DNH]
+    x[XV.NL] = speed_after(x[XV.NL], ax[A_DNL], dt)
+    x[XV.NH] = speed_after(x[XV.NH], ax[A_DNH], dt)
     x[XV.MSV] = move_valve(x[XV.MSV], u[U_MSV], prm.msv_rate, dt)
     return check_volumes(x, N_DYNAMIC, XV.PIS, changes, prm)
 
