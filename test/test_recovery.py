@@ -2,10 +2,12 @@
 
 Failures are forced with real commands: a nozzle area far below the accepted range (limits
 widened as the plant's A8_min parameter can) on the improved model, where no steady state
-exists either, and an in-range slam (``SLAM``, found by a random search of command jumps
-from trims like ``scripts/held_commands.py``'s): from a trim at 0.344 kg/s, double bypass,
+exists either, and an in-range slam (``SLAM``): from a trim at 0.344 kg/s, double bypass,
 the LPT guide area at its minimum, to 0.959 kg/s, the nozzle open, single bypass, all at
-once; a step within the first 10 ms fails, and a steady state exists at the new commands.
+once, on CLM_ImV at 10 ms with ``TINY_VOLUMES`` (a hundred times below the combustor's):
+a step within the first 0.1 s fails, and a steady state exists at the new commands. (At
+the reference volumes that slam failed at 1 ms until the bypass duct's choking was modelled,
+``front_mixer.exit_total``; it runs through now at 1, 10 and 20 ms.)
 """
 import pytest
 
@@ -13,13 +15,16 @@ from vce_ros.engine.definition import load_engine
 from vce_ros.engine.solvers.flowpath import AUX
 from vce_ros.engine.solvers.simulation import Simulation
 from vce_ros.engine.solvers.steady import Conditions, command_limits, solve_nr_steady
-from vce_ros.plant import recovery
+from vce_ros.plant import limits, recovery
+from vce_ros.engine.vocabulary import OK, WARN
 
 TICK_STEPS = 10
 SLAM_FROM = {"fuel_flow": 0.344, "nozzle_area": 0.165, "lpt_guide_area": "low",
              "mode": "double_bypass"}
 SLAM = {"fuel_flow": 0.959, "nozzle_area": "high", "lpt_guide_area": 0.901,
         "mode": "single_bypass"}
+SLAM_STEP_S = 0.01
+TINY_VOLUMES = [1e-4, 1e-4, 1e-4]  # m^3, II, III, V
 
 
 @pytest.fixture(scope="module")
@@ -86,7 +91,7 @@ def _slam_sim(engine):
     start = _commands(engine, SLAM_FROM)
     cond = Conditions(engine, start["fuel_flow"], start["nozzle_area"],
                       start["lpt_guide_area"], mode=start["mode"])
-    return Simulation(engine, "improved", 0.001, cond)
+    return Simulation(engine, "improved", SLAM_STEP_S, cond, TINY_VOLUMES)
 
 
 def test_in_range_failure_is_retrimmed_at_once_and_steps_on(engine):
@@ -105,6 +110,33 @@ def test_in_range_failure_is_retrimmed_at_once_and_steps_on(engine):
     # no step failed again: the re-trimmed point is a steady operating point and holds
     assert all(r["converged"] and r["reason"] == "" for r in out), out[-1]["reason"]
     assert out[-1]["nl_rpm"] == pytest.approx(first["nl_rpm"], rel=1e-6)
+
+
+def _model_level(rec, engine):
+    """(level, message) of the model status ``/diagnostics`` gives for ``rec`` now."""
+    level, msg, _ = limits.model_status(rec.record, *rec.status(), limits.TT4_LIMIT_K,
+                                        tuple(engine.design.n_rpm),
+                                        recovering=rec.recovering())
+    return level, msg
+
+
+def test_model_status_is_warn_while_the_plant_recovers(engine):
+    """After a re-trim the model status is WARN, naming the failure, until ``clean_s`` passes."""
+    sim = _slam_sim(engine)
+    rec = recovery.Recovery(sim, clean_s=1.0)
+    assert _model_level(rec, engine)[0] == OK and rec.recovering() == ""
+    _set(sim, _commands(engine, SLAM))
+    _tick(rec, 0.0)
+    assert rec.state == recovery.RECOVERING
+    level, msg = _model_level(rec, engine)
+    assert level == WARN and msg.startswith("recovering from the failure at t = ")
+    assert recovery.RETRIM in msg and "step failed" in msg
+    _run(rec, 0.5, 1.0)
+    assert _model_level(rec, engine)[0] == WARN
+    _run(rec, 0.6, 2.0)
+    level, msg = _model_level(rec, engine)  # still WARN: a surge margin at these commands
+    assert rec.state == recovery.RUNNING and rec.recovering() == ""
+    assert "recovering" not in msg and "surge margin" in msg
 
 
 def test_one_error_line_per_episode_and_rate_limited(engine):

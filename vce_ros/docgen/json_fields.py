@@ -79,7 +79,8 @@ FIELDS = {  # meaning of every key; an automatic list of sub-keys follows unless
         "solver": "solver of the run", "scenario": "scenario name", "step_s": "model step, s",
         "steps": "model steps run", "wall_s": "wall time of the run, s",
         "step_us_median": "median wall time of one model step, us",
-        "failed_steps": "model steps that failed (the run holds the last good state and goes on)",
+        "failed_steps": "model steps that failed (each keeps the last good state and the run "
+                        "goes on; at two in a row it re-trims there, `final.retrims`)",
         "ok": "true when no step failed (exit code 1 if not)",
         "first_failure": "what the first failed step reported ('' if none)",
         "final": "the operating point at the end: " + _OPERATING_POINT,

@@ -122,7 +122,7 @@ def plant_diagnostics(node, sec, nanosec):
     m_level, m_msg, m_kv = limits.model_status(
         node.record, *node.recovery.status(), float(v["tt4_limit_k"]),
         tuple(node.engine.design.n_rpm), float(v["overspeed_limit"]),
-        float(v["surge_margin_min"]))
+        float(v["surge_margin_min"]), node.recovery.recovering())
     m_kv += node.recovery.diagnostics()
     rec = node.record
     m_kv += [("nl_rpm", f"{rec['nl_rpm']:.2f}"), ("nh_rpm", f"{rec['nh_rpm']:.2f}"),

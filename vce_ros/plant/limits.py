@@ -65,13 +65,15 @@ def converged(ok: bool, found: dict[str, list[str]]) -> bool:
 def model_status(record: dict | None, ok: bool, reason: str, tt4_limit_k: float,
                  design_speeds_rpm: tuple[float, float],
                  overspeed_limit: float = OVERSPEED_LIMIT,
-                 surge_margin_min: float = SURGE_MARGIN_MIN
+                 surge_margin_min: float = SURGE_MARGIN_MIN, recovering: str = ""
                  ) -> tuple[int, str, list[tuple[str, str]]]:
     """Level, message and key/values of the model for ``/diagnostics``.
 
     ERROR when the model is not stepping (``ok`` False: outputs hold the last good state),
-    WARN on any exceedance of ``plant.limits.exceedances`` (each with its value), OK
-    otherwise. ``converged`` is False off the maps, past a surge line or overspeed.
+    WARN while it recovers from a failed step (``recovering``: what happened, empty when
+    not recovering; ``Recovery.recovering``) and on any exceedance of
+    ``plant.limits.exceedances`` (each with its value), OK otherwise. ``converged`` is False
+    off the maps, past a surge line or overspeed.
     """
     if record is None:
         return ERROR, "no operating point", []
@@ -95,6 +97,6 @@ def model_status(record: dict | None, ok: bool, reason: str, tt4_limit_k: float,
            ("limit_exceedances", "; ".join(problems) or "none")]
     if not ok:
         return ERROR, f"model step failed: {reason or 'failed'}", kv
-    if problems:
-        return WARN, "; ".join(problems), kv
+    if recovering or problems:
+        return WARN, "; ".join(([recovering] if recovering else []) + problems), kv
     return OK, "converged, within limits", kv

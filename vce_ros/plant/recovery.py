@@ -197,6 +197,14 @@ class Recovery:
             return False, f"{self.episode.cause}; {self.episode.recovered_by}"
         return True, ""
 
+    def recovering(self) -> str:
+        """What the model recovers from while it does (``RECOVERING``), else empty."""
+        ep = self.episode
+        if self.state != RECOVERING or ep is None:
+            return ""
+        return (f"recovering from the failure at t = {ep.start_s:.3f} s ({ep.cause}) by "
+                f"{ep.recovered_by}")
+
     def diagnostics(self) -> list[tuple[str, str]]:
         """Key/values of the recovery for ``/diagnostics``."""
         ep = self.episode or self.last

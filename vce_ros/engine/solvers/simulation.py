@@ -18,7 +18,7 @@ from vce_ros.engine.inputs import InputError, shown
 from vce_ros.engine.solvers import improved, volumetric
 from vce_ros.engine.solvers.point import OperatingPoint
 from vce_ros.engine.solvers.steppers import NRStepper, VolumetricStepper
-from vce_ros.engine.solvers.flowpath import N_TRACE, TRACE, U_MSV, U_WF, U_WFAB
+from vce_ros.engine.solvers.flowpath import I_STATUS, N_TRACE, TRACE, U_MSV, U_WF, U_WFAB
 from vce_ros.engine.vocabulary import DEFAULT_STEP, MAX_STEP_S, SOLVERS, STEP_RANGE_S
 from vce_ros.engine.solvers.status import OK, STATUS_TEXT
 from vce_ros.engine.solvers.steady import (Conditions, flight_scales, operating_point_record,
@@ -87,6 +87,8 @@ class Simulation:
         self.steps = 0
         self.failures = 0
         self.split_steps = 0  # steps that CLM_ImV took in sub-steps after a failed try
+        self.retrims = 0  # re-trims of ``run_inputs`` after a failed step
+        self.first_failure = ""  # the text of the first step ``run_inputs`` saw fail
         self.status, self.residual, self.failed_where = OK, err, -1
         self._trace = np.zeros((0, N_TRACE))  # rows of advance_inputs (not kept)
 
@@ -155,20 +157,58 @@ class Simulation:
         n = len(inputs)
         if len(self._trace) < n:  # grown, never shrunk
             self._trace = np.zeros((n, N_TRACE))
-        self.run_inputs(inputs, self._trace[:n])
+        self._run_rows(inputs, self._trace[:n])
         return self.status
+
+    def _counts(self):
+        """Model time (s), steps, failed steps and split steps so far."""
+        return self.time_s, self.steps, self.failures, self.split_steps
+
+    def _run_rows(self, inputs, rows):
+        """The compiled loop over ``inputs`` (n >= 1 rows), traced into ``rows``; the result.
+
+        A failed step keeps the last good state and the loop goes on (the live plant's
+        ``Recovery`` then re-trims); the commands end at the last row's values.
+        """
+        result = self._account(self.stepper.run_inputs(self.cond.amb, inputs, self.time_s,
+                                                       self.st, self.ax, rows), len(inputs))
+        self.cond.u[:] = inputs[-1]
+        return result
 
     def run_inputs(self, inputs, rows):
         """Step through a per-step command array (n, N_U), tracing into rows (n, N_TRACE).
 
-        Returns the number of steps done (all of them); the commands end at the last row's
-        values.
+        An offline run's stepping. A step that fails even in sub-steps leaves the last good
+        state; when that state has no solution at the commands that follow, the next step
+        fails too, and so would every later one. So at the first two failed steps in a row
+        the steps are run again to the first of them only and the model is re-trimmed there
+        at that step's commands (``retrim``, as the live plant recovers), and the run goes
+        on from the steady state (``retrims`` counts them; with no steady state there the
+        rest goes on from the good state). An isolated failed step, after which the run
+        gets going by itself, is left as it is. Returns the number of steps done (all of
+        them); the commands end at the last row's values.
         """
-        n = len(inputs)
-        if n:
-            self._account(self.stepper.run_inputs(self.cond.amb, inputs, self.time_s, self.st,
-                                                  self.ax, rows), n)
-            self.cond.u[:] = inputs[-1]
+        n, done = len(inputs), 0
+        while done < n:
+            saved, counts = self.snapshot(), self._counts()
+            if self._run_rows(inputs[done:], rows[done:]) == OK:
+                return n
+            failed = rows[done:, I_STATUS] != OK
+            stuck = np.flatnonzero(failed[:-1] & failed[1:])
+            if not len(stuck):
+                return n
+            first = done + int(stuck[0])
+            self.restore(saved)  # again, to the first of the two failed steps, then re-trim
+            self.time_s, self.steps, self.failures, self.split_steps = counts
+            self._run_rows(inputs[done:first + 1], rows[done:first + 1])
+            done = first + 1
+            self.first_failure = self.first_failure or self.reason()
+            if rows[first, I_STATUS] == OK:  # the second run got through it
+                continue
+            if not self.retrim():  # no steady state there: on from the good state
+                self._run_rows(inputs[done:], rows[done:])
+                return n
+            self.retrims += 1
         return n
 
     @property
@@ -363,11 +403,11 @@ def run_scenario(engine, scenario, solver="nr", step=None, volumes=None, chunk=2
         tc = time.perf_counter()
         got = sim.run_inputs(inputs[start:start + chunk], rows[start:start + chunk])
         per_step.append((time.perf_counter() - tc) / max(got, 1))
-        first_failure = first_failure or sim.reason()
+        first_failure = first_failure or sim.first_failure or sim.reason()
     wall = time.perf_counter() - t0
     rec = sim.record()
     rec["failed_steps"], rec["first_failure"] = sim.failures, first_failure
-    rec["split_steps"] = sim.split_steps
+    rec["split_steps"], rec["retrims"] = sim.split_steps, sim.retrims
     return RunResult(rows, rec, wall, sim.failures, float(np.median(per_step) * 1e6))
 
 
