@@ -1,9 +1,10 @@
 #!/usr/bin/env python3
 """Robustness grid of the three solvers; --json prints every case.
 
-Steps and ramps of every command to the ends of its range, from several trims, in both
-modes, at every supported step: failed steps, non-finite outputs, surge episodes, and
-CLM_ImV's nL t63 at 2/5/10 ms against 1 ms.
+Steps and ramps of every command to the ends of its range, from several trims, and fuel
+steps between every two fuel trims (idle to the top of the range), in both modes, at every
+supported step: failed steps, non-finite outputs, surge episodes, and CLM_ImV's nL t63 at
+2/5/10 ms against 1 ms.
 """
 import argparse
 import json

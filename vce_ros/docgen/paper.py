@@ -59,7 +59,8 @@ def imv_fidelity(_):
         else ""
     return (text + small + "\n\nLoop gain of the direct (substitution) form of the update at "
             f"design: {imv['loop_gain']:.2f}. Robustness grid (every command to the ends of its "
-            "range, steps and ramps, several trims, both modes, every supported step):\n\n"
+            "range, steps and ramps, several trims, fuel steps between every two fuel trims, both "
+            "modes, every supported step):\n\n"
             + counts + ("\n\nWith the tuned volumes, largest change of the nL t63 against 1 ms "
                         "at 2, 5 and 10 ms:\n\n" + "\n".join(t63) if t63 else ""))
 

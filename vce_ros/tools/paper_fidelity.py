@@ -133,7 +133,8 @@ def fidelity_markdown(sec):
               "by a warm-started Newton iteration instead).", ""]
     rob = sec["robustness"]
     lines += [f"Robustness grid: {rob['cases']} cases (steps and ramps of every command to "
-              "the ends of its range from several trims, both modes, every supported step).",
+              "the ends of its range from several trims, fuel steps between every two fuel "
+              "trims, both modes, every supported step).",
               "", "| solver | cases | cases with failed steps | failed steps | non-finite "
               "outputs | cases with surge | cases ringing |",
               "| --- | --- | --- | --- | --- | --- | --- |"]

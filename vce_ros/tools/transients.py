@@ -7,8 +7,10 @@
   ``engine.tuning.fidelity`` (t63, RMSE, settled RMSE, surge margins, W2 kinks).
 * ``robustness_cases(engine)``: steps and ramps of every command to the ends of its range
   (and to intermediate values) from several trim points, in both modes, at every
-  supported step of each solver; ``run_robustness`` counts failed steps and non-finite
-  outputs, surge episodes, and the nL t63 at larger steps against the 1 ms run.
+  supported step of each solver, and a fuel step between every two of the fuel trims
+  (``fuel_trims``: idle, ``FUEL_TRIM_FRACTIONS`` of design, the top of the range) in both
+  modes; ``run_robustness`` counts failed steps and non-finite outputs, surge episodes,
+  and the nL t63 at larger steps against the 1 ms run.
 """
 import itertools
 import os
@@ -28,6 +30,8 @@ from vce_ros.engine.tuning.fidelity import (fidelity, first_change_time, meets_t
 EVENT_TIME_S = 1.0
 DURATION_S = 6.0
 RAMP_S = 0.5
+# the fuel trims of the robustness grid besides the ends of the range, x design fuel flow
+FUEL_TRIM_FRACTIONS = (0.3, 0.45, 0.6, 0.75, 0.9, 1.0)
 FAST_RAMP_S = 0.025  # a "step" of the fidelity study: a 25 ms ramp, as the paper's E2
 STUDY_AREA = 0.15  # the studies move A8 and ALT by up to this fraction of design
 RESOLVED_STEPS = 20  # a response is resolved by a step when its 1 ms t63 spans this many
@@ -113,11 +117,43 @@ def fidelity_table(engine, step=0.001, volumes=None):
     return table
 
 
+def fuel_trims(engine):
+    """The fuel flows (kg/s) of the robustness grid's trims, idle to the top of the range.
+
+    The ends of the accepted fuel range and ``FUEL_TRIM_FRACTIONS`` of the design fuel flow.
+    """
+    low, high = command_limits(engine)["fuel_flow"][:2]
+    return sorted({low, high, *(f * engine.design_fuel_flow for f in FUEL_TRIM_FRACTIONS)})
+
+
+def _case_label(fuel, mode, command, value, ramp):
+    return (f"{mode[:6]} {fuel:.3f} kg/s: {command} -> "
+            f"{'switch' if value is None else f'{value:.4g}'}{' ramp' if ramp else ' step'}")
+
+
+def _fuel_pairs(engine, trims):
+    """(fuel, mode, value) of a fuel step from every fuel trim to every other, both modes.
+
+    With given ``trims``, the pairs among their fuel flows in their modes.
+    """
+    if trims:
+        levels, modes = sorted({f for f, _ in trims}), sorted({m for _, m in trims})
+    else:
+        levels, modes = fuel_trims(engine), ("double_bypass", "single_bypass")
+    return [(a, mode, b) for mode in modes for a, b in itertools.permutations(levels, 2)]
+
+
 def robustness_cases(engine, trims=None, steps=None, solvers=None):
-    """Case dicts (solver, step_s, label, scenario doc) of the robustness grid."""
+    """Case dicts (solver, step_s, label, scenario doc) of the robustness grid.
+
+    ``trims`` (fuel kg/s, mode) pairs: from each, every command steps and ramps to the ends
+    of its range and to values between; and the fuel steps between every two trims
+    (``_fuel_pairs``).
+    """
     lim = command_limits(engine)
     wf_lo, wf_hi = lim["fuel_flow"][:2]
     wf_d = engine.design_fuel_flow
+    given_trims = trims
     trims = trims or [(wf_lo, "double_bypass"), (0.6 * wf_d, "double_bypass"),
                       (wf_d, "double_bypass"), (wf_lo, "single_bypass"),
                       (0.6 * wf_d, "single_bypass"), (wf_d, "single_bypass")]
@@ -127,14 +163,17 @@ def robustness_cases(engine, trims=None, steps=None, solvers=None):
     targets += [("nozzle_area", prm.a8_design * f) for f in (0.9, 0.95)]
     targets += [("lpt_guide_area", v) for v in lim["lpt_guide_area"][:2]]
     targets += [("mode", None)]
-    cases = []
-    for (fuel, mode), (command, value), ramp in itertools.product(trims, targets,
-                                                                  (0.0, RAMP_S)):
-        if command == "mode" and ramp:
+    events = [(fuel, mode, command, value, ramp) for (fuel, mode), (command, value), ramp
+              in itertools.product(trims, targets, (0.0, RAMP_S))
+              if not (command == "mode" and ramp)]
+    events += [(fuel, mode, "fuel_flow", value, 0.0)
+               for fuel, mode, value in _fuel_pairs(engine, given_trims)]
+    cases, labels = [], set()
+    for fuel, mode, command, value, ramp in events:
+        label = _case_label(fuel, mode, command, value, ramp)
+        if label in labels:
             continue
-        label = (f"{mode[:6]} {fuel:.3f} kg/s: {command} -> "
-                 f"{'switch' if value is None else f'{value:.4g}'}"
-                 f"{' ramp' if ramp else ' step'}")
+        labels.add(label)
         doc = event_scenario(label, engine, command, value=value, ramp=ramp, fuel=fuel,
                              mode=mode, duration=4.0)
         for solver in solvers or SOLVER_STEPS:
