@@ -1,12 +1,14 @@
 """Adaptive virtual volume: cosine metric (Eqs. 19-20), PSO, tuning, tuned-table lookup."""
+import ast
 import math
 import warnings
 
 import numpy as np
 import pytest
+import yaml
 
 from vce_ros.tools.cli import main
-from vce_ros.engine.tuning import adaptive, pso
+from vce_ros.engine.tuning import adaptive, fingerprint, pso
 from vce_ros.engine.tuning import cooperating as co
 from vce_ros.engine.definition import load_engine, reference_volumes
 from vce_ros.engine.solvers.improved import VOLUME_LABELS
@@ -223,3 +225,59 @@ def test_shipped_table_has_the_benchmark_row_and_tuned_rows():
             - adaptive.DEFAULT_NR_WEIGHT * r[f"nr_rmse_pct_{k}"] for k in ("tuned", "untuned")}
         assert score["tuned"] >= score["untuned"] - 1e-9, r["step_s"]
         assert np.array_equal(adaptive.adaptive_volumes(r["step_s"]), r["volumes"])
+
+
+# ---- what a table was tuned with ---------------------------------------------------------
+
+def test_the_packaged_table_was_tuned_with_this_engine_and_model_code():
+    """CI's stale-table check: regenerate with ``scripts/e4_adaptive.py OUTDIR`` if it fails."""
+    doc = yaml.safe_load(open(adaptive.TABLE_PATH, encoding="utf-8"))
+    assert adaptive.staleness(doc, load_engine()) == []
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        adaptive.load_table(engine=load_engine())
+
+
+def _table_file(tmp_path, name, **tuned_with):
+    """A copy of the packaged table with its fingerprints replaced (None: removed)."""
+    doc = yaml.safe_load(open(adaptive.TABLE_PATH, encoding="utf-8"))
+    doc.pop("tuned_with", None)
+    if tuned_with:
+        doc["tuned_with"] = tuned_with
+    path = tmp_path / name
+    path.write_text(yaml.safe_dump(doc, sort_keys=False))
+    return path
+
+
+def test_a_stale_table_warns_once_naming_what_changed(tmp_path):
+    engine = load_engine()
+    now = fingerprint.fingerprints(engine)
+    other_code = _table_file(tmp_path, "code.yaml", engine_sha256=now["engine_sha256"],
+                             model_code_sha256="0" * 64)
+    with pytest.warns(adaptive.StaleTableWarning, match="model_code_sha256 000000000000"):
+        adaptive.load_table(other_code, engine)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        adaptive.load_table(other_code, engine)  # once
+    other_engine = _table_file(tmp_path, "engine.yaml", engine_sha256="1" * 64,
+                               model_code_sha256=now["model_code_sha256"])
+    with pytest.warns(adaptive.StaleTableWarning, match="engine_sha256 111111111111"):
+        adaptive.load_table(other_engine, engine)
+    with pytest.warns(adaptive.StaleTableWarning, match="no tuned_with"):
+        adaptive.load_table(_table_file(tmp_path, "none.yaml"))
+    current = _table_file(tmp_path, "current.yaml", **now)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        rows = adaptive.load_table(current, engine)
+    assert len(rows) == len(yaml.safe_load(current.read_text())["rows"])
+
+
+def test_the_code_fingerprint_sees_code_not_docstrings_or_comments():
+    def dump(source):
+        return ast.dump(fingerprint._without_docstrings(ast.parse(source)))
+
+    base = 'def f(x):\n    """Twice x."""\n    return 2.0 * x\n'
+    assert dump(base) == dump('def f(x):\n    """Two x."""\n    return 2.0 * x  # doubled\n')
+    assert dump(base) != dump('def f(x):\n    """Twice x."""\n    return 2.1 * x\n')
+    assert dump('def f():\n    """Only a docstring."""\n') == dump("def f():\n    pass\n")
+    assert len(fingerprint.model_fingerprint()) == 64

@@ -132,11 +132,20 @@ def tuned_volumes(_):
     labels = doc["labels"]
     rows = []
     for r in doc["rows"]:
-        lags = (f"{r['lag_nl_ms_untuned']:+.2f} / {r['lag_nl_ms_tuned']:+.2f}"
-                if "lag_nl_ms_tuned" in r else "benchmark")
-        rows.append((f"{r['step_s'] * 1e3:g} ms", f"{r['J_untuned']:.4f}", f"{r['J_tuned']:.4f}",
-                     lags, " ".join(f"{r['volumes_m3'][k]:.3g}" for k in labels),
+        tuned = "lag_nl_ms_tuned" in r
+        lags = (f"{r['lag_nl_ms_untuned']:+.2f} / {r['lag_nl_ms_tuned']:+.2f}" if tuned
+                else "benchmark")
+        score = (f"{r['objective_untuned']:.4f} / {r['objective_tuned']:.4f}"
+                 if "objective_tuned" in r else "benchmark")
+        rows.append((f"{r['step_s'] * 1e3:g} ms", score,
+                     f"{r['J_untuned']:.5f} / {r['J_tuned']:.5f}", lags,
+                     " ".join(f"{r['volumes_m3'][k]:.3g}" for k in labels),
                      f"{r['run_wall_s'] * 1e3:.1f}"))
-    return table(("step", "J untuned", "J tuned", "nL lag untuned / tuned (ms)",
-                  "volumes " + " ".join(labels) + " (m^3)", "10 s run (ms wall, as tuned)"),
-                 rows)
+    objective = doc.get("objective")
+    head = (f"Objective tuned (PSO maximises it): {objective['maximised']}, lag_weight_per_ms "
+            f"{objective['lag_weight_per_ms']:g}, nr_weight_per_pct "
+            f"{objective['nr_weight_per_pct']:g}; J alone beside it.\n\n"
+            if objective else "")
+    return head + table(("step", "objective untuned / tuned", "J untuned / tuned",
+                         "nL lag untuned / tuned (ms)", "volumes " + " ".join(labels)
+                         + " (m^3)", "10 s run (ms wall, as tuned)"), rows)

@@ -21,10 +21,16 @@ engine and computing the benchmark once.
 **Table.** ``config/volumes_tuned.yaml``: one row per step (1 ms = the geometric volumes).
 ``adaptive_volumes(step)`` interpolates linearly in log(step) between rows, on
 log(volume); a tabulated step returns exactly its row; outside the table the nearest row is
-used and a ``ClampedStepWarning`` says so.
+used and a ``ClampedStepWarning`` says so. The table records, under ``tuned_with``, the
+fingerprints of the engine and of the model code it was tuned with
+(``tuning.fingerprint``); ``load_table`` warns once (``StaleTableWarning``) when they are
+not those of the code loading it (and of ``engine`` when given): its volumes and J were
+tuned on another model. ``scripts/e4_adaptive.py OUTDIR`` tunes every step again and
+writes the table (``write_table``).
 """
 import hashlib
 import math
+import os
 import pickle
 import sys
 import time
@@ -37,7 +43,7 @@ import yaml
 from vce_ros.engine.inputs import InputError, Num, check_tree, clip, read_yaml
 
 from vce_ros.engine.tuning import cooperating as co
-from vce_ros.engine.tuning import pso
+from vce_ros.engine.tuning import fingerprint, pso
 from vce_ros.engine.executor import Executor
 from vce_ros.engine.definition import load_engine, reference_volumes
 from vce_ros.engine.resources import config_path
@@ -61,6 +67,13 @@ DEFAULT_WORKERS = 2
 
 class ClampedStepWarning(UserWarning):
     """A step outside the tuned table: the nearest row's volumes are used."""
+
+
+class StaleTableWarning(UserWarning):
+    """A tuned table whose engine or model code fingerprint is not the current one."""
+
+
+_WARNED_STALE = set()  # (path, reasons) already warned about in this process
 
 
 @dataclass
@@ -274,13 +287,43 @@ ROW_SCHEMA = {"step_s": Num(1e-4, 0.1, "s"),
               "volumes_m3": {k: Num(1e-6, 1000.0, "m^3") for k in VOLUME_LABELS}}
 
 
-def load_table(path=None):
+def staleness(doc, engine=None):
+    """Why a table document (as read) is stale: list of texts, empty when current.
+
+    Its ``tuned_with`` fingerprints against this model code and, when given, ``engine``'s;
+    a table without them is stale.
+    """
+    tuned_with = doc.get("tuned_with")
+    if not isinstance(tuned_with, dict):
+        return ["no tuned_with fingerprints (tuned before they were recorded)"]
+    now = {"model_code_sha256": fingerprint.model_fingerprint()}
+    if engine is not None:
+        now["engine_sha256"] = fingerprint.engine_fingerprint(engine)
+    return [f"{key} {str(tuned_with.get(key))[:12]} is not the current {value[:12]}"
+            for key, value in now.items() if tuned_with.get(key) != value]
+
+
+def _warn_if_stale(path, doc, engine):
+    """``StaleTableWarning`` once per table and reasons in this process."""
+    reasons = staleness(doc, engine)
+    key = (os.path.abspath(path), tuple(reasons))
+    if reasons and key not in _WARNED_STALE:
+        _WARNED_STALE.add(key)
+        warnings.warn(f"{clip(path)} is stale: {'; '.join(reasons)}; its volumes and J were "
+                      "tuned on another model (regenerate: scripts/e4_adaptive.py OUTDIR)",
+                      StaleTableWarning, stacklevel=3)
+
+
+def load_table(path=None, engine=None):
     """Rows of the tuned table, sorted by step: list of dicts step_s, volumes (6,) m^3, ...
 
-    The shared loader of volumes tables: InputError (one line) for a table it cannot use.
+    The shared loader of volumes tables: InputError (one line) for a table it cannot use;
+    a ``StaleTableWarning`` (once) for one tuned with another model code or, when given,
+    another ``engine`` (``staleness``).
     """
     path = path or TABLE_PATH
-    rows = read_yaml(path, "volumes table").get("rows")
+    doc = read_yaml(path, "volumes table")
+    rows = doc.get("rows")
     if not isinstance(rows, list) or not rows:
         raise InputError(f"{clip(path)}: rows is {'empty' if rows == [] else 'not a list'}; "
                          "allowed: a list of rows with step_s and volumes_m3 ("
@@ -293,6 +336,7 @@ def load_table(path=None):
     steps = [r["step_s"] for r in out]
     if len(set(steps)) != len(steps):
         raise InputError(f"{clip(path)}: two rows for one step_s; allowed: one row per step")
+    _warn_if_stale(path, doc, engine)
     return out
 
 
@@ -341,8 +385,9 @@ def write_table(results, engine, path=None, bench_wall_s=None):
     for r in sorted(results, key=lambda r: r["step_s"]):
         row = {k: r[k] for k in ("step_s", "volumes_m3", "J_untuned", "J_tuned", "run_wall_s")}
         row["tuning_wall_s"] = r["wall_s"]
-        for k in ("lag_nl_ms_untuned", "lag_nl_ms_tuned", "lag_nh_ms_untuned",
-                  "lag_nh_ms_tuned", "nr_rmse_pct_untuned", "nr_rmse_pct_tuned"):
+        for k in ("objective_untuned", "objective_tuned", "lag_nl_ms_untuned",
+                  "lag_nl_ms_tuned", "lag_nh_ms_untuned", "lag_nh_ms_tuned",
+                  "nr_rmse_pct_untuned", "nr_rmse_pct_tuned"):
             if k in r:
                 row[k] = r[k]
         row["pso"] = {k: r[k] for k in ("particles", "iterations", "seed", "evaluations")}
@@ -353,13 +398,29 @@ def write_table(results, engine, path=None, bench_wall_s=None):
               "# (order II, III, V), J of Eq. 20 against the 1 ms benchmark, run_wall_s:\n"
               "# wall time of the 10 s run, lags in ms at 50 % of the speed change against\n"
               "# the benchmark (+ = later), nr_rmse_pct: nL + nH RMSE % against CLM_NR at\n"
-              "# 1 ms. adaptive_volumes() interpolates linearly in log(step) on log(volume).\n")
+              "# 1 ms. adaptive_volumes() interpolates linearly in log(step) on log(volume).\n"
+              "# tuned_with: fingerprints of the engine and the model code it was tuned with\n"
+              "# (engine.tuning.fingerprint); regenerate with scripts/e4_adaptive.py OUTDIR.\n")
     with open(path or TABLE_PATH, "w", encoding="utf-8") as fh:
         fh.write(header)
         yaml.safe_dump({"benchmark": {"solver": BENCHMARK_SOLVER, "step_s": BENCHMARK_STEP,
                                       "scenario": "config/scenarios/e4_deceleration.yaml"},
+                        "tuned_with": fingerprint.fingerprints(engine),
+                        "objective": _objective_doc(results),
                         "labels": list(VOLUME_LABELS), "rows": _plain(rows)}, fh,
                        sort_keys=False)
+
+
+def _objective_doc(results):
+    """What the table's PSO maximised: the weights of ``objective`` (the same in every row)."""
+    weights = {(r["lag_weight_per_ms"], r["nr_weight_per_pct"]) for r in results}
+    if len(weights) != 1:
+        raise InputError(f"tune results with {len(weights)} different objectives; allowed: one "
+                         "objective a table")
+    lag, nr = weights.pop()
+    return {"maximised": "J (Eq. 20) - lag_weight_per_ms (|nL lag| + |nH lag|) ms "
+                         "- nr_weight_per_pct (nL + nH RMSE against CLM_NR at 1 ms) %",
+            "lag_weight_per_ms": lag, "nr_weight_per_pct": nr}
 
 
 def _plain(obj):
