@@ -232,7 +232,7 @@ def test_shipped_table_has_the_benchmark_row_and_tuned_rows():
 def test_the_packaged_table_was_tuned_with_this_engine_and_model_code():
     """CI's stale-table check: regenerate with ``scripts/e4_adaptive.py OUTDIR`` if it fails."""
     doc = yaml.safe_load(open(adaptive.TABLE_PATH, encoding="utf-8"))
-    assert adaptive.staleness(doc, load_engine()) == []
+    assert fingerprint.staleness(doc, load_engine()) == []
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         adaptive.load_table(engine=load_engine())
@@ -254,16 +254,16 @@ def test_a_stale_table_warns_once_naming_what_changed(tmp_path):
     now = fingerprint.fingerprints(engine)
     other_code = _table_file(tmp_path, "code.yaml", engine_sha256=now["engine_sha256"],
                              model_code_sha256="0" * 64)
-    with pytest.warns(adaptive.StaleTableWarning, match="model_code_sha256 000000000000"):
+    with pytest.warns(fingerprint.StaleTableWarning, match="model_code_sha256 000000000000"):
         adaptive.load_table(other_code, engine)
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         adaptive.load_table(other_code, engine)  # once
     other_engine = _table_file(tmp_path, "engine.yaml", engine_sha256="1" * 64,
                                model_code_sha256=now["model_code_sha256"])
-    with pytest.warns(adaptive.StaleTableWarning, match="engine_sha256 111111111111"):
+    with pytest.warns(fingerprint.StaleTableWarning, match="engine_sha256 111111111111"):
         adaptive.load_table(other_engine, engine)
-    with pytest.warns(adaptive.StaleTableWarning, match="no tuned_with"):
+    with pytest.warns(fingerprint.StaleTableWarning, match="no tuned_with"):
         adaptive.load_table(_table_file(tmp_path, "none.yaml"))
     current = _table_file(tmp_path, "current.yaml", **now)
     with warnings.catch_warnings():

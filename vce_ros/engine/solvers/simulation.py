@@ -5,6 +5,9 @@
 constant commands, ``run_inputs`` over a per-step command array with a trace of the
 ``TRACE`` signals). Every solver starts from
 the NR steady state at the initial commands (a trimmed engine).
+
+Length: one driver of the three solvers: stepping with its failure handling (the offline
+re-trim of ``Simulation.run_inputs``), settling, and the scenario runs built on them.
 """
 import copy
 import time

@@ -22,15 +22,18 @@ engine and computing the benchmark once.
 ``adaptive_volumes(step)`` interpolates linearly in log(step) between rows, on
 log(volume); a tabulated step returns exactly its row; outside the table the nearest row is
 used and a ``ClampedStepWarning`` says so. The table records, under ``tuned_with``, the
-fingerprints of the engine and of the model code it was tuned with
-(``tuning.fingerprint``); ``load_table`` warns once (``StaleTableWarning``) when they are
-not those of the code loading it (and of ``engine`` when given): its volumes and J were
-tuned on another model. ``scripts/e4_adaptive.py OUTDIR`` tunes every step again and
-writes the table (``write_table``).
+fingerprints of the engine and of the model code it was tuned with (``tuning.fingerprint``),
+and under ``objective`` what the swarm maximised; ``load_table`` warns once
+(``fingerprint.StaleTableWarning``) when the fingerprints are not those of the code loading
+it (and of ``engine`` when given): its volumes and J were tuned on another model.
+``scripts/e4_adaptive.py OUTDIR`` tunes every step again and writes the table
+(``write_table``).
+
+Length: the objective, the swarm's evaluation and the table the tuning writes and the plant
+reads share the benchmark and the row format; apart, each would import the other.
 """
 import hashlib
 import math
-import os
 import pickle
 import sys
 import time
@@ -69,11 +72,6 @@ class ClampedStepWarning(UserWarning):
     """A step outside the tuned table: the nearest row's volumes are used."""
 
 
-class StaleTableWarning(UserWarning):
-    """A tuned table whose engine or model code fingerprint is not the current one."""
-
-
-_WARNED_STALE = set()  # (path, reasons) already warned about in this process
 
 
 @dataclass
@@ -287,39 +285,12 @@ ROW_SCHEMA = {"step_s": Num(1e-4, 0.1, "s"),
               "volumes_m3": {k: Num(1e-6, 1000.0, "m^3") for k in VOLUME_LABELS}}
 
 
-def staleness(doc, engine=None):
-    """Why a table document (as read) is stale: list of texts, empty when current.
-
-    Its ``tuned_with`` fingerprints against this model code and, when given, ``engine``'s;
-    a table without them is stale.
-    """
-    tuned_with = doc.get("tuned_with")
-    if not isinstance(tuned_with, dict):
-        return ["no tuned_with fingerprints (tuned before they were recorded)"]
-    now = {"model_code_sha256": fingerprint.model_fingerprint()}
-    if engine is not None:
-        now["engine_sha256"] = fingerprint.engine_fingerprint(engine)
-    return [f"{key} {str(tuned_with.get(key))[:12]} is not the current {value[:12]}"
-            for key, value in now.items() if tuned_with.get(key) != value]
-
-
-def _warn_if_stale(path, doc, engine):
-    """``StaleTableWarning`` once per table and reasons in this process."""
-    reasons = staleness(doc, engine)
-    key = (os.path.abspath(path), tuple(reasons))
-    if reasons and key not in _WARNED_STALE:
-        _WARNED_STALE.add(key)
-        warnings.warn(f"{clip(path)} is stale: {'; '.join(reasons)}; its volumes and J were "
-                      "tuned on another model (regenerate: scripts/e4_adaptive.py OUTDIR)",
-                      StaleTableWarning, stacklevel=3)
-
-
 def load_table(path=None, engine=None):
     """Rows of the tuned table, sorted by step: list of dicts step_s, volumes (6,) m^3, ...
 
     The shared loader of volumes tables: InputError (one line) for a table it cannot use;
-    a ``StaleTableWarning`` (once) for one tuned with another model code or, when given,
-    another ``engine`` (``staleness``).
+    a ``fingerprint.StaleTableWarning`` (once) for one tuned with another model code or,
+    when given, another ``engine`` (``fingerprint.staleness``).
     """
     path = path or TABLE_PATH
     doc = read_yaml(path, "volumes table")
@@ -336,7 +307,7 @@ def load_table(path=None, engine=None):
     steps = [r["step_s"] for r in out]
     if len(set(steps)) != len(steps):
         raise InputError(f"{clip(path)}: two rows for one step_s; allowed: one row per step")
-    _warn_if_stale(path, doc, engine)
+    fingerprint.warn_if_stale(path, doc, engine)
     return out
 
 

@@ -4,6 +4,9 @@ A table's volumes are tuned against runs of one engine (its file and maps) with 
 (the solvers and components that step it, the J metric that scores it); when either changes,
 the volumes and the J columns of the table are those of another model: the table is stale.
 
+A table records them under ``tuned_with`` (``fingerprints``); ``staleness`` says why a table
+is stale, ``warn_if_stale`` warns once (``StaleTableWarning``).
+
 * ``engine_fingerprint(engine)``: sha256 of the engine file's sha256 and its packed maps.
 * ``model_fingerprint()``: sha256 of the model code, ``MODEL_CODE`` (the engine packages
   and modules that compute a run and its J), each module's syntax tree without its
@@ -13,7 +16,17 @@ the volumes and the J columns of the table are those of another model: the table
 import ast
 import hashlib
 import os
+import warnings
 from functools import lru_cache
+
+from vce_ros.engine.inputs import clip
+
+
+class StaleTableWarning(UserWarning):
+    """A tuned table whose engine or model code fingerprint is not the current one."""
+
+
+_WARNED_STALE = set()  # (path, reasons) already warned about in this process
 
 _ENGINE_DIR = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))  # vce_ros/engine
 # what a run of CLM_ImV and its J depend on, relative to vce_ros/engine (packages: every
@@ -69,3 +82,30 @@ def fingerprints(engine):
     """{engine_sha256, model_code_sha256} of ``engine`` and this model code."""
     return {"engine_sha256": engine_fingerprint(engine),
             "model_code_sha256": model_fingerprint()}
+
+
+def staleness(doc, engine=None):
+    """Why a table document (as read) is stale: list of texts, empty when current.
+
+    Its ``tuned_with`` fingerprints against this model code and, when given, ``engine``'s;
+    a table without them is stale.
+    """
+    tuned_with = doc.get("tuned_with")
+    if not isinstance(tuned_with, dict):
+        return ["no tuned_with fingerprints (tuned before they were recorded)"]
+    now = {"model_code_sha256": model_fingerprint()}
+    if engine is not None:
+        now["engine_sha256"] = engine_fingerprint(engine)
+    return [f"{key} {str(tuned_with.get(key))[:12]} is not the current {value[:12]}"
+            for key, value in now.items() if tuned_with.get(key) != value]
+
+
+def warn_if_stale(path, doc, engine=None):
+    """``StaleTableWarning`` once per table and reasons in this process."""
+    reasons = staleness(doc, engine)
+    key = (os.path.abspath(path), tuple(reasons))
+    if reasons and key not in _WARNED_STALE:
+        _WARNED_STALE.add(key)
+        warnings.warn(f"{clip(path)} is stale: {'; '.join(reasons)}; its volumes and J were "
+                      "tuned on another model (regenerate: scripts/e4_adaptive.py OUTDIR)",
+                      StaleTableWarning, stacklevel=3)
