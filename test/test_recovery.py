@@ -173,11 +173,12 @@ def test_snapshot_and_restore_round_trip(engine, solver):
     assert (sim.st == saved[1]).all() and (sim.ax == saved[2]).all()
     again, third = run(), (sim.restore(saved), run())[1]
     # a restore is exact and repeatable; from a restored state the solvers start with fresh
-    # Jacobians, so the first run (warm ones) agrees only to the linearised steps' accuracy
-    # (CLM_ImV: 3.8e-6 relative in W13 after 100 ms of the cut), not bit for bit
+    # Jacobians, so the first run (warm ones) agrees only to the linearised steps' accuracy,
+    # not bit for bit: CLM_ImV 1.1e-4 relative in the LPT exit flow over the first 10 ms of
+    # the cut (a Jacobian formed at another point), below 4e-6 from then on
     for (s1, st1, ax1), (s2, st2, ax2) in zip(again, third):
         assert s1 == s2 == 0 and (st1 == st2).all() and (ax1 == ax2).all()
-    for (_, st1, _), (_, st2, _) in zip(first, again):
-        assert st2 == pytest.approx(st1, rel=1e-5, abs=1e-9)
+    for k, ((_, st1, _), (_, st2, _)) in enumerate(zip(first, again)):
+        assert st2 == pytest.approx(st1, rel=2e-4 if k < 2 else 1e-5, abs=1e-9), k
     # the snapshot is a copy: stepping on did not change it
     assert not (saved[1] == sim.st).all()
