@@ -4,10 +4,20 @@
 # wall time of the 10 s run, lags in ms at 50 % of the speed change against
 # the benchmark (+ = later), nr_rmse_pct: nL + nH RMSE % against CLM_NR at
 # 1 ms. adaptive_volumes() interpolates linearly in log(step) on log(volume).
+# tuned_with: fingerprints of the engine and the model code it was tuned with
+# (engine.tuning.fingerprint); regenerate with scripts/e4_adaptive.py OUTDIR.
 benchmark:
   solver: improved
   step_s: 0.001
   scenario: config/scenarios/e4_deceleration.yaml
+tuned_with:
+  engine_sha256: 2e7338ecbbd57f3d1da9cba281c4556dd061de20dc7b9b654bfe5b205797ac2e
+  model_code_sha256: 91e4f3465b1be23c3f26fefdfdbc3980bbdcee369277eba1bd08961ad0ae3f16
+objective:
+  maximised: J (Eq. 20) - lag_weight_per_ms (|nL lag| + |nH lag|) ms - nr_weight_per_pct
+    (nL + nH RMSE against CLM_NR at 1 ms) %
+  lag_weight_per_ms: 0.005
+  nr_weight_per_pct: 0.5
 labels:
 - II
 - III
@@ -20,105 +30,115 @@ rows:
     V: 0.25
   J_untuned: 5.0
   J_tuned: 5.0
-  run_wall_s: 0.26971266900000046
+  run_wall_s: 4.529150581000067
   note: benchmark (geometric volumes of the engine file)
 - step_s: 0.002
   volumes_m3:
     II: 0.019600000000000003
     III: 0.018
-    V: 0.3611221075277073
-  J_untuned: 4.999869004084003
-  J_tuned: 4.999290039291707
-  run_wall_s: 0.13234968899996602
-  tuning_wall_s: 245.5325483029992
-  lag_nl_ms_untuned: 1.2641209620283256
-  lag_nl_ms_tuned: 0.6945695705939947
-  lag_nh_ms_untuned: 0.6794432567758246
-  lag_nh_ms_tuned: -6.511484684779134e-07
-  nr_rmse_pct_untuned: 0.026946684927187964
-  nr_rmse_pct_tuned: 0.02467585251498904
+    V: 0.3554952970389128
+  J_untuned: 4.999836938585314
+  J_tuned: 4.99926425291549
+  run_wall_s: 0.12568300400016597
+  tuning_wall_s: 251.3504152020014
+  objective_untuned: 4.977446110553417
+  objective_tuned: 4.983914518729673
+  lag_nl_ms_untuned: 1.1969315702637928
+  lag_nl_ms_tuned: 0.6421745708364845
+  lag_nh_ms_untuned: 0.6202262826369154
+  lag_nh_ms_tuned: -0.0008568620053495124
+  nr_rmse_pct_untuned: 0.026610077534787634
+  nr_rmse_pct_tuned: 0.024269154043213337
   pso:
-    particles: 30
-    iterations: 70
+    particles: 16
+    iterations: 30
     seed: 1
-    evaluations: 2130
+    evaluations: 496
 - step_s: 0.005
   volumes_m3:
     II: 0.019600000000000003
     III: 0.018
-    V: 0.6969302426311741
-  J_untuned: 4.99783531544814
-  J_tuned: 4.988537233410191
-  run_wall_s: 0.06955605199982529
-  tuning_wall_s: 123.3751925710003
-  lag_nl_ms_untuned: 5.0831761164333855
-  lag_nl_ms_tuned: 2.799283818418985
-  lag_nh_ms_untuned: 2.7282955333820524
-  lag_nh_ms_tuned: 1.2961710371683921e-05
-  nr_rmse_pct_untuned: 0.053501382170161906
-  nr_rmse_pct_tuned: 0.04386142308489356
+    V: 0.67284603098455
+  J_untuned: 4.997282410789232
+  J_tuned: 4.9881196185327585
+  run_wall_s: 0.07167370499882963
+  tuning_wall_s: 56.74820646599983
+  objective_untuned: 4.9346273738209225
+  objective_tuned: 4.953746127199299
+  lag_nl_ms_untuned: 4.813380123171118
+  lag_nl_ms_tuned: 2.5974608078143113
+  lag_nh_ms_untuned: 2.482014323882842
+  lag_nh_ms_tuned: 0.00026180706469425274
+  nr_rmse_pct_untuned: 0.052356129466080016
+  nr_rmse_pct_tuned: 0.04276975651812964
   pso:
-    particles: 30
-    iterations: 70
+    particles: 16
+    iterations: 30
     seed: 1
-    evaluations: 2130
+    evaluations: 496
 - step_s: 0.01
   volumes_m3:
     II: 0.019600000000000003
     III: 0.018
-    V: 1.264990807448657
-  J_untuned: 4.988691704760191
-  J_tuned: 4.9462279523215535
-  run_wall_s: 0.03380185700007132
-  tuning_wall_s: 78.45577914899877
-  lag_nl_ms_untuned: 11.447922130115806
-  lag_nl_ms_tuned: 6.298250443327547
-  lag_nh_ms_untuned: 6.146106069675028
-  lag_nh_ms_tuned: 3.0598699130024443e-06
-  nr_rmse_pct_untuned: 0.09946642082543064
-  nr_rmse_pct_tuned: 0.07741025509619637
+    V: 1.2038975624164927
+  J_untuned: 4.986353905599154
+  J_tuned: 4.946773596735014
+  run_wall_s: 0.24846276199968997
+  tuning_wall_s: 57.56447799899979
+  objective_untuned: 4.855915645366783
+  objective_tuned: 4.87969782546081
+  lag_nl_ms_untuned: 10.83861001211961
+  lag_nl_ms_tuned: 5.869350869474044
+  lag_nh_ms_untuned: 5.583985503250899
+  lag_nh_ms_tuned: 0.01704185505091438
+  nr_rmse_pct_untuned: 0.09665056531103797
+  nr_rmse_pct_tuned: 0.07528761530315778
   pso:
-    particles: 30
-    iterations: 70
+    particles: 16
+    iterations: 30
     seed: 1
-    evaluations: 2130
+    evaluations: 496
 - step_s: 0.02
   volumes_m3:
     II: 0.019600000000000003
     III: 0.018
-    V: 0.9174317402298153
-  J_untuned: 4.953352887621033
-  J_tuned: 4.916987273222678
-  run_wall_s: 0.02455763800026034
-  tuning_wall_s: 55.996453835001375
-  lag_nl_ms_untuned: 24.220419248905056
-  lag_nl_ms_tuned: 20.843867286649775
-  lag_nh_ms_untuned: 13.06404140174755
-  lag_nh_ms_tuned: 9.010225669632943
-  nr_rmse_pct_untuned: 0.19258369175994738
-  nr_rmse_pct_tuned: 0.17402242872145582
+    V: 0.8638685452467018
+  J_untuned: 4.948388711906084
+  J_tuned: 4.911489667524236
+  run_wall_s: 0.13843386999906215
+  tuning_wall_s: 109.5072194050008
+  objective_untuned: 4.681336220993836
+  objective_tuned: 4.687111169163785
+  lag_nl_ms_untuned: 22.91064917711516
+  lag_nl_ms_tuned: 19.72544804320364
+  lag_nh_ms_untuned: 11.839454660003135
+  lag_nh_ms_tuned: 8.245285140161762
+  nr_rmse_pct_untuned: 0.1866039434533127
+  nr_rmse_pct_tuned: 0.1690496648872494
   pso:
-    particles: 30
-    iterations: 70
+    particles: 16
+    iterations: 30
     seed: 1
-    evaluations: 2130
+    evaluations: 496
 - step_s: 0.025
   volumes_m3:
     II: 0.019600000000000003
     III: 0.018
-    V: 0.7359721592669596
-  J_untuned: 4.929509916844821
-  J_tuned: 4.897617535912456
-  run_wall_s: 0.009901523999360506
-  tuning_wall_s: 43.37622516400006
-  lag_nl_ms_untuned: 30.634569431772896
-  lag_nl_ms_tuned: 28.147294786351473
-  lag_nh_ms_untuned: 16.468106861055265
-  lag_nh_ms_tuned: 13.527690886054655
-  nr_rmse_pct_untuned: 0.23996671217376586
-  nr_rmse_pct_tuned: 0.22571808531367243
+    V: 0.5833698413298752
+  J_untuned: 4.919268383374807
+  J_tuned: 4.897463296135624
+  run_wall_s: 0.0984561509994819
+  tuning_wall_s: 75.70193372100039
+  objective_untuned: 4.583473105940644
+  objective_tuned: 4.585088373424171
+  lag_nl_ms_untuned: 28.982558654982338
+  lag_nl_ms_tuned: 27.243747692068165
+  lag_nh_ms_untuned: 14.965673438017246
+  lag_nh_ms_tuned: 13.006054577076709
+  nr_rmse_pct_untuned: 0.2321082339383304
+  nr_rmse_pct_tuned: 0.22225182273145663
   pso:
-    particles: 30
-    iterations: 70
+    particles: 16
+    iterations: 30
     seed: 1
-    evaluations: 2130
+    evaluations: 496
