@@ -274,6 +274,9 @@ SUBCOMMANDS = {
                   "vce_ros.tools.linear_cli:add_linearize_arguments",
                   "vce_ros.tools.linear_cli:run_linearize",
                   "vce_ros.tools.linear_cli:show_linearize"),
+    "fmu": ("build an FMI 2.0 co-simulation FMU of the engine (needs a Python with vce_ros "
+            "on the host)", "vce_ros.tools.fmu:add_fmu_arguments", "vce_ros.tools.fmu:run_fmu",
+            "vce_ros.tools.fmu:show_fmu"),
 }
 
 
