@@ -28,10 +28,11 @@ import numpy as np
 
 from vce_ros.engine.health import HEALTH_KEYS
 from vce_ros.engine.inputs import InputError, shown
-from vce_ros.engine.solvers.flowpath import A_FG, A_FN, A_NH, A_NL, A_SFC, PT, STATIONS, TT
+from vce_ros.engine.solvers.flowpath import (A_FG, A_FN, A_NH, A_NL, A_OFFCDFS, A_OFFFAN,
+                                             A_OFFHPC, A_OFFHPT, A_OFFLPT, A_SFC, A_SMCDFS,
+                                             A_SMFAN, A_SMHPC, N_COLS, PT, S4, STATIONS, TT)
 from vce_ros.engine.solvers.simulation import Simulation, check_solver
-from vce_ros.engine.solvers.steady import COMMAND_INDEX, GEOMETRY_INDEX, REHEAT_INDEX, Conditions
-from vce_ros.engine.thermo.atmosphere import AMBIENT
+from vce_ros.engine.solvers.steady import COMMAND_INDEX, REHEAT_INDEX, Conditions
 from vce_ros.engine.vocabulary import (AMBIENT_COMMANDS, GEOMETRY_COMMANDS, MODES,
                                        NUMERIC_COMMANDS, REHEAT_COMMANDS, SOLVERS,
                                        station_token)
@@ -112,6 +113,13 @@ OUTPUTS = (
              "last communication step: last good state kept), 2 limit (an input refused, or "
              "overspeed, over-temperature, surge or off the maps)"),)
 VARIABLES = PARAMETERS + INPUTS + OUTPUTS
+OUTPUT_NAMES = tuple(v.name for v in OUTPUTS[:-1])  # the Real outputs, in order
+SPEEDS_ETC = np.array([A_NL, A_NH, A_FN, A_FG, A_SFC])  # aux entries of the first outputs
+SPEED_SCALE = np.array([RPM_TO_RAD_S, RPM_TO_RAD_S, 1.0, 1.0, 1.0])
+STATION_CELLS = np.array([STATIONS.index(label) * N_COLS + col for label in DEFAULT_STATIONS
+                          for col in (PT, TT)])  # flat station-table cells, OUTPUTS order
+MARGINS = np.array([A_SMFAN, A_SMCDFS, A_SMHPC])
+OFF_MAP = np.array([A_OFFFAN, A_OFFCDFS, A_OFFHPC, A_OFFHPT, A_OFFLPT])
 
 
 def input_starts(engine) -> dict:
@@ -154,6 +162,7 @@ class CoSimulation:
         values = {k: v for k, v in values.items() if v is not None}
         cond = Conditions(engine, values.pop("fuel_flow"), **ambient, **values)
         self.sim = Simulation(engine, solver, step_s, cond, health=health)
+        self.applied = {name: command_value(inputs, name) for name in ("mode",) + REAL_INPUTS}
         self.refused: dict[str, str] = {}  # input -> why its last value was not taken
         self.recovering = False
 
@@ -168,29 +177,19 @@ class CoSimulation:
 
     def _apply_inputs(self) -> list[str]:
         """Apply the inputs that changed; returns the lines of those newly refused."""
-        sim, lines = self.sim, []
+        lines = []
         for name in ("mode",) + REAL_INPUTS:
             try:
                 value = command_value(self.inputs, name)
-                if value != self._held(name):
-                    sim.set_command(name, value)
+                if value != self.applied[name]:
+                    self.sim.set_command(name, value)
+                    self.applied[name] = value
                 self.refused.pop(name, None)
             except InputError as exc:
                 if self.refused.get(name) != str(exc):
                     lines.append(f"{exc}; the last accepted value holds")
                 self.refused[name] = str(exc)
         return lines
-
-    def _held(self, name: str):
-        """The value of command ``name`` in force (geometry on schedule: None)."""
-        cond = self.sim.cond
-        if name == "mode":
-            return cond.mode
-        if name in AMBIENT:
-            return cond.ambient[name]
-        index = {**COMMAND_INDEX, **REHEAT_INDEX, **GEOMETRY_INDEX}[name]
-        value = float(cond.u[index])
-        return None if math.isnan(value) else value
 
     def do_step(self, h: float, inputs: dict) -> list[str]:
         """Integrate one communication step of ``h`` s at ``inputs``; returns lines to log.
@@ -217,26 +216,24 @@ class CoSimulation:
     def outputs(self) -> dict:
         """Output name -> value now (``OUTPUTS``; SI units, temperatures K, speeds rad/s)."""
         st, ax = self.sim.st, self.sim.ax
-        out = {"rotor.low_speed": ax[A_NL] * RPM_TO_RAD_S,
-               "rotor.high_speed": ax[A_NH] * RPM_TO_RAD_S, "thrust.net": ax[A_FN],
-               "thrust.gross": ax[A_FG], "sfc": ax[A_SFC]}
-        for label in DEFAULT_STATIONS:
-            row, base = STATIONS.index(label), f"stations.{station_token(label)}."
-            out[base + "total_pressure"] = st[row, PT]
-            out[base + "total_temperature"] = st[row, TT]
-        record = self.sim.record()
-        out.update({f"surge_margin.{c}": record["surge_margins"][c] for c in SURGE_MARGINS})
-        out = {k: float(v) for k, v in out.items()}
-        out["status"] = self._status(record)
+        values = np.concatenate((ax[SPEEDS_ETC] * SPEED_SCALE, st.ravel()[STATION_CELLS],
+                                 ax[MARGINS]))
+        out = dict(zip(OUTPUT_NAMES, values.tolist()))
+        out["status"] = self._status(st, ax)
         return out
 
-    def _status(self, record: dict) -> int:
-        """``CONVERGED``, ``RECOVERING`` or ``LIMIT`` (``OUTPUTS``' status)."""
+    def _status(self, st, ax) -> int:
+        """``CONVERGED``, ``RECOVERING`` or ``LIMIT`` (``OUTPUTS``' status).
+
+        A limit as in ``plant.limits``: an input refused, Tt4 above ``TT4_LIMIT_K``, a spool
+        above ``OVERSPEED_LIMIT`` x design speed, past a surge line or off a map.
+        """
         if self.recovering:
             return RECOVERING
-        found = limits.exceedances(record, tuple(self.sim.engine.design.n_rpm),
-                                   limits.OVERSPEED_LIMIT, limits.TT4_LIMIT_K, -math.inf)
-        if self.refused or found["over_temperature"] or not limits.converged(True, found):
+        design = self.sim.engine.design.n_rpm
+        if (self.refused or st[S4, TT] > limits.TT4_LIMIT_K
+                or ax[A_NL] > limits.OVERSPEED_LIMIT * design[0]
+                or ax[A_NH] > limits.OVERSPEED_LIMIT * design[1]
+                or ax[MARGINS].min() < 0.0 or ax[OFF_MAP].max() > 0.5):
             return LIMIT
         return CONVERGED
-
