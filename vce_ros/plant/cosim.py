@@ -41,7 +41,6 @@ from vce_ros.plant.offline import MODE_NAMES
 from vce_ros.plant.param_table import DEFAULT_STATIONS
 
 CONVERGED, RECOVERING, LIMIT = 0, 1, 2  # the ``status`` output
-STATUS_NAMES = {CONVERGED: "converged", RECOVERING: "recovering", LIMIT: "limit"}
 RPM_TO_RAD_S = 2.0 * math.pi / 60.0
 STEP_TOLERANCE = 1e-6  # model steps: how far from a whole number a communication step may be
 COMMANDED = "_commanded"  # suffix of a variable-geometry command's switch input
@@ -207,11 +206,6 @@ class CoSimulation:
             lines.append(f"model step failed at t = {sim.time_s:.6f} s: {sim.reason()}; the "
                          "last good state is kept")
         return lines
-
-    @property
-    def time_s(self) -> float:
-        """Model time of the steps done (s)."""
-        return self.sim.time_s
 
     def outputs(self) -> dict:
         """Output name -> value now (``OUTPUTS``; SI units, temperatures K, speeds rad/s)."""

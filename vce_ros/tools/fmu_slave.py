@@ -28,7 +28,7 @@ from pythonfmu.enums import Fmi2Status
 from vce_ros.engine.definition import load_engine
 from vce_ros.engine.health import HEALTH_KEYS
 from vce_ros.engine.inputs import InputError
-from vce_ros.plant.cosim import INPUTS, OUTPUTS, PARAMETERS, UNITS, CoSimulation
+from vce_ros.plant.cosim import INPUTS, OUTPUTS, PARAMETERS, UNITS, VARIABLES, CoSimulation
 
 KINDS = {"Real": Real, "Integer": Integer, "Boolean": Boolean, "String": String}
 CAST = {"Real": float, "Integer": int, "Boolean": bool, "String": str}
@@ -123,7 +123,7 @@ class EngineSlave(Fmi2Slave):
     def to_xml(self, model_options=None) -> Element:
         """The model description, with the units and the initial unknowns declared."""
         root = super().to_xml(model_options or {})
-        units = {v.name: v.unit for v in PARAMETERS + INPUTS + OUTPUTS if v.unit}
+        units = {v.name: v.unit for v in VARIABLES if v.unit}
         for node in root.find("ModelVariables"):
             unit = units.get(node.get("name"))
             if unit:
