@@ -8,11 +8,13 @@ host process (``test/fmu_host.py``: FMU unpacked and loaded, trim, 600 communica
 every output recorded). Each side runs once to warm up and then ``N`` times; prints one JSON
 object with the medians (s) and their ratio (the target: at most 1.5), and the median of the
 same run without devices (the fuel interpolated at every model step, no per-instant work).
+Also the largest relative difference of the FMU's outputs from both runs' traces.
 """
 import argparse
 import contextlib
 import io
 import json
+import math
 import statistics
 import subprocess
 import sys
@@ -20,12 +22,22 @@ import tempfile
 import time
 from pathlib import Path
 
+import numpy as np
+
 from vce_ros.tools.cli import main as vce_sim
 
 ROOT = Path(__file__).resolve().parents[1]
 E2 = ROOT / "config" / "scenarios" / "e2_fuel_cut.yaml"
 RUN = ["run", str(E2), "--solver", "improved", "--step", "0.001", "--json"]
 HELD = ["--devices", "ideal"]  # the commands held between 10 ms instants, as the FMU's
+RAD_S = 2.0 * math.pi / 60.0  # per rpm
+TRACE_COLUMNS = {"rotor.low_speed": ("nl_rpm", RAD_S), "rotor.high_speed": ("nh_rpm", RAD_S),
+                 "thrust.net": ("thrust_n", 1.0), "sfc": ("sfc_kg_per_n_h", 1.0),
+                 "stations.s3.total_pressure": ("pt3_pa", 1.0),
+                 "stations.s4.total_temperature": ("tt4_k", 1.0),
+                 "stations.s6.total_pressure": ("pt6_pa", 1.0),
+                 "surge_margin.fan": ("sm_fan", 1.0), "surge_margin.cdfs": ("sm_cdfs", 1.0),
+                 "surge_margin.hpc": ("sm_hpc", 1.0)}  # FMU output -> trace column, factor
 
 
 def run_times(repeats, extra=()):
@@ -39,8 +51,8 @@ def run_times(repeats, extra=()):
     return times[1:]
 
 
-def fmu_times(fmu, repeats, folder):
-    """Wall times (s) of fmpy simulating the FMU through E2, after one warm-up simulation."""
+def fmu_run(fmu, repeats, folder):
+    """The FMU through E2 in fmpy: wall times (s) after one warm-up, and its outputs."""
     out = Path(folder) / "host.json"
     subprocess.run([sys.executable, str(ROOT / "test" / "fmu_host.py"), str(fmu), str(out),
                     "--step", "0.01", "--stop", "6.0", "--scenario", str(E2),
@@ -48,7 +60,24 @@ def fmu_times(fmu, repeats, folder):
     doc = json.loads(out.read_text())
     if doc["error"]:
         raise SystemExit(f"the FMU failed: {doc['error']}")
-    return doc["wall_s"][1:]
+    return doc["wall_s"][1:], {k: np.array(v) for k, v in doc["result"].items()}
+
+
+def agreement(outputs, folder, extra=()):
+    """Largest relative difference of the FMU's outputs from the trace of ``vce_sim run``.
+
+    Over the outputs the trace has (speeds, thrust, SFC, Pt3, Tt4, Pt6, surge margins), at
+    every 10 ms instant but t = 0 (trace row 10 j - 1 is the state published at instant j).
+    """
+    csv = Path(folder) / f"trace{len(extra)}.csv"
+    with contextlib.redirect_stdout(io.StringIO()):
+        vce_sim(RUN + list(extra) + ["--csv", str(csv)])
+    trace = np.genfromtxt(csv, delimiter=",", names=True)[9::10]
+    worst = 0.0
+    for name, (column, scale) in TRACE_COLUMNS.items():
+        ref = trace[column] * scale
+        worst = max(worst, float(np.max(np.abs(outputs[name][1:] / ref - 1.0))))
+    return worst
 
 
 def main():
@@ -62,13 +91,15 @@ def main():
         if args.fmu is None:
             with contextlib.redirect_stdout(io.StringIO()):
                 vce_sim(["fmu", str(fmu), "--solver", "improved", "--step", "0.001"])
-        fmu_s = fmu_times(fmu, args.repeats, folder)
+        fmu_s, outputs = fmu_run(fmu, args.repeats, folder)
+        held_rel, plain_rel = agreement(outputs, folder, HELD), agreement(outputs, folder)
     run_s, plain_s = run_times(args.repeats, HELD), run_times(args.repeats)
     out = {"repeats": args.repeats, "vce_sim_run_median_s": statistics.median(run_s),
            "fmu_median_s": statistics.median(fmu_s),
            "ratio": statistics.median(fmu_s) / statistics.median(run_s),
            "vce_sim_run_no_devices_median_s": statistics.median(plain_s),
            "ratio_no_devices": statistics.median(fmu_s) / statistics.median(plain_s),
+           "max_rel_difference": held_rel, "max_rel_difference_no_devices": plain_rel,
            "vce_sim_run_s": run_s, "fmu_s": fmu_s}
     print(json.dumps(out))
 

@@ -117,8 +117,9 @@ SPEEDS_ETC = np.array([A_NL, A_NH, A_FN, A_FG, A_SFC])  # aux entries of the fir
 SPEED_SCALE = np.array([RPM_TO_RAD_S, RPM_TO_RAD_S, 1.0, 1.0, 1.0])
 STATION_CELLS = np.array([STATIONS.index(label) * N_COLS + col for label in DEFAULT_STATIONS
                           for col in (PT, TT)])  # flat station-table cells, OUTPUTS order
-MARGINS = np.array([A_SMFAN, A_SMCDFS, A_SMHPC])
-OFF_MAP = np.array([A_OFFFAN, A_OFFCDFS, A_OFFHPC, A_OFFHPT, A_OFFLPT])
+# aux entries of the status: the surge margins (the last outputs), nL, nH, the off-map flags
+LIMITED = np.array([A_SMFAN, A_SMCDFS, A_SMHPC, A_NL, A_NH, A_OFFFAN, A_OFFCDFS, A_OFFHPC,
+                    A_OFFHPT, A_OFFLPT])
 
 
 def input_starts(engine) -> dict:
@@ -161,6 +162,7 @@ class CoSimulation:
         values = {k: v for k, v in values.items() if v is not None}
         cond = Conditions(engine, values.pop("fuel_flow"), **ambient, **values)
         self.sim = Simulation(engine, solver, step_s, cond, health=health)
+        self.overspeed_rpm = [limits.OVERSPEED_LIMIT * n for n in engine.design.n_rpm]
         self.applied = {name: command_value(inputs, name) for name in ("mode",) + REAL_INPUTS}
         self.refused: dict[str, str] = {}  # input -> why its last value was not taken
         self.recovering = False
@@ -211,23 +213,22 @@ class CoSimulation:
         """Output name -> value now (``OUTPUTS``; SI units, temperatures K, speeds rad/s)."""
         st, ax = self.sim.st, self.sim.ax
         values = np.concatenate((ax[SPEEDS_ETC] * SPEED_SCALE, st.ravel()[STATION_CELLS],
-                                 ax[MARGINS]))
+                                 ax[LIMITED]))
         out = dict(zip(OUTPUT_NAMES, values.tolist()))
-        out["status"] = self._status(st, ax)
+        out["status"] = self._status(values[-len(LIMITED):].tolist(), float(st[S4, TT]))
         return out
 
-    def _status(self, st, ax) -> int:
-        """``CONVERGED``, ``RECOVERING`` or ``LIMIT`` (``OUTPUTS``' status).
+    def _status(self, limited: list, tt4_k: float) -> int:
+        """``CONVERGED``, ``RECOVERING`` or ``LIMIT`` from the ``LIMITED`` values and Tt4.
 
         A limit as in ``plant.limits``: an input refused, Tt4 above ``TT4_LIMIT_K``, a spool
         above ``OVERSPEED_LIMIT`` x design speed, past a surge line or off a map.
         """
         if self.recovering:
             return RECOVERING
-        design = self.sim.engine.design.n_rpm
-        if (self.refused or st[S4, TT] > limits.TT4_LIMIT_K
-                or ax[A_NL] > limits.OVERSPEED_LIMIT * design[0]
-                or ax[A_NH] > limits.OVERSPEED_LIMIT * design[1]
-                or ax[MARGINS].min() < 0.0 or ax[OFF_MAP].max() > 0.5):
+        sm_fan, sm_cdfs, sm_hpc, nl, nh, *off_map = limited
+        if (self.refused or min(sm_fan, sm_cdfs, sm_hpc) < 0.0 or max(off_map) > 0.5
+                or nl > self.overspeed_rpm[0] or nh > self.overspeed_rpm[1]
+                or tt4_k > limits.TT4_LIMIT_K):
             return LIMIT
         return CONVERGED

@@ -74,6 +74,7 @@ class EngineSlave(Fmi2Slave):
             self._register(var, causality, self.values)
         for var in OUTPUTS:
             self._register(var, Fmi2Causality.output, self.outs)
+        self.reals = {vr: var.getter for vr, var in self.vars.items() if isinstance(var, Real)}
 
     def _register(self, var, causality, store: dict) -> None:
         """Declare ``var`` read from (and for a parameter or input written to) ``store``."""
@@ -115,6 +116,10 @@ class EngineSlave(Fmi2Slave):
             self.log(line, Fmi2Status.warning)
         self.outs.update(self.plant.outputs())
         return True
+
+    def get_real(self, vrs):
+        """The values of Real variables (pythonfmu's, without its per-variable type checks)."""
+        return [self.reals[vr]() for vr in vrs]
 
     def terminate(self):
         """The end of the simulation: no more steps."""
