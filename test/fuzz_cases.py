@@ -49,7 +49,7 @@ def _read_run(path):
     """Every run-file reader (commands_from, vce_replay, vce_sim compare, recover) on a file."""
     errors = []
     for read in (CommandTable.from_run_file, lambda p: load_playlist(p, "all"), RunFile,
-                 recover):
+                 lambda p: recover(p, overwrite=True)):  # each example: the same OUT
         try:
             read(path)
         except InputError as exc:

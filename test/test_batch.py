@@ -121,7 +121,7 @@ def test_parquet_table_and_a_case_that_cannot_start(tmp_path):
 def test_executor_map_keeps_the_order_and_refuses_bad_workers():
     with Executor(2) as ex:
         assert ex.map(abs, [-3, 2, -1, 0, -7]) == [3, 2, 1, 0, 7]
-    with pytest.raises(InputError, match="workers 0: a whole number >= 1 is required"):
+    with pytest.raises(InputError, match="workers 0: a whole number 1..256 is required"):
         Executor(0)
 
 

@@ -181,7 +181,7 @@ def test_a_scenario_plays_its_fault_lines_untimed_and_its_health_every_tenth_sec
     assert schedule.due(1.2)["faults"] == ["bias sensed/rotor/low_speed 20",
                                            "stuck actuators/nozzle_area"]
     assert schedule.due(1.5) == {"faults": ["stuck actuators/nozzle_area"]}  # health held
-    with pytest.raises(InputError, match="faults is the text"):
+    with pytest.raises(InputError, match="faults is a text of"):
         Scenario(dict(doc, faults="bias"), engine=ENGINE)
     with pytest.raises(InputError, match="kind 'wobble' unknown"):
         ParameterSchedule(Scenario(dict(doc, faults=["wobble sensed/fuel_flow"]),

@@ -122,7 +122,7 @@ def test_cli_json_and_npz_round_trip(tmp_path, capsys):
     (["--thrust", "2e5"], "thrust 200000 N is not reached"),
     (["--sweep", "0.6,x"], "sweep '0.6,x'"),
     (["--fuel-flow", "1.2", "--mach", "9"], "Mach"),
-    (["--fuel-flow", "1.2", "--npz", "no_such_folder/m.npz"], "no_such_folder/m.npz")])
+    (["--fuel-flow", "1.2", "--npz", "no_such_folder/sub/m.npz"], "no_such_folder")])
 def test_bad_input_exits_2_with_one_line(args, words, capsys):
     assert cli.main(["linearize", *args]) == 2
     out, err = capsys.readouterr()

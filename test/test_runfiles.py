@@ -174,7 +174,7 @@ def test_recover_keeps_and_counts_unknown_types_and_undecodable_payloads(tmp_pat
     assert "9 messages" in text
     assert "kept 2 messages of types not installed here: no_such/msg/Type (2)" in text
     assert "kept 4 messages whose payload does not decode as its type: /bad (4)" in text
-    assert cli.main(["recover", str(src), str(out), "--json"]) == 1
+    assert cli.main(["recover", str(src), str(out), "--json", "--overwrite"]) == 1
     info = json.loads(capsys.readouterr().out)
     assert (info["messages"], info["ok"], info["damage"]) == (9, False, [])
     assert info["unknown_type_messages"] == 2 and info["unknown_types"] == {

@@ -20,7 +20,7 @@ import contextlib
 import os
 import re
 
-from vce_ros.docgen import interface, json_fields, model, paper, studies
+from vce_ros.docgen import interface, json_fields, limits, model, paper, studies
 from vce_ros.docgen.common import root
 
 FILES = ("README.md", "docs/INTERFACE.md", "docs/MODEL.md")
@@ -38,7 +38,8 @@ KINDS = {"executables": interface.executables, "usage": interface.usage,
          "health": studies.health, "dataset": studies.dataset, "studies": studies.studies,
          "envelope": studies.envelope_figures, "envelope-reheat": studies.envelope_reheat,
          "reheat": studies.reheat_figures, "modes": model.modes,
-         "batch-columns": studies.batch_columns, "fault-ranges": studies.fault_ranges}
+         "batch-columns": studies.batch_columns, "fault-ranges": studies.fault_ranges,
+         "limits": limits.limits}
 
 
 def render(name):

@@ -19,7 +19,9 @@ import yaml
 
 MAX_SHOWN = 80      # characters of a quoted value in a message
 MAX_MESSAGE = 400   # characters of a whole message
-MAX_TEXT = 16 * 2**20  # characters of a text input file (an engine YAML has 4 k)
+MAX_TEXT = 2**20  # characters of a text input file (a map has 20 k)
+MAX_YAML_TEXT = 2**18  # characters of a YAML file (an engine YAML has 4 k; a scenario
+# table of MAX_TABLE_POINTS points fits; PyYAML takes about 400 bytes a character)
 
 
 class _SafeLoader(yaml.SafeLoader):
@@ -53,23 +55,25 @@ class InputError(ValueError):
         super().__init__(clip(message, MAX_MESSAGE))
 
 
-def read_text(path, what):
-    """The text of file ``path`` (UTF-8, at most ``MAX_TEXT`` characters); InputError if not.
+def read_text(path, what, limit=MAX_TEXT):
+    """The text of file ``path`` (UTF-8, at most ``limit`` characters); InputError if not.
 
     Only a regular file is opened: a FIFO or a device would block the open or the read.
+    Messages name the file and what is wrong, never its content.
     """
     try:
         if not stat.S_ISREG(os.stat(path).st_mode):
             raise InputError(f"{what} {shown(str(path))} is not a regular file")
         with open(path, encoding="utf-8") as fh:
-            text = fh.read(MAX_TEXT + 1)
+            text = fh.read(limit + 1)
     except OSError as exc:
         raise InputError(f"{what} {shown(str(path))} cannot be read: "
                          f"{exc.strerror or exc}") from None
     except UnicodeDecodeError:
         raise InputError(f"{what} {shown(str(path))} is not a UTF-8 text file") from None
-    if len(text) > MAX_TEXT:
-        raise InputError(f"{what} {shown(str(path))} is longer than {MAX_TEXT} characters")
+    if len(text) > limit:
+        raise InputError(f"{what} {shown(str(path))} is longer than the {limit} characters "
+                         "allowed")
     return text
 
 
@@ -78,7 +82,7 @@ def read_yaml(path, what):
 
     ``what`` names the kind of file in messages ("engine YAML", "scenario", ...).
     """
-    text = read_text(path, what)
+    text = read_text(path, what, MAX_YAML_TEXT)
     try:
         doc = yaml.load(text, Loader=_SafeLoader)
     except yaml.YAMLError as exc:
@@ -112,8 +116,8 @@ def kind_of(value):
         return "empty"
     if isinstance(value, (bool, int, float)):
         return f"the {type(value).__name__} {shown(value)}"
-    if isinstance(value, str):
-        return f"the text {shown(value)}"
+    if isinstance(value, str):  # not quoted: it may be a whole file that is not YAML
+        return f"a text of {len(value)} characters"
     return f"a {type(value).__name__}"
 
 

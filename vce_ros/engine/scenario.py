@@ -33,6 +33,7 @@ from vce_ros.engine.vocabulary import (COMPONENTS, GEOMETRY_COMMANDS, MODES, NUM
 from vce_ros.engine.thermo.atmosphere import AMBIENT
 
 MAX_DURATION_S = 3600.0
+MAX_TABLE_POINTS = 10_000  # [t_s, value] points of one table (a 100 Hz table of 100 s)
 MAX_FAULT_LINE = 200  # characters of a fault line
 
 
@@ -42,6 +43,9 @@ def _points(value, where, least=1):
             isinstance(p, list) and len(p) == 2 for p in value):
         raise InputError(f"{where} is {kind_of(value)}; allowed: [[t_s, value], ...], at least "
                          f"{least} pair")
+    if len(value) > MAX_TABLE_POINTS:
+        raise InputError(f"{where} has {len(value)} points; at most {MAX_TABLE_POINTS} are "
+                         "allowed")
     times = [check_number(f"{where}[{i}] time:", p[0], 0.0, MAX_DURATION_S, "s")
              for i, p in enumerate(value)]
     if any(b < a for a, b in zip(times, times[1:])):

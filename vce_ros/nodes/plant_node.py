@@ -353,9 +353,14 @@ class PlantNode(Node):
                                  flush_period_s=math.inf if self.lockstep else FLUSH_PERIOD_S,
                                  max_bytes=int(self.values["record_max_bytes"]),
                                  max_duration_s=float(self.values["record_max_duration_s"]),
-                                 background=self.lockstep)
+                                 background=self.lockstep,
+                                 overwrite=self.values["record_existing"] == "overwrite",
+                                 option="-p record_existing:=overwrite")
         except OSError as exc:
-            raise ConfigError(f"record {path!r} cannot be written: {exc}") from None
+            raise ConfigError(f"record {shown(path)} cannot be written: "
+                              f"{exc.strerror or exc}") from None
+        except InputError as exc:
+            raise ConfigError(f"parameter record: {exc}") from None
         for pub in self._all_output_topics():
             self.runlog.add_topic(pub.topic_name, pub.msg_type, QOS)
         self.runlog.add_topic(self.pub_diag.topic_name, DiagnosticArray, QOS)

@@ -33,6 +33,7 @@ import numpy as np
 
 from vce_ros.engine.inputs import InputError, check_choice
 from vce_ros.engine.solvers.flowpath import N_TRACE, U_MSV
+from vce_ros.engine.solvers.simulation import run_steps
 from vce_ros.engine.solvers.steady import GEOMETRY_INDEX, REHEAT_INDEX
 from vce_ros.engine.vocabulary import MODES, NUMERIC_COMMANDS
 from vce_ros.devices import device_set as plant_devices
@@ -134,7 +135,7 @@ class ScenarioDriver:
         self.engine, self.scenario, self.sim = engine, scenario, sim
         self.period_s = float(period_s)
         self.devices = devices
-        self.n = int(round(scenario.duration / sim.step_s))
+        self.n = run_steps(scenario.duration, sim.step_s)
         self.inputs = scenario.inputs(np.arange(self.n) * sim.step_s, engine)
         self.rows = np.zeros((self.n, N_TRACE))
         if devices is not None:

@@ -26,6 +26,7 @@ from vce_ros.engine.solvers.flowpath import STATIONS
 from vce_ros.engine.solvers.simulation import solver_volume_labels
 from vce_ros.engine.flight import fuel_range_factor
 from vce_ros.engine.solvers.steady import FUEL_COMMANDS, command_limits, fuel_range
+from vce_ros.engine.solvers.steppers import VOLUME_RANGE_M3
 from vce_ros.engine.thermo.atmosphere import AMBIENT, ALTITUDE_M, ISA_DEVIATION_K, MACH
 from vce_ros.engine.vocabulary import (AMBIENT_COMMANDS, DEFAULT_STEP, MAX_STEP_S, MODES,
                                        SOLVERS, STEP_RANGE_S)
@@ -40,6 +41,7 @@ COMMAND_UNITS = {"fuel_flow": "kg/s", "nozzle_area": "m^2", "lpt_guide_area": "m
 # the flight condition's commands and their ranges (the atmosphere's)
 AMBIENT_LIMITS = {name: AMBIENT[name] for name in AMBIENT_COMMANDS}
 # the reheat commands' ranges (the engine's at sea-level static, never wider)
+RECORD_EXISTING = ("refuse", "overwrite")  # the record_existing parameter's choices
 REHEAT_LIMITS = {"afterburner_fuel_flow": (0.0, WF_AB_MAX_KG_S),
                  "nozzle_exit_ratio": AREA_RATIO_RANGE}
 # command name -> (min parameter, max parameter, initial-value parameter)
@@ -207,7 +209,11 @@ def param_specs(engine=None, solver: str = "improved") -> dict[str, ParamSpec]:
                   "the node's full name without the leading slash, e.g. vce/vce_plant)"),
         ParamSpec("real_time_factor", "double", 1.0, "model seconds per wall second with "
                   "clock sim; 0 = as fast as possible", "", 0.0, 10000.0, runtime="apply"),
-        ParamSpec("record", "string", "", "MCAP file to record the run to ('' = no recording)"),
+        ParamSpec("record", "string", "", "MCAP file to record the run to ('' = no recording; "
+                  "never through a symbolic link, only its own folder is created)"),
+        ParamSpec("record_existing", "string", "refuse", "what an existing record file (or "
+                  "split part) meets: refuse (the plant does not start) or overwrite",
+                  choices=RECORD_EXISTING),
         ParamSpec("record_max_bytes", "double", 0.0, "split the recording: when a finished "
                   "chunk takes the file to this size, NAME_1.mcap, NAME_2.mcap ... follow, each "
                   "a complete MCAP (0 = no split by size)", "bytes", 0.0, 1e12),
@@ -325,10 +331,11 @@ def validate_param(spec: ParamSpec, value: Any) -> str | None:
     if spec.kind == "double_array":
         if not isinstance(value, (list, tuple)) or not all(is_number(v) for v in value):
             return f"{name} {shown(value)} is not a list of numbers"
+        low, high = VOLUME_RANGE_M3
         if spec.size and len(value) and (
-                len(value) != spec.size or not all(math.isfinite(v) and v > 0 for v in value)):
-            return (f"{name} {shown(list(value))}: {spec.size} positive finite sizes in m^3 are "
-                    "required, or an empty list for the engine reference volumes")
+                len(value) != spec.size or not all(low <= v <= high for v in value)):
+            return (f"{name} {shown(list(value))}: {spec.size} sizes of {low:g}..{high:g} m^3 "
+                    "are required, or an empty list for the engine reference volumes")
         return None
     return f"{name}: unsupported parameter kind {spec.kind}"  # pragma: no cover
 

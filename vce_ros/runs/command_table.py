@@ -42,7 +42,9 @@ TYPES = {"fuel_flow": "std_msgs/msg/Float64", "nozzle_area": "std_msgs/msg/Float
          "nozzle_exit_ratio": "std_msgs/msg/Float64", "cdfs_igv_angle": "std_msgs/msg/Float64",
          "fvabi_area": "std_msgs/msg/Float64", "rvabi_area": "std_msgs/msg/Float64"}
 MODEL_TIME_CLOCKS = ("sim", "offline")  # run metadata clocks whose log times are model time
-MAX_EVENTS = 1_000_000  # commands in a table handed over on ~/play (about 30 MB of text)
+# commands in a table: handed over on ~/play (about 15 MB of text; parsed, 200 bytes each),
+# read from a run file or sampled from a scenario
+MAX_EVENTS = 500_000
 MAX_TABLE_S = 1e6  # s, the latest command time of a handed-over table
 
 
@@ -114,6 +116,9 @@ class CommandTable:
                 continue
             if schema and schema != TYPES[name]:
                 raise RunFileError(f"{path}: {topic} has type {schema}, expected {TYPES[name]}")
+            if len(events) >= MAX_EVENTS:
+                raise RunFileError(f"{path}: more than {MAX_EVENTS} command messages; a table "
+                                   "holds at most that many")
             try:
                 events.append((t_ns, name, decode_cdr(TYPES[name], message.data)))
             except InputError as exc:
@@ -151,6 +156,12 @@ class CommandTable:
         of the grid up to the scenario's duration (linear between table points).
         """
         n = int(math.floor(scenario.duration * rate_hz + 1e-9))
+        per_instant = (len(scenario.tables) + 1  # the tables and the mode, the ambient if it moves
+                       + len(scenario.ambient_tables) * scenario.ambient_changes)
+        if (n + 1) * per_instant > MAX_EVENTS:
+            raise InputError(f"{scenario.name} at {rate_hz:g} Hz makes {(n + 1) * per_instant} "
+                             f"commands; a table holds at most {MAX_EVENTS} (a lower "
+                             "--rate-hz)")
         events = []
         for k in range(n + 1):
             t_s = k / rate_hz
@@ -175,7 +186,9 @@ class CommandTable:
         if not 0 < len(events) <= MAX_EVENTS:
             raise InputError(f"a command table holds {len(events)} events; allowed "
                              f"1..{MAX_EVENTS}")
-        return cls.from_events([_checked_event(e) for e in events], str(doc.get("name", "")))
+        checked, name = [_checked_event(e) for e in events], str(doc.get("name", ""))
+        del doc, events  # the parsed lists (about 100 bytes an event) go before the table
+        return cls.from_events(checked, name)
 
     def to_text(self, name: str = "") -> str:
         """This table as the JSON text ``from_text`` reads (``~/play`` of ``vce_plant``)."""

@@ -13,6 +13,8 @@ from vce_ros.engine.inputs import check_choice
 from vce_ros.runs.command_table import command_of_topic
 from vce_ros.runs.runlog import RunFileError, decode_message, message_class, read_messages
 
+MAX_MESSAGES = 1_000_000  # messages a playlist holds (in memory: about 200 bytes each)
+
 
 @dataclass
 class Playlist:
@@ -55,6 +57,10 @@ def load_playlist(path, topics: str = "commands", namespace: str = "/vce") -> Pl
             continue
         where = f"{path}: {channel.topic} at log time {message.log_time} ns"
         decode_message(message.data, message_class(schema.name, where), where)
+        if len(raw) >= MAX_MESSAGES:
+            raise RunFileError(f"{path}: more than {MAX_MESSAGES} messages to replay; allowed "
+                               "at most that many (--topics commands, or a recording split by "
+                               "record_max_duration_s)")
         raw.append((message.log_time, channel.topic, schema.name, message.data))
     if not raw:
         raise RunFileError(f"{path}: no {'command ' if topics == 'commands' else ''}messages "

@@ -59,6 +59,7 @@ from vce_ros.engine import vocabulary
 from vce_ros.plant import limits, param_table
 from vce_ros.engine.definition import portable_path
 from vce_ros.engine.inputs import InputError, shown
+from vce_ros.engine.output_files import open_output
 from vce_ros.engine.solvers.flowpath import TRACE, U_MSV
 from vce_ros.engine.solvers.simulation import RunResult, Simulation
 from vce_ros.engine.vocabulary import AMBIENT_COMMANDS, GEOMETRY_COMMANDS, REHEAT_COMMANDS
@@ -148,8 +149,9 @@ class RecordedRun(RunResult):
 
 def run_to_file(engine, scenario, path, solver="improved", step=None, volumes=None,
                 publish_rate=100.0, stations=param_table.DEFAULT_STATIONS, namespace=NAMESPACE,
-                extra_metadata=None, devices="none", devices_file="", faults=()):
-    """Run ``scenario`` and write the run file ``path``.
+                extra_metadata=None, devices="none", devices_file="", faults=(),
+                overwrite=False):
+    """Run ``scenario`` and write the run file ``path`` (an existing one only ``overwrite``).
 
     ``devices`` (``plant.offline.DEVICES``): ``none``, or ``ideal``/``modelled`` devices
     (``devices_file``) with the fault lines ``faults``; the file then also has the actuator
@@ -180,7 +182,7 @@ def run_to_file(engine, scenario, path, solver="improved", step=None, volumes=No
     fault_changes = -1
     t0 = time.perf_counter()
     flush_every = max(1, int(round(FLUSH_PERIOD_S * publish_rate)))  # instants a chunk
-    with RunLog(path, metadata, flush_period_s=math.inf) as log:
+    with RunLog(path, metadata, flush_period_s=math.inf, overwrite=overwrite) as log:
         _add_topics(log, ns, outputs, scenario, stations, dev)
         next_diag = 0
         for j in drive.instants():
@@ -283,8 +285,11 @@ class _Recovery:
                      record.log_time if t1 is None else max(t1, record.log_time)]
 
 
-def recover(src, out=None):
+def recover(src, out=None, overwrite=False):
     """Rewrite run file ``src`` whole into ``out``: every intact chunk, a summary and footer.
+
+    ``out`` is a new file, or an existing one only with ``overwrite`` (never a symbolic
+    link's target: ``engine.output_files``).
 
     Damaged chunks (CRC, compression) are skipped and counted; reading stops at a torn or
     damaged record (the rest of the file cannot be framed). Every message read is kept as it
@@ -295,8 +300,7 @@ def recover(src, out=None):
     if out.resolve() == Path(src).resolve():
         raise InputError(f"recover: OUT must differ from FILE ({src})")
     first = next(records(src, emit_chunks=True, on_damage=lambda error: None), None)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    with open(out, "wb") as f:
+    with open_output(out, "recover OUT", overwrite, binary=True) as f:
         writer = Writer(f)
         writer.start(first.profile if isinstance(first, Header) else "ros2",
                      f"vce_ros {__version__} recover")

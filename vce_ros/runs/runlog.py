@@ -55,6 +55,7 @@ MCAP/rosbag2 layout); the reader side is in ``mcap_records``.
 from __future__ import annotations
 
 import contextlib
+import glob
 import json
 import os
 import re
@@ -96,6 +97,8 @@ from rclpy.qos import (
 from rclpy.serialization import deserialize_message, serialize_message
 
 from vce_ros import __version__
+from vce_ros.engine.inputs import InputError, shown
+from vce_ros.engine.output_files import OVERWRITE_OPTION, output_fd
 from vce_ros.runs.cdr import joint_state_end
 from vce_ros.runs.sample_frame import MESSAGE_HEAD, RECORD_HEAD, SampleFrame, scatter
 from vce_ros.runs.mcap_records import (  # noqa: F401 - the reader side, re-exported
@@ -307,10 +310,9 @@ class _McapFile:
 
     _ROW = 7  # chunk offset, chunk length, message index length, start, end, sizes (2)
 
-    def __init__(self, path: Path, head: bytes):
-        path.parent.mkdir(parents=True, exist_ok=True)
+    def __init__(self, path: Path, head: bytes, overwrite: bool, option: str):
         self.path = path
-        self._fd = os.open(path, os.O_RDWR | os.O_CREAT | os.O_TRUNC, 0o666)
+        self._fd = output_fd(path, "run file", overwrite, option, os.O_RDWR)
         self._end = 0  # where the tail starts
         self._rows = array("Q")
         self.counts: dict[int, int] = {}  # channel id -> messages in this file
@@ -451,8 +453,14 @@ class RunLog:
     def __init__(self, path: str | os.PathLike, metadata: dict,
                  flush_period_s: float = FLUSH_PERIOD_S,
                  max_bytes: int = 0, max_duration_s: float = 0.0, background: bool = False,
-                 log_time_offset_ns: int = 0):
-        """Create ``path`` (and parents); write the header and the ``vce_ros_run`` metadata.
+                 log_time_offset_ns: int = 0, overwrite: bool = False,
+                 option: str = OVERWRITE_OPTION):
+        """Create ``path``; write the header and the ``vce_ros_run`` metadata.
+
+        ``path`` (and a split part) is created as ``engine.output_files`` creates outputs:
+        an existing file is refused unless ``overwrite`` (``option`` names how to ask for
+        it in the refusal, an ``InputError``), a symbolic link always, and only its own
+        folder is made.
 
         ``log_time_offset_ns`` is added to every time given (a sim-clock plant's model time
         becomes a date: its start's UTC time plus model time; header stamps are not touched).
@@ -480,6 +488,9 @@ class RunLog:
         self.paths: list[Path] = []
         self.error = ""  # why writing stopped (a full disk ...): the files are whole up to it
         self.dropped = 0  # messages not written since
+        self._overwrite, self._option = overwrite, option
+        if (max_bytes or max_duration_s) and not overwrite:
+            self._refuse_old_parts()
         self._reset_chunk()
         self._open_file()
         self._last_flush = time.monotonic()
@@ -494,17 +505,29 @@ class RunLog:
         """True once ``close()`` has been called."""
         return self._closed
 
+    def _part_path(self, n: int) -> Path:
+        """Path of split part ``n`` (0: the name asked for)."""
+        return self._base.with_name(f"{self._base.stem}_{n}{self._base.suffix}") if n \
+            else self._base
+
+    def _refuse_old_parts(self) -> None:
+        """InputError when a split part of an earlier run is there (it would stop the run)."""
+        old = next(self._base.parent.glob(f"{glob.escape(self._base.stem)}_[0-9]*"
+                                          f"{glob.escape(self._base.suffix)}"), None)
+        if old is not None:
+            raise InputError(f"run file part {shown(str(old))} of an earlier run exists; give "
+                             f"{self._option} to replace the parts, or another path")
+
     def _open_file(self) -> None:
         """Start the next file: header, metadata, every schema and channel so far."""
-        n = len(self.paths)
-        path = self._base.with_name(f"{self._base.stem}_{n}{self._base.suffix}") if n \
-            else self._base
+        path = self._part_path(len(self.paths))
         header = _MAGIC + _encode(Header(profile="ros2", library=f"vce_ros {__version__}"))
         self._metadata_index = MetadataIndex(offset=len(header), length=len(self._metadata),
                                              name=METADATA_NAME)
         known = [*self._schemas.values(), *(c.record for c in self._channels.values())]
         self._out = _McapFile(path, header + self._metadata
-                              + b"".join(_encode(r) for r in known))
+                              + b"".join(_encode(r) for r in known), self._overwrite,
+                              self._option)
         self.paths.append(path)
 
     def add_topic(self, topic: str, msg_type: Any, qos: QoSProfile) -> None:
@@ -792,8 +815,8 @@ class RunLog:
         """
         try:
             yield
-        except OSError as exc:
+        except (OSError, InputError) as exc:  # InputError: a split part cannot be created
             if not self.error:
-                self.error = f"{exc.strerror or exc} ({self._out.path.name})"
+                self.error = f"{getattr(exc, 'strerror', None) or exc} ({self._out.path.name})"
             self.message_count -= messages
             self.dropped += messages

@@ -24,11 +24,13 @@ from vce_ros.engine.definition import load_engine
 from vce_ros.engine.executor import Executor
 from vce_ros.engine.health import HEALTH_KEYS, with_health
 from vce_ros.engine.inputs import InputError
+from vce_ros.engine.output_files import open_output, output_dir
 from vce_ros.engine.scenario import Scenario
 from vce_ros.engine.solvers.flowpath import TRACE
 from vce_ros.engine.solvers.simulation import DEFAULT_STEP, run_scenario
 from vce_ros.engine.thermo.atmosphere import AMBIENT
 from vce_ros.runs.runfile import run_to_file
+from vce_ros.tools.cluster_args import add_scheduler_arguments, cluster_security
 from vce_ros.tools.batch_faults import SENSED_COLUMNS, case_devices, run_with_devices
 from vce_ros.tools.volume_args import resolve_volumes
 from vce_ros.tools.study import DEFAULT_SOLVER, Study
@@ -98,7 +100,7 @@ def run_case(case):
         if case["keep"] == "all" or (case["keep"] == "failed" and failures):
             name = f"case_{case['case']:05d}.mcap"
             run_to_file(engine, scen, os.path.join(case["keep_dir"], name), solver, step, vols,
-                        devices=devices, faults=lines)
+                        devices=devices, faults=lines, overwrite=True)  # run_batch's folder
             row["run_file"] = os.path.join(os.path.basename(case["keep_dir"]), name)
     except (InputError, ValueError, ArithmeticError) as exc:  # no trim there, ...
         row.update(ok=False, reason=str(exc))
@@ -120,19 +122,20 @@ class TableWriter:
 
     ROW_GROUP = 256
 
-    def __init__(self, path):
+    def __init__(self, path, overwrite=False):
+        """Create the table ``path``: a new file, or an existing one with ``overwrite``."""
         self.path, self.rows = str(path), 0
-        os.makedirs(os.path.dirname(os.path.abspath(self.path)), exist_ok=True)
-        if self.path.endswith(".parquet"):
+        parquet = self.path.endswith(".parquet")
+        self._fh = open_output(self.path, "table", overwrite, binary=parquet)
+        if parquet:
             import pyarrow as pa
             import pyarrow.parquet as pq
             kinds = {int: pa.int64(), float: pa.float64(), str: pa.string(), bool: pa.bool_()}
             self._schema = pa.schema([(k, kinds[t]) for k, t in COLUMNS.items()])
             self._pa, self._buffer = pa, []
-            self._parquet = pq.ParquetWriter(self.path, self._schema)
+            self._parquet = pq.ParquetWriter(self._fh, self._schema)
             self._csv = None
         else:
-            self._fh = open(self.path, "w", newline="", encoding="utf-8")
             self._csv = csv.writer(self._fh, lineterminator="\n")
             self._csv.writerow(COLUMNS)
 
@@ -154,11 +157,10 @@ class TableWriter:
 
     def close(self):
         """Write what is buffered and close the file."""
-        if self._csv is not None:
-            self._fh.close()
-        else:
+        if self._csv is None:
             self._flush()
             self._parquet.close()
+        self._fh.close()
 
 
 def _beside(study, path):
@@ -176,23 +178,25 @@ def _tasks(study, engine, keep_dir):
         yield dict(case, engine=engine, keep=keep if keep_dir else "none", keep_dir=keep_dir)
 
 
-def run_batch(study, table, workers=1, scheduler=None):
+def run_batch(study, table, workers=1, scheduler=None, overwrite=False, security=None):
     """Run every case of ``study`` into ``table``; returns the JSON-ready summary.
 
     Run files asked for by the study's ``keep`` go to ``<table without suffix>_runs/``
-    (the table's ``run_file`` column names them relative to the table's folder).
+    (the table's ``run_file`` column names them relative to the table's folder). The table
+    and that folder are new, or replaced with ``overwrite`` (``engine.output_files``).
+    ``security``: the TLS of a Dask ``scheduler`` (``engine.executor.tls_security``).
     """
     engine = study.engine and os.path.join(study.base_dir, study.engine)
     for scen in {c["scenario"] for c in study.cases()}:  # a bad file: refused before the run
         _scenario(_beside(study, scen), engine)
     keep_dir = "" if study.keep == "none" else os.path.splitext(table)[0] + "_runs"
-    if keep_dir:
-        os.makedirs(keep_dir, exist_ok=True)
+    writer = TableWriter(table, overwrite)
     t0 = time.perf_counter()
     waiting, next_case, failed, kept = {}, 0, 0, 0
-    writer = TableWriter(table)
     try:
-        with Executor(workers, scheduler) as ex:
+        if keep_dir:
+            output_dir(keep_dir, "kept run files", overwrite)
+        with Executor(workers, scheduler, security) as ex:
             for i, row in ex.imap(run_case, _tasks(study, engine, keep_dir)):
                 waiting[i] = row
                 while next_case in waiting:  # in case order: the table is the same each time
@@ -217,9 +221,8 @@ def add_batch_arguments(b):
                    "the study's table)")
     b.add_argument("--workers", type=int, default=os.cpu_count() or 1,
                    help="local worker processes")
-    b.add_argument("--scheduler", default=None, metavar="ADDRESS",
-                   help="run on the Dask cluster of this scheduler (tcp://host:port) instead "
-                   "(default: the local pool)")
+    add_scheduler_arguments(b, "run on the Dask cluster of this scheduler instead "
+                            "(default: the local pool)")
 
 
 def show_batch(out):
@@ -240,4 +243,5 @@ def run_batch_args(args):
                          "study's table")
     if not table.endswith((".csv", ".parquet")):
         raise InputError(f"--out {table!r}: a file ending in .csv or .parquet is required")
-    return run_batch(study, table, args.workers, args.scheduler)
+    return run_batch(study, table, args.workers, args.scheduler, args.overwrite,
+                     cluster_security(args))

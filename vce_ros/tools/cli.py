@@ -16,6 +16,8 @@ import signal
 import sys
 
 from vce_ros.engine.inputs import InputError, check_number
+from vce_ros.engine.output_files import (OVERWRITE_OPTION, check_output, open_output,
+                                         output_dir)
 from vce_ros.engine.resources import config_path, packaged_scenarios
 from vce_ros.engine.vocabulary import DEFAULT_STEP, SOLVERS
 from vce_ros.plant.node_cli import HelpFormatter
@@ -27,6 +29,10 @@ DESCRIPTION = ("Offline work with the engine model, no ROS graph: steady operati
                "scenario runs and run files, benchmarks, volume tuning, run-file comparison, "
                "the paper report and linear models. A human summary, or one JSON object with "
                "--json.")
+WRITERS = ("run", "compare", "recover", "paper", "batch", "linearize")  # take --overwrite
+OVERWRITE_HELP = ("replace output files that exist (without it an existing file, or a "
+                  "folder with files, is refused; a symbolic link is refused either way)")
+MAX_REPEATS = 1000  # timed runs of vce_sim bench, per solver
 STEADY_META = ("solver", "converged", "residual", "reason", "settle_time_s", "inputs")
 
 
@@ -88,13 +94,15 @@ def cmd_run(args):
     scenario_faults(scen)  # refused as vce_scenario refuses it
     faults = list(scen.fault_lines) + list(args.fault or [])
     devices = devices_for(args.devices, faults)
+    if args.csv:  # refused before the run, not after it
+        check_output(args.csv, "--csv", args.overwrite)
     info = sensed = None
     if args.out:
         stations = args.stations.split(",") if args.stations else None
         result = run_to_file(
             engine, scen, args.out, args.solver, args.step, args.volumes, args.publish_rate,
             **({"stations": stations} if stations else {}), devices=devices,
-            devices_file=args.devices_file, faults=faults)
+            devices_file=args.devices_file, faults=faults, overwrite=args.overwrite)
         info = result.info
     elif devices != "none":
         result = run_with_devices(engine, scen, args.solver, args.step, args.volumes, devices,
@@ -113,7 +121,8 @@ def cmd_run(args):
     if sensed is not None:
         out["sensed"] = sensed
     if args.csv:
-        np.savetxt(args.csv, rows, delimiter=",", header=",".join(TRACE), comments="")
+        with open_output(args.csv, "--csv", args.overwrite) as fh:
+            np.savetxt(fh, rows, delimiter=",", header=",".join(TRACE), comments="")
         out["csv"] = args.csv
     if info is not None:
         out["out"] = info
@@ -122,8 +131,8 @@ def cmd_run(args):
 
 def cmd_bench(args):
     """Median time of one model step on the E2 transient, per solver."""
-    if args.repeats < 1:
-        raise InputError(f"--repeats {args.repeats}: at least 1 timed run is required")
+    if not 1 <= args.repeats <= MAX_REPEATS:
+        raise InputError(f"--repeats {args.repeats}: allowed 1..{MAX_REPEATS} timed runs")
     from vce_ros.engine.definition import load_engine
     from vce_ros.engine.scenario import Scenario
     from vce_ros.engine.solvers.simulation import bench
@@ -142,22 +151,24 @@ def cmd_compare(args):
     from vce_ros.tools.compare import compare, plot
 
     check_number("--settled-s", args.settled_s, 0.001, 1e6, "s")
+    if args.plots:  # refused before the comparison, not after it
+        output_dir(args.plots, "--plots", args.overwrite)
     out, run_a, run_b = compare(args.a, args.b, args.settled_s, args.state_time)
     if args.plots:
-        out["plots"] = plot(run_a, run_b, args.plots)
+        out["plots"] = plot(run_a, run_b, args.plots, args.overwrite)
     return out
 
 
 def cmd_recover(args):
     """Rewrite a (killed or damaged) run file whole (vce_ros.runs.runfile.recover)."""
     from vce_ros.runs.runfile import recover
-    return recover(args.file, args.out)
+    return recover(args.file, args.out, args.overwrite)
 
 
 def cmd_paper(args):
     """Rerun the paper's experiments E1-E6 (vce_ros.tools.paper) and write the report."""
     from vce_ros.tools.paper import run_paper
-    return run_paper(args.outdir, args.quick, args.engine)
+    return run_paper(args.outdir, args.quick, args.engine, args.overwrite)
 
 
 def _lazy(target):
@@ -306,6 +317,8 @@ def _parsers(only=None):
         q = sub.add_parser(name, help=text, description=text)
         if only is None or name == only:
             _function(arguments)(q)
+            if name in WRITERS:
+                q.add_argument(OVERWRITE_OPTION, action="store_true", help=OVERWRITE_HELP)
             q.add_argument("--json", action="store_true", help="print one JSON object")
             q.set_defaults(func=_function(func), show=_function(show))
     return p, sub

@@ -54,11 +54,13 @@ from __future__ import annotations
 import json
 import math
 import os
+from array import array
 from collections import defaultdict
 
 import numpy as np
 from vce_ros.engine.definition import load_engine
 from vce_ros.engine.inputs import InputError
+from vce_ros.engine.output_files import output_dir
 from vce_ros.engine.tuning import cooperating
 from vce_ros.engine.vocabulary import COMPONENTS
 from vce_ros.runs.outputs import is_device_topic
@@ -94,6 +96,11 @@ LABELS = {"nl_rpm": "nL (rpm)", "nh_rpm": "nH (rpm)", "w2_kg_s": "W2 (kg/s)",
 SCALE = {"pt3_pa": 1e-3, "pt6_pa": 1e-3, "thrust_n": 1e-3}
 
 
+# signal values a compared file may hold (both files' series in memory: 16 bytes a value
+# while read, 16 once sorted; a 100 Hz plant run gives about 2,600 a second)
+MAX_SIGNAL_VALUES = 5_000_000
+
+
 class RunFile:
     """The series of one run file: ``series[name] = (t_s, values)`` relative to the origin."""
 
@@ -101,7 +108,8 @@ class RunFile:
         self.path = str(path)
         metadata = {}
         wanted = dict(SIGNALS, **LINE_SIGNALS)
-        raw = defaultdict(list)
+        raw = defaultdict(lambda: (array("Q"), array("d")))  # name -> (log times ns, values)
+        kept = 0
         self.topics = {}
         first_any = first_cmd = None
         ns = None
@@ -129,11 +137,16 @@ class RunFile:
             if name is None:
                 continue
             value = _value(path, topic, t, schema, wanted[name][1], message.data)
-            if name.startswith("line_"):
-                raw["wc_" + name[5:]].append((t, value[0]))
-                raw["pr_" + name[5:]].append((t, value[1]))
-            else:
-                raw[name].append((t, value))
+            pairs = ((("wc_" + name[5:], value[0]), ("pr_" + name[5:], value[1]))
+                     if name.startswith("line_") else ((name, value),))
+            kept += len(pairs)
+            if kept > MAX_SIGNAL_VALUES:
+                raise RunFileError(f"{path}: more than {MAX_SIGNAL_VALUES} signal values to "
+                                   "compare; allowed at most that many a file (a shorter "
+                                   "run, or a recording split by record_max_duration_s)")
+            for series, v in pairs:
+                raw[series][0].append(t)
+                raw[series][1].append(v)
         if first_any is None:
             raise RunFileError(f"{path}: no messages")
         self.metadata = metadata.get(METADATA_NAME, {})
@@ -143,11 +156,11 @@ class RunFile:
         self.origin_ns = first_cmd if first_cmd is not None else first_any
         self.origin = "first command" if first_cmd is not None else "first message"
         self.series = {}
-        for name, pairs in raw.items():
-            arr = np.array(pairs, dtype=float)
-            t = (arr[:, 0] - self.origin_ns) * 1e-9 - self.lag_s
+        for name, (times, values) in raw.items():
+            t = (np.frombuffer(times, np.uint64).astype(float) - self.origin_ns) * 1e-9 \
+                - self.lag_s
             order = np.argsort(t, kind="stable")
-            t, v = t[order], arr[order, 1]
+            t, v = t[order], np.frombuffer(values, float)[order]
             keep = np.append(t[1:] != t[:-1], True)  # last value of a repeated stamp
             self.series[name] = (t[keep], v[keep])
         self.keys = {name: _keys(t) for name, (t, _) in self.series.items()}
@@ -425,14 +438,17 @@ def _mixer_panels(a, b, labels):
     return panels
 
 
-def plot(a, b, outdir):
+def plot(a, b, outdir, overwrite=False):
     """Write fig10_time_histories.png, mixer_ratios.png, fan_cooperating_line.png.
+
+    ``outdir`` is new or empty, or its files are replaced with ``overwrite``
+    (``engine.output_files.output_dir``).
 
     Returns the paths written (no fan figure when neither file has the fan line).
     """
     from vce_ros.tools import plots  # matplotlib: only when plotting
 
-    os.makedirs(outdir, exist_ok=True)
+    output_dir(outdir, "--plots", overwrite)
     labels = legend_labels(a, b)
     files = [plots.paired_figure(_history_panels(a, b, labels), 2,
                                  os.path.join(outdir, "fig10_time_histories.png"),

@@ -23,6 +23,7 @@ import numpy as np
 
 from vce_ros.engine.definition import load_engine
 from vce_ros.engine.inputs import InputError
+from vce_ros.engine.output_files import output_folder
 from vce_ros.engine.resources import config_path
 from vce_ros.engine.solvers.flowpath import AUX, S4, TT
 from vce_ros.engine.scenario import Scenario
@@ -165,7 +166,7 @@ def _end(plant, wait_s):
 
 def live_demo(domain_id, bag_dir):
     """Plant + E2 scenario over DDS, recorded; prints the summary. Returns an exit code."""
-    os.makedirs(bag_dir, exist_ok=True)
+    output_folder(bag_dir, "demo run files")
     stamp = datetime.datetime.now().strftime("%Y%m%d_%H%M%S")
     bag = os.path.join(bag_dir, f"demo_e2_improved_{stamp}.mcap")
     env = _child_env(domain_id)

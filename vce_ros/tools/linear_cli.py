@@ -3,9 +3,11 @@ import numpy as np
 
 from vce_ros.engine.definition import load_engine
 from vce_ros.engine.inputs import InputError, shown
+from vce_ros.engine.output_files import check_output
 from vce_ros.engine.tuning import linear
 from vce_ros.tools.condition_args import add_condition_arguments, conditions_from, report_capped
 
+MAX_SWEEP = 1000  # fuel flows of a --sweep (one trim and linearisation each)
 ONE_OF = "one of --fuel-flow, --thrust, --sweep is required"
 
 
@@ -36,11 +38,15 @@ def sweep_fuel_flows(text):
     if not flows:
         raise InputError(f"sweep {shown(text)}: give fuel flows in kg/s separated by commas, "
                          "e.g. 0.8,1.2,1.588")
+    if len(flows) > MAX_SWEEP:
+        raise InputError(f"sweep of {len(flows)} fuel flows; at most {MAX_SWEEP} are allowed")
     return flows
 
 
 def run_linearize(args):
     """Linear model(s) for the parsed arguments; returns the JSON-ready result."""
+    if args.npz:  # refused before the work, not after it
+        check_output(args.npz, "--npz", args.overwrite)
     engine = load_engine(args.engine)
     cond = conditions_from(engine, args, engine.design_fuel_flow)
     if args.sweep is not None:
@@ -58,7 +64,8 @@ def run_linearize(args):
         out = {"solver": args.solver, "thrust_target_n": args.thrust, **models[0].to_json()}
     report_capped("vce_sim linearize", cond, models[0].trim["geometry"])  # fuel moves no cap
     if args.npz:
-        linear.save_models_npz(args.npz, models, stacked=args.sweep is not None)
+        linear.save_models_npz(args.npz, models, stacked=args.sweep is not None,
+                               overwrite=args.overwrite)
         out["npz"] = args.npz
     return out
 

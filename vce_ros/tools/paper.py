@@ -25,6 +25,7 @@ import numpy as np
 from vce_ros.engine.definition import load_engine
 from vce_ros.engine.resources import SCENARIO_DIR
 from vce_ros.engine.inputs import InputError
+from vce_ros.engine.output_files import open_output, output_dir
 from vce_ros.engine.scenario import Scenario
 from vce_ros.engine.solvers.flowpath import AUX, STATIONS, TRACE
 from vce_ros.engine.solvers.simulation import (bench, mixer_deviation_pct, run_scenario,
@@ -36,7 +37,7 @@ from vce_ros.runs.runfile import run_to_file
 from vce_ros.tools.compare import compare, plot
 from vce_ros.tools.paper_fidelity import fidelity_markdown, fidelity_section, paper_checks
 from vce_ros.tools.transients import study_engine
-from vce_ros.tools.plots import draw_fan_map, plt
+from vce_ros.tools.plots import draw_fan_map, plt, write_png
 
 SCEN = SCENARIO_DIR
 E1_KEYS = ("nl_rpm", "nh_rpm", "w2_kg_s", "tt4_k", "pt6_pa", "thrust_n", "sfc_kg_per_n_h")
@@ -116,9 +117,7 @@ def e1_figure(e1r, engine, outdir):
     fig.suptitle("E1 steady states, 30-100 % design fuel (cf. paper Fig. 9)")
     fig.tight_layout()
     path = os.path.join(outdir, "fig9_e1_steady.png")
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return write_png(fig, path)
 
 
 def e2(engine, outdir):
@@ -127,9 +126,9 @@ def e2(engine, outdir):
     files = {}
     for solver in ("improved", "nr"):
         files[solver] = os.path.join(outdir, f"e2_{solver}.mcap")
-        run_to_file(engine, scen, files[solver], solver, DEFAULT_STEP[solver])
+        run_to_file(engine, scen, files[solver], solver, DEFAULT_STEP[solver], overwrite=True)
     res, a, b = compare(files["improved"], files["nr"])
-    plots = plot(a, b, outdir)
+    plots = plot(a, b, outdir, overwrite=True)  # the report's folder, taken by run_paper
     _log("E2: run files and plots written")
     return {"files": files, "plots": plots, "signals": res["signals"], "J": res["J"]}
 
@@ -201,8 +200,7 @@ def e4_figures(engine, e4r, outdir):
     b.set_title("zoom")
     fig.tight_layout()
     files.append(os.path.join(outdir, "fig5_e4_steps_untuned.png"))
-    fig.savefig(files[-1], dpi=110)
-    plt.close(fig)
+    write_png(fig, files[-1])
     if not tuned:
         return files
     runs = {h: _fan_and_nl(engine, scen, "improved", h, tuned[h]) for h in steps if h in tuned}
@@ -225,8 +223,7 @@ def e4_figures(engine, e4r, outdir):
     axes[1].set_title("nL before and after tuning (cf. paper Fig. 14)")
     fig.tight_layout()
     files.append(os.path.join(outdir, "fig13_14_e4_tuned.png"))
-    fig.savefig(files[-1], dpi=110)
-    plt.close(fig)
+    write_png(fig, files[-1])
     return files
 
 
@@ -312,8 +309,7 @@ def e5(engine, quick, outdir):
     axes[3].grid(alpha=0.3)
     fig.tight_layout()
     out["plot"] = os.path.join(outdir, "e5_sfc_constant_thrust.png")
-    fig.savefig(out["plot"], dpi=110)
-    plt.close(fig)
+    write_png(fig, out["plot"])
     _log("E5: SFC at constant thrust done")
     return out
 
@@ -416,10 +412,14 @@ def _f(x):
     return "" if x is None else f"{x:.5f}"
 
 
-def run_paper(outdir, quick=False, engine_path=None):
-    """Run E1-E6 into ``outdir``; returns the report dict (``checks`` says what passed)."""
+def run_paper(outdir, quick=False, engine_path=None, overwrite=False):
+    """Run E1-E6 into ``outdir``; returns the report dict (``checks`` says what passed).
+
+    ``outdir`` is new or empty, or its files are replaced with ``overwrite``
+    (``engine.output_files.output_dir``).
+    """
     t0 = time.perf_counter()
-    os.makedirs(outdir, exist_ok=True)
+    output_dir(outdir, "paper OUTDIR", overwrite)
     engine = load_engine(engine_path)
     rep = {"quick": bool(quick), "engine": engine.name, "engine_sha256": engine.sha256,
            "paper": {k: {str(kk): vv for kk, vv in v.items()} for k, v in PAPER.items()}}
@@ -435,9 +435,9 @@ def run_paper(outdir, quick=False, engine_path=None):
     rep["checks"] = _checks(rep)
     rep["ok"] = all(c["ok"] for c in rep["checks"].values())
     rep["wall_s"] = time.perf_counter() - t0
-    with open(os.path.join(outdir, "report.json"), "w", encoding="utf-8") as fh:
+    with open_output(os.path.join(outdir, "report.json"), "report", overwrite=True) as fh:
         json.dump(rep, fh, indent=1, default=float)
-    with open(os.path.join(outdir, "report.md"), "w", encoding="utf-8") as fh:
+    with open_output(os.path.join(outdir, "report.md"), "report", overwrite=True) as fh:
         fh.write(_markdown(rep))
     rep["report"] = os.path.join(outdir, "report.md")
     _log(f"report written to {rep['report']} ({rep['wall_s']:.1f} s); "

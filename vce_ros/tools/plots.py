@@ -12,6 +12,7 @@ import matplotlib.pyplot as plt  # noqa: E402,F401  (re-exported for the report 
 import numpy as np  # noqa: E402
 
 from vce_ros.engine.components.turbomachine import Scale  # noqa: E402
+from vce_ros.engine.output_files import open_output  # noqa: E402
 from vce_ros.engine.vocabulary import Component  # noqa: E402
 
 TIME_LABEL = "model time from the first command (s)"
@@ -123,6 +124,16 @@ def save(fig, path, title):
     """Title, tight layout, write the PNG, close; returns the path."""
     fig.suptitle(title)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    return write_png(fig, path)
+
+
+def write_png(fig, path, dpi=110):
+    """Write ``fig`` as the PNG ``path`` and close it; returns the path.
+
+    ``path`` lies in an output folder already taken by ``engine.output_files.output_dir``
+    (new, empty or to be overwritten): a file there is replaced, a symbolic link refused.
+    """
+    with open_output(path, "plot", overwrite=True, binary=True) as fh:
+        fig.savefig(fh, format="png", dpi=dpi)
     plt.close(fig)
     return path

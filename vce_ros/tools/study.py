@@ -11,7 +11,8 @@ A study names its factors and how they vary::
       n: 10
       seed: 1
       ranges: {ambient.altitude_m: [0.0, 3000.0]}
-    table: fan_wear.csv             # .csv or .parquet (--out overrides)
+    table: fan_wear.csv             # .csv or .parquet inside the study's folder (--out
+                                    # writes elsewhere)
     keep: failed                    # run files to keep: none, failed, all or case numbers
 
 Factors: ``scenario`` (a file or packaged name), ``solver``, ``step`` (s), ``volumes``
@@ -40,6 +41,7 @@ from vce_ros.engine.health import DELTA, HEALTH_KEYS
 from vce_ros.engine.inputs import (InputError, check_choice, check_number, clip, kind_of,
                                    mapping, read_yaml, shown)
 from vce_ros.engine.solvers.simulation import MAX_STEP_S, SOLVERS, STEP_RANGE_S
+from vce_ros.engine.solvers.steppers import VOLUME_RANGE_M3
 from vce_ros.engine.scenario import MAX_DURATION_S
 from vce_ros.engine.thermo.atmosphere import AMBIENT
 from vce_ros.devices.faults import ACTUATOR_KINDS, SENSOR_KINDS
@@ -93,7 +95,7 @@ def check_factor(where, name, value):
         if value in ("reference", "adaptive"):
             return value
         if isinstance(value, list) and value:
-            return [check_number(f"{where} volumes[{i}]", v, 1e-6, 1000.0, "m^3")
+            return [check_number(f"{where} volumes[{i}]", v, *VOLUME_RANGE_M3, "m^3")
                     for i, v in enumerate(value)]
         raise InputError(f"{where} volumes is {kind_of(value)}; allowed: reference, adaptive "
                          "or a list of sizes in m^3")
@@ -134,6 +136,10 @@ class Study:
                 TABLE_KINDS)):
             raise InputError(f"{where}: table {shown(self.table)}: a file ending in "
                              f"{' or '.join(TABLE_KINDS)} is required")
+        if self.table and not _inside_folder(self.table):
+            raise InputError(f"{where}: table {shown(self.table)}: a path inside the study's "
+                             "folder is required (relative, no '..' above it; --out writes "
+                             "elsewhere)")
         self.keep = self._keep(doc.get("keep", "none"), where)
         if len(self) > MAX_CASES:
             raise InputError(f"{where}: {len(self)} cases; at most {MAX_CASES} are allowed")
@@ -196,6 +202,12 @@ class Study:
         if isinstance(self.keep, frozenset):
             return case_number in self.keep
         return self.keep == "all" or (self.keep == "failed" and failed)
+
+
+def _inside_folder(path):
+    """True when the relative ``path`` stays inside the folder it is relative to."""
+    parts = os.path.normpath(path).split(os.sep)
+    return not os.path.isabs(path) and parts[0] != ".."
 
 
 def _check_step(where, case):

@@ -1,6 +1,12 @@
 """``vce_sim tune``: PSO tuning of the virtual volumes for one step (engine.tuning.adaptive)."""
+from vce_ros.engine.executor import MAX_WORKERS
 from vce_ros.engine.inputs import InputError
 from vce_ros.engine.tuning import adaptive
+from vce_ros.tools.cluster_args import add_scheduler_arguments, cluster_security
+
+PARTICLES = (1, 1000)  # --particles: the swarm evaluated each iteration
+ITERATIONS = (0, 10000)  # --iterations (the work is particles x (iterations + 1) runs)
+WORKERS = (1, MAX_WORKERS)  # --workers: local processes
 
 
 def add_tune_arguments(t):
@@ -11,9 +17,8 @@ def add_tune_arguments(t):
     t.add_argument("--seed", type=int, default=adaptive.DEFAULT_SEED)
     t.add_argument("--workers", type=int, default=adaptive.DEFAULT_WORKERS,
                    help="processes evaluating the swarm (1: in this process)")
-    t.add_argument("--scheduler", default=None, metavar="ADDRESS",
-                   help="evaluate the swarm on this Dask scheduler (tcp://host:port) instead "
-                   "(default: --workers local processes)")
+    add_scheduler_arguments(t, "evaluate the swarm on this Dask scheduler instead "
+                            "(default: --workers local processes)")
     t.add_argument("--scenario", default=None, help="scenario YAML (default: E4)")
     t.add_argument("--lag-weight", type=float, default=adaptive.DEFAULT_LAG_WEIGHT,
                    help="J per ms of nL+nH lag subtracted in the objective (0: J alone)")
@@ -24,10 +29,14 @@ def add_tune_arguments(t):
 
 def run_tune(args):
     """Run the tuning for the parsed arguments; returns the JSON-ready result."""
-    if args.particles < 1 or args.iterations < 0 or args.workers < 1:
-        raise InputError("--particles >= 1, --iterations >= 0 and --workers >= 1 are required")
+    for name, value, (low, high) in (("--particles", args.particles, PARTICLES),
+                                     ("--iterations", args.iterations, ITERATIONS),
+                                     ("--workers", args.workers, WORKERS)):
+        if not low <= value <= high:
+            raise InputError(f"{name} {value}: allowed {low}..{high}")
+    security = cluster_security(args)
     return adaptive.tune(args.step, args.particles, args.iterations, args.seed,
                          scenario=args.scenario, engine_path=args.engine,
                          workers=args.workers, progress=False if args.no_progress else None,
                          lag_weight=args.lag_weight, nr_weight=args.nr_weight,
-                         scheduler=args.scheduler)
+                         scheduler=args.scheduler, security=security)

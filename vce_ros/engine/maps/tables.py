@@ -153,17 +153,17 @@ def _parse(path, text):
             try:
                 float(first)
             except ValueError:
-                raise _err(
-                    path, first, f"line {lineno}: unknown keyword",
+                raise _err(  # the line is not quoted: the file may not be a map at all
+                    path, "(none)", f"line {lineno}: its first word is not a keyword",
                     ", ".join(_HEADER_KEYS + _COMP_BLOCKS)) from None
             raise _err(path, "(none)", f"line {lineno}: numbers before any block keyword",
                        "numbers only after a block keyword")
         row = []
-        for tok in tokens:
+        for word, tok in enumerate(tokens, start=1):
             try:
                 row.append(float(tok))
             except ValueError:
-                raise _err(path, current, f"line {lineno}: {shown(tok)} is not a number",
+                raise _err(path, current, f"line {lineno}: word {word} is not a number",
                            "whitespace-separated numbers, or a block keyword "
                            + "/".join(_COMP_BLOCKS)) from None
         blocks[current].append(row)

@@ -30,6 +30,7 @@ HEALTH_HOLD_S = 0.05  # a scenario's health tables are held this long in a run (
 # a scenario's flight condition is held this long (s): a climb at 200 m/s moves 2 m, Mach
 # at 0.05/s moves 5e-4 in that time; the ambient is set outside the per-step kernels
 AMBIENT_HOLD_S = 0.01
+MAX_RUN_STEPS = 360_000  # steps of one offline run (3600 s at 10 ms; 360 bytes a step)
 __all__ = ["TRACE", "Simulation", "run_scenario", "mixer_deviation_pct", "settle", "settle_at",
            "bench"]
 
@@ -334,6 +335,16 @@ class RunResult:
     step_us: float       # median wall time of one model step, us
 
 
+def run_steps(duration_s, step_s):
+    """Model steps of a run of ``duration_s`` at ``step_s`` (s); InputError beyond the limit."""
+    n = int(round(duration_s / step_s))
+    if n > MAX_RUN_STEPS:
+        raise InputError(f"a run of {duration_s:g} s at a {step_s:g} s step takes {n} model "
+                         f"steps; at most {MAX_RUN_STEPS} are allowed (a larger step or a "
+                         "shorter scenario)")
+    return n
+
+
 def run_scenario(engine, scenario, solver="nr", step=None, volumes=None, chunk=200):
     """Run a scenario file's command tables with one solver; a ``RunResult``.
 
@@ -346,7 +357,7 @@ def run_scenario(engine, scenario, solver="nr", step=None, volumes=None, chunk=2
     """
     sim = Simulation(engine, solver, step, scenario.start_conditions(engine), volumes,
                      scenario.health_at(0.0, engine))
-    n = int(round(scenario.duration / sim.step_s))
+    n = run_steps(scenario.duration, sim.step_s)
     inputs = scenario.inputs(np.arange(n) * sim.step_s, engine)
     rows = np.zeros((n, N_TRACE))
     per_step, first_failure = [], ""

@@ -17,6 +17,8 @@ from vce_ros.engine.solvers.flowpath import N_TRACE
 from vce_ros.engine.solvers.status import NOT_CONVERGED, OK, STATUS_TEXT
 from vce_ros.engine.solvers.steady import kernel_model
 
+VOLUME_RANGE_M3 = (1e-6, 1000.0)  # a virtual volume's size (the duct volumes are 0.02..0.3)
+
 
 def _plain(array) -> bool:
     """True for a writeable C-contiguous 2-D float64 array (as the plant's commands and trace)."""
@@ -92,9 +94,10 @@ class VolumetricStepper:
         self.volume_labels = self.mod.VOLUME_LABELS
         vols = np.array(volumes, dtype=float)
         n = len(self.volume_labels)
-        if vols.shape != (n,) or not np.all(vols > 0) or not np.all(np.isfinite(vols)):
-            raise InputError(f"volumes {shown(list(volumes))}: {n} positive sizes in m^3 "
-                             f"({', '.join(self.volume_labels)}) are required")
+        low, high = VOLUME_RANGE_M3
+        if vols.shape != (n,) or not np.all((vols >= low) & (vols <= high)):
+            raise InputError(f"volumes {shown(list(volumes))}: {n} sizes of {low:g}..{high:g} "
+                             f"m^3 ({', '.join(self.volume_labels)}) are required")
         self.work = self.mod.new_work(vols, self.mod.initial_state(st, x_nr, msv))
         self.x, self.volumes = self.work.x, self.work.vols
         self._rows = np.zeros((0, N_TRACE))

@@ -44,6 +44,7 @@ from vce_ros.engine.resources import config_path
 from vce_ros.engine.scenario import Scenario
 from vce_ros.engine.solvers.simulation import TRACE, run_scenario
 from vce_ros.engine.solvers.improved import VOLUME_LABELS
+from vce_ros.engine.solvers.steppers import VOLUME_RANGE_M3
 
 BENCHMARK_SOLVER = "improved"
 BENCHMARK_STEP = 0.001
@@ -199,7 +200,8 @@ def _progress_bar(total, enabled):
 
 def tune(step, particles=DEFAULT_PARTICLES, iterations=DEFAULT_ITERATIONS, seed=DEFAULT_SEED,
          scenario=None, engine_path=None, workers=DEFAULT_WORKERS, progress=None,
-         lag_weight=DEFAULT_LAG_WEIGHT, nr_weight=DEFAULT_NR_WEIGHT, scheduler=None):
+         lag_weight=DEFAULT_LAG_WEIGHT, nr_weight=DEFAULT_NR_WEIGHT, scheduler=None,
+         security=None):
     """Tune the six volumes for ``step`` (s) by PSO on ``scenario`` (default E4).
 
     Returns a JSON-ready dict: step_s, volumes_m3 (label -> m^3), J_untuned, J_tuned, the
@@ -207,7 +209,8 @@ def tune(step, particles=DEFAULT_PARTICLES, iterations=DEFAULT_ITERATIONS, seed=
     before and after, evaluations, and the PSO settings. ``progress`` True/False forces the
     tqdm bar on or off (None: only on a terminal). The swarm is evaluated in this process
     (``workers`` 1), on a local pool of ``workers`` processes or on the Dask cluster at
-    ``scheduler`` (``engine.executor``): the same particles and objectives either way.
+    ``scheduler`` (``engine.executor``, with the TLS ``security``): the same particles and
+    objectives either way.
     """
     if not (1e-4 <= step <= 0.1):
         raise InputError(f"step {step!r} s outside the allowed 0.0001..0.1 s")
@@ -228,7 +231,7 @@ def tune(step, particles=DEFAULT_PARTICLES, iterations=DEFAULT_ITERATIONS, seed=
     context = (engine_path, scen, step, lag_weight, nr_weight)
     _STATE.clear()
     _STATE[_context_key(context)] = (engine, scen, bench)  # this process has them already
-    pool = Executor(workers, scheduler) if workers > 1 or scheduler else None
+    pool = Executor(workers, scheduler, security) if workers > 1 or scheduler else None
 
     def _evaluate(x):
         tasks = [(context, xi) for xi in x]
@@ -271,7 +274,7 @@ def tune(step, particles=DEFAULT_PARTICLES, iterations=DEFAULT_ITERATIONS, seed=
 
 # a row of the tuned table: its step and one volume per label (other keys are kept)
 ROW_SCHEMA = {"step_s": Num(1e-4, 0.1, "s"),
-              "volumes_m3": {k: Num(1e-6, 1000.0, "m^3") for k in VOLUME_LABELS}}
+              "volumes_m3": {k: Num(*VOLUME_RANGE_M3, "m^3") for k in VOLUME_LABELS}}
 
 
 def load_table(path=None):

@@ -29,6 +29,7 @@ import numpy as np
 
 from vce_ros.engine.definition import reference_volumes
 from vce_ros.engine.inputs import InputError, check_choice, check_number
+from vce_ros.engine.output_files import open_output
 from vce_ros.engine.solvers import improved, nr
 from vce_ros.engine.solvers.flowpath import (A_DNH, A_DNL, A_FN, A_NH, A_NL, A_SMCDFS, A_SMFAN,
                                              A_SMHPC, PT, S3, S4, TRACE, TT, U_A8, U_ALT, U_MSV,
@@ -114,8 +115,10 @@ def _named(pairs):
     return [{"name": name, "unit": unit} for name, unit in pairs]
 
 
-def save_models_npz(path, models, stacked=True):
+def save_models_npz(path, models, stacked=True, overwrite=False):
     """Write models to the ``.npz`` file ``path`` (the name as given, no suffix added).
+
+    A new file, or an existing one with ``overwrite`` (``engine.output_files``).
 
     ``stacked``: every array with a first axis over the models (a sweep); else the one
     model's arrays as they are.
@@ -124,7 +127,7 @@ def save_models_npz(path, models, stacked=True):
         values = [np.asarray(get(m), dtype=float) for m in models]
         return np.stack(values) if stacked else values[0]
     first = models[0]
-    with open(path, "wb") as fh:
+    with open_output(path, "--npz", overwrite, binary=True) as fh:
         np.savez(fh, a=stack(lambda m: m.a), b=stack(lambda m: m.b), c=stack(lambda m: m.c),
                  d=stack(lambda m: m.d),
                  x0=stack(lambda m: list(m.trim["x0"].values())),
