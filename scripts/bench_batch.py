@@ -33,7 +33,7 @@ def study(folder, cases):
 def timed(s, table, **where):
     """Wall time (s) of one batch run."""
     t0 = time.perf_counter()
-    out = run_batch(s, table, **where)
+    out = run_batch(s, table, overwrite=True, **where)  # the same table each run
     assert out["failed"] == 0, out
     return time.perf_counter() - t0
 
@@ -41,7 +41,7 @@ def timed(s, table, **where):
 def peak_kib(s, table):
     """Peak memory (KiB) the driver traced during a 2-worker run."""
     tracemalloc.start()
-    run_batch(s, table, workers=2)
+    run_batch(s, table, workers=2, overwrite=True)
     peak = tracemalloc.get_traced_memory()[1]
     tracemalloc.stop()
     return peak / 1024.0

@@ -143,7 +143,8 @@ class Driver:
 def start_plant(args, out: pathlib.Path, domain_id: int):
     """``vce_plant`` as its own process, log to out/plant.log."""
     params = ["solver:=improved", "step:=0.001", "publish_rate:=100.0",
-              f"record:={out / 'soak.mcap'}", f"record_max_duration_s:={args.split_s}"]
+              f"record:={out / 'soak.mcap'}", "record_existing:=overwrite",  # a rerun: anew
+              f"record_max_duration_s:={args.split_s}"]
     params += (["clock:=sim", "real_time_factor:=0.0"] if args.model_hours else ["clock:=wall"])
     env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id),
                ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", PYTHONUNBUFFERED="1")

@@ -113,7 +113,7 @@ def test_run_out_refuses_an_existing_file_before_the_run(tmp_path):
     out.write_bytes(b"kept")
     code, lines = vce_sim("run", "e2_fuel_cut", "--solver", "nr", "--out", out)
     assert code == 2 and len(lines) == 1, lines
-    assert str(out) in lines[0] and "--overwrite" in lines[0]
+    assert f"{out.name}' exists" in lines[0] and "--overwrite" in lines[0]
     assert out.read_bytes() == b"kept"
     code, lines = vce_sim("run", "e2_fuel_cut", "--solver", "nr", "--out", out, "--overwrite")
     assert code == 0, lines

@@ -130,6 +130,6 @@ def offline_file():
 
 @functools.cache
 def paper_report():
-    """docs/paper/report.json, written by ``vce_sim paper docs/paper``."""
+    """docs/paper/report.json, written by ``vce_sim paper docs/paper --overwrite``."""
     return json.loads((root() / "docs" / "paper" / "report.json").read_text())
 

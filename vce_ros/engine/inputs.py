@@ -48,6 +48,12 @@ def shown(value, limit=MAX_SHOWN):
     return clip(repr(value), limit)
 
 
+def shown_path(path, limit=MAX_SHOWN):
+    """A path quoted for a message: whole, or ``'...`` and its last characters (its name)."""
+    text = str(path)
+    return repr(text) if len(text) <= limit else "'..." + text[-limit + 4:] + "'"
+
+
 class InputError(ValueError):
     """Bad input: a file or a value that is refused; the message is one bounded line."""
 

@@ -22,7 +22,7 @@ import os
 import stat
 from pathlib import Path
 
-from vce_ros.engine.inputs import InputError, shown
+from vce_ros.engine.inputs import InputError, shown_path
 
 OVERWRITE_OPTION = "--overwrite"  # what a refusal of an existing file names by default
 
@@ -37,17 +37,17 @@ def output_folder(folder, what):
     if folder.is_dir():
         return folder
     if folder.exists() or folder.is_symlink():
-        raise InputError(f"{what}: {shown(str(folder))} is not a folder")
+        raise InputError(f"{what}: {shown_path(folder)} is not a folder")
     parent = folder.parent
     if not parent.is_dir():
-        raise InputError(f"{what}: folder {shown(str(parent))} does not exist (only the "
+        raise InputError(f"{what}: folder {shown_path(parent)} does not exist (only the "
                          "output's own folder is created, not a chain of folders)")
     try:
         folder.mkdir()
     except FileExistsError:
         pass
     except OSError as exc:
-        raise InputError(f"{what}: folder {shown(str(folder))} cannot be created: "
+        raise InputError(f"{what}: folder {shown_path(folder)} cannot be created: "
                          f"{exc.strerror or exc}") from None
     return folder
 
@@ -62,7 +62,7 @@ def output_dir(folder, what, overwrite=False, option=OVERWRITE_OPTION):
     """
     folder = output_folder(folder, what)
     if not overwrite and next(folder.iterdir(), None) is not None:
-        raise InputError(f"{what}: folder {shown(str(folder))} holds files of an earlier "
+        raise InputError(f"{what}: folder {shown_path(folder)} holds files of an earlier "
                          f"run; give {option} to replace them, or another folder")
     return folder
 
@@ -84,11 +84,11 @@ def output_fd(path, what, overwrite=False, option=OVERWRITE_OPTION, flags=os.O_W
     except OSError as exc:
         if exc.errno == errno.ELOOP:
             raise InputError(_link(path, what)) from None
-        raise InputError(f"{what} {shown(str(path))} cannot be written: "
+        raise InputError(f"{what} {shown_path(path)} cannot be written: "
                          f"{exc.strerror or exc}") from None
     if not stat.S_ISREG(os.fstat(fd).st_mode):  # a FIFO or device put there after the check
         os.close(fd)
-        raise InputError(f"{what} {shown(str(path))} is not a regular file")
+        raise InputError(f"{what} {shown_path(path)} is not a regular file")
     os.set_blocking(fd, True)
     return fd
 
@@ -122,13 +122,13 @@ def _refuse_special(path, what):
     if stat.S_ISLNK(st.st_mode):
         raise InputError(_link(path, what))
     if not stat.S_ISREG(st.st_mode):
-        raise InputError(f"{what} {shown(str(path))} is not a regular file")
+        raise InputError(f"{what} {shown_path(path)} is not a regular file")
 
 
 def _exists(path, what, option):
-    return f"{what} {shown(str(path))} exists; give {option} to replace it, or another path"
+    return f"{what} {shown_path(path)} exists; give {option} to replace it, or another path"
 
 
 def _link(path, what):
-    return (f"{what} {shown(str(path))} is a symbolic link: not followed; give the path of "
+    return (f"{what} {shown_path(path)} is a symbolic link: not followed; give the path of "
             "a file (a new one, or one to replace)")

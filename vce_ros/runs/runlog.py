@@ -97,7 +97,7 @@ from rclpy.qos import (
 from rclpy.serialization import deserialize_message, serialize_message
 
 from vce_ros import __version__
-from vce_ros.engine.inputs import InputError, shown
+from vce_ros.engine.inputs import InputError, shown_path
 from vce_ros.engine.output_files import OVERWRITE_OPTION, output_fd
 from vce_ros.runs.cdr import joint_state_end
 from vce_ros.runs.sample_frame import MESSAGE_HEAD, RECORD_HEAD, SampleFrame, scatter
@@ -515,7 +515,7 @@ class RunLog:
         old = next(self._base.parent.glob(f"{glob.escape(self._base.stem)}_[0-9]*"
                                           f"{glob.escape(self._base.suffix)}"), None)
         if old is not None:
-            raise InputError(f"run file part {shown(str(old))} of an earlier run exists; give "
+            raise InputError(f"run file part {shown_path(old)} of an earlier run exists; give "
                              f"{self._option} to replace the parts, or another path")
 
     def _open_file(self) -> None:
