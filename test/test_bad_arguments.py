@@ -77,3 +77,16 @@ def test_a_fifo_given_as_a_file_is_refused_not_waited_on(exe, args, tmp_path):
                           *[a.format(fifo=fifo) for a in args]], capture_output=True,
                          text=True, timeout=120, cwd=root)
     assert out.returncode == 2 and "is not a regular file" in out.stderr, out.stderr
+
+
+@pytest.mark.parametrize("exe", ["vce_sim", "vce_plant", "vce_scenario", "vce_replay",
+                                 "vce_speed_controller"])
+def test_a_closed_pipe_on_the_help_ends_quietly(exe):
+    """``EXE --help | true``: the reader is gone before the help is written; no traceback.
+
+    (``python -m vce_ros.nodes.plant_node --help | true`` printed a BrokenPipeError.)
+    """
+    script = os.path.join(os.path.dirname(sys.executable), exe)
+    run = subprocess.run(f"'{script}' --help | true", shell=True, capture_output=True,
+                         text=True, timeout=120)
+    assert run.returncode == 0 and run.stderr == "", run.stderr

@@ -6,6 +6,7 @@ while it imports ends the process with exit 0 (nothing has started). The spun no
 the players get the default handlers back, which their ``rclpy.init`` chains to.
 """
 import importlib
+import signal
 
 from vce_ros.nodes.signal_flag import SignalFlag
 
@@ -18,7 +19,12 @@ SPUN = ("plant", "speed_controller")  # keep the flag: node_main.spin_node reads
 
 
 def _run(entry: str) -> int:
-    """Import the module of ``entry`` under a ``SignalFlag``; its ``main()``'s exit code."""
+    """Import the module of ``entry`` under a ``SignalFlag``; its ``main()``'s exit code.
+
+    A closed pipe on the output (``vce_plant --help | head``) ends the process quietly, as
+    it ends ``vce_sim``.
+    """
+    signal.signal(signal.SIGPIPE, signal.SIG_DFL)
     flag = SignalFlag()
     module = importlib.import_module(MODULES[entry])
     if flag:
