@@ -19,7 +19,8 @@ running at ``--timeout-s``, ended by SIGINT with exit 0, or 130 from ``vce_sim``
 valid run, not a hang), and
 the failures: ``traceback`` (anywhere in the output), ``many_lines`` (exit 2 with more than
 one line), ``exit_code`` (another code or a signal), ``stuck`` (not ended 10 s after the
-SIGINT). Prints the counts per executable and the first failures with their command lines;
+SIGINT to its process group, as Ctrl-C). Prints the counts per executable, every failure's
+command line and the output of the first few;
 exit code 1 if there was one. ``--list`` prints the command lines only.
 """
 from __future__ import annotations
@@ -142,7 +143,7 @@ def outcome(argv, cwd, env, timeout_s):
         out, err = proc.communicate(timeout=timeout_s)
     except subprocess.TimeoutExpired:
         interrupted = True
-        proc.send_signal(signal.SIGINT)
+        os.killpg(proc.pid, signal.SIGINT)  # as Ctrl-C in a terminal: the whole group
         try:
             out, err = proc.communicate(timeout=10)
         except subprocess.TimeoutExpired:
@@ -232,6 +233,8 @@ def main():
     print(f"{'all':24s} " + " ".join(f"{total[k]:11d}" for k in kinds))
     print(f"{sum(total.values())} invocations in {time.monotonic() - t0:.0f} s, "
           f"{len(failures)} failures")
+    for kind, code, argv, _ in failures:
+        print(f"{kind} (exit {code}): {shown(argv)}")
     for kind, code, argv, tail in failures[:SHOWN_FAILURES]:
         print(f"\n{kind} (exit {code}): {shown(argv)}\n{tail}")
     return 1 if failures else 0

@@ -21,6 +21,7 @@ import signal
 import sys
 
 import rclpy
+from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.experimental import EventsExecutor
 from rclpy.signals import SignalHandlerOptions
@@ -60,7 +61,7 @@ def spin_node(make_node, name, config_errors=(), on_close=None, argv=None, cli=N
         return 2
     try:
         node = make_node()
-    except (InputError, *config_errors) as exc:
+    except (InputError, ParameterException, *config_errors) as exc:  # rclpy's own too
         print(f"[ERROR] [{name}]: {exc}", file=sys.stderr, flush=True)
         rclpy.try_shutdown()
         return 2

@@ -296,6 +296,8 @@ def recover(src, out=None, overwrite=False):
     is and checked against its type: messages of types not installed here and payloads that
     do not decode are counted (``ok`` False then). Returns an info dict.
     """
+    if not str(src).strip():
+        raise InputError(f"recover: FILE {shown_path(src)} is empty; give a run file (MCAP)")
     out = Path(out) if out else recovered_path(src)
     if out.resolve() == Path(src).resolve():
         raise InputError(f"recover: OUT must differ from FILE ({src})")
