@@ -22,9 +22,10 @@ CONFIG_PACKAGES = config_packages()
 
 
 def data_files():
-    """Share files for colcon: package marker, package.xml, config tree."""
+    """Share files for colcon: package marker, package.xml, launch files, config tree."""
     files = [("share/ament_index/resource_index/packages", ["resource/" + PACKAGE]),
-             ("share/" + PACKAGE, ["package.xml"])]
+             ("share/" + PACKAGE, ["package.xml"]),
+             ("share/" + PACKAGE + "/launch", sorted(glob.glob("launch/*.launch.py")))]
     for folder in sorted({os.path.dirname(p) for p in glob.glob("config/**/*", recursive=True)
                           if os.path.isfile(p)}):
         files.append((os.path.join("share", PACKAGE, folder),
@@ -49,6 +50,7 @@ setup(
     entry_points={"console_scripts": [
         "vce_sim = vce_ros.tools.cli:main",
         "vce_plant = vce_ros.nodes.plant_node:main",
+        "vce_plant_managed = vce_ros.nodes.lifecycle_plant:main",
         "vce_scenario = vce_ros.nodes.scenario_player:main",
         "vce_replay = vce_ros.nodes.replay_player:main",
         "vce_speed_controller = vce_ros.nodes.speed_controller:main",

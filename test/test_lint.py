@@ -6,6 +6,6 @@ import sys
 
 def test_ruff_clean():
     ruff = shutil.which("ruff") or [sys.executable, "-m", "ruff"]
-    cmd = ([ruff] if isinstance(ruff, str) else ruff) + ["check", "vce_ros", "test", "setup.py"]
+    cmd = ([ruff] if isinstance(ruff, str) else ruff) + ["check", "vce_ros", "test", "launch", "setup.py"]
     proc = subprocess.run(cmd, capture_output=True, text=True)
     assert proc.returncode == 0, proc.stdout + proc.stderr

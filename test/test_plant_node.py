@@ -23,7 +23,7 @@ from geometry_msgs.msg import Vector3Stamped, WrenchStamped
 from mcap.reader import make_reader
 from rcl_interfaces.msg import Parameter as ParameterMsg
 from rcl_interfaces.msg import ParameterType, ParameterValue
-from rcl_interfaces.srv import SetParameters
+from rcl_interfaces.srv import DescribeParameters, SetParameters
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import QoSDurabilityPolicy, QoSProfile, QoSReliabilityPolicy
@@ -38,7 +38,7 @@ from vce_ros.engine.solvers.steady import Conditions
 from vce_ros.engine.vocabulary import AMBIENT_COMMANDS, REHEAT_COMMANDS
 from vce_ros.engine.solvers.steady import MIXER_INLETS
 from vce_ros.engine.vocabulary import station_token
-from vce_ros.plant.param_table import DEFAULT_STATIONS
+from vce_ros.plant.param_table import DEFAULT_STATIONS, param_specs
 from vce_ros.runs.outputs import device_topics
 from vce_ros.runs.runlog import read_messages, read_run_metadata
 from ros_helpers import domain, held_value
@@ -427,9 +427,9 @@ def test_a_command_that_is_not_cdr_of_its_type_is_rejected_with_its_reason(plant
 
 def test_runtime_parameter_changes(plant, probe):
     result = probe.set_param("solver", "conventional")
-    assert not result.successful and "restart" in result.reason
+    assert not result.successful and "read-only parameter: solver" in result.reason
     result = probe.set_param("step", 0.002)
-    assert not result.successful and "restart" in result.reason
+    assert not result.successful and "read-only parameter: step" in result.reason
     result = probe.set_param("publish_rate", 5000.0)
     assert not result.successful and "out of range" in result.reason and "1000" in result.reason
     assert probe.set_param("real_time_factor", 20.0).successful
@@ -438,6 +438,24 @@ def test_runtime_parameter_changes(plant, probe):
                     "rtf near 20")
     assert probe.set_param("real_time_factor", RTF).successful
     assert probe.set_param("publish_rate", 2.0).successful
+
+
+def test_descriptors_say_read_only_for_what_no_runtime_change_reaches(plant, probe):
+    """``ros2 param describe``: restart-only and initial-value parameters are read_only."""
+    specs = param_specs(load_engine(), plant.solver)
+    client = probe.node.create_client(DescribeParameters, f"{NS}/vce_plant/describe_parameters")
+    try:
+        assert client.wait_for_service(timeout_sec=10.0)
+        fut = client.call_async(DescribeParameters.Request(names=list(specs)))
+        probe.spin_until(fut.done, 10.0, "describe_parameters")
+    finally:
+        probe.node.destroy_client(client)
+    described = {d.name: d for d in fut.result().descriptors}
+    assert set(described) == set(specs)
+    for name, spec in specs.items():
+        assert described[name].read_only == (spec.runtime != "apply"), name
+    assert described["record"].read_only and not described["publish_rate"].read_only
+    assert "Needs a restart" in described["solver"].description
 
 
 def test_real_time_factor_0_counts_ticks_and_has_no_overruns(plant, probe):

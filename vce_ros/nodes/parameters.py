@@ -58,11 +58,16 @@ CLI = NodeCli("vce_plant", NODE_NAME, DEFAULT_NAMESPACE,
 
 
 def descriptor(spec: param_table.ParamSpec) -> ParameterDescriptor:
-    """The rcl ParameterDescriptor of a plant parameter (description, type, range, choices)."""
+    """The rcl ParameterDescriptor of a plant parameter (description, type, range, choices).
+
+    A parameter that no change at run time can reach (``restart``, ``initial``) is
+    ``read_only``: set at start (``-p``, a params file, a launch file), refused by rclpy after.
+    """
     text = f"{spec.description}. Allowed: {spec.allowed()}."
     if spec.runtime != "apply":
         text += " " + _RUNTIME_NOTES[spec.runtime]
-    d = ParameterDescriptor(description=text, type=_KIND_TYPES[spec.kind])
+    d = ParameterDescriptor(description=text, type=_KIND_TYPES[spec.kind],
+                            read_only=spec.runtime != "apply")
     if spec.kind == "double":
         d.floating_point_range = [FloatingPointRange(from_value=float(spec.low),
                                                      to_value=float(spec.high), step=0.0)]

@@ -64,6 +64,14 @@ class PlantNode(Node):
 
     def __init__(self, **kwargs):
         super().__init__(NODE_NAME, namespace=DEFAULT_NAMESPACE, **kwargs)
+        self.build()
+
+    def build(self):
+        """Declare the parameters, load the engine and trim, make the publishers and the timer.
+
+        The constructor's work; the managed plant (``nodes.lifecycle_plant``) does it on
+        configure.
+        """
         self.runlog = None
         self._timer = None
 

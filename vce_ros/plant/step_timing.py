@@ -96,7 +96,13 @@ class StepScheduler:
         self.max_due = max(self.max_due, steps)
 
     def reanchor(self, clock_s: float, steps: int | None = None) -> None:
-        """Tie model step count ``steps`` (default: those done) to clock time ``clock_s``."""
+        """Tie model step count ``steps`` (default: those done) to clock time ``clock_s``.
+
+        Before the first tick (a plant paused, or held inactive, from its start) this is
+        its start too.
+        """
+        if self.prev_clock is None:
+            self.prev_clock = self.start_clock = clock_s
         self.anchor_clock = clock_s
         self.anchor_steps = self.steps if steps is None else steps
 
