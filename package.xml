@@ -7,25 +7,40 @@
   <maintainer email="dev@vce-ros.invalid">vce_ros developers</maintainer>
   <license>Apache-2.0</license>
 
+  <!-- Every key is a rosdep key: ROS packages and ros/rosdistro rosdep/python.yaml keys, or
+       (the -pip keys) rosdep/vce_ros.yaml of this package; README, "rosdep and colcon".
+       test/test_packaging.py checks each import of vce_ros, launch/ and test/ against them. -->
   <exec_depend>rclpy</exec_depend>
+  <exec_depend>rcl_interfaces</exec_depend>
+  <exec_depend>lifecycle_msgs</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>std_srvs</exec_depend>
+  <exec_depend>ament_index_python</exec_depend>
+  <exec_depend>launch</exec_depend>
+  <exec_depend>launch_ros</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
+  <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>python3-tqdm</exec_depend>
   <exec_depend>python3-numba-pip</exec_depend>
   <exec_depend>python3-mcap-pip</exec_depend>
-  <!-- vce_sim batch/tune: dask[distributed] for --scheduler, pyarrow for Parquet tables
-       (pip keys, as numba and mcap: the versions of requirements.txt) -->
-  <exec_depend>python3-dask-pip</exec_depend>
+  <exec_depend>python3-control-pip</exec_depend>
+  <!-- vce_sim batch/tune: dask[distributed] for its scheduler option, pyarrow for Parquet -->
+  <exec_depend>python3-dask-distributed-pip</exec_depend>
   <exec_depend>python3-pyarrow-pip</exec_depend>
 
-  <test_depend>ament_flake8</test_depend>
-  <test_depend>ament_pep257</test_depend>
+  <test_depend>builtin_interfaces</test_depend>
   <test_depend>python3-pytest</test_depend>
+  <test_depend>python3-pytest-timeout</test_depend>
+  <test_depend>python3-pytest-xdist</test_depend>
+  <test_depend>python3-hypothesis</test_depend>
+  <test_depend>python3-scipy</test_depend>
+  <test_depend>python3-rosbags-pip</test_depend>
+  <test_depend>python3-ruff-pip</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

@@ -33,7 +33,7 @@ from ros_helpers import Listener, child_env, domain
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 DOMAIN_ID = domain(20)
-SOURCES = ("setup.py", "setup.cfg", "package.xml", "README.md", "resource", "config",
+SOURCES = ("setup.py", "setup.cfg", "package.xml", "README.md", "resource", "config", "launch",
            "vce_ros")
 NUMBA_CACHE = ("*.nbi", "*.nbc")
 pytestmark = [pytest.mark.install, pytest.mark.timeout(900)]

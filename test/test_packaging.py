@@ -1,0 +1,132 @@
+"""package.xml as rosdep and colcon read it: real keys, each used, each import declared.
+
+The keys are ROS packages and ros/rosdistro keys (``ROSDISTRO_KEYS``, as rosdistro's
+rosdep/python.yaml and jazzy/distribution.yaml name them), or this package's own pip keys
+(rosdep/vce_ros.yaml). Every third-party top-level import of ``vce_ros`` and ``launch/``
+maps to an exec_depend, of ``test/`` to a test_depend or an exec_depend; no key is declared
+that nothing imports or runs.
+"""
+from __future__ import annotations
+
+import ast
+import re
+import sys
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import yaml
+
+ROOT = Path(__file__).resolve().parents[1]
+# import name -> rosdep key
+IMPORT_KEYS = {
+    "rclpy": "rclpy", "rcl_interfaces": "rcl_interfaces", "lifecycle_msgs": "lifecycle_msgs",
+    "std_msgs": "std_msgs", "sensor_msgs": "sensor_msgs", "geometry_msgs": "geometry_msgs",
+    "diagnostic_msgs": "diagnostic_msgs", "rosgraph_msgs": "rosgraph_msgs",
+    "std_srvs": "std_srvs", "builtin_interfaces": "builtin_interfaces",
+    "ament_index_python": "ament_index_python", "launch": "launch", "launch_ros": "launch_ros",
+    "numpy": "python3-numpy", "yaml": "python3-yaml", "matplotlib": "python3-matplotlib",
+    "tqdm": "python3-tqdm", "numba": "python3-numba-pip", "mcap": "python3-mcap-pip",
+    "zstandard": "python3-mcap-pip",  # a requirement of mcap
+    "control": "python3-control-pip", "dask": "python3-dask-distributed-pip",
+    "pyarrow": "python3-pyarrow-pip", "foxglove": "python3-foxglove-sdk-pip",
+    "pytest": "python3-pytest", "hypothesis": "python3-hypothesis",
+    "rosbags": "python3-rosbags-pip", "scipy": "python3-scipy",
+    "websockets": "python3-websockets"}
+# keys of ros/rosdistro (jazzy packages; rosdep/python.yaml keys), looked up there
+ROSDISTRO_KEYS = {
+    "rclpy", "rcl_interfaces", "lifecycle_msgs", "std_msgs", "sensor_msgs", "geometry_msgs",
+    "diagnostic_msgs", "rosgraph_msgs", "std_srvs", "builtin_interfaces",
+    "ament_index_python", "launch", "launch_ros", "python3-numpy", "python3-yaml",
+    "python3-matplotlib", "python3-tqdm", "python3-pytest", "python3-pytest-timeout",
+    "python3-pytest-xdist", "python3-hypothesis", "python3-scipy", "python3-rosbags-pip",
+    "python3-ruff-pip", "python3-websockets"}
+# test dependencies that no test imports, and where they are used
+TEST_TOOLS = {"python3-pytest-timeout": ("test", "pytest.mark.timeout("),
+              "python3-pytest-xdist": ("scripts/test.sh", "--dist loadfile"),
+              "python3-ruff-pip": ("test/test_lint.py", '"ruff"')}
+# a module whose import needs a package of its own (rclpy's lifecycle: its services' types)
+IMPLIED = {"rclpy.lifecycle": "lifecycle_msgs"}
+LOCAL_TEST_MODULES = {p.stem for p in (ROOT / "test").glob("*.py")}
+
+
+def _depends():
+    """{tag: [keys]} of package.xml's exec_depend and test_depend."""
+    root = ET.parse(ROOT / "package.xml").getroot()
+    return {tag: [e.text for e in root.iter(tag)] for tag in ("exec_depend", "test_depend")}
+
+
+def _own_keys():
+    return yaml.safe_load((ROOT / "rosdep" / "vce_ros.yaml").read_text())
+
+
+def _imports(*folders):
+    """Third-party top-level module names imported anywhere in the folders' .py files.
+
+    A module of ``IMPLIED`` adds the name of the package it needs.
+    """
+    dotted = set()
+    for folder in folders:
+        for path in (ROOT / folder).rglob("*.py"):
+            for node in ast.walk(ast.parse(path.read_text())):
+                if isinstance(node, ast.Import):
+                    dotted |= {a.name for a in node.names}
+                elif isinstance(node, ast.ImportFrom) and node.level == 0:
+                    dotted.add(node.module)
+    names = {n.split(".")[0] for n in dotted} | {IMPLIED[n] for n in dotted & set(IMPLIED)}
+    return {n for n in names if n not in sys.stdlib_module_names
+            and n != "vce_ros" and n not in LOCAL_TEST_MODULES}
+
+
+def _requirement_names():
+    names = set()
+    for name in ("requirements.txt", "requirements-test.txt"):
+        for line in (ROOT / name).read_text().splitlines():
+            match = re.match(r"([A-Za-z0-9_.-]+)(\[[a-z,]+\])?", line.strip())
+            if match and not line.startswith(("#", "-r")):
+                names.add(match.group(1).lower())
+                names |= set((match.group(2) or "[]")[1:-1].split(",")) - {""}
+    return names
+
+
+def test_every_key_is_a_rosdistro_key_or_one_of_the_shipped_yaml():
+    own = _own_keys()
+    for tag, keys in _depends().items():
+        assert len(keys) == len(set(keys)), f"{tag} lists a key twice"
+        for key in keys:
+            assert key in ROSDISTRO_KEYS or key in own, f"{tag} {key} is no rosdep key"
+    assert not ROSDISTRO_KEYS & set(own), "a shipped key shadows a rosdistro key"
+
+
+def test_the_shipped_keys_install_the_requirements_by_pip():
+    requirements = _requirement_names()
+    for key, rules in _own_keys().items():
+        assert key.endswith("-pip")
+        assert set(rules) == {"debian", "ubuntu"}
+        packages = {tuple(rule["pip"]["packages"]) for rule in rules.values()}
+        assert len(packages) == 1, key
+        for package in packages.pop():
+            assert package.lower() in requirements, f"{key}: {package} not in requirements"
+
+
+def test_every_import_of_the_package_is_an_exec_depend_and_every_exec_depend_is_used():
+    declared = set(_depends()["exec_depend"])
+    imported = _imports("vce_ros", "launch")
+    unmapped = imported - set(IMPORT_KEYS)
+    assert not unmapped, f"imports with no rosdep key in IMPORT_KEYS: {unmapped}"
+    needed = {IMPORT_KEYS[n] for n in imported}
+    assert needed - declared == set(), f"not in package.xml: {needed - declared}"
+    assert declared - needed == set(), f"declared, imported nowhere: {declared - needed}"
+
+
+def test_every_test_import_is_declared_and_every_test_depend_has_its_tests():
+    depends = _depends()
+    imported = _imports("test")
+    assert not imported - set(IMPORT_KEYS), imported - set(IMPORT_KEYS)
+    needed = {IMPORT_KEYS[n] for n in imported}
+    missing = needed - set(depends["exec_depend"]) - set(depends["test_depend"])
+    assert not missing, f"test imports not in package.xml: {missing}"
+    for key in set(depends["test_depend"]) - needed:
+        assert key in TEST_TOOLS, f"test_depend {key}: no test imports or runs it"
+        where, text = TEST_TOOLS[key]
+        files = [ROOT / where] if (ROOT / where).is_file() else (ROOT / where).rglob("*.py")
+        assert any(text in f.read_text() for f in files), f"{key}: {text!r} not in {where}"
