@@ -32,6 +32,8 @@
   <!-- vce_sim batch/tune: dask[distributed] for its scheduler option, pyarrow for Parquet -->
   <exec_depend>python3-dask-distributed-pip</exec_depend>
   <exec_depend>python3-pyarrow-pip</exec_depend>
+  <!-- vce_live_view: the Foxglove WebSocket server -->
+  <exec_depend>python3-foxglove-sdk-pip</exec_depend>
 
   <test_depend>builtin_interfaces</test_depend>
   <test_depend>python3-pytest</test_depend>
@@ -41,6 +43,7 @@
   <test_depend>python3-scipy</test_depend>
   <test_depend>python3-rosbags-pip</test_depend>
   <test_depend>python3-ruff-pip</test_depend>
+  <test_depend>python3-websockets</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

@@ -38,6 +38,7 @@ RAD_S_TO_RPM = 60.0 / (2.0 * math.pi)
 MAX_DOMAIN_ID = 232  # Fast DDS: the highest domain id whose ports fit in 16 bits
 MODULES = {"vce_plant": "vce_ros.nodes.plant_node",
            "vce_plant_managed": "vce_ros.nodes.lifecycle_plant",
+           "vce_live_view": "vce_ros.nodes.live_view",
            "vce_scenario": "vce_ros.nodes.scenario_player",
            "vce_replay": "vce_ros.nodes.replay_player", "vce_speed_controller": "vce_ros.nodes.speed_controller"}
 

@@ -177,15 +177,15 @@ def _share_dirs(package: str) -> Iterator[Path]:
         yield parent / "share" / package
 
 
-def _msg_text(full_name: str) -> str:
-    """Read the ``.msg`` text of ``pkg/Type`` or ``pkg/msg/Type`` from its share directory."""
+def _interface_text(full_name: str, kind: str = "msg") -> str:
+    """The ``.msg`` (or ``.srv``) text of ``pkg/Type`` or ``pkg/<kind>/Type`` from its share."""
     parts = full_name.split("/")
     package, name = parts[0], parts[-1]
     for share in _share_dirs(package):
-        path = share / "msg" / f"{name}.msg"
+        path = share / kind / f"{name}.{kind}"
         if path.is_file():
             return path.read_text()
-    raise FileNotFoundError(f"no .msg definition found for {full_name}")
+    raise FileNotFoundError(f"no .{kind} definition found for {full_name}")
 
 
 def _dependencies(text: str, package: str) -> list[str]:
@@ -198,6 +198,22 @@ def _dependencies(text: str, package: str) -> list[str]:
     return sorted(deps)
 
 
+def _expanded(text: str, package: str) -> str:
+    """A definition text followed by every dependency not yet seen (rosbag2's order)."""
+    seen: set[str] = set()
+
+    def expand(text: str, package: str) -> str:
+        result = text
+        for dep in _dependencies(text, package):
+            if dep not in seen:
+                seen.add(dep)
+                result += "\n" + _DELIMITER + f"MSG: {dep}\n" + expand(
+                    _interface_text(dep), dep.split("/")[0])
+        return result
+
+    return expand(text, package)
+
+
 @cache
 def message_definition(msg_type: Any) -> str:
     """Full ``ros2msg`` definition of a message class: its text, then every dependency.
@@ -206,18 +222,20 @@ def message_definition(msg_type: Any) -> str:
     depth first) is appended as ``"\\n" + "="*80 + "\\nMSG: pkg/Type\\n" + text``.
     The .msg files are read from the packages' share directories; results are cached.
     """
-    seen: set[str] = set()
+    name = type_name(msg_type)
+    return _expanded(_interface_text(name), name.split("/")[0])
 
-    def expand(name: str) -> str:
-        text = _msg_text(name)
-        result = text
-        for dep in _dependencies(text, name.split("/")[0]):
-            if dep not in seen:
-                seen.add(dep)
-                result += "\n" + _DELIMITER + f"MSG: {dep}\n" + expand(dep)
-        return result
 
-    return expand(type_name(msg_type))
+@cache
+def service_definitions(full_name: str) -> tuple[str, str]:
+    """``ros2msg`` definitions of a service's request and response (``pkg/srv/Type``).
+
+    The two halves of its ``.srv`` file, each with its dependencies as ``message_definition``.
+    """
+    package = full_name.split("/")[0]
+    request, response = re.split(r"^---\s*$", _interface_text(full_name, "srv"), maxsplit=1,
+                                 flags=re.M)
+    return _expanded(request.strip("\n"), package), _expanded(response.strip("\n"), package)
 
 
 def _duration_yaml(duration: Any, indent: str) -> str:

@@ -1,0 +1,290 @@
+"""``vce_live_view``: the plant live in Foxglove, over the Foxglove WebSocket protocol.
+
+A companion node (``foxglove-sdk``'s server in its process) for one plant (parameter
+``plant``, default ``/vce/vce_plant``); open ``ws://HOST:PORT`` in Foxglove (README, Live
+view in Foxglove) with the layout ``config/foxglove/vce_plant_layout.json``:
+
+- every topic the plant publishes is a channel, ``cdr`` with its ``ros2msg`` schema (the run
+  files' definitions, ``runs.runlog.message_definition``): the plant's serialized messages
+  are taken raw from DDS and handed on as they are, never decoded or encoded again;
+- the time capability carries model time: each ``/clock`` of a sim-clock plant is broadcast,
+  and is the log time of the messages after it (the wall clock without ``/clock``);
+- the plant's parameters (get, set, subscribe: ``/parameter_events`` keeps a copy current);
+- the plant's std_srvs services (``~/reset``, ``~/trim``, ``~/pause``, ``~/step``);
+- client publishing on the plant's command topics (``cmd/*``, ``cdr``): a Publish panel
+  drives the engine (each message goes onto DDS as the client serialized it).
+
+The plant is looked for every second (it may start later or again).
+"""
+from __future__ import annotations
+
+import importlib
+import struct
+import sys
+import threading
+import time
+
+import foxglove
+from foxglove.websocket import Capability
+from rcl_interfaces.msg import ParameterEvent
+from rclpy.node import Node
+from rclpy.parameter import Parameter, parameter_value_to_python
+from rclpy.parameter_client import AsyncParameterClient
+from rclpy.qos import QoSDurabilityPolicy, QoSProfile, QoSReliabilityPolicy
+from rclpy.serialization import deserialize_message, serialize_message
+
+from vce_ros.engine.inputs import InputError, check_number, shown
+from vce_ros.nodes.event_handlers import QUIET_SUB
+from vce_ros.nodes.node_main import spin_node
+from vce_ros.plant.node_cli import NodeCli, ParamRow
+from vce_ros.plant.param_table import EXECUTORS
+from vce_ros.runs.mcap_records import message_class
+from vce_ros.runs.qos import QOS
+from vce_ros.runs.runlog import message_definition, service_definitions
+
+NODE_NAME = "vce_live_view"
+LOOK_PERIOD_S = 1.0  # wall s between looks at the plant's topics and services
+CALL_TIMEOUT_S = 10.0  # wall s a service call or parameter change from Foxglove may take
+PARAMETERS_QOS = QoSProfile(depth=100, reliability=QoSReliabilityPolicy.RELIABLE,
+                            durability=QoSDurabilityPolicy.VOLATILE)
+ROWS = (ParamRow("plant", "/vce/vce_plant", "a node name", "the plant to serve"),
+        ParamRow("host", "127.0.0.1", "an address", "address the WebSocket server binds to "
+                 "(0.0.0.0: every interface)"),
+        ParamRow("port", "8765", "0..65535", "TCP port of the WebSocket server (0: any free)"),
+        ParamRow("executor", "events", "one of 'events', 'single'",
+                 "the executor that spins the node (as vce_plant's)"))
+CLI = NodeCli("vce_live_view", NODE_NAME, "/vce",
+              "Serve a plant live to Foxglove over its WebSocket protocol: its topics (cdr, "
+              "ros2msg schemas), model time, parameters, services, and client publishing on "
+              "its command topics (docs/INTERFACE.md, Live view).",
+              tuple(r.name for r in ROWS), lambda: list(ROWS),
+              "vce_live_view --ros-args -p port:=8765")
+
+
+def _schema(name, text):
+    return foxglove.Schema(name=name, encoding="ros2msg", data=text.encode())
+
+
+def _stamp_of_clock(data):
+    """Model time (ns) of a serialized rosgraph_msgs/Clock (4-byte CDR header, sec, nanosec)."""
+    sec, nanosec = struct.unpack_from("<iI", data, 4)
+    return sec * 1_000_000_000 + nanosec
+
+
+def to_foxglove(name, value):
+    """A foxglove Parameter of a rcl ParameterValue (doubles keep their type)."""
+    python = parameter_value_to_python(value)
+    kind = {3: foxglove.ParameterType.Float64, 8: foxglove.ParameterType.Float64Array}.get(
+        value.type)
+    if isinstance(python, (list, tuple)) or hasattr(python, "tolist"):
+        python = list(python)
+    return foxglove.Parameter(name, value=python, type=kind)
+
+
+class LiveView(Node):
+    """Bridges one plant to a Foxglove WebSocket server (module docstring)."""
+
+    def __init__(self):
+        super().__init__(NODE_NAME, namespace="/vce")
+        values = {r.name: self.declare_parameter(r.name, r.default if r.name != "port"
+                                                 else int(r.default)).value for r in ROWS}
+        if values["executor"] not in EXECUTORS:
+            raise InputError(f"executor {shown(values['executor'])} is unknown; allowed one "
+                             "of " + ", ".join(repr(e) for e in EXECUTORS))
+        self.executor_kind = values["executor"]
+        self.plant = values["plant"]
+        port = int(check_number("port", values["port"], 0, 65535, ""))
+        self.context_fg = foxglove.Context()
+        self.channels = {}  # topic -> foxglove channel
+        self.bridged_services = set()
+        self.params = {}  # plant parameter name -> its rcl ParameterValue
+        self.publishers_fg = {}  # (client id, client channel id) -> raw DDS publisher
+        self.commands = {}  # command topic -> message type name (the plant subscribes it)
+        self.log_time_ns = None  # the last /clock of the plant (None: wall clock)
+        self.lock = threading.Lock()
+        self.param_client = AsyncParameterClient(self, self.plant)
+        self.create_subscription(ParameterEvent, "/parameter_events", self._on_parameter_event,
+                                 PARAMETERS_QOS)
+        self.server = foxglove.start_server(
+            name=f"vce_live_view {self.plant}", host=values["host"], port=port,
+            capabilities=[Capability.Time, Capability.Parameters, Capability.Services,
+                          Capability.ClientPublish],
+            supported_encodings=["cdr"], server_listener=_Listener(self),
+            context=self.context_fg)
+        self.create_timer(LOOK_PERIOD_S, self.look_for_plant)
+        self.get_logger().info(f"Foxglove WebSocket server on ws://{values['host']}:"
+                               f"{self.server.port} for {self.plant}")
+        self.look_for_plant()
+
+    # ------------------------------------------------------------------ topics
+    def look_for_plant(self):
+        """Bridge the plant's new topics and services; load its parameters once it is there."""
+        ns, _, name = self.plant.rpartition("/")
+        try:
+            published = self.get_publisher_names_and_types_by_node(name, ns or "/")
+            subscribed = self.get_subscriber_names_and_types_by_node(name, ns or "/")
+            services = self.get_service_names_and_types_by_node(name, ns or "/")
+        except Exception:  # rclpy's NodeNameNonExistentError: the plant is not there (yet)
+            return
+        for topic, types in published:
+            if topic not in self.channels and not topic.startswith("/rosout") \
+                    and topic != "/parameter_events":
+                self._bridge_topic(topic, types[0])
+        self.commands.update({topic: types[0] for topic, types in subscribed
+                              if "/cmd/" in topic})
+        new = [(s, t[0]) for s, t in services
+               if t[0].startswith("std_srvs/") and s not in self.bridged_services]
+        if new:
+            self.server.add_services([self._service(s, t) for s, t in new])
+            self.bridged_services |= {s for s, _ in new}
+        if not self.params and published:
+            self._load_parameters()
+
+    def _bridge_topic(self, topic, type_name):
+        msg_type = message_class(type_name)
+        channel = foxglove.Channel(topic, message_encoding="cdr",
+                                   schema=_schema(type_name, message_definition(msg_type)),
+                                   context=self.context_fg)
+        self.channels[topic] = channel
+        log = channel.base.log
+        if topic == "/clock":
+            def forward(data):
+                self.log_time_ns = t_ns = _stamp_of_clock(data)
+                self.server.broadcast_time(t_ns)
+                log(data, t_ns, None)
+        else:
+            def forward(data):
+                log(data, self.log_time_ns or time.time_ns(), None)
+        self.create_subscription(msg_type, topic, forward, QOS, raw=True,
+                                 event_callbacks=QUIET_SUB)
+
+    # ------------------------------------------------------------------ services
+    def _service(self, name, type_name):
+        request_text, response_text = service_definitions(type_name)
+        package, _, short = type_name.split("/")
+        srv_type = getattr(importlib.import_module(f"{package}.srv"), short)
+        client = self.create_client(srv_type, name)
+        schema = foxglove.ServiceSchema(
+            type_name,
+            request=foxglove.MessageSchema(encoding="cdr", schema=_schema(
+                type_name + "_Request", request_text)),
+            response=foxglove.MessageSchema(encoding="cdr", schema=_schema(
+                type_name + "_Response", response_text)))
+
+        def handler(request):
+            msg = deserialize_message(request.payload, srv_type.Request)
+            return serialize_message(self.wait(client.call_async(msg), f"service {name}"))
+
+        return foxglove.Service(name, schema=schema, handler=handler)
+
+    def wait(self, future, what):
+        """The result of a future completed by the spinning executor (foxglove's thread)."""
+        done = threading.Event()
+        future.add_done_callback(lambda _: done.set())
+        if not done.wait(CALL_TIMEOUT_S):
+            raise TimeoutError(f"{what}: no answer in {CALL_TIMEOUT_S:g} s")
+        return future.result()
+
+    # ------------------------------------------------------------------ parameters
+    def _load_parameters(self):
+        def got_names(future):
+            names = list(future.result().result.names)
+            self.param_client.get_parameters(names).add_done_callback(
+                lambda f: self._store(names, f.result().values))
+
+        self.param_client.list_parameters().add_done_callback(got_names)
+
+    def _store(self, names, values):
+        with self.lock:
+            self.params.update(zip(names, values))
+
+    def _on_parameter_event(self, event):
+        if event.node != self.plant:
+            return
+        changed = [*event.new_parameters, *event.changed_parameters]
+        self._store([p.name for p in changed], [p.value for p in changed])
+        if changed:
+            self.server.publish_parameter_values([to_foxglove(p.name, p.value)
+                                                  for p in changed])
+
+    def parameters(self, names):
+        """Foxglove Parameters of the plant's ``names`` (all when empty)."""
+        with self.lock:
+            known = dict(self.params)
+        return [to_foxglove(n, v) for n, v in known.items() if not names or n in names]
+
+    def set_parameters(self, parameters):
+        """Set the plant's parameters; their values after (a refused one keeps its value)."""
+        with self.lock:
+            known = dict(self.params)
+        rcl = []
+        for p in parameters:
+            kind = Parameter.Type(known[p.name].type) if p.name in known else None
+            value = p.get_value()
+            if kind == Parameter.Type.DOUBLE and isinstance(value, int):
+                value = float(value)
+            rcl.append(Parameter(p.name, kind, value))
+        results = self.wait(self.param_client.set_parameters(rcl), "set_parameters").results
+        for p, result in zip(parameters, results):
+            if not result.successful:
+                self.get_logger().warning(f"Foxglove: {p.name} refused: {result.reason}")
+        return self.parameters([p.name for p in parameters])
+
+    # ------------------------------------------------------------------ client publishing
+    def advertise(self, client, channel):
+        """A client channel on a command topic of the plant becomes a raw DDS publisher."""
+        if channel.topic not in self.commands or channel.encoding != "cdr":
+            self.get_logger().warning(f"Foxglove: client channel {channel.topic!r} "
+                                      f"({channel.encoding}) refused: allowed the plant's "
+                                      f"command topics (cdr): {', '.join(sorted(self.commands))}")
+            return
+        msg_type = message_class(self.commands[channel.topic])
+        self.publishers_fg[(client.id, channel.id)] = self.create_publisher(
+            msg_type, channel.topic, QOS)
+
+    def unadvertise(self, client, channel_id):
+        """Drop the publisher of a client channel."""
+        pub = self.publishers_fg.pop((client.id, channel_id), None)
+        if pub is not None:
+            self.destroy_publisher(pub)
+
+    def client_message(self, client, channel_id, data):
+        """A client's message on an advertised command channel, onto DDS as it came."""
+        pub = self.publishers_fg.get((client.id, channel_id))
+        if pub is not None:
+            pub.publish(bytes(data))
+
+    def close(self):
+        """Stop the WebSocket server."""
+        self.server.stop()
+
+
+class _Listener(foxglove.websocket.ServerListener):
+    """The WebSocket server's callbacks, handed to the ``LiveView``."""
+
+    def __init__(self, view):
+        self.view = view
+
+    def on_get_parameters(self, client, param_names, request_id=None):
+        return self.view.parameters(param_names)
+
+    def on_set_parameters(self, client, parameters, request_id=None):
+        return self.view.set_parameters(parameters)
+
+    def on_client_advertise(self, client, channel):
+        self.view.advertise(client, channel)
+
+    def on_client_unadvertise(self, client, client_channel_id):
+        self.view.unadvertise(client, client_channel_id)
+
+    def on_message_data(self, client, client_channel_id, data):
+        self.view.client_message(client, client_channel_id, data)
+
+
+def main(args=None):
+    """Console script ``vce_live_view``."""
+    return spin_node(LiveView, NODE_NAME, (), LiveView.close, args, CLI)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
