@@ -5,10 +5,11 @@ A companion node (``foxglove-sdk``'s server in its process) for one plant (param
 view in Foxglove) with the layout ``config/foxglove/vce_plant_layout.json``:
 
 - every topic the plant publishes is a channel, ``cdr`` with its ``ros2msg`` schema (the run
-  files' definitions, ``runs.runlog.message_definition``): the plant's serialized messages
-  are taken raw from DDS and handed on as they are, never decoded or encoded again;
-- the time capability carries model time: each ``/clock`` of a sim-clock plant is broadcast,
-  and is the log time of the messages after it (the wall clock without ``/clock``);
+  files' definitions, ``runs.runlog.message_definition``); while a client subscribes to it
+  the topic is subscribed on DDS raw and the plant's serialized messages are handed on as
+  they are, never decoded or encoded again (so the plant publishes only what is watched);
+- their log time is the header stamp (model time on a sim clock), else the last ``/clock``;
+  the time capability carries model time: each ``/clock`` of a sim-clock plant is broadcast;
 - the plant's parameters (get, set, subscribe: ``/parameter_events`` keeps a copy current);
 - the plant's std_srvs services (``~/reset``, ``~/trim``, ``~/pause``, ``~/step``);
 - client publishing on the plant's command topics (``cmd/*``, ``cdr``): a Publish panel
@@ -38,15 +39,20 @@ from vce_ros.nodes.event_handlers import QUIET_SUB
 from vce_ros.nodes.node_main import spin_node
 from vce_ros.plant.node_cli import NodeCli, ParamRow
 from vce_ros.plant.param_table import EXECUTORS
+from vce_ros.runs.cdr import decode_stamp_ns
 from vce_ros.runs.mcap_records import message_class
 from vce_ros.runs.qos import QOS
 from vce_ros.runs.runlog import message_definition, service_definitions
 
 NODE_NAME = "vce_live_view"
 LOOK_PERIOD_S = 1.0  # wall s between looks at the plant's topics and services
+FOLLOW_PERIOD_S = 0.05  # wall s between looks at the clients' (un)subscriptions
 CALL_TIMEOUT_S = 10.0  # wall s a service call or parameter change from Foxglove may take
-PARAMETERS_QOS = QoSProfile(depth=100, reliability=QoSReliabilityPolicy.RELIABLE,
-                            durability=QoSDurabilityPolicy.VOLATILE)
+# the bridged topics' and /parameter_events' readers: reliable, 1 s of 100 Hz samples queued
+# (a view process starved for a moment loses nothing)
+BRIDGE_QOS = QoSProfile(depth=100, reliability=QoSReliabilityPolicy.RELIABLE,
+                        durability=QoSDurabilityPolicy.VOLATILE)
+BACKLOG_MESSAGES = 16384  # outgoing messages queued per client (about 2 s of every topic)
 ROWS = (ParamRow("plant", "/vce/vce_plant", "a node name", "the plant to serve"),
         ParamRow("host", "127.0.0.1", "an address", "address the WebSocket server binds to "
                  "(0.0.0.0: every interface)"),
@@ -96,6 +102,10 @@ class LiveView(Node):
         port = int(check_number("port", values["port"], 0, 65535, ""))
         self.context_fg = foxglove.Context()
         self.channels = {}  # topic -> foxglove channel
+        self.types = {}  # topic -> message class
+        self.followers = {}  # topic -> client subscriptions
+        self.subscriptions_dds = {}  # topic -> raw DDS subscription (while followed)
+        self.pending = []  # (topic, +1 or -1) from the server's thread
         self.bridged_services = set()
         self.params = {}  # plant parameter name -> its rcl ParameterValue
         self.publishers_fg = {}  # (client id, client channel id) -> raw DDS publisher
@@ -104,14 +114,15 @@ class LiveView(Node):
         self.lock = threading.Lock()
         self.param_client = AsyncParameterClient(self, self.plant)
         self.create_subscription(ParameterEvent, "/parameter_events", self._on_parameter_event,
-                                 PARAMETERS_QOS)
+                                 BRIDGE_QOS)
         self.server = foxglove.start_server(
             name=f"vce_live_view {self.plant}", host=values["host"], port=port,
             capabilities=[Capability.Time, Capability.Parameters, Capability.Services,
                           Capability.ClientPublish],
             supported_encodings=["cdr"], server_listener=_Listener(self),
-            context=self.context_fg)
+            context=self.context_fg, message_backlog_size=BACKLOG_MESSAGES)
         self.create_timer(LOOK_PERIOD_S, self.look_for_plant)
+        self.create_timer(FOLLOW_PERIOD_S, self._apply_follows)
         self.get_logger().info(f"Foxglove WebSocket server on ws://{values['host']}:"
                                f"{self.server.port} for {self.plant}")
         self.look_for_plant()
@@ -141,22 +152,52 @@ class LiveView(Node):
             self._load_parameters()
 
     def _bridge_topic(self, topic, type_name):
+        """Advertise ``topic`` as a channel; DDS is subscribed while a client subscribes."""
         msg_type = message_class(type_name)
-        channel = foxglove.Channel(topic, message_encoding="cdr",
-                                   schema=_schema(type_name, message_definition(msg_type)),
-                                   context=self.context_fg)
-        self.channels[topic] = channel
-        log = channel.base.log
+        self.channels[topic] = foxglove.Channel(
+            topic, message_encoding="cdr",
+            schema=_schema(type_name, message_definition(msg_type)), context=self.context_fg)
+        self.types[topic] = msg_type
+
+    def _forwarder(self, topic):
+        """The raw DDS callback of ``topic``: its bytes onto the channel, at their time.
+
+        The log time is the header stamp of a stamped message (read from its CDR), the last
+        ``/clock`` (or the wall clock) of the others; ``/clock`` is also broadcast as the
+        server's time.
+        """
+        log = self.channels[topic].base.log
         if topic == "/clock":
             def forward(data):
                 self.log_time_ns = t_ns = _stamp_of_clock(data)
                 self.server.broadcast_time(t_ns)
                 log(data, t_ns, None)
+        elif next(iter(self.types[topic].get_fields_and_field_types())) == "header":
+            def forward(data):
+                log(data, decode_stamp_ns(data), None)
         else:
             def forward(data):
                 log(data, self.log_time_ns or time.time_ns(), None)
-        self.create_subscription(msg_type, topic, forward, QOS, raw=True,
-                                 event_callbacks=QUIET_SUB)
+        return forward
+
+    def follow(self, topic, delta):
+        """A client subscribed (+1) or unsubscribed (-1) ``topic``: queued for the executor."""
+        with self.lock:
+            self.pending.append((topic, delta))
+
+    def _apply_follows(self):
+        """Subscribe DDS for a topic's first client subscription, drop it after its last."""
+        with self.lock:
+            pending, self.pending = self.pending, []
+        for topic, delta in pending:
+            count = self.followers.get(topic, 0) + delta
+            self.followers[topic] = count
+            if count > 0 and topic not in self.subscriptions_dds:
+                self.subscriptions_dds[topic] = self.create_subscription(
+                    self.types[topic], topic, self._forwarder(topic), BRIDGE_QOS, raw=True,
+                    event_callbacks=QUIET_SUB)
+            elif count <= 0 and topic in self.subscriptions_dds:
+                self.destroy_subscription(self.subscriptions_dds.pop(topic))
 
     # ------------------------------------------------------------------ services
     def _service(self, name, type_name):
@@ -264,6 +305,12 @@ class _Listener(foxglove.websocket.ServerListener):
 
     def __init__(self, view):
         self.view = view
+
+    def on_subscribe(self, client, channel):
+        self.view.follow(channel.topic, +1)
+
+    def on_unsubscribe(self, client, channel):
+        self.view.follow(channel.topic, -1)
 
     def on_get_parameters(self, client, param_names, request_id=None):
         return self.view.parameters(param_names)
