@@ -219,6 +219,9 @@ def test_model_time_rates_names_and_clock_ownership(tmp_path):
         assert {"vce_plant: loop", "vce_plant: model", "vce_plant: commands",
                 "vce_plant: faults"} == {name for name, _ in diags}
         assert {hw for _, hw in diags} == {"left/vce_plant", "right_engine"}
+        # a frame id per engine (the namespace), none on /diagnostics (diagnostic_updater's)
+        assert lis.last["/right/rotor/low_speed"].header.frame_id == "right"
+        assert {m.header.frame_id for m in lis.all["/diagnostics"]} == {""}
         left_stamps = diags[("vce_plant: loop", "left/vce_plant")]
         assert all(t % 500_000_000 == 0 for t in left_stamps) and len(left_stamps) >= 3
         # this process publishes /clock too: the left plant warns (the right one has none)

@@ -12,7 +12,7 @@ from vce_ros.engine.vocabulary import GEOMETRY_COMMANDS
 from vce_ros.engine import vocabulary
 from vce_ros.plant import limits
 from vce_ros.runs.cdr import encode_diagnostics
-from vce_ros.runs.outputs import FRAME_ID
+from vce_ros.runs.outputs import DIAGNOSTICS_FRAME_ID
 
 # scheduler counts of /diagnostics that only a schedule (real_time_factor > 0) gives
 SCHEDULE_COUNTS = ("overruns", "startup_overruns", "late_ticks", "capped_ticks",
@@ -133,7 +133,7 @@ def plant_diagnostics(node, sec, nanosec):
     name = node.get_name()  # diagnostic_updater style: "vce_plant: loop"
     hardware_id = v["hardware_id"] or node.get_fully_qualified_name().lstrip("/")
     f_level, f_msg, f_kv = node.devices.faults.status()
-    return encode_diagnostics(sec, nanosec, FRAME_ID, [
+    return encode_diagnostics(sec, nanosec, DIAGNOSTICS_FRAME_ID, [
         (f"{name}: loop", loop_level, loop_msg, hardware_id, loop_kv),
         (f"{name}: model", m_level, m_msg, hardware_id, m_kv),
         (f"{name}: commands", c_level, c_msg, hardware_id, c_kv),

@@ -45,7 +45,7 @@ from vce_ros.plant.command_playback import CommandPlayback
 from vce_ros.plant.lockstep import PublishGrid, RecentWarn
 from vce_ros.nodes.node_main import spin_node
 from vce_ros.nodes.parameters import CLI, DEFAULT_NAMESPACE, NODE_NAME, descriptor, plant_specs
-from vce_ros.runs.outputs import (COMMAND_DECODERS, COMMAND_TYPES, FRAME_ID, OutputMessages,
+from vce_ros.runs.outputs import (COMMAND_DECODERS, COMMAND_TYPES, OutputMessages, frame_id,
                                    device_topics)
 from vce_ros.runs.runlog import FLUSH_PERIOD_S, RunLog
 from vce_ros.nodes.services import PlantControls
@@ -286,7 +286,8 @@ class PlantNode(Node):
         return pub
 
     def _make_publishers(self):
-        self.outputs = OutputMessages(self.values["published_stations"], FRAME_ID)
+        self.outputs = OutputMessages(self.values["published_stations"],
+                                      frame_id(self.get_namespace()))
         self._out_pubs = {}  # relative topic -> publisher (vce_ros.runs.outputs builds the msgs)
         self._make_station_publishers()
         self.pub_diag = self.create_publisher(DiagnosticArray, "/diagnostics", QOS,

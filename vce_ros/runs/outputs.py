@@ -46,7 +46,19 @@ from vce_ros.plant.param_table import DEFAULT_STATIONS
 from vce_ros.runs.sample_frame import SampleFrame
 from vce_ros.devices.sensors import channels
 
-FRAME_ID = "vce"
+FRAME_ID = "vce"  # the frame id of the default namespace /vce (and of offline run files)
+DIAGNOSTICS_FRAME_ID = ""  # as diagnostic_updater leaves it: a status array has no frame
+
+
+def frame_id(namespace: str) -> str:
+    """The frame id of a plant's stamped outputs in ``namespace``.
+
+    The namespace without its outer slashes (``/left`` -> ``left``, ``/vce`` -> ``vce``);
+    ``vce`` in the root namespace.
+    """
+    return namespace.strip("/") or FRAME_ID
+
+
 RPM_TO_RAD_S = 2.0 * math.pi / 60.0
 KELVIN_OFFSET = 273.15
 COMMAND_TYPES = {"fuel_flow": Float64, "nozzle_area": Float64, "lpt_guide_area": Float64,
@@ -264,12 +276,11 @@ def command_messages(commands: dict) -> list:
     return out
 
 
-def diagnostic_array(sec: int, nanosec: int, statuses, frame_id: str = FRAME_ID,
-                     hardware_id: str = FRAME_ID):
+def diagnostic_array(sec: int, nanosec: int, statuses, hardware_id: str = FRAME_ID):
     """DiagnosticArray from [(name, level, message, [(key, value), ...]), ...]."""
     arr = DiagnosticArray()
     arr.header.stamp.sec, arr.header.stamp.nanosec = sec, nanosec
-    arr.header.frame_id = frame_id
+    arr.header.frame_id = DIAGNOSTICS_FRAME_ID
     for name, level, msg, kv in statuses:
         arr.status.append(DiagnosticStatus(
             level=bytes([level]), name=name, message=msg, hardware_id=hardware_id,
