@@ -63,6 +63,7 @@ def test_configure_activate_deactivate_cleanup_shutdown(tmp_path):
         assert _state(lis, plant) == State.PRIMARY_STATE_ACTIVE
         lis.wait_for_plant((plant,))
         lis.send_held("/vce/cmd/fuel_flow", 1.4, (plant,))
+        graph_hash = str(lis.node.get_publishers_info_by_topic("/vce/thrust")[0].topic_type_hash)
         lis.wait_model_s(1.0, (plant,))
 
         assert _change(lis, plant, Transition.TRANSITION_DEACTIVATE)
@@ -81,6 +82,8 @@ def test_configure_activate_deactivate_cleanup_shutdown(tmp_path):
         with open(record, "rb") as f:  # closed: summary and footer written
             summary = make_reader(f).get_summary()
         topics = {c.topic for c in summary.channels.values()}
+        thrust = next(c for c in summary.channels.values() if c.topic == "/vce/thrust")
+        assert thrust.metadata["topic_type_hash"] == graph_hash  # as rmw knows the type
         assert {"/clock", "/diagnostics", "/vce/thrust", "/vce/cmd/fuel_flow"} <= topics
         assert summary.statistics.message_end_time * 1e-9 >= 1.0
 

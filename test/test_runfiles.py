@@ -136,7 +136,8 @@ def test_torn_tail_is_an_error_and_recover_mends_it(tmp_path):
     _log_file(full, 30)
     data = full.read_bytes()
     torn = tmp_path / "torn.mcap"
-    torn.write_bytes(data[: len(data) // 2] + data[-8:])  # half the file, then the end magic
+    # half the file before its closing rosbag2 record, then the end magic
+    torn.write_bytes(data[: data.rindex(b"serialized_metadata") // 2] + data[-8:])
     with pytest.raises(ValueError, match="damaged or cut-off record"):
         list(read_messages(torn))
     info = recover(torn)

@@ -140,7 +140,7 @@ def run_file(tmp_path_factory, request) -> tuple[Path, list]:
 
 
 def test_batches_write_the_same_bytes_as_single_messages(tmp_path):
-    one, many = tmp_path / "one.mcap", tmp_path / "many.mcap"
+    one, many = tmp_path / "one" / "run.mcap", tmp_path / "many" / "run.mcap"  # same name: the rosbag2 record names it
     write_run(one, "serialized", flush_period_s=math.inf)
     write_run(many, "batch", flush_period_s=math.inf)
     assert one.read_bytes() == many.read_bytes()
@@ -203,7 +203,7 @@ def write_frames(path: Path, as_frames: bool, background: bool = False) -> list:
 
 
 def test_sample_frames_write_the_same_bytes_as_single_messages(tmp_path):
-    one, framed = tmp_path / "one.mcap", tmp_path / "framed.mcap"
+    one, framed = tmp_path / "one" / "run.mcap", tmp_path / "framed" / "run.mcap"
     write_frames(one, as_frames=False)
     written = write_frames(framed, as_frames=True)
     assert framed.read_bytes() == one.read_bytes()
@@ -228,7 +228,7 @@ def test_sample_frames_write_the_same_bytes_as_single_messages(tmp_path):
 
 def test_chunks_written_by_the_writer_thread_make_the_same_file(tmp_path):
     """A lockstep plant's run log compresses and writes its chunks in a thread: same bytes."""
-    here, background = tmp_path / "here.mcap", tmp_path / "background.mcap"
+    here, background = tmp_path / "here" / "run.mcap", tmp_path / "background" / "run.mcap"
     write_frames(here, as_frames=True)
     write_frames(background, as_frames=True, background=True)
     assert background.read_bytes() == here.read_bytes()
@@ -352,7 +352,7 @@ def test_mcap_reads_back(run_file):
         assert sequences == expected_counts(written)
     with open(path, "rb") as f:
         records = list(make_reader(f).iter_metadata())
-    assert [r.name for r in records] == ["vce_ros_run"]
+    assert [r.name for r in records] == ["vce_ros_run", "rosbag2"]  # rosbag2's at the close
 
 
 def test_run_metadata(run_file):

@@ -11,13 +11,14 @@ File layout (MCAP ``ros2`` profile, as rosbag2 on Jazzy writes it)::
     Schema  per message type     name "pkg/msg/Type", encoding "ros2msg", data = the .msg text,
                                  then for each dependency "\n" + "="*80 + "\nMSG: pkg/Type\n"
                                  + its text (rosbag2's concatenation: sorted, depth first, once)
-    Channel per topic            message_encoding "cdr", metadata {"offered_qos_profiles": YAML}
+    Channel per topic            message_encoding "cdr", metadata {"offered_qos_profiles": YAML
                                  (Jazzy / metadata v9 form: policies as strings, durations
-                                 as {sec, nsec})
+                                 as {sec, nsec}), "topic_type_hash": "RIHS01_<sha256>"}
     Chunk (zstd) + MessageIndex  ...repeated; messages are serialize_message() payloads with
                                  log_time == publish_time == the caller's time_ns and a
                                  per-channel sequence counting from 1
-    DataEnd, summary (schemas, channels, statistics, chunk indexes, metadata index),
+    Metadata "rosbag2"           {"serialized_metadata": BagMetadata YAML} (runs.rosbag2_meta)
+    DataEnd, summary (schemas, channels, statistics, chunk indexes, metadata indexes),
     summary offsets, Footer, magic                                      -- written by close()
 
 Schemas, channels and metadata sit in the data section outside chunks, before any message that
@@ -97,6 +98,7 @@ from rclpy.serialization import deserialize_message, serialize_message
 
 from vce_ros import __version__
 from vce_ros.runs.cdr import joint_state_end
+from vce_ros.runs.rosbag2_meta import ROSBAG2_METADATA, TopicCount, rosbag2_record_metadata
 from vce_ros.runs.sample_frame import MESSAGE_HEAD, RECORD_HEAD, SampleFrame, scatter
 from vce_ros.runs.mcap_records import (  # noqa: F401 - the reader side, re-exported
     METADATA_NAME, RunFileError, message_class, read_messages, read_run_metadata)
@@ -186,6 +188,18 @@ def _interface_text(full_name: str, kind: str = "msg") -> str:
         if path.is_file():
             return path.read_text()
     raise FileNotFoundError(f"no .{kind} definition found for {full_name}")
+
+
+@cache
+def type_hash(full_name: str) -> str:
+    """The RIHS01 type hash of ``pkg/msg/Type`` (its type description file), '' if none."""
+    package, name = full_name.split("/")[0], full_name.split("/")[-1]
+    for share in _share_dirs(package):
+        path = share / "msg" / f"{name}.json"
+        if path.is_file():
+            hashes = json.loads(path.read_text())["type_hashes"]
+            return next(h["hash_string"] for h in hashes if h["type_name"] == full_name)
+    return ""
 
 
 def _dependencies(text: str, package: str) -> list[str]:
@@ -393,22 +407,25 @@ class _McapFile:
                 message_index_offsets=_index_offsets(indexes, offset + length),
                 message_start_time=start, uncompressed_size=size)
 
-    def close(self, schemas: list, channels: list, metadata_index, compression: str) -> None:
-        """Write DataEnd, the summary, summary offsets, footer and magic; close the file."""
+    def close(self, schemas: list, channels: list, metadata_index, compression: str,
+              closing: Metadata) -> None:
+        """Write ``closing`` (the rosbag2 record), DataEnd, the summary and footer; close."""
         try:
+            last = _encode(closing)
+            indexes = [metadata_index, MetadataIndex(offset=self._end, length=len(last),
+                                                     name=closing.name)]
             statistics = Statistics(
                 attachment_count=0, channel_count=len(channels),
                 channel_message_counts={c.id: self.counts.get(c.id, 0) for c in channels},
                 chunk_count=len(self._rows) // self._ROW, message_count=self.message_count,
                 message_end_time=self.t_last or 0, message_start_time=self.t_first or 0,
-                metadata_count=1, schema_count=len(schemas))
+                metadata_count=len(indexes), schema_count=len(schemas))
             groups = [(Opcode.SCHEMA, schemas), (Opcode.CHANNEL, channels),
                       (Opcode.STATISTICS, [statistics]),
                       (Opcode.CHUNK_INDEX, list(self._chunk_indexes(compression))),
-                      (Opcode.METADATA_INDEX, [metadata_index])]
-            data_end = _encode(DataEnd(data_section_crc=0))
-            _pwrite_all(self._fd, data_end + _summary(groups, self._end + len(data_end)),
-                        self._end)
+                      (Opcode.METADATA_INDEX, indexes)]
+            last += _encode(DataEnd(data_section_crc=0))
+            _pwrite_all(self._fd, last + _summary(groups, self._end + len(last)), self._end)
         except OSError:
             self._restore_tail()  # no room for the summary: the file stays whole without it
             raise
@@ -530,8 +547,10 @@ class RunLog:
 
         Repeating the call for a topic is a no-op; a different type raises ``ValueError``.
         """
-        self.add_channel(topic, type_name(msg_type), lambda: message_definition(msg_type),
-                         {"offered_qos_profiles": qos_yaml(qos)})
+        name = type_name(msg_type)
+        self.add_channel(topic, name, lambda: message_definition(msg_type),
+                         {"offered_qos_profiles": qos_yaml(qos),
+                          "topic_type_hash": type_hash(name)})
 
     def add_channel(self, topic: str, name: str, definition, metadata: dict[str, str]) -> None:
         """Register ``topic`` of type ``name`` (``definition()`` gives its ros2msg text)."""
@@ -730,9 +749,15 @@ class RunLog:
             raise RuntimeError(f"RunLog {self._base} is closed")
 
     def _close_file(self) -> None:
-        self._out.close(list(self._schemas.values()),
-                        [c.record for c in self._channels.values()],
-                        self._metadata_index, self._compression)
+        out = self._out
+        topics = [TopicCount(c.record.topic, c.type_name,
+                             c.record.metadata.get("offered_qos_profiles", "[]"),
+                             c.record.metadata.get("topic_type_hash", ""),
+                             out.counts.get(c.id, 0)) for c in self._channels.values()]
+        closing = Metadata(name=ROSBAG2_METADATA, metadata=rosbag2_record_metadata(
+            out.path.name, topics, out.t_first or 0, out.t_last or 0))
+        out.close(list(self._schemas.values()), [c.record for c in self._channels.values()],
+                  self._metadata_index, self._compression, closing)
 
     def _reset_chunk(self) -> None:
         self._parts: list[bytes] = []
