@@ -17,7 +17,7 @@ from std_msgs.msg import Float64
 from std_srvs.srv import Trigger
 
 from foxglove_client import FoxgloveClient
-from ros_helpers import domain, start, stop
+from ros_helpers import domain, start, stop, wait_exit
 from vce_ros.runs.live_layout import COMPRESSORS, layout_json, layout_path
 
 DOMAIN_ID = domain(111)
@@ -149,3 +149,17 @@ def test_the_packaged_layout_is_the_generated_one():
                  "/vce/stations/s3/total_pressure.fluid_pressure", "/vce/cmd/fuel_flow",
                  "/diagnostics"):
         assert path in text, path
+
+
+def test_a_port_in_use_is_one_line_and_exit_2(tmp_path):
+    with socket.socket() as taken:
+        taken.bind(("127.0.0.1", 0))
+        taken.listen()
+        port = taken.getsockname()[1]
+        live = start(tmp_path, "taken", "vce_live_view", DOMAIN_ID, params=(f"port:={port}",))
+        try:
+            assert wait_exit(live, 30.0) == 2
+        finally:
+            stop(live)
+    log = live.log_path.read_text().strip().splitlines()
+    assert len(log) == 1 and f"port {port}" in log[0] and "port 0: any free one" in log[0]

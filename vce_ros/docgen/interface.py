@@ -11,6 +11,7 @@ from vce_ros.docgen.common import (captured, code, console_scripts, design_recor
 from vce_ros.engine import vocabulary
 from vce_ros.engine.solvers.flowpath import STATIONS
 from vce_ros.engine.solvers.steady import MIXER_INLETS
+from vce_ros.nodes import live_view
 from vce_ros.nodes import parameters as plant_params
 from vce_ros.nodes import speed_controller as controller_node
 from vce_ros.plant import param_table
@@ -36,7 +37,8 @@ def usage(arg):
 def parameters(prog):
     """Parameter table of a node (the rows its --help prints)."""
     rows = {"vce_plant": plant_params.parameter_rows,
-            "vce_speed_controller": controller_node.parameter_rows}[prog]()
+            "vce_speed_controller": controller_node.parameter_rows,
+            "vce_live_view": live_view.CLI.rows}[prog]()
     return table(("parameter", "default", "allowed", "meaning"),
                  [(f"`{r.name}`", f"`{r.default}`", r.allowed, r.description) for r in rows])
 

@@ -26,16 +26,18 @@ from rclpy.lifecycle import LifecycleNodeMixin, TransitionCallbackReturn
 from rclpy.node import Node
 
 from vce_ros.nodes.node_main import spin_node
-from vce_ros.nodes.parameters import CLI, DEFAULT_NAMESPACE, NODE_NAME
+from vce_ros.nodes.parameters import CLI as PLANT_CLI
+from vce_ros.nodes.parameters import DEFAULT_NAMESPACE, NODE_NAME
 from vce_ros.nodes.plant_node import PlantNode
 from vce_ros.plant.param_table import param_specs
 from vce_ros.plant.start import ConfigError
 
 ENTITY_KINDS = ("publishers", "subscriptions", "timers", "services", "clients")
-MANAGED_CLI = dataclasses.replace(
-    CLI, prog="vce_plant_managed",
-    summary=CLI.summary + " Managed: configure, activate, deactivate, cleanup and shutdown "
-    "through the lifecycle_msgs services (docs/INTERFACE.md, Managed plant).",
+CLI = dataclasses.replace(
+    PLANT_CLI, prog="vce_plant_managed",
+    summary="vce_plant as a managed (lifecycle) node: configure loads and trims, activate "
+    "steps and publishes, deactivate holds the model, cleanup closes the run file, shutdown "
+    "exits, through the lifecycle_msgs services (docs/INTERFACE.md).",
     example="vce_plant_managed --ros-args -p clock:=sim -p record:=run.mcap")
 
 
@@ -127,7 +129,7 @@ class ManagedPlant(LifecycleNodeMixin, PlantNode):
 
 def main(args=None):
     """Console script ``vce_plant_managed``."""
-    return spin_node(ManagedPlant, NODE_NAME, (), PlantNode.close_log, args, MANAGED_CLI)
+    return spin_node(ManagedPlant, NODE_NAME, (), PlantNode.close_log, args, CLI)
 
 
 if __name__ == "__main__":

@@ -115,12 +115,17 @@ class LiveView(Node):
         self.param_client = AsyncParameterClient(self, self.plant)
         self.create_subscription(ParameterEvent, "/parameter_events", self._on_parameter_event,
                                  BRIDGE_QOS)
-        self.server = foxglove.start_server(
-            name=f"vce_live_view {self.plant}", host=values["host"], port=port,
-            capabilities=[Capability.Time, Capability.Parameters, Capability.Services,
-                          Capability.ClientPublish],
-            supported_encodings=["cdr"], server_listener=_Listener(self),
-            context=self.context_fg, message_backlog_size=BACKLOG_MESSAGES)
+        try:
+            self.server = foxglove.start_server(
+                name=f"vce_live_view {self.plant}", host=values["host"], port=port,
+                capabilities=[Capability.Time, Capability.Parameters, Capability.Services,
+                              Capability.ClientPublish],
+                supported_encodings=["cdr"], server_listener=_Listener(self),
+                context=self.context_fg, message_backlog_size=BACKLOG_MESSAGES)
+        except RuntimeError as exc:  # the address is taken or not this machine's
+            raise InputError(f"host {shown(values['host'])} port {port}: the WebSocket "
+                             f"server cannot listen there ({exc}); allowed a free port of "
+                             "an address of this machine (port 0: any free one)") from None
         self.create_timer(LOOK_PERIOD_S, self.look_for_plant)
         self.create_timer(FOLLOW_PERIOD_S, self._apply_follows)
         self.get_logger().info(f"Foxglove WebSocket server on ws://{values['host']}:"
