@@ -22,7 +22,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import signal
 import socket
 import statistics
 import subprocess
@@ -34,20 +33,14 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "test"))
 
+from bench_plant import cpu_s, stop_child  # noqa: E402 (scripts/, beside this one)
 from foxglove_client import FoxgloveClient  # noqa: E402
 
 DOMAIN_ID = 113
 RATE_HZ = 100.0
-TICKS = os.sysconf("SC_CLK_TCK")
 PLANT = ["-m", "vce_ros.nodes.plant_node", "--ros-args", "-p", "clock:=sim",
          "-p", "real_time_factor:=1.0", "-p", f"publish_rate:={RATE_HZ}"]
 VIEW = ["-m", "vce_ros.nodes.live_view", "--ros-args"]
-
-
-def cpu_s(pid):
-    """CPU time (utime + stime) of a process, seconds."""
-    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
-    return (int(fields[11]) + int(fields[12])) / TICKS
 
 
 def _start(args, log):
@@ -55,16 +48,6 @@ def _start(args, log):
                ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
     return subprocess.Popen([sys.executable, *args], stdout=log, stderr=subprocess.STDOUT,
                             env=env)
-
-
-def _stop(proc):
-    if proc.poll() is None:
-        proc.send_signal(signal.SIGINT)
-        try:
-            proc.wait(timeout=20)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait()
 
 
 def _free_port():
@@ -90,7 +73,7 @@ def alone(tmp, seconds, warmup):
             time.sleep(seconds)
             return 100.0 * (cpu_s(plant.pid) - c0) / (time.monotonic() - t0)
         finally:
-            _stop(plant)
+            stop_child(plant)
 
 
 def viewed(tmp, seconds, warmup, layout_only):
@@ -119,8 +102,8 @@ def viewed(tmp, seconds, warmup, layout_only):
         finally:
             if client is not None:
                 client.close()
-            _stop(view)
-            _stop(plant)
+            stop_child(view)
+            stop_child(plant)
     return _shares(client, stamped, model0, model1) | {
         "plant_cpu_pct": 100.0 * (c1 - c0) / (t1 - t0),
         "view_cpu_pct": 100.0 * (v1 - v0) / (t1 - t0), "topics": len(stamped)}
