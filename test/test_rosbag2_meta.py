@@ -19,6 +19,7 @@ from mcap.reader import make_reader
 from std_msgs.msg import Float64
 
 from vce_ros.runs.qos import QOS
+from vce_ros.runs.runfile import recover
 from vce_ros.runs.runlog import RunLog
 
 # rosbag2_storage/include/rosbag2_storage/yaml.hpp (jazzy), the encode() of each struct
@@ -99,3 +100,19 @@ def test_each_file_ends_with_rosbag2s_record_and_its_channels_carry_the_type_has
             assert channel.metadata["topic_type_hash"] == meta["type_description_hash"] == \
                 _installed_hash(meta["type"])
             assert re.fullmatch(r"RIHS01_[0-9a-f]{64}", meta["type_description_hash"])
+
+
+def test_a_recovered_file_gets_its_own_rosbag2_record(tmp_path):
+    [path] = _write(tmp_path / "one.mcap", 8)  # under 1 s: one file
+    info = recover(path, tmp_path / "fixed.mcap")
+    with open(info["out"], "rb") as f:
+        reader = make_reader(f)
+        summary = reader.get_summary()
+        records = {m.name: m.metadata for m in reader.iter_metadata()}
+    assert list(records) == ["vce_ros_run", "rosbag2"]
+    bag = yaml.safe_load(records["rosbag2"]["serialized_metadata"])
+    assert bag["relative_file_paths"] == ["fixed.mcap"] and list(bag) == JAZZY["BagMetadata"]
+    assert bag["message_count"] == summary.statistics.message_count == info["messages"] == 12
+    counts = {t["topic_metadata"]["name"]: t["message_count"]
+              for t in bag["topics_with_message_count"]}
+    assert counts == {"/vce/thrust": 8, "/vce/cmd/fuel_flow": 4}

@@ -64,12 +64,13 @@ from vce_ros.engine.solvers.simulation import RunResult, Simulation
 from vce_ros.engine.vocabulary import AMBIENT_COMMANDS, GEOMETRY_COMMANDS, REHEAT_COMMANDS
 from vce_ros.runs.cdr import encode_diagnostics, encode_string
 from vce_ros.plant.offline import MODE_NAMES, OfflineDevices, ScenarioDriver, device_config
-from vce_ros.runs.outputs import (COMMAND_TOPICS, DIAGNOSTICS_TOPIC, FRAME_ID,
-                                   OutputMessages, command_messages, device_topics)
+from vce_ros.runs.outputs import (COMMAND_TOPICS, DIAGNOSTICS_FRAME_ID, DIAGNOSTICS_TOPIC,
+                                   FRAME_ID, OutputMessages, command_messages, device_topics)
 from vce_ros.runs.mcap_records import (DamagedChunkError, RunFileError, message_class,
                                         records)
 from vce_ros.runs.runlog import FLUSH_PERIOD_S, RunLog, decode_message
 from vce_ros.runs.qos import FAULTS_QOS, QOS
+from vce_ros.runs.rosbag2_meta import ROSBAG2_METADATA, TopicCount, rosbag2_record_metadata
 
 NAMESPACE = "/vce"
 
@@ -104,7 +105,7 @@ def _diagnostics(sim, sec, nanosec, publish_rate, engine, commands):
                ("volumes_m3", " ".join(f"{x:g}" for x in sim.volumes))]
     c_kv = [(f"{k}_held", f"{v}") for k, v in commands.items()]
     name = "vce_sim run"
-    return encode_diagnostics(sec, nanosec, FRAME_ID, (
+    return encode_diagnostics(sec, nanosec, DIAGNOSTICS_FRAME_ID, (
         (f"{name}: loop", vocabulary.OK, "offline run", FRAME_ID, loop_kv),
         (f"{name}: model", m_level, m_msg, FRAME_ID, m_kv),
         (f"{name}: commands", vocabulary.OK, "scenario commands", FRAME_ID, c_kv)))
@@ -232,6 +233,7 @@ class _Recovery:
         self.schemas: dict[int, tuple[int, Schema]] = {}  # source id -> (new id, record)
         self.channels: dict[int, tuple] = {}  # source id -> (new id, class or None, type, topic)
         self.messages = self.orphans = 0
+        self.counts: dict[int, int] = {}  # new channel id -> messages copied
         self.unknown_types: Counter = Counter()  # type name -> messages
         self.undecodable: Counter = Counter()  # topic -> messages
         self.t_ns = [None, None]
@@ -255,22 +257,31 @@ class _Recovery:
                 name = f"{schema.name} ({schema.encoding}, {record.message_encoding})"
             new = self.writer.register_channel(record.topic, record.message_encoding, new_schema,
                                                dict(record.metadata))
-            self.channels[record.id] = (new, cls, name, record.topic)
+            self.channels[record.id] = (new, cls, name, record.topic, dict(record.metadata))
         elif isinstance(record, Schema) and record.id not in self.schemas:
             self.schemas[record.id] = (self.writer.register_schema(
                 record.name, record.encoding, record.data), record)
-        elif isinstance(record, Metadata):
-            self.writer.add_metadata(record.name, dict(record.metadata))
+        elif isinstance(record, Metadata) and record.name != ROSBAG2_METADATA:
+            self.writer.add_metadata(record.name, dict(record.metadata))  # rosbag2's: anew
+
+    def rosbag2_metadata(self, file_name):
+        """The recovered file's own rosbag2 record (``runs.rosbag2_meta``): what was copied."""
+        topics = [TopicCount(topic, name, meta.get("offered_qos_profiles", "[]"),
+                             meta.get("topic_type_hash", ""), self.counts.get(new, 0))
+                  for new, _, name, topic, meta in self.channels.values()]
+        t0, t1 = self.t_ns
+        return rosbag2_record_metadata(file_name, topics, t0 or 0, t1 or 0)
 
     def copy(self, record):
         """Copy one message as it is; check it against its type with the readers' decoder."""
         if record.channel_id not in self.channels:
             self.orphans += 1  # no topic to write it on
             return
-        new, cls, name, topic = self.channels[record.channel_id]
+        new, cls, name, topic, _ = self.channels[record.channel_id]
         self.writer.add_message(new, record.log_time, record.data, record.publish_time,
                                 record.sequence)
         self.messages += 1
+        self.counts[new] = self.counts.get(new, 0) + 1
         if cls is None:
             self.unknown_types[name] += 1
         else:
@@ -303,6 +314,7 @@ def recover(src, out=None):
         found = _Recovery(writer)
         for record in records(src, on_damage=found.on_damage):
             found.add(record)
+        writer.add_metadata(ROSBAG2_METADATA, found.rosbag2_metadata(out.name))
         writer.finish()
     t0, t1 = found.t_ns
     if found.orphans:
