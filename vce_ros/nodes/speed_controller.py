@@ -89,9 +89,12 @@ MEASURED = {"nl": "rotor/low_speed", "tt4": "stations/s4/total_temperature",
             "wf": "fuel_flow"}
 
 
-def _descriptor(text, low, high):
+RESTART_ONLY = "rate_hz"  # read_only: set at start only
+
+
+def _descriptor(text, low, high, read_only=False):
     return ParameterDescriptor(description=f"{text} ({low:g}..{high:g})", dynamic_typing=True,
-                               floating_point_range=[FloatingPointRange(
+                               read_only=read_only, floating_point_range=[FloatingPointRange(
                                    from_value=float(low), to_value=float(high), step=0.0)])
 
 
@@ -127,7 +130,7 @@ class SpeedControllerNode(Node):
     def __init__(self):
         super().__init__(NODE_NAME, namespace="/vce")
         values = {name: float(self.declare_parameter(
-            name, default, _descriptor(text, low, high)).value)
+            name, default, _descriptor(text, low, high, read_only=name == RESTART_ONLY)).value)
             for name, (text, low, high, default) in parameter_table().items()}
         for name, (_, low, high, _) in parameter_table().items():
             check_number(name, values[name], low, high, "")  # rcl does not check overrides
@@ -266,8 +269,6 @@ class SpeedControllerNode(Node):
                 values[p.name] = float(p.value)
             elif p.name == "nl_demand_rpm":
                 self.demand = float(p.value)
-            elif p.name == "rate_hz":
-                return SetParametersResult(successful=False, reason="rate_hz needs a restart")
         try:
             config = ControlConfig(**values)
         except ValueError as exc:
