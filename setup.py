@@ -49,11 +49,11 @@ setup(
     tests_require=["pytest"],
     entry_points={"console_scripts": [
         "vce_sim = vce_ros.tools.cli:main",
-        "vce_plant = vce_ros.nodes.plant_node:main",
-        "vce_plant_managed = vce_ros.nodes.lifecycle_plant:main",
-        "vce_live_view = vce_ros.nodes.live_view:main",
-        "vce_scenario = vce_ros.nodes.scenario_player:main",
-        "vce_replay = vce_ros.nodes.replay_player:main",
-        "vce_speed_controller = vce_ros.nodes.speed_controller:main",
+        "vce_plant = vce_ros.nodes.entry:plant",
+        "vce_plant_managed = vce_ros.nodes.entry:plant_managed",
+        "vce_live_view = vce_ros.nodes.entry:live_view",
+        "vce_scenario = vce_ros.nodes.entry:scenario",
+        "vce_replay = vce_ros.nodes.entry:replay",
+        "vce_speed_controller = vce_ros.nodes.entry:speed_controller",
     ]},
 )

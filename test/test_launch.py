@@ -16,6 +16,7 @@ from unittest import mock
 import pytest
 import yaml
 
+from vce_ros.docgen.common import executable_module
 from vce_ros.plant.node_cli import ROS_PARAMETERS
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -40,7 +41,7 @@ SCRIPTS = _console_scripts()
 
 def _declared_names(executable):
     """Parameter names the executable's node declares."""
-    cli = importlib.import_module(SCRIPTS[executable]).CLI
+    cli = importlib.import_module(executable_module(executable)).CLI
     return set(cli.names) | {row.name for row in ROS_PARAMETERS}
 
 

@@ -11,18 +11,24 @@ rclpy.
 from __future__ import annotations
 
 import math
+import random
 import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
 
 import pytest
 from diagnostic_msgs.msg import DiagnosticArray
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from mcap.reader import make_reader
 from rclpy.serialization import deserialize_message
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64, String
 
-from ros_helpers import Listener, domain, running_plant, start, stop
+from ros_helpers import Listener, child_env, domain, running_plant, start, stop
 from vce_ros.engine.definition import load_engine
 from vce_ros.engine.solvers.steady import command_limits
 from vce_ros.runs.runlog import read_messages
@@ -169,14 +175,19 @@ def test_design_state_after_the_fuzz_and_run_file_holds_the_exceedances(plant):
     assert overspeed and all("% of design" in v for v in overspeed)
 
 
-def _rss_kb(pid):
-    """Resident memory of a process, kB."""
+def _anon_rss_kb(pid):
+    """Resident anonymous memory of a process (heap and the like, what a leak grows), kB.
+
+    Not VmRSS: that counts the file-backed pages of the shared libraries too, which the
+    page cache maps in and out (llvmlite's 40 MB more on a fresh clone, whose files were
+    just written, and rising as the run touches more of them).
+    """
     with open(f"/proc/{pid}/status") as f:
-        return next(int(line.split()[1]) for line in f if line.startswith("VmRSS:"))
+        return next(int(line.split()[1]) for line in f if line.startswith("RssAnon:"))
 
 
 def test_memory_is_flat_while_recording_as_fast_as_possible(tmp_path):
-    """RSS after 60 s of model time vs after 600 s (rtf 0, recording, all default topics)."""
+    """Anonymous RSS after 60 s of model time vs after 600 s (rtf 0, recording, all topics)."""
     proc = start(tmp_path, "fast", "vce_plant", domain(58), params=(
         "clock:=sim", "real_time_factor:=0.0", "publish_rate:=2.0",
         f"record:={tmp_path / 'fast.mcap'}"))
@@ -186,10 +197,67 @@ def test_memory_is_flat_while_recording_as_fast_as_possible(tmp_path):
         for model_s in range(60, 601, 60):
             lis.spin_until(lambda: lis.clock_s() >= model_s, 300.0, f"model time {model_s} s",
                            (proc,))
-            samples.append(_rss_kb(proc.pid))
+            samples.append(_anon_rss_kb(proc.pid))
     finally:
         lis.close()
         stop(proc)
     growth_kb = min(samples[-3:]) - max(samples[:3])
     assert growth_kb < 1024, samples
     assert "Traceback" not in proc.log_path.read_text()
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+def test_a_signal_under_a_busy_step_loop_ends_cleanly(tmp_path, sig):
+    """A signal inside a long tick ends the plant with exit 0 and nothing logged above INFO.
+
+    At real_time_factor 0 a tick steps the model for as long as it may, publishing as it
+    goes; a signal then lands inside that callback. The plant used to shut its context down
+    at once, and the callback's next publish logged FATAL ("publisher's context is invalid").
+    Now the callback finishes, the spin ends, the run file is closed, every /clock message in
+    the file advancing.
+    """
+    record = tmp_path / "busy.mcap"
+    proc = start(tmp_path, "busy", "vce_plant", domain(58), params=(
+        "clock:=sim", "real_time_factor:=0.0", "publish_rate:=50.0", f"record:={record}"))
+    lis = Listener(domain(58), {"/clock": Clock}, name="signal_probe")
+    try:
+        lis.spin_until(lambda: lis.clock_s() >= 5.0, 300.0, "model time 5 s", (proc,))
+    finally:
+        lis.close()
+        stop(proc, sig)
+    log = proc.log_path.read_text()
+    assert proc.returncode == 0, log
+    for word in ("FATAL", "ERROR", "WARN", "Traceback", "Failed to publish"):
+        assert word not in log, log
+    assert "run recorded to" in log
+    clocks = [m.log_time for _, channel, m in read_messages(record) if channel.topic == "/clock"]
+    assert len(clocks) > 100 and all(b > a for a, b in zip(clocks, clocks[1:]))
+
+
+def test_signals_at_random_moments_of_a_start_and_a_run_end_every_plant_cleanly(tmp_path):
+    """Ten plants (the console script, as a user starts it) signalled at random moments.
+
+    From the first import to a busy step loop: each exits 0 with nothing above INFO in its
+    output, and a run file it began opens in ``mcap``'s reader to its last message.
+    """
+    rng = random.Random(31)
+    script = Path(sys.executable).parent / "vce_plant"
+    for i in range(10):
+        sig, delay_s = rng.choice((signal.SIGINT, signal.SIGTERM)), rng.uniform(0.0, 6.0)
+        record = tmp_path / f"moment_{i}.mcap"
+        run = subprocess.Popen(
+            [str(script), "--ros-args", "-p", "clock:=sim", "-p", "real_time_factor:=0.0",
+             "-p", "publish_rate:=50.0", "-p", f"record:={record}"],
+            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+            env=child_env(domain(58)))
+        time.sleep(delay_s)
+        run.send_signal(sig)
+        out, _ = run.communicate(timeout=60)
+        what = f"{sig.name} after {delay_s:.2f} s:\n{out}"
+        assert run.returncode == 0, what
+        for word in ("FATAL", "ERROR", "WARN", "Traceback", "Failed to publish"):
+            assert word not in out, what
+        if record.exists():  # the plant had begun its run file: it says how much it holds
+            with open(record, "rb") as f:
+                read = sum(1 for _ in make_reader(f).iter_messages())
+            assert f"run recorded to {record} ({read} messages)" in out, what
