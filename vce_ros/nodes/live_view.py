@@ -163,6 +163,12 @@ class LiveView(Node):
             topic, message_encoding="cdr",
             schema=_schema(type_name, message_definition(msg_type)), context=self.context_fg)
         self.types[topic] = msg_type
+        if topic == "/clock":  # model time for the time capability, followed or not
+            self.subscriptions_dds[topic] = self._subscribe(topic)
+
+    def _subscribe(self, topic):
+        return self.create_subscription(self.types[topic], topic, self._forwarder(topic),
+                                        BRIDGE_QOS, raw=True, event_callbacks=QUIET_SUB)
 
     def _forwarder(self, topic):
         """The raw DDS callback of ``topic``: its bytes onto the channel, at their time.
@@ -198,10 +204,8 @@ class LiveView(Node):
             count = self.followers.get(topic, 0) + delta
             self.followers[topic] = count
             if count > 0 and topic not in self.subscriptions_dds:
-                self.subscriptions_dds[topic] = self.create_subscription(
-                    self.types[topic], topic, self._forwarder(topic), BRIDGE_QOS, raw=True,
-                    event_callbacks=QUIET_SUB)
-            elif count <= 0 and topic in self.subscriptions_dds:
+                self.subscriptions_dds[topic] = self._subscribe(topic)
+            elif count <= 0 and topic in self.subscriptions_dds and topic != "/clock":
                 self.destroy_subscription(self.subscriptions_dds.pop(topic))
 
     # ------------------------------------------------------------------ services
