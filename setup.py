@@ -22,9 +22,10 @@ CONFIG_PACKAGES = config_packages()
 
 
 def data_files():
-    """Share files for colcon: package marker, package.xml, config tree."""
+    """Share files for colcon: package marker, package.xml, launch files, config tree."""
     files = [("share/ament_index/resource_index/packages", ["resource/" + PACKAGE]),
-             ("share/" + PACKAGE, ["package.xml"])]
+             ("share/" + PACKAGE, ["package.xml"]),
+             ("share/" + PACKAGE + "/launch", sorted(glob.glob("launch/*.launch.py")))]
     for folder in sorted({os.path.dirname(p) for p in glob.glob("config/**/*", recursive=True)
                           if os.path.isfile(p)}):
         files.append((os.path.join("share", PACKAGE, folder),
@@ -37,7 +38,7 @@ setup(
     version="0.1.0",
     packages=find_packages(exclude=["test"]) + list(CONFIG_PACKAGES),
     package_dir={PACKAGE + ".config": "config"},
-    package_data={name: ["*.yaml", "*.map"] for name in CONFIG_PACKAGES},
+    package_data={name: ["*.yaml", "*.map", "*.json"] for name in CONFIG_PACKAGES},
     data_files=data_files(),
     install_requires=["setuptools", "numpy", "numba", "mcap", "pyyaml"],
     zip_safe=False,
@@ -49,6 +50,8 @@ setup(
     entry_points={"console_scripts": [
         "vce_sim = vce_ros.tools.cli:main",
         "vce_plant = vce_ros.nodes.entry:plant",
+        "vce_plant_managed = vce_ros.nodes.entry:plant_managed",
+        "vce_live_view = vce_ros.nodes.entry:live_view",
         "vce_scenario = vce_ros.nodes.entry:scenario",
         "vce_replay = vce_ros.nodes.entry:replay",
         "vce_speed_controller = vce_ros.nodes.entry:speed_controller",

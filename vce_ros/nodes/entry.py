@@ -2,8 +2,9 @@
 
 Each entry installs ``SignalFlag`` and only then imports the executable's module. A signal
 while it imports ends the process with exit 0 (nothing has started). The spun nodes
-(``vce_plant``, ``vce_speed_controller``) keep the flag, which ``node_main.spin_node`` reads;
-the players get the default handlers back, which their ``rclpy.init`` chains to.
+(``vce_plant``, ``vce_plant_managed``, ``vce_live_view``, ``vce_speed_controller``) keep the
+flag, which ``node_main.spin_node`` reads; the players get the default handlers back, which
+their ``rclpy.init`` chains to.
 """
 import importlib
 import signal
@@ -12,10 +13,13 @@ from vce_ros.nodes.signal_flag import SignalFlag
 
 
 MODULES = {"plant": "vce_ros.nodes.plant_node",
+           "plant_managed": "vce_ros.nodes.lifecycle_plant",
+           "live_view": "vce_ros.nodes.live_view",
            "speed_controller": "vce_ros.nodes.speed_controller",
            "scenario": "vce_ros.nodes.scenario_player",
            "replay": "vce_ros.nodes.replay_player"}
-SPUN = ("plant", "speed_controller")  # keep the flag: node_main.spin_node reads it
+# keep the flag: node_main.spin_node reads it
+SPUN = ("plant", "plant_managed", "live_view", "speed_controller")
 
 
 def _run(entry: str) -> int:
@@ -37,6 +41,16 @@ def _run(entry: str) -> int:
 def plant() -> int:
     """``vce_plant``."""
     return _run("plant")
+
+
+def plant_managed() -> int:
+    """``vce_plant_managed``."""
+    return _run("plant_managed")
+
+
+def live_view() -> int:
+    """``vce_live_view``."""
+    return _run("live_view")
 
 
 def speed_controller() -> int:

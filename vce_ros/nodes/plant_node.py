@@ -46,7 +46,7 @@ from vce_ros.plant.lockstep import PublishGrid, RecentWarn
 from vce_ros.nodes.declared_only import DeclaredOnly
 from vce_ros.nodes.node_main import spin_node
 from vce_ros.nodes.parameters import CLI, DEFAULT_NAMESPACE, NODE_NAME, descriptor, plant_specs
-from vce_ros.runs.outputs import (COMMAND_DECODERS, COMMAND_TYPES, FRAME_ID, OutputMessages,
+from vce_ros.runs.outputs import (COMMAND_DECODERS, COMMAND_TYPES, OutputMessages, frame_id,
                                    device_topics)
 from vce_ros.runs.runlog import FLUSH_PERIOD_S, RunLog
 from vce_ros.nodes.services import PlantControls
@@ -65,6 +65,14 @@ class PlantNode(DeclaredOnly, Node):
 
     def __init__(self, **kwargs):
         super().__init__(NODE_NAME, namespace=DEFAULT_NAMESPACE, **kwargs)
+        self.build()
+
+    def build(self):
+        """Declare the parameters, load the engine and trim, make the publishers and the timer.
+
+        The constructor's work; the managed plant (``nodes.lifecycle_plant``) does it on
+        configure.
+        """
         self.runlog = None
         self._timer = None
 
@@ -279,7 +287,8 @@ class PlantNode(DeclaredOnly, Node):
         return pub
 
     def _make_publishers(self):
-        self.outputs = OutputMessages(self.values["published_stations"], FRAME_ID)
+        self.outputs = OutputMessages(self.values["published_stations"],
+                                      frame_id(self.get_namespace()))
         self._out_pubs = {}  # relative topic -> publisher (vce_ros.runs.outputs builds the msgs)
         self._make_station_publishers()
         self.pub_diag = self.create_publisher(DiagnosticArray, "/diagnostics", QOS,
