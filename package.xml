@@ -34,6 +34,8 @@
   <exec_depend>python3-pyarrow-pip</exec_depend>
   <!-- vce_live_view: the Foxglove WebSocket server -->
   <exec_depend>python3-foxglove-sdk-pip</exec_depend>
+  <!-- vce_sim fmu: builds the FMI 2.0 co-simulation FMU -->
+  <exec_depend>python3-pythonfmu-pip</exec_depend>
 
   <test_depend>builtin_interfaces</test_depend>
   <test_depend>python3-pytest</test_depend>
@@ -44,6 +46,7 @@
   <test_depend>python3-rosbags-pip</test_depend>
   <test_depend>python3-ruff-pip</test_depend>
   <test_depend>python3-websockets</test_depend>
+  <test_depend>python3-fmpy-pip</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

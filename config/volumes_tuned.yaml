@@ -12,7 +12,7 @@ benchmark:
   scenario: config/scenarios/e4_deceleration.yaml
 tuned_with:
   engine_sha256: 2e7338ecbbd57f3d1da9cba281c4556dd061de20dc7b9b654bfe5b205797ac2e
-  model_code_sha256: 91e4f3465b1be23c3f26fefdfdbc3980bbdcee369277eba1bd08961ad0ae3f16
+  model_code_sha256: 9ba464ab7a16e49cc91cdd388ac6f98ec41d13e81fc33d5534668ccbeabacb2f
 objective:
   maximised: J (Eq. 20) - lag_weight_per_ms (|nL lag| + |nH lag|) ms - nr_weight_per_pct
     (nL + nH RMSE against CLM_NR at 1 ms) %
@@ -30,7 +30,7 @@ rows:
     V: 0.25
   J_untuned: 5.0
   J_tuned: 5.0
-  run_wall_s: 4.529150581000067
+  run_wall_s: 0.08233417000155896
   note: benchmark (geometric volumes of the engine file)
 - step_s: 0.002
   volumes_m3:
@@ -39,8 +39,8 @@ rows:
     V: 0.3554952970389128
   J_untuned: 4.999836938585314
   J_tuned: 4.99926425291549
-  run_wall_s: 0.12568300400016597
-  tuning_wall_s: 251.3504152020014
+  run_wall_s: 0.03329728199969395
+  tuning_wall_s: 12.239267264998489
   objective_untuned: 4.977446110553417
   objective_tuned: 4.983914518729673
   lag_nl_ms_untuned: 1.1969315702637928
@@ -61,8 +61,8 @@ rows:
     V: 0.67284603098455
   J_untuned: 4.997282410789232
   J_tuned: 4.9881196185327585
-  run_wall_s: 0.07167370499882963
-  tuning_wall_s: 56.74820646599983
+  run_wall_s: 0.01651519000006374
+  tuning_wall_s: 7.046937801998865
   objective_untuned: 4.9346273738209225
   objective_tuned: 4.953746127199299
   lag_nl_ms_untuned: 4.813380123171118
@@ -83,8 +83,8 @@ rows:
     V: 1.2038975624164927
   J_untuned: 4.986353905599154
   J_tuned: 4.946773596735014
-  run_wall_s: 0.24846276199968997
-  tuning_wall_s: 57.56447799899979
+  run_wall_s: 0.013276976002089214
+  tuning_wall_s: 5.371707738999248
   objective_untuned: 4.855915645366783
   objective_tuned: 4.87969782546081
   lag_nl_ms_untuned: 10.83861001211961
@@ -105,8 +105,8 @@ rows:
     V: 0.8638685452467018
   J_untuned: 4.948388711906084
   J_tuned: 4.911489667524236
-  run_wall_s: 0.13843386999906215
-  tuning_wall_s: 109.5072194050008
+  run_wall_s: 0.006549289002578007
+  tuning_wall_s: 3.6414503659980255
   objective_untuned: 4.681336220993836
   objective_tuned: 4.687111169163785
   lag_nl_ms_untuned: 22.91064917711516
@@ -127,8 +127,8 @@ rows:
     V: 0.5833698413298752
   J_untuned: 4.919268383374807
   J_tuned: 4.897463296135624
-  run_wall_s: 0.0984561509994819
-  tuning_wall_s: 75.70193372100039
+  run_wall_s: 0.007052195000142092
+  tuning_wall_s: 4.203900945998612
   objective_untuned: 4.583473105940644
   objective_tuned: 4.585088373424171
   lag_nl_ms_untuned: 28.982558654982338

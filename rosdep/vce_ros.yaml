@@ -46,3 +46,17 @@ python3-foxglove-sdk-pip:
   ubuntu:
     pip:
       packages: [foxglove-sdk]
+python3-pythonfmu-pip:
+  debian:
+    pip:
+      packages: [pythonfmu]
+  ubuntu:
+    pip:
+      packages: [pythonfmu]
+python3-fmpy-pip:
+  debian:
+    pip:
+      packages: [fmpy]
+  ubuntu:
+    pip:
+      packages: [fmpy]

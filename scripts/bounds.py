@@ -43,11 +43,12 @@ from vce_ros.engine.inputs import MAX_YAML_TEXT
 from vce_ros.engine.scenario import MAX_DURATION_S, MAX_TABLE_POINTS
 from vce_ros.engine.solvers.simulation import MAX_RUN_STEPS
 from vce_ros.engine.solvers.steady import command_limits
+from vce_ros.engine.vocabulary import NUMERIC_COMMANDS
 from vce_ros.runs.command_table import MAX_EVENTS
 from vce_ros.tools.study import MAX_CASES
 
 LIMIT_MB = 500.0
-TABLES = ("fuel_flow", "nozzle_area", "lpt_guide_area")  # the largest scenario's tables
+TABLES = NUMERIC_COMMANDS  # the largest scenario's tables
 
 PLAY_TABLE = f"""
 import sys

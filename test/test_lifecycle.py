@@ -47,7 +47,8 @@ def test_configure_activate_deactivate_cleanup_shutdown(tmp_path):
     record = tmp_path / "managed.mcap"
     plant = start(tmp_path, "managed", "vce_plant_managed", DOMAIN_ID,
                   params=("clock:=sim", "real_time_factor:=2.0", "publish_rate:=20.0",
-                          "diagnostics_period:=0.5", f"record:={record}"))
+                          "diagnostics_period:=0.5", f"record:={record}",
+                          "record_existing:=overwrite"))  # the second configure: same path
     lis = Listener(DOMAIN_ID, {"/clock": Clock, "/diagnostics": DiagnosticArray,
                                "/vce/thrust": WrenchStamped},
                    publish={"/vce/cmd/fuel_flow": Float64}, name="lifecycle_probe")

@@ -28,6 +28,8 @@ IMPORT_KEYS = {
     "tqdm": "python3-tqdm", "numba": "python3-numba-pip", "mcap": "python3-mcap-pip",
     "zstandard": "python3-mcap-pip",  # a requirement of mcap
     "control": "python3-control-pip", "dask": "python3-dask-distributed-pip",
+    "distributed": "python3-dask-distributed-pip", "pythonfmu": "python3-pythonfmu-pip",
+    "fmpy": "python3-fmpy-pip",
     "pyarrow": "python3-pyarrow-pip", "foxglove": "python3-foxglove-sdk-pip",
     "pytest": "python3-pytest", "hypothesis": "python3-hypothesis",
     "rosbags": "python3-rosbags-pip", "scipy": "python3-scipy",

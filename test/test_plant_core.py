@@ -203,8 +203,8 @@ def test_adaptive_volumes_refuse_explicit_volumes():
     ("publish_rate", 0.0, ["1..1000 Hz"]),
     ("clock", "gps", ["'wall', 'sim'"]),
     ("published_stations", ["2", "99"], ["99", "allowed labels"]),
-    ("volumes", [1.0, 2.0], ["3 positive"]),  # the improved solver's II, III, V
-    ("volumes", [1.0, 1.0, -1.0], ["3 positive"]),
+    ("volumes", [1.0, 2.0], ["3 sizes of"]),  # the improved solver's II, III, V
+    ("volumes", [1.0, 1.0, -1.0], ["3 sizes of"]),
     ("fuel_flow_max", 0.01, ["fuel_flow_min", "must be below"]),
     ("initial_fuel_flow", 5.0, ["outside the command range"]),
     ("engine", "/nonexistent/engine.yaml", ["no such file"]),

@@ -32,7 +32,7 @@ import pytest
 from ros_helpers import domain
 
 ROOT = Path(__file__).resolve().parents[1]
-FIRST_DOMAIN_ID = domain(80)
+FIRST_DOMAIN_ID = domain(140)
 TIMEOUT_S = 600
 JOBS = int(os.environ.get("VCE_README_JOBS", "3"))  # blocks run at once (1: one after the other)
 FENCE = re.compile(r"(?:<!-- readme-test: skip \((?P<skip>[^)]+)\) -->\n)?```sh\n(?P<body>.*?)```",

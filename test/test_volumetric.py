@@ -139,7 +139,7 @@ def test_stability_guard_fires_for_absurd_volumes_not_for_default(engine):
 
 
 def test_volume_list_is_validated(engine):
-    with pytest.raises(ValueError, match="positive sizes"):
+    with pytest.raises(ValueError, match="3 sizes of 1e-06..1000 m"):
         Simulation(engine, "improved", None, None, [1.0, 2.0])
 
 
