@@ -282,6 +282,9 @@ def test_every_topic_arrives_typed_with_advancing_stamps(plant, probe):
     assert js.name == ["low_shaft"] and len(js.velocity) == 1
     clock = probe.last["/clock"].clock
     assert abs(clock.sec + clock.nanosec * 1e-9 - probe.model_s()) < 1.0
+    # the first /diagnostics has no window behind it yet (real_time_factor nan): the second
+    probe.wait_diag(lambda d: math.isfinite(float(d["loop"][2]["real_time_factor"])), 30.0,
+                    "a real-time factor over a window")
     d = probe.diag()
     assert set(d) == {"loop", "model", "commands", "faults"}
     assert d["faults"][0] == 0 and d["faults"][2] == {"faults_active": "0"}
