@@ -46,7 +46,7 @@ SHOWN_FAILURES = 5
 NODE_TIMEOUT_S = 8.0  # s before the speed controller, which does not end by itself, gets SIGINT
 FAILURES = ("traceback", "many_lines", "exit_code", "stuck")
 HOSTILE = ["nan", "inf", "-inf", "-1", "0", "-0", "1e308", "1e-320", "1e300", "abc", "", " ",
-           "bad ns!", "/1x", "1bad", "../../../../tmp/escape", "{missing}", "{fifo}", "{dir}",
+           "bad ns!", "/1x", "1bad", "../../../../outside/escape", "{missing}", "{fifo}", "{dir}",
            "{empty}", "{binary}", "{text}", "x" * 5000, "é∂", "--", "-h", "true", "[1, 2",
            "{'a': 1}", "0x10", "1_000", "18446744073709551617"]
 PLAUSIBLE = ["1.2", "0.001", "10", "2", "e2_fuel_cut", "improved", "nr", "{scenario}",

@@ -148,8 +148,9 @@ def test_recover_and_compare_plots_refuse_existing_outputs(tmp_path):
     assert code == 2 and "holds files" in lines[0], lines
 
 
-@pytest.mark.parametrize("table", ["../outside.csv", "sub/../../outside.csv", "/tmp/x.csv"])
+@pytest.mark.parametrize("table", ["../outside.csv", "sub/../../outside.csv", "{absolute}"])
 def test_a_studys_table_stays_inside_its_folder(tmp_path, table):
+    table = table.format(absolute=tmp_path.parent / "x.csv")  # an absolute path, outside
     doc = {"name": "t", "scenario": "e2_fuel_cut", "fixed": {"solver": "nr"}, "table": table}
     with pytest.raises(InputError, match="a path inside the study's folder is required"):
         Study(doc, source=str(tmp_path / "study.yaml"))
