@@ -107,10 +107,12 @@ def test_messages_decode_with_the_advertised_schemas_on_model_time(view):
 def test_parameters_are_read_and_set_through_the_protocol(view):
     client, _, _ = view
     client.send_json({"op": "getParameters", "id": "get1",
-                      "parameterNames": ["publish_rate", "solver", "real_time_factor"]})
+                      "parameterNames": ["publish_rate", "solver", "real_time_factor",
+                                         "no_such_parameter"]})
     client.wait(lambda: any(m.get("id") == "get1" for m in client.json), 20.0, "the values")
     values = {p["name"]: p["value"] for m in client.json if m.get("id") == "get1"
               for p in m["parameters"]}
+    # every named one the plant has, whether or not the view's copy was loaded yet
     assert values == {"publish_rate": 20.0, "solver": "improved", "real_time_factor": 2.0}
     client.send_json({"op": "setParameters", "id": "set1", "parameters": [
         {"name": "real_time_factor", "value": 3.0, "type": "float64"},

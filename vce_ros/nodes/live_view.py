@@ -108,6 +108,7 @@ class LiveView(Node):
         self.pending = []  # (topic, +1 or -1) from the server's thread
         self.bridged_services = set()
         self.params = {}  # plant parameter name -> its rcl ParameterValue
+        self.params_state = "absent"  # "absent", "loading", "loaded" (all the plant's names)
         self.publishers_fg = {}  # (client id, client channel id) -> raw DDS publisher
         self.commands = {}  # command topic -> message type name (the plant subscribes it)
         self.log_time_ns = None  # the last /clock of the plant (None: wall clock)
@@ -153,7 +154,7 @@ class LiveView(Node):
         if new:
             self.server.add_services([self._service(s, t) for s, t in new])
             self.bridged_services |= {s for s, _ in new}
-        if not self.params and published:
+        if self.params_state == "absent" and self.param_client.services_are_ready():
             self._load_parameters()
 
     def _bridge_topic(self, topic, type_name):
@@ -237,16 +238,34 @@ class LiveView(Node):
 
     # ------------------------------------------------------------------ parameters
     def _load_parameters(self):
+        """Ask the plant for all its parameters; ``params_state`` is "loaded" once stored."""
+        self.params_state = "loading"
+
+        def failed(future):
+            if future.exception() is not None or future.result() is None:
+                self.params_state = "absent"  # the next look asks again
+                return True
+            return False
+
+        def got_values(names, future):
+            if not failed(future):
+                self._store(names, future.result().values, keep_newer=True)
+                self.params_state = "loaded"
+
         def got_names(future):
-            names = list(future.result().result.names)
-            self.param_client.get_parameters(names).add_done_callback(
-                lambda f: self._store(names, f.result().values))
+            if not failed(future):
+                names = list(future.result().result.names)
+                self.param_client.get_parameters(names).add_done_callback(
+                    lambda f: got_values(names, f))
 
         self.param_client.list_parameters().add_done_callback(got_names)
 
-    def _store(self, names, values):
+    def _store(self, names, values, keep_newer=False):
+        """Keep ``values`` of ``names``; with ``keep_newer`` a value an event brought stays."""
         with self.lock:
-            self.params.update(zip(names, values))
+            for name, value in zip(names, values):
+                if not keep_newer or name not in self.params:
+                    self.params[name] = value
 
     def _on_parameter_event(self, event):
         if event.node != self.plant:
@@ -258,10 +277,32 @@ class LiveView(Node):
                                                   for p in changed])
 
     def parameters(self, names):
-        """Foxglove Parameters of the plant's ``names`` (all when empty)."""
+        """Foxglove Parameters of the plant's ``names`` (all when empty).
+
+        Before the first load is stored, named parameters are asked of the plant directly
+        (a name it does not have is left out); a plant that does not answer gets a warning.
+        """
+        with self.lock:
+            known = set(self.params)
+        missing = [n for n in names if n not in known]
+        if self.params_state != "loaded" and (missing or not names):
+            try:
+                self._ask(missing or list(self.wait(self.param_client.list_parameters(),
+                                                    "list_parameters").result.names))
+            except TimeoutError as exc:
+                self.get_logger().warning(f"Foxglove: parameters of {self.plant}: {exc}")
         with self.lock:
             known = dict(self.params)
         return [to_foxglove(n, v) for n, v in known.items() if not names or n in names]
+
+    def _ask(self, names):
+        """Store the plant's values of ``names`` (one by one if one of them is unknown)."""
+        values = self.wait(self.param_client.get_parameters(names), "get_parameters").values
+        if len(values) == len(names) or len(names) == 1:
+            self._store(names, values, keep_newer=True)
+        else:  # the plant answers nothing at all for a list with an undeclared name
+            for name in names:
+                self._ask([name])
 
     def set_parameters(self, parameters):
         """Set the plant's parameters; their values after (a refused one keeps its value)."""
