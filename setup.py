@@ -48,7 +48,7 @@ setup(
     license="Apache-2.0",
     tests_require=["pytest"],
     entry_points={"console_scripts": [
-        "vce_sim = vce_ros.tools.cli:main",
+        "vce_sim = vce_ros.tools.cli:console",
         "vce_plant = vce_ros.nodes.entry:plant",
         "vce_plant_managed = vce_ros.nodes.entry:plant_managed",
         "vce_live_view = vce_ros.nodes.entry:live_view",

@@ -9,8 +9,10 @@ subcommand asked for (the others are a name and a help line), and each ``cmd_*``
 what it runs, so ``vce_sim --help`` loads no numba and ``vce_sim steady`` no python-control,
 matplotlib, Dask or rclpy (``test/test_cli.py`` checks ``sys.modules``).
 """
+import atexit
 import importlib
 import json
+import os
 import signal
 import sys
 
@@ -367,5 +369,18 @@ def main(argv=None):
     return 0 if out.get("converged", True) and out.get("ok", True) else 1
 
 
+def console():
+    """The vce_sim console script: ``main``, the exit handlers, then a prompt exit.
+
+    The interpreter's own teardown (numba's and LLVM's objects, ~0.4 s) is skipped: what a
+    run writes is closed by then, and ``atexit`` handlers (Dask, temporary files) still run.
+    """
+    code = main()
+    atexit._run_exitfuncs()
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(code)
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    console()
