@@ -17,6 +17,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from vce_ros.engine import design_memo
 from vce_ros.engine.components.bleed import BLEED_SCHEMA, bleed_params, cooled
 from vce_ros.engine.components.geometry import GEOMETRY_LIMITS, GEOMETRY_SCHEMA, geometry_params
 from vce_ros.engine.inputs import (InputError, Num, Range, Text, check_tree, clip, read_yaml,
@@ -39,6 +40,8 @@ DEFAULT_ENGINE = config_path("engine", "vce_generic.yaml")
 VOLUME_DUCTS = {"I_s": "fan_cdfs_duct", "I_d": "first_bypass", "II": "combustor_rear",
                 "III": "hpt_lpt_duct", "IV": "lpt_mixer_duct", "V": "afterburner_rear"}
 # fuel flow an engine file may name (design point, command limits) and a plant may command
+# the engine document's groups the design cycle is computed from, in ``_cycle``'s order
+DESIGN_GROUPS = ("design", "losses", "combustor", "shafts", "nozzle", "bleeds")
 FUEL_FLOW_KG_S = Num(0.0, 20.0, "kg/s")
 _RECOVERY = Num(0.5, 1.0)
 _EFFICIENCY = Num(0.3, 1.0)
@@ -344,8 +347,7 @@ def _read_map(path, name, map_path):
 def _design_cycle(path, doc):
     """``_cycle`` of a checked document; InputError if its figures have no design point."""
     try:
-        cyc = _cycle(doc["design"], doc["losses"], doc["combustor"], doc["shafts"],
-                     doc["nozzle"], doc["bleeds"])
+        cyc = _cycle(*(doc[group] for group in DESIGN_GROUPS))
     except (ArithmeticError, ValueError) as exc:  # a figure outside what the cycle can take
         raise InputError(f"{path}: no design point at these figures ({exc})") from None
     numbers = [v for st in cyc["st"].values() for v in st] + list(cyc["areas"].values()) \
@@ -382,6 +384,18 @@ def _map_scales(path, maps, cyc, d):
     return scales
 
 
+def _design_point(path, doc, maps, map_paths):
+    """(design cycle, map scales) of a checked engine document, through ``design_memo``."""
+    memo_key = design_memo.key({g: doc[g] for g in DESIGN_GROUPS}, map_paths)
+    known = design_memo.recall(memo_key)
+    if known is not None:
+        return known
+    cyc = _design_cycle(clip(path), doc)
+    scales = _map_scales(clip(path), maps, cyc, doc["design"])
+    design_memo.keep(memo_key, cyc, scales)
+    return cyc, scales
+
+
 def load_engine(path=None):
     """Read an engine YAML file, compute its design point and scale its maps.
 
@@ -392,18 +406,17 @@ def load_engine(path=None):
     if not isinstance(doc.get("name", ""), str):
         raise InputError(f"{clip(path)}: name {shown(doc['name'])} is not a text")
     base = os.path.dirname(path)
-    maps = tuple(_read_map(clip(path), n, os.path.join(base, doc["maps"][n]))
-                 for n in COMPONENTS)
+    map_paths = [os.path.join(base, doc["maps"][n]) for n in COMPONENTS]
+    maps = tuple(_read_map(clip(path), n, p) for n, p in zip(COMPONENTS, map_paths))
     for n, m, kind in zip(COMPONENTS, maps, (CompressorMap,) * 3 + (TurbineMap,) * 2):
         if not isinstance(m, kind):
             raise InputError(f"{clip(path)}: maps.{n} {shown(doc['maps'][n])} is not a "
                              f"{'compressor' if kind is CompressorMap else 'turbine'} map")
     d, loss, cmb, shafts, noz = (doc["design"], doc["losses"], doc["combustor"],
                                  doc["shafts"], doc["nozzle"])
-    cyc = _design_cycle(clip(path), doc)
+    cyc, scales = _design_point(path, doc, maps, map_paths)
     st = cyc["st"]
     n_l, n_h = d["speed_rpm"]["low"], d["speed_rpm"]["high"]
-    scales = _map_scales(clip(path), maps, cyc, d)
     health = health_from_doc(doc.get("health"), f"{clip(path)}: health")
     a = cyc["areas"]
     prm = EngineParams(
