@@ -17,7 +17,7 @@ from std_msgs.msg import Float64
 from std_srvs.srv import Trigger
 
 from foxglove_client import FoxgloveClient
-from ros_helpers import domain, start, stop, wait_exit
+from ros_helpers import Listener, domain, start, stop, wait_exit
 from vce_ros.runs.live_layout import COMPRESSORS, layout_json, layout_path
 
 DOMAIN_ID = domain(111)
@@ -102,6 +102,25 @@ def test_messages_decode_with_the_advertised_schemas_on_model_time(view):
     model = _status(client.decoded("/diagnostics")[-1], ": model")
     assert {f"surge_margin_{c}" for c in COMPRESSORS} <= set(model)  # the layout's script
     assert plant.poll() is None
+
+
+def test_the_sampled_topics_come_through_the_plant_s_live_frame(view):
+    client, plant, live = view
+    lis = Listener(DOMAIN_ID, {}, name="graph_reader")
+    frame_topic = f"{NS}/vce_plant/live_frame"
+    try:  # one subscription, the live frame's, carries thrust and the rotor speed
+        lis.spin_until(lambda: lis.node.count_subscribers(frame_topic) == 1
+                       and lis.node.count_subscribers(f"{NS}/thrust") == 0
+                       and lis.node.count_subscribers(f"{NS}/rotor/low_speed") == 0, 20.0,
+                       "the view on the live frame alone", procs=(plant, live))
+        before = len(client.messages[f"{NS}/thrust"])
+        client.wait(lambda: len(client.messages[f"{NS}/thrust"]) >= before + 10, 20.0,
+                    "thrust through the live frame")
+    finally:
+        lis.close()
+    stamps = [m.header.stamp.sec * 10**9 + m.header.stamp.nanosec
+              for m in client.decoded(f"{NS}/thrust")]
+    assert len(set(stamps)) == len(stamps)  # no message twice, in the change of route
 
 
 def test_parameters_are_read_and_set_through_the_protocol(view):

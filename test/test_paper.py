@@ -18,6 +18,13 @@ def test_paper_quick(tmp_path):
     assert max(rep["E3"]["improved"].values()) <= 0.01
     # the conventional model leaves the mixers unbalanced during the ramp (paper Fig. 12)
     assert rep["E3"]["conventional"]["front"] > 10 * max(*rep["E3"]["improved"].values(), 1e-3)
+    # the paper's measure read as the balance: CLM_V's front/rear shape is the paper's
+    conv, paper = rep["E3"]["conventional"], rep["paper"]["E3"]["conventional"]
+    assert 0.7 < (conv["front"] / conv["rear"]) / (paper[0] / paper[1]) < 1.4
+    # read as the steepest step, NR's would be far above the paper's 0.09 % at 25 ms
+    steps = rep["E3_step_change"]
+    assert min(steps["nr"].values()) > 3 * max(paper_nr := rep["paper"]["E3"]["nr"]), paper_nr
+    assert all(0.0 < v < 5.0 for s in steps.values() for v in s.values())  # a ramp, no jumps
     for solver in ("nr", "conventional", "improved"):
         assert rep["E6"][solver]["step_us"] > 0
     assert rep["E4"]["available"] and rep["E4"]["rows"][0]["step_s"] == 0.001

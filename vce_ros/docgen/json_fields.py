@@ -167,6 +167,8 @@ FIELDS = {  # meaning of every key; an automatic list of sub-keys follows unless
         "E1": "steady sweep against NR (paper Table 1)",
         "E2": "E2 run files, plots, signals and J (Fig. 10/11)",
         "E3": "mixer Ps ratio change per solver, % (Fig. 12)",
+        "E3_step_change": "steepest step-to-step change of a mixer inlet static pressure per "
+                          "solver, front and rear, % (the other reading of Fig. 12)",
         "E4": "adaptive-volume table rows (Table 3)",
         "E5": "SFC against A8 and ALT at constant thrust, and against thrust",
         "E6": "time per model step per solver (Table 2)",

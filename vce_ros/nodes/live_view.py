@@ -5,9 +5,11 @@ A companion node (``foxglove-sdk``'s server in its process) for one plant (param
 view in Foxglove) with the layout ``config/foxglove/vce_plant_layout.json``:
 
 - every topic the plant publishes is a channel, ``cdr`` with its ``ros2msg`` schema (the run
-  files' definitions, ``runs.runlog.message_definition``); while a client subscribes to it
-  the topic is subscribed on DDS raw and the plant's serialized messages are handed on as
-  they are, never decoded or encoded again (so the plant publishes only what is watched);
+  files' definitions, ``runs.runlog.message_definition``); while a client subscribes to
+  any, the view subscribes the plant's ``~/live_frame`` (``runs.live_frame``: every output,
+  actuator and sensed topic of a sample in one message, one publish a sample for the
+  plant), and each other followed topic on its own; the plant's serialized messages are
+  handed on as they are, never decoded or encoded again;
 - their log time is the header stamp (model time on a sim clock), else the last ``/clock``;
   the time capability carries model time: each ``/clock`` of a sim-clock plant is broadcast;
 - the plant's parameters (get, set, subscribe: ``/parameter_events`` keeps a copy current);
@@ -27,18 +29,18 @@ import time
 
 import foxglove
 from foxglove.websocket import Capability
-from rcl_interfaces.msg import ParameterEvent
 from rclpy.node import Node
-from rclpy.parameter import Parameter, parameter_value_to_python
-from rclpy.parameter_client import AsyncParameterClient
 from rclpy.qos import QoSDurabilityPolicy, QoSProfile, QoSReliabilityPolicy
 from rclpy.serialization import deserialize_message, serialize_message
+from std_msgs.msg import UInt8MultiArray
 
 from vce_ros.engine.inputs import InputError, check_number, shown
 from vce_ros.nodes.event_handlers import QUIET_SUB
 from vce_ros.nodes.node_main import spin_node
+from vce_ros.nodes.plant_parameters import PlantParameters, wait_for
 from vce_ros.plant.node_cli import NodeCli, ParamRow
 from vce_ros.plant.param_table import EXECUTORS
+from vce_ros.runs import live_frame
 from vce_ros.runs.cdr import decode_stamp_ns
 from vce_ros.runs.mcap_records import message_class
 from vce_ros.runs.qos import QOS
@@ -47,7 +49,6 @@ from vce_ros.runs.runlog import message_definition, service_definitions
 NODE_NAME = "vce_live_view"
 LOOK_PERIOD_S = 1.0  # wall s between looks at the plant's topics and services
 FOLLOW_PERIOD_S = 0.05  # wall s between looks at the clients' (un)subscriptions
-CALL_TIMEOUT_S = 10.0  # wall s a service call or parameter change from Foxglove may take
 # the bridged topics' and /parameter_events' readers: reliable, 1 s of 100 Hz samples queued
 # (a view process starved for a moment loses nothing)
 BRIDGE_QOS = QoSProfile(depth=100, reliability=QoSReliabilityPolicy.RELIABLE,
@@ -77,16 +78,6 @@ def _stamp_of_clock(data):
     return sec * 1_000_000_000 + nanosec
 
 
-def to_foxglove(name, value):
-    """A foxglove Parameter of a rcl ParameterValue (doubles keep their type)."""
-    python = parameter_value_to_python(value)
-    kind = {3: foxglove.ParameterType.Float64, 8: foxglove.ParameterType.Float64Array}.get(
-        value.type)
-    if isinstance(python, (list, tuple)) or hasattr(python, "tolist"):
-        python = list(python)
-    return foxglove.Parameter(name, value=python, type=kind)
-
-
 class LiveView(Node):
     """Bridges one plant to a Foxglove WebSocket server (module docstring)."""
 
@@ -103,19 +94,24 @@ class LiveView(Node):
         self.context_fg = foxglove.Context()
         self.channels = {}  # topic -> foxglove channel
         self.types = {}  # topic -> message class
+        self.stamped = {}  # topic -> whether its messages start with a Header
         self.followers = {}  # topic -> client subscriptions
         self.subscriptions_dds = {}  # topic -> raw DDS subscription (while followed)
         self.pending = []  # (topic, +1 or -1) from the server's thread
         self.bridged_services = set()
-        self.params = {}  # plant parameter name -> its rcl ParameterValue
-        self.params_state = "absent"  # "absent", "loading", "loaded" (all the plant's names)
         self.publishers_fg = {}  # (client id, client channel id) -> raw DDS publisher
         self.commands = {}  # command topic -> message type name (the plant subscribes it)
         self.log_time_ns = None  # the last /clock of the plant (None: wall clock)
+        self.frame_topic = self.plant + live_frame.TOPIC[1:]  # the plant's ~/live_frame
+        self.frame_offered = False  # the plant publishes it (else one subscription a topic)
+        self.frame_topics = set()  # topics seen in a live frame: followed through it
+        self.frame_reader = live_frame.FrameReader()
+        self.last_own = {}  # topic -> log time (ns) of the last message of its own subscription
+        self.handover = {}  # topic -> that time, while the live frame has not passed it
+        self.frame_sub = None
         self.lock = threading.Lock()
-        self.param_client = AsyncParameterClient(self, self.plant)
-        self.create_subscription(ParameterEvent, "/parameter_events", self._on_parameter_event,
-                                 BRIDGE_QOS)
+        self.params = PlantParameters(self, self.plant, BRIDGE_QOS,
+                                      lambda values: self.server.publish_parameter_values(values))
         try:
             self.server = foxglove.start_server(
                 name=f"vce_live_view {self.plant}", host=values["host"], port=port,
@@ -144,7 +140,9 @@ class LiveView(Node):
         except Exception:  # rclpy's NodeNameNonExistentError: the plant is not there (yet)
             return
         for topic, types in published:
-            if topic not in self.channels and not topic.startswith("/rosout") \
+            if topic == self.frame_topic:
+                self.frame_offered = True
+            elif topic not in self.channels and not topic.startswith("/rosout") \
                     and topic != "/parameter_events":
                 self._bridge_topic(topic, types[0])
         self.commands.update({topic: types[0] for topic, types in subscribed
@@ -154,8 +152,7 @@ class LiveView(Node):
         if new:
             self.server.add_services([self._service(s, t) for s, t in new])
             self.bridged_services |= {s for s, _ in new}
-        if self.params_state == "absent" and self.param_client.services_are_ready():
-            self._load_parameters()
+        self.params.look()
 
     def _bridge_topic(self, topic, type_name):
         """Advertise ``topic`` as a channel; DDS is subscribed while a client subscribes."""
@@ -184,13 +181,46 @@ class LiveView(Node):
                 self.log_time_ns = t_ns = _stamp_of_clock(data)
                 self.server.broadcast_time(t_ns)
                 log(data, t_ns, None)
-        elif next(iter(self.types[topic].get_fields_and_field_types())) == "header":
-            def forward(data):
-                log(data, decode_stamp_ns(data), None)
         else:
             def forward(data):
-                log(data, self.log_time_ns or time.time_ns(), None)
+                if topic not in self.frame_topics:  # else the live frame brings it
+                    self.last_own[topic] = t_ns = self._log_time(topic, data)
+                    log(data, t_ns, None)
         return forward
+
+    def _on_frame(self, data):
+        """A ``~/live_frame``: its followed topics onto their channels, at their log times.
+
+        A topic seen in a frame for the first time drops its own DDS subscription; until
+        the frames pass the last message that subscription brought, theirs are not handed
+        on again (no message twice).
+        """
+        try:
+            messages = self.frame_reader.messages(data)
+        except ValueError as exc:
+            self.get_logger().warning(f"{self.frame_topic}: {exc}; frame skipped",
+                                      throttle_duration_sec=10.0)
+            return
+        for topic, payload in messages:
+            if topic not in self.frame_topics:
+                self.frame_topics.add(topic)
+                if topic in self.subscriptions_dds and topic != "/clock":
+                    self.destroy_subscription(self.subscriptions_dds.pop(topic))
+                    self.handover[topic] = self.last_own.get(topic, -1)
+            if self.followers.get(topic, 0) > 0 and topic in self.channels:
+                t_ns = self._log_time(topic, payload)
+                if topic in self.handover:
+                    if t_ns <= self.handover[topic]:
+                        continue
+                    del self.handover[topic]
+                self.channels[topic].base.log(bytes(payload), t_ns, None)
+
+    def _log_time(self, topic, payload):
+        """The log time (ns) of a message: its header stamp, else the last /clock."""
+        if self.stamped.setdefault(topic, next(iter(
+                self.types[topic].get_fields_and_field_types())) == "header"):
+            return decode_stamp_ns(payload)
+        return self.log_time_ns or time.time_ns()
 
     def follow(self, topic, delta):
         """A client subscribed (+1) or unsubscribed (-1) ``topic``: queued for the executor."""
@@ -204,10 +234,22 @@ class LiveView(Node):
         for topic, delta in pending:
             count = self.followers.get(topic, 0) + delta
             self.followers[topic] = count
-            if count > 0 and topic not in self.subscriptions_dds:
+            if count > 0 and topic not in self.subscriptions_dds \
+                    and topic not in self.frame_topics:
                 self.subscriptions_dds[topic] = self._subscribe(topic)
             elif count <= 0 and topic in self.subscriptions_dds and topic != "/clock":
                 self.destroy_subscription(self.subscriptions_dds.pop(topic))
+        self._follow_frames(any(n > 0 for n in self.followers.values()))
+
+    def _follow_frames(self, wanted):
+        """Subscribe the plant's ``~/live_frame`` while any topic is followed (if offered)."""
+        if wanted and self.frame_offered and self.frame_sub is None:
+            self.frame_sub = self.create_subscription(
+                UInt8MultiArray, self.frame_topic, self._on_frame, BRIDGE_QOS, raw=True,
+                event_callbacks=QUIET_SUB)
+        elif not wanted and self.frame_sub is not None:
+            self.destroy_subscription(self.frame_sub)
+            self.frame_sub = None
 
     # ------------------------------------------------------------------ services
     def _service(self, name, type_name):
@@ -224,102 +266,9 @@ class LiveView(Node):
 
         def handler(request):
             msg = deserialize_message(request.payload, srv_type.Request)
-            return serialize_message(self.wait(client.call_async(msg), f"service {name}"))
+            return serialize_message(wait_for(client.call_async(msg), f"service {name}"))
 
         return foxglove.Service(name, schema=schema, handler=handler)
-
-    def wait(self, future, what):
-        """The result of a future completed by the spinning executor (foxglove's thread)."""
-        done = threading.Event()
-        future.add_done_callback(lambda _: done.set())
-        if not done.wait(CALL_TIMEOUT_S):
-            raise TimeoutError(f"{what}: no answer in {CALL_TIMEOUT_S:g} s")
-        return future.result()
-
-    # ------------------------------------------------------------------ parameters
-    def _load_parameters(self):
-        """Ask the plant for all its parameters; ``params_state`` is "loaded" once stored."""
-        self.params_state = "loading"
-
-        def failed(future):
-            if future.exception() is not None or future.result() is None:
-                self.params_state = "absent"  # the next look asks again
-                return True
-            return False
-
-        def got_values(names, future):
-            if not failed(future):
-                self._store(names, future.result().values, keep_newer=True)
-                self.params_state = "loaded"
-
-        def got_names(future):
-            if not failed(future):
-                names = list(future.result().result.names)
-                self.param_client.get_parameters(names).add_done_callback(
-                    lambda f: got_values(names, f))
-
-        self.param_client.list_parameters().add_done_callback(got_names)
-
-    def _store(self, names, values, keep_newer=False):
-        """Keep ``values`` of ``names``; with ``keep_newer`` a value an event brought stays."""
-        with self.lock:
-            for name, value in zip(names, values):
-                if not keep_newer or name not in self.params:
-                    self.params[name] = value
-
-    def _on_parameter_event(self, event):
-        if event.node != self.plant:
-            return
-        changed = [*event.new_parameters, *event.changed_parameters]
-        self._store([p.name for p in changed], [p.value for p in changed])
-        if changed:
-            self.server.publish_parameter_values([to_foxglove(p.name, p.value)
-                                                  for p in changed])
-
-    def parameters(self, names):
-        """Foxglove Parameters of the plant's ``names`` (all when empty).
-
-        Before the first load is stored, named parameters are asked of the plant directly
-        (a name it does not have is left out); a plant that does not answer gets a warning.
-        """
-        with self.lock:
-            known = set(self.params)
-        missing = [n for n in names if n not in known]
-        if self.params_state != "loaded" and (missing or not names):
-            try:
-                self._ask(missing or list(self.wait(self.param_client.list_parameters(),
-                                                    "list_parameters").result.names))
-            except TimeoutError as exc:
-                self.get_logger().warning(f"Foxglove: parameters of {self.plant}: {exc}")
-        with self.lock:
-            known = dict(self.params)
-        return [to_foxglove(n, v) for n, v in known.items() if not names or n in names]
-
-    def _ask(self, names):
-        """Store the plant's values of ``names`` (one by one if one of them is unknown)."""
-        values = self.wait(self.param_client.get_parameters(names), "get_parameters").values
-        if len(values) == len(names) or len(names) == 1:
-            self._store(names, values, keep_newer=True)
-        else:  # the plant answers nothing at all for a list with an undeclared name
-            for name in names:
-                self._ask([name])
-
-    def set_parameters(self, parameters):
-        """Set the plant's parameters; their values after (a refused one keeps its value)."""
-        with self.lock:
-            known = dict(self.params)
-        rcl = []
-        for p in parameters:
-            kind = Parameter.Type(known[p.name].type) if p.name in known else None
-            value = p.get_value()
-            if kind == Parameter.Type.DOUBLE and isinstance(value, int):
-                value = float(value)
-            rcl.append(Parameter(p.name, kind, value))
-        results = self.wait(self.param_client.set_parameters(rcl), "set_parameters").results
-        for p, result in zip(parameters, results):
-            if not result.successful:
-                self.get_logger().warning(f"Foxglove: {p.name} refused: {result.reason}")
-        return self.parameters([p.name for p in parameters])
 
     # ------------------------------------------------------------------ client publishing
     def advertise(self, client, channel):
@@ -363,10 +312,10 @@ class _Listener(foxglove.websocket.ServerListener):
         self.view.follow(channel.topic, -1)
 
     def on_get_parameters(self, client, param_names, request_id=None):
-        return self.view.parameters(param_names)
+        return self.view.params.get(param_names)
 
     def on_set_parameters(self, client, parameters, request_id=None):
-        return self.view.set_parameters(parameters)
+        return self.view.params.set(parameters)
 
     def on_client_advertise(self, client, channel):
         self.view.advertise(client, channel)

@@ -31,7 +31,7 @@ from rclpy.exceptions import (InvalidParameterTypeException, InvalidParameterVal
                               ParameterException)
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock as ClockMsg
-from std_msgs.msg import String
+from std_msgs.msg import String, UInt8MultiArray
 
 from vce_ros import __version__
 from vce_ros.engine.definition import load_engine, portable_path
@@ -39,6 +39,7 @@ from vce_ros.engine.inputs import InputError, shown
 from vce_ros.engine.kernel_cache import COMPILE_S, cold_solvers
 from vce_ros.plant import param_table, step_timing
 from vce_ros.runs.cdr import encode_clock
+from vce_ros.runs import live_frame
 from vce_ros.runs.command_table import CommandTable
 from vce_ros.nodes.diagnostics import OVERRUN_CLEAR_S, plant_diagnostics
 from vce_ros.plant.command_playback import CommandPlayback
@@ -290,6 +291,9 @@ class PlantNode(DeclaredOnly, Node):
         self.outputs = OutputMessages(self.values["published_stations"],
                                       frame_id(self.get_namespace()))
         self._out_pubs = {}  # relative topic -> publisher (vce_ros.runs.outputs builds the msgs)
+        # every output of a sample in one message, for a viewer (never in the run file)
+        self.pub_live = self.create_publisher(UInt8MultiArray, live_frame.TOPIC, QOS,
+                                              event_callbacks=QUIET_PUB)
         self._make_station_publishers()
         self.pub_diag = self.create_publisher(DiagnosticArray, "/diagnostics", QOS,
                                               event_callbacks=QUIET_PUB)
@@ -312,6 +316,7 @@ class PlantNode(DeclaredOnly, Node):
                 self._out_pubs[topic] = self.recorded_publisher(msg_type, topic)
         # full names for the run file (Publisher.topic_name asks rcl on every call)
         self._out_names = {t: p.topic_name for t, p in self._out_pubs.items()}
+        self._live_headers = {}  # SampleFrame -> its ~/live_frame header (these names)
         self.look_for_listeners()
 
     def look_for_listeners(self):
@@ -322,6 +327,7 @@ class PlantNode(DeclaredOnly, Node):
         most of the sixty output topics have nobody. The run file gets every topic.
         """
         self._listened = {t for t, p in self._out_pubs.items() if p.get_subscription_count()}
+        self._live_listened = self.pub_live.get_subscription_count() > 0
         self._next_listen_s = time.monotonic() - self._t0 + LISTENERS_PERIOD_S
         self._sent = {}  # SampleFrame -> [(message index, publisher)] of the listened topics
 
@@ -601,9 +607,7 @@ class PlantNode(DeclaredOnly, Node):
         """The last sample's outputs and /clock again, on DDS only (lockstep start-up)."""
         t_ns = self._last_stamp_ns or 0
         self.look_for_listeners()
-        frame = self._sample_frame(*divmod(t_ns, 1_000_000_000))
-        for i, pub in self._listened_in(frame):
-            pub.publish(frame.payload(i))
+        self._send_frame(self._sample_frame(*divmod(t_ns, 1_000_000_000)))
         if self.pub_clock is not None:
             self.pub_clock.publish(self._clock_cdr)
 
@@ -686,13 +690,23 @@ class PlantNode(DeclaredOnly, Node):
         The same serialized bytes go on DDS and into the run file.
         """
         frame = self._sample_frame(sec, nanosec)
-        for i, pub in self._listened_in(frame):
-            pub.publish(frame.payload(i))
+        self._send_frame(frame)
         clock = self._send_clock(sec, nanosec)
         if self.runlog is not None:
             self.runlog.write_frame(frame, t_ns, self._out_names.__getitem__)
             if clock is not None:
                 self.runlog.write_serialized(self._clock_topic, clock, t_ns)
+
+    def _send_frame(self, frame):
+        """A filled frame on DDS: its listened topics, and ``~/live_frame`` when listened."""
+        for i, pub in self._listened_in(frame):
+            pub.publish(frame.payload(i))
+        if self._live_listened:
+            header = self._live_headers.get(frame)
+            if header is None:
+                header = self._live_headers[frame] = live_frame.layout_header(
+                    [self._out_names[t] for t in frame.topics], frame.starts, frame.ends)
+            self.pub_live.publish(live_frame.encode(header, frame.buffer.tobytes()))
 
     def _sample_frame(self, sec, nanosec):
         """The outputs and the devices stamped (sec, nanosec), in their ``SampleFrame``."""

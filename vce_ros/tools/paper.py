@@ -28,8 +28,11 @@ from vce_ros.engine.inputs import InputError
 from vce_ros.engine.output_files import open_output, output_dir
 from vce_ros.engine.scenario import Scenario
 from vce_ros.engine.solvers.flowpath import AUX, STATIONS, TRACE
-from vce_ros.engine.solvers.simulation import (bench, mixer_deviation_pct, run_scenario,
+from vce_ros.engine.solvers.simulation import (bench, mixer_deviation_pct,
+                                               mixer_inlet_step_change_pct, run_scenario,
                                                steady_record)
+from vce_ros.engine.solvers.collaborative import LOOP_TOL
+from vce_ros.engine.solvers.nr import RES_TOL
 from vce_ros.engine.solvers.steady import Conditions, solve_nr_steady
 from vce_ros.engine.tuning import adaptive
 from vce_ros.engine.vocabulary import COMPONENTS, DEFAULT_STEP
@@ -134,15 +137,20 @@ def e2(engine, outdir):
 
 
 def e3(engine):
-    """E3 fuel ramp: largest change of the mixer static-pressure ratios, all solvers."""
+    """E3 fuel ramp, all solvers: the two readings of the paper's Fig. 12 measure.
+
+    Returns (largest change of the mixer static-pressure ratios: the balance the paper's
+    text argues about, largest step-to-step change of an inlet static pressure).
+    """
     scen = Scenario.load(os.path.join(SCEN, "e3_fuel_ramp.yaml"))
-    out = {}
+    balance, steepest = {}, {}
     for solver in ("nr", "conventional", "improved"):
         rows = run_scenario(engine, scen, solver, DEFAULT_STEP[solver]).rows
-        out[solver] = mixer_deviation_pct(rows)
-        _log(f"E3 {solver}: front {out[solver]['front']:.3g} %, rear "
-             f"{out[solver]['rear']:.3g} %")
-    return out
+        balance[solver] = mixer_deviation_pct(rows)
+        steepest[solver] = mixer_inlet_step_change_pct(rows)
+        _log(f"E3 {solver}: front {balance[solver]['front']:.3g} %, rear "
+             f"{balance[solver]['rear']:.3g} %")
+    return balance, steepest
 
 
 def e4(engine, quick):
@@ -338,6 +346,25 @@ def _checks(rep):
     return checks
 
 
+def _e3_reading(rep):
+    """Which of the two E3 measures is the paper's, from the figures of this run."""
+    conv, nr = rep["E3"]["conventional"], rep["E3_step_change"]["nr"]
+    paper = PAPER["E3"]["conventional"]
+    low, high = (f(PAPER["E3"]["nr"] + PAPER["E3"]["improved"]) for f in (min, max))
+    return ("Two readings of the paper's \"maximum change rate of static pressure at the mixer "
+            "inlet\": the balance (the ratio of the two inlet statics, its largest change from "
+            "the balanced start: the first two columns, this project's measure) and the "
+            "steepest step of an inlet static pressure (the third). The paper's text argues "
+            "about the balance, and its CLM_V figures have the balance's shape: front over "
+            f"rear {paper[0] / paper[1]:.2f} in the paper, {conv['front'] / conv['rear']:.2f} "
+            "here. The steepest step does not fit the paper's NR: "
+            f"{max(nr.values()):.2g} % a step at NR's {DEFAULT_STEP['nr'] * 1e3:g} ms here "
+            f"against its {max(PAPER['E3']['nr'])} %. Read as the balance, the paper's NR and "
+            f"ImV figures ({low:g}-{high:g} %) are those of iterations closed to about 1e-3 "
+            f"(the paper gives no tolerance); this project closes NR to a residual of "
+            f"{RES_TOL:g} and the ImV loop to {LOOP_TOL:g}, hence its far smaller figures.")
+
+
 def _markdown(rep):
     L = [f"# vce_ros: the paper's experiments rerun{' (quick)' if rep['quick'] else ''}", "",
          f"Engine `{rep['engine']}` (sha256 `{rep['engine_sha256'][:12]}...`), "
@@ -367,11 +394,13 @@ def _markdown(rep):
         + (f"; J = {j['total']:.4f} (Eq. 20)." if j["total"] is not None else "."), ""]
     L += [f"![{os.path.basename(p)}]({os.path.basename(p)})" for p in rep["E2"]["plots"]]
     L += ["", "## E3 mixer static-pressure ratio changes (paper Fig. 12)", "",
-          "| solver | front Ps13/Ps224 % | rear Ps163/Ps6 % | paper front / rear % |",
-          "| --- | --- | --- | --- |"]
+          "| solver | front Ps13/Ps224 % | rear Ps163/Ps6 % | steepest step front / rear % "
+          "| paper front / rear % |", "| --- | --- | --- | --- | --- |"]
     for s, m in rep["E3"].items():
-        p = PAPER["E3"][s]
-        L.append(f"| {s} | {m['front']:.3g} | {m['rear']:.3g} | {p[0]} / {p[1]} |")
+        p, k = PAPER["E3"][s], rep["E3_step_change"][s]
+        L.append(f"| {s} | {m['front']:.3g} | {m['rear']:.3g} | {k['front']:.3g} / "
+                 f"{k['rear']:.3g} | {p[0]} / {p[1]} |")
+    L += ["", _e3_reading(rep)]
     L += ["", "## E4 tuned virtual volumes (paper Table 3)", ""]
     e4r = rep["E4"]
     if not e4r.get("available"):
@@ -426,7 +455,7 @@ def run_paper(outdir, quick=False, engine_path=None, overwrite=False):
     rep["E1"] = e1(engine, quick)
     rep["E1"]["plot"] = e1_figure(rep["E1"], engine, outdir)
     rep["E2"] = e2(engine, outdir)
-    rep["E3"] = e3(engine)
+    rep["E3"], rep["E3_step_change"] = e3(engine)
     rep["E4"] = e4(engine, quick)
     rep["E4"]["plots"] = e4_figures(engine, rep["E4"], outdir)
     rep["E5"] = e5(engine, quick, outdir)

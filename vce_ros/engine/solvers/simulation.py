@@ -434,6 +434,21 @@ def mixer_deviation_pct(rows):
             "rear": float(100 * np.max(np.abs(rear / rear[0] - 1)))}
 
 
+def mixer_inlet_step_change_pct(rows):
+    """Largest change (%) of a mixer inlet's static pressure from one step to the next.
+
+    ``front``: the larger of Ps13's and Ps224's, ``rear``: of Ps163's and Ps6's; the
+    steepest step of Fig. 12's curves (E3's second reading of the paper's measure).
+    """
+    i = {k: j for j, k in enumerate(TRACE)}
+
+    def steepest(*keys):
+        return max(float(100 * np.max(np.abs(np.diff(rows[:, i[k]]) / rows[:-1, i[k]])))
+                   for k in keys)
+
+    return {"front": steepest("ps13_pa", "ps224_pa"), "rear": steepest("ps163_pa", "ps6_pa")}
+
+
 def bench(engine, scenario, solver, step=None, repeats=5):
     """Median wall time of one model step (us) over a scenario, compiled loop, warm cache."""
     times = []
