@@ -168,6 +168,11 @@ def test_recover_refuses_a_file_with_no_message_and_writes_nothing(tmp_path, cap
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and words in err[0] and f"{name}.mcap" in err[0], err
         assert not (tmp_path / f"{name}.recovered.mcap").exists()
+    kept = tmp_path / "kept.mcap"  # an existing OUT, even with --overwrite, stays as it was
+    kept.write_bytes(b"the user's own file")
+    assert cli.main(["recover", str(tmp_path / "header_only.mcap"), str(kept),
+                     "--overwrite"]) == 2
+    assert kept.read_bytes() == b"the user's own file"
 
 
 def _mixed_file(path):

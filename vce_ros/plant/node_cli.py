@@ -267,9 +267,9 @@ def check_command_line(cli, argv):
         return input_error(cli, f"unexpected argument {shown(plain[0])}; {cli.prog} takes "
                            "--help or --ros-args ... (see --help)")
     valid = list(cli.names) + [r.name for r in ROS_PARAMETERS]
-    bad_rule = next((r for r in _values_of(ros, PARAM_FLAGS) if rule_error(r)), None)
-    if bad_rule is not None:
-        return input_error(cli, rule_error(bad_rule))
+    error = next(filter(None, map(rule_error, _values_of(ros, PARAM_FLAGS))), None)
+    if error is not None:
+        return input_error(cli, error)
     try:
         given = given_parameters(ros, node_fqn(ros, cli.node, cli.namespace))
     except InputError as exc:

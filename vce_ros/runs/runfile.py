@@ -296,6 +296,11 @@ class _Recovery:
                      record.log_time if t1 is None else max(t1, record.log_time)]
 
 
+def _nothing_to_recover(src, damage):
+    return InputError(f"recover: run file {shown_path(src)} holds no message (a header only"
+                      + "".join(f"; {d}" for d in damage[:1]) + "): nothing to recover")
+
+
 def recover(src, out=None, overwrite=False):
     """Rewrite run file ``src`` whole into ``out``: every intact chunk, a summary and footer.
 
@@ -316,6 +321,9 @@ def recover(src, out=None, overwrite=False):
     if first is None:
         raise InputError(f"recover: run file {shown_path(src)} holds no MCAP record (empty or "
                          "no MCAP magic): nothing to recover")
+    damage = []  # a file without a message is refused before OUT is opened (or replaced)
+    if not any(isinstance(r, Message) for r in records(src, on_damage=damage.append)):
+        raise _nothing_to_recover(src, damage)
     with open_output(out, "recover OUT", overwrite, binary=True) as f:
         writer = Writer(f)
         writer.start(first.profile if isinstance(first, Header) else "ros2",
@@ -325,10 +333,9 @@ def recover(src, out=None, overwrite=False):
             found.add(record)
         writer.add_metadata(ROSBAG2_METADATA, found.rosbag2_metadata(out.name))
         writer.finish()
-    if not found.messages:
+    if not found.messages:  # every message on a channel the file does not define
         out.unlink()
-        raise InputError(f"recover: run file {shown_path(src)} holds no message (a header only"
-                         + "".join(f"; {d}" for d in found.damage[:1]) + "): nothing to recover")
+        raise _nothing_to_recover(src, found.damage + ["its messages' channels undefined"])
     t0, t1 = found.t_ns
     if found.orphans:
         found.damage.append(f"{found.orphans} messages on channels the file does not define "

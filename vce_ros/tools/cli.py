@@ -95,8 +95,8 @@ def cmd_run(args):
     scenario_faults(scen)  # refused as vce_scenario refuses it
     faults = list(scen.fault_lines) + list(args.fault or [])
     devices = devices_for(args.devices, faults)
-    if args.devices_file:  # read, and refused if bad, whether the run has devices or not
-        device_config("modelled", args.devices_file)
+    if args.devices_file and devices == "none":  # refused if bad all the same (a run with
+        device_config("modelled", args.devices_file)  # devices reads it before it steps)
     if args.csv:  # refused before the run, not after it
         check_output(args.csv, "--csv", args.overwrite)
     info = sensed = None
