@@ -138,6 +138,7 @@ class Listener:
                                           QOS if topic in self.all else LATEST)
         self.pubs = {t: self.node.create_publisher(c, t, QOS)
                      for t, c in (publish or {}).items()}
+        self.clients = {}  # service name -> its client (``call``)
 
     def _store(self, topic, msg):
         self.last[topic] = msg
@@ -228,16 +229,28 @@ class Listener:
         msg = self.last.get("/clock")
         return -1.0 if msg is None else msg.clock.sec + msg.clock.nanosec * 1e-9
 
-    def call(self, srv_type, name, request, timeout=20.0, procs=()):
-        """Call the service ``name`` and spin until its response (AssertionError on timeout)."""
-        client = self.node.create_client(srv_type, name)
-        try:
-            self.spin_until(client.service_is_ready, timeout, f"service {name}", procs)
-            future = client.call_async(request)
-            self.spin_until(future.done, timeout, f"response of {name}", procs)
-            return future.result()
-        finally:
-            self.node.destroy_client(client)
+    def call(self, srv_type, name, request, timeout=20.0, procs=(), resend_s=None):
+        """Call the service ``name`` and spin until its response (AssertionError on timeout).
+
+        The client of each service is kept: a new one's first response can be lost when the
+        server answers before it has discovered the client's reader (a loaded machine).
+        ``resend_s``: send the request again after that many seconds without an answer (a
+        query only: never a call that changes something).
+        """
+        client = self.clients.get(name)
+        if client is None:
+            client = self.clients[name] = self.node.create_client(srv_type, name)
+        self.spin_until(client.service_is_ready, timeout, f"service {name}", procs)
+        futures, sent = [client.call_async(request)], [time.monotonic()]
+
+        def answered():  # and the request sent again when ``resend_s`` is due
+            if resend_s is not None and time.monotonic() - sent[0] >= resend_s:
+                futures.append(client.call_async(request))
+                sent[0] = time.monotonic()
+            return any(f.done() for f in futures)
+
+        self.spin_until(answered, timeout, f"response of {name}", procs)
+        return next(f for f in futures if f.done()).result()
 
     def set_parameters(self, node_name, values, timeout=20.0, procs=()):
         """Set parameters of a node (name -> float, str or list of str); the results."""

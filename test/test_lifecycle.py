@@ -22,8 +22,9 @@ NODE = "/vce/vce_plant"
 
 
 def _state(lis, plant):
-    return lis.call(GetState, f"{NODE}/get_state", GetState.Request(), procs=(plant,)
-                    ).current_state.id
+    """The plant's lifecycle state id (a query: asked again every 5 s without an answer)."""
+    return lis.call(GetState, f"{NODE}/get_state", GetState.Request(), 60.0, (plant,),
+                    resend_s=5.0).current_state.id
 
 
 def _change(lis, plant, transition):
