@@ -38,31 +38,20 @@ def _run(entry: str) -> int:
     return module.main()
 
 
-def plant() -> int:
-    """``vce_plant``."""
-    return _run("plant")
+def _console_script(entry: str):
+    """The console-script function of ``entry`` (``vce_<entry>``): ``_run(entry)``."""
+    def run() -> int:
+        return _run(entry)
+
+    run.__name__ = run.__qualname__ = entry
+    run.__doc__ = f"``vce_{entry}``."
+    return run
 
 
-def plant_managed() -> int:
-    """``vce_plant_managed``."""
-    return _run("plant_managed")
-
-
-def live_view() -> int:
-    """``vce_live_view``."""
-    return _run("live_view")
-
-
-def speed_controller() -> int:
-    """``vce_speed_controller``."""
-    return _run("speed_controller")
-
-
-def scenario() -> int:
-    """``vce_scenario``."""
-    return _run("scenario")
-
-
-def replay() -> int:
-    """``vce_replay``."""
-    return _run("replay")
+# the functions setup.py's console_scripts name (each a key of MODULES)
+plant = _console_script("plant")
+plant_managed = _console_script("plant_managed")
+live_view = _console_script("live_view")
+speed_controller = _console_script("speed_controller")
+scenario = _console_script("scenario")
+replay = _console_script("replay")

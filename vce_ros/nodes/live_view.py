@@ -161,6 +161,7 @@ class LiveView(Node):
             topic, message_encoding="cdr",
             schema=_schema(type_name, message_definition(msg_type)), context=self.context_fg)
         self.types[topic] = msg_type
+        self.stamped[topic] = next(iter(msg_type.get_fields_and_field_types())) == "header"
         if topic == "/clock":  # model time for the time capability, followed or not
             self.subscriptions_dds[topic] = self._subscribe(topic)
 
@@ -217,8 +218,7 @@ class LiveView(Node):
 
     def _log_time(self, topic, payload):
         """The log time (ns) of a message: its header stamp, else the last /clock."""
-        if self.stamped.setdefault(topic, next(iter(
-                self.types[topic].get_fields_and_field_types())) == "header"):
+        if self.stamped[topic]:
             return decode_stamp_ns(payload)
         return self.log_time_ns or time.time_ns()
 

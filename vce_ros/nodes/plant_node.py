@@ -706,7 +706,7 @@ class PlantNode(DeclaredOnly, Node):
             if header is None:
                 header = self._live_headers[frame] = live_frame.layout_header(
                     [self._out_names[t] for t in frame.topics], frame.starts, frame.ends)
-            self.pub_live.publish(live_frame.encode(header, frame.buffer.tobytes()))
+            self.pub_live.publish(live_frame.encode(header, frame.buffer))
 
     def _sample_frame(self, sec, nanosec):
         """The outputs and the devices stamped (sec, nanosec), in their ``SampleFrame``."""

@@ -31,8 +31,11 @@ def layout_header(names, starts, ends) -> bytes:
     return _U32.pack(len(text)) + text.encode()
 
 
-def encode(header: bytes, buffer: bytes) -> bytes:
-    """The serialized ``~/live_frame`` message of a sample (``header`` from ``layout_header``)."""
+def encode(header: bytes, buffer) -> bytes:
+    """The serialized ``~/live_frame`` message of a sample (``header`` from ``layout_header``).
+
+    ``buffer``: the sample frame's bytes (any bytes-like object: it is copied once, here).
+    """
     return b"".join((_ENCAPSULATION, _LAYOUT, _U32.pack(len(header) + len(buffer)), header,
                      buffer))
 

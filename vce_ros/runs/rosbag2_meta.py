@@ -11,6 +11,8 @@ a run file (``runs.runlog``).
 """
 from __future__ import annotations
 
+import copy
+import functools
 from typing import NamedTuple
 
 import yaml
@@ -40,6 +42,16 @@ class TopicCount(NamedTuple):
     message_count: int
 
 
+@functools.lru_cache(maxsize=16)
+def _qos_profiles(qos_yaml: str):
+    """The offered QoS profiles of a channel's YAML text, parsed once a text.
+
+    A run has two or three such texts. Callers copy the result: one object shared by topics
+    would be dumped as a YAML alias.
+    """
+    return yaml.safe_load(qos_yaml)
+
+
 def bag_metadata(file_name: str, topics: list[TopicCount], start_ns: int,
                  end_ns: int) -> dict:
     """The BagMetadata of one file (``file_name`` relative to its folder), as a dict."""
@@ -51,7 +63,7 @@ def bag_metadata(file_name: str, topics: list[TopicCount], start_ns: int,
         "starting_time": start, "message_count": count,
         "topics_with_message_count": [
             {"topic_metadata": {"name": t.name, "type": t.type, "serialization_format": "cdr",
-                                "offered_qos_profiles": yaml.safe_load(t.qos_yaml),
+                                "offered_qos_profiles": copy.deepcopy(_qos_profiles(t.qos_yaml)),
                                 "type_description_hash": t.type_hash},
              "message_count": t.message_count} for t in topics],
         # MCAP's own chunk compression: rosbag2's file and message compression are off
