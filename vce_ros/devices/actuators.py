@@ -36,8 +36,8 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 
+from vce_ros.engine.jit import njit
 from vce_ros.engine.solvers.steady import COMMAND_INDEX
 
 ACTUATED = tuple(COMMAND_INDEX)  # fuel_flow, nozzle_area, lpt_guide_area

@@ -35,8 +35,8 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 
+from vce_ros.engine.jit import njit
 from vce_ros.engine.solvers.flowpath import (A_NH, A_NL, A_WF, N_AUX, N_COLS, PS, PT, STATIONS,
                                              TT, U_A8, U_ALT)
 from vce_ros.engine.solvers.point import all_finite_at

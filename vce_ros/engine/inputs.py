@@ -30,9 +30,32 @@ class _SafeLoader(yaml.SafeLoader):
     def compose_node(self, parent, index):
         """A node of the document; an alias is a ComposerError."""
         if self.check_event(yaml.AliasEvent):
-            raise yaml.composer.ComposerError(None, None, "aliases (*name) are not allowed",
-                                              self.peek_event().start_mark)
+            raise _alias_refused(self.peek_event())
         return super().compose_node(parent, index)
+
+
+_C_SAFE_LOADER = getattr(yaml, "CSafeLoader", None)  # libyaml's parser, where PyYAML has it
+
+
+def _alias_refused(event):
+    """The ComposerError of an alias event (aliases are refused: no alias bombs)."""
+    return yaml.composer.ComposerError(None, None, "aliases (*name) are not allowed",
+                                       event.start_mark)
+
+
+def _load_plain_yaml(text):
+    """The document of ``text`` by the safe constructor, refusing aliases.
+
+    With libyaml (``_C_SAFE_LOADER``: 1.8 ms for the 6 kB engine YAML, against 10 ms in
+    pure Python): its events are scanned for an alias first, then the text is loaded; the
+    same resolver and constructor as ``_SafeLoader``, which is the fallback.
+    """
+    if _C_SAFE_LOADER is None:
+        return yaml.load(text, Loader=_SafeLoader)
+    for event in yaml.parse(text, Loader=_C_SAFE_LOADER):
+        if isinstance(event, yaml.AliasEvent):
+            raise _alias_refused(event)
+    return yaml.load(text, Loader=_C_SAFE_LOADER)
 
 
 def clip(text, limit=MAX_SHOWN):
@@ -96,7 +119,7 @@ def read_yaml(path, what):
     """
     text = read_text(path, what, MAX_YAML_TEXT)
     try:
-        doc = yaml.load(text, Loader=_SafeLoader)
+        doc = _load_plain_yaml(text)
     except yaml.YAMLError as exc:
         raise InputError(f"{clip(path)}: not a valid {what}: {_yaml_problem(exc)}") from None
     except RecursionError:

@@ -27,12 +27,12 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Vector3Stamped, WrenchStamped
 from sensor_msgs.msg import FluidPressure, JointState, Temperature
 from std_msgs.msg import Float64, Float64MultiArray, MultiArrayDimension, String
 
+from vce_ros.engine.jit import njit
 from vce_ros.engine.vocabulary import COMPONENTS
 from vce_ros.engine.health import HEALTH_KEYS, QUANTITIES
 from vce_ros.runs.cdr import (StampedEncoder, decode_float64, decode_string,

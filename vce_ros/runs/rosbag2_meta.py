@@ -31,6 +31,9 @@ TOPIC_METADATA_FIELDS = ("name", "type", "serialization_format", "offered_qos_pr
                          "type_description_hash")
 FILE_INFORMATION_FIELDS = ("path", "starting_time", "duration", "message_count")
 
+# libyaml's emitter where PyYAML has it (the metadata of a plant's run: 0.2 s in pure Python)
+SAFE_DUMPER = getattr(yaml, "CSafeDumper", yaml.SafeDumper)
+
 
 class TopicCount(NamedTuple):
     """One channel of a file as the rosbag2 record lists it."""
@@ -77,5 +80,6 @@ def bag_metadata(file_name: str, topics: list[TopicCount], start_ns: int,
 def rosbag2_record_metadata(file_name: str, topics: list[TopicCount], start_ns: int,
                             end_ns: int) -> dict[str, str]:
     """The ``rosbag2`` record's key/values: ``serialized_metadata``, the BagMetadata YAML."""
-    text = yaml.safe_dump(bag_metadata(file_name, topics, start_ns, end_ns), sort_keys=False)
+    text = yaml.dump(bag_metadata(file_name, topics, start_ns, end_ns), Dumper=SAFE_DUMPER,
+                     sort_keys=False)
     return {"serialized_metadata": text}

@@ -14,8 +14,8 @@ from __future__ import annotations
 import struct
 
 import numpy as np
-from numba import njit
 
+from vce_ros.engine.jit import njit
 from vce_ros.runs.cdr import stamp_bytes
 
 # MCAP Message record head: opcode u8, record length u64, channel id u16, sequence u32,

@@ -26,9 +26,8 @@ every function returns the dry values exactly.
 """
 import math
 
-from numba import njit
-
 from vce_ros.engine.components.combustor import heat_release
+from vce_ros.engine.jit import njit
 from vce_ros.engine.thermo import gas
 from vce_ros.engine.thermo.gasdyn import flow_constant
 

@@ -14,10 +14,10 @@ Each re-entry is an adiabatic mix at the main stream's total pressure (the coola
 pressure is lost in the injection): mass, fuel and ``W h(T, FAR)`` are conserved with the
 model's gas properties (``cooled``).
 """
-from numba import njit
 
 from vce_ros.engine.components.combustor import burned_fuel
 from vce_ros.engine.inputs import Num
+from vce_ros.engine.jit import njit
 from vce_ros.engine.thermo import gas
 
 # the engine file's ``bleeds`` group: shares of the HPC exit flow W3

@@ -7,8 +7,8 @@ record's ``lean_limit``, a WARN in the plant's diagnostics), and the accepted fu
 keeps a step from design to the minimum fuel flow above it. ``FAR_RICH`` caps the fuel that
 burns (``burned_fuel``); the record's ``rich_limit`` says when it acts.
 """
-from numba import njit
 
+from vce_ros.engine.jit import njit
 from vce_ros.engine.thermo import gas
 
 FAR_LEAN = 0.004  # overall fuel-air ratio below which the flame would blow out

@@ -31,9 +31,8 @@ double-bypass figure is unchanged.
 """
 import math
 
-from numba import njit
-
 from vce_ros.engine.inputs import Num, Range
+from vce_ros.engine.jit import njit
 
 NO_IGV = (1.0, 1.0, 1.0)  # flow, pressure-rise and efficiency factors of a stage without IGV
 # the engine YAML's ``variable_geometry`` (schedules, guide vane factors) and ``limits`` keys

@@ -7,8 +7,8 @@ at the inner stream's static pressure). With a common inlet static pressure ``ps
 inlet side is ``ps a_out + w_a v_a + w_b v_b``. Stream ``a`` is the outer (bypass) stream,
 stream ``b`` the inner one.
 """
-from numba import njit
 
+from vce_ros.engine.jit import njit
 from vce_ros.engine.thermo import gas
 from vce_ros.engine.thermo.gasdyn import (choked_static, choked_total, f_lam, impulse, pi_lam,
                                           static_pressure, total_from_static,

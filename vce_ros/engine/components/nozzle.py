@@ -16,8 +16,7 @@ p0, the reference of the gross thrust coefficient Cfg = Fg / (m V_ideal).
 """
 import math
 
-from numba import njit
-
+from vce_ros.engine.jit import njit
 from vce_ros.engine.thermo import gas
 from vce_ros.engine.thermo.gasdyn import flow_constant, lam_from_pi, lam_from_q, pi_lam, q_lam
 

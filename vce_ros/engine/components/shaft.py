@@ -6,7 +6,7 @@ explicit Euler on n itself stores ``J (pi / 30)^2 (n dn + dn^2 / 2)``, dn^2 / 2 
 """
 import math
 
-from numba import njit
+from vce_ros.engine.jit import njit
 
 RPM_FACTOR = (30.0 / math.pi) ** 2
 

@@ -9,8 +9,7 @@ component's map packed into one array (``maps.tables.pack_map``).
 import math
 from enum import IntEnum
 
-from numba import njit
-
+from vce_ros.engine.jit import njit
 from vce_ros.engine.thermo import gas
 from vce_ros.engine.maps.tables import (compressor_lookup, compressor_on_line, surge_margin,
                                         turbine_lookup)

@@ -9,8 +9,8 @@ outflow ``m_out`` at the volume's own state:
 
 ``cv = du/dT = cp - R`` is taken analytically (the paper's psi_h, there by central difference).
 """
-from numba import njit
 
+from vce_ros.engine.jit import njit
 from vce_ros.engine.thermo import gas
 
 

@@ -72,9 +72,9 @@ import math
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit
 
 from vce_ros.engine.inputs import InputError, clip, read_text, shown
+from vce_ros.engine.jit import njit
 
 
 class CompressorMap(NamedTuple):

@@ -6,6 +6,7 @@ volumes and one step), improved_run (CLM_ImV over per-step commands, with its su
 front_mixer, status (step status codes and the volume guard), steady, linalg, steppers (one
 adapter per solver), simulation.
 
-May import: numpy, numba, ``engine.thermo``, ``engine.components``, ``engine.maps`` and the
+May import: numpy, numba (``njit`` through ``engine.jit``), ``engine.thermo``,
+``engine.components``, ``engine.maps`` and the
 other modules of ``engine.solvers``.
 """

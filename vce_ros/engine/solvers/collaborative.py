@@ -9,10 +9,10 @@ and its departures from the paper are described in ``improved``'s docstring.
 from enum import IntEnum
 
 import numpy as np
-from numba import njit
 
 from vce_ros.engine.components.bleed import core_fars
 from vce_ros.engine.components.mixer import mix_back_solve
+from vce_ros.engine.jit import njit
 from vce_ros.engine.solvers.flowpath import (AMB_PT0, FAR, S13, S15, S163, S2, S21, S224, S24,
                                              S25, S27, S5, S6, TT, U_ALT, U_WF, W, compression,
                                              fvabi_areas, lp_turbine, rear_mixer_areas,

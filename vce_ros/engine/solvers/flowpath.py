@@ -10,7 +10,6 @@ import math
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit
 
 from vce_ros.engine.components.afterburner import (afterburner_exit, hot_recovery,
                                                    reheat_heat, throat_schedule)
@@ -21,6 +20,7 @@ from vce_ros.engine.components.geometry import (NO_IGV, fvabi_area, igv_angle, i
 from vce_ros.engine.components.mixer import mixed_stagnation, stream_static
 from vce_ros.engine.components.nozzle import cd_nozzle
 from vce_ros.engine.components.turbomachine import Scale, compressor, turbine
+from vce_ros.engine.jit import njit
 from vce_ros.engine.solvers.status import NON_FINITE, OK
 from vce_ros.engine.vocabulary import P_STD_PA, T_STD_K, Component
 

@@ -19,9 +19,9 @@ pressure downstream of a choked inlet does not reach back up it. The same holds 
 mixer's exit (``exit_total``): when the bypass duct cannot pass the mixed flow subsonic at the
 Pt15 the rear mixer asks for, the duct chokes and Pt15 is the total its flow needs at Mach 1.
 """
-from numba import njit
 
 from vce_ros.engine.components.mixer import mix_back_solve_mixed, mixed_stagnation
+from vce_ros.engine.jit import njit
 from vce_ros.engine.thermo import gas
 from vce_ros.engine.thermo.gasdyn import choked_total, orifice_flow, static_pressure
 

@@ -48,12 +48,12 @@ own state, so the static-pressure balance reported is the one the loop achieved.
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit
 
 from vce_ros.engine.components.bleed import burner_air, core_fars
 from vce_ros.engine.components.combustor import heat_release
 from vce_ros.engine.components.shaft import speed_after, speed_rate
 from vce_ros.engine.components.volume import relaxation_rates, relaxed, volume_rates
+from vce_ros.engine.jit import njit
 from vce_ros.engine.solvers.collaborative import (LOOP_JAC_SHAPE, N_DYNAMIC, N_LOOP, N_STATE,
                                                   WORK, X, loop_residuals, solve_loop)
 from vce_ros.engine.solvers.flowpath import (A_DNH, A_DNL, A_FVABI, A_IGV, A_MIXOK, A_MSV,

@@ -8,8 +8,7 @@ with its status and the state before it restored.
 """
 import math
 
-from numba import njit
-
+from vce_ros.engine.jit import njit
 from vce_ros.engine.solvers.flowpath import A_SMCDFS, A_SMFAN, A_SMHPC, U_MSV, trace_into
 from vce_ros.engine.solvers.improved import step
 from vce_ros.engine.solvers.status import OK

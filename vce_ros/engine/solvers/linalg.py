@@ -6,7 +6,8 @@ Jacobian between evaluations; shared by CLM_NR and CLM_ImV's loop.
 import math
 
 import numpy as np
-from numba import njit
+
+from vce_ros.engine.jit import njit
 
 
 @njit(cache=True, error_model="numpy")

@@ -29,8 +29,8 @@ from enum import IntEnum
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit
 
+from vce_ros.engine.jit import njit
 from vce_ros.engine.thermo import gas
 from vce_ros.engine.solvers.flowpath import (A_DNH, A_DNL, A_MSV, AMB_PT0, FAR, PS, PT, S13,
                                              S15, S163, S2, S21, S224, S24, S27, S41, S43, S44, S5,

@@ -12,9 +12,9 @@ import math
 from functools import cached_property
 
 import numpy as np
-from numba import njit
 
 from vce_ros.engine.health import HEALTH_KEYS
+from vce_ros.engine.jit import njit
 from vce_ros.engine.solvers.flowpath import (A_FN, A_NH, A_NL, A_PRCDFS, A_PRFAN, A_PRHPC,
                                              A_PRHPT, A_PRLPT, A_SFC, A_WF, N_COLS, PS,
                                              PT, STATIONS, TT, W)

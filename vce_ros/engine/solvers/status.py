@@ -4,7 +4,7 @@ A code says how a step or a solve ended; ``STATUS_TEXT`` names it in messages.
 """
 import math
 
-from numba import njit
+from vce_ros.engine.jit import njit
 
 # status codes: 0 fine; NR (steps and steady solves) uses 1-3, the volumetric models 1 and 3-5
 OK, NOT_CONVERGED, SINGULAR, NON_FINITE, OUT_OF_RANGE, UNSTABLE = range(6)

@@ -3,9 +3,9 @@
 import math
 
 import numpy as np
-from numba import njit
 
 from vce_ros.engine.inputs import InputError, check_choice, check_number
+from vce_ros.engine.jit import njit
 from vce_ros.engine.solvers import nr
 from vce_ros.engine.flight import ambient_array, fuel_range_factor, reynolds_factors
 from vce_ros.engine.thermo.atmosphere import AMBIENT

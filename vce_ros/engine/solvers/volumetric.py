@@ -34,8 +34,8 @@ from enum import IntEnum
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit
 
+from vce_ros.engine.jit import njit
 from vce_ros.engine.thermo import gas
 from vce_ros.engine.vocabulary import VOLUME_NAMES
 from vce_ros.engine.components.bleed import burner_air, core_fars

@@ -1,4 +1,5 @@
 """Thermodynamics: gas properties (gas), gas dynamics functions (gasdyn), atmosphere.
 
-May import: numpy, numba and the other modules of ``engine.thermo`` only.
+May import: numpy, numba (``njit`` through ``engine.jit``) and the other modules of
+``engine.thermo`` only.
 """

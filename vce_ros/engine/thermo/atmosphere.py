@@ -1,9 +1,8 @@
 """ISA standard atmosphere and flight condition (ambient static state, inlet total state)."""
 import math
 
-from numba import njit
-
 from vce_ros.engine.inputs import Num, check_number
+from vce_ros.engine.jit import njit
 from vce_ros.engine.thermo import gas
 
 P_SL = 101325.0  # Pa, ISA sea-level static pressure

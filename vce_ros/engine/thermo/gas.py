@@ -44,11 +44,11 @@ Method
   clipped iterate).  A target
   outside the tabulated range returns the nearest clip bound.
 """
-
 import math
 
-import numba
 import numpy as np
+
+from vce_ros.engine.jit import njit
 
 # ---------------------------------------------------------------------------------------
 # Public constants
@@ -198,13 +198,13 @@ _LAST_STEP_K = 1e-5  # a Newton step this small is the last: |f''/2f'| < 2e-3 /K
 # ---------------------------------------------------------------------------------------
 # Jitted kernels
 # ---------------------------------------------------------------------------------------
-@numba.njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def _y_stoich(far):
     """Mass fraction of stoichiometric products in the mixture at fuel-air ratio far."""
     return far * _ONE_PLUS_L0 / (1.0 + far)
 
 
-@numba.njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def _coeffs(t, y):
     """Blend cp coefficients (J/(kg K) per power of T) for temperature t and fraction y."""
     r = 0 if t < T_SWITCH else 1
@@ -216,7 +216,7 @@ def _coeffs(t, y):
     return r, c0, c1, c2, c3, c4
 
 
-@numba.njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def _h_cp(t, y):
     """Return (h, cp) at temperature t (K) and stoichiometric-product mass fraction y."""
     r, c0, c1, c2, c3, c4 = _coeffs(t, y)
@@ -226,7 +226,7 @@ def _h_cp(t, y):
     return hv, cpv
 
 
-@numba.njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def _phi_cp(t, y):
     """Return (phi, cp) at temperature t (K) and stoichiometric-product mass fraction y."""
     r, c0, c1, c2, c3, c4 = _coeffs(t, y)
@@ -236,7 +236,7 @@ def _phi_cp(t, y):
     return pv, cpv
 
 
-@numba.njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def _clip(t):
     """Clip a temperature iterate to [T_MIN, T_MAX] (NaN maps to T_MIN)."""
     if t > T_MAX:
@@ -249,7 +249,7 @@ def _clip(t):
 # ---------------------------------------------------------------------------------------
 # Public API
 # ---------------------------------------------------------------------------------------
-@numba.njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def h(T, far):
     """Sensible specific enthalpy, J/kg, zero at T_REF for every composition.
 
@@ -258,27 +258,27 @@ def h(T, far):
     return _h_cp(T, _y_stoich(far))[0]
 
 
-@numba.njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def cp(T, far):
     """Specific heat at constant pressure, J/(kg K), at temperature T (K) and far."""
     _r, c0, c1, c2, c3, c4 = _coeffs(T, _y_stoich(far))
     return c0 + T * (c1 + T * (c2 + T * (c3 + T * c4)))
 
 
-@numba.njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def gas_constant(far):
     """Specific gas constant R, J/(kg K), of the mixture at fuel-air ratio far."""
     return _RA + _y_stoich(far) * _RD
 
 
-@numba.njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def gamma(T, far):
     """Ratio of specific heats cp/(cp - R), dimensionless, at T (K) and far."""
     c = cp(T, far)
     return c / (c - gas_constant(far))
 
 
-@numba.njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def phi(T, far):
     """Entropy function: integral of cp/T dT from T_REF to T, J/(kg K).
 
@@ -288,7 +288,7 @@ def phi(T, far):
     return _phi_cp(T, _y_stoich(far))[0]
 
 
-@numba.njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def _invert(target, far, t_guess, entropy):
     """Newton on T for h(T) = target (entropy False) or phi(T) = target (entropy True).
 
@@ -313,7 +313,7 @@ def _invert(target, far, t_guess, entropy):
     return t
 
 
-@numba.njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def t_from_h(hval, far, t_guess):
     """Temperature, K, whose sensible enthalpy at far equals hval (J/kg), by Newton.
 
@@ -323,7 +323,7 @@ def t_from_h(hval, far, t_guess):
     return _invert(hval, far, t_guess, False)
 
 
-@numba.njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def t_from_phi(phival, far, t_guess):
     """Temperature, K, whose entropy function at far equals phival (J/(kg K)), by Newton.
 
@@ -333,7 +333,7 @@ def t_from_phi(phival, far, t_guess):
     return _invert(phival, far, t_guess, True)
 
 
-@numba.njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def t_isentropic_near(t_in, far, pr, t_guess):
     """Exit temperature, K, of an isentropic process from t_in (K) with pressure ratio pr.
 
@@ -350,19 +350,19 @@ def t_isentropic_near(t_in, far, pr, t_guess):
     return t_from_phi(p1 + rg * lnpr, far, t_guess)
 
 
-@numba.njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def t_isentropic(t_in, far, pr):
     """``t_isentropic_near`` from the constant-gamma estimate."""
     return t_isentropic_near(t_in, far, pr, 0.0)
 
 
-@numba.njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def h_fuel(t_fuel):
     """Sensible enthalpy of liquid fuel at t_fuel (K), J/kg: CP_FUEL*(t_fuel - T_REF)."""
     return CP_FUEL * (t_fuel - T_REF)
 
 
-@numba.njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def far_from_alpha(alpha):
     """Fuel-air ratio (kg/kg) for excess-air coefficient alpha: 1/(alpha*L0).
 
@@ -373,7 +373,7 @@ def far_from_alpha(alpha):
     return 1.0 / (alpha * L0)
 
 
-@numba.njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def alpha_from_far(far):
     """Excess-air coefficient alpha = 1/(far*L0), dimensionless.
 
@@ -385,7 +385,7 @@ def alpha_from_far(far):
     return 1.0 / (far * L0)
 
 
-@numba.njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def far_of_mixture(w_a, far_a, w_b, far_b):
     """Fuel-air ratio (kg/kg) of two mixed streams; fuel mass and air mass are conserved.
 

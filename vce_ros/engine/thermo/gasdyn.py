@@ -14,7 +14,7 @@ used by the mixers are exactly equivalent.
 """
 import math
 
-from numba import njit
+from vce_ros.engine.jit import njit
 
 ORIFICE_SMOOTH = 1e-4  # relative pressure difference below which the orifice law is smoothed
 LAM_LAST_STEP = 1e-5  # a Halley step on lambda below this is the last (``_lam_eps``)

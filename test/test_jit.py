@@ -1,0 +1,56 @@
+"""engine.jit: numba starts without scipy.linalg's package init, and its BLAS still works.
+
+Each case runs in a fresh interpreter (what a node or ``vce_sim`` start is), since a module
+imported by this test process would already be in ``sys.modules``.
+"""
+import json
+import subprocess
+import sys
+
+STEADY = """
+import json, sys
+from vce_ros.engine.definition import load_engine
+from vce_ros.engine.solvers.simulation import steady_record
+from vce_ros.engine.solvers.steady import Conditions
+engine = load_engine()
+rec = steady_record(engine, "nr", Conditions(engine, 1.2))
+print(json.dumps({"converged": bool(rec["converged"]),
+                  "linalg": "scipy.linalg" in sys.modules,
+                  "capsules": "scipy.linalg.cython_blas" in sys.modules}))
+"""
+
+BLAS = """
+import json
+import numpy as np
+from vce_ros.engine.jit import njit
+import scipy.linalg
+from scipy.linalg import cython_blas
+
+@njit
+def dot(a, b):
+    return np.dot(a, b)
+
+a = np.arange(6.0).reshape(2, 3)
+b = np.arange(3.0)
+print(json.dumps({"numba": dot(a, b).tolist(), "numpy": (a @ b).tolist(),
+                  "same_module": cython_blas.__name__,
+                  "capi": len(cython_blas.__pyx_capi__)}))
+"""
+
+
+def _run(code):
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         timeout=300)
+    assert out.returncode == 0, out.stderr[-2000:]
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def test_a_steady_solve_never_runs_scipy_linalg_s_package_init():
+    got = _run(STEADY)
+    assert got == {"converged": True, "linalg": False, "capsules": True}
+
+
+def test_numba_s_blas_works_and_scipy_linalg_imports_after_the_early_load():
+    got = _run(BLAS)
+    assert got["numba"] == got["numpy"] == [5.0, 14.0]
+    assert got["same_module"] == "scipy.linalg.cython_blas" and got["capi"] > 100
