@@ -495,7 +495,10 @@ class PlantNode(DeclaredOnly, Node):
             while not (self.recovery.holding or self.finished) and \
                     time.perf_counter() < deadline:
                 now = time.perf_counter()
-                n = self.chunker.chunk(deadline - now)
+                # to a sample boundary: a chunk ending between samples costs one more
+                # integration call (a third more of them, unrounded)
+                n = self.grid.next_after(self.sim.steps + self.chunker.chunk(deadline - now)
+                                         - 1) - self.sim.steps
                 self._advance(n, clock_s)
                 done += n
                 self.chunker.observe(n, time.perf_counter() - now)
