@@ -19,11 +19,14 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
+# what a new user's shell does not have: a developer's PYTHONDONTWRITEBYTECODE would make every
+# command compile the clone's modules from source again
+USER_UNSET = ("PYTHONPATH", "VIRTUAL_ENV", "PYTHONDONTWRITEBYTECODE")
 
 
 def timed(cmd, cwd):
     """Wall seconds of one shell command in ``cwd`` (SystemExit naming it unless exit 0)."""
-    env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "VIRTUAL_ENV")}
+    env = {k: v for k, v in os.environ.items() if k not in USER_UNSET}
     t0 = time.perf_counter()
     proc = subprocess.run(["bash", "-c", cmd], cwd=cwd, env=env, capture_output=True,
                           text=True)
