@@ -16,8 +16,10 @@ from vce_ros.engine.definition import load_engine
 from vce_ros.engine.solvers.flowpath import FAR, S2, S24, S25, S27, S3, S41, S43, S44, S13, S224
 from vce_ros.engine.solvers.flowpath import S5, S6, S65, S8, TT, W
 from vce_ros.engine.scenario import Scenario
-from vce_ros.engine.solvers.simulation import (TRACE, Simulation, run_scenario, settle_at)
+from vce_ros.engine.solvers.simulation import (SETTLE_STEP_S, TRACE, Simulation, run_scenario,
+                                               settle_at)
 from vce_ros.engine.solvers.steady import Conditions, command_limits
+from vce_ros.engine.vocabulary import DEFAULT_STEP
 from vce_ros.tools.transients import event_scenario
 
 VOLUMETRIC = ("conventional", "improved")
@@ -45,6 +47,23 @@ def test_e1_steady_agreement_with_nr(engine, solver):
         assert ref["converged"] and rec["converged"], (frac, rec["reason"])
         worst = max(worst, _max_rel_diff(rec, ref))
     assert worst <= 5e-6
+
+
+@pytest.mark.parametrize("solver", VOLUMETRIC)
+def test_a_steady_state_is_the_same_at_the_settle_step_and_at_the_solver_s_own(engine, solver):
+    """At rest a step changes no state, so the coarse default settle finds the fine step's state.
+
+    The default (no step) is the settle at ``SETTLE_STEP_S``, not its fallback.
+    """
+    for wf, mode in ((0.6, "double_bypass"), (1.5, "single_bypass")):
+        cond = Conditions(engine, wf, mode=mode)
+        default = steady_record(engine, solver, cond)
+        coarse = steady_record(engine, solver, cond, SETTLE_STEP_S[solver])
+        fine = steady_record(engine, solver, cond, DEFAULT_STEP[solver])
+        assert default["converged"] and fine["converged"], (wf, mode)
+        assert all(default[k] == coarse[k] for k in KEYS)
+        assert SETTLE_STEP_S[solver] > DEFAULT_STEP[solver]
+        assert max(abs(coarse[k] / fine[k] - 1.0) for k in KEYS) <= 1e-9, (wf, mode)
 
 
 def _settled(engine, solver, wf, mode="double_bypass"):

@@ -188,7 +188,9 @@ def _steady_arguments(s):
 
     s.add_argument("--solver", default="improved", choices=SOLVERS, help="engine model")
     s.add_argument("--step", type=float, default=None,
-                   help="model step, s (volumetric solvers; default: the solver's)")
+                   help="model step of the volumetric settle, s (default: the largest the "
+                   "solver settles robustly at, then its own; a steady state does not depend "
+                   "on the step)")
     s.add_argument("--fuel-flow", type=float, required=True, help="main fuel flow, kg/s")
     add_condition_arguments(s)
     add_health_argument(s)

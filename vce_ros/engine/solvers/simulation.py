@@ -344,11 +344,19 @@ def check_solver(solver):
         raise InputError(f"solver {shown(solver)} unknown; allowed: {', '.join(SOLVERS)}")
 
 
+# the step a volumetric steady state is settled at when none is given: the largest each
+# solver runs robustly (the same state to 1e-13 as at 1 ms, in a sixth of the time)
+SETTLE_STEP_S = {"improved": 0.01, "conventional": MAX_STEP_S["conventional"]}
+
+
 def steady_record(engine, solver, cond, step=None):
     """Steady operating point: NR solve, or a volumetric run settled from a trimmed start.
 
     The volumetric start is an NR trim at ``cond``'s flight condition (``_trimmed_start``),
-    never sea level; the fuel is then ramped to ``cond``'s and the model left to settle.
+    never sea level; the fuel is then ramped to ``cond``'s and the model left to settle. A
+    steady state does not depend on the step (at rest every update of the states is zero):
+    without ``step`` the run goes at ``SETTLE_STEP_S`` and, if it does not settle there, again
+    at the solver's own step.
     """
     check_solver(solver)
     if solver == "nr":
@@ -357,8 +365,12 @@ def steady_record(engine, solver, cond, step=None):
                                      "" if status == OK else STATUS_TEXT[status])
         rec["health"] = health_dict(engine.health)
         return rec
-    sim = _trimmed_start(engine, solver, step, cond)
-    settled, change = settle_at(sim, cond)
+    for settle_step in ((step,) if step is not None else
+                        (SETTLE_STEP_S[solver], DEFAULT_STEP[solver])):
+        sim = _trimmed_start(engine, solver, settle_step, cond)
+        settled, change = settle_at(sim, cond)
+        if settled and sim.ok:
+            break
     rec = sim.record()
     rec["converged"], rec["residual"] = settled and sim.ok, change
     rec["settle_time_s"] = sim.time_s
