@@ -12,7 +12,7 @@ benchmark:
   scenario: config/scenarios/e4_deceleration.yaml
 tuned_with:
   engine_sha256: 2e7338ecbbd57f3d1da9cba281c4556dd061de20dc7b9b654bfe5b205797ac2e
-  model_code_sha256: b67766b00b79b41030ddd89a4b074bf7bd509ac2a1c7449744129a1c14ae0be0
+  model_code_sha256: 276edcd2a2f8e63f15f730a926140f88e165e8f5842cb73d4db91d013611dc9f
 objective:
   maximised: J (Eq. 20) - lag_weight_per_ms (|nL lag| + |nH lag|) ms - nr_weight_per_pct
     (nL + nH RMSE against CLM_NR at 1 ms) %
@@ -30,7 +30,7 @@ rows:
     V: 0.25
   J_untuned: 5.0
   J_tuned: 5.0
-  run_wall_s: 0.06416917199385352
+  run_wall_s: 0.06349306600168347
   note: benchmark (geometric volumes of the engine file)
 - step_s: 0.002
   volumes_m3:
@@ -39,8 +39,8 @@ rows:
     V: 0.3554952970389128
   J_untuned: 4.999836938585314
   J_tuned: 4.99926425291549
-  run_wall_s: 0.03161379400262376
-  tuning_wall_s: 11.218164903999423
+  run_wall_s: 0.03438823100441368
+  tuning_wall_s: 10.674629307999567
   objective_untuned: 4.977446110553417
   objective_tuned: 4.983914518729673
   lag_nl_ms_untuned: 1.1969315702637928
@@ -61,8 +61,8 @@ rows:
     V: 0.67284603098455
   J_untuned: 4.997282410789232
   J_tuned: 4.9881196185327585
-  run_wall_s: 0.015906997003185097
-  tuning_wall_s: 5.921607734002464
+  run_wall_s: 0.01592935100052273
+  tuning_wall_s: 6.674162079994858
   objective_untuned: 4.9346273738209225
   objective_tuned: 4.953746127199299
   lag_nl_ms_untuned: 4.813380123171118
@@ -83,8 +83,8 @@ rows:
     V: 1.2038975624164927
   J_untuned: 4.986353905599154
   J_tuned: 4.946773596735014
-  run_wall_s: 0.009310357003414538
-  tuning_wall_s: 4.660965982999187
+  run_wall_s: 0.009388674996444024
+  tuning_wall_s: 4.714417784998659
   objective_untuned: 4.855915645366783
   objective_tuned: 4.87969782546081
   lag_nl_ms_untuned: 10.83861001211961
@@ -105,8 +105,8 @@ rows:
     V: 0.8638685452467018
   J_untuned: 4.948388711906084
   J_tuned: 4.911489667524236
-  run_wall_s: 0.0060406349948607385
-  tuning_wall_s: 3.890312637995521
+  run_wall_s: 0.006923871995240916
+  tuning_wall_s: 3.519116347997624
   objective_untuned: 4.681336220993836
   objective_tuned: 4.687111169163785
   lag_nl_ms_untuned: 22.91064917711516
@@ -127,8 +127,8 @@ rows:
     V: 0.5833698413298752
   J_untuned: 4.919268383374807
   J_tuned: 4.897463296135624
-  run_wall_s: 0.0063845219992799684
-  tuning_wall_s: 3.6671362839988433
+  run_wall_s: 0.006550901998707559
+  tuning_wall_s: 2.8838299630006077
   objective_untuned: 4.583473105940644
   objective_tuned: 4.585088373424171
   lag_nl_ms_untuned: 28.982558654982338

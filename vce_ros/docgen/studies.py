@@ -15,7 +15,7 @@ from vce_ros.engine import reheat
 from vce_ros.engine.health import HEALTH_KEYS, new_engine_health, with_health
 from vce_ros.engine.resources import CONFIG_DIR
 from vce_ros.engine.scenario import Scenario
-from vce_ros.engine.solvers.flowpath import TRACE, U_A9R, U_WFAB
+from vce_ros.engine.solvers.flowpath import TRACE_COLUMN, U_A9R, U_WFAB
 from vce_ros.engine.solvers.simulation import run_scenario, steady_record
 from vce_ros.engine.solvers.steady import Conditions
 from vce_ros.tools import batch
@@ -150,7 +150,7 @@ def reheat_figures(_):
     out = table(("sea level static", "Wf,AB kg/s", "A9/A8", "Tt7 K", "A8 m^2", "Fn kN",
                  "F/F_dry", "SFC kg/(N h)", "Cfg", "PR fan"), rows)
     sc = Scenario.load("e7_reheat", e)
-    i = {k: j for j, k in enumerate(TRACE)}
+    i = TRACE_COLUMN
     cycle = []
     for solver in ("improved", "nr", "conventional"):
         result = run_scenario(e, sc, solver)

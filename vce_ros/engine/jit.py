@@ -4,7 +4,8 @@ The first time numba loads or compiles a function in a process, it imports its N
 implementations (``numba.np.arraymath``), which check that a BLAS is there by importing
 ``scipy.linalg.cython_blas``. That import runs the ``scipy.linalg`` package's init first:
 0.15-0.2 s at every start of a node, a player or ``vce_sim steady`` (about a fifth of a steady
-solve's whole process). So, before numba is imported, this module loads the extension module
+solve's whole process). The check runs then, not when numba is imported, so this module,
+which every kernel module imports before it defines a kernel, loads the extension module
 ``scipy.linalg.cython_blas`` on its own, under its own name, without its package's init (20-40
 ms, ``load_blas_capsules``): numba's check finds it in ``sys.modules``, and it is the module
 numba's BLAS calls use (``test/test_jit.py`` runs ``np.dot`` in a kernel; the kernels here do
@@ -19,6 +20,8 @@ import importlib.machinery
 import importlib.util
 import os
 import sys
+
+from numba import njit
 
 BLAS_MODULE = "scipy.linalg.cython_blas"
 
@@ -57,7 +60,5 @@ def load_blas_capsules() -> bool:
 
 
 load_blas_capsules()
-
-from numba import njit  # noqa: E402 - after the capsules are loaded (module docstring)
 
 __all__ = ["njit", "load_blas_capsules"]

@@ -497,8 +497,9 @@ class PlantNode(DeclaredOnly, Node):
                 now = time.perf_counter()
                 # to a sample boundary: a chunk ending between samples costs one more
                 # integration call (a third more of them, unrounded)
-                n = self.grid.next_after(self.sim.steps + self.chunker.chunk(deadline - now)
-                                         - 1) - self.sim.steps
+                end = self.grid.first_at_or_after(self.sim.steps + self.chunker.chunk(
+                    deadline - now))
+                n = end - self.sim.steps
                 self._advance(n, clock_s)
                 done += n
                 self.chunker.observe(n, time.perf_counter() - now)

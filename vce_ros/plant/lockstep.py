@@ -48,6 +48,10 @@ class PublishGrid:
             k += 1
         return self.boundary(k)
 
+    def first_at_or_after(self, steps: int) -> int:
+        """The first boundary at or after step count ``steps``."""
+        return self.next_after(steps - 1)
+
     def steps_to_next(self, steps: int) -> int:
         """Steps from ``steps`` to the next boundary (at least 1)."""
         return self.next_after(steps) - steps

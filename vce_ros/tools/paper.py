@@ -27,7 +27,7 @@ from vce_ros.engine.resources import SCENARIO_DIR
 from vce_ros.engine.inputs import InputError
 from vce_ros.engine.output_files import open_output, output_dir
 from vce_ros.engine.scenario import Scenario
-from vce_ros.engine.solvers.flowpath import AUX, STATIONS, TRACE
+from vce_ros.engine.solvers.flowpath import AUX, STATIONS, TRACE_COLUMN
 from vce_ros.engine.solvers.simulation import (bench, mixer_deviation_pct,
                                                mixer_inlet_step_change_pct, run_scenario,
                                                steady_record)
@@ -181,7 +181,7 @@ def _fan_and_nl(engine, scen, solver, step, volumes=None):
     t0 = time.perf_counter()
     rows = run_scenario(engine, scen, solver, step, volumes).rows
     wall = time.perf_counter() - t0
-    i = {k: j for j, k in enumerate(TRACE)}
+    i = TRACE_COLUMN
     return rows[:, i["wc_fan_kg_s"]], rows[:, i["pr_fan"]], rows[:, i["t_s"]], \
         rows[:, i["nl_rpm"]], wall
 

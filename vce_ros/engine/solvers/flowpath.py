@@ -320,6 +320,7 @@ TRACE = ("t_s", "fuel_flow_kg_s", "nozzle_area_m2", "lpt_guide_area_m2", "msv_op
          "wc_lpt_kg_s", "pr_lpt", "sm_fan", "sm_cdfs", "sm_hpc", "status", "residual",
          "afterburner_fuel_kg_s", "tt7_k", "nozzle_throat_m2", "nozzle_exit_ratio")
 N_TRACE = len(TRACE)
+TRACE_COLUMN = {name: j for j, name in enumerate(TRACE)}  # a signal's column
 I_STATUS = TRACE.index("status")  # the outputs are the columns before it (and the reheat
 # columns after the residual, appended)
 _INLETS = (S2, S22, S25, S41, S44)

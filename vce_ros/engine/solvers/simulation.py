@@ -21,7 +21,8 @@ from vce_ros.engine.inputs import InputError, shown
 from vce_ros.engine.solvers import improved, volumetric
 from vce_ros.engine.solvers.point import OperatingPoint
 from vce_ros.engine.solvers.steppers import NRStepper, VolumetricStepper
-from vce_ros.engine.solvers.flowpath import I_STATUS, N_TRACE, TRACE, U_MSV, U_WF, U_WFAB
+from vce_ros.engine.solvers.flowpath import (I_STATUS, N_TRACE, TRACE, TRACE_COLUMN, U_MSV,
+                                             U_WF, U_WFAB)
 from vce_ros.engine.vocabulary import DEFAULT_STEP, MAX_STEP_S, SOLVERS, STEP_RANGE_S
 from vce_ros.engine.solvers.status import OK, STATUS_TEXT
 from vce_ros.engine.solvers.steady import (Conditions, flight_scales, operating_point_record,
@@ -439,7 +440,7 @@ def run_scenario(engine, scenario, solver="nr", step=None, volumes=None, chunk=2
 
 def mixer_deviation_pct(rows):
     """Largest change (%) of Ps13/Ps224 and Ps163/Ps6 from their start values (paper Fig. 12)."""
-    i = {k: j for j, k in enumerate(TRACE)}
+    i = TRACE_COLUMN
     front = rows[:, i["ps13_pa"]] / rows[:, i["ps224_pa"]]
     rear = rows[:, i["ps163_pa"]] / rows[:, i["ps6_pa"]]
     return {"front": float(100 * np.max(np.abs(front / front[0] - 1))),
@@ -452,11 +453,9 @@ def mixer_inlet_step_change_pct(rows):
     ``front``: the larger of Ps13's and Ps224's, ``rear``: of Ps163's and Ps6's; the
     steepest step of Fig. 12's curves (E3's second reading of the paper's measure).
     """
-    i = {k: j for j, k in enumerate(TRACE)}
-
     def steepest(*keys):
-        return max(float(100 * np.max(np.abs(np.diff(rows[:, i[k]]) / rows[:-1, i[k]])))
-                   for k in keys)
+        columns = [rows[:, TRACE_COLUMN[k]] for k in keys]
+        return max(float(100 * np.max(np.abs(np.diff(c) / c[:-1]))) for c in columns)
 
     return {"front": steepest("ps13_pa", "ps224_pa"), "rear": steepest("ps163_pa", "ps6_pa")}
 

@@ -13,7 +13,7 @@ Both runs are traces with the ``TRACE`` columns on the same time grid. Measures:
 """
 import numpy as np
 
-from vce_ros.engine.solvers.flowpath import TRACE
+from vce_ros.engine.solvers.flowpath import TRACE_COLUMN
 
 RMSE_SIGNALS = ("nl_rpm", "nh_rpm", "w2_kg_s", "pt3_pa", "pt6_pa", "thrust_n")
 SPEEDS = ("nl_rpm", "nh_rpm")
@@ -21,7 +21,6 @@ MARGINS = ("sm_fan", "sm_cdfs", "sm_hpc")
 COMMAND_COLUMNS = ("fuel_flow_kg_s", "nozzle_area_m2", "lpt_guide_area_m2", "msv_opening")
 SETTLED_TAIL_S = 0.5
 RINGING_KG_S = 0.5  # W2 reversals larger than this (both ways) count as ringing
-_COL = {k: j for j, k in enumerate(TRACE)}
 
 
 def first_change_time(rows):
@@ -30,7 +29,7 @@ def first_change_time(rows):
     A row holds the state at the start of its step and the command held over that step,
     so this is when the engine first feels the change, whatever the step size.
     """
-    cmds = rows[:, [_COL[c] for c in COMMAND_COLUMNS]]
+    cmds = rows[:, [TRACE_COLUMN[c] for c in COMMAND_COLUMNS]]
     moved = np.any(np.abs(cmds - cmds[0]) > 1e-12 * np.maximum(np.abs(cmds[0]), 1.0), axis=1)
     return float(rows[int(np.argmax(moved)) if moved.any() else 0, 0])
 
@@ -41,7 +40,7 @@ def t63(rows, name, t_start):
     The crossing is interpolated linearly between the two rows around it, so runs at
     different steps are measured alike.
     """
-    t, y = rows[:, 0], rows[:, _COL[name]]
+    t, y = rows[:, 0], rows[:, TRACE_COLUMN[name]]
     before = y[t <= t_start]
     y0 = before[-1] if len(before) else y[0]
     change = y[-1] - y0
@@ -62,7 +61,7 @@ def ringing_steps(rows, threshold_kg_s=RINGING_KG_S):
     Step-to-step ringing of a numerical mode (a volume faster than the step, relaxed badly)
     shows here; the jump and rebound of W2 at a command step (one reversal) does not count.
     """
-    d = np.diff(rows[:, _COL["w2_kg_s"]])
+    d = np.diff(rows[:, TRACE_COLUMN["w2_kg_s"]])
     flip = (np.abs(d[1:]) > threshold_kg_s) & (np.abs(d[:-1]) > threshold_kg_s) \
         & (np.sign(d[1:]) != np.sign(d[:-1]))
     return int(np.count_nonzero(flip[1:] & flip[:-1]))
@@ -83,15 +82,15 @@ def fidelity(rows, ref):
     out = {"t_start_s": t_start, "rmse_pct": {}, "settled_rmse": {}, "t63_s": {},
            "t63_ref_s": {}, "min_sm": {}, "min_sm_ref": {}}
     for k in RMSE_SIGNALS:
-        a, b = rows[:, _COL[k]], ref[:, _COL[k]]
+        a, b = rows[:, TRACE_COLUMN[k]], ref[:, TRACE_COLUMN[k]]
         out["rmse_pct"][k] = 100.0 * _relative_rmse(a, b, every)
         out["settled_rmse"][k] = _relative_rmse(a, b, settled)
     for k in SPEEDS:
         out["t63_s"][k], out["t63_ref_s"][k] = t63(rows, k, t_start), t63(ref, k, t_start)
     for k in MARGINS:
-        out["min_sm"][k] = float(rows[:, _COL[k]].min())
-        out["min_sm_ref"][k] = float(ref[:, _COL[k]].min())
-    w2 = _COL["w2_kg_s"]
+        out["min_sm"][k] = float(rows[:, TRACE_COLUMN[k]].min())
+        out["min_sm_ref"][k] = float(ref[:, TRACE_COLUMN[k]].min())
+    w2 = TRACE_COLUMN["w2_kg_s"]
     out["w2_kink"] = float(np.abs(np.diff(rows[:, w2], 2)).max()) if n > 2 else 0.0
     out["w2_kink_ref"] = float(np.abs(np.diff(ref[:, w2], 2)).max()) if n > 2 else 0.0
     return out
