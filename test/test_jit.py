@@ -1,4 +1,7 @@
-"""engine.jit: numba starts without scipy.linalg's package init, and its BLAS still works.
+"""engine.jit: a cheaper numba start that computes what numba's own start computes.
+
+numba starts without scipy.linalg's package init, and its BLAS still works; cached kernels
+load without numba's registries and give what numba's own load gives.
 
 Each case runs in a fresh interpreter (what a node or ``vce_sim`` start is), since a module
 imported by this test process would already be in ``sys.modules``.
@@ -37,9 +40,26 @@ print(json.dumps({"numba": dot(a, b).tolist(), "numpy": (a @ b).tolist(),
                   "capi": len(cython_blas.__pyx_capi__)}))
 """
 
+LOADS = """
+import json, sys
+from numba.core import caching
+from vce_ros.engine import jit
+if sys.argv[1] == "numba":
+    caching.Cache.load_overload = jit.NUMBA_LOAD_OVERLOAD
+from vce_ros.engine.definition import load_engine
+from vce_ros.engine.solvers.simulation import steady_record
+from vce_ros.engine.solvers.steady import Conditions
+engine = load_engine()
+recs = {s: steady_record(engine, s, Conditions(engine, 1.2)) for s in ("nr", "improved")}
+print(json.dumps({"values": {s: {k: float(v) for k, v in r.items() if isinstance(v, float)}
+                             for s, r in recs.items()},
+                  "registries": "numba.np.random.generator_methods" in sys.modules,
+                  "patched": caching.Cache.load_overload is not jit.NUMBA_LOAD_OVERLOAD}))
+"""
 
-def _run(code):
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+
+def _run(code, *args):
+    out = subprocess.run([sys.executable, "-c", code, *args], capture_output=True, text=True,
                          timeout=300)
     assert out.returncode == 0, out.stderr[-2000:]
     return json.loads(out.stdout.strip().splitlines()[-1])
@@ -54,3 +74,11 @@ def test_numba_s_blas_works_and_scipy_linalg_imports_after_the_early_load():
     got = _run(BLAS)
     assert got["numba"] == got["numpy"] == [5.0, 14.0]
     assert got["same_module"] == "scipy.linalg.cython_blas" and got["capi"] > 100
+
+
+def test_cached_kernels_load_without_the_registries_and_equal_numba_s_own_load():
+    ours, numbas = _run(LOADS, "ours"), _run(LOADS, "numba")
+    assert (ours["patched"], ours["registries"]) == (True, False)
+    assert (numbas["patched"], numbas["registries"]) == (False, True)
+    assert len(ours["values"]["nr"]) > 10 and ours["values"]["improved"]["thrust_n"] > 1e4
+    assert ours["values"] == numbas["values"]

@@ -1,5 +1,9 @@
 """numba's ``njit``, which every compiled kernel takes from here, and a cheaper numba start.
 
+Two costs of a process's first kernel are cut here: scipy.linalg's package init, and the
+registries numba loads before it takes a kernel from its cache.
+
+**scipy.linalg.**
 The first time numba loads or compiles a function in a process, it imports its NumPy
 implementations (``numba.np.arraymath``), which check that a BLAS is there by importing
 ``scipy.linalg.cython_blas``. That import runs the ``scipy.linalg`` package's init first:
@@ -15,15 +19,35 @@ and ``from scipy.linalg import cython_blas`` or ``import scipy.linalg.cython_bla
 same module; only the attribute ``scipy.linalg.cython_blas`` of a package imported later is not
 set (nothing here or in numba, scipy or python-control reads it so). Where scipy or that file
 is not found, nothing is loaded and numba checks as it always does.
+
+**Cached kernels without the compiler's registries.** Before it loads a kernel from its
+on-disk cache, numba "refreshes" its target context: it imports and installs the typing and
+lowering registries of everything it can compile (NumPy's array functions, typed containers,
+jitclass, random generators ...), 0.15 s of a steady solve's 0.85 s process (``vce_sim steady
+--fuel-flow 1.2 --json``, medians of 5). A cached kernel is machine code; to link it, numba
+needs only the symbols of its runtime (NRT, initialised by ``rtsys.initialize``), of its C
+helpers and math functions (installed when the target context is made) and the hash secrets
+``numba.cpython.hashing`` installs at its import. ``load_cached_without_refresh`` makes the
+cache load do just that, for the numba versions of ``REFRESH_FREE_LOAD_VERSIONS`` (read in
+their sources: nothing else installs a symbol). A kernel that is not in the cache is compiled
+as before, and compiling refreshes the contexts itself (``CompilerBase.__init__``).
+``test/test_jit.py`` checks the results equal those of numba's own load.
 """
+import importlib
 import importlib.machinery
 import importlib.util
 import os
 import sys
 
+import numba
 from numba import njit
+from numba.core import caching
+from numba.core.runtime import nrt
 
 BLAS_MODULE = "scipy.linalg.cython_blas"
+# numba versions whose sources were read for the symbols a cached kernel links against
+REFRESH_FREE_LOAD_VERSIONS = ("0.68",)
+NUMBA_LOAD_OVERLOAD = caching.Cache.load_overload  # numba's own: refresh, then load
 
 
 def _blas_extension_path():
@@ -59,6 +83,23 @@ def load_blas_capsules() -> bool:
     return True
 
 
-load_blas_capsules()
+def _load_overload_without_refresh(self, sig, target_context):
+    """``Cache.load_overload`` with the runtime initialised instead of the context refreshed."""
+    nrt.rtsys.initialize(target_context)
+    with self._guard_against_spurious_io_errors():
+        return self._load_overload(sig, target_context)
 
-__all__ = ["njit", "load_blas_capsules"]
+
+def load_cached_without_refresh() -> bool:
+    """Make numba load cached kernels without its registries; True if this numba allows it."""
+    if ".".join(numba.__version__.split(".")[:2]) not in REFRESH_FREE_LOAD_VERSIONS:
+        return False
+    importlib.import_module("numba.cpython.hashing")  # installs the hash secrets' symbols
+    caching.Cache.load_overload = _load_overload_without_refresh
+    return True
+
+
+load_blas_capsules()
+load_cached_without_refresh()
+
+__all__ = ["njit", "load_blas_capsules", "load_cached_without_refresh", "NUMBA_LOAD_OVERLOAD"]
