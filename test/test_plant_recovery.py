@@ -234,6 +234,11 @@ def test_a_signal_under_a_busy_step_loop_ends_cleanly(tmp_path, sig):
     assert len(clocks) > 100 and all(b > a for a, b in zip(clocks, clocks[1:]))
 
 
+# the signalled plants' sample rate: their files (up to some 300 s of model time each) are read
+# whole, message by message, by this process
+MOMENTS_PUBLISH_RATE_HZ = 10.0
+
+
 def test_signals_at_random_moments_of_a_start_and_a_run_end_every_plant_cleanly(tmp_path):
     """Ten plants (the console script, as a user starts it) signalled at random moments.
 
@@ -247,7 +252,7 @@ def test_signals_at_random_moments_of_a_start_and_a_run_end_every_plant_cleanly(
         record = tmp_path / f"moment_{i}.mcap"
         run = subprocess.Popen(
             [str(script), "--ros-args", "-p", "clock:=sim", "-p", "real_time_factor:=0.0",
-             "-p", "publish_rate:=50.0", "-p", f"record:={record}"],
+             "-p", f"publish_rate:={MOMENTS_PUBLISH_RATE_HZ}", "-p", f"record:={record}"],
             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
             env=child_env(domain(58)))
         time.sleep(delay_s)
