@@ -47,6 +47,7 @@
   <test_depend>python3-ruff-pip</test_depend>
   <test_depend>python3-websockets</test_depend>
   <test_depend>python3-fmpy-pip</test_depend>
+  <test_depend>python3-packaging</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

@@ -1,11 +1,17 @@
 """A non-editable install works outside the source tree (``pip install .`` and a wheel).
 
-One fresh venv in a tmp dir gets the run requirements from the package index
-(``requirements.txt``, nothing else from outside) and vce_ros from a wheel built out of a
-copy of the source tree, which is what ``pip install .`` does (build a wheel, install it).
-From a directory that is not the source tree it then runs ``vce_sim steady``, ``vce_sim
-run`` of a packaged scenario (by name) and ``vce_plant`` over DDS with the packaged tuned
-volumes table. A second test installs the same copy with ``pip install DIR`` over it.
+One fresh venv in a tmp dir gets vce_ros from a wheel built out of a copy of the source
+tree, which is what ``pip install .`` does (build a wheel, install it). Its other packages
+are the suite's own: a path file (``.pth``) puts the suite's site-packages after the venv's,
+with the start-up hooks of the ROS wheels, but not the suite's editable vce_ros. (Installing
+requirements.txt from the package index again took some 80 s of CPU and three minutes;
+that the run requirements alone provide every import of vce_ros is
+``test_packaging.test_the_run_requirements_provide_every_import_of_the_package``, and
+``scripts/setup.sh`` installs them from the index on every fresh clone.) From a directory
+that is not the source tree it then runs ``vce_sim steady``, ``vce_sim run`` of a packaged
+scenario (by name) and ``vce_plant`` over DDS with the packaged tuned volumes table, each
+from the installed package (checked by its path). A second test installs the same copy with
+``pip install DIR`` over it.
 
 The venv's numba cache is seeded with the source tree's (numba keys a cache on the
 source's sha256, so an entry of other code is not used), which spares a minute of
@@ -22,6 +28,7 @@ import pathlib
 import shutil
 import subprocess
 import sys
+import sysconfig
 import zipfile
 
 import pytest
@@ -68,6 +75,21 @@ def _seed_numba_cache(site):
             shutil.copy2(f, target)
 
 
+def _add_suite_packages(site):
+    """A path file in ``site``: the suite's site-packages, after the venv's own, with its hooks.
+
+    The hooks are the import lines of the suite's path files (the ROS wheels' library
+    set-up), but for those of an editable vce_ros, whose finder would import the source tree.
+    """
+    suite = pathlib.Path(sysconfig.get_path("purelib"))
+    lines = [str(suite)]
+    for pth in sorted(suite.glob("*.pth")):
+        if "vce_ros" not in pth.name:
+            lines += [line for line in pth.read_text().splitlines()
+                      if line.startswith("import ") and "vce_ros" not in line]
+    (site / "_vce_test_suite_packages.pth").write_text("\n".join(lines) + "\n")
+
+
 @pytest.fixture(scope="module")
 def venv(tmp_path_factory):
     """(python, bin dir, source copy, wheel, elsewhere dir) of a venv with vce_ros installed."""
@@ -79,13 +101,12 @@ def venv(tmp_path_factory):
     _run([sys.executable, "-m", "venv", base / "venv"], base)
     bindir = base / "venv" / "bin"
     python = bindir / "python"
-    _run([python, "-m", "pip", "install", "-q", "--no-compile", "-r", ROOT / "requirements.txt"],
-         base)
+    site = pathlib.Path(_run([python, "-c", "import sysconfig; print(sysconfig.get_path("
+                                            "'purelib'))"], base).strip())
+    _add_suite_packages(site)
     _run([python, "-m", "pip", "wheel", "-q", "--no-deps", "-w", wheels, src], base)
     wheel = next(wheels.glob("vce_ros-*.whl"))
     _run([python, "-m", "pip", "install", "-q", "--no-deps", wheel], base)
-    site = pathlib.Path(_run([python, "-c", "import sysconfig; print(sysconfig.get_path("
-                                            "'purelib'))"], base).strip())
     _seed_numba_cache(site)
     return python, bindir, src, wheel, elsewhere
 
@@ -110,6 +131,7 @@ def test_installed_package_runs_outside_the_source_tree(venv):
                   "print(r.CONFIG_DIR); print(vce_ros.__file__)"], elsewhere).split()
     assert "site-packages" in where[0] and where[0].endswith(os.path.join("vce_ros", "config"))
     assert not where[1].startswith(str(ROOT)) and not where[1].startswith(str(src))
+    assert where[1].startswith(str(bindir.parent))  # the venv's own, not the suite's
     steady = json.loads(_run([bindir / "vce_sim", "steady", "--fuel-flow", "1.2", "--json"],
                              elsewhere))
     assert steady["converged"] is True and 1000.0 < steady["nl_rpm"] < 20000.0

@@ -4,7 +4,9 @@ The keys are ROS packages and ros/rosdistro keys (``ROSDISTRO_KEYS``, as rosdist
 rosdep/python.yaml and jazzy/distribution.yaml name them), or this package's own pip keys
 (rosdep/vce_ros.yaml). Every third-party top-level import of ``vce_ros`` and ``launch/``
 maps to an exec_depend, of ``test/`` to a test_depend or an exec_depend; no key is declared
-that nothing imports or runs.
+that nothing imports or runs. The run requirements (``requirements.txt`` and what its
+distributions require, as installed) provide every third-party import of ``vce_ros``: an
+installed package needs nothing of the test requirements.
 """
 from __future__ import annotations
 
@@ -12,9 +14,12 @@ import ast
 import re
 import sys
 import xml.etree.ElementTree as ET
+from importlib import metadata
 from pathlib import Path
 
 import yaml
+from packaging.requirements import Requirement
+from packaging.utils import canonicalize_name
 
 ROOT = Path(__file__).resolve().parents[1]
 # import name -> rosdep key
@@ -32,7 +37,7 @@ IMPORT_KEYS = {
     "fmpy": "python3-fmpy-pip",
     "pyarrow": "python3-pyarrow-pip", "foxglove": "python3-foxglove-sdk-pip",
     "pytest": "python3-pytest", "hypothesis": "python3-hypothesis",
-    "rosbags": "python3-rosbags-pip", "scipy": "python3-scipy",
+    "rosbags": "python3-rosbags-pip", "scipy": "python3-scipy", "packaging": "python3-packaging",
     "websockets": "python3-websockets"}
 # keys of ros/rosdistro (jazzy packages; rosdep/python.yaml keys), looked up there
 ROSDISTRO_KEYS = {
@@ -41,6 +46,7 @@ ROSDISTRO_KEYS = {
     "ament_index_python", "launch", "launch_ros", "python3-numpy", "python3-yaml",
     "python3-matplotlib", "python3-tqdm", "python3-pytest", "python3-pytest-timeout",
     "python3-pytest-xdist", "python3-hypothesis", "python3-scipy", "python3-rosbags-pip",
+    "python3-packaging",
     "python3-ruff-pip", "python3-websockets"}
 # test dependencies that no test imports, and where they are used
 TEST_TOOLS = {"python3-pytest-timeout": ("test", "pytest.mark.timeout("),
@@ -77,6 +83,56 @@ def _imports(*folders):
     names = {n.split(".")[0] for n in dotted} | {IMPLIED[n] for n in dotted & set(IMPLIED)}
     return {n for n in names if n not in sys.stdlib_module_names
             and n != "vce_ros" and n not in LOCAL_TEST_MODULES}
+
+
+def _requirements(name):
+    """The requirement lines of a requirements file (``Requirement``; no options, comments)."""
+    lines = (line.split("#")[0].strip() for line in (ROOT / name).read_text().splitlines())
+    return [Requirement(line) for line in lines if line and not line.startswith("-")]
+
+
+def _needed(requirement, extras=()):
+    """Whether an installed distribution's requirement applies here (markers, our extras)."""
+    marker = requirement.marker
+    return marker is None or any(marker.evaluate({"extra": e}) for e in (*extras, ""))
+
+
+def _run_closure():
+    """Canonical names of the installed distributions the run requirements pull in.
+
+    ``requirements.txt``'s distributions with their extras, and what each requires in turn
+    (installed metadata, markers evaluated here).
+    """
+    todo = [(canonicalize_name(r.name), tuple(r.extras)) for r in _requirements("requirements.txt")]
+    seen = set()
+    while todo:
+        name, extras = todo.pop()
+        if (name, extras) in seen:
+            continue
+        seen.add((name, extras))
+        try:
+            requires = metadata.distribution(name).requires or []
+        except metadata.PackageNotFoundError:
+            continue
+        todo += [(canonicalize_name(r.name), tuple(r.extras)) for r in map(Requirement, requires)
+                 if _needed(r, extras)]
+    return {name for name, _ in seen}
+
+
+def test_the_run_requirements_provide_every_import_of_the_package():
+    """Each third-party import of vce_ros comes from a distribution requirements.txt pulls in.
+
+    What an installed vce_ros has (pip install -r requirements.txt, then the wheel):
+    ``test_install`` runs the installed package with the suite's packages on its path, so
+    this is where a run dependency missing from requirements.txt is caught.
+    """
+    closure = _run_closure()
+    test_only = {canonicalize_name(r.name) for r in _requirements("requirements-test.txt")}
+    assert test_only - closure, "every test requirement is a run requirement too"
+    providers = metadata.packages_distributions()
+    missing = {name: providers.get(name) for name in _imports("vce_ros")
+               if not {canonicalize_name(d) for d in providers.get(name, ())} & closure}
+    assert not missing, f"imports of vce_ros no run requirement provides: {missing}"
 
 
 def _requirement_names():
