@@ -9,19 +9,29 @@ cd "$(dirname "$0")/.."
 PY=${PYTHON:-python3.11}
 command -v "$PY" >/dev/null || PY=python3
 [ -x .venv/bin/python ] || "$PY" -m venv .venv
+# the third-party modules the package and its tests import (their bytecode is written once here)
+PRECOMPILED="ament_index_python.packages, control, dask.distributed, diagnostic_msgs.msg, \
+foxglove.layouts, foxglove.websocket, geometry_msgs.msg, matplotlib.pyplot, mcap.stream_reader, \
+mcap.writer, numba, pyarrow.parquet, pythonfmu.enums, rcl_interfaces.msg, rclpy.executors, \
+rclpy.experimental, rclpy.lifecycle, rclpy.parameter_client, rclpy.serialization, \
+rosgraph_msgs.msg, sensor_msgs.msg, std_msgs.msg, std_srvs.srv, tqdm, yaml, zstandard, \
+scipy.signal, pytest, hypothesis, rosbags.highlevel, rosbags.typesys, websockets.sync.client, \
+fmpy.validation, vce_ros.engine.solvers.nr"
 stamp=$(cat requirements.txt requirements-test.txt setup.py setup.cfg package.xml | sha256sum)
 if [ "$(cat .venv/setup.stamp 2>/dev/null)" != "$stamp" ]; then
   log=$(mktemp)
   if ! { .venv/bin/python -m pip install -q --upgrade pip &&
-         .venv/bin/python -m pip install -q -r requirements-test.txt &&
+         .venv/bin/python -m pip install -q --no-compile -r requirements-test.txt &&
          .venv/bin/python -m pip install -q -e . ; } >"$log" 2>&1; then
     grep -v "is ignored" "$log"; rm -f "$log"; exit 1
   fi
   rm -f "$log"
-  .venv/bin/python -c "import rclpy, numba, mcap, rosbags, vce_ros.engine.solvers.nr"
+  # pip compiles no module (the packages' tens of thousands of files took half its time):
+  # the bytecode of what is imported is written here, and by the warm-up's compiles below
+  env -u PYTHONDONTWRITEBYTECODE .venv/bin/python -c "import $PRECOMPILED"
   echo "$stamp" > .venv/setup.stamp
 fi
 # the package's own bytecode, written even where PYTHONDONTWRITEBYTECODE is set (every vce_sim
 # call would otherwise compile some fifty modules from source: 0.1-0.2 s a call)
 .venv/bin/python -m compileall -q vce_ros
-.venv/bin/vce_sim warmup
+env -u PYTHONDONTWRITEBYTECODE .venv/bin/vce_sim warmup
