@@ -24,10 +24,11 @@ is not found, nothing is loaded and numba checks as it always does.
 on-disk cache, numba "refreshes" its target context: it imports and installs the typing and
 lowering registries of everything it can compile (NumPy's array functions, typed containers,
 jitclass, random generators ...): 0.1-0.15 s of every process that runs a kernel (``vce_sim
-steady --fuel-flow 1.2 --json`` 0.63 s with them, 0.51 s without, medians of 7). A cached kernel is machine code; to link it, numba
-needs only the symbols of its runtime (NRT, initialised by ``rtsys.initialize``), of its C
-helpers and math functions (installed when the target context is made) and the hash secrets
-``numba.cpython.hashing`` installs at its import. ``load_cached_without_refresh`` makes the
+steady --fuel-flow 1.2 --json`` 0.63 s with them, 0.51 s without, medians of 7). A cached
+kernel is machine code; to link it, numba needs only the symbols of its runtime (NRT,
+initialised by ``rtsys.initialize``), of its C helpers and math functions (installed when
+the target context is made) and the hash secrets ``numba.cpython.hashing`` installs at its
+import. ``load_cached_without_refresh`` makes the
 cache load do just that, for the numba versions of ``REFRESH_FREE_LOAD_VERSIONS`` (read in
 their sources: nothing else installs a symbol). A kernel that is not in the cache is compiled
 as before, and compiling refreshes the contexts itself (``CompilerBase.__init__``).
