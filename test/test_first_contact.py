@@ -5,7 +5,9 @@
 - ``vce_scenario`` started before its plant waits, says what for, and plays once the plant
   is up (the plant's run file holds the commands); with no plant it gives up after
   ``--wait-s`` with one line and exit code 1; a bad ``--wait-s`` is exit 2 and one line;
-- ``PlantWait`` (the players' wait) and ``claim_domain`` (the demo's domain) without ROS.
+- ``PlantWait`` (the players' wait) and ``claim_domain`` (the demo's domain) without ROS;
+- the executables' packages start numpy's OpenBLAS with one thread (no spinning thread a
+  core), unless the user set ``OPENBLAS_NUM_THREADS``.
 """
 import json
 import os
@@ -44,6 +46,23 @@ def _loaded_after(argv, run):
                          timeout=300)
     assert out.returncode == 0, out.stderr[-2000:]
     return json.loads(out.stdout.splitlines()[-1])
+
+
+THREADS = ("import {package}, numpy, os\n"
+           "print(len(os.listdir('/proc/self/task')), os.environ['OPENBLAS_NUM_THREADS'])")
+
+
+@pytest.mark.parametrize("package", ["vce_ros.tools", "vce_ros.nodes"])
+@pytest.mark.parametrize("asked, threads", [(None, "1 1"), ("2", "2 2")])
+def test_executables_start_one_blas_thread_unless_asked(package, asked, threads):
+    """The process's threads after numpy's import: the main one, and OpenBLAS's if asked."""
+    env = {k: v for k, v in os.environ.items() if k != "OPENBLAS_NUM_THREADS"}
+    if asked is not None:
+        env["OPENBLAS_NUM_THREADS"] = asked
+    out = subprocess.run([sys.executable, "-c", THREADS.format(package=package)], env=env,
+                         capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert out.stdout.split()[-2:] == threads.split()
 
 
 def test_help_loads_no_numba():

@@ -11,3 +11,6 @@ May import: rclpy and ROS message packages, every lower folder (``engine``, ``de
 ``control``, ``plant``, ``runs``) and modules of ``nodes``; the nodes drive the ROS-free logic,
 never the other way.
 """
+from vce_ros.engine.blas_threads import one_blas_thread
+
+one_blas_thread()  # before any module of the package loads numpy: one BLAS thread a node or player

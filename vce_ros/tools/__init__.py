@@ -10,3 +10,6 @@ May import: every lower folder (``engine``, ``devices``, ``control``, ``plant``,
 ``nodes`` for their ``--help`` tables), ROS message packages and modules of ``tools``;
 never rclpy.
 """
+from vce_ros.engine.blas_threads import one_blas_thread
+
+one_blas_thread()  # before any module of the package loads numpy: one BLAS thread a call
