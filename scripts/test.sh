@@ -14,6 +14,9 @@ cd "$(dirname "$0")/.."
 unset PYTHONDONTWRITEBYTECODE
 ./scripts/setup.sh
 export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
+# one OpenBLAS thread in every process of the suite too (the test workers, the scripts the
+# tests run), as the executables take it (vce_ros/engine/blas_threads.py)
+export OPENBLAS_NUM_THREADS="${OPENBLAS_NUM_THREADS:-1}"
 set +e
 .venv/bin/python -m pytest -q -n "${VCE_TEST_WORKERS:-4}" --dist loadfile --no-loadscope-reorder \
   test "$@"
