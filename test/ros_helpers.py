@@ -34,6 +34,10 @@ QOS = QoSProfile(depth=10, reliability=QoSReliabilityPolicy.RELIABLE,
                  durability=QoSDurabilityPolicy.VOLATILE)
 LATEST = QoSProfile(depth=1, reliability=QoSReliabilityPolicy.RELIABLE,
                     durability=QoSDurabilityPolicy.VOLATILE)
+# a topic whose every message a Listener keeps: a reader history deep enough that a test
+# process starved of the CPU for seconds (a loaded CI host) loses none of a plant's 50-100 Hz
+KEPT = QoSProfile(depth=1000, reliability=QoSReliabilityPolicy.RELIABLE,
+                  durability=QoSDurabilityPolicy.VOLATILE)
 RAD_S_TO_RPM = 60.0 / (2.0 * math.pi)
 MAX_DOMAIN_ID = 232  # Fast DDS: the highest domain id whose ports fit in 16 bits
 MODULES = {"vce_plant": "vce_ros.nodes.plant_node",
@@ -135,7 +139,7 @@ class Listener:
         self.last, self.all = {}, {t: [] for t in keep}
         for topic, msg_type in topics.items():
             self.node.create_subscription(msg_type, topic, lambda m, t=topic: self._store(t, m),
-                                          QOS if topic in self.all else LATEST)
+                                          KEPT if topic in self.all else LATEST)
         self.pubs = {t: self.node.create_publisher(c, t, QOS)
                      for t, c in (publish or {}).items()}
         self.clients = {}  # service name -> its client (``call``)
