@@ -9,14 +9,6 @@ cd "$(dirname "$0")/.."
 PY=${PYTHON:-python3.11}
 command -v "$PY" >/dev/null || PY=python3
 [ -x .venv/bin/python ] || "$PY" -m venv .venv
-# the third-party modules the package and its tests import (their bytecode is written once here)
-PRECOMPILED="ament_index_python.packages, control, dask.distributed, diagnostic_msgs.msg, \
-foxglove.layouts, foxglove.websocket, geometry_msgs.msg, matplotlib.pyplot, mcap.stream_reader, \
-mcap.writer, numba, pyarrow.parquet, pythonfmu.enums, rcl_interfaces.msg, rclpy.executors, \
-rclpy.experimental, rclpy.lifecycle, rclpy.parameter_client, rclpy.serialization, \
-rosgraph_msgs.msg, sensor_msgs.msg, std_msgs.msg, std_srvs.srv, tqdm, yaml, zstandard, \
-scipy.signal, pytest, hypothesis, rosbags.highlevel, rosbags.typesys, websockets.sync.client, \
-fmpy.validation, vce_ros.engine.solvers.nr"
 stamp=$(cat requirements.txt requirements-test.txt setup.py setup.cfg package.xml | sha256sum)
 if [ "$(cat .venv/setup.stamp 2>/dev/null)" != "$stamp" ]; then
   log=$(mktemp)
@@ -28,7 +20,22 @@ if [ "$(cat .venv/setup.stamp 2>/dev/null)" != "$stamp" ]; then
   rm -f "$log"
   # pip compiles no module (the packages' tens of thousands of files took half its time):
   # the bytecode of what is imported is written here, and by the warm-up's compiles below
-  env -u PYTHONDONTWRITEBYTECODE .venv/bin/python -c "import $PRECOMPILED"
+  env -u PYTHONDONTWRITEBYTECODE .venv/bin/python - <<'EOF'
+import ast, importlib, pathlib, sys
+# every third-party module the package and its tests import, read from their sources
+local = {p.stem for p in pathlib.Path("test").glob("*.py")} | {"vce_ros"}
+names = set()
+for path in [*pathlib.Path("vce_ros").rglob("*.py"), *pathlib.Path("test").glob("*.py")]:
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.Import):
+            names |= {a.name for a in node.names}
+        elif isinstance(node, ast.ImportFrom) and node.level == 0:
+            names.add(node.module)
+for name in sorted(names):
+    if name.split(".")[0] not in sys.stdlib_module_names | local:
+        importlib.import_module(name)
+importlib.import_module("vce_ros.engine.solvers.nr")
+EOF
   echo "$stamp" > .venv/setup.stamp
 fi
 # the package's own bytecode, written even where PYTHONDONTWRITEBYTECODE is set (every vce_sim

@@ -2,7 +2,7 @@
 
 numpy's OpenBLAS starts a thread per core when it loads, and they spin: on two cores about
 0.2 s of CPU time of every ``vce_sim`` call, node and player that runs the model (``vce_sim
-steady --fuel-flow 1.2 --json``: 0.85 s of CPU with them, 0.6 s with one; medians of 5), and
+steady --fuel-flow 1.2 --json``: 0.81 s of CPU with them, 0.57 s with one; medians of 5), and
 a core taken from a plant running beside it. The model's linear algebra is on matrices of a
 few rows (``solvers/linalg.py`` solves them itself); batch studies and tuning run in processes.
 So ``vce_ros.nodes`` and ``vce_ros.tools``, the packages of the console scripts, ask for one

@@ -28,9 +28,9 @@ steady --fuel-flow 1.2 --json`` 0.63 s with them, 0.51 s without, medians of 7).
 kernel is machine code; to link it, numba needs only the symbols of its runtime (NRT,
 initialised by ``rtsys.initialize``), of its C helpers and math functions (installed when
 the target context is made) and the hash secrets ``numba.cpython.hashing`` installs at its
-import. ``load_cached_without_refresh`` makes the
-cache load do just that, for the numba versions of ``REFRESH_FREE_LOAD_VERSIONS`` (read in
-their sources: nothing else installs a symbol). A kernel that is not in the cache is compiled
+import. ``load_cached_without_refresh`` makes the cache load do just that, for the numba
+versions of ``REFRESH_FREE_LOAD_VERSIONS`` (read in their sources: nothing else installs a
+symbol). A kernel that is not in the cache is compiled
 as before, and compiling refreshes the contexts itself (``CompilerBase.__init__``).
 ``test/test_jit.py`` checks the results equal those of numba's own load.
 """
