@@ -86,10 +86,27 @@ def _nl_rpm(plant):
     return plant.lis.last[NL].velocity[0] / RPM
 
 
+def _stamp_s(msg):
+    return msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
+
+
 def _back_to_design(plant):
+    """The design command, then 4 s of model time: until an nL sample stamped that late is in.
+
+    Waiting on /clock alone could leave a starved test process with an nL sample from
+    before the command (the samples come at 2 Hz of model time, read in turn with /clock).
+    """
+    lis = plant.lis
     for cmd, value in DESIGN.items():
-        _send(plant.lis, cmd, value)
-    _wait_model_time(plant, 4.0, "4 s at the design command")
+        _send(lis, cmd, value)
+    due_s = lis.clock_s() + 4.0
+    lis.spin_until(lambda: _stamp_s(lis.last[NL]) >= due_s, 60.0,
+                   "an nL sample 4 s after the design command", (plant,))
+
+
+def _assert_nl_at_design(plant):
+    ratio = _nl_rpm(plant) / ENGINE.design.n_rpm[0]
+    assert abs(ratio - 1) < 1e-3, f"nL at {ratio:.4f} of design; model status {_model(plant)}"
 
 
 def test_forced_failure_recovers_and_design_command_brings_design_back(plant):
@@ -107,7 +124,7 @@ def test_forced_failure_recovers_and_design_command_brings_design_back(plant):
     d = _model(plant)
     assert d["recovery_state"] in ("running", "recovering") and d["converged"] == "True"
     assert d["last_recovery"].startswith("re-trim at the held commands")
-    assert abs(_nl_rpm(plant) / ENGINE.design.n_rpm[0] - 1) < 1e-3
+    _assert_nl_at_design(plant)
     clocks = [m.clock.sec + 1e-9 * m.clock.nanosec for m in lis.all["/clock"]]
     assert clocks[0] < t_hold < clocks[-1]
     assert all(b > a for a, b in zip(clocks, clocks[1:])), "sim time stood still"
@@ -160,7 +177,7 @@ def test_random_command_bursts_never_stop_time_or_publish_non_finite(plant, burs
 
 def test_design_state_after_the_fuzz_and_run_file_holds_the_exceedances(plant):
     _back_to_design(plant)
-    assert abs(_nl_rpm(plant) / ENGINE.design.n_rpm[0] - 1) < 1e-3
+    _assert_nl_at_design(plant)
     stop(plant, signal.SIGINT)
     assert plant.returncode == 0 and "Traceback" not in plant.log_path.read_text()
     clocks, overspeed = [], []
