@@ -1,4 +1,5 @@
-# Adaptive virtual volumes (paper Table 3 analog) for CLM_ImV on E4, written by
+# Adaptive virtual volumes (paper Table 3 analog) for CLM_ImV on E4, the project
+# setting (volumes by linearly implicit Euler), written by
 # scripts/e4_adaptive.py / vce_ros.engine.tuning.adaptive.write_table. Volumes in m^3
 # (order II, III, V), J of Eq. 20 against the 1 ms benchmark, run_wall_s:
 # wall time of the 10 s run, lags in ms at 50 % of the speed change against
@@ -10,9 +11,11 @@ benchmark:
   solver: improved
   step_s: 0.001
   scenario: config/scenarios/e4_deceleration.yaml
+  setting: project
+  volume_update: linearly implicit Euler
 tuned_with:
   engine_sha256: 2e7338ecbbd57f3d1da9cba281c4556dd061de20dc7b9b654bfe5b205797ac2e
-  model_code_sha256: 276edcd2a2f8e63f15f730a926140f88e165e8f5842cb73d4db91d013611dc9f
+  model_code_sha256: 374d2d65ec51c59be19072984ab5959e4bb8ad35c3b0dd4c582d283b24513500
 objective:
   maximised: J (Eq. 20) - lag_weight_per_ms (|nL lag| + |nH lag|) ms - nr_weight_per_pct
     (nL + nH RMSE against CLM_NR at 1 ms) %
@@ -30,8 +33,8 @@ rows:
     V: 0.25
   J_untuned: 5.0
   J_tuned: 5.0
-  run_wall_s: 0.06349306600168347
-  note: benchmark (geometric volumes of the engine file)
+  run_wall_s: 0.06663389499590266
+  note: benchmark (the geometric volumes of the engine file)
 - step_s: 0.002
   volumes_m3:
     II: 0.019600000000000003
@@ -39,8 +42,8 @@ rows:
     V: 0.3554952970389128
   J_untuned: 4.999836938585314
   J_tuned: 4.99926425291549
-  run_wall_s: 0.03438823100441368
-  tuning_wall_s: 10.674629307999567
+  run_wall_s: 0.04646222000155831
+  tuning_wall_s: 16.159920548001537
   objective_untuned: 4.977446110553417
   objective_tuned: 4.983914518729673
   lag_nl_ms_untuned: 1.1969315702637928
@@ -53,7 +56,9 @@ rows:
     particles: 16
     iterations: 30
     seed: 1
-    evaluations: 496
+    evaluations: 532
+    polish_evaluations: 36
+    polish_moves: 0
 - step_s: 0.005
   volumes_m3:
     II: 0.019600000000000003
@@ -61,8 +66,8 @@ rows:
     V: 0.67284603098455
   J_untuned: 4.997282410789232
   J_tuned: 4.9881196185327585
-  run_wall_s: 0.01592935100052273
-  tuning_wall_s: 6.674162079994858
+  run_wall_s: 0.021385478001320735
+  tuning_wall_s: 8.987947704998078
   objective_untuned: 4.9346273738209225
   objective_tuned: 4.953746127199299
   lag_nl_ms_untuned: 4.813380123171118
@@ -75,7 +80,9 @@ rows:
     particles: 16
     iterations: 30
     seed: 1
-    evaluations: 496
+    evaluations: 532
+    polish_evaluations: 36
+    polish_moves: 0
 - step_s: 0.01
   volumes_m3:
     II: 0.019600000000000003
@@ -83,8 +90,8 @@ rows:
     V: 1.2038975624164927
   J_untuned: 4.986353905599154
   J_tuned: 4.946773596735014
-  run_wall_s: 0.009388674996444024
-  tuning_wall_s: 4.714417784998659
+  run_wall_s: 0.01183364800090203
+  tuning_wall_s: 5.637002675997792
   objective_untuned: 4.855915645366783
   objective_tuned: 4.87969782546081
   lag_nl_ms_untuned: 10.83861001211961
@@ -97,7 +104,9 @@ rows:
     particles: 16
     iterations: 30
     seed: 1
-    evaluations: 496
+    evaluations: 532
+    polish_evaluations: 36
+    polish_moves: 0
 - step_s: 0.02
   volumes_m3:
     II: 0.019600000000000003
@@ -105,8 +114,8 @@ rows:
     V: 0.8638685452467018
   J_untuned: 4.948388711906084
   J_tuned: 4.911489667524236
-  run_wall_s: 0.006923871995240916
-  tuning_wall_s: 3.519116347997624
+  run_wall_s: 0.006644030996540096
+  tuning_wall_s: 4.2687755540027865
   objective_untuned: 4.681336220993836
   objective_tuned: 4.687111169163785
   lag_nl_ms_untuned: 22.91064917711516
@@ -119,7 +128,9 @@ rows:
     particles: 16
     iterations: 30
     seed: 1
-    evaluations: 496
+    evaluations: 532
+    polish_evaluations: 36
+    polish_moves: 0
 - step_s: 0.025
   volumes_m3:
     II: 0.019600000000000003
@@ -127,8 +138,8 @@ rows:
     V: 0.5833698413298752
   J_untuned: 4.919268383374807
   J_tuned: 4.897463296135624
-  run_wall_s: 0.006550901998707559
-  tuning_wall_s: 2.8838299630006077
+  run_wall_s: 0.005727644995204173
+  tuning_wall_s: 4.316613855997275
   objective_untuned: 4.583473105940644
   objective_tuned: 4.585088373424171
   lag_nl_ms_untuned: 28.982558654982338
@@ -141,4 +152,6 @@ rows:
     particles: 16
     iterations: 30
     seed: 1
-    evaluations: 496
+    evaluations: 532
+    polish_evaluations: 36
+    polish_moves: 0

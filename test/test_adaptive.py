@@ -8,7 +8,8 @@ import pytest
 import yaml
 
 from vce_ros.tools.cli import main
-from vce_ros.engine.tuning import adaptive, fingerprint, pso
+from vce_ros.engine.tuning import adaptive, fingerprint, pattern, pso
+from vce_ros.engine.tuning.settings import PAPER, SETTINGS
 from vce_ros.engine.tuning import cooperating as co
 from vce_ros.engine.definition import load_engine, reference_volumes
 from vce_ros.engine.solvers.improved import VOLUME_LABELS
@@ -143,11 +144,41 @@ def test_tuned_j_not_below_untuned_on_a_short_scenario():
     assert r["J_tuned"] <= 5.0 + 1e-12 and r["nr_rmse_pct_tuned"] > 0.0
     assert list(r["volumes_m3"]) == list(VOLUME_LABELS)
     geo = reference_volumes(load_engine(), VOLUME_LABELS)
-    assert all(g * (1 - 1e-9) <= v <= g * adaptive.VOLUME_GROWTH_MAX * (1 + 1e-9)
+    assert all(g * (1 - 1e-9) <= v <= g * adaptive.PROJECT.high * (1 + 1e-9)
                for g, v in zip(geo, r["volumes_m3"].values()))
-    assert r["evaluations"] == 4 * 3
+    assert r["evaluations"] == 4 * 3 + r["polish_evaluations"]
     for k in ("lag_nl_ms_untuned", "lag_nl_ms_tuned", "lag_nh_ms_untuned", "lag_nh_ms_tuned"):
         assert math.isfinite(r[k])
+
+
+def test_the_paper_setting_tunes_j_alone_with_explicit_volumes_free_to_shrink():
+    r = adaptive.tune(0.01, particles=4, iterations=2, seed=0, scenario=SHORT_DECEL,
+                      workers=2, progress=False, setting=PAPER)
+    assert r["setting"] == "paper" and r["volume_update"] == "explicit Euler"
+    assert r["lag_weight_per_ms"] == r["nr_weight_per_pct"] == 0.0
+    assert r["objective_tuned"] == r["J_tuned"] and r["objective_untuned"] == r["J_untuned"]
+    assert r["J_tuned"] >= r["J_untuned"] > 4.9
+    ref = PAPER.reference(load_engine())
+    assert all(g * PAPER.low * (1 - 1e-9) <= v <= g * PAPER.high * (1 + 1e-9)
+               for g, v in zip(ref, r["volumes_m3"].values()))
+    assert r["evaluations"] == 4 * 3 + r["polish_evaluations"]
+
+
+def test_the_compass_search_climbs_to_the_peak_and_stays_in_bounds():
+    peak = np.array([0.3, -0.2])
+
+    def hill(x):
+        return -np.sum((np.asarray(x) - peak) ** 2, axis=1)
+    res = pattern.polish(hill, [0.0, 0.0], hill([[0.0, 0.0]])[0], [-1.0, -1.0], [1.0, 1.0],
+                         0.1, 1e-4, max_rounds=200)
+    assert np.allclose(res.x, peak, atol=1e-3) and res.moves > 0
+    assert res.evaluations % 4 == 0  # each round: a step either way along both axes
+    boxed = pattern.polish(hill, [0.0, 0.0], hill([[0.0, 0.0]])[0], [-1.0, 0.0], [0.1, 1.0],
+                           0.1, 1e-4, max_rounds=200)
+    assert np.allclose(boxed.x, [0.1, 0.0], atol=1e-3)  # the peak outside: on the bounds
+    flat = pattern.polish(lambda x: np.zeros(len(x)), [0.5, 0.5], 0.0, [0, 0], [1, 1], 0.1,
+                          0.01)
+    assert np.array_equal(flat.x, [0.5, 0.5]) and flat.moves == 0  # never a worse point
 
 
 def test_unstable_particle_is_a_bad_particle_not_a_crash():
@@ -229,13 +260,26 @@ def test_shipped_table_has_the_benchmark_row_and_tuned_rows():
 
 # ---- what a table was tuned with ---------------------------------------------------------
 
-def test_the_packaged_table_was_tuned_with_this_engine_and_model_code():
-    """CI's stale-table check: regenerate with ``scripts/e4_adaptive.py OUTDIR`` if it fails."""
-    doc = yaml.safe_load(open(adaptive.TABLE_PATH, encoding="utf-8"))
+@pytest.mark.parametrize("setting", sorted(SETTINGS))
+def test_the_packaged_table_was_tuned_with_this_engine_and_model_code(setting):
+    """CI's stale-table check: regenerate with ``scripts/e4_adaptive.py OUTDIR --setting S``."""
+    path = SETTINGS[setting].table
+    doc = yaml.safe_load(open(path, encoding="utf-8"))
     assert fingerprint.staleness(doc, load_engine()) == []
+    assert doc["benchmark"]["setting"] == setting
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        adaptive.load_table(engine=load_engine())
+        adaptive.load_table(path, engine=load_engine())
+
+
+def test_the_paper_settings_table_raises_j_at_every_step_from_the_papers_volumes():
+    rows = adaptive.load_table(PAPER.table)
+    assert np.array_equal(rows[0]["volumes"], PAPER.reference(load_engine()))
+    assert [r["step_s"] for r in rows] == [0.001, *adaptive.TUNED_STEPS]
+    untuned = [r["J_untuned"] for r in rows[1:]]
+    assert all(a > b for a, b in zip(untuned, untuned[1:]))  # Fig. 5a: J falls with the step
+    for r in rows[1:]:
+        assert r["J_tuned"] > r["J_untuned"] and r["objective_tuned"] == r["J_tuned"]
 
 
 def _table_file(tmp_path, name, **tuned_with):

@@ -29,6 +29,7 @@ from vce_ros.engine.solvers.steady import Conditions, command_limits
 from vce_ros.engine.thermo import gas
 from vce_ros.engine.thermo.gasdyn import choked_total
 from vce_ros.engine.tuning.fidelity import fidelity, meets_targets, ringing_steps
+from vce_ros.engine.tuning.settings import PAPER
 from vce_ros.engine.vocabulary import SOLVERS
 from vce_ros.tools.paper_fidelity import loop_gain
 from vce_ros.tools.transients import (EVENT_TIME_S, event_scenario, robustness_cases,
@@ -292,6 +293,31 @@ def test_coupled_volume_update_does_not_ring_at_large_steps(engine):
     at = np.interp(rows[:, 0], fine[:, 0], fine[:, nl])
     assert np.abs(rows[:, nl] / at - 1.0).max() < 0.01
     assert abs(rows[-1, nl] / at[-1] - 1.0) < 1e-4     # at the same time, near the end
+
+
+def test_explicit_and_linearly_implicit_volume_updates_converge_together_at_first_order(
+        engine):
+    """The paper's explicit Euler (E4's paper setting) against the default update.
+
+    The paper's 1 ms volumes (some 100 ms of flow, so explicit Euler is stable), a 0.2 s
+    fuel ramp: both are first-order integrations of the same equations, so their largest nL
+    difference halves with the step (it is the difference of their error constants); a
+    wrong sign or a missing term in either would leave a gap that does not shrink.
+    """
+    scen = Scenario({"name": "ramp", "duration_s": 0.6, "mode": "double_bypass",
+                     "commands": {"fuel_flow": [[0.0, 1.588], [0.1, 1.588], [0.3, 1.2],
+                                                [0.6, 1.2]]}}, engine=engine)
+    vols = PAPER.reference(engine)
+    nl = TRACE.index("nl_rpm")
+    gaps = []
+    for h in (0.0005, 0.001, 0.002):
+        runs = [run_scenario(engine, scen, "improved", h, vols, explicit_volumes=e)
+                for e in (True, False)]
+        assert all(r.final["failed_steps"] == 0 for r in runs)
+        gaps.append(float(np.abs(runs[0].rows[:, nl] - runs[1].rows[:, nl]).max()))
+    assert gaps[0] > 0.1  # rpm: two different updates
+    assert gaps[1] / gaps[0] == pytest.approx(2.0, rel=0.1)
+    assert gaps[2] / gaps[1] == pytest.approx(2.0, rel=0.1)
 
 
 # ---- robustness (reduced grid; the full one is scripts/robustness.py) --------------------

@@ -27,12 +27,19 @@ def test_paper_quick(tmp_path):
     assert all(0.0 < v < 5.0 for s in steps.values() for v in s.values())  # a ramp, no jumps
     for solver in ("nr", "conventional", "improved"):
         assert rep["E6"][solver]["step_us"] > 0
-    assert rep["E4"]["available"] and rep["E4"]["rows"][0]["step_s"] == 0.001
+    for setting in ("project", "paper"):  # E4 in both settings, each from its own table
+        e4 = rep["E4"][setting]
+        assert e4["available"] and e4["rows"][0]["step_s"] == 0.001
+    paper_e4 = rep["E4"]["paper"]
+    assert paper_e4["update"] == "explicit Euler" and paper_e4["lag_weight"] == 0.0
+    assert all(r["J_tuned"] > r["J_untuned"] for r in paper_e4["rows"][1:])
     for key in ("A8", "ALT"):
         assert all(p["sfc_kg_per_n_h"] > 0 for p in rep["E5"][key])
     names = {p.name for p in out_dir.iterdir()}
     assert {"report.md", "report.json", "fig10_time_histories.png", "fan_cooperating_line.png",
-            "mixer_ratios.png", "e5_sfc_constant_thrust.png"} <= names
+            "mixer_ratios.png", "e5_sfc_constant_thrust.png",
+            "fig5_e4_steps_untuned_paper.png", "fig13_14_e4_tuned_project.png"} <= names
     text = (out_dir / "report.md").read_text()
     assert "Table 1" in text and "PASS" in text and "FAIL" not in text
+    assert "### Project setting" in text and "### Paper setting" in text
     assert json.loads((out_dir / "report.json").read_text())["ok"] is True

@@ -107,7 +107,12 @@ FIELDS = {  # meaning of every key; an automatic list of sub-keys follows unless
         "cos_untuned": "cosine of each co-operating line (Eq. 19), reference volumes",
         "cos_tuned": "cosine of each co-operating line, tuned volumes",
         "wall_s": "tuning wall time, s", "run_wall_s": "wall time of one 10 s run, s",
-        "evaluations": "model runs of the swarm", "particles": "swarm size",
+        "evaluations": "model runs of the swarm and of the compass search after it",
+        "polish_evaluations": "model runs of the compass search (``pattern.polish``)",
+        "polish_moves": "rounds of the compass search that moved the best point",
+        "setting": "`project` or `paper` (--setting)",
+        "volume_update": "`linearly implicit Euler` or `explicit Euler` (the setting's)",
+        "particles": "swarm size",
         "iterations": "PSO iterations", "lag_weight_per_ms": "objective: J less this per ms "
         "of nL + nH lag", "seed": "random seed", "scenario": "scenario tuned on (E4)",
         "history": "best objective after each iteration",
@@ -169,7 +174,10 @@ FIELDS = {  # meaning of every key; an automatic list of sub-keys follows unless
         "E3": "mixer Ps ratio change per solver, % (Fig. 12)",
         "E3_step_change": "steepest step-to-step change of a mixer inlet static pressure per "
                           "solver, front and rear, % (the other reading of Fig. 12)",
-        "E4": "adaptive-volume table rows (Table 3)",
+        "E4": "adaptive-volume tables (Table 3) keyed by setting (`project`, `paper`): "
+              "available, update, reference, the objective's weights, rows (step_s, "
+              "volumes_m3, J and objective untuned and tuned, lags; J_rerun unless --quick)",
+        "E4_plots": "the E4 figures (Figs. 5a, 13/14 of each setting)",
         "E5": "SFC against A8 and ALT at constant thrust, and against thrust",
         "E6": "time per model step per solver (Table 2)",
         "ImV": "CLM_ImV against NR: `table` (fidelity per scenario), `loop_gain` (direct "

@@ -11,9 +11,9 @@ from vce_ros.docgen.common import design_record, engine, g, table
 from vce_ros.engine.definition import VOLUME_DUCTS
 from vce_ros.engine.maps.tables import CompressorMap
 from vce_ros.engine.modes import mode_switch
-from vce_ros.engine.resources import CONFIG_DIR
 from vce_ros.engine.solvers.simulation import Simulation
 from vce_ros.engine.vocabulary import COMPONENTS
+from vce_ros.engine.tuning.settings import SETTINGS
 
 
 def _engine_doc():
@@ -125,20 +125,20 @@ def volumes(solver):
                   f"reference size used by {solver} (m^3)"), rows)
 
 
-def tuned_volumes(_):
-    """The adaptive-volume table (config/volumes_tuned.yaml, written by the tuning)."""
-    with open(f"{CONFIG_DIR}/volumes_tuned.yaml", encoding="utf-8") as fh:
+def tuned_volumes(setting):
+    """A setting's adaptive-volume table (``tuned-volumes:paper``; default the project's)."""
+    with open(SETTINGS[setting or "project"].table, encoding="utf-8") as fh:
         doc = yaml.safe_load(fh)
     labels = doc["labels"]
     rows = []
     for r in doc["rows"]:
         tuned = "lag_nl_ms_tuned" in r
-        lags = (f"{r['lag_nl_ms_untuned']:+.2f} / {r['lag_nl_ms_tuned']:+.2f}" if tuned
-                else "benchmark")
+        lags = [f"{r[f'lag_{n}_ms_untuned']:+.2f} / {r[f'lag_{n}_ms_tuned']:+.2f}" if tuned
+                else "benchmark" for n in ("nl", "nh")]
         score = (f"{r['objective_untuned']:.4f} / {r['objective_tuned']:.4f}"
                  if "objective_tuned" in r else "benchmark")
         rows.append((f"{r['step_s'] * 1e3:g} ms", score,
-                     f"{r['J_untuned']:.5f} / {r['J_tuned']:.5f}", lags,
+                     f"{r['J_untuned']:.6f} / {r['J_tuned']:.6f}", *lags,
                      " ".join(f"{r['volumes_m3'][k]:.3g}" for k in labels),
                      f"{r['run_wall_s'] * 1e3:.1f}"))
     objective = doc.get("objective")
@@ -147,5 +147,6 @@ def tuned_volumes(_):
             f"{objective['nr_weight_per_pct']:g}; J alone beside it.\n\n"
             if objective else "")
     return head + table(("step", "objective untuned / tuned", "J untuned / tuned",
-                         "nL lag untuned / tuned (ms)", "volumes " + " ".join(labels)
+                         "nL lag untuned / tuned (ms)", "nH lag untuned / tuned (ms)",
+                         "volumes " + " ".join(labels)
                          + " (m^3)", "10 s run (ms wall, as tuned)"), rows)

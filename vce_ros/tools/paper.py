@@ -8,9 +8,6 @@ static-pressure ratio changes, each stream's own static, <= 0.10 % and below CLM
 ImV section of ``paper_fidelity``: E2 fidelity against NR, the loop gain, the robustness
 grid) and ``main`` returns 1 if one is not met.
 Progress goes to stderr.
-
-Length: the six experiments E1-E6, their figures and the markdown report of one
-command (``vce_sim paper``).
 """
 from __future__ import annotations
 
@@ -24,23 +21,22 @@ import numpy as np
 
 from vce_ros.engine.definition import load_engine
 from vce_ros.engine.resources import SCENARIO_DIR
-from vce_ros.engine.inputs import InputError
 from vce_ros.engine.output_files import open_output, output_dir
 from vce_ros.engine.scenario import Scenario
-from vce_ros.engine.solvers.flowpath import AUX, STATIONS, TRACE_COLUMN
+from vce_ros.engine.solvers.flowpath import AUX, STATIONS
 from vce_ros.engine.solvers.simulation import (bench, mixer_deviation_pct,
                                                mixer_inlet_step_change_pct, run_scenario,
                                                steady_record)
 from vce_ros.engine.solvers.collaborative import LOOP_TOL
 from vce_ros.engine.solvers.nr import RES_TOL
 from vce_ros.engine.solvers.steady import Conditions, solve_nr_steady
-from vce_ros.engine.tuning import adaptive
 from vce_ros.engine.vocabulary import COMPONENTS, DEFAULT_STEP
 from vce_ros.runs.runfile import run_to_file
 from vce_ros.tools.compare import compare, plot
+from vce_ros.tools.paper_e4 import PAPER_J, e4, e4_figures, e4_markdown
 from vce_ros.tools.paper_fidelity import fidelity_markdown, fidelity_section, paper_checks
 from vce_ros.tools.transients import study_engine
-from vce_ros.tools.plots import draw_fan_map, plt, write_png
+from vce_ros.tools.plots import plt, write_png
 
 SCEN = SCENARIO_DIR
 E1_KEYS = ("nl_rpm", "nh_rpm", "w2_kg_s", "tt4_k", "pt6_pa", "thrust_n", "sfc_kg_per_n_h")
@@ -48,7 +44,7 @@ PAPER = {
     "E1": {"max_rel_pct": 0.0052, "rmse_pct": 0.003},
     "E3": {"nr": (0.09, 0.09), "conventional": (0.69, 0.21), "improved": (0.08, 0.10)},
     "E6": {"nr": 269.0, "conventional": 105.0, "improved": 103.0},
-    "E4": {0.001: 5.0, 0.002: 4.9999, 0.005: 4.9995, 0.01: 4.9977},
+    "E4": PAPER_J,
 }
 TARGETS = {"e1_max_rel": 5e-6, "e3_improved_pct": 0.10}
 
@@ -151,88 +147,6 @@ def e3(engine):
         _log(f"E3 {solver}: front {balance[solver]['front']:.3g} %, rear "
              f"{balance[solver]['rear']:.3g} %")
     return balance, steepest
-
-
-def e4(engine, quick):
-    """Tuned virtual volumes (Table 3) from config/volumes_tuned.yaml; rechecked unless quick."""
-    try:
-        rows = adaptive.load_table()
-    except InputError as exc:
-        return {"available": False, "note": f"not available ({exc})"}
-    out = {"available": True, "rows": []}
-    bench_run = None
-    if not quick:
-        scen = adaptive.load_scenario()
-        bench_run = adaptive.run_benchmark(engine, scen)
-    for r in rows:
-        row = {"step_s": r["step_s"], "volumes_m3": [float(v) for v in r["volumes"]],
-               "J_untuned": r.get("J_untuned"), "J_tuned": r.get("J_tuned"),
-               "run_wall_s": r.get("run_wall_s")}
-        if bench_run is not None:
-            ev = adaptive.evaluate(engine, scen, r["step_s"], r["volumes"], bench_run)
-            row["J_rerun"] = ev["J"]
-            row["rerun_wall_s"] = ev["wall_s"]
-        out["rows"].append(row)
-    _log("E4: tuned-volume table " + ("read" if quick else "read and rerun"))
-    return out
-
-
-def _fan_and_nl(engine, scen, solver, step, volumes=None):
-    t0 = time.perf_counter()
-    rows = run_scenario(engine, scen, solver, step, volumes).rows
-    wall = time.perf_counter() - t0
-    i = TRACE_COLUMN
-    return rows[:, i["wc_fan_kg_s"]], rows[:, i["pr_fan"]], rows[:, i["t_s"]], \
-        rows[:, i["nl_rpm"]], wall
-
-
-def e4_figures(engine, e4r, outdir):
-    """Paper Fig. 5 (untuned steps vs NR, with run times), Fig. 13 and 14 (tuned volumes)."""
-    scen = Scenario.load(os.path.join(SCEN, "e4_deceleration.yaml"))
-    tuned = {round(r["step_s"], 6): r["volumes_m3"] for r in e4r.get("rows", [])}
-    steps = (0.001, 0.002, 0.005, 0.01)
-    untuned = {h: _fan_and_nl(engine, scen, "improved", h) for h in steps}
-    nr_run = _fan_and_nl(engine, scen, "nr", 0.025)
-    files = []
-    fig, (a, b) = plt.subplots(1, 2, figsize=(13, 5.5))
-    for axis in (a, b):
-        draw_fan_map(axis, engine, annotate=axis is a)
-        axis.plot(nr_run[0], nr_run[1], "k--", lw=1.2,
-                  label=f"CLM_NR 25 ms ({nr_run[4] * 1e3:.0f} ms)")
-        for h, r in untuned.items():
-            axis.plot(r[0], r[1], lw=1.2, label=f"ImV {h * 1e3:g} ms ({r[4] * 1e3:.0f} ms)")
-    b.set_xlim(min(r[0].min() for r in untuned.values()) - 1, nr_run[0].max() + 1)
-    b.set_ylim(min(r[1].min() for r in untuned.values()) - 0.05, nr_run[1].max() + 0.05)
-    a.legend(fontsize=8, loc="lower right")
-    a.set_title("E4 fan co-operating lines, reference volumes (wall time of the 10 s run)")
-    b.set_title("zoom")
-    fig.tight_layout()
-    files.append(os.path.join(outdir, "fig5_e4_steps_untuned.png"))
-    write_png(fig, files[-1])
-    if not tuned:
-        return files
-    runs = {h: _fan_and_nl(engine, scen, "improved", h, tuned[h]) for h in steps if h in tuned}
-    fig, axes = plt.subplots(1, 2, figsize=(13, 5.5))
-    draw_fan_map(axes[0], engine)
-    for h, r in runs.items():
-        axes[0].plot(r[0], r[1], lw=1.2, label=f"ImV {h * 1e3:g} ms tuned")
-    axes[0].legend(fontsize=8, loc="lower right")
-    axes[0].set_title("E4 fan co-operating lines, tuned volumes (cf. paper Fig. 13)")
-    for h in steps:
-        axes[1].plot(untuned[h][2], untuned[h][3], lw=1.0, ls="--",
-                     label=f"{h * 1e3:g} ms untuned")
-        if h in runs:
-            axes[1].plot(runs[h][2], runs[h][3], lw=1.2, label=f"{h * 1e3:g} ms tuned")
-    axes[1].set_xlim(0.8, 4.0)
-    axes[1].set_xlabel("t (s)")
-    axes[1].set_ylabel("nL (rpm)")
-    axes[1].grid(alpha=0.3)
-    axes[1].legend(fontsize=7)
-    axes[1].set_title("nL before and after tuning (cf. paper Fig. 14)")
-    fig.tight_layout()
-    files.append(os.path.join(outdir, "fig13_14_e4_tuned.png"))
-    write_png(fig, files[-1])
-    return files
 
 
 def _thrust_held_sfc(engine, target, **areas):
@@ -401,20 +315,9 @@ def _markdown(rep):
         L.append(f"| {s} | {m['front']:.3g} | {m['rear']:.3g} | {k['front']:.3g} / "
                  f"{k['rear']:.3g} | {p[0]} / {p[1]} |")
     L += ["", _e3_reading(rep)]
-    L += ["", "## E4 tuned virtual volumes (paper Table 3)", ""]
-    e4r = rep["E4"]
-    if not e4r.get("available"):
-        L.append(e4r.get("note", "not available"))
-    else:
-        L += ["| step ms | volumes m^3 | J untuned | J tuned | J rerun | paper J |",
-              "| --- | --- | --- | --- | --- | --- |"]
-        for r in e4r["rows"]:
-            pj = PAPER["E4"].get(round(r["step_s"], 6), "")
-            L.append(f"| {r['step_s'] * 1e3:g} | {' '.join(f'{v:.3g}' for v in r['volumes_m3'])}"
-                     f" | {_f(r.get('J_untuned'))} | {_f(r.get('J_tuned'))} | "
-                     f"{_f(r.get('J_rerun'))} | {pj} |")
+    L += e4_markdown(rep["E4"])
     L += [""] + [f"![{os.path.basename(p)}]({os.path.basename(p)})"
-                 for p in e4r.get("plots", [])]
+                 for p in rep["E4_plots"]]
     e5r = rep["E5"]
     L += ["", f"## E5 SFC at constant thrust ({e5r['thrust_target_n'] / 1e3:.2f} kN)", "",
           "| variable | area m^2 | fuel kg/s | SFC kg/(N h) |", "| --- | --- | --- | --- |"]
@@ -437,10 +340,6 @@ def _markdown(rep):
     return "\n".join(L) + "\n"
 
 
-def _f(x):
-    return "" if x is None else f"{x:.5f}"
-
-
 def run_paper(outdir, quick=False, engine_path=None, overwrite=False):
     """Run E1-E6 into ``outdir``; returns the report dict (``checks`` says what passed).
 
@@ -457,7 +356,7 @@ def run_paper(outdir, quick=False, engine_path=None, overwrite=False):
     rep["E2"] = e2(engine, outdir)
     rep["E3"], rep["E3_step_change"] = e3(engine)
     rep["E4"] = e4(engine, quick)
-    rep["E4"]["plots"] = e4_figures(engine, rep["E4"], outdir)
+    rep["E4_plots"] = e4_figures(engine, rep["E4"], outdir)
     rep["E5"] = e5(engine, quick, outdir)
     rep["E6"] = e6(engine, quick)
     rep["ImV"] = fidelity_section(engine, quick)

@@ -94,12 +94,17 @@ class Work(NamedTuple):
     vjac: np.ndarray    # the volume Jacobian and its update's work columns (``VJAC_SHAPE``)
     lin: np.ndarray     # formed flag and the point the volume Jacobian was formed at
     u_last: np.ndarray  # the commands of the last step (NaN: none yet)
+    explicit: bool      # volumes by explicit Euler (the paper's update), no volume Jacobian
 
 
-def new_work(vols, x):
-    """A run's arrays for volumes ``vols`` (m^3) from the state x (used in place)."""
+def new_work(vols, x, explicit=False):
+    """A run's arrays for volumes ``vols`` (m^3) from the state x (used in place).
+
+    ``explicit``: the volumes by explicit Euler (the paper's Eqs. 5-6) instead of the
+    linearly implicit step.
+    """
     return Work(np.asarray(vols, dtype=float), x, x.copy(), np.zeros(LOOP_JAC_SHAPE),
-                np.zeros(VJAC_SHAPE), np.zeros(N_LIN), np.full(N_U, np.nan))
+                np.zeros(VJAC_SHAPE), np.zeros(N_LIN), np.full(N_U, np.nan), bool(explicit))
 
 
 @njit(cache=True, error_model="numpy")
@@ -216,22 +221,24 @@ def _volume_jacobian(model, amb, u, work, f0, st, ax):
 
 
 @njit(cache=True, error_model="numpy")
-def _advance_volumes(x, rates, vjac, lin, dt):
-    """Volumes II, III, V over dt, linearly implicit; returns their relative pressure changes.
+def _advance_volumes(x, rates, vjac, lin, dt, explicit):
+    """Volumes II, III, V over dt; returns their relative pressure changes.
 
-    ``(I - dt J) dX = dt dX/dt`` over the six volume states with the loop-coupled Jacobian
-    J (``vjac[:, :6]``; solved in its workspace columns, no allocation) when it is formed,
-    else each state alone, ``dX = dt dX/dt / (1 + dt k)`` (``relaxation_rates``).
+    Linearly implicit: ``(I - dt J) dX = dt dX/dt`` over the six volume states with the
+    loop-coupled Jacobian J (``vjac[:, :6]``; solved in its workspace columns, no
+    allocation) when it is formed, else each state alone, ``dX = dt dX/dt / (1 + dt k)``
+    (``relaxation_rates``). ``explicit``: ``dX = dt dX/dt`` (the paper's Eqs. 5-6).
     """
     n = N_VOLUME_STATES
     p_old = (x[X.P_II], x[X.P_III], x[X.P_V])
     a, dx = vjac[:, n:2 * n], vjac[:, 2 * n]
-    coupled = False
-    if lin[0] > 0.0:
+    for i in range(n):
+        dx[i] = dt * rates[i // 2][i % 2]
+    coupled = explicit
+    if not explicit and lin[0] > 0.0:
         for i in range(n):
             for j in range(n):
                 a[i, j] = (1.0 if i == j else 0.0) - dt * vjac[i, j]
-            dx[i] = dt * rates[i // 2][i % 2]
         coupled = solve_in_place(a, dx, n)
     for k in range(N_VOL):
         i_p = X.P_II + 2 * k
@@ -267,13 +274,13 @@ def step(model, amb, u, dt, work, st, ax):
     x[X.PT21_PREV:X.PT5_PREV + 1] = y_start
     ax[A_MIXOK] = 1.0 if converged else 0.0
     rates = _volume_rates(model, amb, u, vols, x, st, ax)
-    if converged and _stale(lin, x, u, ax):
+    if converged and not work.explicit and _stale(lin, x, u, ax):
         _volume_jacobian(model, amb, u, work, rates, st, ax)
     ax[A_MSV] = x[X.MSV]
     net_low, net_high = shaft_powers(prm, ax)
     ax[A_DNL] = speed_rate(net_low, prm.j_low, nl)
     ax[A_DNH] = speed_rate(net_high, prm.j_high, nh)
-    changes = _advance_volumes(x, rates, vjac, lin, dt)
+    changes = _advance_volumes(x, rates, vjac, lin, dt, work.explicit)
     x[X.NL] = speed_after(x[X.NL], ax[A_DNL], dt)
     x[X.NH] = speed_after(x[X.NH], ax[A_DNH], dt)
     x[X.MSV] = move_valve(x[X.MSV], u[U_MSV], prm.msv_rate, dt)

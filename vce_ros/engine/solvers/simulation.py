@@ -53,11 +53,12 @@ class Simulation:
     last good state and time goes on; ``status`` and ``reason()`` tell, ``failures``
     counts the failed steps so far and ``split_steps`` the steps CLM_ImV took in sub-steps.
     ``health`` (a (5, 2) table of deltas, ``engine.health``) holds from the trim on and
-    changes with ``set_health``.
+    changes with ``set_health``. ``explicit_volumes``: CLM_ImV's volumes by explicit Euler,
+    the paper's update (the E4 paper setting, ``tuning.adaptive.PAPER``).
     """
 
     def __init__(self, engine, solver="improved", step=None, cond=None, volumes=None,
-                 health=None):
+                 health=None, explicit_volumes=False):
         check_solver(solver)
         # a private copy of the map scaling: set_health rescales it in place, the steppers
         # (which read engine.scales every call) see the change, the caller's engine does not
@@ -87,7 +88,8 @@ class Simulation:
             vols = (reference_volumes(engine, labels, solver == "conventional")
                     if volumes is None else volumes)
             self.stepper = VolumetricStepper(self.stepping_engine, solver == "improved", vols,
-                                             st, x, self.cond.u[U_MSV], self.step_s)
+                                             st, x, self.cond.u[U_MSV], self.step_s,
+                                             explicit_volumes)
         self.time_s = 0.0
         self.steps = 0
         self.failures = 0
@@ -401,7 +403,8 @@ def run_steps(duration_s, step_s):
     return n
 
 
-def run_scenario(engine, scenario, solver="nr", step=None, volumes=None, chunk=200):
+def run_scenario(engine, scenario, solver="nr", step=None, volumes=None, chunk=200,
+                 explicit_volumes=False):
     """Run a scenario file's command tables with one solver; a ``RunResult``.
 
     ``step_us`` is the median over chunks of ``chunk`` steps. A failed step keeps the last
@@ -409,10 +412,10 @@ def run_scenario(engine, scenario, solver="nr", step=None, volumes=None, chunk=2
     ``split_steps`` counts the steps CLM_ImV took in sub-steps. The scenario's health tables
     (if any) are applied at the start of each chunk and held over it (chunks then span at
     most ``HEALTH_HOLD_S``); a moving flight condition likewise, at each chunk's middle
-    (chunks of at most ``AMBIENT_HOLD_S``).
+    (chunks of at most ``AMBIENT_HOLD_S``). ``explicit_volumes`` as for ``Simulation``.
     """
     sim = Simulation(engine, solver, step, scenario.start_conditions(engine), volumes,
-                     scenario.health_at(0.0, engine))
+                     scenario.health_at(0.0, engine), explicit_volumes)
     n = run_steps(scenario.duration, sim.step_s)
     inputs = scenario.inputs(np.arange(n) * sim.step_s, engine)
     rows = np.zeros((n, N_TRACE))

@@ -85,9 +85,13 @@ class NRStepper:
 
 
 class VolumetricStepper:
-    """CLM_V (module ``volumetric``) or CLM_ImV (module ``improved``, its loop Jacobian kept)."""
+    """CLM_V (module ``volumetric``) or CLM_ImV (module ``improved``, its loop Jacobian kept).
 
-    def __init__(self, engine, improved_method, volumes, st, x_nr, msv, step_s):
+    ``explicit``: CLM_ImV's volumes by explicit Euler (the paper's update, ``improved``).
+    """
+
+    def __init__(self, engine, improved_method, volumes, st, x_nr, msv, step_s,
+                 explicit=False):
         self.model, self.step_s = kernel_model(engine), step_s
         self.mod = improved if improved_method else volumetric
         self._run = improved_run.run_inputs if improved_method else volumetric.run_inputs
@@ -98,7 +102,9 @@ class VolumetricStepper:
         if vols.shape != (n,) or not np.all((vols >= low) & (vols <= high)):
             raise InputError(f"volumes {shown(list(volumes))}: {n} sizes of {low:g}..{high:g} "
                              f"m^3 ({', '.join(self.volume_labels)}) are required")
-        self.work = self.mod.new_work(vols, self.mod.initial_state(st, x_nr, msv))
+        x = self.mod.initial_state(st, x_nr, msv)
+        self.work = (improved.new_work(vols, x, explicit) if improved_method
+                     else volumetric.new_work(vols, x))
         self.x, self.volumes = self.work.x, self.work.vols
         self._rows = np.zeros((0, N_TRACE))
         # (amb, st, ax, the kernel's compiled entry for them and plain command and trace

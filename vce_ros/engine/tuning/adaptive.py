@@ -1,5 +1,10 @@
 """Adaptive virtual volume (paper section 2.4, Eqs. 19-20, Table 3): PSO-tuned volumes per step.
 
+**Settings** (``tuning.settings``): the project's (``PROJECT``, the default, below) and the
+paper's (``PAPER``: explicit Euler on the volumes, the paper's 1 ms volumes, free bounds, J
+alone, its own table). A setting fixes the volume update, the benchmark's volumes, the
+bounds, the objective's weights and the table; the benchmark carries it to every run.
+
 **Benchmark.** CLM_ImV (``improved``) at 1 ms with the engine's geometric volumes (duct
 area x length of the engine file: II combustor rear, III HPT-LPT duct, V afterburner rear;
 a few ms of flow each) on the E4 deceleration. Those volumes are physical, not tuned, and
@@ -11,12 +16,14 @@ design point), less a small weight per ms of speed lag against the benchmark and
 nL/nH RMSE against CLM_NR at 1 ms (fidelity to an independent reference, so the swarm
 cannot buy J with a slow engine). A run with failed steps is a bad particle with ``J = 0``.
 
-**Search.** PSO (``pso.maximize``) over log10 of the three volumes, each between its
-geometric size and ``VOLUME_GROWTH_MAX`` times it (a virtual volume adds capacitance for a
-larger step, it never removes the engine's own), the geometric volumes seeded as particle 0
-(so the tuned objective is never below the untuned one), particles evaluated through an
+**Search.** PSO (``pso.maximize``) over log10 of the three volumes, each within the
+setting's bounds (project: between its geometric size and ``VOLUME_GROWTH_MAX`` times it, a
+virtual volume adds capacitance for a larger step, it never removes the engine's own), the
+reference volumes seeded as particle 0 (so the tuned objective is never below the untuned
+one), particles evaluated through an
 ``engine.executor.Executor`` (a local pool or a Dask cluster), each worker loading the
-engine and computing the benchmark once.
+engine and computing the benchmark once; then a compass search (``pattern.polish``) from
+the swarm's best point, down to 0.1 % steps of a volume.
 
 **Table.** ``config/volumes_tuned.yaml``: one row per step (1 ms = the geometric volumes).
 ``adaptive_volumes(step)`` interpolates linearly in log(step) between rows, on
@@ -46,9 +53,10 @@ import yaml
 from vce_ros.engine.inputs import InputError, Num, check_tree, clip, read_yaml
 
 from vce_ros.engine.tuning import cooperating as co
-from vce_ros.engine.tuning import fingerprint, pso
+from vce_ros.engine.tuning import fingerprint, pattern, pso
+from vce_ros.engine.tuning.settings import PROJECT, SETTINGS
 from vce_ros.engine.executor import Executor
-from vce_ros.engine.definition import load_engine, reference_volumes
+from vce_ros.engine.definition import load_engine
 from vce_ros.engine.resources import config_path
 from vce_ros.engine.scenario import Scenario
 from vce_ros.engine.solvers.simulation import TRACE, run_scenario
@@ -58,15 +66,16 @@ from vce_ros.engine.solvers.steppers import VOLUME_RANGE_M3
 BENCHMARK_SOLVER = "improved"
 BENCHMARK_STEP = 0.001
 SCENARIO_PATH = config_path("scenarios", "e4_deceleration.yaml")
-TABLE_PATH = config_path("volumes_tuned.yaml")
-VOLUME_GROWTH_MAX = 100.0  # tuned volumes lie between 1x and this x the geometric ones
+TABLE_PATH = PROJECT.table  # the table the plant and the offline runs read
 TUNED_STEPS = (0.002, 0.005, 0.01, 0.02, 0.025)
 DEFAULT_PARTICLES = 30
-DEFAULT_LAG_WEIGHT = 5e-3  # J per ms of |lag|; 0 is the paper's objective (J alone)
-DEFAULT_NR_WEIGHT = 0.5    # J per % of nL + nH RMSE against CLM_NR at 1 ms
+DEFAULT_LAG_WEIGHT = PROJECT.lag_weight  # J per ms of |lag|; 0 is the paper's (J alone)
+DEFAULT_NR_WEIGHT = PROJECT.nr_weight    # J per % of nL + nH RMSE against CLM_NR at 1 ms
 DEFAULT_ITERATIONS = 70
 DEFAULT_SEED = 1
 DEFAULT_WORKERS = 2
+POLISH_STEP_LOG10 = 0.02  # the compass search after the swarm: first step, log10 (4.7 %)
+POLISH_MIN_STEP_LOG10 = 5e-4  # and its last (0.12 %)
 
 
 class ClampedStepWarning(UserWarning):
@@ -83,6 +92,7 @@ class Benchmark:
     reference: dict
     lines: dict
     nr_rows: np.ndarray   # CLM_NR at 1 ms on the same scenario (the fidelity reference)
+    explicit: bool = False  # its volume update, that of every run evaluated against it
 
 
 def load_scenario(scenario=None, engine=None):
@@ -96,22 +106,29 @@ def load_scenario(scenario=None, engine=None):
     return Scenario.load(scenario, engine)
 
 
-def run_benchmark(engine, scenario, volumes=None):
-    """Benchmark CLM_ImV run at 1 ms (reference volumes unless given)."""
-    result = run_scenario(engine, scenario, BENCHMARK_SOLVER, BENCHMARK_STEP, volumes)
+def run_benchmark(engine, scenario, volumes=None, setting=PROJECT):
+    """Benchmark CLM_ImV run at 1 ms in ``setting`` (its reference volumes unless given)."""
+    vols = setting.reference(engine) if volumes is None else volumes
+    result = run_scenario(engine, scenario, BENCHMARK_SOLVER, BENCHMARK_STEP, vols,
+                          explicit_volumes=setting.explicit)
     rows, final = result.rows, result.final
     if final["failed_steps"]:
         raise InputError(f"the benchmark run failed: {final['first_failure']}")
     ref = co.line_reference(rows, TRACE)
     nr_rows = run_scenario(engine, scenario, "nr", BENCHMARK_STEP).rows
-    return Benchmark(rows, ref, co.lines_from_rows(rows, TRACE, ref), nr_rows)
+    return Benchmark(rows, ref, co.lines_from_rows(rows, TRACE, ref), nr_rows,
+                     setting.explicit)
 
 
 def evaluate(engine, scenario, step, volumes, bench):
-    """One run at ``step`` with ``volumes``: dict J, cos, ok, rows, wall_s (J = 0 if unstable)."""
+    """One run at ``step`` with ``volumes``: dict J, cos, ok, rows, wall_s (J = 0 if unstable).
+
+    The volume update is the benchmark's (``Benchmark.explicit``).
+    """
     try:
         result = run_scenario(engine, scenario, BENCHMARK_SOLVER, step,
-                              np.asarray(volumes, dtype=float))
+                              np.asarray(volumes, dtype=float),
+                              explicit_volumes=bench.explicit)
         rows, final, wall = result.rows, result.final, result.wall_s
     except ValueError as exc:
         return {"J": 0.0, "cos": {}, "ok": False, "rows": None, "wall_s": 0.0,
@@ -156,16 +173,16 @@ def _context_key(context):
 def _context_state(context):
     """(engine, scenario, benchmark) of a tuning context, loaded once per process.
 
-    ``context``: (engine path, scenario, step, lag weight, NR weight); the benchmark is a
-    deterministic run, so a worker that computes it gets the driver's numbers.
+    ``context``: (engine path, scenario, setting name, step, lag weight, NR weight); the
+    benchmark is a deterministic run, so a worker that computes it gets the driver's numbers.
     """
     key = _context_key(context)
     if key not in _STATE:
-        engine_path, scenario = context[:2]
+        engine_path, scenario, setting = context[:3]
         engine = load_engine(engine_path)
         scen = load_scenario(scenario, engine)
         _STATE.clear()
-        _STATE[key] = (engine, scen, run_benchmark(engine, scen))
+        _STATE[key] = (engine, scen, run_benchmark(engine, scen, setting=SETTINGS[setting]))
     return _STATE[key]
 
 
@@ -195,7 +212,7 @@ def particle_objective(task):
     """PSO objective of one particle: ``task`` = (tuning context, log10 of the volumes)."""
     context, log_volumes = task
     engine, scen, bench = _context_state(context)
-    step, lag_weight, nr_weight = context[2:]
+    step, lag_weight, nr_weight = context[3:]
     ev = evaluate(engine, scen, step, 10.0 ** np.asarray(log_volumes), bench)
     return objective(ev, bench, lag_weight, nr_weight)
 
@@ -211,27 +228,30 @@ def _progress_bar(total, enabled):
 
 def tune(step, particles=DEFAULT_PARTICLES, iterations=DEFAULT_ITERATIONS, seed=DEFAULT_SEED,
          scenario=None, engine_path=None, workers=DEFAULT_WORKERS, progress=None,
-         lag_weight=DEFAULT_LAG_WEIGHT, nr_weight=DEFAULT_NR_WEIGHT, scheduler=None,
-         security=None):
-    """Tune the six volumes for ``step`` (s) by PSO on ``scenario`` (default E4).
+         lag_weight=None, nr_weight=None, scheduler=None, security=None, setting=PROJECT):
+    """Tune the volumes for ``step`` (s) by PSO on ``scenario`` (default E4) in ``setting``.
 
     Returns a JSON-ready dict: step_s, volumes_m3 (label -> m^3), J_untuned, J_tuned, the
     per-component cosines, wall_s (tuning time), run_wall_s (the tuned run), speed lags
-    before and after, evaluations, and the PSO settings. ``progress`` True/False forces the
+    before and after, evaluations, the PSO settings and the setting's name and volume
+    update. The weights default to the setting's. ``progress`` True/False forces the
     tqdm bar on or off (None: only on a terminal). The swarm is evaluated in this process
     (``workers`` 1), on a local pool of ``workers`` processes or on the Dask cluster at
     ``scheduler`` (``engine.executor``, with the TLS ``security``): the same particles and
-    objectives either way.
+    objectives either way. The swarm's best point is then polished by a compass search
+    (``pattern.polish``, evaluated the same way); ``evaluations`` counts both.
     """
     if not (1e-4 <= step <= 0.1):
         raise InputError(f"step {step!r} s outside the allowed 0.0001..0.1 s")
+    lag_weight = setting.lag_weight if lag_weight is None else lag_weight
+    nr_weight = setting.nr_weight if nr_weight is None else nr_weight
     t0 = time.perf_counter()
     engine = load_engine(engine_path)
     scen = load_scenario(scenario, engine)
-    bench = run_benchmark(engine, scen)
-    ref_vol = reference_volumes(engine, VOLUME_LABELS)
+    bench = run_benchmark(engine, scen, setting=setting)
+    ref_vol = setting.reference(engine)
     untuned = evaluate(engine, scen, step, ref_vol, bench)
-    lower, upper = np.log10(ref_vol), np.log10(ref_vol * VOLUME_GROWTH_MAX)
+    lower, upper = np.log10(ref_vol * setting.low), np.log10(ref_vol * setting.high)
     bar = _progress_bar(iterations + 1, progress)
 
     def _tick(best):
@@ -239,7 +259,7 @@ def tune(step, particles=DEFAULT_PARTICLES, iterations=DEFAULT_ITERATIONS, seed=
             bar.update(1)
             bar.set_postfix(J=f"{best:.6f}")
 
-    context = (engine_path, scen, step, lag_weight, nr_weight)
+    context = (engine_path, scen, setting.name, step, lag_weight, nr_weight)
     _STATE.clear()
     _STATE[_context_key(context)] = (engine, scen, bench)  # this process has them already
     pool = Executor(workers, scheduler, security) if workers > 1 or scheduler else None
@@ -251,12 +271,14 @@ def tune(step, particles=DEFAULT_PARTICLES, iterations=DEFAULT_ITERATIONS, seed=
     try:
         res = pso.maximize(_evaluate, lower, upper, particles, iterations, seed,
                            initial=np.log10(ref_vol)[None, :], progress=_tick)
+        pol = pattern.polish(_evaluate, res.x, res.f, lower, upper, POLISH_STEP_LOG10,
+                             POLISH_MIN_STEP_LOG10)
     finally:
         if pool is not None:
             pool.close()
         if bar is not None:
             bar.close()
-    best = 10.0 ** res.x
+    best = 10.0 ** pol.x
     tuned = evaluate(engine, scen, step, best, bench)
     if not tuned["ok"] or (objective(tuned, bench, lag_weight, nr_weight)
                            < objective(untuned, bench, lag_weight, nr_weight)):
@@ -269,9 +291,12 @@ def tune(step, particles=DEFAULT_PARTICLES, iterations=DEFAULT_ITERATIONS, seed=
            "J_untuned": untuned["J"], "J_tuned": tuned["J"],
            "cos_untuned": untuned["cos"], "cos_tuned": tuned["cos"],
            "wall_s": wall, "run_wall_s": float(np.median(run_walls)),
-           "evaluations": res.evaluations, "particles": particles, "iterations": iterations,
+           "evaluations": res.evaluations + pol.evaluations,
+           "polish_evaluations": pol.evaluations, "polish_moves": pol.moves,
+           "particles": particles, "iterations": iterations,
            "lag_weight_per_ms": lag_weight, "nr_weight_per_pct": nr_weight,
-           "seed": seed, "scenario": scen.name, "history": res.history}
+           "seed": seed, "scenario": scen.name, "history": res.history,
+           "setting": setting.name, "volume_update": setting.update}
     for tag, r in (("untuned", untuned), ("tuned", tuned)):
         if r["ok"]:
             for k, v in speed_lags_ms(r["rows"], bench).items():
@@ -349,13 +374,15 @@ def adaptive_volumes(step, table=None):
     return vols
 
 
-def write_table(results, engine, path=None, bench_wall_s=None):
-    """Write the tuned table: the 1 ms benchmark row plus one row per tune() result."""
+def write_table(results, engine, path=None, bench_wall_s=None, setting=PROJECT):
+    """Write ``setting``'s tuned table (or one at ``path``): benchmark row, tune() rows.
+
+    The 1 ms benchmark row holds the setting's reference volumes; one row per result.
+    """
     rows = [{"step_s": BENCHMARK_STEP,
-             "volumes_m3": dict(zip(VOLUME_LABELS,
-                                    map(float, reference_volumes(engine, VOLUME_LABELS)))),
+             "volumes_m3": dict(zip(VOLUME_LABELS, map(float, setting.reference(engine)))),
              "J_untuned": 5.0, "J_tuned": 5.0, "run_wall_s": bench_wall_s,
-             "note": "benchmark (geometric volumes of the engine file)"}]
+             "note": f"benchmark ({setting.reference_text})"}]
     for r in sorted(results, key=lambda r: r["step_s"]):
         row = {k: r[k] for k in ("step_s", "volumes_m3", "J_untuned", "J_tuned", "run_wall_s")}
         row["tuning_wall_s"] = r["wall_s"]
@@ -364,9 +391,11 @@ def write_table(results, engine, path=None, bench_wall_s=None):
                   "nr_rmse_pct_untuned", "nr_rmse_pct_tuned"):
             if k in r:
                 row[k] = r[k]
-        row["pso"] = {k: r[k] for k in ("particles", "iterations", "seed", "evaluations")}
+        row["pso"] = {k: r[k] for k in ("particles", "iterations", "seed", "evaluations",
+                                        "polish_evaluations", "polish_moves")}
         rows.append(row)
-    header = ("# Adaptive virtual volumes (paper Table 3 analog) for CLM_ImV on E4, written by\n"
+    header = (f"# Adaptive virtual volumes (paper Table 3 analog) for CLM_ImV on E4, the "
+              f"{setting.name}\n# setting (volumes by {setting.update}), written by\n"
               "# scripts/e4_adaptive.py / vce_ros.engine.tuning.adaptive.write_table. "
               "Volumes in m^3\n"
               "# (order II, III, V), J of Eq. 20 against the 1 ms benchmark, run_wall_s:\n"
@@ -375,10 +404,12 @@ def write_table(results, engine, path=None, bench_wall_s=None):
               "# 1 ms. adaptive_volumes() interpolates linearly in log(step) on log(volume).\n"
               "# tuned_with: fingerprints of the engine and the model code it was tuned with\n"
               "# (engine.tuning.fingerprint); regenerate with scripts/e4_adaptive.py OUTDIR.\n")
-    with open(path or TABLE_PATH, "w", encoding="utf-8") as fh:
+    with open(path or setting.table, "w", encoding="utf-8") as fh:
         fh.write(header)
         yaml.safe_dump({"benchmark": {"solver": BENCHMARK_SOLVER, "step_s": BENCHMARK_STEP,
-                                      "scenario": "config/scenarios/e4_deceleration.yaml"},
+                                      "scenario": "config/scenarios/e4_deceleration.yaml",
+                                      "setting": setting.name,
+                                      "volume_update": setting.update},
                         "tuned_with": fingerprint.fingerprints(engine),
                         "objective": _objective_doc(results),
                         "labels": list(VOLUME_LABELS), "rows": _plain(rows)}, fh,
@@ -407,12 +438,13 @@ def _plain(obj):
     return obj
 
 
-def benchmark_smoothness(engine, scenario, scales=(0.1, 0.3, 1.0, 1.5, 3.0)):
-    """Smoothness figures of the benchmark for volumes scaled together (module docstring)."""
+def benchmark_smoothness(engine, scenario, scales=(0.1, 0.3, 1.0, 1.5, 3.0), setting=PROJECT):
+    """Smoothness figures of ``setting``'s benchmark for its volumes scaled together."""
     out = []
     for s in scales:
         rows = run_scenario(engine, scenario, BENCHMARK_SOLVER, BENCHMARK_STEP,
-                            reference_volumes(engine, VOLUME_LABELS) * s).rows
+                            setting.reference(engine) * s,
+                            explicit_volumes=setting.explicit).rows
         rec = {"scale": s, "steps": len(rows),
                "fan_max_second_difference": co.raw_second_difference(rows, TRACE, "fan"),
                "rate_reversals": {c: co.rate_reversals(rows, TRACE, c)
