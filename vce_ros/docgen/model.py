@@ -1,6 +1,7 @@
 """The engine sections: design point, modes, component maps, volumes, tuned volumes.
 
-Kinds ``design-point``, ``modes``, ``maps``, ``volumes``, ``tuned-volumes``.
+Kinds ``design-point``, ``modes``, ``maps``, ``volumes``, ``tuned-volumes``,
+``conservation``.
 """
 import math
 import os
@@ -150,3 +151,40 @@ def tuned_volumes(setting):
                          "nL lag untuned / tuned (ms)", "nH lag untuned / tuned (ms)",
                          "volumes " + " ".join(labels)
                          + " (m^3)", "10 s run (ms wall, as tuned)"), rows)
+
+
+CONSERVATION_RUNS = (("nr", 0.025), ("nr", 0.001), ("improved", 0.001), ("improved", 0.01),
+                     ("conventional", 0.001), ("conventional", 0.002))
+
+
+SHOWN_BELOW = 1e-10  # relative errors below this are shown as a bound: their digits are
+# summation order and solver tolerance, which another CPU may round differently
+
+
+def _bounded(x):
+    """A relative error to two digits, or ``< 1e-10``."""
+    return f"< {SHOWN_BELOW:g}" if abs(x) < SHOWN_BELOW else f"{x:.2g}"
+
+
+def conservation(_):
+    """The volumes' mass and energy balance over E2 (``tools.conservation.audit``)."""
+    from vce_ros.engine.scenario import Scenario
+    from vce_ros.tools.conservation import E2, audit
+    eng = engine()
+    scen = Scenario.load(E2, eng)
+    rows = []
+    for solver, step in CONSERVATION_RUNS:
+        r = audit(eng, scen, solver, step)
+        rows.append((f"`{solver}`", f"{step * 1e3:g} ms",
+                     *(_bounded(r[f"{what}_flows_at_end"]["relative"])
+                       for what in ("mass", "energy")),
+                     _bounded(r["composition_mass_of_through_flow"]),
+                     _bounded(r["composition_energy_of_fuel_heat"]),
+                     f"{r['stored_change_kg']:.3g}"))
+    return ("E2 (`scripts/conservation.py`, which also gives the errors against each step's "
+            "start flows): the cumulative error of what the volumes store against what flowed "
+            "in and out at each step's end, relative to the through-flow (mass) and to the "
+            "fuel heat (energy); what the quasi-steady composition moved besides (the gas "
+            "revalued at its inflow's fuel-air ratio); the volumes' stored change.\n\n"
+            + table(("solver", "step", "mass error", "energy error", "composition, mass",
+                     "composition, energy", "stored change kg"), rows))
