@@ -29,9 +29,9 @@ from vce_ros.engine.tuning import adaptive  # noqa: E402
 from vce_ros.engine.tuning.settings import SETTINGS  # noqa: E402
 from vce_ros.engine.definition import load_engine  # noqa: E402
 from vce_ros.engine.solvers.simulation import TRACE, run_scenario  # noqa: E402
+from vce_ros.tools.paper_e4 import PAPER_J  # noqa: E402
 from vce_ros.tools.plots import draw_fan_map  # noqa: E402
 
-PAPER_J = {0.002: 4.9999, 0.005: 4.9995, 0.01: 4.9977}
 
 
 def _fan_line(rows):
