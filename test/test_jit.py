@@ -44,6 +44,7 @@ LOADS = """
 import json, sys
 from numba.core import caching
 from vce_ros.engine import jit
+jit.activate()  # numba and its kernels now (activated lazily, it would be at the first solve)
 if sys.argv[1] == "numba":
     caching.Cache.load_overload = jit.NUMBA_LOAD_OVERLOAD
 from vce_ros.engine.definition import load_engine
@@ -55,6 +56,19 @@ print(json.dumps({"values": {s: {k: float(v) for k, v in r.items() if isinstance
                              for s, r in recs.items()},
                   "registries": "numba.np.random.generator_methods" in sys.modules,
                   "patched": caching.Cache.load_overload is not jit.NUMBA_LOAD_OVERLOAD}))
+"""
+
+
+LAZY = """
+import json, sys
+from vce_ros.plant import param_table
+from vce_ros.engine.thermo import gas
+from vce_ros.engine.solvers import steady
+imported, kind = "numba" in sys.modules, type(gas.h).__name__
+value = gas.h(1000.0, 0.0)
+print(json.dumps({"imported": imported, "kind": kind, "value": value,
+                  "after": "numba" in sys.modules, "kinds": sorted({type(gas.h).__name__,
+                  type(steady.nr.solve).__name__, type(gas.cp).__name__})}))
 """
 
 
@@ -82,3 +96,15 @@ def test_cached_kernels_load_without_the_registries_and_equal_numba_s_own_load()
     assert (numbas["patched"], numbas["registries"]) == (False, True)
     assert len(ours["values"]["nr"]) > 10 and ours["values"]["improved"]["thrust_n"] > 1e4
     assert ours["values"] == numbas["values"]
+
+
+def test_the_engine_and_the_plants_parameters_load_without_numba_until_a_kernel_runs():
+    """Kernels are lazy (``jit.LazyKernel``) until the first one runs.
+
+    A node's --help or a refused argument never imports numba; the first kernel that runs
+    makes them all numba's dispatchers, in every module that holds one, so that numba finds
+    dispatchers when it resolves a kernel's globals.
+    """
+    got = _run(LAZY)
+    assert (got["imported"], got["kind"], got["after"]) == (False, "LazyKernel", True)
+    assert got["kinds"] == ["CPUDispatcher"] and 7.0e5 < got["value"] < 8.0e5  # J/kg at 1000 K

@@ -21,8 +21,8 @@ import json
 import os
 import sys
 import tempfile
+from importlib.metadata import version
 
-import numba
 import numpy as np
 
 ENGINE_DIR = os.path.dirname(os.path.abspath(__file__))
@@ -32,7 +32,7 @@ FOLDER = "design_points"
 @functools.cache
 def code_digest() -> str:
     """sha256 of the engine package's sources and the versions that compute with them."""
-    digest = hashlib.sha256(f"{sys.version}|{np.__version__}|{numba.__version__}".encode())
+    digest = hashlib.sha256(f"{sys.version}|{np.__version__}|{version('numba')}".encode())
     for root, dirs, files in os.walk(ENGINE_DIR):
         dirs[:] = sorted(d for d in dirs if d != "__pycache__")
         for name in sorted(f for f in files if f.endswith(".py")):

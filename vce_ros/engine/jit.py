@@ -1,7 +1,16 @@
 """numba's ``njit``, which every compiled kernel takes from here, and a cheaper numba start.
 
-Two costs of a process's first kernel are cut here: scipy.linalg's package init, and the
-registries numba loads before it takes a kernel from its cache.
+Three costs of a process are cut here: numba's import where no kernel runs, scipy.linalg's
+package init, and the registries numba loads before it takes a kernel from its cache.
+
+**Lazy kernels.** ``njit`` returns a ``LazyKernel`` until the first kernel of the process
+runs; that call (or reading an attribute numba's dispatcher has, such as ``overloads``)
+runs ``activate``: numba is imported (0.2-0.4 s), every lazy kernel made its dispatcher, and
+each module attribute that holds one replaced by it, so that numba finds dispatchers when it
+resolves a kernel's globals; a kernel defined after that is a dispatcher at once. So the
+engine, its design point (``design_memo``) and a node's parameter table load without numba:
+``vce_plant --help`` and a refused command line take 0.35 s instead of 0.64 s (three runs
+each, interleaved), and every kernel computes what it did.
 
 **scipy.linalg.**
 The first time numba loads or compiles a function in a process, it imports its NumPy
@@ -34,21 +43,82 @@ symbol). A kernel that is not in the cache is compiled
 as before, and compiling refreshes the contexts itself (``CompilerBase.__init__``).
 ``test/test_jit.py`` checks the results equal those of numba's own load.
 """
+import functools
 import importlib
 import importlib.machinery
 import importlib.util
 import os
 import sys
 
-import numba
-from numba import njit
-from numba.core import caching
-from numba.core.runtime import nrt
-
 BLAS_MODULE = "scipy.linalg.cython_blas"
 # numba versions whose sources were read for the symbols a cached kernel links against
 REFRESH_FREE_LOAD_VERSIONS = ("0.68",)
-NUMBA_LOAD_OVERLOAD = caching.Cache.load_overload  # numba's own: refresh, then load
+NUMBA_LOAD_OVERLOAD = None  # numba's own Cache.load_overload (refresh, then load), at activate
+
+
+class LazyKernel:
+    """A function ``njit`` will compile, made a numba dispatcher when a process first needs one.
+
+    Calling it or reading an attribute of the dispatcher (``overloads`` ...) activates numba
+    (``activate``), which swaps every lazy kernel of the loaded modules for its dispatcher.
+    """
+
+    def __init__(self, func, options):
+        functools.update_wrapper(self, func)
+        self.py_func, self.options, self.dispatcher = func, options, None
+        _PENDING.append(self)
+
+    def __call__(self, *args, **kwargs):
+        return _dispatcher(self)(*args, **kwargs)
+
+    def __getattr__(self, name):
+        if name in ("py_func", "options", "dispatcher"):
+            raise AttributeError(name)
+        return getattr(_dispatcher(self), name)
+
+
+_PENDING: list[LazyKernel] = []
+_NUMBA = None  # the numba module once activated
+
+
+def njit(*args, **options):
+    """Numba's ``njit``: lazy until the first kernel runs, a dispatcher after that."""
+    if args and callable(args[0]) and len(args) == 1 and not options:
+        return njit(**options)(args[0])
+
+    def decorate(func):
+        return _NUMBA.njit(**options)(func) if _NUMBA is not None else LazyKernel(func, options)
+    return decorate
+
+
+def _dispatcher(kernel):
+    activate()
+    return kernel.dispatcher
+
+
+def activate():
+    """Import numba, make every lazy kernel a dispatcher and put it where the modules hold it.
+
+    Numba resolves a kernel's globals when it compiles or loads it, so every module's
+    references to lazy kernels are replaced before any kernel runs.
+    """
+    global _NUMBA, NUMBA_LOAD_OVERLOAD
+    if _NUMBA is not None:
+        return
+    import numba
+    from numba.core import caching
+    NUMBA_LOAD_OVERLOAD = caching.Cache.load_overload
+    load_blas_capsules()
+    load_cached_without_refresh()
+    for kernel in _PENDING:
+        kernel.dispatcher = numba.njit(**kernel.options)(kernel.py_func)
+    for module in list(sys.modules.values()):
+        names = getattr(module, "__dict__", {})
+        for name, value in list(names.items()):
+            if isinstance(value, LazyKernel):
+                names[name] = value.dispatcher
+    _PENDING.clear()
+    _NUMBA = numba
 
 
 def _blas_extension_path():
@@ -86,6 +156,7 @@ def load_blas_capsules() -> bool:
 
 def _load_overload_without_refresh(self, sig, target_context):
     """``Cache.load_overload`` with the runtime initialised instead of the context refreshed."""
+    from numba.core.runtime import nrt
     nrt.rtsys.initialize(target_context)
     with self._guard_against_spurious_io_errors():
         return self._load_overload(sig, target_context)
@@ -93,6 +164,8 @@ def _load_overload_without_refresh(self, sig, target_context):
 
 def load_cached_without_refresh() -> bool:
     """Make numba load cached kernels without its registries; True if this numba allows it."""
+    import numba
+    from numba.core import caching
     if ".".join(numba.__version__.split(".")[:2]) not in REFRESH_FREE_LOAD_VERSIONS:
         return False
     importlib.import_module("numba.cpython.hashing")  # installs the hash secrets' symbols
@@ -100,7 +173,5 @@ def load_cached_without_refresh() -> bool:
     return True
 
 
-load_blas_capsules()
-load_cached_without_refresh()
-
-__all__ = ["njit", "load_blas_capsules", "load_cached_without_refresh", "NUMBA_LOAD_OVERLOAD"]
+__all__ = ["njit", "activate", "load_blas_capsules", "load_cached_without_refresh",
+           "NUMBA_LOAD_OVERLOAD"]
