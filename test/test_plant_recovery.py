@@ -90,16 +90,32 @@ def _stamp_s(msg):
     return msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
 
 
+def _holds_design(msg):
+    """True when a /diagnostics message's commands status holds all of ``DESIGN``."""
+    for status in (msg.status if msg is not None else ()):
+        if status.name.endswith(": commands"):
+            kv = {v.key: v.value for v in status.values}
+            return all(kv.get(f"{c}_held") == v if c == "mode"
+                       else float(kv.get(f"{c}_held", "nan")) == pytest.approx(v)
+                       for c, v in DESIGN.items())
+    return False
+
+
 def _back_to_design(plant):
     """The design command, then 4 s of model time: until an nL sample stamped that late is in.
 
-    Waiting on /clock alone could leave a starved test process with an nL sample from
-    before the command (the samples come at 2 Hz of model time, read in turn with /clock).
+    Model time from the plant's own stamps: the /diagnostics message that first holds the
+    whole design command, then an nL sample 4 s after it. A test process starved of the CPU
+    reads /clock and the samples in turn, late, so its latest /clock can be seconds behind
+    the plant (CI: an nL sample 4 s after that /clock still preceded the re-trim the design
+    command made).
     """
     lis = plant.lis
     for cmd, value in DESIGN.items():
         _send(lis, cmd, value)
-    due_s = lis.clock_s() + 4.0
+    lis.spin_until(lambda: _holds_design(lis.last.get("/diagnostics")), 60.0,
+                   "the design command held", (plant,))
+    due_s = _stamp_s(lis.last["/diagnostics"]) + 4.0
     lis.spin_until(lambda: _stamp_s(lis.last[NL]) >= due_s, 60.0,
                    "an nL sample 4 s after the design command", (plant,))
 
