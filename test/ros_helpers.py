@@ -140,6 +140,10 @@ class Listener:
         for topic, msg_type in topics.items():
             self.node.create_subscription(msg_type, topic, lambda m, t=topic: self._store(t, m),
                                           KEPT if topic in self.all else LATEST)
+        self._now = None  # the newest /clock (``clock_s``)
+        if "/clock" in self.all:  # kept, /clock is read in order: "now" from a reader of the
+            # newest only, else a starved process's "now" is seconds behind the plant's
+            self.node.create_subscription(topics["/clock"], "/clock", self._store_now, LATEST)
         self.pubs = {t: self.node.create_publisher(c, t, QOS)
                      for t, c in (publish or {}).items()}
         self.clients = {}  # service name -> its client (``call``)
@@ -148,6 +152,9 @@ class Listener:
         self.last[topic] = msg
         if topic in self.all:
             self.all[topic].append(msg)
+
+    def _store_now(self, msg):
+        self._now = msg
 
     def spin_until(self, pred, timeout, what="condition", procs=()):
         """Spin until ``pred()``; AssertionError after ``timeout`` s or if a child died."""
@@ -172,10 +179,12 @@ class Listener:
         end, quiet = time.monotonic() + 5.0, time.monotonic() + quiet_s
         while time.monotonic() < min(end, quiet):
             self.last.clear()
+            self._now = None
             self.exe.spin_once(timeout_sec=0.02)
-            if self.last:
+            if self.last or self._now is not None:
                 quiet = time.monotonic() + quiet_s
         self.last.clear()
+        self._now = None
         for kept in self.all.values():
             kept.clear()
 
@@ -229,8 +238,8 @@ class Listener:
             self.node.destroy_client(client)
 
     def clock_s(self):
-        """Latest /clock time (s), -1 before the first."""
-        msg = self.last.get("/clock")
+        """The newest /clock time (s) this process has, -1 before the first."""
+        msg = self._now if "/clock" in self.all else self.last.get("/clock")
         return -1.0 if msg is None else msg.clock.sec + msg.clock.nanosec * 1e-9
 
     def call(self, srv_type, name, request, timeout=20.0, procs=(), resend_s=None):
