@@ -116,14 +116,19 @@ def running_plant(proc, lis):
         stop(proc)
 
 
-def held_value(diagnostics, cmd):
-    """What the commands status of a /diagnostics message holds for ``cmd`` (NaN: not there)."""
+def held_text(diagnostics, cmd):
+    """What the commands status of a /diagnostics message holds for ``cmd`` ("": not there)."""
     for status in (diagnostics.status if diagnostics is not None else ()):
         if status.name.endswith(": commands"):
             for kv in status.values:
                 if kv.key == f"{cmd}_held":
-                    return float(kv.value)
-    return float("nan")
+                    return kv.value
+    return ""
+
+
+def held_value(diagnostics, cmd):
+    """``held_text`` of a numeric command as a float (NaN: not there)."""
+    return float(held_text(diagnostics, cmd) or "nan")
 
 
 class Listener:

@@ -28,7 +28,8 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64, String
 
-from ros_helpers import Listener, child_env, domain, running_plant, start, stop
+from ros_helpers import (Listener, child_env, domain, held_text, held_value, running_plant,
+                         start, stop)
 from vce_ros.engine.definition import load_engine
 from vce_ros.engine.solvers.steady import command_limits
 from vce_ros.runs.runlog import read_messages
@@ -92,13 +93,8 @@ def _stamp_s(msg):
 
 def _holds_design(msg):
     """True when a /diagnostics message's commands status holds all of ``DESIGN``."""
-    for status in (msg.status if msg is not None else ()):
-        if status.name.endswith(": commands"):
-            kv = {v.key: v.value for v in status.values}
-            return all(kv.get(f"{c}_held") == v if c == "mode"
-                       else float(kv.get(f"{c}_held", "nan")) == pytest.approx(v)
-                       for c, v in DESIGN.items())
-    return False
+    return all(held_text(msg, c) == v if c == "mode" else held_value(msg, c) == pytest.approx(v)
+               for c, v in DESIGN.items())
 
 
 def _back_to_design(plant):

@@ -79,16 +79,20 @@ class LazyKernel:
 
 _PENDING: list[LazyKernel] = []
 _NUMBA = None  # the numba module once activated
+# the modules imported whole before this one, which cannot hold a lazy kernel (``activate``
+# does not look in them); those under way (importing this one) can
+_EARLIER = frozenset(name for name, module in sys.modules.items()
+                     if not getattr(getattr(module, "__spec__", None), "_initializing", False))
 
 
 def njit(*args, **options):
-    """Numba's ``njit``: lazy until the first kernel runs, a dispatcher after that."""
-    if args and callable(args[0]) and len(args) == 1 and not options:
-        return njit(**options)(args[0])
+    """Numba's ``njit``: lazy until the first kernel runs, a dispatcher after that.
 
+    ``@njit`` or ``@njit(option=...)``, as numba's.
+    """
     def decorate(func):
         return _NUMBA.njit(**options)(func) if _NUMBA is not None else LazyKernel(func, options)
-    return decorate
+    return decorate(args[0]) if args else decorate
 
 
 def _dispatcher(kernel):
@@ -105,6 +109,7 @@ def activate():
     global _NUMBA, NUMBA_LOAD_OVERLOAD
     if _NUMBA is not None:
         return
+    holders = [m for name, m in sys.modules.items() if name not in _EARLIER]  # before numba's
     import numba
     from numba.core import caching
     NUMBA_LOAD_OVERLOAD = caching.Cache.load_overload
@@ -112,7 +117,7 @@ def activate():
     load_cached_without_refresh()
     for kernel in _PENDING:
         kernel.dispatcher = numba.njit(**kernel.options)(kernel.py_func)
-    for module in list(sys.modules.values()):
+    for module in holders:
         names = getattr(module, "__dict__", {})
         for name, value in list(names.items()):
             if isinstance(value, LazyKernel):

@@ -54,7 +54,7 @@ class Simulation:
     counts the failed steps so far and ``split_steps`` the steps CLM_ImV took in sub-steps.
     ``health`` (a (5, 2) table of deltas, ``engine.health``) holds from the trim on and
     changes with ``set_health``. ``explicit_volumes``: CLM_ImV's volumes by explicit Euler,
-    the paper's update (the E4 paper setting, ``tuning.adaptive.PAPER``).
+    the paper's update (the E4 paper setting, ``tuning.settings.PAPER``).
     """
 
     def __init__(self, engine, solver="improved", step=None, cond=None, volumes=None,
