@@ -196,15 +196,18 @@ def test_unstable_particle_is_a_bad_particle_not_a_crash():
 
 
 def test_cli_tune_json(capsys):
+    """The JSON of a tune without the compass search: the swarm's runs only, its best kept."""
     import json
     code = main(["tune", "--step", "0.01", "--particles", "2", "--iterations", "1",
-                 "--workers", "1", "--no-progress", "--json"])
+                 "--polish-rounds", "0", "--workers", "1", "--no-progress", "--json"])
     out = json.loads(capsys.readouterr().out)
     assert code == 0
     for k in ("step_s", "volumes_m3", "J_untuned", "J_tuned", "wall_s"):
         assert k in out
     assert len(out["volumes_m3"]) == len(VOLUME_LABELS)
     assert out["objective_tuned"] >= out["objective_untuned"]
+    assert (out["polish_rounds"], out["polish_evaluations"], out["polish_moves"]) == (0, 0, 0)
+    assert out["evaluations"] == 2 * (1 + 1)
 
 
 # ---- tuned table -------------------------------------------------------------------------

@@ -89,6 +89,7 @@ def test_volumes_outside_their_range_are_refused_everywhere(volumes):
     (["bench", "--repeats", "1001"], "allowed 1..1000"),
     (["tune", "--step", "0.005", "--particles", "1001"], "--particles 1001: allowed 1..1000"),
     (["tune", "--step", "0.005", "--iterations", "100000"], "allowed 0..10000"),
+    (["tune", "--step", "0.005", "--polish-rounds", "-1"], "--polish-rounds -1: allowed 0..1000"),
     (["batch", "config/studies/fan_wear.yaml", "--workers", "100000", "--out", "{tmp}/t.csv"],
      "1..256"),
     (["linearize", "--sweep", ",".join(["1.2"] * 1001)], "at most 1000 are allowed")])

@@ -200,8 +200,8 @@ def test_steady_not_converged_reports_the_inputs_asked_for():
 
 
 @pytest.mark.parametrize("args,expect", [
-    (["tune", "--step", "0.005", "--particles", "2", "--iterations", "0", "--workers", "1",
-      "--no-progress"], "tuned volumes (m^3)"),
+    (["tune", "--step", "0.005", "--particles", "2", "--iterations", "0", "--polish-rounds",
+      "1", "--workers", "1", "--no-progress"], "tuned volumes (m^3)"),
     (["bench", "--repeats", "1"], "median time of one model step"),
     (["steady", "--solver", "nr", "--fuel-flow", "1.2"], "converged (residual")])
 def test_vce_sim_prints_json_only_with_json(args, expect):

@@ -18,7 +18,7 @@ source's sha256, so an entry of other code is not used), which spares a minute o
 compiling when the suite has compiled the kernels already.
 
 The last test makes the installed package folder read-only (``chattr +i``) and checks that
-the kernels are then compiled into the per-user numba cache (``~/.cache/numba``).
+a kernel is then compiled into the per-user numba cache (``~/.cache/numba``).
 
 Marked ``install`` (runs in the normal suite; ``-m "not install"`` leaves it out).
 """
@@ -189,12 +189,16 @@ def _chattr(flag, root):
 
 
 def test_a_read_only_install_caches_its_kernels_per_user(venv, tmp_path):
-    """With the package folder read-only, the kernels are compiled into ~/.cache/numba.
+    """With the package folder read-only, a kernel is compiled into ~/.cache/numba.
 
-    NR's steady solve is compiled (the cheapest kernels a command runs): before it the
-    cache of ``nr.solve`` is cold, after it warm, read from the per-user folder.
+    The kernel is the first every command runs (``flight_condition``'s free-stream state):
+    before the call its cache is cold, after it warm, read from the per-user folder, and
+    nothing is written beside the installed modules. Where numba puts a kernel's cache is
+    the same for every kernel (its locator, chosen when the kernel is made), so one that
+    compiles in a second stands for all of them; a whole command in a writable install is
+    ``test_installed_package_runs_outside_the_source_tree``.
     """
-    python, bindir, _, _, elsewhere = venv
+    python, _, _, _, elsewhere = venv
     package = pathlib.Path(_run([python, "-c", "import vce_ros, os; print(os.path.dirname("
                                  "vce_ros.__file__))"], elsewhere).strip())
     for pattern in NUMBA_CACHE:  # no seeded cache beside the modules: a cold install
@@ -208,14 +212,19 @@ def test_a_read_only_install_caches_its_kernels_per_user(venv, tmp_path):
         _chattr("-i", package)
         pytest.skip("no chattr +i here (a file system without immutable folders)")
     cached = [python, "-c", "from vce_ros.engine.kernel_cache import is_cached; "
-              "from vce_ros.engine.solvers import nr; print(is_cached(nr.solve))"]
+              "from vce_ros.engine.thermo import atmosphere; "
+              "print(is_cached(atmosphere.free_stream_total))"]
+    compute = [python, "-c", "import json; from vce_ros.engine.thermo.atmosphere import "
+               "flight_condition; print(json.dumps(flight_condition(11000.0, 0.9)))"]
     try:
         before = _run(cached, elsewhere, env=env).strip()
-        steady = json.loads(_run([bindir / "vce_sim", "steady", "--solver", "nr",
-                                  "--fuel-flow", "1.2", "--json"], elsewhere, env=env))
+        p0, t0, pt0, tt0, v0 = json.loads(_run(compute, elsewhere, env=env))
         after = _run(cached, elsewhere, env=env).strip()
     finally:
         assert _chattr("-i", package)
-    assert (before, after) == ("False", "True") and steady["converged"] is True
-    assert list((home / ".cache" / "numba").rglob("nr.solve-*.nbi"))
+    assert (before, after) == ("False", "True")
+    assert p0 == pytest.approx(22632.0, rel=1e-3) and t0 == pytest.approx(216.65, rel=1e-4)
+    assert tt0 > t0 and pt0 > p0 and v0 == pytest.approx(0.9 * (1.4 * 287.05 * t0) ** 0.5,
+                                                           rel=2e-3)
+    assert list((home / ".cache" / "numba").rglob("atmosphere.free_stream_total-*.nbi"))
     assert not [f for pattern in NUMBA_CACHE for f in package.rglob(pattern)]

@@ -14,8 +14,8 @@ JSON_CALLS = {
     "steady": (("steady", "--solver", "nr", "--fuel-flow", "1.588"),),
     "run": (("run", "config/scenarios/e3_fuel_ramp.yaml", "--solver", "nr"),),
     "bench": (("bench", "--repeats", "1"),),
-    "tune": (("tune", "--step", "0.005", "--particles", "2", "--iterations", "0", "--workers",
-              "1", "--no-progress"),),
+    "tune": (("tune", "--step", "0.005", "--particles", "2", "--iterations", "0",
+              "--polish-rounds", "1", "--workers", "1", "--no-progress"),),
     "compare": (("compare", "bags/e2_improved.mcap", "bags/e2_nr.mcap"),),
     "linearize": (("linearize", "--thrust", "50000"),),
 }
@@ -108,6 +108,7 @@ FIELDS = {  # meaning of every key; an automatic list of sub-keys follows unless
         "cos_tuned": "cosine of each co-operating line, tuned volumes",
         "wall_s": "tuning wall time, s", "run_wall_s": "wall time of one 10 s run, s",
         "evaluations": "model runs of the swarm and of the compass search after it",
+        "polish_rounds": "most rounds the compass search was given (--polish-rounds)",
         "polish_evaluations": "model runs of the compass search (``pattern.polish``)",
         "polish_moves": "rounds of the compass search that moved the best point",
         "setting": "`project` or `paper` (--setting)",

@@ -7,6 +7,7 @@ from vce_ros.tools.cluster_args import add_scheduler_arguments, cluster_security
 
 PARTICLES = (1, 1000)  # --particles: the swarm evaluated each iteration
 ITERATIONS = (0, 10000)  # --iterations (the work is particles x (iterations + 1) runs)
+POLISH_ROUNDS = (0, 1000)  # --polish-rounds (each evaluates 2 x 3 volumes' points)
 WORKERS = (1, MAX_WORKERS)  # --workers: local processes
 WEIGHT_MAX = 1e3  # --lag-weight, --nr-weight: J is at most 5, a weight above this is no trade
 
@@ -16,6 +17,9 @@ def add_tune_arguments(t):
     t.add_argument("--step", type=float, required=True, help="s")
     t.add_argument("--particles", type=int, default=adaptive.DEFAULT_PARTICLES)
     t.add_argument("--iterations", type=int, default=adaptive.DEFAULT_ITERATIONS)
+    t.add_argument("--polish-rounds", type=int, default=adaptive.DEFAULT_POLISH_ROUNDS,
+                   help="rounds of the compass search that polishes the swarm's best point "
+                   "(0: none, the swarm's best as it is)")
     t.add_argument("--seed", type=int, default=adaptive.DEFAULT_SEED)
     t.add_argument("--workers", type=int, default=adaptive.DEFAULT_WORKERS,
                    help="processes evaluating the swarm (1: in this process)")
@@ -40,6 +44,7 @@ def run_tune(args):
     """Run the tuning for the parsed arguments; returns the JSON-ready result."""
     for name, value, (low, high) in (("--particles", args.particles, PARTICLES),
                                      ("--iterations", args.iterations, ITERATIONS),
+                                     ("--polish-rounds", args.polish_rounds, POLISH_ROUNDS),
                                      ("--workers", args.workers, WORKERS)):
         if not low <= value <= high:
             raise InputError(f"{name} {value}: allowed {low}..{high}")
@@ -52,4 +57,4 @@ def run_tune(args):
                          workers=args.workers, progress=False if args.no_progress else None,
                          lag_weight=args.lag_weight, nr_weight=args.nr_weight,
                          scheduler=args.scheduler, security=security,
-                         setting=SETTINGS[args.setting])
+                         setting=SETTINGS[args.setting], polish_rounds=args.polish_rounds)

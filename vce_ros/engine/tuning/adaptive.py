@@ -76,6 +76,7 @@ DEFAULT_SEED = 1
 DEFAULT_WORKERS = 2
 POLISH_STEP_LOG10 = 0.02  # the compass search after the swarm: first step, log10 (4.7 %)
 POLISH_MIN_STEP_LOG10 = 5e-4  # and its last (0.12 %)
+DEFAULT_POLISH_ROUNDS = 40  # at most, of the compass search (it ends at its last step first)
 
 
 class ClampedStepWarning(UserWarning):
@@ -228,7 +229,8 @@ def _progress_bar(total, enabled):
 
 def tune(step, particles=DEFAULT_PARTICLES, iterations=DEFAULT_ITERATIONS, seed=DEFAULT_SEED,
          scenario=None, engine_path=None, workers=DEFAULT_WORKERS, progress=None,
-         lag_weight=None, nr_weight=None, scheduler=None, security=None, setting=PROJECT):
+         lag_weight=None, nr_weight=None, scheduler=None, security=None, setting=PROJECT,
+         polish_rounds=DEFAULT_POLISH_ROUNDS):
     """Tune the volumes for ``step`` (s) by PSO on ``scenario`` (default E4) in ``setting``.
 
     Returns a JSON-ready dict: step_s, volumes_m3 (label -> m^3), J_untuned, J_tuned, the
@@ -239,7 +241,8 @@ def tune(step, particles=DEFAULT_PARTICLES, iterations=DEFAULT_ITERATIONS, seed=
     (``workers`` 1), on a local pool of ``workers`` processes or on the Dask cluster at
     ``scheduler`` (``engine.executor``, with the TLS ``security``): the same particles and
     objectives either way. The swarm's best point is then polished by a compass search
-    (``pattern.polish``, evaluated the same way); ``evaluations`` counts both.
+    (``pattern.polish``, evaluated the same way, at most ``polish_rounds`` rounds: 0 takes the
+    swarm's best as it is); ``evaluations`` counts both.
     """
     if not (1e-4 <= step <= 0.1):
         raise InputError(f"step {step!r} s outside the allowed 0.0001..0.1 s")
@@ -272,7 +275,7 @@ def tune(step, particles=DEFAULT_PARTICLES, iterations=DEFAULT_ITERATIONS, seed=
         res = pso.maximize(_evaluate, lower, upper, particles, iterations, seed,
                            initial=np.log10(ref_vol)[None, :], progress=_tick)
         pol = pattern.polish(_evaluate, res.x, res.f, lower, upper, POLISH_STEP_LOG10,
-                             POLISH_MIN_STEP_LOG10)
+                             POLISH_MIN_STEP_LOG10, polish_rounds)
     finally:
         if pool is not None:
             pool.close()
@@ -292,7 +295,8 @@ def tune(step, particles=DEFAULT_PARTICLES, iterations=DEFAULT_ITERATIONS, seed=
            "cos_untuned": untuned["cos"], "cos_tuned": tuned["cos"],
            "wall_s": wall, "run_wall_s": float(np.median(run_walls)),
            "evaluations": res.evaluations + pol.evaluations,
-           "polish_evaluations": pol.evaluations, "polish_moves": pol.moves,
+           "polish_rounds": polish_rounds, "polish_evaluations": pol.evaluations,
+           "polish_moves": pol.moves,
            "particles": particles, "iterations": iterations,
            "lag_weight_per_ms": lag_weight, "nr_weight_per_pct": nr_weight,
            "seed": seed, "scenario": scen.name, "history": res.history,
