@@ -22,6 +22,7 @@ from vce_ros.engine.scenario import Scenario
 from vce_ros.engine.solvers.flowpath import (FAR, PS, PT, S13, S15, S163, S224, S44, S5, S6,
                                              TRACE, TT, W, A_PRLPT, fvabi_areas,
                                              rear_mixer_areas, shaft_powers)
+from vce_ros.engine.solvers import improved_run, nr, volumetric
 from vce_ros.engine.solvers.front_mixer import exit_total
 from vce_ros.engine.solvers.simulation import (Simulation, mixer_deviation_pct, run_scenario)
 from vce_ros.engine.solvers.status import OK, STATUS_TEXT
@@ -185,13 +186,17 @@ def test_failed_step_keeps_the_last_good_state_and_time_goes_on(engine):
     assert np.isfinite(sim.record()["thrust_n"])
 
 
-@pytest.mark.parametrize("solver", ["improved", "conventional"])
+@pytest.mark.parametrize("solver", ["improved", "conventional", "nr"])
 def test_command_arrays_of_any_layout_step_the_same(engine, solver):
-    """Strided command and trace arrays step as C-contiguous ones do.
+    """Strided command and trace arrays step as C-contiguous ones do, and compile nothing.
 
-    The stepper's direct kernel entry (kept after the first call) is for C-contiguous arrays
-    only; strided ones go through numba's dispatcher.
+    The stepper's direct kernel entry (kept after the first call) is for C-contiguous arrays;
+    strided ones are stepped as C-contiguous copies, so that numba does not compile the
+    solver's loop again for their layout (about a minute).
     """
+    kernel = {"improved": improved_run.run_inputs, "conventional": volumetric.run_inputs,
+              "nr": nr.run_inputs}[solver]
+
     def run(layout):
         sim = Simulation(engine, solver, 0.001)
         wf = sim.cond.u[0]
@@ -205,7 +210,10 @@ def test_command_arrays_of_any_layout_step_the_same(engine, solver):
             sim.run_inputs(inputs, rows)
         return sim.state_vector(), rows.copy()
 
-    (x_plain, rows_plain), (x_strided, rows_strided) = run("plain"), run("strided")
+    x_plain, rows_plain = run("plain")
+    compiled = set(kernel.overloads)
+    x_strided, rows_strided = run("strided")
+    assert set(kernel.overloads) == compiled  # no signature for the strided arrays
     assert np.array_equal(x_plain, x_strided) and np.array_equal(rows_plain, rows_strided)
     assert not np.array_equal(x_plain, Simulation(engine, solver, 0.001).state_vector())
 

@@ -26,17 +26,32 @@ def _plain(array) -> bool:
             and array.flags.writeable)
 
 
+def _on_plain_arrays(run, amb, inputs, t0, st, ax, rows):
+    """``run(amb, inputs, t0, st, ax, rows)`` with ``_plain`` command and trace arrays.
+
+    The kernels are compiled (and cached) for one layout, the plain one: a strided, read-only
+    or other-dtype array would have numba compile a solver's whole loop again for its type
+    (about a minute). Such arrays are run as plain copies instead, the trace copied back
+    into ``rows``; the steps are the same.
+    """
+    if _plain(inputs) and _plain(rows):
+        return run(amb, inputs, t0, st, ax, rows)
+    trace = np.zeros(np.shape(rows))
+    result = run(amb, np.array(inputs, dtype=np.float64, order="C"), t0, st, ax, trace)
+    rows[...] = trace
+    return result
+
+
 def _compiled_entry(kernel, args):
-    """The compiled entry of numba ``kernel`` for ``args``, or None when they are not plain.
+    """The compiled entry of numba ``kernel`` for ``args`` (None before it is compiled).
 
     Called directly it skips the dispatcher's typing of every argument on each call (about
     5 us for the ``Model`` tuple, against a CLM_ImV step of 6 us): the stepper calls it for
-    the same ambient, station and aux arrays and ``_plain`` command and trace arrays.
+    the same ambient, station and aux arrays (its command and trace arrays are always
+    ``_plain``: ``_on_plain_arrays``).
     """
     overload = kernel.overloads.get(tuple(kernel.typeof_pyval(a) for a in args))
-    if overload is None or not (_plain(args[2]) and _plain(args[8])):
-        return None
-    return overload.entry_point
+    return None if overload is None else overload.entry_point
 
 
 class NRStepper:
@@ -58,6 +73,10 @@ class NRStepper:
 
     def run_inputs(self, amb, inputs, t0, st, ax, rows):
         """Per-step commands; returns (worst status, last residual, failures, where, 0)."""
+        return _on_plain_arrays(self._run_plain, amb, inputs, t0, st, ax, rows)
+
+    def _run_plain(self, amb, inputs, t0, st, ax, rows):
+        """``run_inputs`` with ``_plain`` arrays."""
         failures = nr.run_inputs(self.model, amb, inputs, self.step_s, t0, self.work, st, ax,
                                  rows)
         return (NOT_CONVERGED if failures else OK), float(rows[-1, -1]), failures, -1, 0
@@ -122,10 +141,13 @@ class VolumetricStepper:
 
         ``split``: steps taken in sub-steps (CLM_ImV only).
         """
+        return _on_plain_arrays(self._run_plain, amb, inputs, t0, st, ax, rows)
+
+    def _run_plain(self, amb, inputs, t0, st, ax, rows):
+        """``run_inputs`` with ``_plain`` arrays, by the kept compiled entry when it is known."""
         args = (self.model, amb, inputs, self.step_s, float(t0), self.work, st, ax, rows)
         known = self._entry
-        if (known[0] is amb and known[1] is st and known[2] is ax and _plain(inputs)
-                and _plain(rows)):
+        if known[0] is amb and known[1] is st and known[2] is ax:
             return known[3](*args)
         result = self._run(*args)
         entry = _compiled_entry(self._run, args)
