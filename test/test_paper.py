@@ -1,9 +1,20 @@
-"""``vce_sim paper --quick``: the experiments E1-E6 rerun on a reduced budget, self-checked."""
+"""``vce_sim paper``: the experiments E1-E6 rerun, self-checked.
+
+CI reruns them on the reduced budget (``--quick``); the full report is the repository's
+``docs/paper``, made by the README's ``vce_sim paper`` command (about a minute), and checked
+here to be this code's (its ``made_with`` fingerprints) and to have passed every check.
+"""
+import copy
 import json
+import pathlib
 import subprocess
 import sys
 
+from vce_ros.engine.definition import load_engine
+from vce_ros.tools import paper_made_with
+
 CLI = [sys.executable, "-m", "vce_ros.tools.cli"]
+REPORT = pathlib.Path(__file__).resolve().parents[1] / "docs" / "paper" / "report.json"
 
 
 def test_paper_quick(tmp_path):
@@ -13,6 +24,7 @@ def test_paper_quick(tmp_path):
     assert proc.returncode == 0, proc.stderr
     rep = json.loads(proc.stdout)
     assert rep["ok"] and rep["quick"]
+    assert paper_made_with.staleness(rep, load_engine()) == []  # made by this code
     assert all(c["ok"] for c in rep["checks"].values()) and len(rep["checks"]) == 5
     assert rep["E1"]["improved"]["max_rel"] <= 5e-6
     assert max(rep["E3"]["improved"].values()) <= 0.01
@@ -43,3 +55,32 @@ def test_paper_quick(tmp_path):
     assert "Table 1" in text and "PASS" in text and "FAIL" not in text
     assert "### Project setting" in text and "### Paper setting" in text
     assert json.loads((out_dir / "report.json").read_text())["ok"] is True
+
+
+def test_the_repositorys_full_report_is_this_codes_and_passed_every_check():
+    """docs/paper (``vce_sim paper docs/paper --overwrite``): current, full, every check passed.
+
+    Regenerate it when the test names a stale fingerprint (the engine, the model code, the
+    report's code or a tuned table changed).
+    """
+    rep = json.loads(REPORT.read_text())
+    assert paper_made_with.staleness(rep, load_engine()) == [], \
+        "docs/paper is stale: run vce_sim paper docs/paper --overwrite"
+    assert rep["quick"] is False and rep["ok"] is True
+    assert len(rep["checks"]) == 5 and all(c["ok"] for c in rep["checks"].values())
+    grid = rep["ImV"]["robustness"]  # the full grid: steps between every two trims, ...
+    per = grid["per_solver"]
+    assert sum(per[s]["cases"] for s in ("nr", "conventional", "improved")) > 500
+    assert per["improved"]["failed_steps"] == per["nr"]["failed_steps"] == 0
+    assert grid["non_finite_outputs"] == 0
+
+
+def test_a_report_of_other_code_or_tables_is_stale():
+    rep = json.loads(REPORT.read_text())
+    for key in ("model_code_sha256", "report_code_sha256", "table_paper_sha256"):
+        other = copy.deepcopy(rep)
+        other["made_with"][key] = "0" * 64
+        assert [text.split()[0] for text in paper_made_with.staleness(other, load_engine())] \
+            == [key]
+    del rep["made_with"]
+    assert paper_made_with.staleness(rep, load_engine())[0].startswith("no made_with")

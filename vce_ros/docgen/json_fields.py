@@ -169,6 +169,8 @@ FIELDS = {  # meaning of every key; an automatic list of sub-keys follows unless
     "paper": {
         "quick": "true with --quick", "engine": "engine name",
         "engine_sha256": "sha256 of the engine file",
+        "made_with": "sha256 fingerprints of what made the report: engine, model code, the "
+                     "report's code, both tuned tables (`tools/paper_made_with.py`)",
         "paper": "the paper's own numbers (keyed by experiment)",
         "E1": "steady sweep against NR (paper Table 1)",
         "E2": "E2 run files, plots, signals and J (Fig. 10/11)",

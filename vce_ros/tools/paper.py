@@ -35,6 +35,7 @@ from vce_ros.runs.runfile import run_to_file
 from vce_ros.tools.compare import compare, plot
 from vce_ros.tools.paper_e4 import PAPER_J, e4, e4_figures, e4_markdown
 from vce_ros.tools.paper_fidelity import fidelity_markdown, fidelity_section, paper_checks
+from vce_ros.tools.paper_made_with import made_with
 from vce_ros.tools.transients import study_engine
 from vce_ros.tools.plots import plt, write_png
 
@@ -350,6 +351,7 @@ def run_paper(outdir, quick=False, engine_path=None, overwrite=False):
     output_dir(outdir, "paper OUTDIR", overwrite)
     engine = load_engine(engine_path)
     rep = {"quick": bool(quick), "engine": engine.name, "engine_sha256": engine.sha256,
+           "made_with": made_with(engine),
            "paper": {k: {str(kk): vv for kk, vv in v.items()} for k, v in PAPER.items()}}
     rep["E1"] = e1(engine, quick)
     rep["E1"]["plot"] = e1_figure(rep["E1"], engine, outdir)

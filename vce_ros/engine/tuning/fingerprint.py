@@ -11,7 +11,8 @@ is stale, ``warn_if_stale`` warns once (``StaleTableWarning``).
 * ``model_fingerprint()``: sha256 of the model code, ``MODEL_CODE`` (the engine packages
   and modules that compute a run and its J), each module's syntax tree without its
   docstrings, so that a comment or a docstring does not make a table stale, a code change
-  does.
+  does (``code_fingerprint``: the same of other modules, as ``vce_sim paper``'s report
+  records its own code's).
 """
 import ast
 import hashlib
@@ -60,15 +61,29 @@ def _modules(entries=MODEL_CODE, base=_ENGINE_DIR):
 
 
 @lru_cache(maxsize=None)
-def model_fingerprint():
-    """sha256 (hex) of the model code's syntax trees without docstrings (module docstring)."""
+def code_fingerprint(entries=MODEL_CODE, base=_ENGINE_DIR):
+    """sha256 (hex) of the syntax trees, without docstrings, of the modules of ``entries``.
+
+    ``entries``: paths under ``base``, of packages (every module in them) or modules.
+    """
     digest = hashlib.sha256()
-    for rel in _modules():
-        with open(os.path.join(_ENGINE_DIR, rel), encoding="utf-8") as fh:
+    for rel in _modules(entries, base):
+        with open(os.path.join(base, rel), encoding="utf-8") as fh:
             tree = _without_docstrings(ast.parse(fh.read()))
         digest.update(rel.replace(os.sep, "/").encode())
         digest.update(ast.dump(tree, include_attributes=False).encode())
     return digest.hexdigest()
+
+
+def model_fingerprint():
+    """sha256 (hex) of the model code, ``MODEL_CODE`` (``code_fingerprint``)."""
+    return code_fingerprint()
+
+
+def stale_keys(recorded, now):
+    """Texts naming each fingerprint of ``now`` (key -> hex) that ``recorded`` does not hold."""
+    return [f"{key} {str(recorded.get(key))[:12]} is not the current {value[:12]}"
+            for key, value in now.items() if recorded.get(key) != value]
 
 
 def engine_fingerprint(engine):
@@ -96,8 +111,7 @@ def staleness(doc, engine=None):
     now = {"model_code_sha256": model_fingerprint()}
     if engine is not None:
         now["engine_sha256"] = engine_fingerprint(engine)
-    return [f"{key} {str(tuned_with.get(key))[:12]} is not the current {value[:12]}"
-            for key, value in now.items() if tuned_with.get(key) != value]
+    return stale_keys(tuned_with, now)
 
 
 def warn_if_stale(path, doc, engine=None):
