@@ -263,9 +263,9 @@ def test_a_signal_under_a_busy_step_loop_ends_cleanly(tmp_path, sig):
     assert len(clocks) > 100 and all(b > a for a, b in zip(clocks, clocks[1:]))
 
 
-# the signalled plants' sample rate: their files (up to some 300 s of model time each) are read
-# whole, message by message, by this process
-MOMENTS_PUBLISH_RATE_HZ = 10.0
+# the signalled plants' sample rate: their files (hundreds of seconds of model time each) are
+# read whole, message by message, by this process (at 10 Hz that took 13 s more of its CPU)
+MOMENTS_PUBLISH_RATE_HZ = 2.0
 
 
 def test_signals_at_random_moments_of_a_start_and_a_run_end_every_plant_cleanly(tmp_path):
