@@ -143,7 +143,7 @@ def test_a_failed_steps_command_ramp_keeps_a_new_geometry_command():
     end is not ramped.
     """
     from vce_ros.engine.solvers.flowpath import N_U, U_MSV, U_WF
-    from vce_ros.engine.solvers.improved_run import ramped_commands
+    from vce_ros.engine.solvers.sub_steps import ramped_commands
     last, new = np.full(N_U, np.nan), np.full(N_U, np.nan)
     last[:U_MSV + 1], new[:U_MSV + 1] = (1.0, 0.17, 0.1, 1.0), (2.0, 0.17, 0.1, 0.0)
     new[U_IGV], last[U_RVABI] = 0.3, 0.1

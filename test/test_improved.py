@@ -405,7 +405,7 @@ def test_an_idle_slam_at_5_ms_goes_through_surge_in_1_ms_sub_steps(engine):
     ``SURGE_STEP_S``, so the surge episode, and the nL t63 through it, is the 1 ms run's
     (within 1 %; taken whole, the 5 ms steps were several per cent late).
     """
-    from vce_ros.engine.solvers.improved_run import SURGE_STEP_S
+    from vce_ros.engine.solvers.sub_steps import SURGE_STEP_S
     from vce_ros.engine.tuning.adaptive import adaptive_lookup
     from vce_ros.engine.tuning.fidelity import t63
     lim = command_limits(engine)["fuel_flow"]

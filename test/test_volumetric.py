@@ -20,6 +20,7 @@ from vce_ros.engine.solvers.simulation import (SETTLE_STEP_S, TRACE, Simulation,
                                                settle_at)
 from vce_ros.engine.solvers.steady import Conditions, command_limits
 from vce_ros.engine.vocabulary import DEFAULT_STEP
+from vce_ros.engine.tuning.fidelity import first_change_time, t63
 from vce_ros.tools.transients import event_scenario
 
 VOLUMETRIC = ("conventional", "improved")
@@ -188,9 +189,10 @@ def _event(engine, solver, step, command, value, fuel, volumes=None):
 
 
 def test_no_row_marked_good_carries_a_nan(engine):
-    """CLM_V at 2 ms with half its volumes, nozzle to its minimum: deep surge, it breaks.
+    """CLM_V at 2 ms with a fifth of its volumes, nozzle to its minimum: deep surge, it breaks.
 
-    (As at 5 ms with its own volumes, a step it no longer takes.)
+    (As at 5 ms with its own volumes, a step it no longer takes; with half of them it now
+    goes through, its steps in surge taken in 1 ms sub-steps.)
 
     The step before the first failure went through with the state finite but the rear
     bypass static pressure NaN; that step is now failed too (NON_FINITE), so every row
@@ -198,11 +200,27 @@ def test_no_row_marked_good_carries_a_nan(engine):
     """
     lo = command_limits(engine)["nozzle_area"][0]
     rows, rec = _event(engine, "conventional", 0.002, "nozzle_area", lo, engine.design_fuel_flow,
-                       engine.conventional_volumes / 2)
+                       engine.conventional_volumes / 5)
     good = rows[:, TRACE.index("status")] == status.OK
     assert rec["failed_steps"] > 0 and good.sum() > 100
     assert np.isfinite(rows[good, 1:TRACE.index("status")]).all()
 
+
+
+def test_a_mode_switch_in_deep_surge_at_2_ms_goes_in_1_ms_sub_steps(engine):
+    """CLM_V's mode switch at design fuel: at 2 ms no failed step, nL's t63 the 1 ms run's.
+
+    The switch surges the fan for seconds; at 2 ms it rang and failed a step. Its steps in
+    surge now go in 1 ms sub-steps.
+    """
+    doc = event_scenario("switch", engine, "mode", fuel=engine.design_fuel_flow,
+                         mode="double_bypass", duration=4.0)
+    runs = {dt: run_scenario(engine, Scenario(doc), "conventional", dt) for dt in (0.001, 0.002)}
+    fine, coarse = runs[0.001], runs[0.002]
+    assert fine.final["failed_steps"] == coarse.final["failed_steps"] == 0
+    assert fine.final["split_steps"] == 0 < coarse.final["split_steps"]
+    t0 = first_change_time(fine.rows)
+    assert t63(coarse.rows, "nl_rpm", t0) == pytest.approx(t63(fine.rows, "nl_rpm", t0), rel=0.01)
 
 
 def test_conventional_model_refuses_steps_above_its_stable_range(engine):

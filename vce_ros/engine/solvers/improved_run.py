@@ -6,17 +6,12 @@ volume pressure by more than ``SPLIT_CHANGE`` of itself, or ends with a compress
 surge line is tried again in sub-steps (``traced_step``); a step that fails even so is traced
 with its status and the state before it restored.
 """
-import math
-
 from vce_ros.engine.jit import njit
-from vce_ros.engine.solvers.flowpath import A_SMCDFS, A_SMFAN, A_SMHPC, U_MSV, trace_into
+from vce_ros.engine.solvers.flowpath import trace_into
 from vce_ros.engine.solvers.improved import step
 from vce_ros.engine.solvers.status import OK
+from vce_ros.engine.solvers.sub_steps import ramped_commands, sub_steps_wanted, surging
 
-MAX_HALVINGS = 4  # a failed step is tried again as up to 2**4 = 16 sub-steps
-# surge is a fast excursion along the past-surge characteristic that the volumes tuned for a
-# coarse step (outside surge) do not follow: a step in surge goes in sub-steps of at most this
-SURGE_STEP_S = 1e-3
 SPLIT_CHANGE = 1.0  # a step moving a volume pressure by more than this (relative) is split
 
 
@@ -28,12 +23,13 @@ def traced_step(model, amb, u, u_prev, dt, t, work, st, ax, row):
     (an accuracy limit: such a step is far outside the linearisation of the implicit update,
     and after a large command step at 20 ms it rings), is tried again from the good state as
     2, 4, ... ``2**MAX_HALVINGS`` sub-steps of the same volumes; so is a step that ends with a
-    compressor past its surge line, in sub-steps of at most ``SURGE_STEP_S`` (``_sub_steps``).
-    Once a try has failed, the sub-steps also take the commands from the last step's
-    ``u_prev`` to ``u`` in equal parts: a command jump the loop cannot take from the last
-    good state at once (from deep surge, say) goes in over the step, as through an actuator
-    as fast as the step. The row then holds the start of the first sub-step. Returns (status,
-    volume index, loop residual, sub-steps: 1 if the step went in one).
+    compressor past its surge line, in sub-steps of at most ``SURGE_STEP_S``
+    (``sub_steps.sub_steps_wanted``). Once a try has failed, the sub-steps also take the
+    commands from the last step's ``u_prev`` to ``u`` in equal parts: a command jump the
+    loop cannot take from the last good state at once (from deep surge, say) goes in over
+    the step, as through an actuator as fast as the step. The row then holds the start of
+    the first sub-step. Returns (status, volume index, loop residual, sub-steps: 1 if the
+    step went in one).
     """
     n, ramp = 1, False
     while True:
@@ -46,47 +42,12 @@ def traced_step(model, amb, u, u_prev, dt, t, work, st, ax, row):
                 status = trace_into(t, u, st, ax, status, err, row)
             if status != OK:
                 break
-        wanted = _sub_steps(status == OK and largest <= SPLIT_CHANGE, _surging(ax), dt, n)
+        wanted = sub_steps_wanted(status == OK and largest <= SPLIT_CHANGE, surging(ax), dt, n)
         if wanted == n:
             return status, which, err, n
         ramp = ramp or status != OK
         _back_to_good(work)
         n = wanted
-
-
-@njit(cache=True, error_model="numpy")
-def ramped_commands(u_from, u_to, frac):
-    """Commands ``frac`` (0..1) of the way from u_from to u_to.
-
-    The MSV target is u_to's, and so is a geometry command that is or was on its schedule
-    (NaN at either end: there is nothing to ramp between).
-    """
-    u = u_to.copy()
-    for j in range(len(u)):
-        if j != U_MSV and not (math.isnan(u_from[j]) or math.isnan(u_to[j])):
-            u[j] = u_from[j] + frac * (u_to[j] - u_from[j])
-    return u
-
-
-@njit(cache=True, error_model="numpy", inline="always")
-def _surging(ax):
-    """True when fan, CDFS or HPC runs past its surge line (a negative surge margin)."""
-    return min(ax[A_SMFAN], ax[A_SMCDFS], ax[A_SMHPC]) < 0.0
-
-
-@njit(cache=True, error_model="numpy")
-def _sub_steps(accepted, surging, dt, n):
-    """Sub-steps the step dt wants after a try in n: n when it stands, else more.
-
-    Twice n when the try was not ``accepted`` (failed, or moved a volume too far); in surge,
-    the fewest of 2, 4, ... for sub-steps of at most ``SURGE_STEP_S``; never above
-    ``2**MAX_HALVINGS``.
-    """
-    wanted = n if accepted else 2 * n
-    if surging:
-        while dt / wanted > SURGE_STEP_S * (1.0 + 1e-9):
-            wanted *= 2
-    return min(wanted, 2 ** MAX_HALVINGS)
 
 
 @njit(cache=True, error_model="numpy", inline="always")

@@ -43,7 +43,7 @@ from vce_ros.engine.components.combustor import heat_release
 from vce_ros.engine.solvers.flowpath import (A_DNH, A_DNL, A_MIXOK, A_MSV, A_WNGV, AMB_PT0, FAR,
                                              PS, PT, S13, S15, S163, S2, S21, S22, S224, S24, S25,
                                              S27, S3, S41, S43, S44, S5, S6, S65, S7, TT, U_ALT,
-                                             U_MSV, U_WF, U_WFAB, W, compression, fvabi_areas,
+                                             U_MSV, U_WF, U_WFAB, W, N_U, compression, fvabi_areas,
                                              hpt_from_volume, lp_turbine, mixer_statics,
                                              nozzle_and_performance,
                                              rear_mixer_areas, reheat_pt65, reheat_volume,
@@ -55,6 +55,7 @@ from vce_ros.engine.components.mixer import (exit_impulse, mix_back_solve, mix_f
 from vce_ros.engine.components.shaft import speed_after, speed_rate
 from vce_ros.engine.components.volume import advance_volume
 from vce_ros.engine.solvers.status import OK, check_volumes, describe_volume_failure
+from vce_ros.engine.solvers.sub_steps import ramped_commands, sub_steps_wanted, surging
 
 class XV(IntEnum):
     """Indices of the CLM_V state vector."""
@@ -254,33 +255,68 @@ def initial_state(st, x_nr, msv):
 class Work(NamedTuple):
     """What a CLM_V run works on, besides the model and the station tables."""
 
-    vols: np.ndarray  # the virtual volumes, m^3 (``VOLUME_LABELS``)
-    x: np.ndarray     # the state (``XV``)
+    vols: np.ndarray    # the virtual volumes, m^3 (``VOLUME_LABELS``)
+    x: np.ndarray       # the state (``XV``)
+    good: np.ndarray    # the last good state
+    u_last: np.ndarray  # the commands of the last step (NaN: none yet)
 
 
 def new_work(vols, x):
     """A run's arrays for volumes ``vols`` (m^3) from the state x (used in place)."""
-    return Work(np.asarray(vols, dtype=float), x)
+    return Work(np.asarray(vols, dtype=float), x, x.copy(), np.full(N_U, np.nan))
+
+
+@njit(cache=True, error_model="numpy")
+def traced_step(model, amb, u, u_prev, dt, t, work, st, ax, row):
+    """One step dt from the last good state ``work.good`` (= x), traced into ``row`` at t.
+
+    As CLM_ImV's (``improved_run.traced_step``): a step that fails is tried again from the
+    good state as 2, 4, ... ``2**MAX_HALVINGS`` sub-steps, and once a try has failed the
+    sub-steps take the commands from ``u_prev`` to ``u`` in equal parts; a step that ends
+    with a compressor past its surge line goes in sub-steps of at most ``SURGE_STEP_S``
+    (``sub_steps``). The row then holds the start of the first sub-step. Returns (status,
+    volume index, sub-steps: 1 if the step went in one).
+    """
+    x, n, ramp = work.x, 1, False
+    while True:
+        for k in range(n):
+            u_k = ramped_commands(u_prev, u, (k + 1) / n) if ramp else u
+            status, which = step(model, amb, u_k, work.vols, dt / n, x, st, ax)
+            if k == 0 or status != OK:
+                status = trace_into(t, u, st, ax, status, 0.0, row)
+            if status != OK:
+                break
+        wanted = sub_steps_wanted(status == OK, surging(ax), dt, n)
+        if wanted == n:
+            return status, which, n
+        ramp = ramp or status != OK
+        x[:] = work.good
+        n = wanted
 
 
 @njit(cache=True, error_model="numpy")
 def run_inputs(model, amb, inputs, dt, t0, work, st, ax, rows):
     """Transient over the rows of ``inputs`` (per-step commands); traces into ``rows``.
 
-    A failed step is traced with its status, then the last good state is restored and
-    the run goes on. Returns (worst status, 0.0, failed steps, volume of the first failure,
-    0: CLM_V, the paper's baseline, never splits a step).
+    A step that fails even in sub-steps (``traced_step``) is traced with its status, then
+    the last good state is restored and the run goes on. ``work.u_last``: the commands of
+    the step before the first (NaN: none); left at the last row's. Returns (worst status,
+    0.0, failed steps, volume of the first failure, steps that needed sub-steps).
     """
-    x = work.x
-    good = x.copy()
-    worst, failures, where = OK, 0, -1
+    x, good, u_last = work.x, work.good, work.u_last
+    good[:] = x
+    worst, failures, where, split = OK, 0, -1, 0
     for i in range(inputs.shape[0]):
-        status, which = step(model, amb, inputs[i], work.vols, dt, x, st, ax)
-        status = trace_into(t0 + i * dt, inputs[i], st, ax, status, 0.0, rows[i])
+        u_prev = inputs[i - 1] if i > 0 else (u_last if u_last[0] == u_last[0] else inputs[0])
+        status, which, n = traced_step(model, amb, inputs[i], u_prev, dt, t0 + i * dt, work,
+                                       st, ax, rows[i])
         if status != OK:
             where = which if failures == 0 else where
             failures += 1
             worst = max(worst, status)
             x[:] = good
+        split += status == OK and n > 1
         good[:] = x
-    return worst, 0.0, failures, where, 0
+    if inputs.shape[0]:
+        u_last[:] = inputs[inputs.shape[0] - 1]
+    return worst, 0.0, failures, where, split
