@@ -73,21 +73,31 @@ def _leaving(st, w, s):
     return w * gas.h(st[s, TT], st[s, FAR])
 
 
-# solver -> [(label, index of its pressure in the state (temperature next), station whose
-# fuel-air ratio it holds (None: air), net inflow of mass (prm, st, ax, u) -> kg/s, of
-# energy -> W, None: not audited)]
+def _mass_ii(prm, st, ax, u):
+    return _core_air(prm, st, ax, u) - st[S41, W]
+
+
+def _mass_iii(prm, st, ax, u):
+    return st[S43, W] - st[S44, W]
+
+
+def _energy_iii(prm, st, ax, u):
+    return _enthalpy_flow(st, S43) - _enthalpy_flow(st, S44)
+
+
+def _mass_v(prm, st, ax, u):
+    return st[S65, W] + u[U_WFAB] - st[S8, W]
+
+
+# solver -> [(label, index of its pressure in the state (temperature next; None: stores
+# nothing), station whose fuel-air ratio it holds (None: air), net inflow of mass (prm, st,
+# ax, u) -> kg/s, of energy -> W)]
+_IMV = [("II", X.P_II, S41, _mass_ii, _energy_ii), ("III", X.P_III, S44, _mass_iii, _energy_iii),
+        ("V", X.P_V, S7, _mass_v, _energy_v)]
 VOLUMES = {
-    "improved": [
-        ("II", X.P_II, S41, lambda p, st, ax, u: _core_air(p, st, ax, u) - st[S41, W],
-         _energy_ii),
-        ("III", X.P_III, S44, lambda p, st, ax, u: st[S43, W] - st[S44, W],
-         lambda p, st, ax, u: _enthalpy_flow(st, S43) - _enthalpy_flow(st, S44)),
-        ("V", X.P_V, S7, lambda p, st, ax, u: st[S65, W] + u[U_WFAB] - st[S8, W], _energy_v)],
-    "nr": [  # no volumes: what enters each of CLM_ImV's volumes' places leaves it (stored 0)
-        ("II", None, S41, lambda p, st, ax, u: _core_air(p, st, ax, u) - st[S41, W], _energy_ii),
-        ("III", None, S44, lambda p, st, ax, u: st[S43, W] - st[S44, W],
-         lambda p, st, ax, u: _enthalpy_flow(st, S43) - _enthalpy_flow(st, S44)),
-        ("V", None, S7, lambda p, st, ax, u: st[S65, W] + u[U_WFAB] - st[S8, W], _energy_v)],
+    "improved": _IMV,
+    # no volumes: what enters each of CLM_ImV's volumes' places leaves it (stored 0)
+    "nr": [(label, None, s, mass, energy) for label, _, s, mass, energy in _IMV],
     "conventional": [
         ("I,s", XV.PIS, None, lambda p, st, ax, u: st[S2, W] - st[S24, W] - st[S13, W],
          lambda p, st, ax, u: (st[S2, W] * gas.h(st[S21, TT], 0.0)
@@ -95,14 +105,11 @@ VOLUMES = {
         ("I,d", XV.PID, None, lambda p, st, ax, u: st[S27, W] - st[S224, W],
          lambda p, st, ax, u: (st[S27, W] * gas.h(st[S24, TT], 0.0)
                                - _enthalpy_flow(st, S224))),
-        ("II", XV.P2, S41, lambda p, st, ax, u: _core_air(p, st, ax, u) - st[S41, W],
-         _energy_ii),
-        ("III", XV.P3, S44, lambda p, st, ax, u: st[S43, W] - st[S44, W],
-         lambda p, st, ax, u: _enthalpy_flow(st, S43) - _enthalpy_flow(st, S44)),
+        ("II", XV.P2, S41, _mass_ii, _energy_ii),
+        ("III", XV.P3, S44, _mass_iii, _energy_iii),
         ("IV", XV.P4, S6, lambda p, st, ax, u: st[S5, W] - st[S6, W],
          lambda p, st, ax, u: _enthalpy_flow(st, S5) - _enthalpy_flow(st, S6)),
-        ("V", XV.P5, S7, lambda p, st, ax, u: st[S65, W] + u[U_WFAB] - st[S8, W],
-         lambda p, st, ax, u: _energy_v(p, st, ax, u, (S65,)))],
+        ("V", XV.P5, S7, _mass_v, lambda p, st, ax, u: _energy_v(p, st, ax, u, (S65,)))],
 }
 
 
@@ -125,9 +132,8 @@ def _stored(volumes, x, sizes, st):
 
 
 def _nets(volumes, prm, st, ax, u):
-    """[(net mass inflow kg/s, net energy inflow W, NaN when not audited)] of each volume."""
-    return [(mass(prm, st, ax, u), np.nan if energy is None else energy(prm, st, ax, u))
-            for *_, mass, energy in volumes]
+    """[(net mass inflow kg/s, net energy inflow W)] of each volume."""
+    return [(mass(prm, st, ax, u), energy(prm, st, ax, u)) for *_, mass, energy in volumes]
 
 
 def _balance(change, net, dt, volumes, scale, column):
@@ -172,6 +178,5 @@ def audit(engine, scenario, solver, step):
            "composition_energy_of_fuel_heat": float(relabelled[1]) / fuel_heat}
     for end, net in (("start", nets), ("end", nets[1:])):
         out[f"mass_flows_at_{end}"] = _balance(change, net, dt, volumes, through, 0)
-        if not np.isnan(net[:, :, 1]).any():
-            out[f"energy_flows_at_{end}"] = _balance(change, net, dt, volumes, fuel_heat, 1)
+        out[f"energy_flows_at_{end}"] = _balance(change, net, dt, volumes, fuel_heat, 1)
     return out

@@ -10,7 +10,8 @@ from vce_ros.engine.jit import njit
 from vce_ros.engine.solvers.flowpath import trace_into
 from vce_ros.engine.solvers.improved import step
 from vce_ros.engine.solvers.status import OK
-from vce_ros.engine.solvers.sub_steps import ramped_commands, sub_steps_wanted, surging
+from vce_ros.engine.solvers.sub_steps import (previous_commands, ramped_commands,
+                                              sub_steps_wanted, surging)
 
 SPLIT_CHANGE = 1.0  # a step moving a volume pressure by more than this (relative) is split
 
@@ -71,7 +72,7 @@ def run_inputs(model, amb, inputs, dt, t0, work, st, ax, rows):
     work.good[:] = work.x
     worst, err, failures, where, split = OK, 0.0, 0, -1, 0
     for i in range(inputs.shape[0]):
-        u_prev = inputs[i - 1] if i > 0 else (u_last if u_last[0] == u_last[0] else inputs[0])
+        u_prev = previous_commands(inputs, i, u_last)
         status, which, err, n = traced_step(model, amb, inputs[i], u_prev, dt, t0 + i * dt,
                                             work, st, ax, rows[i])
         if status == OK:

@@ -34,6 +34,18 @@ def ramped_commands(u_from, u_to, frac):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
+def previous_commands(inputs, i, u_last):
+    """The commands of the step before row i of ``inputs``.
+
+    Row i - 1; before the first row ``u_last``, the last run's last row (NaN: none, then
+    row 0's).
+    """
+    if i > 0:
+        return inputs[i - 1]
+    return u_last if u_last[0] == u_last[0] else inputs[0]
+
+
+@njit(cache=True, error_model="numpy", inline="always")
 def surging(ax):
     """True when fan, CDFS or HPC runs past its surge line (a negative surge margin)."""
     return min(ax[A_SMFAN], ax[A_SMCDFS], ax[A_SMHPC]) < 0.0

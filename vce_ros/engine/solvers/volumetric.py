@@ -43,7 +43,7 @@ from vce_ros.engine.components.combustor import heat_release
 from vce_ros.engine.solvers.flowpath import (A_DNH, A_DNL, A_MIXOK, A_MSV, A_WNGV, AMB_PT0, FAR,
                                              PS, PT, S13, S15, S163, S2, S21, S22, S224, S24, S25,
                                              S27, S3, S41, S43, S44, S5, S6, S65, S7, TT, U_ALT,
-                                             U_MSV, U_WF, U_WFAB, W, N_U, compression, fvabi_areas,
+                                             N_U, U_MSV, U_WF, U_WFAB, W, compression, fvabi_areas,
                                              hpt_from_volume, lp_turbine, mixer_statics,
                                              nozzle_and_performance,
                                              rear_mixer_areas, reheat_pt65, reheat_volume,
@@ -55,7 +55,8 @@ from vce_ros.engine.components.mixer import (exit_impulse, mix_back_solve, mix_f
 from vce_ros.engine.components.shaft import speed_after, speed_rate
 from vce_ros.engine.components.volume import advance_volume
 from vce_ros.engine.solvers.status import OK, check_volumes, describe_volume_failure
-from vce_ros.engine.solvers.sub_steps import ramped_commands, sub_steps_wanted, surging
+from vce_ros.engine.solvers.sub_steps import (previous_commands, ramped_commands,
+                                              sub_steps_wanted, surging)
 
 class XV(IntEnum):
     """Indices of the CLM_V state vector."""
@@ -307,7 +308,7 @@ def run_inputs(model, amb, inputs, dt, t0, work, st, ax, rows):
     good[:] = x
     worst, failures, where, split = OK, 0, -1, 0
     for i in range(inputs.shape[0]):
-        u_prev = inputs[i - 1] if i > 0 else (u_last if u_last[0] == u_last[0] else inputs[0])
+        u_prev = previous_commands(inputs, i, u_last)
         status, which, n = traced_step(model, amb, inputs[i], u_prev, dt, t0 + i * dt, work,
                                        st, ax, rows[i])
         if status != OK:
