@@ -257,6 +257,9 @@ def plant(request, tmp_path_factory, probe):
                                      for p in probe.pubs.values()), 10.0, "command subscribers")
         probe.spin_for(0.3)  # drop anything still in flight from a previous plant
         probe.stamps.clear()
+        # a /diagnostics of the previous plant delivered late can still be the latest one
+        probe.wait_diag(lambda d: d.get("loop", (0, "", {}))[2].get("solver") == solver,
+                        20.0, f"/diagnostics of the {solver} plant")
         yield proc
     finally:
         stop(proc)
