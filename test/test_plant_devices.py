@@ -74,6 +74,19 @@ def _commands(plant):
         kv.key: kv.value for kv in status.values}
 
 
+def _actuator_after(plant, dt):
+    """The fuel actuator's first sample stamped dt s of model time after the latest /diagnostics.
+
+    From the plant's own stamps: a test process starved of the CPU reads the kept samples in
+    turn, so its latest one can be older than its newest /clock.
+    """
+    lis = plant.lis
+    due_s = _stamp(lis.last["/diagnostics"]) + dt
+    lis.spin_until(lambda: _stamp(lis.last[ACT_WF]) >= due_s, 60.0,
+                   f"a fuel actuator sample {dt:g} s after the diagnostics", (plant,))
+    return lis.last[ACT_WF]
+
+
 def _wait_commands(plant, pred, what):
     plant.lis.spin_until(lambda: "/diagnostics" in plant.lis.last and pred(_commands(plant)[1]),
                          30.0, what, (plant,))
@@ -119,8 +132,7 @@ def test_saturate_clamps_and_counts_reject_refuses(plant):
     high = command_limits(ENGINE)["fuel_flow"][1]
     assert kv["fuel_flow_held"] == f"{high}" and kv["fuel_flow_rejected"] == "0"
     assert "clamped to 1.8 kg/s" in kv["fuel_flow_last_saturation"] and level == 1
-    _wait(plant, 0.5)
-    assert lis.last[ACT_WF].vector.y == high
+    assert _actuator_after(plant, 0.5).vector.y == high
     assert lis.set_parameter(NODE, "command_policy", "reject").successful
     _send(plant, "fuel_flow", 99.0)
     _wait_commands(plant, lambda kv: kv["fuel_flow_rejected"] == "1", "a rejection")
@@ -148,8 +160,8 @@ def test_watchdog_goes_to_safe_fuel_reports_once_and_clears(plant):
     _wait_commands(plant, lambda kv: kv["watchdog"].startswith("tripped"), "the trip")
     level, kv = _commands(plant)
     assert level == 1 and kv["watchdog_trips"] == "1" and kv["fuel_flow_held"] == "1.2"
-    _wait(plant, 1.0)
-    assert lis.last[ACT_WF].vector.y == 1.2 and lis.last[ACT_WF].vector.x == pytest.approx(1.2)
+    actuator = _actuator_after(plant, 1.0)
+    assert actuator.vector.y == 1.2 and actuator.vector.x == pytest.approx(1.2)
     _send(plant, "fuel_flow", WF)
     _wait_commands(plant, lambda kv: kv["watchdog"] == "armed", "the clearing")
     assert lis.set_parameter(NODE, "command_timeout_s", 0.0).successful
