@@ -1,21 +1,42 @@
 #!/usr/bin/env bash
 # Create .venv (Python 3.11), install vce_ros with its run and test dependencies, compile the
 # package's bytecode and the numba kernels every executable runs (vce_sim warmup: about a minute a solver on a cold
-# cache, nothing once cached). pip runs again only when the requirements or the package's
+# cache, nothing once cached). The install runs again only when the requirements or the package's
 # metadata changed (.venv/setup.stamp holds their hash). Quiet on success but for the
-# warm-up's lines; on failure the pip log is printed.
+# warm-up's lines; on failure the installers' log is printed.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 PY=${PYTHON:-python3.11}
 command -v "$PY" >/dev/null || PY=python3
 [ -x .venv/bin/python ] || "$PY" -m venv .venv
 stamp=$(cat requirements.txt requirements-test.txt setup.py setup.cfg package.xml | sha256sum)
+
+# uv installs the same packages as pip from the same sources in under half the time (it
+# fetches and unpacks in parallel): pip's index, extra indexes, find-links and constraints
+# (`pip config list`, PIP_* variables included; scripts/pip_sources.py) are handed to it.
+# Where uv cannot be had or fails, pip does the install.
+install_with_uv() {
+  .venv/bin/python -m pip install -q uv || return 1
+  local listed sources=()
+  listed=$(.venv/bin/python -m pip config list | .venv/bin/python scripts/pip_sources.py) ||
+    return 1
+  [ -z "$listed" ] || mapfile -t sources <<<"$listed"
+  UV_LINK_MODE=copy .venv/bin/python -m uv pip install -q --python .venv/bin/python \
+    "${sources[@]}" -r requirements-test.txt -e .
+}
+
+install_with_pip() {
+  .venv/bin/python -m pip install -q --upgrade pip &&
+    .venv/bin/python -m pip install -q --no-compile -r requirements-test.txt &&
+    .venv/bin/python -m pip install -q -e .
+}
+
 if [ "$(cat .venv/setup.stamp 2>/dev/null)" != "$stamp" ]; then
   log=$(mktemp)
-  if ! { .venv/bin/python -m pip install -q --upgrade pip &&
-         .venv/bin/python -m pip install -q --no-compile -r requirements-test.txt &&
-         .venv/bin/python -m pip install -q -e . ; } >"$log" 2>&1; then
-    grep -v "is ignored" "$log"; rm -f "$log"; exit 1
+  if ! install_with_uv >"$log" 2>&1; then
+    if ! install_with_pip >>"$log" 2>&1; then
+      grep -v "is ignored" "$log"; rm -f "$log"; exit 1
+    fi
   fi
   rm -f "$log"
   # pip compiles no module (the packages' tens of thousands of files took half its time):

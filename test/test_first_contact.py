@@ -7,7 +7,9 @@
   ``--wait-s`` with one line and exit code 1; a bad ``--wait-s`` is exit 2 and one line;
 - ``PlantWait`` (the players' wait) and ``claim_domain`` (the demo's domain) without ROS;
 - the executables' packages start numpy's OpenBLAS with one thread (no spinning thread a
-  core), unless the user set ``OPENBLAS_NUM_THREADS``.
+  core), unless the user set ``OPENBLAS_NUM_THREADS``;
+- a node's messages load their type supports without ROS's code generator, and still go
+  through a publisher, a subscription and CDR serialisation.
 """
 import json
 import os
@@ -63,6 +65,39 @@ def test_executables_start_one_blas_thread_unless_asked(package, asked, threads)
                          capture_output=True, text=True, timeout=120)
     assert out.returncode == 0, out.stderr[-2000:]
     assert out.stdout.split()[-2:] == threads.split()
+
+
+TYPE_SUPPORT = """
+import sys
+import vce_ros.nodes
+import rclpy
+from rclpy.serialization import deserialize_message, serialize_message
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64
+rclpy.init()
+node = rclpy.create_node("type_support_probe")
+got = []
+node.create_subscription(Float64, "probe", got.append, 10)
+pub = node.create_publisher(Float64, "probe", 10)
+for _ in range(200):
+    pub.publish(Float64(data=1.5))
+    rclpy.spin_once(node, timeout_sec=0.02)
+    if got:
+        break
+msg = JointState(name=["nL"], position=[1.0], velocity=[2.0])
+back = deserialize_message(serialize_message(msg), JointState)
+print(sorted(m for m in sys.modules if m.startswith("rosidl_generator_py")), got[0].data,
+      back.name, list(back.velocity))
+"""
+
+
+def test_nodes_load_message_type_supports_without_the_code_generator():
+    env = dict(os.environ, ROS_DOMAIN_ID=str(domain(112)))
+    out = subprocess.run([sys.executable, "-c", TYPE_SUPPORT], env=env, capture_output=True,
+                         text=True, timeout=120)
+    assert out.returncode == 0, out.stderr[-2000:]
+    modules = "['rosidl_generator_py', 'rosidl_generator_py.import_type_support_impl']"
+    assert out.stdout.split("\n")[0] == f"{modules} 1.5 ['nL'] [2.0]"
 
 
 def test_help_loads_no_numba():
