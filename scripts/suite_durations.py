@@ -11,7 +11,9 @@ For each test file it gives:
   counts in the first test that takes it);
 - ``cpu_s``: the CPU time (user + system) the worker spent while they ran, and that of the
   processes they started and waited for (``RUSAGE_CHILDREN``: a process nobody waited for, or
-  a grandchild its parent did not wait for, is not counted).
+  a grandchild its parent did not wait for, is not counted);
+- ``worker_cpu_s``: the worker's own share of ``cpu_s`` (the tests' in-process work: their
+  listeners, readers, fuzzing), the rest being their processes'.
 
 Files are sorted by CPU time, with the totals and the run's own wall time. On two cores the
 suite is CPU-bound: the CPU column is where a cut shows; the wall column shows which file a
@@ -52,14 +54,15 @@ def pytest_runtest_protocol(item, nextitem):
     if folder:
         own1, kids1 = _cpu_s()
         record = {"file": item.nodeid.split("::")[0], "wall_s": time.monotonic() - t0,
-                  "cpu_s": own1 - own0 + kids1 - kids0}
+                  "cpu_s": own1 - own0 + kids1 - kids0, "worker_cpu_s": own1 - own0}
         with open(Path(folder) / f"{os.getpid()}.jsonl", "a") as f:
             f.write(json.dumps(record) + "\n")
 
 
 def by_file(folder):
-    """{file: {"tests", "wall_s", "cpu_s"}} of the records in ``folder``, by CPU time."""
-    files = collections.defaultdict(lambda: {"tests": 0, "wall_s": 0.0, "cpu_s": 0.0})
+    """{file: {"tests", "wall_s", "cpu_s", "worker_cpu_s"}} of ``folder``'s records, by CPU."""
+    files = collections.defaultdict(lambda: {"tests": 0, "wall_s": 0.0, "cpu_s": 0.0,
+                                             "worker_cpu_s": 0.0})
     for path in Path(folder).glob("*.jsonl"):
         for line in path.read_text().splitlines():
             record = json.loads(line)
@@ -67,6 +70,7 @@ def by_file(folder):
             row["tests"] += 1
             row["wall_s"] += record["wall_s"]
             row["cpu_s"] += record["cpu_s"]
+            row["worker_cpu_s"] += record["worker_cpu_s"]
     return dict(sorted(files.items(), key=lambda kv: -kv[1]["cpu_s"]))
 
 
@@ -99,16 +103,18 @@ def main():
         code, wall_s = run_suite(opts.workers, pytest_args, folder)
         files = by_file(folder)
     totals = {"tests": sum(r["tests"] for r in files.values()),
-              "cpu_s": sum(r["cpu_s"] for r in files.values()), "wall_s": wall_s,
+              "cpu_s": sum(r["cpu_s"] for r in files.values()),
+              "worker_cpu_s": sum(r["worker_cpu_s"] for r in files.values()), "wall_s": wall_s,
               "pytest_exit_code": code}
     if opts.json:
         print(json.dumps({"files": files, "totals": totals}, indent=1))
     else:
-        print(f"\n{'file':44s} {'tests':>5s} {'wall s':>8s} {'cpu s':>8s}")
+        print(f"\n{'file':44s} {'tests':>5s} {'wall s':>8s} {'cpu s':>8s} {'worker':>8s}")
         for name, row in files.items():
-            print(f"{name:44s} {row['tests']:5d} {row['wall_s']:8.1f} {row['cpu_s']:8.1f}")
+            print(f"{name:44s} {row['tests']:5d} {row['wall_s']:8.1f} {row['cpu_s']:8.1f} "
+                  f"{row['worker_cpu_s']:8.1f}")
         print(f"{'all':44s} {totals['tests']:5d} {wall_s:8.1f} {totals['cpu_s']:8.1f} "
-              "(wall: the run's own)")
+              f"{totals['worker_cpu_s']:8.1f} (wall: the run's own)")
     return code
 
 

@@ -216,21 +216,26 @@ def _anon_rss_kb(pid):
 
 
 def test_memory_is_flat_while_recording_as_fast_as_possible(tmp_path):
-    """Anonymous RSS after 60 s of model time vs after 600 s (rtf 0, recording, all topics)."""
+    """Anonymous RSS after 180-300 s of model time vs after 480-600 s (rtf 0, recording).
+
+    The first minutes settle the allocator's and DDS's buffers: on a loaded host they grew by
+    up to 1.2 MB over them, in steps of some hundred kB, then stayed. A leak of 22 bytes a
+    recorded message (77 topics at 2 Hz) adds the 1 MB allowed between the two windows.
+    """
     proc = start(tmp_path, "fast", "vce_plant", domain(58), params=(
         "clock:=sim", "real_time_factor:=0.0", "publish_rate:=2.0",
         f"record:={tmp_path / 'fast.mcap'}"))
     lis = Listener(domain(58), {"/clock": Clock}, name="memory_probe")
     try:
-        samples = []
+        samples = {}
         for model_s in range(60, 601, 60):
             lis.spin_until(lambda: lis.clock_s() >= model_s, 300.0, f"model time {model_s} s",
                            (proc,))
-            samples.append(_anon_rss_kb(proc.pid))
+            samples[model_s] = _anon_rss_kb(proc.pid)
     finally:
         lis.close()
         stop(proc)
-    growth_kb = min(samples[-3:]) - max(samples[:3])
+    growth_kb = min(samples[t] for t in (480, 540, 600)) - max(samples[t] for t in (180, 240, 300))
     assert growth_kb < 1024, samples
     assert "Traceback" not in proc.log_path.read_text()
 
