@@ -381,7 +381,7 @@ def pack_maps(maps):
 # views: each would be a reference that numba counts wherever a branch follows.
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def _layout(p):
     """(Ns, Nb, index of the speed axis, of the second axis, of the first table, table size)."""
     ns = int(p[0])
@@ -389,7 +389,7 @@ def _layout(p):
     return ns, nb, PACK_HEAD, PACK_HEAD + ns, PACK_HEAD + ns + nb, ns * nb
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def _cell(p, o, n, v):
     """Index i of the cell [x[i], x[i+1]] of axis (o, n) holding v (v already clamped)."""
     lo = 0
@@ -403,7 +403,7 @@ def _cell(p, o, n, v):
     return lo
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def _slope_coef(xm, x0, xp, first, last):
     """Coefficients (a, b, c) of the slope at a node x0 on f[k-1], f[k], f[k+1].
 
@@ -424,7 +424,7 @@ def _slope_coef(xm, x0, xp, first, last):
     return a, -(a + c), c
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def _hermite_weights(p, o, n, i, t):
     """Hermite weights on nodes i-1, i, i+1, i+2 at fraction t of cell i of axis (o, n)."""
     im = i - 1 if i > 0 else 0
@@ -449,14 +449,14 @@ def _hermite_weights(p, o, n, i, t):
     return wm, w0, w1, w2
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def _weights(p, o, n, v):
     """Cell index i and the Hermite weights on nodes i-1, i, i+1, i+2 for position v."""
     i = _cell(p, o, n, v)
     return i, _hermite_weights(p, o, n, i, (v - p[o + i]) / (p[o + i + 1] - p[o + i]))
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def _clamp(p, o, n, v):
     """Clamp v to the axis (o, n); returns (v, flag) with flag 1.0 if clamped or NaN."""
     lo = p[o]
@@ -473,7 +473,7 @@ def _clamp(p, o, n, v):
     return v, flag
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def _eval(p, o, n0, n1, i, a, j, b):
     """Separable 4x4 weighted sum of the (n0, n1) table at o around cell (i, j).
 
@@ -496,7 +496,7 @@ def _eval(p, o, n0, n1, i, a, j, b):
     return a0 * s0 + a1 * s1 + a2 * s2 + a3 * s3
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def _col(p, o, n0, n1, i, a, j):
     """Column j of the (n0, n1) table at o interpolated along speed (weights a) at cell i."""
     a0, a1, a2, a3 = a
@@ -506,7 +506,7 @@ def _col(p, o, n0, n1, i, a, j):
             + a3 * p[o + ip * n1 + j])
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def _grid_point(p, nc, x):
     """Where (nc, x), both clamped to the axes, falls in the packed map ``p``.
 
@@ -534,7 +534,7 @@ def compressor_lookup(p, nc, beta):
     return wc, pr, eta, off
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def _beta_on_line(p, o_b, o_pr, ns, nb, i, a, pr):
     """Beta cell j, fraction t in it, beta and offmap on the speed line of weights (i, a*).
 
@@ -661,7 +661,7 @@ def compressor_on_line(p, nc, pr):
     return beta, wc, pr_beta, eta, wcs, prs, max(off, off_line)
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def surge_margin(wc_surge, pr_surge, wc, pr):
     """Surge margin SM = (PR_surge / Wc_surge) / (pr / wc) - 1."""
     return (pr_surge / wc_surge) * wc / pr - 1.0
