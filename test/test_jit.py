@@ -1,7 +1,9 @@
 """engine.jit: a cheaper numba start that computes what numba's own start computes.
 
 numba starts without scipy.linalg's package init, and its BLAS still works; cached kernels
-load without numba's registries and give what numba's own load gives.
+load without numba's registries and without parsing their bitcode and give what numba's own
+load gives; the symbols read from their machine code are those of their bitcode, and a new
+kernel that calls one links it in.
 
 Each case runs in a fresh interpreter (what a node or ``vce_sim`` start is), since a module
 imported by this test process would already be in ``sys.modules``.
@@ -9,6 +11,8 @@ imported by this test process would already be in ``sys.modules``.
 import json
 import subprocess
 import sys
+
+import pytest
 
 STEADY = """
 import json, sys
@@ -42,11 +46,12 @@ print(json.dumps({"numba": dot(a, b).tolist(), "numpy": (a @ b).tolist(),
 
 LOADS = """
 import json, sys
-from numba.core import caching
+from numba.core import caching, codegen
 from vce_ros.engine import jit
 jit.activate()  # numba and its kernels now (activated lazily, it would be at the first solve)
 if sys.argv[1] == "numba":
     caching.Cache.load_overload = jit.NUMBA_LOAD_OVERLOAD
+    codegen.CPUCodeLibrary._unserialize = classmethod(jit.NUMBA_UNSERIALIZE)
 from vce_ros.engine.definition import load_engine
 from vce_ros.engine.solvers.simulation import steady_record
 from vce_ros.engine.solvers.steady import Conditions
@@ -56,6 +61,45 @@ print(json.dumps({"values": {s: {k: float(v) for k, v in r.items() if isinstance
                              for s, r in recs.items()},
                   "registries": "numba.np.random.generator_methods" in sys.modules,
                   "patched": caching.Cache.load_overload is not jit.NUMBA_LOAD_OVERLOAD}))
+"""
+
+# every cached kernel a steady solve of each solver loads: the symbols its machine code
+# defines (elf_symbols) against those its bitcode defines (numba's way), and a kernel
+# compiled here that calls one of them, which links its bitcode in (parsed then)
+SYMBOLS = """
+import json
+import llvmlite.binding as ll
+import numpy as np
+from numba.core import codegen
+from vce_ros.engine import jit
+from vce_ros.engine.elf_symbols import defined_symbols
+jit.activate()
+libraries = []
+def _unserialize(cls, cg, state):
+    library = jit._unserialize_without_bitcode(cls, cg, state)
+    libraries.append((state[2], library))
+    return library
+codegen.CPUCodeLibrary._unserialize = classmethod(_unserialize)
+from vce_ros.engine.definition import load_engine
+from vce_ros.engine.solvers.simulation import steady_record
+from vce_ros.engine.solvers.steady import Conditions
+from vce_ros.engine.thermo import atmosphere
+engine = load_engine()
+for solver in ("nr", "improved", "conventional"):
+    steady_record(engine, solver, Conditions(engine, 1.2))
+same = []
+for (obj, bitcode), library in libraries:
+    module = ll.parse_bitcode(bitcode)
+    names = {g.name for group in (module.functions, module.global_variables) for g in group
+             if not g.is_declaration}
+    same.append(names == defined_symbols(obj) and len(names) > 5)
+@jit.njit
+def twice_the_total_pressure(p0, t0, mach):
+    return 2.0 * atmosphere.free_stream_total(p0, t0, mach)[0]
+linked = twice_the_total_pressure(22632.0, 216.65, 0.8)
+unparsed = sum(library.unparsed_bitcode is not None for _, library in libraries)
+print(json.dumps({"same": same, "unparsed": unparsed, "linked": linked,
+                  "cached": 2.0 * atmosphere.free_stream_total(22632.0, 216.65, 0.8)[0]}))
 """
 
 
@@ -96,6 +140,14 @@ def test_cached_kernels_load_without_the_registries_and_equal_numba_s_own_load()
     assert (numbas["patched"], numbas["registries"]) == (False, True)
     assert len(ours["values"]["nr"]) > 10 and ours["values"]["improved"]["thrust_n"] > 1e4
     assert ours["values"] == numbas["values"]
+
+
+def test_cached_kernels_define_the_symbols_of_their_bitcode_and_link_into_a_new_kernel():
+    got = _run(SYMBOLS)
+    assert len(got["same"]) >= 6 and all(got["same"]), got["same"]
+    assert got["unparsed"] == len(got["same"]) - 1  # free_stream_total's, linked, was parsed
+    assert got["linked"] == pytest.approx(got["cached"], rel=1e-14)
+    assert 6.5e4 < got["linked"] < 7.3e4  # Pa: twice pt0 at 11 km, Mach 0.8 (34.6 kPa)
 
 
 def test_the_engine_and_the_plants_parameters_load_without_numba_until_a_kernel_runs():

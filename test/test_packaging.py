@@ -32,6 +32,7 @@ IMPORT_KEYS = {
     "numpy": "python3-numpy", "yaml": "python3-yaml", "matplotlib": "python3-matplotlib",
     "tqdm": "python3-tqdm", "numba": "python3-numba-pip", "mcap": "python3-mcap-pip",
     "zstandard": "python3-mcap-pip",  # a requirement of mcap
+    "llvmlite": "python3-numba-pip",  # a requirement of numba (the version it was built with)
     "control": "python3-control-pip", "dask": "python3-dask-distributed-pip",
     "distributed": "python3-dask-distributed-pip", "pythonfmu": "python3-pythonfmu-pip",
     "fmpy": "python3-fmpy-pip",

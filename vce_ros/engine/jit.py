@@ -1,7 +1,8 @@
 """numba's ``njit``, which every compiled kernel takes from here, and a cheaper numba start.
 
-Three costs of a process are cut here: numba's import where no kernel runs, scipy.linalg's
-package init, and the registries numba loads before it takes a kernel from its cache.
+Four costs of a process are cut here: numba's import where no kernel runs, scipy.linalg's
+package init, the registries numba loads before it takes a kernel from its cache, and the
+parsing of a cached kernel's bitcode.
 
 **Lazy kernels.** ``njit`` returns a ``LazyKernel`` until the first kernel of the process
 runs; that call (or reading an attribute numba's dispatcher has, such as ``overloads``)
@@ -42,6 +43,15 @@ versions of ``REFRESH_FREE_LOAD_VERSIONS`` (read in their sources: nothing else 
 symbol). A kernel that is not in the cache is compiled
 as before, and compiling refreshes the contexts itself (``CompilerBase.__init__``).
 ``test/test_jit.py`` checks the results equal those of numba's own load.
+
+**Cached kernels without parsing their bitcode.** numba caches a kernel as its machine code
+and its bitcode, which a later compile links in when it calls the kernel. At every load
+numba parses the whole bitcode at once, only to learn the symbols the kernel defines (the
+execution engine's lookups check them): 35-45 ms of ``vce_sim steady`` (7 kernels), more in a
+node. ``load_cached_without_bitcode`` reads those names from the machine code's ELF symbol
+table (``elf_symbols``; the same names as the bitcode's, ``test/test_jit.py``) and parses the
+bitcode the first time a compile links the kernel (``_get_module_for_linking``). Where the
+machine code is not 64-bit ELF, or for another numba, numba's own load runs.
 """
 import functools
 import importlib
@@ -50,10 +60,14 @@ import importlib.util
 import os
 import sys
 
+from vce_ros.engine.elf_symbols import defined_symbols
+
 BLAS_MODULE = "scipy.linalg.cython_blas"
 # numba versions whose sources were read for the symbols a cached kernel links against
 REFRESH_FREE_LOAD_VERSIONS = ("0.68",)
 NUMBA_LOAD_OVERLOAD = None  # numba's own Cache.load_overload (refresh, then load), at activate
+# numba's own CPUCodeLibrary._unserialize and _get_module_for_linking, at activate
+NUMBA_UNSERIALIZE = NUMBA_MODULE_FOR_LINKING = None
 
 
 class LazyKernel:
@@ -115,6 +129,7 @@ def activate():
     NUMBA_LOAD_OVERLOAD = caching.Cache.load_overload
     load_blas_capsules()
     load_cached_without_refresh()
+    load_cached_without_bitcode()
     for kernel in _PENDING:
         kernel.dispatcher = numba.njit(**kernel.options)(kernel.py_func)
     for module in holders:
@@ -178,5 +193,48 @@ def load_cached_without_refresh() -> bool:
     return True
 
 
+def _unserialize_without_bitcode(cls, codegen, state):
+    """``CPUCodeLibrary._unserialize`` of a cached kernel, its bitcode kept unparsed."""
+    name, kind, data = state
+    symbols = defined_symbols(data[0]) if kind == "object" else None
+    if symbols is None:
+        return NUMBA_UNSERIALIZE(cls, codegen, state)
+    library = codegen.create_library(name)
+    library.enable_object_caching()
+    library._set_compiled_object(data[0])
+    library._finalize_final_module()
+    codegen._engine._defined_symbols |= symbols
+    library.unparsed_bitcode = data[1]
+    return library
+
+
+def _module_for_linking(library):
+    """``_get_module_for_linking``, the kept bitcode parsed first (once)."""
+    bitcode = getattr(library, "unparsed_bitcode", None)
+    if bitcode is not None and library._shared_module is None:
+        import llvmlite.binding as ll
+        library._shared_module = ll.parse_bitcode(bitcode)
+        library.unparsed_bitcode = None
+    return NUMBA_MODULE_FOR_LINKING(library)
+
+
+def load_cached_without_bitcode() -> bool:
+    """Make numba load cached kernels without parsing their bitcode; True if this numba allows.
+
+    For the numba versions of ``REFRESH_FREE_LOAD_VERSIONS``, whose ``CPUCodeLibrary`` was read.
+    """
+    global NUMBA_UNSERIALIZE, NUMBA_MODULE_FOR_LINKING
+    import numba
+    from numba.core.codegen import CPUCodeLibrary
+    if ".".join(numba.__version__.split(".")[:2]) not in REFRESH_FREE_LOAD_VERSIONS:
+        return False
+    if NUMBA_UNSERIALIZE is None:
+        NUMBA_UNSERIALIZE = CPUCodeLibrary._unserialize.__func__
+        NUMBA_MODULE_FOR_LINKING = CPUCodeLibrary._get_module_for_linking
+    CPUCodeLibrary._unserialize = classmethod(_unserialize_without_bitcode)
+    CPUCodeLibrary._get_module_for_linking = _module_for_linking
+    return True
+
+
 __all__ = ["njit", "activate", "load_blas_capsules", "load_cached_without_refresh",
-           "NUMBA_LOAD_OVERLOAD"]
+           "load_cached_without_bitcode", "NUMBA_LOAD_OVERLOAD"]
