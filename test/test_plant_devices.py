@@ -162,6 +162,11 @@ def test_watchdog_goes_to_safe_fuel_reports_once_and_clears(plant):
     assert level == 1 and kv["watchdog_trips"] == "1" and kv["fuel_flow_held"] == "1.2"
     actuator = _actuator_after(plant, 1.0)
     assert actuator.vector.y == 1.2 and actuator.vector.x == pytest.approx(1.2)
+    # a longer timeout keeps the trip (only switching it on or off resets the watchdog) and
+    # leaves the cleared watchdog armed for 5 s of model time, not 0.5 s: a starved test
+    # process then still sees it armed before it switches it off, and it cannot trip again
+    assert lis.set_parameter(NODE, "command_timeout_s", 5.0).successful
+    assert _commands(plant)[1]["watchdog"].startswith("tripped")
     _send(plant, "fuel_flow", WF)
     _wait_commands(plant, lambda kv: kv["watchdog"] == "armed", "the clearing")
     assert lis.set_parameter(NODE, "command_timeout_s", 0.0).successful
