@@ -33,7 +33,9 @@ def uv_arguments(config_lines) -> list[str]:
         scope, _, key = name.rpartition(".")
         flag = FLAGS.get(key)
         items = " ".join(shlex.split(value)).split() if flag else []
-        if flag == "--index-url" and items:
+        if not items:
+            continue
+        if flag == "--index-url":
             indexes[scope] = items[-1]
         else:
             more += [word for item in items for word in (flag, item)]

@@ -33,10 +33,8 @@ install_with_pip() {
 
 if [ "$(cat .venv/setup.stamp 2>/dev/null)" != "$stamp" ]; then
   log=$(mktemp)
-  if ! install_with_uv >"$log" 2>&1; then
-    if ! install_with_pip >>"$log" 2>&1; then
-      grep -v "is ignored" "$log"; rm -f "$log"; exit 1
-    fi
+  if ! { install_with_uv >"$log" 2>&1 || install_with_pip >>"$log" 2>&1; }; then
+    grep -v "is ignored" "$log"; rm -f "$log"; exit 1
   fi
   rm -f "$log"
   # pip compiles no module (the packages' tens of thousands of files took half its time):

@@ -182,11 +182,16 @@ def _load_overload_without_refresh(self, sig, target_context):
         return self._load_overload(sig, target_context)
 
 
+def _numba_read_here() -> bool:
+    """True if the installed numba is one of ``REFRESH_FREE_LOAD_VERSIONS``."""
+    import numba
+    return ".".join(numba.__version__.split(".")[:2]) in REFRESH_FREE_LOAD_VERSIONS
+
+
 def load_cached_without_refresh() -> bool:
     """Make numba load cached kernels without its registries; True if this numba allows it."""
-    import numba
     from numba.core import caching
-    if ".".join(numba.__version__.split(".")[:2]) not in REFRESH_FREE_LOAD_VERSIONS:
+    if not _numba_read_here():
         return False
     importlib.import_module("numba.cpython.hashing")  # installs the hash secrets' symbols
     caching.Cache.load_overload = _load_overload_without_refresh
@@ -224,9 +229,8 @@ def load_cached_without_bitcode() -> bool:
     For the numba versions of ``REFRESH_FREE_LOAD_VERSIONS``, whose ``CPUCodeLibrary`` was read.
     """
     global NUMBA_UNSERIALIZE, NUMBA_MODULE_FOR_LINKING
-    import numba
     from numba.core.codegen import CPUCodeLibrary
-    if ".".join(numba.__version__.split(".")[:2]) not in REFRESH_FREE_LOAD_VERSIONS:
+    if not _numba_read_here():
         return False
     if NUMBA_UNSERIALIZE is None:
         NUMBA_UNSERIALIZE = CPUCodeLibrary._unserialize.__func__
