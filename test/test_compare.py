@@ -20,13 +20,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 from mcap.reader import make_reader
+from rclpy.serialization import deserialize_message, serialize_message
 from rosbags.highlevel import AnyReader
 
 from ros_helpers import Listener, domain, start, stop, wait_exit
 from rosgraph_msgs.msg import Clock
 from vce_ros.tools import plots
-from vce_ros.tools.compare import (SIGNALS, RunFile, common_times, compare, format_text,
-                                   legend_labels, plot)
+from vce_ros.tools.compare import (LINE_SIGNALS, SIGNALS, RunFile, common_times,
+                                   compare, format_text, legend_labels, plot, signal_value)
 from vce_ros.engine.definition import load_engine
 from vce_ros.engine.resources import CONFIG_DIR
 from vce_ros.engine.scenario import Scenario
@@ -36,7 +37,8 @@ from vce_ros.plant.param_table import param_specs
 from vce_ros.engine.vocabulary import AMBIENT_COMMANDS, GEOMETRY_COMMANDS, REHEAT_COMMANDS
 from vce_ros.runs.outputs import COMMAND_TOPICS, device_topics, output_topics
 from vce_ros.runs.runfile import run_to_file
-from vce_ros.runs.runlog import read_run_metadata
+from vce_ros.runs.runlog import (RunFileError, message_class, read_messages,
+                                  read_run_metadata)
 
 ROOT = Path(__file__).resolve().parents[1]
 BAGS = ROOT / "bags"
@@ -155,6 +157,38 @@ def test_run_file_is_read_once(offline, monkeypatch):
     run = RunFile(offline["path"], state_time=True)
     assert opened == [offline["path"]]
     assert run.metadata["solver"] == "improved" and run.lag_s == 0.002
+
+
+def test_signals_read_from_their_bytes_are_what_rclpy_deserializes(offline):
+    fields = {f"{NS}/{topic}": field for topic, field in
+              [*SIGNALS.values(), *LINE_SIGNALS.values()]}
+    checked = set()
+    for schema, channel, message in read_messages(offline["path"]):
+        field = fields.get(channel.topic)
+        if field is None:
+            continue
+        assert schema.name == field.type_name
+        reference = field.of_message(deserialize_message(message.data,
+                                                          message_class(schema.name)))
+        assert field.of_cdr(message.data) == reference
+        checked.add(channel.topic)
+    assert checked == set(fields)
+
+
+def test_a_cut_or_incomplete_signal_payload_is_refused_naming_it(offline):
+    schema, channel, message = next(
+        m for m in read_messages(offline["path"]) if m[1].topic == f"{NS}/thrust")
+    field = SIGNALS["thrust_n"][1]
+    with pytest.raises(RunFileError, match=r"/thrust at log time \d+ ns: a payload of 24 bytes "
+                       "is not a valid geometry_msgs/msg/WrenchStamped message"):
+        signal_value("f.mcap", channel.topic, message.log_time, schema, field, message.data[:24])
+    speed = SIGNALS["nl_rpm"][1]  # a JointState without velocity
+    bare = next(m for m in read_messages(offline["path"]) if m[1].topic == f"{NS}/rotor/low_speed")
+    msg = deserialize_message(bare[2].data, message_class(bare[0].name))
+    msg.velocity = []
+    with pytest.raises(RunFileError, match="a sensor_msgs/msg/JointState without the field"):
+        signal_value("f.mcap", bare[1].topic, 0, bare[0], speed, serialize_message(msg))
+    assert signal_value("f.mcap", channel.topic, 0, schema, field, message.data) > 0.0
 
 
 @pytest.mark.parametrize("name,solver,step", [("e2_nr.mcap", "nr", 0.025),

@@ -135,6 +135,7 @@ def encode_float64_multiarray(msg) -> bytes:
 
 _U32 = struct.Struct("<I")
 _F64 = struct.Struct("<d")
+_F64X2 = struct.Struct("<2d")
 _ACK = struct.Struct("<III4xQQ")  # layout.dim count, data_offset, data count, pad, data[2]
 
 
@@ -211,6 +212,11 @@ def _align(pos: int, n: int) -> int:
 def decode_first_double(data: bytes) -> float:
     """The first float64 after the Header: FluidPressure, Temperature, Vector3Stamped .x."""
     return _F64.unpack_from(data, _align(_after_frame_id(data), 8))[0]
+
+
+def decode_first_two_doubles(data: bytes) -> tuple[float, float]:
+    """The first two float64 after the Header: a Vector3Stamped's ``(x, y)``."""
+    return _F64X2.unpack_from(data, _align(_after_frame_id(data), 8))
 
 
 def _joint_arrays(data: bytes) -> list[tuple[int, int]]:

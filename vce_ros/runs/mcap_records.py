@@ -29,13 +29,14 @@ from mcap.data_stream import ReadDataStream
 from mcap.exceptions import McapError
 from mcap.opcode import Opcode
 from mcap.records import Channel, Chunk, Header, Message, Metadata, Schema
-from mcap.stream_reader import breakup_chunk
+from mcap.stream_reader import get_chunk_data_stream
 
 from vce_ros.engine.inputs import MAX_MESSAGE, InputError, clip, shown
 
 METADATA_NAME = "vce_ros_run"
 MAGIC = b"\x89MCAP0\r\n"
-_HEAD = struct.Struct("<BQ")
+_HEAD = struct.Struct("<BQ")  # a record's opcode and length
+_MESSAGE_HEAD = struct.Struct("<HIQQ")  # a message's channel id, sequence, log and publish time
 _PARSED = {Opcode.HEADER: Header, Opcode.SCHEMA: Schema, Opcode.CHANNEL: Channel,
            Opcode.MESSAGE: Message, Opcode.CHUNK: Chunk, Opcode.METADATA: Metadata}
 _LAST_OPCODE = 0x0F
@@ -95,10 +96,37 @@ def _damage(on_damage: Callable | None, error: RunFileError) -> None:
     on_damage(error)
 
 
+def _split_chunk(chunk: Chunk) -> list[Any]:
+    """The Channel, Schema and Message records of a chunk, in order, its CRC checked.
+
+    mcap's ``breakup_chunk`` reads each field through a stream object (about 14 us a message);
+    here a message's header is one ``struct`` unpack (about 1.5 us), the rarer channels and
+    schemas are parsed by mcap. A record cut off or shorter than its header raises
+    ``struct.error``.
+    """
+    stream, size = get_chunk_data_stream(chunk, validate_crc=True)
+    data = stream.read(size)
+    found, pos = [], 0
+    while pos < size:
+        opcode, length = _HEAD.unpack_from(data, pos)
+        start, pos = pos + _HEAD.size, pos + _HEAD.size + length
+        if pos > size:
+            raise struct.error(f"a record of {length} bytes past the end of its chunk")
+        if opcode == Opcode.MESSAGE:
+            if length < _MESSAGE_HEAD.size:
+                raise struct.error(f"a message record of {length} bytes")
+            channel_id, sequence, log_time, publish_time = _MESSAGE_HEAD.unpack_from(data, start)
+            found.append(Message(channel_id, log_time, data[start + _MESSAGE_HEAD.size:pos],
+                                 publish_time, sequence))
+        elif opcode in (Opcode.CHANNEL, Opcode.SCHEMA):
+            found.append(_parse(opcode, data[start:pos]))
+    return found
+
+
 def _chunk_records(chunk: Chunk, path, offset: int, on_damage) -> list[Any]:
     """The records of a chunk, its CRC checked; [] (after ``on_damage``) if it is damaged."""
     try:
-        return breakup_chunk(chunk, validate_crc=True)
+        return _split_chunk(chunk)
     except _CHUNK_ERRORS as exc:
         why = "CRC mismatch" if "crc" in str(exc).lower() else clip(f"{type(exc).__name__}: {exc}")
         _damage(on_damage, DamagedChunkError(path, offset, why))

@@ -1,7 +1,8 @@
 """``vce_sim compare A.mcap B.mcap``: compare two run files (live ``vce_plant`` or offline).
 
 Reading: every message of either file is read with ``vce_ros.runs.runlog.read_messages`` (a
-crashed, truncated file reads up to its last whole chunk) and deserialized with rclpy;
+crashed, truncated file reads up to its last whole chunk); a signal's value is read from the
+payload's bytes when it is the plant's type in little-endian CDR, else deserialized with rclpy;
 topics are matched by their name relative to the plant namespace (``/vce`` or any other:
 the namespace is whatever precedes ``rotor/low_speed``). Times are the messages' log times.
 
@@ -54,8 +55,11 @@ from __future__ import annotations
 import json
 import math
 import os
+import struct
 from array import array
 from collections import defaultdict
+from collections.abc import Callable
+from typing import NamedTuple
 
 import numpy as np
 from vce_ros.engine.definition import load_engine
@@ -63,31 +67,53 @@ from vce_ros.engine.inputs import InputError
 from vce_ros.engine.output_files import output_dir
 from vce_ros.engine.tuning import cooperating
 from vce_ros.engine.vocabulary import COMPONENTS
+from vce_ros.runs.cdr import (decode_first_double, decode_first_two_doubles,
+                              decode_joint_velocity)
 from vce_ros.runs.outputs import is_device_topic
 from vce_ros.runs.runlog import (METADATA_NAME, RunFileError, decode_message, message_class,
                                   read_messages)
 
 RPM = 2.0 * math.pi / 60.0
-# signal -> (relative topic, value getter); the Table 1 / Fig. 10 signals and the mixer statics
+
+
+class Field(NamedTuple):
+    """How a signal is read from a message of its type: from the message, or from its bytes."""
+
+    type_name: str
+    of_message: Callable  # deserialized message -> value
+    of_cdr: Callable  # little-endian CDR payload -> value (None: the field is missing)
+
+
+_PRESSURE = Field("sensor_msgs/msg/FluidPressure", lambda m: m.fluid_pressure,
+                  decode_first_double)
+_X = Field("geometry_msgs/msg/Vector3Stamped", lambda m: m.vector.x, decode_first_double)
+_SPEED = Field("sensor_msgs/msg/JointState", lambda m: m.velocity[0] / RPM,
+               lambda data: _divided(decode_joint_velocity(data), RPM))
+_KELVIN = Field("sensor_msgs/msg/Temperature", lambda m: m.temperature + 273.15,
+                lambda data: decode_first_double(data) + 273.15)
+_FORCE_X = Field("geometry_msgs/msg/WrenchStamped", lambda m: m.wrench.force.x,
+                 decode_first_double)
+_XY = Field("geometry_msgs/msg/Vector3Stamped", lambda m: (m.vector.x, m.vector.y),
+            decode_first_two_doubles)
+# signal -> (relative topic, its field); the Table 1 / Fig. 10 signals and the mixer statics
 SIGNALS = {
-    "nl_rpm": ("rotor/low_speed", lambda m: m.velocity[0] / RPM),
-    "nh_rpm": ("rotor/high_speed", lambda m: m.velocity[0] / RPM),
-    "w2_kg_s": ("air_flow", lambda m: m.vector.x),
-    "pt3_pa": ("stations/s3/total_pressure", lambda m: m.fluid_pressure),
-    "tt4_k": ("stations/s4/total_temperature", lambda m: m.temperature + 273.15),
-    "pt6_pa": ("stations/s6/total_pressure", lambda m: m.fluid_pressure),
-    "thrust_n": ("thrust", lambda m: m.wrench.force.x),
-    "sfc_kg_per_n_h": ("sfc", lambda m: m.vector.x),
-    "ps13_pa": ("stations/s13/static_pressure", lambda m: m.fluid_pressure),
-    "ps224_pa": ("stations/s224/static_pressure", lambda m: m.fluid_pressure),
-    "ps163_pa": ("stations/s163/static_pressure", lambda m: m.fluid_pressure),
-    "ps6_pa": ("stations/s6/static_pressure", lambda m: m.fluid_pressure),
-    "fuel_flow_kg_s": ("fuel_flow", lambda m: m.vector.x),
+    "nl_rpm": ("rotor/low_speed", _SPEED),
+    "nh_rpm": ("rotor/high_speed", _SPEED),
+    "w2_kg_s": ("air_flow", _X),
+    "pt3_pa": ("stations/s3/total_pressure", _PRESSURE),
+    "tt4_k": ("stations/s4/total_temperature", _KELVIN),
+    "pt6_pa": ("stations/s6/total_pressure", _PRESSURE),
+    "thrust_n": ("thrust", _FORCE_X),
+    "sfc_kg_per_n_h": ("sfc", _X),
+    "ps13_pa": ("stations/s13/static_pressure", _PRESSURE),
+    "ps224_pa": ("stations/s224/static_pressure", _PRESSURE),
+    "ps163_pa": ("stations/s163/static_pressure", _PRESSURE),
+    "ps6_pa": ("stations/s6/static_pressure", _PRESSURE),
+    "fuel_flow_kg_s": ("fuel_flow", _X),
 }
 # co-operating lines: (corrected flow kg/s, pressure ratio) of each rotating component,
 # stored as the series wc_<component> and pr_<component>
-LINE_SIGNALS = {f"line_{c}": (f"components/{c}/operating_point",
-                              lambda m: (m.vector.x, m.vector.y)) for c in COMPONENTS}
+LINE_SIGNALS = {f"line_{c}": (f"components/{c}/operating_point", _XY) for c in COMPONENTS}
 FIG10 = ("nl_rpm", "nh_rpm", "w2_kg_s", "pt3_pa", "tt4_k", "pt6_pa", "thrust_n",
          "sfc_kg_per_n_h")
 LABELS = {"nl_rpm": "nL (rpm)", "nh_rpm": "nH (rpm)", "w2_kg_s": "W2 (kg/s)",
@@ -136,7 +162,7 @@ class RunFile:
             name = names[topic]
             if name is None:
                 continue
-            value = _value(path, topic, t, schema, wanted[name][1], message.data)
+            value = signal_value(path, topic, t, schema, wanted[name][1], message.data)
             pairs = ((("wc_" + name[5:], value[0]), ("pr_" + name[5:], value[1]))
                      if name.startswith("line_") else ((name, value),))
             kept += len(pairs)
@@ -198,12 +224,31 @@ class RunFile:
         return t[keep], wc[keep], self.series["pr_" + component][1][keep]
 
 
-def _value(path, topic, t_ns, schema, getter, data):
-    """A signal's value in one message; RunFileError if the message does not hold it."""
+def _divided(value, divisor):
+    """``value / divisor``, None for None."""
+    return None if value is None else value / divisor
+
+
+def signal_value(path, topic, t_ns, schema, field, data):
+    """A signal's value in one message; RunFileError if the message does not hold it.
+
+    A payload of the field's own type in little-endian CDR (what rclpy writes here) is read
+    from its bytes (about 1 us, against 20-40 us to deserialize it); any other goes through
+    rclpy's deserializer and the message's attributes.
+    """
     where = f"{path}: {topic} at log time {t_ns} ns"
     name = schema.name if schema else ""
+    if name == field.type_name and data[1:2] == b"\x01":
+        try:
+            value = field.of_cdr(data)
+        except (struct.error, IndexError):
+            raise RunFileError(f"{where}: a payload of {len(data)} bytes is not a valid "
+                               f"{name} message") from None
+        if value is None:
+            raise RunFileError(f"{where}: a {name} without the field read") from None
+        return value
     try:
-        return getter(decode_message(data, message_class(name, where), where))
+        return field.of_message(decode_message(data, message_class(name, where), where))
     except (AttributeError, IndexError) as exc:
         raise RunFileError(f"{where}: a {name} without the field read ({exc})") from None
 
