@@ -65,7 +65,8 @@ FILES = {
     "scenario_over_range_fuel": ("scenario", _fuel([[0.0, 9.0]])),
     "scenario_mode_integer": ("scenario", _scenario(mode=1)),
     "scenario_ambient_list": ("scenario", _scenario(ambient=[0.0, 0.0])),
-    "scenario_huge_mode": ("scenario", _scenario(mode="x" * 1_000_000)),
+    # (put in after the dump: PyYAML's emitter takes 0.2 s to write a megabyte of text)
+    "scenario_huge_mode": ("scenario", _scenario(mode="HUGE").replace("HUGE", "x" * 1_000_000)),
     "scenario_python_tag": ("scenario", PYTHON_TAG),
     "scenario_bad_fault": ("scenario", _scenario(faults=["bias sensed/rotor/low_speed x"])),
     "volumes_nan": ("volumes", yaml.safe_dump({"rows": [{"step_s": 0.001, "volumes_m3": {

@@ -10,7 +10,6 @@ import json
 import pyarrow.parquet as pq
 import pytest
 import yaml
-from dask.distributed import LocalCluster
 
 from vce_ros.engine.definition import load_engine
 from vce_ros.engine.executor import Executor
@@ -32,6 +31,8 @@ STUDY = {"name": "wear", "scenario": "short.yaml", "fixed": {"solver": "nr"},
 
 @pytest.fixture(scope="module")
 def cluster():
+    from dask.distributed import LocalCluster  # here: Dask takes 0.3 s to import
+
     with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
                       dashboard_address=None) as c:
         yield c

@@ -15,7 +15,6 @@ import math
 
 import pytest
 import yaml
-from dask.distributed import LocalCluster
 
 from ros_helpers import bag_series
 from vce_ros.engine.inputs import InputError
@@ -50,6 +49,8 @@ def tables(tmp_path_factory):
     study = Study.load(tmp / "study.yaml")
     local, dask = tmp / "local" / "faults.csv", tmp / "dask" / "faults.csv"
     assert run_batch(study, str(local), workers=2)["failed"] == 0
+    from dask.distributed import LocalCluster  # here: Dask takes 0.3 s to import
+
     with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
                       dashboard_address=None) as cluster:
         run_batch(study, str(dask), scheduler=cluster.scheduler_address)

@@ -25,7 +25,6 @@ from rosbags.highlevel import AnyReader
 
 from ros_helpers import Listener, domain, start, stop, wait_exit
 from rosgraph_msgs.msg import Clock
-from vce_ros.tools import plots
 from vce_ros.tools.compare import (LINE_SIGNALS, SIGNALS, RunFile, common_times,
                                    compare, format_text, legend_labels, plot, signal_value)
 from vce_ros.engine.definition import load_engine
@@ -319,6 +318,8 @@ def test_legend_names_what_differs():
 
 
 def test_plain_axes_have_no_offset():
+    from vce_ros.tools import plots  # matplotlib: imported by the tests that draw
+
     fig, ax = plots.plt.subplots()
     ax.plot([0.0, 1.0], [1.0, 1.0 + 1e-10])
     plots.plain_axes(ax)

@@ -15,6 +15,7 @@ import json
 import os
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
@@ -23,6 +24,7 @@ from vce_ros.plant.plant_wait import MATCH_DELAY_S, PlantWait, check_wait_s
 from vce_ros.runs.runlog import read_messages
 from vce_ros.tools.demo import claim_domain, lock_domain
 
+ROOT = Path(__file__).resolve().parents[1]
 LATE_DOMAIN = domain(104)
 HEAVY = ("control", "matplotlib", "scipy.signal", "dask", "distributed", "pyarrow", "rclpy")
 
@@ -109,10 +111,17 @@ def test_steady_loads_no_heavy_library():
     assert heavy == [] and numba
 
 
-def test_the_rule_sees_a_heavy_subcommand():
-    """The same probe finds python-control where linearize needs it."""
-    heavy, _ = _loaded_after(["linearize", "--fuel-flow", "1.2"], run=True)
-    assert "control" in heavy
+def test_linearize_loads_python_control_only_for_a_response():
+    heavy, numba = _loaded_after(["linearize", "--fuel-flow", "1.2"], run=True)
+    assert heavy == [] and numba
+
+
+def test_the_rule_sees_a_heavy_subcommand(tmp_path):
+    """The same probe finds matplotlib where compare draws its figures."""
+    bag = str(ROOT / "bags" / "e2_nr.mcap")
+    heavy, _ = _loaded_after(["compare", bag, bag, "--plots", str(tmp_path / "plots")],
+                             run=True)
+    assert "matplotlib" in heavy
 
 
 def test_plant_wait_goes_after_the_match_delay_and_gives_up_at_the_deadline():

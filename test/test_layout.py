@@ -119,30 +119,37 @@ def _rank_violations(graph):
     return bad
 
 
-MODULES = _modules()
-GRAPH = _graph(MODULES)
+@pytest.fixture(scope="module")
+def modules():
+    """The package's modules, parsed once for this module's tests (not at collection)."""
+    return _modules()
 
 
-def test_graph_is_read():
-    assert "vce_ros.engine.solvers.simulation" in GRAPH["vce_ros.tools.cli"]
+@pytest.fixture(scope="module")
+def graph(modules):
+    return _graph(modules)
 
 
-def test_no_import_cycle():
-    assert _cycle(GRAPH) is None, " -> ".join(_cycle(GRAPH))
+def test_graph_is_read(graph):
+    assert "vce_ros.engine.solvers.simulation" in graph["vce_ros.tools.cli"]
 
 
-def test_no_folder_cycle():
+def test_no_import_cycle(graph):
+    assert _cycle(graph) is None, " -> ".join(_cycle(graph))
+
+
+def test_no_folder_cycle(graph):
     folders = {}
-    for module, targets in GRAPH.items():
+    for module, targets in graph.items():
         if _folder(module):
             folders.setdefault(_folder(module), set()).update(
                 _folder(t) for t in targets if _folder(t) not in (None, _folder(module)))
     assert _cycle(folders) is None, " -> ".join(_cycle(folders))
 
 
-def test_engine_is_ros_free_and_self_contained():
+def test_engine_is_ros_free_and_self_contained(modules):
     bad = []
-    for name, (path, tree) in MODULES.items():
+    for name, (path, tree) in modules.items():
         if not name.startswith("vce_ros.engine"):
             continue
         for m in sorted(_imports(name, path, tree)):
@@ -176,19 +183,19 @@ def _ros_violations(modules):
             if (name, m.rpartition(".")[0]) not in bad]
 
 
-def test_ros_only_in_the_ros_layer():
-    bad = _ros_violations(MODULES)
+def test_ros_only_in_the_ros_layer(modules):
+    bad = _ros_violations(modules)
     assert not bad, "ROS imported outside vce_ros.nodes:\n" + "\n".join(bad)
 
 
-def test_folder_ranks():
-    bad = _rank_violations(GRAPH)
+def test_folder_ranks(graph):
+    bad = _rank_violations(graph)
     assert not bad, "imports that point up or sideways:\n" + "\n".join(bad)
 
 
-def test_module_length():
+def test_module_length(modules):
     long = []
-    for name, (path, tree) in MODULES.items():
+    for name, (path, tree) in modules.items():
         n = len(path.read_text().splitlines())
         doc = ast.get_docstring(tree) or ""
         if n > MAX_LINES and not any(line.startswith("Length:") for line in doc.splitlines()):

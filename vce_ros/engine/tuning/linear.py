@@ -24,7 +24,6 @@ model's response to a small input step with the nonlinear model's (``Simulation`
 import copy
 import dataclasses
 
-import control
 import numpy as np
 
 from vce_ros.engine.definition import reference_volumes
@@ -87,7 +86,13 @@ class LinearModel:
         return self.d - self.c @ np.linalg.solve(self.a, self.b)
 
     def to_statespace(self):
-        """The model as a ``control.StateSpace`` with the state, input and output names."""
+        """The model as a ``control.StateSpace`` with the state, input and output names.
+
+        python-control (and the SciPy and matplotlib it imports, about 1 s) is imported here,
+        by what uses it, not with this module.
+        """
+        import control
+
         return control.ss(self.a, self.b, self.c, self.d, states=_names(self.states),
                           inputs=_names(self.inputs), outputs=_names(self.outputs))
 
@@ -320,6 +325,8 @@ def linear_step(model, input_name, rel_size, t_s):
     col = _names(model.inputs).index(input_name)
     u = np.zeros((len(model.inputs), len(t_s)))
     u[col] = rel_size * model.trim["u0"][input_name]
+    import control
+
     resp = control.forced_response(model.to_statespace(), t_s, u)
     return {name: resp.outputs[i] for i, name in enumerate(_names(model.outputs))}
 
