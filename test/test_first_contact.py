@@ -102,6 +102,40 @@ def test_nodes_load_message_type_supports_without_the_code_generator():
     assert out.stdout.split("\n")[0] == f"{modules} 1.5 ['nL'] [2.0]"
 
 
+LOG_CALLER = """\
+import inspect, sys
+import vce_ros.nodes  # noqa: F401
+import rclpy.logging
+from rclpy.impl import rcutils_logger
+
+
+def _no_source(*args, **kwargs):
+    raise RuntimeError("a source file was read")
+
+
+inspect.findsource = _no_source  # what inspect.getframeinfo(frame) calls to read a line
+
+
+def caller():
+    return rcutils_logger.CallerId(), sys._getframe().f_lineno
+
+
+found, line = caller()
+print(found.function_name, found.file_path == __file__, found.line_number == line)
+rclpy.logging.get_logger("probe").info("hello", once=True)
+"""
+
+
+def test_node_loggers_name_their_caller_without_reading_its_source(tmp_path):
+    script = tmp_path / "log_caller.py"
+    script.write_text(LOG_CALLER)
+    out = subprocess.run([sys.executable, str(script)], capture_output=True, text=True,
+                         timeout=60)
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert out.stdout.split("\n")[0] == "caller True True"
+    assert "[probe]: hello" in out.stderr
+
+
 def test_help_loads_no_numba():
     assert _loaded_after(["--help"], run=False) == [[], False]
 
