@@ -104,7 +104,7 @@ def test_nodes_load_message_type_supports_without_the_code_generator():
 
 LOG_CALLER = """\
 import inspect, sys
-import vce_ros.nodes  # noqa: F401
+import vce_ros.nodes.node_main  # noqa: F401
 import rclpy.logging
 from rclpy.impl import rcutils_logger
 

@@ -16,6 +16,9 @@ split stays whole). The spin ends when the callback in hand returns (within
 process before rclpy starts, one while the node is being made after the constructor;
 further signals are ignored while the node cleans up, so a run file is always finished; the
 context is shut down last. A configuration error is one line on stderr and exit code 2.
+
+Every node and player imports this module; importing it makes rclpy's loggers name their
+caller without reading its source (``log_callers``).
 """
 import signal
 import sys
@@ -29,7 +32,10 @@ from rclpy.signals import SignalHandlerOptions
 from vce_ros.engine.inputs import MAX_MESSAGE, InputError, clip
 from vce_ros.plant.node_cli import check_command_line
 from vce_ros.nodes.dds_threads import dds_event_nice, quiet_dds_event_threads
+from vce_ros.nodes.log_callers import frame_files_only
 from vce_ros.nodes.signal_flag import installed_flag
+
+frame_files_only()  # before any node logs
 
 
 def spin_node(make_node, name, config_errors=(), on_close=None, argv=None, cli=None):
