@@ -334,11 +334,15 @@ def bag_series(path, suffixes):
     """
     out = {s: ([], []) for s in suffixes}
     origin = log_time_origin_ns(path)
+    matched = {}  # topic -> the suffixes it holds, looked up once a topic
     for schema, channel, message in read_messages(path):
-        for s in suffixes:
-            if channel.topic.endswith(s) and (is_device_topic(s) or not is_device_topic(
-                    channel.topic)):
-                msg = deserialize_message(message.data, message_class(schema.name))
-                out[s][0].append((message.log_time - origin) * 1e-9)
-                out[s][1].append(_value(channel.topic, msg))
+        topic = channel.topic
+        found = matched.get(topic)
+        if found is None:
+            found = matched[topic] = [s for s in suffixes if topic.endswith(s) and (
+                is_device_topic(s) or not is_device_topic(topic))]
+        for s in found:
+            msg = deserialize_message(message.data, message_class(schema.name))
+            out[s][0].append((message.log_time - origin) * 1e-9)
+            out[s][1].append(_value(topic, msg))
     return out

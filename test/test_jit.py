@@ -3,7 +3,8 @@
 numba starts without scipy.linalg's package init, and its BLAS still works; cached kernels
 load without numba's registries and without parsing their bitcode and give what numba's own
 load gives; the symbols read from their machine code are those of their bitcode, and a new
-kernel that calls one links it in.
+kernel that calls one links it in; numba's runtime functions are compiled once, then loaded
+from their cache file, and work the same.
 
 Each case runs in a fresh interpreter (what a node or ``vce_sim`` start is), since a module
 imported by this test process would already be in ``sys.modules``.
@@ -99,7 +100,8 @@ def twice_the_total_pressure(p0, t0, mach):
 linked = twice_the_total_pressure(22632.0, 216.65, 0.8)
 unparsed = sum(library.unparsed_bitcode is not None for _, library in libraries)
 print(json.dumps({"same": same, "unparsed": unparsed, "linked": linked,
-                  "cached": 2.0 * atmosphere.free_stream_total(22632.0, 216.65, 0.8)[0]}))
+                  "cached": 2.0 * atmosphere.free_stream_total(22632.0, 216.65, 0.8)[0],
+                  "runtime": jit.RUNTIME_FROM_CACHE}))
 """
 
 
@@ -113,6 +115,31 @@ value = gas.h(1000.0, 0.0)
 print(json.dumps({"imported": imported, "kind": kind, "value": value,
                   "after": "numba" in sys.modules, "kinds": sorted({type(gas.h).__name__,
                   type(steady.nr.solve).__name__, type(gas.cp).__name__})}))
+"""
+
+
+# the runtime's functions compiled once and then loaded from a cache file in a scratch folder
+# (argv[1]); a kernel that allocates (the runtime's reference counting) and a steady solve
+RUNTIME = """
+import json, os, sys
+import numpy as np
+from vce_ros.engine import jit
+jit._runtime_folders = lambda: [sys.argv[1]]
+jit.activate()
+from vce_ros.engine.definition import load_engine
+from vce_ros.engine.solvers.simulation import steady_record
+from vce_ros.engine.solvers.steady import Conditions
+
+@jit.njit
+def ones_total(n):
+    return np.ones(n).sum()
+
+engine = load_engine()
+rec = steady_record(engine, "improved", Conditions(engine, 1.2))
+print(json.dumps({"from_cache": jit.RUNTIME_FROM_CACHE, "total": ones_total(7),
+                  "values": {k: float(v) for k, v in rec.items() if isinstance(v, float)},
+                  "files": {f: os.path.getsize(os.path.join(sys.argv[1], f))
+                            for f in os.listdir(sys.argv[1])}}))
 """
 
 
@@ -145,7 +172,9 @@ def test_cached_kernels_load_without_the_registries_and_equal_numba_s_own_load()
 def test_cached_kernels_define_the_symbols_of_their_bitcode_and_link_into_a_new_kernel():
     got = _run(SYMBOLS)
     assert len(got["same"]) >= 6 and all(got["same"]), got["same"]
-    assert got["unparsed"] == len(got["same"]) - 1  # free_stream_total's, linked, was parsed
+    # parsed: free_stream_total's, linked, and the runtime's (every new kernel links it),
+    # which is among the loaded libraries when it came from its cache file
+    assert got["unparsed"] == len(got["same"]) - 1 - got["runtime"]
     assert got["linked"] == pytest.approx(got["cached"], rel=1e-14)
     assert 6.5e4 < got["linked"] < 7.3e4  # Pa: twice pt0 at 11 km, Mach 0.8 (34.6 kPa)
 
@@ -160,3 +189,17 @@ def test_the_engine_and_the_plants_parameters_load_without_numba_until_a_kernel_
     got = _run(LAZY)
     assert (got["imported"], got["kind"], got["after"]) == (False, "LazyKernel", True)
     assert got["kinds"] == ["CPUDispatcher"] and 7.0e5 < got["value"] < 8.0e5  # J/kg at 1000 K
+
+
+def test_the_runtime_s_functions_are_compiled_once_then_loaded_and_work_the_same(tmp_path):
+    first = _run(RUNTIME, str(tmp_path))
+    (name, size), = first["files"].items()
+    assert not first["from_cache"] and name.startswith("nrt-") and size > 1000
+    second = _run(RUNTIME, str(tmp_path))
+    assert second["from_cache"] and second["files"] == first["files"]
+    (tmp_path / name).write_bytes((tmp_path / name).read_bytes()[:size // 2])  # cut
+    third = _run(RUNTIME, str(tmp_path))
+    assert not third["from_cache"] and third["files"] == first["files"]  # compiled, rewritten
+    for got in (second, third):
+        assert got["total"] == first["total"] == 7.0
+        assert got["values"] == first["values"] and first["values"]["thrust_n"] > 1e4

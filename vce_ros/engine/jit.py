@@ -1,8 +1,8 @@
 """numba's ``njit``, which every compiled kernel takes from here, and a cheaper numba start.
 
-Four costs of a process are cut here: numba's import where no kernel runs, scipy.linalg's
-package init, the registries numba loads before it takes a kernel from its cache, and the
-parsing of a cached kernel's bitcode.
+Five costs of a process are cut here: numba's import where no kernel runs, scipy.linalg's
+package init, the registries numba loads before it takes a kernel from its cache, the
+parsing of a cached kernel's bitcode, and the compile of numba's runtime functions.
 
 **Lazy kernels.** ``njit`` returns a ``LazyKernel`` until the first kernel of the process
 runs; that call (or reading an attribute numba's dispatcher has, such as ``overloads``)
@@ -52,13 +52,25 @@ node. ``load_cached_without_bitcode`` reads those names from the machine code's 
 table (``elf_symbols``; the same names as the bitcode's, ``test/test_jit.py``) and parses the
 bitcode the first time a compile links the kernel (``_get_module_for_linking``). Where the
 machine code is not 64-bit ELF, or for another numba, numba's own load runs.
+
+**The runtime's functions from a cache too.** Every process that runs a kernel initialises
+numba's runtime (NRT), which compiles its reference-counting functions from LLVM IR: 40-65
+ms, the same machine code every time. ``load_runtime_from_cache`` makes that compile keep
+its machine code and bitcode in a file (``nrt-<key>.bin``, the key hashing numba's and
+llvmlite's versions, the CPU numba compiles for and the runtime's IR) in the first writable
+folder of ``NUMBA_CACHE_DIR``, this package's ``engine/__pycache__`` and numba's per-user
+cache, and later processes load it as numba loads a cached kernel. A file that is missing,
+cut or of another key is compiled again (and rewritten); for another numba nothing changes.
 """
 import functools
+import hashlib
 import importlib
 import importlib.machinery
 import importlib.util
 import os
+import struct
 import sys
+import tempfile
 
 from vce_ros.engine.elf_symbols import defined_symbols
 
@@ -68,6 +80,8 @@ REFRESH_FREE_LOAD_VERSIONS = ("0.68",)
 NUMBA_LOAD_OVERLOAD = None  # numba's own Cache.load_overload (refresh, then load), at activate
 # numba's own CPUCodeLibrary._unserialize and _get_module_for_linking, at activate
 NUMBA_UNSERIALIZE = NUMBA_MODULE_FOR_LINKING = None
+RUNTIME_MAGIC = b"vce_ros-nrt-1\n"  # the runtime cache file's first bytes
+RUNTIME_FROM_CACHE = False  # whether this process's runtime functions came from the cache
 
 
 class LazyKernel:
@@ -130,6 +144,7 @@ def activate():
     load_blas_capsules()
     load_cached_without_refresh()
     load_cached_without_bitcode()
+    load_runtime_from_cache()
     for kernel in _PENDING:
         kernel.dispatcher = numba.njit(**kernel.options)(kernel.py_func)
     for module in holders:
@@ -240,5 +255,85 @@ def load_cached_without_bitcode() -> bool:
     return True
 
 
+def _runtime_folders():
+    """Where the runtime cache file may be: NUMBA_CACHE_DIR, engine/__pycache__, numba's own."""
+    from numba.core import config
+    from numba.misc.appdirs import AppDirs
+    here = os.path.join(os.path.dirname(os.path.abspath(__file__)), "__pycache__")
+    return [f for f in (config.CACHE_DIR, here, AppDirs("numba", "numba").user_cache_dir) if f]
+
+
+def _runtime_key(ir_module, codegen) -> str:
+    """The cache key of the runtime's machine code: versions, target CPU and its IR (hex)."""
+    import llvmlite
+    import numba
+    text = repr((numba.__version__, llvmlite.__version__, codegen.magic_tuple(), str(ir_module)))
+    return hashlib.sha256(text.encode()).hexdigest()[:32]
+
+
+def _read_runtime(path):
+    """(object code, bitcode) of a runtime cache file, None if it is missing or cut."""
+    try:
+        with open(path, "rb") as f:
+            data = f.read()
+    except OSError:
+        return None
+    start = len(RUNTIME_MAGIC) + 16
+    if not data.startswith(RUNTIME_MAGIC) or len(data) < start:
+        return None
+    sizes = struct.unpack_from("<QQ", data, len(RUNTIME_MAGIC))
+    if start + sum(sizes) != len(data):
+        return None
+    return data[start:start + sizes[0]], data[start + sizes[0]:]
+
+
+def _write_runtime(name, blobs) -> None:
+    """Write a runtime cache file (atomically) into the first folder that takes it."""
+    data = RUNTIME_MAGIC + struct.pack("<QQ", *map(len, blobs)) + b"".join(blobs)
+    for folder in _runtime_folders():
+        try:
+            os.makedirs(folder, exist_ok=True)
+            fd, tmp = tempfile.mkstemp(dir=folder, prefix=".nrt-")
+            with os.fdopen(fd, "wb") as f:
+                f.write(data)
+            os.chmod(tmp, 0o644)  # as numba's own cache files (mkstemp's are 0600)
+            os.replace(tmp, os.path.join(folder, name))
+            return
+        except OSError:
+            continue
+
+
+def _compile_runtime_cached(ctx):
+    """``nrtdynmod.compile_nrt_functions``, its machine code taken from or put into the cache."""
+    global RUNTIME_FROM_CACHE
+    from numba.core.runtime import nrtdynmod
+    ir_module, library = nrtdynmod.create_nrt_module(ctx)
+    codegen = ctx.codegen()
+    name = f"nrt-{_runtime_key(ir_module, codegen)}.bin"
+    for folder in _runtime_folders():
+        blobs = _read_runtime(os.path.join(folder, name))
+        if blobs is not None:
+            RUNTIME_FROM_CACHE = True
+            return codegen.unserialize_library((library.name, "object", blobs))
+    library.enable_object_caching()
+    library.add_ir_module(ir_module)
+    library.finalize()
+    _write_runtime(name, library.serialize_using_object_code()[2])
+    return library
+
+
+def load_runtime_from_cache() -> bool:
+    """Make numba's runtime take its compiled functions from the cache; True if it will.
+
+    For the numba versions of ``REFRESH_FREE_LOAD_VERSIONS`` (whose ``rtsys.initialize`` was
+    read), and only before the runtime is initialised.
+    """
+    from numba.core.runtime import nrt, nrtdynmod
+    if not _numba_read_here() or nrt.rtsys._init:
+        return False
+    nrtdynmod.compile_nrt_functions = _compile_runtime_cached
+    return True
+
+
 __all__ = ["njit", "activate", "load_blas_capsules", "load_cached_without_refresh",
-           "load_cached_without_bitcode", "NUMBA_LOAD_OVERLOAD"]
+           "load_cached_without_bitcode", "load_runtime_from_cache", "NUMBA_LOAD_OVERLOAD"]
