@@ -7,12 +7,16 @@ count, each topic with its type, serialization format, offered QoS profiles, typ
 message count, the compression, the files and the ROS distribution. ``bag_metadata`` builds
 it with the fields in the order rosbag2_storage's ``yaml.hpp`` encodes them
 (``BAG_METADATA_FIELDS``); the per-channel ``topic_type_hash`` is the other rosbag2 entry of
-a run file (``runs.runlog``).
+a run file (``runs.runlog``). The YAML is written in its flow form, which is JSON
+(``json.dumps``): every YAML reader (rosbag2's yaml-cpp, PyYAML) reads it as the block form
+rosbag2 writes, and PyYAML's representer took 60-130 ms of every run file's close to build
+the block form of a plant's eighty topics.
 """
 from __future__ import annotations
 
 import copy
 import functools
+import json
 from typing import NamedTuple
 
 import yaml
@@ -30,10 +34,6 @@ TOPIC_INFORMATION_FIELDS = ("topic_metadata", "message_count")
 TOPIC_METADATA_FIELDS = ("name", "type", "serialization_format", "offered_qos_profiles",
                          "type_description_hash")
 FILE_INFORMATION_FIELDS = ("path", "starting_time", "duration", "message_count")
-
-# libyaml's emitter where PyYAML has it (the metadata of a plant's run: 0.2 s in pure Python)
-SAFE_DUMPER = getattr(yaml, "CSafeDumper", yaml.SafeDumper)
-
 
 class TopicCount(NamedTuple):
     """One channel of a file as the rosbag2 record lists it."""
@@ -79,7 +79,9 @@ def bag_metadata(file_name: str, topics: list[TopicCount], start_ns: int,
 
 def rosbag2_record_metadata(file_name: str, topics: list[TopicCount], start_ns: int,
                             end_ns: int) -> dict[str, str]:
-    """The ``rosbag2`` record's key/values: ``serialized_metadata``, the BagMetadata YAML."""
-    text = yaml.dump(bag_metadata(file_name, topics, start_ns, end_ns), Dumper=SAFE_DUMPER,
-                     sort_keys=False)
-    return {"serialized_metadata": text}
+    """The ``rosbag2`` record's key/values: ``serialized_metadata``, the BagMetadata YAML.
+
+    In YAML's flow form (JSON, one level of indent a line): see the module docstring.
+    """
+    text = json.dumps(bag_metadata(file_name, topics, start_ns, end_ns), indent=1)
+    return {"serialized_metadata": text + "\n"}
