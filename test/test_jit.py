@@ -203,3 +203,25 @@ def test_the_runtime_s_functions_are_compiled_once_then_loaded_and_work_the_same
     for got in (second, third):
         assert got["total"] == first["total"] == 7.0
         assert got["values"] == first["values"] and first["values"]["thrust_n"] > 1e4
+
+
+def test_a_runtime_cache_file_goes_whole_to_the_first_folder_that_takes_it(tmp_path,
+                                                                          monkeypatch):
+    from vce_ros.engine import jit
+    blocked, full, taken = tmp_path / "a_file", tmp_path / "full", tmp_path / "taken"
+    blocked.write_text("not a folder")
+    full.mkdir()
+    monkeypatch.setattr(jit, "_runtime_folders", lambda: [str(blocked), str(full), str(taken)])
+    real_replace = jit.os.replace
+
+    def replace(src, dst):  # the second folder fails at the last step, as a full disk would
+        if str(full) in str(dst):
+            raise OSError(28, "No space left on device")
+        return real_replace(src, dst)
+
+    monkeypatch.setattr(jit.os, "replace", replace)
+    jit._write_runtime("nrt-key.bin", (b"machine code", b"bitcode"))
+    assert list(full.iterdir()) == [] and [p.name for p in taken.iterdir()] == ["nrt-key.bin"]
+    assert jit._read_runtime(taken / "nrt-key.bin") == (b"machine code", b"bitcode")
+    (taken / "nrt-key.bin").write_bytes((taken / "nrt-key.bin").read_bytes()[:-1])
+    assert jit._read_runtime(taken / "nrt-key.bin") is None  # cut: compiled again

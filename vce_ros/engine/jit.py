@@ -62,6 +62,7 @@ folder of ``NUMBA_CACHE_DIR``, this package's ``engine/__pycache__`` and numba's
 cache, and later processes load it as numba loads a cached kernel. A file that is missing,
 cut or of another key is compiled again (and rewritten); for another numba nothing changes.
 """
+import contextlib
 import functools
 import hashlib
 import importlib
@@ -291,6 +292,7 @@ def _write_runtime(name, blobs) -> None:
     """Write a runtime cache file (atomically) into the first folder that takes it."""
     data = RUNTIME_MAGIC + struct.pack("<QQ", *map(len, blobs)) + b"".join(blobs)
     for folder in _runtime_folders():
+        tmp = None
         try:
             os.makedirs(folder, exist_ok=True)
             fd, tmp = tempfile.mkstemp(dir=folder, prefix=".nrt-")
@@ -299,8 +301,10 @@ def _write_runtime(name, blobs) -> None:
             os.chmod(tmp, 0o644)  # as numba's own cache files (mkstemp's are 0600)
             os.replace(tmp, os.path.join(folder, name))
             return
-        except OSError:
-            continue
+        except OSError:  # a read-only or full folder: no partial file left, the next one
+            if tmp is not None:
+                with contextlib.suppress(OSError):
+                    os.unlink(tmp)
 
 
 def _compile_runtime_cached(ctx):
