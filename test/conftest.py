@@ -11,12 +11,9 @@ part of the normal suite, ``-m "not install"`` leaves it out); ``ros``, put here
 of a module that runs vce_ros executables over DDS or makes a ROS graph (``talks_ros``):
 ``-m "not ros"`` is the fast tier, which needs no ROS graph.
 
-Order: the modules of ``FIRST`` are collected first, longest first, so that a parallel run
-(``scripts/test.sh``: pytest-xdist, one module per worker, each worker taking the next
-module as it runs out) ends on short modules instead of on a long one that came late in the
-alphabet; the others keep their order. ``FIRST`` holds the modules of over 25 s by
-``scripts/suite_durations.py`` (wall time, two cores), in its order; a list gone stale only
-orders the run worse.
+Order: the modules of ``FIRST`` (minutes each, spent in one module fixture) are collected
+first, so that a parallel run (``scripts/test.sh``: pytest-xdist, one module per worker)
+starts them at once instead of ending on them; the others keep their order.
 """
 import ast
 import functools
@@ -34,10 +31,7 @@ ROS_HELPERS = {"domain", "child_env", "start", "running_plant", "Listener"}
 RCLPY_GRAPH = {"rclpy", "rclpy.node", "rclpy.executors", "rclpy.context", "rclpy.action"}
 # what a module's text names when it starts the nodes' modules or picks a ROS domain itself
 NODE_WORDS = ("vce_ros.nodes.", "ROS_DOMAIN_ID")
-FIRST = ("test_install.py", "test_plant_recovery.py", "test_readme.py", "test_plant_node.py",
-         "test_bad_inputs.py", "test_runfiles.py", "test_compare.py", "test_help.py",
-         "test_cli.py", "test_paper.py", "test_replay.py", "test_lockstep.py",
-         "test_playback.py", "test_plant_devices.py", "test_fuzz_arguments.py")
+FIRST = ("test_readme.py", "test_install.py")
 
 
 @functools.lru_cache(maxsize=None)

@@ -149,9 +149,14 @@ def encode_ack(t_ns: int, commands: int) -> bytes:
     return ENCAPSULATION + _ACK.pack(0, 0, 2, t_ns, commands)
 
 
+def is_little_endian_cdr(data: bytes) -> bool:
+    """Whether ``data`` is little-endian CDR (the encoding the decoders here read)."""
+    return len(data) >= 4 and data[1] == 1
+
+
 def _check_le(data: bytes) -> None:
-    """ValueError unless ``data`` is little-endian CDR (the encoding the decoders here read)."""
-    if len(data) < 4 or data[1] != 1:
+    """ValueError unless ``data`` is little-endian CDR (``is_little_endian_cdr``)."""
+    if not is_little_endian_cdr(data):
         raise ValueError("the encapsulation is not little-endian CDR")
 
 

@@ -14,7 +14,6 @@ the block form of a plant's eighty topics.
 """
 from __future__ import annotations
 
-import copy
 import functools
 import json
 from typing import NamedTuple
@@ -49,8 +48,8 @@ class TopicCount(NamedTuple):
 def _qos_profiles(qos_yaml: str):
     """The offered QoS profiles of a channel's YAML text, parsed once a text.
 
-    A run has two or three such texts. Callers copy the result: one object shared by topics
-    would be dumped as a YAML alias.
+    A run has two or three such texts; the topics of one text share the parsed object (JSON,
+    which the record is written in, has no aliases), which nobody changes.
     """
     return yaml.safe_load(qos_yaml)
 
@@ -66,7 +65,7 @@ def bag_metadata(file_name: str, topics: list[TopicCount], start_ns: int,
         "starting_time": start, "message_count": count,
         "topics_with_message_count": [
             {"topic_metadata": {"name": t.name, "type": t.type, "serialization_format": "cdr",
-                                "offered_qos_profiles": copy.deepcopy(_qos_profiles(t.qos_yaml)),
+                                "offered_qos_profiles": _qos_profiles(t.qos_yaml),
                                 "type_description_hash": t.type_hash},
              "message_count": t.message_count} for t in topics],
         # MCAP's own chunk compression: rosbag2's file and message compression are off

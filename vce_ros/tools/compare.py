@@ -68,7 +68,7 @@ from vce_ros.engine.output_files import output_dir
 from vce_ros.engine.tuning import cooperating
 from vce_ros.engine.vocabulary import COMPONENTS
 from vce_ros.runs.cdr import (decode_first_double, decode_first_two_doubles,
-                              decode_joint_velocity)
+                              decode_joint_velocity, is_little_endian_cdr)
 from vce_ros.runs.outputs import is_device_topic
 from vce_ros.runs.runlog import (METADATA_NAME, RunFileError, decode_message, message_class,
                                   read_messages)
@@ -229,24 +229,30 @@ def _divided(value, divisor):
     return None if value is None else value / divisor
 
 
+def _where(path, topic, t_ns):
+    """Where a message is, for an error's text."""
+    return f"{path}: {topic} at log time {t_ns} ns"
+
+
 def signal_value(path, topic, t_ns, schema, field, data):
     """A signal's value in one message; RunFileError if the message does not hold it.
 
     A payload of the field's own type in little-endian CDR (what rclpy writes here) is read
     from its bytes (about 1 us, against 20-40 us to deserialize it); any other goes through
-    rclpy's deserializer and the message's attributes.
+    rclpy's deserializer and the message's attributes. The error's text is made only when
+    there is one (this runs for every signal message of a file).
     """
-    where = f"{path}: {topic} at log time {t_ns} ns"
     name = schema.name if schema else ""
-    if name == field.type_name and data[1:2] == b"\x01":
+    if name == field.type_name and is_little_endian_cdr(data):
         try:
             value = field.of_cdr(data)
         except (struct.error, IndexError):
-            raise RunFileError(f"{where}: a payload of {len(data)} bytes is not a valid "
-                               f"{name} message") from None
+            raise RunFileError(f"{_where(path, topic, t_ns)}: a payload of {len(data)} bytes is "
+                               f"not a valid {name} message") from None
         if value is None:
-            raise RunFileError(f"{where}: a {name} without the field read") from None
+            raise RunFileError(f"{_where(path, topic, t_ns)}: a {name} without the field read")
         return value
+    where = _where(path, topic, t_ns)
     try:
         return field.of_message(decode_message(data, message_class(name, where), where))
     except (AttributeError, IndexError) as exc:
