@@ -283,8 +283,14 @@ def test_every_topic_arrives_typed_with_advancing_stamps(plant, probe):
         assert probe.last[topic].header.frame_id == "vce"
     js = probe.last[f"{NS}/rotor/low_speed"]
     assert js.name == ["low_shaft"] and len(js.velocity) == 1
-    clock = probe.last["/clock"].clock
-    assert abs(clock.sec + clock.nanosec * 1e-9 - probe.model_s()) < 1.0
+    # /clock and the outputs are separate topics, delivered in no set order: a starved probe
+    # may hold a sample's outputs before its /clock, so the clock is given 10 s to catch up
+    def clock_s():
+        clock = probe.last["/clock"].clock
+        return clock.sec + clock.nanosec * 1e-9
+
+    probe.spin_until(lambda: abs(clock_s() - probe.model_s()) < 1.0, 10.0,
+                     "/clock within 1 s of the outputs' model time")
     # the first /diagnostics has no window behind it yet (real_time_factor nan): the second
     probe.wait_diag(lambda d: math.isfinite(float(d["loop"][2]["real_time_factor"])), 30.0,
                     "a real-time factor over a window")
