@@ -4,12 +4,14 @@ numba starts without scipy.linalg's package init, and its BLAS still works; cach
 load without numba's registries and without parsing their bitcode and give what numba's own
 load gives; the symbols read from their machine code are those of their bitcode, and a new
 kernel that calls one links it in; numba's runtime functions are compiled once, then loaded
-from their cache file, and work the same.
+from their cache file, and work the same; kernels compile at LLVM -O1 unless NUMBA_OPT says
+otherwise.
 
 Each case runs in a fresh interpreter (what a node or ``vce_sim`` start is), since a module
 imported by this test process would already be in ``sys.modules``.
 """
 import json
+import os
 import subprocess
 import sys
 
@@ -142,10 +144,22 @@ print(json.dumps({"from_cache": jit.RUNTIME_FROM_CACHE, "total": ones_total(7),
                             for f in os.listdir(sys.argv[1])}}))
 """
 
+# the LLVM optimisation level numba compiles at after activate, with numba imported first or
+# not (argv[1]), and the NUMBA_OPT a child process inherits
+OPT_LEVEL = """
+import json, os, sys
+if sys.argv[1] == "numba first":
+    import numba
+from vce_ros.engine import jit
+jit.activate()
+from numba.core import config
+print(json.dumps({"opt": int(config.OPT), "inherited": os.environ.get("NUMBA_OPT")}))
+"""
 
-def _run(code, *args):
+
+def _run(code, *args, env=None):
     out = subprocess.run([sys.executable, "-c", code, *args], capture_output=True, text=True,
-                         timeout=300)
+                         timeout=300, env=env)
     assert out.returncode == 0, out.stderr[-2000:]
     return json.loads(out.stdout.strip().splitlines()[-1])
 
@@ -225,3 +239,15 @@ def test_a_runtime_cache_file_goes_whole_to_the_first_folder_that_takes_it(tmp_p
     assert jit._read_runtime(taken / "nrt-key.bin") == (b"machine code", b"bitcode")
     (taken / "nrt-key.bin").write_bytes((taken / "nrt-key.bin").read_bytes()[:-1])
     assert jit._read_runtime(taken / "nrt-key.bin") is None  # cut: compiled again
+
+
+@pytest.mark.parametrize("asked,first,opt,inherited", [
+    (None, "ours", 1, "1"),          # numba's -O3 default lowered to jit.COMPILE_OPT
+    ("3", "ours", 3, "3"),           # the user's NUMBA_OPT wins
+    (None, "numba first", 3, None),  # numba imported before: its settings stand
+])
+def test_kernels_compile_at_o1_unless_numba_opt_is_set(asked, first, opt, inherited):
+    env = {k: v for k, v in os.environ.items() if k != "NUMBA_OPT"}
+    if asked is not None:
+        env["NUMBA_OPT"] = asked
+    assert _run(OPT_LEVEL, first, env=env) == {"opt": opt, "inherited": inherited}

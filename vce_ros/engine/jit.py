@@ -1,8 +1,9 @@
 """numba's ``njit``, which every compiled kernel takes from here, and a cheaper numba start.
 
-Five costs of a process are cut here: numba's import where no kernel runs, scipy.linalg's
-package init, the registries numba loads before it takes a kernel from its cache, the
-parsing of a cached kernel's bitcode, and the compile of numba's runtime functions.
+Six costs are cut here: numba's import where no kernel runs, scipy.linalg's package init,
+the registries numba loads before it takes a kernel from its cache, the parsing of a cached
+kernel's bitcode, the compile of numba's runtime functions, and half of LLVM's optimisation
+work in a compile.
 
 **Lazy kernels.** ``njit`` returns a ``LazyKernel`` until the first kernel of the process
 runs; that call (or reading an attribute numba's dispatcher has, such as ``overloads``)
@@ -61,6 +62,15 @@ llvmlite's versions, the CPU numba compiles for and the runtime's IR) in the fir
 folder of ``NUMBA_CACHE_DIR``, this package's ``engine/__pycache__`` and numba's per-user
 cache, and later processes load it as numba loads a cached kernel. A file that is missing,
 cut or of another key is compiled again (and rewritten); for another numba nothing changes.
+
+**Kernels compiled at LLVM -O1.** numba optimises at -O3 unless told otherwise; ``activate``
+sets ``NUMBA_OPT`` to ``COMPILE_OPT`` (1) before it imports numba, unless the variable is set
+(the user's level wins) or numba was imported before (its settings are read at its import).
+A cold compile of CLM_ImV's kernels in one process: 43 s against 55 s at -O3 (both at once,
+two runs). The traces of E2 and E3 in all three solvers are equal to the bit. A step
+takes as long for CLM_ImV and CLM_V (medians of the interleaved pairs' ratios 0.995 and 1.01,
+``vce_sim bench``) and 12 % longer for NR, whose 25 ms steps cost a model second a tenth of
+CLM_ImV's. Child processes inherit the variable, so they compile at the same level.
 """
 import contextlib
 import functools
@@ -83,6 +93,7 @@ NUMBA_LOAD_OVERLOAD = None  # numba's own Cache.load_overload (refresh, then loa
 NUMBA_UNSERIALIZE = NUMBA_MODULE_FOR_LINKING = None
 RUNTIME_MAGIC = b"vce_ros-nrt-1\n"  # the runtime cache file's first bytes
 RUNTIME_FROM_CACHE = False  # whether this process's runtime functions came from the cache
+COMPILE_OPT = "1"  # LLVM optimisation level the kernels compile at, unless NUMBA_OPT is set
 
 
 class LazyKernel:
@@ -139,6 +150,8 @@ def activate():
     if _NUMBA is not None:
         return
     holders = [m for name, m in sys.modules.items() if name not in _EARLIER]  # before numba's
+    if "numba" not in sys.modules:  # numba reads its settings at its import
+        os.environ.setdefault("NUMBA_OPT", COMPILE_OPT)
     import numba
     from numba.core import caching
     NUMBA_LOAD_OVERLOAD = caching.Cache.load_overload
