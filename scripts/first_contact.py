@@ -6,7 +6,9 @@ folder): ``./scripts/setup.sh && ./scripts/demo.sh`` the first time, then ``./sc
 again; in the last clone ``vce_sim steady --fuel-flow 1.2 --json`` and ``vce_sim --help``
 ``--runs`` times each; with ``--suite`` also ``./scripts/test.sh`` (set-up included, in a
 clone of its own) and its fast tier ``./scripts/test.sh -m "not ros"``. Prints each figure's
-runs and median (s), as JSON with ``--json``. Every command must exit 0.
+runs and median (s), as JSON with ``--json``. Every command must exit 0: one that does not ends
+the script with its output's tail, its whole output kept in a ``first_contact_*.log`` file in
+the temporary folder, which the message names.
 """
 import argparse
 import json
@@ -32,8 +34,11 @@ def timed(cmd, cwd):
                           text=True)
     wall = time.perf_counter() - t0
     if proc.returncode != 0:
-        sys.exit(f"{cmd} in {cwd}: exit {proc.returncode}\n{proc.stdout[-3000:]}\n"
-                 f"{proc.stderr[-3000:]}")
+        fd, log = tempfile.mkstemp(prefix="first_contact_", suffix=".log")
+        with os.fdopen(fd, "w") as f:  # kept: the scratch clones go, and a tail loses the cause
+            f.write(f"$ {cmd}\n{proc.stdout}\n--- stderr ---\n{proc.stderr}")
+        sys.exit(f"{cmd} in {cwd}: exit {proc.returncode} (whole output: {log})\n"
+                 f"{proc.stdout[-3000:]}\n{proc.stderr[-3000:]}")
     return wall
 
 

@@ -96,9 +96,11 @@ def test_messages_decode_with_the_advertised_schemas_on_model_time(view):
     assert all(500 < m.velocity[0] < 1500 for m in speeds)  # rad/s
     # the time capability: the plant's /clock, which is also the messages' log time
     clocks = {m.clock.sec * 10**9 + m.clock.nanosec for m in client.decoded("/clock")}
-    assert client.times and set(client.times[-5:]) <= clocks
-    assert all(b >= a for a, b in zip(client.times, client.times[1:]))
-    assert {t for t, _ in client.messages[f"{NS}/thrust"][5:]} <= clocks
+    seen = f"/clock: {len(clocks)} stamps, the last {sorted(clocks)[-5:]}"
+    assert client.times and set(client.times[-5:]) <= clocks, (client.times[-5:], seen)
+    assert all(b >= a for a, b in zip(client.times, client.times[1:])), client.times
+    unclocked = {t for t, _ in client.messages[f"{NS}/thrust"][5:]} - clocks
+    assert not unclocked, (sorted(unclocked)[:5], seen)  # thrust log times off /clock
     model = _status(client.decoded("/diagnostics")[-1], ": model")
     assert {f"surge_margin_{c}" for c in COMPRESSORS} <= set(model)  # the layout's script
     assert plant.poll() is None
