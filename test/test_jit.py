@@ -5,7 +5,7 @@ load without numba's registries and without parsing their bitcode and give what 
 load gives; the symbols read from their machine code are those of their bitcode, and a new
 kernel that calls one links it in; numba's runtime functions are compiled once, then loaded
 from their cache file, and work the same; kernels compile at LLVM -O1 unless NUMBA_OPT says
-otherwise.
+otherwise, and once for a kernel's every constant argument.
 
 Each case runs in a fresh interpreter (what a node or ``vce_sim`` start is), since a module
 imported by this test process would already be in ``sys.modules``.
@@ -156,6 +156,28 @@ from numba.core import config
 print(json.dumps({"opt": int(config.OPT), "inherited": os.environ.get("NUMBA_OPT")}))
 """
 
+# a kernel calling another with three constant indices: how many compiles of the callee
+CONSTANTS = """
+import json
+import numpy as np
+from vce_ros.engine import jit
+jit.activate()
+
+@jit.njit
+def put(a, i, value):
+    a[i] = value
+
+@jit.njit
+def fill(a):
+    put(a, 0, 1.0)
+    put(a, 1, 2.0)
+    put(a, 2, 4.0)
+    return a.sum()
+
+print(json.dumps({"sum": fill(np.zeros(3)),
+                  "compiled": [[str(t) for t in sig] for sig in put.overloads]}))
+"""
+
 
 def _run(code, *args, env=None):
     out = subprocess.run([sys.executable, "-c", code, *args], capture_output=True, text=True,
@@ -251,3 +273,9 @@ def test_kernels_compile_at_o1_unless_numba_opt_is_set(asked, first, opt, inheri
     if asked is not None:
         env["NUMBA_OPT"] = asked
     assert _run(OPT_LEVEL, first, env=env) == {"opt": opt, "inherited": inherited}
+
+
+def test_a_kernel_called_with_constants_is_compiled_once_for_their_plain_types():
+    got = _run(CONSTANTS)
+    assert got["sum"] == 7.0
+    assert got["compiled"] == [["array(float64, 1d, C)", "int64", "float64"]]

@@ -1,9 +1,9 @@
 """numba's ``njit``, which every compiled kernel takes from here, and a cheaper numba start.
 
-Six costs are cut here: numba's import where no kernel runs, scipy.linalg's package init,
+Seven costs are cut here: numba's import where no kernel runs, scipy.linalg's package init,
 the registries numba loads before it takes a kernel from its cache, the parsing of a cached
-kernel's bitcode, the compile of numba's runtime functions, and half of LLVM's optimisation
-work in a compile.
+kernel's bitcode, the compile of numba's runtime functions, half of LLVM's optimisation work
+in a compile, and the compiles of one kernel for each constant it is called with.
 
 **Lazy kernels.** ``njit`` returns a ``LazyKernel`` until the first kernel of the process
 runs; that call (or reading an attribute numba's dispatcher has, such as ``overloads``)
@@ -71,6 +71,17 @@ two runs). The traces of E2 and E3 in all three solvers are equal to the bit. A 
 takes as long for CLM_ImV and CLM_V (medians of the interleaved pairs' ratios 0.995 and 1.01,
 ``vce_sim bench``) and 12 % longer for NR, whose 25 ms steps cost a model second a tenth of
 CLM_ImV's. Child processes inherit the variable, so they compile at the same level.
+
+**One compile for all constant arguments.** A kernel that calls another has numba compile the
+callee for the argument types of the call, and numba types a constant (a station index such
+as ``S44``, a flag, an iteration limit) as a literal of its own value: ``flowpath.set_station``
+was compiled 22 times, ``nr.solve`` 3 times (6.8 s), ``nr._jacobian`` twice. Every dispatcher
+made here (``typed_on_plain_types``) takes the calling kernel's argument types without their
+literal values, so one compile serves every call. Cold compiles, the old and the new code at
+once: CLM_ImV's kernels 50.3 -> 41.6 s, CLM_V's and NR's 46.8 -> 41.1 s; the whole warm-up
+(two processes) 46.2 -> 44.4 s and 38.6 -> 36.3 s, in two pairs. The traces of E2 and E3 in
+the three solvers are equal to the bit and the steps as fast (``vce_sim bench``, interleaved).
+No kernel here asks for a literal argument (``numba.literally``).
 """
 import contextlib
 import functools
@@ -131,7 +142,9 @@ def njit(*args, **options):
     ``@njit`` or ``@njit(option=...)``, as numba's.
     """
     def decorate(func):
-        return _NUMBA.njit(**options)(func) if _NUMBA is not None else LazyKernel(func, options)
+        if _NUMBA is None:
+            return LazyKernel(func, options)
+        return typed_on_plain_types(_NUMBA.njit(**options)(func))
     return decorate(args[0]) if args else decorate
 
 
@@ -160,7 +173,7 @@ def activate():
     load_cached_without_bitcode()
     load_runtime_from_cache()
     for kernel in _PENDING:
-        kernel.dispatcher = numba.njit(**kernel.options)(kernel.py_func)
+        kernel.dispatcher = typed_on_plain_types(numba.njit(**kernel.options)(kernel.py_func))
     for module in holders:
         names = getattr(module, "__dict__", {})
         for name, value in list(names.items()):
@@ -168,6 +181,25 @@ def activate():
                 names[name] = value.dispatcher
     _PENDING.clear()
     _NUMBA = numba
+
+
+def typed_on_plain_types(dispatcher):
+    """``dispatcher``, which a kernel calling it compiles for plain argument types.
+
+    numba compiles a kernel called from another once for each set of argument types, and a
+    constant argument (a station index, a flag, an iteration limit) has a literal type of its
+    own value: ``set_station`` was compiled 22 times, ``nr.solve`` 3 times. Here the calling
+    kernel's argument types lose their literal values, so one compile serves every call.
+    """
+    from numba.core import types
+    template = dispatcher.get_call_template
+
+    def get_call_template(args, kws):
+        return template(tuple(types.unliteral(a) for a in args),
+                        {k: types.unliteral(v) for k, v in kws.items()})
+
+    dispatcher.get_call_template = get_call_template
+    return dispatcher
 
 
 def _blas_extension_path():
