@@ -94,13 +94,18 @@ def test_messages_decode_with_the_advertised_schemas_on_model_time(view):
     assert all(m.header.frame_id for m in thrust)
     speeds = client.decoded(f"{NS}/rotor/low_speed")
     assert all(500 < m.velocity[0] < 1500 for m in speeds)  # rad/s
-    # the time capability: the plant's /clock, which is also the messages' log time
+    # the time capability: the plant's /clock, which is also the messages' log time. The
+    # channels arrive in no set order (a thrust message may come before the /clock of its
+    # time), so the times and log times are compared up to the last /clock the client holds
+    times, thrust = list(client.times), list(client.messages[f"{NS}/thrust"][5:])
     clocks = {m.clock.sec * 10**9 + m.clock.nanosec for m in client.decoded("/clock")}
+    last = max(clocks)
     seen = f"/clock: {len(clocks)} stamps, the last {sorted(clocks)[-5:]}"
-    assert client.times and set(client.times[-5:]) <= clocks, (client.times[-5:], seen)
-    assert all(b >= a for a, b in zip(client.times, client.times[1:])), client.times
-    unclocked = {t for t, _ in client.messages[f"{NS}/thrust"][5:]} - clocks
-    assert not unclocked, (sorted(unclocked)[:5], seen)  # thrust log times off /clock
+    timed = [t for t in times if t <= last]
+    assert len(timed) >= 5 and set(timed[-5:]) <= clocks, (times[-5:], seen)
+    assert all(b >= a for a, b in zip(times, times[1:])), times
+    logged = {t for t, _ in thrust if t <= last}
+    assert len(logged) >= 10 and logged <= clocks, (sorted(logged - clocks)[:5], seen)
     model = _status(client.decoded("/diagnostics")[-1], ": model")
     assert {f"surge_margin_{c}" for c in COMPRESSORS} <= set(model)  # the layout's script
     assert plant.poll() is None
