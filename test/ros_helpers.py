@@ -341,8 +341,10 @@ def bag_series(path, suffixes):
         if found is None:
             found = matched[topic] = [s for s in suffixes if topic.endswith(s) and (
                 is_device_topic(s) or not is_device_topic(topic))]
+        if not found:
+            continue
+        value = _value(topic, deserialize_message(message.data, message_class(schema.name)))
         for s in found:
-            msg = deserialize_message(message.data, message_class(schema.name))
             out[s][0].append((message.log_time - origin) * 1e-9)
-            out[s][1].append(_value(topic, msg))
+            out[s][1].append(value)
     return out

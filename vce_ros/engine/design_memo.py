@@ -14,16 +14,16 @@ malformed entry is computed again (and written again); where no folder can be wr
 memo is off. The folder is the engine package's ``__pycache__/design_points`` (beside
 numba's cache), or where that is read-only ``$XDG_CACHE_HOME/vce_ros`` (``~/.cache``).
 """
-import contextlib
 import functools
 import hashlib
 import json
 import os
 import sys
-import tempfile
 from importlib.metadata import version
 
 import numpy as np
+
+from vce_ros.engine.cache_files import write_whole
 
 ENGINE_DIR = os.path.dirname(os.path.abspath(__file__))
 FOLDER = "design_points"
@@ -86,25 +86,6 @@ def recall(memo_key: str):
 
 
 def keep(memo_key: str, cycle: dict, scales: np.ndarray) -> None:
-    """Write an entry atomically into the first folder that can be written (else none)."""
-    text = _encode(cycle, scales)
-    for folder in _folders():
-        if _write(folder, memo_key + ".json", text):
-            return
-
-
-def _write(folder: str, name: str, text: str) -> bool:
-    """Write ``text`` as ``folder/name`` through a temporary file; False if it cannot."""
-    tmp = None
-    try:
-        os.makedirs(folder, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(dir=folder, suffix=".tmp")
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
-        os.replace(tmp, os.path.join(folder, name))
-        return True
-    except OSError:
-        if tmp is not None:
-            with contextlib.suppress(OSError):
-                os.unlink(tmp)
-        return False
+    """Write an entry, whole, into the first folder that can be written (else none)."""
+    data = _encode(cycle, scales).encode("utf-8")
+    any(write_whole(folder, memo_key + ".json", data) for folder in _folders())

@@ -83,7 +83,6 @@ once: CLM_ImV's kernels 50.3 -> 41.6 s, CLM_V's and NR's 46.8 -> 41.1 s; the who
 the three solvers are equal to the bit and the steps as fast (``vce_sim bench``, interleaved).
 No kernel here asks for a literal argument (``numba.literally``).
 """
-import contextlib
 import functools
 import hashlib
 import importlib
@@ -92,8 +91,8 @@ import importlib.util
 import os
 import struct
 import sys
-import tempfile
 
+from vce_ros.engine.cache_files import write_whole
 from vce_ros.engine.elf_symbols import defined_symbols
 
 BLAS_MODULE = "scipy.linalg.cython_blas"
@@ -334,22 +333,9 @@ def _read_runtime(path):
 
 
 def _write_runtime(name, blobs) -> None:
-    """Write a runtime cache file (atomically) into the first folder that takes it."""
+    """Write a runtime cache file, whole, into the first folder that takes it."""
     data = RUNTIME_MAGIC + struct.pack("<QQ", *map(len, blobs)) + b"".join(blobs)
-    for folder in _runtime_folders():
-        tmp = None
-        try:
-            os.makedirs(folder, exist_ok=True)
-            fd, tmp = tempfile.mkstemp(dir=folder, prefix=".nrt-")
-            with os.fdopen(fd, "wb") as f:
-                f.write(data)
-            os.chmod(tmp, 0o644)  # as numba's own cache files (mkstemp's are 0600)
-            os.replace(tmp, os.path.join(folder, name))
-            return
-        except OSError:  # a read-only or full folder: no partial file left, the next one
-            if tmp is not None:
-                with contextlib.suppress(OSError):
-                    os.unlink(tmp)
+    any(write_whole(folder, name, data) for folder in _runtime_folders())
 
 
 def _compile_runtime_cached(ctx):
