@@ -480,8 +480,10 @@ def test_sigkill_loses_at_most_the_last_second(tmp_path, writes):
 
     def pump():
         for line in proc.stdout:
-            count, t = line.split()
-            lines.append((int(count), float(t)))
+            fields = line.split()
+            if len(fields) != 2:  # the line the kill cut short
+                continue
+            lines.append((int(fields[0]), float(fields[1])))
             started.set()
 
     reader = threading.Thread(target=pump, daemon=True)
