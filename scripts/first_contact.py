@@ -4,8 +4,9 @@
 For each of ``--clones`` fresh clones (``git clone`` of the repository's HEAD into a scratch
 folder): ``./scripts/setup.sh && ./scripts/demo.sh`` the first time, then ``./scripts/demo.sh``
 again; in the last clone ``vce_sim steady --fuel-flow 1.2 --json`` and ``vce_sim --help``
-``--runs`` times each; with ``--suite`` also ``./scripts/test.sh`` (set-up included, in a
-clone of its own) and its fast tier ``./scripts/test.sh -m "not ros"``. Prints each figure's
+``--runs`` times each; with ``--suite`` also ``./scripts/test.sh`` (set-up included) and its
+fast tier ``./scripts/test.sh -m "not ros"`` in each of ``--suite-runs`` fresh clones of their
+own. Prints each figure's
 runs and median (s), as JSON with ``--json``. Every command must exit 0: one that does not ends
 the script with its output's tail, its whole output kept in a ``first_contact_*.log`` file in
 the temporary folder, which the message names.
@@ -64,9 +65,11 @@ def figures(args):
                                               "--json", c))
             out["help_s"].append(timed(".venv/bin/vce_sim --help", c))
         if args.suite:
-            s = clone(base)
-            out["suite_with_setup_s"] = [timed("./scripts/test.sh", s)]
-            out["fast_tier_s"] = [timed("./scripts/test.sh -m 'not ros'", s)]
+            out["suite_with_setup_s"], out["fast_tier_s"] = [], []
+            for _ in range(args.suite_runs):
+                s = clone(base)
+                out["suite_with_setup_s"].append(timed("./scripts/test.sh", s))
+                out["fast_tier_s"].append(timed("./scripts/test.sh -m 'not ros'", s))
     return out
 
 
@@ -76,8 +79,13 @@ def main():
     p.add_argument("--clones", type=int, default=1, help="fresh clones for the demo figures")
     p.add_argument("--runs", type=int, default=5, help="runs of the short commands")
     p.add_argument("--suite", action="store_true", help="time the test suite and its fast tier")
+    p.add_argument("--suite-runs", type=int, default=1,
+                   help="fresh clones the suite is timed in (with --suite)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     args = p.parse_args()
+    for name in ("clones", "runs", "suite_runs"):
+        if getattr(args, name) < 1:
+            p.error(f"--{name.replace('_', '-')} {getattr(args, name)}: at least 1 is required")
     runs = figures(args)
     result = {k: {"runs": [round(v, 2) for v in vs], "median": round(statistics.median(vs), 2)}
               for k, vs in runs.items()}

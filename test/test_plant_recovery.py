@@ -271,28 +271,51 @@ def test_a_signal_under_a_busy_step_loop_ends_cleanly(tmp_path, sig):
 # the signalled plants' sample rate: their files (hundreds of seconds of model time each) are
 # read whole, message by message, by this process (at 10 Hz that took 13 s more of its CPU)
 MOMENTS_PUBLISH_RATE_HZ = 2.0
+# moments, s: within a start (from the first import on), and after the plant's first log line
+# (its step loop has begun: busy at real_time_factor 0, a core a second)
+MOMENTS_IN_START_S = 2.0
+MOMENTS_IN_LOOP_S = 1.5
+
+
+def _signal_at_a_moment(run, rng):
+    """Signal ``run`` at a random moment of its start or of its step loop; (signal, when, out).
+
+    ``out``: what the plant printed up to the signal. A plant that ends before its first line
+    is not signalled (its exit and output are checked all the same).
+    """
+    sig = rng.choice((signal.SIGINT, signal.SIGTERM))
+    if rng.random() < 0.5:
+        delay_s = rng.uniform(0.0, MOMENTS_IN_START_S)
+        time.sleep(delay_s)
+        run.send_signal(sig)
+        return sig, f"{delay_s:.2f} s after the start", ""
+    delay_s = rng.uniform(0.0, MOMENTS_IN_LOOP_S)
+    first = run.stdout.readline()  # the loop's first line; "" if the plant ended first
+    if first:
+        time.sleep(delay_s)
+        run.send_signal(sig)
+    return sig, f"{delay_s:.2f} s after its first line", first
 
 
 def test_signals_at_random_moments_of_a_start_and_a_run_end_every_plant_cleanly(tmp_path):
     """Ten plants (the console script, as a user starts it) signalled at random moments.
 
-    From the first import to a busy step loop: each exits 0 with nothing above INFO in its
-    output, and a run file it began opens in ``mcap``'s reader to its last message.
+    From the first import to a busy step loop (half of the moments in the start, half after
+    the plant's first log line): each exits 0 with nothing above INFO in its output, and a run
+    file it began opens in ``mcap``'s reader to its last message.
     """
     rng = random.Random(31)
     script = Path(sys.executable).parent / "vce_plant"
     for i in range(10):
-        sig, delay_s = rng.choice((signal.SIGINT, signal.SIGTERM)), rng.uniform(0.0, 6.0)
         record = tmp_path / f"moment_{i}.mcap"
         run = subprocess.Popen(
             [str(script), "--ros-args", "-p", "clock:=sim", "-p", "real_time_factor:=0.0",
              "-p", f"publish_rate:={MOMENTS_PUBLISH_RATE_HZ}", "-p", f"record:={record}"],
             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
             env=child_env(domain(58)))
-        time.sleep(delay_s)
-        run.send_signal(sig)
-        out, _ = run.communicate(timeout=60)
-        what = f"{sig.name} after {delay_s:.2f} s:\n{out}"
+        sig, when, first = _signal_at_a_moment(run, rng)
+        out = first + run.communicate(timeout=60)[0]
+        what = f"{sig.name} {when}:\n{out}"
         assert run.returncode == 0, what
         for word in ("FATAL", "ERROR", "WARN", "Traceback", "Failed to publish"):
             assert word not in out, what
