@@ -15,7 +15,7 @@ benchmark:
   volume_update: explicit Euler
 tuned_with:
   engine_sha256: 2e7338ecbbd57f3d1da9cba281c4556dd061de20dc7b9b654bfe5b205797ac2e
-  model_code_sha256: 8fc9335d3344ac0a3c7ac1b45bd86cbeb8cb0f2c7991ed1045795418410ee5bc
+  model_code_sha256: e7704bf80129a983faf0f6a274822d284d0568d429dbea468554c2c5045ea55d
 objective:
   maximised: J (Eq. 20) - lag_weight_per_ms (|nL lag| + |nH lag|) ms - nr_weight_per_pct
     (nL + nH RMSE against CLM_NR at 1 ms) %
@@ -33,7 +33,7 @@ rows:
     V: 5.0
   J_untuned: 5.0
   J_tuned: 5.0
-  run_wall_s: 0.07328633799625095
+  run_wall_s: 0.08751857600009316
   note: benchmark (the paper's Table 3 volumes (its 1 ms row))
 - step_s: 0.002
   volumes_m3:
@@ -42,8 +42,8 @@ rows:
     V: 4.985629533852664
   J_untuned: 4.99998731023274
   J_tuned: 4.999997646850223
-  run_wall_s: 0.03126046300167218
-  tuning_wall_s: 12.338480473001255
+  run_wall_s: 0.044153519999781565
+  tuning_wall_s: 15.79497170500008
   objective_untuned: 4.99998731023274
   objective_tuned: 4.999997646850223
   lag_nl_ms_untuned: 0.0567406782376878
@@ -66,8 +66,8 @@ rows:
     V: 4.9641512388841855
   J_untuned: 4.999760039138824
   J_tuned: 4.999962914789377
-  run_wall_s: 0.017566189999342896
-  tuning_wall_s: 7.196244557999307
+  run_wall_s: 0.013562888000251405
+  tuning_wall_s: 5.761011510999651
   objective_untuned: 4.999760039138824
   objective_tuned: 4.999962914789377
   lag_nl_ms_untuned: 0.2258482740575829
@@ -90,8 +90,8 @@ rows:
     V: 4.908484097841802
   J_untuned: 4.99845746189261
   J_tuned: 4.9998032668537205
-  run_wall_s: 0.010047513991594315
-  tuning_wall_s: 5.328402350001852
+  run_wall_s: 0.007482283999706851
+  tuning_wall_s: 3.5694020339997223
   objective_untuned: 4.99845746189261
   objective_tuned: 4.9998032668537205
   lag_nl_ms_untuned: 0.5029761768593488
@@ -114,8 +114,8 @@ rows:
     V: 4.81104720984821
   J_untuned: 4.993306967004504
   J_tuned: 4.9991285904878415
-  run_wall_s: 0.005566202002228238
-  tuning_wall_s: 4.43847941000422
+  run_wall_s: 0.004374380999706773
+  tuning_wall_s: 2.6929015109999455
   objective_untuned: 4.993306967004504
   objective_tuned: 4.9991285904878415
   lag_nl_ms_untuned: 1.0432956819683703
@@ -138,8 +138,8 @@ rows:
     V: 4.757409461719696
   J_untuned: 4.990758309209787
   J_tuned: 4.998575347705728
-  run_wall_s: 0.005335284993634559
-  tuning_wall_s: 4.487302367007942
+  run_wall_s: 0.003595931000290875
+  tuning_wall_s: 2.715474269999959
   objective_untuned: 4.990758309209787
   objective_tuned: 4.998575347705728
   lag_nl_ms_untuned: 1.3079720772553038

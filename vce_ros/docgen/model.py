@@ -153,9 +153,11 @@ def tuned_volumes(setting):
                          + " (m^3)", "10 s run (ms wall, as tuned)"), rows)
 
 
-CONSERVATION_RUNS = (("nr", 0.025), ("nr", 0.001), ("improved", 0.001), ("improved", 0.01),
-                     ("conventional", 0.001), ("conventional", 0.002))
-
+# (solver, step s, CLM_ImV's volumes by backward Euler)
+CONSERVATION_RUNS = (("nr", 0.025, False), ("nr", 0.001, False), ("improved", 0.001, False),
+                     ("improved", 0.01, False), ("improved", 0.001, True),
+                     ("improved", 0.01, True), ("conventional", 0.001, False),
+                     ("conventional", 0.002, False))
 
 SHOWN_BELOW = 1e-10  # relative errors below this are shown as a bound: their digits are
 # summation order and solver tolerance, which another CPU may round differently
@@ -173,18 +175,25 @@ def conservation(_):
     eng = engine()
     scen = Scenario.load(E2, eng)
     rows = []
-    for solver, step in CONSERVATION_RUNS:
-        r = audit(eng, scen, solver, step)
-        rows.append((f"`{solver}`", f"{step * 1e3:g} ms",
+    for solver, step, conservative in CONSERVATION_RUNS:
+        r = audit(eng, scen, solver, step, conservative)
+        ends = [r.get(f"{what}_end_state", {}).get("relative") for what in ("mass", "energy")]
+        rows.append((f"`{solver}`" + (" backward Euler" if conservative else ""),
+                     f"{step * 1e3:g} ms",
                      *(_bounded(r[f"{what}_flows_at_end"]["relative"])
                        for what in ("mass", "energy")),
+                     *("-" if e is None else _bounded(e) for e in ends),
                      _bounded(r["composition_mass_of_through_flow"]),
                      _bounded(r["composition_energy_of_fuel_heat"]),
                      f"{r['stored_change_kg']:.3g}"))
     return ("E2 (`scripts/conservation.py`, which also gives the errors against each step's "
             "start flows): the cumulative error of what the volumes store against what flowed "
             "in and out at each step's end, relative to the through-flow (mass) and to the "
-            "fuel heat (energy); what the quasi-steady composition moved besides (the gas "
-            "revalued at its inflow's fuel-air ratio); the volumes' stored change.\n\n"
-            + table(("solver", "step", "mass error", "energy error", "composition, mass",
+            "fuel heat (energy): with the flows the next step starts from, and (CLM_ImV) "
+            "with those of the flow path evaluated afresh at the step's end state and its "
+            "own commands, which backward Euler balances; what the quasi-steady composition "
+            "moved besides (the gas revalued at its inflow's fuel-air ratio); the volumes' "
+            "stored change.\n\n"
+            + table(("solver", "step", "mass error", "energy error", "mass, end state",
+                     "energy, end state", "composition, mass",
                      "composition, energy", "stored change kg"), rows))

@@ -28,6 +28,7 @@ from vce_ros.engine.components.afterburner import reheat_heat
 from vce_ros.engine.components.bleed import burner_air, core_fars
 from vce_ros.engine.components.combustor import heat_release
 from vce_ros.engine.resources import config_path
+from vce_ros.engine.solvers import improved
 from vce_ros.engine.solvers.collaborative import X
 from vce_ros.engine.solvers.flowpath import (A_WNGV, FAR, N_TRACE, PT, S2, S3, S6, S7, S8, S13,
                                              S15, S21, S22, S24, S25, S27, S41, S43, S44, S5,
@@ -138,7 +139,12 @@ def _nets(volumes, prm, st, ax, u):
 
 def _balance(change, net, dt, volumes, scale, column):
     """The cumulative error of one quantity (``column`` 0 mass, 1 energy) against ``net``."""
-    err = change[:len(net), :, column] - dt * net[:, :, column]
+    return _errors(change[:len(net)] - dt * net, dt, volumes, scale, column)
+
+
+def _errors(errors, dt, volumes, scale, column):
+    """The cumulative error of one quantity from each step's errors (steps, volumes, 2)."""
+    err = errors[:, :, column]
     total = err.sum(axis=1)
     worst = int(np.argmax(np.abs(total)))
     return {"error": float(total.sum()), "relative": float(total.sum()) / scale,
@@ -146,18 +152,50 @@ def _balance(change, net, dt, volumes, scale, column):
             "largest_step_error": float(total[worst]), "largest_at_s": worst * dt}
 
 
-def audit(engine, scenario, solver, step):
-    """The mass and energy balance of ``solver``'s volumes over ``scenario`` (docstring)."""
-    sim = Simulation(engine, solver, step, scenario.start_conditions(engine))
+def _at_end_state(sim, u):
+    """Stations and aux of CLM_ImV's flow path at its state now with the commands u.
+
+    An evaluation of its own: the loop solved afresh to its steady tolerance in copies, the
+    run's arrays left as they are.
+    """
+    work = improved.new_work(sim.stepper.volumes, sim.stepper.x.copy())
+    st, ax = sim.st.copy(), sim.ax.copy()
+    improved.state_rates(sim.stepper.model, sim.cond.amb, u, work, st, ax,
+                         np.zeros(improved.N_STATE))
+    return st, ax
+
+
+def _end_state_balance(volumes, prm, sizes, x_start, x_end, ends, u, dt):
+    """[(mass error kg, energy error J)] of one step against the flows of its end state.
+
+    ``ends``: ``_at_end_state``'s (stations, aux); both states valued at their composition.
+    """
+    st, ax = ends
+    change = np.subtract(_stored(volumes, x_end, sizes, st), _stored(volumes, x_start, sizes, st))
+    return change - dt * np.array(_nets(volumes, prm, st, ax, u))
+
+
+def audit(engine, scenario, solver, step, conservative=False):
+    """The mass and energy balance of ``solver``'s volumes over ``scenario`` (docstring).
+
+    ``conservative``: CLM_ImV's volumes by backward Euler (``Simulation``'s
+    ``conservative_volumes``). For CLM_ImV the balance against the flows of each step's end
+    state (``_at_end_state``: the step's commands, a loop solved afresh) is given too.
+    """
+    sim = Simulation(engine, solver, step, scenario.start_conditions(engine),
+                     conservative_volumes=conservative)
     n = run_steps(scenario.duration, sim.step_s)
     inputs = scenario.inputs(np.arange(n) * sim.step_s, engine)
     row, volumes, prm = np.zeros((1, N_TRACE)), VOLUMES[solver], engine.prm
     x, sizes, dt = sim.stepper.x, sim.stepper.volumes, sim.step_s
-    stored, nets, inlet, heat, relabel = [], [], [], [], []
+    stored, nets, inlet, heat, relabel, end_errors = [], [], [], [], [], []
     for k in range(n):  # after step k: x at its end, the stations at its start
         stored.append(_stored(volumes, x, sizes, sim.st))
         x_start = x.copy()
         sim.run_inputs(inputs[k:k + 1], row)
+        if solver == "improved":
+            end_errors.append(_end_state_balance(volumes, prm, sizes, x_start, x,
+                                                 _at_end_state(sim, inputs[k]), inputs[k], dt))
         # the step's start state valued at the composition the step's stations give
         relabel.append(np.subtract(_stored(volumes, x_start, sizes, sim.st), stored[-1]))
         nets.append(_nets(volumes, prm, sim.st, sim.ax, inputs[k]))
@@ -169,7 +207,8 @@ def audit(engine, scenario, solver, step):
     change = np.diff(stored, axis=0) - np.array(relabel)
     through, fuel_heat = dt * float(np.sum(inlet)), dt * float(np.sum(heat))
     relabelled = np.array(relabel).sum(axis=(0, 1))
-    out = {"solver": solver, "step_s": dt, "steps": n, "failed_steps": sim.failures,
+    out = {"solver": solver, "conservative": bool(conservative), "step_s": dt, "steps": n,
+           "failed_steps": sim.failures,
            "through_flow_kg": through, "fuel_heat_j": fuel_heat,
            "stored_change_kg": float(stored[-1, :, 0].sum() - stored[0, :, 0].sum()),
            "composition_mass_kg": float(relabelled[0]),
@@ -179,4 +218,8 @@ def audit(engine, scenario, solver, step):
     for end, net in (("start", nets), ("end", nets[1:])):
         out[f"mass_flows_at_{end}"] = _balance(change, net, dt, volumes, through, 0)
         out[f"energy_flows_at_{end}"] = _balance(change, net, dt, volumes, fuel_heat, 1)
+    if end_errors:
+        errors = np.array(end_errors)
+        out["mass_end_state"] = _errors(errors, dt, volumes, through, 0)
+        out["energy_end_state"] = _errors(errors, dt, volumes, fuel_heat, 1)
     return out

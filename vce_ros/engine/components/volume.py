@@ -70,3 +70,27 @@ def advance_volume(x, i_p, far, vol, m_in, h_in, m_f, q_add, m_out, dt):
     x[i_p], x[i_p + 1] = semi_implicit_step(p_old, t_old, far, vol, m_in + m_f, m_out, rates,
                                             dt)
     return abs(x[i_p] - p_old) / p_old
+
+
+@njit(cache=True, error_model="numpy")
+def balance_correction(p, t, p_start, t_start, far, vol, dp_dt, dt_dt, dt):
+    """Backward Euler of a volume's mass and energy at its end state (p, t); what clears it.
+
+    The residuals ``M - M_start - dt dM/dt`` (kg) and ``U - U_start - dt dU/dt`` (J), the
+    storage of the start state (p_start, t_start) valued at the same fuel-air ratio and the
+    rates those of ``volume_rates`` at the end state turned back into flows
+    (``dM/dt = M (dP/dt / P - dT/dt / T)``, ``dU/dt = u dM/dt + M cv dT/dt``). Returns
+    (the larger residual relative to the stored mass M and to M cv T, the changes dP Pa and
+    dT K that clear both with the flows held).
+    """
+    r = gas.gas_constant(far)
+    u, cv = gas.h(t, far) - r * t, gas.cp(t, far) - r
+    mass = p * vol / (r * t)
+    mass_start = p_start * vol / (r * t_start)
+    energy_start = mass_start * (gas.h(t_start, far) - r * t_start)
+    dm = mass * (dp_dt / p - dt_dt / t)
+    res_m = mass - mass_start - dt * dm
+    res_u = mass * u - energy_start - dt * (u * dm + mass * cv * dt_dt)
+    d_t = -(res_u - u * res_m) / (mass * cv)
+    d_p = p * (d_t / t - res_m / mass)
+    return max(abs(res_m) / mass, abs(res_u) / (mass * cv * t)), d_p, d_t

@@ -32,7 +32,9 @@ One step:
    through the second bypass leaves the front mixer (mass kept, its momentum neglected).
 3. The six states of volumes II, III and V together by a linearly implicit Euler step
    with their Jacobian taken through the loop (the paper: explicit Euler), the shafts and
-   the MSV by explicit Euler.
+   the MSV by explicit Euler. With ``Work.implicit`` (conservative volumes) the volumes'
+   mass and energy then go by backward Euler from that step's result
+   (``_implicit_volumes``).
 
 Departures from the paper, on purpose: the pressures of volumes I,d and IV, which the
 collaborative update replaces as the setters of the CDFS and LPT ratios, are not kept as
@@ -49,25 +51,20 @@ from typing import NamedTuple
 
 import numpy as np
 
-from vce_ros.engine.components.bleed import burner_air, core_fars
-from vce_ros.engine.components.combustor import heat_release
 from vce_ros.engine.components.shaft import speed_after, speed_rate
-from vce_ros.engine.components.volume import relaxation_rates, relaxed, volume_rates
+from vce_ros.engine.components.volume import balance_correction, relaxed
 from vce_ros.engine.jit import njit
 from vce_ros.engine.solvers.collaborative import (LOOP_JAC_SHAPE, N_DYNAMIC, N_LOOP, N_STATE,
                                                   WORK, X, loop_residuals, solve_loop)
 from vce_ros.engine.solvers.flowpath import (A_DNH, A_DNL, A_FVABI, A_IGV, A_MIXOK, A_MSV,
-                                             A_RVABI, A_WNGV, FAR, N_U, PS, PT, S15, S21, S224,
-                                             S24, S25, S3, S41, S43, S44, S49, S5, S6, S65, S7, TT,
-                                             U_A8, U_A9R, U_ALT, U_MSV, U_WF, U_WFAB, W,
-                                             hpt_from_volume, mixer_statics,
-                                             nozzle_and_performance, reheat_pt65, reheat_volume,
-                                             set_station, shaft_powers)
+                                             A_RVABI, N_U, PS, PT, S21, S224, S24, S41, S44, S5,
+                                             S6, S7, TT, U_A8, U_A9R, U_ALT, U_MSV, U_WF,
+                                             U_WFAB, new_tables, shaft_powers)
 from vce_ros.engine.solvers.linalg import solve_in_place
 from vce_ros.engine.solvers.nr import XN, move_valve
 from vce_ros.engine.solvers.status import (NOT_CONVERGED, check_volumes,
                                            describe_volume_failure)
-from vce_ros.engine.thermo import gas
+from vce_ros.engine.solvers.volume_flows import volume_flows
 
 __all__ = ["LOOP_JAC_SHAPE", "N_DYNAMIC", "N_LIN", "N_LOOP", "N_STATE", "N_VOL",
            "N_VOLUME_STATES", "VJAC_SHAPE", "VOLUME_LABELS", "Work", "X", "describe",
@@ -82,6 +79,11 @@ N_LIN = 19  # formed flag + the 18 values the volume Jacobian was formed at
 JAC_EPS = 1e-6  # relative pressure step of the volume Jacobian's differences
 LIN_MSV, LIN_MODE, LIN_IGV = 8, 12, 15  # linearisation-point entries compared absolutely
 JAC_MOVE = 0.02  # the volume Jacobian is formed again when its state or commands moved this
+# backward Euler: the balance residual (of M, of M cv T) it iterates to, the largest a step
+# accepts when the iterations run out (the loop's own tolerance bounds how far it can go)
+BALANCE_TOL = 1e-10
+BALANCE_ACCEPT = 1e-7
+BALANCE_MAX_ITER = 12
 
 
 class Work(NamedTuple):
@@ -95,64 +97,23 @@ class Work(NamedTuple):
     lin: np.ndarray     # formed flag and the point the volume Jacobian was formed at
     u_last: np.ndarray  # the commands of the last step (NaN: none yet)
     explicit: bool      # volumes by explicit Euler (the paper's update), no volume Jacobian
+    implicit: bool      # volumes by backward Euler on their mass and energy (conservative)
+    scratch: np.ndarray  # backward Euler's rows: the step's start state, the guess's state
+    keep_st: np.ndarray  # the stations and aux at the step's start, while it iterates
+    keep_ax: np.ndarray
 
 
-def new_work(vols, x, explicit=False):
+def new_work(vols, x, explicit=False, implicit=False):
     """A run's arrays for volumes ``vols`` (m^3) from the state x (used in place).
 
     ``explicit``: the volumes by explicit Euler (the paper's Eqs. 5-6) instead of the
-    linearly implicit step.
+    linearly implicit step; ``implicit``: by backward Euler on their mass and energy, which
+    conserves both (``_implicit_volumes``), from that step's result.
     """
+    st, ax = new_tables()
     return Work(np.asarray(vols, dtype=float), x, x.copy(), np.zeros(LOOP_JAC_SHAPE),
-                np.zeros(VJAC_SHAPE), np.zeros(N_LIN), np.full(N_U, np.nan), bool(explicit))
-
-
-@njit(cache=True, error_model="numpy")
-def _mixed_exit(prm, u, x, st, ax):
-    """Station 65 (Pt65 from Pt7, ``reheat_pt65``; the mixed stream), each inlet's static.
-
-    Returns the specific enthalpy (J/kg) of the mixed stream entering volume V.
-    """
-    w15, w6, far6 = st[S15, W], st[S6, W], st[S6, FAR]
-    h65 = (w15 * gas.h(st[S15, TT], 0.0) + w6 * gas.h(st[S6, TT], far6)) / (w15 + w6)
-    far65 = gas.far_of_mixture(w15, 0.0, w6, far6)
-    tt65 = gas.t_from_h(h65, far65, st[S6, TT])
-    pt65 = reheat_pt65(prm, u, x[X.P_V], x[X.T_V], w15, st[S15, TT], w6, st[S6, TT], far6)
-    set_station(st, S65, pt65, tt65, w15 + w6, far65)
-    mixer_statics(prm, x[X.MSV], st, ax)
-    return h65
-
-
-@njit(cache=True, error_model="numpy", inline="always")
-def _one_volume(x, i_p, far, vol, m_in, h_in, m_f, q_add, m_out):
-    """(dP/dt Pa/s, dT/dt K/s, pressure and temperature relaxation rates 1/s) of a volume."""
-    p, t = x[i_p], x[i_p + 1]
-    dp_dt, dt_dt = volume_rates(p, t, far, vol, m_in, h_in, m_f, q_add, m_out)
-    k_p, k_t = relaxation_rates(p, t, far, vol, m_in + m_f, m_out)
-    return dp_dt, dt_dt, k_p, k_t
-
-
-@njit(cache=True, error_model="numpy")
-def _volume_rates(model, amb, u, vols, x, st, ax):
-    """Flows of volumes II, III and V with the loop solved (stations set to x's loop).
-
-    HPT between II and III, the mixed stream into V, the nozzle out of V (performance into
-    ax). Returns, for II, III and V, ``_one_volume``'s rates.
-    """
-    prm = model.prm
-    burned, far41, far43, _ = core_fars(prm, u[U_WF], st[S25, W])
-    w_hpt = hpt_from_volume(model, u[U_WF], x[X.NH], x[X.P_II], x[X.T_II], far41,
-                            x[X.P_II] / (x[X.P_III] / prm.sigma_3), st, ax)
-    set_station(st, S44, x[X.P_III], x[X.T_III], st[S49, W], far43)
-    h65 = _mixed_exit(prm, u, x, st, ax)
-    q_ab, far7 = reheat_volume(prm, u, x[X.P_V], x[X.T_V], st, ax)
-    w_noz = nozzle_and_performance(prm, amb, u, x[X.P_V], x[X.T_V], far7, st, ax)
-    q_fuel = heat_release(burned, prm.eta_c, prm.t_fuel)  # burned fuel's heat
-    return (_one_volume(x, X.P_II, far41, vols[0], burner_air(prm, st[S25, W]) + ax[A_WNGV],
-                        gas.h(st[S3, TT], 0.0), u[U_WF], q_fuel, w_hpt),
-            _one_volume(x, X.P_III, far43, vols[1], st[S43, W], gas.h(st[S43, TT], st[S43, FAR]),
-                        0.0, 0.0, st[S44, W]),
-            _one_volume(x, X.P_V, far7, vols[2], st[S65, W], h65, u[U_WFAB], q_ab, w_noz))
+                np.zeros(VJAC_SHAPE), np.zeros(N_LIN), np.full(N_U, np.nan), bool(explicit),
+                bool(implicit), np.zeros((2, len(x))), st, ax)
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -210,7 +171,7 @@ def _volume_jacobian(model, amb, u, work, f0, st, ax):
         xp[X.P_II + j] += d
         if not solve_loop(model, amb, u, xp, jp, False, st, ax)[0]:
             break
-        fj = _volume_rates(model, amb, u, work.vols, xp, st, ax)
+        fj = volume_flows(model, amb, u, work.vols, xp, st, ax)
         for i in range(N_VOL):
             vjac[2 * i, j] = (fj[i][0] - f0[i][0]) / d
             vjac[2 * i + 1, j] = (fj[i][1] - f0[i][1]) / d
@@ -242,12 +203,73 @@ def _advance_volumes(x, rates, vjac, lin, dt, explicit):
         coupled = solve_in_place(a, dx, n)
     for k in range(N_VOL):
         i_p = X.P_II + 2 * k
-        dp_dt, dt_dt, k_p, k_t = rates[k]
+        dp_dt, dt_dt, k_p, k_t, _ = rates[k]
         x[i_p] = x[i_p] + dx[2 * k] if coupled else relaxed(x[i_p], dp_dt, k_p, dt)
         x[i_p + 1] = x[i_p + 1] + dx[2 * k + 1] if coupled else relaxed(x[i_p + 1], dt_dt,
                                                                         k_t, dt)
     return (abs(x[X.P_II] / p_old[0] - 1.0), abs(x[X.P_III] / p_old[1] - 1.0),
             abs(x[X.P_V] / p_old[2] - 1.0))
+
+
+@njit(cache=True, error_model="numpy")
+def _implicit_volumes(model, amb, u, dt, work, st, ax):
+    """Backward Euler of volumes II, III and V on their mass and energy (``work.implicit``).
+
+    From the linearly implicit step's end state in x (speeds and MSV advanced), chord
+    iterations: the loop solved at the iterate to ``LOOP_TOL_STEADY``, each volume's balance
+    residual (``volume.balance_correction``, the start state in ``work.scratch[0]``) cleared
+    through the update's matrix ``I - dt J`` (each state alone while J is not formed), until
+    every residual is below ``BALANCE_TOL``. What flows in over the step is then what the
+    flow path carries at the step's end state. The loop unknowns and their history, the
+    mixer statics, stations and aux are put back as the step left them. True when the
+    balances converged (to ``BALANCE_ACCEPT`` when the iterations ran out).
+    """
+    x, keep, vjac, lin, n = work.x, work.scratch[1], work.vjac, work.lin, N_VOLUME_STATES
+    keep[:] = x
+    work.keep_st[:], work.keep_ax[:] = st, ax
+    a, dx = vjac[:, n:2 * n], vjac[:, 2 * n]
+    worst = np.inf
+    for _ in range(BALANCE_MAX_ITER):
+        x[X.PT21_PREV:X.PT5_PREV + 1] = x[X.PT21:X.PT5 + 1]  # at rest: to the steady tol
+        x[X.PT21_PREV2:X.PT5_PREV2 + 1] = x[X.PT21:X.PT5 + 1]
+        if not solve_loop(model, amb, u, x, work.jac, False, st, ax)[0]:
+            worst = np.inf
+            break
+        worst = _balance_step(x, work.scratch[0], work.vols, volume_flows(
+            model, amb, u, work.vols, x, st, ax), lin[0] > 0.0, dt, dx)
+        if worst <= BALANCE_TOL:
+            break
+        if lin[0] > 0.0:
+            for i in range(n):
+                for j in range(n):
+                    a[i, j] = (1.0 if i == j else 0.0) - dt * vjac[i, j]
+            if not solve_in_place(a, dx, n):
+                break
+        for i in range(n):
+            x[X.P_II + i] += dx[i]
+    dx[:] = x[X.P_II:X.P_II + n]
+    x[:] = keep
+    x[X.P_II:X.P_II + n] = dx
+    st[:], ax[:] = work.keep_st, work.keep_ax
+    return worst <= BALANCE_ACCEPT
+
+
+@njit(cache=True, error_model="numpy")
+def _balance_step(x, start, vols, rates, coupled, dt, dx):
+    """Each volume's balance correction into dx; the largest relative residual.
+
+    Uncoupled (no volume Jacobian), each state's correction is relaxed by ``1 + dt k``.
+    """
+    worst = 0.0
+    for k in range(N_VOL):
+        i_p = X.P_II + 2 * k
+        dp_dt, dt_dt, k_p, k_t, far = rates[k]
+        res, d_p, d_t = balance_correction(x[i_p], x[i_p + 1], start[i_p], start[i_p + 1],
+                                           far, vols[k], dp_dt, dt_dt, dt)
+        worst = max(worst, res)
+        dx[2 * k] = d_p if coupled else d_p / (1.0 + dt * k_p)
+        dx[2 * k + 1] = d_t if coupled else d_t / (1.0 + dt * k_t)
+    return worst
 
 
 @njit(cache=True, error_model="numpy")
@@ -261,6 +283,7 @@ def step(model, amb, u, dt, work, st, ax):
     """
     prm, vols, x, jac, vjac, lin = model.prm, work.vols, work.x, work.jac, work.vjac, work.lin
     nl, nh = x[X.NL], x[X.NH]
+    work.scratch[0, :] = x  # the start state (backward Euler's)
     y_start, ps_start = jac[WORK.Y_START], jac[WORK.PS_START]
     y_start[:] = x[X.PT21:X.PT5 + 1]
     ps_start[:2] = x[X.PS_FRONT:X.PS_REAR + 1]
@@ -273,7 +296,7 @@ def step(model, amb, u, dt, work, st, ax):
     x[X.PT21_PREV2:X.PT5_PREV2 + 1] = x[X.PT21_PREV:X.PT5_PREV + 1]
     x[X.PT21_PREV:X.PT5_PREV + 1] = y_start
     ax[A_MIXOK] = 1.0 if converged else 0.0
-    rates = _volume_rates(model, amb, u, vols, x, st, ax)
+    rates = volume_flows(model, amb, u, vols, x, st, ax)
     if converged and not work.explicit and _stale(lin, x, u, ax):
         _volume_jacobian(model, amb, u, work, rates, st, ax)
     ax[A_MSV] = x[X.MSV]
@@ -284,6 +307,8 @@ def step(model, amb, u, dt, work, st, ax):
     x[X.NL] = speed_after(x[X.NL], ax[A_DNL], dt)
     x[X.NH] = speed_after(x[X.NH], ax[A_DNH], dt)
     x[X.MSV] = move_valve(x[X.MSV], u[U_MSV], prm.msv_rate, dt)
+    if converged and work.implicit:
+        converged = _implicit_volumes(model, amb, u, dt, work, st, ax)
     if not converged:
         return NOT_CONVERGED, -1, err, 0.0
     status, which = check_volumes(x, N_DYNAMIC, X.P_II, changes, prm)
@@ -304,7 +329,7 @@ def state_rates(model, amb, u, work, st, ax, out):
     x[X.PT21_PREV2:X.PT5_PREV2 + 1] = x[X.PT21:X.PT5 + 1]
     jac[0, 0] = 0.0
     converged, err, _ = solve_loop(model, amb, u, x, jac, False, st, ax)
-    rates = _volume_rates(model, amb, u, work.vols, x, st, ax)
+    rates = volume_flows(model, amb, u, work.vols, x, st, ax)
     net_low, net_high = shaft_powers(prm, ax)
     ax[A_DNL] = out[X.NL] = speed_rate(net_low, prm.j_low, x[X.NL])
     ax[A_DNH] = out[X.NH] = speed_rate(net_high, prm.j_high, x[X.NH])

@@ -54,11 +54,13 @@ class Simulation:
     counts the failed steps so far and ``split_steps`` the steps CLM_ImV took in sub-steps.
     ``health`` (a (5, 2) table of deltas, ``engine.health``) holds from the trim on and
     changes with ``set_health``. ``explicit_volumes``: CLM_ImV's volumes by explicit Euler,
-    the paper's update (the E4 paper setting, ``tuning.settings.PAPER``).
+    the paper's update (the E4 paper setting, ``tuning.settings.PAPER``);
+    ``conservative_volumes``: by backward Euler on their mass and energy, iterated until
+    each balances (``improved._implicit_volumes``; CLM_ImV only).
     """
 
     def __init__(self, engine, solver="improved", step=None, cond=None, volumes=None,
-                 health=None, explicit_volumes=False):
+                 health=None, explicit_volumes=False, conservative_volumes=False):
         check_solver(solver)
         # a private copy of the map scaling: set_health rescales it in place, the steppers
         # (which read engine.scales every call) see the change, the caller's engine does not
@@ -89,7 +91,7 @@ class Simulation:
                     if volumes is None else volumes)
             self.stepper = VolumetricStepper(self.stepping_engine, solver == "improved", vols,
                                              st, x, self.cond.u[U_MSV], self.step_s,
-                                             explicit_volumes)
+                                             explicit_volumes, conservative_volumes)
         self.time_s = 0.0
         self.steps = 0
         self.failures = 0

@@ -106,11 +106,12 @@ class NRStepper:
 class VolumetricStepper:
     """CLM_V (module ``volumetric``) or CLM_ImV (module ``improved``, its loop Jacobian kept).
 
-    ``explicit``: CLM_ImV's volumes by explicit Euler (the paper's update, ``improved``).
+    ``explicit``: CLM_ImV's volumes by explicit Euler (the paper's update, ``improved``);
+    ``implicit``: by backward Euler on their mass and energy (conservative, CLM_ImV only).
     """
 
     def __init__(self, engine, improved_method, volumes, st, x_nr, msv, step_s,
-                 explicit=False):
+                 explicit=False, implicit=False):
         self.model, self.step_s = kernel_model(engine), step_s
         self.mod = improved if improved_method else volumetric
         self._run = improved_run.run_inputs if improved_method else volumetric.run_inputs
@@ -122,7 +123,10 @@ class VolumetricStepper:
             raise InputError(f"volumes {shown(list(volumes))}: {n} sizes of {low:g}..{high:g} "
                              f"m^3 ({', '.join(self.volume_labels)}) are required")
         x = self.mod.initial_state(st, x_nr, msv)
-        self.work = (improved.new_work(vols, x, explicit) if improved_method
+        if implicit and not improved_method:
+            raise InputError("conservative volumes: only the improved solver has them (CLM_V "
+                             "updates its six volumes semi-implicitly, one state at a time)")
+        self.work = (improved.new_work(vols, x, explicit, implicit) if improved_method
                      else volumetric.new_work(vols, x))
         self.x, self.volumes = self.work.x, self.work.vols
         self._rows = np.zeros((0, N_TRACE))
