@@ -16,11 +16,14 @@ The gas in a volume has the fuel-air ratio of its inflow (the quasi-steady compo
 so what a volume stores also changes, at the same P and T, when that ratio moves: no flow
 brings that. The balance leaves it out of each step's change (the step's start state
 valued at the composition its stations give, less the same state at the last step's),
-and ``composition_mass_kg`` and ``composition_energy_j`` give it over the run. A
-conservative update would give zero against the flows at the end of each step (backward
-Euler's flows), within its solve's tolerance. The volumetric solvers' states are P and T
-and their linearly implicit step takes the end flows to first order only, so they do not
-(MODEL.md, section 3: what the volumes conserve).
+and ``composition_mass_kg`` and ``composition_energy_j`` give it over the run.
+
+For CLM_ImV the balance is also taken against the flows of each step's end state with the
+step's own commands, the flow path evaluated afresh there (``_at_end_state``):
+``mass_end_state`` and ``energy_end_state``. Backward Euler's volumes (``conservative``)
+balance those within their iteration's tolerance; the default linearly implicit step, on P
+and T, takes the end flows to first order only, so it does not (MODEL.md, section 3: what
+the volumes conserve).
 """
 import numpy as np
 
