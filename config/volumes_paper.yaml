@@ -15,7 +15,7 @@ benchmark:
   volume_update: explicit Euler
 tuned_with:
   engine_sha256: 2e7338ecbbd57f3d1da9cba281c4556dd061de20dc7b9b654bfe5b205797ac2e
-  model_code_sha256: e7704bf80129a983faf0f6a274822d284d0568d429dbea468554c2c5045ea55d
+  model_code_sha256: 8186058992fa0bef1af6046f4b8aa1762c6ad90016931baf1444ed8b75f34c44
 objective:
   maximised: J (Eq. 20) - lag_weight_per_ms (|nL lag| + |nH lag|) ms - nr_weight_per_pct
     (nL + nH RMSE against CLM_NR at 1 ms) %
@@ -33,7 +33,7 @@ rows:
     V: 5.0
   J_untuned: 5.0
   J_tuned: 5.0
-  run_wall_s: 0.08751857600009316
+  run_wall_s: 0.06231662600021082
   note: benchmark (the paper's Table 3 volumes (its 1 ms row))
 - step_s: 0.002
   volumes_m3:
@@ -42,8 +42,8 @@ rows:
     V: 4.985629533852664
   J_untuned: 4.99998731023274
   J_tuned: 4.999997646850223
-  run_wall_s: 0.044153519999781565
-  tuning_wall_s: 15.79497170500008
+  run_wall_s: 0.033215165000001434
+  tuning_wall_s: 13.108022316999268
   objective_untuned: 4.99998731023274
   objective_tuned: 4.999997646850223
   lag_nl_ms_untuned: 0.0567406782376878
@@ -66,8 +66,8 @@ rows:
     V: 4.9641512388841855
   J_untuned: 4.999760039138824
   J_tuned: 4.999962914789377
-  run_wall_s: 0.013562888000251405
-  tuning_wall_s: 5.761011510999651
+  run_wall_s: 0.01760029700017185
+  tuning_wall_s: 7.114348741999493
   objective_untuned: 4.999760039138824
   objective_tuned: 4.999962914789377
   lag_nl_ms_untuned: 0.2258482740575829
@@ -90,8 +90,8 @@ rows:
     V: 4.908484097841802
   J_untuned: 4.99845746189261
   J_tuned: 4.9998032668537205
-  run_wall_s: 0.007482283999706851
-  tuning_wall_s: 3.5694020339997223
+  run_wall_s: 0.010239334000289091
+  tuning_wall_s: 4.75230204699983
   objective_untuned: 4.99845746189261
   objective_tuned: 4.9998032668537205
   lag_nl_ms_untuned: 0.5029761768593488
@@ -114,8 +114,8 @@ rows:
     V: 4.81104720984821
   J_untuned: 4.993306967004504
   J_tuned: 4.9991285904878415
-  run_wall_s: 0.004374380999706773
-  tuning_wall_s: 2.6929015109999455
+  run_wall_s: 0.0057103819999611005
+  tuning_wall_s: 3.406318182999712
   objective_untuned: 4.993306967004504
   objective_tuned: 4.9991285904878415
   lag_nl_ms_untuned: 1.0432956819683703
@@ -138,8 +138,8 @@ rows:
     V: 4.757409461719696
   J_untuned: 4.990758309209787
   J_tuned: 4.998575347705728
-  run_wall_s: 0.003595931000290875
-  tuning_wall_s: 2.715474269999959
+  run_wall_s: 0.003873663999911514
+  tuning_wall_s: 3.221087957000236
   objective_untuned: 4.990758309209787
   objective_tuned: 4.998575347705728
   lag_nl_ms_untuned: 1.3079720772553038

@@ -15,7 +15,7 @@ benchmark:
   volume_update: linearly implicit Euler
 tuned_with:
   engine_sha256: 2e7338ecbbd57f3d1da9cba281c4556dd061de20dc7b9b654bfe5b205797ac2e
-  model_code_sha256: e7704bf80129a983faf0f6a274822d284d0568d429dbea468554c2c5045ea55d
+  model_code_sha256: 8186058992fa0bef1af6046f4b8aa1762c6ad90016931baf1444ed8b75f34c44
 objective:
   maximised: J (Eq. 20) - lag_weight_per_ms (|nL lag| + |nH lag|) ms - nr_weight_per_pct
     (nL + nH RMSE against CLM_NR at 1 ms) %
@@ -33,7 +33,7 @@ rows:
     V: 0.25
   J_untuned: 5.0
   J_tuned: 5.0
-  run_wall_s: 0.06871587599971463
+  run_wall_s: 0.06722362099935708
   note: benchmark (the geometric volumes of the engine file)
 - step_s: 0.002
   volumes_m3:
@@ -42,8 +42,8 @@ rows:
     V: 0.3554952970389128
   J_untuned: 4.999836938585314
   J_tuned: 4.99926425291549
-  run_wall_s: 0.037507723000089754
-  tuning_wall_s: 13.503316015999644
+  run_wall_s: 0.03505399599998782
+  tuning_wall_s: 12.985640534000595
   objective_untuned: 4.977446110553417
   objective_tuned: 4.983914518729673
   lag_nl_ms_untuned: 1.1969315702637928
@@ -66,8 +66,8 @@ rows:
     V: 0.67284603098455
   J_untuned: 4.997282410789232
   J_tuned: 4.9881196185327585
-  run_wall_s: 0.017639275999954407
-  tuning_wall_s: 7.521850240999811
+  run_wall_s: 0.01754743800029246
+  tuning_wall_s: 7.681683181999688
   objective_untuned: 4.9346273738209225
   objective_tuned: 4.953746127199299
   lag_nl_ms_untuned: 4.813380123171118
@@ -90,8 +90,8 @@ rows:
     V: 1.2038975624164927
   J_untuned: 4.986353905599154
   J_tuned: 4.946773596735014
-  run_wall_s: 0.010740040999735356
-  tuning_wall_s: 5.495239289999972
+  run_wall_s: 0.013494335999894247
+  tuning_wall_s: 5.358478639000168
   objective_untuned: 4.855915645366783
   objective_tuned: 4.87969782546081
   lag_nl_ms_untuned: 10.83861001211961
@@ -114,8 +114,8 @@ rows:
     V: 0.8638685452467018
   J_untuned: 4.948388711906084
   J_tuned: 4.911489667524236
-  run_wall_s: 0.009065543999895453
-  tuning_wall_s: 4.062298611999722
+  run_wall_s: 0.00679875500009075
+  tuning_wall_s: 4.522508054000355
   objective_untuned: 4.681336220993836
   objective_tuned: 4.687111169163785
   lag_nl_ms_untuned: 22.91064917711516
@@ -138,8 +138,8 @@ rows:
     V: 0.5833698413298752
   J_untuned: 4.919268383374807
   J_tuned: 4.897463296135624
-  run_wall_s: 0.008124682000016037
-  tuning_wall_s: 4.4880490410000675
+  run_wall_s: 0.005987857000036456
+  tuning_wall_s: 4.081235753000328
   objective_untuned: 4.583473105940644
   objective_tuned: 4.585088373424171
   lag_nl_ms_untuned: 28.982558654982338

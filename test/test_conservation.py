@@ -73,7 +73,7 @@ def test_backward_euler_volumes_balance_against_their_end_state_over_e2(e2):
     Each step's stored change against the flows of the flow path evaluated afresh at the
     step's end state with its commands (the loop solved anew to its steady tolerance, in
     copies): within 1e-9 of the through-flow and 1e-8 of the fuel heat, where the default
-    update leaves 5.6e-5 (above). No step fails, and the volumes end where the default's do.
+    update leaves over 1e-5 (above). No step fails, and the volumes end where the default's do.
     """
     kept, default = e2("improved", 0.001, True), e2("improved", 0.001)
     assert kept["failed_steps"] == 0

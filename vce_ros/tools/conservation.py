@@ -168,12 +168,11 @@ def _at_end_state(sim, u):
     return st, ax
 
 
-def _end_state_balance(volumes, prm, sizes, x_start, x_end, ends, u, dt):
+def _end_state_balance(volumes, prm, sizes, x_start, x_end, st, ax, u, dt):
     """[(mass error kg, energy error J)] of one step against the flows of its end state.
 
-    ``ends``: ``_at_end_state``'s (stations, aux); both states valued at their composition.
+    ``st``, ``ax``: ``_at_end_state``'s; both states valued at their composition.
     """
-    st, ax = ends
     change = np.subtract(_stored(volumes, x_end, sizes, st), _stored(volumes, x_start, sizes, st))
     return change - dt * np.array(_nets(volumes, prm, st, ax, u))
 
@@ -198,7 +197,7 @@ def audit(engine, scenario, solver, step, conservative=False):
         sim.run_inputs(inputs[k:k + 1], row)
         if solver == "improved":
             end_errors.append(_end_state_balance(volumes, prm, sizes, x_start, x,
-                                                 _at_end_state(sim, inputs[k]), inputs[k], dt))
+                                                 *_at_end_state(sim, inputs[k]), inputs[k], dt))
         # the step's start state valued at the composition the step's stations give
         relabel.append(np.subtract(_stored(volumes, x_start, sizes, sim.st), stored[-1]))
         nets.append(_nets(volumes, prm, sim.st, sim.ax, inputs[k]))

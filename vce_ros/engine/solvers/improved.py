@@ -283,7 +283,8 @@ def step(model, amb, u, dt, work, st, ax):
     """
     prm, vols, x, jac, vjac, lin = model.prm, work.vols, work.x, work.jac, work.vjac, work.lin
     nl, nh = x[X.NL], x[X.NH]
-    work.scratch[0, :] = x  # the start state (backward Euler's)
+    if work.implicit:
+        work.scratch[0, :] = x  # the start state of backward Euler
     y_start, ps_start = jac[WORK.Y_START], jac[WORK.PS_START]
     y_start[:] = x[X.PT21:X.PT5 + 1]
     ps_start[:2] = x[X.PS_FRONT:X.PS_REAR + 1]
